@@ -1,0 +1,164 @@
+"""Distances between the robot's convex hulls and the obstacles (Eq. 1), with python-fcl.
+
+Every hull becomes one ``fcl.Convex`` built once; a query only moves the robot's objects with
+``setTransform``. Distances are signed: negative (penetration depth) when two hulls intersect.
+Normals are unit vectors from the obstacle's witness point toward the robot's.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import fcl
+import numpy as np
+
+from igtbench.geometry import HullMesh, convex_hull
+from igtbench.robot import Robot
+from igtbench.scenario import Scenario
+
+_EPS_NORMAL = 1e-9
+
+
+def _fcl_convex(mesh: HullMesh) -> fcl.Convex:
+    return fcl.Convex(mesh.vertices, len(mesh.triangles), mesh.fcl_faces())
+
+
+def _request() -> fcl.DistanceRequest:
+    return fcl.DistanceRequest(enable_nearest_points=True, enable_signed_distance=True)
+
+
+@dataclass(frozen=True)
+class PairDistance:
+    """Signed distance between two convex sets with witness points and normal (b toward a)."""
+
+    distance_m: float
+    point_a: np.ndarray
+    point_b: np.ndarray
+    normal: np.ndarray
+
+    @property
+    def collision(self) -> bool:
+        return self.distance_m < 0.0
+
+
+def _normal(point_a: np.ndarray, point_b: np.ndarray, distance_m: float, fallback: np.ndarray) -> np.ndarray:
+    """Unit normal from b to a: ``(p_a - p_b) / d`` (also right when d < 0), else ``fallback``."""
+    diff = point_a - point_b
+    if abs(distance_m) > _EPS_NORMAL and np.linalg.norm(diff) > _EPS_NORMAL:
+        n = diff / distance_m
+        return n / np.linalg.norm(n)
+    norm = np.linalg.norm(fallback)
+    return fallback / norm if norm > _EPS_NORMAL else np.array([0.0, 0.0, 1.0])
+
+
+def _query(obj_a: fcl.CollisionObject, obj_b: fcl.CollisionObject, request: fcl.DistanceRequest) -> tuple[float, np.ndarray, np.ndarray]:
+    result = fcl.DistanceResult()
+    d = fcl.distance(obj_a, obj_b, request, result)
+    return float(d), np.asarray(result.nearest_points[0], dtype=float), np.asarray(result.nearest_points[1], dtype=float)
+
+
+def distance_between(vertices_a: np.ndarray, vertices_b: np.ndarray) -> PairDistance:
+    """Signed distance between the convex hulls of two (n, 3) point sets in world coordinates."""
+    mesh_a, mesh_b = convex_hull(vertices_a), convex_hull(vertices_b)
+    obj_a = fcl.CollisionObject(_fcl_convex(mesh_a), fcl.Transform())
+    obj_b = fcl.CollisionObject(_fcl_convex(mesh_b), fcl.Transform())
+    d, pa, pb = _query(obj_a, obj_b, _request())
+    return PairDistance(d, pa, pb, _normal(pa, pb, d, mesh_a.centre - mesh_b.centre))
+
+
+@dataclass(frozen=True)
+class HullDistances:
+    """Per robot hull: signed distance to its nearest obstacle, witness points and normal."""
+
+    distance_m: np.ndarray  # (H,)
+    robot_point: np.ndarray  # (H, 3) world
+    obstacle_point: np.ndarray  # (H, 3) world
+    normal: np.ndarray  # (H, 3) unit, obstacle toward robot
+    obstacle_index: np.ndarray  # (H,)
+
+    @property
+    def min_distance_m(self) -> float:
+        return float(self.distance_m.min())
+
+    def link_argmin(self, hull_links: np.ndarray, n_links: int) -> np.ndarray:
+        """Index of the closest hull of each link (shape (n_links,))."""
+        out = np.empty(n_links, dtype=int)
+        for li in range(n_links):
+            idx = np.flatnonzero(hull_links == li)
+            out[li] = idx[np.argmin(self.distance_m[idx])]
+        return out
+
+
+class DistanceModel:
+    """The robot's and the scenario's hulls as fcl objects, and the queries on them."""
+
+    def __init__(self, robot: Robot, scenario: Scenario) -> None:
+        self.robot = robot
+        self.scenario = scenario
+        self._request = _request()
+        self._robot_objects = [fcl.CollisionObject(_fcl_convex(h.mesh), fcl.Transform()) for h in robot.hulls]
+        self._obstacle_objects = [fcl.CollisionObject(_fcl_convex(m), fcl.Transform()) for m in scenario.meshes]
+        self._point = fcl.CollisionObject(fcl.Sphere(1e-6), fcl.Transform())
+        self._hull_centres_link = np.array([h.mesh.centre for h in robot.hulls])
+        self._obstacle_centres = np.array([m.centre for m in scenario.meshes])
+        self._hull_links = robot.hull_links
+
+    @property
+    def n_hulls(self) -> int:
+        return len(self._robot_objects)
+
+    def _place(self, q: np.ndarray) -> np.ndarray:
+        poses = self.robot.link_poses(q)
+        for obj, li in zip(self._robot_objects, self._hull_links):
+            obj.setTransform(fcl.Transform(poses[li, :3, :3], poses[li, :3, 3]))
+        return poses
+
+    def hull_distances(self, q: np.ndarray) -> HullDistances:
+        """Every robot hull against its nearest obstacle at configuration ``q``."""
+        poses = self._place(q)
+        n = self.n_hulls
+        dist = np.empty(n)
+        p_rob = np.empty((n, 3))
+        p_obs = np.empty((n, 3))
+        normal = np.empty((n, 3))
+        which = np.empty(n, dtype=int)
+        for h, obj in enumerate(self._robot_objects):
+            best = (np.inf, None, None, -1)
+            for m, obs in enumerate(self._obstacle_objects):
+                d, pa, pb = _query(obj, obs, self._request)
+                if d < best[0]:
+                    best = (d, pa, pb, m)
+            d, pa, pb, m = best
+            pose = poses[self._hull_links[h]]
+            centre = pose[:3, :3] @ self._hull_centres_link[h] + pose[:3, 3]
+            dist[h], p_rob[h], p_obs[h], which[h] = d, pa, pb, m
+            normal[h] = _normal(pa, pb, d, centre - self._obstacle_centres[m])
+        return HullDistances(dist, p_rob, p_obs, normal, which)
+
+    def min_distance(self, q: np.ndarray) -> float:
+        """Whole-robot minimum signed distance at ``q``."""
+        self._place(q)
+        return min(
+            _query(obj, obs, self._request)[0] for obj in self._robot_objects for obs in self._obstacle_objects
+        )
+
+    def link_min_distances(self, q: np.ndarray) -> np.ndarray:
+        """Minimum signed distance of each link (shape (n_links,))."""
+        d = self.hull_distances(q).distance_m
+        return np.array([d[self._hull_links == li].min() for li in range(len(self.robot.link_names))])
+
+    def point_distance(self, p_world: np.ndarray, obstacle: int | None = None) -> PairDistance:
+        """Signed distance from a point to the nearest obstacle (or to ``obstacle``)."""
+        p = np.asarray(p_world, dtype=float)
+        self._point.setTransform(fcl.Transform(np.eye(3), p))
+        r = self._point.getCollisionGeometry().radius
+        candidates = range(len(self._obstacle_objects)) if obstacle is None else [obstacle]
+        best: tuple[float, np.ndarray, int] | None = None
+        for m in candidates:
+            d, _, pb = _query(self._point, self._obstacle_objects[m], self._request)
+            if best is None or d < best[0]:
+                best = (d, pb, m)
+        assert best is not None
+        d, pb, m = best
+        d += r
+        return PairDistance(d, p, pb, _normal(p, pb, d, p - self._obstacle_centres[m]))
