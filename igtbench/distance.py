@@ -17,6 +17,7 @@ from igtbench.robot import Robot
 from igtbench.scenario import Scenario
 
 _EPS_NORMAL = 1e-9
+_POINT_RADIUS_M = 1e-6  # a point is queried as a tiny sphere; its radius is added back
 
 
 def _fcl_convex(mesh: HullMesh) -> fcl.Convex:
@@ -98,7 +99,7 @@ class DistanceModel:
         self._request = _request()
         self._robot_objects = [fcl.CollisionObject(_fcl_convex(h.mesh), fcl.Transform()) for h in robot.hulls]
         self._obstacle_objects = [fcl.CollisionObject(_fcl_convex(m), fcl.Transform()) for m in scenario.meshes]
-        self._point = fcl.CollisionObject(fcl.Sphere(1e-6), fcl.Transform())
+        self._point = fcl.CollisionObject(fcl.Sphere(_POINT_RADIUS_M), fcl.Transform())
         self._hull_centres_link = np.array([h.mesh.centre for h in robot.hulls])
         self._obstacle_centres = np.array([m.centre for m in scenario.meshes])
         self._hull_links = robot.hull_links
@@ -151,7 +152,6 @@ class DistanceModel:
         """Signed distance from a point to the nearest obstacle (or to ``obstacle``)."""
         p = np.asarray(p_world, dtype=float)
         self._point.setTransform(fcl.Transform(np.eye(3), p))
-        r = self._point.getCollisionGeometry().radius
         candidates = range(len(self._obstacle_objects)) if obstacle is None else [obstacle]
         best: tuple[float, np.ndarray, int] | None = None
         for m in candidates:
@@ -160,5 +160,5 @@ class DistanceModel:
                 best = (d, pb, m)
         assert best is not None
         d, pb, m = best
-        d += r
+        d += _POINT_RADIUS_M
         return PairDistance(d, p, pb, _normal(p, pb, d, p - self._obstacle_centres[m]))

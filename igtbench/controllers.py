@@ -1,0 +1,243 @@
+"""The two controllers: baseline (current closest point per hull) and predictive (Alg. 1-3).
+
+Both share :class:`MPCController`: the same MPC core, warm start, failure handling and step
+bookkeeping. They differ only in :meth:`MPCController.tracked_points`, i.e. which points the
+distance constraints hold.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Literal
+
+import numpy as np
+from pydantic import Field, field_validator
+
+from igtbench.config import load_model
+from igtbench.mpc import MPCCore, MPCParams, PointSet
+from igtbench.shrink import ShrinkError, shrink_closest_point, smooth_future_point
+from igtbench.world import World
+
+log = logging.getLogger(__name__)
+
+CONTROLLERS = ("baseline", "predictive")
+ControllerName = Literal["baseline", "predictive"]
+
+
+class ControllerParams(MPCParams):
+    """MPC parameters plus the predictive controller's own settings (ignored by the baseline)."""
+
+    future_steps: list[int] | None = Field(None, description="n_i; default [N // 2]")
+    d_min_m: float = Field(0.025, ge=0.0, description="point-smoothing threshold of Alg. 3")
+    shrink_gamma: float = Field(0.9, gt=0.0, lt=1.0)
+    shrink_max_iterations: int = Field(8, ge=1, le=50)
+
+    @field_validator("future_steps")
+    @classmethod
+    def _positive(cls, steps: list[int] | None) -> list[int] | None:
+        if steps is not None and (not steps or min(steps) < 1):
+            raise ValueError("future_steps must be a non-empty list of steps >= 1")
+        return steps
+
+    def resolved_future_steps(self) -> list[int]:
+        steps = self.future_steps or [self.N // 2]
+        if max(steps) > self.N:
+            raise ValueError(f"future_steps {steps} exceed the horizon N = {self.N}")
+        return sorted(set(steps))
+
+
+# The paper's tuned parameters (Table II).
+PAPER_PARAMS: dict[str, dict] = {
+    "baseline": {"N": 16, "S": 1.1e5, "eps_ub": 0.12},
+    "predictive": {"N": 16, "S": 1.8e5, "eps_ub": 5.2e-3},
+}
+
+
+def load_params(path: Path | str | None, controller: str, **overrides: object) -> ControllerParams:
+    """Parameters from a YAML file (or the paper's for ``controller``), with CLI overrides."""
+    base = load_model(ControllerParams, path).model_dump(exclude_unset=True) if path else dict(PAPER_PARAMS[controller])
+    base.update({k: v for k, v in overrides.items() if v is not None})
+    return ControllerParams.model_validate(base)
+
+
+@dataclass
+class StepTimings:
+    distances_ms: float = 0.0  # geometry queries at x(k) (and along the plan for Alg. 1)
+    points_ms: float = 0.0  # Alg. 1-3 bookkeeping beyond the queries
+    qp_build_ms: float = 0.0
+    qp_solve_ms: float = 0.0
+
+
+@dataclass
+class ControlStep:
+    u: np.ndarray  # applied input (3,)
+    plan: np.ndarray  # (N, 3)
+    points: PointSet
+    predicted_distances_m: np.ndarray  # (N, M): linear model for steps i = 1..N
+    success: bool
+    status: str
+    timings: StepTimings = field(default_factory=StepTimings)
+
+
+def shift_plan(plan: np.ndarray) -> np.ndarray:
+    """The previous plan moved one sample earlier, its last input repeated."""
+    return np.vstack([plan[1:], plan[-1:]])
+
+
+class MPCController:
+    """Common step logic; subclasses choose the tracked points."""
+
+    name = "mpc"
+
+    def __init__(self, world: World, params: ControllerParams, point_links: np.ndarray) -> None:
+        self.world = world
+        self.params = params
+        self.core = MPCCore(world.robot, point_links, params)
+        self.reset()
+
+    def reset(self) -> None:
+        self._plan = np.zeros((self.params.N, self.world.robot.n_joints))
+        self._failures_in_a_row = 0
+        self.qp_failures = 0
+
+    def tracked_points(self, q: np.ndarray, plan_shifted: np.ndarray, timings: StepTimings) -> PointSet:
+        raise NotImplementedError
+
+    def _brake(self, u_last: np.ndarray) -> np.ndarray:
+        """A plan that decelerates every joint to rest at the acceleration limit."""
+        a = self.world.robot.limits.a_max * self.params.ts_s
+        plan = np.empty_like(self._plan)
+        u = u_last.copy()
+        for i in range(len(plan)):
+            u = np.sign(u) * np.maximum(np.abs(u) - a, 0.0)
+            plan[i] = u
+        return plan
+
+    def step(self, q: np.ndarray, xd: np.ndarray, u_last: np.ndarray, u_last2: np.ndarray) -> ControlStep:
+        timings = StepTimings()
+        shifted = shift_plan(self._plan)
+        points = self.tracked_points(q, shifted, timings)
+        result = self.core.solve(q, xd, shifted, u_last, u_last2, points)
+        timings.qp_build_ms, timings.qp_solve_ms = result.build_ms, result.solve_ms
+        if result.success:
+            plan = result.plan
+            self._failures_in_a_row = 0
+        else:
+            self.qp_failures += 1
+            self._failures_in_a_row += 1
+            if self.qp_failures == 1:
+                log.warning("%s: QP failed (%s); applying the previous plan", self.name, result.status)
+            # The previous plan's next input satisfied the limits when it was planned; once it
+            # is used up, brake.
+            plan = shifted if self._failures_in_a_row < self.params.N else self._brake(u_last)
+        self._plan = plan
+        predicted, _ = self.core.predicted_distances(q, plan, points)
+        return ControlStep(plan[0].copy(), plan, points, predicted, result.success, result.status, timings)
+
+
+class BaselineController(MPCController):
+    """One current closest point per convex hull, fixed on its link over the horizon."""
+
+    name = "baseline"
+
+    def __init__(self, world: World, params: ControllerParams) -> None:
+        super().__init__(world, params, world.robot.hull_links)
+
+    def tracked_points(self, q: np.ndarray, plan_shifted: np.ndarray, timings: StepTimings) -> PointSet:
+        t0 = time.perf_counter()
+        hd = self.world.distances.hull_distances(q)
+        timings.distances_ms += 1e3 * (time.perf_counter() - t0)
+        return PointSet(hd.robot_point, hd.distance_m, hd.normal)
+
+
+class PredictiveController(MPCController):
+    """Per link: the current closest point and the future closest point(s) of Alg. 1-3."""
+
+    name = "predictive"
+
+    def __init__(self, world: World, params: ControllerParams) -> None:
+        self.future_steps = params.resolved_future_steps()
+        n_links = len(world.robot.link_names)
+        links = np.arange(n_links)
+        super().__init__(world, params, np.concatenate([links] + [links] * len(self.future_steps)))
+        self.shrink_failures = 0
+
+    def reset(self) -> None:
+        super().reset()
+        n_links = len(self.world.robot.link_names)
+        self._prev_current: list[np.ndarray | None] = [None] * n_links
+        self._prev_future: dict[tuple[int, int], np.ndarray] = {}
+
+    def _future_point_link(self, q_future: np.ndarray, link: int, hull: int, distance: float, point_world: np.ndarray, obstacle: int, pose: np.ndarray) -> np.ndarray:
+        """Alg. 1 lines 5-8: the link's closest point at the predicted pose, in link coordinates."""
+        robot = self.world.robot
+        if distance < 0.0:
+            try:
+                return shrink_closest_point(
+                    robot.hulls[hull].mesh, pose, self.world.scenario.meshes[obstacle],
+                    self.params.shrink_gamma, self.params.shrink_max_iterations,
+                ).point_link
+            except ShrinkError as exc:
+                self.shrink_failures += 1
+                log.debug("shrinking failed (%s); using the witness point", exc)
+        return pose[:3, :3].T @ (point_world - pose[:3, 3])
+
+    def tracked_points(self, q: np.ndarray, plan_shifted: np.ndarray, timings: StepTimings) -> PointSet:
+        world, robot = self.world, self.world.robot
+        n_links = len(robot.link_names)
+        ts = self.params.ts_s
+        t_start = time.perf_counter()
+        t_query = 0.0
+
+        t0 = time.perf_counter()
+        hd = world.distances.hull_distances(q)
+        t_query += time.perf_counter() - t0
+        poses_now = robot.link_poses(q)
+        best_now = hd.link_argmin(robot.hull_links, n_links)
+        pts = [hd.robot_point[best_now]]
+        dists = [hd.distance_m[best_now]]
+        normals = [hd.normal[best_now]]
+        current_link = [poses_now[li, :3, :3].T @ (hd.robot_point[h] - poses_now[li, :3, 3]) for li, h in enumerate(best_now)]
+
+        q_plan = q + ts * np.cumsum(plan_shifted, axis=0)  # x_{i|k}, i = 1..N (Alg. 1 line 3)
+        for n_i in self.future_steps:
+            q_f = q_plan[n_i - 1]
+            t0 = time.perf_counter()
+            hd_f = world.distances.hull_distances(q_f)
+            t_query += time.perf_counter() - t0
+            poses_f = robot.link_poses(q_f)
+            best_f = hd_f.link_argmin(robot.hull_links, n_links)
+            fut_p, fut_d, fut_n = [], [], []
+            for li, h in enumerate(best_f):
+                r_hat = self._future_point_link(
+                    q_f, li, h, hd_f.distance_m[h], hd_f.robot_point[h], hd_f.obstacle_index[h], poses_f[li]
+                )
+                r_hat = smooth_future_point(
+                    r_hat, current_link[li], self._prev_current[li], self._prev_future.get((li, n_i)), self.params.d_min_m
+                )
+                self._prev_future[(li, n_i)] = r_hat
+                p_hat = poses_now[li, :3, :3] @ r_hat + poses_now[li, :3, 3]  # Alg. 1: p = H(x(k)) r
+                t0 = time.perf_counter()
+                pair = world.distances.point_distance(p_hat)
+                t_query += time.perf_counter() - t0
+                fut_p.append(p_hat)
+                fut_d.append(pair.distance_m)
+                fut_n.append(pair.normal)
+            pts.append(np.array(fut_p))
+            dists.append(np.array(fut_d))
+            normals.append(np.array(fut_n))
+        self._prev_current = current_link
+        timings.distances_ms += 1e3 * t_query
+        timings.points_ms += 1e3 * (time.perf_counter() - t_start - t_query)
+        return PointSet(np.vstack(pts), np.concatenate(dists), np.vstack(normals))
+
+
+def make_controller(name: str, world: World, params: ControllerParams) -> MPCController:
+    if name == "baseline":
+        return BaselineController(world, params)
+    if name == "predictive":
+        return PredictiveController(world, params)
+    raise ValueError(f"unknown controller '{name}' (choose {', '.join(CONTROLLERS)})")

@@ -1,0 +1,270 @@
+"""The MPC core shared by both controllers (Eq. 16), solved as a real-time SQP.
+
+Decision variables are ``z = [u_0 .. u_{N-1}, eps_0 .. eps_{N-1}]``. The problem is nonlinear
+only through ``J(q_i)`` and the point Jacobians, so each step linearises it around the previous
+plan shifted by one sample (Gauss-Newton for the tracking term) and solves one QP; more SQP
+iterations are an option. All symbolic work happens once per (robot, N, point links); a step only
+evaluates one CasADi function and calls the QP solver.
+
+Cost: ``sum_i ||J(q_i) u_i - x_d||_Q^2 + ||u_i - u_{i|k-1}||_R^2 + S eps_i^2``. The paper's
+``Delta u_{i|k} = u_{i|k} - u_{i|k-1}`` is aligned in absolute time: ``u_{i|k-1}`` is the input the
+previous plan had for the same instant, i.e. its entry i + 1 (the last one repeated).
+
+Constraints, for i = 1..N (state i is the first that the inputs move): joint positions; joint
+velocities (bounds on u); accelerations ``(u_i - u_{i-1}) / Ts`` and jerks, both including the
+inputs applied in the last two samples; ``0 <= eps <= eps_ub``; and for every tracked point m
+``d_lb - eps_{i-1} <= d(k) + n^T (p_{m,i} - p_m(k))`` (Eq. 4/5), where the point moves with its
+link, ``p_{i+1} = p_i + Ts Jp(q_i, p_i) u_i`` (Eq. 14).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import sys
+import time
+from collections.abc import Iterator
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+from pydantic import Field, model_validator
+
+from igtbench.config import StrictModel
+from igtbench.robot import Robot
+
+QP_SOLVERS = ("qpoases", "osqp", "daqp", "qrqp", "ipopt")
+
+
+class MPCParams(StrictModel):
+    """Tunable MPC parameters (Table II) and solver settings."""
+
+    N: int = Field(16, ge=2, le=200)
+    S: float = Field(1.1e5, gt=0.0)
+    eps_ub: float = Field(0.12, gt=0.0)
+    d_lb: float | None = Field(None, gt=0.0, description="distance lower bound; default eps_ub")
+    Q: float = Field(1.0, gt=0.0)
+    R: float = Field(10.0, ge=0.0)
+    ts_s: float = Field(0.1, gt=0.0)
+    solver: str = "qpoases"
+    sqp_iterations: int = Field(1, ge=1, le=20)
+
+    @model_validator(mode="after")
+    def _check(self) -> "MPCParams":
+        if self.solver not in QP_SOLVERS:
+            raise ValueError(f"solver must be one of {', '.join(QP_SOLVERS)}, got '{self.solver}'")
+        if self.d_lb is not None and self.d_lb < self.eps_ub:
+            raise ValueError(f"d_lb ({self.d_lb}) must be >= eps_ub ({self.eps_ub})")
+        return self
+
+    @property
+    def distance_lower_bound(self) -> float:
+        return self.eps_ub if self.d_lb is None else self.d_lb
+
+
+@dataclass(frozen=True)
+class PointSet:
+    """The tracked points of one step: world position, signed distance, unit normal, link."""
+
+    points_world: np.ndarray  # (M, 3)
+    distances_m: np.ndarray  # (M,)
+    normals: np.ndarray  # (M, 3)
+
+
+@dataclass(frozen=True)
+class QPResult:
+    plan: np.ndarray  # (N, 3) inputs; the first is applied
+    slack: np.ndarray  # (N,)
+    success: bool
+    status: str
+    build_ms: float = 0.0
+    solve_ms: float = 0.0
+
+
+@contextlib.contextmanager
+def _quiet_stdout() -> Iterator[None]:
+    """Silence C-level writes to stdout (the solver libraries print there directly)."""
+    sys.stdout.flush()
+    saved = os.dup(1)
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    try:
+        os.dup2(devnull, 1)
+        yield
+    finally:
+        os.dup2(saved, 1)
+        os.close(saved)
+        os.close(devnull)
+
+
+def _solver_options(name: str) -> dict:
+    if name == "qpoases":
+        return {"printLevel": "none", "error_on_fail": False}
+    if name == "osqp":
+        return {"osqp": {"verbose": False, "eps_abs": 1e-7, "eps_rel": 1e-7, "max_iter": 20000}, "error_on_fail": False}
+    if name == "ipopt":
+        return {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes", "error_on_fail": False}
+    if name == "qrqp":
+        return {"print_iter": False, "print_header": False, "error_on_fail": False}
+    return {"error_on_fail": False}
+
+
+class MPCCore:
+    """QP construction and solution for a fixed robot, horizon and set of tracked-point links."""
+
+    def __init__(self, robot: Robot, point_links: np.ndarray, params: MPCParams) -> None:
+        self.robot = robot
+        self.params = params
+        self.point_links = np.asarray(point_links, dtype=int)
+        self.n_points = len(self.point_links)
+        self.n_u = robot.n_joints
+        self._build()
+
+    # ------------------------------------------------------------------ symbolic set-up
+
+    def _predict_sym(self, U: ca.SX, q0: ca.SX, P0: ca.SX) -> tuple[list[ca.SX], list[list[ca.SX]]]:
+        """Joint states q_0..q_N and point positions p_{m,0..N} under inputs U (Eq. 14)."""
+        ts, nu, N = self.params.ts_s, self.n_u, self.params.N
+        qs = [q0]
+        points = [[P0[3 * m: 3 * m + 3]] for m in range(self.n_points)]
+        for i in range(N):
+            u = U[nu * i: nu * (i + 1)]
+            for m, link in enumerate(self.point_links):
+                p = points[m][-1]
+                points[m].append(p + ts * ca.mtimes(self.robot.point_jacobian_sym(qs[-1], int(link), p), u))
+            qs.append(qs[-1] + ts * u)
+        return qs, points
+
+    def _build(self) -> None:
+        p = self.params
+        N, nu, M, ts = p.N, self.n_u, self.n_points, p.ts_s
+        lim = self.robot.limits
+        n_var = (nu + 1) * N
+        self.n_var = n_var
+
+        Ubar = ca.SX.sym("Ubar", nu * N)  # linearisation point
+        q0 = ca.SX.sym("q0", nu)
+        xd = ca.SX.sym("xd", 3)
+        uref = ca.SX.sym("uref", nu * N)  # previous plan aligned in time (Delta u)
+        ulast = ca.SX.sym("ulast", nu)
+        ulast2 = ca.SX.sym("ulast2", nu)
+        P0 = ca.SX.sym("P0", 3 * M)
+        nrm = ca.SX.sym("nrm", 3 * M)
+        d0 = ca.SX.sym("d0", M)
+        dlb = ca.SX.sym("dlb")
+        params_in = [q0, xd, uref, ulast, ulast2, P0, nrm, d0, dlb]
+
+        qs, points = self._predict_sym(Ubar, q0, P0)
+        # Tracking residuals and their Gauss-Newton linearisation.
+        res = ca.vertcat(*[
+            np.sqrt(p.Q) * (ca.mtimes(self.robot.jacobian_sym(qs[i]), Ubar[nu * i: nu * (i + 1)]) - xd)
+            for i in range(N)
+        ])
+        E = ca.jacobian(res, Ubar)
+        # Predicted distances d_{m,i}, i = 1..N, ordered (i, m).
+        dist = ca.vertcat(*[
+            d0[m] + ca.dot(nrm[3 * m: 3 * m + 3], points[m][i] - points[m][0])
+            for i in range(1, N + 1) for m in range(M)
+        ]) if M else ca.SX(0, 1)
+        G = ca.jacobian(dist, Ubar) if M else ca.SX(0, nu * N)
+
+        # Hessian and gradient of the QP in z = [U, eps].
+        H_uu = 2.0 * (ca.mtimes(E.T, E) + p.R * ca.SX.eye(nu * N))
+        g_u = 2.0 * (ca.mtimes(E.T, res - ca.mtimes(E, Ubar)) - p.R * uref)
+        H = ca.blockcat([[H_uu, ca.SX.zeros(nu * N, N)], [ca.SX.zeros(N, nu * N), 2.0 * p.S * ca.SX.eye(N)]])
+        g = ca.vertcat(g_u, ca.SX.zeros(N))
+
+        # Linear constraint rows (numeric matrices) and their bounds.
+        lower_tri = np.kron(np.tril(np.ones((N, N))), np.eye(nu))
+        diff1 = np.kron(np.eye(N) - np.eye(N, k=-1), np.eye(nu))
+        diff2 = np.kron(np.eye(N) - 2.0 * np.eye(N, k=-1) + np.eye(N, k=-2), np.eye(nu))
+        zeros_eps = np.zeros((nu * N, N))
+        A_pos = np.hstack([ts * lower_tri, zeros_eps])
+        A_acc = np.hstack([diff1, zeros_eps])
+        A_jerk = np.hstack([diff2, zeros_eps])
+        q0_rep = ca.repmat(q0, N, 1)
+        first = ca.vertcat(ulast, ca.SX.zeros(nu * (N - 1)))
+        second_1 = ca.vertcat(-2.0 * ulast + ulast2, ulast, ca.SX.zeros(nu * (N - 2)))
+        a_step = ca.DM(np.tile(lim.a_max * ts, N))
+        j_step = ca.DM(np.tile(lim.j_max * ts ** 2, N))
+        eps_sel = np.kron(np.eye(N), np.ones((M, 1)))  # eps_{i-1} enters every row of step i
+        A_dist = ca.horzcat(G, ca.DM(eps_sel)) if M else ca.SX(0, n_var)
+
+        A = ca.vertcat(ca.DM(A_pos), ca.DM(A_acc), ca.DM(A_jerk), A_dist)
+        inf = np.inf
+        lba = ca.vertcat(
+            ca.DM(np.tile(lim.q_min, N)) - q0_rep, first - a_step, -second_1 - j_step,
+            (dlb - dist + ca.mtimes(G, Ubar)) if M else ca.SX(0, 1),
+        )
+        uba = ca.vertcat(
+            ca.DM(np.tile(lim.q_max, N)) - q0_rep, first + a_step, -second_1 + j_step,
+            ca.DM.ones(M * N) * inf if M else ca.SX(0, 1),
+        )
+        self._lbx = np.concatenate([-np.tile(lim.v_max, N), np.zeros(N)])
+        self._ubx_u = np.tile(lim.v_max, N)
+
+        self._qp_data = ca.Function("qp_data", [Ubar, *params_in], [H, g, A, lba, uba])
+        self._predict = ca.Function("predict", [Ubar, q0, P0, nrm, d0], [dist, ca.horzcat(*qs)])
+        H_sp = ca.Sparsity.dense(n_var, n_var)
+        A_sp = ca.Sparsity.dense(A.shape[0], n_var)
+        self.n_con = A.shape[0]
+        if p.solver == "ipopt":
+            self._qp = ca.qpsol("mpc_qp", "nlpsol", {"h": H_sp, "a": A_sp}, {"nlpsol": "ipopt", "nlpsol_options": _solver_options("ipopt"), "error_on_fail": False})
+        else:
+            with _quiet_stdout():  # qpOASES prints its licence banner on construction
+                self._qp = ca.conic("mpc_qp", p.solver, {"h": H_sp, "a": A_sp}, _solver_options(p.solver))
+                self._qp(h=ca.DM.eye(n_var), lbx=-1.0, ubx=1.0, lba=-1.0, uba=1.0)
+        self._lam_x = np.zeros(n_var)
+        self._lam_a = np.zeros(self.n_con)
+
+    # ------------------------------------------------------------------ numeric step
+
+    def solve(
+        self,
+        q: np.ndarray,
+        xd: np.ndarray,
+        plan_shifted: np.ndarray,
+        u_last: np.ndarray,
+        u_last2: np.ndarray,
+        points: PointSet,
+    ) -> QPResult:
+        """Solve the step's QP(s), linearised around ``plan_shifted`` ((N, 3), also the Delta-u reference)."""
+        p = self.params
+        N = p.N
+        ubar = plan_shifted.reshape(-1)
+        uref = ubar.copy()
+        args = (
+            q, xd, uref, u_last, u_last2,
+            points.points_world.reshape(-1), points.normals.reshape(-1), points.distances_m,
+            p.distance_lower_bound,
+        )
+        ubx = np.concatenate([self._ubx_u, np.full(N, p.eps_ub)])
+        z0 = np.concatenate([ubar, np.zeros(N)])
+        success, status = True, "ok"
+        build_s = solve_s = 0.0
+        for _ in range(p.sqp_iterations):
+            t0 = time.perf_counter()
+            H, g, A, lba, uba = self._qp_data(ubar, *args)
+            t1 = time.perf_counter()
+            sol = self._qp(h=H, g=g, a=A, lba=lba, uba=uba, lbx=self._lbx, ubx=ubx, x0=z0,
+                           lam_x0=self._lam_x, lam_a0=self._lam_a)
+            build_s += t1 - t0
+            solve_s += time.perf_counter() - t1
+            stats = self._qp.stats()
+            success = bool(stats.get("success", False))
+            status = str(stats.get("return_status", "unknown"))
+            if not success:
+                break
+            z0 = np.asarray(sol["x"]).ravel()
+            self._lam_x = np.asarray(sol["lam_x"]).ravel()
+            self._lam_a = np.asarray(sol["lam_a"]).ravel()
+            ubar = z0[: self.n_u * N]
+        if not success:
+            self._lam_x[:] = 0.0
+            self._lam_a[:] = 0.0
+        return QPResult(z0[: self.n_u * N].reshape(N, self.n_u), z0[self.n_u * N:], success, status,
+                        1e3 * build_s, 1e3 * solve_s)
+
+    def predicted_distances(self, q: np.ndarray, plan: np.ndarray, points: PointSet) -> tuple[np.ndarray, np.ndarray]:
+        """Distances the model predicts for every point and step i = 1..N ((N, M)), and q_0..q_N ((N + 1, 3))."""
+        d, qs = self._predict(plan.reshape(-1), q, points.points_world.reshape(-1), points.normals.reshape(-1), points.distances_m)
+        return np.asarray(d).reshape(self.params.N, self.n_points), np.asarray(qs).T
