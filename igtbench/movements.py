@@ -8,8 +8,6 @@ components uniform in [-0.25, 0.25] rad/s, from the scenario's start pose.
 
 from __future__ import annotations
 
-import os
-import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -18,6 +16,7 @@ import yaml
 from pydantic import Field
 
 from igtbench.config import ConfigError, StrictModel, parse_model, read_yaml
+from igtbench.io import write_atomic
 from igtbench.world import World
 
 TS_S = 0.1  # controller sample time [s]
@@ -81,20 +80,6 @@ class _MovementFile(StrictModel):
     seed: int
     settings: MovementSettings
     movements: list[_MovementEntry] = Field(min_length=1)
-
-
-def write_atomic(path: Path, text: str) -> None:
-    """Write a text file atomically (temporary file + rename), creating parent folders."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
 
 
 def save_movements(movement_set: MovementSet, path: Path) -> None:

@@ -1,0 +1,207 @@
+"""The ``igtbench`` command line. Only this module wires the parts together."""
+
+from __future__ import annotations
+
+import logging
+import sys
+from pathlib import Path
+from typing import Optional
+
+import numpy as np
+import typer
+from pydantic import ValidationError
+from rich.console import Console
+from rich.table import Table
+
+from igtbench.config import ConfigError
+
+app = typer.Typer(add_completion=False, no_args_is_help=True, help="MPC collision avoidance with predicted closest points (C-arm benchmark).")
+robot_app = typer.Typer(no_args_is_help=True, help="Inspect the robot model and scenario.")
+app.add_typer(robot_app, name="robot")
+console = Console()
+
+RobotOpt = typer.Option(None, "--robot", help="Robot YAML (default configs/robot/carm.yaml).")
+ScenarioOpt = typer.Option(None, "--scenario", help="Scenario YAML (default configs/scenario/table.yaml).")
+
+
+def _parse_q(text: str | None, n: int, default: np.ndarray) -> np.ndarray:
+    if text is None:
+        return default
+    try:
+        q = np.array([float(v) for v in text.split(",")])
+    except ValueError:
+        raise ConfigError(f"--q: expected {n} comma-separated numbers, got '{text}'") from None
+    if q.shape != (n,):
+        raise ConfigError(f"--q: expected {n} comma-separated numbers, got {q.size}")
+    return q
+
+
+# --------------------------------------------------------------------------- robot
+
+
+@robot_app.command("show")
+def robot_show(
+    out: Path = typer.Option(..., "--out", help="PNG file to write."),
+    robot: Optional[Path] = RobotOpt,
+    scenario: Optional[Path] = ScenarioOpt,
+    q: Optional[str] = typer.Option(None, "--q", help="Configuration Q1,Q2,Q3 in rad (default: start pose)."),
+) -> None:
+    """Draw the hulls coloured by link, the obstacles, and each link's closest points."""
+    from igtbench.plots import robot_figure, save
+    from igtbench.world import load_world
+
+    world = load_world(robot, scenario)
+    qv = _parse_q(q, world.robot.n_joints, world.scenario.start_q)
+    if not world.robot.within_limits(qv):
+        raise ConfigError(f"--q: {qv.tolist()} is outside the joint limits")
+    save(robot_figure(world, qv), out)
+    console.print(f"wrote {out} (minimum distance {world.distances.min_distance(qv):.4f} m)")
+
+
+@robot_app.command("check")
+def robot_check(robot: Optional[Path] = RobotOpt, scenario: Optional[Path] = ScenarioOpt) -> None:
+    """Print links, hulls, vertices, limits and the minimum distance at the start pose."""
+    from igtbench.world import load_world
+
+    world = load_world(robot, scenario)
+    r, s = world.robot, world.scenario
+    q0 = s.start_q
+    hd = world.distances.hull_distances(q0)
+    lim = Table(title=f"robot '{r.name}': joints")
+    for col in ("joint", "axis", "q range [rad]", "v max [rad/s]", "a max [rad/s^2]", "j max [rad/s^3]"):
+        lim.add_column(col)
+    for j, name in enumerate(r.joint_names):
+        lim.add_row(
+            name, str(np.round(r.axes[j], 3).tolist()),
+            f"[{r.limits.q_min[j]:.3g}, {r.limits.q_max[j]:.3g}]",
+            f"{r.limits.v_max[j]:.3g}", f"{r.limits.a_max[j]:.3g}", f"{r.limits.j_max[j]:.3g}",
+        )
+    console.print(lim)
+    hulls = Table(title=f"hulls at the start pose {q0.tolist()} (scenario '{s.name}')")
+    for col in ("link", "hull", "vertices", "distance [m]", "nearest obstacle"):
+        hulls.add_column(col)
+    for h, hull in enumerate(r.hulls):
+        hulls.add_row(
+            r.link_names[hull.link_index], hull.name.split("/", 1)[1], str(len(hull.mesh.vertices)),
+            f"{hd.distance_m[h]:.4f}", s.obstacle_names[hd.obstacle_index[h]],
+        )
+    console.print(hulls)
+    obs = Table(title="obstacles")
+    obs.add_column("obstacle")
+    obs.add_column("vertices")
+    for name, mesh in zip(s.obstacle_names, s.meshes):
+        obs.add_row(name, str(len(mesh.vertices)))
+    console.print(obs)
+    i = int(np.argmin(hd.distance_m))
+    console.print(
+        f"end effector: {r.link_names[r.ee_link]}; {len(r.link_names)} links, {len(r.hulls)} hulls, "
+        f"{len(s.meshes)} obstacles\nminimum distance at the start pose: {hd.distance_m[i]:.4f} m "
+        f"({r.hulls[i].name} to {s.obstacle_names[hd.obstacle_index[i]]})"
+    )
+
+
+# --------------------------------------------------------------------------- movements
+
+
+@app.command("movements")
+def movements_cmd(
+    out: Path = typer.Option(..., "--out", help="YAML file to write."),
+    count: int = typer.Option(60, "--count", help="Number of movements."),
+    seed: int = typer.Option(2, "--seed", help="Seed of the set (SeedSequence(seed).spawn(count))."),
+    speed_max: float = typer.Option(0.25, "--speed-max", help="Components uniform in [-v, v] rad/s."),
+    segment_s: float = typer.Option(2.5, "--segment-s", help="Duration of one step input [s]."),
+    segments: int = typer.Option(4, "--segments", help="Step inputs per movement."),
+    robot: Optional[Path] = RobotOpt,
+    scenario: Optional[Path] = ScenarioOpt,
+) -> None:
+    """Generate random step-input movements and report their challenge rate."""
+    from igtbench.movements import MovementSettings, challenge_rate, generate_movements, save_movements
+    from igtbench.world import load_world
+
+    try:
+        settings = MovementSettings(segments=segments, segment_duration_s=segment_s, speed_max_rad_s=speed_max)
+    except ValidationError as err:
+        e = err.errors()[0]
+        raise ConfigError(f"--{str(e['loc'][0]).replace('_', '-')}: {e['msg']}") from None
+    world = load_world(robot, scenario)
+    mset = generate_movements(count, seed, settings)
+    save_movements(mset, out)
+    with console.status("following every movement with ideal tracking, no avoidance ..."):
+        rate, runs = challenge_rate(world, mset)
+    d = np.array([r.min_distance_m for r in runs])
+    console.print(
+        f"wrote {count} movements to {out}\nchallenge rate (ideal tracking without avoidance hits an obstacle): "
+        f"{100 * rate:.0f} % ({sum(r.collided for r in runs)}/{count})\nclosest approach: "
+        f"min {d.min():.3f} m, median {np.median(d):.3f} m, max {d.max():.3f} m"
+    )
+
+
+# --------------------------------------------------------------------------- simulate
+
+
+@app.command("simulate")
+def simulate_cmd(
+    controller: str = typer.Option(..., "--controller", help="baseline or predictive."),
+    movements: Path = typer.Option(..., "--movements", help="Movement set YAML (igtbench movements)."),
+    index: int = typer.Option(0, "--index", help="Movement index in the set."),
+    out: Path = typer.Option(..., "--out", help="Output folder."),
+    params: Optional[Path] = typer.Option(None, "--params", help="Parameter YAML (default: the paper's Table II)."),
+    n: Optional[int] = typer.Option(None, "--N", help="Horizon N (overrides --params)."),
+    s: Optional[float] = typer.Option(None, "--S", help="Slack weight S (overrides --params)."),
+    eps_ub: Optional[float] = typer.Option(None, "--eps-ub", help="Slack bound eps_ub [m] (overrides --params)."),
+    solver: Optional[str] = typer.Option(None, "--solver", help="qpoases (default), osqp, daqp, qrqp, ipopt."),
+    robot: Optional[Path] = RobotOpt,
+    scenario: Optional[Path] = ScenarioOpt,
+) -> None:
+    """Run one controller on one movement; write trajectory.csv, summary.json and plots."""
+    from igtbench.controllers import CONTROLLERS, load_params, make_controller
+    from igtbench.io import manifest, write_json
+    from igtbench.movements import load_movements
+    from igtbench.runs import write_run
+    from igtbench.simulator import simulate
+    from igtbench.world import load_world
+
+    if controller not in CONTROLLERS:
+        raise ConfigError(f"--controller: must be one of {', '.join(CONTROLLERS)}, got '{controller}'")
+    try:
+        prm = load_params(params, controller, N=n, S=s, eps_ub=eps_ub, solver=solver)
+    except ValidationError as err:
+        raise ConfigError(f"{params or 'parameters'}: " + "; ".join(
+            f"{'.'.join(map(str, e['loc'])) or '(top level)'}: {e['msg']}" for e in err.errors())) from None
+    except ValueError as err:
+        raise ConfigError(f"{params or 'parameters'}: {err}") from None
+    mset = load_movements(movements)
+    by_index = {m.index: m for m in mset.movements}
+    if index not in by_index:
+        raise ConfigError(f"--index: {index} is not in {movements} (indices {min(by_index)}..{max(by_index)})")
+    world = load_world(robot, scenario)
+    try:
+        ctrl = make_controller(controller, world, prm)
+    except ValueError as err:
+        raise ConfigError(f"{params or 'parameters'}: {err}") from None
+    with console.status(f"simulating {controller} on movement {index} ..."):
+        traj = simulate(world, ctrl, by_index[index])
+    summ = write_run(traj, out, prm.distance_lower_bound, prm.eps_ub, {"params": prm.model_dump()})
+    write_json(out / "manifest.json", manifest(
+        {"controller": controller, "params": prm.model_dump(), "movements_file": str(movements), "index": index,
+         "robot": str(robot or "default"), "scenario": str(scenario or "default")},
+        seed=mset.seed,
+    ))
+    console.print(
+        f"{controller} on movement {index}: collided={summ['collided']}, min distance {summ['min_distance_m']:.4f} m, "
+        f"QP failures {summ['qp_failures']}, {summ['steps']} steps, mean step {summ['mean_step_ms']:.2f} ms -> {out}"
+    )
+
+
+def main() -> None:
+    """Entry point: configuration errors become one line on stderr and exit status 2."""
+    logging.basicConfig(level=logging.WARNING, format="%(levelname)s: %(message)s")
+    try:
+        app()
+    except ConfigError as err:
+        print(f"error: {err}", file=sys.stderr)
+        sys.exit(2)
+
+
+if __name__ == "__main__":
+    main()
