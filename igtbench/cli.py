@@ -193,6 +193,94 @@ def simulate_cmd(
     )
 
 
+# --------------------------------------------------------------------------- evaluate
+
+EVALUATION_SEED = 2  # the tuning set uses seed 1; the evaluation set must differ
+
+
+def _params_or_exit(path: Path | None, controller: str):
+    from igtbench.controllers import load_params
+
+    try:
+        return load_params(path, controller)
+    except ValidationError as err:
+        raise ConfigError(f"{path}: " + "; ".join(
+            f"{'.'.join(map(str, e['loc'])) or '(top level)'}: {e['msg']}" for e in err.errors())) from None
+    except ValueError as err:
+        raise ConfigError(f"{path or controller + ' parameters'}: {err}") from None
+
+
+@app.command("evaluate")
+def evaluate_cmd(
+    out: Path = typer.Option(..., "--out", help="Output folder."),
+    movements: Optional[Path] = typer.Option(None, "--movements", help="Movement set YAML (else --count/--seed)."),
+    count: int = typer.Option(60, "--count", help="Number of generated movements."),
+    seed: int = typer.Option(EVALUATION_SEED, "--seed", help="Seed of the generated movements."),
+    baseline_params: Optional[Path] = typer.Option(None, "--baseline-params", help="Baseline parameters YAML (default: paper)."),
+    predictive_params: Optional[Path] = typer.Option(None, "--predictive-params", help="Predictive parameters YAML (default: paper)."),
+    metrics_config: Optional[Path] = typer.Option(None, "--metrics-config", help="Metrics config (default configs/metrics.yaml)."),
+    jobs: int = typer.Option(0, "--jobs", help="Worker processes (0: one per core)."),
+    force: bool = typer.Option(False, "--force", help="Overwrite a finished evaluation in --out."),
+    robot: Optional[Path] = RobotOpt,
+    scenario: Optional[Path] = ScenarioOpt,
+) -> None:
+    """Run both controllers on the same movements; write metrics, Table III and Fig. 5."""
+    import time
+
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
+
+    from igtbench import evaluation as ev
+    from igtbench.io import manifest, write_json
+    from igtbench.metrics import load_metrics_config
+    from igtbench.movements import generate_movements, load_movements
+    from igtbench.world import load_world
+
+    if jobs < 0:
+        raise ConfigError(f"--jobs: must be >= 0, got {jobs}")
+    started = time.time()
+    mcfg = load_metrics_config(metrics_config)
+    params = {"baseline": _params_or_exit(baseline_params, "baseline"),
+              "predictive": _params_or_exit(predictive_params, "predictive")}
+    load_world(robot, scenario)  # validate the files before starting workers
+    mset = load_movements(movements) if movements else generate_movements(count, seed)
+    spec = ev.EvaluationSpec(
+        robot=str(robot) if robot else None, scenario=str(scenario) if scenario else None,
+        movements=ev.movement_records(mset.movements),
+        params={c: p.model_dump() for c, p in params.items()}, d_min_m=mcfg.d_min_m,
+    )
+    ev.prepare_dir(out, spec, force)
+    n_tasks = 2 * len(mset)
+    done_before = len(list((out / "runs").glob("*.json")))
+    with Progress(TextColumn("[bold]evaluate"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
+                  TimeRemainingColumn(), TextColumn("{task.fields[last]}"), console=console) as bar:
+        task = bar.add_task("runs", total=n_tasks, completed=done_before, last="")
+
+        def on_done(r: dict) -> None:
+            bar.update(task, advance=1, last=f"{r['controller']} #{r['movement']}: d_ob {r['d_ob_m']:.3f} m")
+
+        results = ev.run_tasks(out, spec, jobs or ev.default_jobs(), on_done)
+    table = ev.build_report(out, ev.metrics_frame(results), ev.prediction_error_frame(results))
+    write_json(out / "manifest.json", manifest(
+        {"evaluation": {k: v for k, v in spec.to_json().items() if k != "movements"},
+         "metrics": mcfg.model_dump(), "movements_file": str(movements) if movements else None,
+         "count": len(mset), "movement_settings": mset.settings.model_dump()},
+        seed=mset.seed, wall_time_s=time.time() - started, resumed_runs=done_before, jobs=jobs or ev.default_jobs(),
+    ))
+    print((out / "table.md").read_text())
+    console.print(f"wrote {out}/ (metrics.csv, table.csv/md/tex, prediction_error.csv/png, manifest.json) "
+                  f"in {time.time() - started:.0f} s")
+    del table
+
+
+@app.command("report")
+def report_cmd(run_dir: Path = typer.Argument(..., help="Folder written by igtbench evaluate.")) -> None:
+    """Rebuild Table III and Fig. 5 from metrics.csv and prediction_error.csv."""
+    from igtbench.evaluation import report_from_dir
+
+    report_from_dir(run_dir)
+    print((run_dir / "table.md").read_text())
+
+
 def main() -> None:
     """Entry point: configuration errors become one line on stderr and exit status 2."""
     logging.basicConfig(level=logging.WARNING, format="%(levelname)s: %(message)s")

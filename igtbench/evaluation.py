@@ -1,0 +1,240 @@
+"""Evaluation: both controllers on the same movements, in worker processes, checkpointed.
+
+Every (controller, movement) run is a task whose result (metrics and prediction-error sums) is
+written to ``DIR/runs/`` atomically as soon as it finishes; a rerun skips finished tasks. The
+aggregated outputs (metrics.csv, Table III, Fig. 5) are rebuilt from those files, so
+:func:`build_report` also serves ``igtbench report``.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from collections.abc import Callable, Iterable
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from igtbench.config import ConfigError
+from igtbench.controllers import ControllerParams, make_controller
+from igtbench.io import write_atomic, write_json
+from igtbench.metrics import EXTRA, METRICS, trajectory_metrics
+from igtbench.movements import Movement
+from igtbench.simulator import Trajectory, simulate
+from igtbench.stats import table_iii, table_latex, table_markdown
+from igtbench.world import World, load_world
+
+CONTROLLER_ORDER = ("baseline", "predictive")
+
+
+@dataclass(frozen=True)
+class EvaluationSpec:
+    """Everything that determines an evaluation's numbers (stored in DIR/evaluation.json)."""
+
+    robot: str | None
+    scenario: str | None
+    movements: list[dict[str, Any]]  # index, segments_rad_s, segment_duration_s
+    params: dict[str, dict[str, Any]]  # controller -> ControllerParams dump
+    d_min_m: float
+
+    def to_json(self) -> dict[str, Any]:
+        return {"robot": self.robot, "scenario": self.scenario, "movements": self.movements,
+                "params": self.params, "d_min_m": self.d_min_m}
+
+
+def movement_records(movements: Iterable[Movement]) -> list[dict[str, Any]]:
+    return [{"index": m.index, "segments_rad_s": m.segments_rad_s.tolist(), "segment_duration_s": m.segment_duration_s}
+            for m in movements]
+
+
+def prediction_errors(world: World, traj: Trajectory) -> np.ndarray:
+    """Fig. 5 errors (K, N): predicted minimum distance at step i minus the true one on the plan.
+
+    The true distance is the real geometry's minimum distance at q_{i|k} when the robot follows
+    step k's plan open loop from q_k.
+    """
+    K, N, _ = traj.plans.shape
+    errors = np.empty((K, N))
+    for k in range(K):
+        q_plan = traj.q[k] + traj.ts_s * np.cumsum(traj.plans[k], axis=0)
+        true = np.array([world.distances.min_distance(qi) for qi in q_plan])
+        errors[k] = traj.predicted_min_distance_m[k] - true
+    return errors
+
+
+# --------------------------------------------------------------------------- workers
+
+_WORKER: dict[str, Any] = {}
+
+
+def _init_worker(spec_json: dict[str, Any]) -> None:
+    _WORKER.clear()
+    _WORKER["spec"] = spec_json
+    _WORKER["world"] = load_world(spec_json["robot"], spec_json["scenario"])
+    _WORKER["controllers"] = {}
+
+
+def run_task(controller: str, movement_index: int) -> dict[str, Any]:
+    """Simulate one (controller, movement) in this worker; return its metrics and error sums."""
+    spec = _WORKER["spec"]
+    world: World = _WORKER["world"]
+    ctrls = _WORKER["controllers"]
+    if controller not in ctrls:
+        ctrls[controller] = make_controller(controller, world, ControllerParams.model_validate(spec["params"][controller]))
+    rec = next(m for m in spec["movements"] if m["index"] == movement_index)
+    movement = Movement(rec["index"], np.asarray(rec["segments_rad_s"], float), rec["segment_duration_s"])
+    traj = simulate(world, ctrls[controller], movement)
+    err = prediction_errors(world, traj)
+    metrics = trajectory_metrics(traj, spec["d_min_m"])
+    return {
+        "controller": controller, "movement": movement_index, **metrics,
+        "pe_n": err.shape[0], "pe_sum": err.sum(axis=0).tolist(), "pe_sumsq": (err ** 2).sum(axis=0).tolist(),
+    }
+
+
+# --------------------------------------------------------------------------- driver
+
+
+def _task_file(out_dir: Path, controller: str, index: int) -> Path:
+    return out_dir / "runs" / f"{controller}_{index:04d}.json"
+
+
+def prepare_dir(out_dir: Path, spec: EvaluationSpec, force: bool) -> None:
+    """Create DIR, or check that it holds the same evaluation (resume); refuse a finished one."""
+    spec_file = out_dir / "evaluation.json"
+    if spec_file.exists() and not force:
+        old = json.loads(spec_file.read_text())
+        if old != json.loads(json.dumps(spec.to_json())):
+            raise ConfigError(
+                f"{out_dir}: holds an evaluation with other settings; choose another --out or pass --force"
+            )
+        if (out_dir / "manifest.json").exists():
+            raise ConfigError(f"{out_dir}: evaluation already finished; pass --force to run it again")
+    if force and out_dir.exists():
+        for f in (out_dir / "runs").glob("*.json") if (out_dir / "runs").exists() else []:
+            f.unlink()
+        (out_dir / "manifest.json").unlink(missing_ok=True)
+    (out_dir / "runs").mkdir(parents=True, exist_ok=True)
+    write_json(spec_file, spec.to_json())
+
+
+def run_tasks(
+    out_dir: Path,
+    spec: EvaluationSpec,
+    jobs: int,
+    on_done: Callable[[dict[str, Any]], None] | None = None,
+) -> list[dict[str, Any]]:
+    """Run every unfinished task (``jobs`` processes, 1 = in this process); return all results."""
+    tasks = [(c, m["index"]) for m in spec.movements for c in CONTROLLER_ORDER if c in spec.params]
+    todo = [t for t in tasks if not _task_file(out_dir, *t).exists()]
+    spec_json = json.loads(json.dumps(spec.to_json()))
+
+    def record(result: dict[str, Any]) -> None:
+        write_json(_task_file(out_dir, result["controller"], result["movement"]), result)
+        if on_done:
+            on_done(result)
+
+    if jobs <= 1:
+        _init_worker(spec_json)
+        for t in todo:
+            record(run_task(*t))
+    elif todo:
+        with ProcessPoolExecutor(max_workers=jobs, initializer=_init_worker, initargs=(spec_json,)) as pool:
+            pending = {pool.submit(run_task, *t) for t in todo}
+            try:
+                while pending:
+                    done, pending = wait(pending, return_when=FIRST_COMPLETED)
+                    for fut in done:
+                        record(fut.result())
+            except BaseException:
+                for fut in pending:
+                    fut.cancel()
+                raise
+    return [json.loads(_task_file(out_dir, *t).read_text()) for t in tasks]
+
+
+# --------------------------------------------------------------------------- outputs
+
+
+def metrics_frame(results: list[dict[str, Any]]) -> pd.DataFrame:
+    cols = ["controller", "movement", *METRICS, *EXTRA]
+    frame = pd.DataFrame([{k: r[k] for k in cols} for r in results], columns=cols)
+    frame["collided"] = frame["collided"].astype(bool)
+    return frame.sort_values(["controller", "movement"]).reset_index(drop=True)
+
+
+def prediction_error_frame(results: list[dict[str, Any]]) -> pd.DataFrame:
+    """Per (controller, movement, horizon step i): count, sum and sum of squares of the errors."""
+    rows = []
+    for r in results:
+        for i, (s, s2) in enumerate(zip(r["pe_sum"], r["pe_sumsq"]), start=1):
+            rows.append({"controller": r["controller"], "movement": r["movement"], "i": i,
+                         "n": r["pe_n"], "sum_error_m": s, "sum_sq_error_m2": s2})
+    return pd.DataFrame(rows).sort_values(["controller", "movement", "i"]).reset_index(drop=True)
+
+
+def prediction_error_summary(pe: pd.DataFrame) -> pd.DataFrame:
+    """Mean and sd of the error per controller and horizon step i over all steps of all movements."""
+    g = pe.groupby(["controller", "i"])[["n", "sum_error_m", "sum_sq_error_m2"]].sum().reset_index()
+    g["mean_error_m"] = g.sum_error_m / g.n
+    var = (g.sum_sq_error_m2 - g.n * g.mean_error_m ** 2) / np.maximum(g.n - 1, 1)
+    g["sd_error_m"] = np.sqrt(np.maximum(var, 0.0))
+    return g[["controller", "i", "n", "mean_error_m", "sd_error_m"]]
+
+
+def prediction_error_figure(summary: pd.DataFrame, path: Path, ts_s: float = 0.1) -> None:
+    from igtbench.plots import plt, save
+
+    fig, ax = plt.subplots(figsize=(7, 4))
+    for ctrl, colour in (("baseline", "#c44e52"), ("predictive", "#4c72b0")):
+        s = summary[summary.controller == ctrl]
+        if s.empty:
+            continue
+        ax.plot(s.i, s.mean_error_m, color=colour, label=f"{ctrl} mean")
+        ax.fill_between(s.i, s.mean_error_m - s.sd_error_m, s.mean_error_m + s.sd_error_m, color=colour, alpha=0.2,
+                        label=f"{ctrl} sd")
+    ax.axhline(0.0, color="k", lw=0.5)
+    ax.set_xlabel(f"prediction step i (x {ts_s} s)")
+    ax.set_ylabel("predicted - actual min distance [m]")
+    ax.set_title("Distance prediction error over the horizon (Fig. 5)")
+    ax.legend(fontsize=8)
+    save(fig, path)
+
+
+def build_report(out_dir: Path, metrics: pd.DataFrame, pe: pd.DataFrame, title: str = "Table III (simulation)") -> pd.DataFrame:
+    """Write metrics.csv, table.{csv,md,tex}, prediction_error.{csv,png}; return the table."""
+    write_atomic(out_dir / "metrics.csv", metrics.to_csv(index=False, float_format="%.9g"))
+    write_atomic(out_dir / "prediction_error.csv", pe.to_csv(index=False, float_format="%.12g"))
+    table = table_iii(metrics)
+    write_atomic(out_dir / "table.csv", table.to_csv(float_format="%.6g"))
+    write_atomic(out_dir / "table.md", table_markdown(table, title))
+    write_atomic(out_dir / "table.tex", table_latex(table))
+    summary = prediction_error_summary(pe)
+    write_atomic(out_dir / "prediction_error_summary.csv", summary.to_csv(index=False, float_format="%.9g"))
+    prediction_error_figure(summary, out_dir / "prediction_error.png")
+    return table
+
+
+def report_from_dir(out_dir: Path) -> pd.DataFrame:
+    """``igtbench report``: rebuild tables and figures from metrics.csv and prediction_error.csv."""
+    for name in ("metrics.csv", "prediction_error.csv"):
+        if not (out_dir / name).is_file():
+            raise ConfigError(f"{out_dir / name}: file not found (run igtbench evaluate first)")
+    try:
+        metrics = pd.read_csv(out_dir / "metrics.csv")
+        pe = pd.read_csv(out_dir / "prediction_error.csv")
+    except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as exc:
+        raise ConfigError(f"{out_dir}: cannot read metrics.csv / prediction_error.csv ({exc})") from None
+    missing = [c for c in ("controller", "movement", *METRICS, *EXTRA) if c not in metrics.columns]
+    if missing:
+        raise ConfigError(f"{out_dir / 'metrics.csv'}: missing columns {', '.join(missing)}")
+    metrics["collided"] = metrics["collided"].astype(str).str.lower().isin(["true", "1"])
+    return build_report(out_dir, metrics, pe)
+
+
+def default_jobs() -> int:
+    return max(1, min(os.cpu_count() or 1, 8))
