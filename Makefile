@@ -5,7 +5,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: venv test bench reproduce-paper clean
+.PHONY: venv test bench evaluate clean
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -20,6 +20,14 @@ test: $(STAMP)
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_distance.py
+	$(BIN)/python benchmarks/bench_controllers.py
+
+# Both controllers (paper parameters) on 60 fresh movements; resumes an interrupted run and
+# only rebuilds the report of a finished one.
+EVAL_DIR ?= results/evaluation
+evaluate: $(STAMP)
+	@if [ -f $(EVAL_DIR)/manifest.json ]; then $(BIN)/igtbench report $(EVAL_DIR); \
+	else $(BIN)/igtbench evaluate --out $(EVAL_DIR); fi
 
 clean:
 	rm -rf $(VENV) build *.egg-info

@@ -221,6 +221,8 @@ def evaluate_cmd(
     metrics_config: Optional[Path] = typer.Option(None, "--metrics-config", help="Metrics config (default configs/metrics.yaml)."),
     jobs: int = typer.Option(0, "--jobs", help="Worker processes (0: one per core)."),
     force: bool = typer.Option(False, "--force", help="Overwrite a finished evaluation in --out."),
+    executor: str = typer.Option("local", "--executor", help="local (processes) or dask."),
+    scheduler: Optional[str] = typer.Option(None, "--scheduler", help="Dask scheduler address (default: a local cluster)."),
     robot: Optional[Path] = RobotOpt,
     scenario: Optional[Path] = ScenarioOpt,
 ) -> None:
@@ -233,6 +235,7 @@ def evaluate_cmd(
     from igtbench.io import manifest, write_json
     from igtbench.metrics import load_metrics_config
     from igtbench.movements import generate_movements, load_movements
+    from igtbench.parallel import default_jobs
     from igtbench.world import load_world
 
     if jobs < 0:
@@ -258,13 +261,14 @@ def evaluate_cmd(
         def on_done(r: dict) -> None:
             bar.update(task, advance=1, last=f"{r['controller']} #{r['movement']}: d_ob {r['d_ob_m']:.3f} m")
 
-        results = ev.run_tasks(out, spec, jobs or ev.default_jobs(), on_done)
+        results = ev.run_tasks(out, spec, jobs, on_done, executor, scheduler)
     table = ev.build_report(out, ev.metrics_frame(results), ev.prediction_error_frame(results))
     write_json(out / "manifest.json", manifest(
         {"evaluation": {k: v for k, v in spec.to_json().items() if k != "movements"},
          "metrics": mcfg.model_dump(), "movements_file": str(movements) if movements else None,
          "count": len(mset), "movement_settings": mset.settings.model_dump()},
-        seed=mset.seed, wall_time_s=time.time() - started, resumed_runs=done_before, jobs=jobs or ev.default_jobs(),
+        seed=mset.seed, wall_time_s=time.time() - started, resumed_runs=done_before, jobs=jobs or default_jobs(),
+        executor=executor,
     ))
     print((out / "table.md").read_text())
     console.print(f"wrote {out}/ (metrics.csv, table.csv/md/tex, prediction_error.csv/png, manifest.json) "

@@ -9,9 +9,7 @@ aggregated outputs (metrics.csv, Table III, Fig. 5) are rebuilt from those files
 from __future__ import annotations
 
 import json
-import os
 from collections.abc import Callable, Iterable
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -20,13 +18,13 @@ import numpy as np
 import pandas as pd
 
 from igtbench.config import ConfigError
-from igtbench.controllers import ControllerParams, make_controller
 from igtbench.io import write_atomic, write_json
-from igtbench.metrics import EXTRA, METRICS, trajectory_metrics
+from igtbench.metrics import EXTRA, METRICS
 from igtbench.movements import Movement
-from igtbench.simulator import Trajectory, simulate
+from igtbench.parallel import RunTask, run_parallel
+from igtbench.simulator import Trajectory
 from igtbench.stats import table_iii, table_latex, table_markdown
-from igtbench.world import World, load_world
+from igtbench.world import World
 
 CONTROLLER_ORDER = ("baseline", "predictive")
 
@@ -66,36 +64,6 @@ def prediction_errors(world: World, traj: Trajectory) -> np.ndarray:
     return errors
 
 
-# --------------------------------------------------------------------------- workers
-
-_WORKER: dict[str, Any] = {}
-
-
-def _init_worker(spec_json: dict[str, Any]) -> None:
-    _WORKER.clear()
-    _WORKER["spec"] = spec_json
-    _WORKER["world"] = load_world(spec_json["robot"], spec_json["scenario"])
-    _WORKER["controllers"] = {}
-
-
-def run_task(controller: str, movement_index: int) -> dict[str, Any]:
-    """Simulate one (controller, movement) in this worker; return its metrics and error sums."""
-    spec = _WORKER["spec"]
-    world: World = _WORKER["world"]
-    ctrls = _WORKER["controllers"]
-    if controller not in ctrls:
-        ctrls[controller] = make_controller(controller, world, ControllerParams.model_validate(spec["params"][controller]))
-    rec = next(m for m in spec["movements"] if m["index"] == movement_index)
-    movement = Movement(rec["index"], np.asarray(rec["segments_rad_s"], float), rec["segment_duration_s"])
-    traj = simulate(world, ctrls[controller], movement)
-    err = prediction_errors(world, traj)
-    metrics = trajectory_metrics(traj, spec["d_min_m"])
-    return {
-        "controller": controller, "movement": movement_index, **metrics,
-        "pe_n": err.shape[0], "pe_sum": err.sum(axis=0).tolist(), "pe_sumsq": (err ** 2).sum(axis=0).tolist(),
-    }
-
-
 # --------------------------------------------------------------------------- driver
 
 
@@ -125,36 +93,26 @@ def prepare_dir(out_dir: Path, spec: EvaluationSpec, force: bool) -> None:
 def run_tasks(
     out_dir: Path,
     spec: EvaluationSpec,
-    jobs: int,
+    jobs: int = 0,
     on_done: Callable[[dict[str, Any]], None] | None = None,
+    executor: str = "local",
+    scheduler: str | None = None,
 ) -> list[dict[str, Any]]:
-    """Run every unfinished task (``jobs`` processes, 1 = in this process); return all results."""
-    tasks = [(c, m["index"]) for m in spec.movements for c in CONTROLLER_ORDER if c in spec.params]
-    todo = [t for t in tasks if not _task_file(out_dir, *t).exists()]
-    spec_json = json.loads(json.dumps(spec.to_json()))
+    """Run every unfinished (controller, movement); checkpoint each; return all results."""
+    keys = [(c, m) for m in spec.movements for c in CONTROLLER_ORDER if c in spec.params]
+    todo = [
+        RunTask(c, spec.params[c], m, spec.robot, spec.scenario, spec.d_min_m, prediction_error=True)
+        for c, m in keys if not _task_file(out_dir, c, m["index"]).exists()
+    ]
 
     def record(result: dict[str, Any]) -> None:
+        result.pop("tag", None)
         write_json(_task_file(out_dir, result["controller"], result["movement"]), result)
         if on_done:
             on_done(result)
 
-    if jobs <= 1:
-        _init_worker(spec_json)
-        for t in todo:
-            record(run_task(*t))
-    elif todo:
-        with ProcessPoolExecutor(max_workers=jobs, initializer=_init_worker, initargs=(spec_json,)) as pool:
-            pending = {pool.submit(run_task, *t) for t in todo}
-            try:
-                while pending:
-                    done, pending = wait(pending, return_when=FIRST_COMPLETED)
-                    for fut in done:
-                        record(fut.result())
-            except BaseException:
-                for fut in pending:
-                    fut.cancel()
-                raise
-    return [json.loads(_task_file(out_dir, *t).read_text()) for t in tasks]
+    run_parallel(todo, jobs, executor, scheduler, record)
+    return [json.loads(_task_file(out_dir, c, m["index"]).read_text()) for c, m in keys]
 
 
 # --------------------------------------------------------------------------- outputs
@@ -234,7 +192,3 @@ def report_from_dir(out_dir: Path) -> pd.DataFrame:
         raise ConfigError(f"{out_dir / 'metrics.csv'}: missing columns {', '.join(missing)}")
     metrics["collided"] = metrics["collided"].astype(str).str.lower().isin(["true", "1"])
     return build_report(out_dir, metrics, pe)
-
-
-def default_jobs() -> int:
-    return max(1, min(os.cpu_count() or 1, 8))

@@ -1,0 +1,151 @@
+"""Running many closed-loop simulations in parallel: local processes or a Dask cluster.
+
+A :class:`RunTask` is self-contained (robot and scenario paths, controller name and parameters,
+the movement), so any worker can run it; a worker keeps its world and its controllers (one per
+parameter set) between tasks, because building a controller's symbolic functions costs far more
+than a run. Results come back as soon as each task finishes, so callers can checkpoint them.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from collections.abc import Callable, Iterator, Sequence
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from dataclasses import asdict, dataclass, field
+from typing import Any
+
+import numpy as np
+
+from igtbench.config import ConfigError
+
+EXECUTORS = ("local", "dask")
+
+
+@dataclass(frozen=True)
+class RunTask:
+    controller: str
+    params: dict[str, Any]  # ControllerParams dump
+    movement: dict[str, Any]  # index, segments_rad_s, segment_duration_s
+    robot: str | None = None
+    scenario: str | None = None
+    d_min_m: float = 0.025
+    prediction_error: bool = False
+    tag: dict[str, Any] = field(default_factory=dict)  # caller's bookkeeping, returned as is
+
+
+_CACHE: dict[str, Any] = {}
+
+
+def _world(robot: str | None, scenario: str | None):
+    from igtbench.world import load_world
+
+    key = f"world|{robot}|{scenario}"
+    if key not in _CACHE:
+        _CACHE[key] = load_world(robot, scenario)
+    return _CACHE[key]
+
+
+def _controller(task: RunTask, world):
+    from igtbench.controllers import ControllerParams, make_controller
+
+    key = f"ctrl|{task.robot}|{task.scenario}|{task.controller}|{json.dumps(task.params, sort_keys=True)}"
+    if key not in _CACHE:
+        # Keep a few controllers only: a tune visits many parameter sets.
+        for old in [k for k in _CACHE if k.startswith("ctrl|")][:-3]:
+            del _CACHE[old]
+        _CACHE[key] = make_controller(task.controller, world, ControllerParams.model_validate(task.params))
+    return _CACHE[key]
+
+
+def run_task(task: RunTask) -> dict[str, Any]:
+    """Simulate one task; return its metrics (and prediction-error sums), plus the task's tag."""
+    from igtbench.metrics import trajectory_metrics
+    from igtbench.movements import Movement
+    from igtbench.simulator import simulate
+
+    world = _world(task.robot, task.scenario)
+    ctrl = _controller(task, world)
+    rec = task.movement
+    movement = Movement(int(rec["index"]), np.asarray(rec["segments_rad_s"], float), float(rec["segment_duration_s"]))
+    traj = simulate(world, ctrl, movement)
+    out: dict[str, Any] = {"controller": task.controller, "movement": movement.index,
+                           **trajectory_metrics(traj, task.d_min_m)}
+    if task.prediction_error:
+        from igtbench.evaluation import prediction_errors
+
+        err = prediction_errors(world, traj)
+        out |= {"pe_n": err.shape[0], "pe_sum": err.sum(axis=0).tolist(), "pe_sumsq": (err ** 2).sum(axis=0).tolist()}
+    out["tag"] = task.tag
+    return out
+
+
+def default_jobs() -> int:
+    return max(1, min(os.cpu_count() or 1, 8))
+
+
+def run_parallel(
+    tasks: Sequence[RunTask],
+    jobs: int = 0,
+    executor: str = "local",
+    scheduler: str | None = None,
+    on_done: Callable[[dict[str, Any]], None] | None = None,
+) -> list[dict[str, Any]]:
+    """Run ``tasks``; call ``on_done`` with each result as it finishes; return them in task order."""
+    if executor not in EXECUTORS:
+        raise ConfigError(f"--executor: must be one of {', '.join(EXECUTORS)}, got '{executor}'")
+    results: list[dict[str, Any] | None] = [None] * len(tasks)
+    runner = _run_dask if executor == "dask" else _run_local
+    for i, res in runner(tasks, jobs or default_jobs(), scheduler):
+        results[i] = res
+        if on_done:
+            on_done(res)
+    return [r for r in results if r is not None]
+
+
+def _run_local(tasks: Sequence[RunTask], jobs: int, scheduler: str | None) -> Iterator[tuple[int, dict[str, Any]]]:
+    if jobs <= 1 or len(tasks) <= 1:
+        for i, t in enumerate(tasks):
+            yield i, run_task(t)
+        return
+    with ProcessPoolExecutor(max_workers=min(jobs, len(tasks))) as pool:
+        futures = {pool.submit(run_task, t): i for i, t in enumerate(tasks)}
+        pending = set(futures)
+        try:
+            while pending:
+                done, pending = wait(pending, return_when=FIRST_COMPLETED)
+                for fut in done:
+                    yield futures[fut], fut.result()
+        except BaseException:
+            for fut in pending:
+                fut.cancel()
+            raise
+
+
+def _run_dask(tasks: Sequence[RunTask], jobs: int, scheduler: str | None) -> Iterator[tuple[int, dict[str, Any]]]:
+    try:
+        from dask.distributed import Client, LocalCluster, as_completed
+    except ImportError:
+        raise ConfigError("--executor dask: install the extra first: pip install -e '.[distributed]'") from None
+    cluster = None
+    try:
+        if scheduler:
+            client = Client(scheduler, timeout="20s")
+        else:
+            cluster = LocalCluster(n_workers=jobs, threads_per_worker=1, processes=True, dashboard_address=None)
+            client = Client(cluster)
+    except OSError as exc:
+        raise ConfigError(f"--scheduler: cannot connect to '{scheduler}' ({exc})") from None
+    try:
+        futures = [client.submit(run_task, t, pure=False) for t in tasks]
+        index = {f.key: i for i, f in enumerate(futures)}
+        for fut in as_completed(futures):
+            yield index[fut.key], fut.result()
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+
+
+def task_dict(task: RunTask) -> dict[str, Any]:
+    return asdict(task)

@@ -1,0 +1,70 @@
+"""Shared fixtures: the shipped C-arm/table world, a flat-wall world, and reusable controllers.
+
+Building a controller costs about 0.5 s (CasADi set-up), a 100-step run about 0.3 s, so the
+controllers are module-scoped and reused; :func:`igtbench.simulator.simulate` resets them.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from igtbench.config import ScenarioSpec
+from igtbench.controllers import MPCController, load_params, make_controller
+from igtbench.robot import Robot
+from igtbench.scenario import Scenario
+from igtbench.world import World, build_world, load_world
+
+# Flat wall beside the detector housing (a 0.50 x 0.50 x 0.15 m box centred 0.46 m above the
+# isocenter, on the L-arm's vertical axis q1). The wall's inner face is the plane x = WALL_X_M;
+# it spans z in [0.36, 0.52] m, i.e. the housing's height but below the C-arc, so only the
+# housing comes near it. Turning q1 turns the housing about its own vertical axis: its vertical
+# edge at the wall recedes while the neighbouring edge swings toward the wall, with the housing's
+# flat side parallel to the wall at q1 = 0 (the situation of the paper's Fig. 4b).
+WALL_X_M = 0.33
+WALL_START_Q = (-0.3, 0.0, 0.0)
+
+
+def wall_scenario_spec(start_q: tuple[float, float, float] = WALL_START_Q) -> ScenarioSpec:
+    return ScenarioSpec.model_validate({
+        "name": "wall_beside_detector",
+        "obstacles": [{
+            "name": "wall",
+            "box": {"size": [0.20, 0.90, 0.16]},
+            "position": [WALL_X_M + 0.10, 0.0, 0.44],
+        }],
+        "start_q": list(start_q),
+    })
+
+
+@pytest.fixture(scope="session")
+def robot() -> Robot:
+    return Robot.from_file()
+
+
+@pytest.fixture(scope="session")
+def table_world() -> World:
+    return load_world()
+
+
+@pytest.fixture(scope="session")
+def wall_world(robot: Robot) -> World:
+    return build_world(robot, Scenario.from_spec(wall_scenario_spec()))
+
+
+@pytest.fixture(scope="module")
+def table_controllers(table_world: World) -> dict[str, MPCController]:
+    """Both controllers on the table world with the paper's parameters (Table II)."""
+    return {name: make_controller(name, table_world, load_params(None, name)) for name in ("baseline", "predictive")}
+
+
+@pytest.fixture(scope="module")
+def wall_controllers(wall_world: World) -> dict[str, MPCController]:
+    """Both controllers on the wall world with identical MPC parameters (the predictive set).
+
+    With the same N, S, eps_ub, d_lb, Q, R the two differ only in which points they constrain,
+    so any difference in predicted distances comes from the point selection alone.
+    """
+    params = load_params(None, "predictive")
+    return {name: make_controller(name, wall_world, params) for name in ("baseline", "predictive")}
+

@@ -1,0 +1,317 @@
+"""The Table I metrics and the weighted cost on hand-built trajectories with known values."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from igtbench.config import ConfigError
+from igtbench.metrics import (
+    EXTRA,
+    METRICS,
+    MetricsConfig,
+    load_metrics_config,
+    trajectory_metrics,
+    weighted_cost,
+)
+from igtbench.simulator import Trajectory
+
+K = 7  # samples: q and distance_m have K + 1 rows, everything else K
+TS = 0.1
+N = 2  # horizon
+M = 2  # tracked points
+
+
+def make_traj(**overrides) -> Trajectory:
+    """A 7-step trajectory with simple, hand-checkable arrays; fields can be overridden."""
+    fields = dict(
+        controller="baseline",
+        movement=0,
+        ts_s=TS,
+        t_s=TS * np.arange(K),
+        q=np.zeros((K + 1, 3)),
+        u=np.zeros((K, 3)),
+        xd=np.zeros((K, 3)),
+        xe_dot=np.zeros((K, 3)),
+        distance_m=np.full(K + 1, 0.5),
+        interval_min_distance_m=np.full(K, 0.5),
+        points_world=np.zeros((K, M, 3)),
+        point_distances_m=np.full((K, M), 0.5),
+        plans=np.zeros((K, N, 3)),
+        predicted_min_distance_m=np.full((K, N), 0.5),
+        step_ms=np.ones(K),
+        timings_ms=np.zeros((K, 4)),
+        success=np.ones(K, dtype=bool),
+    )
+    fields.update(overrides)
+    return Trajectory(**fields)
+
+
+# --------------------------------------------------------------------------- d_ob, t_ob
+
+
+DIST = np.array([0.1, 0.05, 0.025, 0.02, 0.03, 0.01, 0.2, 0.3])  # 3 of 8 samples <= 0.025
+
+
+def test_d_ob_is_min_of_sample_distances():
+    m = trajectory_metrics(make_traj(distance_m=DIST))
+    assert m["d_ob_m"] == 0.01
+
+
+def test_d_ob_ignores_interval_minimum():
+    # d_ob is defined on the samples; the between-sample minimum only feeds collided/min_distance_m.
+    m = trajectory_metrics(make_traj(distance_m=DIST, interval_min_distance_m=np.full(K, 0.005)))
+    assert m["d_ob_m"] == 0.01
+    assert m["min_distance_m"] == 0.005
+
+
+def test_t_ob_share_of_samples_within_d_min_inclusive():
+    m = trajectory_metrics(make_traj(distance_m=DIST))  # 0.025 (boundary), 0.02, 0.01
+    assert m["t_ob_pct"] == pytest.approx(37.5, abs=1e-12)
+
+
+def test_t_ob_uses_given_d_min():
+    m = trajectory_metrics(make_traj(distance_m=DIST), d_min_m=0.05)  # + 0.05, 0.03 -> 5 of 8
+    assert m["t_ob_pct"] == pytest.approx(62.5, abs=1e-12)
+    m = trajectory_metrics(make_traj(distance_m=DIST), d_min_m=0.001)
+    assert m["t_ob_pct"] == 0.0
+
+
+# --------------------------------------------------------------------------- f_ps
+
+
+def test_f_ps_zero_for_q_linear_in_time():
+    k = np.arange(K + 1)[:, None]
+    q = np.array([0.1, -0.2, 0.3]) + k * np.array([0.01, 0.02, -0.03])
+    m = trajectory_metrics(make_traj(q=q))
+    assert m["f_ps_rad"] == pytest.approx(0.0, abs=1e-12)
+
+
+def test_f_ps_single_kink():
+    # q at rest until k = 3, then moving by v = (0.3, 0.4, 0) per sample: one second difference
+    # equals v (norm 0.5), the other five of the six are zero.
+    v = np.array([0.3, 0.4, 0.0])
+    k = np.arange(K + 1)
+    q = np.maximum(k - 3, 0)[:, None] * v
+    m = trajectory_metrics(make_traj(q=q))
+    assert m["f_ps_rad"] == pytest.approx(0.5 / 6, rel=1e-12)
+
+
+def test_f_ps_constant_acceleration():
+    # q_k = a k^2 / 2: every second difference is a; norm of (0, 0.06, 0.08) is 0.1.
+    a = np.array([0.0, 0.06, 0.08])
+    k = np.arange(K + 1)[:, None]
+    m = trajectory_metrics(make_traj(q=0.5 * k**2 * a))
+    assert m["f_ps_rad"] == pytest.approx(0.1, rel=1e-12)
+
+
+# --------------------------------------------------------------------------- f_vs
+
+
+def test_f_vs_single_step_in_u():
+    # u jumps once by (0.03, 0.04, 0) (norm 0.05): 0.05 / Ts = 0.5 in one of the 6 differences.
+    u = np.zeros((K, 3))
+    u[3:] = [0.03, 0.04, 0.0]
+    m = trajectory_metrics(make_traj(u=u))
+    assert m["f_vs_rad_s2"] == pytest.approx(0.5 / 6, rel=1e-12)
+
+
+def test_f_vs_ramp_in_u_divides_by_ts():
+    u = np.arange(K)[:, None] * np.array([0.0, 0.0, 0.02])  # constant increment 0.02 per step
+    m = trajectory_metrics(make_traj(u=u))
+    assert m["f_vs_rad_s2"] == pytest.approx(0.02 / TS, rel=1e-12)
+    m2 = trajectory_metrics(make_traj(u=u, ts_s=0.05))
+    assert m2["f_vs_rad_s2"] == pytest.approx(0.02 / 0.05, rel=1e-12)
+
+
+def test_f_vs_zero_for_constant_u():
+    m = trajectory_metrics(make_traj(u=np.tile([0.1, -0.2, 0.05], (K, 1))))
+    assert m["f_vs_rad_s2"] == 0.0
+
+
+# --------------------------------------------------------------------------- f_vt, t_c
+
+
+def test_f_vt_mean_norm_of_tracking_error():
+    xd = np.tile([0.1, 0.2, -0.1], (K, 1))
+    err = np.zeros((K, 3))
+    err[0] = [3.0, 4.0, 0.0]  # 5
+    err[1] = [0.0, 0.0, -1.0]  # 1
+    err[2] = [1.0, 2.0, 2.0]  # 3
+    m = trajectory_metrics(make_traj(xd=xd, xe_dot=xd + err))
+    assert m["f_vt_rad_s"] == pytest.approx(9.0 / K, rel=1e-12)
+
+
+def test_f_vt_zero_for_perfect_tracking():
+    xd = np.tile([0.1, 0.2, -0.1], (K, 1))
+    assert trajectory_metrics(make_traj(xd=xd, xe_dot=xd.copy()))["f_vt_rad_s"] == 0.0
+
+
+def test_t_c_mean_step_time():
+    m = trajectory_metrics(make_traj(step_ms=np.arange(1.0, K + 1)))
+    assert m["t_c_ms"] == pytest.approx(4.0, rel=1e-12)
+
+
+# --------------------------------------------------------------------------- extras
+
+
+def test_collided_between_samples():
+    dint = np.full(K, 0.05)
+    dint[4] = -0.002  # passes through an obstacle between samples 4 and 5
+    traj = make_traj(distance_m=np.full(K + 1, 0.05), interval_min_distance_m=dint)
+    m = trajectory_metrics(traj)
+    assert (traj.distance_m > 0).all()
+    assert m["collided"] is True
+    assert m["min_distance_m"] == -0.002
+    assert m["d_ob_m"] == 0.05
+
+
+def test_collided_at_a_sample():
+    d = np.full(K + 1, 0.05)
+    d[K] = -0.001
+    m = trajectory_metrics(make_traj(distance_m=d, interval_min_distance_m=np.full(K, 0.05)))
+    assert m["collided"] is True
+    assert m["min_distance_m"] == -0.001
+
+
+def test_not_collided_when_touching_but_not_negative():
+    d = DIST.copy()
+    d[3] = 0.0  # contact, not penetration
+    m = trajectory_metrics(make_traj(distance_m=d, interval_min_distance_m=np.full(K, 0.004)))
+    assert m["collided"] is False
+    assert m["min_distance_m"] == 0.0
+
+
+def test_qp_failures_counts_unsuccessful_steps():
+    ok = np.ones(K, dtype=bool)
+    ok[[1, 5]] = False
+    m = trajectory_metrics(make_traj(success=ok))
+    assert m["qp_failures"] == 2
+    assert isinstance(m["qp_failures"], int)
+    assert trajectory_metrics(make_traj())["qp_failures"] == 0
+
+
+def test_trajectory_metrics_keys_and_types():
+    m = trajectory_metrics(make_traj(distance_m=DIST))
+    assert list(m) == [*METRICS, *EXTRA]
+    for name in METRICS:
+        assert isinstance(m[name], float) and math.isfinite(m[name])
+    assert isinstance(m["collided"], bool)
+    assert m["min_distance_m"] == pytest.approx(0.01)
+
+
+# --------------------------------------------------------------------------- weighted cost
+
+SHIPPED_WEIGHTS = {"d_ob_m": 0.2, "t_ob_pct": 0.1, "f_ps_rad": 0.2, "f_vs_rad_s2": 0.25, "f_vt_rad_s": 0.2, "t_c_ms": 0.05}
+SHIPPED_SCALES = {"d_ob_m": 0.1, "f_ps_rad": 0.05, "f_vs_rad_s2": 0.05, "f_vt_rad_s": 0.5, "t_c_ms": 10.0}
+RUN = {"d_ob_m": 0.05, "t_ob_pct": 40.0, "f_ps_rad": 0.01, "f_vs_rad_s2": 0.1, "f_vt_rad_s": 0.25, "t_c_ms": 5.0,
+       "collided": False, "qp_failures": 0, "min_distance_m": 0.05}
+
+
+@pytest.fixture(scope="module")
+def shipped():
+    cfg = load_metrics_config()
+    # The hand computations below use these numbers (configs/metrics.yaml, Table I).
+    assert cfg.weights == SHIPPED_WEIGHTS
+    assert cfg.scales == SHIPPED_SCALES
+    assert cfg.collision_penalty == 10.0
+    assert cfg.d_min_m == 0.025
+    return cfg
+
+
+def test_weighted_cost_by_hand(shipped):
+    # 0.2*0.05/0.1 + 0.1*(1 - 0.4) + 0.2*0.01/0.05 + 0.25*0.1/0.05 + 0.2*0.25/0.5 + 0.05*5/10
+    expected = 0.1 + 0.06 + 0.04 + 0.5 + 0.1 + 0.025
+    assert weighted_cost(RUN, shipped) == pytest.approx(expected, rel=1e-12)
+
+
+def test_weighted_cost_collision_penalty(shipped):
+    hit = {**RUN, "collided": True}
+    assert weighted_cost(hit, shipped) == pytest.approx(0.825 + 10.0, rel=1e-12)
+
+
+def test_weighted_cost_t_ob_enters_as_one_minus_share(shipped):
+    zero = {name: 0.0 for name in METRICS} | {"collided": False}
+    # Everything zero except t_ob: t_ob = 0 costs the full weight, t_ob = 100 costs nothing.
+    assert weighted_cost(zero, shipped) == pytest.approx(0.1, rel=1e-12)
+    assert weighted_cost({**zero, "t_ob_pct": 100.0}, shipped) == pytest.approx(0.0, abs=1e-15)
+    assert weighted_cost({**zero, "t_ob_pct": 25.0}, shipped) == pytest.approx(0.075, rel=1e-12)
+    # Higher t_ob is better, so the cost must decrease.
+    assert weighted_cost({**RUN, "t_ob_pct": 80.0}, shipped) < weighted_cost(RUN, shipped)
+
+
+def test_weighted_cost_of_trajectory_metrics(shipped):
+    # End to end on a hand-built trajectory: d_ob 0.01, t_ob 37.5, the rest zero except t_c = 1.
+    m = trajectory_metrics(make_traj(distance_m=DIST), shipped.d_min_m)
+    expected = 0.2 * 0.01 / 0.1 + 0.1 * (1 - 0.375) + 0.05 * 1.0 / 10.0
+    assert weighted_cost(m, shipped) == pytest.approx(expected, rel=1e-12)
+
+
+def test_weighted_cost_custom_config():
+    cfg = MetricsConfig(
+        d_min_m=0.01, collision_penalty=3.0,
+        weights={name: 1.0 for name in METRICS},
+        scales={"d_ob_m": 1.0, "f_ps_rad": 2.0, "f_vs_rad_s2": 4.0, "f_vt_rad_s": 0.5, "t_c_ms": 10.0},
+    )
+    run = {"d_ob_m": 0.5, "t_ob_pct": 50.0, "f_ps_rad": 1.0, "f_vs_rad_s2": 2.0, "f_vt_rad_s": 1.0, "t_c_ms": 20.0,
+           "collided": True}
+    assert weighted_cost(run, cfg) == pytest.approx(0.5 + 0.5 + 0.5 + 0.5 + 2.0 + 2.0 + 3.0, rel=1e-12)
+
+
+# --------------------------------------------------------------------------- bad config
+
+GOOD_YAML = """\
+d_min_m: 0.025
+collision_penalty: 10.0
+weights:
+  d_ob_m: 0.2
+  t_ob_pct: 0.1
+  f_ps_rad: 0.2
+  f_vs_rad_s2: 0.25
+  f_vt_rad_s: 0.2
+  t_c_ms: 0.05
+scales:
+  d_ob_m: 0.1
+  f_ps_rad: 0.05
+  f_vs_rad_s2: 0.05
+  f_vt_rad_s: 0.5
+  t_c_ms: 10.0
+"""
+
+
+def test_good_yaml_loads(tmp_path):
+    p = tmp_path / "metrics.yaml"
+    p.write_text(GOOD_YAML)
+    assert load_metrics_config(p).weights["f_vs_rad_s2"] == 0.25
+
+
+@pytest.mark.parametrize(
+    "edit, words",
+    [
+        (lambda s: s.replace("  t_c_ms: 0.05\n", ""), ["weights"]),  # missing weight
+        (lambda s: s.replace("  t_ob_pct: 0.1\n", "  t_ob_pct: 0.1\n  bogus: 1.0\n"), ["weights"]),  # extra weight
+        (lambda s: s.replace("  f_vt_rad_s: 0.5\n", ""), ["scales"]),  # missing scale
+        (lambda s: s.replace("  f_vt_rad_s: 0.5\n", "  f_vt_rad_s: 0.0\n"), ["scales"]),  # non-positive scale
+        (lambda s: s.replace("d_min_m: 0.025", "d_min_m: -0.1"), ["d_min_m"]),
+        (lambda s: s + "unknown_key: 1\n", ["unknown_key"]),
+        (lambda s: s.replace("  d_ob_m: 0.2\n", "  d_ob_m: heavy\n"), ["weights"]),
+    ],
+    ids=["missing-weight", "extra-weight", "missing-scale", "zero-scale", "negative-d_min", "unknown-key", "not-a-number"],
+)
+def test_bad_metrics_config_raises_config_error(tmp_path, edit, words):
+    p = tmp_path / "metrics.yaml"
+    p.write_text(edit(GOOD_YAML))
+    with pytest.raises(ConfigError) as info:
+        load_metrics_config(p)
+    msg = str(info.value)
+    assert "\n" not in msg
+    assert str(p) in msg
+    for w in words:
+        assert w in msg
+
+
+def test_missing_metrics_config_file(tmp_path):
+    with pytest.raises(ConfigError, match="file not found"):
+        load_metrics_config(tmp_path / "nope.yaml")

@@ -1,0 +1,258 @@
+"""Table III statistics: one-tailed Welch tests in the design direction, the table and its text forms."""
+
+from __future__ import annotations
+
+import math
+import re
+
+import numpy as np
+import pandas as pd
+import pytest
+from scipy import stats as sps
+
+from igtbench.metrics import HIGHER_IS_BETTER, METRICS
+from igtbench.stats import one_tailed_test, table_iii, table_latex, table_markdown
+
+LOWER = [m for m in METRICS if m not in HIGHER_IS_BETTER]
+ROWS = ["t-test", "p-value", "Base mean", "Base sd", "New mean", "New sd"]
+
+
+@pytest.fixture
+def rng():
+    return np.random.default_rng(12345)
+
+
+# --------------------------------------------------------------------------- one_tailed_test
+
+
+@pytest.mark.parametrize("metric", LOWER)
+def test_lower_is_better_direction(rng, metric):
+    base = rng.normal(1.0, 0.1, 30)
+    lower = rng.normal(0.8, 0.1, 30)
+    higher = rng.normal(1.2, 0.1, 30)
+    assert one_tailed_test(lower, base, metric) < 0.05
+    assert one_tailed_test(higher, base, metric) > 0.95
+
+
+def test_t_ob_higher_is_better_direction(rng):
+    assert HIGHER_IS_BETTER == {"t_ob_pct"}
+    base = rng.normal(5.0, 1.0, 30)
+    higher = rng.normal(8.0, 1.0, 30)
+    lower = rng.normal(2.0, 1.0, 30)
+    assert one_tailed_test(higher, base, "t_ob_pct") < 0.05
+    assert one_tailed_test(lower, base, "t_ob_pct") > 0.95
+
+
+@pytest.mark.parametrize("shift", [-0.3, -0.05, 0.0, 0.05, 0.3])
+@pytest.mark.parametrize("metric", METRICS)
+def test_matches_scipy_welch(metric, shift):
+    r = np.random.default_rng(7)
+    base = r.normal(1.0, 0.2, 25)
+    new = r.normal(1.0 + shift, 0.5, 40)  # unequal sizes and variances
+    alternative = "greater" if metric in HIGHER_IS_BETTER else "less"
+    expected = sps.ttest_ind(new, base, equal_var=False, alternative=alternative).pvalue
+    assert one_tailed_test(new, base, metric) == pytest.approx(expected, rel=1e-12, abs=1e-300)
+    # The two directions are complementary.
+    other = "d_ob_m" if metric in HIGHER_IS_BETTER else "t_ob_pct"
+    assert one_tailed_test(new, base, metric) + one_tailed_test(new, base, other) == pytest.approx(1.0, abs=1e-12)
+
+
+def test_accepts_lists_and_ints():
+    new, base = [1, 2, 3, 4], [5, 6, 7, 9]
+    expected = sps.ttest_ind(np.array(new, float), np.array(base, float), equal_var=False, alternative="less").pvalue
+    assert one_tailed_test(new, base, "f_vt_rad_s") == pytest.approx(expected, rel=1e-12)
+
+
+def test_constant_samples():
+    z, one = np.zeros(10), np.ones(10)
+    # Both constant: the difference is certain (p = 0) or absent (p = 1).
+    assert one_tailed_test(z, one, "d_ob_m") == 0.0  # new lower: better
+    assert one_tailed_test(one, z, "d_ob_m") == 1.0
+    assert one_tailed_test(one, z, "t_ob_pct") == 0.0  # new higher: better
+    assert one_tailed_test(z, one, "t_ob_pct") == 1.0
+    assert one_tailed_test(z, z, "d_ob_m") == 1.0  # equal: not better
+    assert one_tailed_test(z, z, "t_ob_pct") == 1.0
+
+
+def test_one_constant_sample_uses_welch(rng):
+    # The baseline's t_ob is typically constantly 0; Welch's test is still defined.
+    base = np.zeros(30)
+    new = np.abs(rng.normal(3.0, 1.0, 30))
+    p = one_tailed_test(new, base, "t_ob_pct")
+    expected = sps.ttest_ind(new, base, equal_var=False, alternative="greater").pvalue
+    assert math.isfinite(p) and p < 0.05
+    assert p == pytest.approx(expected, rel=1e-12, abs=1e-300)
+
+
+def test_too_few_samples_is_nan():
+    assert math.isnan(one_tailed_test([1.0], [1.0, 2.0], "d_ob_m"))
+    assert math.isnan(one_tailed_test([1.0, 2.0], [], "d_ob_m"))
+
+
+# --------------------------------------------------------------------------- table_iii
+
+N_RUNS = 30
+# (base mean, base sd, new mean, new sd) per metric, and the expected 0/1 test outcome.
+DESIGN = {
+    "d_ob_m": ((0.12, 0.01, 0.06, 0.01), 1),  # new lower: better
+    "t_ob_pct": ((0.0, 0.0, 5.0, 1.0), 1),  # new higher: better (baseline constant 0)
+    "f_ps_rad": ((1.0e-3, 1.0e-4, 0.5e-3, 1.0e-4), 1),
+    "f_vs_rad_s2": ((0.07, 0.01, 0.10, 0.01), 0),  # new higher: worse
+    "f_vt_rad_s": ((0.12, 0.02, 0.20, 0.02), 0),  # new worse
+    "t_c_ms": ((5.0, 1.0, 12.0, 2.0), 0),  # new slower
+}
+
+
+@pytest.fixture(scope="module")
+def frame() -> pd.DataFrame:
+    r = np.random.default_rng(2024)
+    parts = []
+    for ctrl, n_coll in (("baseline", 3), ("predictive", 1)):
+        data = {"controller": [ctrl] * N_RUNS, "movement": np.arange(N_RUNS)}
+        for m, ((bm, bs, nm, ns), _) in DESIGN.items():
+            mu, sd = (bm, bs) if ctrl == "baseline" else (nm, ns)
+            data[m] = r.normal(mu, sd, N_RUNS) if sd > 0 else np.full(N_RUNS, mu)
+        collided = np.zeros(N_RUNS, dtype=bool)
+        collided[r.choice(N_RUNS, n_coll, replace=False)] = True
+        data["collided"] = collided
+        data["qp_failures"] = np.zeros(N_RUNS, dtype=int)
+        data["min_distance_m"] = np.where(collided, -0.001, data["d_ob_m"])
+        parts.append(pd.DataFrame(data))
+    # Interleave the controllers so the table cannot rely on row order.
+    return pd.concat(parts).sample(frac=1.0, random_state=3).reset_index(drop=True)
+
+
+def test_table_shape(frame):
+    t = table_iii(frame)
+    assert list(t.index) == ROWS
+    assert list(t.columns) == [*METRICS, "collisions", "movements"]
+
+
+def test_table_t_test_row(frame):
+    t = table_iii(frame)
+    assert t.loc["t-test", list(METRICS)].tolist() == [float(DESIGN[m][1]) for m in METRICS]
+
+
+def test_table_p_values(frame):
+    t = table_iii(frame)
+    base = frame[frame.controller == "baseline"]
+    new = frame[frame.controller == "predictive"]
+    for m in METRICS:
+        alt = "greater" if m in HIGHER_IS_BETTER else "less"
+        p = sps.ttest_ind(new[m], base[m], equal_var=False, alternative=alt).pvalue
+        assert t.loc["p-value", m] == pytest.approx(p, rel=1e-12, abs=1e-300)
+        assert t.loc["t-test", m] == float(p < 0.05)
+
+
+def test_table_means_and_sds_match_pandas(frame):
+    t = table_iii(frame)
+    g = frame.groupby("controller")[list(METRICS)]
+    mean, sd = g.mean(), g.std(ddof=1)
+    for ctrl, label in (("baseline", "Base"), ("predictive", "New")):
+        for m in METRICS:
+            assert t.loc[f"{label} mean", m] == pytest.approx(mean.loc[ctrl, m], rel=1e-12, abs=1e-15)
+            assert t.loc[f"{label} sd", m] == pytest.approx(sd.loc[ctrl, m], rel=1e-12, abs=1e-15)
+    assert t.loc["Base sd", "t_ob_pct"] == 0.0
+    assert t.loc["Base mean", "t_ob_pct"] == 0.0
+
+
+def test_table_collisions_and_counts(frame):
+    t = table_iii(frame)
+    assert t.loc["Base mean", "collisions"] == 3.0
+    assert t.loc["New mean", "collisions"] == 1.0
+    assert t.loc["Base mean", "movements"] == N_RUNS
+    assert t.loc["New mean", "movements"] == N_RUNS
+    for row in ("t-test", "p-value", "Base sd", "New sd"):
+        assert math.isnan(t.loc[row, "collisions"]) and math.isnan(t.loc[row, "movements"])
+
+
+def test_table_alpha(frame):
+    # With alpha tiny nothing passes except the constant-baseline t_ob case (p about 1e-20 here).
+    t = table_iii(frame, alpha=1e-300)
+    assert t.loc["t-test", list(METRICS)].sum() <= 1.0
+
+
+def test_table_single_run_per_controller_has_nan_sd():
+    one = pd.DataFrame({
+        "controller": ["baseline", "predictive"], "movement": [0, 0],
+        **{m: [1.0, 2.0] for m in METRICS},
+        "collided": [False, True], "qp_failures": [0, 0], "min_distance_m": [0.1, -0.1],
+    })
+    t = table_iii(one)
+    assert all(math.isnan(v) for v in t.loc["p-value", list(METRICS)])
+    assert all(math.isnan(v) for v in t.loc["t-test", list(METRICS)])
+    assert all(math.isnan(v) for v in t.loc["Base sd", list(METRICS)])
+    assert t.loc["New mean", "collisions"] == 1.0
+    table_markdown(t)  # NaN cells render as empty, without error
+    table_latex(t)
+
+
+# --------------------------------------------------------------------------- text forms
+
+
+def _md_rows(text: str) -> dict[str, list[str]]:
+    rows = {}
+    for line in text.splitlines():
+        if line.startswith("| ") and not line.startswith("|---"):
+            cells = [c.strip() for c in line.strip().strip("|").split("|")]
+            rows[cells[0]] = cells[1:]
+    return rows
+
+
+def test_markdown(frame):
+    t = table_iii(frame)
+    md = table_markdown(t, title="My title")
+    assert "**My title**" in md
+    rows = _md_rows(md)
+    for label in ROWS:
+        assert label in rows, label
+    for sym in ("d_ob", "t_ob", "f_ps", "f_vs", "f_vt", "t_c"):
+        assert sym in md
+    header = rows[""]
+    assert len(header) == len(t.columns)
+    assert all(len(cells) == len(t.columns) for cells in rows.values())
+    assert rows["t-test"][: len(METRICS)] == [str(DESIGN[m][1]) for m in METRICS]
+    # sd cells in brackets, means not
+    assert all(c.startswith("(") and c.endswith(")") for c in rows["Base sd"][: len(METRICS)])
+    assert not any(c.startswith("(") for c in rows["Base mean"])
+    assert rows["Base mean"][len(METRICS)] == "3"  # collisions
+    assert rows["New mean"][len(METRICS)] == "1"
+    assert rows["Base mean"][len(METRICS) + 1] == str(N_RUNS)  # movements
+
+
+def test_latex(frame):
+    t = table_iii(frame)
+    tex = table_latex(t, caption="My caption")
+    assert "\\begin{table}" in tex and "\\end{table}" in tex
+    assert "\\begin{tabular}" in tex and "\\end{tabular}" in tex
+    assert "\\caption{My caption}" in tex
+    assert "$d_{ob}$" in tex and "$t_{c}$" in tex
+    body = [ln for ln in tex.splitlines() if ln.endswith("\\\\") or ln.endswith("\\hline")]
+    labels = [ln.split(" & ")[0] for ln in body[1:]]
+    assert labels == ROWS
+    for ln in body:
+        assert ln.count(" & ") == len(t.columns)
+    tline = next(ln for ln in body if ln.startswith("t-test"))
+    assert tline.split(" & ")[1 : 1 + len(METRICS)] == [str(DESIGN[m][1]) for m in METRICS]
+
+
+@pytest.mark.xfail(reason="bug: table_latex writes '[%]' and 'rad/s^2' unescaped; '%' starts a LaTeX comment "
+                          "(the rest of the header row is lost) and '^' outside math mode is an error")
+def test_latex_has_no_unescaped_specials(frame):
+    tex = table_latex(table_iii(frame))
+    assert re.search(r"(?<!\\)%", tex) is None
+    outside_math = re.sub(r"\$[^$]*\$", "", tex)
+    assert "^" not in outside_math
+
+
+@pytest.mark.xfail(reason="bug: _fmt formats counts with '.2g', so 150 movements render as '1.5e+02'")
+def test_markdown_counts_are_integers():
+    n = 150
+    big = pd.DataFrame({
+        "controller": ["baseline"] * n + ["predictive"] * n, "movement": list(range(n)) * 2,
+        **{m: np.linspace(1.0, 2.0, 2 * n) for m in METRICS},
+        "collided": [True] * n + [False] * n, "qp_failures": 0, "min_distance_m": 0.1,
+    })
+    rows = _md_rows(table_markdown(table_iii(big)))
+    assert rows["Base mean"][len(METRICS)] == str(n)  # collisions
+    assert rows["Base mean"][len(METRICS) + 1] == str(n)  # movements
