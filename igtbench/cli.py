@@ -285,6 +285,76 @@ def report_cmd(run_dir: Path = typer.Argument(..., help="Folder written by igtbe
     print((run_dir / "table.md").read_text())
 
 
+# --------------------------------------------------------------------------- tune
+
+TUNING_SEED = 1
+
+
+@app.command("tune")
+def tune_cmd(
+    controller: str = typer.Option(..., "--controller", help="baseline or predictive."),
+    out: Path = typer.Option(..., "--out", help="Output folder."),
+    movements: Optional[Path] = typer.Option(None, "--movements", help="Tuning movements YAML (else --count/--seed)."),
+    count: int = typer.Option(30, "--count", help="Number of generated tuning movements."),
+    seed: int = typer.Option(TUNING_SEED, "--seed", help="Seed of the generated tuning movements."),
+    calls: Optional[int] = typer.Option(None, "--calls", help="Objective evaluations (default: the config's, 40)."),
+    n_initial: Optional[int] = typer.Option(None, "--initial-points", help="Random initial points (default: config's)."),
+    config: Optional[Path] = typer.Option(None, "--config", help="Tuning config (default configs/tuning.yaml)."),
+    metrics_config: Optional[Path] = typer.Option(None, "--metrics-config", help="Metrics config (default configs/metrics.yaml)."),
+    jobs: int = typer.Option(0, "--jobs", help="Worker processes (0: one per core)."),
+    executor: str = typer.Option("local", "--executor", help="local (processes) or dask."),
+    scheduler: Optional[str] = typer.Option(None, "--scheduler", help="Dask scheduler address (default: a local cluster)."),
+    resume: bool = typer.Option(False, "--resume", help="Continue an interrupted tune in --out."),
+    robot: Optional[Path] = RobotOpt,
+    scenario: Optional[Path] = ScenarioOpt,
+) -> None:
+    """Tune N, S and eps_ub of one controller by Bayesian optimisation (Table II)."""
+    import time
+
+    from igtbench import tuning
+    from igtbench.controllers import CONTROLLERS
+    from igtbench.evaluation import movement_records
+    from igtbench.io import manifest, write_json
+    from igtbench.metrics import load_metrics_config
+    from igtbench.movements import generate_movements, load_movements
+    from igtbench.world import load_world
+
+    if controller not in CONTROLLERS:
+        raise ConfigError(f"--controller: must be one of {', '.join(CONTROLLERS)}, got '{controller}'")
+    if jobs < 0:
+        raise ConfigError(f"--jobs: must be >= 0, got {jobs}")
+    cfg = tuning.load_tuning_config(config)
+    overrides = {k: v for k, v in {"calls": calls, "n_initial_points": n_initial}.items() if v is not None}
+    if overrides:
+        try:
+            cfg = tuning.TuningConfig.model_validate(cfg.model_dump() | overrides)
+        except ValidationError as err:
+            e = err.errors()[0]
+            raise ConfigError(f"--{'.'.join(map(str, e['loc']))}: {e['msg']}") from None
+    mcfg = load_metrics_config(metrics_config)
+    load_world(robot, scenario)
+    mset = load_movements(movements) if movements else generate_movements(count, seed)
+    setup = tuning.TuneSetup(controller, cfg, mcfg, movement_records(mset.movements),
+                             str(robot) if robot else None, str(scenario) if scenario else None)
+    started = time.time()
+
+    def on_call(i: int, row: dict, replayed: bool) -> None:
+        tag = "replayed" if replayed else f"{row['wall_time_s']:.0f} s"
+        console.print(f"call {i + 1:>3}/{cfg.calls}  N={row['N']:>2}  S={row['S']:.3g}  eps_ub={row['eps_ub']:.3g}  "
+                      f"cost={row['cost']:.4f}  collisions={row['collisions']}  ({tag})", markup=False)
+
+    frame = tuning.tune(setup, out, resume, jobs, executor, scheduler, on_call)
+    summary = tuning.tuning_summary(frame, cfg, controller)
+    write_json(out / "manifest.json", manifest(
+        {"controller": controller, "tuning": cfg.model_dump(), "metrics": mcfg.model_dump(),
+         "movements_file": str(movements) if movements else None, "count": len(mset),
+         "movement_settings": mset.settings.model_dump()},
+        seed=mset.seed, wall_time_s=time.time() - started, executor=executor, summary=summary,
+    ))
+    console.print(f"best: N={summary['best']['N']}, S={summary['best']['S']:.3g}, eps_ub={summary['best']['eps_ub']:.3g} "
+                  f"(cost {summary['best_cost']:.4f}, call {summary['best_call']}) -> {out}/best.yaml", markup=False)
+
+
 def main() -> None:
     """Entry point: configuration errors become one line on stderr and exit status 2."""
     logging.basicConfig(level=logging.WARNING, format="%(levelname)s: %(message)s")

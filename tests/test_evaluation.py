@@ -125,10 +125,10 @@ def test_evaluate_writes_outputs(finished):
 
 def test_rerun_finished_is_refused(finished):
     out, _ = finished
-    before = {p.name: p.stat().st_mtime_ns for p in out.rglob("*") if p.is_file()}
+    before = {str(p.relative_to(out)): p.stat().st_mtime_ns for p in out.rglob("*") if p.is_file()}
     line = one_line_error(cli(*evaluate_args(out), cwd=out.parent))
     assert "already finished" in line and "--force" in line
-    after = {p.name: p.stat().st_mtime_ns for p in out.rglob("*") if p.is_file()}
+    after = {str(p.relative_to(out)): p.stat().st_mtime_ns for p in out.rglob("*") if p.is_file()}
     assert after == before  # nothing touched
 
 

@@ -1,0 +1,504 @@
+"""Signed distances between convex hulls (python-fcl) against analytic answers and an exact oracle.
+
+The oracle below does not use fcl: for two *disjoint* convex polytopes the distance is attained
+by a vertex-face or an edge-edge feature pair, so it enumerates all of them with exact
+closest-point routines (point-triangle, segment-segment) on the scipy ConvexHull triangles.
+Whether two hulls intersect is decided by a linear program on their half-space forms, and the
+penetration depth of an intersecting pair is the distance from the origin to the boundary of the
+Minkowski difference A - B (the convex hull of all vertex differences).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import strategies as st
+from scipy.optimize import linprog
+from scipy.spatial import ConvexHull
+
+from igtbench import PairDistance, distance_between
+from igtbench.config import ScenarioSpec
+from igtbench.distance import DistanceModel
+from igtbench.geometry import rpy_matrix
+from igtbench.robot import Robot
+from igtbench.scenario import Scenario
+from igtbench.world import load_world
+
+TOL = 1e-6  # required agreement with the oracle (m)
+TIGHT = 1e-9  # internal consistency of one fcl answer (m)
+
+# --------------------------------------------------------------------------- exact oracle
+
+
+def _closest_on_segments(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Closest points on segments [a, b] to points p (all broadcastable (..., 3))."""
+    ab = b - a
+    t = np.einsum("...i,...i->...", p - a, ab) / np.einsum("...i,...i->...", ab, ab)
+    return a + np.clip(t, 0.0, 1.0)[..., None] * ab
+
+
+def point_triangle_closest(points: np.ndarray, tri: np.ndarray) -> np.ndarray:
+    """Closest points (n, m, 3) on m triangles tri (m, 3, 3) to n points (n, 3)."""
+    p = points[:, None, :]
+    a, b, c = tri[None, :, 0], tri[None, :, 1], tri[None, :, 2]
+    normal = np.cross(b - a, c - a)
+    normal = normal / np.linalg.norm(normal, axis=-1, keepdims=True)
+    proj = p - np.einsum("...i,...i->...", p - a, normal)[..., None] * normal
+    inside = np.ones(proj.shape[:-1], dtype=bool)
+    for u, v in ((a, b), (b, c), (c, a)):
+        inside &= np.einsum("...i,...i->...", np.cross(v - u, proj - u), normal) >= 0.0
+    on_edges = np.stack([_closest_on_segments(p, u, v) for u, v in ((a, b), (b, c), (c, a))])  # (3, n, m, 3)
+    d_edges = np.linalg.norm(on_edges - p[None], axis=-1)
+    best_edge = np.take_along_axis(on_edges, d_edges.argmin(axis=0)[None, ..., None], axis=0)[0]
+    return np.where(inside[..., None], proj, best_edge)
+
+
+def segment_segment_closest(p1, q1, p2, q2) -> tuple[np.ndarray, np.ndarray]:
+    """Closest points between segment sets [p1, q1] (k) and [p2, q2] (l), each (k, l, 3).
+
+    Ericson, Real-Time Collision Detection, 5.1.9, vectorised; segments have non-zero length.
+    """
+    p1, q1 = p1[:, None, :], q1[:, None, :]
+    p2, q2 = p2[None, :, :], q2[None, :, :]
+    d1, d2, r = q1 - p1, q2 - p2, p1 - p2
+    dot = lambda x, y: np.einsum("...i,...i->...", x, y)  # noqa: E731
+    a, e, f, c, b = dot(d1, d1), dot(d2, d2), dot(d2, r), dot(d1, r), dot(d1, d2)
+    a, e, f, c, b = np.broadcast_arrays(a, e, f, c, b)
+    denom = a * e - b * b
+    with np.errstate(divide="ignore", invalid="ignore"):
+        s = np.where(denom > 1e-14 * a * e, np.clip((b * f - c * e) / denom, 0.0, 1.0), 0.0)
+    t = (b * s + f) / e
+    s = np.where(t < 0.0, np.clip(-c / a, 0.0, 1.0), np.where(t > 1.0, np.clip((b - c) / a, 0.0, 1.0), s))
+    t = np.clip(t, 0.0, 1.0)
+    return p1 + s[..., None] * d1, p2 + t[..., None] * d2
+
+
+def hull_features(points: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Vertices, triangles (m, 3, 3) and edges (k, 2, 3) of the convex hull of points."""
+    hull = ConvexHull(points)
+    pts = hull.points
+    edges = {tuple(sorted((t[i], t[(i + 1) % 3]))) for t in hull.simplices for i in range(3)}
+    return pts[hull.vertices], pts[hull.simplices], pts[np.array(sorted(edges))]
+
+
+def oracle_separated(a: np.ndarray, b: np.ndarray) -> tuple[float, np.ndarray, np.ndarray]:
+    """Exact distance and witness points of two disjoint convex hulls (not for intersecting ones)."""
+    va, ta, ea = hull_features(a)
+    vb, tb, eb = hull_features(b)
+    cand_a, cand_b = [], []
+    x = point_triangle_closest(va, tb)  # vertex of a, face of b
+    cand_a.append(np.broadcast_to(va[:, None], x.shape).reshape(-1, 3))
+    cand_b.append(x.reshape(-1, 3))
+    y = point_triangle_closest(vb, ta)  # vertex of b, face of a
+    cand_a.append(y.reshape(-1, 3))
+    cand_b.append(np.broadcast_to(vb[:, None], y.shape).reshape(-1, 3))
+    sa, sb = segment_segment_closest(ea[:, 0], ea[:, 1], eb[:, 0], eb[:, 1])
+    cand_a.append(sa.reshape(-1, 3))
+    cand_b.append(sb.reshape(-1, 3))
+    pa, pb = np.vstack(cand_a), np.vstack(cand_b)
+    d = np.linalg.norm(pa - pb, axis=1)
+    i = int(d.argmin())
+    return float(d[i]), pa[i], pb[i]
+
+
+def lp_overlap(a: np.ndarray, b: np.ndarray) -> float:
+    """max over x of min(slack of x in every face plane of a and b): > 0 iff the interiors meet."""
+    eq = np.vstack([ConvexHull(a).equations, ConvexHull(b).equations])  # n.x + off <= 0, |n| = 1
+    a_ub = np.column_stack([eq[:, :3], np.ones(len(eq))])
+    res = linprog([0.0, 0.0, 0.0, -1.0], A_ub=a_ub, b_ub=-eq[:, 3], bounds=[(None, None)] * 3 + [(None, 10.0)])
+    assert res.status == 0, res.message
+    return float(res.x[3])
+
+
+def oracle_penetration_depth(a: np.ndarray, b: np.ndarray) -> float:
+    """Penetration depth of intersecting hulls: origin to the boundary of A - B."""
+    mink = (a[:, None, :] - b[None, :, :]).reshape(-1, 3)
+    offsets = ConvexHull(mink).equations[:, 3]  # origin inside: all offsets < 0
+    assert offsets.max() < 0.0
+    return float(-offsets.max())
+
+
+def oracle_signed(a: np.ndarray, b: np.ndarray) -> float:
+    if lp_overlap(a, b) < 0.0:
+        return oracle_separated(a, b)[0]
+    return -oracle_penetration_depth(a, b)
+
+
+def distance_to_surface(p: np.ndarray, points: np.ndarray) -> float:
+    """Distance from p to the boundary surface of the convex hull of points."""
+    _, tri, _ = hull_features(points)
+    return float(np.linalg.norm(point_triangle_closest(p[None], tri)[0] - p, axis=1).min())
+
+
+# --------------------------------------------------------------------------- helpers
+
+
+def box(size, centre=(0.0, 0.0, 0.0)) -> np.ndarray:
+    half = 0.5 * np.asarray(size, dtype=float)
+    signs = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], dtype=float)
+    return signs * half + np.asarray(centre, dtype=float)
+
+
+def aabb_signed_distance(size_a, centre_a, size_b, centre_b) -> float:
+    lo_a, hi_a = np.subtract(centre_a, np.multiply(size_a, 0.5)), np.add(centre_a, np.multiply(size_a, 0.5))
+    lo_b, hi_b = np.subtract(centre_b, np.multiply(size_b, 0.5)), np.add(centre_b, np.multiply(size_b, 0.5))
+    gap = np.maximum(lo_a - hi_b, lo_b - hi_a)
+    if np.any(gap > 0.0):
+        return float(np.linalg.norm(np.clip(gap, 0.0, None)))
+    return -float(np.min(np.minimum(hi_a - lo_b, hi_b - lo_a)))
+
+
+def random_rotation(rng: np.random.Generator) -> np.ndarray:
+    q, r = np.linalg.qr(rng.normal(size=(3, 3)))
+    q = q * np.sign(np.diag(r))
+    return q if np.linalg.det(q) > 0 else -q
+
+
+def random_hull(rng: np.random.Generator) -> np.ndarray:
+    while True:
+        n = int(rng.integers(4, 13))
+        pts = rng.uniform(-1.0, 1.0, size=(n, 3)) * rng.uniform(0.05, 1.5, size=3) @ random_rotation(rng).T
+        sv = np.linalg.svd(pts - pts.mean(axis=0), compute_uv=False)
+        if sv[2] > 0.05 * sv[0]:
+            return pts + rng.uniform(-1.5, 1.5, size=3)
+
+
+def check_consistent(pair: PairDistance, a: np.ndarray, b: np.ndarray) -> None:
+    """Witness points on the hull surfaces, |p_a - p_b| = |d|, normal = (p_a - p_b) / d, unit."""
+    assert distance_to_surface(pair.point_a, a) < TIGHT
+    assert distance_to_surface(pair.point_b, b) < TIGHT
+    assert abs(np.linalg.norm(pair.point_a - pair.point_b) - abs(pair.distance_m)) < TIGHT
+    assert abs(np.linalg.norm(pair.normal) - 1.0) < 1e-12
+    np.testing.assert_allclose(pair.point_a - pair.point_b, pair.distance_m * pair.normal, atol=TIGHT)
+
+
+# --------------------------------------------------------------------------- the oracle itself
+
+
+def test_oracle_on_analytic_boxes():
+    rng = np.random.default_rng(10)
+    n_sep = n_int = 0
+    for _ in range(200):
+        sa, sb = rng.uniform(0.1, 1.5, 3), rng.uniform(0.1, 1.5, 3)
+        ca, cb = rng.uniform(-1.2, 1.2, 3), np.zeros(3)
+        expected = aabb_signed_distance(sa, ca, sb, cb)
+        if abs(expected) < 1e-6:
+            continue
+        if expected > 0:
+            n_sep += 1
+            assert lp_overlap(box(sa, ca), box(sb, cb)) < 0.0
+            d, pa, pb = oracle_separated(box(sa, ca), box(sb, cb))
+            assert abs(d - expected) < 1e-12
+            assert abs(np.linalg.norm(pa - pb) - d) < 1e-12
+        else:
+            n_int += 1
+            assert lp_overlap(box(sa, ca), box(sb, cb)) > 0.0
+            assert abs(oracle_penetration_depth(box(sa, ca), box(sb, cb)) + expected) < 1e-12
+    assert n_sep > 50 and n_int > 20
+
+
+# --------------------------------------------------------------------------- analytic box-box
+
+UNIT = (1.0, 1.0, 1.0)
+S2, S3 = np.sqrt(2.0), np.sqrt(3.0)
+
+BOX_CASES = [
+    # id, size_a, centre_a, size_b, centre_b, distance, normal (b toward a)
+    ("axis_x", UNIT, (2.0, 0.0, 0.0), UNIT, (0, 0, 0), 1.0, (1, 0, 0)),
+    ("axis_z_unequal", (0.4, 0.6, 0.2), (0.05, -0.1, 1.0), (2.0, 2.0, 0.5), (0.1, -0.2, 0.0), 0.65, (0, 0, 1)),
+    ("axis_minus_y", (0.3, 0.2, 0.5), (0.1, -1.4, 0.05), (1.0, 1.2, 0.8), (0, 0, 0), 0.7, (0, -1, 0)),
+    ("edge_edge", UNIT, (2.0, 2.0, 0.0), UNIT, (0, 0, 0), S2, (1 / S2, 1 / S2, 0)),
+    ("edge_edge_3_4_5", (0.2, 0.2, 0.6), (0.4 + 0.1 + 0.3, -0.3 - 0.1 - 0.4, 0.1), (0.6, 0.6, 1.0), (0, 0, 0), 0.5,
+     (0.6, -0.8, 0.0)),
+    ("corner_corner", UNIT, (2.0, 2.0, 2.0), UNIT, (0, 0, 0), S3, (1 / S3, 1 / S3, 1 / S3)),
+    ("corner_corner_unequal", (0.2, 0.4, 0.6), (-0.6, 0.8, -1.3), UNIT, (0, 0, 0), np.sqrt(0.04 + 0.01 + 0.25),
+     np.array([-0.2, 0.1, -0.5]) / np.sqrt(0.3)),
+    ("overlap_x", UNIT, (0.8, 0.0, 0.0), UNIT, (0, 0, 0), -0.2, (1, 0, 0)),
+    ("overlap_xy", UNIT, (0.3, 0.1, 0.0), UNIT, (0, 0, 0), -0.7, (1, 0, 0)),
+    ("overlap_z_thin", UNIT, (0.0, 0.0, 0.9), (2.0, 2.0, 1.0), (0, 0, 0), -0.1, (0, 0, 1)),
+    ("overlap_minus_y", UNIT, (0.05, -0.75, 0.1), UNIT, (0, 0, 0), -0.25, (0, -1, 0)),
+]
+
+
+@pytest.mark.parametrize("size_a, centre_a, size_b, centre_b, expected, normal",
+                         [c[1:] for c in BOX_CASES], ids=[c[0] for c in BOX_CASES])
+def test_box_box_analytic(size_a, centre_a, size_b, centre_b, expected, normal):
+    assert abs(aabb_signed_distance(size_a, centre_a, size_b, centre_b) - expected) < 1e-12  # my arithmetic
+    a, b = box(size_a, centre_a), box(size_b, centre_b)
+    pair = distance_between(a, b)
+    assert abs(pair.distance_m - expected) < TOL
+    assert pair.collision == (expected < 0)
+    np.testing.assert_allclose(pair.normal, normal, atol=1e-9)
+    check_consistent(pair, a, b)
+
+
+# Known wrong answers of python-fcl 0.7 (libccd GJK): separated axis-aligned boxes whose closest
+# features are two parallel edges come out as a vertex-vertex distance. See the report.
+FCL_GJK_TIE_CASES = [
+    ("edge_edge_parallel_y", (0.5, 0.5, 0.5), (-2.0, 0.0, 2.0), (2.8, 0.06, 0.3), (0, 0, 0)),
+    ("edge_edge_parallel_z", (0.5, 0.2, 0.5), (1.0, 1.0, 0.0), (0.06, 0.3, 0.3), (0, 0, 0)),
+]
+
+
+@pytest.mark.xfail(strict=True, reason="python-fcl/libccd GJK stops early on parallel edges (fcl issue #508)")
+@pytest.mark.parametrize("size_a, centre_a, size_b, centre_b", [c[1:] for c in FCL_GJK_TIE_CASES],
+                         ids=[c[0] for c in FCL_GJK_TIE_CASES])
+def test_box_box_parallel_edges_known_fcl_bug(size_a, centre_a, size_b, centre_b):
+    expected = aabb_signed_distance(size_a, centre_a, size_b, centre_b)
+    assert abs(distance_between(box(size_a, centre_a), box(size_b, centre_b)).distance_m - expected) < TOL
+
+
+@pytest.mark.xfail(strict=True, reason="python-fcl/libccd GJK stops early on parallel edges (fcl issue #508)")
+def test_axis_aligned_box_grid_known_fcl_bug():
+    """Every axis-aligned box pair on a coarse grid; about 1 % of the separated ones are wrong."""
+    rng = np.random.default_rng(11)
+    wrong = 0
+    for _ in range(600):
+        sa = rng.choice([0.2, 0.5, 1.0, 1.5], 3)
+        sb = rng.choice([0.06, 0.3, 0.5, 2.8], 3)
+        ca = rng.choice([-2.0, -1.0, -0.5, 0.0, 0.25, 0.5, 1.0, 2.0], 3)
+        expected = aabb_signed_distance(sa, ca, sb, (0, 0, 0))
+        if abs(expected) > 1e-9:
+            wrong += abs(distance_between(box(sa, ca), box(sb)).distance_m - expected) > TOL
+    assert wrong == 0, f"{wrong} of 600 axis-aligned box pairs wrong"
+
+
+# --------------------------------------------------------------------------- point-box
+
+
+@pytest.fixture(scope="module")
+def robot() -> Robot:
+    return Robot.from_file()
+
+
+BOX_SIZE, BOX_CENTRE = (1.0, 0.6, 0.4), (0.2, -0.1, 0.3)
+
+
+@pytest.fixture(scope="module")
+def box_model(robot) -> DistanceModel:
+    spec = ScenarioSpec(
+        name="boxes",
+        obstacles=[
+            {"name": "block", "box": {"size": BOX_SIZE}, "position": BOX_CENTRE},
+            {"name": "far", "box": {"size": (0.2, 0.2, 0.2)}, "position": (5.0, 5.0, 5.0)},
+        ],
+        start_q=[0.0, 0.0, 0.0],
+    )
+    return DistanceModel(robot, Scenario.from_spec(spec))
+
+
+def point_box_signed(p: np.ndarray, size=BOX_SIZE, centre=BOX_CENTRE) -> float:
+    rel = np.abs(np.asarray(p) - centre) - 0.5 * np.asarray(size)
+    if np.any(rel > 0.0):
+        return float(np.linalg.norm(np.clip(rel, 0.0, None)))
+    return float(rel.max())
+
+
+POINT_CASES = [
+    # id, point, expected distance, expected normal
+    ("face_x", (1.0, 0.05, 0.37), 0.3, (1, 0, 0)),
+    ("face_minus_z", (0.31, -0.27, -0.45), 0.55, (0, 0, -1)),
+    ("edge", (0.7 + 0.3, 0.2 + 0.4, 0.25), 0.5, (0.6, 0.8, 0)),
+    ("corner", (-0.3 - 0.2, -0.4 - 0.1, 0.5 + 0.2), 0.3, np.array([-2, -1, 2]) / 3.0),
+    ("inside_near_top", (0.1, 0.0, 0.45), -0.05, (0, 0, 1)),
+    ("inside_near_minus_x", (-0.24, -0.13, 0.32), -0.06, (-1, 0, 0)),
+]
+
+
+@pytest.mark.parametrize("p, expected, normal", [c[1:] for c in POINT_CASES], ids=[c[0] for c in POINT_CASES])
+def test_point_box_analytic(box_model, p, expected, normal):
+    p = np.asarray(p, dtype=float)
+    assert abs(point_box_signed(p) - expected) < 1e-12  # my arithmetic
+    res = box_model.point_distance(p)
+    assert abs(res.distance_m - expected) < TOL
+    np.testing.assert_array_equal(res.point_a, p)
+    assert distance_to_surface(res.point_b, box(BOX_SIZE, BOX_CENTRE)) < TOL
+    np.testing.assert_allclose(res.normal, normal, atol=1e-4)  # the witness is only 1e-6 accurate
+    # only the named obstacle
+    far = box_model.point_distance(p, obstacle=1)
+    assert abs(far.distance_m - point_box_signed(p, (0.2, 0.2, 0.2), (5.0, 5.0, 5.0))) < TOL
+    assert abs(box_model.point_distance(p, obstacle=0).distance_m - res.distance_m) < 1e-15
+
+
+def test_point_box_random(box_model):
+    """fcl queries a point as a 1e-6 m sphere; its GJK tolerance is about 1e-6 m (not exact)."""
+    rng = np.random.default_rng(12)
+    lo, hi = np.subtract(BOX_CENTRE, 0.5 * np.array(BOX_SIZE)), np.add(BOX_CENTRE, 0.5 * np.array(BOX_SIZE))
+    errors = []
+    for p in rng.uniform(lo - 0.6, hi + 0.6, size=(300, 3)):
+        errors.append(abs(box_model.point_distance(p).distance_m - point_box_signed(p)))
+    assert max(errors) < TOL
+
+
+@pytest.mark.xfail(strict=True, reason="python-fcl/libccd GJK stops early by symmetry (point on the box's mid-planes)")
+def test_point_box_on_mid_planes_known_fcl_bug():
+    world = load_world()
+    # 0.2 m beyond the end of the table top, level with its middle: the nearest point is on the end face.
+    res = world.distances.point_distance(np.array([0.9, 0.0, -0.23]))
+    assert abs(res.distance_m - 0.2) < TOL
+
+
+# --------------------------------------------------------------------------- random hulls vs the oracle
+
+
+def test_random_hull_pairs_agree_with_oracle():
+    """Seeded: at least 250 separated pairs agree within 1e-6 m, and 100 intersecting pairs."""
+    rng = np.random.default_rng(20)
+    n_sep = n_int = 0
+    worst_sep = worst_int = 0.0
+    while n_sep < 250 or n_int < 100:
+        a, b = random_hull(rng), random_hull(rng)
+        overlap = lp_overlap(a, b)
+        if abs(overlap) < 1e-9:
+            continue
+        pair = distance_between(a, b)
+        check_consistent(pair, a, b)
+        if overlap < 0.0:
+            if n_sep >= 250:
+                continue
+            n_sep += 1
+            d, _, _ = oracle_separated(a, b)
+            assert pair.distance_m > 0.0
+            worst_sep = max(worst_sep, abs(pair.distance_m - d))
+        else:
+            if n_int >= 100:
+                continue
+            n_int += 1
+            assert pair.distance_m < 0.0
+            worst_int = max(worst_int, abs(pair.distance_m + oracle_penetration_depth(a, b)))
+    assert worst_sep < TOL, worst_sep
+    assert worst_int < TOL, worst_int
+
+
+coord = st.floats(-1.0, 1.0, allow_nan=False, allow_subnormal=False)
+
+
+@st.composite
+def hulls(draw) -> np.ndarray:
+    pts = np.array(draw(st.lists(st.tuples(coord, coord, coord), min_size=4, max_size=12)))
+    scale = draw(st.floats(0.05, 2.0))
+    centre = np.array(draw(st.tuples(*[st.floats(-1.5, 1.5)] * 3)))
+    sv = np.linalg.svd(pts - pts.mean(axis=0), compute_uv=False)
+    assume(sv[2] > 0.05 * sv[0])
+    return pts * scale + centre
+
+
+@st.composite
+def rigid_motions(draw) -> tuple[np.ndarray, np.ndarray]:
+    rpy = draw(st.tuples(*[st.floats(-np.pi, np.pi)] * 3))
+    t = np.array(draw(st.tuples(*[st.floats(-3.0, 3.0)] * 3)))
+    return rpy_matrix(rpy), t
+
+
+HYP = settings(max_examples=200, deadline=None, derandomize=True,
+               suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
+
+
+@HYP
+@given(hulls(), hulls())
+def test_property_separated_pairs_match_oracle(a, b):
+    overlap = lp_overlap(a, b)
+    assume(overlap < -1e-9)
+    pair = distance_between(a, b)
+    d, _, _ = oracle_separated(a, b)
+    assert abs(pair.distance_m - d) < TOL
+    check_consistent(pair, a, b)
+
+
+@HYP
+@given(hulls(), hulls())
+def test_property_sign_matches_lp(a, b):
+    overlap = lp_overlap(a, b)
+    assume(abs(overlap) > 1e-9)
+    pair = distance_between(a, b)
+    assert (pair.distance_m > 0.0) == (overlap < 0.0)
+    if overlap > 0.0:
+        assert abs(pair.distance_m + oracle_penetration_depth(a, b)) < TOL
+        check_consistent(pair, a, b)
+
+
+@HYP
+@given(hulls(), hulls())
+def test_property_symmetry(a, b):
+    ab, ba = distance_between(a, b), distance_between(b, a)
+    assert abs(ab.distance_m - ba.distance_m) < TOL
+    if abs(ab.distance_m) > 1e-6:
+        np.testing.assert_allclose(ba.normal, -ab.normal, atol=1e-6)
+        np.testing.assert_allclose(ba.point_a, ab.point_b, atol=1e-6)
+        np.testing.assert_allclose(ba.point_b, ab.point_a, atol=1e-6)
+
+
+@HYP
+@given(hulls(), hulls(), rigid_motions())
+def test_property_rigid_motion_invariance(a, b, motion):
+    rot, t = motion
+    before = distance_between(a, b)
+    after = distance_between(a @ rot.T + t, b @ rot.T + t)
+    assert abs(after.distance_m - before.distance_m) < TOL
+    if abs(before.distance_m) > 1e-6:
+        np.testing.assert_allclose(after.normal, rot @ before.normal, atol=1e-6)
+        np.testing.assert_allclose(after.point_a, rot @ before.point_a + t, atol=1e-6)
+        np.testing.assert_allclose(after.point_b, rot @ before.point_b + t, atol=1e-6)
+
+
+# --------------------------------------------------------------------------- the whole robot
+
+
+@pytest.fixture(scope="module")
+def world():
+    return load_world()
+
+
+def test_hull_distances_equal_pairwise_queries_at_start(world):
+    robot, scen, dm = world.robot, world.scenario, world.distances
+    q = scen.start_q
+    hd = dm.hull_distances(q)
+    assert hd.distance_m.shape == (len(robot.hulls),)
+    for h in range(len(robot.hulls)):
+        verts = robot.hull_world_vertices(q, h)
+        pairs = [distance_between(verts, m.vertices) for m in scen.meshes]
+        best = int(np.argmin([p.distance_m for p in pairs]))
+        assert abs(hd.distance_m[h] - pairs[best].distance_m) < 1e-12
+        assert hd.obstacle_index[h] == best
+        np.testing.assert_allclose(hd.robot_point[h], pairs[best].point_a, atol=1e-12)
+        np.testing.assert_allclose(hd.obstacle_point[h], pairs[best].point_b, atol=1e-12)
+        np.testing.assert_allclose(hd.normal[h], pairs[best].normal, atol=1e-12)
+    assert dm.min_distance(q) == hd.min_distance_m
+    per_link = dm.link_min_distances(q)
+    for li in range(len(robot.link_names)):
+        assert per_link[li] == hd.distance_m[robot.hull_links == li].min()
+        assert robot.hull_links[hd.link_argmin(robot.hull_links, len(robot.link_names))[li]] == li
+    # the detector face is 0.585 m above the table top (surface 0.20 m below the isocenter)
+    det = [h.name for h in robot.hulls].index("detector/housing")
+    assert abs(hd.distance_m[det] - 0.585) < TOL
+
+
+def test_hull_distances_match_oracle_at_random_poses(world):
+    robot, scen, dm = world.robot, world.scenario, world.distances
+    rng = np.random.default_rng(21)
+    for q in rng.uniform(robot.limits.q_min, robot.limits.q_max, size=(4, 3)):
+        hd = dm.hull_distances(q)
+        assert abs(dm.min_distance(q) - hd.min_distance_m) < 1e-12
+        for h in range(len(robot.hulls)):
+            verts = robot.hull_world_vertices(q, h)
+            expected = min(oracle_signed(verts, m.vertices) for m in scen.meshes)
+            assert abs(hd.distance_m[h] - expected) < TOL, (q, robot.hulls[h].name)
+            pair_pose = robot.link_pose(q, robot.hulls[h].link_index)
+            np.testing.assert_allclose(hd.robot_point[h], hd.obstacle_point[h] + hd.distance_m[h] * hd.normal[h],
+                                       atol=TIGHT)
+            assert pair_pose.shape == (4, 4)
+
+
+@pytest.mark.xfail(strict=True, reason="python-fcl/libccd GJK stops early: the start pose is mirror-symmetric")
+def test_hull_distances_match_oracle_at_start_known_fcl_bug(world):
+    robot, scen, dm = world.robot, world.scenario, world.distances
+    q = scen.start_q
+    hd = dm.hull_distances(q)
+    wrong = []
+    for h in range(len(robot.hulls)):
+        verts = robot.hull_world_vertices(q, h)
+        expected = min(oracle_signed(verts, m.vertices) for m in scen.meshes)
+        if abs(hd.distance_m[h] - expected) > TOL:
+            wrong.append(f"{robot.hulls[h].name}: fcl {hd.distance_m[h]:.4f} m, exact {expected:.4f} m")
+    assert not wrong, "; ".join(wrong)
