@@ -5,7 +5,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: venv test bench evaluate clean
+.PHONY: venv test bench evaluate reproduce-paper clean
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -28,6 +28,18 @@ EVAL_DIR ?= results/evaluation
 evaluate: $(STAMP)
 	@if [ -f $(EVAL_DIR)/manifest.json ]; then $(BIN)/igtbench report $(EVAL_DIR); \
 	else $(BIN)/igtbench evaluate --out $(EVAL_DIR); fi
+
+# The paper's pipeline (experiments/paper.yaml): tune both controllers, evaluate, Tables II/III,
+# Fig. 5 -> results/paper/. QUICK=1 runs it small (a smoke run) into results/paper-quick/.
+ifeq ($(QUICK),1)
+PAPER_DIR ?= results/paper-quick
+PAPER_FLAGS := --quick
+else
+PAPER_DIR ?= results/paper
+PAPER_FLAGS :=
+endif
+reproduce-paper: $(STAMP)
+	$(BIN)/igtbench reproduce --out $(PAPER_DIR) $(PAPER_FLAGS)
 
 clean:
 	rm -rf $(VENV) build *.egg-info

@@ -8,11 +8,11 @@ acq_func: EI              # skopt acquisition: EI, PI, LCB or gp_hedge
 random_state: 0
 search:
   N: {low: 4, high: 30}                 # integer
-  S: {low: 1.0e2, high: 1.0e7}          # log-uniform
+  S: {low: 1.0e+2, high: 1.0e+7}          # log-uniform
   eps_ub: {low: 1.0e-3, high: 0.2}      # log-uniform [m]
 # Evaluated first, in this order: the paper's tuned values, as a reference the optimiser has to beat.
 initial_points:
-  baseline: [[16, 1.1e5, 0.12]]
-  predictive: [[16, 1.8e5, 5.2e-3]]
+  baseline: [[16, 1.1e+5, 0.12]]
+  predictive: [[16, 1.8e+5, 5.2e-3]]
 # Other controller parameters held fixed during the tune (keys of ControllerParams).
 fixed: {}

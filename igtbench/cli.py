@@ -341,7 +341,7 @@ def tune_cmd(
     def on_call(i: int, row: dict, replayed: bool) -> None:
         tag = "replayed" if replayed else f"{row['wall_time_s']:.0f} s"
         console.print(f"call {i + 1:>3}/{cfg.calls}  N={row['N']:>2}  S={row['S']:.3g}  eps_ub={row['eps_ub']:.3g}  "
-                      f"cost={row['cost']:.4f}  collisions={row['collisions']}  ({tag})", markup=False)
+                      f"cost={row['cost']:.4f}  collisions={row['collisions']}  ({tag})", markup=False, soft_wrap=True)
 
     frame = tuning.tune(setup, out, resume, jobs, executor, scheduler, on_call)
     summary = tuning.tuning_summary(frame, cfg, controller)
@@ -353,6 +353,29 @@ def tune_cmd(
     ))
     console.print(f"best: N={summary['best']['N']}, S={summary['best']['S']:.3g}, eps_ub={summary['best']['eps_ub']:.3g} "
                   f"(cost {summary['best_cost']:.4f}, call {summary['best_call']}) -> {out}/best.yaml", markup=False)
+
+
+# --------------------------------------------------------------------------- reproduce
+
+
+@app.command("reproduce")
+def reproduce_cmd(
+    out: Path = typer.Option(Path("results/paper"), "--out", help="Output folder."),
+    pipeline: Optional[Path] = typer.Option(None, "--pipeline", help="Pipeline YAML (default experiments/paper.yaml)."),
+    quick: bool = typer.Option(False, "--quick", help="Run the pipeline's small 'quick' sizes."),
+    jobs: int = typer.Option(0, "--jobs", help="Worker processes (0: one per core)."),
+    executor: str = typer.Option("local", "--executor", help="local (processes) or dask."),
+    scheduler: Optional[str] = typer.Option(None, "--scheduler", help="Dask scheduler address."),
+) -> None:
+    """The paper's pipeline: tune both controllers, evaluate them, write Tables II/III and Fig. 5."""
+    from igtbench.paper import reproduce
+
+    if jobs < 0:
+        raise ConfigError(f"--jobs: must be >= 0, got {jobs}")
+    summary = reproduce(out, pipeline, quick, jobs, executor, scheduler,
+                        say=lambda m: console.print(m, markup=False, soft_wrap=True))
+    print((out / "README.md").read_text())
+    console.print(f"done in {summary['wall_time_s'] / 60:.1f} min -> {out}/", markup=False)
 
 
 def main() -> None:

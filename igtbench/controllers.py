@@ -82,6 +82,19 @@ class ControlStep:
     timings: StepTimings = field(default_factory=StepTimings)
 
 
+def _stops_without_reversing(u: float, a: float, da: float, ts: float) -> bool:
+    """From speed u >= 0 and acceleration a: ramping a up by da per step until |a| <= da,
+    does u stay >= 0? (From there a last step can land on zero within the jerk limit.)"""
+    if u < -1e-12:
+        return False
+    while a < -da:
+        a += da
+        u += ts * a
+        if u < -1e-12:
+            return False
+    return True
+
+
 def shift_plan(plan: np.ndarray) -> np.ndarray:
     """The previous plan moved one sample earlier, its last input repeated."""
     return np.vstack([plan[1:], plan[-1:]])
@@ -96,9 +109,14 @@ class MPCController:
         self.world = world
         self.params = params
         self.core = MPCCore(world.robot, point_links, params)
-        self.reset()
+        self._reset_state()
 
     def reset(self) -> None:
+        """Forget everything of the previous run (plan, solver state, counters)."""
+        self.core.reset()
+        self._reset_state()
+
+    def _reset_state(self) -> None:
         self._plan = np.zeros((self.params.N, self.world.robot.n_joints))
         self._failures_in_a_row = 0
         self.qp_failures = 0
@@ -106,14 +124,32 @@ class MPCController:
     def tracked_points(self, q: np.ndarray, plan_shifted: np.ndarray, timings: StepTimings) -> PointSet:
         raise NotImplementedError
 
-    def _brake(self, u_last: np.ndarray) -> np.ndarray:
-        """A plan that decelerates every joint to rest at the acceleration limit."""
-        a = self.world.robot.limits.a_max * self.params.ts_s
-        plan = np.empty_like(self._plan)
-        u = u_last.copy()
-        for i in range(len(plan)):
-            u = np.sign(u) * np.maximum(np.abs(u) - a, 0.0)
-            plan[i] = u
+    def _brake(self, u_last: np.ndarray, u_last2: np.ndarray) -> np.ndarray:
+        """A plan to rest within the velocity, acceleration and jerk limits.
+
+        Per joint and step, take the strongest deceleration that the jerk limit allows from the
+        current acceleration and from which the joint can still come to rest without reversing
+        (checked by ramping the acceleration back to zero at the jerk limit).
+        """
+        lim, ts = self.world.robot.limits, self.params.ts_s
+        plan = np.zeros_like(self._plan)
+        for j in range(len(u_last)):
+            u, a = float(u_last[j]), float(u_last[j] - u_last2[j]) / ts
+            sgn = np.sign(u)
+            u, a = sgn * u, sgn * a  # work with u >= 0; braking means a < 0
+            a_max, da = float(lim.a_max[j]), float(lim.j_max[j]) * ts
+            for i in range(len(plan)):
+                if u <= 0.0:
+                    break
+                lo, hi = max(a - da, -a_max), min(a + da, a_max)
+                if u <= da * ts and lo <= -u / ts <= hi:
+                    a, u = -u / ts, 0.0  # land on rest; the next step's acceleration 0 is in reach
+                else:
+                    for a_new in np.linspace(lo, hi, 81):
+                        if _stops_without_reversing(u + ts * a_new, a_new, da, ts):
+                            break
+                    a, u = a_new, u + ts * a_new
+                plan[i, j] = sgn * max(u, 0.0)
         return plan
 
     def step(self, q: np.ndarray, xd: np.ndarray, u_last: np.ndarray, u_last2: np.ndarray) -> ControlStep:
@@ -132,7 +168,7 @@ class MPCController:
                 log.warning("%s: QP failed (%s); applying the previous plan", self.name, result.status)
             # The previous plan's next input satisfied the limits when it was planned; once it
             # is used up, brake.
-            plan = shifted if self._failures_in_a_row < self.params.N else self._brake(u_last)
+            plan = shifted if self._failures_in_a_row < self.params.N else self._brake(u_last, u_last2)
         self._plan = plan
         predicted, _ = self.core.predicted_distances(q, plan, points)
         return ControlStep(plan[0].copy(), plan, points, predicted, result.success, result.status, timings)
@@ -163,10 +199,10 @@ class PredictiveController(MPCController):
         n_links = len(world.robot.link_names)
         links = np.arange(n_links)
         super().__init__(world, params, np.concatenate([links] + [links] * len(self.future_steps)))
-        self.shrink_failures = 0
 
-    def reset(self) -> None:
-        super().reset()
+    def _reset_state(self) -> None:
+        super()._reset_state()
+        self.shrink_failures = 0
         n_links = len(self.world.robot.link_names)
         self._prev_current: list[np.ndarray | None] = [None] * n_links
         self._prev_future: dict[tuple[int, int], np.ndarray] = {}

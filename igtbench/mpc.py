@@ -20,11 +20,13 @@ link, ``p_{i+1} = p_i + Ts Jp(q_i, p_i) u_i`` (Eq. 14).
 from __future__ import annotations
 
 import contextlib
+import ctypes
 import os
 import sys
 import time
 from collections.abc import Iterator
 from dataclasses import dataclass
+from typing import Literal
 
 import casadi as ca
 import numpy as np
@@ -48,6 +50,9 @@ class MPCParams(StrictModel):
     ts_s: float = Field(0.1, gt=0.0)
     solver: str = "qpoases"
     sqp_iterations: int = Field(1, ge=1, le=20)
+    formulation: Literal["rti", "nlp"] = Field(
+        "rti", description="rti: one QP per step (real-time SQP); nlp: the full nonlinear MPC solved by IPOPT"
+    )
 
     @model_validator(mode="after")
     def _check(self) -> "MPCParams":
@@ -85,12 +90,15 @@ class QPResult:
 def _quiet_stdout() -> Iterator[None]:
     """Silence C-level writes to stdout (the solver libraries print there directly)."""
     sys.stdout.flush()
+    libc = ctypes.CDLL(None)
+    libc.fflush(None)
     saved = os.dup(1)
     devnull = os.open(os.devnull, os.O_WRONLY)
     try:
         os.dup2(devnull, 1)
         yield
     finally:
+        libc.fflush(None)  # C stdio buffers what it printed; drop it before fd 1 comes back
         os.dup2(saved, 1)
         os.close(saved)
         os.close(devnull)
@@ -111,9 +119,13 @@ def _solver_options(name: str) -> dict:
 class MPCCore:
     """QP construction and solution for a fixed robot, horizon and set of tracked-point links."""
 
-    def __init__(self, robot: Robot, point_links: np.ndarray, params: MPCParams) -> None:
+    def __init__(self, robot: Robot, point_links: np.ndarray, params: MPCParams, fast: bool = True) -> None:
+        """``fast=True`` fuses linearisation, QP assembly and solve into one CasADi function, so
+        no matrix crosses into Python; ``fast=False`` is the reference: the whole QP expanded
+        symbolically, returned to Python, then solved (it also times build and solve apart)."""
         self.robot = robot
         self.params = params
+        self.fast = fast
         self.point_links = np.asarray(point_links, dtype=int)
         self.n_points = len(self.point_links)
         self.n_u = robot.n_joints
@@ -204,17 +216,87 @@ class MPCCore:
 
         self._qp_data = ca.Function("qp_data", [Ubar, *params_in], [H, g, A, lba, uba])
         self._predict = ca.Function("predict", [Ubar, q0, P0, nrm, d0], [dist, ca.horzcat(*qs)])
-        H_sp = ca.Sparsity.dense(n_var, n_var)
-        A_sp = ca.Sparsity.dense(A.shape[0], n_var)
         self.n_con = A.shape[0]
-        if p.solver == "ipopt":
-            self._qp = ca.qpsol("mpc_qp", "nlpsol", {"h": H_sp, "a": A_sp}, {"nlpsol": "ipopt", "nlpsol_options": _solver_options("ipopt"), "error_on_fail": False})
-        else:
-            with _quiet_stdout():  # qpOASES prints its licence banner on construction
+        self._lin = ca.Function("linearise", [Ubar, *params_in], [res, E, dist, G], {"cse": True})
+        self._param_shapes = [x.sparsity().shape for x in params_in]
+        self._A_const = np.vstack([A_pos, A_acc, A_jerk])
+        self._eps_sel = eps_sel
+        self.reset()
+        if p.formulation == "nlp":
+            self._build_nlp(Ubar, params_in, res, dist, lba, uba, np.vstack([A_pos, A_acc, A_jerk]), eps_sel)
+
+    def _build_nlp(self, Ubar, params_in, res, dist, lba, uba, A_lin, eps_sel) -> None:
+        """The same MPC as a nonlinear program for IPOPT: nonlinear tracking residuals and
+        point predictions (Eq. 14) instead of their linearisation; what one writes first."""
+        p = self.params
+        N, nu, M = p.N, self.n_u, self.n_points
+        nU = nu * N
+        eps = ca.SX.sym("eps", N)
+        uref = params_in[2]
+        dlb = params_in[-1]
+        z = ca.vertcat(Ubar, eps)
+        f = ca.sumsqr(res) + p.R * ca.sumsqr(Ubar - uref) + p.S * ca.sumsqr(eps)
+        g = ca.vertcat(ca.mtimes(ca.DM(A_lin), z), dist + ca.mtimes(ca.DM(eps_sel), eps))
+        par = ca.vertcat(*params_in)
+        opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes", "error_on_fail": False,
+                "ipopt.tol": 1e-8, "ipopt.warm_start_init_point": "yes"}
+        self._nlp = ca.nlpsol("mpc_nlp", "ipopt", {"x": z, "p": par, "f": f, "g": g}, opts)
+        n_lin = A_lin.shape[0]
+        lbg = ca.vertcat(lba[:n_lin], ca.repmat(dlb, M * N, 1))
+        ubg = ca.vertcat(uba[:n_lin], ca.DM.ones(M * N) * np.inf)
+        self._nlp_bounds = ca.Function("nlp_bounds", params_in, [par, lbg, ubg])
+        del nU
+
+    def reset(self) -> None:
+        """Fresh solver instances and multipliers: a run must not depend on the runs before it
+        (qpOASES hot-starts from the last problem it solved)."""
+        p = self.params
+        H_sp = ca.Sparsity.dense(self.n_var, self.n_var)
+        A_sp = ca.Sparsity.dense(self.n_con, self.n_var)
+        with _quiet_stdout():  # qpOASES prints its licence banner on first use
+            if p.solver == "ipopt":
+                self._qp = ca.qpsol("mpc_qp", "nlpsol", {"h": H_sp, "a": A_sp},
+                                    {"nlpsol": "ipopt", "nlpsol_options": _solver_options("ipopt"), "error_on_fail": False})
+            else:
                 self._qp = ca.conic("mpc_qp", p.solver, {"h": H_sp, "a": A_sp}, _solver_options(p.solver))
-                self._qp(h=ca.DM.eye(n_var), lbx=-1.0, ubx=1.0, lba=-1.0, uba=1.0)
-        self._lam_x = np.zeros(n_var)
+            self._build_fused()
+        self._lam_x = np.zeros(self.n_var)
         self._lam_a = np.zeros(self.n_con)
+
+    def _build_fused(self) -> None:
+        """One MX function: SX linearisation (shared subexpressions), then the QP's products as
+        dense matrix operations and the QP solve, all inside CasADi."""
+        p = self.params
+        N, nu, M = p.N, self.n_u, self.n_points
+        nU = nu * N
+        ub = ca.MX.sym("Ubar", nU)
+        pars = [ca.MX.sym(f"p{i}", *shape) for i, shape in enumerate(self._param_shapes)]
+        q0, xd, uref, ulast, ulast2, P0, nrm, d0, dlb = pars
+        ubx = ca.MX.sym("ubx", self.n_var)
+        x0 = ca.MX.sym("x0", self.n_var)
+        lam_x0 = ca.MX.sym("lam_x0", self.n_var)
+        lam_a0 = ca.MX.sym("lam_a0", self.n_con)
+        r, Em, dm, Gm = self._lin(ub, *pars)
+        H = ca.diagcat(2.0 * (ca.mtimes(Em.T, Em) + p.R * ca.DM.eye(nU)), 2.0 * p.S * ca.DM.eye(N))
+        g = ca.vertcat(2.0 * (ca.mtimes(Em.T, r - ca.mtimes(Em, ub)) - p.R * uref), ca.DM.zeros(N))
+        A = ca.vertcat(ca.DM(self._A_const), ca.horzcat(Gm, ca.DM(self._eps_sel)))
+        lim = self.robot.limits
+        q_rep = ca.repmat(q0, N, 1)
+        first = ca.vertcat(ulast, ca.DM.zeros(nu * (N - 1)))
+        second = ca.vertcat(-2.0 * ulast + ulast2, ulast, ca.DM.zeros(nu * (N - 2)))
+        a_step = ca.DM(np.tile(lim.a_max * p.ts_s, N))
+        j_step = ca.DM(np.tile(lim.j_max * p.ts_s ** 2, N))
+        lba = ca.vertcat(ca.DM(np.tile(lim.q_min, N)) - q_rep, first - a_step, -second - j_step,
+                         dlb - dm + ca.mtimes(Gm, ub))
+        uba = ca.vertcat(ca.DM(np.tile(lim.q_max, N)) - q_rep, first + a_step, -second + j_step,
+                         ca.DM.ones(M * N) * np.inf)
+        sol = self._qp(h=H, g=g, a=A, lba=lba, uba=uba, lbx=ca.DM(self._lbx), ubx=ubx, x0=x0,
+                       lam_x0=lam_x0, lam_a0=lam_a0)
+        self._fused = ca.Function("mpc_step", [ub, *pars, ubx, x0, lam_x0, lam_a0],
+                                  [sol["x"], sol["lam_x"], sol["lam_a"]])
+        self._fused(np.zeros(nU), *[np.zeros(shape) for shape in self._param_shapes],
+                    np.ones(self.n_var), np.zeros(self.n_var), np.zeros(self.n_var), np.zeros(self.n_con))
+        self._qp(h=ca.DM.eye(self.n_var), lbx=-1.0, ubx=1.0, lba=-1.0, uba=1.0)
 
     # ------------------------------------------------------------------ numeric step
 
@@ -239,17 +321,25 @@ class MPCCore:
         )
         ubx = np.concatenate([self._ubx_u, np.full(N, p.eps_ub)])
         z0 = np.concatenate([ubar, np.zeros(N)])
+        if p.formulation == "nlp":
+            return self._solve_nlp(args, z0, ubx)
         success, status = True, "ok"
         build_s = solve_s = 0.0
         for _ in range(p.sqp_iterations):
             t0 = time.perf_counter()
-            H, g, A, lba, uba = self._qp_data(ubar, *args)
-            t1 = time.perf_counter()
-            sol = self._qp(h=H, g=g, a=A, lba=lba, uba=uba, lbx=self._lbx, ubx=ubx, x0=z0,
-                           lam_x0=self._lam_x, lam_a0=self._lam_a)
+            if self.fast:
+                x, lam_x, lam_a = self._fused(ubar, *args, ubx, z0, self._lam_x, self._lam_a)
+                sol = {"x": x, "lam_x": lam_x, "lam_a": lam_a}
+                t1 = t0  # not separable: counted as solve time
+                stats = self._fused.stats()
+            else:
+                H, g, A, lba, uba = self._qp_data(ubar, *args)
+                t1 = time.perf_counter()
+                sol = self._qp(h=H, g=g, a=A, lba=lba, uba=uba, lbx=self._lbx, ubx=ubx, x0=z0,
+                               lam_x0=self._lam_x, lam_a0=self._lam_a)
+                stats = self._qp.stats()
             build_s += t1 - t0
             solve_s += time.perf_counter() - t1
-            stats = self._qp.stats()
             success = bool(stats.get("success", False))
             status = str(stats.get("return_status", "unknown"))
             if not success:
@@ -263,6 +353,16 @@ class MPCCore:
             self._lam_a[:] = 0.0
         return QPResult(z0[: self.n_u * N].reshape(N, self.n_u), z0[self.n_u * N:], success, status,
                         1e3 * build_s, 1e3 * solve_s)
+
+    def _solve_nlp(self, args: tuple, z0: np.ndarray, ubx: np.ndarray) -> QPResult:
+        N = self.params.N
+        t0 = time.perf_counter()
+        par, lbg, ubg = self._nlp_bounds(*args)
+        sol = self._nlp(x0=z0, p=par, lbx=self._lbx, ubx=ubx, lbg=lbg, ubg=ubg)
+        stats = self._nlp.stats()
+        z = np.asarray(sol["x"]).ravel()
+        return QPResult(z[: self.n_u * N].reshape(N, self.n_u), z[self.n_u * N:], bool(stats.get("success", False)),
+                        str(stats.get("return_status", "unknown")), 0.0, 1e3 * (time.perf_counter() - t0))
 
     def predicted_distances(self, q: np.ndarray, plan: np.ndarray, points: PointSet) -> tuple[np.ndarray, np.ndarray]:
         """Distances the model predicts for every point and step i = 1..N ((N, M)), and q_0..q_N ((N + 1, 3))."""

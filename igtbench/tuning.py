@@ -112,9 +112,10 @@ class TuneSetup:
     scenario: str | None = None
 
     def identity(self) -> dict[str, Any]:
-        """What must match for a resume to be valid."""
+        """What must match for a resume to be valid (more calls may be asked for)."""
         return json.loads(json.dumps({
-            "controller": self.controller, "config": self.config.model_dump(), "metrics": self.metrics.model_dump(),
+            "controller": self.controller, "config": self.config.model_dump(exclude={"calls"}),
+            "metrics": self.metrics.model_dump(),
             "movements": self.movements, "robot": self.robot, "scenario": self.scenario,
         }))
 

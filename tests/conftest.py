@@ -6,7 +6,6 @@ controllers are module-scoped and reused; :func:`igtbench.simulator.simulate` re
 
 from __future__ import annotations
 
-import numpy as np
 import pytest
 
 from igtbench.config import ScenarioSpec

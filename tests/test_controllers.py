@@ -124,7 +124,7 @@ def test_future_point_predicts_rotating_face_better(wall_world: World, wall_cont
     assert hd_start.robot_point[hd_start.distance_m.argmin(), 1] > 0.1
     assert hd_parallel_past.robot_point[hd_parallel_past.distance_m.argmin(), 1] < -0.1
 
-    errors, near = {}, {}
+    errors, near, optimism = {}, {}, {}
     for name, controller in wall_controllers.items():
         traj = simulate(world, controller, movement)
         assert traj.qp_failures == 0
@@ -134,7 +134,7 @@ def test_future_point_predicts_rotating_face_better(wall_world: World, wall_cont
         assert err.shape == (traj.steps, controller.params.N)
         errors[name] = np.abs(err).mean(axis=1)  # mean absolute error of each step's horizon
         near[name] = true.min(axis=1) < NEAR_M
-        errors[name + "_signed_max"] = err.max()
+        optimism[name] = err.max()  # largest over-prediction of the distance
 
     mask = near["baseline"] & near["predictive"]
     assert mask.sum() >= 30  # the wall is near for most of the 50 steps
@@ -144,10 +144,10 @@ def test_future_point_predicts_rotating_face_better(wall_world: World, wall_cont
     assert mae_pred < 0.3 * mae_base, (mae_base, mae_pred)
     assert mae_base > 5e-3
     # The baseline is optimistic by several centimetres on the worst horizon (measured 7.1 cm
-    # mean over the horizon, more at its end); the predictive controller's worst is 1.7 cm (a
+    # mean over the horizon, 12 cm at its end); the predictive controller's worst is 1.7 cm (a
     # horizon whose second half already passes the parallel pose, while step N/2 does not yet).
     assert errors["baseline"].max() > 0.04
-    assert errors["baseline_signed_max"] > 0.08
+    assert optimism["baseline"] > 0.08
     assert errors["predictive"].max() < 0.5 * errors["baseline"].max()
     # On the steps where the baseline's fixed point is off by more than 2 cm, the future point
     # reduces the error at least tenfold.
@@ -393,11 +393,6 @@ def test_same_seed_gives_identical_trajectories(table_world: World) -> None:
     assert not np.array_equal(runs_a["baseline"][0].u, runs_a["predictive"][0].u)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="MPCController.reset() keeps the QP solver's warm-start state (qpOASES hot start and "
-    "MPCCore._lam_x/_lam_a), so a reused controller differs from a fresh one at ~1e-15",
-)
 def test_reset_controller_reproduces_its_own_run(table_world: World) -> None:
     controller = make_controller("predictive", table_world, load_params(None, "predictive"))
     m0, m1 = generate_movements(2, 0).movements
@@ -469,10 +464,14 @@ def test_qp_failing_longer_than_horizon_brakes_to_rest(
     # Failures 1..N-1 in a row: the last good plan, its last input repeated.
     for f in range(1, N):
         np.testing.assert_array_equal(traj.u[first_fail + f - 1], plan[min(f, N - 1)])
-    # From the N-th failure on: brake every joint at the acceleration limit.
-    a_step = table_world.robot.limits.a_max * TS_S
-    for k in range(first_fail + N - 1, traj.steps):
-        expected = np.sign(traj.u[k - 1]) * np.maximum(np.abs(traj.u[k - 1]) - a_step, 0.0)
-        np.testing.assert_allclose(traj.u[k], expected, atol=1e-15)
+    # From the N-th failure on: brake to rest within the acceleration and jerk limits.
+    lim = table_world.robot.limits
+    k0 = first_fail + N - 1
+    speed = np.abs(traj.u[k0 - 1:])
+    assert np.all(np.diff(speed, axis=0) <= 1e-15)  # every joint slows down, never speeds up
+    acc = np.diff(traj.u[k0 - 2:], axis=0) / TS_S
+    jerk = np.diff(acc, axis=0) / TS_S
+    assert np.all(np.abs(acc) <= lim.a_max * (1 + 1e-9))
+    assert np.all(np.abs(jerk) <= lim.j_max * (1 + 1e-9))
     assert np.abs(traj.u[first_fail - 1]).max() > 0.1  # it was moving when the solver failed
     np.testing.assert_array_equal(traj.u[-1], np.zeros(3))  # and is at rest at the end

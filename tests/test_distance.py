@@ -209,10 +209,10 @@ BOX_CASES = [
     ("axis_z_unequal", (0.4, 0.6, 0.2), (0.05, -0.1, 1.0), (2.0, 2.0, 0.5), (0.1, -0.2, 0.0), 0.65, (0, 0, 1)),
     ("axis_minus_y", (0.3, 0.2, 0.5), (0.1, -1.4, 0.05), (1.0, 1.2, 0.8), (0, 0, 0), 0.7, (0, -1, 0)),
     ("edge_edge", UNIT, (2.0, 2.0, 0.0), UNIT, (0, 0, 0), S2, (1 / S2, 1 / S2, 0)),
-    ("edge_edge_3_4_5", (0.2, 0.2, 0.6), (0.4 + 0.1 + 0.3, -0.3 - 0.1 - 0.4, 0.1), (0.6, 0.6, 1.0), (0, 0, 0), 0.5,
+    ("edge_edge_3_4_5", (0.2, 0.2, 0.6), (0.3 + 0.3 + 0.1, -(0.3 + 0.4 + 0.1), 0.1), (0.6, 0.6, 1.0), (0, 0, 0), 0.5,
      (0.6, -0.8, 0.0)),
     ("corner_corner", UNIT, (2.0, 2.0, 2.0), UNIT, (0, 0, 0), S3, (1 / S3, 1 / S3, 1 / S3)),
-    ("corner_corner_unequal", (0.2, 0.4, 0.6), (-0.6, 0.8, -1.3), UNIT, (0, 0, 0), np.sqrt(0.04 + 0.01 + 0.25),
+    ("corner_corner_unequal", (0.2, 0.4, 0.6), (-0.8, 0.8, -1.3), UNIT, (0, 0, 0), np.sqrt(0.04 + 0.01 + 0.25),
      np.array([-0.2, 0.1, -0.5]) / np.sqrt(0.3)),
     ("overlap_x", UNIT, (0.8, 0.0, 0.0), UNIT, (0, 0, 0), -0.2, (1, 0, 0)),
     ("overlap_xy", UNIT, (0.3, 0.1, 0.0), UNIT, (0, 0, 0), -0.7, (1, 0, 0)),
@@ -241,7 +241,8 @@ FCL_GJK_TIE_CASES = [
 ]
 
 
-@pytest.mark.xfail(strict=True, reason="python-fcl/libccd GJK stops early on parallel edges (fcl issue #508)")
+@pytest.mark.xfail(strict=True, raises=AssertionError,
+                   reason="python-fcl/libccd GJK stops early on parallel edges (fcl issue #508)")
 @pytest.mark.parametrize("size_a, centre_a, size_b, centre_b", [c[1:] for c in FCL_GJK_TIE_CASES],
                          ids=[c[0] for c in FCL_GJK_TIE_CASES])
 def test_box_box_parallel_edges_known_fcl_bug(size_a, centre_a, size_b, centre_b):
@@ -249,7 +250,8 @@ def test_box_box_parallel_edges_known_fcl_bug(size_a, centre_a, size_b, centre_b
     assert abs(distance_between(box(size_a, centre_a), box(size_b, centre_b)).distance_m - expected) < TOL
 
 
-@pytest.mark.xfail(strict=True, reason="python-fcl/libccd GJK stops early on parallel edges (fcl issue #508)")
+@pytest.mark.xfail(strict=True, raises=AssertionError,
+                   reason="python-fcl/libccd GJK stops early on parallel edges (fcl issue #508)")
 def test_axis_aligned_box_grid_known_fcl_bug():
     """Every axis-aligned box pair on a coarse grid; about 1 % of the separated ones are wrong."""
     rng = np.random.default_rng(11)
@@ -331,7 +333,8 @@ def test_point_box_random(box_model):
     assert max(errors) < TOL
 
 
-@pytest.mark.xfail(strict=True, reason="python-fcl/libccd GJK stops early by symmetry (point on the box's mid-planes)")
+@pytest.mark.xfail(strict=True, raises=AssertionError,
+                   reason="python-fcl/libccd GJK stops early by symmetry (point on the box's mid-planes)")
 def test_point_box_on_mid_planes_known_fcl_bug():
     world = load_world()
     # 0.2 m beyond the end of the table top, level with its middle: the nearest point is on the end face.
@@ -371,17 +374,23 @@ def test_random_hull_pairs_agree_with_oracle():
     assert worst_int < TOL, worst_int
 
 
-coord = st.floats(-1.0, 1.0, allow_nan=False, allow_subnormal=False)
-
-
 @st.composite
 def hulls(draw) -> np.ndarray:
-    pts = np.array(draw(st.lists(st.tuples(coord, coord, coord), min_size=4, max_size=12)))
-    scale = draw(st.floats(0.05, 2.0))
+    """A random hull: 4-12 points, random anisotropic scale, orientation and position.
+
+    The points come from a generator seeded by hypothesis, so they are in general position.
+    Hypothesis's own simple floats (0, +-1, ...) make exactly coincident vertices, coplanar faces
+    and mirror-symmetric pairs, on which python-fcl is wrong; those cases have their own
+    regression tests (*_known_fcl_bug) below.
+    """
+    rng = np.random.default_rng(draw(st.integers(0, 2**32 - 1)))
+    n = draw(st.integers(4, 12))
+    scale = np.array(draw(st.tuples(*[st.floats(0.05, 1.5)] * 3)))
     centre = np.array(draw(st.tuples(*[st.floats(-1.5, 1.5)] * 3)))
+    pts = rng.uniform(-1.0, 1.0, size=(n, 3)) * scale @ random_rotation(rng).T
     sv = np.linalg.svd(pts - pts.mean(axis=0), compute_uv=False)
     assume(sv[2] > 0.05 * sv[0])
-    return pts * scale + centre
+    return pts + centre
 
 
 @st.composite
@@ -391,15 +400,37 @@ def rigid_motions(draw) -> tuple[np.ndarray, np.ndarray]:
     return rpy_matrix(rpy), t
 
 
-HYP = settings(max_examples=200, deadline=None, derandomize=True,
+def assume_not_touching(a: np.ndarray, b: np.ndarray) -> float:
+    """Skip touching pairs (sign undefined) and pairs sharing a vertex (hypothesis likes to draw
+    the same hull twice; fcl gets those wrong, see test_missed_intersection_known_fcl_bug).
+    Both have probability zero for continuous random hulls. Returns the LP overlap."""
+    assume(np.linalg.norm(a[:, None, :] - b[None, :, :], axis=-1).min() > 1e-9)
+    overlap = lp_overlap(a, b)
+    assume(abs(overlap) > 1e-9)
+    return overlap
+
+
+def unique_penetration_normal(a: np.ndarray, b: np.ndarray) -> np.ndarray | None:
+    """The separating direction of an intersecting pair (b toward a), or None if not unique.
+
+    The nearest facet of A - B to the origin, with outward normal u, is where A - B leaves the
+    origin fastest: moving a by -depth * u separates the pair, so the normal is -u.
+    """
+    eq = ConvexHull((a[:, None, :] - b[None, :, :]).reshape(-1, 3)).equations
+    near = eq[eq[:, 3] > eq[:, 3].max() - 1e-7, :3]
+    if np.abs(near - near[0]).max() > 1e-9:
+        return None
+    return -near[0]
+
+
+HYP = settings(max_examples=200, deadline=None, derandomize=True, database=None,
                suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
 
 
 @HYP
 @given(hulls(), hulls())
 def test_property_separated_pairs_match_oracle(a, b):
-    overlap = lp_overlap(a, b)
-    assume(overlap < -1e-9)
+    assume(lp_overlap(a, b) < -1e-9)
     pair = distance_between(a, b)
     d, _, _ = oracle_separated(a, b)
     assert abs(pair.distance_m - d) < TOL
@@ -409,37 +440,89 @@ def test_property_separated_pairs_match_oracle(a, b):
 @HYP
 @given(hulls(), hulls())
 def test_property_sign_matches_lp(a, b):
-    overlap = lp_overlap(a, b)
-    assume(abs(overlap) > 1e-9)
+    overlap = assume_not_touching(a, b)
     pair = distance_between(a, b)
     assert (pair.distance_m > 0.0) == (overlap < 0.0)
+    assert pair.collision == (overlap > 0.0)
     if overlap > 0.0:
         assert abs(pair.distance_m + oracle_penetration_depth(a, b)) < TOL
         check_consistent(pair, a, b)
+        normal = unique_penetration_normal(a, b)
+        if normal is not None:
+            np.testing.assert_allclose(pair.normal, normal, atol=1e-6)
+
+
+def _same_normal_if_unique(a, b, got: np.ndarray, expected: np.ndarray, separated: bool) -> None:
+    # A separated pair's normal is always unique (the minimum-norm point of A - B is); the
+    # witness points need not be (parallel features), so they are only checked to lie on the hulls.
+    if separated or unique_penetration_normal(a, b) is not None:
+        np.testing.assert_allclose(got, expected, atol=1e-6)
 
 
 @HYP
 @given(hulls(), hulls())
 def test_property_symmetry(a, b):
+    overlap = assume_not_touching(a, b)
     ab, ba = distance_between(a, b), distance_between(b, a)
     assert abs(ab.distance_m - ba.distance_m) < TOL
-    if abs(ab.distance_m) > 1e-6:
-        np.testing.assert_allclose(ba.normal, -ab.normal, atol=1e-6)
-        np.testing.assert_allclose(ba.point_a, ab.point_b, atol=1e-6)
-        np.testing.assert_allclose(ba.point_b, ab.point_a, atol=1e-6)
+    check_consistent(ba, b, a)
+    _same_normal_if_unique(a, b, ba.normal, -ab.normal, overlap < 0.0)
 
 
 @HYP
 @given(hulls(), hulls(), rigid_motions())
 def test_property_rigid_motion_invariance(a, b, motion):
+    overlap = assume_not_touching(a, b)
     rot, t = motion
-    before = distance_between(a, b)
-    after = distance_between(a @ rot.T + t, b @ rot.T + t)
+    a2, b2 = a @ rot.T + t, b @ rot.T + t
+    before, after = distance_between(a, b), distance_between(a2, b2)
     assert abs(after.distance_m - before.distance_m) < TOL
-    if abs(before.distance_m) > 1e-6:
-        np.testing.assert_allclose(after.normal, rot @ before.normal, atol=1e-6)
-        np.testing.assert_allclose(after.point_a, rot @ before.point_a + t, atol=1e-6)
-        np.testing.assert_allclose(after.point_b, rot @ before.point_b + t, atol=1e-6)
+    check_consistent(after, a2, b2)
+    _same_normal_if_unique(a, b, after.normal, rot @ before.normal, overlap < 0.0)
+
+
+# Degenerate inputs on which python-fcl 0.7 gives wrong signed distances, found by the property
+# tests above while they still drew hypothesis's own floats. Their preconditions are checked by a
+# normal test, so the strict xfails can only fail for the reason they name.
+TET = np.array([[0.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [1.0, 0.0, 0.0]])
+HYPOTHESIS_HULL = np.array([
+    [-0.22398848, 0.57863894, 0.01511982], [0.28635828, 0.35131771, -0.01857457],
+    [0.21235089, 0.42347891, 0.04390562], [0.2763384, 0.39325709, 0.13721409],
+    [-0.39997079, 0.73104409, -0.08369231], [0.31980249, 0.32752705, 0.03935705],
+])
+_RY = rpy_matrix((0.0, 1.2, 0.0))
+MISSED_INTERSECTIONS = [
+    # id, a, b, penetration depth (oracle)
+    ("one_shared_vertex",  # both have the vertex (-1, 1, 1)
+     np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [1.0, 0.0, -1.0], [-1.0, 1.0, 1.0]]),
+     np.array([[0.0, 0.0, 0.0], [0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [-1.0, 1.0, 1.0]]), 0.30151134457776363),
+    ("identical_hulls", HYPOTHESIS_HULL, HYPOTHESIS_HULL.copy(), 0.053283588889725876),  # ~14 % of random hulls
+    ("coplanar_faces_rotated",  # both have a face in the plane x = 0, then turned about y
+     np.array([[0.0, 1.0, -1.0], [0.0, 1.0, 1.0], [0.0, 3.0, -1.0], [-2.0, 1.0, -1.0]]) @ _RY.T,
+     np.array([[0.0, 0.0, 0.0], [0.0, 0.0, 2.0], [0.0, 2.0, 0.0], [-2.0, 0.0, 0.0]]) @ _RY.T, 1.0 / np.sqrt(2.0)),
+]
+
+
+@pytest.mark.parametrize("a, b, depth", [c[1:] for c in MISSED_INTERSECTIONS], ids=[c[0] for c in MISSED_INTERSECTIONS])
+def test_degenerate_cases_are_well_posed(a, b, depth):
+    assert lp_overlap(a, b) > 0.01  # a clear intersection
+    assert abs(oracle_penetration_depth(a, b) - depth) < 1e-12
+    assert abs(lp_overlap(TET * [-1.0, 1.0, 1.0], TET)) < 1e-12  # the face-touching pair below touches
+
+
+@pytest.mark.xfail(strict=True, raises=AssertionError,
+                   reason="python-fcl/libccd GJK reports touching (-0.0) for an intersecting pair")
+@pytest.mark.parametrize("a, b, depth", [c[1:] for c in MISSED_INTERSECTIONS], ids=[c[0] for c in MISSED_INTERSECTIONS])
+def test_missed_intersection_known_fcl_bug(a, b, depth):
+    pair = distance_between(a, b)
+    assert pair.collision
+    assert abs(pair.distance_m + depth) < TOL
+
+
+@pytest.mark.xfail(strict=True, raises=AssertionError,
+                   reason="python-fcl/libccd EPA: two tetrahedra touching face to face reported 1 m deep")
+def test_face_touching_known_fcl_bug():
+    assert abs(distance_between(TET * [-1.0, 1.0, 1.0], TET).distance_m) < TOL
 
 
 # --------------------------------------------------------------------------- the whole robot
@@ -484,13 +567,12 @@ def test_hull_distances_match_oracle_at_random_poses(world):
             verts = robot.hull_world_vertices(q, h)
             expected = min(oracle_signed(verts, m.vertices) for m in scen.meshes)
             assert abs(hd.distance_m[h] - expected) < TOL, (q, robot.hulls[h].name)
-            pair_pose = robot.link_pose(q, robot.hulls[h].link_index)
             np.testing.assert_allclose(hd.robot_point[h], hd.obstacle_point[h] + hd.distance_m[h] * hd.normal[h],
                                        atol=TIGHT)
-            assert pair_pose.shape == (4, 4)
 
 
-@pytest.mark.xfail(strict=True, reason="python-fcl/libccd GJK stops early: the start pose is mirror-symmetric")
+@pytest.mark.xfail(strict=True, raises=AssertionError,
+                   reason="python-fcl/libccd GJK stops early: the start pose is mirror-symmetric")
 def test_hull_distances_match_oracle_at_start_known_fcl_bug(world):
     robot, scen, dm = world.robot, world.scenario, world.distances
     q = scen.start_q

@@ -1,0 +1,14 @@
+# The paper's pipeline (Rassaerts et al., section V): tune each controller by Bayesian
+# optimisation on 30 random movements, then evaluate both tuned controllers on 60 fresh
+# movements (another seed). `make reproduce-paper` runs it; QUICK=1 runs the `quick` sizes.
+tuning:
+  count: 30          # tuning movements
+  seed: 1
+  calls: 40          # objective evaluations per controller
+  n_initial_points: 10
+evaluation:
+  count: 60
+  seed: 2
+quick:
+  tuning: {count: 3, calls: 4, n_initial_points: 2}
+  evaluation: {count: 4}

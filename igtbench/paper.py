@@ -1,0 +1,219 @@
+"""The paper's whole pipeline: tune both controllers, evaluate them, compare with the paper.
+
+Described by ``experiments/paper.yaml``; every stage checkpoints (tunes resume, the evaluation
+resumes), so rerunning an interrupted ``make reproduce-paper`` finishes only what is missing.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+from pydantic import Field
+
+from igtbench.config import ConfigError, StrictModel, load_model, read_yaml
+from igtbench.controllers import CONTROLLERS, ControllerParams
+from igtbench.evaluation import (
+    EvaluationSpec,
+    build_report,
+    metrics_frame,
+    movement_records,
+    prediction_error_frame,
+    prepare_dir,
+    run_tasks,
+)
+from igtbench.io import manifest, write_atomic, write_json
+from igtbench.metrics import METRICS, load_metrics_config
+from igtbench.movements import generate_movements
+from igtbench.stats import SYMBOLS, UNITS
+from igtbench.tuning import TuneSetup, TuningConfig, load_tuning_config, tune, tuning_summary
+
+REPO_ROOT = Path(__file__).resolve().parent.parent
+DEFAULT_PIPELINE = REPO_ROOT / "experiments" / "paper.yaml"
+REFERENCE = REPO_ROOT / "experiments" / "paper_reference.yaml"
+
+
+class TuningSize(StrictModel):
+    count: int = Field(30, ge=1)
+    seed: int = 1
+    calls: int = Field(40, ge=1)
+    n_initial_points: int = Field(10, ge=1)
+
+
+class EvaluationSize(StrictModel):
+    count: int = Field(60, ge=1)
+    seed: int = 2
+
+
+class QuickSizes(StrictModel):
+    tuning: dict[str, int] = Field(default_factory=dict)
+    evaluation: dict[str, int] = Field(default_factory=dict)
+
+
+class Pipeline(StrictModel):
+    tuning: TuningSize
+    evaluation: EvaluationSize
+    quick: QuickSizes = Field(default_factory=QuickSizes)
+
+    def sized(self, quick: bool) -> "Pipeline":
+        if not quick:
+            return self
+        try:
+            return Pipeline(
+                tuning=TuningSize.model_validate(self.tuning.model_dump() | self.quick.tuning),
+                evaluation=EvaluationSize.model_validate(self.evaluation.model_dump() | self.quick.evaluation),
+            )
+        except ValueError as err:
+            raise ConfigError(f"quick: {err}") from None
+
+
+def load_pipeline(path: Path | str | None = None) -> Pipeline:
+    return load_model(Pipeline, path or DEFAULT_PIPELINE)
+
+
+def _sci(v: float) -> str:
+    v = float(v)
+    if v == 0:
+        return "0"
+    return f"{v:.2g}" if 1e-2 <= abs(v) < 1e3 else f"{v:.1e}"
+
+
+def table_ii(best: dict[str, dict[str, Any]], reference: dict[str, Any]) -> pd.DataFrame:
+    rows = []
+    for c in CONTROLLERS:
+        ref = reference["table_ii"][c]
+        rows.append({"controller": c, "N": best[c]["N"], "S": best[c]["S"], "eps_ub_m": best[c]["eps_ub"],
+                     "paper_N": ref["N"], "paper_S": ref["S"], "paper_eps_ub_m": ref["eps_ub"]})
+    return pd.DataFrame(rows)
+
+
+def table_ii_markdown(t: pd.DataFrame) -> str:
+    lines = ["**Table II: tuned MPC parameters (ours; the paper's in brackets)**", "",
+             "| controller | N | S | eps_ub [m] |", "|---|---|---|---|"]
+    for _, r in t.iterrows():
+        lines.append(f"| {r.controller} | {int(r.N)} ({int(r.paper_N)}) | {_sci(r.S)} ({_sci(r.paper_S)}) | "
+                     f"{_sci(r.eps_ub_m)} ({_sci(r.paper_eps_ub_m)}) |")
+    return "\n".join(lines) + "\n"
+
+
+def table_ii_latex(t: pd.DataFrame) -> str:
+    lines = ["\\begin{table}[htbp]", "\\caption{Optimized MPC parameters (paper's values in brackets).}", "\\centering",
+             "\\begin{tabular}{l|ccc}", "Method & $N$ [-] & $S$ [-] & $\\epsilon_{ub}$ [m] \\\\ \\hline"]
+    for _, r in t.iterrows():
+        lines.append(f"{r.controller} & {int(r.N)} ({int(r.paper_N)}) & {_sci(r.S)} ({_sci(r.paper_S)}) & "
+                     f"{_sci(r.eps_ub_m)} ({_sci(r.paper_eps_ub_m)}) \\\\")
+    lines += ["\\end{tabular}", "\\end{table}"]
+    return "\n".join(lines) + "\n"
+
+
+def comparison_markdown(table: pd.DataFrame, reference: dict[str, Any]) -> str:
+    """Our Table III simulation rows beside the paper's."""
+    ref = reference["table_iii_sim"]
+    head = "| | " + " | ".join(f"{SYMBOLS[m]} [{UNITS[m]}]" for m in METRICS) + " | collisions |"
+    lines = [head, "|" + "---|" * (len(METRICS) + 2)]
+    lines.append("| t-test, ours | " + " | ".join(str(int(table.loc["t-test", m])) if pd.notna(table.loc["t-test", m]) else ""
+                                               for m in METRICS) + " | |")
+    lines.append("| t-test, paper | " + " | ".join(str(ref["t_test"][m]) for m in METRICS) + " | |")
+    for c, label in (("baseline", "Base"), ("predictive", "New")):
+        ours = " | ".join(f"{_sci(table.loc[f'{label} mean', m])} ({_sci(table.loc[f'{label} sd', m])})" for m in METRICS)
+        lines.append(f"| {label}, ours | {ours} | {int(table.loc[f'{label} mean', 'collisions'])} |")
+        paper = " | ".join(f"{_sci(ref[c]['mean'][m])} ({_sci(ref[c]['sd'][m])})" for m in METRICS)
+        lines.append(f"| {label}, paper | {paper} | |")
+    return "\n".join(lines) + "\n"
+
+
+def reproduce(
+    out_dir: Path,
+    pipeline_path: Path | None = None,
+    quick: bool = False,
+    jobs: int = 0,
+    executor: str = "local",
+    scheduler: str | None = None,
+    say: Callable[[str], None] = print,
+) -> dict[str, Any]:
+    """Run (or finish) the pipeline into ``out_dir``; return a summary."""
+    started = time.time()
+    pipe = load_pipeline(pipeline_path).sized(quick)
+    reference = read_yaml(REFERENCE)
+    base_cfg = load_tuning_config()
+    mcfg = load_metrics_config()
+    cfg = TuningConfig.model_validate(
+        base_cfg.model_dump() | {"calls": pipe.tuning.calls, "n_initial_points": pipe.tuning.n_initial_points}
+    )
+    tune_set = generate_movements(pipe.tuning.count, pipe.tuning.seed)
+    eval_set = generate_movements(pipe.evaluation.count, pipe.evaluation.seed)
+    if pipe.tuning.seed == pipe.evaluation.seed:
+        raise ConfigError(f"{pipeline_path or DEFAULT_PIPELINE}: tuning and evaluation seeds must differ")
+
+    best: dict[str, dict[str, Any]] = {}
+    summaries: dict[str, Any] = {}
+    for c in CONTROLLERS:
+        tdir = out_dir / f"tune_{c}"
+        setup = TuneSetup(c, cfg, mcfg, movement_records(tune_set.movements))
+        say(f"tuning {c}: {cfg.calls} calls on {len(tune_set)} movements -> {tdir}")
+        frame = tune(setup, tdir, resume=(tdir / "tune.json").exists(), jobs=jobs, executor=executor,
+                     scheduler=scheduler,
+                     on_call=lambda i, r, rep: say(f"  call {i + 1}/{cfg.calls}: cost {r['cost']:.4f}"
+                                                   + (" (replayed)" if rep else "")))
+        summaries[c] = tuning_summary(frame, cfg, c)
+        best[c] = summaries[c]["best"]
+
+    edir = out_dir / "evaluation"
+    params = {c: ControllerParams.model_validate(dict(cfg.fixed) | best[c]).model_dump() for c in CONTROLLERS}
+    spec = EvaluationSpec(None, None, movement_records(eval_set.movements), params, mcfg.d_min_m)
+    finished = (edir / "manifest.json").exists() and json.loads((edir / "evaluation.json").read_text()) == json.loads(json.dumps(spec.to_json()))
+    if not finished:
+        prepare_dir(edir, spec, force=(edir / "manifest.json").exists())
+        say(f"evaluating both tuned controllers on {len(eval_set)} movements -> {edir}")
+        results = run_tasks(edir, spec, jobs, None, executor, scheduler)
+        table = build_report(edir, metrics_frame(results), prediction_error_frame(results))
+        write_json(edir / "manifest.json", manifest({"evaluation": {k: v for k, v in spec.to_json().items() if k != "movements"}},
+                                                     seed=eval_set.seed, wall_time_s=time.time() - started))
+    else:
+        table = build_report(edir, pd.read_csv(edir / "metrics.csv"), pd.read_csv(edir / "prediction_error.csv"))
+
+    t2 = table_ii(best, reference)
+    write_atomic(out_dir / "table_ii.csv", t2.to_csv(index=False, float_format="%.6g"))
+    write_atomic(out_dir / "table_ii.md", table_ii_markdown(t2))
+    write_atomic(out_dir / "table_ii.tex", table_ii_latex(t2))
+    for name in ("table.csv", "table.md", "table.tex"):
+        write_atomic(out_dir / name.replace("table", "table_iii"), (edir / name).read_text())
+    write_atomic(out_dir / "fig5_prediction_error.png", (edir / "prediction_error.png").read_bytes())
+    wall = time.time() - started
+    summary = {"quick": quick, "pipeline": pipe.model_dump(), "tuning": summaries, "best": best, "wall_time_s": wall}
+    write_json(out_dir / "manifest.json", manifest({"pipeline": pipe.model_dump(), "tuning": cfg.model_dump(),
+                                                    "metrics": mcfg.model_dump()}, seed=None, summary=summary))
+    write_atomic(out_dir / "README.md", results_readme(t2, table, summaries, pipe, quick, wall, reference))
+    return summary
+
+
+def results_readme(t2: pd.DataFrame, table: pd.DataFrame, summaries: dict[str, Any], pipe: Pipeline, quick: bool,
+                   wall_s: float, reference: dict[str, Any]) -> str:
+    size = "QUICK (a smoke run, not a result)" if quick else "full"
+    tune_lines = "\n".join(
+        f"- {c}: best cost {s['best_cost']:.4f} at call {s['best_call']} of {s['calls']}; best of the initial points "
+        f"{s['best_initial_cost']:.4f}, best GP proposal {s['best_gp_cost']:.4f}" for c, s in summaries.items())
+    return f"""# Reproduction of the paper's Tables II and III and Fig. 5
+
+Run: `make reproduce-paper` ({size}: tuning on {pipe.tuning.count} movements (seed {pipe.tuning.seed}),
+{pipe.tuning.calls} calls per controller; evaluation on {pipe.evaluation.count} movements (seed
+{pipe.evaluation.seed})), wall time {wall_s / 60:.1f} min. Reference values: Rassaerts et al.,
+*Non-Conservative Obstacle Avoidance for Multi-Body Systems Leveraging Convex Hulls and Predicted
+Closest Points* (kept in `experiments/paper_reference.yaml`).
+
+{table_ii_markdown(t2)}
+Tuning (history in `tune_*/history.csv`, `tune_*/convergence.png`):
+{tune_lines}
+
+**Table III, simulation rows: ours beside the paper's (mean, sd in brackets)**
+
+{comparison_markdown(table, reference)}
+Files: `table_ii.*`, `table_iii.*` (Table III with p-values), `fig5_prediction_error.png`,
+`evaluation/metrics.csv` (one row per controller and movement), `evaluation/prediction_error.csv`.
+
+![Fig. 5](fig5_prediction_error.png)
+"""
