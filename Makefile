@@ -19,8 +19,8 @@ test: $(STAMP)
 	$(BIN)/python -m pytest
 
 bench: $(STAMP)
+	$(BIN)/igtbench bench --out results/bench
 	$(BIN)/python benchmarks/bench_distance.py
-	$(BIN)/python benchmarks/bench_controllers.py
 
 # Both controllers (paper parameters) on 60 fresh movements; resumes an interrupted run and
 # only rebuilds the report of a finished one.

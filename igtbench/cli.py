@@ -378,6 +378,20 @@ def reproduce_cmd(
     console.print(f"done in {summary['wall_time_s'] / 60:.1f} min -> {out}/", markup=False)
 
 
+@app.command("bench")
+def bench_cmd(
+    out: Path = typer.Option(Path("results/bench"), "--out", help="Output folder (bench.json, bench.md)."),
+    quick: bool = typer.Option(False, "--quick", help="Fewer movements and steps."),
+) -> None:
+    """Time the control step: breakdown, IPOPT NLP reference, bare floor, scaling."""
+    from igtbench.bench import bench_markdown, run_bench, write_bench
+
+    res = run_bench(quick, say=lambda m: console.print(m, markup=False))
+    write_bench(res, out)
+    print(bench_markdown(res))
+    console.print(f"wrote {out}/bench.json and bench.md", markup=False)
+
+
 def main() -> None:
     """Entry point: configuration errors become one line on stderr and exit status 2."""
     logging.basicConfig(level=logging.WARNING, format="%(levelname)s: %(message)s")

@@ -126,6 +126,7 @@ class MPCCore:
         self.robot = robot
         self.params = params
         self.fast = fast
+        self.recorder: list[dict] | None = None  # reference path: keep each QP (benchmark floor)
         self.point_links = np.asarray(point_links, dtype=int)
         self.n_points = len(self.point_links)
         self.n_u = robot.n_joints
@@ -335,8 +336,11 @@ class MPCCore:
             else:
                 H, g, A, lba, uba = self._qp_data(ubar, *args)
                 t1 = time.perf_counter()
-                sol = self._qp(h=H, g=g, a=A, lba=lba, uba=uba, lbx=self._lbx, ubx=ubx, x0=z0,
+                qp_args = dict(h=H, g=g, a=A, lba=lba, uba=uba, lbx=self._lbx, ubx=ubx, x0=z0,
                                lam_x0=self._lam_x, lam_a0=self._lam_a)
+                if self.recorder is not None:
+                    self.recorder.append(qp_args)
+                sol = self._qp(**qp_args)
                 stats = self._qp.stats()
             build_s += t1 - t0
             solve_s += time.perf_counter() - t1

@@ -164,13 +164,32 @@ def random_hull(rng: np.random.Generator) -> np.ndarray:
             return pts + rng.uniform(-1.5, 1.5, size=3)
 
 
+def slab_gap(a: np.ndarray, b: np.ndarray, n: np.ndarray) -> float:
+    """Signed gap between a and b along the unit direction n (b toward a).
+
+    For every n it is at most the signed distance, and the signed distance is its maximum over n
+    (separating axes when apart, the least translation when intersecting): a normal whose gap
+    equals the reported distance proves the distance is not overestimated.
+    """
+    return float(np.min(a @ n) - np.max(b @ n))
+
+
 def check_consistent(pair: PairDistance, a: np.ndarray, b: np.ndarray) -> None:
-    """Witness points on the hull surfaces, |p_a - p_b| = |d|, normal = (p_a - p_b) / d, unit."""
+    """Witness points on the hull surfaces, |p_a - p_b| = |d|, normal = (p_a - p_b) / d, unit,
+    and the normal certifies the distance (slab gap along it = d)."""
     assert distance_to_surface(pair.point_a, a) < TIGHT
     assert distance_to_surface(pair.point_b, b) < TIGHT
     assert abs(np.linalg.norm(pair.point_a - pair.point_b) - abs(pair.distance_m)) < TIGHT
     assert abs(np.linalg.norm(pair.normal) - 1.0) < 1e-12
     np.testing.assert_allclose(pair.point_a - pair.point_b, pair.distance_m * pair.normal, atol=TIGHT)
+    assert slab_gap(a, b, pair.normal) > pair.distance_m - TOL
+
+
+def assert_same_direction(got: np.ndarray, expected: np.ndarray, distance: float) -> None:
+    """Normals of two answers, each within TOL of the distance: the angle between two directions
+    whose slab gaps are both within TOL of the optimum is at most about 2 sqrt(2 TOL / |d|)."""
+    angle = np.arccos(np.clip(np.dot(got, expected), -1.0, 1.0))
+    assert angle < max(1e-6, 2.0 * np.sqrt(2.0 * TOL / abs(distance))), (got, expected, distance)
 
 
 # --------------------------------------------------------------------------- the oracle itself
@@ -423,6 +442,13 @@ def unique_penetration_normal(a: np.ndarray, b: np.ndarray) -> np.ndarray | None
     return -near[0]
 
 
+def normals_must_agree(a: np.ndarray, b: np.ndarray, separated: bool) -> bool:
+    # A separated pair's normal is unique (the minimum-norm point of A - B is); an intersecting
+    # pair's may not be. Witness points need not be unique either (parallel features), so they
+    # are only checked to lie on the hulls.
+    return separated or unique_penetration_normal(a, b) is not None
+
+
 HYP = settings(max_examples=200, deadline=None, derandomize=True, database=None,
                suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
 
@@ -449,14 +475,7 @@ def test_property_sign_matches_lp(a, b):
         check_consistent(pair, a, b)
         normal = unique_penetration_normal(a, b)
         if normal is not None:
-            np.testing.assert_allclose(pair.normal, normal, atol=1e-6)
-
-
-def _same_normal_if_unique(a, b, got: np.ndarray, expected: np.ndarray, separated: bool) -> None:
-    # A separated pair's normal is always unique (the minimum-norm point of A - B is); the
-    # witness points need not be (parallel features), so they are only checked to lie on the hulls.
-    if separated or unique_penetration_normal(a, b) is not None:
-        np.testing.assert_allclose(got, expected, atol=1e-6)
+            assert_same_direction(pair.normal, normal, pair.distance_m)
 
 
 @HYP
@@ -465,8 +484,10 @@ def test_property_symmetry(a, b):
     overlap = assume_not_touching(a, b)
     ab, ba = distance_between(a, b), distance_between(b, a)
     assert abs(ab.distance_m - ba.distance_m) < TOL
+    check_consistent(ab, a, b)
     check_consistent(ba, b, a)
-    _same_normal_if_unique(a, b, ba.normal, -ab.normal, overlap < 0.0)
+    if normals_must_agree(a, b, overlap < 0.0):
+        assert_same_direction(ba.normal, -ab.normal, ab.distance_m)
 
 
 @HYP
@@ -478,7 +499,8 @@ def test_property_rigid_motion_invariance(a, b, motion):
     before, after = distance_between(a, b), distance_between(a2, b2)
     assert abs(after.distance_m - before.distance_m) < TOL
     check_consistent(after, a2, b2)
-    _same_normal_if_unique(a, b, after.normal, rot @ before.normal, overlap < 0.0)
+    if normals_must_agree(a, b, overlap < 0.0):
+        assert_same_direction(after.normal, rot @ before.normal, before.distance_m)
 
 
 # Degenerate inputs on which python-fcl 0.7 gives wrong signed distances, found by the property

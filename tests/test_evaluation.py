@@ -214,7 +214,12 @@ def reference(tmp_path_factory) -> Path:
 
 
 def start_and_interrupt(out: Path, sig: signal.Signals) -> tuple[int, str]:
-    """Start the evaluation, signal it once 1..N_TASKS-1 runs are on disk; return its status and stderr."""
+    """Start the evaluation, signal it once runs are on disk (fewer than all); return its status and stderr.
+
+    SIGINT waits for two runs, so that both controllers are built: a KeyboardInterrupt raised while
+    CasADi builds a controller's expressions can be swallowed by CasADi's SWIG argument conversion
+    (Ctrl-C then has no effect), so SIGINT is repeated if the process is still alive after 3 s.
+    """
     env = {**os.environ, "MPLBACKEND": "Agg", "COLUMNS": "200"}
     proc = subprocess.Popen([sys.executable, "-m", "igtbench.cli", *evaluate_args(out, **RESUME)], cwd=out.parent,
                             env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
@@ -223,7 +228,7 @@ def start_and_interrupt(out: Path, sig: signal.Signals) -> tuple[int, str]:
         deadline = time.monotonic() + TIMEOUT_S
         while True:
             n = len(list((out / "runs").glob("*.json"))) if (out / "runs").is_dir() else 0
-            if n >= 1:
+            if n >= (2 if sig == signal.SIGINT else 1):
                 break
             if proc.poll() is not None:
                 pytest.fail(f"evaluation ended before the first run was written: {proc.stderr.read()}")
@@ -234,7 +239,13 @@ def start_and_interrupt(out: Path, sig: signal.Signals) -> tuple[int, str]:
         if sig == signal.SIGKILL:
             os.killpg(proc.pid, signal.SIGKILL)  # the whole group this test started
         else:
-            proc.send_signal(sig)
+            for _ in range(5):
+                proc.send_signal(sig)
+                try:
+                    proc.wait(timeout=3)
+                    break
+                except subprocess.TimeoutExpired:
+                    continue
         _, err = proc.communicate(timeout=60)
     finally:
         if proc.poll() is None:

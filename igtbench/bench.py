@@ -1,0 +1,197 @@
+"""``igtbench bench``: where a control step's time goes, against an NLP and the bare floor.
+
+Everything is measured in one run on the same machine and the same problems, so the ratios
+are meaningful even on a noisy, shared machine; medians and percentiles, never single runs.
+
+- step: the controllers as used everywhere (fused CasADi QP step), N = 16;
+- breakdown: the same runs through the reference path, which times the QP build apart;
+- ipopt: the same MPC as a full NLP solved by IPOPT (``formulation: nlp``);
+- floor: the QP solve alone on the recorded QP matrices, plus the same distance queries alone;
+- scaling: median step for N in {8, 16, 24, 32} and for C-arcs cut into more hulls.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+from igtbench.config import RobotSpec, load_robot_spec
+from igtbench.controllers import PredictiveController, load_params, make_controller
+from igtbench.io import write_atomic, write_json
+from igtbench.movements import Movement, generate_movements
+from igtbench.robot import Robot
+from igtbench.scenario import Scenario
+from igtbench.simulator import Trajectory, simulate
+from igtbench.world import World, build_world, load_world
+
+CONTROLLERS = ("baseline", "predictive")
+
+
+def _stats(ms: np.ndarray) -> dict[str, float]:
+    ms = np.asarray(ms, float)
+    return {"median_ms": float(np.median(ms)), "p95_ms": float(np.percentile(ms, 95)),
+            "p99_ms": float(np.percentile(ms, 99)), "n": int(ms.size)}
+
+
+def _truncate(m: Movement, steps: int, ts: float = 0.1) -> Movement:
+    """The first ``steps`` samples of a movement (as a movement of one or more segments)."""
+    n_seg = max(1, int(np.ceil(steps * ts / m.segment_duration_s)))
+    return Movement(m.index, m.segments_rad_s[:n_seg], m.segment_duration_s)
+
+
+def carc_variant(spec: RobotSpec, segments: int) -> RobotSpec:
+    """The robot with its C-arc cut into ``segments`` arc hulls over the same 200 degrees."""
+    data = spec.model_dump(exclude_none=True)
+    for link in data["links"]:
+        if link["name"] != "carc":
+            continue
+        arcs = [h for h in link["hulls"] if "arc_segment" in h]
+        rest = [h for h in link["hulls"] if "arc_segment" not in h]
+        a0 = min(h["arc_segment"]["angle_start_deg"] for h in arcs)
+        a1 = max(h["arc_segment"]["angle_end_deg"] for h in arcs)
+        proto = arcs[0]["arc_segment"]
+        edges = np.linspace(a0, a1, segments + 1)
+        link["hulls"] = [
+            {"name": f"arc_{i:02d}", "arc_segment": {**proto, "angle_start_deg": float(edges[i]), "angle_end_deg": float(edges[i + 1])}}
+            for i in range(segments)
+        ] + rest
+    return RobotSpec.model_validate(data)
+
+
+def _runs(world: World, name: str, movements: list[Movement], **overrides: Any) -> tuple[list[Trajectory], Any]:
+    ctrl = make_controller(name, world, load_params(None, name, **overrides))
+    return [simulate(world, ctrl, m) for m in movements], ctrl
+
+
+def _floor(world: World, name: str, movement: Movement) -> dict[str, Any]:
+    """Replay one run's QPs through a fresh solver, and its distance queries, alone."""
+    ctrl = make_controller(name, world, load_params(None, name))
+    ctrl.core.fast = False
+    ctrl.core.recorder = []
+    future: list[tuple[np.ndarray, np.ndarray]] = []  # per step: future configurations, future points
+    if isinstance(ctrl, PredictiveController):
+        real = ctrl.tracked_points
+        n_links = len(world.robot.link_names)
+
+        def spy(q, plan_shifted, timings):
+            out = real(q, plan_shifted, timings)
+            q_plan = q + ctrl.params.ts_s * np.cumsum(plan_shifted, axis=0)
+            future.append((q_plan[[n - 1 for n in ctrl.future_steps]], out.points_world[n_links:].copy()))
+            return out
+
+        ctrl.tracked_points = spy
+    traj = simulate(world, ctrl, movement)
+    recorded = ctrl.core.recorder
+    ctrl.core.recorder = None
+    ctrl.core.reset()
+    qp = ctrl.core._qp  # a fresh solver of the same kind; the replay hot-starts as the loop did
+    solve_ms = []
+    for args in recorded:
+        t0 = time.perf_counter()
+        qp(**args)
+        solve_ms.append(1e3 * (time.perf_counter() - t0))
+    dist = world.distances
+    query_ms = []
+    for k in range(traj.steps):
+        t0 = time.perf_counter()
+        dist.hull_distances(traj.q[k])
+        if future:
+            q_f, pts = future[k]
+            for qf in q_f:
+                dist.hull_distances(qf)
+            for p in pts:
+                dist.point_distance(p)
+        query_ms.append(1e3 * (time.perf_counter() - t0))
+    total = np.array(solve_ms) + np.array(query_ms)
+    return {"qp_solve_only": _stats(solve_ms), "distance_queries_only": _stats(query_ms), "floor": _stats(total)}
+
+
+def run_bench(quick: bool = False, say: Callable[[str], None] = print) -> dict[str, Any]:
+    count = 1 if quick else 3
+    steps_nlp = 15 if quick else 40
+    world = load_world()
+    movements = generate_movements(count, 11).movements
+    out: dict[str, Any] = {"quick": quick, "movements": count, "seed": 11, "controllers": {}}
+    for name in CONTROLLERS:
+        say(f"{name}: fast path, reference path, IPOPT NLP, floor ...")
+        fast, _ = _runs(world, name, movements)
+        ref_ctrl = make_controller(name, world, load_params(None, name))
+        ref_ctrl.core.fast = False
+        ref = [simulate(world, ref_ctrl, m) for m in movements]
+        nlp, _ = _runs(world, name, [_truncate(movements[0], steps_nlp)], formulation="nlp")
+        floor = _floor(world, name, movements[0])
+        step = np.concatenate([t.step_ms for t in fast])
+        parts = np.vstack([t.timings_ms for t in ref])
+        same = max(float(np.abs(a.q - b.q).max()) for a, b in zip(fast, ref))
+        ipopt_step = np.concatenate([t.step_ms for t in nlp])
+        out["controllers"][name] = {
+            "step": _stats(step),
+            "reference_step": _stats(np.concatenate([t.step_ms for t in ref])),
+            "breakdown_median_ms": dict(zip(("distances", "alg_1_3", "qp_build", "qp_solve"), np.median(parts, axis=0).tolist())),
+            "fast_vs_reference_max_abs_dq_rad": same,
+            "ipopt_step": _stats(ipopt_step),
+            **floor,
+            "ratio_step_to_ipopt": float(np.median(step) / np.median(ipopt_step)),
+            "ratio_step_to_floor": float(np.median(step) / floor["floor"]["median_ms"]),
+        }
+    say("scaling with N ...")
+    scale_n: dict[str, dict[int, float]] = {c: {} for c in CONTROLLERS}
+    short = [_truncate(movements[0], 50)]
+    for n in (8, 16, 24, 32):
+        for name in CONTROLLERS:
+            trajs, _ = _runs(world, name, short, N=n)
+            scale_n[name][n] = float(np.median(np.concatenate([t.step_ms for t in trajs])))
+    out["scaling_N"] = scale_n
+    say("scaling with the number of hulls ...")
+    spec = load_robot_spec()
+    scenario = Scenario.from_file()
+    scale_h: dict[str, dict[int, float]] = {c: {} for c in CONTROLLERS}
+    for segments in (10, 20, 40):
+        w = build_world(Robot(carc_variant(spec, segments)), scenario)
+        for name in CONTROLLERS:
+            trajs, _ = _runs(w, name, short)
+            scale_h[name][len(w.robot.hulls)] = float(np.median(np.concatenate([t.step_ms for t in trajs])))
+    out["scaling_hulls"] = scale_h
+    out["versions"] = {"casadi": ca.__version__}
+    return out
+
+
+def bench_markdown(res: dict[str, Any]) -> str:
+    lines = ["# igtbench bench", "",
+             f"Both controllers at N = 16 on {res['movements']} movement(s) (seed {res['seed']}), paper parameters; "
+             "all figures from one run on this machine, in ms.", "",
+             "| controller | step median | p95 | p99 | IPOPT NLP step | floor (QP solve + queries) | step / IPOPT | step / floor |",
+             "|---|---|---|---|---|---|---|---|"]
+    for name, r in res["controllers"].items():
+        lines.append(f"| {name} | {r['step']['median_ms']:.3f} | {r['step']['p95_ms']:.3f} | {r['step']['p99_ms']:.3f} | "
+                     f"{r['ipopt_step']['median_ms']:.1f} | {r['floor']['median_ms']:.3f} | "
+                     f"{r['ratio_step_to_ipopt']:.4f} | {r['ratio_step_to_floor']:.2f} |")
+    lines += ["", "Breakdown (reference path, medians per step, ms):", "",
+              "| controller | distances | Alg. 1-3 | QP build | QP solve | QP solve alone | queries alone | fast == reference (max abs dq) |",
+              "|---|---|---|---|---|---|---|---|"]
+    for name, r in res["controllers"].items():
+        b = r["breakdown_median_ms"]
+        lines.append(f"| {name} | {b['distances']:.3f} | {b['alg_1_3']:.3f} | {b['qp_build']:.3f} | {b['qp_solve']:.3f} | "
+                     f"{r['qp_solve_only']['median_ms']:.3f} | {r['distance_queries_only']['median_ms']:.3f} | "
+                     f"{r['fast_vs_reference_max_abs_dq_rad']:.1e} |")
+    ns = sorted(next(iter(res["scaling_N"].values())))
+    lines += ["", "Median step [ms] against the horizon N:", "", "| controller | " + " | ".join(f"N = {n}" for n in ns) + " |",
+              "|---|" + "---|" * len(ns)]
+    for name, d in res["scaling_N"].items():
+        lines.append(f"| {name} | " + " | ".join(f"{d[n]:.3f}" for n in ns) + " |")
+    hs = sorted(next(iter(res["scaling_hulls"].values())))
+    lines += ["", "Median step [ms] against the number of robot hulls (C-arc cut finer), N = 16:", "",
+              "| controller | " + " | ".join(f"{h} hulls" for h in hs) + " |", "|---|" + "---|" * len(hs)]
+    for name, d in res["scaling_hulls"].items():
+        lines.append(f"| {name} | " + " | ".join(f"{d[h]:.3f}" for h in hs) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def write_bench(res: dict[str, Any], out_dir: Path) -> None:
+    write_json(out_dir / "bench.json", res)
+    write_atomic(out_dir / "bench.md", bench_markdown(res))
