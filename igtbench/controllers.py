@@ -69,6 +69,7 @@ class StepTimings:
     points_ms: float = 0.0  # Alg. 1-3 bookkeeping beyond the queries
     qp_build_ms: float = 0.0
     qp_solve_ms: float = 0.0
+    total_ms: float = 0.0  # the whole control step (what t_c measures), without logging work
 
 
 @dataclass
@@ -153,6 +154,7 @@ class MPCController:
         return plan
 
     def step(self, q: np.ndarray, xd: np.ndarray, u_last: np.ndarray, u_last2: np.ndarray) -> ControlStep:
+        t_start = time.perf_counter()
         timings = StepTimings()
         shifted = shift_plan(self._plan)
         points = self.tracked_points(q, shifted, timings)
@@ -170,6 +172,8 @@ class MPCController:
             # is used up, brake.
             plan = shifted if self._failures_in_a_row < self.params.N else self._brake(u_last, u_last2)
         self._plan = plan
+        timings.total_ms = 1e3 * (time.perf_counter() - t_start)
+        # For the record only (Fig. 5), so outside the timed step.
         predicted, _ = self.core.predicted_distances(q, plan, points)
         return ControlStep(plan[0].copy(), plan, points, predicted, result.success, result.status, timings)
 

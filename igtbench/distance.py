@@ -101,8 +101,24 @@ class DistanceModel:
         self._obstacle_objects = [fcl.CollisionObject(_fcl_convex(m), fcl.Transform()) for m in scenario.meshes]
         self._point = fcl.CollisionObject(fcl.Sphere(_POINT_RADIUS_M), fcl.Transform())
         self._hull_centres_link = np.array([h.mesh.centre for h in robot.hulls])
+        self._hull_radii = np.array([np.linalg.norm(h.mesh.vertices - h.mesh.centre, axis=1).max() for h in robot.hulls])
         self._obstacle_centres = np.array([m.centre for m in scenario.meshes])
+        self._aabb_lo = np.array([m.vertices.min(axis=0) for m in scenario.meshes])
+        self._aabb_hi = np.array([m.vertices.max(axis=0) for m in scenario.meshes])
         self._hull_links = robot.hull_links
+
+    def _lower_bounds(self, centres: np.ndarray, radii: np.ndarray | float) -> np.ndarray:
+        """Lower bounds (n, n_obstacles) on the signed distance of balls around the hulls to the
+        obstacles' bounding boxes; pairs whose bound exceeds a distance already found are skipped."""
+        lo = self._aabb_lo[None] - centres[:, None]
+        hi = centres[:, None] - self._aabb_hi[None]
+        outside = np.linalg.norm(np.maximum(np.maximum(lo, hi), 0.0), axis=2)
+        inside = np.minimum(np.max(np.maximum(lo, hi), axis=2), 0.0)  # -depth when the centre is inside
+        return outside + inside - np.reshape(radii, (-1, 1))
+
+    def _hull_centres(self, poses: np.ndarray) -> np.ndarray:
+        rot = poses[self._hull_links, :3, :3]
+        return np.einsum("hab,hb->ha", rot, self._hull_centres_link) + poses[self._hull_links, :3, 3]
 
     @property
     def n_hulls(self) -> int:
@@ -110,8 +126,9 @@ class DistanceModel:
 
     def _place(self, q: np.ndarray) -> np.ndarray:
         poses = self.robot.link_poses(q)
+        transforms = [fcl.Transform(pose[:3, :3], pose[:3, 3]) for pose in poses]
         for obj, li in zip(self._robot_objects, self._hull_links):
-            obj.setTransform(fcl.Transform(poses[li, :3, :3], poses[li, :3, 3]))
+            obj.setTransform(transforms[li])
         return poses
 
     def hull_distances(self, q: np.ndarray) -> HullDistances:
@@ -123,25 +140,44 @@ class DistanceModel:
         p_obs = np.empty((n, 3))
         normal = np.empty((n, 3))
         which = np.empty(n, dtype=int)
+        centres = self._hull_centres(poses)
+        bounds = self._lower_bounds(centres, self._hull_radii)
+        order = np.argsort(bounds, axis=1, kind="stable").tolist()
+        bounds_l = bounds.tolist()
+        request, obstacles = self._request, self._obstacle_objects
         for h, obj in enumerate(self._robot_objects):
-            best = (np.inf, None, None, -1)
-            for m, obs in enumerate(self._obstacle_objects):
-                d, pa, pb = _query(obj, obs, self._request)
-                if d < best[0]:
-                    best = (d, pa, pb, m)
-            d, pa, pb, m = best
-            pose = poses[self._hull_links[h]]
-            centre = pose[:3, :3] @ self._hull_centres_link[h] + pose[:3, 3]
-            dist[h], p_rob[h], p_obs[h], which[h] = d, pa, pb, m
-            normal[h] = _normal(pa, pb, d, centre - self._obstacle_centres[m])
+            best_d, best_res, best_m = np.inf, None, -1
+            b = bounds_l[h]
+            for m in order[h]:
+                if b[m] >= best_d:
+                    break  # sorted: no later obstacle can be nearer
+                res = fcl.DistanceResult()
+                d = fcl.distance(obj, obstacles[m], request, res)
+                if d < best_d:
+                    best_d, best_res, best_m = d, res, m
+            dist[h], which[h] = best_d, best_m
+            p_rob[h], p_obs[h] = best_res.nearest_points
+        diff = p_rob - p_obs
+        ok = (np.abs(dist) > _EPS_NORMAL) & (np.linalg.norm(diff, axis=1) > _EPS_NORMAL)
+        normal[ok] = diff[ok] / dist[ok, None]
+        for h in np.flatnonzero(~ok):  # touching: fall back to the centre-to-centre direction
+            normal[h] = _normal(p_rob[h], p_obs[h], dist[h], centres[h] - self._obstacle_centres[which[h]])
+        normal[ok] /= np.linalg.norm(normal[ok], axis=1, keepdims=True)
         return HullDistances(dist, p_rob, p_obs, normal, which)
 
     def min_distance(self, q: np.ndarray) -> float:
         """Whole-robot minimum signed distance at ``q``."""
-        self._place(q)
-        return min(
-            _query(obj, obs, self._request)[0] for obj in self._robot_objects for obs in self._obstacle_objects
-        )
+        poses = self._place(q)
+        bounds = self._lower_bounds(self._hull_centres(poses), self._hull_radii)
+        flat = np.argsort(bounds, axis=None, kind="stable")
+        n_obs = bounds.shape[1]
+        best = np.inf
+        for idx in flat:
+            h, m = divmod(int(idx), n_obs)
+            if bounds[h, m] >= best:
+                break  # sorted: no remaining pair can be nearer
+            best = min(best, _query(self._robot_objects[h], self._obstacle_objects[m], self._request)[0])
+        return float(best)
 
     def link_min_distances(self, q: np.ndarray) -> np.ndarray:
         """Minimum signed distance of each link (shape (n_links,))."""
@@ -152,9 +188,15 @@ class DistanceModel:
         """Signed distance from a point to the nearest obstacle (or to ``obstacle``)."""
         p = np.asarray(p_world, dtype=float)
         self._point.setTransform(fcl.Transform(np.eye(3), p))
-        candidates = range(len(self._obstacle_objects)) if obstacle is None else [obstacle]
+        if obstacle is None:
+            bounds = self._lower_bounds(p[None], _POINT_RADIUS_M)[0]
+            candidates = [int(m) for m in np.argsort(bounds, kind="stable")]
+        else:
+            bounds, candidates = None, [obstacle]
         best: tuple[float, np.ndarray, int] | None = None
         for m in candidates:
+            if best is not None and bounds is not None and bounds[m] >= best[0]:
+                break
             d, _, pb = _query(self._point, self._obstacle_objects[m], self._request)
             if best is None or d < best[0]:
                 best = (d, pb, m)

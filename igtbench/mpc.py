@@ -147,6 +147,49 @@ class MPCCore:
             qs.append(qs[-1] + ts * u)
         return qs, points
 
+    def _distance_jacobian_sym(self, U: ca.SX, qs: list[ca.SX], points: list[list[ca.SX]], nrm: ca.SX) -> ca.SX:
+        """d d_{m,i} / d U for the Euler point model, by an adjoint recursion (rows ordered (i, m)).
+
+        Same derivative as ``ca.jacobian`` (the reference path uses that), written out: with
+        ``A_t = I + Ts [Omega_t]x`` and ``lambda_{i,t} = n^T A_{i-1} .. A_t``, input u_l acts on
+        p_{l+1} directly (``Ts Jp_l``) and on every later step through q (``Ts^2 dv/dq``), so
+        ``G_i[l] = lambda_{i,l+1} Ts Jp_l + sum_{t=l+1}^{i-1} lambda_{i,t+1} Ts^2 Vq_t``. About a
+        third of the operations of generic forward AD through the recursion.
+        """
+        p = self.params
+        N, nu, ts = p.N, self.n_u, p.ts_s
+        world = [self.robot.world_axes_sym(qs[i]) for i in range(N)]
+        rows: list[ca.SX] = [None] * (N * self.n_points)  # type: ignore[list-item]
+        for m, link in enumerate(self.point_links):
+            f = int(self.robot.link_frames[int(link)])
+            n_row = nrm[3 * m: 3 * m + 3].T
+            A, Jp, Vq = [], [], []
+            for t in range(N):
+                axes, origins = world[t]
+                u = U[nu * t: nu * (t + 1)]
+                pt = points[m][t]
+                omega = sum((u[j] * axes[j] for j in range(f)), ca.SX.zeros(3))
+                A.append(ca.SX.eye(3) + ts * ca.skew(omega))
+                Jp.append(ca.horzcat(*[ca.cross(axes[j], pt - origins[j]) if j < f else ca.SX.zeros(3) for j in range(nu)]))
+                cols = []
+                for k in range(nu):
+                    col = ca.SX.zeros(3)
+                    for j in range(k + 1, f):
+                        col += u[j] * (ca.cross(ca.cross(axes[k], axes[j]), pt - origins[j])
+                                       - ca.cross(axes[j], ca.cross(axes[k], origins[j] - origins[k])))
+                    cols.append(col)
+                Vq.append(ca.horzcat(*cols))
+            for i in range(1, N + 1):
+                blocks = [ca.SX.zeros(1, nu) for _ in range(N)]
+                lam = n_row  # lambda_{i,l+1}, starting at l = i - 1
+                acc = ca.SX.zeros(1, nu)
+                for l in range(i - 1, -1, -1):
+                    blocks[l] = ts * ca.mtimes(lam, Jp[l]) + acc
+                    acc = acc + ts * ts * ca.mtimes(lam, Vq[l])
+                    lam = ca.mtimes(lam, A[l])
+                rows[(i - 1) * self.n_points + m] = ca.horzcat(*blocks)
+        return ca.vertcat(*rows)
+
     def _build(self) -> None:
         p = self.params
         N, nu, M, ts = p.N, self.n_u, self.n_points, p.ts_s
@@ -218,7 +261,8 @@ class MPCCore:
         self._qp_data = ca.Function("qp_data", [Ubar, *params_in], [H, g, A, lba, uba])
         self._predict = ca.Function("predict", [Ubar, q0, P0, nrm, d0], [dist, ca.horzcat(*qs)])
         self.n_con = A.shape[0]
-        self._lin = ca.Function("linearise", [Ubar, *params_in], [res, E, dist, G], {"cse": True})
+        G_adj = self._distance_jacobian_sym(Ubar, qs, points, nrm) if M else G
+        self._lin = ca.Function("linearise", [Ubar, *params_in], [res, E, dist, G_adj], {"cse": True})
         self._param_shapes = [x.sparsity().shape for x in params_in]
         self._A_const = np.vstack([A_pos, A_acc, A_jerk])
         self._eps_sel = eps_sel

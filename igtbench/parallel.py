@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import json
 import os
+import signal
+import threading
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from dataclasses import asdict, dataclass, field
@@ -105,8 +107,25 @@ def run_parallel(
 
 def _run_local(tasks: Sequence[RunTask], jobs: int, scheduler: str | None) -> Iterator[tuple[int, dict[str, Any]]]:
     if jobs <= 1 or len(tasks) <= 1:
-        for i, t in enumerate(tasks):
-            yield i, run_task(t)
+        # CasADi's bindings can swallow a KeyboardInterrupt raised inside them; remember the
+        # signal and raise it again between tasks, so Ctrl-C always stops the run.
+        hit: list[int] = []
+
+        def on_sigint(signum: int, frame: Any) -> None:
+            hit.append(signum)
+            raise KeyboardInterrupt
+
+        main = threading.current_thread() is threading.main_thread()
+        old = signal.signal(signal.SIGINT, on_sigint) if main else None
+        try:
+            for i, t in enumerate(tasks):
+                res = run_task(t)
+                if hit:
+                    raise KeyboardInterrupt
+                yield i, res
+        finally:
+            if main:
+                signal.signal(signal.SIGINT, old)
         return
     with ProcessPoolExecutor(max_workers=min(jobs, len(tasks))) as pool:
         futures = {pool.submit(run_task, t): i for i, t in enumerate(tasks)}

@@ -7,7 +7,6 @@ is exact. The true minimum distance is computed from the real geometry at every 
 
 from __future__ import annotations
 
-import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -35,7 +34,7 @@ class Trajectory:
     point_distances_m: np.ndarray  # (K, M)
     plans: np.ndarray  # (K, N, 3)
     predicted_min_distance_m: np.ndarray  # (K, N): min over points of the linear model, i = 1..N
-    step_ms: np.ndarray  # (K,) wall time of each controller step
+    step_ms: np.ndarray  # (K,) wall time of each controller step (distances, Alg. 1-3, QP)
     timings_ms: np.ndarray  # (K, 4): distances, points (Alg. 1-3), QP build, QP solve
     success: np.ndarray  # (K,) bool
 
@@ -73,9 +72,8 @@ def simulate(world: World, controller: MPCController, movement: Movement, subste
     for k in range(n_steps):
         t = k * ts
         xd = movement.desired(t)
-        t0 = time.perf_counter()
         step = controller.step(q, xd, u_last, u_last2)
-        step_ms = 1e3 * (time.perf_counter() - t0)
+        step_ms = step.timings.total_ms
         u = step.u
         q_next = q + ts * u
         d_between = min(dist.min_distance(q + (q_next - q) * s / substeps) for s in range(1, substeps))  if substeps > 1 else np.inf

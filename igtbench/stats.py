@@ -18,6 +18,7 @@ from igtbench.metrics import HIGHER_IS_BETTER, METRICS
 ALPHA = 0.05
 LABELS = {"baseline": "Base", "predictive": "New"}
 UNITS = {"d_ob_m": "m", "t_ob_pct": "%", "f_ps_rad": "rad", "f_vs_rad_s2": "rad/s^2", "f_vt_rad_s": "rad/s", "t_c_ms": "ms"}
+LATEX_UNITS = {**UNITS, "t_ob_pct": r"\%", "f_vs_rad_s2": r"rad/s$^2$"}
 SYMBOLS = {"d_ob_m": "d_ob", "t_ob_pct": "t_ob", "f_ps_rad": "f_ps", "f_vs_rad_s2": "f_vs", "f_vt_rad_s": "f_vt", "t_c_ms": "t_c"}
 
 
@@ -59,10 +60,10 @@ def table_iii(metrics: pd.DataFrame, alpha: float = ALPHA) -> pd.DataFrame:
     return table
 
 
-def _fmt(v: float, row: str) -> str:
+def _fmt(v: float, row: str, col: str | None = None) -> str:
     if isinstance(v, float) and math.isnan(v):
         return ""
-    if row == "t-test":
+    if row == "t-test" or col in ("collisions", "movements"):
         return str(int(v))
     if v == 0.0:
         return "0"
@@ -74,14 +75,17 @@ def table_markdown(table: pd.DataFrame, title: str = "Table III (simulation)") -
     head = ["", *[f"{SYMBOLS.get(c, c)} [{UNITS[c]}]" if c in UNITS else c for c in cols]]
     lines = [f"**{title}**", "", "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for row, values in table.iterrows():
-        cells = [_fmt(values[c], row) if not (row.endswith("sd") and _fmt(values[c], row)) else f"({_fmt(values[c], row)})" for c in cols]
+        cells = []
+        for c in cols:
+            txt = _fmt(values[c], row, c)
+            cells.append(f"({txt})" if row.endswith("sd") and txt else txt)
         lines.append(f"| {row} | " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
 
 
 def table_latex(table: pd.DataFrame, caption: str = "Mean performance metric values (standard deviation in brackets).") -> str:
     cols = list(table.columns)
-    head = " & ".join(["", *[f"${SYMBOLS.get(c, c).replace('_', '_{')}}}$ [{UNITS[c]}]" if c in UNITS else c for c in cols]])
+    head = " & ".join(["", *[f"${SYMBOLS.get(c, c).replace('_', '_{')}}}$ [{LATEX_UNITS[c]}]" if c in UNITS else c for c in cols]])
     lines = [
         "\\begin{table}[htbp]", f"\\caption{{{caption}}}", "\\centering",
         "\\begin{tabular}{l|" + "l" * len(cols) + "}", head + " \\\\ \\hline",
@@ -89,7 +93,7 @@ def table_latex(table: pd.DataFrame, caption: str = "Mean performance metric val
     for row, values in table.iterrows():
         cells = []
         for c in cols:
-            s = _fmt(values[c], row)
+            s = _fmt(values[c], row, c)
             cells.append(f"({s})" if row.endswith("sd") and s else s)
         lines.append(" & ".join([row, *cells]) + " \\\\")
     lines += ["\\end{tabular}", "\\end{table}"]

@@ -156,7 +156,7 @@ def test_other_settings_refused_unless_force(finished, tmp_path):
     assert (out / "metrics.csv").read_bytes() == before
     assert json.loads((out / "manifest.json").read_text())["seed"] == 5
 
-    proc = cli(*evaluate_args(out, count=1, seed=6), "--force", cwd=tmp_path)
+    proc = cli(*evaluate_args(out, count=1, seed=6, jobs=1), "--force", cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr
     man = json.loads((out / "manifest.json").read_text())
     assert man["seed"] == 6 and man["resumed_runs"] == 0

@@ -236,8 +236,6 @@ def test_latex(frame):
     assert tline.split(" & ")[1 : 1 + len(METRICS)] == [str(DESIGN[m][1]) for m in METRICS]
 
 
-@pytest.mark.xfail(reason="bug: table_latex writes '[%]' and 'rad/s^2' unescaped; '%' starts a LaTeX comment "
-                          "(the rest of the header row is lost) and '^' outside math mode is an error")
 def test_latex_has_no_unescaped_specials(frame):
     tex = table_latex(table_iii(frame))
     assert re.search(r"(?<!\\)%", tex) is None
@@ -245,7 +243,6 @@ def test_latex_has_no_unescaped_specials(frame):
     assert "^" not in outside_math
 
 
-@pytest.mark.xfail(reason="bug: _fmt formats counts with '.2g', so 150 movements render as '1.5e+02'")
 def test_markdown_counts_are_integers():
     n = 150
     big = pd.DataFrame({
