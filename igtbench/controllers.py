@@ -233,42 +233,34 @@ class PredictiveController(MPCController):
         t_query = 0.0
 
         t0 = time.perf_counter()
-        hd = world.distances.hull_distances(q)
+        now, poses_now = world.distances.link_distances(q)
         t_query += time.perf_counter() - t0
-        poses_now = robot.link_poses(q)
-        best_now = hd.link_argmin(robot.hull_links, n_links)
-        pts = [hd.robot_point[best_now]]
-        dists = [hd.distance_m[best_now]]
-        normals = [hd.normal[best_now]]
-        current_link = [poses_now[li, :3, :3].T @ (hd.robot_point[h] - poses_now[li, :3, 3]) for li, h in enumerate(best_now)]
+        pts, dists, normals = [now.robot_point], [now.distance_m], [now.normal]
+        current_link = [poses_now[li, :3, :3].T @ (now.robot_point[li] - poses_now[li, :3, 3]) for li in range(n_links)]
 
         q_plan = q + ts * np.cumsum(plan_shifted, axis=0)  # x_{i|k}, i = 1..N (Alg. 1 line 3)
         for n_i in self.future_steps:
             q_f = q_plan[n_i - 1]
             t0 = time.perf_counter()
-            hd_f = world.distances.hull_distances(q_f)
+            fut, poses_f = world.distances.link_distances(q_f)
             t_query += time.perf_counter() - t0
-            poses_f = robot.link_poses(q_f)
-            best_f = hd_f.link_argmin(robot.hull_links, n_links)
-            fut_p, fut_d, fut_n = [], [], []
-            for li, h in enumerate(best_f):
+            p_hat = np.empty((n_links, 3))
+            for li in range(n_links):
                 r_hat = self._future_point_link(
-                    q_f, li, h, hd_f.distance_m[h], hd_f.robot_point[h], hd_f.obstacle_index[h], poses_f[li]
+                    q_f, li, int(fut.hull_index[li]), fut.distance_m[li], fut.robot_point[li],
+                    int(fut.obstacle_index[li]), poses_f[li],
                 )
                 r_hat = smooth_future_point(
                     r_hat, current_link[li], self._prev_current[li], self._prev_future.get((li, n_i)), self.params.d_min_m
                 )
                 self._prev_future[(li, n_i)] = r_hat
-                p_hat = poses_now[li, :3, :3] @ r_hat + poses_now[li, :3, 3]  # Alg. 1: p = H(x(k)) r
-                t0 = time.perf_counter()
-                pair = world.distances.point_distance(p_hat)
-                t_query += time.perf_counter() - t0
-                fut_p.append(p_hat)
-                fut_d.append(pair.distance_m)
-                fut_n.append(pair.normal)
-            pts.append(np.array(fut_p))
-            dists.append(np.array(fut_d))
-            normals.append(np.array(fut_n))
+                p_hat[li] = poses_now[li, :3, :3] @ r_hat + poses_now[li, :3, 3]  # Alg. 1: p = H(x(k)) r
+            t0 = time.perf_counter()
+            d_hat, n_hat = world.distances.point_distances(p_hat)
+            t_query += time.perf_counter() - t0
+            pts.append(p_hat)
+            dists.append(d_hat)
+            normals.append(n_hat)
         self._prev_current = current_link
         timings.distances_ms += 1e3 * t_query
         timings.points_ms += 1e3 * (time.perf_counter() - t_start - t_query)

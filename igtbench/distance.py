@@ -76,6 +76,7 @@ class HullDistances:
     obstacle_point: np.ndarray  # (H, 3) world
     normal: np.ndarray  # (H, 3) unit, obstacle toward robot
     obstacle_index: np.ndarray  # (H,)
+    hull_index: np.ndarray | None = None  # per-link results: which hull of the link is closest
 
     @property
     def min_distance_m(self) -> float:
@@ -106,6 +107,7 @@ class DistanceModel:
         self._aabb_lo = np.array([m.vertices.min(axis=0) for m in scenario.meshes])
         self._aabb_hi = np.array([m.vertices.max(axis=0) for m in scenario.meshes])
         self._hull_links = robot.hull_links
+        self._link_hulls = [np.flatnonzero(robot.hull_links == li) for li in range(len(robot.link_names))]
 
     def _lower_bounds(self, centres: np.ndarray, radii: np.ndarray | float) -> np.ndarray:
         """Lower bounds (n, n_obstacles) on the signed distance of balls around the hulls to the
@@ -178,6 +180,64 @@ class DistanceModel:
                 break  # sorted: no remaining pair can be nearer
             best = min(best, _query(self._robot_objects[h], self._obstacle_objects[m], self._request)[0])
         return float(best)
+
+    def link_distances(self, q: np.ndarray) -> tuple[HullDistances, np.ndarray]:
+        """Per link: its closest hull to its nearest obstacle (entries indexed by link), and the
+        link poses. Pairs whose lower bound exceeds the link's best distance so far are skipped,
+        so this costs far fewer queries than :meth:`hull_distances`."""
+        poses = self._place(q)
+        centres = self._hull_centres(poses)
+        bounds = self._lower_bounds(centres, self._hull_radii)
+        n_links = len(self.robot.link_names)
+        n_obs = bounds.shape[1]
+        dist = np.empty(n_links)
+        p_rob = np.empty((n_links, 3))
+        p_obs = np.empty((n_links, 3))
+        which = np.empty(n_links, dtype=int)
+        hulls = np.empty(n_links, dtype=int)
+        request, obstacles, objects = self._request, self._obstacle_objects, self._robot_objects
+        for li, idx in enumerate(self._link_hulls):
+            sub = bounds[idx]
+            flat = np.argsort(sub, axis=None, kind="stable").tolist()
+            sub_l = sub.ravel().tolist()
+            best_d, best_res, best_h, best_m = np.inf, None, -1, -1
+            for f in flat:
+                if sub_l[f] >= best_d:
+                    break
+                h, m = int(idx[f // n_obs]), f % n_obs
+                res = fcl.DistanceResult()
+                d = fcl.distance(objects[h], obstacles[m], request, res)
+                if d < best_d:
+                    best_d, best_res, best_h, best_m = d, res, h, m
+            dist[li], which[li], hulls[li] = best_d, best_m, best_h
+            p_rob[li], p_obs[li] = best_res.nearest_points
+        normal = np.array([
+            _normal(p_rob[li], p_obs[li], dist[li], centres[hulls[li]] - self._obstacle_centres[which[li]])
+            for li in range(n_links)
+        ])
+        return HullDistances(dist, p_rob, p_obs, normal, which, hulls), poses
+
+    def point_distances(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Signed distances (n,) and unit normals (n, 3) of points to their nearest obstacle."""
+        pts = np.asarray(points, dtype=float)
+        bounds = self._lower_bounds(pts, _POINT_RADIUS_M)
+        order = np.argsort(bounds, axis=1, kind="stable").tolist()
+        bounds_l = bounds.tolist()
+        dist = np.empty(len(pts))
+        normal = np.empty((len(pts), 3))
+        for i, p in enumerate(pts):
+            self._point.setTransform(fcl.Transform(np.eye(3), p))
+            best_d, best_pb, best_m = np.inf, None, -1
+            for m in order[i]:
+                if bounds_l[i][m] >= best_d:
+                    break
+                res = fcl.DistanceResult()
+                d = fcl.distance(self._point, self._obstacle_objects[m], self._request, res)
+                if d < best_d:
+                    best_d, best_pb, best_m = d, res.nearest_points[1], m
+            dist[i] = best_d + _POINT_RADIUS_M
+            normal[i] = _normal(p, best_pb, dist[i], p - self._obstacle_centres[best_m])
+        return dist, normal
 
     def link_min_distances(self, q: np.ndarray) -> np.ndarray:
         """Minimum signed distance of each link (shape (n_links,))."""

@@ -341,6 +341,16 @@ class MPCCore:
                                   [sol["x"], sol["lam_x"], sol["lam_a"]])
         self._fused(np.zeros(nU), *[np.zeros(shape) for shape in self._param_shapes],
                     np.ones(self.n_var), np.zeros(self.n_var), np.zeros(self.n_var), np.zeros(self.n_con))
+        # Bind numpy arrays to the inputs and outputs (see _solve_fast).
+        self._buf, self._buf_eval = self._fused.buffer()
+        self._buf_in = [np.zeros(self._fused.nnz_in(i)) for i in range(self._fused.n_in())]
+        self._buf_out = [np.zeros(self._fused.nnz_out(i)) for i in range(self._fused.n_out())]
+        self._buf_in[9][:] = p.distance_lower_bound
+        self._buf_in[10][:] = np.concatenate([self._ubx_u, np.full(N, p.eps_ub)])
+        for i, arr in enumerate(self._buf_in):
+            self._buf.set_arg(i, memoryview(arr))
+        for i, arr in enumerate(self._buf_out):
+            self._buf.set_res(i, memoryview(arr))
         self._qp(h=ca.DM.eye(self.n_var), lbx=-1.0, ubx=1.0, lba=-1.0, uba=1.0)
 
     # ------------------------------------------------------------------ numeric step
@@ -368,24 +378,20 @@ class MPCCore:
         z0 = np.concatenate([ubar, np.zeros(N)])
         if p.formulation == "nlp":
             return self._solve_nlp(args, z0, ubx)
+        if self.fast:
+            return self._solve_fast(q, xd, ubar, u_last, u_last2, points)
         success, status = True, "ok"
         build_s = solve_s = 0.0
         for _ in range(p.sqp_iterations):
             t0 = time.perf_counter()
-            if self.fast:
-                x, lam_x, lam_a = self._fused(ubar, *args, ubx, z0, self._lam_x, self._lam_a)
-                sol = {"x": x, "lam_x": lam_x, "lam_a": lam_a}
-                t1 = t0  # not separable: counted as solve time
-                stats = self._fused.stats()
-            else:
-                H, g, A, lba, uba = self._qp_data(ubar, *args)
-                t1 = time.perf_counter()
-                qp_args = dict(h=H, g=g, a=A, lba=lba, uba=uba, lbx=self._lbx, ubx=ubx, x0=z0,
-                               lam_x0=self._lam_x, lam_a0=self._lam_a)
-                if self.recorder is not None:
-                    self.recorder.append(qp_args)
-                sol = self._qp(**qp_args)
-                stats = self._qp.stats()
+            H, g, A, lba, uba = self._qp_data(ubar, *args)
+            t1 = time.perf_counter()
+            qp_args = dict(h=H, g=g, a=A, lba=lba, uba=uba, lbx=self._lbx, ubx=ubx, x0=z0,
+                           lam_x0=self._lam_x, lam_a0=self._lam_a)
+            if self.recorder is not None:
+                self.recorder.append(qp_args)
+            sol = self._qp(**qp_args)
+            stats = self._qp.stats()
             build_s += t1 - t0
             solve_s += time.perf_counter() - t1
             success = bool(stats.get("success", False))
@@ -401,6 +407,44 @@ class MPCCore:
             self._lam_a[:] = 0.0
         return QPResult(z0[: self.n_u * N].reshape(N, self.n_u), z0[self.n_u * N:], success, status,
                         1e3 * build_s, 1e3 * solve_s)
+
+    def _solve_fast(self, q: np.ndarray, xd: np.ndarray, ubar: np.ndarray, u_last: np.ndarray,
+                    u_last2: np.ndarray, points: PointSet) -> QPResult:
+        """The fused step through CasADi's buffer interface: numpy arrays are bound to the
+        function's inputs and outputs once, so a call converts nothing."""
+        N, nU = self.params.N, self.n_u * self.params.N
+        (b_ub, b_q, b_xd, b_uref, b_ul, b_ul2, b_P, b_n, b_d, _dlb, _ubx, b_x0, b_lx, b_la) = self._buf_in
+        o_x, o_lx, o_la = self._buf_out
+        b_ub[:] = ubar
+        b_q[:] = q
+        b_xd[:] = xd
+        b_uref[:] = ubar
+        b_ul[:] = u_last
+        b_ul2[:] = u_last2
+        b_P[:] = points.points_world.reshape(-1)
+        b_n[:] = points.normals.reshape(-1)
+        b_d[:] = points.distances_m
+        b_x0[:nU] = ubar
+        b_x0[nU:] = 0.0
+        t0 = time.perf_counter()
+        success, status = True, "ok"
+        z = b_x0.copy()
+        for _ in range(self.params.sqp_iterations):
+            self._buf_eval()
+            stats = self._buf.stats()
+            success = bool(stats.get("success", False))
+            status = str(stats.get("return_status", "unknown"))
+            if not success:
+                break
+            z = o_x.copy()
+            b_lx[:] = o_lx
+            b_la[:] = o_la
+            b_ub[:] = z[:nU]
+            b_x0[:] = z
+        if not success:
+            b_lx[:] = 0.0
+            b_la[:] = 0.0
+        return QPResult(z[:nU].reshape(N, self.n_u), z[nU:], success, status, 0.0, 1e3 * (time.perf_counter() - t0))
 
     def _solve_nlp(self, args: tuple, z0: np.ndarray, ubx: np.ndarray) -> QPResult:
         N = self.params.N

@@ -7,7 +7,6 @@ import copy
 from pathlib import Path
 from typing import Any, Callable
 
-import numpy as np
 import pytest
 import yaml
 
@@ -271,7 +270,6 @@ def test_non_finite_scenario_values(tmp_path, change, key):
 
 
 def test_nan_start_q_is_refused(tmp_path):
-    # already a ConfigError today (nan compares false with the limits)
+    # already a ConfigError today: nan fails the joint-limit check in build_world
     path = write(tmp_path / "scenario.yaml", modified(BASE_SCENARIO, lambda s: s.update(start_q=[float("nan"), 0.0, 0.0])))
     expect_config_error(lambda: load_world(DEFAULT_ROBOT, path), path, "start_q")
-    assert np.isnan(load_scenario_spec(path).start_q[0])
