@@ -30,7 +30,7 @@ class ConfigError(ValueError):
 class StrictModel(BaseModel):
     """Base for all config models: unknown keys are refused, values are immutable."""
 
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 
 
 # --------------------------------------------------------------------------- shapes

@@ -3,6 +3,15 @@
 Every hull becomes one ``fcl.Convex`` built once; a query only moves the robot's objects with
 ``setTransform``. Distances are signed: negative (penetration depth) when two hulls intersect.
 Normals are unit vectors from the obstacle's witness point toward the robot's.
+
+python-fcl 0.7's GJK (libccd) sometimes stops early when features are exactly parallel (fcl
+issue #508; the solver-type switch of the C++ library is not reachable from Python): for the
+tube under the table during a pure angulation it reported 0.38 m for a true 0.20 m. Every
+positive answer that is about to be used is therefore *certified*: with ``n`` the unit vector
+between the witness points, the slab between the two supporting planes normal to ``n`` must be
+as wide as the distance (a lower bound equal to the upper bound ``|p_a - p_b|``). An answer that
+fails is recomputed with the arguments swapped (GJK then starts elsewhere) and, failing that,
+with fcl's exact triangle-mesh distance (BVH models of the same hulls).
 """
 
 from __future__ import annotations
@@ -58,12 +67,76 @@ def _query(obj_a: fcl.CollisionObject, obj_b: fcl.CollisionObject, request: fcl.
     return float(d), np.asarray(result.nearest_points[0], dtype=float), np.asarray(result.nearest_points[1], dtype=float)
 
 
+_CERT_TOL_M = 1e-6  # fcl's GJK tolerance: answers within it of the certified bound are accepted
+_PLAIN_REQUEST = fcl.DistanceRequest(enable_nearest_points=True)
+
+
+def _bvh(mesh: HullMesh) -> fcl.BVHModel:
+    model = fcl.BVHModel()
+    model.beginModel(len(mesh.vertices), len(mesh.triangles))
+    model.addSubModel(mesh.vertices, mesh.triangles)
+    model.endModel()
+    return model
+
+
+@dataclass
+class _Body:
+    """A hull as fcl objects (GJK convex, and a triangle mesh for the exact fallback) and its pose."""
+
+    convex: fcl.CollisionObject
+    mesh: HullMesh  # vertices in the body's own frame
+    rot: np.ndarray
+    trans: np.ndarray
+    bvh: fcl.CollisionObject | None = None
+
+    @classmethod
+    def of(cls, mesh: HullMesh) -> "_Body":
+        return cls(fcl.CollisionObject(_fcl_convex(mesh), fcl.Transform()), mesh, np.eye(3), np.zeros(3))
+
+    def place(self, tf: fcl.Transform, rot: np.ndarray, trans: np.ndarray) -> None:
+        self.convex.setTransform(tf)
+        self.rot, self.trans = rot, trans
+
+    def support_min(self, n: np.ndarray) -> float:
+        """min over the body of n . x (world coordinates)."""
+        return float((self.mesh.vertices @ (self.rot.T @ n)).min() + n @ self.trans)
+
+    def exact_object(self) -> fcl.CollisionObject:
+        if self.bvh is None:
+            self.bvh = fcl.CollisionObject(_bvh(self.mesh), fcl.Transform())
+        self.bvh.setTransform(fcl.Transform(self.rot, self.trans))
+        return self.bvh
+
+
+def _certified(d: float, pa: np.ndarray, pb: np.ndarray, a: _Body, b: _Body) -> bool:
+    """Is a positive answer exact? The slab normal to p_a - p_b must separate a and b by d."""
+    n = (pa - pb) / d
+    gap = a.support_min(n) + b.support_min(-n)
+    return gap >= d - _CERT_TOL_M
+
+
+def _robust_query(a: _Body, b: _Body, request: fcl.DistanceRequest) -> tuple[float, np.ndarray, np.ndarray]:
+    """fcl's signed distance between two placed bodies, certified when positive (module doc)."""
+    d, pa, pb = _query(a.convex, b.convex, request)
+    if d <= _CERT_TOL_M:
+        if d > -_CERT_TOL_M:  # touching, or a penetration GJK reported as touching: ask again
+            d2, pb2, pa2 = _query(b.convex, a.convex, request)
+            if d2 < d:
+                return d2, pa2, pb2
+        return d, pa, pb
+    if _certified(d, pa, pb, a, b):
+        return d, pa, pb
+    d2, pb2, pa2 = _query(b.convex, a.convex, request)
+    if 0.0 < d2 < d and _certified(d2, pa2, pb2, a, b):
+        return d2, pa2, pb2
+    d3, pa3, pb3 = _query(a.exact_object(), b.exact_object(), _PLAIN_REQUEST)  # exact when separated
+    return (d3, pa3, pb3) if d3 < d else (d, pa, pb)
+
+
 def distance_between(vertices_a: np.ndarray, vertices_b: np.ndarray) -> PairDistance:
     """Signed distance between the convex hulls of two (n, 3) point sets in world coordinates."""
     mesh_a, mesh_b = convex_hull(vertices_a), convex_hull(vertices_b)
-    obj_a = fcl.CollisionObject(_fcl_convex(mesh_a), fcl.Transform())
-    obj_b = fcl.CollisionObject(_fcl_convex(mesh_b), fcl.Transform())
-    d, pa, pb = _query(obj_a, obj_b, _request())
+    d, pa, pb = _robust_query(_Body.of(mesh_a), _Body.of(mesh_b), _request())
     return PairDistance(d, pa, pb, _normal(pa, pb, d, mesh_a.centre - mesh_b.centre))
 
 
@@ -92,15 +165,22 @@ class HullDistances:
 
 
 class DistanceModel:
-    """The robot's and the scenario's hulls as fcl objects, and the queries on them."""
+    """The robot's and the scenario's hulls as fcl objects, and the queries on them.
+
+    Pairs are visited in the order of a cheap lower bound (a ball around the hull against the
+    obstacle's bounding box) and skipped once the bound exceeds the best distance found, which
+    changes no answer and saves most queries.
+    """
 
     def __init__(self, robot: Robot, scenario: Scenario) -> None:
         self.robot = robot
         self.scenario = scenario
         self._request = _request()
-        self._robot_objects = [fcl.CollisionObject(_fcl_convex(h.mesh), fcl.Transform()) for h in robot.hulls]
-        self._obstacle_objects = [fcl.CollisionObject(_fcl_convex(m), fcl.Transform()) for m in scenario.meshes]
-        self._point = fcl.CollisionObject(fcl.Sphere(_POINT_RADIUS_M), fcl.Transform())
+        self._bodies = [_Body.of(h.mesh) for h in robot.hulls]
+        self._obstacles = [_Body.of(m) for m in scenario.meshes]
+        self._point = _Body(fcl.CollisionObject(fcl.Sphere(_POINT_RADIUS_M), fcl.Transform()),
+                            HullMesh(np.zeros((1, 3)), np.zeros((0, 3), dtype=int)), np.eye(3), np.zeros(3),
+                            bvh=fcl.CollisionObject(fcl.Sphere(_POINT_RADIUS_M), fcl.Transform()))
         self._hull_centres_link = np.array([h.mesh.centre for h in robot.hulls])
         self._hull_radii = np.array([np.linalg.norm(h.mesh.vertices - h.mesh.centre, axis=1).max() for h in robot.hulls])
         self._obstacle_centres = np.array([m.centre for m in scenario.meshes])
@@ -109,9 +189,13 @@ class DistanceModel:
         self._hull_links = robot.hull_links
         self._link_hulls = [np.flatnonzero(robot.hull_links == li) for li in range(len(robot.link_names))]
 
+    @property
+    def n_hulls(self) -> int:
+        return len(self._bodies)
+
     def _lower_bounds(self, centres: np.ndarray, radii: np.ndarray | float) -> np.ndarray:
         """Lower bounds (n, n_obstacles) on the signed distance of balls around the hulls to the
-        obstacles' bounding boxes; pairs whose bound exceeds a distance already found are skipped."""
+        obstacles' bounding boxes."""
         lo = self._aabb_lo[None] - centres[:, None]
         hi = centres[:, None] - self._aabb_hi[None]
         outside = np.linalg.norm(np.maximum(np.maximum(lo, hi), 0.0), axis=2)
@@ -122,145 +206,116 @@ class DistanceModel:
         rot = poses[self._hull_links, :3, :3]
         return np.einsum("hab,hb->ha", rot, self._hull_centres_link) + poses[self._hull_links, :3, 3]
 
-    @property
-    def n_hulls(self) -> int:
-        return len(self._robot_objects)
-
     def _place(self, q: np.ndarray) -> np.ndarray:
         poses = self.robot.link_poses(q)
-        transforms = [fcl.Transform(pose[:3, :3], pose[:3, 3]) for pose in poses]
-        for obj, li in zip(self._robot_objects, self._hull_links):
-            obj.setTransform(transforms[li])
+        placed = [(fcl.Transform(pose[:3, :3], pose[:3, 3]), pose[:3, :3], pose[:3, 3]) for pose in poses]
+        for body, li in zip(self._bodies, self._hull_links):
+            body.place(*placed[li])
         return poses
+
+    def _nearest(self, pairs: list[tuple[int, int]], bounds: list[float]) -> tuple[float, np.ndarray, np.ndarray, int, int]:
+        """The nearest of ``pairs`` (hull, obstacle), visited in order of their lower ``bounds``."""
+        best = (np.inf, np.zeros(3), np.zeros(3), -1, -1)
+        for (h, m), bound in zip(pairs, bounds):
+            if bound >= best[0]:
+                break  # sorted: no later pair can be nearer
+            d, pa, pb = _robust_query(self._bodies[h], self._obstacles[m], self._request)
+            if d < best[0]:
+                best = (d, pa, pb, h, m)
+        return best
+
+    def _sorted_pairs(self, hulls: np.ndarray, bounds: np.ndarray) -> tuple[list[tuple[int, int]], list[float]]:
+        sub = bounds[hulls]
+        n_obs = sub.shape[1]
+        order = np.argsort(sub, axis=None, kind="stable")
+        flat = sub.ravel()
+        return [(int(hulls[f // n_obs]), int(f % n_obs)) for f in order], flat[order].tolist()
+
+    def _normals(self, p_rob: np.ndarray, p_obs: np.ndarray, dist: np.ndarray, fallback: np.ndarray) -> np.ndarray:
+        diff = p_rob - p_obs
+        ok = (np.abs(dist) > _EPS_NORMAL) & (np.linalg.norm(diff, axis=1) > _EPS_NORMAL)
+        normal = np.empty_like(diff)
+        normal[ok] = diff[ok] / dist[ok, None]
+        normal[ok] /= np.linalg.norm(normal[ok], axis=1, keepdims=True)
+        for i in np.flatnonzero(~ok):  # touching: fall back to the centre-to-centre direction
+            normal[i] = _normal(p_rob[i], p_obs[i], dist[i], fallback[i])
+        return normal
 
     def hull_distances(self, q: np.ndarray) -> HullDistances:
         """Every robot hull against its nearest obstacle at configuration ``q``."""
         poses = self._place(q)
+        centres = self._hull_centres(poses)
+        bounds = self._lower_bounds(centres, self._hull_radii)
         n = self.n_hulls
         dist = np.empty(n)
         p_rob = np.empty((n, 3))
         p_obs = np.empty((n, 3))
-        normal = np.empty((n, 3))
         which = np.empty(n, dtype=int)
-        centres = self._hull_centres(poses)
-        bounds = self._lower_bounds(centres, self._hull_radii)
-        order = np.argsort(bounds, axis=1, kind="stable").tolist()
-        bounds_l = bounds.tolist()
-        request, obstacles = self._request, self._obstacle_objects
-        for h, obj in enumerate(self._robot_objects):
-            best_d, best_res, best_m = np.inf, None, -1
-            b = bounds_l[h]
-            for m in order[h]:
-                if b[m] >= best_d:
-                    break  # sorted: no later obstacle can be nearer
-                res = fcl.DistanceResult()
-                d = fcl.distance(obj, obstacles[m], request, res)
-                if d < best_d:
-                    best_d, best_res, best_m = d, res, m
-            dist[h], which[h] = best_d, best_m
-            p_rob[h], p_obs[h] = best_res.nearest_points
-        diff = p_rob - p_obs
-        ok = (np.abs(dist) > _EPS_NORMAL) & (np.linalg.norm(diff, axis=1) > _EPS_NORMAL)
-        normal[ok] = diff[ok] / dist[ok, None]
-        for h in np.flatnonzero(~ok):  # touching: fall back to the centre-to-centre direction
-            normal[h] = _normal(p_rob[h], p_obs[h], dist[h], centres[h] - self._obstacle_centres[which[h]])
-        normal[ok] /= np.linalg.norm(normal[ok], axis=1, keepdims=True)
+        for h in range(n):
+            d, pa, pb, _, m = self._nearest(*self._sorted_pairs(np.array([h]), bounds))
+            dist[h], p_rob[h], p_obs[h], which[h] = d, pa, pb, m
+        normal = self._normals(p_rob, p_obs, dist, centres - self._obstacle_centres[which])
         return HullDistances(dist, p_rob, p_obs, normal, which)
-
-    def min_distance(self, q: np.ndarray) -> float:
-        """Whole-robot minimum signed distance at ``q``."""
-        poses = self._place(q)
-        bounds = self._lower_bounds(self._hull_centres(poses), self._hull_radii)
-        flat = np.argsort(bounds, axis=None, kind="stable")
-        n_obs = bounds.shape[1]
-        best = np.inf
-        for idx in flat:
-            h, m = divmod(int(idx), n_obs)
-            if bounds[h, m] >= best:
-                break  # sorted: no remaining pair can be nearer
-            best = min(best, _query(self._robot_objects[h], self._obstacle_objects[m], self._request)[0])
-        return float(best)
 
     def link_distances(self, q: np.ndarray) -> tuple[HullDistances, np.ndarray]:
         """Per link: its closest hull to its nearest obstacle (entries indexed by link), and the
-        link poses. Pairs whose lower bound exceeds the link's best distance so far are skipped,
-        so this costs far fewer queries than :meth:`hull_distances`."""
+        link poses; far fewer queries than :meth:`hull_distances`."""
         poses = self._place(q)
         centres = self._hull_centres(poses)
         bounds = self._lower_bounds(centres, self._hull_radii)
-        n_links = len(self.robot.link_names)
-        n_obs = bounds.shape[1]
+        n_links = len(self._link_hulls)
         dist = np.empty(n_links)
         p_rob = np.empty((n_links, 3))
         p_obs = np.empty((n_links, 3))
         which = np.empty(n_links, dtype=int)
         hulls = np.empty(n_links, dtype=int)
-        request, obstacles, objects = self._request, self._obstacle_objects, self._robot_objects
         for li, idx in enumerate(self._link_hulls):
-            sub = bounds[idx]
-            flat = np.argsort(sub, axis=None, kind="stable").tolist()
-            sub_l = sub.ravel().tolist()
-            best_d, best_res, best_h, best_m = np.inf, None, -1, -1
-            for f in flat:
-                if sub_l[f] >= best_d:
-                    break
-                h, m = int(idx[f // n_obs]), f % n_obs
-                res = fcl.DistanceResult()
-                d = fcl.distance(objects[h], obstacles[m], request, res)
-                if d < best_d:
-                    best_d, best_res, best_h, best_m = d, res, h, m
-            dist[li], which[li], hulls[li] = best_d, best_m, best_h
-            p_rob[li], p_obs[li] = best_res.nearest_points
-        normal = np.array([
-            _normal(p_rob[li], p_obs[li], dist[li], centres[hulls[li]] - self._obstacle_centres[which[li]])
-            for li in range(n_links)
-        ])
+            d, pa, pb, h, m = self._nearest(*self._sorted_pairs(idx, bounds))
+            dist[li], p_rob[li], p_obs[li], which[li], hulls[li] = d, pa, pb, m, h
+        normal = self._normals(p_rob, p_obs, dist, centres[hulls] - self._obstacle_centres[which])
         return HullDistances(dist, p_rob, p_obs, normal, which, hulls), poses
+
+    def min_distance(self, q: np.ndarray) -> float:
+        """Whole-robot minimum signed distance at ``q``."""
+        poses = self._place(q)
+        bounds = self._lower_bounds(self._hull_centres(poses), self._hull_radii)
+        return float(self._nearest(*self._sorted_pairs(np.arange(self.n_hulls), bounds))[0])
+
+    def link_min_distances(self, q: np.ndarray) -> np.ndarray:
+        """Minimum signed distance of each link (shape (n_links,))."""
+        return self.link_distances(q)[0].distance_m
+
+    def _point_query(self, p: np.ndarray, candidates: list[int], bounds: list[float] | None) -> tuple[float, np.ndarray, int]:
+        self._point.place(fcl.Transform(np.eye(3), p), np.eye(3), p)
+        best_d, best_pb, best_m = np.inf, np.zeros(3), -1
+        for k, m in enumerate(candidates):
+            if bounds is not None and bounds[k] >= best_d:
+                break
+            d, _, pb = _robust_query(self._point, self._obstacles[m], self._request)
+            if d < best_d:
+                best_d, best_pb, best_m = d, pb, m
+        return best_d + _POINT_RADIUS_M, best_pb, best_m
 
     def point_distances(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Signed distances (n,) and unit normals (n, 3) of points to their nearest obstacle."""
         pts = np.asarray(points, dtype=float)
         bounds = self._lower_bounds(pts, _POINT_RADIUS_M)
-        order = np.argsort(bounds, axis=1, kind="stable").tolist()
-        bounds_l = bounds.tolist()
+        order = np.argsort(bounds, axis=1, kind="stable")
         dist = np.empty(len(pts))
         normal = np.empty((len(pts), 3))
         for i, p in enumerate(pts):
-            self._point.setTransform(fcl.Transform(np.eye(3), p))
-            best_d, best_pb, best_m = np.inf, None, -1
-            for m in order[i]:
-                if bounds_l[i][m] >= best_d:
-                    break
-                res = fcl.DistanceResult()
-                d = fcl.distance(self._point, self._obstacle_objects[m], self._request, res)
-                if d < best_d:
-                    best_d, best_pb, best_m = d, res.nearest_points[1], m
-            dist[i] = best_d + _POINT_RADIUS_M
-            normal[i] = _normal(p, best_pb, dist[i], p - self._obstacle_centres[best_m])
+            d, pb, m = self._point_query(p, order[i].tolist(), bounds[i, order[i]].tolist())
+            dist[i] = d
+            normal[i] = _normal(p, pb, d, p - self._obstacle_centres[m])
         return dist, normal
-
-    def link_min_distances(self, q: np.ndarray) -> np.ndarray:
-        """Minimum signed distance of each link (shape (n_links,))."""
-        d = self.hull_distances(q).distance_m
-        return np.array([d[self._hull_links == li].min() for li in range(len(self.robot.link_names))])
 
     def point_distance(self, p_world: np.ndarray, obstacle: int | None = None) -> PairDistance:
         """Signed distance from a point to the nearest obstacle (or to ``obstacle``)."""
         p = np.asarray(p_world, dtype=float)
-        self._point.setTransform(fcl.Transform(np.eye(3), p))
         if obstacle is None:
             bounds = self._lower_bounds(p[None], _POINT_RADIUS_M)[0]
-            candidates = [int(m) for m in np.argsort(bounds, kind="stable")]
+            order = np.argsort(bounds, kind="stable")
+            d, pb, m = self._point_query(p, order.tolist(), bounds[order].tolist())
         else:
-            bounds, candidates = None, [obstacle]
-        best: tuple[float, np.ndarray, int] | None = None
-        for m in candidates:
-            if best is not None and bounds is not None and bounds[m] >= best[0]:
-                break
-            d, _, pb = _query(self._point, self._obstacle_objects[m], self._request)
-            if best is None or d < best[0]:
-                best = (d, pb, m)
-        assert best is not None
-        d, pb, m = best
-        d += _POINT_RADIUS_M
+            d, pb, m = self._point_query(p, [obstacle], None)
         return PairDistance(d, p, pb, _normal(p, pb, d, p - self._obstacle_centres[m]))

@@ -239,15 +239,9 @@ def test_top_level_not_a_mapping(tmp_path, text):
     expect_config_error(lambda: load_scenario_spec(path), path, "expected a mapping at the top level")
 
 
-# --------------------------------------------------------------------------- non-finite numbers (bug)
-
-NON_FINITE = pytest.mark.xfail(
-    strict=True, raises=(ValueError, RuntimeError, pytest.fail.Exception),
-    reason="pydantic accepts nan/inf for float fields (allow_inf_nan defaults to True); see the report",
-)
+# --------------------------------------------------------------------------- non-finite numbers
 
 
-@NON_FINITE
 @pytest.mark.parametrize("change, key", [
     (lambda r: r["joints"][0].update(axis=[float("nan"), 0.0, 1.0]), "joints.0.axis.0"),  # fcl segfaults later
     (lambda r: r["joints"][1].update(velocity_limit_rad_s=float("inf")), "joints.1.velocity_limit_rad_s"),
@@ -258,7 +252,6 @@ def test_non_finite_robot_values(tmp_path, change, key):
     expect_config_error(lambda: load_robot_spec(path), path, key)
 
 
-@NON_FINITE
 @pytest.mark.parametrize("change, key", [
     (lambda s: s["obstacles"][0].update(position=[float("nan"), 0.0, -0.23]), "obstacles.0.position.0"),
     (lambda s: s["obstacles"][1].update(position=[float("inf"), 0.0, -0.65]), "obstacles.1.position.0"),

@@ -252,26 +252,23 @@ def test_box_box_analytic(size_a, centre_a, size_b, centre_b, expected, normal):
     check_consistent(pair, a, b)
 
 
-# Known wrong answers of python-fcl 0.7 (libccd GJK): separated axis-aligned boxes whose closest
-# features are two parallel edges come out as a vertex-vertex distance. See the report.
+# Raw python-fcl 0.7 (libccd GJK) gets these wrong: separated axis-aligned boxes whose closest
+# features are two parallel edges come out as a vertex-vertex distance. igtbench certifies every
+# positive answer and recomputes the ones that fail (igtbench/distance.py), so they must be exact.
 FCL_GJK_TIE_CASES = [
     ("edge_edge_parallel_y", (0.5, 0.5, 0.5), (-2.0, 0.0, 2.0), (2.8, 0.06, 0.3), (0, 0, 0)),
     ("edge_edge_parallel_z", (0.5, 0.2, 0.5), (1.0, 1.0, 0.0), (0.06, 0.3, 0.3), (0, 0, 0)),
 ]
 
 
-@pytest.mark.xfail(strict=True, raises=AssertionError,
-                   reason="python-fcl/libccd GJK stops early on parallel edges (fcl issue #508)")
 @pytest.mark.parametrize("size_a, centre_a, size_b, centre_b", [c[1:] for c in FCL_GJK_TIE_CASES],
                          ids=[c[0] for c in FCL_GJK_TIE_CASES])
-def test_box_box_parallel_edges_known_fcl_bug(size_a, centre_a, size_b, centre_b):
+def test_box_box_parallel_edges_certified(size_a, centre_a, size_b, centre_b):
     expected = aabb_signed_distance(size_a, centre_a, size_b, centre_b)
     assert abs(distance_between(box(size_a, centre_a), box(size_b, centre_b)).distance_m - expected) < TOL
 
 
-@pytest.mark.xfail(strict=True, raises=AssertionError,
-                   reason="python-fcl/libccd GJK stops early on parallel edges (fcl issue #508)")
-def test_axis_aligned_box_grid_known_fcl_bug():
+def test_axis_aligned_box_grid_certified():
     """Every axis-aligned box pair on a coarse grid; about 1 % of the separated ones are wrong."""
     rng = np.random.default_rng(11)
     wrong = 0
@@ -352,9 +349,7 @@ def test_point_box_random(box_model):
     assert max(errors) < TOL
 
 
-@pytest.mark.xfail(strict=True, raises=AssertionError,
-                   reason="python-fcl/libccd GJK stops early by symmetry (point on the box's mid-planes)")
-def test_point_box_on_mid_planes_known_fcl_bug():
+def test_point_box_on_mid_planes_certified():
     world = load_world()
     # 0.2 m beyond the end of the table top, level with its middle: the nearest point is on the end face.
     res = world.distances.point_distance(np.array([0.9, 0.0, -0.23]))
@@ -399,8 +394,8 @@ def hulls(draw) -> np.ndarray:
 
     The points come from a generator seeded by hypothesis, so they are in general position.
     Hypothesis's own simple floats (0, +-1, ...) make exactly coincident vertices, coplanar faces
-    and mirror-symmetric pairs, on which python-fcl is wrong; those cases have their own
-    regression tests (*_known_fcl_bug) below.
+    and mirror-symmetric pairs, on which raw python-fcl is wrong; those cases have their own
+    regression tests (*_certified, *_asked_again, *_known_fcl_bug) below.
     """
     rng = np.random.default_rng(draw(st.integers(0, 2**32 - 1)))
     n = draw(st.integers(4, 12))
@@ -421,7 +416,7 @@ def rigid_motions(draw) -> tuple[np.ndarray, np.ndarray]:
 
 def assume_not_touching(a: np.ndarray, b: np.ndarray) -> float:
     """Skip touching pairs (sign undefined) and pairs sharing a vertex (hypothesis likes to draw
-    the same hull twice; fcl gets those wrong, see test_missed_intersection_known_fcl_bug).
+    the same hull twice; raw fcl gets those wrong, see test_missed_intersection_asked_again).
     Both have probability zero for continuous random hulls. Returns the LP overlap."""
     assume(np.linalg.norm(a[:, None, :] - b[None, :, :], axis=-1).min() > 1e-9)
     overlap = lp_overlap(a, b)
@@ -537,10 +532,16 @@ def test_degenerate_cases_are_well_posed(a, b, depth):
     assert abs(lp_overlap(TET * [-1.0, 1.0, 1.0], TET)) < 1e-12  # the face-touching pair below touches
 
 
-@pytest.mark.xfail(strict=True, raises=AssertionError,
-                   reason="python-fcl/libccd GJK reports touching (-0.0) for an intersecting pair")
-@pytest.mark.parametrize("a, b, depth", [c[1:] for c in MISSED_INTERSECTIONS], ids=[c[0] for c in MISSED_INTERSECTIONS])
-def test_missed_intersection_known_fcl_bug(a, b, depth):
+_IDENTICAL_XFAIL = pytest.mark.xfail(
+    strict=True, raises=AssertionError,
+    reason="python-fcl/libccd reports identical hulls as touching (-0.0) in both argument orders; "
+           "no robot hull coincides with an obstacle, so this is left alone")
+
+
+@pytest.mark.parametrize("a, b, depth", [
+    pytest.param(*c[1:], id=c[0], marks=[_IDENTICAL_XFAIL] if c[0] == "identical_hulls" else [])
+    for c in MISSED_INTERSECTIONS])
+def test_missed_intersection_asked_again(a, b, depth):
     pair = distance_between(a, b)
     assert pair.collision
     assert abs(pair.distance_m + depth) < TOL
@@ -577,9 +578,7 @@ def test_generic_pair_is_well_posed():
     assert abs(distance_between(GENERIC_A, GENERIC_B).distance_m - GENERIC_DISTANCE) < TOL  # this order is right
 
 
-@pytest.mark.xfail(strict=True, raises=AssertionError,
-                   reason="python-fcl/libccd GJK stops early on a pair in general position (rare)")
-def test_generic_pair_swapped_known_fcl_bug():
+def test_generic_pair_swapped_certified():
     assert abs(distance_between(GENERIC_B, GENERIC_A).distance_m - GENERIC_DISTANCE) < TOL  # 1.5e-4 m off
 
 
@@ -629,9 +628,7 @@ def test_hull_distances_match_oracle_at_random_poses(world):
                                        atol=TIGHT)
 
 
-@pytest.mark.xfail(strict=True, raises=AssertionError,
-                   reason="python-fcl/libccd GJK stops early: the start pose is mirror-symmetric")
-def test_hull_distances_match_oracle_at_start_known_fcl_bug(world):
+def test_hull_distances_match_oracle_at_start(world):
     robot, scen, dm = world.robot, world.scenario, world.distances
     q = scen.start_q
     hd = dm.hull_distances(q)
