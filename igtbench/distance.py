@@ -16,6 +16,7 @@ with fcl's exact triangle-mesh distance (BVH models of the same hulls).
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import fcl
@@ -164,12 +165,49 @@ class HullDistances:
         return out
 
 
+def _padded(vertex_sets: list[np.ndarray]) -> np.ndarray:
+    """Stack vertex sets of different sizes as (n, max, 3), repeating each set's first vertex
+    (a repeated vertex changes no support value)."""
+    width = max(len(v) for v in vertex_sets)
+    return np.stack([np.vstack([v, np.repeat(v[:1], width - len(v), axis=0)]) for v in vertex_sets])
+
+
+@dataclass(frozen=True)
+class _Pairs:
+    """Candidate pairs (a, obstacle) in groups, one row per group: flat pair indices
+    ``a * n_obstacles + obstacle``, padded with ``n_a * n_obstacles`` (a pair whose bound is inf)."""
+
+    candidates: np.ndarray  # (G, K)
+    n_obstacles: int
+
+    @classmethod
+    def of(cls, groups_of_a: np.ndarray, n_obstacles: int) -> "_Pairs":
+        groups_of_a = np.asarray(groups_of_a, dtype=int)
+        n_groups = int(groups_of_a.max()) + 1
+        rows = [np.flatnonzero(groups_of_a == g) for g in range(n_groups)]
+        width = max(len(r) for r in rows) * n_obstacles
+        pad = len(groups_of_a) * n_obstacles
+        cand = np.full((n_groups, width), pad, dtype=np.intp)
+        for g, members in enumerate(rows):
+            flat = (members[:, None] * n_obstacles + np.arange(n_obstacles)).ravel()
+            cand[g, :len(flat)] = flat
+        return cls(cand, n_obstacles)
+
+
+QueryFn = Callable[[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray, np.ndarray]]
+
+
 class DistanceModel:
     """The robot's and the scenario's hulls as fcl objects, and the queries on them.
 
-    Pairs are visited in the order of a cheap lower bound (a ball around the hull against the
-    obstacle's bounding box) and skipped once the bound exceeds the best distance found, which
-    changes no answer and saves most queries.
+    A query asks, per group of candidate pairs (a hull, a link or the whole robot against every
+    obstacle), for the nearest pair, in two vectorised passes over a cheap lower bound of each
+    pair's distance (a ball around the hull against the obstacle's bounding box): first each
+    group's pair with the lowest bound, then only the pairs whose bound is below the distance
+    that pass found. The fcl answers are certified (module doc) for all visited pairs at once,
+    after both passes: an uncertified answer can only be too large, so the second pass visits
+    a superset of the pairs it needs. This changes no answer (the nearest pair, ties going to
+    the lower bound, as a sequential visit in bound order would give) and skips most queries.
     """
 
     def __init__(self, robot: Robot, scenario: Scenario) -> None:
@@ -178,58 +216,137 @@ class DistanceModel:
         self._request = _request()
         self._bodies = [_Body.of(h.mesh) for h in robot.hulls]
         self._obstacles = [_Body.of(m) for m in scenario.meshes]
+        self._convex = [b.convex for b in self._bodies]
+        self._obstacle_convex = [b.convex for b in self._obstacles]
         self._point = _Body(fcl.CollisionObject(fcl.Sphere(_POINT_RADIUS_M), fcl.Transform()),
                             HullMesh(np.zeros((1, 3)), np.zeros((0, 3), dtype=int)), np.eye(3), np.zeros(3),
                             bvh=fcl.CollisionObject(fcl.Sphere(_POINT_RADIUS_M), fcl.Transform()))
+        self._eye = np.eye(3)
+        self._hull_vertices = _padded([h.mesh.vertices for h in robot.hulls])  # link frame
+        self._obstacle_vertices_neg = -_padded([m.vertices for m in scenario.meshes])  # world frame, negated
         self._hull_centres_link = np.array([h.mesh.centre for h in robot.hulls])
         self._hull_radii = np.array([np.linalg.norm(h.mesh.vertices - h.mesh.centre, axis=1).max() for h in robot.hulls])
         self._obstacle_centres = np.array([m.centre for m in scenario.meshes])
         self._aabb_lo = np.array([m.vertices.min(axis=0) for m in scenario.meshes])
         self._aabb_hi = np.array([m.vertices.max(axis=0) for m in scenario.meshes])
         self._hull_links = robot.hull_links
-        self._link_hulls = [np.flatnonzero(robot.hull_links == li) for li in range(len(robot.link_names))]
+        n_obs = len(scenario.meshes)
+        self._per_hull = _Pairs.of(np.arange(len(robot.hulls)), n_obs)
+        self._per_link = _Pairs.of(robot.hull_links, n_obs)
+        self._whole = _Pairs.of(np.zeros(len(robot.hulls), dtype=int), n_obs)
+        self._per_point: dict[int, _Pairs] = {}
+        # Set by _place: link poses, and per hull its pose, world vertices and centre.
+        self._rot = np.zeros((len(robot.link_names), 3, 3))
+        self._trans = np.zeros((len(robot.link_names), 3))
+        self._hull_world = np.zeros_like(self._hull_vertices)
+        self._hull_centres = np.zeros((len(robot.hulls), 3))
 
     @property
     def n_hulls(self) -> int:
         return len(self._bodies)
 
+    # ------------------------------------------------------------------ building blocks
+
     def _lower_bounds(self, centres: np.ndarray, radii: np.ndarray | float) -> np.ndarray:
         """Lower bounds (n, n_obstacles) on the signed distance of balls around the hulls to the
         obstacles' bounding boxes."""
-        lo = self._aabb_lo[None] - centres[:, None]
-        hi = centres[:, None] - self._aabb_hi[None]
-        outside = np.linalg.norm(np.maximum(np.maximum(lo, hi), 0.0), axis=2)
-        inside = np.minimum(np.max(np.maximum(lo, hi), axis=2), 0.0)  # -depth when the centre is inside
+        gaps = np.maximum(self._aabb_lo[None] - centres[:, None], centres[:, None] - self._aabb_hi[None])
+        outside = np.sqrt(np.square(np.maximum(gaps, 0.0)).sum(axis=2))
+        inside = np.minimum(gaps.max(axis=2), 0.0)  # -depth when the centre is inside
         return outside + inside - np.reshape(radii, (-1, 1))
 
-    def _hull_centres(self, poses: np.ndarray) -> np.ndarray:
-        rot = poses[self._hull_links, :3, :3]
-        return np.einsum("hab,hb->ha", rot, self._hull_centres_link) + poses[self._hull_links, :3, 3]
-
-    def _place(self, q: np.ndarray) -> np.ndarray:
+    def _place(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Move the robot's fcl objects to ``q``; return the link poses and the hulls' bounds."""
         poses = self.robot.link_poses(q)
-        placed = [(fcl.Transform(pose[:3, :3], pose[:3, 3]), pose[:3, :3], pose[:3, 3]) for pose in poses]
-        for body, li in zip(self._bodies, self._hull_links):
-            body.place(*placed[li])
-        return poses
+        self._rot, self._trans = poses[:, :3, :3], poses[:, :3, 3]
+        transforms = [fcl.Transform(r, t) for r, t in zip(self._rot, self._trans)]
+        for obj, li in zip(self._convex, self._hull_links.tolist()):
+            obj.setTransform(transforms[li])
+        rot, trans = self._rot[self._hull_links], self._trans[self._hull_links]
+        self._hull_world = self._hull_vertices @ rot.transpose(0, 2, 1) + trans[:, None]
+        self._hull_centres = (rot @ self._hull_centres_link[:, :, None])[:, :, 0] + trans
+        return poses, self._lower_bounds(self._hull_centres, self._hull_radii)
 
-    def _nearest(self, pairs: list[tuple[int, int]], bounds: list[float]) -> tuple[float, np.ndarray, np.ndarray, int, int]:
-        """The nearest of ``pairs`` (hull, obstacle), visited in order of their lower ``bounds``."""
-        best = (np.inf, np.zeros(3), np.zeros(3), -1, -1)
-        for (h, m), bound in zip(pairs, bounds):
-            if bound >= best[0]:
-                break  # sorted: no later pair can be nearer
-            d, pa, pb = _robust_query(self._bodies[h], self._obstacles[m], self._request)
-            if d < best[0]:
-                best = (d, pa, pb, h, m)
-        return best
+    def _fcl_hulls(self, hulls: np.ndarray, obstacles: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """fcl's (uncertified) signed distances and witness points of the pairs (hulls[k], obstacles[k])."""
+        k = len(hulls)
+        d, pa, pb = np.empty(k), np.empty((k, 3)), np.empty((k, 3))
+        convex, obstacle_convex, request = self._convex, self._obstacle_convex, self._request
+        for i, (h, m) in enumerate(zip(hulls.tolist(), obstacles.tolist())):
+            result = fcl.DistanceResult()
+            d[i] = fcl.distance(convex[h], obstacle_convex[m], request, result)
+            pa[i], pb[i] = result.nearest_points
+        return d, pa, pb
 
-    def _sorted_pairs(self, hulls: np.ndarray, bounds: np.ndarray) -> tuple[list[tuple[int, int]], list[float]]:
-        sub = bounds[hulls]
-        n_obs = sub.shape[1]
-        order = np.argsort(sub, axis=None, kind="stable")
-        flat = sub.ravel()
-        return [(int(hulls[f // n_obs]), int(f % n_obs)) for f in order], flat[order].tolist()
+    def _fcl_points(self, points: np.ndarray, obstacles: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The same for the points ``points[k]`` (each a tiny sphere)."""
+        k = len(points)
+        d, pa, pb = np.empty(k), np.empty((k, 3)), np.empty((k, 3))
+        sphere, obstacle_convex, request, eye = self._point.convex, self._obstacle_convex, self._request, self._eye
+        for i, m in enumerate(obstacles.tolist()):
+            sphere.setTransform(fcl.Transform(eye, points[i]))
+            result = fcl.DistanceResult()
+            d[i] = fcl.distance(sphere, obstacle_convex[m], request, result)
+            pa[i], pb[i] = result.nearest_points
+        return d, pa, pb
+
+    def _to_redo(self, d: np.ndarray, pa: np.ndarray, pb: np.ndarray, own_vertices: np.ndarray,
+                 obstacles: np.ndarray) -> np.ndarray:
+        """Indices whose answer needs the robust path: a positive answer whose slab certificate
+        fails (``own_vertices`` (k, V, 3) world), or a touching one (module doc)."""
+        positive = d > _CERT_TOL_M
+        if not positive.all():
+            idx = np.flatnonzero(positive)
+            touching = np.flatnonzero(~positive & (d > -_CERT_TOL_M))
+            return np.concatenate([idx[self._to_redo(d[idx], pa[idx], pb[idx], own_vertices[idx], obstacles[idx])],
+                                   touching])
+        n = ((pa - pb) / d[:, None])[:, :, None]
+        gap = (own_vertices @ n).min(axis=(1, 2)) + (self._obstacle_vertices_neg[obstacles] @ n).min(axis=(1, 2))
+        return np.flatnonzero(gap < d - _CERT_TOL_M)
+
+    def _certify_hulls(self, hulls: np.ndarray, obstacles: np.ndarray, d: np.ndarray, pa: np.ndarray,
+                       pb: np.ndarray) -> None:
+        """Replace, in place, every answer that fails its certificate by the robust one."""
+        for i in self._to_redo(d, pa, pb, self._hull_world[hulls], obstacles).tolist():
+            body, li = self._bodies[hulls[i]], self._hull_links[hulls[i]]
+            body.rot, body.trans = self._rot[li], self._trans[li]
+            d[i], pa[i], pb[i] = _robust_query(body, self._obstacles[obstacles[i]], self._request)
+
+    def _certify_points(self, points: np.ndarray, obstacles: np.ndarray, d: np.ndarray, pa: np.ndarray,
+                        pb: np.ndarray) -> None:
+        for i in self._to_redo(d, pa, pb, points[:, None, :], obstacles).tolist():
+            self._point.place(fcl.Transform(self._eye, points[i]), self._eye, points[i])
+            d[i], pa[i], pb[i] = _robust_query(self._point, self._obstacles[obstacles[i]], self._request)
+
+    def _nearest(self, pairs: _Pairs, bounds: np.ndarray, run: QueryFn,
+                 certify: Callable[..., None]) -> tuple[np.ndarray, ...]:
+        """Per group of ``pairs``: the nearest pair's (a, obstacle), certified signed distance and
+        witness points, by the two passes of the class doc. ``bounds`` is (n_a, n_obstacles)."""
+        n_obs = pairs.n_obstacles
+        flat = np.append(bounds.ravel(), np.inf)
+        bound = flat[pairs.candidates]
+        order = np.argsort(bound, axis=1, kind="stable")
+        cand = np.take_along_axis(pairs.candidates, order, axis=1)
+        bound = np.take_along_axis(bound, order, axis=1)
+        a, m = np.divmod(cand[:, 0], n_obs)
+        d, pa, pb = run(a, m)
+        more = bound[:, 1:] < d[:, None]
+        n_groups = len(cand)
+        if more.any():
+            a2, m2 = np.divmod(cand[:, 1:][more], n_obs)
+            d2, pa2, pb2 = run(a2, m2)
+            a, m = np.concatenate([a, a2]), np.concatenate([m, m2])
+            d, pa, pb = np.concatenate([d, d2]), np.concatenate([pa, pa2]), np.concatenate([pb, pb2])
+        certify(a, m, d, pa, pb)
+        if len(d) == n_groups:
+            return a, m, d, pa, pb
+        # Each group's nearest visited pair, the first in bound order on ties.
+        grid = np.full(bound.shape, np.inf)
+        slot = np.zeros(bound.shape, dtype=np.intp)
+        grid[:, 0], slot[:, 0] = d[:n_groups], np.arange(n_groups)
+        grid[:, 1:][more], slot[:, 1:][more] = d[n_groups:], np.arange(n_groups, len(d))
+        sel = slot[np.arange(n_groups), grid.argmin(axis=1)]
+        return a[sel], m[sel], d[sel], pa[sel], pb[sel]
 
     def _normals(self, p_rob: np.ndarray, p_obs: np.ndarray, dist: np.ndarray, fallback: np.ndarray) -> np.ndarray:
         diff = p_rob - p_obs
@@ -241,81 +358,60 @@ class DistanceModel:
             normal[i] = _normal(p_rob[i], p_obs[i], dist[i], fallback[i])
         return normal
 
+    def _hull_result(self, pairs: _Pairs, q: np.ndarray, with_hull: bool) -> tuple[HullDistances, np.ndarray]:
+        poses, bounds = self._place(q)
+        hulls, which, dist, p_rob, p_obs = self._nearest(pairs, bounds, self._fcl_hulls, self._certify_hulls)
+        normal = self._normals(p_rob, p_obs, dist, self._hull_centres[hulls] - self._obstacle_centres[which])
+        return HullDistances(dist, p_rob, p_obs, normal, which, hulls if with_hull else None), poses
+
+    # ------------------------------------------------------------------ queries
+
     def hull_distances(self, q: np.ndarray) -> HullDistances:
         """Every robot hull against its nearest obstacle at configuration ``q``."""
-        poses = self._place(q)
-        centres = self._hull_centres(poses)
-        bounds = self._lower_bounds(centres, self._hull_radii)
-        n = self.n_hulls
-        dist = np.empty(n)
-        p_rob = np.empty((n, 3))
-        p_obs = np.empty((n, 3))
-        which = np.empty(n, dtype=int)
-        for h in range(n):
-            d, pa, pb, _, m = self._nearest(*self._sorted_pairs(np.array([h]), bounds))
-            dist[h], p_rob[h], p_obs[h], which[h] = d, pa, pb, m
-        normal = self._normals(p_rob, p_obs, dist, centres - self._obstacle_centres[which])
-        return HullDistances(dist, p_rob, p_obs, normal, which)
+        return self._hull_result(self._per_hull, q, with_hull=False)[0]
 
     def link_distances(self, q: np.ndarray) -> tuple[HullDistances, np.ndarray]:
         """Per link: its closest hull to its nearest obstacle (entries indexed by link), and the
         link poses; far fewer queries than :meth:`hull_distances`."""
-        poses = self._place(q)
-        centres = self._hull_centres(poses)
-        bounds = self._lower_bounds(centres, self._hull_radii)
-        n_links = len(self._link_hulls)
-        dist = np.empty(n_links)
-        p_rob = np.empty((n_links, 3))
-        p_obs = np.empty((n_links, 3))
-        which = np.empty(n_links, dtype=int)
-        hulls = np.empty(n_links, dtype=int)
-        for li, idx in enumerate(self._link_hulls):
-            d, pa, pb, h, m = self._nearest(*self._sorted_pairs(idx, bounds))
-            dist[li], p_rob[li], p_obs[li], which[li], hulls[li] = d, pa, pb, m, h
-        normal = self._normals(p_rob, p_obs, dist, centres[hulls] - self._obstacle_centres[which])
-        return HullDistances(dist, p_rob, p_obs, normal, which, hulls), poses
+        return self._hull_result(self._per_link, q, with_hull=True)
 
     def min_distance(self, q: np.ndarray) -> float:
         """Whole-robot minimum signed distance at ``q``."""
-        poses = self._place(q)
-        bounds = self._lower_bounds(self._hull_centres(poses), self._hull_radii)
-        return float(self._nearest(*self._sorted_pairs(np.arange(self.n_hulls), bounds))[0])
+        _, bounds = self._place(q)
+        return float(self._nearest(self._whole, bounds, self._fcl_hulls, self._certify_hulls)[2][0])
 
     def link_min_distances(self, q: np.ndarray) -> np.ndarray:
         """Minimum signed distance of each link (shape (n_links,))."""
         return self.link_distances(q)[0].distance_m
 
-    def _point_query(self, p: np.ndarray, candidates: list[int], bounds: list[float] | None) -> tuple[float, np.ndarray, int]:
-        self._point.place(fcl.Transform(np.eye(3), p), np.eye(3), p)
-        best_d, best_pb, best_m = np.inf, np.zeros(3), -1
-        for k, m in enumerate(candidates):
-            if bounds is not None and bounds[k] >= best_d:
-                break
-            d, _, pb = _robust_query(self._point, self._obstacles[m], self._request)
-            if d < best_d:
-                best_d, best_pb, best_m = d, pb, m
-        return best_d + _POINT_RADIUS_M, best_pb, best_m
+    def _points_nearest(self, pts: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Per point: signed distance to the nearest obstacle, the obstacle's witness point, which obstacle."""
+        pairs = self._per_point.get(len(pts))
+        if pairs is None:
+            pairs = self._per_point[len(pts)] = _Pairs.of(np.arange(len(pts)), len(self._obstacles))
+        bounds = self._lower_bounds(pts, _POINT_RADIUS_M)
+        _, which, dist, _, p_obs = self._nearest(
+            pairs, bounds, lambda a, m: self._fcl_points(pts[a], m),
+            lambda a, m, d, pa, pb: self._certify_points(pts[a], m, d, pa, pb))
+        return dist + _POINT_RADIUS_M, p_obs, which
 
     def point_distances(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Signed distances (n,) and unit normals (n, 3) of points to their nearest obstacle."""
-        pts = np.asarray(points, dtype=float)
-        bounds = self._lower_bounds(pts, _POINT_RADIUS_M)
-        order = np.argsort(bounds, axis=1, kind="stable")
-        dist = np.empty(len(pts))
-        normal = np.empty((len(pts), 3))
-        for i, p in enumerate(pts):
-            d, pb, m = self._point_query(p, order[i].tolist(), bounds[i, order[i]].tolist())
-            dist[i] = d
-            normal[i] = _normal(p, pb, d, p - self._obstacle_centres[m])
-        return dist, normal
+        pts = np.asarray(points, dtype=float).reshape(-1, 3)
+        dist, p_obs, which = self._points_nearest(pts)
+        return dist, self._normals(pts, p_obs, dist, pts - self._obstacle_centres[which])
 
     def point_distance(self, p_world: np.ndarray, obstacle: int | None = None) -> PairDistance:
         """Signed distance from a point to the nearest obstacle (or to ``obstacle``)."""
-        p = np.asarray(p_world, dtype=float)
+        p = np.asarray(p_world, dtype=float).reshape(3)
         if obstacle is None:
-            bounds = self._lower_bounds(p[None], _POINT_RADIUS_M)[0]
-            order = np.argsort(bounds, kind="stable")
-            d, pb, m = self._point_query(p, order.tolist(), bounds[order].tolist())
+            dist, p_obs, which = self._points_nearest(p[None])
+            m = int(which[0])
         else:
-            d, pb, m = self._point_query(p, [obstacle], None)
-        return PairDistance(d, p, pb, _normal(p, pb, d, p - self._obstacle_centres[m]))
+            m = int(obstacle)
+            pts, obs = p[None], np.array([m])
+            d_raw, pa, p_obs = self._fcl_points(pts, obs)
+            self._certify_points(pts, obs, d_raw, pa, p_obs)
+            dist = d_raw + _POINT_RADIUS_M
+        d = float(dist[0])
+        return PairDistance(d, p, p_obs[0], _normal(p, p_obs[0], d, p - self._obstacle_centres[m]))

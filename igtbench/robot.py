@@ -53,6 +53,8 @@ class Robot:
         self.origins = np.array([j.origin for j in spec.joints], dtype=float)
         self._k = np.array([_skew(a) for a in self.axes])
         self._k2 = np.array([k @ k for k in self._k])
+        self._eye3, self._eye4 = np.eye(3), np.eye(4)
+        self._local_template = np.tile(np.eye(4), (self.n_joints, 1, 1))
         self.limits = JointLimits(
             q_min=np.array([j.position_limits_rad[0] for j in spec.joints]),
             q_max=np.array([j.position_limits_rad[1] for j in spec.joints]),
@@ -79,14 +81,14 @@ class Robot:
     def joint_frames(self, q: np.ndarray) -> np.ndarray:
         """Homogeneous transforms ``H_0 .. H_n`` (shape (n + 1, 4, 4)); ``H_0`` is the identity."""
         q = np.asarray(q, dtype=float)
+        rot = self._eye3 + np.sin(q)[:, None, None] * self._k + (1.0 - np.cos(q))[:, None, None] * self._k2
+        local = self._local_template.copy()  # (n, 4, 4), last row 0 0 0 1
+        local[:, :3, :3] = rot
+        local[:, :3, 3] = self.origins - (rot @ self.origins[:, :, None])[:, :, 0]
         frames = np.empty((self.n_joints + 1, 4, 4))
-        frames[0] = np.eye(4)
+        frames[0] = self._eye4
         for j in range(self.n_joints):
-            rot = np.eye(3) + np.sin(q[j]) * self._k[j] + (1.0 - np.cos(q[j])) * self._k2[j]
-            local = np.eye(4)
-            local[:3, :3] = rot
-            local[:3, 3] = self.origins[j] - rot @ self.origins[j]
-            frames[j + 1] = frames[j] @ local
+            frames[j + 1] = frames[j] @ local[j]
         return frames
 
     def link_pose(self, q: np.ndarray, link: int | str) -> np.ndarray:

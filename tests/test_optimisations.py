@@ -1,0 +1,91 @@
+"""Every speed optimisation against its plain reference, on the same inputs.
+
+- Distance queries: the two-pass pruned, batch-certified queries of ``DistanceModel`` against a
+  brute-force loop over every (hull, obstacle) pair through the scalar robust query
+  (:func:`igtbench.distance.distance_between` on world vertices).
+- MPC step: the fused CasADi function (buffers bound once, no matrix crossing into Python)
+  against the reference path that builds the QP matrices in Python and calls the solver.
+Trajectories must agree to solver tolerance.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from igtbench import distance_between
+from igtbench.controllers import load_params, make_controller
+from igtbench.movements import generate_movements
+from igtbench.simulator import simulate
+from igtbench.world import World
+
+POSES = 60
+
+
+def brute_force(world: World, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(hulls, obstacles) matrix of signed distances, and per hull its robot witness points."""
+    robot, scenario = world.robot, world.scenario
+    d = np.empty((len(robot.hulls), len(scenario.meshes)))
+    points = np.empty((len(robot.hulls), len(scenario.meshes), 3))
+    for h in range(len(robot.hulls)):
+        verts = robot.hull_world_vertices(q, h)
+        for m, mesh in enumerate(scenario.meshes):
+            r = distance_between(verts, mesh.vertices)
+            d[h, m], points[h, m] = r.distance_m, r.point_a
+    return d, points
+
+
+@pytest.fixture(scope="module")
+def poses(table_world: World) -> np.ndarray:
+    """Random poses within the limits, half of them near the table (q3 and q2 large)."""
+    lim = table_world.robot.limits
+    rng = np.random.default_rng(7)
+    qs = rng.uniform(lim.q_min, lim.q_max, size=(POSES, 3))
+    qs[::2, 1] = rng.uniform(0.8, 1.0, size=len(qs[::2])) * np.where(rng.random(len(qs[::2])) < 0.5, lim.q_min[1], lim.q_max[1])
+    return qs
+
+
+def test_pruned_queries_equal_brute_force(table_world: World, poses: np.ndarray) -> None:
+    dm, robot = table_world.distances, table_world.robot
+    n_links = len(robot.link_names)
+    for q in poses:
+        d, _ = brute_force(table_world, q)
+        per_hull = d.min(axis=1)
+        hd = dm.hull_distances(q)
+        np.testing.assert_allclose(hd.distance_m, per_hull, atol=1e-6)
+        np.testing.assert_allclose(d[np.arange(len(d)), hd.obstacle_index], per_hull, atol=1e-6)
+        ld, _ = dm.link_distances(q)
+        for li in range(n_links):
+            rows = robot.hull_links == li
+            assert ld.distance_m[li] == pytest.approx(per_hull[rows].min(), abs=1e-6)
+            assert robot.hull_links[ld.hull_index[li]] == li
+            assert d[ld.hull_index[li], ld.obstacle_index[li]] == pytest.approx(ld.distance_m[li], abs=1e-6)
+        assert dm.min_distance(q) == pytest.approx(d.min(), abs=1e-6)
+
+
+def test_batched_point_queries_equal_single_queries(table_world: World, poses: np.ndarray) -> None:
+    dm = table_world.distances
+    rng = np.random.default_rng(3)
+    for q in poses[:20]:
+        pts = dm.hull_distances(q).robot_point[:6] + rng.normal(0.0, 0.05, (6, 3))
+        dist, normal = dm.point_distances(pts)
+        for p, d, n in zip(pts, dist, normal):
+            per_obstacle = [dm.point_distance(p, m).distance_m for m in range(len(table_world.scenario.meshes))]
+            single = dm.point_distance(p)
+            assert d == pytest.approx(min(per_obstacle), abs=1e-9)
+            assert d == pytest.approx(single.distance_m, abs=1e-12)
+            np.testing.assert_allclose(n, single.normal, atol=1e-9)
+
+
+@pytest.mark.parametrize("name", ["baseline", "predictive"])
+def test_fused_mpc_step_equals_reference_path(table_world: World, name: str) -> None:
+    movement = generate_movements(1, 11).movements[0]
+    fast = make_controller(name, table_world, load_params(None, name))
+    ref = make_controller(name, table_world, load_params(None, name))
+    ref.core.fast = False
+    a, b = simulate(table_world, fast, movement), simulate(table_world, ref, movement)
+    assert a.steps == b.steps
+    np.testing.assert_allclose(a.u, b.u, atol=1e-7)
+    np.testing.assert_allclose(a.q, b.q, atol=1e-7)
+    np.testing.assert_allclose(a.distance_m, b.distance_m, atol=1e-7)
+    assert np.array_equal(a.success, b.success)
