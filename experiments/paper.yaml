@@ -1,6 +1,7 @@
 # The paper's pipeline (Rassaerts et al., section V): tune each controller by Bayesian
 # optimisation on 30 random movements, then evaluate both tuned controllers on 60 fresh
-# movements (another seed). `make reproduce-paper` runs it; QUICK=1 runs the `quick` sizes.
+# movements (another seed), then run the virtual-operator study with the tuned controllers.
+# `make reproduce-paper` runs it; QUICK=1 runs the `quick` sizes.
 tuning:
   count: 30          # tuning movements
   seed: 1
@@ -9,6 +10,11 @@ tuning:
 evaluation:
   count: 60
   seed: 2
+study:               # virtual-operator study (Table III VR rows), configs/study.yaml otherwise
+  participants: 21
+  trials: 6
+  seed: 3
 quick:
   tuning: {count: 3, calls: 4, n_initial_points: 2}
   evaluation: {count: 4}
+  study: {participants: 2, trials: 2}

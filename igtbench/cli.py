@@ -276,6 +276,63 @@ def evaluate_cmd(
     del table
 
 
+@app.command("study")
+def study_cmd(
+    out: Path = typer.Option(..., "--out", help="Output folder."),
+    participants: Optional[int] = typer.Option(None, "--participants", help="Simulated participants (default: config's, 21)."),
+    trials: Optional[int] = typer.Option(None, "--trials", help="Trials per participant and controller (default: config's, 6)."),
+    seed: Optional[int] = typer.Option(None, "--seed", help="Seed of the population and targets (default: config's)."),
+    config: Optional[Path] = typer.Option(None, "--config", help="Study config (default configs/study.yaml)."),
+    baseline_params: Optional[Path] = typer.Option(None, "--baseline-params", help="Baseline parameters YAML (default: paper)."),
+    predictive_params: Optional[Path] = typer.Option(None, "--predictive-params", help="Predictive parameters YAML (default: paper)."),
+    metrics_config: Optional[Path] = typer.Option(None, "--metrics-config", help="Metrics config (default configs/metrics.yaml)."),
+    jobs: int = typer.Option(0, "--jobs", help="Worker processes (0: one per core)."),
+    force: bool = typer.Option(False, "--force", help="Overwrite a finished study in --out."),
+    executor: str = typer.Option("local", "--executor", help="local (processes) or dask."),
+    scheduler: Optional[str] = typer.Option(None, "--scheduler", help="Dask scheduler address (default: a local cluster)."),
+) -> None:
+    """Virtual-operator study: simulated participants drive both controllers to targets (Table III, VR rows)."""
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
+    from igtbench.metrics import load_metrics_config
+    from igtbench.operators import StudyConfig, load_study_config
+    from igtbench.paper import REFERENCE
+    from igtbench.config import read_yaml
+    from igtbench.study import run_study
+    from igtbench.world import load_world
+
+    if jobs < 0:
+        raise ConfigError(f"--jobs: must be >= 0, got {jobs}")
+    cfg = load_study_config(config)
+    overrides = {k: v for k, v in {"participants": participants, "trials": trials, "seed": seed}.items() if v is not None}
+    if overrides:
+        try:
+            cfg = StudyConfig.model_validate(cfg.model_dump() | overrides)
+        except ValidationError as err:
+            e = err.errors()[0]
+            raise ConfigError(f"--{'.'.join(map(str, e['loc']))}: {e['msg']}") from None
+    mcfg = load_metrics_config(metrics_config)
+    params = {"baseline": _params_or_exit(baseline_params, "baseline").model_dump(),
+              "predictive": _params_or_exit(predictive_params, "predictive").model_dump()}
+    world = load_world()
+    reference = read_yaml(REFERENCE)["table_iii_vr"]["collisions_pct"]
+    with Progress(TextColumn("[bold]study"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
+                  TextColumn("{task.fields[last]}"), console=console) as bar:
+        task = bar.add_task("trials", total=2 * cfg.participants * cfg.trials, last="")
+
+        def on_done(r: dict) -> None:
+            bar.update(task, advance=1, last=f"{r['controller']} P{r['participant']} T{r['trial']}: "
+                                             f"{'collided' if r['collided'] else 'clear'}, "
+                                             f"{'reached' if r['reached'] else 'not reached'}")
+
+        run_study(out, world, cfg, params, mcfg.d_min_m, jobs, force, executor, scheduler, on_done, reference,
+                  {"metrics": mcfg.model_dump()})
+    print((out / "table.md").read_text())
+    print((out / "collisions.md").read_text())
+    console.print(f"wrote {out}/ (trials.csv, metrics.csv, table.*, collisions.*, prediction_error.*, manifest.json)",
+                  markup=False)
+
+
 @app.command("report")
 def report_cmd(run_dir: Path = typer.Argument(..., help="Folder written by igtbench evaluate.")) -> None:
     """Rebuild Table III and Fig. 5 from metrics.csv and prediction_error.csv."""

@@ -46,6 +46,13 @@ class Movement:
         i = min(int(np.floor(t_s / self.segment_duration_s + 1e-9)), len(self.segments_rad_s) - 1)
         return self.segments_rad_s[i]
 
+    def desired_at(self, k: int, t_s: float, qs: list[np.ndarray]) -> np.ndarray:
+        """The simulator's input-source interface: open loop, so the poses ``qs`` are unused."""
+        return self.desired(t_s)
+
+    def finished(self, k: int) -> bool:
+        return False
+
 
 @dataclass(frozen=True)
 class MovementSet:

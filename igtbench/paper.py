@@ -29,6 +29,9 @@ from igtbench.evaluation import (
 from igtbench.io import manifest, write_atomic, write_json
 from igtbench.metrics import METRICS, load_metrics_config
 from igtbench.movements import generate_movements
+from igtbench.operators import StudyConfig, load_study_config
+from igtbench.study import load_results, run_study, study_finished, study_spec, write_study_report
+from igtbench.world import load_world
 from igtbench.stats import SYMBOLS, UNITS
 from igtbench.tuning import TuneSetup, TuningConfig, load_tuning_config, tune, tuning_summary
 
@@ -49,14 +52,22 @@ class EvaluationSize(StrictModel):
     seed: int = 2
 
 
+class StudySize(StrictModel):
+    participants: int = Field(21, ge=2)
+    trials: int = Field(6, ge=1)
+    seed: int = 3
+
+
 class QuickSizes(StrictModel):
     tuning: dict[str, int] = Field(default_factory=dict)
     evaluation: dict[str, int] = Field(default_factory=dict)
+    study: dict[str, int] = Field(default_factory=dict)
 
 
 class Pipeline(StrictModel):
     tuning: TuningSize
     evaluation: EvaluationSize
+    study: StudySize = Field(default_factory=StudySize)
     quick: QuickSizes = Field(default_factory=QuickSizes)
 
     def sized(self, quick: bool) -> "Pipeline":
@@ -66,6 +77,7 @@ class Pipeline(StrictModel):
             return Pipeline(
                 tuning=TuningSize.model_validate(self.tuning.model_dump() | self.quick.tuning),
                 evaluation=EvaluationSize.model_validate(self.evaluation.model_dump() | self.quick.evaluation),
+                study=StudySize.model_validate(self.study.model_dump() | self.quick.study),
             )
         except ValueError as err:
             raise ConfigError(f"quick: {err}") from None
@@ -110,9 +122,9 @@ def table_ii_latex(t: pd.DataFrame) -> str:
     return "\n".join(lines) + "\n"
 
 
-def comparison_markdown(table: pd.DataFrame, reference: dict[str, Any]) -> str:
-    """Our Table III simulation rows beside the paper's."""
-    ref = reference["table_iii_sim"]
+def comparison_markdown(table: pd.DataFrame, reference: dict[str, Any], rows: str = "table_iii_sim") -> str:
+    """Our Table III rows beside the paper's (its simulation or its VR rows)."""
+    ref = reference[rows]
     head = "| | " + " | ".join(f"{SYMBOLS[m]} [{UNITS[m]}]" for m in METRICS) + " | collisions |"
     lines = [head, "|" + "---|" * (len(METRICS) + 2)]
     lines.append("| t-test, ours | " + " | ".join(str(int(table.loc["t-test", m])) if pd.notna(table.loc["t-test", m]) else ""
@@ -176,6 +188,22 @@ def reproduce(
     else:
         table = build_report(edir, pd.read_csv(edir / "metrics.csv"), pd.read_csv(edir / "prediction_error.csv"))
 
+    sdir = out_dir / "study"
+    world = load_world()
+    scfg = StudyConfig.model_validate(load_study_config().model_dump() | pipe.study.model_dump())
+    collisions_ref = reference["table_iii_vr"]["collisions_pct"]
+    if study_finished(sdir) and json.loads((sdir / "evaluation.json").read_text()) == json.loads(
+            json.dumps(study_spec(world, scfg, params, mcfg.d_min_m).to_json())):
+        study_table = write_study_report(sdir, load_results(sdir), collisions_ref)
+    else:
+        say(f"virtual-operator study: {scfg.participants} participants x {scfg.trials} trials x 2 controllers -> {sdir}")
+        study_table = run_study(sdir, world, scfg, params, mcfg.d_min_m, jobs, force=study_finished(sdir),
+                                executor=executor, scheduler=scheduler, reference=collisions_ref)
+    for name in ("table.csv", "table.md", "table.tex"):
+        write_atomic(out_dir / name.replace("table", "table_iii_vr"), (sdir / name).read_text())
+    write_atomic(out_dir / "collisions_vr.md", (sdir / "collisions.md").read_text())
+    write_atomic(out_dir / "prediction_error_vr.png", (sdir / "prediction_error.png").read_bytes())
+
     t2 = table_ii(best, reference)
     write_atomic(out_dir / "table_ii.csv", t2.to_csv(index=False, float_format="%.6g"))
     write_atomic(out_dir / "table_ii.md", table_ii_markdown(t2))
@@ -187,12 +215,13 @@ def reproduce(
     summary = {"quick": quick, "pipeline": pipe.model_dump(), "tuning": summaries, "best": best, "wall_time_s": wall}
     write_json(out_dir / "manifest.json", manifest({"pipeline": pipe.model_dump(), "tuning": cfg.model_dump(),
                                                     "metrics": mcfg.model_dump()}, seed=None, summary=summary))
-    write_atomic(out_dir / "README.md", results_readme(t2, table, summaries, pipe, quick, wall, reference))
+    write_atomic(out_dir / "README.md", results_readme(t2, table, summaries, pipe, quick, wall, reference, study_table,
+                                                       (sdir / "collisions.md").read_text()))
     return summary
 
 
 def results_readme(t2: pd.DataFrame, table: pd.DataFrame, summaries: dict[str, Any], pipe: Pipeline, quick: bool,
-                   wall_s: float, reference: dict[str, Any]) -> str:
+                   wall_s: float, reference: dict[str, Any], study_table: pd.DataFrame, collisions_md: str) -> str:
     size = "QUICK (a smoke run, not a result)" if quick else "full"
     tune_lines = "\n".join(
         f"- {c}: best cost {s['best_cost']:.4f} at call {s['best_call']} of {s['calls']}; best of the initial points "
@@ -212,8 +241,18 @@ Tuning (history in `tune_*/history.csv`, `tune_*/convergence.png`):
 **Table III, simulation rows: ours beside the paper's (mean, sd in brackets)**
 
 {comparison_markdown(table, reference)}
+**Table III, VR rows: our virtual-operator study ({pipe.study.participants} simulated participants x
+{pipe.study.trials} trials per controller, seed {pipe.study.seed}) beside the paper's 21 people in VR**
+
+{comparison_markdown(study_table, reference, "table_iii_vr")}
+Collisions and targets reached (the paper: 6.3 % of the baseline's trials collided, none of the new
+controller's):
+
+{collisions_md}
 Files: `table_ii.*`, `table_iii.*` (Table III with p-values), `fig5_prediction_error.png`,
-`evaluation/metrics.csv` (one row per controller and movement), `evaluation/prediction_error.csv`.
+`evaluation/metrics.csv` (one row per controller and movement), `evaluation/prediction_error.csv`;
+the study's `table_iii_vr.*`, `collisions_vr.md`, `prediction_error_vr.png` and
+`study/trials.csv` (one row per participant, trial and controller).
 
 ![Fig. 5](fig5_prediction_error.png)
 """

@@ -28,7 +28,7 @@ EXECUTORS = ("local", "dask")
 class RunTask:
     controller: str
     params: dict[str, Any]  # ControllerParams dump
-    movement: dict[str, Any]  # index, segments_rad_s, segment_duration_s
+    movement: dict[str, Any]  # index, segments_rad_s, segment_duration_s; or an operator trial record
     robot: str | None = None
     scenario: str | None = None
     d_min_m: float = 0.025
@@ -69,10 +69,17 @@ def run_task(task: RunTask) -> dict[str, Any]:
     world = _world(task.robot, task.scenario)
     ctrl = _controller(task, world)
     rec = task.movement
-    movement = Movement(int(rec["index"]), np.asarray(rec["segments_rad_s"], float), float(rec["segment_duration_s"]))
-    traj = simulate(world, ctrl, movement)
-    out: dict[str, Any] = {"controller": task.controller, "movement": movement.index,
+    if rec.get("kind") == "operator":  # a closed-loop trial of the virtual-operator study
+        from igtbench.operators import trial_from_record
+
+        source = trial_from_record(rec, world.robot, ctrl.params.ts_s)
+    else:
+        source = Movement(int(rec["index"]), np.asarray(rec["segments_rad_s"], float), float(rec["segment_duration_s"]))
+    traj = simulate(world, ctrl, source)
+    out: dict[str, Any] = {"controller": task.controller, "movement": source.index,
                            **trajectory_metrics(traj, task.d_min_m)}
+    if rec.get("kind") == "operator":
+        out |= {"participant": rec["participant"], "trial": rec["trial"], **source.outcome()}
     if task.prediction_error:
         from igtbench.evaluation import prediction_errors
 

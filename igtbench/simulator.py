@@ -56,7 +56,12 @@ class Trajectory:
 
 
 def simulate(world: World, controller: MPCController, movement: Movement, substeps: int = 4) -> Trajectory:
-    """Run ``controller`` on ``movement`` from the scenario's start pose."""
+    """Run ``controller`` on ``movement`` from the scenario's start pose.
+
+    ``movement`` is any input source with ``index``, ``n_steps(ts)``, ``desired_at(k, t, qs)``
+    (x_d_dot at sample k given the poses so far) and ``finished(k)``: a :class:`Movement`
+    (open loop) or a closed-loop operator (:class:`igtbench.operators.OperatorTrial`).
+    """
     robot, dist = world.robot, world.distances
     ts = controller.params.ts_s
     n_steps = movement.n_steps(ts)
@@ -71,7 +76,7 @@ def simulate(world: World, controller: MPCController, movement: Movement, subste
     rec: dict[str, list] = {k: [] for k in ("t", "u", "xd", "xe", "dint", "pts", "pd", "plan", "pred", "ms", "tim", "ok")}
     for k in range(n_steps):
         t = k * ts
-        xd = movement.desired(t)
+        xd = movement.desired_at(k, t, qs)
         step = controller.step(q, xd, u_last, u_last2)
         step_ms = step.timings.total_ms
         u = step.u
@@ -95,6 +100,8 @@ def simulate(world: World, controller: MPCController, movement: Movement, subste
         qs.append(q.copy())
         d_true.append(d_next)
         u_last2, u_last = u_last, u
+        if movement.finished(k):
+            break
 
     return Trajectory(
         controller=controller.name,

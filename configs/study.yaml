@@ -1,0 +1,20 @@
+# Virtual-operator study (paper section V-C, Table III VR rows): a seeded population of
+# simulated joystick operators, each doing every trial with both controllers. See
+# igtbench/operators.py for the operator model.
+participants: 21
+trials: 6
+seed: 3
+tolerance_rad: 0.035      # let go / target reached within 2 degrees of the target orientation
+hold_s: 0.5               # reached = within the tolerance for this long
+max_duration_s: 25.0      # a trial that has not reached its target by then ends unfinished
+population:               # per participant, uniform (log-uniform where log: true)
+  gain_per_s: {low: 0.6, high: 2.0, log: true}       # stick speed per rad of orientation error
+  delay_s: {low: 0.15, high: 0.40}                   # reaction time
+  noise_rad_s: {low: 0.005, high: 0.03}              # tremor, sd per component
+  saturation_rad_s: {low: 0.15, high: 0.30}          # how far they push the stick at most
+targets:                  # one target per trial, shared by all participants
+  count: 6
+  limit_fraction: 0.8
+  clearance_low_m: 0.04   # the target pose is 4-9 cm from the table: the direct path ends close
+  clearance_high_m: 0.09  # to it, and an overshoot heads into it
+  min_angle_rad: 0.5
