@@ -7,6 +7,13 @@ tuning:
   seed: 1
   calls: 40          # objective evaluations per controller
   n_initial_points: 10
+  # The paper's Table I gives the computation time t_c a weight (0.05 in configs/metrics.yaml).
+  # t_c is the one metric that does not repeat between runs, and the cost surface is flat
+  # enough (most calls within 0.81-0.85) that its noise on a shared machine decided the tune:
+  # two full runs with it gave different Table IIs. Tuned with t_c weight 0, the same seeds
+  # give the same parameters and every number but t_c repeats; t_c is still measured and
+  # reported in Table III.
+  t_c_weight: 0.0
 evaluation:
   count: 60
   seed: 2

@@ -89,23 +89,40 @@ def _floor(world: World, name: str, movement: Movement) -> dict[str, Any]:
     recorded = ctrl.core.recorder
     ctrl.core.recorder = None
     ctrl.core.reset()
-    qp = ctrl.core._qp  # a fresh solver of the same kind; the replay hot-starts as the loop did
+    # The bare solve: a fresh solver of the same kind called through CasADi's buffer interface
+    # (no conversion in the timed call) on each recorded QP in turn, hot-starting as the loop did.
+    qp = ctrl.core._qp
+    buf, evaluate = qp.buffer()
+    ins = [np.zeros(qp.nnz_in(i)) for i in range(qp.n_in())]
+    outs = [np.zeros(qp.nnz_out(i)) for i in range(qp.n_out())]
+    for i, arr in enumerate(ins):
+        buf.set_arg(i, memoryview(arr))
+    for i, arr in enumerate(outs):
+        buf.set_res(i, memoryview(arr))
     solve_ms = []
     for args in recorded:
+        for i in range(qp.n_in()):
+            name = qp.name_in(i)
+            value = args.get(name, 0.0)
+            ins[i][:] = np.asarray(ca.project(ca.DM(value) if np.ndim(value) else ca.DM.ones(qp.sparsity_in(i)) * value,
+                                              qp.sparsity_in(i)).nonzeros())
         t0 = time.perf_counter()
-        qp(**args)
+        evaluate()
         solve_ms.append(1e3 * (time.perf_counter() - t0))
     dist = world.distances
     query_ms = []
+    # The same queries the controller makes: per hull at x(k) for the baseline; per link at x(k)
+    # and at each future configuration, then the future points, for the predictive controller.
     for k in range(traj.steps):
         t0 = time.perf_counter()
-        dist.hull_distances(traj.q[k])
         if future:
+            dist.link_distances(traj.q[k])
             q_f, pts = future[k]
             for qf in q_f:
-                dist.hull_distances(qf)
-            for p in pts:
-                dist.point_distance(p)
+                dist.link_distances(qf)
+            dist.point_distances(pts)
+        else:
+            dist.hull_distances(traj.q[k])
         query_ms.append(1e3 * (time.perf_counter() - t0))
     total = np.array(solve_ms) + np.array(query_ms)
     return {"qp_solve_only": _stats(solve_ms), "distance_queries_only": _stats(query_ms), "floor": _stats(total)}

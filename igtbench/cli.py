@@ -435,6 +435,34 @@ def reproduce_cmd(
     console.print(f"done in {summary['wall_time_s'] / 60:.1f} min -> {out}/", markup=False)
 
 
+@app.command("view")
+def view_cmd(
+    run_dir: Path = typer.Argument(..., help="Folder of igtbench simulate, evaluate or study."),
+    out: Path = typer.Option(..., "--out", help="HTML file to write (self-contained, opens offline)."),
+    movement: Optional[int] = typer.Option(None, "--movement", help="Movement (or trial) of an evaluate/study folder (default: the first)."),
+    controller: str = typer.Option("predictive", "--controller", help="Controller of an evaluate/study folder."),
+    gif: bool = typer.Option(False, "--gif", help="Also write a short GIF next to the HTML file (same name, .gif)."),
+    max_frames: int = typer.Option(200, "--max-frames", help="Samples shown in the HTML animation at most."),
+) -> None:
+    """Replay a run in 3-D: hulls, table, current and predicted closest points, distance; play / pause / scrub."""
+    from igtbench.viewer import load_replay, write_gif, write_html
+
+    if max_frames < 2:
+        raise ConfigError(f"--max-frames: must be at least 2, got {max_frames}")
+    if out.suffix.lower() not in (".html", ".htm"):
+        raise ConfigError(f"--out: expected an .html file, got '{out}'")
+    with console.status("loading the run ..."):
+        replay = load_replay(run_dir, movement, controller)
+    with console.status(f"writing {out} ..."):
+        write_html(replay, out, max_frames)
+    console.print(f"wrote {out} ({len(replay.q)} samples, {len(replay.world.robot.hulls)} hulls)", markup=False)
+    if gif:
+        path = out.with_suffix(".gif")
+        with console.status(f"writing {path} ..."):
+            write_gif(replay, path)
+        console.print(f"wrote {path}", markup=False)
+
+
 @app.command("bench")
 def bench_cmd(
     out: Path = typer.Option(Path("results/bench"), "--out", help="Output folder (bench.json, bench.md)."),

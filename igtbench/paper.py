@@ -7,6 +7,7 @@ resumes), so rerunning an interrupted ``make reproduce-paper`` finishes only wha
 from __future__ import annotations
 
 import json
+import os
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -45,6 +46,9 @@ class TuningSize(StrictModel):
     seed: int = 1
     calls: int = Field(40, ge=1)
     n_initial_points: int = Field(10, ge=1)
+    # Weight of t_c in the tuning cost, replacing configs/metrics.yaml's (None keeps it); see
+    # experiments/paper.yaml for why the pipeline sets 0.
+    t_c_weight: float | None = Field(None, ge=0.0)
 
 
 class EvaluationSize(StrictModel):
@@ -153,6 +157,9 @@ def reproduce(
     reference = read_yaml(REFERENCE)
     base_cfg = load_tuning_config()
     mcfg = load_metrics_config()
+    tune_mcfg = mcfg
+    if pipe.tuning.t_c_weight is not None:
+        tune_mcfg = mcfg.model_copy(update={"weights": mcfg.weights | {"t_c_ms": pipe.tuning.t_c_weight}})
     cfg = TuningConfig.model_validate(
         base_cfg.model_dump() | {"calls": pipe.tuning.calls, "n_initial_points": pipe.tuning.n_initial_points}
     )
@@ -165,7 +172,7 @@ def reproduce(
     summaries: dict[str, Any] = {}
     for c in CONTROLLERS:
         tdir = out_dir / f"tune_{c}"
-        setup = TuneSetup(c, cfg, mcfg, movement_records(tune_set.movements))
+        setup = TuneSetup(c, cfg, tune_mcfg, movement_records(tune_set.movements))
         say(f"tuning {c}: {cfg.calls} calls on {len(tune_set)} movements -> {tdir}")
         frame = tune(setup, tdir, resume=(tdir / "tune.json").exists(), jobs=jobs, executor=executor,
                      scheduler=scheduler,
@@ -214,7 +221,8 @@ def reproduce(
     wall = time.time() - started
     summary = {"quick": quick, "pipeline": pipe.model_dump(), "tuning": summaries, "best": best, "wall_time_s": wall}
     write_json(out_dir / "manifest.json", manifest({"pipeline": pipe.model_dump(), "tuning": cfg.model_dump(),
-                                                    "metrics": mcfg.model_dump()}, seed=None, summary=summary))
+                                                    "metrics": mcfg.model_dump(), "tuning_metrics": tune_mcfg.model_dump()},
+                                                   seed=None, summary=summary))
     write_atomic(out_dir / "README.md", results_readme(t2, table, summaries, pipe, quick, wall, reference, study_table,
                                                        (sdir / "collisions.md").read_text()))
     return summary
@@ -223,14 +231,17 @@ def reproduce(
 def results_readme(t2: pd.DataFrame, table: pd.DataFrame, summaries: dict[str, Any], pipe: Pipeline, quick: bool,
                    wall_s: float, reference: dict[str, Any], study_table: pd.DataFrame, collisions_md: str) -> str:
     size = "QUICK (a smoke run, not a result)" if quick else "full"
+    tc = "as configs/metrics.yaml" if pipe.tuning.t_c_weight is None else f"{pipe.tuning.t_c_weight:g}"
     tune_lines = "\n".join(
         f"- {c}: best cost {s['best_cost']:.4f} at call {s['best_call']} of {s['calls']}; best of the initial points "
         f"{s['best_initial_cost']:.4f}, best GP proposal {s['best_gp_cost']:.4f}" for c, s in summaries.items())
     return f"""# Reproduction of the paper's Tables II and III and Fig. 5
 
 Run: `make reproduce-paper` ({size}: tuning on {pipe.tuning.count} movements (seed {pipe.tuning.seed}),
-{pipe.tuning.calls} calls per controller; evaluation on {pipe.evaluation.count} movements (seed
-{pipe.evaluation.seed})), wall time {wall_s / 60:.1f} min. Reference values: Rassaerts et al.,
+{pipe.tuning.calls} calls per controller, t_c weight in the tuning cost {tc}; evaluation on
+{pipe.evaluation.count} movements (seed {pipe.evaluation.seed}); virtual-operator study with
+{pipe.study.participants} participants x {pipe.study.trials} trials (seed {pipe.study.seed})), wall time
+{wall_s / 60:.1f} min on {os.cpu_count()} cores. Reference values: Rassaerts et al.,
 *Non-Conservative Obstacle Avoidance for Multi-Body Systems Leveraging Convex Hulls and Predicted
 Closest Points* (kept in `experiments/paper_reference.yaml`).
 

@@ -60,21 +60,26 @@ def _controller(task: RunTask, world):
     return _CACHE[key]
 
 
+def source_from_record(rec: dict[str, Any], robot, ts_s: float):
+    """The simulator's input source of a task record: a step movement or an operator trial."""
+    if rec.get("kind") == "operator":  # a closed-loop trial of the virtual-operator study
+        from igtbench.operators import trial_from_record
+
+        return trial_from_record(rec, robot, ts_s)
+    from igtbench.movements import Movement
+
+    return Movement(int(rec["index"]), np.asarray(rec["segments_rad_s"], float), float(rec["segment_duration_s"]))
+
+
 def run_task(task: RunTask) -> dict[str, Any]:
     """Simulate one task; return its metrics (and prediction-error sums), plus the task's tag."""
     from igtbench.metrics import trajectory_metrics
-    from igtbench.movements import Movement
     from igtbench.simulator import simulate
 
     world = _world(task.robot, task.scenario)
     ctrl = _controller(task, world)
     rec = task.movement
-    if rec.get("kind") == "operator":  # a closed-loop trial of the virtual-operator study
-        from igtbench.operators import trial_from_record
-
-        source = trial_from_record(rec, world.robot, ctrl.params.ts_s)
-    else:
-        source = Movement(int(rec["index"]), np.asarray(rec["segments_rad_s"], float), float(rec["segment_duration_s"]))
+    source = source_from_record(rec, world.robot, ctrl.params.ts_s)
     traj = simulate(world, ctrl, source)
     out: dict[str, Any] = {"controller": task.controller, "movement": source.index,
                            **trajectory_metrics(traj, task.d_min_m)}

@@ -72,6 +72,31 @@ def robot_figure(world: World, q: np.ndarray):
     return fig
 
 
+def replay_axes(ax, world: World, q: np.ndarray, points: np.ndarray, n_current: int, title: str) -> None:
+    """One replay frame on a 3-D axes: hulls by link, obstacles, tracked points, true closest pair."""
+    robot = world.robot
+    poses = robot.link_poses(q)
+    for hull in robot.hulls:
+        pose = poses[hull.link_index]
+        _add_hull(ax, hull.mesh.vertices @ pose[:3, :3].T + pose[:3, 3], hull.mesh.triangles,
+                  LINK_COLOURS[hull.link_index % len(LINK_COLOURS)], 0.5)
+    for mesh in world.scenario.meshes:
+        _add_hull(ax, mesh.vertices, mesh.triangles, "#999999", 0.35)
+    ax.scatter(*points[:n_current].T, color="#111111", s=8)
+    if len(points) > n_current:
+        ax.scatter(*points[n_current:].T, color="#ff8c00", s=14)
+    hd = world.distances.hull_distances(q)
+    h = int(np.argmin(hd.distance_m))
+    ax.plot(*np.column_stack([hd.robot_point[h], hd.obstacle_point[h]]), color="#d62728", lw=2)
+    ax.set_xlim(-1.5, 1.5)
+    ax.set_ylim(-1.5, 1.5)
+    ax.set_zlim(-1.1, 1.9)
+    ax.set_box_aspect((3.0, 3.0, 3.0))
+    ax.set_axis_off()
+    ax.view_init(elev=18, azim=-60)
+    ax.set_title(title, fontsize=8)
+
+
 def trajectory_figures(traj: Trajectory, d_lb_m: float, eps_ub_m: float, out_dir: Path) -> list[Path]:
     """distance.png, joints.png and velocity.png for one run; returns the paths written."""
     t = traj.t_s

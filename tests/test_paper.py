@@ -1,0 +1,75 @@
+"""``igtbench reproduce``: the whole pipeline at tiny sizes repeats exactly, resumes, and refuses bad files."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pandas as pd
+import pytest
+import yaml
+
+TINY = {
+    "tuning": {"count": 2, "seed": 1, "calls": 3, "n_initial_points": 2, "t_c_weight": 0.0},
+    "evaluation": {"count": 2, "seed": 2},
+    "study": {"participants": 2, "trials": 1, "seed": 3},
+}
+
+
+def cli(*args: str, cwd: Path) -> subprocess.CompletedProcess:
+    env = {**os.environ, "MPLBACKEND": "Agg", "COLUMNS": "200"}
+    return subprocess.run([sys.executable, "-m", "igtbench.cli", *args], cwd=cwd, env=env, capture_output=True,
+                          text=True, timeout=400)
+
+
+@pytest.fixture(scope="module")
+def two_runs(tmp_path_factory) -> tuple[Path, Path, Path]:
+    root = tmp_path_factory.mktemp("paper")
+    pipe = root / "tiny.yaml"
+    pipe.write_text(yaml.safe_dump(TINY))
+    for name in ("a", "b"):
+        proc = cli("reproduce", "--pipeline", str(pipe), "--jobs", "2", "--out", str(root / name), cwd=root)
+        assert proc.returncode == 0, proc.stderr
+    return root / "a", root / "b", pipe
+
+
+def without_tc(frame: pd.DataFrame) -> pd.DataFrame:
+    return frame[[c for c in frame.columns if c != "t_c_ms"]]
+
+
+def test_same_seeds_same_numbers(two_runs) -> None:
+    a, b, _ = two_runs
+    for name in ("table_ii.md", "table_ii.csv", "table_ii.tex"):
+        assert (a / name).read_text() == (b / name).read_text(), name
+    for c in ("baseline", "predictive"):
+        pd.testing.assert_frame_equal(
+            pd.read_csv(a / f"tune_{c}/history.csv").drop(columns=["t_c_ms", "wall_time_s"]),
+            pd.read_csv(b / f"tune_{c}/history.csv").drop(columns=["t_c_ms", "wall_time_s"]))
+    pd.testing.assert_frame_equal(without_tc(pd.read_csv(a / "evaluation/metrics.csv")),
+                                  without_tc(pd.read_csv(b / "evaluation/metrics.csv")))
+    pd.testing.assert_frame_equal(without_tc(pd.read_csv(a / "study/trials.csv")),
+                                  without_tc(pd.read_csv(b / "study/trials.csv")))
+    for name in ("README.md", "table_iii.md", "table_iii_vr.md", "fig5_prediction_error.png", "collisions_vr.md",
+                 "manifest.json"):
+        assert (a / name).is_file(), name
+
+
+def test_rerun_of_a_finished_pipeline_only_rebuilds_tables(two_runs) -> None:
+    a, _, pipe = two_runs
+    before = (a / "evaluation/metrics.csv").read_text()
+    proc = cli("reproduce", "--pipeline", str(pipe), "--jobs", "2", "--out", str(a), cwd=a.parent)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.count("(replayed)") == 2 * TINY["tuning"]["calls"]
+    assert "evaluating" not in proc.stdout and "virtual-operator study:" not in proc.stdout
+    assert (a / "evaluation/metrics.csv").read_text() == before
+
+
+def test_bad_pipeline_file_is_one_line_error(tmp_path: Path) -> None:
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(yaml.safe_dump({**TINY, "tuning": {**TINY["tuning"], "calls": "many"}}))
+    proc = cli("reproduce", "--pipeline", str(bad), "--out", str(tmp_path / "x"), cwd=tmp_path)
+    assert proc.returncode == 2, proc.stderr
+    lines = [ln for ln in proc.stderr.splitlines() if ln.strip()]
+    assert len(lines) == 1 and "bad.yaml" in lines[0] and "calls" in lines[0], proc.stderr

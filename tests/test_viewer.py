@@ -1,0 +1,91 @@
+"""``igtbench view``: the offline HTML replay and the GIF, from simulate and evaluate folders."""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from PIL import Image
+
+from igtbench.robot import Robot
+from igtbench.scenario import Scenario
+
+
+def cli(*args: str, cwd: Path) -> subprocess.CompletedProcess:
+    env = {**os.environ, "MPLBACKEND": "Agg", "COLUMNS": "200"}
+    return subprocess.run([sys.executable, "-m", "igtbench.cli", *args], cwd=cwd, env=env, capture_output=True,
+                          text=True, timeout=300)
+
+
+@pytest.fixture(scope="module")
+def sim_dir(tmp_path_factory) -> Path:
+    root = tmp_path_factory.mktemp("view")
+    assert cli("movements", "--count", "1", "--seed", "4", "--out", str(root / "m.yaml"), cwd=root).returncode == 0
+    proc = cli("simulate", "--controller", "predictive", "--movements", str(root / "m.yaml"), "--index", "0",
+               "--out", str(root / "run"), cwd=root)
+    assert proc.returncode == 0, proc.stderr
+    return root / "run"
+
+
+def figure_json(html: str) -> tuple[list[dict], list[dict]]:
+    """The traces and frames plotly was given (the arguments of Plotly.newPlot)."""
+    call = html[html.index("Plotly.newPlot("):]
+    args = json.JSONDecoder().raw_decode(call[call.index("[", call.index(",")):])[0]
+    frames_at = call.index("frames: ") if "frames: " in call else None
+    if frames_at is None:  # newer plotly: addFrames(...)
+        add = call[call.index("Plotly.addFrames("):]
+        frames = json.JSONDecoder().raw_decode(add[add.index("[", add.index(",")):])[0]
+    else:
+        frames = json.JSONDecoder().raw_decode(call[frames_at + 8:])[0]
+    return args, frames
+
+
+def test_html_is_self_contained_and_shows_every_hull(sim_dir: Path, tmp_path: Path) -> None:
+    out = tmp_path / "replay.html"
+    proc = cli("view", str(sim_dir), "--out", str(out), "--gif", "--max-frames", "30", cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    html = out.read_text()
+    # No resource is fetched from anywhere: no script or stylesheet by address, no url(...) import.
+    assert not re.search(r"<script[^>]*\ssrc=", html)
+    assert not re.search(r"<link[^>]*\shref=", html)
+    assert not re.search(r"@import\s+url\(\s*['\"]?https?:", html)
+    assert "cdn.plot.ly/plotly" not in html.split("<body>", 1)[-1].split("<script")[0]
+    traces, frames = figure_json(html)
+    names = {t.get("name") for t in traces}
+    robot, scenario = Robot.from_file(), Scenario.from_file()
+    for hull in robot.hulls:
+        assert hull.name in names, hull.name
+    for name in scenario.obstacle_names:
+        assert name in names, name
+    assert len(frames) == 30
+    moving = {t.get("name") for t in frames[0]["data"]}
+    assert {h.name for h in robot.hulls} <= moving  # every hull moves with the robot
+    assert "play" in html and "pause" in html  # the animation controls
+    gif = Image.open(out.with_suffix(".gif"))
+    assert gif.n_frames > 1
+
+
+def test_view_of_an_evaluation_resimulates_the_movement(tmp_path: Path) -> None:
+    ev = tmp_path / "ev"
+    proc = cli("evaluate", "--count", "1", "--seed", "9", "--jobs", "1", "--out", str(ev), cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    out = tmp_path / "ev.html"
+    proc = cli("view", str(ev), "--movement", "0", "--controller", "baseline", "--max-frames", "10", "--out", str(out),
+               cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    traces, frames = figure_json(out.read_text())
+    assert len(frames) == 10
+    bad = cli("view", str(ev), "--movement", "7", "--out", str(out), cwd=tmp_path)
+    assert bad.returncode == 2 and bad.stderr.startswith("error: --movement"), bad.stderr
+
+
+def test_view_of_a_folder_that_is_no_run(tmp_path: Path) -> None:
+    proc = cli("view", str(tmp_path), "--out", str(tmp_path / "x.html"), cwd=tmp_path)
+    assert proc.returncode == 2, proc.stderr
+    lines = [ln for ln in proc.stderr.splitlines() if ln.strip()]
+    assert len(lines) == 1 and "not a run folder" in lines[0]
