@@ -22,6 +22,12 @@ console = Console()
 
 RobotOpt = typer.Option(None, "--robot", help="Robot YAML (default configs/robot/carm.yaml).")
 ScenarioOpt = typer.Option(None, "--scenario", help="Scenario YAML (default configs/scenario/table.yaml).")
+BaselineParamsOpt = typer.Option(None, "--baseline-params", help="Baseline parameters YAML (default: paper).")
+PredictiveParamsOpt = typer.Option(None, "--predictive-params", help="Predictive parameters YAML (default: paper).")
+MetricsConfigOpt = typer.Option(None, "--metrics-config", help="Metrics config (default configs/metrics.yaml).")
+JobsOpt = typer.Option(0, "--jobs", help="Worker processes (0: one per core).")
+ExecutorOpt = typer.Option("local", "--executor", help="local (processes) or dask.")
+SchedulerOpt = typer.Option(None, "--scheduler", help="Dask scheduler address (default: a local cluster).")
 
 
 def _parse_q(text: str | None, n: int, default: np.ndarray) -> np.ndarray:
@@ -216,13 +222,13 @@ def evaluate_cmd(
     movements: Optional[Path] = typer.Option(None, "--movements", help="Movement set YAML (else --count/--seed)."),
     count: int = typer.Option(60, "--count", help="Number of generated movements."),
     seed: int = typer.Option(EVALUATION_SEED, "--seed", help="Seed of the generated movements."),
-    baseline_params: Optional[Path] = typer.Option(None, "--baseline-params", help="Baseline parameters YAML (default: paper)."),
-    predictive_params: Optional[Path] = typer.Option(None, "--predictive-params", help="Predictive parameters YAML (default: paper)."),
-    metrics_config: Optional[Path] = typer.Option(None, "--metrics-config", help="Metrics config (default configs/metrics.yaml)."),
-    jobs: int = typer.Option(0, "--jobs", help="Worker processes (0: one per core)."),
+    baseline_params: Optional[Path] = BaselineParamsOpt,
+    predictive_params: Optional[Path] = PredictiveParamsOpt,
+    metrics_config: Optional[Path] = MetricsConfigOpt,
+    jobs: int = JobsOpt,
     force: bool = typer.Option(False, "--force", help="Overwrite a finished evaluation in --out."),
-    executor: str = typer.Option("local", "--executor", help="local (processes) or dask."),
-    scheduler: Optional[str] = typer.Option(None, "--scheduler", help="Dask scheduler address (default: a local cluster)."),
+    executor: str = ExecutorOpt,
+    scheduler: Optional[str] = SchedulerOpt,
     robot: Optional[Path] = RobotOpt,
     scenario: Optional[Path] = ScenarioOpt,
 ) -> None:
@@ -283,13 +289,13 @@ def study_cmd(
     trials: Optional[int] = typer.Option(None, "--trials", help="Trials per participant and controller (default: config's, 6)."),
     seed: Optional[int] = typer.Option(None, "--seed", help="Seed of the population and targets (default: config's)."),
     config: Optional[Path] = typer.Option(None, "--config", help="Study config (default configs/study.yaml)."),
-    baseline_params: Optional[Path] = typer.Option(None, "--baseline-params", help="Baseline parameters YAML (default: paper)."),
-    predictive_params: Optional[Path] = typer.Option(None, "--predictive-params", help="Predictive parameters YAML (default: paper)."),
-    metrics_config: Optional[Path] = typer.Option(None, "--metrics-config", help="Metrics config (default configs/metrics.yaml)."),
-    jobs: int = typer.Option(0, "--jobs", help="Worker processes (0: one per core)."),
+    baseline_params: Optional[Path] = BaselineParamsOpt,
+    predictive_params: Optional[Path] = PredictiveParamsOpt,
+    metrics_config: Optional[Path] = MetricsConfigOpt,
+    jobs: int = JobsOpt,
     force: bool = typer.Option(False, "--force", help="Overwrite a finished study in --out."),
-    executor: str = typer.Option("local", "--executor", help="local (processes) or dask."),
-    scheduler: Optional[str] = typer.Option(None, "--scheduler", help="Dask scheduler address (default: a local cluster)."),
+    executor: str = ExecutorOpt,
+    scheduler: Optional[str] = SchedulerOpt,
 ) -> None:
     """Virtual-operator study: simulated participants drive both controllers to targets (Table III, VR rows)."""
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
@@ -357,10 +363,10 @@ def tune_cmd(
     calls: Optional[int] = typer.Option(None, "--calls", help="Objective evaluations (default: the config's, 40)."),
     n_initial: Optional[int] = typer.Option(None, "--initial-points", help="Random initial points (default: config's)."),
     config: Optional[Path] = typer.Option(None, "--config", help="Tuning config (default configs/tuning.yaml)."),
-    metrics_config: Optional[Path] = typer.Option(None, "--metrics-config", help="Metrics config (default configs/metrics.yaml)."),
-    jobs: int = typer.Option(0, "--jobs", help="Worker processes (0: one per core)."),
-    executor: str = typer.Option("local", "--executor", help="local (processes) or dask."),
-    scheduler: Optional[str] = typer.Option(None, "--scheduler", help="Dask scheduler address (default: a local cluster)."),
+    metrics_config: Optional[Path] = MetricsConfigOpt,
+    jobs: int = JobsOpt,
+    executor: str = ExecutorOpt,
+    scheduler: Optional[str] = SchedulerOpt,
     resume: bool = typer.Option(False, "--resume", help="Continue an interrupted tune in --out."),
     robot: Optional[Path] = RobotOpt,
     scenario: Optional[Path] = ScenarioOpt,
@@ -420,9 +426,9 @@ def reproduce_cmd(
     out: Path = typer.Option(Path("results/paper"), "--out", help="Output folder."),
     pipeline: Optional[Path] = typer.Option(None, "--pipeline", help="Pipeline YAML (default experiments/paper.yaml)."),
     quick: bool = typer.Option(False, "--quick", help="Run the pipeline's small 'quick' sizes."),
-    jobs: int = typer.Option(0, "--jobs", help="Worker processes (0: one per core)."),
-    executor: str = typer.Option("local", "--executor", help="local (processes) or dask."),
-    scheduler: Optional[str] = typer.Option(None, "--scheduler", help="Dask scheduler address."),
+    jobs: int = JobsOpt,
+    executor: str = ExecutorOpt,
+    scheduler: Optional[str] = SchedulerOpt,
 ) -> None:
     """The paper's pipeline: tune both controllers, evaluate them, write Tables II/III and Fig. 5."""
     from igtbench.paper import reproduce

@@ -31,7 +31,7 @@ from igtbench.io import manifest, write_atomic, write_json
 from igtbench.metrics import METRICS, load_metrics_config
 from igtbench.movements import generate_movements
 from igtbench.operators import StudyConfig, load_study_config
-from igtbench.study import load_results, run_study, study_finished, study_spec, write_study_report
+from igtbench.study import load_results, run_study, study_spec, write_study_report
 from igtbench.world import load_world
 from igtbench.stats import SYMBOLS, UNITS
 from igtbench.tuning import TuneSetup, TuningConfig, load_tuning_config, tune, tuning_summary
@@ -142,6 +142,14 @@ def comparison_markdown(table: pd.DataFrame, reference: dict[str, Any], rows: st
     return "\n".join(lines) + "\n"
 
 
+def _finished(stage_dir: Path, spec: dict[str, Any]) -> bool:
+    """Did a stage finish in ``stage_dir`` with exactly this spec? (Its checkpoint files are not
+    committed with the results, so a fresh clone recomputes every stage.)"""
+    spec_file = stage_dir / "evaluation.json"
+    return ((stage_dir / "manifest.json").exists() and spec_file.exists()
+            and json.loads(spec_file.read_text()) == json.loads(json.dumps(spec)))
+
+
 def reproduce(
     out_dir: Path,
     pipeline_path: Path | None = None,
@@ -184,7 +192,7 @@ def reproduce(
     edir = out_dir / "evaluation"
     params = {c: ControllerParams.model_validate(dict(cfg.fixed) | best[c]).model_dump() for c in CONTROLLERS}
     spec = EvaluationSpec(None, None, movement_records(eval_set.movements), params, mcfg.d_min_m)
-    finished = (edir / "manifest.json").exists() and json.loads((edir / "evaluation.json").read_text()) == json.loads(json.dumps(spec.to_json()))
+    finished = _finished(edir, spec.to_json())
     if not finished:
         prepare_dir(edir, spec, force=(edir / "manifest.json").exists())
         say(f"evaluating both tuned controllers on {len(eval_set)} movements -> {edir}")
@@ -199,12 +207,12 @@ def reproduce(
     world = load_world()
     scfg = StudyConfig.model_validate(load_study_config().model_dump() | pipe.study.model_dump())
     collisions_ref = reference["table_iii_vr"]["collisions_pct"]
-    if study_finished(sdir) and json.loads((sdir / "evaluation.json").read_text()) == json.loads(
-            json.dumps(study_spec(world, scfg, params, mcfg.d_min_m).to_json())):
+    sspec = study_spec(world, scfg, params, mcfg.d_min_m)
+    if _finished(sdir, sspec.to_json()) and len(load_results(sdir)) == 2 * len(sspec.movements):
         study_table = write_study_report(sdir, load_results(sdir), collisions_ref)
     else:
         say(f"virtual-operator study: {scfg.participants} participants x {scfg.trials} trials x 2 controllers -> {sdir}")
-        study_table = run_study(sdir, world, scfg, params, mcfg.d_min_m, jobs, force=study_finished(sdir),
+        study_table = run_study(sdir, world, scfg, params, mcfg.d_min_m, jobs, force=(sdir / "manifest.json").exists(),
                                 executor=executor, scheduler=scheduler, reference=collisions_ref)
     for name in ("table.csv", "table.md", "table.tex"):
         write_atomic(out_dir / name.replace("table", "table_iii_vr"), (sdir / name).read_text())

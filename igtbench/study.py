@@ -120,9 +120,5 @@ def run_study(
     return table
 
 
-def study_finished(out_dir: Path) -> bool:
-    return (out_dir / "manifest.json").exists() and (out_dir / "trials.csv").exists()
-
-
 def load_results(out_dir: Path) -> list[dict[str, Any]]:
     return [json.loads(p.read_text()) for p in sorted((out_dir / "runs").glob("*.json"))]

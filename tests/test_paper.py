@@ -73,3 +73,23 @@ def test_bad_pipeline_file_is_one_line_error(tmp_path: Path) -> None:
     assert proc.returncode == 2, proc.stderr
     lines = [ln for ln in proc.stderr.splitlines() if ln.strip()]
     assert len(lines) == 1 and "bad.yaml" in lines[0] and "calls" in lines[0], proc.stderr
+
+
+def test_outputs_without_checkpoints_are_recomputed_alike(two_runs, tmp_path: Path) -> None:
+    """What is committed of a run (no runs/, calls.jsonl, tune.json, evaluation.json): rerunning
+    recomputes every stage and gives the same numbers."""
+    import shutil
+
+    a, _, pipe = two_runs
+    c = tmp_path / "c"
+    shutil.copytree(a, c)
+    for pattern in ("**/runs", "**/calls.jsonl", "**/tune.json", "**/evaluation.json"):
+        for p in c.glob(pattern):
+            shutil.rmtree(p) if p.is_dir() else p.unlink()
+    proc = cli("reproduce", "--pipeline", str(pipe), "--jobs", "2", "--out", str(c), cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    assert "(replayed)" not in proc.stdout
+    assert "evaluating" in proc.stdout and "virtual-operator study:" in proc.stdout
+    assert (a / "table_ii.csv").read_text() == (c / "table_ii.csv").read_text()
+    pd.testing.assert_frame_equal(without_tc(pd.read_csv(a / "study/trials.csv")),
+                                  without_tc(pd.read_csv(c / "study/trials.csv")))
