@@ -104,8 +104,8 @@ def _floor(world: World, name: str, movement: Movement) -> dict[str, Any]:
         for i in range(qp.n_in()):
             name = qp.name_in(i)
             value = args.get(name, 0.0)
-            ins[i][:] = np.asarray(ca.project(ca.DM(value) if np.ndim(value) else ca.DM.ones(qp.sparsity_in(i)) * value,
-                                              qp.sparsity_in(i)).nonzeros())
+            dm = ca.DM.ones(qp.sparsity_in(i)) * float(value) if isinstance(value, (int, float)) else ca.DM(value)
+            ins[i][:] = np.asarray(ca.project(dm, qp.sparsity_in(i)).nonzeros())
         t0 = time.perf_counter()
         evaluate()
         solve_ms.append(1e3 * (time.perf_counter() - t0))
