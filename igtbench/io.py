@@ -17,6 +17,10 @@ import numpy as np
 PACKAGES = ("igtbench", "casadi", "python-fcl", "numpy", "scipy", "pandas", "scikit-optimize", "pydantic", "typer")
 
 
+_UMASK = os.umask(0)
+os.umask(_UMASK)
+
+
 def write_atomic(path: Path | str, data: str | bytes) -> None:
     """Write a file atomically (temporary file in the same folder + rename)."""
     path = Path(path)
@@ -25,6 +29,7 @@ def write_atomic(path: Path | str, data: str | bytes) -> None:
     try:
         with os.fdopen(fd, "wb") as fh:
             fh.write(data.encode("utf-8") if isinstance(data, str) else data)
+        os.chmod(tmp, 0o666 & ~_UMASK)  # mkstemp creates 0600; give the file the usual mode
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):

@@ -240,20 +240,33 @@ def write_outputs(out_dir: Path, rows: list[dict[str, Any]], setup: TuneSetup) -
 
 
 def convergence_figure(frame: pd.DataFrame, path: Path, controller: str, cfg: TuningConfig) -> None:
+    """Cost per call and best so far. The y-axis shows the bulk of the calls (up to the median
+    plus four times its distance to the best); calls above it are drawn on the top edge as
+    triangles, so a few very bad calls do not flatten the improvement that matters."""
     from igtbench.plots import plt, save
 
     fig, ax = plt.subplots(figsize=(7, 3.8))
     n_init = min(len(frame), max(cfg.n_initial_points, len(cfg.initial_points.get(controller, []))))
-    ax.scatter(frame.call[:n_init], frame.cost[:n_init], color="#999999", s=18, label="initial points")
-    ax.scatter(frame.call[n_init:], frame.cost[n_init:], color="#4c72b0", s=18, label="GP-proposed")
+    cost = frame.cost.to_numpy(float)
+    finite = cost[np.isfinite(cost)]
+    lo, med = (float(finite.min()), float(np.median(finite))) if len(finite) else (0.0, 1.0)
+    top = med + 4.0 * max(med - lo, 1e-3 * max(abs(med), 1e-9))
+    shown = np.minimum(cost, top)
+    above = ~(cost <= top)
+    for sel, colour, label in ((np.arange(len(frame)) < n_init, "#999999", "initial points"),
+                               (np.arange(len(frame)) >= n_init, "#4c72b0", "GP-proposed")):
+        ax.scatter(frame.call[sel & ~above], shown[sel & ~above], color=colour, s=18, label=label)
+        ax.scatter(frame.call[sel & above], shown[sel & above], color=colour, s=30, marker="^")
     ax.step(frame.call, frame.best_cost, where="post", color="#c44e52", label="best so far")
-    finite = frame.cost[np.isfinite(frame.cost)]
-    if len(finite) and finite.max() > 20 * max(finite.min(), 1e-9):
-        ax.set_yscale("log")
+    span = top - lo
+    ax.set_ylim(lo - 0.05 * span, top + 0.08 * span)
+    if above.any():
+        ax.text(0.99, 0.97, f"{int(above.sum())} call(s) above {top:.3g}, drawn at the top (max {np.nanmax(cost):.3g})",
+                transform=ax.transAxes, ha="right", va="top", fontsize=7)
     ax.set_xlabel("call")
     ax.set_ylabel("mean weighted cost")
     ax.set_title(f"Bayesian optimisation of {controller}: best cost {frame.cost.min():.4g}")
-    ax.legend(fontsize=8)
+    ax.legend(fontsize=8, loc="center right")
     save(fig, path)
 
 

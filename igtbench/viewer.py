@@ -178,7 +178,7 @@ def write_html(replay: Replay, out: Path, max_frames: int = MAX_FRAMES) -> None:
     write_atomic(out, html)
 
 
-def write_gif(replay: Replay, out: Path, frames: int = 40, fps: int = 8) -> None:
+def write_gif(replay: Replay, out: Path, frames: int = 36, fps: int = 6) -> None:
     """A short GIF of the run (matplotlib, the same drawing as ``igtbench robot show``)."""
     from matplotlib.animation import PillowWriter
 
@@ -186,9 +186,10 @@ def write_gif(replay: Replay, out: Path, frames: int = 40, fps: int = 8) -> None
 
     fig = plt.figure(figsize=(6, 5.5))
     ax = fig.add_subplot(projection="3d")
+    fig.subplots_adjust(left=0.0, right=1.0, bottom=0.0, top=0.95)
     tmp = out.with_name(f".{out.stem}.tmp{out.suffix}")
     writer = PillowWriter(fps=fps)
-    with writer.saving(fig, str(tmp), dpi=80):
+    with writer.saving(fig, str(tmp), dpi=72):
         for k in _frames(len(replay.q), frames):
             ax.cla()
             replay_axes(ax, replay.world, replay.q[int(k)], replay.points_world[int(k)], replay.n_current,
