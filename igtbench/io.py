@@ -66,8 +66,11 @@ def git_commit() -> str | None:
         )
         if out.returncode != 0:
             return None
+        # "-dirty" when tracked source differs from HEAD; the committed results/ folders are
+        # outputs (being rewritten by this very run), not source, so they do not count.
+        root = Path(__file__).resolve().parent.parent
         dirty = subprocess.run(
-            ["git", "status", "--porcelain", "--untracked-files=no"], cwd=Path(__file__).resolve().parent,
+            ["git", "status", "--porcelain", "--untracked-files=no", "--", ".", ":(exclude)results"], cwd=root,
             capture_output=True, text=True, timeout=5,
         ).stdout.strip()
         return out.stdout.strip() + ("-dirty" if dirty else "")
