@@ -8,11 +8,11 @@ is exact. The true minimum distance is computed from the real geometry at every 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Protocol
 
 import numpy as np
 
 from igtbench.controllers import MPCController
-from igtbench.movements import Movement
 from igtbench.world import World
 
 
@@ -55,13 +55,24 @@ class Trajectory:
         return int((~self.success).sum())
 
 
-def simulate(world: World, controller: MPCController, movement: Movement, substeps: int = 4) -> Trajectory:
-    """Run ``controller`` on ``movement`` from the scenario's start pose.
+class InputSource(Protocol):
+    """What drives a run: a :class:`Movement` (open loop) or a closed-loop operator
+    (:class:`igtbench.operators.OperatorTrial`)."""
 
-    ``movement`` is any input source with ``index``, ``n_steps(ts)``, ``desired_at(k, t, qs)``
-    (x_d_dot at sample k given the poses so far) and ``finished(k)``: a :class:`Movement`
-    (open loop) or a closed-loop operator (:class:`igtbench.operators.OperatorTrial`).
-    """
+    index: int
+
+    def n_steps(self, ts_s: float) -> int:
+        """Samples at most."""
+
+    def desired_at(self, k: int, t_s: float, qs: list[np.ndarray]) -> np.ndarray:
+        """x_d_dot at sample k, given the poses q_0 .. q_k so far."""
+
+    def finished(self, k: int) -> bool:
+        """Stop after sample k?"""
+
+
+def simulate(world: World, controller: MPCController, movement: InputSource, substeps: int = 4) -> Trajectory:
+    """Run ``controller`` on ``movement`` (any :class:`InputSource`) from the scenario's start pose."""
     robot, dist = world.robot, world.distances
     ts = controller.params.ts_s
     n_steps = movement.n_steps(ts)
