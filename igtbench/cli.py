@@ -42,6 +42,23 @@ def _parse_q(text: str | None, n: int, default: np.ndarray) -> np.ndarray:
     return q
 
 
+def _check_jobs(jobs: int) -> None:
+    if jobs < 0:
+        raise ConfigError(f"--jobs: must be >= 0, got {jobs}")
+
+
+def _with_options(cfg, **options):
+    """``cfg`` (a config model) with the given command-line values (None: not given), validated."""
+    given = {k: v for k, v in options.items() if v is not None}
+    if not given:
+        return cfg
+    try:
+        return type(cfg).model_validate(cfg.model_dump() | given)
+    except ValidationError as err:
+        e = err.errors()[0]
+        raise ConfigError(f"--{'.'.join(map(str, e['loc']))}: {e['msg']}") from None
+
+
 # --------------------------------------------------------------------------- robot
 
 
@@ -244,8 +261,7 @@ def evaluate_cmd(
     from igtbench.parallel import default_jobs
     from igtbench.world import load_world
 
-    if jobs < 0:
-        raise ConfigError(f"--jobs: must be >= 0, got {jobs}")
+    _check_jobs(jobs)
     started = time.time()
     mcfg = load_metrics_config(metrics_config)
     params = {"baseline": _params_or_exit(baseline_params, "baseline"),
@@ -301,22 +317,15 @@ def study_cmd(
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
     from igtbench.metrics import load_metrics_config
-    from igtbench.operators import StudyConfig, load_study_config
+    from igtbench.operators import load_study_config
     from igtbench.paper import REFERENCE
     from igtbench.config import read_yaml
     from igtbench.study import run_study
     from igtbench.world import load_world
 
-    if jobs < 0:
-        raise ConfigError(f"--jobs: must be >= 0, got {jobs}")
+    _check_jobs(jobs)
     cfg = load_study_config(config)
-    overrides = {k: v for k, v in {"participants": participants, "trials": trials, "seed": seed}.items() if v is not None}
-    if overrides:
-        try:
-            cfg = StudyConfig.model_validate(cfg.model_dump() | overrides)
-        except ValidationError as err:
-            e = err.errors()[0]
-            raise ConfigError(f"--{'.'.join(map(str, e['loc']))}: {e['msg']}") from None
+    cfg = _with_options(cfg, participants=participants, trials=trials, seed=seed)
     mcfg = load_metrics_config(metrics_config)
     params = {"baseline": _params_or_exit(baseline_params, "baseline").model_dump(),
               "predictive": _params_or_exit(predictive_params, "predictive").model_dump()}
@@ -384,16 +393,9 @@ def tune_cmd(
 
     if controller not in CONTROLLERS:
         raise ConfigError(f"--controller: must be one of {', '.join(CONTROLLERS)}, got '{controller}'")
-    if jobs < 0:
-        raise ConfigError(f"--jobs: must be >= 0, got {jobs}")
+    _check_jobs(jobs)
     cfg = tuning.load_tuning_config(config)
-    overrides = {k: v for k, v in {"calls": calls, "n_initial_points": n_initial}.items() if v is not None}
-    if overrides:
-        try:
-            cfg = tuning.TuningConfig.model_validate(cfg.model_dump() | overrides)
-        except ValidationError as err:
-            e = err.errors()[0]
-            raise ConfigError(f"--{'.'.join(map(str, e['loc']))}: {e['msg']}") from None
+    cfg = _with_options(cfg, calls=calls, n_initial_points=n_initial)
     mcfg = load_metrics_config(metrics_config)
     load_world(robot, scenario)
     mset = load_movements(movements) if movements else generate_movements(count, seed)
@@ -433,8 +435,7 @@ def reproduce_cmd(
     """The paper's pipeline: tune both controllers, evaluate them, write Tables II/III and Fig. 5."""
     from igtbench.paper import reproduce
 
-    if jobs < 0:
-        raise ConfigError(f"--jobs: must be >= 0, got {jobs}")
+    _check_jobs(jobs)
     summary = reproduce(out, pipeline, quick, jobs, executor, scheduler,
                         say=lambda m: console.print(m, markup=False, soft_wrap=True))
     print((out / "README.md").read_text())

@@ -235,10 +235,9 @@ class DistanceModel:
         self._per_link = _Pairs.of(robot.hull_links, n_obs)
         self._whole = _Pairs.of(np.zeros(len(robot.hulls), dtype=int), n_obs)
         self._per_point: dict[int, _Pairs] = {}
-        # Set by _place: link poses, and per hull its pose, world vertices and centre.
+        # Set by _place: the link poses and the hulls' world centres.
         self._rot = np.zeros((len(robot.link_names), 3, 3))
         self._trans = np.zeros((len(robot.link_names), 3))
-        self._hull_world = np.zeros_like(self._hull_vertices)
         self._hull_centres = np.zeros((len(robot.hulls), 3))
 
     @property
@@ -263,7 +262,6 @@ class DistanceModel:
         for obj, li in zip(self._convex, self._hull_links.tolist()):
             obj.setTransform(transforms[li])
         rot, trans = self._rot[self._hull_links], self._trans[self._hull_links]
-        self._hull_world = self._hull_vertices @ rot.transpose(0, 2, 1) + trans[:, None]
         self._hull_centres = (rot @ self._hull_centres_link[:, :, None])[:, :, 0] + trans
         return poses, self._lower_bounds(self._hull_centres, self._hull_radii)
 
@@ -307,7 +305,9 @@ class DistanceModel:
     def _certify_hulls(self, hulls: np.ndarray, obstacles: np.ndarray, d: np.ndarray, pa: np.ndarray,
                        pb: np.ndarray) -> None:
         """Replace, in place, every answer that fails its certificate by the robust one."""
-        for i in self._to_redo(d, pa, pb, self._hull_world[hulls], obstacles).tolist():
+        links = self._hull_links[hulls]  # world vertices of the visited hulls only
+        world = self._hull_vertices[hulls] @ self._rot[links].transpose(0, 2, 1) + self._trans[links][:, None]
+        for i in self._to_redo(d, pa, pb, world, obstacles).tolist():
             body, li = self._bodies[hulls[i]], self._hull_links[hulls[i]]
             body.rot, body.trans = self._rot[li], self._trans[li]
             d[i], pa[i], pb[i] = _robust_query(body, self._obstacles[obstacles[i]], self._request)

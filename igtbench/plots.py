@@ -21,6 +21,14 @@ def _add_hull(ax, vertices: np.ndarray, triangles: np.ndarray, colour: str, alph
     ax.add_collection3d(Poly3DCollection(vertices[triangles], facecolor=colour, edgecolor="k", linewidths=0.15, alpha=alpha))
 
 
+def _draw_scene(ax, world: World, q: np.ndarray, alpha: float) -> None:
+    """The robot's hulls at ``q`` coloured by link, and the obstacles in grey."""
+    for hull, v in zip(world.robot.hulls, world.robot.all_hull_world_vertices(q)):
+        _add_hull(ax, v, hull.mesh.triangles, LINK_COLOURS[hull.link_index % len(LINK_COLOURS)], alpha)
+    for mesh in world.scenario.meshes:
+        _add_hull(ax, mesh.vertices, mesh.triangles, "#999999", 0.35)
+
+
 def save(fig, path: Path | str) -> None:
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -36,13 +44,7 @@ def robot_figure(world: World, q: np.ndarray):
     hd = world.distances.hull_distances(q)
     fig = plt.figure(figsize=(9, 8))
     ax = fig.add_subplot(projection="3d")
-    poses = robot.link_poses(q)
-    for h, hull in enumerate(robot.hulls):
-        pose = poses[hull.link_index]
-        v = hull.mesh.vertices @ pose[:3, :3].T + pose[:3, 3]
-        _add_hull(ax, v, hull.mesh.triangles, LINK_COLOURS[hull.link_index % len(LINK_COLOURS)], 0.55)
-    for mesh in scen.meshes:
-        _add_hull(ax, mesh.vertices, mesh.triangles, "#999999", 0.35)
+    _draw_scene(ax, world, q, 0.55)
     best = hd.link_argmin(robot.hull_links, len(robot.link_names))
     for li, h in enumerate(best):
         pr, po = hd.robot_point[h], hd.obstacle_point[h]
@@ -74,14 +76,7 @@ def robot_figure(world: World, q: np.ndarray):
 
 def replay_axes(ax, world: World, q: np.ndarray, points: np.ndarray, n_current: int, title: str) -> None:
     """One replay frame on a 3-D axes: hulls by link, obstacles, tracked points, true closest pair."""
-    robot = world.robot
-    poses = robot.link_poses(q)
-    for hull in robot.hulls:
-        pose = poses[hull.link_index]
-        _add_hull(ax, hull.mesh.vertices @ pose[:3, :3].T + pose[:3, 3], hull.mesh.triangles,
-                  LINK_COLOURS[hull.link_index % len(LINK_COLOURS)], 0.5)
-    for mesh in world.scenario.meshes:
-        _add_hull(ax, mesh.vertices, mesh.triangles, "#999999", 0.35)
+    _draw_scene(ax, world, q, 0.5)
     ax.scatter(*points[:n_current].T, color="#111111", s=16, depthshade=False)
     if len(points) > n_current:
         ax.scatter(*points[n_current:].T, color="#ff8c00", s=28, depthshade=False)

@@ -126,6 +126,11 @@ class Robot:
         pose = self.link_pose(q, hull.link_index)
         return hull.mesh.vertices @ pose[:3, :3].T + pose[:3, 3]
 
+    def all_hull_world_vertices(self, q: np.ndarray) -> list[np.ndarray]:
+        """World vertices of every hull at ``q`` (one pose computation for all)."""
+        poses = self.link_poses(q)
+        return [h.mesh.vertices @ poses[h.link_index, :3, :3].T + poses[h.link_index, :3, 3] for h in self.hulls]
+
     def within_limits(self, q: np.ndarray, tol: float = 1e-9) -> bool:
         q = np.asarray(q, dtype=float)
         return bool(np.all(q >= self.limits.q_min - tol) and np.all(q <= self.limits.q_max + tol))

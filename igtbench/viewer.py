@@ -98,12 +98,6 @@ def _frames(n: int, max_frames: int) -> np.ndarray:
     return np.unique(np.linspace(0, n - 1, min(n, max_frames)).round().astype(int))
 
 
-def _hull_world(replay: Replay, k: int) -> list[np.ndarray]:
-    robot = replay.world.robot
-    poses = robot.link_poses(replay.q[k])
-    return [h.mesh.vertices @ poses[h.link_index, :3, :3].T + poses[h.link_index, :3, 3] for h in robot.hulls]
-
-
 def _closest_pair(replay: Replay, k: int) -> tuple[np.ndarray, np.ndarray]:
     hd = replay.world.distances.hull_distances(replay.q[k])
     h = int(np.argmin(hd.distance_m))
@@ -121,7 +115,7 @@ def html_figure(replay: Replay, max_frames: int = MAX_FRAMES):
 
     def dynamic(k: int) -> list:
         traces = []
-        for hull, v in zip(robot.hulls, _hull_world(replay, k)):
+        for hull, v in zip(robot.hulls, robot.all_hull_world_vertices(replay.q[k])):
             traces.append(go.Mesh3d(x=v[:, 0], y=v[:, 1], z=v[:, 2], i=hull.mesh.triangles[:, 0],
                                     j=hull.mesh.triangles[:, 1], k=hull.mesh.triangles[:, 2], name=hull.name,
                                     color=LINK_COLOURS[hull.link_index % len(LINK_COLOURS)], opacity=0.6,
