@@ -211,60 +211,60 @@ class PredictiveController(MPCController):
         self._prev_current: list[np.ndarray | None] = [None] * n_links
         self._prev_future: dict[tuple[int, int], np.ndarray] = {}
 
-    def _future_point_link(self, q_future: np.ndarray, link: int, hull: int, distance: float, point_world: np.ndarray, obstacle: int, pose: np.ndarray) -> np.ndarray:
-        """Alg. 1 lines 5-8: the link's closest point at the predicted pose, in link coordinates."""
-        robot = self.world.robot
-        if distance < 0.0:
-            try:
-                return shrink_closest_point(
-                    robot.hulls[hull].mesh, pose, self.world.scenario.meshes[obstacle],
-                    self.params.shrink_gamma, self.params.shrink_max_iterations,
-                ).point_link
-            except ShrinkError as exc:
-                self.shrink_failures += 1
-                log.debug("shrinking failed (%s); using the witness point", exc)
-        return pose[:3, :3].T @ (point_world - pose[:3, 3])
+    def _shrunk_point_link(self, link: int, hull: int, obstacle: int, pose: np.ndarray, witness_link: np.ndarray) -> np.ndarray:
+        """Alg. 1 lines 5-8 for a link that intersects an obstacle at the predicted pose: its
+        closest point by shrinking (Alg. 2), in link coordinates; the witness point if that fails."""
+        try:
+            return shrink_closest_point(
+                self.world.robot.hulls[hull].mesh, pose, self.world.scenario.meshes[obstacle],
+                self.params.shrink_gamma, self.params.shrink_max_iterations,
+            ).point_link
+        except ShrinkError as exc:
+            self.shrink_failures += 1
+            log.debug("link %d: shrinking failed (%s); using the witness point", link, exc)
+            return witness_link
 
     def tracked_points(self, q: np.ndarray, plan_shifted: np.ndarray, timings: StepTimings) -> PointSet:
-        world, robot = self.world, self.world.robot
-        n_links = len(robot.link_names)
-        ts = self.params.ts_s
+        distances = self.world.distances
+        n_links = len(self.world.robot.link_names)
         t_start = time.perf_counter()
-        t_query = 0.0
-
+        q_plan = q + self.params.ts_s * np.cumsum(plan_shifted, axis=0)  # x_{i|k}, i = 1..N (Alg. 1 line 3)
+        configs = np.vstack([q[None], q_plan[np.asarray(self.future_steps) - 1]])
         t0 = time.perf_counter()
-        now, poses_now = world.distances.link_distances(q)
-        t_query += time.perf_counter() - t0
-        pts, dists, normals = [now.robot_point], [now.distance_m], [now.normal]
-        current_link = [poses_now[li, :3, :3].T @ (now.robot_point[li] - poses_now[li, :3, 3]) for li in range(n_links)]
-
-        q_plan = q + ts * np.cumsum(plan_shifted, axis=0)  # x_{i|k}, i = 1..N (Alg. 1 line 3)
-        for n_i in self.future_steps:
-            q_f = q_plan[n_i - 1]
-            t0 = time.perf_counter()
-            fut, poses_f = world.distances.link_distances(q_f)
-            t_query += time.perf_counter() - t0
-            p_hat = np.empty((n_links, 3))
+        (now, poses_now), *futures = distances.link_distances_at(configs)  # x(k) and every x_{n_i|k}
+        t_query = time.perf_counter() - t0
+        current_link = list(_to_link(poses_now, now.robot_point))
+        p_hat = np.empty((len(futures) * n_links, 3))
+        for fi, (n_i, (fut, poses_f)) in enumerate(zip(self.future_steps, futures)):
+            r_found = _to_link(poses_f, fut.robot_point)  # Alg. 1 line 4
+            r_hat = np.empty((n_links, 3))
             for li in range(n_links):
-                r_hat = self._future_point_link(
-                    q_f, li, int(fut.hull_index[li]), fut.distance_m[li], fut.robot_point[li],
-                    int(fut.obstacle_index[li]), poses_f[li],
+                r = r_found[li]
+                if fut.distance_m[li] < 0.0:
+                    r = self._shrunk_point_link(li, int(fut.hull_index[li]), int(fut.obstacle_index[li]), poses_f[li], r)
+                r_hat[li] = smooth_future_point(
+                    r, current_link[li], self._prev_current[li], self._prev_future.get((li, n_i)), self.params.d_min_m
                 )
-                r_hat = smooth_future_point(
-                    r_hat, current_link[li], self._prev_current[li], self._prev_future.get((li, n_i)), self.params.d_min_m
-                )
-                self._prev_future[(li, n_i)] = r_hat
-                p_hat[li] = poses_now[li, :3, :3] @ r_hat + poses_now[li, :3, 3]  # Alg. 1: p = H(x(k)) r
-            t0 = time.perf_counter()
-            d_hat, n_hat = world.distances.point_distances(p_hat)
-            t_query += time.perf_counter() - t0
-            pts.append(p_hat)
-            dists.append(d_hat)
-            normals.append(n_hat)
+                self._prev_future[(li, n_i)] = r_hat[li]
+            p_hat[fi * n_links:(fi + 1) * n_links] = _to_world(poses_now, r_hat)  # Alg. 1: p = H(x(k)) r
+        t0 = time.perf_counter()
+        d_hat, n_hat = distances.point_distances(p_hat)
+        t_query += time.perf_counter() - t0
         self._prev_current = current_link
         timings.distances_ms += 1e3 * t_query
         timings.points_ms += 1e3 * (time.perf_counter() - t_start - t_query)
-        return PointSet(np.vstack(pts), np.concatenate(dists), np.vstack(normals))
+        return PointSet(np.vstack([now.robot_point, p_hat]), np.concatenate([now.distance_m, d_hat]),
+                        np.vstack([now.normal, n_hat]))
+
+
+def _to_link(poses: np.ndarray, points_world: np.ndarray) -> np.ndarray:
+    """Points (n, 3) in world coordinates to the coordinates of their links (poses (n, 4, 4))."""
+    return (poses[:, :3, :3].transpose(0, 2, 1) @ (points_world - poses[:, :3, 3])[:, :, None])[:, :, 0]
+
+
+def _to_world(poses: np.ndarray, points_link: np.ndarray) -> np.ndarray:
+    """Points (n, 3) in link coordinates to world coordinates."""
+    return (poses[:, :3, :3] @ points_link[:, :, None])[:, :, 0] + poses[:, :3, 3]
 
 
 def make_controller(name: str, world: World, params: ControllerParams) -> MPCController:

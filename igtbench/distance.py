@@ -179,6 +179,7 @@ class _Pairs:
 
     candidates: np.ndarray  # (G, K)
     n_obstacles: int
+    rows: np.ndarray  # (G, 1): row index for picking one entry per row and column of ``candidates``
 
     @classmethod
     def of(cls, groups_of_a: np.ndarray, n_obstacles: int) -> "_Pairs":
@@ -191,9 +192,10 @@ class _Pairs:
         for g, members in enumerate(rows):
             flat = (members[:, None] * n_obstacles + np.arange(n_obstacles)).ravel()
             cand[g, :len(flat)] = flat
-        return cls(cand, n_obstacles)
+        return cls(cand, n_obstacles, np.arange(n_groups)[:, None])
 
 
+_INF = np.array([np.inf])
 QueryFn = Callable[[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray, np.ndarray]]
 
 
@@ -214,9 +216,11 @@ class DistanceModel:
         self.robot = robot
         self.scenario = scenario
         self._request = _request()
-        self._bodies = [_Body.of(h.mesh) for h in robot.hulls]
+        # One set of robot bodies per configuration of a batched query (see link_distances_at);
+        # the "a" index of a pair runs over all of them: slot k's hull h is k * n_hulls + h.
+        self._bodies: list[_Body] = []
+        self._convex: list[fcl.CollisionObject] = []
         self._obstacles = [_Body.of(m) for m in scenario.meshes]
-        self._convex = [b.convex for b in self._bodies]
         self._obstacle_convex = [b.convex for b in self._obstacles]
         self._point = _Body(fcl.CollisionObject(fcl.Sphere(_POINT_RADIUS_M), fcl.Transform()),
                             HullMesh(np.zeros((1, 3)), np.zeros((0, 3), dtype=int)), np.eye(3), np.zeros(3),
@@ -229,20 +233,38 @@ class DistanceModel:
         self._obstacle_centres = np.array([m.centre for m in scenario.meshes])
         self._aabb_lo = np.array([m.vertices.min(axis=0) for m in scenario.meshes])
         self._aabb_hi = np.array([m.vertices.max(axis=0) for m in scenario.meshes])
-        self._hull_links = robot.hull_links
+        self._n_links = len(robot.link_names)
         n_obs = len(scenario.meshes)
         self._per_hull = _Pairs.of(np.arange(len(robot.hulls)), n_obs)
-        self._per_link = _Pairs.of(robot.hull_links, n_obs)
         self._whole = _Pairs.of(np.zeros(len(robot.hulls), dtype=int), n_obs)
+        self._per_link: dict[int, _Pairs] = {}  # by number of configurations
         self._per_point: dict[int, _Pairs] = {}
-        # Set by _place: the link poses and the hulls' world centres.
-        self._rot = np.zeros((len(robot.link_names), 3, 3))
-        self._trans = np.zeros((len(robot.link_names), 3))
+        self._slot_links: dict[int, np.ndarray] = {}
+        self._add_slots(1)
+        # Set by _place: the link poses ((K * n_links, ...), slot-major), the link of every body
+        # in use and the bodies' world centres.
+        self._rot = np.zeros((self._n_links, 3, 3))
+        self._trans = np.zeros((self._n_links, 3))
+        self._hull_links = robot.hull_links
         self._hull_centres = np.zeros((len(robot.hulls), 3))
 
     @property
     def n_hulls(self) -> int:
-        return len(self._bodies)
+        return len(self.robot.hulls)
+
+    def _add_slots(self, n_slots: int) -> None:
+        """Robot bodies for ``n_slots`` configurations at once (fcl objects hold one pose each)."""
+        while len(self._bodies) < n_slots * self.n_hulls:
+            self._bodies.extend(_Body.of(h.mesh) for h in self.robot.hulls)
+        self._convex = [b.convex for b in self._bodies]
+
+    def _links_of_slots(self, n_slots: int) -> np.ndarray:
+        """Per body of ``n_slots`` configurations, the row of its link pose (slot-major)."""
+        links = self._slot_links.get(n_slots)
+        if links is None:
+            links = (self.robot.hull_links[None] + self._n_links * np.arange(n_slots)[:, None]).ravel()
+            self._slot_links[n_slots] = links
+        return links
 
     # ------------------------------------------------------------------ building blocks
 
@@ -254,16 +276,24 @@ class DistanceModel:
         inside = np.minimum(gaps.max(axis=2), 0.0)  # -depth when the centre is inside
         return outside + inside - np.reshape(radii, (-1, 1))
 
-    def _place(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Move the robot's fcl objects to ``q``; return the link poses and the hulls' bounds."""
-        poses = self.robot.link_poses(q)
-        self._rot, self._trans = poses[:, :3, :3], poses[:, :3, 3]
+    def _place(self, qs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Move slot k's fcl objects to ``qs[k]`` ((K, n_joints)); return the link poses
+        (K, n_links, 4, 4) and the bounds (K * n_hulls, n_obstacles) of every body."""
+        n_slots = len(qs)
+        if len(self._bodies) < n_slots * self.n_hulls:
+            self._add_slots(n_slots)
+        poses = np.stack([self.robot.link_poses(q) for q in qs]) if n_slots > 1 else self.robot.link_poses(qs[0])[None]
+        flat = poses.reshape(-1, 4, 4)
+        self._rot, self._trans = flat[:, :3, :3], flat[:, :3, 3]
+        self._hull_links = links = self._links_of_slots(n_slots)
         transforms = [fcl.Transform(r, t) for r, t in zip(self._rot, self._trans)]
-        for obj, li in zip(self._convex, self._hull_links.tolist()):
+        for obj, li in zip(self._convex, links.tolist()):
             obj.setTransform(transforms[li])
-        rot, trans = self._rot[self._hull_links], self._trans[self._hull_links]
-        self._hull_centres = (rot @ self._hull_centres_link[:, :, None])[:, :, 0] + trans
-        return poses, self._lower_bounds(self._hull_centres, self._hull_radii)
+        rot, trans = self._rot[links], self._trans[links]
+        centres_link = self._hull_centres_link if n_slots == 1 else np.tile(self._hull_centres_link, (n_slots, 1))
+        radii = self._hull_radii if n_slots == 1 else np.tile(self._hull_radii, n_slots)
+        self._hull_centres = (rot @ centres_link[:, :, None])[:, :, 0] + trans
+        return poses, self._lower_bounds(self._hull_centres, radii)
 
     def _fcl_hulls(self, hulls: np.ndarray, obstacles: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """fcl's (uncertified) signed distances and witness points of the pairs (hulls[k], obstacles[k])."""
@@ -306,7 +336,8 @@ class DistanceModel:
                        pb: np.ndarray) -> None:
         """Replace, in place, every answer that fails its certificate by the robust one."""
         links = self._hull_links[hulls]  # world vertices of the visited hulls only
-        world = self._hull_vertices[hulls] @ self._rot[links].transpose(0, 2, 1) + self._trans[links][:, None]
+        own = hulls % self.n_hulls
+        world = self._hull_vertices[own] @ self._rot[links].transpose(0, 2, 1) + self._trans[links][:, None]
         for i in self._to_redo(d, pa, pb, world, obstacles).tolist():
             body, li = self._bodies[hulls[i]], self._hull_links[hulls[i]]
             body.rot, body.trans = self._rot[li], self._trans[li]
@@ -323,11 +354,11 @@ class DistanceModel:
         """Per group of ``pairs``: the nearest pair's (a, obstacle), certified signed distance and
         witness points, by the two passes of the class doc. ``bounds`` is (n_a, n_obstacles)."""
         n_obs = pairs.n_obstacles
-        flat = np.append(bounds.ravel(), np.inf)
+        flat = np.concatenate((bounds.ravel(), _INF))
         bound = flat[pairs.candidates]
         order = np.argsort(bound, axis=1, kind="stable")
-        cand = np.take_along_axis(pairs.candidates, order, axis=1)
-        bound = np.take_along_axis(bound, order, axis=1)
+        cand = pairs.candidates[pairs.rows, order]
+        bound = bound[pairs.rows, order]
         a, m = np.divmod(cand[:, 0], n_obs)
         d, pa, pb = run(a, m)
         more = bound[:, 1:] < d[:, None]
@@ -350,7 +381,10 @@ class DistanceModel:
 
     def _normals(self, p_rob: np.ndarray, p_obs: np.ndarray, dist: np.ndarray, fallback: np.ndarray) -> np.ndarray:
         diff = p_rob - p_obs
-        ok = (np.abs(dist) > _EPS_NORMAL) & (np.linalg.norm(diff, axis=1) > _EPS_NORMAL)
+        ok = (np.abs(dist) > _EPS_NORMAL) & (np.sqrt((diff * diff).sum(axis=1)) > _EPS_NORMAL)
+        if ok.all():
+            normal = diff / dist[:, None]
+            return normal / np.sqrt((normal * normal).sum(axis=1))[:, None]
         normal = np.empty_like(diff)
         normal[ok] = diff[ok] / dist[ok, None]
         normal[ok] /= np.linalg.norm(normal[ok], axis=1, keepdims=True)
@@ -358,26 +392,45 @@ class DistanceModel:
             normal[i] = _normal(p_rob[i], p_obs[i], dist[i], fallback[i])
         return normal
 
-    def _hull_result(self, pairs: _Pairs, q: np.ndarray, with_hull: bool) -> tuple[HullDistances, np.ndarray]:
-        poses, bounds = self._place(q)
-        hulls, which, dist, p_rob, p_obs = self._nearest(pairs, bounds, self._fcl_hulls, self._certify_hulls)
-        normal = self._normals(p_rob, p_obs, dist, self._hull_centres[hulls] - self._obstacle_centres[which])
-        return HullDistances(dist, p_rob, p_obs, normal, which, hulls if with_hull else None), poses
+    def _hull_results(self, pairs: _Pairs, qs: np.ndarray, with_hull: bool) -> list[tuple[HullDistances, np.ndarray]]:
+        """Per configuration ``qs[k]``: the nearest pair of every group of ``pairs`` (groups of
+        slot k are rows k * G / K ..), and the link poses."""
+        poses, bounds = self._place(qs)
+        bodies, which, dist, p_rob, p_obs = self._nearest(pairs, bounds, self._fcl_hulls, self._certify_hulls)
+        normal = self._normals(p_rob, p_obs, dist, self._hull_centres[bodies] - self._obstacle_centres[which])
+        if len(qs) == 1:
+            return [(HullDistances(dist, p_rob, p_obs, normal, which, bodies if with_hull else None), poses[0])]
+        per = len(dist) // len(qs)
+        out = []
+        for k in range(len(qs)):
+            sl = slice(k * per, (k + 1) * per)
+            hull = bodies[sl] - k * self.n_hulls if with_hull else None
+            out.append((HullDistances(dist[sl], p_rob[sl], p_obs[sl], normal[sl], which[sl], hull), poses[k]))
+        return out
 
     # ------------------------------------------------------------------ queries
 
     def hull_distances(self, q: np.ndarray) -> HullDistances:
         """Every robot hull against its nearest obstacle at configuration ``q``."""
-        return self._hull_result(self._per_hull, q, with_hull=False)[0]
+        return self._hull_results(self._per_hull, np.asarray(q, dtype=float)[None], with_hull=False)[0][0]
 
     def link_distances(self, q: np.ndarray) -> tuple[HullDistances, np.ndarray]:
         """Per link: its closest hull to its nearest obstacle (entries indexed by link), and the
         link poses; far fewer queries than :meth:`hull_distances`."""
-        return self._hull_result(self._per_link, q, with_hull=True)
+        return self.link_distances_at(np.asarray(q, dtype=float)[None])[0]
+
+    def link_distances_at(self, qs: np.ndarray) -> list[tuple[HullDistances, np.ndarray]]:
+        """:meth:`link_distances` at several configurations ``qs`` ((K, n_joints)) in one
+        query: each answer equals the single query's, for about the numpy overhead of one."""
+        qs = np.asarray(qs, dtype=float).reshape(-1, self.robot.n_joints)
+        pairs = self._per_link.get(len(qs))
+        if pairs is None:
+            pairs = self._per_link[len(qs)] = _Pairs.of(self._links_of_slots(len(qs)), len(self._obstacles))
+        return self._hull_results(pairs, qs, with_hull=True)
 
     def min_distance(self, q: np.ndarray) -> float:
         """Whole-robot minimum signed distance at ``q``."""
-        _, bounds = self._place(q)
+        _, bounds = self._place(np.asarray(q, dtype=float)[None])
         return float(self._nearest(self._whole, bounds, self._fcl_hulls, self._certify_hulls)[2][0])
 
     def link_min_distances(self, q: np.ndarray) -> np.ndarray:

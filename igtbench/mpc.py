@@ -126,6 +126,7 @@ class MPCCore:
         self.robot = robot
         self.params = params
         self.fast = fast
+        self._return_code_reports_failure = params.solver == "qpoases"
         self.recorder: list[dict] | None = None  # reference path: keep each QP (benchmark floor)
         self.point_links = np.asarray(point_links, dtype=int)
         self.n_points = len(self.point_links)
@@ -431,9 +432,7 @@ class MPCCore:
         z = b_x0.copy()
         for _ in range(self.params.sqp_iterations):
             self._buf_eval()
-            stats = self._buf.stats()
-            success = bool(stats.get("success", False))
-            status = str(stats.get("return_status", "unknown"))
+            success, status = self._fused_status()
             if not success:
                 break
             z = o_x.copy()
@@ -445,6 +444,15 @@ class MPCCore:
             b_lx[:] = 0.0
             b_la[:] = 0.0
         return QPResult(z[:nU].reshape(N, self.n_u), z[nU:], success, status, 0.0, 1e3 * (time.perf_counter() - t0))
+
+    def _fused_status(self) -> tuple[bool, str]:
+        """Success and status of the last fused evaluation. qpOASES reports failure in the
+        return code, which costs nothing to read; the statistics dict costs ~10-40 us, so it is
+        only read on failure, or for the solvers whose return code is 0 even when they fail."""
+        if self._return_code_reports_failure and self._buf.ret() == 0:
+            return True, "ok"
+        stats = self._buf.stats()
+        return bool(stats.get("success", False)), str(stats.get("return_status", "unknown"))
 
     def _solve_nlp(self, args: tuple, z0: np.ndarray, ubx: np.ndarray) -> QPResult:
         N = self.params.N
