@@ -2,9 +2,11 @@
 
 - Distance queries: the two-pass pruned, batch-certified queries of ``DistanceModel`` against a
   brute-force loop over every (hull, obstacle) pair through the scalar robust query
-  (:func:`igtbench.distance.distance_between` on world vertices).
+  (:func:`igtbench.distance.distance_between` on world vertices); queries batched over points or
+  configurations against one query each.
 - MPC step: the fused CasADi function (buffers bound once, no matrix crossing into Python)
-  against the reference path that builds the QP matrices in Python and calls the solver.
+  against the reference path that builds the QP matrices in Python and calls the solver; its
+  success flag (read from the return code for qpOASES) against a QP known to be infeasible.
 Trajectories must agree to solver tolerance.
 """
 
@@ -14,7 +16,7 @@ import numpy as np
 import pytest
 
 from igtbench import distance_between
-from igtbench.controllers import load_params, make_controller
+from igtbench.controllers import StepTimings, load_params, make_controller
 from igtbench.movements import generate_movements
 from igtbench.simulator import simulate
 from igtbench.world import World
@@ -75,6 +77,37 @@ def test_batched_point_queries_equal_single_queries(table_world: World, poses: n
             assert d == pytest.approx(min(per_obstacle), abs=1e-9)
             assert d == pytest.approx(single.distance_m, abs=1e-12)
             np.testing.assert_allclose(n, single.normal, atol=1e-9)
+
+
+def test_batched_link_queries_equal_single_queries(table_world: World, poses: np.ndarray) -> None:
+    """Several configurations in one query (one set of fcl objects each) answer exactly as one
+    query per configuration, and a single query afterwards is unaffected."""
+    dm = table_world.distances
+    for batch in (poses[:3], poses[10:12], poses[20:21], poses[30:34]):
+        answers = dm.link_distances_at(batch)
+        assert len(answers) == len(batch)
+        for q, (hd, link_poses) in zip(batch, answers):
+            single, single_poses = dm.link_distances(q)
+            np.testing.assert_array_equal(link_poses, single_poses)
+            for field in ("distance_m", "robot_point", "obstacle_point", "normal", "obstacle_index", "hull_index"):
+                np.testing.assert_array_equal(getattr(hd, field), getattr(single, field), err_msg=field)
+    d, _ = brute_force(table_world, poses[5])
+    dm.link_distances_at(poses[:4])
+    np.testing.assert_allclose(dm.hull_distances(poses[5]).distance_m, d.min(axis=1), atol=1e-6)
+
+
+@pytest.mark.parametrize("solver", ["qpoases", "daqp"])
+def test_fused_step_reports_infeasible_qp(table_world: World, solver: str) -> None:
+    """Inputs applied beyond what the acceleration limit can undo in one step make the QP
+    infeasible; the fused step must say so, and succeed again on the next feasible QP."""
+    ctrl = make_controller("predictive", table_world, load_params(None, "predictive", solver=solver))
+    q, N = table_world.scenario.start_q, ctrl.params.N
+    plan, rest = np.zeros((N, 3)), np.zeros(3)
+    points = ctrl.tracked_points(q, plan, StepTimings())
+    too_fast = 10.0 * table_world.robot.limits.v_max
+    results = [ctrl.core.solve(q, rest, plan, u, u, points) for u in (rest, too_fast, rest)]
+    assert [r.success for r in results] == [True, False, True]
+    assert results[1].status != "ok"
 
 
 @pytest.mark.parametrize("name", ["baseline", "predictive"])
