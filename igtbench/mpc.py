@@ -181,7 +181,7 @@ class MPCCore:
                     cols.append(col)
                 Vq.append(ca.horzcat(*cols))
             for i in range(1, N + 1):
-                blocks = [ca.SX.zeros(1, nu) for _ in range(N)]
+                blocks = [ca.SX(1, nu) for _ in range(N)]  # structurally zero for l >= i
                 lam = n_row  # lambda_{i,l+1}, starting at l = i - 1
                 acc = ca.SX.zeros(1, nu)
                 for l in range(i - 1, -1, -1):
@@ -296,18 +296,19 @@ class MPCCore:
     def reset(self) -> None:
         """Fresh solver instances and multipliers: a run must not depend on the runs before it
         (qpOASES hot-starts from the last problem it solved)."""
-        p = self.params
-        H_sp = ca.Sparsity.dense(self.n_var, self.n_var)
-        A_sp = ca.Sparsity.dense(self.n_con, self.n_var)
         with _quiet_stdout():  # qpOASES prints its licence banner on first use
-            if p.solver == "ipopt":
-                self._qp = ca.qpsol("mpc_qp", "nlpsol", {"h": H_sp, "a": A_sp},
-                                    {"nlpsol": "ipopt", "nlpsol_options": _solver_options("ipopt"), "error_on_fail": False})
-            else:
-                self._qp = ca.conic("mpc_qp", p.solver, {"h": H_sp, "a": A_sp}, _solver_options(p.solver))
+            self._qp = self._make_qp("mpc_qp", ca.Sparsity.dense(self.n_var, self.n_var),
+                                     ca.Sparsity.dense(self.n_con, self.n_var))
             self._build_fused()
         self._lam_x = np.zeros(self.n_var)
         self._lam_a = np.zeros(self.n_con)
+
+    def _make_qp(self, name: str, h_sparsity: ca.Sparsity, a_sparsity: ca.Sparsity) -> ca.Function:
+        solver = self.params.solver
+        if solver == "ipopt":
+            return ca.qpsol(name, "nlpsol", {"h": h_sparsity, "a": a_sparsity},
+                            {"nlpsol": "ipopt", "nlpsol_options": _solver_options("ipopt"), "error_on_fail": False})
+        return ca.conic(name, solver, {"h": h_sparsity, "a": a_sparsity}, _solver_options(solver))
 
     def _build_fused(self) -> None:
         """One MX function: SX linearisation (shared subexpressions), then the QP's products as
@@ -325,7 +326,8 @@ class MPCCore:
         r, Em, dm, Gm = self._lin(ub, *pars)
         H = ca.diagcat(2.0 * (ca.mtimes(Em.T, Em) + p.R * ca.DM.eye(nU)), 2.0 * p.S * ca.DM.eye(N))
         g = ca.vertcat(2.0 * (ca.mtimes(Em.T, r - ca.mtimes(Em, ub)) - p.R * uref), ca.DM.zeros(N))
-        A = ca.vertcat(ca.DM(self._A_const), ca.horzcat(Gm, ca.DM(self._eps_sel)))
+        # Structural zeros stay out of the matrices (the solver receives the same dense arrays).
+        A = ca.vertcat(ca.sparsify(ca.DM(self._A_const)), ca.horzcat(Gm, ca.sparsify(ca.DM(self._eps_sel))))
         lim = self.robot.limits
         q_rep = ca.repmat(q0, N, 1)
         first = ca.vertcat(ulast, ca.DM.zeros(nu * (N - 1)))
@@ -336,7 +338,8 @@ class MPCCore:
                          dlb - dm + ca.mtimes(Gm, ub))
         uba = ca.vertcat(ca.DM(np.tile(lim.q_max, N)) - q_rep, first + a_step, -second + j_step,
                          ca.DM.ones(M * N) * np.inf)
-        sol = self._qp(h=H, g=g, a=A, lba=lba, uba=uba, lbx=ca.DM(self._lbx), ubx=ubx, x0=x0,
+        qp = self._make_qp("mpc_qp_fused", H.sparsity(), A.sparsity())
+        sol = qp(h=H, g=g, a=A, lba=lba, uba=uba, lbx=ca.DM(self._lbx), ubx=ubx, x0=x0,
                        lam_x0=lam_x0, lam_a0=lam_a0)
         self._fused = ca.Function("mpc_step", [ub, *pars, ubx, x0, lam_x0, lam_a0],
                                   [sol["x"], sol["lam_x"], sol["lam_a"]])
