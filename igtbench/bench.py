@@ -89,9 +89,10 @@ def _floor(world: World, name: str, movement: Movement) -> dict[str, Any]:
     recorded = ctrl.core.recorder
     ctrl.core.recorder = None
     ctrl.core.reset()
-    # The bare solve: a fresh solver of the same kind called through CasADi's buffer interface
-    # (no conversion in the timed call) on each recorded QP in turn, hot-starting as the loop did.
-    qp = ctrl.core._qp
+    # The bare solve: a fresh solver of the same kind and matrix sparsity as the fused step's,
+    # called through CasADi's buffer interface (no conversion in the timed call) on each
+    # recorded QP in turn, hot-starting as the loop did.
+    qp = ctrl.core._make_qp("floor_qp", ctrl.core.h_sparsity, ctrl.core.a_sparsity)
     buf, evaluate = qp.buffer()
     ins = [np.zeros(qp.nnz_in(i)) for i in range(qp.n_in())]
     outs = [np.zeros(qp.nnz_out(i)) for i in range(qp.n_out())]
@@ -112,14 +113,13 @@ def _floor(world: World, name: str, movement: Movement) -> dict[str, Any]:
     dist = world.distances
     query_ms = []
     # The same queries the controller makes: per hull at x(k) for the baseline; per link at x(k)
-    # and at each future configuration, then the future points, for the predictive controller.
+    # and at each future configuration (one batched query), then the future points, for the
+    # predictive controller.
     for k in range(traj.steps):
         t0 = time.perf_counter()
         if future:
-            dist.link_distances(traj.q[k])
             q_f, pts = future[k]
-            for qf in q_f:
-                dist.link_distances(qf)
+            dist.link_distances_at(np.vstack([traj.q[k][None], q_f]))
             dist.point_distances(pts)
         else:
             dist.hull_distances(traj.q[k])
@@ -144,12 +144,15 @@ def run_bench(quick: bool = False, say: Callable[[str], None] = print) -> dict[s
         floor = _floor(world, name, movements[0])
         step = np.concatenate([t.step_ms for t in fast])
         parts = np.vstack([t.timings_ms for t in ref])
+        fast_parts = np.median(np.vstack([t.timings_ms for t in fast]), axis=0)
         same = max(float(np.abs(a.q - b.q).max()) for a, b in zip(fast, ref))
         ipopt_step = np.concatenate([t.step_ms for t in nlp])
         out["controllers"][name] = {
             "step": _stats(step),
             "reference_step": _stats(np.concatenate([t.step_ms for t in ref])),
             "breakdown_median_ms": dict(zip(("distances", "alg_1_3", "qp_build", "qp_solve"), np.median(parts, axis=0).tolist())),
+            "fast_breakdown_median_ms": {"distances": float(fast_parts[0]), "alg_1_3": float(fast_parts[1]),
+                                         "fused_qp": float(fast_parts[3])},
             "fast_vs_reference_max_abs_dq_rad": same,
             "ipopt_step": _stats(ipopt_step),
             **floor,
@@ -188,6 +191,11 @@ def bench_markdown(res: dict[str, Any]) -> str:
         lines.append(f"| {name} | {r['step']['median_ms']:.3f} | {r['step']['p95_ms']:.3f} | {r['step']['p99_ms']:.3f} | "
                      f"{r['ipopt_step']['median_ms']:.1f} | {r['floor']['median_ms']:.3f} | "
                      f"{r['ratio_step_to_ipopt']:.4f} | {r['ratio_step_to_floor']:.2f} |")
+    lines += ["", "Where the step goes (medians per step, ms; the rest is bookkeeping between the parts):", "",
+              "| controller | distances | Alg. 1-3 | fused linearisation + QP build + solve | step |", "|---|---|---|---|---|"]
+    for name, r in res["controllers"].items():
+        b = r["fast_breakdown_median_ms"]
+        lines.append(f"| {name} | {b['distances']:.3f} | {b['alg_1_3']:.3f} | {b['fused_qp']:.3f} | {r['step']['median_ms']:.3f} |")
     lines += ["", "Breakdown (reference path, medians per step, ms):", "",
               "| controller | distances | Alg. 1-3 | QP build | QP solve | QP solve alone | queries alone | fast == reference (max abs dq) |",
               "|---|---|---|---|---|---|---|---|"]

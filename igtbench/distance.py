@@ -282,7 +282,7 @@ class DistanceModel:
         n_slots = len(qs)
         if len(self._bodies) < n_slots * self.n_hulls:
             self._add_slots(n_slots)
-        poses = np.stack([self.robot.link_poses(q) for q in qs]) if n_slots > 1 else self.robot.link_poses(qs[0])[None]
+        poses = self.robot.link_poses(qs)
         flat = poses.reshape(-1, 4, 4)
         self._rot, self._trans = flat[:, :3, :3], flat[:, :3, 3]
         self._hull_links = links = self._links_of_slots(n_slots)

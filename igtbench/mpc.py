@@ -338,7 +338,8 @@ class MPCCore:
                          dlb - dm + ca.mtimes(Gm, ub))
         uba = ca.vertcat(ca.DM(np.tile(lim.q_max, N)) - q_rep, first + a_step, -second + j_step,
                          ca.DM.ones(M * N) * np.inf)
-        qp = self._make_qp("mpc_qp_fused", H.sparsity(), A.sparsity())
+        self.h_sparsity, self.a_sparsity = H.sparsity(), A.sparsity()
+        qp = self._make_qp("mpc_qp_fused", self.h_sparsity, self.a_sparsity)
         sol = qp(h=H, g=g, a=A, lba=lba, uba=uba, lbx=ca.DM(self._lbx), ubx=ubx, x0=x0,
                        lam_x0=lam_x0, lam_a0=lam_a0)
         self._fused = ca.Function("mpc_step", [ub, *pars, ubx, x0, lam_x0, lam_a0],
@@ -372,6 +373,8 @@ class MPCCore:
         p = self.params
         N = p.N
         ubar = plan_shifted.reshape(-1)
+        if self.fast and p.formulation == "rti":
+            return self._solve_fast(q, xd, ubar, u_last, u_last2, points)
         uref = ubar.copy()
         args = (
             q, xd, uref, u_last, u_last2,
@@ -382,8 +385,6 @@ class MPCCore:
         z0 = np.concatenate([ubar, np.zeros(N)])
         if p.formulation == "nlp":
             return self._solve_nlp(args, z0, ubx)
-        if self.fast:
-            return self._solve_fast(q, xd, ubar, u_last, u_last2, points)
         success, status = True, "ok"
         build_s = solve_s = 0.0
         for _ in range(p.sqp_iterations):

@@ -79,16 +79,18 @@ class Robot:
     # ------------------------------------------------------------------ numpy kinematics
 
     def joint_frames(self, q: np.ndarray) -> np.ndarray:
-        """Homogeneous transforms ``H_0 .. H_n`` (shape (n + 1, 4, 4)); ``H_0`` is the identity."""
+        """Homogeneous transforms ``H_0 .. H_n`` (shape (n + 1, 4, 4)); ``H_0`` is the identity.
+        ``q`` may also be (K, n) configurations: then (K, n + 1, 4, 4), each exactly as alone."""
         q = np.asarray(q, dtype=float)
-        rot = self._eye3 + np.sin(q)[:, None, None] * self._k + (1.0 - np.cos(q))[:, None, None] * self._k2
-        local = self._local_template.copy()  # (n, 4, 4), last row 0 0 0 1
-        local[:, :3, :3] = rot
-        local[:, :3, 3] = self.origins - (rot @ self.origins[:, :, None])[:, :, 0]
-        frames = np.empty((self.n_joints + 1, 4, 4))
-        frames[0] = self._eye4
+        s, c = np.sin(q)[..., None, None], (1.0 - np.cos(q))[..., None, None]
+        rot = self._eye3 + s * self._k + c * self._k2
+        local = np.broadcast_to(self._local_template, rot.shape[:-2] + (4, 4)).copy()  # last row 0 0 0 1
+        local[..., :3, :3] = rot
+        local[..., :3, 3] = self.origins - (rot @ self.origins[:, :, None])[..., 0]
+        frames = np.empty(q.shape[:-1] + (self.n_joints + 1, 4, 4))
+        frames[..., 0, :, :] = self._eye4
         for j in range(self.n_joints):
-            frames[j + 1] = frames[j] @ local[j]
+            frames[..., j + 1, :, :] = frames[..., j, :, :] @ local[..., j, :, :]
         return frames
 
     def link_pose(self, q: np.ndarray, link: int | str) -> np.ndarray:
@@ -97,8 +99,8 @@ class Robot:
         return self.joint_frames(q)[self.link_frames[li]]
 
     def link_poses(self, q: np.ndarray) -> np.ndarray:
-        """Poses of all links, shape (n_links, 4, 4)."""
-        return self.joint_frames(q)[self.link_frames]
+        """Poses of all links, shape (n_links, 4, 4); for (K, n) configurations (K, n_links, 4, 4)."""
+        return self.joint_frames(q)[..., self.link_frames, :, :]
 
     def world_axes(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Joint axes and axis points in world coordinates at ``q`` (each (n, 3))."""

@@ -253,3 +253,13 @@ def test_casadi_functions_equal_numpy(robot):
             np.testing.assert_allclose(np.array(fns[f"H_{name}"](q)), robot.link_pose(q, li), atol=1e-14)
             p = rng.uniform(-2.0, 2.0, 3)
             np.testing.assert_allclose(np.array(fns[f"Jp_{name}"](q, p)), robot.point_jacobian(q, li, p), atol=1e-14)
+
+
+def test_batched_link_poses_equal_single_ones(robot):
+    """(K, n) configurations at once give, bit for bit, the poses of one call per configuration."""
+    rng = np.random.default_rng(5)
+    qs = rng.uniform(robot.limits.q_min, robot.limits.q_max, size=(7, robot.n_joints))
+    batched = robot.link_poses(qs)
+    assert batched.shape == (7, len(robot.link_names), 4, 4)
+    for q, poses in zip(qs, batched):
+        np.testing.assert_array_equal(poses, robot.link_poses(q))
