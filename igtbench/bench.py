@@ -6,7 +6,8 @@ are meaningful even on a noisy, shared machine; medians and percentiles, never s
 - step: the controllers as used everywhere (fused CasADi QP step), N = 16;
 - breakdown: the same runs through the reference path, which times the QP build apart;
 - ipopt: the same MPC as a full NLP solved by IPOPT (``formulation: nlp``);
-- floor: the QP solve alone on the recorded QP matrices, plus the same distance queries alone;
+- floor: the QP solve alone on the recorded QP matrices (a solver of the same kind and sparsity),
+  plus the same distance queries alone, on the same movements as the step;
 - scaling: median step for N in {8, 16, 24, 32} and for C-arcs cut into more hulls.
 """
 
@@ -68,11 +69,10 @@ def _runs(world: World, name: str, movements: list[Movement], **overrides: Any) 
     return [simulate(world, ctrl, m) for m in movements], ctrl
 
 
-def _floor(world: World, name: str, movement: Movement) -> dict[str, Any]:
-    """Replay one run's QPs through a fresh solver, and its distance queries, alone."""
+def _floor(world: World, name: str, movements: list[Movement]) -> dict[str, Any]:
+    """Replay the runs' QPs through a fresh solver, and their distance queries, alone."""
     ctrl = make_controller(name, world, load_params(None, name))
     ctrl.core.fast = False
-    ctrl.core.recorder = []
     future: list[tuple[np.ndarray, np.ndarray]] = []  # per step: future configurations, future points
     if isinstance(ctrl, PredictiveController):
         real = ctrl.tracked_points
@@ -85,45 +85,46 @@ def _floor(world: World, name: str, movement: Movement) -> dict[str, Any]:
             return out
 
         ctrl.tracked_points = spy
-    traj = simulate(world, ctrl, movement)
-    recorded = ctrl.core.recorder
-    ctrl.core.recorder = None
-    ctrl.core.reset()
-    # The bare solve: a fresh solver of the same kind and matrix sparsity as the fused step's,
-    # called through CasADi's buffer interface (no conversion in the timed call) on each
-    # recorded QP in turn, hot-starting as the loop did.
-    qp = ctrl.core._make_qp("floor_qp", ctrl.core.h_sparsity, ctrl.core.a_sparsity)
-    buf, evaluate = qp.buffer()
-    ins = [np.zeros(qp.nnz_in(i)) for i in range(qp.n_in())]
-    outs = [np.zeros(qp.nnz_out(i)) for i in range(qp.n_out())]
-    for i, arr in enumerate(ins):
-        buf.set_arg(i, memoryview(arr))
-    for i, arr in enumerate(outs):
-        buf.set_res(i, memoryview(arr))
-    solve_ms = []
-    for args in recorded:
-        for i in range(qp.n_in()):
-            name = qp.name_in(i)
-            value = args.get(name, 0.0)
-            dm = ca.DM.ones(qp.sparsity_in(i)) * float(value) if isinstance(value, (int, float)) else ca.DM(value)
-            ins[i][:] = np.asarray(ca.project(dm, qp.sparsity_in(i)).nonzeros())
-        t0 = time.perf_counter()
-        evaluate()
-        solve_ms.append(1e3 * (time.perf_counter() - t0))
+    solve_ms: list[float] = []
+    query_ms: list[float] = []
     dist = world.distances
-    query_ms = []
-    # The same queries the controller makes: per hull at x(k) for the baseline; per link at x(k)
-    # and at each future configuration (one batched query), then the future points, for the
-    # predictive controller.
-    for k in range(traj.steps):
-        t0 = time.perf_counter()
-        if future:
-            q_f, pts = future[k]
-            dist.link_distances_at(np.vstack([traj.q[k][None], q_f]))
-            dist.point_distances(pts)
-        else:
-            dist.hull_distances(traj.q[k])
-        query_ms.append(1e3 * (time.perf_counter() - t0))
+    for movement in movements:
+        ctrl.core.recorder = []
+        future.clear()
+        traj = simulate(world, ctrl, movement)
+        recorded = ctrl.core.recorder
+        # The bare solve: a fresh solver of the same kind and matrix sparsity as the fused
+        # step's, called through CasADi's buffer interface (no conversion in the timed call) on
+        # each recorded QP in turn, hot-starting as the run did.
+        qp = ctrl.core._make_qp("floor_qp", ctrl.core.h_sparsity, ctrl.core.a_sparsity)
+        buf, evaluate = qp.buffer()
+        ins = [np.zeros(qp.nnz_in(i)) for i in range(qp.n_in())]
+        outs = [np.zeros(qp.nnz_out(i)) for i in range(qp.n_out())]
+        for i, arr in enumerate(ins):
+            buf.set_arg(i, memoryview(arr))
+        for i, arr in enumerate(outs):
+            buf.set_res(i, memoryview(arr))
+        for args in recorded:
+            for i in range(qp.n_in()):
+                value = args.get(qp.name_in(i), 0.0)
+                dm = ca.DM.ones(qp.sparsity_in(i)) * float(value) if isinstance(value, (int, float)) else ca.DM(value)
+                ins[i][:] = np.asarray(ca.project(dm, qp.sparsity_in(i)).nonzeros())
+            t0 = time.perf_counter()
+            evaluate()
+            solve_ms.append(1e3 * (time.perf_counter() - t0))
+        # The same queries the controller makes: per hull at x(k) for the baseline; per link at
+        # x(k) and at each future configuration (one batched query), then the future points,
+        # for the predictive controller.
+        for k in range(traj.steps):
+            t0 = time.perf_counter()
+            if future:
+                q_f, pts = future[k]
+                dist.link_distances_at(np.vstack([traj.q[k][None], q_f]))
+                dist.point_distances(pts)
+            else:
+                dist.hull_distances(traj.q[k])
+            query_ms.append(1e3 * (time.perf_counter() - t0))
+    ctrl.core.recorder = None
     total = np.array(solve_ms) + np.array(query_ms)
     return {"qp_solve_only": _stats(solve_ms), "distance_queries_only": _stats(query_ms), "floor": _stats(total)}
 
@@ -141,7 +142,7 @@ def run_bench(quick: bool = False, say: Callable[[str], None] = print) -> dict[s
         ref_ctrl.core.fast = False
         ref = [simulate(world, ref_ctrl, m) for m in movements]
         nlp, _ = _runs(world, name, [_truncate(movements[0], steps_nlp)], formulation="nlp")
-        floor = _floor(world, name, movements[0])
+        floor = _floor(world, name, movements)
         step = np.concatenate([t.step_ms for t in fast])
         parts = np.vstack([t.timings_ms for t in ref])
         fast_parts = np.median(np.vstack([t.timings_ms for t in fast]), axis=0)

@@ -84,10 +84,16 @@ class Robot:
         q = np.asarray(q, dtype=float)
         s, c = np.sin(q)[..., None, None], (1.0 - np.cos(q))[..., None, None]
         rot = self._eye3 + s * self._k + c * self._k2
-        local = np.broadcast_to(self._local_template, rot.shape[:-2] + (4, 4)).copy()  # last row 0 0 0 1
+        batch = q.shape[:-1]
+        local = np.tile(self._local_template, batch + (1, 1, 1)) if batch else self._local_template.copy()  # last row 0 0 0 1
         local[..., :3, :3] = rot
         local[..., :3, 3] = self.origins - (rot @ self.origins[:, :, None])[..., 0]
-        frames = np.empty(q.shape[:-1] + (self.n_joints + 1, 4, 4))
+        frames = np.empty(batch + (self.n_joints + 1, 4, 4))
+        if not batch:
+            frames[0] = self._eye4
+            for j in range(self.n_joints):
+                frames[j + 1] = frames[j] @ local[j]
+            return frames
         frames[..., 0, :, :] = self._eye4
         for j in range(self.n_joints):
             frames[..., j + 1, :, :] = frames[..., j, :, :] @ local[..., j, :, :]
@@ -100,7 +106,8 @@ class Robot:
 
     def link_poses(self, q: np.ndarray) -> np.ndarray:
         """Poses of all links, shape (n_links, 4, 4); for (K, n) configurations (K, n_links, 4, 4)."""
-        return self.joint_frames(q)[..., self.link_frames, :, :]
+        frames = self.joint_frames(q)
+        return frames[self.link_frames] if frames.ndim == 3 else frames[:, self.link_frames]
 
     def world_axes(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Joint axes and axis points in world coordinates at ``q`` (each (n, 3))."""
