@@ -312,7 +312,9 @@ class MPCCore:
 
     def _build_fused(self) -> None:
         """One MX function: SX linearisation (shared subexpressions), then the QP's products as
-        dense matrix operations and the QP solve, all inside CasADi."""
+        sparse matrix operations and the QP solve, all inside CasADi. The solver is created with
+        the matrices' own sparsity: it receives the same numbers as a dense one, in about half
+        the time (bench)."""
         p = self.params
         N, nu, M = p.N, self.n_u, self.n_points
         nU = nu * N
@@ -326,7 +328,7 @@ class MPCCore:
         r, Em, dm, Gm = self._lin(ub, *pars)
         H = ca.diagcat(2.0 * (ca.mtimes(Em.T, Em) + p.R * ca.DM.eye(nU)), 2.0 * p.S * ca.DM.eye(N))
         g = ca.vertcat(2.0 * (ca.mtimes(Em.T, r - ca.mtimes(Em, ub)) - p.R * uref), ca.DM.zeros(N))
-        # Structural zeros stay out of the matrices (the solver receives the same dense arrays).
+        # Structural zeros stay out of the matrices.
         A = ca.vertcat(ca.sparsify(ca.DM(self._A_const)), ca.horzcat(Gm, ca.sparsify(ca.DM(self._eps_sel))))
         lim = self.robot.limits
         q_rep = ca.repmat(q0, N, 1)
@@ -341,7 +343,7 @@ class MPCCore:
         self.h_sparsity, self.a_sparsity = H.sparsity(), A.sparsity()
         qp = self._make_qp("mpc_qp_fused", self.h_sparsity, self.a_sparsity)
         sol = qp(h=H, g=g, a=A, lba=lba, uba=uba, lbx=ca.DM(self._lbx), ubx=ubx, x0=x0,
-                       lam_x0=lam_x0, lam_a0=lam_a0)
+                 lam_x0=lam_x0, lam_a0=lam_a0)
         self._fused = ca.Function("mpc_step", [ub, *pars, ubx, x0, lam_x0, lam_a0],
                                   [sol["x"], sol["lam_x"], sol["lam_a"]])
         self._fused(np.zeros(nU), *[np.zeros(shape) for shape in self._param_shapes],
