@@ -236,8 +236,8 @@ class DistanceModel:
         self._n_links = len(robot.link_names)
         n_obs = len(scenario.meshes)
         self._per_hull = _Pairs.of(np.arange(len(robot.hulls)), n_obs)
-        self._whole = _Pairs.of(np.zeros(len(robot.hulls), dtype=int), n_obs)
-        self._per_link: dict[int, _Pairs] = {}  # by number of configurations
+        self._whole: dict[int, _Pairs] = {}  # by number of configurations
+        self._per_link: dict[int, _Pairs] = {}
         self._per_point: dict[int, _Pairs] = {}
         self._slot_links: dict[int, np.ndarray] = {}
         self._add_slots(1)
@@ -430,8 +430,17 @@ class DistanceModel:
 
     def min_distance(self, q: np.ndarray) -> float:
         """Whole-robot minimum signed distance at ``q``."""
-        _, bounds = self._place(np.asarray(q, dtype=float)[None])
-        return float(self._nearest(self._whole, bounds, self._fcl_hulls, self._certify_hulls)[2][0])
+        return float(self.min_distances_at(np.asarray(q, dtype=float)[None])[0])
+
+    def min_distances_at(self, qs: np.ndarray) -> np.ndarray:
+        """:meth:`min_distance` at several configurations ``qs`` ((K, n_joints)) in one query,
+        each exactly as alone (shape (K,))."""
+        qs = np.asarray(qs, dtype=float).reshape(-1, self.robot.n_joints)
+        pairs = self._whole.get(len(qs))
+        if pairs is None:
+            pairs = self._whole[len(qs)] = _Pairs.of(np.repeat(np.arange(len(qs)), self.n_hulls), len(self._obstacles))
+        _, bounds = self._place(qs)
+        return self._nearest(pairs, bounds, self._fcl_hulls, self._certify_hulls)[2]
 
     def link_min_distances(self, q: np.ndarray) -> np.ndarray:
         """Minimum signed distance of each link (shape (n_links,))."""

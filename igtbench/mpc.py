@@ -261,6 +261,7 @@ class MPCCore:
 
         self._qp_data = ca.Function("qp_data", [Ubar, *params_in], [H, g, A, lba, uba])
         self._predict = ca.Function("predict", [Ubar, q0, P0, nrm, d0], [dist, ca.horzcat(*qs)])
+        self._predict_buf: tuple | None = None
         self.n_con = A.shape[0]
         G_adj = self._distance_jacobian_sym(Ubar, qs, points, nrm) if M else G
         self._lin = ca.Function("linearise", [Ubar, *params_in], [res, E, dist, G_adj], {"cse": True})
@@ -471,6 +472,22 @@ class MPCCore:
                         str(stats.get("return_status", "unknown")), 0.0, 1e3 * (time.perf_counter() - t0))
 
     def predicted_distances(self, q: np.ndarray, plan: np.ndarray, points: PointSet) -> tuple[np.ndarray, np.ndarray]:
-        """Distances the model predicts for every point and step i = 1..N ((N, M)), and q_0..q_N ((N + 1, 3))."""
-        d, qs = self._predict(plan.reshape(-1), q, points.points_world.reshape(-1), points.normals.reshape(-1), points.distances_m)
-        return np.asarray(d).reshape(self.params.N, self.n_points), np.asarray(qs).T
+        """Distances the model predicts for every point and step i = 1..N ((N, M)), and q_0..q_N
+        ((N + 1, 3)); through buffers bound once, as the fused step."""
+        if self._predict_buf is None:
+            buf, evaluate = self._predict.buffer()
+            ins = [np.zeros(self._predict.nnz_in(i)) for i in range(self._predict.n_in())]
+            outs = [np.zeros(self._predict.nnz_out(i)) for i in range(self._predict.n_out())]
+            for i, arr in enumerate(ins):
+                buf.set_arg(i, memoryview(arr))
+            for i, arr in enumerate(outs):
+                buf.set_res(i, memoryview(arr))
+            self._predict_buf = (buf, evaluate, ins, outs)
+        _, evaluate, (b_u, b_q, b_P, b_n, b_d), (o_d, o_q) = self._predict_buf
+        b_u[:] = plan.reshape(-1)
+        b_q[:] = q
+        b_P[:] = points.points_world.reshape(-1)
+        b_n[:] = points.normals.reshape(-1)
+        b_d[:] = points.distances_m
+        evaluate()
+        return o_d.reshape(self.params.N, self.n_points).copy(), o_q.reshape(self.params.N + 1, self.n_u).copy()

@@ -92,8 +92,10 @@ def simulate(world: World, controller: MPCController, movement: InputSource, sub
         step_ms = step.timings.total_ms
         u = step.u
         q_next = q + ts * u
-        d_between = min(dist.min_distance(q + (q_next - q) * s / substeps) for s in range(1, substeps))  if substeps > 1 else np.inf
-        d_next = dist.min_distance(q_next)
+        # The sampled interval (q, q_next] in one batched query: the substeps, then q_next.
+        d_interval = dist.min_distances_at(np.vstack([q + (q_next - q) * s / substeps for s in range(1, substeps)] + [q_next]))
+        d_between = float(d_interval[:-1].min()) if substeps > 1 else np.inf
+        d_next = float(d_interval[-1])
         tm = step.timings
         rec["t"].append(t)
         rec["u"].append(u)

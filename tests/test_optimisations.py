@@ -80,8 +80,8 @@ def test_batched_point_queries_equal_single_queries(table_world: World, poses: n
 
 
 def test_batched_link_queries_equal_single_queries(table_world: World, poses: np.ndarray) -> None:
-    """Several configurations in one query (one set of fcl objects each) answer exactly as one
-    query per configuration, and a single query afterwards is unaffected."""
+    """Several configurations in one query (one set of fcl objects each), per link or for the
+    whole robot, answer exactly as one query per configuration; later queries are unaffected."""
     dm = table_world.distances
     for batch in (poses[:3], poses[10:12], poses[20:21], poses[30:34]):
         answers = dm.link_distances_at(batch)
@@ -91,8 +91,10 @@ def test_batched_link_queries_equal_single_queries(table_world: World, poses: np
             np.testing.assert_array_equal(link_poses, single_poses)
             for field in ("distance_m", "robot_point", "obstacle_point", "normal", "obstacle_index", "hull_index"):
                 np.testing.assert_array_equal(getattr(hd, field), getattr(single, field), err_msg=field)
+        np.testing.assert_array_equal(dm.min_distances_at(batch), [dm.min_distance(q) for q in batch])
     d, _ = brute_force(table_world, poses[5])
     dm.link_distances_at(poses[:4])
+    assert dm.min_distances_at(poses[5:9])[0] == pytest.approx(d.min(), abs=1e-6)
     np.testing.assert_allclose(dm.hull_distances(poses[5]).distance_m, d.min(axis=1), atol=1e-6)
 
 
