@@ -310,9 +310,9 @@ class DistanceModel:
         """The same for the points ``points[k]`` (each a tiny sphere)."""
         k = len(points)
         d, pa, pb = np.empty(k), np.empty((k, 3)), np.empty((k, 3))
-        sphere, obstacle_convex, request, eye = self._point.convex, self._obstacle_convex, self._request, self._eye
+        sphere, obstacle_convex, request = self._point.convex, self._obstacle_convex, self._request
         for i, m in enumerate(obstacles.tolist()):
-            sphere.setTransform(fcl.Transform(eye, points[i]))
+            sphere.setTranslation(points[i])  # the sphere's rotation is always the identity
             result = fcl.DistanceResult()
             d[i] = fcl.distance(sphere, obstacle_convex[m], request, result)
             pa[i], pb[i] = result.nearest_points
