@@ -124,3 +124,15 @@ def test_fused_mpc_step_equals_reference_path(table_world: World, name: str) -> 
     np.testing.assert_allclose(a.q, b.q, atol=1e-7)
     np.testing.assert_allclose(a.distance_m, b.distance_m, atol=1e-7)
     assert np.array_equal(a.success, b.success)
+
+
+def test_blas_runs_one_thread() -> None:
+    """igtbench limits BLAS to one thread per process (README, Benchmarks): extra threads spin on
+    the cores of parallel workers, and the thread count changes the kernels and so the numbers."""
+    from threadpoolctl import threadpool_info
+
+    import igtbench  # noqa: F401  (the limit is set on import)
+
+    blas = [info for info in threadpool_info() if info["user_api"] == "blas"]
+    assert blas, "no BLAS library loaded"
+    assert all(info["num_threads"] == 1 for info in blas), blas
