@@ -18,7 +18,7 @@ from pydantic import Field, field_validator
 
 from igtbench.config import load_model
 from igtbench.mpc import MPCCore, MPCParams, PointSet
-from igtbench.shrink import ShrinkError, shrink_closest_point, smooth_future_point
+from igtbench.shrink import ShrinkError, shrink_closest_point, smooth_future_points
 from igtbench.world import World
 
 log = logging.getLogger(__name__)
@@ -207,9 +207,8 @@ class PredictiveController(MPCController):
     def _reset_state(self) -> None:
         super()._reset_state()
         self.shrink_failures = 0
-        n_links = len(self.world.robot.link_names)
-        self._prev_current: list[np.ndarray | None] = [None] * n_links
-        self._prev_future: dict[tuple[int, int], np.ndarray] = {}
+        self._prev_current: np.ndarray | None = None  # (n_links, 3), link coordinates
+        self._prev_future: dict[int, np.ndarray] = {}  # per future step n_i, (n_links, 3)
 
     def _shrunk_point_link(self, link: int, hull: int, obstacle: int, pose: np.ndarray, witness_link: np.ndarray) -> np.ndarray:
         """Alg. 1 lines 5-8 for a link that intersects an obstacle at the predicted pose: its
@@ -233,19 +232,16 @@ class PredictiveController(MPCController):
         t0 = time.perf_counter()
         (now, poses_now), *futures = distances.link_distances_at(configs)  # x(k) and every x_{n_i|k}
         t_query = time.perf_counter() - t0
-        current_link = list(_to_link(poses_now, now.robot_point))
+        current_link = _to_link(poses_now, now.robot_point)
         p_hat = np.empty((len(futures) * n_links, 3))
         for fi, (n_i, (fut, poses_f)) in enumerate(zip(self.future_steps, futures)):
             r_found = _to_link(poses_f, fut.robot_point)  # Alg. 1 line 4
-            r_hat = np.empty((n_links, 3))
-            for li in range(n_links):
-                r = r_found[li]
-                if fut.distance_m[li] < 0.0:
-                    r = self._shrunk_point_link(li, int(fut.hull_index[li]), int(fut.obstacle_index[li]), poses_f[li], r)
-                r_hat[li] = smooth_future_point(
-                    r, current_link[li], self._prev_current[li], self._prev_future.get((li, n_i)), self.params.d_min_m
-                )
-                self._prev_future[(li, n_i)] = r_hat[li]
+            for li in np.flatnonzero(fut.distance_m < 0.0).tolist():
+                r_found[li] = self._shrunk_point_link(li, int(fut.hull_index[li]), int(fut.obstacle_index[li]),
+                                                      poses_f[li], r_found[li])
+            r_hat = smooth_future_points(r_found, current_link, self._prev_current, self._prev_future.get(n_i),
+                                         self.params.d_min_m)
+            self._prev_future[n_i] = r_hat
             p_hat[fi * n_links:(fi + 1) * n_links] = _to_world(poses_now, r_hat)  # Alg. 1: p = H(x(k)) r
         t0 = time.perf_counter()
         d_hat, n_hat = distances.point_distances(p_hat)

@@ -56,25 +56,30 @@ def shrink_closest_point(
     )
 
 
-def smooth_future_point(
-    future_point: np.ndarray,
-    current_point: np.ndarray,
-    previous_current_point: np.ndarray | None,
-    previous_future_point: np.ndarray | None,
+def smooth_future_points(
+    future_points: np.ndarray,
+    current_points: np.ndarray,
+    previous_current_points: np.ndarray | None,
+    previous_future_points: np.ndarray | None,
     d_min_m: float,
 ) -> np.ndarray:
-    """Point smoothing (Alg. 3), all points in link coordinates.
+    """Point smoothing (Alg. 3) for every link at once: row l of each (n, 3) array is link l's
+    point, in its link's coordinates.
 
-    When the new future point is within ``d_min_m`` of the current closest point, keep the
+    Where the new future point is within ``d_min_m`` of the current closest point, keep the
     previous point of whichever of the two moved more: the previous future point if the future
-    point jumped (to the current point's place), else the previous current point.
+    point jumped (to the current point's place), else the previous current point. Without
+    previous points (the first step) the future points are used as found.
     """
-    if previous_current_point is None or previous_future_point is None:
-        return future_point
-    if np.linalg.norm(future_point - current_point) >= d_min_m:
-        return future_point
-    shift_current = np.linalg.norm(current_point - previous_current_point)
-    shift_future = np.linalg.norm(future_point - previous_future_point)
-    if shift_future > shift_current:
-        return previous_future_point
-    return previous_current_point
+    if previous_current_points is None or previous_future_points is None:
+        return future_points
+    near = _row_norms(future_points - current_points) < d_min_m
+    if not near.any():
+        return future_points
+    jumped = _row_norms(future_points - previous_future_points) > _row_norms(current_points - previous_current_points)
+    kept = np.where(jumped[:, None], previous_future_points, previous_current_points)
+    return np.where(near[:, None], kept, future_points)
+
+
+def _row_norms(rows: np.ndarray) -> np.ndarray:
+    return np.sqrt((rows * rows).sum(axis=1))

@@ -23,7 +23,7 @@ from igtbench.controllers import (
 from igtbench.mpc import QPResult
 from igtbench.movements import Movement, generate_movements, ideal_tracking_run
 from igtbench.scenario import Scenario
-from igtbench.shrink import smooth_future_point as real_smooth_future_point
+from igtbench.shrink import smooth_future_points as real_smooth_future_points
 from igtbench.simulator import Trajectory, simulate
 from igtbench.world import World, build_world
 
@@ -59,30 +59,32 @@ def limit_ratios(traj: Trajectory, world: World) -> dict[str, np.ndarray]:
 
 
 class SmoothingSpy:
-    """Stands in for ``igtbench.controllers.smooth_future_point``; records which branch fired."""
+    """Stands in for ``igtbench.controllers.smooth_future_points``; records, per link (row),
+    which branch of Alg. 3 fired and the point it gave."""
 
     def __init__(self) -> None:
         self.branches: list[str] = []
         self.outputs: list[np.ndarray] = []
 
-    def __call__(self, future_point, current_point, previous_current_point, previous_future_point, d_min_m):
-        out = real_smooth_future_point(future_point, current_point, previous_current_point, previous_future_point, d_min_m)
-        # The function returns one of its inputs unchanged, so identity tells the branch.
-        if previous_current_point is None or previous_future_point is None:
-            branch = "first"
-        elif out is future_point:
-            branch = "future"
-        elif out is previous_future_point:
-            branch = "previous_future"
-        elif out is previous_current_point:
-            branch = "previous_current"
-        else:  # pragma: no cover - would mean the function built a new point
-            branch = "unknown"
-        if branch in ("previous_future", "previous_current"):
-            # Alg. 3's condition: only a future point within d_min of the current point is replaced.
-            assert np.linalg.norm(future_point - current_point) < d_min_m
-        self.branches.append(branch)
-        self.outputs.append(np.array(out, dtype=float))
+    def __call__(self, future_points, current_points, previous_current_points, previous_future_points, d_min_m):
+        out = real_smooth_future_points(future_points, current_points, previous_current_points, previous_future_points, d_min_m)
+        for r in range(len(future_points)):
+            # The function returns, per row, one of its input rows unchanged: equality tells the branch.
+            if previous_current_points is None or previous_future_points is None:
+                branch = "first"
+            elif np.array_equal(out[r], future_points[r]):
+                branch = "future"
+            elif np.array_equal(out[r], previous_future_points[r]):
+                branch = "previous_future"
+            elif np.array_equal(out[r], previous_current_points[r]):
+                branch = "previous_current"
+            else:  # pragma: no cover - would mean the function built a new point
+                branch = "unknown"
+            if branch in ("previous_future", "previous_current"):
+                # Alg. 3's condition: only a future point within d_min of the current point is replaced.
+                assert np.linalg.norm(future_points[r] - current_points[r]) < d_min_m
+            self.branches.append(branch)
+            self.outputs.append(np.array(out[r], dtype=float))
         return out
 
 
@@ -263,7 +265,7 @@ def test_smoothing_branches_occur_in_real_run(
     controller = table_controllers["predictive"]
     assert isinstance(controller, PredictiveController)
     spy = SmoothingSpy()
-    monkeypatch.setattr(controllers_module, "smooth_future_point", spy)
+    monkeypatch.setattr(controllers_module, "smooth_future_points", spy)
     n_links = len(world.robot.link_names)
     n_future = len(controller.future_steps)
     original_tracked_points = controller.tracked_points
@@ -279,7 +281,7 @@ def test_smoothing_branches_occur_in_real_run(
             li, fi = j % n_links, j // n_links
             row = n_links * (1 + fi) + li
             np.testing.assert_allclose(points.points_world[row], to_world(world, q, li, r_link), atol=1e-12)
-            np.testing.assert_array_equal(controller._prev_future[(li, controller.future_steps[fi])], r_link)
+            np.testing.assert_array_equal(controller._prev_future[controller.future_steps[fi]][li], r_link)
         return points
 
     monkeypatch.setattr(controller, "tracked_points", checked_tracked_points)
@@ -311,23 +313,23 @@ def test_smoothing_branches_forced_through_controller_state(
 
     cases = {
         # The future point "jumped" onto the current point (current point did not move).
-        "previous_future": ([c.copy() for c in current], {(li, n_i): current[li] + far for li in range(n_links)}),
+        "previous_future": (np.array(current), {n_i: np.array(current) + far}),
         # The current point moved more than the future point.
-        "previous_current": ([c + far for c in current], {(li, n_i): current[li] + near for li in range(n_links)}),
+        "previous_current": (np.array(current) + far, {n_i: np.array(current) + near}),
     }
     for branch, (prev_current, prev_future) in cases.items():
         controller.reset()
-        controller._prev_current = [p.copy() for p in prev_current]
+        controller._prev_current = prev_current.copy()
         controller._prev_future = {k: v.copy() for k, v in prev_future.items()}
         points = controller.tracked_points(q, zero_plan, StepTimings())
         for li in range(n_links):
-            expected_link = prev_future[(li, n_i)] if branch == "previous_future" else prev_current[li]
+            expected_link = prev_future[n_i][li] if branch == "previous_future" else prev_current[li]
             expected = to_world(world, q, li, expected_link)
             np.testing.assert_allclose(points.points_world[n_links + li], expected, atol=1e-12, err_msg=branch)
             # Its distance is the distance of that point now (Alg. 1's last DistCalc).
             pair = world.distances.point_distance(expected)
             assert points.distances_m[n_links + li] == pytest.approx(pair.distance_m, abs=1e-9)
-            np.testing.assert_allclose(controller._prev_future[(li, n_i)], expected_link, atol=1e-12)
+            np.testing.assert_allclose(controller._prev_future[n_i][li], expected_link, atol=1e-12)
             np.testing.assert_allclose(controller._prev_current[li], current[li], atol=1e-12)
             # The current point rows are untouched by smoothing.
             np.testing.assert_allclose(points.points_world[li], to_world(world, q, li, current[li]), atol=1e-9)
@@ -356,8 +358,8 @@ def test_future_point_kept_when_far_from_current(wall_world: World, wall_control
     assert np.linalg.norm(future[det] - current[det]) > 10 * controller.params.d_min_m
 
     controller.reset()
-    controller._prev_current = [c.copy() for c in current]  # previous points exist: no first-step shortcut
-    controller._prev_future = {(li, n_i): current[li].copy() for li in range(n_links)}
+    controller._prev_current = np.array(current)  # previous points exist: no first-step shortcut
+    controller._prev_future = {n_i: np.array(current)}
     points = controller.tracked_points(q, plan, StepTimings())
     np.testing.assert_allclose(points.points_world[n_links + det], to_world(world, q, det, future[det]), atol=1e-9)
     # It is the approaching edge: farther now (measured 0.103 m against 0.059 m), closest at q_f.

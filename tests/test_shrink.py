@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from igtbench.geometry import convex_hull, rpy_matrix
-from igtbench.shrink import ShrinkError, shrink_closest_point, smooth_future_point
+from igtbench.shrink import ShrinkError, shrink_closest_point, smooth_future_points
 
 
 def box(size, centre=(0.0, 0.0, 0.0)) -> np.ndarray:
@@ -134,48 +134,60 @@ def test_gamma0_must_be_in_open_unit_interval(gamma0):
 D_MIN = 0.05
 
 
+def smooth_one(future, current, prev_current, prev_future):
+    """Alg. 3 for a single link: the vectorised function on one row."""
+    rows = [None if x is None else np.asarray(x, dtype=float)[None] for x in (future, current, prev_current, prev_future)]
+    return smooth_future_points(*rows, D_MIN)[0]
+
+
 def test_first_step_returns_future_point():
     future = np.array([0.1, 0.0, 0.0])
     current = np.array([0.11, 0.0, 0.0])  # close, but there is no history yet
-    np.testing.assert_array_equal(smooth_future_point(future, current, None, None, D_MIN), future)
-    np.testing.assert_array_equal(smooth_future_point(future, current, np.zeros(3), None, D_MIN), future)
-    np.testing.assert_array_equal(smooth_future_point(future, current, None, np.zeros(3), D_MIN), future)
+    np.testing.assert_array_equal(smooth_one(future, current, None, None), future)
+    np.testing.assert_array_equal(smooth_one(future, current, np.zeros(3), None), future)
+    np.testing.assert_array_equal(smooth_one(future, current, None, np.zeros(3)), future)
 
 
 def test_no_smoothing_when_future_point_is_far_from_current():
     future = np.array([0.3, 0.0, 0.0])
     current = np.array([0.0, 0.0, 0.0])
     prev_current, prev_future = np.array([0.0, 0.01, 0.0]), np.array([0.0, 0.5, 0.0])
-    np.testing.assert_array_equal(smooth_future_point(future, current, prev_current, prev_future, D_MIN), future)
+    np.testing.assert_array_equal(smooth_one(future, current, prev_current, prev_future), future)
     # exactly d_min apart is "far" (the check is distance >= d_min)
     at_d_min = np.array([D_MIN, 0.0, 0.0])
-    np.testing.assert_array_equal(smooth_future_point(at_d_min, current, prev_current, prev_future, D_MIN), at_d_min)
+    np.testing.assert_array_equal(smooth_one(at_d_min, current, prev_current, prev_future), at_d_min)
+
+
+# (future, current, previous current, previous future) -> which point Alg. 3 keeps
+JUMPED_FUTURE = ([0.02, 0.0, 0.0], [0.0, 0.0, 0.0], [0.0, 0.01, 0.0], [0.4, 0.0, 0.0])  # future moved 0.38, current 0.01
+JUMPED_CURRENT = ([0.4, 0.0, 0.0], [0.42, 0.0, 0.0], [0.0, 0.0, 0.0], [0.39, 0.0, 0.0])  # current moved 0.42, future 0.01
+EQUAL_SHIFTS = ([0.01, 0.0, 0.0], [0.0, 0.0, 0.0], [0.0, 0.1, 0.0], [0.01, 0.1, 0.0])  # both moved 0.1
+FAR = ([0.3, 0.0, 0.0], [0.0, 0.0, 0.0], [0.0, 0.01, 0.0], [0.0, 0.5, 0.0])
 
 
 def test_future_point_jumped_keeps_previous_future_point():
     """The future point jumped onto the current point: keep where the future point was."""
-    current = np.array([0.0, 0.0, 0.0])
-    prev_current = np.array([0.0, 0.01, 0.0])  # the current point moved 0.01
-    prev_future = np.array([0.4, 0.0, 0.0])
-    future = np.array([0.02, 0.0, 0.0])  # within d_min of current; moved 0.38
-    out = smooth_future_point(future, current, prev_current, prev_future, D_MIN)
-    np.testing.assert_array_equal(out, prev_future)
+    future, current, prev_current, prev_future = JUMPED_FUTURE
+    np.testing.assert_array_equal(smooth_one(future, current, prev_current, prev_future), prev_future)
 
 
 def test_current_point_jumped_keeps_previous_current_point():
     """The current point jumped next to the future point: keep where the current point was."""
-    future = np.array([0.4, 0.0, 0.0])
-    prev_future = np.array([0.39, 0.0, 0.0])  # the future point moved 0.01
-    prev_current = np.array([0.0, 0.0, 0.0])
-    current = np.array([0.42, 0.0, 0.0])  # moved 0.42, now within d_min of the future point
-    out = smooth_future_point(future, current, prev_current, prev_future, D_MIN)
-    np.testing.assert_array_equal(out, prev_current)
+    future, current, prev_current, prev_future = JUMPED_CURRENT
+    np.testing.assert_array_equal(smooth_one(future, current, prev_current, prev_future), prev_current)
 
 
 def test_equal_shifts_keep_previous_current_point():
-    future = np.array([0.01, 0.0, 0.0])
-    current = np.array([0.0, 0.0, 0.0])
-    prev_current = np.array([0.0, 0.1, 0.0])  # moved 0.1
-    prev_future = np.array([0.01, 0.1, 0.0])  # moved 0.1 too: not "more", so the current branch
-    out = smooth_future_point(future, current, prev_current, prev_future, D_MIN)
-    np.testing.assert_array_equal(out, prev_current)
+    """Equal shifts are not "more", so the previous current point is kept."""
+    future, current, prev_current, prev_future = EQUAL_SHIFTS
+    np.testing.assert_array_equal(smooth_one(future, current, prev_current, prev_future), prev_current)
+
+
+def test_links_are_smoothed_independently():
+    """One call for several links: each row gets its own branch, as if smoothed alone."""
+    cases = [JUMPED_FUTURE, FAR, JUMPED_CURRENT, EQUAL_SHIFTS]
+    future, current, prev_current, prev_future = (np.array([c[k] for c in cases]) for k in range(4))
+    out = smooth_future_points(future, current, prev_current, prev_future, D_MIN)
+    np.testing.assert_array_equal(out, [prev_future[0], future[1], prev_current[2], prev_current[3]])
+    for row, case in zip(out, cases):
+        np.testing.assert_array_equal(row, smooth_one(*case))
