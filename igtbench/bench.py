@@ -24,6 +24,7 @@ import numpy as np
 from igtbench.config import RobotSpec, load_robot_spec
 from igtbench.controllers import PredictiveController, load_params, make_controller
 from igtbench.io import write_atomic, write_json
+from igtbench.mpc import bind_buffers
 from igtbench.movements import Movement, generate_movements
 from igtbench.robot import Robot
 from igtbench.scenario import Scenario
@@ -97,13 +98,7 @@ def _floor(world: World, name: str, movements: list[Movement]) -> dict[str, Any]
         # step's, called through CasADi's buffer interface (no conversion in the timed call) on
         # each recorded QP in turn, hot-starting as the run did.
         qp = ctrl.core._make_qp("floor_qp", ctrl.core.h_sparsity, ctrl.core.a_sparsity)
-        buf, evaluate = qp.buffer()
-        ins = [np.zeros(qp.nnz_in(i)) for i in range(qp.n_in())]
-        outs = [np.zeros(qp.nnz_out(i)) for i in range(qp.n_out())]
-        for i, arr in enumerate(ins):
-            buf.set_arg(i, memoryview(arr))
-        for i, arr in enumerate(outs):
-            buf.set_res(i, memoryview(arr))
+        buf, evaluate, ins, outs = bind_buffers(qp)  # buf and outs must stay alive while evaluating
         for args in recorded:
             for i in range(qp.n_in()):
                 value = args.get(qp.name_in(i), 0.0)

@@ -195,6 +195,16 @@ class _Pairs:
         return cls(cand, n_obstacles, np.arange(n_groups)[:, None])
 
 
+@dataclass(frozen=True)
+class _Slots:
+    """The robot's bodies for K configurations at once, slot-major (slot k's hull h is row
+    k * n_hulls + h): the row of each body's link pose, and its centre (link frame) and radius."""
+
+    links: np.ndarray
+    centres_link: np.ndarray
+    radii: np.ndarray
+
+
 _INF = np.array([np.inf])
 QueryFn = Callable[[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray, np.ndarray]]
 
@@ -234,12 +244,8 @@ class DistanceModel:
         self._aabb_lo = np.array([m.vertices.min(axis=0) for m in scenario.meshes])
         self._aabb_hi = np.array([m.vertices.max(axis=0) for m in scenario.meshes])
         self._n_links = len(robot.link_names)
-        n_obs = len(scenario.meshes)
-        self._per_hull = _Pairs.of(np.arange(len(robot.hulls)), n_obs)
-        self._whole: dict[int, _Pairs] = {}  # by number of configurations
-        self._per_link: dict[int, _Pairs] = {}
-        self._per_point: dict[int, _Pairs] = {}
-        self._slot_links: dict[int, np.ndarray] = {}
+        self._pairs: dict[tuple[str, int], _Pairs] = {}  # see _pairs_of
+        self._slots: dict[int, _Slots] = {}  # see _slots_of
         self._add_slots(1)
         # Set by _place: the link poses ((K * n_links, ...), slot-major), the link of every body
         # in use and the bodies' world centres.
@@ -254,17 +260,32 @@ class DistanceModel:
 
     def _add_slots(self, n_slots: int) -> None:
         """Robot bodies for ``n_slots`` configurations at once (fcl objects hold one pose each)."""
+        if len(self._bodies) >= n_slots * self.n_hulls:
+            return
         while len(self._bodies) < n_slots * self.n_hulls:
             self._bodies.extend(_Body.of(h.mesh) for h in self.robot.hulls)
         self._convex = [b.convex for b in self._bodies]
 
-    def _links_of_slots(self, n_slots: int) -> np.ndarray:
-        """Per body of ``n_slots`` configurations, the row of its link pose (slot-major)."""
-        links = self._slot_links.get(n_slots)
-        if links is None:
+    def _slots_of(self, n_slots: int) -> _Slots:
+        """The bodies of ``n_slots`` configurations (slot-major): link-pose row, centre, radius."""
+        slots = self._slots.get(n_slots)
+        if slots is None:
             links = (self.robot.hull_links[None] + self._n_links * np.arange(n_slots)[:, None]).ravel()
-            self._slot_links[n_slots] = links
-        return links
+            slots = self._slots[n_slots] = _Slots(links, np.tile(self._hull_centres_link, (n_slots, 1)),
+                                                  np.tile(self._hull_radii, n_slots))
+        return slots
+
+    def _pairs_of(self, kind: str, n: int) -> _Pairs:
+        """The candidate pairs of a query, built once: per ``hull`` (one configuration), per
+        ``link`` or for the ``whole`` robot at each of ``n`` configurations, or per ``point`` of ``n``."""
+        pairs = self._pairs.get((kind, n))
+        if pairs is None:
+            groups = {"hull": lambda: np.arange(self.n_hulls),
+                      "link": lambda: self._slots_of(n).links,
+                      "whole": lambda: np.repeat(np.arange(n), self.n_hulls),
+                      "point": lambda: np.arange(n)}[kind]()
+            pairs = self._pairs[(kind, n)] = _Pairs.of(groups, len(self._obstacles))
+        return pairs
 
     # ------------------------------------------------------------------ building blocks
 
@@ -279,21 +300,18 @@ class DistanceModel:
     def _place(self, qs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Move slot k's fcl objects to ``qs[k]`` ((K, n_joints)); return the link poses
         (K, n_links, 4, 4) and the bounds (K * n_hulls, n_obstacles) of every body."""
-        n_slots = len(qs)
-        if len(self._bodies) < n_slots * self.n_hulls:
-            self._add_slots(n_slots)
+        self._add_slots(len(qs))
+        slots = self._slots_of(len(qs))
         poses = self.robot.link_poses(qs)
         flat = poses.reshape(-1, 4, 4)
         self._rot, self._trans = flat[:, :3, :3], flat[:, :3, 3]
-        self._hull_links = links = self._links_of_slots(n_slots)
+        self._hull_links = links = slots.links
         transforms = [fcl.Transform(r, t) for r, t in zip(self._rot, self._trans)]
         for obj, li in zip(self._convex, links.tolist()):
             obj.setTransform(transforms[li])
         rot, trans = self._rot[links], self._trans[links]
-        centres_link = self._hull_centres_link if n_slots == 1 else np.tile(self._hull_centres_link, (n_slots, 1))
-        radii = self._hull_radii if n_slots == 1 else np.tile(self._hull_radii, n_slots)
-        self._hull_centres = (rot @ centres_link[:, :, None])[:, :, 0] + trans
-        return poses, self._lower_bounds(self._hull_centres, radii)
+        self._hull_centres = (rot @ slots.centres_link[:, :, None])[:, :, 0] + trans
+        return poses, self._lower_bounds(self._hull_centres, slots.radii)
 
     def _fcl_hulls(self, hulls: np.ndarray, obstacles: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """fcl's (uncertified) signed distances and witness points of the pairs (hulls[k], obstacles[k])."""
@@ -398,8 +416,6 @@ class DistanceModel:
         poses, bounds = self._place(qs)
         bodies, which, dist, p_rob, p_obs = self._nearest(pairs, bounds, self._fcl_hulls, self._certify_hulls)
         normal = self._normals(p_rob, p_obs, dist, self._hull_centres[bodies] - self._obstacle_centres[which])
-        if len(qs) == 1:
-            return [(HullDistances(dist, p_rob, p_obs, normal, which, bodies if with_hull else None), poses[0])]
         per = len(dist) // len(qs)
         out = []
         for k in range(len(qs)):
@@ -412,7 +428,7 @@ class DistanceModel:
 
     def hull_distances(self, q: np.ndarray) -> HullDistances:
         """Every robot hull against its nearest obstacle at configuration ``q``."""
-        return self._hull_results(self._per_hull, np.asarray(q, dtype=float)[None], with_hull=False)[0][0]
+        return self._hull_results(self._pairs_of("hull", 1), np.asarray(q, dtype=float)[None], with_hull=False)[0][0]
 
     def link_distances(self, q: np.ndarray) -> tuple[HullDistances, np.ndarray]:
         """Per link: its closest hull to its nearest obstacle (entries indexed by link), and the
@@ -423,10 +439,7 @@ class DistanceModel:
         """:meth:`link_distances` at several configurations ``qs`` ((K, n_joints)) in one
         query: each answer equals the single query's, for about the numpy overhead of one."""
         qs = np.asarray(qs, dtype=float).reshape(-1, self.robot.n_joints)
-        pairs = self._per_link.get(len(qs))
-        if pairs is None:
-            pairs = self._per_link[len(qs)] = _Pairs.of(self._links_of_slots(len(qs)), len(self._obstacles))
-        return self._hull_results(pairs, qs, with_hull=True)
+        return self._hull_results(self._pairs_of("link", len(qs)), qs, with_hull=True)
 
     def min_distance(self, q: np.ndarray) -> float:
         """Whole-robot minimum signed distance at ``q``."""
@@ -436,11 +449,16 @@ class DistanceModel:
         """:meth:`min_distance` at several configurations ``qs`` ((K, n_joints)) in one query,
         each exactly as alone (shape (K,))."""
         qs = np.asarray(qs, dtype=float).reshape(-1, self.robot.n_joints)
-        pairs = self._whole.get(len(qs))
-        if pairs is None:
-            pairs = self._whole[len(qs)] = _Pairs.of(np.repeat(np.arange(len(qs)), self.n_hulls), len(self._obstacles))
         _, bounds = self._place(qs)
-        return self._nearest(pairs, bounds, self._fcl_hulls, self._certify_hulls)[2]
+        return self._nearest(self._pairs_of("whole", len(qs)), bounds, self._fcl_hulls, self._certify_hulls)[2]
+
+    def nearest_pair(self, q: np.ndarray) -> PairDistance:
+        """The whole robot's closest pair at ``q``: signed distance, robot and obstacle witness
+        points, normal."""
+        _, bounds = self._place(np.asarray(q, dtype=float)[None])
+        (hull,), (which,), (d,), (pa,), (pb,) = self._nearest(self._pairs_of("whole", 1), bounds, self._fcl_hulls,
+                                                              self._certify_hulls)
+        return PairDistance(float(d), pa, pb, _normal(pa, pb, d, self._hull_centres[hull] - self._obstacle_centres[which]))
 
     def link_min_distances(self, q: np.ndarray) -> np.ndarray:
         """Minimum signed distance of each link (shape (n_links,))."""
@@ -448,12 +466,9 @@ class DistanceModel:
 
     def _points_nearest(self, pts: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Per point: signed distance to the nearest obstacle, the obstacle's witness point, which obstacle."""
-        pairs = self._per_point.get(len(pts))
-        if pairs is None:
-            pairs = self._per_point[len(pts)] = _Pairs.of(np.arange(len(pts)), len(self._obstacles))
         bounds = self._lower_bounds(pts, _POINT_RADIUS_M)
         _, which, dist, _, p_obs = self._nearest(
-            pairs, bounds, lambda a, m: self._fcl_points(pts[a], m),
+            self._pairs_of("point", len(pts)), bounds, lambda a, m: self._fcl_points(pts[a], m),
             lambda a, m, d, pa, pb: self._certify_points(pts[a], m, d, pa, pb))
         return dist + _POINT_RADIUS_M, p_obs, which
 

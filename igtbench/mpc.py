@@ -24,9 +24,9 @@ import ctypes
 import os
 import sys
 import time
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
-from typing import Literal
+from typing import Any, Literal
 
 import casadi as ca
 import numpy as np
@@ -104,6 +104,20 @@ def _quiet_stdout() -> Iterator[None]:
         os.close(devnull)
 
 
+def bind_buffers(f: ca.Function) -> tuple[Any, Callable[[], None], list[np.ndarray], list[np.ndarray]]:
+    """``f`` through CasADi's buffer interface, on numpy arrays bound once: write the inputs in
+    place, call ``evaluate()``, read the outputs; nothing is converted per call. The caller keeps
+    all four alive for as long as it evaluates (``evaluate`` points into the buffer's memory)."""
+    buf, evaluate = f.buffer()
+    inputs = [np.zeros(f.nnz_in(i)) for i in range(f.n_in())]
+    outputs = [np.zeros(f.nnz_out(i)) for i in range(f.n_out())]
+    for i, arr in enumerate(inputs):
+        buf.set_arg(i, memoryview(arr))
+    for i, arr in enumerate(outputs):
+        buf.set_res(i, memoryview(arr))
+    return buf, evaluate, inputs, outputs
+
+
 def _solver_options(name: str) -> dict:
     if name == "qpoases":
         return {"printLevel": "none", "error_on_fail": False}
@@ -126,7 +140,6 @@ class MPCCore:
         self.robot = robot
         self.params = params
         self.fast = fast
-        self._return_code_reports_failure = params.solver == "qpoases"
         self.recorder: list[dict] | None = None  # reference path: keep each QP (benchmark floor)
         self.point_links = np.asarray(point_links, dtype=int)
         self.n_points = len(self.point_links)
@@ -261,7 +274,7 @@ class MPCCore:
 
         self._qp_data = ca.Function("qp_data", [Ubar, *params_in], [H, g, A, lba, uba])
         self._predict = ca.Function("predict", [Ubar, q0, P0, nrm, d0], [dist, ca.horzcat(*qs)])
-        self._predict_buf: tuple | None = None
+        self._predict_buf = bind_buffers(self._predict)
         self.n_con = A.shape[0]
         G_adj = self._distance_jacobian_sym(Ubar, qs, points, nrm) if M else G
         self._lin = ca.Function("linearise", [Ubar, *params_in], [res, E, dist, G_adj], {"cse": True})
@@ -350,15 +363,9 @@ class MPCCore:
         self._fused(np.zeros(nU), *[np.zeros(shape) for shape in self._param_shapes],
                     np.ones(self.n_var), np.zeros(self.n_var), np.zeros(self.n_var), np.zeros(self.n_con))
         # Bind numpy arrays to the inputs and outputs (see _solve_fast).
-        self._buf, self._buf_eval = self._fused.buffer()
-        self._buf_in = [np.zeros(self._fused.nnz_in(i)) for i in range(self._fused.n_in())]
-        self._buf_out = [np.zeros(self._fused.nnz_out(i)) for i in range(self._fused.n_out())]
+        self._buf, self._buf_eval, self._buf_in, self._buf_out = bind_buffers(self._fused)
         self._buf_in[9][:] = p.distance_lower_bound
         self._buf_in[10][:] = np.concatenate([self._ubx_u, np.full(N, p.eps_ub)])
-        for i, arr in enumerate(self._buf_in):
-            self._buf.set_arg(i, memoryview(arr))
-        for i, arr in enumerate(self._buf_out):
-            self._buf.set_res(i, memoryview(arr))
         self._qp(h=ca.DM.eye(self.n_var), lbx=-1.0, ubx=1.0, lba=-1.0, uba=1.0)
 
     # ------------------------------------------------------------------ numeric step
@@ -456,7 +463,7 @@ class MPCCore:
         """Success and status of the last fused evaluation. qpOASES reports failure in the
         return code, which costs nothing to read; the statistics dict costs ~10-40 us, so it is
         only read on failure, or for the solvers whose return code is 0 even when they fail."""
-        if self._return_code_reports_failure and self._buf.ret() == 0:
+        if self.params.solver == "qpoases" and self._buf.ret() == 0:
             return True, "ok"
         stats = self._buf.stats()
         return bool(stats.get("success", False)), str(stats.get("return_status", "unknown"))
@@ -474,15 +481,6 @@ class MPCCore:
     def predicted_distances(self, q: np.ndarray, plan: np.ndarray, points: PointSet) -> tuple[np.ndarray, np.ndarray]:
         """Distances the model predicts for every point and step i = 1..N ((N, M)), and q_0..q_N
         ((N + 1, 3)); through buffers bound once, as the fused step."""
-        if self._predict_buf is None:
-            buf, evaluate = self._predict.buffer()
-            ins = [np.zeros(self._predict.nnz_in(i)) for i in range(self._predict.n_in())]
-            outs = [np.zeros(self._predict.nnz_out(i)) for i in range(self._predict.n_out())]
-            for i, arr in enumerate(ins):
-                buf.set_arg(i, memoryview(arr))
-            for i, arr in enumerate(outs):
-                buf.set_res(i, memoryview(arr))
-            self._predict_buf = (buf, evaluate, ins, outs)
         _, evaluate, (b_u, b_q, b_P, b_n, b_d), (o_d, o_q) = self._predict_buf
         b_u[:] = plan.reshape(-1)
         b_q[:] = q

@@ -80,9 +80,8 @@ def replay_axes(ax, world: World, q: np.ndarray, points: np.ndarray, n_current: 
     ax.scatter(*points[:n_current].T, color="#111111", s=16, depthshade=False)
     if len(points) > n_current:
         ax.scatter(*points[n_current:].T, color="#ff8c00", s=28, depthshade=False)
-    hd = world.distances.hull_distances(q)
-    h = int(np.argmin(hd.distance_m))
-    ax.plot(*np.column_stack([hd.robot_point[h], hd.obstacle_point[h]]), color="#d62728", lw=2)
+    pair = world.distances.nearest_pair(q)
+    ax.plot(*np.column_stack([pair.point_a, pair.point_b]), color="#d62728", lw=2)
     ax.set_xlim(-1.3, 1.3)
     ax.set_ylim(-1.3, 1.3)
     ax.set_zlim(-1.0, 1.6)

@@ -89,14 +89,10 @@ class Robot:
         local[..., :3, :3] = rot
         local[..., :3, 3] = self.origins - (rot @ self.origins[:, :, None])[..., 0]
         frames = np.empty(batch + (self.n_joints + 1, 4, 4))
-        if not batch:
-            frames[0] = self._eye4
-            for j in range(self.n_joints):
-                frames[j + 1] = frames[j] @ local[j]
-            return frames
-        frames[..., 0, :, :] = self._eye4
+        chain, steps = frames.reshape(-1, self.n_joints + 1, 4, 4), local.reshape(-1, self.n_joints, 4, 4)  # views
+        chain[:, 0] = self._eye4
         for j in range(self.n_joints):
-            frames[..., j + 1, :, :] = frames[..., j, :, :] @ local[..., j, :, :]
+            chain[:, j + 1] = chain[:, j] @ steps[:, j]
         return frames
 
     def link_pose(self, q: np.ndarray, link: int | str) -> np.ndarray:

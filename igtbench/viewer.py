@@ -98,12 +98,6 @@ def _frames(n: int, max_frames: int) -> np.ndarray:
     return np.unique(np.linspace(0, n - 1, min(n, max_frames)).round().astype(int))
 
 
-def _closest_pair(replay: Replay, k: int) -> tuple[np.ndarray, np.ndarray]:
-    hd = replay.world.distances.hull_distances(replay.q[k])
-    h = int(np.argmin(hd.distance_m))
-    return hd.robot_point[h], hd.obstacle_point[h]
-
-
 def html_figure(replay: Replay, max_frames: int = MAX_FRAMES):
     """The plotly figure: one trace per hull and obstacle, the points, and one frame per shown sample."""
     import plotly.graph_objects as go
@@ -126,7 +120,8 @@ def html_figure(replay: Replay, max_frames: int = MAX_FRAMES):
                                    marker={"size": 3, "color": CURRENT_COLOUR}))
         traces.append(go.Scatter3d(x=fut[:, 0], y=fut[:, 1], z=fut[:, 2], mode="markers",
                                    name="future closest points (Alg. 1)", marker={"size": 4, "color": FUTURE_COLOUR}))
-        pr, po = _closest_pair(replay, k)
+        pair = world.distances.nearest_pair(replay.q[k])
+        pr, po = pair.point_a, pair.point_b
         traces.append(go.Scatter3d(x=[pr[0], po[0]], y=[pr[1], po[1]], z=[pr[2], po[2]], mode="lines+markers",
                                    name="true closest pair", line={"color": PAIR_COLOUR, "width": 6},
                                    marker={"size": 2, "color": PAIR_COLOUR}))

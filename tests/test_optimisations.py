@@ -136,3 +136,16 @@ def test_blas_runs_one_thread() -> None:
     blas = [info for info in threadpool_info() if info["user_api"] == "blas"]
     assert blas, "no BLAS library loaded"
     assert all(info["num_threads"] == 1 for info in blas), blas
+
+
+def test_nearest_pair_is_the_whole_robot_minimum(table_world: World, poses: np.ndarray) -> None:
+    """The drawn closest pair: its distance is the whole-robot minimum (brute force) and the
+    distance between its two witness points."""
+    dm = table_world.distances
+    for q in poses[:10]:
+        d, _ = brute_force(table_world, q)
+        pair = dm.nearest_pair(q)
+        assert pair.distance_m == pytest.approx(d.min(), abs=1e-6)
+        assert pair.distance_m == dm.min_distance(q)
+        if pair.distance_m > 0.0:
+            assert np.linalg.norm(pair.point_a - pair.point_b) == pytest.approx(pair.distance_m, abs=1e-6)
