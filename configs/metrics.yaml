@@ -1,7 +1,13 @@
 # Table I of the paper: weights of the six metrics in the Bayesian-optimisation cost, with the
 # scales that make each metric dimensionless (cost term = weight * metric / scale; t_ob enters
-# as 1 - t_ob / 100). The scales are fixed values of the order of the paper's Table III means,
-# so every term is O(1). A collision adds collision_penalty.
+# as 1 - t_ob / 100). The scales are fixed values of the order of typical means, so every term
+# is O(1): d_ob, f_vt and t_c of the paper's Table III; f_ps and f_vs (igtbench/metrics.py:
+# the detector driven back against the stick, joint-acceleration reversals) are zero for a
+# smooth run, so their scales are the values of a clearly unsmooth one on the clinical scene:
+# 0.05 rad driven back per 10 s movement (the paper-parameter baseline, which starts inside its
+# 0.12 m margin, is driven back by about 0.4 rad), and 0.01 rad/s^2 of reversals (smooth
+# controllers score 1-3e-3, a run that chatters at +-0.02 rad/s about 0.2). A collision adds
+# collision_penalty.
 d_min_m: 0.025
 collision_penalty: 10.0
 weights:
@@ -14,6 +20,6 @@ weights:
 scales:
   d_ob_m: 0.1
   f_ps_rad: 0.05
-  f_vs_rad_s2: 0.05
+  f_vs_rad_s2: 0.01
   f_vt_rad_s: 0.5
   t_c_ms: 10.0

@@ -1,6 +1,8 @@
 # The paper's pipeline (Rassaerts et al., section V): tune each controller by Bayesian
 # optimisation on 30 random movements, then evaluate both tuned controllers on 60 fresh
-# movements (another seed), then run the virtual-operator study with the tuned controllers.
+# movements (another seed), then run the virtual-operator study with the tuned controllers,
+# then the equal-margin ablation. Every stage runs on the default (clinical) scene; the ablation
+# also on the table-only scene.
 # `make reproduce-paper` runs it; QUICK=1 runs the `quick` sizes.
 tuning:
   count: 30          # tuning movements
@@ -21,6 +23,9 @@ study:               # virtual-operator study (Table III VR rows), configs/study
   participants: 21
   trials: 6
   seed: 3
+ablation:            # the equal-margin ablation (its quick sizes under QUICK=1)
+  run: true
+  config: ablation.yaml   # relative to this file
 quick:
   tuning: {count: 3, calls: 4, n_initial_points: 2}
   evaluation: {count: 4}

@@ -21,7 +21,7 @@ app.add_typer(robot_app, name="robot")
 console = Console()
 
 RobotOpt = typer.Option(None, "--robot", help="Robot YAML (default configs/robot/carm.yaml).")
-ScenarioOpt = typer.Option(None, "--scenario", help="Scenario YAML (default configs/scenario/table.yaml).")
+ScenarioOpt = typer.Option(None, "--scenario", help="Scenario YAML (default configs/scenario/clinical.yaml; configs/scenario/table.yaml with configs/robot/carm_sid_max.yaml is the table-only scene).")
 BaselineParamsOpt = typer.Option(None, "--baseline-params", help="Baseline parameters YAML (default: paper).")
 PredictiveParamsOpt = typer.Option(None, "--predictive-params", help="Predictive parameters YAML (default: paper).")
 MetricsConfigOpt = typer.Option(None, "--metrics-config", help="Metrics config (default configs/metrics.yaml).")
@@ -116,6 +116,11 @@ def robot_check(robot: Optional[Path] = RobotOpt, scenario: Optional[Path] = Sce
         obs.add_row(name, str(len(mesh.vertices)))
     console.print(obs)
     i = int(np.argmin(hd.distance_m))
+    sid = r.spec.source_image_distance
+    if sid is not None:
+        console.print(f"source-image distance: {sid.value_m:.3f} m (range {sid.range_m[0]:.3f}-{sid.range_m[1]:.3f} m; "
+                      f"'{sid.link}' hulls moved {sid.value_m - sid.nominal_m:+.3f} m from their nominal {sid.nominal_m:.3f} m)",
+                      markup=False)
     console.print(
         f"end effector: {r.link_names[r.ee_link]}; {len(r.link_names)} links, {len(r.hulls)} hulls, "
         f"{len(s.meshes)} obstacles\nminimum distance at the start pose: {hd.distance_m[i]:.4f} m "
@@ -154,7 +159,8 @@ def movements_cmd(
     d = np.array([r.min_distance_m for r in runs])
     console.print(
         f"wrote {count} movements to {out}\nchallenge rate (ideal tracking without avoidance hits an obstacle): "
-        f"{100 * rate:.0f} % ({sum(r.collided for r in runs)}/{count})\nclosest approach: "
+        f"{100 * rate:.0f} % ({sum(r.collided for r in runs)}/{count}); samples within 2.5 cm of an obstacle "
+        f"(or in it): {100 * np.mean([r.near_share for r in runs]):.0f} %\nclosest approach: "
         f"min {d.min():.3f} m, median {np.median(d):.3f} m, max {d.max():.3f} m"
     )
 
@@ -202,7 +208,9 @@ def simulate_cmd(
         ctrl = make_controller(controller, world, prm)
     except ValueError as err:
         raise ConfigError(f"{params or 'parameters'}: {err}") from None
-    with console.status(f"simulating {controller} on movement {index} ..."):
+    from igtbench.mpc import quiet_stdout
+
+    with console.status(f"simulating {controller} on movement {index} ..."), quiet_stdout():
         traj = simulate(world, ctrl, by_index[index])
     summ = write_run(traj, out, prm.distance_lower_bound, prm.eps_ub, {"params": prm.model_dump()})
     write_json(out / "manifest.json", manifest(
@@ -355,6 +363,39 @@ def report_cmd(run_dir: Path = typer.Argument(..., help="Folder written by igtbe
 
     report_from_dir(run_dir)
     print((run_dir / "table.md").read_text())
+
+
+@app.command("ablate")
+def ablate_cmd(
+    out: Path = typer.Option(..., "--out", help="Output folder."),
+    config: Optional[Path] = typer.Option(None, "--config", help="Ablation config (default experiments/ablation.yaml)."),
+    quick: bool = typer.Option(False, "--quick", help="The config's small 'quick' sizes (a smoke run)."),
+    metrics_config: Optional[Path] = MetricsConfigOpt,
+    jobs: int = JobsOpt,
+    force: bool = typer.Option(False, "--force", help="Overwrite a finished ablation in --out."),
+    executor: str = ExecutorOpt,
+    scheduler: Optional[str] = SchedulerOpt,
+) -> None:
+    """Equal-margin ablation: every controller variant at the same N and S over eps_ub, per scene."""
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
+
+    from igtbench.ablation import n_runs, run_ablation
+    from igtbench.metrics import load_metrics_config
+
+    _check_jobs(jobs)
+    mcfg = load_metrics_config(metrics_config)
+    total = n_runs(config, quick)
+    with Progress(TextColumn("[bold]ablate"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
+                  TimeRemainingColumn(), TextColumn("{task.fields[last]}"), console=console) as bar:
+        task = bar.add_task("runs", total=total, last="")
+
+        def on_done(r: dict) -> None:
+            bar.update(task, advance=1, last=f"{r['scene']} {r['variant']} eps_ub {r['eps_ub']:g} #{r['movement']}")
+
+        bar.update(task, completed=len(list((out / "runs").glob("*.json"))) if (out / "runs").is_dir() and not force else 0)
+        run_ablation(out, config, quick, mcfg.d_min_m, jobs, force, executor, scheduler, on_done)
+    print((out / "ablation.md").read_text())
+    console.print(f"wrote {out}/ (runs.csv, ablation.csv/md/tex/png, manifest.json)", markup=False)
 
 
 # --------------------------------------------------------------------------- tune

@@ -17,7 +17,11 @@ PACKAGE_ROOT = Path(__file__).resolve().parent
 # The shipped configs live at the top of the repository (the package is installed editable).
 CONFIG_DIR = PACKAGE_ROOT.parent / "configs"
 DEFAULT_ROBOT = CONFIG_DIR / "robot" / "carm.yaml"
-DEFAULT_SCENARIO = CONFIG_DIR / "scenario" / "table.yaml"
+DEFAULT_SCENARIO = CONFIG_DIR / "scenario" / "clinical.yaml"
+# The earlier default scene, kept as a named alternative: the detector at its largest SID over the
+# bare table (nothing with a large flat face comes near an obstacle there).
+TABLE_ROBOT = CONFIG_DIR / "robot" / "carm_sid_max.yaml"
+TABLE_SCENARIO = CONFIG_DIR / "scenario" / "table.yaml"
 
 Vec3 = tuple[float, float, float]
 PositiveFloat = Annotated[float, Field(gt=0.0)]
@@ -52,10 +56,13 @@ class BoxSpec(StrictModel):
 class CylinderSpec(StrictModel):
     """Prism with ``sides`` faces approximating a cylinder along the shape's local z axis.
 
-    The polygon is circumscribed (its faces touch the true circle), so the hull covers the cylinder.
+    ``radius_y`` (optional) makes the cross-section an ellipse with semi-axes ``radius`` (local x)
+    and ``radius_y`` (local y), e.g. a patient's torso. The polygon is circumscribed (its faces
+    touch the true circle or ellipse), so the hull covers the cylinder.
     """
 
     radius: PositiveFloat
+    radius_y: PositiveFloat | None = None
     length: PositiveFloat
     sides: int = Field(16, ge=3, le=256)
 
@@ -160,11 +167,44 @@ class LinkSpec(StrictModel):
     hulls: list[ShapeSpec] = Field(min_length=1)
 
 
+class SourceImageDistanceSpec(StrictModel):
+    """The detector's source-image distance (SID): the housing slides along the source-detector axis.
+
+    The hulls of ``link`` are drawn at ``nominal_m``; at ``value_m`` they are moved by
+    ``(value_m - nominal_m)`` along ``axis`` (focal spot toward detector, at q = 0). A clinician
+    lowers the detector onto the patient, so the SID sets how close the detector works to the body.
+    """
+
+    link: str = "detector"
+    axis: Vec3 = (0.0, 0.0, 1.0)
+    nominal_m: PositiveFloat
+    range_m: tuple[PositiveFloat, PositiveFloat]
+    value_m: PositiveFloat
+
+    @model_validator(mode="after")
+    def _in_range(self) -> "SourceImageDistanceSpec":
+        lo, hi = self.range_m
+        if not lo < hi:
+            raise ValueError("range_m must be [lower, upper] with lower < upper")
+        if not lo <= self.value_m <= hi:
+            raise ValueError(f"value_m {self.value_m:g} is outside range_m [{lo:g}, {hi:g}]")
+        if float(np.linalg.norm(self.axis)) < 1e-9:
+            raise ValueError("axis must be a non-zero vector")
+        return self
+
+    @property
+    def offset_m(self) -> np.ndarray:
+        """Translation of the link's hulls from the nominal SID to ``value_m`` (link coordinates)."""
+        axis = np.asarray(self.axis, dtype=float)
+        return (self.value_m - self.nominal_m) * axis / np.linalg.norm(axis)
+
+
 class RobotSpec(StrictModel):
     name: str
     joints: list[JointSpec] = Field(min_length=1)
     links: list[LinkSpec] = Field(min_length=1)
     end_effector: str
+    source_image_distance: SourceImageDistanceSpec | None = None
 
     @model_validator(mode="after")
     def _consistent(self) -> "RobotSpec":
@@ -173,6 +213,9 @@ class RobotSpec(StrictModel):
             raise ValueError("link names must be unique")
         if self.end_effector not in names:
             raise ValueError(f"end_effector '{self.end_effector}' is not one of the links {names}")
+        sid = self.source_image_distance
+        if sid is not None and sid.link not in names:
+            raise ValueError(f"source_image_distance.link '{sid.link}' is not one of the links {names}")
         for link in self.links:
             if link.after_joint > len(self.joints):
                 raise ValueError(
@@ -231,8 +274,25 @@ def parse_model(model: type[M], data: Any, source: str) -> M:
         raise ConfigError(_format_validation_error(source, err)) from None
 
 
+def read_config(path: Path | str, _depth: int = 0) -> Any:
+    """Read a config file; a top-level ``extends: other.yaml`` (relative to the file) starts from
+    that file's mapping and replaces its top-level keys by the ones given here."""
+    data = read_yaml(path)
+    if not isinstance(data, dict) or "extends" not in data:
+        return data
+    base_name = data.pop("extends")
+    if not isinstance(base_name, str):
+        raise ConfigError(f"{path}: extends: expected a file name")
+    if _depth >= 8:
+        raise ConfigError(f"{path}: extends: more than 8 levels (a cycle?)")
+    base = read_config(Path(path).parent / base_name, _depth + 1)
+    if not isinstance(base, dict):
+        raise ConfigError(f"{path}: extends: {base_name} does not hold a mapping")
+    return base | data
+
+
 def load_model(model: type[M], path: Path | str) -> M:
-    return parse_model(model, read_yaml(path), str(path))
+    return parse_model(model, read_config(path), str(path))
 
 
 def load_robot_spec(path: Path | str | None = None) -> RobotSpec:

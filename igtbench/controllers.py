@@ -34,6 +34,11 @@ class ControllerParams(MPCParams):
     d_min_m: float = Field(0.025, ge=0.0, description="point-smoothing threshold of Alg. 3")
     shrink_gamma: float = Field(0.9, gt=0.0, lt=1.0)
     shrink_max_iterations: int = Field(8, ge=1, le=50)
+    future_linearisation: Literal["current", "predicted"] = Field(
+        "current",
+        description="where the future point's distance is linearised: at x(k) (the paper's Alg. 1) "
+                    "or at its predicted configuration x_{n_i|k}",
+    )
 
     @field_validator("future_steps")
     @classmethod
@@ -106,8 +111,11 @@ class MPCController:
 
     name = "mpc"
 
-    def __init__(self, world: World, params: ControllerParams, point_links: np.ndarray) -> None:
+    def __init__(self, world: World, params: ControllerParams, point_links: np.ndarray, n_current_points: int) -> None:
+        """``point_links``: the link of each tracked point; the first ``n_current_points`` are
+        current closest points (the rest, of the predictive controller, future ones)."""
         self.world = world
+        self.n_current_points = n_current_points
         self.params = params
         self.core = MPCCore(world.robot, point_links, params)
         self._reset_state()
@@ -184,7 +192,7 @@ class BaselineController(MPCController):
     name = "baseline"
 
     def __init__(self, world: World, params: ControllerParams) -> None:
-        super().__init__(world, params, world.robot.hull_links)
+        super().__init__(world, params, world.robot.hull_links, len(world.robot.hulls))
 
     def tracked_points(self, q: np.ndarray, plan_shifted: np.ndarray, timings: StepTimings) -> PointSet:
         t0 = time.perf_counter()
@@ -194,7 +202,13 @@ class BaselineController(MPCController):
 
 
 class PredictiveController(MPCController):
-    """Per link: the current closest point and the future closest point(s) of Alg. 1-3."""
+    """Per link: the current closest point and the future closest point(s) of Alg. 1-3.
+
+    ``future_linearisation: predicted`` (beyond the paper) linearises a future point's distance at
+    the configuration where it was found, x_{n_i|k}, instead of at x(k): still a lower bound of the
+    true distance to that obstacle (convexity), and much tighter near the end of the horizon, where
+    the linearisation at x(k) predicts contacts that are not there.
+    """
 
     name = "predictive"
 
@@ -202,7 +216,7 @@ class PredictiveController(MPCController):
         self.future_steps = params.resolved_future_steps()
         n_links = len(world.robot.link_names)
         links = np.arange(n_links)
-        super().__init__(world, params, np.concatenate([links] + [links] * len(self.future_steps)))
+        super().__init__(world, params, np.concatenate([links] + [links] * len(self.future_steps)), n_links)
 
     def _reset_state(self) -> None:
         super()._reset_state()
@@ -234,6 +248,8 @@ class PredictiveController(MPCController):
         t_query = time.perf_counter() - t0
         current_link = _to_link(poses_now, now.robot_point)
         p_hat = np.empty((len(futures) * n_links, 3))
+        at_future = self.params.future_linearisation == "predicted"
+        p_lin = np.empty_like(p_hat) if at_future else p_hat  # where the distance is linearised
         for fi, (n_i, (fut, poses_f)) in enumerate(zip(self.future_steps, futures)):
             r_found = _to_link(poses_f, fut.robot_point)  # Alg. 1 line 4
             for li in np.flatnonzero(fut.distance_m < 0.0).tolist():
@@ -243,9 +259,16 @@ class PredictiveController(MPCController):
                                          self.params.d_min_m)
             self._prev_future[n_i] = r_hat
             p_hat[fi * n_links:(fi + 1) * n_links] = _to_world(poses_now, r_hat)  # Alg. 1: p = H(x(k)) r
+            if at_future:
+                p_lin[fi * n_links:(fi + 1) * n_links] = _to_world(poses_f, r_hat)  # the point at x_{n_i|k}
         t0 = time.perf_counter()
-        d_hat, n_hat = distances.point_distances(p_hat)
+        d_hat, n_hat = distances.point_distances(p_lin)
         t_query += time.perf_counter() - t0
+        if at_future:
+            # The distance of a point to a convex obstacle is convex in the point, so its tangent
+            # plane at the predicted position p_f, d(p) >= d_f + n_f^T (p - p_f), is a lower bound
+            # everywhere. The MPC moves the point from p_hat, so shift the offset there.
+            d_hat = d_hat + np.einsum("ij,ij->i", n_hat, p_hat - p_lin)
         self._prev_current = current_link
         timings.distances_ms += 1e3 * t_query
         timings.points_ms += 1e3 * (time.perf_counter() - t_start - t_query)

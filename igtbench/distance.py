@@ -72,6 +72,13 @@ _CERT_TOL_M = 1e-6  # fcl's GJK tolerance: answers within it of the certified bo
 _PLAIN_REQUEST = fcl.DistanceRequest(enable_nearest_points=True)
 
 
+def _tiny_octahedron(radius: float) -> HullMesh:
+    """An octahedron with vertices at ``radius`` on the axes, outward-wound (inside the point's sphere)."""
+    v = radius * np.array([[1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1], [0, 0, -1]], dtype=float)
+    tri = np.array([[0, 2, 4], [2, 1, 4], [1, 3, 4], [3, 0, 4], [2, 0, 5], [1, 2, 5], [3, 1, 5], [0, 3, 5]])
+    return HullMesh(v, tri)
+
+
 def _bvh(mesh: HullMesh) -> fcl.BVHModel:
     model = fcl.BVHModel()
     model.beginModel(len(mesh.vertices), len(mesh.triangles))
@@ -232,9 +239,12 @@ class DistanceModel:
         self._convex: list[fcl.CollisionObject] = []
         self._obstacles = [_Body.of(m) for m in scenario.meshes]
         self._obstacle_convex = [b.convex for b in self._obstacles]
+        # The exact fallback measures the point as a tiny octahedron mesh: fcl's sphere-to-mesh
+        # distance returns the sphere's witness in the sphere's own frame and in swapped order, so its
+        # normals were wrong (mesh-to-mesh witnesses are in world coordinates, in order).
         self._point = _Body(fcl.CollisionObject(fcl.Sphere(_POINT_RADIUS_M), fcl.Transform()),
                             HullMesh(np.zeros((1, 3)), np.zeros((0, 3), dtype=int)), np.eye(3), np.zeros(3),
-                            bvh=fcl.CollisionObject(fcl.Sphere(_POINT_RADIUS_M), fcl.Transform()))
+                            bvh=fcl.CollisionObject(_bvh(_tiny_octahedron(_POINT_RADIUS_M)), fcl.Transform()))
         self._eye = np.eye(3)
         self._hull_vertices = _padded([h.mesh.vertices for h in robot.hulls])  # link frame
         self._obstacle_vertices_neg = -_padded([m.vertices for m in scenario.meshes])  # world frame, negated

@@ -8,6 +8,7 @@ aggregated outputs (metrics.csv, Table III, Fig. 5) are rebuilt from those files
 
 from __future__ import annotations
 
+import io
 import json
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
@@ -22,9 +23,13 @@ from igtbench.io import write_atomic, write_json
 from igtbench.metrics import EXTRA, METRICS
 from igtbench.movements import Movement
 from igtbench.parallel import RunTask, run_parallel
-from igtbench.simulator import Trajectory
+from igtbench.prediction import (
+    prediction_error_figure,
+    prediction_error_frame,
+    prediction_error_markdown,
+    prediction_error_summary,
+)
 from igtbench.stats import table_iii, table_latex, table_markdown
-from igtbench.world import World
 
 CONTROLLER_ORDER = ("baseline", "predictive")
 
@@ -49,21 +54,6 @@ def movement_records(movements: Iterable[Movement]) -> list[dict[str, Any]]:
             for m in movements]
 
 
-def prediction_errors(world: World, traj: Trajectory) -> np.ndarray:
-    """Fig. 5 errors (K, N): predicted minimum distance at step i minus the true one on the plan.
-
-    The true distance is the real geometry's minimum distance at q_{i|k} when the robot follows
-    step k's plan open loop from q_k.
-    """
-    K, N, _ = traj.plans.shape
-    errors = np.empty((K, N))
-    for k in range(K):
-        q_plan = traj.q[k] + traj.ts_s * np.cumsum(traj.plans[k], axis=0)
-        true = np.array([world.distances.min_distance(qi) for qi in q_plan])
-        errors[k] = traj.predicted_min_distance_m[k] - true
-    return errors
-
-
 # --------------------------------------------------------------------------- driver
 
 
@@ -71,23 +61,27 @@ def _task_file(out_dir: Path, controller: str, index: int) -> Path:
     return out_dir / "runs" / f"{controller}_{index:04d}.json"
 
 
-def prepare_dir(out_dir: Path, spec: EvaluationSpec, force: bool) -> None:
-    """Create DIR, or check that it holds the same evaluation (resume); refuse a finished one."""
-    spec_file = out_dir / "evaluation.json"
+def prepare_dir(out_dir: Path, spec: EvaluationSpec | dict[str, Any], force: bool, kind: str = "evaluation") -> None:
+    """Create DIR, or check that it holds the same run (resume); refuse a finished one.
+    ``kind`` names the stage ("evaluation", "study", "ablation"): its spec is ``DIR/<kind>.json``
+    (the study's is evaluation.json, as it is an evaluation of operator trials)."""
+    spec_json = spec.to_json() if isinstance(spec, EvaluationSpec) else spec
+    spec_file = out_dir / ("ablation.json" if kind == "ablation" else "evaluation.json")
     if spec_file.exists() and not force:
-        old = json.loads(spec_file.read_text())
-        if old != json.loads(json.dumps(spec.to_json())):
-            raise ConfigError(
-                f"{out_dir}: holds an evaluation with other settings; choose another --out or pass --force"
-            )
+        try:
+            old = json.loads(spec_file.read_text())
+        except json.JSONDecodeError:
+            raise ConfigError(f"{spec_file}: damaged; delete it or pass --force") from None
+        if old != json.loads(json.dumps(spec_json)):
+            raise ConfigError(f"{out_dir}: holds a {kind} with other settings; choose another --out or pass --force")
         if (out_dir / "manifest.json").exists():
-            raise ConfigError(f"{out_dir}: evaluation already finished; pass --force to run it again")
+            raise ConfigError(f"{out_dir}: {kind} already finished; pass --force to run it again")
     if force and out_dir.exists():
         for f in (out_dir / "runs").glob("*.json") if (out_dir / "runs").exists() else []:
             f.unlink()
         (out_dir / "manifest.json").unlink(missing_ok=True)
     (out_dir / "runs").mkdir(parents=True, exist_ok=True)
-    write_json(spec_file, spec.to_json())
+    write_json(spec_file, spec_json)
 
 
 def run_tasks(
@@ -101,7 +95,8 @@ def run_tasks(
     """Run every unfinished (controller, movement); checkpoint each; return all results."""
     keys = [(c, m) for m in spec.movements for c in CONTROLLER_ORDER if c in spec.params]
     todo = [
-        RunTask(c, spec.params[c], m, spec.robot, spec.scenario, spec.d_min_m, prediction_error=True)
+        RunTask(c, spec.params[c], m, spec.robot, spec.scenario, spec.d_min_m,
+                point_models={o: p for o, p in spec.params.items() if o != c})
         for c, m in keys if not _task_file(out_dir, c, m["index"]).exists()
     ]
 
@@ -125,47 +120,14 @@ def metrics_frame(results: list[dict[str, Any]]) -> pd.DataFrame:
     return frame.sort_values(["controller", "movement"]).reset_index(drop=True)
 
 
-def prediction_error_frame(results: list[dict[str, Any]]) -> pd.DataFrame:
-    """Per (controller, movement, horizon step i): count, sum and sum of squares of the errors."""
-    rows = []
-    for r in results:
-        for i, (s, s2) in enumerate(zip(r["pe_sum"], r["pe_sumsq"]), start=1):
-            rows.append({"controller": r["controller"], "movement": r["movement"], "i": i,
-                         "n": r["pe_n"], "sum_error_m": s, "sum_sq_error_m2": s2})
-    return pd.DataFrame(rows).sort_values(["controller", "movement", "i"]).reset_index(drop=True)
-
-
-def prediction_error_summary(pe: pd.DataFrame) -> pd.DataFrame:
-    """Mean and sd of the error per controller and horizon step i over all steps of all movements."""
-    g = pe.groupby(["controller", "i"])[["n", "sum_error_m", "sum_sq_error_m2"]].sum().reset_index()
-    g["mean_error_m"] = g.sum_error_m / g.n
-    var = (g.sum_sq_error_m2 - g.n * g.mean_error_m ** 2) / np.maximum(g.n - 1, 1)
-    g["sd_error_m"] = np.sqrt(np.maximum(var, 0.0))
-    return g[["controller", "i", "n", "mean_error_m", "sd_error_m"]]
-
-
-def prediction_error_figure(summary: pd.DataFrame, path: Path, ts_s: float = 0.1) -> None:
-    from igtbench.plots import plt, save
-
-    fig, ax = plt.subplots(figsize=(7, 4))
-    for ctrl, colour in (("baseline", "#c44e52"), ("predictive", "#4c72b0")):
-        s = summary[summary.controller == ctrl]
-        if s.empty:
-            continue
-        ax.plot(s.i, s.mean_error_m, color=colour, label=f"{ctrl} mean")
-        ax.fill_between(s.i, s.mean_error_m - s.sd_error_m, s.mean_error_m + s.sd_error_m, color=colour, alpha=0.2,
-                        label=f"{ctrl} sd")
-    ax.axhline(0.0, color="k", lw=0.5)
-    ax.set_xlabel(f"prediction step i (x {ts_s} s)")
-    ax.set_ylabel("predicted - actual min distance [m]")
-    ax.set_title("Distance prediction error over the horizon (Fig. 5)")
-    ax.legend(fontsize=8)
-    save(fig, path)
-
-
 def build_report(out_dir: Path, metrics: pd.DataFrame, pe: pd.DataFrame, title: str = "Table III (simulation)") -> pd.DataFrame:
-    """Write metrics.csv, table.{csv,md,tex}, prediction_error.{csv,png}; return the table."""
-    write_atomic(out_dir / "metrics.csv", metrics.to_csv(index=False, float_format="%.9g"))
+    """Write metrics.csv, table.{csv,md,tex}, prediction_error.{csv,png}; return the table.
+    The tables are computed from metrics.csv as written, so ``igtbench report`` rebuilds them
+    to the digit."""
+    text = metrics.to_csv(index=False, float_format="%.9g")
+    write_atomic(out_dir / "metrics.csv", text)
+    metrics = pd.read_csv(io.StringIO(text))
+    metrics["collided"] = metrics["collided"].astype(str).str.lower().isin(["true", "1"])
     write_atomic(out_dir / "prediction_error.csv", pe.to_csv(index=False, float_format="%.12g"))
     table = table_iii(metrics)
     write_atomic(out_dir / "table.csv", table.to_csv(float_format="%.6g"))
@@ -173,6 +135,7 @@ def build_report(out_dir: Path, metrics: pd.DataFrame, pe: pd.DataFrame, title: 
     write_atomic(out_dir / "table.tex", table_latex(table))
     summary = prediction_error_summary(pe)
     write_atomic(out_dir / "prediction_error_summary.csv", summary.to_csv(index=False, float_format="%.9g"))
+    write_atomic(out_dir / "prediction_error.md", prediction_error_markdown(summary))
     prediction_error_figure(summary, out_dir / "prediction_error.png")
     return table
 

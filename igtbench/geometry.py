@@ -35,7 +35,8 @@ def cylinder_vertices(spec: CylinderSpec) -> np.ndarray:
     n = spec.sides
     angles = 2.0 * np.pi * np.arange(n) / n
     rv = spec.radius / np.cos(np.pi / n)
-    ring = np.column_stack([rv * np.cos(angles), rv * np.sin(angles)])
+    ry = rv * (spec.radius_y / spec.radius if spec.radius_y is not None else 1.0)  # affine: faces stay tangent
+    ring = np.column_stack([rv * np.cos(angles), ry * np.sin(angles)])
     h = 0.5 * spec.length
     return np.vstack([np.column_stack([ring, np.full(n, z)]) for z in (-h, h)])
 

@@ -120,9 +120,11 @@ class IdealRun:
     index: int
     min_distance_m: float
     collided: bool
+    near_share: float = 0.0  # share of the samples within d_min of an obstacle (in collision included)
 
 
-def ideal_tracking_run(world: World, movement: Movement, ts_s: float = TS_S, substeps: int = 2) -> IdealRun:
+def ideal_tracking_run(world: World, movement: Movement, ts_s: float = TS_S, substeps: int = 2,
+                       d_min_m: float = 0.025) -> IdealRun:
     """Follow x_d_dot exactly where the joint velocity and position limits allow, ignoring obstacles.
 
     u = least-squares solution of J(q) u = x_d_dot, scaled down uniformly to the velocity limit;
@@ -132,16 +134,18 @@ def ideal_tracking_run(world: World, movement: Movement, ts_s: float = TS_S, sub
     lim = robot.limits
     q = world.scenario.start_q.copy()
     d_min = world.distances.min_distance(q)
+    near = 0
     for k in range(movement.n_steps(ts_s)):
         u = np.linalg.lstsq(robot.jacobian(q), movement.desired(k * ts_s), rcond=1e-6)[0]
         scale = np.max(np.abs(u) / lim.v_max)
         if scale > 1.0:
             u = u / scale
         q_next = np.clip(q + ts_s * u, lim.q_min, lim.q_max)
-        for s in range(1, substeps + 1):
-            d_min = min(d_min, world.distances.min_distance(q + (q_next - q) * s / substeps))
+        d_steps = world.distances.min_distances_at(np.array([q + (q_next - q) * s / substeps for s in range(1, substeps + 1)]))
+        d_min = min(d_min, float(d_steps.min()))
+        near += bool(d_steps[-1] <= d_min_m)
         q = q_next
-    return IdealRun(movement.index, d_min, d_min < 0.0)
+    return IdealRun(movement.index, d_min, d_min < 0.0, near / max(movement.n_steps(ts_s), 1))
 
 
 def challenge_rate(world: World, movement_set: MovementSet) -> tuple[float, list[IdealRun]]:

@@ -87,7 +87,7 @@ class QPResult:
 
 
 @contextlib.contextmanager
-def _quiet_stdout() -> Iterator[None]:
+def quiet_stdout() -> Iterator[None]:
     """Silence C-level writes to stdout (the solver libraries print there directly)."""
     sys.stdout.flush()
     libc = ctypes.CDLL(None)
@@ -310,7 +310,7 @@ class MPCCore:
     def reset(self) -> None:
         """Fresh solver instances and multipliers: a run must not depend on the runs before it
         (qpOASES hot-starts from the last problem it solved)."""
-        with _quiet_stdout():  # qpOASES prints its licence banner on first use
+        with quiet_stdout():  # qpOASES prints its licence banner on first use
             self._qp = self._make_qp("mpc_qp", ca.Sparsity.dense(self.n_var, self.n_var),
                                      ca.Sparsity.dense(self.n_con, self.n_var))
             self._build_fused()

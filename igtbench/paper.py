@@ -16,6 +16,7 @@ from typing import Any
 import pandas as pd
 from pydantic import Field
 
+from igtbench.ablation import DEFAULT_ABLATION, ablation_finished, n_runs, rebuild_report, run_ablation
 from igtbench.config import ConfigError, StrictModel, load_model, read_yaml
 from igtbench.controllers import CONTROLLERS, ControllerParams
 from igtbench.evaluation import (
@@ -23,7 +24,6 @@ from igtbench.evaluation import (
     build_report,
     metrics_frame,
     movement_records,
-    prediction_error_frame,
     prepare_dir,
     run_tasks,
 )
@@ -31,6 +31,7 @@ from igtbench.io import manifest, write_atomic, write_json
 from igtbench.metrics import METRICS, load_metrics_config
 from igtbench.movements import generate_movements
 from igtbench.operators import StudyConfig, load_study_config
+from igtbench.prediction import prediction_error_frame
 from igtbench.study import load_results, run_study, study_spec, write_study_report
 from igtbench.world import load_world
 from igtbench.stats import SYMBOLS, UNITS
@@ -62,6 +63,15 @@ class StudySize(StrictModel):
     seed: int = 3
 
 
+class AblationStage(StrictModel):
+    """The equal-margin ablation (igtbench/ablation.py); its sizes are in its own config, whose
+    ``quick`` sizes a quick pipeline uses."""
+
+    run: bool = True
+    config: str | None = None  # relative to the pipeline file; default experiments/ablation.yaml
+    quick: bool = False  # run the ablation config's quick sizes (a quick pipeline always does)
+
+
 class QuickSizes(StrictModel):
     tuning: dict[str, int] = Field(default_factory=dict)
     evaluation: dict[str, int] = Field(default_factory=dict)
@@ -72,6 +82,7 @@ class Pipeline(StrictModel):
     tuning: TuningSize
     evaluation: EvaluationSize
     study: StudySize = Field(default_factory=StudySize)
+    ablation: AblationStage = Field(default_factory=AblationStage)
     quick: QuickSizes = Field(default_factory=QuickSizes)
 
     def sized(self, quick: bool) -> "Pipeline":
@@ -82,6 +93,7 @@ class Pipeline(StrictModel):
                 tuning=TuningSize.model_validate(self.tuning.model_dump() | self.quick.tuning),
                 evaluation=EvaluationSize.model_validate(self.evaluation.model_dump() | self.quick.evaluation),
                 study=StudySize.model_validate(self.study.model_dump() | self.quick.study),
+                ablation=self.ablation,
             )
         except ValueError as err:
             raise ConfigError(f"quick: {err}") from None
@@ -129,16 +141,17 @@ def table_ii_latex(t: pd.DataFrame) -> str:
 def comparison_markdown(table: pd.DataFrame, reference: dict[str, Any], rows: str = "table_iii_sim") -> str:
     """Our Table III rows beside the paper's (its simulation or its VR rows)."""
     ref = reference[rows]
-    head = "| | " + " | ".join(f"{SYMBOLS[m]} [{UNITS[m]}]" for m in METRICS) + " | collisions |"
-    lines = [head, "|" + "---|" * (len(METRICS) + 2)]
+    head = "| | " + " | ".join(f"{SYMBOLS[m]} [{UNITS[m]}]" for m in METRICS) + " | collisions | point switches |"
+    lines = [head, "|" + "---|" * (len(METRICS) + 3)]
     lines.append("| t-test, ours | " + " | ".join(str(int(table.loc["t-test", m])) if pd.notna(table.loc["t-test", m]) else ""
-                                               for m in METRICS) + " | |")
-    lines.append("| t-test, paper | " + " | ".join(str(ref["t_test"][m]) for m in METRICS) + " | |")
+                                               for m in METRICS) + " | | |")
+    lines.append("| t-test, paper | " + " | ".join(str(ref["t_test"][m]) for m in METRICS) + " | | |")
     for c, label in (("baseline", "Base"), ("predictive", "New")):
         ours = " | ".join(f"{_sci(table.loc[f'{label} mean', m])} ({_sci(table.loc[f'{label} sd', m])})" for m in METRICS)
-        lines.append(f"| {label}, ours | {ours} | {int(table.loc[f'{label} mean', 'collisions'])} |")
+        switches = (f"{table.loc[f'{label} mean', 'point_switches']:.1f}" if "point_switches" in table.columns else "")
+        lines.append(f"| {label}, ours | {ours} | {int(table.loc[f'{label} mean', 'collisions'])} | {switches} |")
         paper = " | ".join(f"{_sci(ref[c]['mean'][m])} ({_sci(ref[c]['sd'][m])})" for m in METRICS)
-        lines.append(f"| {label}, paper | {paper} | |")
+        lines.append(f"| {label}, paper | {paper} | | |")
     return "\n".join(lines) + "\n"
 
 
@@ -162,6 +175,9 @@ def reproduce(
     """Run (or finish) the pipeline into ``out_dir``; return a summary."""
     started = time.time()
     pipe = load_pipeline(pipeline_path).sized(quick)
+    ablation_config = (Path(pipeline_path or DEFAULT_PIPELINE).resolve().parent / pipe.ablation.config
+                       if pipe.ablation.config else DEFAULT_ABLATION)
+    ablation_quick = quick or pipe.ablation.quick
     reference = read_yaml(REFERENCE)
     base_cfg = load_tuning_config()
     mcfg = load_metrics_config()
@@ -219,6 +235,19 @@ def reproduce(
     write_atomic(out_dir / "collisions_vr.md", (sdir / "collisions.md").read_text())
     write_atomic(out_dir / "prediction_error_vr.png", (sdir / "prediction_error.png").read_bytes())
 
+    ablation_md = ""
+    if pipe.ablation.run:
+        adir = out_dir / "ablation"
+        if ablation_finished(adir, ablation_config, ablation_quick, mcfg.d_min_m):
+            rebuild_report(adir)
+        else:
+            say(f"equal-margin ablation: {n_runs(ablation_config, ablation_quick)} runs -> {adir}")
+            run_ablation(adir, ablation_config, ablation_quick, mcfg.d_min_m, jobs, force=(adir / "manifest.json").exists(),
+                         executor=executor, scheduler=scheduler)
+        for name in ("ablation.md", "ablation.png"):
+            write_atomic(out_dir / name, (adir / name).read_bytes())
+        ablation_md = (adir / "ablation.md").read_text()
+
     t2 = table_ii(best, reference)
     write_atomic(out_dir / "table_ii.csv", t2.to_csv(index=False, float_format="%.6g"))
     write_atomic(out_dir / "table_ii.md", table_ii_markdown(t2))
@@ -226,18 +255,32 @@ def reproduce(
     for name in ("table.csv", "table.md", "table.tex"):
         write_atomic(out_dir / name.replace("table", "table_iii"), (edir / name).read_text())
     write_atomic(out_dir / "fig5_prediction_error.png", (edir / "prediction_error.png").read_bytes())
+    challenge = scene_challenge(eval_set)
     wall = time.time() - started
     summary = {"quick": quick, "pipeline": pipe.model_dump(), "tuning": summaries, "best": best, "wall_time_s": wall}
     write_json(out_dir / "manifest.json", manifest({"pipeline": pipe.model_dump(), "tuning": cfg.model_dump(),
                                                     "metrics": mcfg.model_dump(), "tuning_metrics": tune_mcfg.model_dump()},
                                                    seed=None, summary=summary))
-    write_atomic(out_dir / "README.md", results_readme(t2, table, summaries, pipe, quick, wall, reference, study_table,
-                                                       (sdir / "collisions.md").read_text()))
+    write_atomic(out_dir / "README.md", results_readme(
+        t2, table, summaries, pipe, quick, wall, reference, study_table, (sdir / "collisions.md").read_text(),
+        challenge, (edir / "prediction_error.md").read_text(), (sdir / "prediction_error.md").read_text(), ablation_md))
     return summary
 
 
+def scene_challenge(movements) -> dict[str, Any]:
+    """Challenge rate and share of samples within d_min of the evaluation movements under ideal
+    tracking without avoidance, on the default scene."""
+    from igtbench.movements import challenge_rate
+
+    world = load_world()
+    rate, runs = challenge_rate(world, movements)
+    return {"scene": world.scenario.name, "sid_m": world.robot.sid_m, "challenge_rate": rate,
+            "near_share": float(sum(r.near_share for r in runs) / len(runs))}
+
+
 def results_readme(t2: pd.DataFrame, table: pd.DataFrame, summaries: dict[str, Any], pipe: Pipeline, quick: bool,
-                   wall_s: float, reference: dict[str, Any], study_table: pd.DataFrame, collisions_md: str) -> str:
+                   wall_s: float, reference: dict[str, Any], study_table: pd.DataFrame, collisions_md: str,
+                   challenge: dict[str, Any], fig5_md: str, fig5_vr_md: str, ablation_md: str) -> str:
     size = "QUICK (a smoke run, not a result)" if quick else "full"
     tc = "as configs/metrics.yaml" if pipe.tuning.t_c_weight is None else f"{pipe.tuning.t_c_weight:g}"
     tune_lines = "\n".join(
@@ -252,6 +295,11 @@ Run: `make reproduce-paper` ({size}: tuning on {pipe.tuning.count} movements (se
 {wall_s / 60:.1f} min on {os.cpu_count()} cores. Reference values: Rassaerts et al.,
 *Non-Conservative Obstacle Avoidance for Multi-Body Systems Leveraging Convex Hulls and Predicted
 Closest Points* (kept in `experiments/paper_reference.yaml`).
+
+Scene: `{challenge['scene']}` (a patient on the table, the detector at a source-image distance of
+{challenge['sid_m']:.3f} m). Under ideal tracking without avoidance, {100 * challenge['challenge_rate']:.0f} % of the
+evaluation movements hit an obstacle (the challenge rate), and {100 * challenge['near_share']:.0f} % of their
+samples lie within 2.5 cm of one (or in it).
 
 {table_ii_markdown(t2)}
 Tuning (history in `tune_*/history.csv`, `tune_*/convergence.png`):
@@ -268,6 +316,15 @@ Collisions and targets reached (the paper: 6.3 % of the baseline's trials collid
 controller's):
 
 {collisions_md}
+**Fig. 5, distance-prediction error** (mean (sd) in cm of predicted minus actual minimum distance;
+each controller's plans scored with its own point model, as in the paper, and with the other's on
+the same plans, which separates the point model from the trajectory it has to predict):
+
+{fig5_md}
+The same for the trials of the simulated operators:
+
+{fig5_vr_md}
+{(ablation_md + chr(10) + "Per-run rows in `ablation/runs.csv`; the plot: `ablation.png`." + chr(10)) if ablation_md else ""}
 Files: `table_ii.*`, `table_iii.*` (Table III with p-values), `fig5_prediction_error.png`,
 `evaluation/metrics.csv` (one row per controller and movement), `evaluation/prediction_error.csv`;
 the study's `table_iii_vr.*`, `collisions_vr.md`, `prediction_error_vr.png` and

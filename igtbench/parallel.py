@@ -32,7 +32,9 @@ class RunTask:
     robot: str | None = None
     scenario: str | None = None
     d_min_m: float = 0.025
-    prediction_error: bool = False
+    # Fig. 5: None skips the prediction error; otherwise the run's own point model is scored on its
+    # plans, and so is every point model named here (name -> its controller's parameters).
+    point_models: dict[str, dict[str, Any]] | None = None
     tag: dict[str, Any] = field(default_factory=dict)  # caller's bookkeeping, returned as is
 
 
@@ -48,15 +50,15 @@ def _world(robot: str | None, scenario: str | None):
     return _CACHE[key]
 
 
-def _controller(task: RunTask, world):
+def _controller(name: str, params: dict[str, Any], task: RunTask, world):
     from igtbench.controllers import ControllerParams, make_controller
 
-    key = f"ctrl|{task.robot}|{task.scenario}|{task.controller}|{json.dumps(task.params, sort_keys=True)}"
+    key = f"ctrl|{task.robot}|{task.scenario}|{name}|{json.dumps(params, sort_keys=True)}"
     if key not in _CACHE:
         # Keep a few controllers only: a tune visits many parameter sets.
-        for old in [k for k in _CACHE if k.startswith("ctrl|")][:-3]:
+        for old in [k for k in _CACHE if k.startswith("ctrl|")][:-5]:
             del _CACHE[old]
-        _CACHE[key] = make_controller(task.controller, world, ControllerParams.model_validate(task.params))
+        _CACHE[key] = make_controller(name, world, ControllerParams.model_validate(params))
     return _CACHE[key]
 
 
@@ -74,22 +76,28 @@ def source_from_record(rec: dict[str, Any], robot, ts_s: float):
 def run_task(task: RunTask) -> dict[str, Any]:
     """Simulate one task; return its metrics (and prediction-error sums), plus the task's tag."""
     from igtbench.metrics import trajectory_metrics
+    from igtbench.mpc import quiet_stdout
     from igtbench.simulator import simulate
 
     world = _world(task.robot, task.scenario)
-    ctrl = _controller(task, world)
+    ctrl = _controller(task.controller, task.params, task, world)
     rec = task.movement
     source = source_from_record(rec, world.robot, ctrl.params.ts_s)
-    traj = simulate(world, ctrl, source)
+    with quiet_stdout():  # qpOASES prints every infeasible QP to stdout, whatever its print level
+        traj = simulate(world, ctrl, source)
     out: dict[str, Any] = {"controller": task.controller, "movement": source.index,
                            **trajectory_metrics(traj, task.d_min_m)}
     if rec.get("kind") == "operator":
         out |= {"participant": rec["participant"], "trial": rec["trial"], **source.outcome()}
-    if task.prediction_error:
-        from igtbench.evaluation import prediction_errors
+    if task.point_models is not None:
+        from igtbench.prediction import error_sums, point_model_params, replayed_predictions, true_plan_distances
 
-        err = prediction_errors(world, traj)
-        out |= {"pe_n": err.shape[0], "pe_sum": err.sum(axis=0).tolist(), "pe_sumsq": (err ** 2).sum(axis=0).tolist()}
+        true = true_plan_distances(world, traj)
+        out["pe"] = {task.controller: error_sums(traj.predicted_min_distance_m - true)}
+        for name, params in task.point_models.items():
+            model_params = point_model_params(params, ctrl.params.N).model_dump()
+            model = _controller(name, model_params, task, world)
+            out["pe"][name] = error_sums(replayed_predictions(model, traj) - true)
     out["tag"] = task.tag
     return out
 

@@ -65,10 +65,13 @@ class Robot:
         self.link_names = [link.name for link in spec.links]
         self.link_frames = np.array([link.after_joint for link in spec.links], dtype=int)
         self.ee_link = self.link_names.index(spec.end_effector)
+        sid = spec.source_image_distance
+        self.sid_m: float | None = sid.value_m if sid is not None else None
         hulls: list[RobotHull] = []
         for li, link in enumerate(spec.links):
+            shift = sid.offset_m if sid is not None and sid.link == link.name else np.zeros(3)
             for shape in link.hulls:
-                hulls.append(RobotHull(f"{link.name}/{shape.name}", li, convex_hull(shape_vertices(shape))))
+                hulls.append(RobotHull(f"{link.name}/{shape.name}", li, convex_hull(shape_vertices(shape) + shift)))
         self.hulls = hulls
         self.hull_links = np.array([h.link_index for h in hulls], dtype=int)
 

@@ -31,6 +31,9 @@ class Trajectory:
     distance_m: np.ndarray  # (K + 1,) true minimum distance at each sample
     interval_min_distance_m: np.ndarray  # (K,) true minimum over [t_k, t_k+1] (substeps)
     points_world: np.ndarray  # (K, M, 3) tracked points
+    points_link: np.ndarray  # (K, M, 3) the same points in the coordinates of their links
+    point_links: np.ndarray  # (M,) link of each tracked point
+    n_current_points: int  # the first n_current_points of the M are current closest points
     point_distances_m: np.ndarray  # (K, M)
     plans: np.ndarray  # (K, N, 3)
     predicted_min_distance_m: np.ndarray  # (K, N): min over points of the linear model, i = 1..N
@@ -84,7 +87,7 @@ def simulate(world: World, controller: MPCController, movement: InputSource, sub
 
     qs = [q.copy()]
     d_true = [dist.min_distance(q)]
-    rec: dict[str, list] = {k: [] for k in ("t", "u", "xd", "xe", "dint", "pts", "pd", "plan", "pred", "ms", "tim", "ok")}
+    rec: dict[str, list] = {k: [] for k in ("t", "u", "xd", "xe", "dint", "pts", "pl", "pd", "plan", "pred", "ms", "tim", "ok")}
     for k in range(n_steps):
         t = k * ts
         xd = movement.desired_at(k, t, qs)
@@ -103,6 +106,8 @@ def simulate(world: World, controller: MPCController, movement: InputSource, sub
         rec["xe"].append(robot.jacobian(q) @ u)
         rec["dint"].append(min(d_between, d_next, d_true[-1]))
         rec["pts"].append(step.points.points_world)
+        poses = robot.link_poses(q)[controller.core.point_links]
+        rec["pl"].append(np.einsum("mba,mb->ma", poses[:, :3, :3], step.points.points_world - poses[:, :3, 3]))
         rec["pd"].append(step.points.distances_m)
         rec["plan"].append(step.plan)
         rec["pred"].append(step.predicted_distances_m.min(axis=1))
@@ -128,6 +133,9 @@ def simulate(world: World, controller: MPCController, movement: InputSource, sub
         distance_m=np.array(d_true),
         interval_min_distance_m=np.array(rec["dint"]),
         points_world=np.array(rec["pts"]),
+        points_link=np.array(rec["pl"]),
+        point_links=controller.core.point_links.copy(),
+        n_current_points=controller.n_current_points,
         point_distances_m=np.array(rec["pd"]),
         plans=np.array(rec["plan"]),
         predicted_min_distance_m=np.array(rec["pred"]),

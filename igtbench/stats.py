@@ -56,8 +56,17 @@ def table_iii(metrics: pd.DataFrame, alpha: float = ALPHA) -> pd.DataFrame:
         math.nan, math.nan,
         float(base.collided.sum()), math.nan, float(new.collided.sum()), math.nan,
     ]
+    if "point_switches" in metrics.columns:  # the precondition of the paper's effect, per movement
+        table["point_switches"] = [
+            math.nan, math.nan, float(base.point_switches.mean()), _sd(base.point_switches),
+            float(new.point_switches.mean()), _sd(new.point_switches),
+        ]
     table["movements"] = [math.nan, math.nan, float(len(base)), math.nan, float(len(new)), math.nan]
     return table
+
+
+def _sd(values: pd.Series) -> float:
+    return float(values.std(ddof=1)) if len(values) > 1 else math.nan
 
 
 def _fmt(v: float, row: str, col: str | None = None) -> str:

@@ -23,10 +23,11 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from igtbench.evaluation import EvaluationSpec, build_report, metrics_frame, prediction_error_frame, prepare_dir, run_tasks
+from igtbench.evaluation import EvaluationSpec, build_report, metrics_frame, prepare_dir, run_tasks
 from igtbench.io import manifest, write_atomic, write_json
 from igtbench.metrics import EXTRA, METRICS
 from igtbench.operators import StudyConfig, choose_targets, draw_operators, trial_record
+from igtbench.prediction import prediction_error_frame
 from igtbench.world import World
 
 TITLE = "Table III (virtual-operator study)"
@@ -104,7 +105,7 @@ def run_study(
     """Run (or finish) the study into ``out_dir``; write every output and the manifest."""
     started = time.time()
     spec = study_spec(world, cfg, params, d_min_m)
-    prepare_dir(out_dir, spec, force)
+    prepare_dir(out_dir, spec, force, kind="study")
     ops = draw_operators(cfg)
     write_atomic(out_dir / "operators.csv", pd.DataFrame([o.to_json() | {"first": first_controller(o.participant)}
                                                           for o in ops]).to_csv(index=False, float_format="%.6g"))

@@ -1,4 +1,4 @@
-"""Shared fixtures: the shipped C-arm/table world, a flat-wall world, and reusable controllers.
+"""Shared fixtures: the shipped table-only and clinical worlds, a flat-wall world, and reusable controllers.
 
 Building a controller costs about 0.5 s (CasADi set-up), a 100-step run about 0.3 s, so the
 controllers are module-scoped and reused; :func:`igtbench.simulator.simulate` resets them.
@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import pytest
 
-from igtbench.config import ScenarioSpec
+from igtbench.config import TABLE_ROBOT, TABLE_SCENARIO, ScenarioSpec
 from igtbench.controllers import MPCController, load_params, make_controller
 from igtbench.robot import Robot
 from igtbench.scenario import Scenario
@@ -38,11 +38,19 @@ def wall_scenario_spec(start_q: tuple[float, float, float] = WALL_START_Q) -> Sc
 
 @pytest.fixture(scope="session")
 def robot() -> Robot:
-    return Robot.from_file()
+    """The C-arm at its nominal (largest) SID: the geometry the hand-computed tests describe."""
+    return Robot.from_file(TABLE_ROBOT)
 
 
 @pytest.fixture(scope="session")
 def table_world() -> World:
+    """The table-only scene (detector raised, no patient)."""
+    return load_world(TABLE_ROBOT, TABLE_SCENARIO)
+
+
+@pytest.fixture(scope="session")
+def clinical_world() -> World:
+    """The default scene: the detector at a clinical SID over a patient on the table."""
     return load_world()
 
 

@@ -7,12 +7,15 @@ import copy
 from pathlib import Path
 from typing import Any, Callable
 
+import numpy as np
 import pytest
 import yaml
 
 from igtbench.config import (
     DEFAULT_ROBOT,
     DEFAULT_SCENARIO,
+    TABLE_ROBOT,
+    TABLE_SCENARIO,
     ConfigError,
     RobotSpec,
     ScenarioSpec,
@@ -56,12 +59,18 @@ def test_shipped_configs_load():
     assert load_robot_spec(DEFAULT_ROBOT) == robot
     assert [j.name for j in robot.joints] == ["q1_larm", "q2_roll", "q3_angulation"]
     assert [link.name for link in robot.links] == ["larm", "holder", "carc", "detector", "tube"]
-    assert sum(len(link.hulls) for link in robot.links) == 19
+    assert sum(len(link.hulls) for link in robot.links) == 20
+    assert robot.source_image_distance.value_m == 0.93
     scenario = load_scenario_spec()
     assert isinstance(scenario, ScenarioSpec)
     assert load_scenario_spec(DEFAULT_SCENARIO) == scenario
-    assert [o.name for o in scenario.obstacles] == ["table_top", "pedestal"]
+    assert [o.name for o in scenario.obstacles] == ["table_top", "pedestal", "torso", "head", "legs"]
     assert scenario.start_q == [0.0, 0.0, 0.0]
+    table = load_scenario_spec(TABLE_SCENARIO)
+    assert [o.name for o in table.obstacles] == ["table_top", "pedestal"]
+    raised = load_robot_spec(TABLE_ROBOT)  # extends carm.yaml: the same hulls at the largest SID
+    assert raised.links == robot.links and raised.joints == robot.joints
+    assert raised.source_image_distance.value_m == raised.source_image_distance.nominal_m == 1.195
 
 
 def test_shipped_world_loads(tmp_path):
@@ -129,6 +138,14 @@ ROBOT_ERRORS = [
     ("after_joint_too_large", lambda r: r["links"][4].update(after_joint=4), ["link 'tube' has after_joint 4"]),
     ("duplicate_link_names", lambda r: r["links"][1].update(name="larm"), ["link names must be unique"]),
     ("no_hulls", lambda r: r["links"][1].update(hulls=[]), ["links.1.hulls: List should have at least 1 item"]),
+    ("sid_below_range", lambda r: r["source_image_distance"].update(value_m=0.5),
+     ["source_image_distance: value_m 0.5 is outside range_m [0.89, 1.195]"]),
+    ("sid_above_range", lambda r: r["source_image_distance"].update(value_m=1.3), ["value_m 1.3 is outside range_m"]),
+    ("sid_range_reversed", lambda r: r["source_image_distance"].update(range_m=[1.2, 0.9]),
+     ["source_image_distance: range_m must be [lower, upper]"]),
+    ("sid_unknown_link", lambda r: r["source_image_distance"].update(link="camera"),
+     ["source_image_distance.link 'camera' is not one of the links"]),
+    ("sid_not_a_number", lambda r: r["source_image_distance"].update(value_m="low"), ["source_image_distance.value_m"]),
 ]
 
 
@@ -148,6 +165,32 @@ def test_several_errors_in_one_line(tmp_path):
     assert "; " in msg
 
 
+def test_sid_moves_only_the_detector_link(tmp_path):
+    """SID 0.93 m moves the detector's hulls 0.265 m down the source-detector axis and nothing
+    else; a robot file without the key keeps its hulls where they are drawn."""
+    from igtbench.robot import Robot
+
+    clinical, nominal = Robot.from_file(), Robot.from_file(TABLE_ROBOT)
+    no_key = Robot.from_file(write(tmp_path / "r.yaml", {k: v for k, v in BASE_ROBOT.items() if k != "source_image_distance"}))
+    assert no_key.sid_m is None
+    for a, b, c in zip(clinical.hulls, nominal.hulls, no_key.hulls):
+        np.testing.assert_array_equal(b.mesh.vertices, c.mesh.vertices)
+        shift = [0.0, 0.0, -0.265] if a.name.startswith("detector/") else [0.0, 0.0, 0.0]
+        np.testing.assert_allclose(a.mesh.vertices - b.mesh.vertices, np.tile(shift, (len(a.mesh.vertices), 1)), atol=1e-12)
+    housing = [h.name for h in clinical.hulls].index("detector/housing")
+    assert abs(clinical.hulls[housing].mesh.vertices[:, 2].min() - 0.12) < 1e-12  # face = SID - 0.81
+
+
+def test_extends_replaces_top_level_keys(tmp_path):
+    child = write(tmp_path / "child.yaml", {"extends": str(DEFAULT_ROBOT), "name": "other"})
+    spec = load_robot_spec(child)
+    assert spec.name == "other" and spec.links == load_robot_spec().links
+    missing = write(tmp_path / "orphan.yaml", {"extends": "nope.yaml", "name": "x"})
+    expect_config_error(lambda: load_robot_spec(missing), tmp_path / "nope.yaml", "file not found")
+    loop = write(tmp_path / "loop.yaml", {"extends": "loop.yaml"})
+    expect_config_error(lambda: load_robot_spec(loop), loop, "more than 8 levels")
+
+
 # --------------------------------------------------------------------------- scenario file errors
 
 SCENARIO_ERRORS = [
@@ -160,10 +203,10 @@ SCENARIO_ERRORS = [
     ("no_obstacles", lambda s: s.update(obstacles=[]), ["obstacles: List should have at least 1 item"]),
     ("missing_name", lambda s: s.pop("name"), ["name: Field required"]),
     ("too_few_vertices", lambda s: s["obstacles"].append({"name": "tri", "hull": {"vertices": [[0, 0, -2], [1, 0, -2], [0, 1, -2]]}}),
-     ["obstacles.2.hull.vertices: a hull needs at least 4 vertices, got 3"]),
+     ["obstacles.5.hull.vertices: a hull needs at least 4 vertices, got 3"]),
     ("coplanar_vertices",
      lambda s: s["obstacles"].append({"name": "flat", "hull": {"vertices": [[0, 0, -2], [1, 0, -2], [0, 1, -2], [1, 1, -2]]}}),
-     ["obstacles.2.hull.vertices: vertices are coplanar"]),
+     ["obstacles.5.hull.vertices: vertices are coplanar"]),
 ]
 
 
@@ -194,8 +237,8 @@ def test_start_pose_wrong_length(tmp_path):
 
 
 def test_start_pose_in_collision(tmp_path):
-    # a block around the detector housing (0.5 x 0.5 x 0.15 m box centred 0.46 m above the isocenter)
-    block = {"name": "block", "box": {"size": [0.2, 0.2, 0.2]}, "position": [0.0, 0.0, 0.46]}
+    # a block in the detector housing (0.5 x 0.5 x 0.15 m box centred 0.195 m above the isocenter at SID 0.93 m)
+    block = {"name": "block", "box": {"size": [0.2, 0.2, 0.1]}, "position": [0.0, 0.0, 0.17]}
     path = write(tmp_path / "scenario.yaml", modified(BASE_SCENARIO, lambda s: s["obstacles"].append(block)))
     expect_config_error(lambda: load_world(DEFAULT_ROBOT, path), path,
                         "start_q: robot hull 'detector/housing' collides with obstacle 'block' at the start pose")
@@ -203,9 +246,14 @@ def test_start_pose_in_collision(tmp_path):
 
 def test_start_pose_in_collision_from_the_pose(tmp_path):
     # the shipped obstacles, but a start pose that turns the C-arc into the table (q3 = 1.0)
-    path = write(tmp_path / "scenario.yaml", modified(BASE_SCENARIO, lambda s: s.update(start_q=[0.0, 0.0, 1.0])))
-    msg = expect_config_error(lambda: load_world(DEFAULT_ROBOT, path), path, "start_q: robot hull", "at the start pose")
+    table = yaml.safe_load(TABLE_SCENARIO.read_text(encoding="utf-8"))
+    path = write(tmp_path / "scenario.yaml", modified(table, lambda s: s.update(start_q=[0.0, 0.0, 1.0])))
+    msg = expect_config_error(lambda: load_world(TABLE_ROBOT, path), path, "start_q: robot hull", "at the start pose")
     assert "collides with obstacle 'table_top'" in msg or "collides with obstacle 'pedestal'" in msg
+    # at the clinical SID a small angulation already brings the detector onto the patient
+    path = write(tmp_path / "clinical.yaml", modified(BASE_SCENARIO, lambda s: s.update(start_q=[0.0, 0.0, 0.5])))
+    msg = expect_config_error(lambda: load_world(DEFAULT_ROBOT, path), path, "start_q: robot hull 'detector/housing'")
+    assert "collides with obstacle 'torso'" in msg or "collides with obstacle 'head'" in msg
 
 
 # --------------------------------------------------------------------------- files

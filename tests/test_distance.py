@@ -18,7 +18,7 @@ from scipy.optimize import linprog
 from scipy.spatial import ConvexHull
 
 from igtbench import PairDistance, distance_between
-from igtbench.config import ScenarioSpec
+from igtbench.config import TABLE_ROBOT, TABLE_SCENARIO, ScenarioSpec
 from igtbench.distance import DistanceModel
 from igtbench.geometry import rpy_matrix
 from igtbench.robot import Robot
@@ -350,7 +350,7 @@ def test_point_box_random(box_model):
 
 
 def test_point_box_on_mid_planes_certified():
-    world = load_world()
+    world = load_world(TABLE_ROBOT, TABLE_SCENARIO)
     # 0.2 m beyond the end of the table top, level with its middle: the nearest point is on the end face.
     res = world.distances.point_distance(np.array([0.9, 0.0, -0.23]))
     assert abs(res.distance_m - 0.2) < TOL
@@ -587,7 +587,7 @@ def test_generic_pair_swapped_certified():
 
 @pytest.fixture(scope="module")
 def world():
-    return load_world()
+    return load_world(TABLE_ROBOT, TABLE_SCENARIO)
 
 
 def test_hull_distances_equal_pairwise_queries_at_start(world):
@@ -612,6 +612,18 @@ def test_hull_distances_equal_pairwise_queries_at_start(world):
     # the detector face is 0.585 m above the table top (surface 0.20 m below the isocenter)
     det = [h.name for h in robot.hulls].index("detector/housing")
     assert abs(hd.distance_m[det] - 0.585) < TOL
+
+
+def test_clinical_scene_detector_over_the_torso():
+    """The default scene at its start pose: the detector face at SID 0.93 m is 0.12 m above the
+    isocenter; the torso's top is a ridge of its circumscribed 16-gon (vertical semi-axis 0.11 m,
+    centred 0.09 m below the isocenter), at -0.09 + 0.11 / cos(pi / 16)."""
+    world = load_world()
+    hd = world.distances.hull_distances(world.scenario.start_q)
+    det = [h.name for h in world.robot.hulls].index("detector/housing")
+    assert world.scenario.obstacle_names[hd.obstacle_index[det]] == "torso"
+    assert abs(hd.distance_m[det] - (0.12 - (-0.09 + 0.11 / np.cos(np.pi / 16)))) < TOL
+    assert hd.min_distance_m == hd.distance_m[det]
 
 
 def test_hull_distances_match_oracle_at_random_poses(world):

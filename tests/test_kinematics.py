@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 from scipy.spatial import ConvexHull
 
+from igtbench.config import TABLE_ROBOT, TABLE_SCENARIO
 from igtbench.robot import Robot
 from igtbench.world import load_world
 
@@ -33,12 +34,13 @@ def apply(h: np.ndarray, p) -> np.ndarray:
 
 @pytest.fixture(scope="module")
 def robot() -> Robot:
-    return Robot.from_file()
+    """At the nominal SID (1.195 m), where the robot file draws the detector."""
+    return Robot.from_file(TABLE_ROBOT)
 
 
 @pytest.fixture(scope="module")
 def world():
-    return load_world()
+    return load_world(TABLE_ROBOT, TABLE_SCENARIO)
 
 
 def random_qs(robot: Robot, n: int, seed: int) -> np.ndarray:

@@ -38,6 +38,9 @@ def make_traj(**overrides) -> Trajectory:
         distance_m=np.full(K + 1, 0.5),
         interval_min_distance_m=np.full(K, 0.5),
         points_world=np.zeros((K, M, 3)),
+        points_link=np.zeros((K, M, 3)),
+        point_links=np.zeros(M, dtype=int),
+        n_current_points=M,
         point_distances_m=np.full((K, M), 0.5),
         plans=np.zeros((K, N, 3)),
         predicted_min_distance_m=np.full((K, N), 0.5),
@@ -79,56 +82,67 @@ def test_t_ob_uses_given_d_min():
     assert m["t_ob_pct"] == 0.0
 
 
-# --------------------------------------------------------------------------- f_ps
+# --------------------------------------------------------------------------- f_ps, f_vs by hand
+# (their behaviour on ideal tracking, sliding, chattering and recoil: tests/test_smoothness.py)
 
 
-def test_f_ps_zero_for_q_linear_in_time():
-    k = np.arange(K + 1)[:, None]
-    q = np.array([0.1, -0.2, 0.3]) + k * np.array([0.01, 0.02, -0.03])
-    m = trajectory_metrics(make_traj(q=q))
-    assert m["f_ps_rad"] == pytest.approx(0.0, abs=1e-12)
-
-
-def test_f_ps_single_kink():
-    # q at rest until k = 3, then moving by v = (0.3, 0.4, 0) per sample: one second difference
-    # equals v (norm 0.5), the other five of the six are zero.
-    v = np.array([0.3, 0.4, 0.0])
-    k = np.arange(K + 1)
-    q = np.maximum(k - 3, 0)[:, None] * v
-    m = trajectory_metrics(make_traj(q=q))
-    assert m["f_ps_rad"] == pytest.approx(0.5 / 6, rel=1e-12)
-
-
-def test_f_ps_constant_acceleration():
-    # q_k = a k^2 / 2: every second difference is a; norm of (0, 0.06, 0.08) is 0.1.
-    a = np.array([0.0, 0.06, 0.08])
-    k = np.arange(K + 1)[:, None]
-    m = trajectory_metrics(make_traj(q=0.5 * k**2 * a))
-    assert m["f_ps_rad"] == pytest.approx(0.1, rel=1e-12)
-
-
-# --------------------------------------------------------------------------- f_vs
-
-
-def test_f_vs_single_step_in_u():
-    # u jumps once by (0.03, 0.04, 0) (norm 0.05): 0.05 / Ts = 0.5 in one of the 6 differences.
+def test_f_vs_reversals_by_hand():
+    # One joint: u = 0, 0.1, 0.1, 0.05, 0.1, 0.1, 0.1 -> a = 0, 1, 0, -0.5, 0.5, 0, 0 (a_0 from rest).
+    # Opposite signs only at (a_3, a_4) = (-0.5, 0.5): reversal 0.5, over 7 samples.
     u = np.zeros((K, 3))
-    u[3:] = [0.03, 0.04, 0.0]
+    u[:, 1] = [0.0, 0.1, 0.1, 0.05, 0.1, 0.1, 0.1]
     m = trajectory_metrics(make_traj(u=u))
-    assert m["f_vs_rad_s2"] == pytest.approx(0.5 / 6, rel=1e-12)
+    assert m["f_vs_rad_s2"] == pytest.approx(0.5 / K, rel=1e-12)
 
 
-def test_f_vs_ramp_in_u_divides_by_ts():
-    u = np.arange(K)[:, None] * np.array([0.0, 0.0, 0.02])  # constant increment 0.02 per step
+def test_f_vs_norm_over_joints_and_smaller_magnitude():
+    # Two joints reverse at the same sample: joint 0 a = +0.3 -> -0.4 (counts 0.3), joint 2
+    # a = -0.4 -> +0.3 (counts 0.3): the norm 0.3 sqrt(2) at one sample.
+    u = np.zeros((K, 3))
+    u[:, 0] = [0.0, 0.0, 0.03, -0.01, -0.01, -0.01, -0.01]
+    u[:, 2] = [0.0, 0.0, -0.04, -0.01, -0.01, -0.01, -0.01]
     m = trajectory_metrics(make_traj(u=u))
-    assert m["f_vs_rad_s2"] == pytest.approx(0.02 / TS, rel=1e-12)
+    assert m["f_vs_rad_s2"] == pytest.approx(0.3 * math.sqrt(2) / K, rel=1e-12)
+
+
+def test_f_vs_zero_for_monotone_ramps_and_constant_u():
+    ramp = np.minimum(np.arange(K), 3)[:, None] * np.array([0.02, -0.01, 0.0])  # up, then held
+    assert trajectory_metrics(make_traj(u=ramp))["f_vs_rad_s2"] == 0.0
+    assert trajectory_metrics(make_traj(u=np.tile([0.1, -0.2, 0.05], (K, 1))))["f_vs_rad_s2"] == 0.0
+
+
+def test_f_vs_divides_by_ts():
+    u = np.zeros((K, 3))
+    u[:, 0] = [0.0, 0.02, 0.0, 0.02, 0.0, 0.02, 0.0]  # a = 0, +, -, +, -, +, - (0.02 / Ts each)
+    m1 = trajectory_metrics(make_traj(u=u))
     m2 = trajectory_metrics(make_traj(u=u, ts_s=0.05))
-    assert m2["f_vs_rad_s2"] == pytest.approx(0.02 / 0.05, rel=1e-12)
+    assert m1["f_vs_rad_s2"] == pytest.approx(5 * 0.02 / TS / K, rel=1e-12)
+    assert m2["f_vs_rad_s2"] == pytest.approx(2.0 * m1["f_vs_rad_s2"], rel=1e-12)
 
 
-def test_f_vs_zero_for_constant_u():
-    m = trajectory_metrics(make_traj(u=np.tile([0.1, -0.2, 0.05], (K, 1))))
-    assert m["f_vs_rad_s2"] == 0.0
+def test_f_ps_pushed_back_angle_by_hand():
+    # The command pushes +x throughout. The detector moves +x at 0.1, is pushed back to -0.05
+    # (counts 0.05 Ts), further to -0.08 (counts 0.08 Ts), comes back to -0.02 (rising: not
+    # counted), then +x again (along the command: not counted).
+    xd = np.tile([0.2, 0.0, 0.0], (K, 1))
+    w = np.zeros((K, 3))
+    w[:, 0] = [0.1, 0.1, -0.05, -0.08, -0.02, 0.1, 0.1]
+    w[:, 1] = 0.3  # motion across the command does not count
+    m = trajectory_metrics(make_traj(xd=xd, xe_dot=w))
+    assert m["f_ps_rad"] == pytest.approx(0.13 * TS, rel=1e-12)
+
+
+def test_f_ps_ignores_reversals_the_command_asks_for():
+    # The stick reverses and the detector follows it at once, or coasts on and brakes: moving
+    # against the new command while slowing down is not being pushed back.
+    xd = np.zeros((K, 3))
+    xd[:3, 1], xd[3:, 1] = 0.2, -0.2
+    assert trajectory_metrics(make_traj(xd=xd, xe_dot=xd.copy()))["f_ps_rad"] == 0.0
+    coasting = xd.copy()
+    coasting[3:, 1] = [0.15, 0.08, 0.0, -0.1]
+    assert trajectory_metrics(make_traj(xd=xd, xe_dot=coasting))["f_ps_rad"] == 0.0
+    # No command, no direction to be pushed against.
+    assert trajectory_metrics(make_traj(xe_dot=coasting))["f_ps_rad"] == 0.0
 
 
 # --------------------------------------------------------------------------- f_vt, t_c
@@ -193,6 +207,25 @@ def test_qp_failures_counts_unsuccessful_steps():
     assert trajectory_metrics(make_traj())["qp_failures"] == 0
 
 
+def test_point_switches_counts_jumps_near_an_obstacle():
+    # Point 0 jumps 6 cm on its body at k = 2 (near: 3 cm) and at k = 5 (far: 8 cm); point 1
+    # jumps 4 cm at k = 3 (near, but under the 5 cm jump) and 10 cm at k = 4 and 6 (near).
+    pl = np.zeros((K, M, 3))
+    pl[2:, 0, 0] += 0.06
+    pl[5:, 0, 0] += 0.06
+    pl[3:, 1, 1] += 0.04
+    pl[4:, 1, 1] += 0.10
+    pl[6:, 1, 1] -= 0.10
+    d = np.full((K, M), 0.03)
+    d[5, 0] = 0.08
+    m = trajectory_metrics(make_traj(points_link=pl, point_distances_m=d))
+    assert m["point_switches"] == 3  # steps 2, 4 and 6
+    # Only the current points count: the second point is a future one here.
+    assert trajectory_metrics(make_traj(points_link=pl, point_distances_m=d, n_current_points=1))["point_switches"] == 1
+    # Within 5 cm means <= 0.05 m at the step of the jump.
+    assert trajectory_metrics(make_traj(points_link=pl, point_distances_m=np.full((K, M), 0.051)))["point_switches"] == 0
+
+
 def test_trajectory_metrics_keys_and_types():
     m = trajectory_metrics(make_traj(distance_m=DIST))
     assert list(m) == [*METRICS, *EXTRA]
@@ -205,9 +238,9 @@ def test_trajectory_metrics_keys_and_types():
 # --------------------------------------------------------------------------- weighted cost
 
 SHIPPED_WEIGHTS = {"d_ob_m": 0.2, "t_ob_pct": 0.1, "f_ps_rad": 0.2, "f_vs_rad_s2": 0.25, "f_vt_rad_s": 0.2, "t_c_ms": 0.05}
-SHIPPED_SCALES = {"d_ob_m": 0.1, "f_ps_rad": 0.05, "f_vs_rad_s2": 0.05, "f_vt_rad_s": 0.5, "t_c_ms": 10.0}
+SHIPPED_SCALES = {"d_ob_m": 0.1, "f_ps_rad": 0.05, "f_vs_rad_s2": 0.01, "f_vt_rad_s": 0.5, "t_c_ms": 10.0}
 RUN = {"d_ob_m": 0.05, "t_ob_pct": 40.0, "f_ps_rad": 0.01, "f_vs_rad_s2": 0.1, "f_vt_rad_s": 0.25, "t_c_ms": 5.0,
-       "collided": False, "qp_failures": 0, "min_distance_m": 0.05}
+       "collided": False, "qp_failures": 0, "min_distance_m": 0.05, "point_switches": 0}
 
 
 @pytest.fixture(scope="module")
@@ -222,14 +255,14 @@ def shipped():
 
 
 def test_weighted_cost_by_hand(shipped):
-    # 0.2*0.05/0.1 + 0.1*(1 - 0.4) + 0.2*0.01/0.05 + 0.25*0.1/0.05 + 0.2*0.25/0.5 + 0.05*5/10
-    expected = 0.1 + 0.06 + 0.04 + 0.5 + 0.1 + 0.025
+    # 0.2*0.05/0.1 + 0.1*(1 - 0.4) + 0.2*0.01/0.05 + 0.25*0.1/0.01 + 0.2*0.25/0.5 + 0.05*5/10
+    expected = 0.1 + 0.06 + 0.04 + 2.5 + 0.1 + 0.025
     assert weighted_cost(RUN, shipped) == pytest.approx(expected, rel=1e-12)
 
 
 def test_weighted_cost_collision_penalty(shipped):
     hit = {**RUN, "collided": True}
-    assert weighted_cost(hit, shipped) == pytest.approx(0.825 + 10.0, rel=1e-12)
+    assert weighted_cost(hit, shipped) == pytest.approx(2.825 + 10.0, rel=1e-12)
 
 
 def test_weighted_cost_t_ob_enters_as_one_minus_share(shipped):

@@ -15,6 +15,7 @@ TINY = {
     "tuning": {"count": 2, "seed": 1, "calls": 3, "n_initial_points": 2, "t_c_weight": 0.0},
     "evaluation": {"count": 2, "seed": 2},
     "study": {"participants": 2, "trials": 1, "seed": 3},
+    "ablation": {"quick": True},
 }
 
 
@@ -51,8 +52,11 @@ def test_same_seeds_same_numbers(two_runs) -> None:
                                   without_tc(pd.read_csv(b / "evaluation/metrics.csv")))
     pd.testing.assert_frame_equal(without_tc(pd.read_csv(a / "study/trials.csv")),
                                   without_tc(pd.read_csv(b / "study/trials.csv")))
+    pd.testing.assert_frame_equal(without_tc(pd.read_csv(a / "ablation/runs.csv")),
+                                  without_tc(pd.read_csv(b / "ablation/runs.csv")))
+    assert (a / "ablation/ablation.md").read_text() == (b / "ablation/ablation.md").read_text()
     for name in ("README.md", "table_iii.md", "table_iii_vr.md", "fig5_prediction_error.png", "collisions_vr.md",
-                 "manifest.json"):
+                 "ablation.md", "ablation.png", "manifest.json"):
         assert (a / name).is_file(), name
 
 
@@ -63,6 +67,7 @@ def test_rerun_of_a_finished_pipeline_only_rebuilds_tables(two_runs) -> None:
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.count("(replayed)") == 2 * TINY["tuning"]["calls"]
     assert "evaluating" not in proc.stdout and "virtual-operator study:" not in proc.stdout
+    assert "equal-margin ablation:" not in proc.stdout
     assert (a / "evaluation/metrics.csv").read_text() == before
 
 
@@ -83,13 +88,14 @@ def test_outputs_without_checkpoints_are_recomputed_alike(two_runs, tmp_path: Pa
     a, _, pipe = two_runs
     c = tmp_path / "c"
     shutil.copytree(a, c)
-    for pattern in ("**/runs", "**/calls.jsonl", "**/tune.json", "**/evaluation.json"):
+    for pattern in ("**/runs", "**/calls.jsonl", "**/tune.json", "**/evaluation.json", "**/ablation.json"):
         for p in c.glob(pattern):
             shutil.rmtree(p) if p.is_dir() else p.unlink()
     proc = cli("reproduce", "--pipeline", str(pipe), "--jobs", "2", "--out", str(c), cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr
     assert "(replayed)" not in proc.stdout
     assert "evaluating" in proc.stdout and "virtual-operator study:" in proc.stdout
+    assert "equal-margin ablation:" in proc.stdout
     assert (a / "table_ii.csv").read_text() == (c / "table_ii.csv").read_text()
     pd.testing.assert_frame_equal(without_tc(pd.read_csv(a / "study/trials.csv")),
                                   without_tc(pd.read_csv(c / "study/trials.csv")))

@@ -8,6 +8,18 @@
 # Rotation of the C-arc: R(q) = Rz(q1) Rx(q2) Ry(q3).
 name: azurion_like_carm
 end_effector: detector
+# Source-image distance: the detector housing slides along the source-detector axis (z at q = 0).
+# Its hulls below are drawn at the largest SID, 1.195 m (face 0.385 m above the isocenter, the
+# focal spot 0.81 m below it); the Azurion's flat detector travels over about 0.89-1.195 m.
+# Clinicians bring the detector down onto the patient to limit scatter and magnification: at
+# 0.93 m its face is 0.12 m above the isocenter, about 10 cm over the patient of
+# configs/scenario/clinical.yaml.
+source_image_distance:
+  link: detector
+  axis: [0.0, 0.0, 1.0]
+  nominal_m: 1.195
+  range_m: [0.89, 1.195]
+  value_m: 0.93
 joints:
   - name: q1_larm
     axis: [0.0, 0.0, 1.0]
@@ -83,14 +95,19 @@ links:
         hull:
           vertices: [[-0.24, -0.07, -0.86], [-0.12, -0.07, -0.96], [-0.24, 0.07, -0.86], [-0.12, 0.07, -0.96],
                      [-0.12, -0.10, -0.97], [0.02, -0.10, -0.97], [-0.12, 0.10, -0.97], [0.02, 0.10, -0.97]]
-  # Flat detector (the end effector): face 0.385 m above the isocenter at q = 0
-  # (source-image distance 1.195 m with the focal spot 0.81 m below the isocenter).
+  # Flat detector (the end effector), drawn at the nominal SID of 1.195 m: face 0.385 m above
+  # the isocenter at q = 0. The lift column carries the housing along the source-detector axis;
+  # at the nominal SID it lies inside the detector mount, at lower SIDs it closes the gap between
+  # the housing and the mount.
   - name: detector
     after_joint: 3
     hulls:
       - name: housing
         box: {size: [0.50, 0.50, 0.15], chamfer: 0.03}
         position: [0.0, 0.0, 0.46]
+      - name: lift
+        box: {size: [0.12, 0.18, 0.30], chamfer: 0.01}
+        position: [-0.02, 0.0, 0.685]
   # X-ray tube under the table: a 0.30 m diameter, 0.40 m long housing around the focal spot
   # (0.81 m below the isocenter) and the collimator box on top of it.
   - name: tube

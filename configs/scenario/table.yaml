@@ -1,4 +1,5 @@
-# Operating table as obstacle. Top surface 0.20 m below the isocenter; its end 0.7 m past the
+# Operating table as obstacle, without a patient: the table-only scene (with configs/robot/carm_sid_max.yaml).
+# Top surface 0.20 m below the isocenter; its end 0.7 m past the
 # isocenter toward the C-arc holder, inside the arc's opening (0.7 rather than 0.8 m so that a
 # pure roll keeps about 0.1 m between the arc and the table end); the pedestal further along -x.
 # Obstacles: one primitive (box, cylinder, arc_segment or hull) each, position in world
