@@ -22,12 +22,12 @@ from pathlib import Path
 from typing import Any
 
 import pandas as pd
-from pydantic import Field, field_validator, model_validator
+from pydantic import Field, ValidationError, field_validator, model_validator
 
-from igtbench.config import ConfigError, StrictModel, load_model
+from igtbench.config import ConfigError, StrictModel, config_digest, load_model
 from igtbench.controllers import CONTROLLERS, ControllerParams
 from igtbench.evaluation import movement_records, prepare_dir
-from igtbench.io import manifest, write_atomic, write_json
+from igtbench.io import manifest, read_checkpoint, write_atomic, write_json
 from igtbench.metrics import METRICS
 from igtbench.movements import generate_movements
 from igtbench.parallel import RunTask, run_parallel
@@ -82,8 +82,11 @@ class AblationConfig(StrictModel):
         for name, v in self.variants.items():
             try:
                 self.params_of(v, self.eps_ub[0])
-            except ValueError as err:
-                raise ValueError(f"variants.{name}.params: {str(err).splitlines()[0]}") from None
+            except ValidationError as err:
+                e = err.errors()[0]
+                where = ".".join(map(str, e["loc"]))
+                raise ValueError(f"variants.{name}.params: {where + ': ' if where else ''}"
+                                 f"{e['msg'].removeprefix('Value error, ')}") from None
         return self
 
     def params_of(self, variant: Variant, eps_ub: float) -> ControllerParams:
@@ -118,9 +121,12 @@ def _run_file(out_dir: Path, tag: dict[str, Any]) -> Path:
     return out_dir / "runs" / f"{tag['scene']}__{tag['variant']}__{tag['eps_ub']:.6g}__{tag['movement']:04d}.json"
 
 
-def _spec(cfg: AblationConfig, movements: list[dict[str, Any]], d_min_m: float) -> dict[str, Any]:
-    """What determines the numbers (scene paths as the config gives them, relative to it)."""
-    return {"config": cfg.model_dump(exclude={"quick"}), "movements": movements, "d_min_m": d_min_m}
+def _spec(cfg: AblationConfig, base: Path, movements: list[dict[str, Any]], d_min_m: float) -> dict[str, Any]:
+    """What determines the numbers: the config (scene paths as it gives them, relative to it), the
+    content digests of the scene files, the movements."""
+    digests = {name: [config_digest(base / s.robot), config_digest(base / s.scenario)] for name, s in cfg.scenes.items()}
+    return {"config": cfg.model_dump(exclude={"quick"}), "scenes_sha256": digests, "movements": movements,
+            "d_min_m": d_min_m}
 
 
 def run_ablation(
@@ -141,8 +147,10 @@ def run_ablation(
     scenes = _scene_paths(cfg, base)
     mset = generate_movements(cfg.movements.count, cfg.movements.seed)
     movements = movement_records(mset.movements)
-    spec = _spec(cfg, movements, d_min_m)
+    spec = _spec(cfg, base, movements, d_min_m)
     prepare_dir(out_dir, spec, force, kind="ablation")
+    for f in (out_dir / "runs").glob("*.json"):  # a damaged checkpoint stops the run before any work
+        read_checkpoint(f, "delete it to redo that run")
     tasks, files = [], []
     for scene, (robot, scenario) in scenes.items():
         for vname, variant in cfg.variants.items():
@@ -162,7 +170,7 @@ def run_ablation(
             on_done(result | tag)
 
     run_parallel(tasks, jobs, executor, scheduler, record)
-    runs = runs_frame([json.loads(f.read_text()) for f in files])
+    runs = runs_frame([read_checkpoint(f, "delete it to redo that run") for f in files])
     table = write_ablation_report(out_dir, runs)
     write_json(out_dir / "manifest.json", manifest(
         {"ablation": spec | {"movements": None}, "quick": quick}, seed=cfg.movements.seed,
@@ -280,8 +288,9 @@ def ablation_finished(out_dir: Path, config_path: Path | str | None = None, quic
     spec_file = out_dir / "ablation.json"
     if not ((out_dir / "manifest.json").exists() and spec_file.exists()):
         return False
-    cfg = load_ablation_config(config_path)[0].sized(quick)
-    spec = _spec(cfg, movement_records(generate_movements(cfg.movements.count, cfg.movements.seed).movements), d_min_m)
+    cfg, base = load_ablation_config(config_path)
+    cfg = cfg.sized(quick)
+    spec = _spec(cfg, base, movement_records(generate_movements(cfg.movements.count, cfg.movements.seed).movements), d_min_m)
     try:
         return json.loads(spec_file.read_text()) == json.loads(json.dumps(spec))
     except json.JSONDecodeError:

@@ -42,9 +42,36 @@ def _parse_q(text: str | None, n: int, default: np.ndarray) -> np.ndarray:
     return q
 
 
-def _check_jobs(jobs: int) -> None:
+def _check_jobs(jobs: int, executor: str = "local") -> None:
+    from igtbench.parallel import EXECUTORS
+
     if jobs < 0:
         raise ConfigError(f"--jobs: must be >= 0, got {jobs}")
+    if jobs > 256:
+        raise ConfigError(f"--jobs: at most 256 worker processes, got {jobs}")
+    if executor not in EXECUTORS:
+        raise ConfigError(f"--executor: must be one of {', '.join(EXECUTORS)}, got '{executor}'")
+
+
+def _check_segments(mset, params: dict, source: str) -> None:
+    """Every step input must last at least one sample of every controller."""
+    for name, prm in params.items():
+        ts = prm.ts_s if hasattr(prm, "ts_s") else prm["ts_s"]
+        if mset.settings.segment_duration_s < ts:
+            raise ConfigError(f"{source}: settings.segment_duration_s: {mset.settings.segment_duration_s:g} s is shorter "
+                              f"than the {name} controller's sample time ts_s = {ts:g} s")
+
+
+# Config fields set by command-line options whose names differ from the field's.
+OPTION_NAMES = {"n_initial_points": "--initial-points", "segment_duration_s": "--segment-s",
+                "speed_max_rad_s": "--speed-max"}
+
+
+def _option_error(err: ValidationError) -> ConfigError:
+    e = err.errors()[0]
+    field = str(e["loc"][0]) if e["loc"] else ""
+    option = OPTION_NAMES.get(field, "--" + field.replace("_", "-"))
+    return ConfigError(f"{option}: {e['msg'].removeprefix('Value error, ')}")
 
 
 def _with_options(cfg, **options):
@@ -55,8 +82,7 @@ def _with_options(cfg, **options):
     try:
         return type(cfg).model_validate(cfg.model_dump() | given)
     except ValidationError as err:
-        e = err.errors()[0]
-        raise ConfigError(f"--{'.'.join(map(str, e['loc']))}: {e['msg']}") from None
+        raise _option_error(err) from None
 
 
 # --------------------------------------------------------------------------- robot
@@ -70,9 +96,11 @@ def robot_show(
     q: Optional[str] = typer.Option(None, "--q", help="Configuration Q1,Q2,Q3 in rad (default: start pose)."),
 ) -> None:
     """Draw the hulls coloured by link, the obstacles, and each link's closest points."""
+    from igtbench.io import check_out_file
     from igtbench.plots import robot_figure, save
     from igtbench.world import load_world
 
+    check_out_file(out, (".png", ".pdf", ".svg"))
     world = load_world(robot, scenario)
     qv = _parse_q(q, world.robot.n_joints, world.scenario.start_q)
     if not world.robot.within_limits(qv):
@@ -143,17 +171,18 @@ def movements_cmd(
     scenario: Optional[Path] = ScenarioOpt,
 ) -> None:
     """Generate random step-input movements and report their challenge rate."""
+    from igtbench.io import check_out_file
     from igtbench.movements import MovementSettings, challenge_rate, generate_movements, save_movements
     from igtbench.world import load_world
 
+    check_out_file(out, (".yaml", ".yml"))
     try:
         settings = MovementSettings(segments=segments, segment_duration_s=segment_s, speed_max_rad_s=speed_max)
     except ValidationError as err:
-        e = err.errors()[0]
-        raise ConfigError(f"--{str(e['loc'][0]).replace('_', '-')}: {e['msg']}") from None
+        raise _option_error(err) from None
     world = load_world(robot, scenario)
     mset = generate_movements(count, seed, settings)
-    save_movements(mset, out)
+    save_movements(mset, out)  # written before the (slower) challenge rate, which only reads it
     with console.status("following every movement with ideal tracking, no avoidance ..."):
         rate, runs = challenge_rate(world, mset)
     d = np.array([r.min_distance_m for r in runs])
@@ -181,10 +210,11 @@ def simulate_cmd(
     solver: Optional[str] = typer.Option(None, "--solver", help="qpoases (default), osqp, daqp, qrqp, ipopt."),
     robot: Optional[Path] = RobotOpt,
     scenario: Optional[Path] = ScenarioOpt,
+    force: bool = typer.Option(False, "--force", help="Overwrite the run in a non-empty --out folder."),
 ) -> None:
     """Run one controller on one movement; write trajectory.csv, summary.json and plots."""
     from igtbench.controllers import CONTROLLERS, load_params, make_controller
-    from igtbench.io import manifest, write_json
+    from igtbench.io import check_out_dir, manifest, write_json
     from igtbench.movements import load_movements
     from igtbench.runs import write_run
     from igtbench.simulator import simulate
@@ -192,18 +222,14 @@ def simulate_cmd(
 
     if controller not in CONTROLLERS:
         raise ConfigError(f"--controller: must be one of {', '.join(CONTROLLERS)}, got '{controller}'")
-    try:
-        prm = load_params(params, controller, N=n, S=s, eps_ub=eps_ub, solver=solver)
-    except ValidationError as err:
-        raise ConfigError(f"{params or 'parameters'}: " + "; ".join(
-            f"{'.'.join(map(str, e['loc'])) or '(top level)'}: {e['msg']}" for e in err.errors())) from None
-    except ValueError as err:
-        raise ConfigError(f"{params or 'parameters'}: {err}") from None
+    prm = load_params(params, controller, N=n, S=s, eps_ub=eps_ub, solver=solver)
     mset = load_movements(movements)
     by_index = {m.index: m for m in mset.movements}
     if index not in by_index:
         raise ConfigError(f"--index: {index} is not in {movements} (indices {min(by_index)}..{max(by_index)})")
     world = load_world(robot, scenario)
+    _check_segments(mset, {controller: prm}, str(movements))
+    check_out_dir(out, "simulate", force, must_be_empty=True)
     try:
         ctrl = make_controller(controller, world, prm)
     except ValueError as err:
@@ -232,13 +258,7 @@ EVALUATION_SEED = 2  # the tuning set uses seed 1; the evaluation set must diffe
 def _params_or_exit(path: Path | None, controller: str):
     from igtbench.controllers import load_params
 
-    try:
-        return load_params(path, controller)
-    except ValidationError as err:
-        raise ConfigError(f"{path}: " + "; ".join(
-            f"{'.'.join(map(str, e['loc'])) or '(top level)'}: {e['msg']}" for e in err.errors())) from None
-    except ValueError as err:
-        raise ConfigError(f"{path or controller + ' parameters'}: {err}") from None
+    return load_params(path, controller)
 
 
 @app.command("evaluate")
@@ -263,19 +283,21 @@ def evaluate_cmd(
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 
     from igtbench import evaluation as ev
-    from igtbench.io import manifest, write_json
+    from igtbench.io import check_out_dir, manifest, write_json
     from igtbench.metrics import load_metrics_config
     from igtbench.movements import generate_movements, load_movements
     from igtbench.parallel import default_jobs
     from igtbench.world import load_world
 
-    _check_jobs(jobs)
+    _check_jobs(jobs, executor)
     started = time.time()
     mcfg = load_metrics_config(metrics_config)
     params = {"baseline": _params_or_exit(baseline_params, "baseline"),
               "predictive": _params_or_exit(predictive_params, "predictive")}
     load_world(robot, scenario)  # validate the files before starting workers
     mset = load_movements(movements) if movements else generate_movements(count, seed)
+    _check_segments(mset, params, str(movements or "--count/--seed"))
+    check_out_dir(out, "evaluation", force)
     spec = ev.EvaluationSpec(
         robot=str(robot) if robot else None, scenario=str(scenario) if scenario else None,
         movements=ev.movement_records(mset.movements),
@@ -331,13 +353,16 @@ def study_cmd(
     from igtbench.study import run_study
     from igtbench.world import load_world
 
-    _check_jobs(jobs)
+    from igtbench.io import check_out_dir
+
+    _check_jobs(jobs, executor)
     cfg = load_study_config(config)
     cfg = _with_options(cfg, participants=participants, trials=trials, seed=seed)
     mcfg = load_metrics_config(metrics_config)
     params = {"baseline": _params_or_exit(baseline_params, "baseline").model_dump(),
               "predictive": _params_or_exit(predictive_params, "predictive").model_dump()}
     world = load_world()
+    check_out_dir(out, "study", force)
     reference = read_yaml(REFERENCE)["table_iii_vr"]["collisions_pct"]
     with Progress(TextColumn("[bold]study"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
                   TextColumn("{task.fields[last]}"), console=console) as bar:
@@ -382,8 +407,13 @@ def ablate_cmd(
     from igtbench.ablation import n_runs, run_ablation
     from igtbench.metrics import load_metrics_config
 
-    _check_jobs(jobs)
+    from igtbench.ablation import load_ablation_config
+    from igtbench.io import check_out_dir
+
+    _check_jobs(jobs, executor)
     mcfg = load_metrics_config(metrics_config)
+    load_ablation_config(config)
+    check_out_dir(out, "ablation", force)
     total = n_runs(config, quick)
     with Progress(TextColumn("[bold]ablate"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
                   TimeRemainingColumn(), TextColumn("{task.fields[last]}"), console=console) as bar:
@@ -434,12 +464,17 @@ def tune_cmd(
 
     if controller not in CONTROLLERS:
         raise ConfigError(f"--controller: must be one of {', '.join(CONTROLLERS)}, got '{controller}'")
-    _check_jobs(jobs)
+    from igtbench.io import check_out_dir
+
+    _check_jobs(jobs, executor)
     cfg = tuning.load_tuning_config(config)
     cfg = _with_options(cfg, calls=calls, n_initial_points=n_initial)
     mcfg = load_metrics_config(metrics_config)
     load_world(robot, scenario)
     mset = load_movements(movements) if movements else generate_movements(count, seed)
+    _check_segments(mset, {controller: tuning.params_for([cfg.search.N.low, cfg.search.S.low, cfg.search.eps_ub.low],
+                                                         cfg.fixed)}, str(movements or "--count/--seed"))
+    check_out_dir(out, "tune")
     setup = tuning.TuneSetup(controller, cfg, mcfg, movement_records(mset.movements),
                              str(robot) if robot else None, str(scenario) if scenario else None)
     started = time.time()
@@ -474,9 +509,12 @@ def reproduce_cmd(
     scheduler: Optional[str] = SchedulerOpt,
 ) -> None:
     """The paper's pipeline: tune both controllers, evaluate them, write Tables II/III and Fig. 5."""
-    from igtbench.paper import reproduce
+    from igtbench.io import check_out_dir
+    from igtbench.paper import load_pipeline, reproduce
 
-    _check_jobs(jobs)
+    _check_jobs(jobs, executor)
+    load_pipeline(pipeline, quick)
+    check_out_dir(out, "reproduce")
     summary = reproduce(out, pipeline, quick, jobs, executor, scheduler,
                         say=lambda m: console.print(m, markup=False, soft_wrap=True))
     print((out / "README.md").read_text())
@@ -497,8 +535,9 @@ def view_cmd(
 
     if max_frames < 2:
         raise ConfigError(f"--max-frames: must be at least 2, got {max_frames}")
-    if out.suffix.lower() not in (".html", ".htm"):
-        raise ConfigError(f"--out: expected an .html file, got '{out}'")
+    from igtbench.io import check_out_file
+
+    check_out_file(out, (".html", ".htm"))
     with console.status("loading the run ..."):
         replay = load_replay(run_dir, movement, controller)
     with console.status(f"writing {out} ..."):
@@ -518,24 +557,62 @@ def bench_cmd(
 ) -> None:
     """Time the control step: breakdown, IPOPT NLP reference, bare floor, scaling."""
     from igtbench.bench import bench_markdown, run_bench, write_bench
+    from igtbench.io import check_out_dir
 
+    check_out_dir(out, "bench")
     res = run_bench(quick, say=lambda m: console.print(m, markup=False))
     write_bench(res, out)
     print(bench_markdown(res))
     console.print(f"wrote {out}/bench.json and bench.md", markup=False)
 
 
+INTERRUPTED = "interrupted: finished runs are saved; rerun the same command to resume"
+
+
+def _terminate(signum: int, frame: object) -> None:
+    """SIGTERM (a scheduler's or a user's kill) ends the command like Ctrl-C: workers are stopped,
+    finished runs stay saved."""
+    raise KeyboardInterrupt
+
+
 def main() -> None:
-    """Entry point: configuration errors become one line on stderr and exit status 2."""
+    """Entry point: bad input (a config error, a bad option, an unusable path) becomes one line on
+    stderr and exit status 2; Ctrl-C or SIGTERM exits 130 with the resume hint."""
+    import signal
+
+    try:  # typer >= 0.25 carries its own click
+        from typer._click.exceptions import ClickException, NoArgsIsHelpError
+    except ImportError:  # pragma: no cover - older typer on the stock click
+        from click.exceptions import ClickException, NoArgsIsHelpError
+
     logging.basicConfig(level=logging.WARNING, format="%(levelname)s: %(message)s")
+    signal.signal(signal.SIGTERM, _terminate)
     try:
-        app()
+        # Not standalone: errors reach the handlers below. typer turns a KeyboardInterrupt into
+        # the return value 130 (and an explicit exit into its code).
+        code = app(standalone_mode=False)
+        if code == 130:
+            raise KeyboardInterrupt
+        if isinstance(code, int) and code != 0:
+            sys.exit(code)
     except ConfigError as err:
         print(f"error: {err}", file=sys.stderr)
         sys.exit(2)
-    except KeyboardInterrupt:
-        print("interrupted: finished runs are saved; rerun the same command to resume", file=sys.stderr)
+    except (KeyboardInterrupt, typer.Abort):
+        print(INTERRUPTED, file=sys.stderr)
         sys.exit(130)
+    except typer.Exit as exc:
+        sys.exit(exc.exit_code)
+    except NoArgsIsHelpError as exc:
+        exc.show()
+        sys.exit(0)
+    except ClickException as exc:  # a bad or missing option, an unknown command: one line
+        print(f"error: {exc.format_message()}", file=sys.stderr)
+        sys.exit(2)
+    except OSError as exc:  # e.g. a path too long, a full disk: name the file, no traceback
+        where = f"{exc.filename}: " if exc.filename else ""
+        print(f"error: {where}{exc.strerror or exc}", file=sys.stderr)
+        sys.exit(2)
 
 
 if __name__ == "__main__":

@@ -6,6 +6,7 @@ value becomes a :class:`ConfigError` whose one-line message names the file and t
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 from typing import Annotated, Any, TypeVar
 
@@ -23,8 +24,13 @@ DEFAULT_SCENARIO = CONFIG_DIR / "scenario" / "clinical.yaml"
 TABLE_ROBOT = CONFIG_DIR / "robot" / "carm_sid_max.yaml"
 TABLE_SCENARIO = CONFIG_DIR / "scenario" / "table.yaml"
 
-Vec3 = tuple[float, float, float]
-PositiveFloat = Annotated[float, Field(gt=0.0)]
+# Limits on magnitudes: a scene of a medical robot fits in 100 m; beyond, a value is a typo (and
+# coordinates of 1e300 broke the hull computation).
+MAX_COORD_M = 100.0
+MAX_HULL_VERTICES = 10_000  # convex hulls are built once, but a million vertices took minutes
+Coord = Annotated[float, Field(ge=-MAX_COORD_M, le=MAX_COORD_M)]
+Vec3 = tuple[Coord, Coord, Coord]
+PositiveFloat = Annotated[float, Field(gt=0.0, le=MAX_COORD_M)]
 
 
 class ConfigError(ValueError):
@@ -92,7 +98,7 @@ class ArcSegmentSpec(StrictModel):
 class HullSpec(StrictModel):
     """Raw vertices; the shape is their convex hull."""
 
-    vertices: list[Vec3]
+    vertices: list[Vec3] = Field(max_length=MAX_HULL_VERTICES)
 
     @field_validator("vertices")
     @classmethod
@@ -139,10 +145,10 @@ class JointSpec(StrictModel):
     name: str
     axis: Vec3
     origin: Vec3 = (0.0, 0.0, 0.0)
-    position_limits_rad: tuple[float, float]
-    velocity_limit_rad_s: PositiveFloat
-    acceleration_limit_rad_s2: PositiveFloat
-    jerk_limit_rad_s3: PositiveFloat
+    position_limits_rad: tuple[Annotated[float, Field(ge=-10.0, le=10.0)], Annotated[float, Field(ge=-10.0, le=10.0)]]
+    velocity_limit_rad_s: Annotated[float, Field(gt=0.0, le=10.0)]
+    acceleration_limit_rad_s2: Annotated[float, Field(gt=0.0, le=100.0)]
+    jerk_limit_rad_s3: Annotated[float, Field(gt=0.0, le=1000.0)]
 
     @field_validator("axis")
     @classmethod
@@ -165,6 +171,11 @@ class LinkSpec(StrictModel):
     name: str
     after_joint: int = Field(ge=1)
     hulls: list[ShapeSpec] = Field(min_length=1)
+
+    @model_validator(mode="after")
+    def _unique(self) -> "LinkSpec":
+        _refuse_duplicates([h.name for h in self.hulls], "hull names")
+        return self
 
 
 class SourceImageDistanceSpec(StrictModel):
@@ -211,6 +222,7 @@ class RobotSpec(StrictModel):
         names = [link.name for link in self.links]
         if len(set(names)) != len(names):
             raise ValueError("link names must be unique")
+        _refuse_duplicates([j.name for j in self.joints], "joint names")
         if self.end_effector not in names:
             raise ValueError(f"end_effector '{self.end_effector}' is not one of the links {names}")
         sid = self.source_image_distance
@@ -233,7 +245,22 @@ class ScenarioSpec(StrictModel):
 
     name: str
     obstacles: list[ShapeSpec] = Field(min_length=1)
-    start_q: list[float]
+    start_q: list[Annotated[float, Field(ge=-10.0, le=10.0)]]
+
+    @model_validator(mode="after")
+    def _unique(self) -> "ScenarioSpec":
+        _refuse_duplicates([o.name for o in self.obstacles], "obstacle names")
+        return self
+
+
+def _refuse_duplicates(names: list[str], what: str) -> None:
+    seen, twice = set(), []
+    for n in names:
+        if n in seen and n not in twice:
+            twice.append(n)
+        seen.add(n)
+    if twice:
+        raise ValueError(f"{what} must be unique ({', '.join(repr(n) for n in twice)} given twice)")
 
 
 # --------------------------------------------------------------------------- loading
@@ -244,32 +271,71 @@ M = TypeVar("M", bound=BaseModel)
 def _format_validation_error(source: str, err: ValidationError) -> str:
     parts = []
     for e in err.errors():
-        loc = ".".join(str(p) for p in e["loc"]) or "(top level)"
+        loc = ".".join(str(p) for p in e["loc"])
         msg = e["msg"].removeprefix("Value error, ")
-        parts.append(f"{loc}: {msg}")
+        parts.append(f"{loc}: {msg}" if loc else msg)
     return f"{source}: " + "; ".join(parts)
 
 
+MAX_CONFIG_BYTES = 20_000_000  # a config or movements file larger than this is refused unread
+
+
+class _UniqueKeyLoader(yaml.SafeLoader):
+    """YAML's safe loader, refusing a mapping that repeats a key (YAML keeps the last silently)."""
+
+
+def _unique_mapping(loader: _UniqueKeyLoader, node: yaml.MappingNode, deep: bool = False) -> dict:
+    seen: set = set()
+    for key_node, _ in node.value:
+        key = loader.construct_object(key_node, deep=deep)
+        if key in seen:
+            raise yaml.constructor.ConstructorError(None, None, f"duplicate key '{key}'", key_node.start_mark)
+        seen.add(key)
+    return loader.construct_mapping(node, deep=deep)
+
+
+_UniqueKeyLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _unique_mapping)
+
+
 def read_yaml(path: Path | str) -> Any:
-    """Read a YAML file, turning missing files and syntax errors into :class:`ConfigError`."""
+    """Read a YAML file, turning a missing, unreadable, non-UTF-8 or oversized file, a syntax
+    error and a repeated key into :class:`ConfigError`."""
     p = Path(path)
-    if not p.is_file():
-        raise ConfigError(f"{p}: file not found")
     try:
-        with p.open("r", encoding="utf-8") as fh:
-            return yaml.safe_load(fh)
+        if not p.is_file():
+            raise ConfigError(f"{p}: file not found")
+        if p.stat().st_size > MAX_CONFIG_BYTES:
+            raise ConfigError(f"{p}: larger than {MAX_CONFIG_BYTES // 1_000_000} MB; not a config file")
+        text = p.read_text(encoding="utf-8")
+    except UnicodeDecodeError as exc:
+        raise ConfigError(f"{p}: not UTF-8 text (byte {exc.start})") from None
+    except OSError as exc:
+        raise ConfigError(f"{p}: cannot read ({exc.strerror or exc})") from None
+    try:
+        return yaml.load(text, Loader=_UniqueKeyLoader)  # noqa: S506 (a SafeLoader)
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f" (line {mark.line + 1})" if mark is not None else ""
-        raise ConfigError(f"{p}: not valid YAML{where}") from None
+        problem = getattr(exc, "problem", None)
+        detail = f": {problem}" if problem and "duplicate key" in problem else ""
+        raise ConfigError(f"{p}: not valid YAML{where}{detail}") from None
+
+
+def _plain(data: Any, where: str = "") -> Any:
+    """``data`` as JSON text; YAML values JSON has no form for (dates, sets) are refused."""
+    try:
+        return json.dumps(data, allow_nan=True)
+    except (TypeError, ValueError) as exc:
+        raise ConfigError(f"{where}: holds a value that is not a plain number, string, list or mapping ({exc})") from None
 
 
 def parse_model(model: type[M], data: Any, source: str) -> M:
-    """Validate ``data`` as ``model``; errors name ``source`` and the key path."""
+    """Validate ``data`` as ``model``, strictly: a string or a boolean is never taken for a number
+    (``N: "16"``, ``start_q: [true, 0, 0]``), as in JSON; errors name ``source`` and the key path."""
     if not isinstance(data, dict):
         raise ConfigError(f"{source}: expected a mapping at the top level")
     try:
-        return model.model_validate(data)
+        return model.model_validate_json(_plain(data, source), strict=True)
     except ValidationError as err:
         raise ConfigError(_format_validation_error(source, err)) from None
 
@@ -289,6 +355,16 @@ def read_config(path: Path | str, _depth: int = 0) -> Any:
     if not isinstance(base, dict):
         raise ConfigError(f"{path}: extends: {base_name} does not hold a mapping")
     return base | data
+
+
+def config_digest(path: Path | str) -> str:
+    """sha256 of a config file's resolved content (``extends`` followed, keys sorted): a resumed
+    run checks it, so a robot or scenario edited between an interrupted run and its resume is
+    noticed whatever its path."""
+    import hashlib
+
+    text = json.dumps(read_config(path), sort_keys=True, allow_nan=True, default=str)
+    return hashlib.sha256(text.encode("utf-8")).hexdigest()
 
 
 def load_model(model: type[M], path: Path | str) -> M:

@@ -14,9 +14,9 @@ from pathlib import Path
 from typing import Literal
 
 import numpy as np
-from pydantic import Field, field_validator
+from pydantic import Field, ValidationError, field_validator, model_validator
 
-from igtbench.config import load_model
+from igtbench.config import ConfigError, load_model
 from igtbench.mpc import MPCCore, MPCParams, PointSet
 from igtbench.shrink import ShrinkError, shrink_closest_point, smooth_future_points
 from igtbench.world import World
@@ -47,6 +47,12 @@ class ControllerParams(MPCParams):
             raise ValueError("future_steps must be a non-empty list of steps >= 1")
         return steps
 
+    @model_validator(mode="after")
+    def _within_horizon(self) -> "ControllerParams":
+        if self.future_steps is not None and max(self.future_steps) > self.N:
+            raise ValueError(f"future_steps {self.future_steps} exceed the horizon N = {self.N}")
+        return self
+
     def resolved_future_steps(self) -> list[int]:
         steps = self.future_steps or [self.N // 2]
         if max(steps) > self.N:
@@ -62,10 +68,20 @@ PAPER_PARAMS: dict[str, dict] = {
 
 
 def load_params(path: Path | str | None, controller: str, **overrides: object) -> ControllerParams:
-    """Parameters from a YAML file (or the paper's for ``controller``), with CLI overrides."""
+    """Parameters from a YAML file (or the paper's for ``controller``), with command-line
+    overrides; a bad value is a one-line :class:`ConfigError` naming the file (once) or the option."""
     base = load_model(ControllerParams, path).model_dump(exclude_unset=True) if path else dict(PAPER_PARAMS[controller])
-    base.update({k: v for k, v in overrides.items() if v is not None})
-    return ControllerParams.model_validate(base)
+    given = {k: v for k, v in overrides.items() if v is not None}
+    try:
+        return ControllerParams.model_validate(base | given)
+    except ValidationError as err:
+        e = err.errors()[0]
+        field = str(e["loc"][0]) if e["loc"] else ""
+        msg = e["msg"].removeprefix("Value error, ")
+        if field in given:
+            raise ConfigError(f"--{field.replace('_', '-')}: {msg}") from None
+        where = f"{path}" if path else f"{controller} parameters"
+        raise ConfigError(f"{where}: {'.'.join(map(str, e['loc'])) + ': ' if e['loc'] else ''}{msg}") from None
 
 
 @dataclass

@@ -18,8 +18,8 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from igtbench.config import ConfigError
-from igtbench.io import write_atomic, write_json
+from igtbench.config import DEFAULT_ROBOT, DEFAULT_SCENARIO, ConfigError, config_digest
+from igtbench.io import read_checkpoint, write_atomic, write_json
 from igtbench.metrics import EXTRA, METRICS
 from igtbench.movements import Movement
 from igtbench.parallel import RunTask, run_parallel
@@ -45,8 +45,11 @@ class EvaluationSpec:
     d_min_m: float
 
     def to_json(self) -> dict[str, Any]:
-        return {"robot": self.robot, "scenario": self.scenario, "movements": self.movements,
-                "params": self.params, "d_min_m": self.d_min_m}
+        """The spec, with the content digests of the robot and scenario files (by content, not path)."""
+        return {"robot": self.robot, "scenario": self.scenario,
+                "robot_sha256": config_digest(self.robot or DEFAULT_ROBOT),
+                "scenario_sha256": config_digest(self.scenario or DEFAULT_SCENARIO),
+                "movements": self.movements, "params": self.params, "d_min_m": self.d_min_m}
 
 
 def movement_records(movements: Iterable[Movement]) -> list[dict[str, Any]]:
@@ -72,8 +75,11 @@ def prepare_dir(out_dir: Path, spec: EvaluationSpec | dict[str, Any], force: boo
             old = json.loads(spec_file.read_text())
         except json.JSONDecodeError:
             raise ConfigError(f"{spec_file}: damaged; delete it or pass --force") from None
-        if old != json.loads(json.dumps(spec_json)):
-            raise ConfigError(f"{out_dir}: holds a {kind} with other settings; choose another --out or pass --force")
+        new = json.loads(json.dumps(spec_json))
+        if old != new:
+            changed = sorted(k for k in set(old) | set(new) if old.get(k) != new.get(k))
+            raise ConfigError(f"{out_dir}: holds a {kind} with other settings ({', '.join(changed)} changed); "
+                              f"rerun the same command with the same files, or choose another --out, or pass --force")
         if (out_dir / "manifest.json").exists():
             raise ConfigError(f"{out_dir}: {kind} already finished; pass --force to run it again")
     if force and out_dir.exists():
@@ -100,6 +106,11 @@ def run_tasks(
         for c, m in keys if not _task_file(out_dir, c, m["index"]).exists()
     ]
 
+    for c, m in keys:  # a damaged checkpoint stops the run before any work, naming the file
+        f = _task_file(out_dir, c, m["index"])
+        if f.exists():
+            read_checkpoint(f, "delete it to redo that run")
+
     def record(result: dict[str, Any]) -> None:
         result.pop("tag", None)
         write_json(_task_file(out_dir, result["controller"], result["movement"]), result)
@@ -107,7 +118,7 @@ def run_tasks(
             on_done(result)
 
     run_parallel(todo, jobs, executor, scheduler, record)
-    return [json.loads(_task_file(out_dir, c, m["index"]).read_text()) for c, m in keys]
+    return [read_checkpoint(_task_file(out_dir, c, m["index"]), "delete it to redo that run") for c, m in keys]
 
 
 # --------------------------------------------------------------------------- outputs
@@ -150,8 +161,24 @@ def report_from_dir(out_dir: Path) -> pd.DataFrame:
         pe = pd.read_csv(out_dir / "prediction_error.csv")
     except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as exc:
         raise ConfigError(f"{out_dir}: cannot read metrics.csv / prediction_error.csv ({exc})") from None
+    path = out_dir / "metrics.csv"
     missing = [c for c in ("controller", "movement", *METRICS, *EXTRA) if c not in metrics.columns]
     if missing:
-        raise ConfigError(f"{out_dir / 'metrics.csv'}: missing columns {', '.join(missing)}")
+        raise ConfigError(f"{path}: missing columns {', '.join(missing)}")
+    unknown = sorted(set(metrics.controller.astype(str)) - set(CONTROLLER_ORDER))
+    if unknown:
+        raise ConfigError(f"{path}: unknown controller(s) {', '.join(unknown)} (expected {', '.join(CONTROLLER_ORDER)})")
+    for c in CONTROLLER_ORDER:
+        if not (metrics.controller == c).any():
+            raise ConfigError(f"{path}: no rows of the {c} controller; Table III compares both")
+    for col in ("movement", *METRICS, "qp_failures", "min_distance_m", "point_switches"):
+        values = pd.to_numeric(metrics[col], errors="coerce")
+        bad = values.isna() | ~np.isfinite(values.astype(float))
+        if bad.any():
+            row = int(np.flatnonzero(bad.to_numpy())[0])
+            raise ConfigError(f"{path}: column {col}, row {row + 2}: '{metrics[col].iloc[row]}' is not a finite number")
+        metrics[col] = values
+    if not metrics["collided"].astype(str).str.lower().isin(["true", "false", "1", "0"]).all():
+        raise ConfigError(f"{path}: column collided: expected True or False")
     metrics["collided"] = metrics["collided"].astype(str).str.lower().isin(["true", "1"])
     return build_report(out_dir, metrics, pe)

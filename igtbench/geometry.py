@@ -5,7 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.spatial import ConvexHull
+from scipy.spatial import ConvexHull, QhullError
 
 from igtbench.config import ArcSegmentSpec, BoxSpec, CylinderSpec, ShapeSpec
 
@@ -94,7 +94,10 @@ class HullMesh:
 def convex_hull(points: np.ndarray) -> HullMesh:
     """Convex hull of ``points`` (n >= 4, not coplanar); keeps only the extreme vertices."""
     pts = np.asarray(points, dtype=float)
-    hull = ConvexHull(pts)
+    try:
+        hull = ConvexHull(pts)
+    except QhullError as exc:
+        raise ValueError(f"no convex hull ({str(exc).strip().splitlines()[0]})") from None
     keep = np.unique(hull.vertices)
     remap = -np.ones(len(pts), dtype=int)
     remap[keep] = np.arange(len(keep))

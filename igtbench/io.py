@@ -14,6 +14,8 @@ from typing import Any
 
 import numpy as np
 
+from igtbench.config import ConfigError
+
 PACKAGES = ("igtbench", "casadi", "python-fcl", "numpy", "scipy", "pandas", "scikit-optimize", "pydantic", "typer")
 
 
@@ -99,3 +101,77 @@ def manifest(config: dict[str, Any], seed: int | None = None, **extra: Any) -> d
         "config": config,
         **extra,
     }
+
+
+# --------------------------------------------------------------------------- output folders
+
+# What each kind of results folder holds: the first marker found names the folder's kind.
+_KIND_MARKERS = (
+    ("reproduce", ("table_ii.md", "tune_baseline", "tune_predictive")),
+    ("tune", ("tune.json", "calls.jsonl")),
+    ("ablation", ("ablation.json",)),
+    ("study", ("operators.csv", "trials.csv")),
+    ("evaluation", ("evaluation.json", "metrics.csv")),
+    ("simulate", ("summary.json", "trajectory.csv")),
+    ("bench", ("bench.json",)),
+)
+
+
+def folder_kind(folder: Path) -> tuple[str, str] | None:
+    """(kind, marker file) of a results folder, or None for a folder that holds no run."""
+    for kind, markers in _KIND_MARKERS:
+        for name in markers:
+            if (folder / name).exists():
+                return kind, name
+    return None
+
+
+def _writable_ancestor(path: Path) -> Path:
+    """The nearest existing ancestor of ``path`` (the folder a new file or folder goes in)."""
+    p = path.absolute()
+    while not p.exists():
+        p = p.parent
+    return p
+
+
+def check_out_dir(out: Path, kind: str, force: bool = False, must_be_empty: bool = False, option: str = "--out") -> None:
+    """Before any work: ``out`` can hold this ``kind`` of run. It must be a folder (or not exist
+    yet, with a writable parent); a folder of another kind of run is refused, even with --force
+    (a folder holds one kind of run); ``must_be_empty`` refuses a non-empty folder without --force."""
+    try:
+        if out.exists() and not out.is_dir():
+            raise ConfigError(f"{option}: {out} is a file, not a folder")
+        if out.is_dir():
+            found = folder_kind(out)
+            if found and found[0] != kind:
+                article = "an" if found[0][0] in "aeiou" else "a"
+                raise ConfigError(f"{option}: {out} holds {article} {found[0]} run ({found[1]}); choose another folder")
+            if must_be_empty and not force and any(out.iterdir()):
+                raise ConfigError(f"{option}: {out} is not empty; pass --force to overwrite it")
+        base = _writable_ancestor(out)
+        if not base.is_dir() or not os.access(base, os.W_OK | os.X_OK):
+            raise ConfigError(f"{option}: cannot write in {base}")
+    except OSError as exc:
+        raise ConfigError(f"{option}: {out}: {exc.strerror or exc}") from None
+
+
+def check_out_file(out: Path, suffixes: tuple[str, ...], option: str = "--out") -> None:
+    """Before any work: ``out`` is a file name with one of ``suffixes`` in a writable place."""
+    try:
+        if out.suffix.lower() not in suffixes:
+            raise ConfigError(f"{option}: expected a {' or '.join(suffixes)} file, got '{out}'")
+        if out.is_dir():
+            raise ConfigError(f"{option}: {out} is a folder, not a file")
+        base = _writable_ancestor(out.parent)
+        if not base.is_dir() or not os.access(base, os.W_OK | os.X_OK):
+            raise ConfigError(f"{option}: cannot write in {base}")
+    except OSError as exc:
+        raise ConfigError(f"{option}: {out}: {exc.strerror or exc}") from None
+
+
+def read_checkpoint(path: Path, way_out: str = "delete it to redo that part, or pass --force") -> Any:
+    """A JSON checkpoint; a truncated or damaged one is a one-line error naming it and the way out."""
+    try:
+        return json.loads(path.read_text(encoding="utf-8"))
+    except (json.JSONDecodeError, UnicodeDecodeError):
+        raise ConfigError(f"{path}: damaged checkpoint (not JSON); {way_out}") from None

@@ -13,7 +13,9 @@ from pathlib import Path
 
 import numpy as np
 import yaml
-from pydantic import Field
+from typing import Annotated
+
+from pydantic import Field, model_validator
 
 from igtbench.config import ConfigError, StrictModel, parse_model, read_yaml
 from igtbench.io import write_atomic
@@ -23,9 +25,9 @@ TS_S = 0.1  # controller sample time [s]
 
 
 class MovementSettings(StrictModel):
-    segments: int = Field(4, ge=1)
-    segment_duration_s: float = Field(2.5, gt=0.0)
-    speed_max_rad_s: float = Field(0.25, gt=0.0)
+    segments: int = Field(4, ge=1, le=1000)
+    segment_duration_s: float = Field(2.5, ge=TS_S, le=600.0, description="at least one control sample")
+    speed_max_rad_s: float = Field(0.25, gt=0.0, le=10.0)
 
 
 @dataclass(frozen=True)
@@ -68,6 +70,10 @@ def generate_movements(count: int, seed: int, settings: MovementSettings | None 
     """``count`` movements, movement i drawn from ``SeedSequence(seed).spawn(count)[i]``."""
     if count < 1:
         raise ConfigError(f"--count: must be at least 1, got {count}")
+    if count > 100_000:
+        raise ConfigError(f"--count: at most 100000 movements, got {count}")
+    if seed < 0:
+        raise ConfigError(f"--seed: must be >= 0, got {seed}")
     settings = settings or MovementSettings()
     streams = np.random.SeedSequence(seed).spawn(count)
     movements = []
@@ -78,15 +84,27 @@ def generate_movements(count: int, seed: int, settings: MovementSettings | None 
     return MovementSet(seed, settings, movements)
 
 
+Speed = Annotated[float, Field(ge=-10.0, le=10.0)]
+
+
 class _MovementEntry(StrictModel):
     index: int = Field(ge=0)
-    segments_rad_s: list[tuple[float, float, float]] = Field(min_length=1)
+    segments_rad_s: list[tuple[Speed, Speed, Speed]] = Field(min_length=1, max_length=1000)
 
 
 class _MovementFile(StrictModel):
-    seed: int
+    seed: int = Field(ge=0)
     settings: MovementSettings
-    movements: list[_MovementEntry] = Field(min_length=1)
+    movements: list[_MovementEntry] = Field(min_length=1, max_length=100_000)
+
+    @model_validator(mode="after")
+    def _unique(self) -> "_MovementFile":
+        seen: set[int] = set()
+        for e in self.movements:
+            if e.index in seen:
+                raise ValueError(f"movements: index {e.index} given twice (each run is keyed by its index)")
+            seen.add(e.index)
+        return self
 
 
 def save_movements(movement_set: MovementSet, path: Path) -> None:

@@ -42,12 +42,12 @@ class MPCParams(StrictModel):
     """Tunable MPC parameters (Table II) and solver settings."""
 
     N: int = Field(16, ge=2, le=200)
-    S: float = Field(1.1e5, gt=0.0)
-    eps_ub: float = Field(0.12, gt=0.0)
-    d_lb: float | None = Field(None, gt=0.0, description="distance lower bound; default eps_ub")
-    Q: float = Field(1.0, gt=0.0)
-    R: float = Field(10.0, ge=0.0)
-    ts_s: float = Field(0.1, gt=0.0)
+    S: float = Field(1.1e5, gt=0.0, le=1e12)
+    eps_ub: float = Field(0.12, gt=0.0, le=1.0)
+    d_lb: float | None = Field(None, gt=0.0, le=1.0, description="distance lower bound; default eps_ub")
+    Q: float = Field(1.0, gt=0.0, le=1e6)
+    R: float = Field(10.0, ge=0.0, le=1e6)
+    ts_s: float = Field(0.1, ge=0.001, le=1.0)
     solver: str = "qpoases"
     sqp_iterations: int = Field(1, ge=1, le=20)
     formulation: Literal["rti", "nlp"] = Field(

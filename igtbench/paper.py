@@ -16,8 +16,8 @@ from typing import Any
 import pandas as pd
 from pydantic import Field
 
-from igtbench.ablation import DEFAULT_ABLATION, ablation_finished, n_runs, rebuild_report, run_ablation
-from igtbench.config import ConfigError, StrictModel, load_model, read_yaml
+from igtbench.ablation import DEFAULT_ABLATION, ablation_finished, load_ablation_config, n_runs, rebuild_report, run_ablation
+from igtbench.config import ConfigError, StrictModel, load_model, parse_model, read_yaml
 from igtbench.controllers import CONTROLLERS, ControllerParams
 from igtbench.evaluation import (
     EvaluationSpec,
@@ -85,22 +85,18 @@ class Pipeline(StrictModel):
     ablation: AblationStage = Field(default_factory=AblationStage)
     quick: QuickSizes = Field(default_factory=QuickSizes)
 
-    def sized(self, quick: bool) -> "Pipeline":
+    def sized(self, quick: bool, source: str = "pipeline") -> "Pipeline":
         if not quick:
             return self
-        try:
-            return Pipeline(
-                tuning=TuningSize.model_validate(self.tuning.model_dump() | self.quick.tuning),
-                evaluation=EvaluationSize.model_validate(self.evaluation.model_dump() | self.quick.evaluation),
-                study=StudySize.model_validate(self.study.model_dump() | self.quick.study),
-                ablation=self.ablation,
-            )
-        except ValueError as err:
-            raise ConfigError(f"quick: {err}") from None
+        data = {"tuning": self.tuning.model_dump() | self.quick.tuning,
+                "evaluation": self.evaluation.model_dump() | self.quick.evaluation,
+                "study": self.study.model_dump() | self.quick.study, "ablation": self.ablation.model_dump()}
+        return parse_model(Pipeline, data, f"{source} (with its quick sizes)")
 
 
-def load_pipeline(path: Path | str | None = None) -> Pipeline:
-    return load_model(Pipeline, path or DEFAULT_PIPELINE)
+def load_pipeline(path: Path | str | None = None, quick: bool = False) -> Pipeline:
+    """The pipeline, at its quick sizes if asked; every bad value is one line naming the file."""
+    return load_model(Pipeline, path or DEFAULT_PIPELINE).sized(quick, str(path or DEFAULT_PIPELINE))
 
 
 def _sci(v: float) -> str:
@@ -174,7 +170,7 @@ def reproduce(
 ) -> dict[str, Any]:
     """Run (or finish) the pipeline into ``out_dir``; return a summary."""
     started = time.time()
-    pipe = load_pipeline(pipeline_path).sized(quick)
+    pipe = load_pipeline(pipeline_path, quick)
     ablation_config = (Path(pipeline_path or DEFAULT_PIPELINE).resolve().parent / pipe.ablation.config
                        if pipe.ablation.config else DEFAULT_ABLATION)
     ablation_quick = quick or pipe.ablation.quick
@@ -191,6 +187,11 @@ def reproduce(
     eval_set = generate_movements(pipe.evaluation.count, pipe.evaluation.seed)
     if pipe.tuning.seed == pipe.evaluation.seed:
         raise ConfigError(f"{pipeline_path or DEFAULT_PIPELINE}: tuning and evaluation seeds must differ")
+    # Every later stage's inputs too, before the first call of the first tune.
+    scfg = parse_model(StudyConfig, load_study_config().model_dump() | pipe.study.model_dump(),
+                       f"{pipeline_path or DEFAULT_PIPELINE}: study")
+    if pipe.ablation.run:
+        load_ablation_config(ablation_config)
 
     best: dict[str, dict[str, Any]] = {}
     summaries: dict[str, Any] = {}
@@ -221,7 +222,6 @@ def reproduce(
 
     sdir = out_dir / "study"
     world = load_world()
-    scfg = StudyConfig.model_validate(load_study_config().model_dump() | pipe.study.model_dump())
     collisions_ref = reference["table_iii_vr"]["collisions_pct"]
     sspec = study_spec(world, scfg, params, mcfg.d_min_m)
     if _finished(sdir, sspec.to_json()) and len(load_results(sdir)) == 2 * len(sspec.movements):

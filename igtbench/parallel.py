@@ -11,6 +11,7 @@ from __future__ import annotations
 import json
 import os
 import signal
+import sys
 import threading
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
@@ -147,18 +148,41 @@ def _run_local(tasks: Sequence[RunTask], jobs: int, scheduler: str | None) -> It
             if main:
                 signal.signal(signal.SIGINT, old)
         return
-    with ProcessPoolExecutor(max_workers=min(jobs, len(tasks))) as pool:
+    pool = ProcessPoolExecutor(max_workers=min(jobs, len(tasks)), initializer=_worker_init, initargs=(os.getpid(),))
+    try:
         futures = {pool.submit(run_task, t): i for i, t in enumerate(tasks)}
         pending = set(futures)
-        try:
-            while pending:
-                done, pending = wait(pending, return_when=FIRST_COMPLETED)
-                for fut in done:
-                    yield futures[fut], fut.result()
-        except BaseException:
-            for fut in pending:
-                fut.cancel()
-            raise
+        while pending:
+            done, pending = wait(pending, return_when=FIRST_COMPLETED)
+            for fut in done:
+                yield futures[fut], fut.result()
+    except BaseException:
+        # Interrupted (Ctrl-C, SIGTERM, an error): stop the workers now rather than let them
+        # finish runs nobody will record.
+        workers = list(getattr(pool, "_processes", {}).values())
+        pool.shutdown(wait=False, cancel_futures=True)
+        for w in workers:
+            if w.is_alive():
+                w.terminate()
+        for w in workers:
+            w.join(timeout=5)
+        raise
+    else:
+        pool.shutdown(wait=True)
+
+
+def _worker_init(parent_pid: int) -> None:
+    """In each worker: die with the parent, whatever kills it (SIGKILL included: Linux's
+    PR_SET_PDEATHSIG), and leave Ctrl-C to the parent, which stops the workers itself."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    if sys.platform.startswith("linux"):
+        import ctypes
+
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
+        signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    if os.getppid() != parent_pid:  # the parent died before the line above took effect
+        os._exit(1)
 
 
 def _run_dask(tasks: Sequence[RunTask], jobs: int, scheduler: str | None) -> Iterator[tuple[int, dict[str, Any]]]:

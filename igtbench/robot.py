@@ -14,7 +14,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from igtbench.config import RobotSpec, load_robot_spec
+from igtbench.config import DEFAULT_ROBOT, ConfigError, RobotSpec, load_robot_spec
 from igtbench.geometry import HullMesh, convex_hull, shape_vertices
 
 
@@ -71,13 +71,21 @@ class Robot:
         for li, link in enumerate(spec.links):
             shift = sid.offset_m if sid is not None and sid.link == link.name else np.zeros(3)
             for shape in link.hulls:
-                hulls.append(RobotHull(f"{link.name}/{shape.name}", li, convex_hull(shape_vertices(shape) + shift)))
+                try:
+                    mesh = convex_hull(shape_vertices(shape) + shift)
+                except ValueError as exc:
+                    raise ConfigError(f"links.{li}.hulls: '{shape.name}': {exc}") from None
+                hulls.append(RobotHull(f"{link.name}/{shape.name}", li, mesh))
         self.hulls = hulls
         self.hull_links = np.array([h.link_index for h in hulls], dtype=int)
 
     @classmethod
     def from_file(cls, path: Path | str | None = None) -> "Robot":
-        return cls(load_robot_spec(path))
+        spec = load_robot_spec(path)
+        try:
+            return cls(spec)
+        except ConfigError as exc:
+            raise ConfigError(f"{path or DEFAULT_ROBOT}: {exc}") from None
 
     # ------------------------------------------------------------------ numpy kinematics
 

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from igtbench.config import DEFAULT_SCENARIO, ScenarioSpec, load_scenario_spec
+from igtbench.config import DEFAULT_SCENARIO, ConfigError, ScenarioSpec, load_scenario_spec
 from igtbench.geometry import HullMesh, convex_hull, shape_vertices
 
 
@@ -21,10 +21,16 @@ class Scenario:
 
     @classmethod
     def from_spec(cls, spec: ScenarioSpec, source: str = "<memory>") -> "Scenario":
+        meshes = []
+        for i, o in enumerate(spec.obstacles):
+            try:
+                meshes.append(convex_hull(shape_vertices(o)))
+            except ValueError as exc:
+                raise ConfigError(f"{source}: obstacles.{i}: '{o.name}': {exc}") from None
         return cls(
             name=spec.name,
             obstacle_names=[o.name for o in spec.obstacles],
-            meshes=[convex_hull(shape_vertices(o)) for o in spec.obstacles],
+            meshes=meshes,
             start_q=np.asarray(spec.start_q, dtype=float),
             source=source,
         )

@@ -24,9 +24,9 @@ import pandas as pd
 import yaml
 from pydantic import Field, model_validator
 
-from igtbench.config import CONFIG_DIR, ConfigError, StrictModel, load_model
+from igtbench.config import CONFIG_DIR, DEFAULT_ROBOT, DEFAULT_SCENARIO, ConfigError, StrictModel, config_digest, load_model
 from igtbench.controllers import ControllerParams
-from igtbench.io import write_atomic, write_json
+from igtbench.io import read_checkpoint, write_atomic, write_json
 from igtbench.metrics import METRICS, MetricsConfig, weighted_cost
 from igtbench.parallel import RunTask, run_parallel
 
@@ -62,6 +62,23 @@ class TuningConfig(StrictModel):
 
     @model_validator(mode="after")
     def _valid(self) -> "TuningConfig":
+        n = self.search.N
+        if n.low != int(n.low) or n.high != int(n.high):
+            raise ValueError(f"search.N: the horizon bounds must be whole numbers, got [{n.low:g}, {n.high:g}]")
+        unknown = set(self.fixed) - set(ControllerParams.model_fields)
+        if unknown:
+            raise ValueError(f"fixed: unknown parameter(s) {', '.join(sorted(unknown))} "
+                             f"(keys of ControllerParams: {', '.join(ControllerParams.model_fields)})")
+        for corner in ((n.low, self.search.S.low, self.search.eps_ub.low), (n.high, self.search.S.high, self.search.eps_ub.high)):
+            values = dict(self.fixed) | {"N": int(corner[0]), "S": corner[1], "eps_ub": corner[2]}
+            try:
+                ControllerParams.model_validate(values)
+            except ValueError as err:
+                first = err.errors()[0] if hasattr(err, "errors") else {"loc": (), "msg": str(err)}
+                where = ".".join(map(str, first["loc"]))
+                raise ValueError(f"search: N, S, eps_ub = {corner[0]:g}, {corner[1]:g}, {corner[2]:g} with fixed "
+                                 f"{dict(self.fixed)} is not a valid parameter set ({where + ': ' if where else ''}"
+                                 f"{first['msg'].removeprefix('Value error, ')})") from None
         bad = set(self.initial_points) - {"baseline", "predictive"}
         if bad:
             raise ValueError(f"initial_points: unknown controller(s) {', '.join(sorted(bad))}")
@@ -117,6 +134,8 @@ class TuneSetup:
             "controller": self.controller, "config": self.config.model_dump(exclude={"calls"}),
             "metrics": self.metrics.model_dump(),
             "movements": self.movements, "robot": self.robot, "scenario": self.scenario,
+            "robot_sha256": config_digest(self.robot or DEFAULT_ROBOT),
+            "scenario_sha256": config_digest(self.scenario or DEFAULT_SCENARIO),
         }))
 
 
@@ -139,15 +158,28 @@ def evaluate_params(setup: TuneSetup, x: list[Any], jobs: int, executor: str, sc
 
 
 def _read_calls(path: Path) -> list[dict[str, Any]]:
+    """The finished calls. Only the last line may be cut (a kill while it was written: that call
+    is redone); a damaged line before it is refused, as dropping it would drop every later call."""
     if not path.exists():
         return []
+    try:
+        lines = path.read_text(encoding="utf-8").splitlines()
+    except UnicodeDecodeError:
+        raise ConfigError(f"{path}: damaged (not UTF-8 text); delete the tune folder to start again") from None
     rows = []
-    for line in path.read_text().splitlines():
-        if line.strip():
-            try:
-                rows.append(json.loads(line))
-            except json.JSONDecodeError:
+    for n, line in enumerate(lines, start=1):
+        if not line.strip():
+            continue
+        try:
+            row = json.loads(line)
+            if not isinstance(row, dict) or not {"call", "cost", *PARAM_NAMES} <= set(row):
+                raise ValueError
+            rows.append(row)
+        except ValueError:
+            if n == len(lines):
                 break  # a line cut by a kill: the call is redone
+            raise ConfigError(f"{path}: line {n} is damaged (later calls follow it); repair or delete that line, "
+                              f"or delete the tune folder to start again") from None
     return rows
 
 
@@ -166,8 +198,11 @@ def prepare_tune_dir(out_dir: Path, setup: TuneSetup, resume: bool) -> list[dict
     if ident_file.exists():
         if not resume:
             raise ConfigError(f"{out_dir}: holds a tune already; pass --resume to continue it or choose another --out")
-        if json.loads(ident_file.read_text()) != setup.identity():
-            raise ConfigError(f"{out_dir}: holds a tune with other settings; --resume needs the same command")
+        old, new = read_checkpoint(ident_file, "delete the tune folder to start again"), setup.identity()
+        if old != new:
+            changed = sorted(k for k in set(old) | set(new) if old.get(k) != new.get(k))
+            raise ConfigError(f"{out_dir}: holds a tune with other settings ({', '.join(changed)} changed); "
+                              f"--resume needs the same command and the same files")
         # Rewrite the call log without a trailing partial line.
         write_atomic(calls_file, "".join(json.dumps(r) + "\n" for r in done))
         return done

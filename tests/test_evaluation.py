@@ -261,6 +261,7 @@ def test_interrupt_and_resume(reference, tmp_path, sig):
     assert rc != 0
     if sig == signal.SIGINT:
         assert "Traceback" not in err, err
+        assert rc == 130 and "interrupted: finished runs are saved" in err, err
     assert not (out / "manifest.json").exists()
     done = run_mtimes(out)
     assert 1 <= len(done) < N_TASKS

@@ -1,0 +1,278 @@
+"""A corpus of bad inputs across every config kind and command.
+
+Each case must end before any work with exit status 2 and one line on stderr ("error: ..."),
+without a traceback, and must write nothing. The commands run in this process (``main()`` with
+patched argv), so the corpus takes seconds.
+"""
+
+from __future__ import annotations
+
+import copy
+import json
+import sys
+from collections.abc import Callable
+from pathlib import Path
+
+import pytest
+import yaml
+
+from igtbench.cli import main
+from igtbench.config import CONFIG_DIR, DEFAULT_ROBOT, DEFAULT_SCENARIO
+
+REPO = CONFIG_DIR.parent
+ROBOT = yaml.safe_load(DEFAULT_ROBOT.read_text(encoding="utf-8"))
+SCENARIO = yaml.safe_load(DEFAULT_SCENARIO.read_text(encoding="utf-8"))
+TUNING = yaml.safe_load((CONFIG_DIR / "tuning.yaml").read_text(encoding="utf-8"))
+METRICS = yaml.safe_load((CONFIG_DIR / "metrics.yaml").read_text(encoding="utf-8"))
+STUDY = yaml.safe_load((CONFIG_DIR / "study.yaml").read_text(encoding="utf-8"))
+PIPELINE = yaml.safe_load((REPO / "experiments" / "paper.yaml").read_text(encoding="utf-8"))
+ABLATION = yaml.safe_load((REPO / "experiments" / "ablation.yaml").read_text(encoding="utf-8"))
+MOVEMENTS = {"seed": 2, "settings": {"segments": 1, "segment_duration_s": 1.0, "speed_max_rad_s": 0.25},
+             "movements": [{"index": 0, "segments_rad_s": [[0.1, 0.0, 0.0]]}]}
+
+
+def edited(base: dict, change: Callable[[dict], None]) -> dict:
+    data = copy.deepcopy(base)
+    change(data)
+    return data
+
+
+def set_in(path: str, value):
+    """A change that sets a dotted key path (list indices as numbers)."""
+    def change(d):
+        keys = path.split(".")
+        for k in keys[:-1]:
+            d = d[int(k)] if isinstance(d, list) else d[k]
+        last = keys[-1]
+        if isinstance(d, list):
+            d[int(last)] = value
+        else:
+            d[last] = value
+    return change
+
+
+# A case: (id, files to write {name: data or bytes}, argv (with {tmp}), fragments of the message)
+# Data files: dict -> YAML, str -> text as is, bytes -> raw bytes.
+def robot_case(name, change, *fragments):
+    return (f"robot-{name}", {"r.yaml": edited(ROBOT, change)}, ["robot", "check", "--robot", "{tmp}/r.yaml"], fragments)
+
+
+def scenario_case(name, change, *fragments):
+    return (f"scenario-{name}", {"s.yaml": edited(SCENARIO, change)}, ["robot", "check", "--scenario", "{tmp}/s.yaml"],
+            fragments)
+
+
+def params_case(name, params, *fragments):
+    return (f"params-{name}", {"p.yaml": params, "m.yaml": MOVEMENTS},
+            ["simulate", "--controller", "predictive", "--movements", "{tmp}/m.yaml", "--params", "{tmp}/p.yaml",
+             "--out", "{tmp}/out"], fragments)
+
+
+def movements_case(name, data, *fragments):
+    return (f"movements-{name}", {"m.yaml": data},
+            ["evaluate", "--movements", "{tmp}/m.yaml", "--out", "{tmp}/out"], fragments)
+
+
+def tuning_case(name, change, *fragments):
+    return (f"tuning-{name}", {"t.yaml": edited(TUNING, change)},
+            ["tune", "--controller", "baseline", "--config", "{tmp}/t.yaml", "--count", "1", "--out", "{tmp}/out"], fragments)
+
+
+def metrics_case(name, change, *fragments):
+    return (f"metrics-{name}", {"mc.yaml": edited(METRICS, change)},
+            ["evaluate", "--count", "1", "--metrics-config", "{tmp}/mc.yaml", "--out", "{tmp}/out"], fragments)
+
+
+def pipeline_case(name, change, *fragments, quick=False):
+    return (f"pipeline-{name}", {"pipe.yaml": edited(PIPELINE, change)},
+            ["reproduce", "--pipeline", "{tmp}/pipe.yaml", "--out", "{tmp}/out", *(["--quick"] if quick else [])], fragments)
+
+
+def study_case(name, change, *fragments):
+    return (f"study-{name}", {"st.yaml": edited(STUDY, change)}, ["study", "--config", "{tmp}/st.yaml", "--out", "{tmp}/out"],
+            fragments)
+
+
+def ablation_case(name, change, *fragments):
+    data = edited(ABLATION, change)
+    for scene in data.get("scenes", {}).values():  # scene paths are relative to the config file
+        for k in ("robot", "scenario"):
+            if isinstance(scene, dict) and isinstance(scene.get(k), str) and scene[k].startswith("../"):
+                scene[k] = str((REPO / "experiments" / scene[k]).resolve())
+    return (f"ablation-{name}", {"a.yaml": data}, ["ablate", "--config", "{tmp}/a.yaml", "--out", "{tmp}/out"], fragments)
+
+
+def duplicate_key_text(base: dict, key: str, first, second) -> str:
+    text = yaml.safe_dump({k: v for k, v in base.items() if k != key}, sort_keys=False)
+    return f"{key}: {json.dumps(first)}\n{key}: {json.dumps(second)}\n" + text
+
+
+CASES = [
+    # ---- robot files
+    robot_case("unknown-key", set_in("colour", "blue"), "colour"),
+    robot_case("string-number", set_in("joints.0.velocity_limit_rad_s", "0.3"), "joints.0.velocity_limit_rad_s"),
+    robot_case("bool-number", set_in("joints.1.jerk_limit_rad_s3", True), "joints.1.jerk_limit_rad_s3"),
+    robot_case("huge-coordinate", set_in("links.1.hulls.0.position", [1e300, 0.0, 0.0]), "links.1.hulls.0.position"),
+    robot_case("absurd-speed-limit", set_in("joints.0.velocity_limit_rad_s", 1e300), "velocity_limit_rad_s"),
+    robot_case("duplicate-hull-names", set_in("links.0.hulls.1.name", "beam_horizontal"), "hull names must be unique"),
+    robot_case("duplicate-joint-names", set_in("joints.1.name", "q1_larm"), "joint names must be unique"),
+    robot_case("sid-out-of-range", set_in("source_image_distance.value_m", 2.0), "outside range_m"),
+    robot_case("too-many-vertices", set_in("links.1.hulls.0", {"name": "big", "hull": {"vertices": [[0.0, 0.0, 0.0]] * 10001}}),
+               "at most 10000"),
+    robot_case("collinear-hull", set_in("links.1.hulls.0", {"name": "line", "hull": {"vertices": [[0, 0, 0], [1, 0, 0], [2, 0, 0], [3, 0, 0]]}}),
+               "coplanar"),
+    ("robot-duplicate-key", {"r.yaml": duplicate_key_text(ROBOT, "name", "a", "b")},
+     ["robot", "check", "--robot", "{tmp}/r.yaml"], ("duplicate key 'name'",)),
+    ("robot-not-utf8", {"r.yaml": b"name: \xff\xfe\n"}, ["robot", "check", "--robot", "{tmp}/r.yaml"], ("not UTF-8",)),
+    ("robot-empty-file", {"r.yaml": ""}, ["robot", "check", "--robot", "{tmp}/r.yaml"], ("expected a mapping",)),
+    ("robot-bad-yaml", {"r.yaml": "name: [unclosed\n"}, ["robot", "check", "--robot", "{tmp}/r.yaml"], ("not valid YAML",)),
+    ("robot-extends-missing", {"r.yaml": {"extends": "nowhere.yaml"}}, ["robot", "check", "--robot", "{tmp}/r.yaml"],
+     ("nowhere.yaml: file not found",)),
+    ("robot-missing-file", {}, ["robot", "check", "--robot", "{tmp}/none.yaml"], ("file not found",)),
+    # ---- scenario files
+    scenario_case("duplicate-obstacle-names", set_in("obstacles.1.name", "table_top"), "obstacle names must be unique"),
+    scenario_case("bool-start-q", set_in("start_q", [True, False, False]), "start_q.0"),
+    scenario_case("string-start-q", set_in("start_q", ["0", 0.0, 0.0]), "start_q.0"),
+    scenario_case("start-in-collision", set_in("start_q", [0.0, 0.0, 0.6]), "collides with obstacle"),
+    scenario_case("huge-vertex", set_in("obstacles.0", {"name": "x", "hull": {"vertices": [[1e300, 0, 0], [0, 1, 0], [0, 0, 1], [1, 1, 1]]}}),
+                  "obstacles.0.hull.vertices"),
+    scenario_case("no-obstacles", set_in("obstacles", []), "obstacles"),
+    scenario_case("start-q-length", set_in("start_q", [0.0]), "start_q"),
+    ("scenario-not-utf8", {"s.yaml": b"\xc3\x28: 1\n"}, ["robot", "check", "--scenario", "{tmp}/s.yaml"], ("not UTF-8",)),
+    # ---- controller parameter files
+    params_case("string-N", {"N": "16"}, "p.yaml", "N"),
+    params_case("fractional-N", {"N": 16.5}, "N"),
+    params_case("future-step-beyond-horizon", {"N": 16, "future_steps": [40]}, "future_steps [40] exceed the horizon N = 16"),
+    params_case("eps-ub-absurd", {"eps_ub": 5.0}, "eps_ub"),
+    params_case("sample-time-absurd", {"ts_s": 100.0}, "ts_s"),
+    params_case("unknown-key", {"horizon": 16}, "horizon"),
+    params_case("d-lb-below-eps-ub", {"eps_ub": 0.05, "d_lb": 0.01}, "d_lb"),
+    params_case("unknown-solver", {"solver": "gurobi"}, "solver"),
+    # ---- movement files
+    movements_case("duplicate-index", edited(MOVEMENTS, lambda m: m["movements"].append(copy.deepcopy(m["movements"][0]))),
+                   "index 0 given twice"),
+    movements_case("absurd-speed", edited(MOVEMENTS, set_in("movements.0.segments_rad_s", [[1e300, 0.0, 0.0]])),
+                   "movements.0.segments_rad_s"),
+    movements_case("segment-too-short", edited(MOVEMENTS, set_in("settings.segment_duration_s", 0.001)), "segment_duration_s"),
+    movements_case("negative-seed", edited(MOVEMENTS, set_in("seed", -1)), "seed"),
+    movements_case("string-speed", edited(MOVEMENTS, set_in("movements.0.segments_rad_s", [["fast", 0.0, 0.0]])),
+                   "segments_rad_s"),
+    movements_case("no-settings", {k: v for k, v in MOVEMENTS.items() if k != "settings"}, "settings"),
+    ("movements-not-utf8", {"m.yaml": b"seed: 2\n\xff"}, ["evaluate", "--movements", "{tmp}/m.yaml", "--out", "{tmp}/out"],
+     ("not UTF-8",)),
+    # ---- tuning configs
+    tuning_case("N-bounds-beyond-domain", set_in("search.N", {"low": 201, "high": 210}), "search", "N"),
+    tuning_case("N-bounds-fractional", set_in("search.N", {"low": 4.5, "high": 30}), "whole numbers"),
+    tuning_case("fixed-unknown", set_in("fixed", {"bogus": 1}), "fixed: unknown parameter(s) bogus"),
+    tuning_case("fixed-tuned", set_in("fixed", {"N": 10}), "are tuned"),
+    tuning_case("initial-point-outside", set_in("initial_points", {"baseline": [[16, 1.1e5, 0.5]]}), "outside"),
+    tuning_case("calls-zero", set_in("calls", 0), "calls"),
+    ("tuning-duplicate-key", {"t.yaml": duplicate_key_text(TUNING, "calls", 40, 50)},
+     ["tune", "--controller", "baseline", "--config", "{tmp}/t.yaml", "--out", "{tmp}/out"], ("duplicate key 'calls'",)),
+    # ---- metrics configs
+    metrics_case("missing-weight", lambda m: m["weights"].pop("t_c_ms"), "weights"),
+    metrics_case("zero-scale", set_in("scales.f_vt_rad_s", 0.0), "scales"),
+    metrics_case("string-weight", set_in("weights.d_ob_m", "0.2"), "weights.d_ob_m"),
+    # ---- pipeline configs
+    pipeline_case("string-calls", set_in("tuning.calls", "many"), "pipe.yaml", "calls"),
+    pipeline_case("quick-count-zero", set_in("quick", {"evaluation": {"count": 0}}), "pipe.yaml", "quick", "count", quick=True),
+    pipeline_case("unknown-stage", set_in("analysis", {}), "analysis"),
+    pipeline_case("same-seeds", set_in("evaluation.seed", 1), "seeds must differ"),
+    # ---- study configs
+    study_case("one-participant", set_in("participants", 1), "participants"),
+    study_case("unknown-key", set_in("colour", "blue"), "colour"),
+    study_case("range-reversed", set_in("population.delay_s", {"low": 0.5, "high": 0.1}), "population.delay_s"),
+    # ---- ablation configs
+    ablation_case("unknown-controller", set_in("variants.baseline.controller", "magic"), "variants.baseline.controller"),
+    ablation_case("negative-eps", set_in("eps_ub", [-0.01, 0.05]), "eps_ub"),
+    ablation_case("bad-variant-param", set_in("variants.baseline.params", {"bogus": 1}), "variants.baseline.params"),
+    ablation_case("missing-scene-file", set_in("scenes.table", {"robot": "nowhere.yaml", "scenario": "nowhere.yaml"}),
+                  "nowhere.yaml: file not found"),
+    # ---- command-line options
+    ("cli-negative-seed", {}, ["movements", "--seed", "-1", "--out", "{tmp}/m.yaml"], ("--seed",)),
+    ("cli-count-zero", {}, ["evaluate", "--count", "0", "--out", "{tmp}/out"], ("--count",)),
+    ("cli-negative-jobs", {}, ["evaluate", "--jobs", "-1", "--out", "{tmp}/out"], ("--jobs",)),
+    ("cli-bad-executor", {}, ["tune", "--controller", "baseline", "--executor", "slurm", "--out", "{tmp}/out"], ("--executor",)),
+    ("cli-bad-controller", {"m.yaml": MOVEMENTS}, ["simulate", "--controller", "magic", "--movements", "{tmp}/m.yaml",
+                                                   "--out", "{tmp}/out"], ("--controller",)),
+    ("cli-bad-speed-option", {}, ["movements", "--speed-max", "1e300", "--out", "{tmp}/m.yaml"], ("--speed-max",)),
+    ("cli-bad-initial-points", {}, ["tune", "--controller", "baseline", "--initial-points", "0", "--out", "{tmp}/out"],
+     ("--initial-points",)),
+    ("cli-index-missing", {"m.yaml": MOVEMENTS}, ["simulate", "--controller", "baseline", "--movements", "{tmp}/m.yaml",
+                                                  "--index", "9", "--out", "{tmp}/out"], ("--index",)),
+    ("cli-bad-q", {}, ["robot", "show", "--q", "0,zero,0", "--out", "{tmp}/r.png"], ("--q",)),
+    ("cli-image-extension", {}, ["robot", "show", "--out", "{tmp}/r.bmpx"], ("--out", ".png")),
+    ("cli-view-extension", {}, ["view", "{tmp}", "--out", "{tmp}/replay.txt"], ("--out", ".html")),
+    ("cli-out-is-a-file", {"afile.yaml": "x: 1\n"}, ["evaluate", "--count", "1", "--out", "{tmp}/afile.yaml"], ("is a file",)),
+    ("cli-bench-out-is-a-file", {"afile.yaml": "x: 1\n"}, ["bench", "--out", "{tmp}/afile.yaml"], ("is a file",)),
+    ("cli-out-too-long", {}, ["evaluate", "--count", "1", "--out", "{tmp}/" + "a" * 300], ("--out",)),
+    ("cli-unknown-option", {}, ["evaluate", "--out", "{tmp}/out", "--bogus", "1"], ("--bogus",)),
+    ("cli-missing-option", {}, ["evaluate"], ("--out",)),
+    ("cli-unknown-command", {}, ["evaluat"], ("evaluat",)),
+    # ---- results folders of another kind, and overwrites
+    ("out-holds-a-tune", {"out/tune.json": "{}", "out/calls.jsonl": ""}, ["evaluate", "--count", "1", "--out", "{tmp}/out"],
+     ("holds a tune run",)),
+    ("out-holds-an-evaluation", {"out/metrics.csv": "x\n", "out/evaluation.json": "{}", "m.yaml": MOVEMENTS},
+     ["simulate", "--controller", "baseline", "--movements", "{tmp}/m.yaml", "--out", "{tmp}/out"], ("holds an evaluation run",)),
+    ("simulate-non-empty-folder", {"out/notes.txt": "mine\n", "m.yaml": MOVEMENTS},
+     ["simulate", "--controller", "baseline", "--movements", "{tmp}/m.yaml", "--out", "{tmp}/out"], ("not empty", "--force")),
+    # ---- report inputs
+    ("report-header-only", {"ev/metrics.csv": "controller,movement\n", "ev/prediction_error.csv": "controller\n"},
+     ["report", "{tmp}/ev"], ("metrics.csv",)),
+]
+
+
+def write_inputs(tmp: Path, files: dict) -> None:
+    for name, data in files.items():
+        p = tmp / name
+        p.parent.mkdir(parents=True, exist_ok=True)
+        if isinstance(data, bytes):
+            p.write_bytes(data)
+        elif isinstance(data, str):
+            p.write_text(data, encoding="utf-8")
+        else:
+            p.write_text(yaml.safe_dump(data, sort_keys=False), encoding="utf-8")
+
+
+def snapshot(tmp: Path) -> dict[str, int]:
+    return {str(p.relative_to(tmp)): p.stat().st_mtime_ns for p in tmp.rglob("*")}
+
+
+def run_main(argv: list[str], monkeypatch, capsys) -> tuple[int, str, str]:
+    monkeypatch.setattr(sys, "argv", ["igtbench", *argv])
+    code = 0
+    try:
+        main()
+    except SystemExit as exc:
+        code = int(exc.code or 0)
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+@pytest.mark.parametrize("files, argv, fragments", [c[1:] for c in CASES], ids=[c[0] for c in CASES])
+def test_bad_input_is_one_line_and_writes_nothing(tmp_path, monkeypatch, capsys, files, argv, fragments):
+    write_inputs(tmp_path, files)
+    before = snapshot(tmp_path)
+    monkeypatch.chdir(tmp_path)
+    code, _, err = run_main([a.replace("{tmp}", str(tmp_path)) for a in argv], monkeypatch, capsys)
+    lines = [ln for ln in err.splitlines() if ln.strip()]
+    assert code == 2, err
+    assert len(lines) == 1 and lines[0].startswith("error: "), err
+    assert "Traceback" not in err
+    for fragment in fragments:
+        assert fragment in lines[0], lines[0]
+    assert snapshot(tmp_path) == before, "a refused command wrote files"
+
+
+def test_the_corpus_is_large_and_covers_every_kind():
+    kinds = {c[0].split("-")[0] for c in CASES}
+    assert len(CASES) >= 60
+    assert kinds >= {"robot", "scenario", "params", "movements", "tuning", "metrics", "pipeline", "study", "ablation",
+                     "cli", "out", "report", "simulate"}
+
+
+def test_params_file_is_named_once(tmp_path, monkeypatch, capsys):
+    write_inputs(tmp_path, {"p.yaml": {"N": "16"}, "m.yaml": MOVEMENTS})
+    code, _, err = run_main(["simulate", "--controller", "baseline", "--movements", str(tmp_path / "m.yaml"),
+                             "--params", str(tmp_path / "p.yaml"), "--out", str(tmp_path / "o")], monkeypatch, capsys)
+    assert code == 2 and err.count("p.yaml") == 1, err

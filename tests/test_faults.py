@@ -1,0 +1,132 @@
+"""Faults while a command runs: a config edited between a kill and the resume, the parent killed
+with its workers busy, Ctrl-C and SIGTERM. Nothing is mixed, nothing is orphaned."""
+
+from __future__ import annotations
+
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+import yaml
+
+from igtbench.cli import INTERRUPTED
+from igtbench.config import DEFAULT_ROBOT
+
+TIMEOUT_S = 180
+ENV = {**os.environ, "MPLBACKEND": "Agg", "COLUMNS": "200"}
+
+
+def start(args: list[str], cwd: Path) -> subprocess.Popen:
+    return subprocess.Popen([sys.executable, "-m", "igtbench.cli", *args], cwd=cwd, env=ENV, stdout=subprocess.DEVNULL,
+                            stderr=subprocess.PIPE, text=True, start_new_session=True)
+
+
+def children(pid: int) -> list[int]:
+    """Processes whose parent is ``pid`` (Linux /proc)."""
+    out = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        if int(fields[1]) == pid:
+            out.append(int(stat.parent.name))
+    return out
+
+
+def alive(pid: int) -> bool:
+    try:
+        fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    except OSError:
+        return False
+    return fields[0] != "Z"
+
+
+def wait_for(predicate, what: str, timeout: float = TIMEOUT_S) -> None:
+    deadline = time.monotonic() + timeout
+    while not predicate():
+        if time.monotonic() > deadline:
+            pytest.fail(f"timed out waiting for {what}")
+        time.sleep(0.02)
+
+
+def runs(out: Path) -> list[Path]:
+    return sorted((out / "runs").glob("*.json")) if (out / "runs").is_dir() else []
+
+
+def cleanup(proc: subprocess.Popen) -> None:
+    if proc.poll() is None:
+        os.killpg(proc.pid, signal.SIGKILL)
+        proc.wait()
+
+
+pytestmark = pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
+
+
+def test_robot_edited_between_kill_and_resume_is_refused(tmp_path):
+    robot = tmp_path / "my.yaml"
+    shutil.copy(DEFAULT_ROBOT, robot)
+    out = tmp_path / "ev"
+    args = ["evaluate", "--count", "4", "--seed", "5", "--jobs", "1", "--robot", str(robot), "--out", str(out)]
+    proc = start(args, tmp_path)
+    try:
+        wait_for(lambda: len(runs(out)) >= 1 or proc.poll() is not None, "the first run")
+        assert proc.poll() is None, proc.stderr.read()
+        os.killpg(proc.pid, signal.SIGKILL)
+        proc.wait()
+    finally:
+        cleanup(proc)
+    before = {p.name: p.stat().st_mtime_ns for p in out.rglob("*")}
+    data = yaml.safe_load(robot.read_text())
+    data["joints"][0]["velocity_limit_rad_s"] = 0.2
+    robot.write_text(yaml.safe_dump(data, sort_keys=False))
+    again = subprocess.run([sys.executable, "-m", "igtbench.cli", *args], cwd=tmp_path, env=ENV, capture_output=True,
+                           text=True, timeout=TIMEOUT_S)
+    lines = [ln for ln in again.stderr.splitlines() if ln.strip()]
+    assert again.returncode == 2 and len(lines) == 1, again.stderr
+    assert "robot_sha256" in lines[0] and "other settings" in lines[0], lines[0]
+    assert {p.name: p.stat().st_mtime_ns for p in out.rglob("*")} == before
+
+
+def test_killed_parent_leaves_no_workers(tmp_path):
+    out = tmp_path / "ev"
+    proc = start(["evaluate", "--count", "6", "--seed", "5", "--jobs", "2", "--out", str(out)], tmp_path)
+    try:
+        wait_for(lambda: len(children(proc.pid)) >= 2 or proc.poll() is not None, "two worker processes")
+        workers = children(proc.pid)
+        assert proc.poll() is None and len(workers) >= 2, proc.stderr.read()
+        os.kill(proc.pid, signal.SIGKILL)  # the parent only: no clean-up code of its own runs
+        proc.wait()
+        wait_for(lambda: not any(alive(w) for w in workers), "the workers to die with their parent", timeout=20)
+    finally:
+        cleanup(proc)
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
+def test_interrupt_prints_the_resume_hint_and_stops_the_workers(tmp_path, sig):
+    out = tmp_path / "ev"
+    proc = start(["evaluate", "--count", "6", "--seed", "5", "--jobs", "2", "--out", str(out)], tmp_path)
+    try:
+        wait_for(lambda: len(runs(out)) >= 2 or proc.poll() is not None, "two finished runs")
+        workers = children(proc.pid)
+        assert proc.poll() is None, proc.stderr.read()
+        for _ in range(5):  # CasADi can swallow a signal that arrives inside it; repeat until it ends
+            proc.send_signal(sig)
+            try:
+                proc.wait(timeout=3)
+                break
+            except subprocess.TimeoutExpired:
+                continue
+        err = proc.stderr.read()
+        assert proc.returncode == 130, err
+        assert INTERRUPTED in err and "Traceback" not in err, err
+        wait_for(lambda: not any(alive(w) for w in workers), "the workers to stop", timeout=20)
+        assert not (out / "manifest.json").exists()
+        assert len(runs(out)) >= 2
+    finally:
+        cleanup(proc)
