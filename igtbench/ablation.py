@@ -35,8 +35,6 @@ from igtbench.world import load_world
 
 REPO_ROOT = Path(__file__).resolve().parent.parent
 DEFAULT_ABLATION = REPO_ROOT / "experiments" / "ablation.yaml"
-COLUMNS = ("collisions", "d_ob_m", "min_d_ob_m", "t_ob_pct", "f_ps_rad", "f_vs_rad_s2", "f_vt_rad_s",
-           "point_switches", "pe_half_cm", "qp_failures")
 
 
 class Scene(StrictModel):
@@ -149,8 +147,6 @@ def run_ablation(
     movements = movement_records(mset.movements)
     spec = _spec(cfg, base, movements, d_min_m)
     prepare_dir(out_dir, spec, force, kind="ablation")
-    for f in (out_dir / "runs").glob("*.json"):  # a damaged checkpoint stops the run before any work
-        read_checkpoint(f, "delete it to redo that run")
     tasks, files = [], []
     for scene, (robot, scenario) in scenes.items():
         for vname, variant in cfg.variants.items():
@@ -178,6 +174,12 @@ def run_ablation(
     return table
 
 
+def check_scenes(config_path: Path | str | None = None) -> None:
+    """Pre-flight: the config and every scene's robot and scenario load together."""
+    cfg, base = load_ablation_config(config_path)
+    _scene_paths(cfg, base)
+
+
 def n_runs(config_path: Path | str | None = None, quick: bool = False) -> int:
     cfg = load_ablation_config(config_path)[0].sized(quick)
     return len(cfg.scenes) * len(cfg.variants) * len(cfg.eps_ub) * cfg.movements.count
@@ -193,7 +195,8 @@ def runs_frame(results: list[dict[str, Any]]) -> pd.DataFrame:
         pe = r["pe"][r["controller"]]
         half = len(pe["sum"]) // 2
         rows.append({"scene": r["scene"], "variant": r["variant"], "eps_ub_m": r["eps_ub"], "movement": r["movement"],
-                     **{k: r[k] for k in (*METRICS, "collided", "qp_failures", "min_distance_m", "point_switches")},
+                     **{k: r[k] for k in (*METRICS, "collided", "qp_failures", "qp_fallbacks", "min_distance_m",
+                                          "point_switches")},
                      "pe_half_cm": 100.0 * pe["sum"][half - 1] / pe["n"]})
     return pd.DataFrame(rows)
 
@@ -206,12 +209,13 @@ def ablation_table(runs: pd.DataFrame) -> pd.DataFrame:
     table.insert(0, "collisions", g["collided"].sum().astype(int))
     table.insert(2, "min_d_ob_m", g["min_distance_m"].min())
     table["qp_failures"] = g["qp_failures"].sum().astype(int)
+    table["qp_fallbacks"] = g["qp_fallbacks"].sum().astype(int)
     table["movements"] = g.size()
     return table.reset_index()
 
 
 def _cell(v: Any, col: str) -> str:
-    if col in ("collisions", "qp_failures", "movements"):
+    if col in ("collisions", "qp_failures", "qp_fallbacks", "movements"):
         return str(int(v))
     if isinstance(v, float) and math.isnan(v):
         return ""
@@ -222,7 +226,7 @@ def _cell(v: Any, col: str) -> str:
 
 def ablation_markdown(table: pd.DataFrame) -> str:
     cols = [c for c in table.columns]
-    lines = ["**Equal-margin ablation: means over the movements (collisions, QP failures: counts; "
+    lines = ["**Equal-margin ablation: means over the movements (collisions, QP failures and fallbacks: counts; "
              "min_d_ob_m: the closest approach of any movement; pe_half_cm: Fig. 5 error at i = N/2, own plans)**", "",
              "| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
     for _, r in table.iterrows():

@@ -404,15 +404,13 @@ def ablate_cmd(
     """Equal-margin ablation: every controller variant at the same N and S over eps_ub, per scene."""
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 
-    from igtbench.ablation import n_runs, run_ablation
-    from igtbench.metrics import load_metrics_config
-
-    from igtbench.ablation import load_ablation_config
+    from igtbench.ablation import check_scenes, n_runs, run_ablation
     from igtbench.io import check_out_dir
+    from igtbench.metrics import load_metrics_config
 
     _check_jobs(jobs, executor)
     mcfg = load_metrics_config(metrics_config)
-    load_ablation_config(config)
+    check_scenes(config)
     check_out_dir(out, "ablation", force)
     total = n_runs(config, quick)
     with Progress(TextColumn("[bold]ablate"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),

@@ -102,6 +102,7 @@ class ControlStep:
     success: bool
     status: str
     timings: StepTimings = field(default_factory=StepTimings)
+    fallback: bool = False  # the QP was solved by the fallback solver
 
 
 def _stops_without_reversing(u: float, a: float, da: float, ts: float) -> bool:
@@ -199,7 +200,8 @@ class MPCController:
         timings.total_ms = 1e3 * (time.perf_counter() - t_start)
         # For the record only (Fig. 5), so outside the timed step.
         predicted, _ = self.core.predicted_distances(q, plan, points)
-        return ControlStep(plan[0].copy(), plan, points, predicted, result.success, result.status, timings)
+        return ControlStep(plan[0].copy(), plan, points, predicted, result.success, result.status, timings,
+                           result.fallback)
 
 
 class BaselineController(MPCController):

@@ -70,6 +70,9 @@ def prepare_dir(out_dir: Path, spec: EvaluationSpec | dict[str, Any], force: boo
     (the study's is evaluation.json, as it is an evaluation of operator trials)."""
     spec_json = spec.to_json() if isinstance(spec, EvaluationSpec) else spec
     spec_file = out_dir / ("ablation.json" if kind == "ablation" else "evaluation.json")
+    if not force:  # a damaged checkpoint stops the run before anything is written
+        for f in sorted((out_dir / "runs").glob("*.json")) if (out_dir / "runs").is_dir() else []:
+            read_checkpoint(f, "delete it to redo that run, or pass --force")
     if spec_file.exists() and not force:
         try:
             old = json.loads(spec_file.read_text())
@@ -105,11 +108,6 @@ def run_tasks(
                 point_models={o: p for o, p in spec.params.items() if o != c})
         for c, m in keys if not _task_file(out_dir, c, m["index"]).exists()
     ]
-
-    for c, m in keys:  # a damaged checkpoint stops the run before any work, naming the file
-        f = _task_file(out_dir, c, m["index"])
-        if f.exists():
-            read_checkpoint(f, "delete it to redo that run")
 
     def record(result: dict[str, Any]) -> None:
         result.pop("tag", None)
@@ -171,7 +169,7 @@ def report_from_dir(out_dir: Path) -> pd.DataFrame:
     for c in CONTROLLER_ORDER:
         if not (metrics.controller == c).any():
             raise ConfigError(f"{path}: no rows of the {c} controller; Table III compares both")
-    for col in ("movement", *METRICS, "qp_failures", "min_distance_m", "point_switches"):
+    for col in ("movement", *METRICS, "qp_failures", "qp_fallbacks", "min_distance_m", "point_switches"):
         values = pd.to_numeric(metrics[col], errors="coerce")
         bad = values.isna() | ~np.isfinite(values.astype(float))
         if bad.any():

@@ -137,7 +137,8 @@ def _writable_ancestor(path: Path) -> Path:
 def check_out_dir(out: Path, kind: str, force: bool = False, must_be_empty: bool = False, option: str = "--out") -> None:
     """Before any work: ``out`` can hold this ``kind`` of run. It must be a folder (or not exist
     yet, with a writable parent); a folder of another kind of run is refused, even with --force
-    (a folder holds one kind of run); ``must_be_empty`` refuses a non-empty folder without --force."""
+    (a folder holds one kind of run); a non-empty folder that holds no run (or, with
+    ``must_be_empty``, any non-empty folder) is refused without --force."""
     try:
         if out.exists() and not out.is_dir():
             raise ConfigError(f"{option}: {out} is a file, not a folder")
@@ -146,8 +147,9 @@ def check_out_dir(out: Path, kind: str, force: bool = False, must_be_empty: bool
             if found and found[0] != kind:
                 article = "an" if found[0][0] in "aeiou" else "a"
                 raise ConfigError(f"{option}: {out} holds {article} {found[0]} run ({found[1]}); choose another folder")
-            if must_be_empty and not force and any(out.iterdir()):
-                raise ConfigError(f"{option}: {out} is not empty; pass --force to overwrite it")
+            visible = [p for p in out.iterdir() if not p.name.startswith(".")]
+            if visible and not force and (must_be_empty or found is None):
+                raise ConfigError(f"{option}: {out} is not empty; pass --force to write there anyway, or choose another folder")
         base = _writable_ancestor(out)
         if not base.is_dir() or not os.access(base, os.W_OK | os.X_OK):
             raise ConfigError(f"{option}: cannot write in {base}")

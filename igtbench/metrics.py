@@ -46,7 +46,7 @@ from igtbench.config import CONFIG_DIR, StrictModel, load_model
 from igtbench.simulator import Trajectory
 
 METRICS = ("d_ob_m", "t_ob_pct", "f_ps_rad", "f_vs_rad_s2", "f_vt_rad_s", "t_c_ms")
-EXTRA = ("collided", "qp_failures", "min_distance_m", "point_switches")
+EXTRA = ("collided", "qp_failures", "qp_fallbacks", "min_distance_m", "point_switches")
 POINT_SWITCH_JUMP_M = 0.05  # a closest point that moves this far on its body between two steps ...
 POINT_SWITCH_NEAR_M = 0.05  # ... while its body is this close to an obstacle has switched
 HIGHER_IS_BETTER = {"t_ob_pct"}
@@ -144,6 +144,7 @@ def trajectory_metrics(traj: Trajectory, d_min_m: float = 0.025) -> dict[str, fl
         "t_c_ms": computation_time(traj.step_ms),
         "collided": traj.collided,
         "qp_failures": traj.qp_failures,
+        "qp_fallbacks": traj.qp_fallbacks,
         "min_distance_m": traj.min_distance_m,
         "point_switches": point_switches(traj.points_link, traj.point_distances_m, traj.n_current_points),
     }

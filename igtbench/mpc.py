@@ -49,6 +49,11 @@ class MPCParams(StrictModel):
     R: float = Field(10.0, ge=0.0, le=1e6)
     ts_s: float = Field(0.1, ge=0.001, le=1.0)
     solver: str = "qpoases"
+    # Solves a step's QP when the main solver fails on it (none: count the failure at once).
+    # qpOASES cannot initialise when the start lies inside the margin (d(k) < d_lb, e.g. the paper's
+    # 12 cm baseline margin with the detector 10 cm above the patient) although the QP is
+    # feasible; daqp, osqp and qrqp solve those QPs to the same point.
+    fallback_solver: str | None = "daqp"
     sqp_iterations: int = Field(1, ge=1, le=20)
     formulation: Literal["rti", "nlp"] = Field(
         "rti", description="rti: one QP per step (real-time SQP); nlp: the full nonlinear MPC solved by IPOPT"
@@ -58,6 +63,9 @@ class MPCParams(StrictModel):
     def _check(self) -> "MPCParams":
         if self.solver not in QP_SOLVERS:
             raise ValueError(f"solver must be one of {', '.join(QP_SOLVERS)}, got '{self.solver}'")
+        if self.fallback_solver is not None and self.fallback_solver not in QP_SOLVERS[:-1]:
+            raise ValueError(f"fallback_solver must be one of {', '.join(QP_SOLVERS[:-1])} or null, "
+                             f"got '{self.fallback_solver}'")
         if self.d_lb is not None and self.d_lb < self.eps_ub:
             raise ValueError(f"d_lb ({self.d_lb}) must be >= eps_ub ({self.eps_ub})")
         return self
@@ -84,6 +92,7 @@ class QPResult:
     status: str
     build_ms: float = 0.0
     solve_ms: float = 0.0
+    fallback: bool = False  # solved by the fallback solver after the main one failed
 
 
 @contextlib.contextmanager
@@ -317,14 +326,28 @@ class MPCCore:
         self._lam_x = np.zeros(self.n_var)
         self._lam_a = np.zeros(self.n_con)
 
-    def _make_qp(self, name: str, h_sparsity: ca.Sparsity, a_sparsity: ca.Sparsity) -> ca.Function:
-        solver = self.params.solver
+    def _make_qp(self, name: str, h_sparsity: ca.Sparsity, a_sparsity: ca.Sparsity, solver: str | None = None) -> ca.Function:
+        solver = solver or self.params.solver
         if solver == "ipopt":
             return ca.qpsol(name, "nlpsol", {"h": h_sparsity, "a": a_sparsity},
                             {"nlpsol": "ipopt", "nlpsol_options": _solver_options("ipopt"), "error_on_fail": False})
         return ca.conic(name, solver, {"h": h_sparsity, "a": a_sparsity}, _solver_options(solver))
 
     def _build_fused(self) -> None:
+        """The fused step with the main solver, its buffers bound; the fallback's is built on
+        the first failure only."""
+        p = self.params
+        self._fused = self._fused_function(p.solver)
+        self._fused(np.zeros(self.n_u * p.N), *[np.zeros(shape) for shape in self._param_shapes],
+                    np.ones(self.n_var), np.zeros(self.n_var), np.zeros(self.n_var), np.zeros(self.n_con))
+        # Bind numpy arrays to the inputs and outputs (see _solve_fast).
+        self._buf, self._buf_eval, self._buf_in, self._buf_out = bind_buffers(self._fused)
+        self._buf_in[9][:] = p.distance_lower_bound
+        self._buf_in[10][:] = np.concatenate([self._ubx_u, np.full(p.N, p.eps_ub)])
+        self._fallback_buf: tuple | None = None
+        self._qp(h=ca.DM.eye(self.n_var), lbx=-1.0, ubx=1.0, lba=-1.0, uba=1.0)
+
+    def _fused_function(self, solver: str) -> ca.Function:
         """One MX function: SX linearisation (shared subexpressions), then the QP's products as
         sparse matrix operations and the QP solve, all inside CasADi. The solver is created with
         the matrices' own sparsity: it receives the same numbers as a dense one, in about half
@@ -355,18 +378,11 @@ class MPCCore:
         uba = ca.vertcat(ca.DM(np.tile(lim.q_max, N)) - q_rep, first + a_step, -second + j_step,
                          ca.DM.ones(M * N) * np.inf)
         self.h_sparsity, self.a_sparsity = H.sparsity(), A.sparsity()
-        qp = self._make_qp("mpc_qp_fused", self.h_sparsity, self.a_sparsity)
+        qp = self._make_qp(f"mpc_qp_fused_{solver}", self.h_sparsity, self.a_sparsity, solver)
         sol = qp(h=H, g=g, a=A, lba=lba, uba=uba, lbx=ca.DM(self._lbx), ubx=ubx, x0=x0,
                  lam_x0=lam_x0, lam_a0=lam_a0)
-        self._fused = ca.Function("mpc_step", [ub, *pars, ubx, x0, lam_x0, lam_a0],
-                                  [sol["x"], sol["lam_x"], sol["lam_a"]])
-        self._fused(np.zeros(nU), *[np.zeros(shape) for shape in self._param_shapes],
-                    np.ones(self.n_var), np.zeros(self.n_var), np.zeros(self.n_var), np.zeros(self.n_con))
-        # Bind numpy arrays to the inputs and outputs (see _solve_fast).
-        self._buf, self._buf_eval, self._buf_in, self._buf_out = bind_buffers(self._fused)
-        self._buf_in[9][:] = p.distance_lower_bound
-        self._buf_in[10][:] = np.concatenate([self._ubx_u, np.full(N, p.eps_ub)])
-        self._qp(h=ca.DM.eye(self.n_var), lbx=-1.0, ubx=1.0, lba=-1.0, uba=1.0)
+        return ca.Function(f"mpc_step_{solver}", [ub, *pars, ubx, x0, lam_x0, lam_a0],
+                           [sol["x"], sol["lam_x"], sol["lam_a"]])
 
     # ------------------------------------------------------------------ numeric step
 
@@ -442,12 +458,17 @@ class MPCCore:
         b_x0[:nU] = ubar
         b_x0[nU:] = 0.0
         t0 = time.perf_counter()
-        success, status = True, "ok"
+        success, status, fallback = True, "ok", False
         z = b_x0.copy()
         for _ in range(self.params.sqp_iterations):
             self._buf_eval()
             success, status = self._fused_status()
             if not success:
+                fallback_z = self._solve_fallback()
+                if fallback_z is not None:  # solved; the main solver restarts cold next step
+                    z, success, fallback = fallback_z, True, True
+                    b_lx[:] = 0.0
+                    b_la[:] = 0.0
                 break
             z = o_x.copy()
             b_lx[:] = o_lx
@@ -457,7 +478,27 @@ class MPCCore:
         if not success:
             b_lx[:] = 0.0
             b_la[:] = 0.0
-        return QPResult(z[:nU].reshape(N, self.n_u), z[nU:], success, status, 0.0, 1e3 * (time.perf_counter() - t0))
+        return QPResult(z[:nU].reshape(N, self.n_u), z[nU:], success, status, 0.0, 1e3 * (time.perf_counter() - t0),
+                        fallback)
+
+    def _solve_fallback(self) -> np.ndarray | None:
+        """The QP of the last fused evaluation (same inputs) with the fallback solver, from a cold
+        start; its solution, or None when there is no fallback or it fails too."""
+        name = self.params.fallback_solver
+        if name is None or name == self.params.solver:
+            return None
+        if self._fallback_buf is None:
+            with quiet_stdout():
+                self._fallback_fn = self._fused_function(name)
+            self._fallback_buf = bind_buffers(self._fallback_fn)
+        buf, evaluate, inputs, outputs = self._fallback_buf
+        for dst, src in zip(inputs, self._buf_in):
+            dst[:] = src
+        inputs[-2][:] = 0.0  # lam_x0: no multipliers from the failed solver
+        inputs[-1][:] = 0.0  # lam_a0
+        evaluate()
+        stats = buf.stats()
+        return outputs[0].copy() if bool(stats.get("success", False)) else None
 
     def _fused_status(self) -> tuple[bool, str]:
         """Success and status of the last fused evaluation. qpOASES reports failure in the

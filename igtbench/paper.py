@@ -16,7 +16,7 @@ from typing import Any
 import pandas as pd
 from pydantic import Field
 
-from igtbench.ablation import DEFAULT_ABLATION, ablation_finished, load_ablation_config, n_runs, rebuild_report, run_ablation
+from igtbench.ablation import DEFAULT_ABLATION, ablation_finished, check_scenes, n_runs, rebuild_report, run_ablation
 from igtbench.config import ConfigError, StrictModel, load_model, parse_model, read_yaml
 from igtbench.controllers import CONTROLLERS, ControllerParams
 from igtbench.evaluation import (
@@ -191,7 +191,7 @@ def reproduce(
     scfg = parse_model(StudyConfig, load_study_config().model_dump() | pipe.study.model_dump(),
                        f"{pipeline_path or DEFAULT_PIPELINE}: study")
     if pipe.ablation.run:
-        load_ablation_config(ablation_config)
+        check_scenes(ablation_config)
 
     best: dict[str, dict[str, Any]] = {}
     summaries: dict[str, Any] = {}

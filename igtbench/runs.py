@@ -32,6 +32,8 @@ def trajectory_frame(traj: Trajectory) -> pd.DataFrame:
     for j, name in enumerate(("distances_ms", "points_ms", "qp_build_ms", "qp_solve_ms")):
         cols[name] = traj.timings_ms[:, j]
     cols["qp_success"] = traj.success
+    if traj.qp_fallback is not None:
+        cols["qp_fallback"] = traj.qp_fallback
     return pd.DataFrame(cols)
 
 
@@ -42,6 +44,7 @@ def summary(traj: Trajectory) -> dict[str, Any]:
         "collided": traj.collided,
         "min_distance_m": traj.min_distance_m,
         "qp_failures": traj.qp_failures,
+        "qp_fallbacks": traj.qp_fallbacks,
         "steps": traj.steps,
         "mean_step_ms": float(np.mean(traj.step_ms)),
         "median_step_ms": float(np.median(traj.step_ms)),

@@ -40,6 +40,7 @@ class Trajectory:
     step_ms: np.ndarray  # (K,) wall time of each controller step (distances, Alg. 1-3, QP)
     timings_ms: np.ndarray  # (K, 4): distances, points (Alg. 1-3), QP build, QP solve
     success: np.ndarray  # (K,) bool
+    qp_fallback: np.ndarray | None = None  # (K,) bool: solved by the fallback solver
 
     @property
     def steps(self) -> int:
@@ -56,6 +57,10 @@ class Trajectory:
     @property
     def qp_failures(self) -> int:
         return int((~self.success).sum())
+
+    @property
+    def qp_fallbacks(self) -> int:
+        return 0 if self.qp_fallback is None else int(self.qp_fallback.sum())
 
 
 class InputSource(Protocol):
@@ -87,7 +92,7 @@ def simulate(world: World, controller: MPCController, movement: InputSource, sub
 
     qs = [q.copy()]
     d_true = [dist.min_distance(q)]
-    rec: dict[str, list] = {k: [] for k in ("t", "u", "xd", "xe", "dint", "pts", "pl", "pd", "plan", "pred", "ms", "tim", "ok")}
+    rec: dict[str, list] = {k: [] for k in ("t", "u", "xd", "xe", "dint", "pts", "pl", "pd", "plan", "pred", "ms", "tim", "ok", "fb")}
     for k in range(n_steps):
         t = k * ts
         xd = movement.desired_at(k, t, qs)
@@ -114,6 +119,7 @@ def simulate(world: World, controller: MPCController, movement: InputSource, sub
         rec["ms"].append(step_ms)
         rec["tim"].append([tm.distances_ms, tm.points_ms, tm.qp_build_ms, tm.qp_solve_ms])
         rec["ok"].append(step.success)
+        rec["fb"].append(step.fallback)
         q = q_next
         qs.append(q.copy())
         d_true.append(d_next)
@@ -142,4 +148,5 @@ def simulate(world: World, controller: MPCController, movement: InputSource, sub
         step_ms=np.array(rec["ms"]),
         timings_ms=np.array(rec["tim"]),
         success=np.array(rec["ok"], dtype=bool),
+        qp_fallback=np.array(rec["fb"], dtype=bool),
     )

@@ -151,6 +151,7 @@ def evaluate_params(setup: TuneSetup, x: list[Any], jobs: int, executor: str, sc
         row[m] = float(np.mean([r[m] for r in results]))
     row["collisions"] = int(sum(bool(r["collided"]) for r in results))
     row["qp_failures"] = int(sum(int(r["qp_failures"]) for r in results))
+    row["qp_fallbacks"] = int(sum(int(r.get("qp_fallbacks", 0)) for r in results))
     row["min_distance_m"] = float(min(r["min_distance_m"] for r in results))
     row["cost"] = float(np.mean(costs))
     row["wall_time_s"] = time.time() - t0
@@ -254,8 +255,9 @@ def tune(
 
 
 def history_frame(rows: list[dict[str, Any]]) -> pd.DataFrame:
-    cols = ["call", *PARAM_NAMES, *METRICS, "collisions", "qp_failures", "min_distance_m", "cost", "wall_time_s"]
-    frame = pd.DataFrame(rows)[cols]
+    cols = ["call", *PARAM_NAMES, *METRICS, "collisions", "qp_failures", "qp_fallbacks", "min_distance_m", "cost",
+            "wall_time_s"]
+    frame = pd.DataFrame(rows).reindex(columns=cols)
     frame["best_cost"] = frame["cost"].cummin()
     return frame
 

@@ -107,6 +107,9 @@ def duplicate_key_text(base: dict, key: str, first, second) -> str:
     return f"{key}: {json.dumps(first)}\n{key}: {json.dumps(second)}\n" + text
 
 
+HEADER = "controller,movement,d_ob_m,t_ob_pct,f_ps_rad,f_vs_rad_s2,f_vt_rad_s,t_c_ms,collided,qp_failures,qp_fallbacks,min_distance_m,point_switches"
+CALL = json.dumps({"call": 0, "N": 16, "S": 1.1e5, "eps_ub": 0.12, "cost": 1.0})
+
 CASES = [
     # ---- robot files
     robot_case("unknown-key", set_in("colour", "blue"), "colour"),
@@ -214,9 +217,26 @@ CASES = [
      ("holds a tune run",)),
     ("out-holds-an-evaluation", {"out/metrics.csv": "x\n", "out/evaluation.json": "{}", "m.yaml": MOVEMENTS},
      ["simulate", "--controller", "baseline", "--movements", "{tmp}/m.yaml", "--out", "{tmp}/out"], ("holds an evaluation run",)),
+    ("out-holds-other-files", {"out/thesis.tex": "mine\n"}, ["evaluate", "--count", "1", "--out", "{tmp}/out"],
+     ("not empty", "--force")),
     ("simulate-non-empty-folder", {"out/notes.txt": "mine\n", "m.yaml": MOVEMENTS},
      ["simulate", "--controller", "baseline", "--movements", "{tmp}/m.yaml", "--out", "{tmp}/out"], ("not empty", "--force")),
+    # ---- damaged checkpoints
+    ("checkpoint-run-truncated", {"out/evaluation.json": "{}", "out/runs/baseline_0000.json": '{"controller": "base'},
+     ["evaluate", "--count", "1", "--out", "{tmp}/out"], ("baseline_0000.json: damaged checkpoint", "delete it")),
+    ("checkpoint-spec-truncated", {"out/evaluation.json": "{", "out/runs/.keep": ""},
+     ["evaluate", "--count", "1", "--out", "{tmp}/out"], ("evaluation.json: damaged", "--force")),
+    ("checkpoint-tune-empty", {"out/tune.json": "", "out/calls.jsonl": ""},
+     ["tune", "--controller", "baseline", "--resume", "--out", "{tmp}/out"], ("tune.json: damaged checkpoint",)),
+    ("checkpoint-calls-middle-line", {"out/tune.json": "{}", "out/calls.jsonl": CALL + "\n{garbage\n" + CALL + "\n"},
+     ["tune", "--controller", "baseline", "--resume", "--out", "{tmp}/out"], ("calls.jsonl: line 2 is damaged",)),
     # ---- report inputs
+    ("report-not-a-number", {"ev/metrics.csv": HEADER + "\nbaseline,0,abc,0,0,0,0,1,False,0,0,0.1,0\npredictive,0,0.1,0,0,0,0,1,False,0,0,0.1,0\n",
+                             "ev/prediction_error.csv": "controller\n"},
+     ["report", "{tmp}/ev"], ("column d_ob_m", "'abc' is not a finite number")),
+    ("report-misspelt-controller", {"ev/metrics.csv": HEADER + "\nbasline,0,0.1,0,0,0,0,1,False,0,0,0.1,0\n",
+                                    "ev/prediction_error.csv": "controller\n"},
+     ["report", "{tmp}/ev"], ("unknown controller(s) basline",)),
     ("report-header-only", {"ev/metrics.csv": "controller,movement\n", "ev/prediction_error.csv": "controller\n"},
      ["report", "{tmp}/ev"], ("metrics.csv",)),
 ]
@@ -268,7 +288,7 @@ def test_the_corpus_is_large_and_covers_every_kind():
     kinds = {c[0].split("-")[0] for c in CASES}
     assert len(CASES) >= 60
     assert kinds >= {"robot", "scenario", "params", "movements", "tuning", "metrics", "pipeline", "study", "ablation",
-                     "cli", "out", "report", "simulate"}
+                     "cli", "out", "report", "simulate", "checkpoint"}
 
 
 def test_params_file_is_named_once(tmp_path, monkeypatch, capsys):
