@@ -75,3 +75,4 @@ def wall_controllers(wall_world: World) -> dict[str, MPCController]:
     params = load_params(None, "predictive")
     return {name: make_controller(name, wall_world, params) for name in ("baseline", "predictive")}
 
+

@@ -19,6 +19,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from helpers import signal_until_it_ends
 from igtbench.metrics import EXTRA, METRICS
 
 COLUMNS = ["controller", "movement", *METRICS, *EXTRA]
@@ -239,13 +240,7 @@ def start_and_interrupt(out: Path, sig: signal.Signals) -> tuple[int, str]:
         if sig == signal.SIGKILL:
             os.killpg(proc.pid, signal.SIGKILL)  # the whole group this test started
         else:
-            for _ in range(5):
-                proc.send_signal(sig)
-                try:
-                    proc.wait(timeout=3)
-                    break
-                except subprocess.TimeoutExpired:
-                    continue
+            signal_until_it_ends(proc, sig)
         _, err = proc.communicate(timeout=60)
     finally:
         if proc.poll() is None:

@@ -14,6 +14,7 @@ from pathlib import Path
 import pytest
 import yaml
 
+from helpers import signal_until_it_ends
 from igtbench.cli import INTERRUPTED
 from igtbench.config import DEFAULT_ROBOT
 
@@ -115,13 +116,7 @@ def test_interrupt_prints_the_resume_hint_and_stops_the_workers(tmp_path, sig):
         wait_for(lambda: len(runs(out)) >= 2 or proc.poll() is not None, "two finished runs")
         workers = children(proc.pid)
         assert proc.poll() is None, proc.stderr.read()
-        for _ in range(5):  # CasADi can swallow a signal that arrives inside it; repeat until it ends
-            proc.send_signal(sig)
-            try:
-                proc.wait(timeout=3)
-                break
-            except subprocess.TimeoutExpired:
-                continue
+        signal_until_it_ends(proc, sig)
         err = proc.stderr.read()
         assert proc.returncode == 130, err
         assert INTERRUPTED in err and "Traceback" not in err, err
