@@ -22,6 +22,8 @@ import pytest
 from helpers import signal_until_it_ends
 from igtbench.metrics import EXTRA, METRICS
 
+pytestmark = pytest.mark.slow  # end to end: the command line in subprocesses
+
 COLUMNS = ["controller", "movement", *METRICS, *EXTRA]
 TIMEOUT_S = 180
 

@@ -66,7 +66,7 @@ def cleanup(proc: subprocess.Popen) -> None:
         proc.wait()
 
 
-pytestmark = pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
+pytestmark = [pytest.mark.slow, pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")]
 
 
 def test_robot_edited_between_kill_and_resume_is_refused(tmp_path):

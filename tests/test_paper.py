@@ -11,6 +11,8 @@ import pandas as pd
 import pytest
 import yaml
 
+pytestmark = pytest.mark.slow  # end to end: the command line in subprocesses
+
 TINY = {
     "tuning": {"count": 2, "seed": 1, "calls": 3, "n_initial_points": 2, "t_c_weight": 0.0},
     "evaluation": {"count": 2, "seed": 2},

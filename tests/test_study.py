@@ -130,6 +130,7 @@ def study_dir(tmp_path_factory) -> Path:
     return root / "st"
 
 
+@pytest.mark.slow
 def test_study_writes_every_output(study_dir: Path) -> None:
     for name in ("trials.csv", "metrics.csv", "table.csv", "table.md", "table.tex", "collisions.csv", "collisions.md",
                  "prediction_error.csv", "prediction_error.png", "operators.csv", "targets.csv", "manifest.json"):
@@ -149,6 +150,7 @@ def test_study_writes_every_output(study_dir: Path) -> None:
     assert manifest["seed"] == 3 and manifest["config"]["study"]["participants"] == 2
 
 
+@pytest.mark.slow
 def test_study_table_is_the_evaluation_table(study_dir: Path) -> None:
     """Its Table III rows come from the same code as igtbench evaluate (stats.table_iii)."""
     metrics = pd.read_csv(study_dir / "metrics.csv")
@@ -157,6 +159,7 @@ def test_study_table_is_the_evaluation_table(study_dir: Path) -> None:
     pd.testing.assert_frame_equal(got, expected, check_dtype=False, atol=1e-5, rtol=1e-5)
 
 
+@pytest.mark.slow
 def test_finished_study_refused_and_resumed(study_dir: Path, tmp_path: Path) -> None:
     again = cli(*STUDY_ARGS, "--out", str(study_dir), cwd=tmp_path)
     assert again.returncode == 2 and "--force" in again.stderr and "Traceback" not in again.stderr
@@ -173,6 +176,7 @@ def test_finished_study_refused_and_resumed(study_dir: Path, tmp_path: Path) -> 
     pd.testing.assert_frame_equal(a[cols], b[cols])
 
 
+@pytest.mark.slow
 def test_bad_study_options_are_one_line_errors(tmp_path: Path) -> None:
     proc = cli("study", "--participants", "1", "--out", str(tmp_path / "x"), cwd=tmp_path)
     assert proc.returncode == 2, proc.stderr

@@ -24,6 +24,8 @@ from igtbench.config import CONFIG_DIR
 from igtbench.controllers import ControllerParams
 from igtbench.metrics import METRICS
 
+pytestmark = pytest.mark.slow  # end to end: the command line in subprocesses
+
 TIMEOUT_S = 240
 CALLS = 4
 # Everything in history.csv that must repeat: all but the wall time and the computation time.

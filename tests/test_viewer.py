@@ -15,6 +15,8 @@ from PIL import Image
 from igtbench.robot import Robot
 from igtbench.scenario import Scenario
 
+pytestmark = pytest.mark.slow  # end to end: the command line in subprocesses
+
 
 def cli(*args: str, cwd: Path) -> subprocess.CompletedProcess:
     env = {**os.environ, "MPLBACKEND": "Agg", "COLUMNS": "200"}
