@@ -26,11 +26,13 @@ from pydantic import Field, ValidationError, field_validator, model_validator
 
 from igtbench.config import ConfigError, StrictModel, config_digest, load_model
 from igtbench.controllers import CONTROLLERS, ControllerParams
+from igtbench.defaults import NEAR_OBSTACLE_M
 from igtbench.evaluation import movement_records, prepare_dir
 from igtbench.io import manifest, read_checkpoint, write_atomic, write_json
 from igtbench.metrics import METRICS
 from igtbench.movements import generate_movements
-from igtbench.parallel import RunTask, run_parallel
+from igtbench.parallel import Runner
+from igtbench.task import RunTask
 from igtbench.world import load_world
 
 REPO_ROOT = Path(__file__).resolve().parent.parent
@@ -131,11 +133,9 @@ def run_ablation(
     out_dir: Path,
     config_path: Path | str | None = None,
     quick: bool = False,
-    d_min_m: float = 0.025,
-    jobs: int = 0,
+    d_min_m: float = NEAR_OBSTACLE_M,
+    runner: Runner | None = None,
     force: bool = False,
-    executor: str = "local",
-    scheduler: str | None = None,
     on_done: Callable[[dict[str, Any]], None] | None = None,
 ) -> pd.DataFrame:
     """Run (or finish) the ablation into ``out_dir``; write every output and the manifest."""
@@ -165,12 +165,13 @@ def run_ablation(
         if on_done:
             on_done(result | tag)
 
-    run_parallel(tasks, jobs, executor, scheduler, record)
+    runner = runner or Runner()
+    runner.run(tasks, record)
     runs = runs_frame([read_checkpoint(f, "delete it to redo that run") for f in files])
     table = write_ablation_report(out_dir, runs)
     write_json(out_dir / "manifest.json", manifest(
         {"ablation": spec | {"movements": None}, "quick": quick}, seed=cfg.movements.seed,
-        wall_time_s=time.time() - started, executor=executor, runs=len(files), resumed_runs=len(files) - len(tasks)))
+        wall_time_s=time.time() - started, **runner.describe(), runs=len(files), resumed_runs=len(files) - len(tasks)))
     return table
 
 
@@ -287,7 +288,7 @@ def write_ablation_report(out_dir: Path, runs: pd.DataFrame) -> pd.DataFrame:
 
 
 def ablation_finished(out_dir: Path, config_path: Path | str | None = None, quick: bool = False,
-                      d_min_m: float = 0.025) -> bool:
+                      d_min_m: float = NEAR_OBSTACLE_M) -> bool:
     """Did an ablation with exactly these settings finish in ``out_dir``?"""
     spec_file = out_dir / "ablation.json"
     if not ((out_dir / "manifest.json").exists() and spec_file.exists()):

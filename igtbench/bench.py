@@ -23,9 +23,10 @@ import numpy as np
 
 from igtbench.config import RobotSpec, load_robot_spec
 from igtbench.controllers import PredictiveController, load_params, make_controller
+from igtbench.defaults import SAMPLE_TIME_S
 from igtbench.io import write_atomic, write_json
-from igtbench.mpc import bind_buffers
 from igtbench.movements import Movement, generate_movements
+from igtbench.mpc import bind_buffers
 from igtbench.robot import Robot
 from igtbench.scenario import Scenario
 from igtbench.simulator import Trajectory, simulate
@@ -40,7 +41,7 @@ def _stats(ms: np.ndarray) -> dict[str, float]:
             "p99_ms": float(np.percentile(ms, 99)), "n": int(ms.size)}
 
 
-def _truncate(m: Movement, steps: int, ts: float = 0.1) -> Movement:
+def _truncate(m: Movement, steps: int, ts: float = SAMPLE_TIME_S) -> Movement:
     """The first ``steps`` samples of a movement (as a movement of one or more segments)."""
     n_seg = max(1, int(np.ceil(steps * ts / m.segment_duration_s)))
     return Movement(m.index, m.segments_rad_s[:n_seg], m.segment_duration_s)

@@ -14,6 +14,7 @@ from rich.console import Console
 from rich.table import Table
 
 from igtbench.config import ConfigError
+from igtbench.parallel import Runner
 
 app = typer.Typer(add_completion=False, no_args_is_help=True, help="MPC collision avoidance with predicted closest points (C-arm benchmark).")
 robot_app = typer.Typer(no_args_is_help=True, help="Inspect the robot model and scenario.")
@@ -283,10 +284,9 @@ def evaluate_cmd(
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 
     from igtbench import evaluation as ev
-    from igtbench.io import check_out_dir, manifest, write_json
+    from igtbench.io import check_out_dir
     from igtbench.metrics import load_metrics_config
     from igtbench.movements import generate_movements, load_movements
-    from igtbench.parallel import default_jobs
     from igtbench.world import load_world
 
     _check_jobs(jobs, executor)
@@ -303,29 +303,21 @@ def evaluate_cmd(
         movements=ev.movement_records(mset.movements),
         params={c: p.model_dump() for c, p in params.items()}, d_min_m=mcfg.d_min_m,
     )
-    ev.prepare_dir(out, spec, force)
-    n_tasks = 2 * len(mset)
-    done_before = len(list((out / "runs").glob("*.json")))
+    done_before = 0 if force else ev.finished_runs(out)
     with Progress(TextColumn("[bold]evaluate"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
                   TimeRemainingColumn(), TextColumn("{task.fields[last]}"), console=console) as bar:
-        task = bar.add_task("runs", total=n_tasks, completed=done_before, last="")
+        task = bar.add_task("runs", total=2 * len(mset), completed=done_before, last="")
 
         def on_done(r: dict) -> None:
             bar.update(task, advance=1, last=f"{r['controller']} #{r['movement']}: d_ob {r['d_ob_m']:.3f} m")
 
-        results = ev.run_tasks(out, spec, jobs, on_done, executor, scheduler)
-    table = ev.build_report(out, ev.metrics_frame(results), ev.prediction_error_frame(results))
-    write_json(out / "manifest.json", manifest(
-        {"evaluation": {k: v for k, v in spec.to_json().items() if k != "movements"},
-         "metrics": mcfg.model_dump(), "movements_file": str(movements) if movements else None,
-         "count": len(mset), "movement_settings": mset.settings.model_dump()},
-        seed=mset.seed, wall_time_s=time.time() - started, resumed_runs=done_before, jobs=jobs or default_jobs(),
-        executor=executor,
-    ))
+        with Runner(jobs, executor, scheduler) as runner:
+            ev.run_evaluation(out, spec, runner, mset.seed, force, on_done=on_done, config={
+                "metrics": mcfg.model_dump(), "movements_file": str(movements) if movements else None,
+                "count": len(mset), "movement_settings": mset.settings.model_dump()})
     print((out / "table.md").read_text())
     console.print(f"wrote {out}/ (metrics.csv, table.csv/md/tex, prediction_error.csv/png, manifest.json) "
                   f"in {time.time() - started:.0f} s")
-    del table
 
 
 @app.command("study")
@@ -373,8 +365,9 @@ def study_cmd(
                                              f"{'collided' if r['collided'] else 'clear'}, "
                                              f"{'reached' if r['reached'] else 'not reached'}")
 
-        run_study(out, world, cfg, params, mcfg.d_min_m, jobs, force, executor, scheduler, on_done, reference,
-                  {"metrics": mcfg.model_dump()})
+        with Runner(jobs, executor, scheduler) as runner:
+            run_study(out, world, cfg, params, mcfg.d_min_m, runner, force, on_done, reference,
+                      {"metrics": mcfg.model_dump()})
     print((out / "table.md").read_text())
     print((out / "collisions.md").read_text())
     console.print(f"wrote {out}/ (trials.csv, metrics.csv, table.*, collisions.*, prediction_error.*, manifest.json)",
@@ -421,7 +414,8 @@ def ablate_cmd(
             bar.update(task, advance=1, last=f"{r['scene']} {r['variant']} eps_ub {r['eps_ub']:g} #{r['movement']}")
 
         bar.update(task, completed=len(list((out / "runs").glob("*.json"))) if (out / "runs").is_dir() and not force else 0)
-        run_ablation(out, config, quick, mcfg.d_min_m, jobs, force, executor, scheduler, on_done)
+        with Runner(jobs, executor, scheduler) as runner:
+            run_ablation(out, config, quick, mcfg.d_min_m, runner, force, on_done)
     print((out / "ablation.md").read_text())
     console.print(f"wrote {out}/ (runs.csv, ablation.csv/md/tex/png, manifest.json)", markup=False)
 
@@ -450,20 +444,16 @@ def tune_cmd(
     scenario: Optional[Path] = ScenarioOpt,
 ) -> None:
     """Tune N, S and eps_ub of one controller by Bayesian optimisation (Table II)."""
-    import time
-
     from igtbench import tuning
     from igtbench.controllers import CONTROLLERS
     from igtbench.evaluation import movement_records
-    from igtbench.io import manifest, write_json
+    from igtbench.io import check_out_dir
     from igtbench.metrics import load_metrics_config
     from igtbench.movements import generate_movements, load_movements
     from igtbench.world import load_world
 
     if controller not in CONTROLLERS:
         raise ConfigError(f"--controller: must be one of {', '.join(CONTROLLERS)}, got '{controller}'")
-    from igtbench.io import check_out_dir
-
     _check_jobs(jobs, executor)
     cfg = tuning.load_tuning_config(config)
     cfg = _with_options(cfg, calls=calls, n_initial_points=n_initial)
@@ -475,21 +465,17 @@ def tune_cmd(
     check_out_dir(out, "tune")
     setup = tuning.TuneSetup(controller, cfg, mcfg, movement_records(mset.movements),
                              str(robot) if robot else None, str(scenario) if scenario else None)
-    started = time.time()
 
     def on_call(i: int, row: dict, replayed: bool) -> None:
         tag = "replayed" if replayed else f"{row['wall_time_s']:.0f} s"
         console.print(f"call {i + 1:>3}/{cfg.calls}  N={row['N']:>2}  S={row['S']:.3g}  eps_ub={row['eps_ub']:.3g}  "
                       f"cost={row['cost']:.4f}  collisions={row['collisions']}  ({tag})", markup=False, soft_wrap=True)
 
-    frame = tuning.tune(setup, out, resume, jobs, executor, scheduler, on_call)
+    with Runner(jobs, executor, scheduler) as runner:
+        frame = tuning.tune(setup, out, resume, runner, on_call, seed=mset.seed, config={
+            "movements_file": str(movements) if movements else None, "count": len(mset),
+            "movement_settings": mset.settings.model_dump()})
     summary = tuning.tuning_summary(frame, cfg, controller)
-    write_json(out / "manifest.json", manifest(
-        {"controller": controller, "tuning": cfg.model_dump(), "metrics": mcfg.model_dump(),
-         "movements_file": str(movements) if movements else None, "count": len(mset),
-         "movement_settings": mset.settings.model_dump()},
-        seed=mset.seed, wall_time_s=time.time() - started, executor=executor, summary=summary,
-    ))
     console.print(f"best: N={summary['best']['N']}, S={summary['best']['S']:.3g}, eps_ub={summary['best']['eps_ub']:.3g} "
                   f"(cost {summary['best_cost']:.4f}, call {summary['best_call']}) -> {out}/best.yaml", markup=False)
 
@@ -513,8 +499,8 @@ def reproduce_cmd(
     _check_jobs(jobs, executor)
     load_pipeline(pipeline, quick)
     check_out_dir(out, "reproduce")
-    summary = reproduce(out, pipeline, quick, jobs, executor, scheduler,
-                        say=lambda m: console.print(m, markup=False, soft_wrap=True))
+    with Runner(jobs, executor, scheduler) as runner:
+        summary = reproduce(out, pipeline, quick, runner, say=lambda m: console.print(m, markup=False, soft_wrap=True))
     print((out / "README.md").read_text())
     console.print(f"done in {summary['wall_time_s'] / 60:.1f} min -> {out}/", markup=False)
 

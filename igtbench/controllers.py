@@ -14,9 +14,10 @@ from pathlib import Path
 from typing import Literal
 
 import numpy as np
-from pydantic import Field, ValidationError, field_validator, model_validator
+from pydantic import AliasChoices, Field, ValidationError, field_validator, model_validator
 
 from igtbench.config import ConfigError, load_model
+from igtbench.defaults import POINT_SMOOTHING_M
 from igtbench.mpc import MPCCore, MPCParams, PointSet
 from igtbench.shrink import ShrinkError, shrink_closest_point, smooth_future_points
 from igtbench.world import World
@@ -31,7 +32,9 @@ class ControllerParams(MPCParams):
     """MPC parameters plus the predictive controller's own settings (ignored by the baseline)."""
 
     future_steps: list[int] | None = Field(None, description="n_i; default [N // 2]")
-    d_min_m: float = Field(0.025, ge=0.0, description="point-smoothing threshold of Alg. 3")
+    point_smoothing_m: float = Field(
+        POINT_SMOOTHING_M, ge=0.0, validation_alias=AliasChoices("point_smoothing_m", "d_min_m"),
+        description="point-smoothing threshold of Alg. 3 (the paper's d_min; files may still call it d_min_m)")
     shrink_gamma: float = Field(0.9, gt=0.0, lt=1.0)
     shrink_max_iterations: int = Field(8, ge=1, le=50)
     future_linearisation: Literal["current", "predicted"] = Field(
@@ -274,7 +277,7 @@ class PredictiveController(MPCController):
                 r_found[li] = self._shrunk_point_link(li, int(fut.hull_index[li]), int(fut.obstacle_index[li]),
                                                       poses_f[li], r_found[li])
             r_hat = smooth_future_points(r_found, current_link, self._prev_current, self._prev_future.get(n_i),
-                                         self.params.d_min_m)
+                                         self.params.point_smoothing_m)
             self._prev_future[n_i] = r_hat
             p_hat[fi * n_links:(fi + 1) * n_links] = _to_world(poses_now, r_hat)  # Alg. 1: p = H(x(k)) r
             if at_future:

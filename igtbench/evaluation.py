@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import io
 import json
+import time
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from pathlib import Path
@@ -19,10 +20,11 @@ import numpy as np
 import pandas as pd
 
 from igtbench.config import DEFAULT_ROBOT, DEFAULT_SCENARIO, ConfigError, config_digest
-from igtbench.io import read_checkpoint, write_atomic, write_json
+from igtbench.io import manifest, read_checkpoint, write_atomic, write_json
 from igtbench.metrics import EXTRA, METRICS
 from igtbench.movements import Movement
-from igtbench.parallel import RunTask, run_parallel
+from igtbench.parallel import Runner
+from igtbench.task import RunTask
 from igtbench.prediction import (
     prediction_error_figure,
     prediction_error_frame,
@@ -96,10 +98,8 @@ def prepare_dir(out_dir: Path, spec: EvaluationSpec | dict[str, Any], force: boo
 def run_tasks(
     out_dir: Path,
     spec: EvaluationSpec,
-    jobs: int = 0,
+    runner: Runner,
     on_done: Callable[[dict[str, Any]], None] | None = None,
-    executor: str = "local",
-    scheduler: str | None = None,
 ) -> list[dict[str, Any]]:
     """Run every unfinished (controller, movement); checkpoint each; return all results."""
     keys = [(c, m) for m in spec.movements for c in CONTROLLER_ORDER if c in spec.params]
@@ -115,8 +115,35 @@ def run_tasks(
         if on_done:
             on_done(result)
 
-    run_parallel(todo, jobs, executor, scheduler, record)
+    runner.run(todo, record)
     return [read_checkpoint(_task_file(out_dir, c, m["index"]), "delete it to redo that run") for c, m in keys]
+
+
+def run_evaluation(
+    out_dir: Path,
+    spec: EvaluationSpec,
+    runner: Runner,
+    seed: int | None,
+    force: bool = False,
+    config: dict[str, Any] | None = None,
+    on_done: Callable[[dict[str, Any]], None] | None = None,
+) -> pd.DataFrame:
+    """The evaluation stage: prepare (or resume) ``out_dir``, run what is missing, write the
+    report and the manifest (``config`` adds to the spec in it); return Table III."""
+    started = time.time()
+    prepare_dir(out_dir, spec, force)
+    resumed = len(list((out_dir / "runs").glob("*.json")))
+    results = run_tasks(out_dir, spec, runner, on_done)
+    table = build_report(out_dir, metrics_frame(results), prediction_error_frame(results))
+    write_json(out_dir / "manifest.json", manifest(
+        {"evaluation": {k: v for k, v in spec.to_json().items() if k != "movements"}} | (config or {}),
+        seed=seed, wall_time_s=time.time() - started, resumed_runs=resumed, **runner.describe()))
+    return table
+
+
+def finished_runs(out_dir: Path) -> int:
+    """Runs already checkpointed in ``out_dir`` (for a progress bar that starts where it stopped)."""
+    return len(list((out_dir / "runs").glob("*.json"))) if (out_dir / "runs").is_dir() else 0
 
 
 # --------------------------------------------------------------------------- outputs

@@ -43,6 +43,7 @@ import numpy as np
 from pydantic import Field, model_validator
 
 from igtbench.config import CONFIG_DIR, StrictModel, load_model
+from igtbench.defaults import NEAR_OBSTACLE_M
 from igtbench.simulator import Trajectory
 
 METRICS = ("d_ob_m", "t_ob_pct", "f_ps_rad", "f_vs_rad_s2", "f_vt_rad_s", "t_c_ms")
@@ -54,7 +55,7 @@ DEFAULT_METRICS_CONFIG = CONFIG_DIR / "metrics.yaml"
 
 
 class MetricsConfig(StrictModel):
-    d_min_m: float = Field(0.025, gt=0.0)
+    d_min_m: float = Field(NEAR_OBSTACLE_M, gt=0.0)
     collision_penalty: float = Field(10.0, ge=0.0)
     weights: dict[str, float]
     scales: dict[str, float]
@@ -79,7 +80,7 @@ def obstacle_proximity(distance_m: np.ndarray) -> float:
     return float(np.min(distance_m))
 
 
-def time_near_obstacles(distance_m: np.ndarray, d_min_m: float = 0.025) -> float:
+def time_near_obstacles(distance_m: np.ndarray, d_min_m: float = NEAR_OBSTACLE_M) -> float:
     return float(100.0 * np.mean(distance_m <= d_min_m))
 
 
@@ -133,7 +134,7 @@ def computation_time(step_ms: np.ndarray) -> float:
     return float(np.mean(step_ms))
 
 
-def trajectory_metrics(traj: Trajectory, d_min_m: float = 0.025) -> dict[str, float | int | bool]:
+def trajectory_metrics(traj: Trajectory, d_min_m: float = NEAR_OBSTACLE_M) -> dict[str, float | int | bool]:
     """The six metrics plus collided, qp_failures, min_distance_m and point_switches of one run."""
     return {
         "d_ob_m": obstacle_proximity(traj.distance_m),

@@ -18,10 +18,11 @@ from typing import Annotated
 from pydantic import Field, model_validator
 
 from igtbench.config import ConfigError, StrictModel, parse_model, read_yaml
+from igtbench.defaults import NEAR_OBSTACLE_M, SAMPLE_TIME_S
 from igtbench.io import write_atomic
 from igtbench.world import World
 
-TS_S = 0.1  # controller sample time [s]
+TS_S = SAMPLE_TIME_S  # the default controller sample time [s]
 
 
 class MovementSettings(StrictModel):
@@ -142,7 +143,7 @@ class IdealRun:
 
 
 def ideal_tracking_run(world: World, movement: Movement, ts_s: float = TS_S, substeps: int = 2,
-                       d_min_m: float = 0.025) -> IdealRun:
+                       d_min_m: float = NEAR_OBSTACLE_M) -> IdealRun:
     """Follow x_d_dot exactly where the joint velocity and position limits allow, ignoring obstacles.
 
     u = least-squares solution of J(q) u = x_d_dot, scaled down uniformly to the velocity limit;

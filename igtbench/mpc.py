@@ -33,6 +33,7 @@ import numpy as np
 from pydantic import Field, model_validator
 
 from igtbench.config import StrictModel
+from igtbench.defaults import SAMPLE_TIME_S
 from igtbench.robot import Robot
 
 QP_SOLVERS = ("qpoases", "osqp", "daqp", "qrqp", "ipopt")
@@ -47,7 +48,7 @@ class MPCParams(StrictModel):
     d_lb: float | None = Field(None, gt=0.0, le=1.0, description="distance lower bound; default eps_ub")
     Q: float = Field(1.0, gt=0.0, le=1e6)
     R: float = Field(10.0, ge=0.0, le=1e6)
-    ts_s: float = Field(0.1, ge=0.001, le=1.0)
+    ts_s: float = Field(SAMPLE_TIME_S, ge=0.001, le=1.0)
     solver: str = "qpoases"
     # Solves a step's QP when the main solver fails on it (none: count the failure at once).
     # qpOASES cannot initialise when the start lies inside the margin (d(k) < d_lb, e.g. the paper's

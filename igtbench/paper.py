@@ -19,19 +19,12 @@ from pydantic import Field
 from igtbench.ablation import DEFAULT_ABLATION, ablation_finished, check_scenes, n_runs, rebuild_report, run_ablation
 from igtbench.config import ConfigError, StrictModel, load_model, parse_model, read_yaml
 from igtbench.controllers import CONTROLLERS, ControllerParams
-from igtbench.evaluation import (
-    EvaluationSpec,
-    build_report,
-    metrics_frame,
-    movement_records,
-    prepare_dir,
-    run_tasks,
-)
+from igtbench.evaluation import EvaluationSpec, build_report, movement_records, run_evaluation
 from igtbench.io import manifest, write_atomic, write_json
 from igtbench.metrics import METRICS, load_metrics_config
 from igtbench.movements import generate_movements
 from igtbench.operators import StudyConfig, load_study_config
-from igtbench.prediction import prediction_error_frame
+from igtbench.parallel import Runner
 from igtbench.study import load_results, run_study, study_spec, write_study_report
 from igtbench.world import load_world
 from igtbench.stats import SYMBOLS, UNITS
@@ -163,12 +156,12 @@ def reproduce(
     out_dir: Path,
     pipeline_path: Path | None = None,
     quick: bool = False,
-    jobs: int = 0,
-    executor: str = "local",
-    scheduler: str | None = None,
+    runner: Runner | None = None,
     say: Callable[[str], None] = print,
 ) -> dict[str, Any]:
-    """Run (or finish) the pipeline into ``out_dir``; return a summary."""
+    """Run (or finish) the pipeline into ``out_dir``; return a summary. One ``runner`` (its worker
+    processes) serves every stage."""
+    runner = runner or Runner()
     started = time.time()
     pipe = load_pipeline(pipeline_path, quick)
     ablation_config = (Path(pipeline_path or DEFAULT_PIPELINE).resolve().parent / pipe.ablation.config
@@ -199,8 +192,7 @@ def reproduce(
         tdir = out_dir / f"tune_{c}"
         setup = TuneSetup(c, cfg, tune_mcfg, movement_records(tune_set.movements))
         say(f"tuning {c}: {cfg.calls} calls on {len(tune_set)} movements -> {tdir}")
-        frame = tune(setup, tdir, resume=(tdir / "tune.json").exists(), jobs=jobs, executor=executor,
-                     scheduler=scheduler,
+        frame = tune(setup, tdir, resume=(tdir / "tune.json").exists(), runner=runner, seed=tune_set.seed,
                      on_call=lambda i, r, rep: say(f"  call {i + 1}/{cfg.calls}: cost {r['cost']:.4f}"
                                                    + (" (replayed)" if rep else "")))
         summaries[c] = tuning_summary(frame, cfg, c)
@@ -211,12 +203,8 @@ def reproduce(
     spec = EvaluationSpec(None, None, movement_records(eval_set.movements), params, mcfg.d_min_m)
     finished = _finished(edir, spec.to_json())
     if not finished:
-        prepare_dir(edir, spec, force=(edir / "manifest.json").exists())
         say(f"evaluating both tuned controllers on {len(eval_set)} movements -> {edir}")
-        results = run_tasks(edir, spec, jobs, None, executor, scheduler)
-        table = build_report(edir, metrics_frame(results), prediction_error_frame(results))
-        write_json(edir / "manifest.json", manifest({"evaluation": {k: v for k, v in spec.to_json().items() if k != "movements"}},
-                                                     seed=eval_set.seed, wall_time_s=time.time() - started))
+        table = run_evaluation(edir, spec, runner, eval_set.seed, force=(edir / "manifest.json").exists())
     else:
         table = build_report(edir, pd.read_csv(edir / "metrics.csv"), pd.read_csv(edir / "prediction_error.csv"))
 
@@ -228,8 +216,8 @@ def reproduce(
         study_table = write_study_report(sdir, load_results(sdir), collisions_ref)
     else:
         say(f"virtual-operator study: {scfg.participants} participants x {scfg.trials} trials x 2 controllers -> {sdir}")
-        study_table = run_study(sdir, world, scfg, params, mcfg.d_min_m, jobs, force=(sdir / "manifest.json").exists(),
-                                executor=executor, scheduler=scheduler, reference=collisions_ref)
+        study_table = run_study(sdir, world, scfg, params, mcfg.d_min_m, runner, force=(sdir / "manifest.json").exists(),
+                                reference=collisions_ref)
     for name in ("table.csv", "table.md", "table.tex"):
         write_atomic(out_dir / name.replace("table", "table_iii_vr"), (sdir / name).read_text())
     write_atomic(out_dir / "collisions_vr.md", (sdir / "collisions.md").read_text())
@@ -242,8 +230,7 @@ def reproduce(
             rebuild_report(adir)
         else:
             say(f"equal-margin ablation: {n_runs(ablation_config, ablation_quick)} runs -> {adir}")
-            run_ablation(adir, ablation_config, ablation_quick, mcfg.d_min_m, jobs, force=(adir / "manifest.json").exists(),
-                         executor=executor, scheduler=scheduler)
+            run_ablation(adir, ablation_config, ablation_quick, mcfg.d_min_m, runner, force=(adir / "manifest.json").exists())
         for name in ("ablation.md", "ablation.png"):
             write_atomic(out_dir / name, (adir / name).read_bytes())
         ablation_md = (adir / "ablation.md").read_text()

@@ -22,6 +22,7 @@ import numpy as np
 import pandas as pd
 
 from igtbench.controllers import ControllerParams, MPCController, StepTimings, shift_plan
+from igtbench.defaults import SAMPLE_TIME_S
 from igtbench.simulator import Trajectory
 from igtbench.world import World
 
@@ -105,7 +106,7 @@ def prediction_error_markdown(summary: pd.DataFrame) -> str:
     return "\n".join(lines) + "\n"
 
 
-def prediction_error_figure(summary: pd.DataFrame, path, ts_s: float = 0.1) -> None:
+def prediction_error_figure(summary: pd.DataFrame, path, ts_s: float = SAMPLE_TIME_S) -> None:
     """Left: each controller on its own plans (the paper's Fig. 5). Then, per controller's plans,
     both point models on those same plans."""
     from igtbench.plots import plt, save

@@ -61,19 +61,19 @@ def smooth_future_points(
     current_points: np.ndarray,
     previous_current_points: np.ndarray | None,
     previous_future_points: np.ndarray | None,
-    d_min_m: float,
+    threshold_m: float,
 ) -> np.ndarray:
     """Point smoothing (Alg. 3) for every link at once: row l of each (n, 3) array is link l's
     point, in its link's coordinates.
 
-    Where the new future point is within ``d_min_m`` of the current closest point, keep the
+    Where the new future point is within ``threshold_m`` of the current closest point, keep the
     previous point of whichever of the two moved more: the previous future point if the future
     point jumped (to the current point's place), else the previous current point. Without
     previous points (the first step) the future points are used as found.
     """
     if previous_current_points is None or previous_future_points is None:
         return future_points
-    near = _row_norms(future_points - current_points) < d_min_m
+    near = _row_norms(future_points - current_points) < threshold_m
     if not near.any():
         return future_points
     jumped = _row_norms(future_points - previous_future_points) > _row_norms(current_points - previous_current_points)

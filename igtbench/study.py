@@ -27,6 +27,7 @@ from igtbench.evaluation import EvaluationSpec, build_report, metrics_frame, pre
 from igtbench.io import manifest, write_atomic, write_json
 from igtbench.metrics import EXTRA, METRICS
 from igtbench.operators import StudyConfig, choose_targets, draw_operators, trial_record
+from igtbench.parallel import Runner
 from igtbench.prediction import prediction_error_frame
 from igtbench.world import World
 
@@ -94,10 +95,8 @@ def run_study(
     cfg: StudyConfig,
     params: dict[str, dict[str, Any]],
     d_min_m: float,
-    jobs: int = 0,
+    runner: Runner,
     force: bool = False,
-    executor: str = "local",
-    scheduler: str | None = None,
     on_done: Callable[[dict[str, Any]], None] | None = None,
     reference: dict[str, float] | None = None,
     config: dict[str, Any] | None = None,
@@ -113,11 +112,11 @@ def run_study(
     write_atomic(out_dir / "targets.csv", pd.DataFrame(
         [{"trial": j, "q1_rad": t[0], "q2_rad": t[1], "q3_rad": t[2], "clearance_m": world.distances.min_distance(t)}
          for j, t in enumerate(targets)]).to_csv(index=False, float_format="%.6g"))
-    results = run_tasks(out_dir, spec, jobs, on_done, executor, scheduler)
+    results = run_tasks(out_dir, spec, runner, on_done)
     table = write_study_report(out_dir, results, reference)
     write_json(out_dir / "manifest.json", manifest(
         (config or {}) | {"study": cfg.model_dump(), "params": params, "d_min_m": d_min_m},
-        seed=cfg.seed, wall_time_s=time.time() - started, executor=executor))
+        seed=cfg.seed, wall_time_s=time.time() - started, **runner.describe()))
     return table
 
 

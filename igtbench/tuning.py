@@ -26,9 +26,10 @@ from pydantic import Field, model_validator
 
 from igtbench.config import CONFIG_DIR, DEFAULT_ROBOT, DEFAULT_SCENARIO, ConfigError, StrictModel, config_digest, load_model
 from igtbench.controllers import ControllerParams
-from igtbench.io import read_checkpoint, write_atomic, write_json
+from igtbench.io import manifest, read_checkpoint, write_atomic, write_json
 from igtbench.metrics import METRICS, MetricsConfig, weighted_cost
-from igtbench.parallel import RunTask, run_parallel
+from igtbench.parallel import Runner
+from igtbench.task import RunTask
 
 DEFAULT_TUNING_CONFIG = CONFIG_DIR / "tuning.yaml"
 PARAM_NAMES = ("N", "S", "eps_ub")
@@ -139,12 +140,12 @@ class TuneSetup:
         }))
 
 
-def evaluate_params(setup: TuneSetup, x: list[Any], jobs: int, executor: str, scheduler: str | None) -> dict[str, Any]:
+def evaluate_params(setup: TuneSetup, x: list[Any], runner: Runner) -> dict[str, Any]:
     """One objective call: all tuning movements with parameters x; mean metrics and cost."""
     params = params_for(x, setup.config.fixed)
     tasks = [RunTask(setup.controller, params, m, setup.robot, setup.scenario, setup.metrics.d_min_m) for m in setup.movements]
     t0 = time.time()
-    results = run_parallel(tasks, jobs, executor, scheduler)
+    results = runner.run(tasks)
     costs = [weighted_cost(r, setup.metrics) for r in results]
     row: dict[str, Any] = dict(zip(PARAM_NAMES, _plain(x)))
     for m in METRICS:
@@ -217,14 +218,17 @@ def tune(
     setup: TuneSetup,
     out_dir: Path,
     resume: bool = False,
-    jobs: int = 0,
-    executor: str = "local",
-    scheduler: str | None = None,
+    runner: Runner | None = None,
     on_call: Callable[[int, dict[str, Any], bool], None] | None = None,
+    seed: int | None = None,
+    config: dict[str, Any] | None = None,
 ) -> pd.DataFrame:
-    """Run (or finish) the tune in ``out_dir``; write history.csv, best.yaml, convergence.png."""
+    """The tuning stage: run (or finish) the tune in ``out_dir``; write history.csv, best.yaml,
+    convergence.png and the manifest (``seed`` of the movements, ``config`` adds to it)."""
     from skopt import Optimizer
 
+    started = time.time()
+    runner = runner or Runner()
     cfg = setup.config
     done = prepare_tune_dir(out_dir, setup, resume)
     if len(done) > cfg.calls:
@@ -243,7 +247,7 @@ def tune(
             row = rec
             replayed = True
         else:
-            row = {"call": i, **evaluate_params(setup, x, jobs, executor, scheduler)}
+            row = {"call": i, **evaluate_params(setup, x, runner)}
             _append_call(out_dir / "calls.jsonl", row)
             replayed = False
         opt.tell(x, float(row["cost"]))
@@ -251,7 +255,13 @@ def tune(
         write_outputs(out_dir, rows, setup)
         if on_call:
             on_call(i, row, replayed)
-    return pd.DataFrame(rows)
+    frame = pd.DataFrame(rows)
+    write_json(out_dir / "manifest.json", manifest(
+        {"controller": setup.controller, "tuning": cfg.model_dump(), "metrics": setup.metrics.model_dump(),
+         "robot": setup.robot, "scenario": setup.scenario} | (config or {}),
+        seed=seed, wall_time_s=time.time() - started, **runner.describe(),
+        summary=tuning_summary(frame, cfg, setup.controller)))
+    return frame
 
 
 def history_frame(rows: list[dict[str, Any]]) -> pd.DataFrame:

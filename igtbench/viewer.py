@@ -21,6 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from igtbench.config import ConfigError
+from igtbench.defaults import SAMPLE_TIME_S
 from igtbench.io import write_atomic
 from igtbench.world import World, load_world
 
@@ -51,7 +52,7 @@ def _from_simulate_dir(run_dir: Path) -> Replay:
     world = load_world(*(None if manifest.get(k) in (None, "default") else manifest[k] for k in ("robot", "scenario")))
     with np.load(run_dir / "trajectory.npz") as npz:
         q, points = npz["q"][:-1], npz["points_world"]
-    ts = float(manifest["params"].get("ts_s", 0.1))
+    ts = float(manifest["params"].get("ts_s", SAMPLE_TIME_S))
     t = np.arange(len(q)) * ts
     dist = np.array([world.distances.min_distance(qk) for qk in q])
     ctrl = manifest["controller"]
@@ -61,7 +62,7 @@ def _from_simulate_dir(run_dir: Path) -> Replay:
 
 def _from_evaluation_dir(run_dir: Path, movement: int | None, controller: str) -> Replay:
     from igtbench.controllers import ControllerParams, make_controller
-    from igtbench.parallel import source_from_record
+    from igtbench.task import source_from_record
     from igtbench.simulator import simulate
 
     spec = json.loads((run_dir / "evaluation.json").read_text())

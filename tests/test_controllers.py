@@ -355,7 +355,7 @@ def test_future_point_kept_when_far_from_current(wall_world: World, wall_control
     q_f = horizon_states(q, plan)[n_i - 1]
     current = current_points_link(world, q)
     future = current_points_link(world, q_f)
-    assert np.linalg.norm(future[det] - current[det]) > 10 * controller.params.d_min_m
+    assert np.linalg.norm(future[det] - current[det]) > 10 * controller.params.point_smoothing_m
 
     controller.reset()
     controller._prev_current = np.array(current)  # previous points exist: no first-step shortcut
