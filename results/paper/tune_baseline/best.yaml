@@ -1,4 +1,4 @@
-# baseline parameters tuned by igtbench tune (call 14, cost 0.799186)
-N: 25
-S: 10000000.0
-eps_ub: 0.11021800380291995
+# baseline parameters tuned by igtbench tune (call 16, cost 0.26544)
+N: 30
+S: 1977857.2373741404
+eps_ub: 0.001

@@ -1,4 +1,4 @@
-# predictive parameters tuned by igtbench tune (call 18, cost 0.779806)
-N: 30
-S: 784.9028844290929
-eps_ub: 0.05270059168889499
+# predictive parameters tuned by igtbench tune (call 25, cost 0.171485)
+N: 4
+S: 10000000.0
+eps_ub: 0.001
