@@ -28,7 +28,7 @@ from igtbench.config import ConfigError, StrictModel, config_digest, load_model
 from igtbench.controllers import CONTROLLERS, ControllerParams
 from igtbench.defaults import NEAR_OBSTACLE_M
 from igtbench.evaluation import movement_records, prepare_dir
-from igtbench.io import manifest, read_checkpoint, write_atomic, write_json
+from igtbench.io import keep_configs, manifest, read_checkpoint, write_atomic, write_json
 from igtbench.metrics import METRICS
 from igtbench.movements import generate_movements
 from igtbench.parallel import Runner
@@ -147,6 +147,8 @@ def run_ablation(
     movements = movement_records(mset.movements)
     spec = _spec(cfg, base, movements, d_min_m)
     prepare_dir(out_dir, spec, force, kind="ablation")
+    for name, (robot, scenario) in scenes.items():  # each scene's files, resolved, kept with the run
+        keep_configs(out_dir / "scenes" / name, robot, scenario)
     tasks, files = [], []
     for scene, (robot, scenario) in scenes.items():
         for vname, variant in cfg.variants.items():

@@ -215,7 +215,8 @@ def simulate_cmd(
 ) -> None:
     """Run one controller on one movement; write trajectory.csv, summary.json and plots."""
     from igtbench.controllers import CONTROLLERS, load_params, make_controller
-    from igtbench.io import check_out_dir, manifest, write_json
+    from igtbench.config import DEFAULT_ROBOT, DEFAULT_SCENARIO
+    from igtbench.io import check_out_dir, keep_configs, manifest, write_json
     from igtbench.movements import load_movements
     from igtbench.runs import write_run
     from igtbench.simulator import simulate
@@ -240,9 +241,10 @@ def simulate_cmd(
     with console.status(f"simulating {controller} on movement {index} ..."), quiet_stdout():
         traj = simulate(world, ctrl, by_index[index])
     summ = write_run(traj, out, prm.distance_lower_bound, prm.eps_ub, {"params": prm.model_dump()})
+    digests = keep_configs(out, robot or DEFAULT_ROBOT, scenario or DEFAULT_SCENARIO)
     write_json(out / "manifest.json", manifest(
         {"controller": controller, "params": prm.model_dump(), "movements_file": str(movements), "index": index,
-         "robot": str(robot or "default"), "scenario": str(scenario or "default")},
+         "robot": str(robot or "default"), "scenario": str(scenario or "default"), **digests},
         seed=mset.seed,
     ))
     console.print(

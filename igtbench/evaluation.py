@@ -20,7 +20,7 @@ import numpy as np
 import pandas as pd
 
 from igtbench.config import DEFAULT_ROBOT, DEFAULT_SCENARIO, ConfigError, config_digest
-from igtbench.io import manifest, read_checkpoint, write_atomic, write_json
+from igtbench.io import keep_configs, manifest, read_checkpoint, write_atomic, write_json
 from igtbench.metrics import EXTRA, METRICS
 from igtbench.movements import Movement
 from igtbench.parallel import Runner
@@ -93,6 +93,8 @@ def prepare_dir(out_dir: Path, spec: EvaluationSpec | dict[str, Any], force: boo
         (out_dir / "manifest.json").unlink(missing_ok=True)
     (out_dir / "runs").mkdir(parents=True, exist_ok=True)
     write_json(spec_file, spec_json)
+    if isinstance(spec, EvaluationSpec):
+        keep_configs(out_dir, spec.robot or DEFAULT_ROBOT, spec.scenario or DEFAULT_SCENARIO)
 
 
 def run_tasks(

@@ -177,3 +177,40 @@ def read_checkpoint(path: Path, way_out: str = "delete it to redo that part, or 
         return json.loads(path.read_text(encoding="utf-8"))
     except (json.JSONDecodeError, UnicodeDecodeError):
         raise ConfigError(f"{path}: damaged checkpoint (not JSON); {way_out}") from None
+
+
+KEPT_ROBOT, KEPT_SCENARIO = "robot.yaml", "scenario.yaml"
+
+
+def keep_configs(folder: Path, robot: Path | str, scenario: Path | str) -> dict[str, str]:
+    """Copy the resolved robot and scenario files (``extends`` followed) into a run folder, so the
+    folder can be replayed and rerun after the configs have moved on; return their sha256 (of the
+    resolved content, as :func:`igtbench.config.config_digest`)."""
+    import yaml
+
+    from igtbench.config import config_digest, read_config
+
+    folder.mkdir(parents=True, exist_ok=True)
+    digests = {}
+    for name, path in ((KEPT_ROBOT, robot), (KEPT_SCENARIO, scenario)):
+        header = f"# resolved copy of {_shown(Path(path))} (sha256 {config_digest(path)}), kept with the run\n"
+        write_atomic(folder / name, header + yaml.safe_dump(read_config(path), sort_keys=False))
+        digests[name.removesuffix(".yaml") + "_sha256"] = config_digest(path)
+    return digests
+
+
+def _shown(path: Path) -> str:
+    """A config path as results show it: relative to the repository for the shipped configs (no
+    machine's absolute paths in committed results), else as given."""
+    from igtbench.config import CONFIG_DIR
+
+    try:
+        return str(path.resolve().relative_to(CONFIG_DIR.parent))
+    except ValueError:
+        return str(path)
+
+
+def kept_configs(folder: Path) -> tuple[Path | None, Path | None]:
+    """The robot and scenario copies a run folder keeps (None where it keeps none)."""
+    robot, scenario = folder / KEPT_ROBOT, folder / KEPT_SCENARIO
+    return (robot if robot.is_file() else None), (scenario if scenario.is_file() else None)

@@ -26,7 +26,7 @@ from pydantic import Field, model_validator
 
 from igtbench.config import CONFIG_DIR, DEFAULT_ROBOT, DEFAULT_SCENARIO, ConfigError, StrictModel, config_digest, load_model
 from igtbench.controllers import ControllerParams
-from igtbench.io import manifest, read_checkpoint, write_atomic, write_json
+from igtbench.io import keep_configs, manifest, read_checkpoint, write_atomic, write_json
 from igtbench.metrics import METRICS, MetricsConfig, weighted_cost
 from igtbench.parallel import Runner
 from igtbench.task import RunTask
@@ -210,6 +210,7 @@ def prepare_tune_dir(out_dir: Path, setup: TuneSetup, resume: bool) -> list[dict
         return done
     out_dir.mkdir(parents=True, exist_ok=True)
     write_json(ident_file, setup.identity())
+    keep_configs(out_dir, setup.robot or DEFAULT_ROBOT, setup.scenario or DEFAULT_SCENARIO)
     write_atomic(calls_file, "")
     return []
 

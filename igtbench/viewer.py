@@ -22,7 +22,7 @@ import numpy as np
 
 from igtbench.config import ConfigError
 from igtbench.defaults import SAMPLE_TIME_S
-from igtbench.io import write_atomic
+from igtbench.io import kept_configs, write_atomic
 from igtbench.world import World, load_world
 
 CURRENT_COLOUR, FUTURE_COLOUR, PAIR_COLOUR = "#111111", "#ff8c00", "#d62728"
@@ -43,13 +43,20 @@ class Replay:
     distance_m: np.ndarray  # (K,)
 
 
+def _world_of(run_dir: Path, robot: str | None, scenario: str | None) -> World:
+    """The world a run folder was made in: its kept copies of the robot and scenario files, or
+    (a folder written before they were kept) the files its manifest names."""
+    kept_robot, kept_scenario = kept_configs(run_dir)
+    return load_world(kept_robot or robot, kept_scenario or scenario)
+
+
 def _n_current(world: World, controller: str, n_points: int) -> int:
     return len(world.robot.link_names) if controller == "predictive" else n_points
 
 
 def _from_simulate_dir(run_dir: Path) -> Replay:
     manifest = json.loads((run_dir / "manifest.json").read_text())["config"]
-    world = load_world(*(None if manifest.get(k) in (None, "default") else manifest[k] for k in ("robot", "scenario")))
+    world = _world_of(run_dir, *(None if manifest.get(k) in (None, "default") else manifest[k] for k in ("robot", "scenario")))
     with np.load(run_dir / "trajectory.npz") as npz:
         q, points = npz["q"][:-1], npz["points_world"]
     ts = float(manifest["params"].get("ts_s", SAMPLE_TIME_S))
@@ -72,7 +79,7 @@ def _from_evaluation_dir(run_dir: Path, movement: int | None, controller: str) -
     index = min(records) if movement is None else movement
     if index not in records:
         raise ConfigError(f"--movement: {index} is not in {run_dir} (indices {min(records)}..{max(records)})")
-    world = load_world(spec.get("robot"), spec.get("scenario"))
+    world = _world_of(run_dir, spec.get("robot"), spec.get("scenario"))
     params = ControllerParams.model_validate(spec["params"][controller])
     ctrl = make_controller(controller, world, params)
     traj = simulate(world, ctrl, source_from_record(records[index], world.robot, params.ts_s))
