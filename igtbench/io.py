@@ -122,8 +122,17 @@ def folder_kind(folder: Path) -> tuple[str, str] | None:
     for kind, markers in _KIND_MARKERS:
         for name in markers:
             if (folder / name).exists():
+                if name == "evaluation.json" and _holds_operator_trials(folder / name):
+                    return "study", name  # a study stopped before its first own file
                 return kind, name
     return None
+
+
+def _holds_operator_trials(spec_file: Path) -> bool:
+    try:
+        return '"kind": "operator"' in spec_file.read_text(encoding="utf-8", errors="replace")
+    except OSError:
+        return False
 
 
 def _writable_ancestor(path: Path) -> Path:

@@ -296,3 +296,20 @@ def test_params_file_is_named_once(tmp_path, monkeypatch, capsys):
     code, _, err = run_main(["simulate", "--controller", "baseline", "--movements", str(tmp_path / "m.yaml"),
                              "--params", str(tmp_path / "p.yaml"), "--out", str(tmp_path / "o")], monkeypatch, capsys)
     assert code == 2 and err.count("p.yaml") == 1, err
+
+
+def test_folder_kinds_of_unfinished_runs(tmp_path):
+    """A run stopped right after its spec was written is still recognised as its own kind."""
+    from igtbench.io import check_out_dir, folder_kind
+
+    study = tmp_path / "st"
+    study.mkdir()
+    (study / "evaluation.json").write_text(json.dumps({"movements": [{"kind": "operator", "index": 0}]}))
+    assert folder_kind(study) == ("study", "evaluation.json")
+    check_out_dir(study, "study")  # resumable
+    ev = tmp_path / "ev"
+    ev.mkdir()
+    (ev / "evaluation.json").write_text(json.dumps({"movements": [{"index": 0}]}))
+    assert folder_kind(ev) == ("evaluation", "evaluation.json")
+    check_out_dir(ev, "evaluation")
+    assert folder_kind(tmp_path / "missing") is None
