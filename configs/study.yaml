@@ -15,6 +15,7 @@ population:               # per participant, uniform (log-uniform where log: tru
 targets:                  # one target per trial, shared by all participants
   count: 6
   limit_fraction: 0.8
-  clearance_low_m: 0.04   # the target pose is 4-9 cm from the table: the direct path ends close
+  clearance_low_m: 0.04   # the target pose is 4-9 cm from an obstacle (the patient, on the
+                          # clinical scene): the direct path ends close
   clearance_high_m: 0.09  # to it, and an overshoot heads into it
   min_angle_rad: 0.5
