@@ -1,4 +1,6 @@
-"""Median controller step time of both controllers at N = 16 on a fixed movement set.
+"""Median controller step time of both controllers at N = 16 on a fixed movement set, on the
+table-only scene (as ``igtbench bench``: on the clinical scene the paper's baseline starts inside
+its margin and every step goes to the fallback QP solver).
 
 Run: .venv/bin/python benchmarks/bench_controllers.py [--count 5] [--seed 11]
 Both controllers run side by side (alternating movements) so machine noise hits both alike.
@@ -10,6 +12,7 @@ import argparse
 
 import numpy as np
 
+from igtbench.bench import BENCH_ROBOT, BENCH_SCENARIO
 from igtbench.controllers import load_params, make_controller
 from igtbench.movements import generate_movements
 from igtbench.simulator import simulate
@@ -23,7 +26,7 @@ def main() -> None:
     ap.add_argument("--count", type=int, default=5)
     ap.add_argument("--seed", type=int, default=11)
     args = ap.parse_args()
-    world = load_world()
+    world = load_world(BENCH_ROBOT, BENCH_SCENARIO)
     mset = generate_movements(args.count, args.seed)
     ctrls = {name: make_controller(name, world, load_params(None, name)) for name in ("baseline", "predictive")}
     steps: dict[str, list[np.ndarray]] = {n: [] for n in ctrls}

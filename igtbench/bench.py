@@ -21,7 +21,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from igtbench.config import RobotSpec, load_robot_spec
+from igtbench.config import TABLE_ROBOT, TABLE_SCENARIO, RobotSpec, load_robot_spec
 from igtbench.controllers import PredictiveController, load_params, make_controller
 from igtbench.defaults import SAMPLE_TIME_S
 from igtbench.io import write_atomic, write_json
@@ -125,10 +125,16 @@ def _floor(world: World, name: str, movements: list[Movement]) -> dict[str, Any]
     return {"qp_solve_only": _stats(solve_ms), "distance_queries_only": _stats(query_ms), "floor": _stats(total)}
 
 
+# The benchmark's scene: the table-only scene. On the clinical scene the paper's baseline starts
+# inside its 12 cm margin, every step's QP goes to the fallback solver, and the benchmark would time
+# the fallback rather than the controller (measured: baseline 3.6 ms, predictive 1.3 ms there).
+BENCH_ROBOT, BENCH_SCENARIO = TABLE_ROBOT, TABLE_SCENARIO
+
+
 def run_bench(quick: bool = False, say: Callable[[str], None] = print) -> dict[str, Any]:
     count = 1 if quick else 3
     steps_nlp = 15 if quick else 40
-    world = load_world()
+    world = load_world(BENCH_ROBOT, BENCH_SCENARIO)
     movements = generate_movements(count, 11).movements
     out: dict[str, Any] = {"quick": quick, "movements": count, "seed": 11, "controllers": {}}
     for name in CONTROLLERS:
@@ -165,8 +171,8 @@ def run_bench(quick: bool = False, say: Callable[[str], None] = print) -> dict[s
             scale_n[name][n] = float(np.median(np.concatenate([t.step_ms for t in trajs])))
     out["scaling_N"] = scale_n
     say("scaling with the number of hulls ...")
-    spec = load_robot_spec()
-    scenario = Scenario.from_file()
+    spec = load_robot_spec(BENCH_ROBOT)
+    scenario = Scenario.from_file(BENCH_SCENARIO)
     scale_h: dict[str, dict[int, float]] = {c: {} for c in CONTROLLERS}
     for segments in (10, 20, 40):
         w = build_world(Robot(carc_variant(spec, segments)), scenario)
@@ -180,7 +186,8 @@ def run_bench(quick: bool = False, say: Callable[[str], None] = print) -> dict[s
 
 def bench_markdown(res: dict[str, Any]) -> str:
     lines = ["# igtbench bench", "",
-             f"Both controllers at N = 16 on {res['movements']} movement(s) (seed {res['seed']}), paper parameters; "
+             f"Both controllers at N = 16 on {res['movements']} movement(s) (seed {res['seed']}), paper parameters, "
+             "the table-only scene; "
              "all figures from one run on this machine, in ms.", "",
              "| controller | step median | p95 | p99 | IPOPT NLP step | floor (QP solve + queries) | step / IPOPT | step / floor |",
              "|---|---|---|---|---|---|---|---|"]
