@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import sys
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Optional
 
@@ -54,10 +56,20 @@ def _check_jobs(jobs: int, executor: str = "local") -> None:
         raise ConfigError(f"--executor: must be one of {', '.join(EXECUTORS)}, got '{executor}'")
 
 
-def _check_segments(mset, params: dict, source: str) -> None:
-    """Every step input must last at least one sample of every controller."""
-    for name, prm in params.items():
-        ts = prm.ts_s if hasattr(prm, "ts_s") else prm["ts_s"]
+@contextlib.contextmanager
+def _progress(label: str, total: int, completed: int = 0) -> Iterator[Callable[[str], None]]:
+    """A progress bar over runs; yields the function to call, with a line about it, as each run finishes."""
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
+
+    with Progress(TextColumn(f"[bold]{label}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
+                  TimeRemainingColumn(), TextColumn("{task.fields[last]}"), console=console) as bar:
+        task = bar.add_task(label, total=total, completed=completed, last="")
+        yield lambda text: bar.update(task, advance=1, last=text)
+
+
+def _check_segments(mset, sample_times_s: dict[str, float], source: str) -> None:
+    """Every step input must last at least one sample of every controller (name -> its ts_s)."""
+    for name, ts in sample_times_s.items():
         if mset.settings.segment_duration_s < ts:
             raise ConfigError(f"{source}: settings.segment_duration_s: {mset.settings.segment_duration_s:g} s is shorter "
                               f"than the {name} controller's sample time ts_s = {ts:g} s")
@@ -230,7 +242,7 @@ def simulate_cmd(
     if index not in by_index:
         raise ConfigError(f"--index: {index} is not in {movements} (indices {min(by_index)}..{max(by_index)})")
     world = load_world(robot, scenario)
-    _check_segments(mset, {controller: prm}, str(movements))
+    _check_segments(mset, {controller: prm.ts_s}, str(movements))
     check_out_dir(out, "simulate", force, must_be_empty=True)
     try:
         ctrl = make_controller(controller, world, prm)
@@ -283,8 +295,6 @@ def evaluate_cmd(
     """Run both controllers on the same movements; write metrics, Table III and Fig. 5."""
     import time
 
-    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
-
     from igtbench import evaluation as ev
     from igtbench.io import check_out_dir
     from igtbench.metrics import load_metrics_config
@@ -298,20 +308,16 @@ def evaluate_cmd(
               "predictive": _params_or_exit(predictive_params, "predictive")}
     load_world(robot, scenario)  # validate the files before starting workers
     mset = load_movements(movements) if movements else generate_movements(count, seed)
-    _check_segments(mset, params, str(movements or "--count/--seed"))
+    _check_segments(mset, {c: p.ts_s for c, p in params.items()}, str(movements or "--count/--seed"))
     check_out_dir(out, "evaluation", force)
     spec = ev.EvaluationSpec(
         robot=str(robot) if robot else None, scenario=str(scenario) if scenario else None,
         movements=ev.movement_records(mset.movements),
         params={c: p.model_dump() for c, p in params.items()}, d_min_m=mcfg.d_min_m,
     )
-    done_before = 0 if force else ev.finished_runs(out)
-    with Progress(TextColumn("[bold]evaluate"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
-                  TimeRemainingColumn(), TextColumn("{task.fields[last]}"), console=console) as bar:
-        task = bar.add_task("runs", total=2 * len(mset), completed=done_before, last="")
-
+    with _progress("evaluate", 2 * len(mset), 0 if force else ev.finished_runs(out)) as advance:
         def on_done(r: dict) -> None:
-            bar.update(task, advance=1, last=f"{r['controller']} #{r['movement']}: d_ob {r['d_ob_m']:.3f} m")
+            advance(f"{r['controller']} #{r['movement']}: d_ob {r['d_ob_m']:.3f} m")
 
         with Runner(jobs, executor, scheduler) as runner:
             ev.run_evaluation(out, spec, runner, mset.seed, force, on_done=on_done, config={
@@ -338,8 +344,7 @@ def study_cmd(
     scheduler: Optional[str] = SchedulerOpt,
 ) -> None:
     """Virtual-operator study: simulated participants drive both controllers to targets (Table III, VR rows)."""
-    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
-
+    from igtbench.evaluation import finished_runs
     from igtbench.metrics import load_metrics_config
     from igtbench.operators import load_study_config
     from igtbench.paper import REFERENCE
@@ -358,14 +363,10 @@ def study_cmd(
     world = load_world()
     check_out_dir(out, "study", force)
     reference = read_yaml(REFERENCE)["table_iii_vr"]["collisions_pct"]
-    with Progress(TextColumn("[bold]study"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
-                  TextColumn("{task.fields[last]}"), console=console) as bar:
-        task = bar.add_task("trials", total=2 * cfg.participants * cfg.trials, last="")
-
+    with _progress("study", 2 * cfg.participants * cfg.trials, 0 if force else finished_runs(out)) as advance:
         def on_done(r: dict) -> None:
-            bar.update(task, advance=1, last=f"{r['controller']} P{r['participant']} T{r['trial']}: "
-                                             f"{'collided' if r['collided'] else 'clear'}, "
-                                             f"{'reached' if r['reached'] else 'not reached'}")
+            advance(f"{r['controller']} P{r['participant']} T{r['trial']}: "
+                    f"{'collided' if r['collided'] else 'clear'}, {'reached' if r['reached'] else 'not reached'}")
 
         with Runner(jobs, executor, scheduler) as runner:
             run_study(out, world, cfg, params, mcfg.d_min_m, runner, force, on_done, reference,
@@ -397,9 +398,8 @@ def ablate_cmd(
     scheduler: Optional[str] = SchedulerOpt,
 ) -> None:
     """Equal-margin ablation: every controller variant at the same N and S over eps_ub, per scene."""
-    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
-
     from igtbench.ablation import check_scenes, n_runs, run_ablation
+    from igtbench.evaluation import finished_runs
     from igtbench.io import check_out_dir
     from igtbench.metrics import load_metrics_config
 
@@ -407,15 +407,10 @@ def ablate_cmd(
     mcfg = load_metrics_config(metrics_config)
     check_scenes(config)
     check_out_dir(out, "ablation", force)
-    total = n_runs(config, quick)
-    with Progress(TextColumn("[bold]ablate"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
-                  TimeRemainingColumn(), TextColumn("{task.fields[last]}"), console=console) as bar:
-        task = bar.add_task("runs", total=total, last="")
-
+    with _progress("ablate", n_runs(config, quick), 0 if force else finished_runs(out)) as advance:
         def on_done(r: dict) -> None:
-            bar.update(task, advance=1, last=f"{r['scene']} {r['variant']} eps_ub {r['eps_ub']:g} #{r['movement']}")
+            advance(f"{r['scene']} {r['variant']} eps_ub {r['eps_ub']:g} #{r['movement']}")
 
-        bar.update(task, completed=len(list((out / "runs").glob("*.json"))) if (out / "runs").is_dir() and not force else 0)
         with Runner(jobs, executor, scheduler) as runner:
             run_ablation(out, config, quick, mcfg.d_min_m, runner, force, on_done)
     print((out / "ablation.md").read_text())
@@ -462,8 +457,8 @@ def tune_cmd(
     mcfg = load_metrics_config(metrics_config)
     load_world(robot, scenario)
     mset = load_movements(movements) if movements else generate_movements(count, seed)
-    _check_segments(mset, {controller: tuning.params_for([cfg.search.N.low, cfg.search.S.low, cfg.search.eps_ub.low],
-                                                         cfg.fixed)}, str(movements or "--count/--seed"))
+    ts = tuning.params_for([cfg.search.N.low, cfg.search.S.low, cfg.search.eps_ub.low], cfg.fixed)["ts_s"]
+    _check_segments(mset, {controller: ts}, str(movements or "--count/--seed"))
     check_out_dir(out, "tune")
     setup = tuning.TuneSetup(controller, cfg, mcfg, movement_records(mset.movements),
                              str(robot) if robot else None, str(scenario) if scenario else None)

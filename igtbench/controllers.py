@@ -57,10 +57,7 @@ class ControllerParams(MPCParams):
         return self
 
     def resolved_future_steps(self) -> list[int]:
-        steps = self.future_steps or [self.N // 2]
-        if max(steps) > self.N:
-            raise ValueError(f"future_steps {steps} exceed the horizon N = {self.N}")
-        return sorted(set(steps))
+        return sorted(set(self.future_steps or [self.N // 2]))  # within N: checked on validation
 
 
 # The paper's tuned parameters (Table II).

@@ -134,7 +134,7 @@ def run_evaluation(
     report and the manifest (``config`` adds to the spec in it); return Table III."""
     started = time.time()
     prepare_dir(out_dir, spec, force)
-    resumed = len(list((out_dir / "runs").glob("*.json")))
+    resumed = finished_runs(out_dir)
     results = run_tasks(out_dir, spec, runner, on_done)
     table = build_report(out_dir, metrics_frame(results), prediction_error_frame(results))
     write_json(out_dir / "manifest.json", manifest(

@@ -135,12 +135,14 @@ def _holds_operator_trials(spec_file: Path) -> bool:
         return False
 
 
-def _writable_ancestor(path: Path) -> Path:
-    """The nearest existing ancestor of ``path`` (the folder a new file or folder goes in)."""
-    p = path.absolute()
-    while not p.exists():
-        p = p.parent
-    return p
+def _check_writable(path: Path, option: str) -> None:
+    """``path`` (a folder, existing or not) can be created or written in: its nearest existing
+    ancestor is a writable folder."""
+    base = path.absolute()
+    while not base.exists():
+        base = base.parent
+    if not base.is_dir() or not os.access(base, os.W_OK | os.X_OK):
+        raise ConfigError(f"{option}: cannot write in {base}")
 
 
 def check_out_dir(out: Path, kind: str, force: bool = False, must_be_empty: bool = False, option: str = "--out") -> None:
@@ -159,9 +161,7 @@ def check_out_dir(out: Path, kind: str, force: bool = False, must_be_empty: bool
             visible = [p for p in out.iterdir() if not p.name.startswith(".")]
             if visible and not force and (must_be_empty or found is None):
                 raise ConfigError(f"{option}: {out} is not empty; pass --force to write there anyway, or choose another folder")
-        base = _writable_ancestor(out)
-        if not base.is_dir() or not os.access(base, os.W_OK | os.X_OK):
-            raise ConfigError(f"{option}: cannot write in {base}")
+        _check_writable(out, option)
     except OSError as exc:
         raise ConfigError(f"{option}: {out}: {exc.strerror or exc}") from None
 
@@ -173,9 +173,7 @@ def check_out_file(out: Path, suffixes: tuple[str, ...], option: str = "--out") 
             raise ConfigError(f"{option}: expected a {' or '.join(suffixes)} file, got '{out}'")
         if out.is_dir():
             raise ConfigError(f"{option}: {out} is a folder, not a file")
-        base = _writable_ancestor(out.parent)
-        if not base.is_dir() or not os.access(base, os.W_OK | os.X_OK):
-            raise ConfigError(f"{option}: cannot write in {base}")
+        _check_writable(out.parent, option)
     except OSError as exc:
         raise ConfigError(f"{option}: {out}: {exc.strerror or exc}") from None
 

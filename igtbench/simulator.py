@@ -92,7 +92,7 @@ def simulate(world: World, controller: MPCController, movement: InputSource, sub
 
     qs = [q.copy()]
     d_true = [dist.min_distance(q)]
-    rec: dict[str, list] = {k: [] for k in ("t", "u", "xd", "xe", "dint", "pts", "pl", "pd", "plan", "pred", "ms", "tim", "ok", "fb")}
+    rec: dict[str, list] = {k: [] for k in ("t", "u", "xd", "xe", "dint", "pts", "pd", "plan", "pred", "ms", "tim", "ok", "fb")}
     for k in range(n_steps):
         t = k * ts
         xd = movement.desired_at(k, t, qs)
@@ -111,8 +111,6 @@ def simulate(world: World, controller: MPCController, movement: InputSource, sub
         rec["xe"].append(robot.jacobian(q) @ u)
         rec["dint"].append(min(d_between, d_next, d_true[-1]))
         rec["pts"].append(step.points.points_world)
-        poses = robot.link_poses(q)[controller.core.point_links]
-        rec["pl"].append(np.einsum("mba,mb->ma", poses[:, :3, :3], step.points.points_world - poses[:, :3, 3]))
         rec["pd"].append(step.points.distances_m)
         rec["plan"].append(step.plan)
         rec["pred"].append(step.predicted_distances_m.min(axis=1))
@@ -127,6 +125,10 @@ def simulate(world: World, controller: MPCController, movement: InputSource, sub
         if movement.finished(k):
             break
 
+    # The tracked points in the coordinates of their links, for all samples in one batched call.
+    points_world = np.array(rec["pts"])
+    poses = robot.link_poses(np.array(qs[:-1]))[:, controller.core.point_links]  # (K, M, 4, 4)
+    points_link = np.einsum("kmba,kmb->kma", poses[..., :3, :3], points_world - poses[..., :3, 3])
     return Trajectory(
         controller=controller.name,
         movement=movement.index,
@@ -138,8 +140,8 @@ def simulate(world: World, controller: MPCController, movement: InputSource, sub
         xe_dot=np.array(rec["xe"]),
         distance_m=np.array(d_true),
         interval_min_distance_m=np.array(rec["dint"]),
-        points_world=np.array(rec["pts"]),
-        points_link=np.array(rec["pl"]),
+        points_world=points_world,
+        points_link=points_link,
         point_links=controller.core.point_links.copy(),
         n_current_points=controller.n_current_points,
         point_distances_m=np.array(rec["pd"]),
