@@ -111,7 +111,8 @@ def test_killed_parent_leaves_no_workers(tmp_path):
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
 def test_interrupt_prints_the_resume_hint_and_stops_the_workers(tmp_path, sig):
     out = tmp_path / "ev"
-    proc = start(["evaluate", "--count", "6", "--seed", "5", "--jobs", "2", "--out", str(out)], tmp_path)
+    # 60 runs: far more than can finish while the signal is repeated (CasADi can swallow one)
+    proc = start(["evaluate", "--count", "30", "--seed", "5", "--jobs", "2", "--out", str(out)], tmp_path)
     try:
         wait_for(lambda: len(runs(out)) >= 2 or proc.poll() is not None, "two finished runs")
         workers = children(proc.pid)
