@@ -5,7 +5,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: venv test test-fast bench evaluate reproduce-paper clean
+.PHONY: venv test test-fast golden bench evaluate reproduce-paper clean
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -21,6 +21,11 @@ test: $(STAMP)
 # The quick loop: unit and component tests, without the end-to-end runs marked slow.
 test-fast: $(STAMP)
 	$(BIN)/python -m pytest -m "not slow"
+
+# Rewrites the golden regression file (tests/golden/): only in a commit that changes numbers on
+# purpose, saying why.
+golden: $(STAMP)
+	$(BIN)/python tests/golden_runs.py
 
 bench: $(STAMP)
 	$(BIN)/igtbench bench --out results/bench
