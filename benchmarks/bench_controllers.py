@@ -12,11 +12,11 @@ import argparse
 
 import numpy as np
 
-from igtbench.bench import BENCH_ROBOT, BENCH_SCENARIO
-from igtbench.controllers import load_params, make_controller
-from igtbench.movements import generate_movements
-from igtbench.simulator import simulate
-from igtbench.world import load_world
+from igtbench.control.controllers import load_params, make_controller
+from igtbench.model.world import load_world
+from igtbench.report.bench import BENCH_ROBOT, BENCH_SCENARIO
+from igtbench.sim.movements import generate_movements
+from igtbench.sim.simulator import simulate
 
 PARTS = ("distances", "Alg. 1-3", "QP build", "QP solve")
 

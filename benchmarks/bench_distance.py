@@ -16,7 +16,7 @@ from typing import Callable
 import fcl
 import numpy as np
 
-from igtbench.world import load_world
+from igtbench.model.world import load_world
 
 
 def time_calls(fn: Callable[[int], object], n: int, warmup: int = 20) -> np.ndarray:

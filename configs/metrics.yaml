@@ -1,7 +1,7 @@
 # Table I of the paper: weights of the six metrics in the Bayesian-optimisation cost, with the
 # scales that make each metric dimensionless (cost term = weight * metric / scale; t_ob enters
 # as 1 - t_ob / 100). The scales are fixed values of the order of typical means, so every term
-# is O(1): d_ob, f_vt and t_c of the paper's Table III; f_ps and f_vs (igtbench/metrics.py:
+# is O(1): d_ob, f_vt and t_c of the paper's Table III; f_ps and f_vs (igtbench/experiments/metrics.py:
 # the detector driven back against the stick, joint-acceleration reversals) are zero for a
 # smooth run, so their scales are the values of a clearly unsmooth one on the clinical scene:
 # 0.05 rad driven back per 10 s movement (the paper-parameter baseline, which starts inside its

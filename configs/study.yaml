@@ -1,6 +1,6 @@
 # Virtual-operator study (paper section V-C, Table III VR rows): a seeded population of
 # simulated joystick operators, each doing every trial with both controllers. See
-# igtbench/operators.py for the operator model.
+# igtbench/sim/operators.py for the operator model.
 participants: 21
 trials: 6
 seed: 3

@@ -10,12 +10,12 @@ import os as _os
 for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
     _os.environ[_var] = "1"
 
-import numpy as _np  # noqa: E402  (loads the BLAS that the limit below applies to)
+import numpy as _np  # noqa: E402, F401  (loads the BLAS that the limit below applies to)
 from threadpoolctl import threadpool_limits as _threadpool_limits  # noqa: E402
 
 _threadpool_limits(1, user_api="blas")
 
-from igtbench.distance import PairDistance, distance_between  # noqa: E402
+from igtbench.model.distance import PairDistance, distance_between  # noqa: E402
 
 __all__ = ["PairDistance", "distance_between"]
 __version__ = "0.1.0"

@@ -15,8 +15,8 @@ from pydantic import ValidationError
 from rich.console import Console
 from rich.table import Table
 
-from igtbench.config import ConfigError
-from igtbench.parallel import Runner
+from igtbench.experiments.parallel import Runner
+from igtbench.model.config import ConfigError
 
 app = typer.Typer(add_completion=False, no_args_is_help=True, help="MPC collision avoidance with predicted closest points (C-arm benchmark).")
 robot_app = typer.Typer(no_args_is_help=True, help="Inspect the robot model and scenario.")
@@ -46,7 +46,7 @@ def _parse_q(text: str | None, n: int, default: np.ndarray) -> np.ndarray:
 
 
 def _check_jobs(jobs: int, executor: str = "local") -> None:
-    from igtbench.parallel import EXECUTORS
+    from igtbench.experiments.parallel import EXECUTORS
 
     if jobs < 0:
         raise ConfigError(f"--jobs: must be >= 0, got {jobs}")
@@ -59,7 +59,14 @@ def _check_jobs(jobs: int, executor: str = "local") -> None:
 @contextlib.contextmanager
 def _progress(label: str, total: int, completed: int = 0) -> Iterator[Callable[[str], None]]:
     """A progress bar over runs; yields the function to call, with a line about it, as each run finishes."""
-    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
+    from rich.progress import (
+        BarColumn,
+        MofNCompleteColumn,
+        Progress,
+        TextColumn,
+        TimeElapsedColumn,
+        TimeRemainingColumn,
+    )
 
     with Progress(TextColumn(f"[bold]{label}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
                   TimeRemainingColumn(), TextColumn("{task.fields[last]}"), console=console) as bar:
@@ -110,8 +117,8 @@ def robot_show(
 ) -> None:
     """Draw the hulls coloured by link, the obstacles, and each link's closest points."""
     from igtbench.io import check_out_file
-    from igtbench.plots import robot_figure, save
-    from igtbench.world import load_world
+    from igtbench.model.world import load_world
+    from igtbench.report.plots import robot_figure, save
 
     check_out_file(out, (".png", ".pdf", ".svg"))
     world = load_world(robot, scenario)
@@ -125,7 +132,7 @@ def robot_show(
 @robot_app.command("check")
 def robot_check(robot: Optional[Path] = RobotOpt, scenario: Optional[Path] = ScenarioOpt) -> None:
     """Print links, hulls, vertices, limits and the minimum distance at the start pose."""
-    from igtbench.world import load_world
+    from igtbench.model.world import load_world
 
     world = load_world(robot, scenario)
     r, s = world.robot, world.scenario
@@ -185,8 +192,13 @@ def movements_cmd(
 ) -> None:
     """Generate random step-input movements and report their challenge rate."""
     from igtbench.io import check_out_file
-    from igtbench.movements import MovementSettings, challenge_rate, generate_movements, save_movements
-    from igtbench.world import load_world
+    from igtbench.model.world import load_world
+    from igtbench.sim.movements import (
+        MovementSettings,
+        challenge_rate,
+        generate_movements,
+        save_movements,
+    )
 
     check_out_file(out, (".yaml", ".yml"))
     try:
@@ -226,13 +238,13 @@ def simulate_cmd(
     force: bool = typer.Option(False, "--force", help="Overwrite the run in a non-empty --out folder."),
 ) -> None:
     """Run one controller on one movement; write trajectory.csv, summary.json and plots."""
-    from igtbench.controllers import CONTROLLERS, load_params, make_controller
-    from igtbench.config import DEFAULT_ROBOT, DEFAULT_SCENARIO
+    from igtbench.control.controllers import CONTROLLERS, load_params, make_controller
     from igtbench.io import check_out_dir, keep_configs, manifest, write_json
-    from igtbench.movements import load_movements
-    from igtbench.runs import write_run
-    from igtbench.simulator import simulate
-    from igtbench.world import load_world
+    from igtbench.model.config import DEFAULT_ROBOT, DEFAULT_SCENARIO
+    from igtbench.model.world import load_world
+    from igtbench.report.runs import write_run
+    from igtbench.sim.movements import load_movements
+    from igtbench.sim.simulator import simulate
 
     if controller not in CONTROLLERS:
         raise ConfigError(f"--controller: must be one of {', '.join(CONTROLLERS)}, got '{controller}'")
@@ -248,7 +260,7 @@ def simulate_cmd(
         ctrl = make_controller(controller, world, prm)
     except ValueError as err:
         raise ConfigError(f"{params or 'parameters'}: {err}") from None
-    from igtbench.mpc import quiet_stdout
+    from igtbench.control.qp import quiet_stdout
 
     with console.status(f"simulating {controller} on movement {index} ..."), quiet_stdout():
         traj = simulate(world, ctrl, by_index[index])
@@ -271,7 +283,7 @@ EVALUATION_SEED = 2  # the tuning set uses seed 1; the evaluation set must diffe
 
 
 def _params_or_exit(path: Path | None, controller: str):
-    from igtbench.controllers import load_params
+    from igtbench.control.controllers import load_params
 
     return load_params(path, controller)
 
@@ -295,11 +307,11 @@ def evaluate_cmd(
     """Run both controllers on the same movements; write metrics, Table III and Fig. 5."""
     import time
 
-    from igtbench import evaluation as ev
+    from igtbench.experiments import evaluation as ev
+    from igtbench.experiments.metrics import load_metrics_config
     from igtbench.io import check_out_dir
-    from igtbench.metrics import load_metrics_config
-    from igtbench.movements import generate_movements, load_movements
-    from igtbench.world import load_world
+    from igtbench.model.world import load_world
+    from igtbench.sim.movements import generate_movements, load_movements
 
     _check_jobs(jobs, executor)
     started = time.time()
@@ -344,15 +356,14 @@ def study_cmd(
     scheduler: Optional[str] = SchedulerOpt,
 ) -> None:
     """Virtual-operator study: simulated participants drive both controllers to targets (Table III, VR rows)."""
-    from igtbench.evaluation import finished_runs
-    from igtbench.metrics import load_metrics_config
-    from igtbench.operators import load_study_config
-    from igtbench.paper import REFERENCE
-    from igtbench.config import read_yaml
-    from igtbench.study import run_study
-    from igtbench.world import load_world
-
+    from igtbench.experiments.evaluation import finished_runs
+    from igtbench.experiments.metrics import load_metrics_config
+    from igtbench.experiments.paper import REFERENCE
+    from igtbench.experiments.study import run_study
     from igtbench.io import check_out_dir
+    from igtbench.model.config import read_yaml
+    from igtbench.model.world import load_world
+    from igtbench.sim.operators import load_study_config
 
     _check_jobs(jobs, executor)
     cfg = load_study_config(config)
@@ -380,7 +391,7 @@ def study_cmd(
 @app.command("report")
 def report_cmd(run_dir: Path = typer.Argument(..., help="Folder written by igtbench evaluate.")) -> None:
     """Rebuild Table III and Fig. 5 from metrics.csv and prediction_error.csv."""
-    from igtbench.evaluation import report_from_dir
+    from igtbench.experiments.evaluation import report_from_dir
 
     report_from_dir(run_dir)
     print((run_dir / "table.md").read_text())
@@ -398,10 +409,10 @@ def ablate_cmd(
     scheduler: Optional[str] = SchedulerOpt,
 ) -> None:
     """Equal-margin ablation: every controller variant at the same N and S over eps_ub, per scene."""
-    from igtbench.ablation import check_scenes, n_runs, run_ablation
-    from igtbench.evaluation import finished_runs
+    from igtbench.experiments.ablation import check_scenes, n_runs, run_ablation
+    from igtbench.experiments.evaluation import finished_runs
+    from igtbench.experiments.metrics import load_metrics_config
     from igtbench.io import check_out_dir
-    from igtbench.metrics import load_metrics_config
 
     _check_jobs(jobs, executor)
     mcfg = load_metrics_config(metrics_config)
@@ -441,13 +452,13 @@ def tune_cmd(
     scenario: Optional[Path] = ScenarioOpt,
 ) -> None:
     """Tune N, S and eps_ub of one controller by Bayesian optimisation (Table II)."""
-    from igtbench import tuning
-    from igtbench.controllers import CONTROLLERS
-    from igtbench.evaluation import movement_records
+    from igtbench.control.controllers import CONTROLLERS
+    from igtbench.experiments import tuning
+    from igtbench.experiments.evaluation import movement_records
+    from igtbench.experiments.metrics import load_metrics_config
     from igtbench.io import check_out_dir
-    from igtbench.metrics import load_metrics_config
-    from igtbench.movements import generate_movements, load_movements
-    from igtbench.world import load_world
+    from igtbench.model.world import load_world
+    from igtbench.sim.movements import generate_movements, load_movements
 
     if controller not in CONTROLLERS:
         raise ConfigError(f"--controller: must be one of {', '.join(CONTROLLERS)}, got '{controller}'")
@@ -490,8 +501,8 @@ def reproduce_cmd(
     scheduler: Optional[str] = SchedulerOpt,
 ) -> None:
     """The paper's pipeline: tune both controllers, evaluate them, write Tables II/III and Fig. 5."""
+    from igtbench.experiments.paper import load_pipeline, reproduce
     from igtbench.io import check_out_dir
-    from igtbench.paper import load_pipeline, reproduce
 
     _check_jobs(jobs, executor)
     load_pipeline(pipeline, quick)
@@ -512,7 +523,7 @@ def view_cmd(
     max_frames: int = typer.Option(200, "--max-frames", help="Samples shown in the HTML animation at most."),
 ) -> None:
     """Replay a run in 3-D: hulls, table, current and predicted closest points, distance; play / pause / scrub."""
-    from igtbench.viewer import load_replay, write_gif, write_html
+    from igtbench.report.viewer import load_replay, write_gif, write_html
 
     if max_frames < 2:
         raise ConfigError(f"--max-frames: must be at least 2, got {max_frames}")
@@ -537,8 +548,8 @@ def bench_cmd(
     quick: bool = typer.Option(False, "--quick", help="Fewer movements and steps."),
 ) -> None:
     """Time the control step: breakdown, IPOPT NLP reference, bare floor, scaling."""
-    from igtbench.bench import bench_markdown, run_bench, write_bench
     from igtbench.io import check_out_dir
+    from igtbench.report.bench import bench_markdown, run_bench, write_bench
 
     check_out_dir(out, "bench")
     res = run_bench(quick, say=lambda m: console.print(m, markup=False))

@@ -14,7 +14,8 @@ from typing import Any
 
 import numpy as np
 
-from igtbench.config import ConfigError
+from igtbench.defaults import REPO_ROOT
+from igtbench.model.config import ConfigError
 
 PACKAGES = ("igtbench", "casadi", "python-fcl", "numpy", "scipy", "pandas", "scikit-optimize", "pydantic", "typer")
 
@@ -70,9 +71,8 @@ def git_commit() -> str | None:
             return None
         # "-dirty" when tracked source differs from HEAD; the committed results/ folders are
         # outputs (being rewritten by this very run), not source, so they do not count.
-        root = Path(__file__).resolve().parent.parent
         dirty = subprocess.run(
-            ["git", "status", "--porcelain", "--untracked-files=no", "--", ".", ":(exclude)results"], cwd=root,
+            ["git", "status", "--porcelain", "--untracked-files=no", "--", ".", ":(exclude)results"], cwd=REPO_ROOT,
             capture_output=True, text=True, timeout=5,
         ).stdout.strip()
         return out.stdout.strip() + ("-dirty" if dirty else "")
@@ -192,10 +192,10 @@ KEPT_ROBOT, KEPT_SCENARIO = "robot.yaml", "scenario.yaml"
 def keep_configs(folder: Path, robot: Path | str, scenario: Path | str) -> dict[str, str]:
     """Copy the resolved robot and scenario files (``extends`` followed) into a run folder, so the
     folder can be replayed and rerun after the configs have moved on; return their sha256 (of the
-    resolved content, as :func:`igtbench.config.config_digest`)."""
+    resolved content, as :func:`igtbench.model.config.config_digest`)."""
     import yaml
 
-    from igtbench.config import config_digest, read_config
+    from igtbench.model.config import config_digest, read_config
 
     folder.mkdir(parents=True, exist_ok=True)
     digests = {}
@@ -209,7 +209,7 @@ def keep_configs(folder: Path, robot: Path | str, scenario: Path | str) -> dict[
 def _shown(path: Path) -> str:
     """A config path as results show it: relative to the repository for the shipped configs (no
     machine's absolute paths in committed results), else as given."""
-    from igtbench.config import CONFIG_DIR
+    from igtbench.model.config import CONFIG_DIR
 
     try:
         return str(path.resolve().relative_to(CONFIG_DIR.parent))

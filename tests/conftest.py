@@ -1,18 +1,18 @@
 """Shared fixtures: the shipped table-only and clinical worlds, a flat-wall world, and reusable controllers.
 
 Building a controller costs about 0.5 s (CasADi set-up), a 100-step run about 0.3 s, so the
-controllers are module-scoped and reused; :func:`igtbench.simulator.simulate` resets them.
+controllers are module-scoped and reused; :func:`igtbench.sim.simulator.simulate` resets them.
 """
 
 from __future__ import annotations
 
 import pytest
 
-from igtbench.config import TABLE_ROBOT, TABLE_SCENARIO, ScenarioSpec
-from igtbench.controllers import MPCController, load_params, make_controller
-from igtbench.robot import Robot
-from igtbench.scenario import Scenario
-from igtbench.world import World, build_world, load_world
+from igtbench.control.controllers import MPCController, load_params, make_controller
+from igtbench.model.config import TABLE_ROBOT, TABLE_SCENARIO, ScenarioSpec
+from igtbench.model.robot import Robot
+from igtbench.model.scenario import Scenario
+from igtbench.model.world import World, build_world, load_world
 
 # Flat wall beside the detector housing (a 0.50 x 0.50 x 0.15 m box centred 0.46 m above the
 # isocenter, on the L-arm's vertical axis q1). The wall's inner face is the plane x = WALL_X_M;

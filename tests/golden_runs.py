@@ -45,11 +45,11 @@ def _cpu_model() -> str:
 
 def compute() -> dict[str, np.ndarray]:
     """The golden arrays, keyed ``<controller>/<movement>/<field>``."""
-    from igtbench.controllers import load_params, make_controller
-    from igtbench.movements import generate_movements
-    from igtbench.mpc import quiet_stdout
-    from igtbench.simulator import simulate
-    from igtbench.world import load_world
+    from igtbench.control.controllers import load_params, make_controller
+    from igtbench.control.qp import quiet_stdout
+    from igtbench.model.world import load_world
+    from igtbench.sim.movements import generate_movements
+    from igtbench.sim.simulator import simulate
 
     world = load_world()
     movements = generate_movements(MOVEMENTS, SEED).movements

@@ -17,7 +17,7 @@ import pytest
 import yaml
 
 from igtbench.cli import main
-from igtbench.config import CONFIG_DIR, DEFAULT_ROBOT, DEFAULT_SCENARIO
+from igtbench.model.config import CONFIG_DIR, DEFAULT_ROBOT, DEFAULT_SCENARIO
 
 REPO = CONFIG_DIR.parent
 ROBOT = yaml.safe_load(DEFAULT_ROBOT.read_text(encoding="utf-8"))

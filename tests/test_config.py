@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 import yaml
 
-from igtbench.config import (
+from igtbench.model.config import (
     DEFAULT_ROBOT,
     DEFAULT_SCENARIO,
     TABLE_ROBOT,
@@ -22,7 +22,7 @@ from igtbench.config import (
     load_robot_spec,
     load_scenario_spec,
 )
-from igtbench.world import load_world
+from igtbench.model.world import load_world
 
 BASE_ROBOT = yaml.safe_load(DEFAULT_ROBOT.read_text(encoding="utf-8"))
 BASE_SCENARIO = yaml.safe_load(DEFAULT_SCENARIO.read_text(encoding="utf-8"))
@@ -168,7 +168,7 @@ def test_several_errors_in_one_line(tmp_path):
 def test_sid_moves_only_the_detector_link(tmp_path):
     """SID 0.93 m moves the detector's hulls 0.265 m down the source-detector axis and nothing
     else; a robot file without the key keeps its hulls where they are drawn."""
-    from igtbench.robot import Robot
+    from igtbench.model.robot import Robot
 
     clinical, nominal = Robot.from_file(), Robot.from_file(TABLE_ROBOT)
     no_key = Robot.from_file(write(tmp_path / "r.yaml", {k: v for k, v in BASE_ROBOT.items() if k != "source_image_distance"}))

@@ -10,9 +10,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-import igtbench.controllers as controllers_module
-from igtbench.config import ScenarioSpec, load_scenario_spec
-from igtbench.controllers import (
+import igtbench.control.controllers as controllers_module
+from igtbench.control.controllers import (
     MPCController,
     PredictiveController,
     StepTimings,
@@ -20,12 +19,13 @@ from igtbench.controllers import (
     make_controller,
     shift_plan,
 )
-from igtbench.mpc import QPResult
-from igtbench.movements import Movement, generate_movements, ideal_tracking_run
-from igtbench.scenario import Scenario
-from igtbench.shrink import smooth_future_points as real_smooth_future_points
-from igtbench.simulator import Trajectory, simulate
-from igtbench.world import World, build_world
+from igtbench.control.mpc import QPResult
+from igtbench.control.shrink import smooth_future_points as real_smooth_future_points
+from igtbench.model.config import ScenarioSpec, load_scenario_spec
+from igtbench.model.scenario import Scenario
+from igtbench.model.world import World, build_world
+from igtbench.sim.movements import Movement, generate_movements, ideal_tracking_run
+from igtbench.sim.simulator import Trajectory, simulate
 
 TS_S = 0.1
 NEAR_M = 0.10  # "an obstacle is near": the true minimum distance along the horizon is below this
@@ -59,7 +59,7 @@ def limit_ratios(traj: Trajectory, world: World) -> dict[str, np.ndarray]:
 
 
 class SmoothingSpy:
-    """Stands in for ``igtbench.controllers.smooth_future_points``; records, per link (row),
+    """Stands in for ``igtbench.control.controllers.smooth_future_points``; records, per link (row),
     which branch of Alg. 3 fired and the point it gave."""
 
     def __init__(self) -> None:

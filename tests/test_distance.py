@@ -18,12 +18,12 @@ from scipy.optimize import linprog
 from scipy.spatial import ConvexHull
 
 from igtbench import PairDistance, distance_between
-from igtbench.config import TABLE_ROBOT, TABLE_SCENARIO, ScenarioSpec
-from igtbench.distance import DistanceModel
-from igtbench.geometry import rpy_matrix
-from igtbench.robot import Robot
-from igtbench.scenario import Scenario
-from igtbench.world import load_world
+from igtbench.model.config import TABLE_ROBOT, TABLE_SCENARIO, ScenarioSpec
+from igtbench.model.distance import DistanceModel
+from igtbench.model.geometry import rpy_matrix
+from igtbench.model.robot import Robot
+from igtbench.model.scenario import Scenario
+from igtbench.model.world import load_world
 
 TOL = 1e-6  # required agreement with the oracle (m)
 TIGHT = 1e-9  # internal consistency of one fcl answer (m)
@@ -254,7 +254,7 @@ def test_box_box_analytic(size_a, centre_a, size_b, centre_b, expected, normal):
 
 # Raw python-fcl 0.7 (libccd GJK) gets these wrong: separated axis-aligned boxes whose closest
 # features are two parallel edges come out as a vertex-vertex distance. igtbench certifies every
-# positive answer and recomputes the ones that fail (igtbench/distance.py), so they must be exact.
+# positive answer and recomputes the ones that fail (igtbench/model/distance.py), so they must be exact.
 FCL_GJK_TIE_CASES = [
     ("edge_edge_parallel_y", (0.5, 0.5, 0.5), (-2.0, 0.0, 2.0), (2.8, 0.06, 0.3), (0, 0, 0)),
     ("edge_edge_parallel_z", (0.5, 0.2, 0.5), (1.0, 1.0, 0.0), (0.06, 0.3, 0.3), (0, 0, 0)),

@@ -18,9 +18,9 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
-
 from helpers import signal_until_it_ends
-from igtbench.metrics import EXTRA, METRICS
+
+from igtbench.experiments.metrics import EXTRA, METRICS
 
 pytestmark = pytest.mark.slow  # end to end: the command line in subprocesses
 

@@ -13,10 +13,10 @@ from pathlib import Path
 
 import pytest
 import yaml
-
 from helpers import signal_until_it_ends
+
 from igtbench.cli import INTERRUPTED
-from igtbench.config import DEFAULT_ROBOT
+from igtbench.model.config import DEFAULT_ROBOT
 
 TIMEOUT_S = 180
 ENV = {**os.environ, "MPLBACKEND": "Agg", "COLUMNS": "200"}

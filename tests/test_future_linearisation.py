@@ -10,11 +10,16 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from igtbench.config import ScenarioSpec, load_scenario_spec
-from igtbench.controllers import _to_link, _to_world, load_params, make_controller
-from igtbench.movements import Movement
-from igtbench.scenario import Scenario
-from igtbench.world import build_world
+from igtbench.control.controllers import (
+    _to_link,
+    _to_world,
+    load_params,
+    make_controller,
+)
+from igtbench.model.config import ScenarioSpec, load_scenario_spec
+from igtbench.model.scenario import Scenario
+from igtbench.model.world import build_world
+from igtbench.sim.movements import Movement
 
 
 @pytest.fixture(scope="module")

@@ -10,10 +10,9 @@ numbers on purpose regenerates the file (``make golden``) in the same commit.
 
 from __future__ import annotations
 
+import golden_runs
 import numpy as np
 import pytest
-
-import golden_runs
 
 EXACT, PORTABLE = 1e-12, 1e-6
 

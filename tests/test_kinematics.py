@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 from scipy.spatial import ConvexHull
 
-from igtbench.config import TABLE_ROBOT, TABLE_SCENARIO
-from igtbench.robot import Robot
-from igtbench.world import load_world
+from igtbench.model.config import TABLE_ROBOT, TABLE_SCENARIO
+from igtbench.model.robot import Robot
+from igtbench.model.world import load_world
 
 HALF_PI = 0.5 * np.pi
 

@@ -7,8 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from igtbench.config import ConfigError
-from igtbench.metrics import (
+from igtbench.experiments.metrics import (
     EXTRA,
     METRICS,
     MetricsConfig,
@@ -16,7 +15,8 @@ from igtbench.metrics import (
     trajectory_metrics,
     weighted_cost,
 )
-from igtbench.simulator import Trajectory
+from igtbench.model.config import ConfigError
+from igtbench.sim.simulator import Trajectory
 
 K = 7  # samples: q and distance_m have K + 1 rows, everything else K
 TS = 0.1

@@ -2,7 +2,7 @@
 
 - Distance queries: the two-pass pruned, batch-certified queries of ``DistanceModel`` against a
   brute-force loop over every (hull, obstacle) pair through the scalar robust query
-  (:func:`igtbench.distance.distance_between` on world vertices); queries batched over points or
+  (:func:`igtbench.model.distance.distance_between` on world vertices); queries batched over points or
   configurations against one query each.
 - MPC step: the fused CasADi function (buffers bound once, no matrix crossing into Python)
   against the reference path that builds the QP matrices in Python and calls the solver; its
@@ -16,10 +16,10 @@ import numpy as np
 import pytest
 
 from igtbench import distance_between
-from igtbench.controllers import StepTimings, load_params, make_controller
-from igtbench.movements import generate_movements
-from igtbench.simulator import simulate
-from igtbench.world import World
+from igtbench.control.controllers import StepTimings, load_params, make_controller
+from igtbench.model.world import World
+from igtbench.sim.movements import generate_movements
+from igtbench.sim.simulator import simulate
 
 POSES = 60
 

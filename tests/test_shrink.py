@@ -5,8 +5,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from igtbench.geometry import convex_hull, rpy_matrix
-from igtbench.shrink import ShrinkError, shrink_closest_point, smooth_future_points
+from igtbench.control.shrink import (
+    ShrinkError,
+    shrink_closest_point,
+    smooth_future_points,
+)
+from igtbench.model.geometry import convex_hull, rpy_matrix
 
 
 def box(size, centre=(0.0, 0.0, 0.0)) -> np.ndarray:

@@ -10,13 +10,17 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from igtbench.config import ScenarioSpec
-from igtbench.controllers import load_params, make_controller
-from igtbench.metrics import pose_smoothness, trajectory_metrics, velocity_smoothness
-from igtbench.movements import generate_movements
-from igtbench.scenario import Scenario
-from igtbench.simulator import Trajectory, simulate
-from igtbench.world import build_world
+from igtbench.control.controllers import load_params, make_controller
+from igtbench.experiments.metrics import (
+    pose_smoothness,
+    trajectory_metrics,
+    velocity_smoothness,
+)
+from igtbench.model.config import ScenarioSpec
+from igtbench.model.scenario import Scenario
+from igtbench.model.world import build_world
+from igtbench.sim.movements import generate_movements
+from igtbench.sim.simulator import Trajectory, simulate
 
 TS = 0.1
 

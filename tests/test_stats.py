@@ -10,8 +10,13 @@ import pandas as pd
 import pytest
 from scipy import stats as sps
 
-from igtbench.metrics import HIGHER_IS_BETTER, METRICS
-from igtbench.stats import one_tailed_test, table_iii, table_latex, table_markdown
+from igtbench.experiments.metrics import HIGHER_IS_BETTER, METRICS
+from igtbench.experiments.stats import (
+    one_tailed_test,
+    table_iii,
+    table_latex,
+    table_markdown,
+)
 
 LOWER = [m for m in METRICS if m not in HIGHER_IS_BETTER]
 ROWS = ["t-test", "p-value", "Base mean", "Base sd", "New mean", "New sd"]

@@ -13,7 +13,9 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from igtbench.operators import (
+from igtbench.experiments.stats import table_iii
+from igtbench.model.world import World
+from igtbench.sim.operators import (
     Operator,
     OperatorTrial,
     StudyConfig,
@@ -22,8 +24,6 @@ from igtbench.operators import (
     load_study_config,
     orientation_error,
 )
-from igtbench.stats import table_iii
-from igtbench.world import World
 
 TS = 0.1
 

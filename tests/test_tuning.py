@@ -20,9 +20,9 @@ import pandas as pd
 import pytest
 import yaml
 
-from igtbench.config import CONFIG_DIR
-from igtbench.controllers import ControllerParams
-from igtbench.metrics import METRICS
+from igtbench.control.controllers import ControllerParams
+from igtbench.experiments.metrics import METRICS
+from igtbench.model.config import CONFIG_DIR
 
 pytestmark = pytest.mark.slow  # end to end: the command line in subprocesses
 

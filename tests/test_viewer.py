@@ -12,8 +12,8 @@ from pathlib import Path
 import pytest
 from PIL import Image
 
-from igtbench.robot import Robot
-from igtbench.scenario import Scenario
+from igtbench.model.robot import Robot
+from igtbench.model.scenario import Scenario
 
 pytestmark = pytest.mark.slow  # end to end: the command line in subprocesses
 

@@ -1,0 +1,321 @@
+"""The solver paths of the MPC problem (:mod:`igtbench.control.problem`), as a real-time SQP.
+
+Each step linearises the problem around the previous plan shifted by one sample and solves one
+QP; more SQP iterations are an option. All symbolic work happens once per (robot, N, point
+links); a step only evaluates one CasADi function and calls the QP solver. Three paths share
+one problem definition:
+
+- fused (the default): linearisation, QP assembly and solve in one CasADi function, through
+  buffers bound once, so no matrix crosses into Python; a fallback solver takes a QP the main
+  one fails on;
+- reference (``fast=False``): the QP expanded symbolically, returned to Python, then solved
+  (it times build and solve apart, and can record every QP);
+- NLP (``formulation: nlp``): the nonlinear MPC solved by IPOPT.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from igtbench.control.problem import MPCParams, MPCProblem, PointSet
+from igtbench.control.qp import bind_buffers, make_qp, quiet_stdout
+from igtbench.model.robot import Robot
+
+
+@dataclass(frozen=True)
+class QPResult:
+    plan: np.ndarray  # (N, 3) inputs; the first is applied
+    slack: np.ndarray  # (N,)
+    success: bool
+    status: str
+    build_ms: float = 0.0
+    solve_ms: float = 0.0
+    fallback: bool = False  # solved by the fallback solver after the main one failed
+
+
+
+class MPCCore:
+    """QP construction and solution for a fixed robot, horizon and set of tracked-point links."""
+
+    def __init__(self, robot: Robot, point_links: np.ndarray, params: MPCParams, fast: bool = True) -> None:
+        """``fast=True`` fuses linearisation, QP assembly and solve into one CasADi function, so
+        no matrix crosses into Python; ``fast=False`` is the reference: the whole QP expanded
+        symbolically, returned to Python, then solved (it also times build and solve apart)."""
+        self.robot = robot
+        self.params = params
+        self.fast = fast
+        self.recorder: list[dict] | None = None  # reference path: keep each QP (benchmark floor)
+        self.problem = MPCProblem(robot, point_links, params)
+        self.point_links = self.problem.point_links
+        self.n_points = self.problem.n_points
+        self.n_u = robot.n_joints
+        self.n_var = self.problem.n_var
+        self.n_con = self.problem.n_con
+        self._build()
+
+    # ------------------------------------------------------------------ symbolic set-up
+
+    def _build(self) -> None:
+        """The linearisation (SX, shared subexpressions), the reference QP's data, the model's
+        prediction; the fused step is built by :meth:`reset`."""
+        p, prob = self.params, self.problem
+        N, nu, M = p.N, self.n_u, self.n_points
+
+        Ubar = ca.SX.sym("Ubar", nu * N)  # linearisation point
+        q0 = ca.SX.sym("q0", nu)
+        xd = ca.SX.sym("xd", 3)
+        uref = ca.SX.sym("uref", nu * N)  # previous plan aligned in time (Delta u)
+        ulast = ca.SX.sym("ulast", nu)
+        ulast2 = ca.SX.sym("ulast2", nu)
+        P0 = ca.SX.sym("P0", 3 * M)
+        nrm = ca.SX.sym("nrm", 3 * M)
+        d0 = ca.SX.sym("d0", M)
+        dlb = ca.SX.sym("dlb")
+        params_in = [q0, xd, uref, ulast, ulast2, P0, nrm, d0, dlb]
+
+        qs, points = prob.predict_sym(Ubar, q0, P0)
+        # Tracking residuals and their Gauss-Newton linearisation.
+        res = ca.vertcat(*[
+            np.sqrt(p.Q) * (ca.mtimes(self.robot.jacobian_sym(qs[i]), Ubar[nu * i: nu * (i + 1)]) - xd)
+            for i in range(N)
+        ])
+        E = ca.jacobian(res, Ubar)
+        # Predicted distances d_{m,i}, i = 1..N, ordered (i, m).
+        dist = ca.vertcat(*[
+            d0[m] + ca.dot(nrm[3 * m: 3 * m + 3], points[m][i] - points[m][0])
+            for i in range(1, N + 1) for m in range(M)
+        ]) if M else ca.SX(0, 1)
+        G = ca.jacobian(dist, Ubar) if M else ca.SX(0, nu * N)
+
+        H, g = prob.cost(res, E, Ubar, uref)
+        A = prob.constraint_matrix(G)
+        lba, uba = prob.constraint_bounds(q0, ulast, ulast2, dlb, dist, G, Ubar)
+        self._qp_data = ca.Function("qp_data", [Ubar, *params_in], [H, g, A, lba, uba])
+        self._predict = ca.Function("predict", [Ubar, q0, P0, nrm, d0], [dist, ca.horzcat(*qs)])
+        self._predict_buf = bind_buffers(self._predict)
+        G_adj = prob.distance_jacobian_sym(Ubar, qs, points, nrm) if M else G
+        self._lin = ca.Function("linearise", [Ubar, *params_in], [res, E, dist, G_adj], {"cse": True})
+        self._param_shapes = [x.sparsity().shape for x in params_in]
+        self.reset()
+        if p.formulation == "nlp":
+            self._build_nlp(Ubar, params_in, res, dist, lba, uba)
+
+    def _build_nlp(self, Ubar: ca.SX, params_in: list[ca.SX], res: ca.SX, dist: ca.SX, lba: ca.SX, uba: ca.SX) -> None:
+        """The same MPC as a nonlinear program for IPOPT: nonlinear tracking residuals and
+        point predictions (Eq. 14) instead of their linearisation; what one writes first. The
+        constant rows and their bounds are the QP's."""
+        p, prob = self.params, self.problem
+        N, M = p.N, self.n_points
+        eps = ca.SX.sym("eps", N)
+        uref = params_in[2]
+        dlb = params_in[-1]
+        z = ca.vertcat(Ubar, eps)
+        f = ca.sumsqr(res) + p.R * ca.sumsqr(Ubar - uref) + p.S * ca.sumsqr(eps)
+        g = ca.vertcat(ca.mtimes(ca.DM(prob.A_const), z), dist + ca.mtimes(ca.DM(prob.eps_sel), eps))
+        par = ca.vertcat(*params_in)
+        opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes", "error_on_fail": False,
+                "ipopt.tol": 1e-8, "ipopt.warm_start_init_point": "yes"}
+        self._nlp = ca.nlpsol("mpc_nlp", "ipopt", {"x": z, "p": par, "f": f, "g": g}, opts)
+        n_lin = prob.A_const.shape[0]
+        lbg = ca.vertcat(lba[:n_lin], ca.repmat(dlb, M * N, 1))
+        ubg = ca.vertcat(uba[:n_lin], ca.DM.ones(M * N) * np.inf)
+        self._nlp_bounds = ca.Function("nlp_bounds", params_in, [par, lbg, ubg])
+
+    def reset(self) -> None:
+        """Fresh solver instances and multipliers: a run must not depend on the runs before it
+        (qpOASES hot-starts from the last problem it solved)."""
+        with quiet_stdout():  # qpOASES prints its licence banner on first use
+            self._qp = make_qp("mpc_qp", self.params.solver, ca.Sparsity.dense(self.n_var, self.n_var),
+                                     ca.Sparsity.dense(self.n_con, self.n_var))
+            self._build_fused()
+        self._lam_x = np.zeros(self.n_var)
+        self._lam_a = np.zeros(self.n_con)
+
+    def _build_fused(self) -> None:
+        """The fused step with the main solver, its buffers bound; the fallback's is built on
+        the first failure only."""
+        p = self.params
+        self._fused = self._fused_function(p.solver)
+        self._fused(np.zeros(self.n_u * p.N), *[np.zeros(shape) for shape in self._param_shapes],
+                    np.ones(self.n_var), np.zeros(self.n_var), np.zeros(self.n_var), np.zeros(self.n_con))
+        # Bind numpy arrays to the inputs and outputs (see _solve_fast).
+        self._buf, self._buf_eval, self._buf_in, self._buf_out = bind_buffers(self._fused)
+        self._buf_in[9][:] = p.distance_lower_bound
+        self._buf_in[10][:] = self.problem.ubx
+        self._fallback_buf: tuple | None = None
+        self._qp(h=ca.DM.eye(self.n_var), lbx=-1.0, ubx=1.0, lba=-1.0, uba=1.0)
+
+    def _fused_function(self, solver: str) -> ca.Function:
+        """One MX function: SX linearisation (shared subexpressions), then the QP's products as
+        sparse matrix operations and the QP solve, all inside CasADi. The solver is created with
+        the matrices' own sparsity: it receives the same numbers as a dense one, in about half
+        the time (bench)."""
+        prob = self.problem
+        ub = ca.MX.sym("Ubar", self.n_u * self.params.N)
+        pars = [ca.MX.sym(f"p{i}", *shape) for i, shape in enumerate(self._param_shapes)]
+        q0, xd, uref, ulast, ulast2, P0, nrm, d0, dlb = pars
+        ubx = ca.MX.sym("ubx", self.n_var)
+        x0 = ca.MX.sym("x0", self.n_var)
+        lam_x0 = ca.MX.sym("lam_x0", self.n_var)
+        lam_a0 = ca.MX.sym("lam_a0", self.n_con)
+        r, Em, dm, Gm = self._lin(ub, *pars)
+        H, g = prob.cost(r, Em, ub, uref)
+        A = prob.constraint_matrix(Gm)
+        lba, uba = prob.constraint_bounds(q0, ulast, ulast2, dlb, dm, Gm, ub)
+        self.h_sparsity, self.a_sparsity = H.sparsity(), A.sparsity()
+        qp = make_qp(f"mpc_qp_fused_{solver}", solver, self.h_sparsity, self.a_sparsity)
+        sol = qp(h=H, g=g, a=A, lba=lba, uba=uba, lbx=ca.DM(prob.lbx), ubx=ubx, x0=x0,
+                 lam_x0=lam_x0, lam_a0=lam_a0)
+        return ca.Function(f"mpc_step_{solver}", [ub, *pars, ubx, x0, lam_x0, lam_a0],
+                           [sol["x"], sol["lam_x"], sol["lam_a"]])
+
+    # ------------------------------------------------------------------ numeric step
+
+    def solve(
+        self,
+        q: np.ndarray,
+        xd: np.ndarray,
+        plan_shifted: np.ndarray,
+        u_last: np.ndarray,
+        u_last2: np.ndarray,
+        points: PointSet,
+    ) -> QPResult:
+        """Solve the step's QP(s), linearised around ``plan_shifted`` ((N, 3), also the Delta-u reference)."""
+        p = self.params
+        N = p.N
+        ubar = plan_shifted.reshape(-1)
+        if self.fast and p.formulation == "rti":
+            return self._solve_fast(q, xd, ubar, u_last, u_last2, points)
+        uref = ubar.copy()
+        args = (
+            q, xd, uref, u_last, u_last2,
+            points.points_world.reshape(-1), points.normals.reshape(-1), points.distances_m,
+            p.distance_lower_bound,
+        )
+        ubx = self.problem.ubx
+        z0 = np.concatenate([ubar, np.zeros(N)])
+        if p.formulation == "nlp":
+            return self._solve_nlp(args, z0, ubx)
+        success, status = True, "ok"
+        build_s = solve_s = 0.0
+        for _ in range(p.sqp_iterations):
+            t0 = time.perf_counter()
+            H, g, A, lba, uba = self._qp_data(ubar, *args)
+            t1 = time.perf_counter()
+            qp_args = dict(h=H, g=g, a=A, lba=lba, uba=uba, lbx=self.problem.lbx, ubx=ubx, x0=z0,
+                           lam_x0=self._lam_x, lam_a0=self._lam_a)
+            if self.recorder is not None:
+                self.recorder.append(qp_args)
+            sol = self._qp(**qp_args)
+            stats = self._qp.stats()
+            build_s += t1 - t0
+            solve_s += time.perf_counter() - t1
+            success = bool(stats.get("success", False))
+            status = str(stats.get("return_status", "unknown"))
+            if not success:
+                break
+            z0 = np.asarray(sol["x"]).ravel()
+            self._lam_x = np.asarray(sol["lam_x"]).ravel()
+            self._lam_a = np.asarray(sol["lam_a"]).ravel()
+            ubar = z0[: self.n_u * N]
+        if not success:
+            self._lam_x[:] = 0.0
+            self._lam_a[:] = 0.0
+        return QPResult(z0[: self.n_u * N].reshape(N, self.n_u), z0[self.n_u * N:], success, status,
+                        1e3 * build_s, 1e3 * solve_s)
+
+    def _solve_fast(self, q: np.ndarray, xd: np.ndarray, ubar: np.ndarray, u_last: np.ndarray,
+                    u_last2: np.ndarray, points: PointSet) -> QPResult:
+        """The fused step through CasADi's buffer interface: numpy arrays are bound to the
+        function's inputs and outputs once, so a call converts nothing."""
+        N, nU = self.params.N, self.n_u * self.params.N
+        (b_ub, b_q, b_xd, b_uref, b_ul, b_ul2, b_P, b_n, b_d, _dlb, _ubx, b_x0, b_lx, b_la) = self._buf_in
+        o_x, o_lx, o_la = self._buf_out
+        b_ub[:] = ubar
+        b_q[:] = q
+        b_xd[:] = xd
+        b_uref[:] = ubar
+        b_ul[:] = u_last
+        b_ul2[:] = u_last2
+        b_P[:] = points.points_world.reshape(-1)
+        b_n[:] = points.normals.reshape(-1)
+        b_d[:] = points.distances_m
+        b_x0[:nU] = ubar
+        b_x0[nU:] = 0.0
+        t0 = time.perf_counter()
+        success, status, fallback = True, "ok", False
+        z = b_x0.copy()
+        for _ in range(self.params.sqp_iterations):
+            self._buf_eval()
+            success, status = self._fused_status()
+            if not success:
+                fallback_z = self._solve_fallback()
+                if fallback_z is not None:  # solved; the main solver restarts cold next step
+                    z, success, fallback = fallback_z, True, True
+                    b_lx[:] = 0.0
+                    b_la[:] = 0.0
+                break
+            z = o_x.copy()
+            b_lx[:] = o_lx
+            b_la[:] = o_la
+            b_ub[:] = z[:nU]
+            b_x0[:] = z
+        if not success:
+            b_lx[:] = 0.0
+            b_la[:] = 0.0
+        return QPResult(z[:nU].reshape(N, self.n_u), z[nU:], success, status, 0.0, 1e3 * (time.perf_counter() - t0),
+                        fallback)
+
+    def _solve_fallback(self) -> np.ndarray | None:
+        """The QP of the last fused evaluation (same inputs) with the fallback solver, from a cold
+        start; its solution, or None when there is no fallback or it fails too."""
+        name = self.params.fallback_solver
+        if name is None or name == self.params.solver:
+            return None
+        if self._fallback_buf is None:
+            with quiet_stdout():
+                self._fallback_fn = self._fused_function(name)
+            self._fallback_buf = bind_buffers(self._fallback_fn)
+        buf, evaluate, inputs, outputs = self._fallback_buf
+        for dst, src in zip(inputs, self._buf_in):
+            dst[:] = src
+        inputs[-2][:] = 0.0  # lam_x0: no multipliers from the failed solver
+        inputs[-1][:] = 0.0  # lam_a0
+        evaluate()
+        stats = buf.stats()
+        return outputs[0].copy() if bool(stats.get("success", False)) else None
+
+    def _fused_status(self) -> tuple[bool, str]:
+        """Success and status of the last fused evaluation. qpOASES reports failure in the
+        return code, which costs nothing to read; the statistics dict costs ~10-40 us, so it is
+        only read on failure, or for the solvers whose return code is 0 even when they fail."""
+        if self.params.solver == "qpoases" and self._buf.ret() == 0:
+            return True, "ok"
+        stats = self._buf.stats()
+        return bool(stats.get("success", False)), str(stats.get("return_status", "unknown"))
+
+    def _solve_nlp(self, args: tuple, z0: np.ndarray, ubx: np.ndarray) -> QPResult:
+        N = self.params.N
+        t0 = time.perf_counter()
+        par, lbg, ubg = self._nlp_bounds(*args)
+        sol = self._nlp(x0=z0, p=par, lbx=self.problem.lbx, ubx=ubx, lbg=lbg, ubg=ubg)
+        stats = self._nlp.stats()
+        z = np.asarray(sol["x"]).ravel()
+        return QPResult(z[: self.n_u * N].reshape(N, self.n_u), z[self.n_u * N:], bool(stats.get("success", False)),
+                        str(stats.get("return_status", "unknown")), 0.0, 1e3 * (time.perf_counter() - t0))
+
+    def predicted_distances(self, q: np.ndarray, plan: np.ndarray, points: PointSet) -> tuple[np.ndarray, np.ndarray]:
+        """Distances the model predicts for every point and step i = 1..N ((N, M)), and q_0..q_N
+        ((N + 1, 3)); through buffers bound once, as the fused step."""
+        _, evaluate, (b_u, b_q, b_P, b_n, b_d), (o_d, o_q) = self._predict_buf
+        b_u[:] = plan.reshape(-1)
+        b_q[:] = q
+        b_P[:] = points.points_world.reshape(-1)
+        b_n[:] = points.normals.reshape(-1)
+        b_d[:] = points.distances_m
+        evaluate()
+        return o_d.reshape(self.params.N, self.n_points).copy(), o_q.reshape(self.params.N + 1, self.n_u).copy()

@@ -1,0 +1,69 @@
+"""The QP solvers through CasADi: creation with quiet options, and buffers bound once.
+
+qpOASES (bundled with CasADi) is the main solver; daqp, osqp and qrqp serve as fallbacks or
+alternatives, IPOPT as a reference through ``qpsol``'s nlpsol plugin.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import ctypes
+import os
+import sys
+from collections.abc import Callable, Iterator
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+
+@contextlib.contextmanager
+def quiet_stdout() -> Iterator[None]:
+    """Silence C-level writes to stdout (the solver libraries print there directly)."""
+    sys.stdout.flush()
+    libc = ctypes.CDLL(None)
+    libc.fflush(None)
+    saved = os.dup(1)
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    try:
+        os.dup2(devnull, 1)
+        yield
+    finally:
+        libc.fflush(None)  # C stdio buffers what it printed; drop it before fd 1 comes back
+        os.dup2(saved, 1)
+        os.close(saved)
+        os.close(devnull)
+
+
+def bind_buffers(f: ca.Function) -> tuple[Any, Callable[[], None], list[np.ndarray], list[np.ndarray]]:
+    """``f`` through CasADi's buffer interface, on numpy arrays bound once: write the inputs in
+    place, call ``evaluate()``, read the outputs; nothing is converted per call. The caller keeps
+    all four alive for as long as it evaluates (``evaluate`` points into the buffer's memory)."""
+    buf, evaluate = f.buffer()
+    inputs = [np.zeros(f.nnz_in(i)) for i in range(f.n_in())]
+    outputs = [np.zeros(f.nnz_out(i)) for i in range(f.n_out())]
+    for i, arr in enumerate(inputs):
+        buf.set_arg(i, memoryview(arr))
+    for i, arr in enumerate(outputs):
+        buf.set_res(i, memoryview(arr))
+    return buf, evaluate, inputs, outputs
+
+
+def _solver_options(name: str) -> dict:
+    if name == "qpoases":
+        return {"printLevel": "none", "error_on_fail": False}
+    if name == "osqp":
+        return {"osqp": {"verbose": False, "eps_abs": 1e-7, "eps_rel": 1e-7, "max_iter": 20000}, "error_on_fail": False}
+    if name == "ipopt":
+        return {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes", "error_on_fail": False}
+    if name == "qrqp":
+        return {"print_iter": False, "print_header": False, "error_on_fail": False}
+    return {"error_on_fail": False}
+
+
+def make_qp(name: str, solver: str, h_sparsity: ca.Sparsity, a_sparsity: ca.Sparsity) -> ca.Function:
+    """A QP solver ``solver`` for matrices of the given sparsity (IPOPT through nlpsol)."""
+    if solver == "ipopt":
+        return ca.qpsol(name, "nlpsol", {"h": h_sparsity, "a": a_sparsity},
+                        {"nlpsol": "ipopt", "nlpsol_options": _solver_options("ipopt"), "error_on_fail": False})
+    return ca.conic(name, solver, {"h": h_sparsity, "a": a_sparsity}, _solver_options(solver))

@@ -1,0 +1,22 @@
+"""The experiments: what a run scores, and the stages that run many.
+
+- ``metrics``: the six weighted metrics of Table I and the extra counts.
+- ``stats``: the one-tailed t-tests of Table III.
+- ``prediction``: the distance-prediction error of Fig. 5.
+- ``task``: what one run is, for any worker (``RunTask``, ``run_task``).
+- ``parallel``: the long-lived pool of workers (``Runner``).
+- ``evaluation``, ``tuning``, ``study``, ``ablation``: the stages, each owning its folder and
+  manifest (``run_evaluation``, ``tune``, ``run_study``, ``run_ablation``).
+- ``paper``: the whole pipeline of the paper (``reproduce``).
+"""
+
+from igtbench._exports import lazy_exports
+
+_OFFERS = {
+    "trajectory_metrics": "metrics", "weighted_cost": "metrics", "load_metrics_config": "metrics",
+    "table_iii": "stats", "RunTask": "task", "run_task": "task", "Runner": "parallel",
+    "run_evaluation": "evaluation", "tune": "tuning", "run_study": "study", "run_ablation": "ablation",
+    "reproduce": "paper",
+}
+__all__ = sorted(_OFFERS)
+__getattr__, __dir__ = lazy_exports(__name__, _OFFERS)

@@ -1,0 +1,222 @@
+"""Evaluation: both controllers on the same movements, in worker processes, checkpointed.
+
+Every (controller, movement) run is a task whose result (metrics and prediction-error sums) is
+written to ``DIR/runs/`` atomically as soon as it finishes; a rerun skips finished tasks. The
+aggregated outputs (metrics.csv, Table III, Fig. 5) are rebuilt from those files, so
+:func:`build_report` also serves ``igtbench report``.
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import time
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from igtbench.experiments.metrics import EXTRA, METRICS
+from igtbench.experiments.parallel import Runner
+from igtbench.experiments.prediction import (
+    prediction_error_figure,
+    prediction_error_frame,
+    prediction_error_markdown,
+    prediction_error_summary,
+)
+from igtbench.experiments.stats import table_iii, table_latex, table_markdown
+from igtbench.experiments.task import RunTask
+from igtbench.io import (
+    keep_configs,
+    manifest,
+    read_checkpoint,
+    write_atomic,
+    write_json,
+)
+from igtbench.model.config import (
+    DEFAULT_ROBOT,
+    DEFAULT_SCENARIO,
+    ConfigError,
+    config_digest,
+)
+from igtbench.sim.movements import Movement
+
+CONTROLLER_ORDER = ("baseline", "predictive")
+
+
+@dataclass(frozen=True)
+class EvaluationSpec:
+    """Everything that determines an evaluation's numbers (stored in DIR/evaluation.json)."""
+
+    robot: str | None
+    scenario: str | None
+    movements: list[dict[str, Any]]  # index, segments_rad_s, segment_duration_s
+    params: dict[str, dict[str, Any]]  # controller -> ControllerParams dump
+    d_min_m: float
+
+    def to_json(self) -> dict[str, Any]:
+        """The spec, with the content digests of the robot and scenario files (by content, not path)."""
+        return {"robot": self.robot, "scenario": self.scenario,
+                "robot_sha256": config_digest(self.robot or DEFAULT_ROBOT),
+                "scenario_sha256": config_digest(self.scenario or DEFAULT_SCENARIO),
+                "movements": self.movements, "params": self.params, "d_min_m": self.d_min_m}
+
+
+def movement_records(movements: Iterable[Movement]) -> list[dict[str, Any]]:
+    return [{"index": m.index, "segments_rad_s": m.segments_rad_s.tolist(), "segment_duration_s": m.segment_duration_s}
+            for m in movements]
+
+
+# --------------------------------------------------------------------------- driver
+
+
+def _task_file(out_dir: Path, controller: str, index: int) -> Path:
+    return out_dir / "runs" / f"{controller}_{index:04d}.json"
+
+
+def prepare_dir(out_dir: Path, spec: EvaluationSpec | dict[str, Any], force: bool, kind: str = "evaluation") -> None:
+    """Create DIR, or check that it holds the same run (resume); refuse a finished one.
+    ``kind`` names the stage ("evaluation", "study", "ablation"): its spec is ``DIR/<kind>.json``
+    (the study's is evaluation.json, as it is an evaluation of operator trials)."""
+    spec_json = spec.to_json() if isinstance(spec, EvaluationSpec) else spec
+    spec_file = out_dir / ("ablation.json" if kind == "ablation" else "evaluation.json")
+    if not force:  # a damaged checkpoint stops the run before anything is written
+        for f in sorted((out_dir / "runs").glob("*.json")) if (out_dir / "runs").is_dir() else []:
+            read_checkpoint(f, "delete it to redo that run, or pass --force")
+    if spec_file.exists() and not force:
+        try:
+            old = json.loads(spec_file.read_text())
+        except json.JSONDecodeError:
+            raise ConfigError(f"{spec_file}: damaged; delete it or pass --force") from None
+        new = json.loads(json.dumps(spec_json))
+        if old != new:
+            changed = sorted(k for k in set(old) | set(new) if old.get(k) != new.get(k))
+            raise ConfigError(f"{out_dir}: holds a {kind} with other settings ({', '.join(changed)} changed); "
+                              f"rerun the same command with the same files, or choose another --out, or pass --force")
+        if (out_dir / "manifest.json").exists():
+            raise ConfigError(f"{out_dir}: {kind} already finished; pass --force to run it again")
+    if force and out_dir.exists():
+        for f in (out_dir / "runs").glob("*.json") if (out_dir / "runs").exists() else []:
+            f.unlink()
+        (out_dir / "manifest.json").unlink(missing_ok=True)
+    (out_dir / "runs").mkdir(parents=True, exist_ok=True)
+    write_json(spec_file, spec_json)
+    if isinstance(spec, EvaluationSpec):
+        keep_configs(out_dir, spec.robot or DEFAULT_ROBOT, spec.scenario or DEFAULT_SCENARIO)
+
+
+def run_tasks(
+    out_dir: Path,
+    spec: EvaluationSpec,
+    runner: Runner,
+    on_done: Callable[[dict[str, Any]], None] | None = None,
+) -> list[dict[str, Any]]:
+    """Run every unfinished (controller, movement); checkpoint each; return all results."""
+    keys = [(c, m) for m in spec.movements for c in CONTROLLER_ORDER if c in spec.params]
+    todo = [
+        RunTask(c, spec.params[c], m, spec.robot, spec.scenario, spec.d_min_m,
+                point_models={o: p for o, p in spec.params.items() if o != c})
+        for c, m in keys if not _task_file(out_dir, c, m["index"]).exists()
+    ]
+
+    def record(result: dict[str, Any]) -> None:
+        result.pop("tag", None)
+        write_json(_task_file(out_dir, result["controller"], result["movement"]), result)
+        if on_done:
+            on_done(result)
+
+    runner.run(todo, record)
+    return [read_checkpoint(_task_file(out_dir, c, m["index"]), "delete it to redo that run") for c, m in keys]
+
+
+def run_evaluation(
+    out_dir: Path,
+    spec: EvaluationSpec,
+    runner: Runner,
+    seed: int | None,
+    force: bool = False,
+    config: dict[str, Any] | None = None,
+    on_done: Callable[[dict[str, Any]], None] | None = None,
+) -> pd.DataFrame:
+    """The evaluation stage: prepare (or resume) ``out_dir``, run what is missing, write the
+    report and the manifest (``config`` adds to the spec in it); return Table III."""
+    started = time.time()
+    prepare_dir(out_dir, spec, force)
+    resumed = finished_runs(out_dir)
+    results = run_tasks(out_dir, spec, runner, on_done)
+    table = build_report(out_dir, metrics_frame(results), prediction_error_frame(results))
+    write_json(out_dir / "manifest.json", manifest(
+        {"evaluation": {k: v for k, v in spec.to_json().items() if k != "movements"}} | (config or {}),
+        seed=seed, wall_time_s=time.time() - started, resumed_runs=resumed, **runner.describe()))
+    return table
+
+
+def finished_runs(out_dir: Path) -> int:
+    """Runs already checkpointed in ``out_dir`` (for a progress bar that starts where it stopped)."""
+    return len(list((out_dir / "runs").glob("*.json"))) if (out_dir / "runs").is_dir() else 0
+
+
+# --------------------------------------------------------------------------- outputs
+
+
+def metrics_frame(results: list[dict[str, Any]]) -> pd.DataFrame:
+    cols = ["controller", "movement", *METRICS, *EXTRA]
+    frame = pd.DataFrame([{k: r[k] for k in cols} for r in results], columns=cols)
+    frame["collided"] = frame["collided"].astype(bool)
+    return frame.sort_values(["controller", "movement"]).reset_index(drop=True)
+
+
+def build_report(out_dir: Path, metrics: pd.DataFrame, pe: pd.DataFrame, title: str = "Table III (simulation)") -> pd.DataFrame:
+    """Write metrics.csv, table.{csv,md,tex}, prediction_error.{csv,png}; return the table.
+    The tables are computed from metrics.csv as written, so ``igtbench report`` rebuilds them
+    to the digit."""
+    text = metrics.to_csv(index=False, float_format="%.9g")
+    write_atomic(out_dir / "metrics.csv", text)
+    metrics = pd.read_csv(io.StringIO(text))
+    metrics["collided"] = metrics["collided"].astype(str).str.lower().isin(["true", "1"])
+    write_atomic(out_dir / "prediction_error.csv", pe.to_csv(index=False, float_format="%.12g"))
+    table = table_iii(metrics)
+    write_atomic(out_dir / "table.csv", table.to_csv(float_format="%.6g"))
+    write_atomic(out_dir / "table.md", table_markdown(table, title))
+    write_atomic(out_dir / "table.tex", table_latex(table))
+    summary = prediction_error_summary(pe)
+    write_atomic(out_dir / "prediction_error_summary.csv", summary.to_csv(index=False, float_format="%.9g"))
+    write_atomic(out_dir / "prediction_error.md", prediction_error_markdown(summary))
+    prediction_error_figure(summary, out_dir / "prediction_error.png")
+    return table
+
+
+def report_from_dir(out_dir: Path) -> pd.DataFrame:
+    """``igtbench report``: rebuild tables and figures from metrics.csv and prediction_error.csv."""
+    for name in ("metrics.csv", "prediction_error.csv"):
+        if not (out_dir / name).is_file():
+            raise ConfigError(f"{out_dir / name}: file not found (run igtbench evaluate first)")
+    try:
+        metrics = pd.read_csv(out_dir / "metrics.csv")
+        pe = pd.read_csv(out_dir / "prediction_error.csv")
+    except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as exc:
+        raise ConfigError(f"{out_dir}: cannot read metrics.csv / prediction_error.csv ({exc})") from None
+    path = out_dir / "metrics.csv"
+    missing = [c for c in ("controller", "movement", *METRICS, *EXTRA) if c not in metrics.columns]
+    if missing:
+        raise ConfigError(f"{path}: missing columns {', '.join(missing)}")
+    unknown = sorted(set(metrics.controller.astype(str)) - set(CONTROLLER_ORDER))
+    if unknown:
+        raise ConfigError(f"{path}: unknown controller(s) {', '.join(unknown)} (expected {', '.join(CONTROLLER_ORDER)})")
+    for c in CONTROLLER_ORDER:
+        if not (metrics.controller == c).any():
+            raise ConfigError(f"{path}: no rows of the {c} controller; Table III compares both")
+    for col in ("movement", *METRICS, "qp_failures", "qp_fallbacks", "min_distance_m", "point_switches"):
+        values = pd.to_numeric(metrics[col], errors="coerce")
+        bad = values.isna() | ~np.isfinite(values.astype(float))
+        if bad.any():
+            row = int(np.flatnonzero(bad.to_numpy())[0])
+            raise ConfigError(f"{path}: column {col}, row {row + 2}: '{metrics[col].iloc[row]}' is not a finite number")
+        metrics[col] = values
+    if not metrics["collided"].astype(str).str.lower().isin(["true", "false", "1", "0"]).all():
+        raise ConfigError(f"{path}: column collided: expected True or False")
+    metrics["collided"] = metrics["collided"].astype(str).str.lower().isin(["true", "1"])
+    return build_report(out_dir, metrics, pe)

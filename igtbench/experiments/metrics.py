@@ -1,0 +1,163 @@
+"""The six metrics of Table I as pure functions of a recorded trajectory, and the weighted cost.
+
+Definitions (the papers give only names and units; fixed here, per movement, over samples k):
+  d_ob_m      closest approach: min_k of the true minimum distance                  (lower better)
+  t_ob_pct    100 * share of samples with distance <= d_min (0.025 m)               (higher better)
+  f_ps_rad    pose smoothness: the angle the detector retraces against the command  (lower better)
+  f_vs_rad_s2 velocity smoothness: mean size of joint-acceleration reversals        (lower better)
+  f_vt_rad_s  velocity tracking: mean_k ||J(q_k) u_k - x_d_dot,k||                  (lower better)
+  t_c_ms      computation time: mean wall time of one controller step               (lower better)
+plus point_switches, the precondition of the paper's effect (see :func:`point_switches`).
+
+Why the two smoothness metrics are defined so. A smoothness metric of a shared controller must
+score the robot's own oscillation and jerks, not how faithfully it follows the stick (that is
+f_vt). The first definitions, mean ||Delta^2 q|| and mean ||Delta u|| / Ts, failed that: with exact
+integration of constant inputs the first is Ts^2 times the second, and both mostly counted the
+accelerations that the four step commands ask for, so free tracking scored worst and tuning on
+them bought margin. The definitions here are zero for any tracker that follows the commands
+monotonically, within its acceleration limits or not, and grow with chattering and recoil:
+
+- f_vs: per joint, an acceleration reversal is a pair of consecutive accelerations
+  a_k = (u_k - u_{k-1}) / Ts of opposite sign; it counts with the smaller of the two magnitudes.
+  f_vs = mean_k ||r_k|| over the samples, with r_k the per-joint reversals (u_{-1} = 0, the start
+  from rest). A monotone ramp to each commanded velocity has none; under the jerk limit a smooth
+  passage from accelerating to braking reverses at small |a| once; chattering reverses at every
+  sample. Units rad/s^2.
+- f_ps: the angle through which the detector is driven back against the operator's command,
+  summed over the run. With w_k = J(q_k) u_k the detector's angular velocity and c_k its
+  component along the command direction x_d,k / |x_d,k|, a sample counts Ts * (-c_k) when the
+  detector moves against the stick (c_k < 0) and is being pushed further back (c_k below the
+  previous sample's velocity along the same direction). Following the command, braking for an
+  obstacle, sliding along it and still coasting the old way after the stick reverses (c_k < 0 but
+  rising) count nothing; recoiling from an obstacle and bouncing in front of it do. It looks at
+  the end effector's pose and at low frequency (a slow bounce that f_vs barely sees), where f_vs
+  looks at the joint accelerations at high frequency (chatter too small and fast to drive the
+  detector back). Units rad.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+from pydantic import Field, model_validator
+
+from igtbench.defaults import NEAR_OBSTACLE_M
+from igtbench.model.config import CONFIG_DIR, StrictModel, load_model
+from igtbench.sim.simulator import Trajectory
+
+METRICS = ("d_ob_m", "t_ob_pct", "f_ps_rad", "f_vs_rad_s2", "f_vt_rad_s", "t_c_ms")
+EXTRA = ("collided", "qp_failures", "qp_fallbacks", "min_distance_m", "point_switches")
+POINT_SWITCH_JUMP_M = 0.05  # a closest point that moves this far on its body between two steps ...
+POINT_SWITCH_NEAR_M = 0.05  # ... while its body is this close to an obstacle has switched
+HIGHER_IS_BETTER = {"t_ob_pct"}
+DEFAULT_METRICS_CONFIG = CONFIG_DIR / "metrics.yaml"
+
+
+class MetricsConfig(StrictModel):
+    d_min_m: float = Field(NEAR_OBSTACLE_M, gt=0.0)
+    collision_penalty: float = Field(10.0, ge=0.0)
+    weights: dict[str, float]
+    scales: dict[str, float]
+
+    @model_validator(mode="after")
+    def _complete(self) -> "MetricsConfig":
+        if set(self.weights) != set(METRICS):
+            raise ValueError(f"weights must name exactly the metrics {', '.join(METRICS)}")
+        need = set(METRICS) - HIGHER_IS_BETTER
+        if set(self.scales) != need:
+            raise ValueError(f"scales must name exactly {', '.join(sorted(need))}")
+        if min(self.scales.values()) <= 0.0:
+            raise ValueError("scales must be positive")
+        return self
+
+
+def load_metrics_config(path: Path | str | None = None) -> MetricsConfig:
+    return load_model(MetricsConfig, path or DEFAULT_METRICS_CONFIG)
+
+
+def obstacle_proximity(distance_m: np.ndarray) -> float:
+    return float(np.min(distance_m))
+
+
+def time_near_obstacles(distance_m: np.ndarray, d_min_m: float = NEAR_OBSTACLE_M) -> float:
+    return float(100.0 * np.mean(distance_m <= d_min_m))
+
+
+def pose_smoothness(xe_dot: np.ndarray, xd: np.ndarray, ts_s: float) -> float:
+    """f_ps [rad]: the angle through which the detector is driven back against the operator's
+    command (module docstring): sum_k Ts max(0, -c_k) over the samples where c_k < c'_k, with
+    c_k = w_k . x_d,k / |x_d,k| and c'_k = w_{k-1} . x_d,k / |x_d,k|."""
+    if len(xe_dot) < 2:
+        return 0.0
+    speed = np.linalg.norm(xd[1:], axis=1)
+    unit = xd[1:] / np.where(speed > 0.0, speed, 1.0)[:, None]
+    along = np.einsum("ij,ij->i", xe_dot[1:], unit)
+    along_before = np.einsum("ij,ij->i", xe_dot[:-1], unit)
+    pushed_back = (along < 0.0) & (along < along_before) & (speed > 0.0)
+    return float(ts_s * np.sum(-along * pushed_back))
+
+
+def acceleration_reversals(u: np.ndarray, ts_s: float) -> np.ndarray:
+    """Per sample and joint: min(|a_k|, |a_{k-1}|) where a_k and a_{k-1} have opposite signs, else 0."""
+    a = np.diff(np.vstack([np.zeros((1, u.shape[1])), u]), axis=0) / ts_s  # a_0 from rest
+    flip = a[1:] * a[:-1] < 0.0
+    return np.where(flip, np.minimum(np.abs(a[1:]), np.abs(a[:-1])), 0.0)
+
+
+def velocity_smoothness(u: np.ndarray, ts_s: float) -> float:
+    """f_vs [rad/s^2]: mean over the samples of the norm of the joint-acceleration reversals."""
+    if len(u) < 2:
+        return 0.0
+    return float(np.sum(np.linalg.norm(acceleration_reversals(u, ts_s), axis=1)) / len(u))
+
+
+def point_switches(points_link: np.ndarray, point_distances_m: np.ndarray, n_current: int,
+                   jump_m: float = POINT_SWITCH_JUMP_M, near_m: float = POINT_SWITCH_NEAR_M) -> int:
+    """Steps k at which some current closest point (per link, or per hull for the baseline) moved
+    by more than ``jump_m`` on its body since step k-1 while its body was within ``near_m`` of an
+    obstacle at step k. A flat face turning near a body makes its closest point jump from one edge
+    to another: the situation in which a controller that only knows today's points is surprised."""
+    if len(points_link) < 2 or n_current == 0:
+        return 0
+    p = points_link[:, :n_current]
+    jump = np.linalg.norm(p[1:] - p[:-1], axis=2) > jump_m
+    near = point_distances_m[1:, :n_current] <= near_m
+    return int(np.sum(np.any(jump & near, axis=1)))
+
+
+def velocity_tracking(xe_dot: np.ndarray, xd: np.ndarray) -> float:
+    return float(np.mean(np.linalg.norm(xe_dot - xd, axis=1)))
+
+
+def computation_time(step_ms: np.ndarray) -> float:
+    return float(np.mean(step_ms))
+
+
+def trajectory_metrics(traj: Trajectory, d_min_m: float = NEAR_OBSTACLE_M) -> dict[str, float | int | bool]:
+    """The six metrics plus collided, qp_failures, min_distance_m and point_switches of one run."""
+    return {
+        "d_ob_m": obstacle_proximity(traj.distance_m),
+        "t_ob_pct": time_near_obstacles(traj.distance_m, d_min_m),
+        "f_ps_rad": pose_smoothness(traj.xe_dot, traj.xd, traj.ts_s),
+        "f_vs_rad_s2": velocity_smoothness(traj.u, traj.ts_s),
+        "f_vt_rad_s": velocity_tracking(traj.xe_dot, traj.xd),
+        "t_c_ms": computation_time(traj.step_ms),
+        "collided": traj.collided,
+        "qp_failures": traj.qp_failures,
+        "qp_fallbacks": traj.qp_fallbacks,
+        "min_distance_m": traj.min_distance_m,
+        "point_switches": point_switches(traj.points_link, traj.point_distances_m, traj.n_current_points),
+    }
+
+
+def weighted_cost(metrics: dict[str, float], config: MetricsConfig) -> float:
+    """Table I's dimensionless weighted cost of one run (lower is better)."""
+    cost = 0.0
+    for name in METRICS:
+        if name in HIGHER_IS_BETTER:
+            term = 1.0 - metrics[name] / 100.0
+        else:
+            term = metrics[name] / config.scales[name]
+        cost += config.weights[name] * term
+    return cost + (config.collision_penalty if metrics["collided"] else 0.0)

@@ -1,0 +1,350 @@
+"""The paper's whole pipeline: tune both controllers, evaluate them, compare with the paper.
+
+Described by ``experiments/paper.yaml``; every stage checkpoints (tunes resume, the evaluation
+resumes), so rerunning an interrupted ``make reproduce-paper`` finishes only what is missing.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+from pydantic import Field
+
+from igtbench.control.controllers import CONTROLLERS, ControllerParams
+from igtbench.defaults import REPO_ROOT
+from igtbench.experiments.ablation import (
+    DEFAULT_ABLATION,
+    ablation_finished,
+    check_scenes,
+    n_runs,
+    rebuild_report,
+    run_ablation,
+)
+from igtbench.experiments.evaluation import (
+    EvaluationSpec,
+    build_report,
+    movement_records,
+    run_evaluation,
+)
+from igtbench.experiments.metrics import METRICS, load_metrics_config
+from igtbench.experiments.parallel import Runner
+from igtbench.experiments.stats import SYMBOLS, UNITS
+from igtbench.experiments.study import (
+    load_results,
+    run_study,
+    study_spec,
+    write_study_report,
+)
+from igtbench.experiments.tuning import (
+    TuneSetup,
+    TuningConfig,
+    load_tuning_config,
+    tune,
+    tuning_summary,
+)
+from igtbench.io import manifest, write_atomic, write_json
+from igtbench.model.config import (
+    ConfigError,
+    StrictModel,
+    load_model,
+    parse_model,
+    read_yaml,
+)
+from igtbench.model.world import load_world
+from igtbench.sim.movements import generate_movements
+from igtbench.sim.operators import StudyConfig, load_study_config
+
+DEFAULT_PIPELINE = REPO_ROOT / "experiments" / "paper.yaml"
+REFERENCE = REPO_ROOT / "experiments" / "paper_reference.yaml"
+
+
+class TuningSize(StrictModel):
+    count: int = Field(30, ge=1)
+    seed: int = 1
+    calls: int = Field(40, ge=1)
+    n_initial_points: int = Field(10, ge=1)
+    # Weight of t_c in the tuning cost, replacing configs/metrics.yaml's (None keeps it); see
+    # experiments/paper.yaml for why the pipeline sets 0.
+    t_c_weight: float | None = Field(None, ge=0.0)
+
+
+class EvaluationSize(StrictModel):
+    count: int = Field(60, ge=1)
+    seed: int = 2
+
+
+class StudySize(StrictModel):
+    participants: int = Field(21, ge=2)
+    trials: int = Field(6, ge=1)
+    seed: int = 3
+
+
+class AblationStage(StrictModel):
+    """The equal-margin ablation (igtbench/experiments/ablation.py); its sizes are in its own config, whose
+    ``quick`` sizes a quick pipeline uses."""
+
+    run: bool = True
+    config: str | None = None  # relative to the pipeline file; default experiments/ablation.yaml
+    quick: bool = False  # run the ablation config's quick sizes (a quick pipeline always does)
+
+
+class QuickSizes(StrictModel):
+    tuning: dict[str, int] = Field(default_factory=dict)
+    evaluation: dict[str, int] = Field(default_factory=dict)
+    study: dict[str, int] = Field(default_factory=dict)
+
+
+class Pipeline(StrictModel):
+    tuning: TuningSize
+    evaluation: EvaluationSize
+    study: StudySize = Field(default_factory=StudySize)
+    ablation: AblationStage = Field(default_factory=AblationStage)
+    quick: QuickSizes = Field(default_factory=QuickSizes)
+
+    def sized(self, quick: bool, source: str = "pipeline") -> "Pipeline":
+        if not quick:
+            return self
+        data = {"tuning": self.tuning.model_dump() | self.quick.tuning,
+                "evaluation": self.evaluation.model_dump() | self.quick.evaluation,
+                "study": self.study.model_dump() | self.quick.study, "ablation": self.ablation.model_dump()}
+        return parse_model(Pipeline, data, f"{source} (with its quick sizes)")
+
+
+def load_pipeline(path: Path | str | None = None, quick: bool = False) -> Pipeline:
+    """The pipeline, at its quick sizes if asked; every bad value is one line naming the file."""
+    return load_model(Pipeline, path or DEFAULT_PIPELINE).sized(quick, str(path or DEFAULT_PIPELINE))
+
+
+def _sci(v: float) -> str:
+    v = float(v)
+    if v == 0:
+        return "0"
+    return f"{v:.2g}" if 1e-2 <= abs(v) < 1e3 else f"{v:.1e}"
+
+
+def table_ii(best: dict[str, dict[str, Any]], reference: dict[str, Any]) -> pd.DataFrame:
+    rows = []
+    for c in CONTROLLERS:
+        ref = reference["table_ii"][c]
+        rows.append({"controller": c, "N": best[c]["N"], "S": best[c]["S"], "eps_ub_m": best[c]["eps_ub"],
+                     "paper_N": ref["N"], "paper_S": ref["S"], "paper_eps_ub_m": ref["eps_ub"]})
+    return pd.DataFrame(rows)
+
+
+def table_ii_markdown(t: pd.DataFrame) -> str:
+    lines = ["**Table II: tuned MPC parameters (ours; the paper's in brackets)**", "",
+             "| controller | N | S | eps_ub [m] |", "|---|---|---|---|"]
+    for _, r in t.iterrows():
+        lines.append(f"| {r.controller} | {int(r.N)} ({int(r.paper_N)}) | {_sci(r.S)} ({_sci(r.paper_S)}) | "
+                     f"{_sci(r.eps_ub_m)} ({_sci(r.paper_eps_ub_m)}) |")
+    return "\n".join(lines) + "\n"
+
+
+def table_ii_latex(t: pd.DataFrame) -> str:
+    lines = ["\\begin{table}[htbp]", "\\caption{Optimized MPC parameters (paper's values in brackets).}", "\\centering",
+             "\\begin{tabular}{l|ccc}", "Method & $N$ [-] & $S$ [-] & $\\epsilon_{ub}$ [m] \\\\ \\hline"]
+    for _, r in t.iterrows():
+        lines.append(f"{r.controller} & {int(r.N)} ({int(r.paper_N)}) & {_sci(r.S)} ({_sci(r.paper_S)}) & "
+                     f"{_sci(r.eps_ub_m)} ({_sci(r.paper_eps_ub_m)}) \\\\")
+    lines += ["\\end{tabular}", "\\end{table}"]
+    return "\n".join(lines) + "\n"
+
+
+def comparison_markdown(table: pd.DataFrame, reference: dict[str, Any], rows: str = "table_iii_sim") -> str:
+    """Our Table III rows beside the paper's (its simulation or its VR rows)."""
+    ref = reference[rows]
+    head = "| | " + " | ".join(f"{SYMBOLS[m]} [{UNITS[m]}]" for m in METRICS) + " | collisions | point switches |"
+    lines = [head, "|" + "---|" * (len(METRICS) + 3)]
+    lines.append("| t-test, ours | " + " | ".join(str(int(table.loc["t-test", m])) if pd.notna(table.loc["t-test", m]) else ""
+                                               for m in METRICS) + " | | |")
+    lines.append("| t-test, paper | " + " | ".join(str(ref["t_test"][m]) for m in METRICS) + " | | |")
+    for c, label in (("baseline", "Base"), ("predictive", "New")):
+        ours = " | ".join(f"{_sci(table.loc[f'{label} mean', m])} ({_sci(table.loc[f'{label} sd', m])})" for m in METRICS)
+        switches = (f"{table.loc[f'{label} mean', 'point_switches']:.1f}" if "point_switches" in table.columns else "")
+        lines.append(f"| {label}, ours | {ours} | {int(table.loc[f'{label} mean', 'collisions'])} | {switches} |")
+        paper = " | ".join(f"{_sci(ref[c]['mean'][m])} ({_sci(ref[c]['sd'][m])})" for m in METRICS)
+        lines.append(f"| {label}, paper | {paper} | | |")
+    return "\n".join(lines) + "\n"
+
+
+def _finished(stage_dir: Path, spec: dict[str, Any]) -> bool:
+    """Did a stage finish in ``stage_dir`` with exactly this spec? (Its checkpoint files are not
+    committed with the results, so a fresh clone recomputes every stage.)"""
+    spec_file = stage_dir / "evaluation.json"
+    return ((stage_dir / "manifest.json").exists() and spec_file.exists()
+            and json.loads(spec_file.read_text()) == json.loads(json.dumps(spec)))
+
+
+def reproduce(
+    out_dir: Path,
+    pipeline_path: Path | None = None,
+    quick: bool = False,
+    runner: Runner | None = None,
+    say: Callable[[str], None] = print,
+) -> dict[str, Any]:
+    """Run (or finish) the pipeline into ``out_dir``; return a summary. One ``runner`` (its worker
+    processes) serves every stage."""
+    runner = runner or Runner()
+    started = time.time()
+    pipe = load_pipeline(pipeline_path, quick)
+    ablation_config = (Path(pipeline_path or DEFAULT_PIPELINE).resolve().parent / pipe.ablation.config
+                       if pipe.ablation.config else DEFAULT_ABLATION)
+    ablation_quick = quick or pipe.ablation.quick
+    reference = read_yaml(REFERENCE)
+    base_cfg = load_tuning_config()
+    mcfg = load_metrics_config()
+    tune_mcfg = mcfg
+    if pipe.tuning.t_c_weight is not None:
+        tune_mcfg = mcfg.model_copy(update={"weights": mcfg.weights | {"t_c_ms": pipe.tuning.t_c_weight}})
+    cfg = TuningConfig.model_validate(
+        base_cfg.model_dump() | {"calls": pipe.tuning.calls, "n_initial_points": pipe.tuning.n_initial_points}
+    )
+    tune_set = generate_movements(pipe.tuning.count, pipe.tuning.seed)
+    eval_set = generate_movements(pipe.evaluation.count, pipe.evaluation.seed)
+    if pipe.tuning.seed == pipe.evaluation.seed:
+        raise ConfigError(f"{pipeline_path or DEFAULT_PIPELINE}: tuning and evaluation seeds must differ")
+    # Every later stage's inputs too, before the first call of the first tune.
+    scfg = parse_model(StudyConfig, load_study_config().model_dump() | pipe.study.model_dump(),
+                       f"{pipeline_path or DEFAULT_PIPELINE}: study")
+    if pipe.ablation.run:
+        check_scenes(ablation_config)
+
+    best: dict[str, dict[str, Any]] = {}
+    summaries: dict[str, Any] = {}
+    for c in CONTROLLERS:
+        tdir = out_dir / f"tune_{c}"
+        setup = TuneSetup(c, cfg, tune_mcfg, movement_records(tune_set.movements))
+        say(f"tuning {c}: {cfg.calls} calls on {len(tune_set)} movements -> {tdir}")
+        frame = tune(setup, tdir, resume=(tdir / "tune.json").exists(), runner=runner, seed=tune_set.seed,
+                     on_call=lambda i, r, rep: say(f"  call {i + 1}/{cfg.calls}: cost {r['cost']:.4f}"
+                                                   + (" (replayed)" if rep else "")))
+        summaries[c] = tuning_summary(frame, cfg, c)
+        best[c] = summaries[c]["best"]
+
+    edir = out_dir / "evaluation"
+    params = {c: ControllerParams.model_validate(dict(cfg.fixed) | best[c]).model_dump() for c in CONTROLLERS}
+    spec = EvaluationSpec(None, None, movement_records(eval_set.movements), params, mcfg.d_min_m)
+    finished = _finished(edir, spec.to_json())
+    if not finished:
+        say(f"evaluating both tuned controllers on {len(eval_set)} movements -> {edir}")
+        table = run_evaluation(edir, spec, runner, eval_set.seed, force=(edir / "manifest.json").exists())
+    else:
+        table = build_report(edir, pd.read_csv(edir / "metrics.csv"), pd.read_csv(edir / "prediction_error.csv"))
+
+    sdir = out_dir / "study"
+    world = load_world()
+    collisions_ref = reference["table_iii_vr"]["collisions_pct"]
+    sspec = study_spec(world, scfg, params, mcfg.d_min_m)
+    if _finished(sdir, sspec.to_json()) and len(load_results(sdir)) == 2 * len(sspec.movements):
+        study_table = write_study_report(sdir, load_results(sdir), collisions_ref)
+    else:
+        say(f"virtual-operator study: {scfg.participants} participants x {scfg.trials} trials x 2 controllers -> {sdir}")
+        study_table = run_study(sdir, world, scfg, params, mcfg.d_min_m, runner, force=(sdir / "manifest.json").exists(),
+                                reference=collisions_ref)
+    for name in ("table.csv", "table.md", "table.tex"):
+        write_atomic(out_dir / name.replace("table", "table_iii_vr"), (sdir / name).read_text())
+    write_atomic(out_dir / "collisions_vr.md", (sdir / "collisions.md").read_text())
+    write_atomic(out_dir / "prediction_error_vr.png", (sdir / "prediction_error.png").read_bytes())
+
+    ablation_md = ""
+    if pipe.ablation.run:
+        adir = out_dir / "ablation"
+        if ablation_finished(adir, ablation_config, ablation_quick, mcfg.d_min_m):
+            rebuild_report(adir)
+        else:
+            say(f"equal-margin ablation: {n_runs(ablation_config, ablation_quick)} runs -> {adir}")
+            run_ablation(adir, ablation_config, ablation_quick, mcfg.d_min_m, runner, force=(adir / "manifest.json").exists())
+        for name in ("ablation.md", "ablation.png"):
+            write_atomic(out_dir / name, (adir / name).read_bytes())
+        ablation_md = (adir / "ablation.md").read_text()
+
+    t2 = table_ii(best, reference)
+    write_atomic(out_dir / "table_ii.csv", t2.to_csv(index=False, float_format="%.6g"))
+    write_atomic(out_dir / "table_ii.md", table_ii_markdown(t2))
+    write_atomic(out_dir / "table_ii.tex", table_ii_latex(t2))
+    for name in ("table.csv", "table.md", "table.tex"):
+        write_atomic(out_dir / name.replace("table", "table_iii"), (edir / name).read_text())
+    write_atomic(out_dir / "fig5_prediction_error.png", (edir / "prediction_error.png").read_bytes())
+    challenge = scene_challenge(eval_set)
+    wall = time.time() - started
+    summary = {"quick": quick, "pipeline": pipe.model_dump(), "tuning": summaries, "best": best, "wall_time_s": wall}
+    write_json(out_dir / "manifest.json", manifest({"pipeline": pipe.model_dump(), "tuning": cfg.model_dump(),
+                                                    "metrics": mcfg.model_dump(), "tuning_metrics": tune_mcfg.model_dump()},
+                                                   seed=None, summary=summary))
+    write_atomic(out_dir / "README.md", results_readme(
+        t2, table, summaries, pipe, quick, wall, reference, study_table, (sdir / "collisions.md").read_text(),
+        challenge, (edir / "prediction_error.md").read_text(), (sdir / "prediction_error.md").read_text(), ablation_md))
+    return summary
+
+
+def scene_challenge(movements) -> dict[str, Any]:
+    """Challenge rate and share of samples within d_min of the evaluation movements under ideal
+    tracking without avoidance, on the default scene."""
+    from igtbench.sim.movements import challenge_rate
+
+    world = load_world()
+    rate, runs = challenge_rate(world, movements)
+    return {"scene": world.scenario.name, "sid_m": world.robot.sid_m, "challenge_rate": rate,
+            "near_share": float(sum(r.near_share for r in runs) / len(runs))}
+
+
+def results_readme(t2: pd.DataFrame, table: pd.DataFrame, summaries: dict[str, Any], pipe: Pipeline, quick: bool,
+                   wall_s: float, reference: dict[str, Any], study_table: pd.DataFrame, collisions_md: str,
+                   challenge: dict[str, Any], fig5_md: str, fig5_vr_md: str, ablation_md: str) -> str:
+    size = "QUICK (a smoke run, not a result)" if quick else "full"
+    tc = "as configs/metrics.yaml" if pipe.tuning.t_c_weight is None else f"{pipe.tuning.t_c_weight:g}"
+    tune_lines = "\n".join(
+        f"- {c}: best cost {s['best_cost']:.4f} at call {s['best_call']} of {s['calls']}; best of the initial points "
+        f"{s['best_initial_cost']:.4f}, best GP proposal {s['best_gp_cost']:.4f}" for c, s in summaries.items())
+    return f"""# Reproduction of the paper's Tables II and III and Fig. 5
+
+Run: `make reproduce-paper` ({size}: tuning on {pipe.tuning.count} movements (seed {pipe.tuning.seed}),
+{pipe.tuning.calls} calls per controller, t_c weight in the tuning cost {tc}; evaluation on
+{pipe.evaluation.count} movements (seed {pipe.evaluation.seed}); virtual-operator study with
+{pipe.study.participants} participants x {pipe.study.trials} trials (seed {pipe.study.seed})), wall time
+{wall_s / 60:.1f} min on {os.cpu_count()} cores. Reference values: Rassaerts et al.,
+*Non-Conservative Obstacle Avoidance for Multi-Body Systems Leveraging Convex Hulls and Predicted
+Closest Points* (kept in `experiments/paper_reference.yaml`).
+
+Scene: `{challenge['scene']}` (a patient on the table, the detector at a source-image distance of
+{challenge['sid_m']:.3f} m). Under ideal tracking without avoidance, {100 * challenge['challenge_rate']:.0f} % of the
+evaluation movements hit an obstacle (the challenge rate), and {100 * challenge['near_share']:.0f} % of their
+samples lie within 2.5 cm of one (or in it).
+
+{table_ii_markdown(t2)}
+Tuning (history in `tune_*/history.csv`, `tune_*/convergence.png`):
+{tune_lines}
+
+**Table III, simulation rows: ours beside the paper's (mean, sd in brackets)**
+
+{comparison_markdown(table, reference)}
+**Table III, VR rows: our virtual-operator study ({pipe.study.participants} simulated participants x
+{pipe.study.trials} trials per controller, seed {pipe.study.seed}) beside the paper's 21 people in VR**
+
+{comparison_markdown(study_table, reference, "table_iii_vr")}
+Collisions and targets reached (the paper: 6.3 % of the baseline's trials collided, none of the new
+controller's):
+
+{collisions_md}
+**Fig. 5, distance-prediction error** (mean (sd) in cm of predicted minus actual minimum distance;
+each controller's plans scored with its own point model, as in the paper, and with the other's on
+the same plans, which separates the point model from the trajectory it has to predict):
+
+{fig5_md}
+The same for the trials of the simulated operators:
+
+{fig5_vr_md}
+{(ablation_md + chr(10) + "Per-run rows in `ablation/runs.csv`; the plot: `ablation.png`." + chr(10)) if ablation_md else ""}
+Files: `table_ii.*`, `table_iii.*` (Table III with p-values), `fig5_prediction_error.png`,
+`evaluation/metrics.csv` (one row per controller and movement), `evaluation/prediction_error.csv`;
+the study's `table_iii_vr.*`, `collisions_vr.md`, `prediction_error_vr.png` and
+`study/trials.csv` (one row per participant, trial and controller).
+
+![Fig. 5](fig5_prediction_error.png)
+"""

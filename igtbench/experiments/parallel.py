@@ -1,0 +1,170 @@
+"""Spreading runs over workers: local processes or a Dask cluster, behind one long-lived runner.
+
+A :class:`Runner` is made once per command and serves every stage of it (each call of a tune,
+the evaluation, the study, the ablation): its worker processes live as long as it does, so they
+import igtbench, load the worlds and build the controllers' CasADi functions once, not once per
+call. Results come back as soon as each task finishes, so callers can checkpoint them.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import sys
+import threading
+from collections.abc import Callable, Iterator, Sequence
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from typing import Any
+
+from igtbench.experiments.task import RunTask, run_task
+from igtbench.model.config import ConfigError
+
+EXECUTORS = ("local", "dask")
+
+
+def default_jobs() -> int:
+    return max(1, min(os.cpu_count() or 1, 8))
+
+
+class Runner:
+    """Runs tasks in ``jobs`` worker processes (``executor`` local) or on a Dask cluster (a local
+    one, or ``scheduler``'s). Workers start at the first parallel call and stop at :meth:`close`
+    (or on an interrupt or an error, after which the next call starts new ones)."""
+
+    def __init__(self, jobs: int = 0, executor: str = "local", scheduler: str | None = None) -> None:
+        if executor not in EXECUTORS:
+            raise ConfigError(f"--executor: must be one of {', '.join(EXECUTORS)}, got '{executor}'")
+        self.jobs = jobs or default_jobs()
+        self.executor = executor
+        self.scheduler = scheduler
+        self._pool: ProcessPoolExecutor | None = None
+        self._client = None
+        self._cluster = None
+
+    def __enter__(self) -> "Runner":
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def describe(self) -> dict[str, Any]:
+        """For manifests."""
+        return {"jobs": self.jobs, "executor": self.executor}
+
+    def run(self, tasks: Sequence[RunTask], on_done: Callable[[dict[str, Any]], None] | None = None) -> list[dict[str, Any]]:
+        """Run ``tasks``; call ``on_done`` with each result as it finishes; return them in task order."""
+        results: list[dict[str, Any] | None] = [None] * len(tasks)
+        if not tasks:
+            return []
+        if self.executor == "dask":
+            stream = self._run_dask(tasks)
+        elif self.jobs <= 1 or len(tasks) <= 1:
+            stream = _run_here(tasks)
+        else:
+            stream = self._run_pool(tasks)
+        for i, res in stream:
+            results[i] = res
+            if on_done:
+                on_done(res)
+        return [r for r in results if r is not None]
+
+    def close(self) -> None:
+        if self._pool is not None:
+            self._pool.shutdown(wait=True)
+            self._pool = None
+        if self._client is not None:
+            self._client.close()
+            self._client = None
+        if self._cluster is not None:
+            self._cluster.close()
+            self._cluster = None
+
+    # ------------------------------------------------------------------ local processes
+
+    def _run_pool(self, tasks: Sequence[RunTask]) -> Iterator[tuple[int, dict[str, Any]]]:
+        if self._pool is None:
+            self._pool = ProcessPoolExecutor(max_workers=self.jobs, initializer=_worker_init, initargs=(os.getpid(),))
+        pool = self._pool
+        try:
+            futures = {pool.submit(run_task, t): i for i, t in enumerate(tasks)}
+            pending = set(futures)
+            while pending:
+                done, pending = wait(pending, return_when=FIRST_COMPLETED)
+                for fut in done:
+                    yield futures[fut], fut.result()
+        except BaseException:
+            # Interrupted (Ctrl-C, SIGTERM, an error): stop the workers now rather than let them
+            # finish runs nobody will record.
+            self._pool = None
+            workers = list(getattr(pool, "_processes", {}).values())
+            pool.shutdown(wait=False, cancel_futures=True)
+            for w in workers:
+                if w.is_alive():
+                    w.terminate()
+            for w in workers:
+                w.join(timeout=5)
+            raise
+
+    # ------------------------------------------------------------------ Dask
+
+    def _run_dask(self, tasks: Sequence[RunTask]) -> Iterator[tuple[int, dict[str, Any]]]:
+        try:
+            from dask.distributed import Client, LocalCluster, as_completed
+        except ImportError:
+            raise ConfigError("--executor dask: install the extra first: pip install -e '.[distributed]'") from None
+        if self._client is None:
+            try:
+                if self.scheduler:
+                    self._client = Client(self.scheduler, timeout="20s")
+                else:
+                    self._cluster = LocalCluster(n_workers=self.jobs, threads_per_worker=1, processes=True,
+                                                 dashboard_address=None)
+                    self._client = Client(self._cluster)
+            except OSError as exc:
+                self.close()
+                raise ConfigError(f"--scheduler: cannot connect to '{self.scheduler}' ({exc})") from None
+        futures = [self._client.submit(run_task, t, pure=False) for t in tasks]
+        index = {f.key: i for i, f in enumerate(futures)}
+        try:
+            for fut in as_completed(futures):
+                yield index[fut.key], fut.result()
+        except BaseException:
+            self._client.cancel(futures)
+            raise
+
+
+def _run_here(tasks: Sequence[RunTask]) -> Iterator[tuple[int, dict[str, Any]]]:
+    """In this process, one after the other. CasADi's bindings can swallow a KeyboardInterrupt
+    raised inside them; remember the signal and raise it again between tasks, so Ctrl-C always
+    stops the run."""
+    hit: list[int] = []
+
+    def on_sigint(signum: int, frame: Any) -> None:
+        hit.append(signum)
+        raise KeyboardInterrupt
+
+    main = threading.current_thread() is threading.main_thread()
+    old = signal.signal(signal.SIGINT, on_sigint) if main else None
+    try:
+        for i, t in enumerate(tasks):
+            res = run_task(t)
+            if hit:
+                raise KeyboardInterrupt
+            yield i, res
+    finally:
+        if main:
+            signal.signal(signal.SIGINT, old)
+
+
+def _worker_init(parent_pid: int) -> None:
+    """In each worker: die with the parent, whatever kills it (SIGKILL included: Linux's
+    PR_SET_PDEATHSIG), and leave Ctrl-C to the parent, which stops the workers itself."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    if sys.platform.startswith("linux"):
+        import ctypes
+
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
+        signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    if os.getppid() != parent_pid:  # the parent died before the line above took effect
+        os._exit(1)

@@ -1,0 +1,139 @@
+"""Distance-prediction error over the horizon (the paper's Fig. 5), scored fairly.
+
+A point model (the baseline's closest point per hull, or the predictive controller's per-link
+current and future points of Alg. 1-3) predicts, for every step k and horizon step i, the minimum
+robot-obstacle distance at q_{i|k} under step k's plan; the error is that prediction minus the
+true minimum distance at q_{i|k} (the real geometry, the plan followed open loop from q_k).
+
+Scored on each controller's own plans only (the paper's figure), the comparison mixes the point
+model with the trajectory: the predictive controller moves faster and nearer the obstacles, so
+its plans are harder to predict. So every run is also scored with the other point model on the
+same plans: the other controller's point selection is replayed along this run (its Alg. 3 state
+carried from step to step, the future pose found by this run's previous plan) and its linear
+distance model evaluated on this run's plans. Rows of ``prediction_error.csv``: ``controller``
+(whose plans), ``points`` (which point model), movement, i, n, sum and sum of squares.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from igtbench.control.controllers import (
+    ControllerParams,
+    MPCController,
+    StepTimings,
+    shift_plan,
+)
+from igtbench.defaults import SAMPLE_TIME_S
+from igtbench.model.world import World
+from igtbench.sim.simulator import Trajectory
+
+MODEL_ORDER = ("baseline", "predictive")
+COLOURS = {"baseline": "#c44e52", "predictive": "#4c72b0"}
+
+
+def true_plan_distances(world: World, traj: Trajectory) -> np.ndarray:
+    """(K, N): the true minimum distance at q_{i|k}, i = 1..N, following step k's plan from q_k."""
+    K, N, _ = traj.plans.shape
+    out = np.empty((K, N))
+    for k in range(K):
+        out[k] = world.distances.min_distances_at(traj.q[k] + traj.ts_s * np.cumsum(traj.plans[k], axis=0))
+    return out
+
+
+def replayed_predictions(model: MPCController, traj: Trajectory) -> np.ndarray:
+    """(K, N): ``model``'s predicted minimum distance along ``traj``'s plans (its N must be the plans')."""
+    K, N, nu = traj.plans.shape
+    if model.params.N != N:
+        raise ValueError(f"point model has N = {model.params.N}, the plans N = {N}")
+    model.reset()
+    out = np.empty((K, N))
+    previous = np.zeros((N, nu))
+    timings = StepTimings()
+    for k in range(K):
+        points = model.tracked_points(traj.q[k], shift_plan(previous), timings)
+        predicted, _ = model.core.predicted_distances(traj.q[k], traj.plans[k], points)
+        out[k] = predicted.min(axis=1)
+        previous = traj.plans[k]
+    return out
+
+
+def point_model_params(params: dict[str, Any], horizon: int) -> ControllerParams:
+    """A controller's parameters as a point model on plans of length ``horizon``: its own N is
+    replaced (only the point selection and the linear model are used, not its QP)."""
+    p = dict(params) | {"N": horizon}
+    if p.get("future_steps") and max(p["future_steps"]) > horizon:
+        p["future_steps"] = None  # the default n_i = N / 2 of the plans' horizon
+    return ControllerParams.model_validate(p)
+
+
+def error_sums(errors: np.ndarray) -> dict[str, Any]:
+    return {"n": int(errors.shape[0]), "sum": errors.sum(axis=0).tolist(), "sumsq": (errors ** 2).sum(axis=0).tolist()}
+
+
+def prediction_error_frame(results: list[dict[str, Any]]) -> pd.DataFrame:
+    """Per (controller whose plans, point model, movement, horizon step i): n, sum, sum of squares."""
+    rows = []
+    for r in results:
+        for points, sums in r["pe"].items():
+            for i, (s, s2) in enumerate(zip(sums["sum"], sums["sumsq"]), start=1):
+                rows.append({"controller": r["controller"], "points": points, "movement": r["movement"], "i": i,
+                             "n": sums["n"], "sum_error_m": s, "sum_sq_error_m2": s2})
+    cols = ["controller", "points", "movement", "i", "n", "sum_error_m", "sum_sq_error_m2"]
+    return pd.DataFrame(rows, columns=cols).sort_values(["controller", "points", "movement", "i"]).reset_index(drop=True)
+
+
+def prediction_error_summary(pe: pd.DataFrame) -> pd.DataFrame:
+    """Mean and sd of the error per (plans, point model, i) over every step of every movement."""
+    if "points" not in pe.columns:  # a folder written before the same-plans scoring
+        pe = pe.assign(points=pe.controller)
+    g = pe.groupby(["controller", "points", "i"])[["n", "sum_error_m", "sum_sq_error_m2"]].sum().reset_index()
+    g["mean_error_m"] = g.sum_error_m / g.n
+    var = (g.sum_sq_error_m2 - g.n * g.mean_error_m ** 2) / np.maximum(g.n - 1, 1)
+    g["sd_error_m"] = np.sqrt(np.maximum(var, 0.0))
+    return g[["controller", "points", "i", "n", "mean_error_m", "sd_error_m"]]
+
+
+def prediction_error_markdown(summary: pd.DataFrame) -> str:
+    """Mean (sd) error in cm at i = N/2 and i = N, for every (plans, point model) pair."""
+    lines = ["| plans of | point model | i = N/2 [cm] | i = N [cm] |", "|---|---|---|---|"]
+    for (plans, points), s in summary.groupby(["controller", "points"], sort=False):
+        n = int(s.i.max())
+        cells = []
+        for i in (n // 2, n):
+            r = s[s.i == i].iloc[0]
+            cells.append(f"{100 * r.mean_error_m:+.2f} ({100 * r.sd_error_m:.2f}), i = {i}")
+        own = " (own)" if plans == points else ""
+        lines.append(f"| {plans} | {points}{own} | {cells[0]} | {cells[1]} |")
+    return "\n".join(lines) + "\n"
+
+
+def prediction_error_figure(summary: pd.DataFrame, path, ts_s: float = SAMPLE_TIME_S) -> None:
+    """Left: each controller on its own plans (the paper's Fig. 5). Then, per controller's plans,
+    both point models on those same plans."""
+    from igtbench.report.plots import plt, save
+
+    owners = [c for c in MODEL_ORDER if c in set(summary.controller)]
+    same = [c for c in owners if len(set(summary[summary.controller == c].points)) > 1]
+    fig, axes = plt.subplots(1, 1 + len(same), figsize=(5.2 * (1 + len(same)), 4), sharey=True, squeeze=False)
+    panels = [("each on its own plans", [(c, c) for c in owners])]
+    panels += [(f"both point models on the {c}'s plans", [(c, m) for m in MODEL_ORDER]) for c in same]
+    for ax, (title, pairs) in zip(axes[0], panels):
+        for plans, points in pairs:
+            s = summary[(summary.controller == plans) & (summary.points == points)]
+            if s.empty:
+                continue
+            colour = COLOURS[points]
+            ax.plot(s.i, s.mean_error_m, color=colour, label=f"{points} points, mean")
+            ax.fill_between(s.i, s.mean_error_m - s.sd_error_m, s.mean_error_m + s.sd_error_m, color=colour,
+                            alpha=0.2, label=f"{points} points, sd")
+        ax.axhline(0.0, color="k", lw=0.5)
+        ax.set_xlabel(f"prediction step i (x {ts_s} s)")
+        ax.set_title(title, fontsize=10)
+        ax.legend(fontsize=7)
+    axes[0][0].set_ylabel("predicted - actual min distance [m]")
+    fig.suptitle("Distance prediction error over the horizon (Fig. 5)")
+    save(fig, path)

@@ -1,0 +1,135 @@
+"""The virtual-operator study: every simulated participant does every trial with both controllers.
+
+It is an evaluation whose input sources are closed-loop operators instead of open-loop step
+movements, so it runs through the same checkpointed task runner (``DIR/runs/``, resumable) and
+its Table III rows come from the same code as ``igtbench evaluate``. On top of the evaluation's
+outputs it writes ``trials.csv`` (one row per participant, trial and controller, with the
+counterbalanced order, whether the target was reached and the time to it), ``collisions.*``,
+``operators.csv`` and ``targets.csv``.
+
+The counterbalancing (even participants start with the baseline, odd ones with the predictive
+controller) is recorded as in the paper's design; simulated operators neither learn nor tire,
+so the order cannot change their numbers.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from igtbench.experiments.evaluation import (
+    EvaluationSpec,
+    build_report,
+    metrics_frame,
+    prepare_dir,
+    run_tasks,
+)
+from igtbench.experiments.metrics import EXTRA, METRICS
+from igtbench.experiments.parallel import Runner
+from igtbench.experiments.prediction import prediction_error_frame
+from igtbench.io import manifest, write_atomic, write_json
+from igtbench.model.world import World
+from igtbench.sim.operators import (
+    StudyConfig,
+    choose_targets,
+    draw_operators,
+    trial_record,
+)
+
+TITLE = "Table III (virtual-operator study)"
+
+
+def study_spec(world: World, cfg: StudyConfig, params: dict[str, dict[str, Any]], d_min_m: float) -> EvaluationSpec:
+    targets = choose_targets(world, cfg)
+    records = [trial_record(op, j, targets[j % len(targets)], cfg)
+               for op in draw_operators(cfg) for j in range(cfg.trials)]
+    return EvaluationSpec(None, None, records, params, d_min_m)
+
+
+def first_controller(participant: int) -> str:
+    return "baseline" if participant % 2 == 0 else "predictive"
+
+
+def trials_frame(results: list[dict[str, Any]]) -> pd.DataFrame:
+    cols = ["participant", "trial", "controller", "order", *METRICS, *EXTRA, "reached", "time_to_target_s",
+            "final_error_rad"]
+    rows = []
+    for r in results:
+        order = 1 if r["controller"] == first_controller(int(r["participant"])) else 2
+        rows.append({**{k: r[k] for k in cols if k in r}, "order": order})
+    return pd.DataFrame(rows, columns=cols).sort_values(["participant", "trial", "controller"]).reset_index(drop=True)
+
+
+def collision_summary(trials: pd.DataFrame) -> pd.DataFrame:
+    g = trials.groupby("controller")
+    out = pd.DataFrame({
+        "trials": g.size(),
+        "collisions": g["collided"].sum().astype(int),
+        "reached": g["reached"].sum().astype(int),
+        "median_time_to_target_s": g["time_to_target_s"].median(),
+    })
+    out["collisions_pct"] = 100.0 * out["collisions"] / out["trials"]
+    out["reached_pct"] = 100.0 * out["reached"] / out["trials"]
+    return out.reset_index()
+
+
+def collision_markdown(summary: pd.DataFrame, reference: dict[str, float] | None = None) -> str:
+    lines = ["| controller | trials | collisions | collisions [%] | paper [%] | reached [%] | median time to target [s] |",
+             "|---|---|---|---|---|---|---|"]
+    for _, r in summary.iterrows():
+        paper = f"{reference[r.controller]:.1f}" if reference and r.controller in reference else ""
+        lines.append(f"| {r.controller} | {int(r.trials)} | {int(r.collisions)} | {r.collisions_pct:.1f} | {paper} | "
+                     f"{r.reached_pct:.1f} | {r.median_time_to_target_s:.1f} |")
+    return "\n".join(lines) + "\n"
+
+
+def write_study_report(out_dir: Path, results: list[dict[str, Any]], reference: dict[str, float] | None = None) -> pd.DataFrame:
+    """All outputs from the per-run results; returns Table III (VR rows)."""
+    table = build_report(out_dir, metrics_frame(results), prediction_error_frame(results), title=TITLE)
+    trials = trials_frame(results)
+    write_atomic(out_dir / "trials.csv", trials.to_csv(index=False, float_format="%.9g"))
+    coll = collision_summary(trials)
+    write_atomic(out_dir / "collisions.csv", coll.to_csv(index=False, float_format="%.6g"))
+    write_atomic(out_dir / "collisions.md", collision_markdown(coll, reference))
+    return table
+
+
+def run_study(
+    out_dir: Path,
+    world: World,
+    cfg: StudyConfig,
+    params: dict[str, dict[str, Any]],
+    d_min_m: float,
+    runner: Runner,
+    force: bool = False,
+    on_done: Callable[[dict[str, Any]], None] | None = None,
+    reference: dict[str, float] | None = None,
+    config: dict[str, Any] | None = None,
+) -> pd.DataFrame:
+    """Run (or finish) the study into ``out_dir``; write every output and the manifest."""
+    started = time.time()
+    spec = study_spec(world, cfg, params, d_min_m)
+    prepare_dir(out_dir, spec, force, kind="study")
+    ops = draw_operators(cfg)
+    write_atomic(out_dir / "operators.csv", pd.DataFrame([o.to_json() | {"first": first_controller(o.participant)}
+                                                          for o in ops]).to_csv(index=False, float_format="%.6g"))
+    targets = [np.asarray(r["target_q"]) for r in spec.movements[:cfg.trials]]
+    write_atomic(out_dir / "targets.csv", pd.DataFrame(
+        [{"trial": j, "q1_rad": t[0], "q2_rad": t[1], "q3_rad": t[2], "clearance_m": world.distances.min_distance(t)}
+         for j, t in enumerate(targets)]).to_csv(index=False, float_format="%.6g"))
+    results = run_tasks(out_dir, spec, runner, on_done)
+    table = write_study_report(out_dir, results, reference)
+    write_json(out_dir / "manifest.json", manifest(
+        (config or {}) | {"study": cfg.model_dump(), "params": params, "d_min_m": d_min_m},
+        seed=cfg.seed, wall_time_s=time.time() - started, **runner.describe()))
+    return table
+
+
+def load_results(out_dir: Path) -> list[dict[str, Any]]:
+    return [json.loads(p.read_text()) for p in sorted((out_dir / "runs").glob("*.json"))]

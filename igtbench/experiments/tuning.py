@@ -1,0 +1,344 @@
+"""Bayesian optimisation of (N, S, eps_ub) with scikit-optimize (Table II), checkpointed.
+
+Each call evaluates one parameter set on all tuning movements (in parallel) and is appended to
+``DIR/calls.jsonl`` the moment it finishes. Resuming replays the recorded calls through a fresh
+optimiser with the same random state, asking again before each tell so the optimiser's random
+stream is exactly where an uninterrupted tune would have it; the replayed asks are checked
+against the record. Only computation time (t_c) is not reproducible between runs; give it weight
+0 in the metrics config for a tune whose every number repeats.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Literal
+
+import numpy as np
+import pandas as pd
+import yaml
+from pydantic import Field, model_validator
+
+from igtbench.control.controllers import ControllerParams
+from igtbench.experiments.metrics import METRICS, MetricsConfig, weighted_cost
+from igtbench.experiments.parallel import Runner
+from igtbench.experiments.task import RunTask
+from igtbench.io import (
+    keep_configs,
+    manifest,
+    read_checkpoint,
+    write_atomic,
+    write_json,
+)
+from igtbench.model.config import (
+    CONFIG_DIR,
+    DEFAULT_ROBOT,
+    DEFAULT_SCENARIO,
+    ConfigError,
+    StrictModel,
+    config_digest,
+    load_model,
+)
+
+DEFAULT_TUNING_CONFIG = CONFIG_DIR / "tuning.yaml"
+PARAM_NAMES = ("N", "S", "eps_ub")
+
+
+class Bounds(StrictModel):
+    low: float
+    high: float
+
+    @model_validator(mode="after")
+    def _ordered(self) -> "Bounds":
+        if not 0.0 < self.low < self.high:
+            raise ValueError("need 0 < low < high")
+        return self
+
+
+class SearchSpace(StrictModel):
+    N: Bounds
+    S: Bounds
+    eps_ub: Bounds
+
+
+class TuningConfig(StrictModel):
+    calls: int = Field(40, ge=1)
+    n_initial_points: int = Field(10, ge=1)
+    acq_func: Literal["EI", "PI", "LCB", "gp_hedge"] = "EI"
+    random_state: int = 0
+    search: SearchSpace
+    initial_points: dict[str, list[tuple[float, float, float]]] = Field(default_factory=dict)
+    fixed: dict[str, Any] = Field(default_factory=dict)
+
+    @model_validator(mode="after")
+    def _valid(self) -> "TuningConfig":
+        n = self.search.N
+        if n.low != int(n.low) or n.high != int(n.high):
+            raise ValueError(f"search.N: the horizon bounds must be whole numbers, got [{n.low:g}, {n.high:g}]")
+        unknown = set(self.fixed) - set(ControllerParams.model_fields)
+        if unknown:
+            raise ValueError(f"fixed: unknown parameter(s) {', '.join(sorted(unknown))} "
+                             f"(keys of ControllerParams: {', '.join(ControllerParams.model_fields)})")
+        for corner in ((n.low, self.search.S.low, self.search.eps_ub.low), (n.high, self.search.S.high, self.search.eps_ub.high)):
+            values = dict(self.fixed) | {"N": int(corner[0]), "S": corner[1], "eps_ub": corner[2]}
+            try:
+                ControllerParams.model_validate(values)
+            except ValueError as err:
+                first = err.errors()[0] if hasattr(err, "errors") else {"loc": (), "msg": str(err)}
+                where = ".".join(map(str, first["loc"]))
+                raise ValueError(f"search: N, S, eps_ub = {corner[0]:g}, {corner[1]:g}, {corner[2]:g} with fixed "
+                                 f"{dict(self.fixed)} is not a valid parameter set ({where + ': ' if where else ''}"
+                                 f"{first['msg'].removeprefix('Value error, ')})") from None
+        bad = set(self.initial_points) - {"baseline", "predictive"}
+        if bad:
+            raise ValueError(f"initial_points: unknown controller(s) {', '.join(sorted(bad))}")
+        clash = set(self.fixed) & set(PARAM_NAMES)
+        if clash:
+            raise ValueError(f"fixed: {', '.join(sorted(clash))} are tuned and cannot be fixed")
+        for ctrl, points in self.initial_points.items():
+            for p in points:
+                for name, v in zip(PARAM_NAMES, p):
+                    b = getattr(self.search, name)
+                    if not b.low <= v <= b.high:
+                        raise ValueError(f"initial_points.{ctrl}: {name} = {v} is outside [{b.low}, {b.high}]")
+        return self
+
+
+def load_tuning_config(path: Path | str | None = None) -> TuningConfig:
+    return load_model(TuningConfig, path or DEFAULT_TUNING_CONFIG)
+
+
+def _space(cfg: TuningConfig):
+    from skopt.space import Integer, Real
+
+    s = cfg.search
+    return [
+        Integer(int(s.N.low), int(s.N.high), name="N"),
+        Real(s.S.low, s.S.high, prior="log-uniform", name="S"),
+        Real(s.eps_ub.low, s.eps_ub.high, prior="log-uniform", name="eps_ub"),
+    ]
+
+
+def _plain(x: list[Any]) -> list[float | int]:
+    """skopt returns numpy scalars; cast them before they reach YAML or JSON."""
+    return [int(x[0]), float(x[1]), float(x[2])]
+
+
+def params_for(x: list[float | int], fixed: dict[str, Any]) -> dict[str, Any]:
+    values = dict(fixed) | dict(zip(PARAM_NAMES, _plain(x)))
+    return ControllerParams.model_validate(values).model_dump()
+
+
+@dataclass
+class TuneSetup:
+    controller: str
+    config: TuningConfig
+    metrics: MetricsConfig
+    movements: list[dict[str, Any]]
+    robot: str | None = None
+    scenario: str | None = None
+
+    def identity(self) -> dict[str, Any]:
+        """What must match for a resume to be valid (more calls may be asked for)."""
+        return json.loads(json.dumps({
+            "controller": self.controller, "config": self.config.model_dump(exclude={"calls"}),
+            "metrics": self.metrics.model_dump(),
+            "movements": self.movements, "robot": self.robot, "scenario": self.scenario,
+            "robot_sha256": config_digest(self.robot or DEFAULT_ROBOT),
+            "scenario_sha256": config_digest(self.scenario or DEFAULT_SCENARIO),
+        }))
+
+
+def evaluate_params(setup: TuneSetup, x: list[Any], runner: Runner) -> dict[str, Any]:
+    """One objective call: all tuning movements with parameters x; mean metrics and cost."""
+    params = params_for(x, setup.config.fixed)
+    tasks = [RunTask(setup.controller, params, m, setup.robot, setup.scenario, setup.metrics.d_min_m) for m in setup.movements]
+    t0 = time.time()
+    results = runner.run(tasks)
+    costs = [weighted_cost(r, setup.metrics) for r in results]
+    row: dict[str, Any] = dict(zip(PARAM_NAMES, _plain(x)))
+    for m in METRICS:
+        row[m] = float(np.mean([r[m] for r in results]))
+    row["collisions"] = int(sum(bool(r["collided"]) for r in results))
+    row["qp_failures"] = int(sum(int(r["qp_failures"]) for r in results))
+    row["qp_fallbacks"] = int(sum(int(r.get("qp_fallbacks", 0)) for r in results))
+    row["min_distance_m"] = float(min(r["min_distance_m"] for r in results))
+    row["cost"] = float(np.mean(costs))
+    row["wall_time_s"] = time.time() - t0
+    return row
+
+
+def _read_calls(path: Path) -> list[dict[str, Any]]:
+    """The finished calls. Only the last line may be cut (a kill while it was written: that call
+    is redone); a damaged line before it is refused, as dropping it would drop every later call."""
+    if not path.exists():
+        return []
+    try:
+        lines = path.read_text(encoding="utf-8").splitlines()
+    except UnicodeDecodeError:
+        raise ConfigError(f"{path}: damaged (not UTF-8 text); delete the tune folder to start again") from None
+    rows = []
+    for n, line in enumerate(lines, start=1):
+        if not line.strip():
+            continue
+        try:
+            row = json.loads(line)
+            if not isinstance(row, dict) or not {"call", "cost", *PARAM_NAMES} <= set(row):
+                raise ValueError
+            rows.append(row)
+        except ValueError:
+            if n == len(lines):
+                break  # a line cut by a kill: the call is redone
+            raise ConfigError(f"{path}: line {n} is damaged (later calls follow it); repair or delete that line, "
+                              f"or delete the tune folder to start again") from None
+    return rows
+
+
+def _append_call(path: Path, row: dict[str, Any]) -> None:
+    with path.open("a", encoding="utf-8") as fh:
+        fh.write(json.dumps(row) + "\n")
+        fh.flush()
+        os.fsync(fh.fileno())
+
+
+def prepare_tune_dir(out_dir: Path, setup: TuneSetup, resume: bool) -> list[dict[str, Any]]:
+    """Create DIR or check it for a resume; return the calls already finished."""
+    ident_file = out_dir / "tune.json"
+    calls_file = out_dir / "calls.jsonl"
+    done = _read_calls(calls_file)
+    if ident_file.exists():
+        if not resume:
+            raise ConfigError(f"{out_dir}: holds a tune already; pass --resume to continue it or choose another --out")
+        old, new = read_checkpoint(ident_file, "delete the tune folder to start again"), setup.identity()
+        if old != new:
+            changed = sorted(k for k in set(old) | set(new) if old.get(k) != new.get(k))
+            raise ConfigError(f"{out_dir}: holds a tune with other settings ({', '.join(changed)} changed); "
+                              f"--resume needs the same command and the same files")
+        # Rewrite the call log without a trailing partial line.
+        write_atomic(calls_file, "".join(json.dumps(r) + "\n" for r in done))
+        return done
+    out_dir.mkdir(parents=True, exist_ok=True)
+    write_json(ident_file, setup.identity())
+    keep_configs(out_dir, setup.robot or DEFAULT_ROBOT, setup.scenario or DEFAULT_SCENARIO)
+    write_atomic(calls_file, "")
+    return []
+
+
+def tune(
+    setup: TuneSetup,
+    out_dir: Path,
+    resume: bool = False,
+    runner: Runner | None = None,
+    on_call: Callable[[int, dict[str, Any], bool], None] | None = None,
+    seed: int | None = None,
+    config: dict[str, Any] | None = None,
+) -> pd.DataFrame:
+    """The tuning stage: run (or finish) the tune in ``out_dir``; write history.csv, best.yaml,
+    convergence.png and the manifest (``seed`` of the movements, ``config`` adds to it)."""
+    from skopt import Optimizer
+
+    started = time.time()
+    runner = runner or Runner()
+    cfg = setup.config
+    done = prepare_tune_dir(out_dir, setup, resume)
+    if len(done) > cfg.calls:
+        raise ConfigError(f"{out_dir}: holds {len(done)} calls, more than --calls {cfg.calls}")
+    opt = Optimizer(_space(cfg), base_estimator="GP", n_initial_points=cfg.n_initial_points,
+                    acq_func=cfg.acq_func, random_state=cfg.random_state)
+    initial = cfg.initial_points.get(setup.controller, [])
+    rows: list[dict[str, Any]] = []
+    for i in range(cfg.calls):
+        x = list(initial[i]) if i < len(initial) else opt.ask()
+        x = _plain(x)
+        if i < len(done):
+            rec = done[i]
+            if not np.allclose([rec[n] for n in PARAM_NAMES], x, rtol=1e-9, atol=0.0):
+                raise ConfigError(f"{out_dir}: call {i} of the record does not match the optimiser's replay")
+            row = rec
+            replayed = True
+        else:
+            row = {"call": i, **evaluate_params(setup, x, runner)}
+            _append_call(out_dir / "calls.jsonl", row)
+            replayed = False
+        opt.tell(x, float(row["cost"]))
+        rows.append(row)
+        write_outputs(out_dir, rows, setup)
+        if on_call:
+            on_call(i, row, replayed)
+    frame = pd.DataFrame(rows)
+    write_json(out_dir / "manifest.json", manifest(
+        {"controller": setup.controller, "tuning": cfg.model_dump(), "metrics": setup.metrics.model_dump(),
+         "robot": setup.robot, "scenario": setup.scenario} | (config or {}),
+        seed=seed, wall_time_s=time.time() - started, **runner.describe(),
+        summary=tuning_summary(frame, cfg, setup.controller)))
+    return frame
+
+
+def history_frame(rows: list[dict[str, Any]]) -> pd.DataFrame:
+    cols = ["call", *PARAM_NAMES, *METRICS, "collisions", "qp_failures", "qp_fallbacks", "min_distance_m", "cost",
+            "wall_time_s"]
+    frame = pd.DataFrame(rows).reindex(columns=cols)
+    frame["best_cost"] = frame["cost"].cummin()
+    return frame
+
+
+def best_params(rows: list[dict[str, Any]], fixed: dict[str, Any]) -> dict[str, Any]:
+    best = min(rows, key=lambda r: r["cost"])
+    return dict(fixed) | {"N": int(best["N"]), "S": float(best["S"]), "eps_ub": float(best["eps_ub"])}
+
+
+def write_outputs(out_dir: Path, rows: list[dict[str, Any]], setup: TuneSetup) -> None:
+    frame = history_frame(rows)
+    write_atomic(out_dir / "history.csv", frame.to_csv(index=False, float_format="%.9g"))
+    best = best_params(rows, setup.config.fixed)
+    header = f"# {setup.controller} parameters tuned by igtbench tune (call {int(frame.cost.idxmin())}, cost {frame.cost.min():.6g})\n"
+    write_atomic(out_dir / "best.yaml", header + yaml.safe_dump(best, sort_keys=False))
+    convergence_figure(frame, out_dir / "convergence.png", setup.controller, setup.config)
+
+
+def convergence_figure(frame: pd.DataFrame, path: Path, controller: str, cfg: TuningConfig) -> None:
+    """Cost per call and best so far. The y-axis shows the bulk of the calls (up to the median
+    plus four times its distance to the best); calls above it are drawn on the top edge as
+    triangles, so a few very bad calls do not flatten the improvement that matters."""
+    from igtbench.report.plots import plt, save
+
+    fig, ax = plt.subplots(figsize=(7, 3.8))
+    n_init = min(len(frame), max(cfg.n_initial_points, len(cfg.initial_points.get(controller, []))))
+    cost = frame.cost.to_numpy(float)
+    finite = cost[np.isfinite(cost)]
+    lo, med = (float(finite.min()), float(np.median(finite))) if len(finite) else (0.0, 1.0)
+    top = med + 4.0 * max(med - lo, 1e-3 * max(abs(med), 1e-9))
+    shown = np.minimum(cost, top)
+    above = ~(cost <= top)
+    for sel, colour, label in ((np.arange(len(frame)) < n_init, "#999999", "initial points"),
+                               (np.arange(len(frame)) >= n_init, "#4c72b0", "GP-proposed")):
+        ax.scatter(frame.call[sel & ~above], shown[sel & ~above], color=colour, s=18, label=label)
+        ax.scatter(frame.call[sel & above], shown[sel & above], color=colour, s=30, marker="^")
+    ax.step(frame.call, frame.best_cost, where="post", color="#c44e52", label="best so far")
+    span = top - lo
+    ax.set_ylim(lo - 0.05 * span, top + 0.08 * span)
+    if above.any():
+        ax.text(0.99, 0.97, f"{int(above.sum())} call(s) above {top:.3g}, drawn at the top (max {np.nanmax(cost):.3g})",
+                transform=ax.transAxes, ha="right", va="top", fontsize=7)
+    ax.set_xlabel("call")
+    ax.set_ylabel("mean weighted cost")
+    ax.set_title(f"Bayesian optimisation of {controller}: best cost {frame.cost.min():.4g}")
+    ax.legend(fontsize=8, loc="center right")
+    save(fig, path)
+
+
+def tuning_summary(frame: pd.DataFrame, cfg: TuningConfig, controller: str) -> dict[str, Any]:
+    """Best call, and whether the GP's proposals beat the initial points."""
+    best = frame.loc[frame.cost.idxmin()]
+    n_init = max(cfg.n_initial_points, len(cfg.initial_points.get(controller, [])))
+    init_best = float(frame.cost[:n_init].min())
+    gp_best = float(frame.cost[n_init:].min()) if len(frame) > n_init else math.nan
+    return {"best_call": int(best.call), "best_cost": float(best.cost),
+            "best": {n: (int(best[n]) if n == "N" else float(best[n])) for n in PARAM_NAMES},
+            "calls": int(len(frame)), "best_initial_cost": init_best, "best_gp_cost": gp_best,
+            "gp_improved_on_initial_points": bool(gp_best < init_best)}

@@ -1,0 +1,20 @@
+"""The model: what the robot and its surroundings are, and how far apart.
+
+- ``config``: the YAML schemas and the strict loader (``load_model``, ``ConfigError``).
+- ``geometry``: shape primitives and convex hulls.
+- ``robot``: the C-arm's kinematics, symbolic and numeric (``Robot``).
+- ``scenario``: the obstacles and the start pose (``Scenario``).
+- ``distance``: signed hull distances through python-fcl (``DistanceModel``, ``distance_between``).
+- ``world``: a robot in a scenario with its distance model (``World``, ``load_world``).
+"""
+
+from igtbench._exports import lazy_exports
+
+_OFFERS = {
+    "ConfigError": "config", "load_model": "config", "RobotSpec": "config", "ScenarioSpec": "config",
+    "Robot": "robot", "Scenario": "scenario",
+    "DistanceModel": "distance", "PairDistance": "distance", "distance_between": "distance",
+    "World": "world", "build_world": "world", "load_world": "world",
+}
+__all__ = sorted(_OFFERS)
+__getattr__, __dir__ = lazy_exports(__name__, _OFFERS)

@@ -1,0 +1,386 @@
+"""Validated configuration files: robot, scenario.
+
+Every file is parsed into a frozen pydantic model with ``extra="forbid"``, so a wrong key or
+value becomes a :class:`ConfigError` whose one-line message names the file and the key path.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Annotated, Any, TypeVar
+
+import numpy as np
+import yaml
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Field,
+    ValidationError,
+    field_validator,
+    model_validator,
+)
+
+from igtbench.defaults import REPO_ROOT
+
+CONFIG_DIR = REPO_ROOT / "configs"
+DEFAULT_ROBOT = CONFIG_DIR / "robot" / "carm.yaml"
+DEFAULT_SCENARIO = CONFIG_DIR / "scenario" / "clinical.yaml"
+# The earlier default scene, kept as a named alternative: the detector at its largest SID over the
+# bare table (nothing with a large flat face comes near an obstacle there).
+TABLE_ROBOT = CONFIG_DIR / "robot" / "carm_sid_max.yaml"
+TABLE_SCENARIO = CONFIG_DIR / "scenario" / "table.yaml"
+
+# Limits on magnitudes: a scene of a medical robot fits in 100 m; beyond, a value is a typo (and
+# coordinates of 1e300 broke the hull computation).
+MAX_COORD_M = 100.0
+MAX_HULL_VERTICES = 10_000  # convex hulls are built once, but a million vertices took minutes
+Coord = Annotated[float, Field(ge=-MAX_COORD_M, le=MAX_COORD_M)]
+Vec3 = tuple[Coord, Coord, Coord]
+PositiveFloat = Annotated[float, Field(gt=0.0, le=MAX_COORD_M)]
+
+
+class ConfigError(ValueError):
+    """A configuration file or value is wrong; the message is one line, fit for a user."""
+
+
+class StrictModel(BaseModel):
+    """Base for all config models: unknown keys are refused, values are immutable."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+
+
+# --------------------------------------------------------------------------- shapes
+
+
+class BoxSpec(StrictModel):
+    """Axis-aligned box centred on the shape's origin; ``chamfer`` cuts every edge."""
+
+    size: tuple[PositiveFloat, PositiveFloat, PositiveFloat]
+    chamfer: float = Field(0.0, ge=0.0)
+
+    @model_validator(mode="after")
+    def _chamfer_fits(self) -> "BoxSpec":
+        if self.chamfer >= 0.5 * min(self.size):
+            raise ValueError("chamfer must be smaller than half the smallest box size")
+        return self
+
+
+class CylinderSpec(StrictModel):
+    """Prism with ``sides`` faces approximating a cylinder along the shape's local z axis.
+
+    ``radius_y`` (optional) makes the cross-section an ellipse with semi-axes ``radius`` (local x)
+    and ``radius_y`` (local y), e.g. a patient's torso. The polygon is circumscribed (its faces
+    touch the true circle or ellipse), so the hull covers the cylinder.
+    """
+
+    radius: PositiveFloat
+    radius_y: PositiveFloat | None = None
+    length: PositiveFloat
+    sides: int = Field(16, ge=3, le=256)
+
+
+class ArcSegmentSpec(StrictModel):
+    """Piece of an annulus in the local x-z plane (angles from +x toward +z), ``width`` along y.
+
+    The outer boundary is covered by its tangent lines, so the hull contains the true segment.
+    """
+
+    radius_inner: PositiveFloat
+    radius_outer: PositiveFloat
+    width: PositiveFloat
+    angle_start_deg: float
+    angle_end_deg: float
+
+    @model_validator(mode="after")
+    def _ordered(self) -> "ArcSegmentSpec":
+        if self.radius_outer <= self.radius_inner:
+            raise ValueError("radius_outer must exceed radius_inner")
+        span = self.angle_end_deg - self.angle_start_deg
+        if not 0.0 < span <= 90.0:
+            raise ValueError("angle_end_deg - angle_start_deg must be in (0, 90] for a convex segment")
+        return self
+
+
+class HullSpec(StrictModel):
+    """Raw vertices; the shape is their convex hull."""
+
+    vertices: list[Vec3] = Field(max_length=MAX_HULL_VERTICES)
+
+    @field_validator("vertices")
+    @classmethod
+    def _solid(cls, vertices: list[Vec3]) -> list[Vec3]:
+        if len(vertices) < 4:
+            raise ValueError(f"a hull needs at least 4 vertices, got {len(vertices)}")
+        pts = np.asarray(vertices, dtype=float)
+        if not np.all(np.isfinite(pts)):
+            raise ValueError("vertices must be finite numbers")
+        centred = pts - pts.mean(axis=0)
+        sv = np.linalg.svd(centred, compute_uv=False)
+        if sv[2] <= 1e-9 * max(sv[0], 1e-12):
+            raise ValueError("vertices are coplanar (or collinear): the hull has no volume")
+        return vertices
+
+
+class ShapeSpec(StrictModel):
+    """One convex hull: exactly one primitive plus a pose (``position`` metres, ``rpy`` radians)."""
+
+    name: str
+    box: BoxSpec | None = None
+    cylinder: CylinderSpec | None = None
+    arc_segment: ArcSegmentSpec | None = None
+    hull: HullSpec | None = None
+    position: Vec3 = (0.0, 0.0, 0.0)
+    rpy: Vec3 = (0.0, 0.0, 0.0)
+
+    @model_validator(mode="after")
+    def _one_primitive(self) -> "ShapeSpec":
+        given = [k for k in ("box", "cylinder", "arc_segment", "hull") if getattr(self, k) is not None]
+        if len(given) != 1:
+            raise ValueError(
+                f"give exactly one of box, cylinder, arc_segment, hull (got {', '.join(given) or 'none'})"
+            )
+        return self
+
+
+# --------------------------------------------------------------------------- robot
+
+
+class JointSpec(StrictModel):
+    """A revolute joint: axis and a point on it, both in world coordinates at q = 0."""
+
+    name: str
+    axis: Vec3
+    origin: Vec3 = (0.0, 0.0, 0.0)
+    position_limits_rad: tuple[Annotated[float, Field(ge=-10.0, le=10.0)], Annotated[float, Field(ge=-10.0, le=10.0)]]
+    velocity_limit_rad_s: Annotated[float, Field(gt=0.0, le=10.0)]
+    acceleration_limit_rad_s2: Annotated[float, Field(gt=0.0, le=100.0)]
+    jerk_limit_rad_s3: Annotated[float, Field(gt=0.0, le=1000.0)]
+
+    @field_validator("axis")
+    @classmethod
+    def _nonzero(cls, axis: Vec3) -> Vec3:
+        if float(np.linalg.norm(axis)) < 1e-9:
+            raise ValueError("axis must be a non-zero vector")
+        return axis
+
+    @field_validator("position_limits_rad")
+    @classmethod
+    def _ordered(cls, lim: tuple[float, float]) -> tuple[float, float]:
+        if not lim[0] < lim[1]:
+            raise ValueError("position_limits_rad must be [lower, upper] with lower < upper")
+        return lim
+
+
+class LinkSpec(StrictModel):
+    """A rigid body moved by the first ``after_joint`` joints; its hulls are given at q = 0."""
+
+    name: str
+    after_joint: int = Field(ge=1)
+    hulls: list[ShapeSpec] = Field(min_length=1)
+
+    @model_validator(mode="after")
+    def _unique(self) -> "LinkSpec":
+        _refuse_duplicates([h.name for h in self.hulls], "hull names")
+        return self
+
+
+class SourceImageDistanceSpec(StrictModel):
+    """The detector's source-image distance (SID): the housing slides along the source-detector axis.
+
+    The hulls of ``link`` are drawn at ``nominal_m``; at ``value_m`` they are moved by
+    ``(value_m - nominal_m)`` along ``axis`` (focal spot toward detector, at q = 0). A clinician
+    lowers the detector onto the patient, so the SID sets how close the detector works to the body.
+    """
+
+    link: str = "detector"
+    axis: Vec3 = (0.0, 0.0, 1.0)
+    nominal_m: PositiveFloat
+    range_m: tuple[PositiveFloat, PositiveFloat]
+    value_m: PositiveFloat
+
+    @model_validator(mode="after")
+    def _in_range(self) -> "SourceImageDistanceSpec":
+        lo, hi = self.range_m
+        if not lo < hi:
+            raise ValueError("range_m must be [lower, upper] with lower < upper")
+        if not lo <= self.value_m <= hi:
+            raise ValueError(f"value_m {self.value_m:g} is outside range_m [{lo:g}, {hi:g}]")
+        if float(np.linalg.norm(self.axis)) < 1e-9:
+            raise ValueError("axis must be a non-zero vector")
+        return self
+
+    @property
+    def offset_m(self) -> np.ndarray:
+        """Translation of the link's hulls from the nominal SID to ``value_m`` (link coordinates)."""
+        axis = np.asarray(self.axis, dtype=float)
+        return (self.value_m - self.nominal_m) * axis / np.linalg.norm(axis)
+
+
+class RobotSpec(StrictModel):
+    name: str
+    joints: list[JointSpec] = Field(min_length=1)
+    links: list[LinkSpec] = Field(min_length=1)
+    end_effector: str
+    source_image_distance: SourceImageDistanceSpec | None = None
+
+    @model_validator(mode="after")
+    def _consistent(self) -> "RobotSpec":
+        names = [link.name for link in self.links]
+        if len(set(names)) != len(names):
+            raise ValueError("link names must be unique")
+        _refuse_duplicates([j.name for j in self.joints], "joint names")
+        if self.end_effector not in names:
+            raise ValueError(f"end_effector '{self.end_effector}' is not one of the links {names}")
+        sid = self.source_image_distance
+        if sid is not None and sid.link not in names:
+            raise ValueError(f"source_image_distance.link '{sid.link}' is not one of the links {names}")
+        for link in self.links:
+            if link.after_joint > len(self.joints):
+                raise ValueError(
+                    f"link '{link.name}' has after_joint {link.after_joint} but the robot has "
+                    f"{len(self.joints)} joints"
+                )
+        return self
+
+
+# --------------------------------------------------------------------------- scenario
+
+
+class ScenarioSpec(StrictModel):
+    """Static obstacles in world coordinates and the robot's start pose."""
+
+    name: str
+    obstacles: list[ShapeSpec] = Field(min_length=1)
+    start_q: list[Annotated[float, Field(ge=-10.0, le=10.0)]]
+
+    @model_validator(mode="after")
+    def _unique(self) -> "ScenarioSpec":
+        _refuse_duplicates([o.name for o in self.obstacles], "obstacle names")
+        return self
+
+
+def _refuse_duplicates(names: list[str], what: str) -> None:
+    seen, twice = set(), []
+    for n in names:
+        if n in seen and n not in twice:
+            twice.append(n)
+        seen.add(n)
+    if twice:
+        raise ValueError(f"{what} must be unique ({', '.join(repr(n) for n in twice)} given twice)")
+
+
+# --------------------------------------------------------------------------- loading
+
+M = TypeVar("M", bound=BaseModel)
+
+
+def _format_validation_error(source: str, err: ValidationError) -> str:
+    parts = []
+    for e in err.errors():
+        loc = ".".join(str(p) for p in e["loc"])
+        msg = e["msg"].removeprefix("Value error, ")
+        parts.append(f"{loc}: {msg}" if loc else msg)
+    return f"{source}: " + "; ".join(parts)
+
+
+MAX_CONFIG_BYTES = 20_000_000  # a config or movements file larger than this is refused unread
+
+
+class _UniqueKeyLoader(yaml.SafeLoader):
+    """YAML's safe loader, refusing a mapping that repeats a key (YAML keeps the last silently)."""
+
+
+def _unique_mapping(loader: _UniqueKeyLoader, node: yaml.MappingNode, deep: bool = False) -> dict:
+    seen: set = set()
+    for key_node, _ in node.value:
+        key = loader.construct_object(key_node, deep=deep)
+        if key in seen:
+            raise yaml.constructor.ConstructorError(None, None, f"duplicate key '{key}'", key_node.start_mark)
+        seen.add(key)
+    return loader.construct_mapping(node, deep=deep)
+
+
+_UniqueKeyLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _unique_mapping)
+
+
+def read_yaml(path: Path | str) -> Any:
+    """Read a YAML file, turning a missing, unreadable, non-UTF-8 or oversized file, a syntax
+    error and a repeated key into :class:`ConfigError`."""
+    p = Path(path)
+    try:
+        if not p.is_file():
+            raise ConfigError(f"{p}: file not found")
+        if p.stat().st_size > MAX_CONFIG_BYTES:
+            raise ConfigError(f"{p}: larger than {MAX_CONFIG_BYTES // 1_000_000} MB; not a config file")
+        text = p.read_text(encoding="utf-8")
+    except UnicodeDecodeError as exc:
+        raise ConfigError(f"{p}: not UTF-8 text (byte {exc.start})") from None
+    except OSError as exc:
+        raise ConfigError(f"{p}: cannot read ({exc.strerror or exc})") from None
+    try:
+        return yaml.load(text, Loader=_UniqueKeyLoader)  # noqa: S506 (a SafeLoader)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f" (line {mark.line + 1})" if mark is not None else ""
+        problem = getattr(exc, "problem", None)
+        detail = f": {problem}" if problem and "duplicate key" in problem else ""
+        raise ConfigError(f"{p}: not valid YAML{where}{detail}") from None
+
+
+def _plain(data: Any, where: str = "") -> Any:
+    """``data`` as JSON text; YAML values JSON has no form for (dates, sets) are refused."""
+    try:
+        return json.dumps(data, allow_nan=True)
+    except (TypeError, ValueError) as exc:
+        raise ConfigError(f"{where}: holds a value that is not a plain number, string, list or mapping ({exc})") from None
+
+
+def parse_model(model: type[M], data: Any, source: str) -> M:
+    """Validate ``data`` as ``model``, strictly: a string or a boolean is never taken for a number
+    (``N: "16"``, ``start_q: [true, 0, 0]``), as in JSON; errors name ``source`` and the key path."""
+    if not isinstance(data, dict):
+        raise ConfigError(f"{source}: expected a mapping at the top level")
+    try:
+        return model.model_validate_json(_plain(data, source), strict=True)
+    except ValidationError as err:
+        raise ConfigError(_format_validation_error(source, err)) from None
+
+
+def read_config(path: Path | str, _depth: int = 0) -> Any:
+    """Read a config file; a top-level ``extends: other.yaml`` (relative to the file) starts from
+    that file's mapping and replaces its top-level keys by the ones given here."""
+    data = read_yaml(path)
+    if not isinstance(data, dict) or "extends" not in data:
+        return data
+    base_name = data.pop("extends")
+    if not isinstance(base_name, str):
+        raise ConfigError(f"{path}: extends: expected a file name")
+    if _depth >= 8:
+        raise ConfigError(f"{path}: extends: more than 8 levels (a cycle?)")
+    base = read_config(Path(path).parent / base_name, _depth + 1)
+    if not isinstance(base, dict):
+        raise ConfigError(f"{path}: extends: {base_name} does not hold a mapping")
+    return base | data
+
+
+def config_digest(path: Path | str) -> str:
+    """sha256 of a config file's resolved content (``extends`` followed, keys sorted): a resumed
+    run checks it, so a robot or scenario edited between an interrupted run and its resume is
+    noticed whatever its path."""
+    import hashlib
+
+    text = json.dumps(read_config(path), sort_keys=True, allow_nan=True, default=str)
+    return hashlib.sha256(text.encode("utf-8")).hexdigest()
+
+
+def load_model(model: type[M], path: Path | str) -> M:
+    return parse_model(model, read_config(path), str(path))
+
+
+def load_robot_spec(path: Path | str | None = None) -> RobotSpec:
+    return load_model(RobotSpec, path or DEFAULT_ROBOT)
+
+
+def load_scenario_spec(path: Path | str | None = None) -> ScenarioSpec:
+    return load_model(ScenarioSpec, path or DEFAULT_SCENARIO)

@@ -1,0 +1,504 @@
+"""Distances between the robot's convex hulls and the obstacles (Eq. 1), with python-fcl.
+
+Every hull becomes one ``fcl.Convex`` built once; a query only moves the robot's objects with
+``setTransform``. Distances are signed: negative (penetration depth) when two hulls intersect.
+Normals are unit vectors from the obstacle's witness point toward the robot's.
+
+python-fcl 0.7's GJK (libccd) sometimes stops early when features are exactly parallel (fcl
+issue #508; the solver-type switch of the C++ library is not reachable from Python): for the
+tube under the table during a pure angulation it reported 0.38 m for a true 0.20 m. Every
+positive answer that is about to be used is therefore *certified*: with ``n`` the unit vector
+between the witness points, the slab between the two supporting planes normal to ``n`` must be
+as wide as the distance (a lower bound equal to the upper bound ``|p_a - p_b|``). An answer that
+fails is recomputed with the arguments swapped (GJK then starts elsewhere) and, failing that,
+with fcl's exact triangle-mesh distance (BVH models of the same hulls).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import fcl
+import numpy as np
+
+from igtbench.model.geometry import HullMesh, convex_hull
+from igtbench.model.robot import Robot
+from igtbench.model.scenario import Scenario
+
+_EPS_NORMAL = 1e-9
+_POINT_RADIUS_M = 1e-6  # a point is queried as a tiny sphere; its radius is added back
+
+
+def _fcl_convex(mesh: HullMesh) -> fcl.Convex:
+    return fcl.Convex(mesh.vertices, len(mesh.triangles), mesh.fcl_faces())
+
+
+def _request() -> fcl.DistanceRequest:
+    return fcl.DistanceRequest(enable_nearest_points=True, enable_signed_distance=True)
+
+
+@dataclass(frozen=True)
+class PairDistance:
+    """Signed distance between two convex sets with witness points and normal (b toward a)."""
+
+    distance_m: float
+    point_a: np.ndarray
+    point_b: np.ndarray
+    normal: np.ndarray
+
+    @property
+    def collision(self) -> bool:
+        return self.distance_m < 0.0
+
+
+def _normal(point_a: np.ndarray, point_b: np.ndarray, distance_m: float, fallback: np.ndarray) -> np.ndarray:
+    """Unit normal from b to a: ``(p_a - p_b) / d`` (also right when d < 0), else ``fallback``."""
+    diff = point_a - point_b
+    if abs(distance_m) > _EPS_NORMAL and np.linalg.norm(diff) > _EPS_NORMAL:
+        n = diff / distance_m
+        return n / np.linalg.norm(n)
+    norm = np.linalg.norm(fallback)
+    return fallback / norm if norm > _EPS_NORMAL else np.array([0.0, 0.0, 1.0])
+
+
+def _query(obj_a: fcl.CollisionObject, obj_b: fcl.CollisionObject, request: fcl.DistanceRequest) -> tuple[float, np.ndarray, np.ndarray]:
+    result = fcl.DistanceResult()
+    d = fcl.distance(obj_a, obj_b, request, result)
+    return float(d), np.asarray(result.nearest_points[0], dtype=float), np.asarray(result.nearest_points[1], dtype=float)
+
+
+_CERT_TOL_M = 1e-6  # fcl's GJK tolerance: answers within it of the certified bound are accepted
+_PLAIN_REQUEST = fcl.DistanceRequest(enable_nearest_points=True)
+
+
+def _tiny_octahedron(radius: float) -> HullMesh:
+    """An octahedron with vertices at ``radius`` on the axes, outward-wound (inside the point's sphere)."""
+    v = radius * np.array([[1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1], [0, 0, -1]], dtype=float)
+    tri = np.array([[0, 2, 4], [2, 1, 4], [1, 3, 4], [3, 0, 4], [2, 0, 5], [1, 2, 5], [3, 1, 5], [0, 3, 5]])
+    return HullMesh(v, tri)
+
+
+def _bvh(mesh: HullMesh) -> fcl.BVHModel:
+    model = fcl.BVHModel()
+    model.beginModel(len(mesh.vertices), len(mesh.triangles))
+    model.addSubModel(mesh.vertices, mesh.triangles)
+    model.endModel()
+    return model
+
+
+@dataclass
+class _Body:
+    """A hull as fcl objects (GJK convex, and a triangle mesh for the exact fallback) and its pose."""
+
+    convex: fcl.CollisionObject
+    mesh: HullMesh  # vertices in the body's own frame
+    rot: np.ndarray
+    trans: np.ndarray
+    bvh: fcl.CollisionObject | None = None
+
+    @classmethod
+    def of(cls, mesh: HullMesh) -> "_Body":
+        return cls(fcl.CollisionObject(_fcl_convex(mesh), fcl.Transform()), mesh, np.eye(3), np.zeros(3))
+
+    def place(self, tf: fcl.Transform, rot: np.ndarray, trans: np.ndarray) -> None:
+        self.convex.setTransform(tf)
+        self.rot, self.trans = rot, trans
+
+    def support_min(self, n: np.ndarray) -> float:
+        """min over the body of n . x (world coordinates)."""
+        return float((self.mesh.vertices @ (self.rot.T @ n)).min() + n @ self.trans)
+
+    def exact_object(self) -> fcl.CollisionObject:
+        if self.bvh is None:
+            self.bvh = fcl.CollisionObject(_bvh(self.mesh), fcl.Transform())
+        self.bvh.setTransform(fcl.Transform(self.rot, self.trans))
+        return self.bvh
+
+
+def _certified(d: float, pa: np.ndarray, pb: np.ndarray, a: _Body, b: _Body) -> bool:
+    """Is a positive answer exact? The slab normal to p_a - p_b must separate a and b by d."""
+    n = (pa - pb) / d
+    gap = a.support_min(n) + b.support_min(-n)
+    return gap >= d - _CERT_TOL_M
+
+
+def _robust_query(a: _Body, b: _Body, request: fcl.DistanceRequest) -> tuple[float, np.ndarray, np.ndarray]:
+    """fcl's signed distance between two placed bodies, certified when positive (module doc)."""
+    d, pa, pb = _query(a.convex, b.convex, request)
+    if d <= _CERT_TOL_M:
+        if d > -_CERT_TOL_M:  # touching, or a penetration GJK reported as touching: ask again
+            d2, pb2, pa2 = _query(b.convex, a.convex, request)
+            if d2 < d:
+                return d2, pa2, pb2
+        return d, pa, pb
+    if _certified(d, pa, pb, a, b):
+        return d, pa, pb
+    d2, pb2, pa2 = _query(b.convex, a.convex, request)
+    if 0.0 < d2 < d and _certified(d2, pa2, pb2, a, b):
+        return d2, pa2, pb2
+    d3, pa3, pb3 = _query(a.exact_object(), b.exact_object(), _PLAIN_REQUEST)  # exact when separated
+    return (d3, pa3, pb3) if d3 < d else (d, pa, pb)
+
+
+def distance_between(vertices_a: np.ndarray, vertices_b: np.ndarray) -> PairDistance:
+    """Signed distance between the convex hulls of two (n, 3) point sets in world coordinates."""
+    mesh_a, mesh_b = convex_hull(vertices_a), convex_hull(vertices_b)
+    d, pa, pb = _robust_query(_Body.of(mesh_a), _Body.of(mesh_b), _request())
+    return PairDistance(d, pa, pb, _normal(pa, pb, d, mesh_a.centre - mesh_b.centre))
+
+
+@dataclass(frozen=True)
+class HullDistances:
+    """Per robot hull: signed distance to its nearest obstacle, witness points and normal."""
+
+    distance_m: np.ndarray  # (H,)
+    robot_point: np.ndarray  # (H, 3) world
+    obstacle_point: np.ndarray  # (H, 3) world
+    normal: np.ndarray  # (H, 3) unit, obstacle toward robot
+    obstacle_index: np.ndarray  # (H,)
+    hull_index: np.ndarray | None = None  # per-link results: which hull of the link is closest
+
+    @property
+    def min_distance_m(self) -> float:
+        return float(self.distance_m.min())
+
+    def link_argmin(self, hull_links: np.ndarray, n_links: int) -> np.ndarray:
+        """Index of the closest hull of each link (shape (n_links,))."""
+        out = np.empty(n_links, dtype=int)
+        for li in range(n_links):
+            idx = np.flatnonzero(hull_links == li)
+            out[li] = idx[np.argmin(self.distance_m[idx])]
+        return out
+
+
+def _padded(vertex_sets: list[np.ndarray]) -> np.ndarray:
+    """Stack vertex sets of different sizes as (n, max, 3), repeating each set's first vertex
+    (a repeated vertex changes no support value)."""
+    width = max(len(v) for v in vertex_sets)
+    return np.stack([np.vstack([v, np.repeat(v[:1], width - len(v), axis=0)]) for v in vertex_sets])
+
+
+@dataclass(frozen=True)
+class _Pairs:
+    """Candidate pairs (a, obstacle) in groups, one row per group: flat pair indices
+    ``a * n_obstacles + obstacle``, padded with ``n_a * n_obstacles`` (a pair whose bound is inf)."""
+
+    candidates: np.ndarray  # (G, K)
+    n_obstacles: int
+    rows: np.ndarray  # (G, 1): row index for picking one entry per row and column of ``candidates``
+
+    @classmethod
+    def of(cls, groups_of_a: np.ndarray, n_obstacles: int) -> "_Pairs":
+        groups_of_a = np.asarray(groups_of_a, dtype=int)
+        n_groups = int(groups_of_a.max()) + 1
+        rows = [np.flatnonzero(groups_of_a == g) for g in range(n_groups)]
+        width = max(len(r) for r in rows) * n_obstacles
+        pad = len(groups_of_a) * n_obstacles
+        cand = np.full((n_groups, width), pad, dtype=np.intp)
+        for g, members in enumerate(rows):
+            flat = (members[:, None] * n_obstacles + np.arange(n_obstacles)).ravel()
+            cand[g, :len(flat)] = flat
+        return cls(cand, n_obstacles, np.arange(n_groups)[:, None])
+
+
+@dataclass(frozen=True)
+class _Slots:
+    """The robot's bodies for K configurations at once, slot-major (slot k's hull h is row
+    k * n_hulls + h): the row of each body's link pose, and its centre (link frame) and radius."""
+
+    links: np.ndarray
+    centres_link: np.ndarray
+    radii: np.ndarray
+
+
+_INF = np.array([np.inf])
+QueryFn = Callable[[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray, np.ndarray]]
+
+
+class DistanceModel:
+    """The robot's and the scenario's hulls as fcl objects, and the queries on them.
+
+    A query asks, per group of candidate pairs (a hull, a link or the whole robot against every
+    obstacle), for the nearest pair, in two vectorised passes over a cheap lower bound of each
+    pair's distance (a ball around the hull against the obstacle's bounding box): first each
+    group's pair with the lowest bound, then only the pairs whose bound is below the distance
+    that pass found. The fcl answers are certified (module doc) for all visited pairs at once,
+    after both passes: an uncertified answer can only be too large, so the second pass visits
+    a superset of the pairs it needs. This changes no answer (the nearest pair, ties going to
+    the lower bound, as a sequential visit in bound order would give) and skips most queries.
+    """
+
+    def __init__(self, robot: Robot, scenario: Scenario) -> None:
+        self.robot = robot
+        self.scenario = scenario
+        self._request = _request()
+        # One set of robot bodies per configuration of a batched query (see link_distances_at);
+        # the "a" index of a pair runs over all of them: slot k's hull h is k * n_hulls + h.
+        self._bodies: list[_Body] = []
+        self._convex: list[fcl.CollisionObject] = []
+        self._obstacles = [_Body.of(m) for m in scenario.meshes]
+        self._obstacle_convex = [b.convex for b in self._obstacles]
+        # The exact fallback measures the point as a tiny octahedron mesh: fcl's sphere-to-mesh
+        # distance returns the sphere's witness in the sphere's own frame and in swapped order, so its
+        # normals were wrong (mesh-to-mesh witnesses are in world coordinates, in order).
+        self._point = _Body(fcl.CollisionObject(fcl.Sphere(_POINT_RADIUS_M), fcl.Transform()),
+                            HullMesh(np.zeros((1, 3)), np.zeros((0, 3), dtype=int)), np.eye(3), np.zeros(3),
+                            bvh=fcl.CollisionObject(_bvh(_tiny_octahedron(_POINT_RADIUS_M)), fcl.Transform()))
+        self._eye = np.eye(3)
+        self._hull_vertices = _padded([h.mesh.vertices for h in robot.hulls])  # link frame
+        self._obstacle_vertices_neg = -_padded([m.vertices for m in scenario.meshes])  # world frame, negated
+        self._hull_centres_link = np.array([h.mesh.centre for h in robot.hulls])
+        self._hull_radii = np.array([np.linalg.norm(h.mesh.vertices - h.mesh.centre, axis=1).max() for h in robot.hulls])
+        self._obstacle_centres = np.array([m.centre for m in scenario.meshes])
+        self._aabb_lo = np.array([m.vertices.min(axis=0) for m in scenario.meshes])
+        self._aabb_hi = np.array([m.vertices.max(axis=0) for m in scenario.meshes])
+        self._n_links = len(robot.link_names)
+        self._pairs: dict[tuple[str, int], _Pairs] = {}  # see _pairs_of
+        self._slots: dict[int, _Slots] = {}  # see _slots_of
+        self._add_slots(1)
+        # Set by _place: the link poses ((K * n_links, ...), slot-major), the link of every body
+        # in use and the bodies' world centres.
+        self._rot = np.zeros((self._n_links, 3, 3))
+        self._trans = np.zeros((self._n_links, 3))
+        self._hull_links = robot.hull_links
+        self._hull_centres = np.zeros((len(robot.hulls), 3))
+
+    @property
+    def n_hulls(self) -> int:
+        return len(self.robot.hulls)
+
+    def _add_slots(self, n_slots: int) -> None:
+        """Robot bodies for ``n_slots`` configurations at once (fcl objects hold one pose each)."""
+        if len(self._bodies) >= n_slots * self.n_hulls:
+            return
+        while len(self._bodies) < n_slots * self.n_hulls:
+            self._bodies.extend(_Body.of(h.mesh) for h in self.robot.hulls)
+        self._convex = [b.convex for b in self._bodies]
+
+    def _slots_of(self, n_slots: int) -> _Slots:
+        """The bodies of ``n_slots`` configurations (slot-major): link-pose row, centre, radius."""
+        slots = self._slots.get(n_slots)
+        if slots is None:
+            links = (self.robot.hull_links[None] + self._n_links * np.arange(n_slots)[:, None]).ravel()
+            slots = self._slots[n_slots] = _Slots(links, np.tile(self._hull_centres_link, (n_slots, 1)),
+                                                  np.tile(self._hull_radii, n_slots))
+        return slots
+
+    def _pairs_of(self, kind: str, n: int) -> _Pairs:
+        """The candidate pairs of a query, built once: per ``hull`` (one configuration), per
+        ``link`` or for the ``whole`` robot at each of ``n`` configurations, or per ``point`` of ``n``."""
+        pairs = self._pairs.get((kind, n))
+        if pairs is None:
+            groups = {"hull": lambda: np.arange(self.n_hulls),
+                      "link": lambda: self._slots_of(n).links,
+                      "whole": lambda: np.repeat(np.arange(n), self.n_hulls),
+                      "point": lambda: np.arange(n)}[kind]()
+            pairs = self._pairs[(kind, n)] = _Pairs.of(groups, len(self._obstacles))
+        return pairs
+
+    # ------------------------------------------------------------------ building blocks
+
+    def _lower_bounds(self, centres: np.ndarray, radii: np.ndarray | float) -> np.ndarray:
+        """Lower bounds (n, n_obstacles) on the signed distance of balls around the hulls to the
+        obstacles' bounding boxes."""
+        gaps = np.maximum(self._aabb_lo[None] - centres[:, None], centres[:, None] - self._aabb_hi[None])
+        outside = np.sqrt(np.square(np.maximum(gaps, 0.0)).sum(axis=2))
+        inside = np.minimum(gaps.max(axis=2), 0.0)  # -depth when the centre is inside
+        return outside + inside - np.reshape(radii, (-1, 1))
+
+    def _place(self, qs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Move slot k's fcl objects to ``qs[k]`` ((K, n_joints)); return the link poses
+        (K, n_links, 4, 4) and the bounds (K * n_hulls, n_obstacles) of every body."""
+        self._add_slots(len(qs))
+        slots = self._slots_of(len(qs))
+        poses = self.robot.link_poses(qs)
+        flat = poses.reshape(-1, 4, 4)
+        self._rot, self._trans = flat[:, :3, :3], flat[:, :3, 3]
+        self._hull_links = links = slots.links
+        transforms = [fcl.Transform(r, t) for r, t in zip(self._rot, self._trans)]
+        for obj, li in zip(self._convex, links.tolist()):
+            obj.setTransform(transforms[li])
+        rot, trans = self._rot[links], self._trans[links]
+        self._hull_centres = (rot @ slots.centres_link[:, :, None])[:, :, 0] + trans
+        return poses, self._lower_bounds(self._hull_centres, slots.radii)
+
+    def _fcl_hulls(self, hulls: np.ndarray, obstacles: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """fcl's (uncertified) signed distances and witness points of the pairs (hulls[k], obstacles[k])."""
+        k = len(hulls)
+        d, pa, pb = np.empty(k), np.empty((k, 3)), np.empty((k, 3))
+        convex, obstacle_convex, request = self._convex, self._obstacle_convex, self._request
+        for i, (h, m) in enumerate(zip(hulls.tolist(), obstacles.tolist())):
+            result = fcl.DistanceResult()
+            d[i] = fcl.distance(convex[h], obstacle_convex[m], request, result)
+            pa[i], pb[i] = result.nearest_points
+        return d, pa, pb
+
+    def _fcl_points(self, points: np.ndarray, obstacles: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The same for the points ``points[k]`` (each a tiny sphere)."""
+        k = len(points)
+        d, pa, pb = np.empty(k), np.empty((k, 3)), np.empty((k, 3))
+        sphere, obstacle_convex, request = self._point.convex, self._obstacle_convex, self._request
+        for i, m in enumerate(obstacles.tolist()):
+            sphere.setTranslation(points[i])  # the sphere's rotation is always the identity
+            result = fcl.DistanceResult()
+            d[i] = fcl.distance(sphere, obstacle_convex[m], request, result)
+            pa[i], pb[i] = result.nearest_points
+        return d, pa, pb
+
+    def _to_redo(self, d: np.ndarray, pa: np.ndarray, pb: np.ndarray, own_vertices: np.ndarray,
+                 obstacles: np.ndarray) -> np.ndarray:
+        """Indices whose answer needs the robust path: a positive answer whose slab certificate
+        fails (``own_vertices`` (k, V, 3) world), or a touching one (module doc)."""
+        positive = d > _CERT_TOL_M
+        if not positive.all():
+            idx = np.flatnonzero(positive)
+            touching = np.flatnonzero(~positive & (d > -_CERT_TOL_M))
+            return np.concatenate([idx[self._to_redo(d[idx], pa[idx], pb[idx], own_vertices[idx], obstacles[idx])],
+                                   touching])
+        n = ((pa - pb) / d[:, None])[:, :, None]
+        gap = (own_vertices @ n).min(axis=(1, 2)) + (self._obstacle_vertices_neg[obstacles] @ n).min(axis=(1, 2))
+        return np.flatnonzero(gap < d - _CERT_TOL_M)
+
+    def _certify_hulls(self, hulls: np.ndarray, obstacles: np.ndarray, d: np.ndarray, pa: np.ndarray,
+                       pb: np.ndarray) -> None:
+        """Replace, in place, every answer that fails its certificate by the robust one."""
+        links = self._hull_links[hulls]  # world vertices of the visited hulls only
+        own = hulls % self.n_hulls
+        world = self._hull_vertices[own] @ self._rot[links].transpose(0, 2, 1) + self._trans[links][:, None]
+        for i in self._to_redo(d, pa, pb, world, obstacles).tolist():
+            body, li = self._bodies[hulls[i]], self._hull_links[hulls[i]]
+            body.rot, body.trans = self._rot[li], self._trans[li]
+            d[i], pa[i], pb[i] = _robust_query(body, self._obstacles[obstacles[i]], self._request)
+
+    def _certify_points(self, points: np.ndarray, obstacles: np.ndarray, d: np.ndarray, pa: np.ndarray,
+                        pb: np.ndarray) -> None:
+        for i in self._to_redo(d, pa, pb, points[:, None, :], obstacles).tolist():
+            self._point.place(fcl.Transform(self._eye, points[i]), self._eye, points[i])
+            d[i], pa[i], pb[i] = _robust_query(self._point, self._obstacles[obstacles[i]], self._request)
+
+    def _nearest(self, pairs: _Pairs, bounds: np.ndarray, run: QueryFn,
+                 certify: Callable[..., None]) -> tuple[np.ndarray, ...]:
+        """Per group of ``pairs``: the nearest pair's (a, obstacle), certified signed distance and
+        witness points, by the two passes of the class doc. ``bounds`` is (n_a, n_obstacles)."""
+        n_obs = pairs.n_obstacles
+        flat = np.concatenate((bounds.ravel(), _INF))
+        bound = flat[pairs.candidates]
+        order = np.argsort(bound, axis=1, kind="stable")
+        cand = pairs.candidates[pairs.rows, order]
+        bound = bound[pairs.rows, order]
+        a, m = np.divmod(cand[:, 0], n_obs)
+        d, pa, pb = run(a, m)
+        more = bound[:, 1:] < d[:, None]
+        n_groups = len(cand)
+        if more.any():
+            a2, m2 = np.divmod(cand[:, 1:][more], n_obs)
+            d2, pa2, pb2 = run(a2, m2)
+            a, m = np.concatenate([a, a2]), np.concatenate([m, m2])
+            d, pa, pb = np.concatenate([d, d2]), np.concatenate([pa, pa2]), np.concatenate([pb, pb2])
+        certify(a, m, d, pa, pb)
+        if len(d) == n_groups:
+            return a, m, d, pa, pb
+        # Each group's nearest visited pair, the first in bound order on ties.
+        grid = np.full(bound.shape, np.inf)
+        slot = np.zeros(bound.shape, dtype=np.intp)
+        grid[:, 0], slot[:, 0] = d[:n_groups], np.arange(n_groups)
+        grid[:, 1:][more], slot[:, 1:][more] = d[n_groups:], np.arange(n_groups, len(d))
+        sel = slot[np.arange(n_groups), grid.argmin(axis=1)]
+        return a[sel], m[sel], d[sel], pa[sel], pb[sel]
+
+    def _normals(self, p_rob: np.ndarray, p_obs: np.ndarray, dist: np.ndarray, fallback: np.ndarray) -> np.ndarray:
+        diff = p_rob - p_obs
+        ok = (np.abs(dist) > _EPS_NORMAL) & (np.sqrt((diff * diff).sum(axis=1)) > _EPS_NORMAL)
+        if ok.all():
+            normal = diff / dist[:, None]
+            return normal / np.sqrt((normal * normal).sum(axis=1))[:, None]
+        normal = np.empty_like(diff)
+        normal[ok] = diff[ok] / dist[ok, None]
+        normal[ok] /= np.linalg.norm(normal[ok], axis=1, keepdims=True)
+        for i in np.flatnonzero(~ok):  # touching: fall back to the centre-to-centre direction
+            normal[i] = _normal(p_rob[i], p_obs[i], dist[i], fallback[i])
+        return normal
+
+    def _hull_results(self, pairs: _Pairs, qs: np.ndarray, with_hull: bool) -> list[tuple[HullDistances, np.ndarray]]:
+        """Per configuration ``qs[k]``: the nearest pair of every group of ``pairs`` (groups of
+        slot k are rows k * G / K ..), and the link poses."""
+        poses, bounds = self._place(qs)
+        bodies, which, dist, p_rob, p_obs = self._nearest(pairs, bounds, self._fcl_hulls, self._certify_hulls)
+        normal = self._normals(p_rob, p_obs, dist, self._hull_centres[bodies] - self._obstacle_centres[which])
+        per = len(dist) // len(qs)
+        out = []
+        for k in range(len(qs)):
+            sl = slice(k * per, (k + 1) * per)
+            hull = bodies[sl] - k * self.n_hulls if with_hull else None
+            out.append((HullDistances(dist[sl], p_rob[sl], p_obs[sl], normal[sl], which[sl], hull), poses[k]))
+        return out
+
+    # ------------------------------------------------------------------ queries
+
+    def hull_distances(self, q: np.ndarray) -> HullDistances:
+        """Every robot hull against its nearest obstacle at configuration ``q``."""
+        return self._hull_results(self._pairs_of("hull", 1), np.asarray(q, dtype=float)[None], with_hull=False)[0][0]
+
+    def link_distances(self, q: np.ndarray) -> tuple[HullDistances, np.ndarray]:
+        """Per link: its closest hull to its nearest obstacle (entries indexed by link), and the
+        link poses; far fewer queries than :meth:`hull_distances`."""
+        return self.link_distances_at(np.asarray(q, dtype=float)[None])[0]
+
+    def link_distances_at(self, qs: np.ndarray) -> list[tuple[HullDistances, np.ndarray]]:
+        """:meth:`link_distances` at several configurations ``qs`` ((K, n_joints)) in one
+        query: each answer equals the single query's, for about the numpy overhead of one."""
+        qs = np.asarray(qs, dtype=float).reshape(-1, self.robot.n_joints)
+        return self._hull_results(self._pairs_of("link", len(qs)), qs, with_hull=True)
+
+    def min_distance(self, q: np.ndarray) -> float:
+        """Whole-robot minimum signed distance at ``q``."""
+        return float(self.min_distances_at(np.asarray(q, dtype=float)[None])[0])
+
+    def min_distances_at(self, qs: np.ndarray) -> np.ndarray:
+        """:meth:`min_distance` at several configurations ``qs`` ((K, n_joints)) in one query,
+        each exactly as alone (shape (K,))."""
+        qs = np.asarray(qs, dtype=float).reshape(-1, self.robot.n_joints)
+        _, bounds = self._place(qs)
+        return self._nearest(self._pairs_of("whole", len(qs)), bounds, self._fcl_hulls, self._certify_hulls)[2]
+
+    def nearest_pair(self, q: np.ndarray) -> PairDistance:
+        """The whole robot's closest pair at ``q``: signed distance, robot and obstacle witness
+        points, normal."""
+        _, bounds = self._place(np.asarray(q, dtype=float)[None])
+        (hull,), (which,), (d,), (pa,), (pb,) = self._nearest(self._pairs_of("whole", 1), bounds, self._fcl_hulls,
+                                                              self._certify_hulls)
+        return PairDistance(float(d), pa, pb, _normal(pa, pb, d, self._hull_centres[hull] - self._obstacle_centres[which]))
+
+    def link_min_distances(self, q: np.ndarray) -> np.ndarray:
+        """Minimum signed distance of each link (shape (n_links,))."""
+        return self.link_distances(q)[0].distance_m
+
+    def _points_nearest(self, pts: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Per point: signed distance to the nearest obstacle, the obstacle's witness point, which obstacle."""
+        bounds = self._lower_bounds(pts, _POINT_RADIUS_M)
+        _, which, dist, _, p_obs = self._nearest(
+            self._pairs_of("point", len(pts)), bounds, lambda a, m: self._fcl_points(pts[a], m),
+            lambda a, m, d, pa, pb: self._certify_points(pts[a], m, d, pa, pb))
+        return dist + _POINT_RADIUS_M, p_obs, which
+
+    def point_distances(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Signed distances (n,) and unit normals (n, 3) of points to their nearest obstacle."""
+        pts = np.asarray(points, dtype=float).reshape(-1, 3)
+        dist, p_obs, which = self._points_nearest(pts)
+        return dist, self._normals(pts, p_obs, dist, pts - self._obstacle_centres[which])
+
+    def point_distance(self, p_world: np.ndarray, obstacle: int | None = None) -> PairDistance:
+        """Signed distance from a point to the nearest obstacle (or to ``obstacle``)."""
+        p = np.asarray(p_world, dtype=float).reshape(3)
+        if obstacle is None:
+            dist, p_obs, which = self._points_nearest(p[None])
+            m = int(which[0])
+        else:
+            m = int(obstacle)
+            pts, obs = p[None], np.array([m])
+            d_raw, pa, p_obs = self._fcl_points(pts, obs)
+            self._certify_points(pts, obs, d_raw, pa, p_obs)
+            dist = d_raw + _POINT_RADIUS_M
+        d = float(dist[0])
+        return PairDistance(d, p, p_obs[0], _normal(p, p_obs[0], d, p - self._obstacle_centres[m]))

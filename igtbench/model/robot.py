@@ -1,0 +1,195 @@
+"""The robot: a serial chain of revolute joints carrying links made of convex hulls.
+
+Kinematics are defined once by the joint axes and origins (world coordinates at q = 0) and
+evaluated either in numpy (simulation, distance queries) or symbolically in CasADi (the MPC).
+Joint ``j``'s frame is ``H_j(q) = H_{j-1}(q) T(o_j) Rot(a_j, q_j) T(-o_j)``; a link moved by the
+first ``after_joint`` joints has pose ``H_after_joint(q)``, and at q = 0 every frame is the world.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+
+from igtbench.model.config import DEFAULT_ROBOT, ConfigError, RobotSpec, load_robot_spec
+from igtbench.model.geometry import HullMesh, convex_hull, shape_vertices
+
+
+def _skew(a: np.ndarray) -> np.ndarray:
+    return np.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]])
+
+
+@dataclass(frozen=True)
+class RobotHull:
+    """One convex hull of the robot, fixed in the frame of link ``link_index``."""
+
+    name: str
+    link_index: int
+    mesh: HullMesh  # vertices in link coordinates
+
+
+@dataclass(frozen=True)
+class JointLimits:
+    q_min: np.ndarray
+    q_max: np.ndarray
+    v_max: np.ndarray
+    a_max: np.ndarray
+    j_max: np.ndarray
+
+
+class Robot:
+    """Kinematics and geometry of the robot (immutable after construction)."""
+
+    def __init__(self, spec: RobotSpec) -> None:
+        self.spec = spec
+        self.name = spec.name
+        self.joint_names = [j.name for j in spec.joints]
+        self.n_joints = len(spec.joints)
+        axes = np.array([j.axis for j in spec.joints], dtype=float)
+        self.axes = axes / np.linalg.norm(axes, axis=1, keepdims=True)
+        self.origins = np.array([j.origin for j in spec.joints], dtype=float)
+        self._k = np.array([_skew(a) for a in self.axes])
+        self._k2 = np.array([k @ k for k in self._k])
+        self._eye3, self._eye4 = np.eye(3), np.eye(4)
+        self._local_template = np.tile(np.eye(4), (self.n_joints, 1, 1))
+        self.limits = JointLimits(
+            q_min=np.array([j.position_limits_rad[0] for j in spec.joints]),
+            q_max=np.array([j.position_limits_rad[1] for j in spec.joints]),
+            v_max=np.array([j.velocity_limit_rad_s for j in spec.joints]),
+            a_max=np.array([j.acceleration_limit_rad_s2 for j in spec.joints]),
+            j_max=np.array([j.jerk_limit_rad_s3 for j in spec.joints]),
+        )
+        self.link_names = [link.name for link in spec.links]
+        self.link_frames = np.array([link.after_joint for link in spec.links], dtype=int)
+        self.ee_link = self.link_names.index(spec.end_effector)
+        sid = spec.source_image_distance
+        self.sid_m: float | None = sid.value_m if sid is not None else None
+        hulls: list[RobotHull] = []
+        for li, link in enumerate(spec.links):
+            shift = sid.offset_m if sid is not None and sid.link == link.name else np.zeros(3)
+            for shape in link.hulls:
+                try:
+                    mesh = convex_hull(shape_vertices(shape) + shift)
+                except ValueError as exc:
+                    raise ConfigError(f"links.{li}.hulls: '{shape.name}': {exc}") from None
+                hulls.append(RobotHull(f"{link.name}/{shape.name}", li, mesh))
+        self.hulls = hulls
+        self.hull_links = np.array([h.link_index for h in hulls], dtype=int)
+
+    @classmethod
+    def from_file(cls, path: Path | str | None = None) -> "Robot":
+        spec = load_robot_spec(path)
+        try:
+            return cls(spec)
+        except ConfigError as exc:
+            raise ConfigError(f"{path or DEFAULT_ROBOT}: {exc}") from None
+
+    # ------------------------------------------------------------------ numpy kinematics
+
+    def joint_frames(self, q: np.ndarray) -> np.ndarray:
+        """Homogeneous transforms ``H_0 .. H_n`` (shape (n + 1, 4, 4)); ``H_0`` is the identity.
+        ``q`` may also be (K, n) configurations: then (K, n + 1, 4, 4), each exactly as alone."""
+        q = np.asarray(q, dtype=float)
+        s, c = np.sin(q)[..., None, None], (1.0 - np.cos(q))[..., None, None]
+        rot = self._eye3 + s * self._k + c * self._k2
+        batch = q.shape[:-1]
+        local = np.tile(self._local_template, batch + (1, 1, 1)) if batch else self._local_template.copy()  # last row 0 0 0 1
+        local[..., :3, :3] = rot
+        local[..., :3, 3] = self.origins - (rot @ self.origins[:, :, None])[..., 0]
+        frames = np.empty(batch + (self.n_joints + 1, 4, 4))
+        chain, steps = frames.reshape(-1, self.n_joints + 1, 4, 4), local.reshape(-1, self.n_joints, 4, 4)  # views
+        chain[:, 0] = self._eye4
+        for j in range(self.n_joints):
+            chain[:, j + 1] = chain[:, j] @ steps[:, j]
+        return frames
+
+    def link_pose(self, q: np.ndarray, link: int | str) -> np.ndarray:
+        """``H_link(q)``: link coordinates to world coordinates."""
+        li = self.link_names.index(link) if isinstance(link, str) else link
+        return self.joint_frames(q)[self.link_frames[li]]
+
+    def link_poses(self, q: np.ndarray) -> np.ndarray:
+        """Poses of all links, shape (n_links, 4, 4); for (K, n) configurations (K, n_links, 4, 4)."""
+        frames = self.joint_frames(q)
+        return frames[self.link_frames] if frames.ndim == 3 else frames[:, self.link_frames]
+
+    def world_axes(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Joint axes and axis points in world coordinates at ``q`` (each (n, 3))."""
+        frames = self.joint_frames(q)
+        axes = np.einsum("jab,jb->ja", frames[:-1, :3, :3], self.axes)
+        points = np.einsum("jab,jb->ja", frames[:-1, :3, :3], self.origins) + frames[:-1, :3, 3]
+        return axes, points
+
+    def jacobian(self, q: np.ndarray) -> np.ndarray:
+        """End-effector angular-velocity Jacobian ``J(q)`` (3 x n): ``x_e_dot = J(q) u``."""
+        axes, _ = self.world_axes(q)
+        jac = axes.T.copy()
+        jac[:, self.link_frames[self.ee_link]:] = 0.0
+        return jac
+
+    def point_jacobian(self, q: np.ndarray, link: int, p_world: np.ndarray) -> np.ndarray:
+        """Jacobian (3 x n) of a point fixed on ``link`` currently at ``p_world``."""
+        axes, points = self.world_axes(q)
+        jac = np.cross(axes, np.asarray(p_world, dtype=float) - points).T
+        jac[:, self.link_frames[link]:] = 0.0
+        return jac
+
+    def hull_world_vertices(self, q: np.ndarray, hull_index: int) -> np.ndarray:
+        hull = self.hulls[hull_index]
+        pose = self.link_pose(q, hull.link_index)
+        return hull.mesh.vertices @ pose[:3, :3].T + pose[:3, 3]
+
+    def all_hull_world_vertices(self, q: np.ndarray) -> list[np.ndarray]:
+        """World vertices of every hull at ``q`` (one pose computation for all)."""
+        poses = self.link_poses(q)
+        return [h.mesh.vertices @ poses[h.link_index, :3, :3].T + poses[h.link_index, :3, 3] for h in self.hulls]
+
+    def within_limits(self, q: np.ndarray, tol: float = 1e-9) -> bool:
+        q = np.asarray(q, dtype=float)
+        return bool(np.all(q >= self.limits.q_min - tol) and np.all(q <= self.limits.q_max + tol))
+
+    # ------------------------------------------------------------------ CasADi kinematics
+
+    def joint_frames_sym(self, q: ca.SX) -> list[tuple[ca.SX, ca.SX]]:
+        """Symbolic ``(R_j, t_j)`` for frames 0..n, mirroring :meth:`joint_frames`."""
+        frames = [(ca.SX.eye(3), ca.SX.zeros(3))]
+        for j in range(self.n_joints):
+            rot = ca.DM.eye(3) + ca.sin(q[j]) * ca.DM(self._k[j]) + (1.0 - ca.cos(q[j])) * ca.DM(self._k2[j])
+            t_local = ca.DM(self.origins[j]) - ca.mtimes(rot, ca.DM(self.origins[j]))
+            r_prev, t_prev = frames[-1]
+            frames.append((ca.mtimes(r_prev, rot), ca.mtimes(r_prev, t_local) + t_prev))
+        return frames
+
+    def world_axes_sym(self, q: ca.SX) -> tuple[list[ca.SX], list[ca.SX]]:
+        frames = self.joint_frames_sym(q)
+        axes = [ca.mtimes(frames[j][0], ca.DM(self.axes[j])) for j in range(self.n_joints)]
+        points = [ca.mtimes(frames[j][0], ca.DM(self.origins[j])) + frames[j][1] for j in range(self.n_joints)]
+        return axes, points
+
+    def jacobian_sym(self, q: ca.SX) -> ca.SX:
+        axes, _ = self.world_axes_sym(q)
+        n_active = int(self.link_frames[self.ee_link])
+        cols = [axes[j] if j < n_active else ca.SX.zeros(3) for j in range(self.n_joints)]
+        return ca.horzcat(*cols)
+
+    def point_jacobian_sym(self, q: ca.SX, link: int, p_world: ca.SX) -> ca.SX:
+        axes, points = self.world_axes_sym(q)
+        n_active = int(self.link_frames[link])
+        cols = [ca.cross(axes[j], p_world - points[j]) if j < n_active else ca.SX.zeros(3) for j in range(self.n_joints)]
+        return ca.horzcat(*cols)
+
+    def casadi_functions(self) -> dict[str, ca.Function]:
+        """CasADi functions ``H_<link>(q)``, ``J(q)`` and ``Jp_<link>(q, p)`` (for tests and users)."""
+        q = ca.SX.sym("q", self.n_joints)
+        p = ca.SX.sym("p", 3)
+        frames = self.joint_frames_sym(q)
+        out: dict[str, ca.Function] = {"J": ca.Function("J", [q], [self.jacobian_sym(q)])}
+        for li, name in enumerate(self.link_names):
+            r, t = frames[self.link_frames[li]]
+            h = ca.vertcat(ca.horzcat(r, t), ca.DM([[0.0, 0.0, 0.0, 1.0]]))
+            out[f"H_{name}"] = ca.Function(f"H_{name}", [q], [h])
+            out[f"Jp_{name}"] = ca.Function(f"Jp_{name}", [q, p], [self.point_jacobian_sym(q, li, p)])
+        return out

@@ -1,0 +1,69 @@
+"""One closed-loop run on disk: trajectory.csv, summary.json and the plots."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from igtbench.io import write_atomic, write_json
+from igtbench.sim.simulator import Trajectory
+
+
+def trajectory_frame(traj: Trajectory) -> pd.DataFrame:
+    """One row per sample k: time, q, u, x_d_dot, x_e_dot, distances, timings, QP status."""
+    cols: dict[str, Any] = {"t_s": traj.t_s}
+    nj = traj.u.shape[1]
+    for j in range(nj):
+        cols[f"q{j + 1}_rad"] = traj.q[:-1, j]
+    for j in range(nj):
+        cols[f"u{j + 1}_rad_s"] = traj.u[:, j]
+    for j, ax in enumerate("xyz"):
+        cols[f"xd_{ax}_rad_s"] = traj.xd[:, j]
+    for j, ax in enumerate("xyz"):
+        cols[f"xe_{ax}_rad_s"] = traj.xe_dot[:, j]
+    cols["distance_m"] = traj.distance_m[:-1]
+    cols["interval_min_distance_m"] = traj.interval_min_distance_m
+    cols["tracked_min_distance_m"] = traj.point_distances_m.min(axis=1)
+    cols["predicted_min_distance_N_m"] = traj.predicted_min_distance_m[:, -1]
+    cols["step_ms"] = traj.step_ms
+    for j, name in enumerate(("distances_ms", "points_ms", "qp_build_ms", "qp_solve_ms")):
+        cols[name] = traj.timings_ms[:, j]
+    cols["qp_success"] = traj.success
+    if traj.qp_fallback is not None:
+        cols["qp_fallback"] = traj.qp_fallback
+    return pd.DataFrame(cols)
+
+
+def summary(traj: Trajectory) -> dict[str, Any]:
+    return {
+        "controller": traj.controller,
+        "movement": traj.movement,
+        "collided": traj.collided,
+        "min_distance_m": traj.min_distance_m,
+        "qp_failures": traj.qp_failures,
+        "qp_fallbacks": traj.qp_fallbacks,
+        "steps": traj.steps,
+        "mean_step_ms": float(np.mean(traj.step_ms)),
+        "median_step_ms": float(np.median(traj.step_ms)),
+    }
+
+
+def write_run(traj: Trajectory, out_dir: Path, d_lb_m: float, eps_ub_m: float, extra: dict[str, Any]) -> dict[str, Any]:
+    """Write the trajectory CSV, the arrays (npz), summary.json and the PNG plots of one run."""
+    from igtbench.report.plots import trajectory_figures
+
+    out_dir.mkdir(parents=True, exist_ok=True)
+    write_atomic(out_dir / "trajectory.csv", trajectory_frame(traj).to_csv(index=False, float_format="%.9g"))
+    tmp = out_dir / ".trajectory.tmp.npz"
+    np.savez_compressed(
+        tmp, q=traj.q, u=traj.u, plans=traj.plans, points_world=traj.points_world,
+        point_distances_m=traj.point_distances_m, predicted_min_distance_m=traj.predicted_min_distance_m,
+    )
+    tmp.replace(out_dir / "trajectory.npz")
+    summ = summary(traj) | extra
+    write_json(out_dir / "summary.json", summ)
+    trajectory_figures(traj, d_lb_m, eps_ub_m, out_dir)
+    return summ

@@ -1,0 +1,172 @@
+"""Random joystick movements: consecutive step inputs of the desired detector angular velocity.
+
+Each movement has its own random stream, ``SeedSequence(seed).spawn(count)[i]``, so a set is a
+pure function of (seed, count, settings) and movement i does not depend on how many others exist.
+Defaults (chosen with :func:`challenge_rate`, see the README): four segments of 2.5 s with
+components uniform in [-0.25, 0.25] rad/s, from the scenario's start pose.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Annotated
+
+import numpy as np
+import yaml
+from pydantic import Field, model_validator
+
+from igtbench.defaults import NEAR_OBSTACLE_M, SAMPLE_TIME_S
+from igtbench.io import write_atomic
+from igtbench.model.config import ConfigError, StrictModel, parse_model, read_yaml
+from igtbench.model.world import World
+
+TS_S = SAMPLE_TIME_S  # the default controller sample time [s]
+
+
+class MovementSettings(StrictModel):
+    segments: int = Field(4, ge=1, le=1000)
+    segment_duration_s: float = Field(2.5, ge=TS_S, le=600.0, description="at least one control sample")
+    speed_max_rad_s: float = Field(0.25, gt=0.0, le=10.0)
+
+
+@dataclass(frozen=True)
+class Movement:
+    index: int
+    segments_rad_s: np.ndarray  # (n_segments, 3) desired detector angular velocity per segment
+    segment_duration_s: float
+
+    @property
+    def duration_s(self) -> float:
+        return self.segment_duration_s * len(self.segments_rad_s)
+
+    def n_steps(self, ts_s: float = TS_S) -> int:
+        return int(round(self.duration_s / ts_s))
+
+    def desired(self, t_s: float) -> np.ndarray:
+        """x_d_dot at time ``t_s`` (held after the last segment)."""
+        i = min(int(np.floor(t_s / self.segment_duration_s + 1e-9)), len(self.segments_rad_s) - 1)
+        return self.segments_rad_s[i]
+
+    def desired_at(self, k: int, t_s: float, qs: list[np.ndarray]) -> np.ndarray:
+        """The simulator's input-source interface: open loop, so the poses ``qs`` are unused."""
+        return self.desired(t_s)
+
+    def finished(self, k: int) -> bool:
+        return False
+
+
+@dataclass(frozen=True)
+class MovementSet:
+    seed: int
+    settings: MovementSettings
+    movements: list[Movement] = field(default_factory=list)
+
+    def __len__(self) -> int:
+        return len(self.movements)
+
+
+def generate_movements(count: int, seed: int, settings: MovementSettings | None = None) -> MovementSet:
+    """``count`` movements, movement i drawn from ``SeedSequence(seed).spawn(count)[i]``."""
+    if count < 1:
+        raise ConfigError(f"--count: must be at least 1, got {count}")
+    if count > 100_000:
+        raise ConfigError(f"--count: at most 100000 movements, got {count}")
+    if seed < 0:
+        raise ConfigError(f"--seed: must be >= 0, got {seed}")
+    settings = settings or MovementSettings()
+    streams = np.random.SeedSequence(seed).spawn(count)
+    movements = []
+    for i, stream in enumerate(streams):
+        rng = np.random.default_rng(stream)
+        seg = rng.uniform(-settings.speed_max_rad_s, settings.speed_max_rad_s, size=(settings.segments, 3))
+        movements.append(Movement(i, seg, settings.segment_duration_s))
+    return MovementSet(seed, settings, movements)
+
+
+Speed = Annotated[float, Field(ge=-10.0, le=10.0)]
+
+
+class _MovementEntry(StrictModel):
+    index: int = Field(ge=0)
+    segments_rad_s: list[tuple[Speed, Speed, Speed]] = Field(min_length=1, max_length=1000)
+
+
+class _MovementFile(StrictModel):
+    seed: int = Field(ge=0)
+    settings: MovementSettings
+    movements: list[_MovementEntry] = Field(min_length=1, max_length=100_000)
+
+    @model_validator(mode="after")
+    def _unique(self) -> "_MovementFile":
+        seen: set[int] = set()
+        for e in self.movements:
+            if e.index in seen:
+                raise ValueError(f"movements: index {e.index} given twice (each run is keyed by its index)")
+            seen.add(e.index)
+        return self
+
+
+def save_movements(movement_set: MovementSet, path: Path) -> None:
+    data = {
+        "seed": int(movement_set.seed),
+        "settings": movement_set.settings.model_dump(),
+        "movements": [
+            {"index": m.index, "segments_rad_s": [[float(v) for v in row] for row in m.segments_rad_s]}
+            for m in movement_set.movements
+        ],
+    }
+    write_atomic(Path(path), yaml.safe_dump(data, sort_keys=False))
+
+
+def load_movements(path: Path | str) -> MovementSet:
+    spec = parse_model(_MovementFile, read_yaml(path), str(path))
+    movements = [
+        Movement(e.index, np.asarray(e.segments_rad_s, dtype=float), spec.settings.segment_duration_s)
+        for e in spec.movements
+    ]
+    return MovementSet(spec.seed, spec.settings, movements)
+
+
+# --------------------------------------------------------------------------- challenge rate
+
+
+@dataclass(frozen=True)
+class IdealRun:
+    """A movement followed with ideal tracking and no collision avoidance."""
+
+    index: int
+    min_distance_m: float
+    collided: bool
+    near_share: float = 0.0  # share of the samples within d_min of an obstacle (in collision included)
+
+
+def ideal_tracking_run(world: World, movement: Movement, ts_s: float = TS_S, substeps: int = 2,
+                       d_min_m: float = NEAR_OBSTACLE_M) -> IdealRun:
+    """Follow x_d_dot exactly where the joint velocity and position limits allow, ignoring obstacles.
+
+    u = least-squares solution of J(q) u = x_d_dot, scaled down uniformly to the velocity limit;
+    q is clamped at its position limits. Distances are checked ``substeps`` times per sample.
+    """
+    robot = world.robot
+    lim = robot.limits
+    q = world.scenario.start_q.copy()
+    d_min = world.distances.min_distance(q)
+    near = 0
+    for k in range(movement.n_steps(ts_s)):
+        u = np.linalg.lstsq(robot.jacobian(q), movement.desired(k * ts_s), rcond=1e-6)[0]
+        scale = np.max(np.abs(u) / lim.v_max)
+        if scale > 1.0:
+            u = u / scale
+        q_next = np.clip(q + ts_s * u, lim.q_min, lim.q_max)
+        d_steps = world.distances.min_distances_at(np.array([q + (q_next - q) * s / substeps for s in range(1, substeps + 1)]))
+        d_min = min(d_min, float(d_steps.min()))
+        near += bool(d_steps[-1] <= d_min_m)
+        q = q_next
+    return IdealRun(movement.index, d_min, d_min < 0.0, near / max(movement.n_steps(ts_s), 1))
+
+
+def challenge_rate(world: World, movement_set: MovementSet) -> tuple[float, list[IdealRun]]:
+    """Share of movements that hit an obstacle with ideal tracking and no avoidance."""
+    runs = [ideal_tracking_run(world, m) for m in movement_set.movements]
+    return float(np.mean([r.collided for r in runs])), runs

@@ -1,0 +1,202 @@
+"""Simulated operators on a joystick, for the virtual-operator study (paper Table III, VR rows).
+
+An operator looks at the detector's orientation error to a target and pushes the stick toward
+it: ``x_d_dot = sat(gain * e(q_seen)) + noise``, where ``e`` is the rotation vector from the
+detector's orientation to the target's (world frame), ``q_seen`` the pose ``delay`` seconds ago
+(reaction time), ``sat`` clips the stick's magnitude and the noise is the hand's tremor. Inside
+the tolerance the operator lets go. Because they act on what they saw a moment ago, a quick
+operator overshoots and corrects. A trial ends once the detector has stayed within the
+tolerance for ``hold_s``, or after ``max_duration_s``.
+
+Every participant is drawn from the population of ``configs/study.yaml`` with their own stream
+(``SeedSequence(seed).spawn(participants)``); each trial has its own noise stream, the same for
+both controllers, so the two are compared on identical operators and identical tremor.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from pydantic import Field, model_validator
+from scipy.spatial.transform import Rotation
+
+from igtbench.model.config import CONFIG_DIR, ConfigError, StrictModel, load_model
+from igtbench.model.robot import Robot
+from igtbench.model.world import World
+
+DEFAULT_STUDY_CONFIG = CONFIG_DIR / "study.yaml"
+
+
+class Range(StrictModel):
+    low: float = Field(ge=0.0)
+    high: float = Field(ge=0.0)
+    log: bool = False  # log-uniform (low > 0) instead of uniform
+
+    @model_validator(mode="after")
+    def _ordered(self) -> "Range":
+        if self.low > self.high or (self.log and self.low <= 0.0):
+            raise ValueError("need low <= high (and low > 0 for log)")
+        return self
+
+    def draw(self, rng: np.random.Generator) -> float:
+        if self.log:
+            return float(np.exp(rng.uniform(np.log(self.low), np.log(self.high))))
+        return float(rng.uniform(self.low, self.high))
+
+
+class Population(StrictModel):
+    gain_per_s: Range
+    delay_s: Range
+    noise_rad_s: Range
+    saturation_rad_s: Range
+
+
+class TargetSettings(StrictModel):
+    count: int = Field(6, ge=1)
+    limit_fraction: float = Field(0.8, gt=0.0, le=1.0)  # targets within this share of the joint range
+    clearance_low_m: float = Field(0.04, gt=0.0, description="the target pose is at least this far from obstacles")
+    clearance_high_m: float = Field(0.09, gt=0.0, description="... and at most this far: the path ends close to one")
+    min_angle_rad: float = Field(0.5, gt=0.0, description="targets at least this far from the start orientation")
+    max_draws: int = Field(20000, ge=1)
+
+
+class StudyConfig(StrictModel):
+    participants: int = Field(21, ge=2)
+    trials: int = Field(6, ge=1)
+    seed: int = 3
+    tolerance_rad: float = Field(0.035, gt=0.0)
+    hold_s: float = Field(0.5, ge=0.0)
+    max_duration_s: float = Field(25.0, gt=0.0)
+    population: Population
+    targets: TargetSettings = Field(default_factory=TargetSettings)
+
+
+def load_study_config(path: Path | str | None = None) -> StudyConfig:
+    return load_model(StudyConfig, path or DEFAULT_STUDY_CONFIG)
+
+
+@dataclass(frozen=True)
+class Operator:
+    """One participant's hand on the joystick."""
+
+    participant: int
+    gain_per_s: float
+    delay_s: float
+    noise_rad_s: float
+    saturation_rad_s: float
+
+    def to_json(self) -> dict[str, Any]:
+        return {"participant": self.participant, "gain_per_s": self.gain_per_s, "delay_s": self.delay_s,
+                "noise_rad_s": self.noise_rad_s, "saturation_rad_s": self.saturation_rad_s}
+
+
+def draw_operators(cfg: StudyConfig) -> list[Operator]:
+    pop = cfg.population
+    out = []
+    for p, stream in enumerate(np.random.SeedSequence(cfg.seed).spawn(cfg.participants)):
+        rng = np.random.default_rng(stream)
+        out.append(Operator(p, pop.gain_per_s.draw(rng), pop.delay_s.draw(rng), pop.noise_rad_s.draw(rng),
+                            pop.saturation_rad_s.draw(rng)))
+    return out
+
+
+def detector_rotation(robot: Robot, q: np.ndarray) -> np.ndarray:
+    return robot.link_pose(q, robot.ee_link)[:3, :3]
+
+
+def orientation_error(robot: Robot, q: np.ndarray, target_rot: np.ndarray) -> np.ndarray:
+    """Rotation vector (world frame) turning the detector at ``q`` onto ``target_rot``."""
+    return Rotation.from_matrix(target_rot @ detector_rotation(robot, q).T).as_rotvec()
+
+
+def choose_targets(world: World, cfg: StudyConfig) -> list[np.ndarray]:
+    """Target poses close to, but clear of, an obstacle (drawn from the study seed; deterministic).
+
+    On this robot the straight joint path's closest approach is, in practice, its end (the
+    distance falls monotonically toward the table), so "the direct path passes close to the
+    table" is asked of the target itself: between ``clearance_low_m`` and ``clearance_high_m``.
+    An operator who overshoots then heads into the table."""
+    t = cfg.targets
+    robot, dm = world.robot, world.distances
+    lim = robot.limits
+    centre, half = (lim.q_max + lim.q_min) / 2, (lim.q_max - lim.q_min) / 2 * t.limit_fraction
+    start = world.scenario.start_q.astype(float)
+    start_rot = detector_rotation(robot, start)
+    rng = np.random.default_rng(np.random.SeedSequence([cfg.seed, 1]))
+    targets: list[np.ndarray] = []
+    for _ in range(t.max_draws):
+        q = rng.uniform(centre - half, centre + half)
+        angle = np.linalg.norm(Rotation.from_matrix(detector_rotation(robot, q) @ start_rot.T).as_rotvec())
+        if angle < t.min_angle_rad or not t.clearance_low_m <= dm.min_distance(q) <= t.clearance_high_m:
+            continue
+        path = start + np.linspace(0.0, 1.0, 41)[:, None] * (q - start)
+        if min(dm.min_distance(p) for p in path) > 0.0:  # reachable along the direct path
+            targets.append(q)
+            if len(targets) == t.count:
+                return targets
+    raise ConfigError(f"targets: found only {len(targets)} of {t.count} target poses in {t.max_draws} draws; "
+                      "widen clearance_low_m .. clearance_high_m")
+
+
+class OperatorTrial:
+    """An operator driving toward one target: the closed-loop input source of the simulator."""
+
+    def __init__(self, index: int, operator: Operator, target_q: np.ndarray, noise_seed: list[int], robot: Robot,
+                 cfg: StudyConfig, ts_s: float) -> None:
+        self.index = index
+        self.operator = operator
+        self.target_q = np.asarray(target_q, dtype=float)
+        self.target_rot = detector_rotation(robot, self.target_q)
+        self.robot = robot
+        self.cfg = cfg
+        self.ts_s = ts_s
+        self.delay_steps = int(round(operator.delay_s / ts_s))
+        self.hold_steps = int(round(cfg.hold_s / ts_s))
+        self._noise = np.random.default_rng(np.random.SeedSequence(noise_seed)).normal(
+            0.0, 1.0, size=(self.n_steps(ts_s), 3))
+        self.errors_rad: list[float] = []  # |e| at every sample seen so far (actual, not delayed)
+
+    def n_steps(self, ts_s: float) -> int:
+        return int(round(self.cfg.max_duration_s / ts_s))
+
+    def desired_at(self, k: int, t_s: float, qs: list[np.ndarray]) -> np.ndarray:
+        """The stick at sample k, from the pose the operator saw ``delay`` ago."""
+        self.errors_rad.append(float(np.linalg.norm(orientation_error(self.robot, qs[-1], self.target_rot))))
+        seen = qs[max(0, len(qs) - 1 - self.delay_steps)]
+        e = orientation_error(self.robot, seen, self.target_rot)
+        if np.linalg.norm(e) <= self.cfg.tolerance_rad:
+            return np.zeros(3)
+        push = self.operator.gain_per_s * e
+        mag = float(np.linalg.norm(push))
+        if mag > self.operator.saturation_rad_s:
+            push *= self.operator.saturation_rad_s / mag
+        return push + self.operator.noise_rad_s * self._noise[k]
+
+    def finished(self, k: int) -> bool:
+        """Within the tolerance for the last ``hold_steps`` samples."""
+        recent = self.errors_rad[-(self.hold_steps + 1):]
+        return len(recent) == self.hold_steps + 1 and max(recent) <= self.cfg.tolerance_rad
+
+    def outcome(self) -> dict[str, Any]:
+        """reached, time to target (first sample of the final hold), final error."""
+        reached = self.finished(len(self.errors_rad))
+        t_reach = (len(self.errors_rad) - 1 - self.hold_steps) * self.ts_s if reached else float("nan")
+        return {"reached": bool(reached), "time_to_target_s": float(t_reach),
+                "final_error_rad": float(self.errors_rad[-1]) if self.errors_rad else float("nan")}
+
+
+def trial_record(participant: Operator, trial: int, target_q: np.ndarray, cfg: StudyConfig) -> dict[str, Any]:
+    """A self-contained description of one trial (what a worker needs to rebuild it)."""
+    return {"kind": "operator", "index": participant.participant * cfg.trials + trial,
+            "participant": participant.participant, "trial": trial, "operator": participant.to_json(),
+            "target_q": [float(v) for v in target_q], "noise_seed": [cfg.seed, 2, participant.participant, trial],
+            "study": cfg.model_dump()}
+
+
+def trial_from_record(rec: dict[str, Any], robot: Robot, ts_s: float) -> OperatorTrial:
+    op = rec["operator"]
+    return OperatorTrial(int(rec["index"]), Operator(**op), np.asarray(rec["target_q"], float), list(rec["noise_seed"]),
+                         robot, StudyConfig.model_validate(rec["study"]), ts_s)

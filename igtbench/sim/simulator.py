@@ -1,0 +1,166 @@
+"""The one time loop: a controller drives the kinematic robot through a movement.
+
+The robot is kinematic, ``q_dot = u`` with u constant over a sample, so ``q(k+1) = q(k) + Ts u(k)``
+is exact. The true minimum distance is computed from the real geometry at every sample and at
+``substeps`` points in between, so a collision that happens between samples is still counted.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, Protocol
+
+import numpy as np
+
+from igtbench.control.controllers import MPCController
+from igtbench.model.robot import Robot
+from igtbench.model.world import World
+
+
+@dataclass
+class Trajectory:
+    """Everything one closed-loop run recorded; K samples, horizon N, M tracked points."""
+
+    controller: str
+    movement: int
+    ts_s: float
+    t_s: np.ndarray  # (K,)
+    q: np.ndarray  # (K + 1, 3): q[k] at t_k, q[K] after the last input
+    u: np.ndarray  # (K, 3) applied inputs
+    xd: np.ndarray  # (K, 3) desired detector angular velocity
+    xe_dot: np.ndarray  # (K, 3) achieved detector angular velocity J(q_k) u_k
+    distance_m: np.ndarray  # (K + 1,) true minimum distance at each sample
+    interval_min_distance_m: np.ndarray  # (K,) true minimum over [t_k, t_k+1] (substeps)
+    points_world: np.ndarray  # (K, M, 3) tracked points
+    points_link: np.ndarray  # (K, M, 3) the same points in the coordinates of their links
+    point_links: np.ndarray  # (M,) link of each tracked point
+    n_current_points: int  # the first n_current_points of the M are current closest points
+    point_distances_m: np.ndarray  # (K, M)
+    plans: np.ndarray  # (K, N, 3)
+    predicted_min_distance_m: np.ndarray  # (K, N): min over points of the linear model, i = 1..N
+    step_ms: np.ndarray  # (K,) wall time of each controller step (distances, Alg. 1-3, QP)
+    timings_ms: np.ndarray  # (K, 4): distances, points (Alg. 1-3), QP build, QP solve
+    success: np.ndarray  # (K,) bool
+    qp_fallback: np.ndarray | None = None  # (K,) bool: solved by the fallback solver
+
+    @property
+    def steps(self) -> int:
+        return len(self.t_s)
+
+    @property
+    def collided(self) -> bool:
+        return bool(self.interval_min_distance_m.min() < 0.0 or self.distance_m.min() < 0.0)
+
+    @property
+    def min_distance_m(self) -> float:
+        return float(min(self.interval_min_distance_m.min(), self.distance_m.min()))
+
+    @property
+    def qp_failures(self) -> int:
+        return int((~self.success).sum())
+
+    @property
+    def qp_fallbacks(self) -> int:
+        return 0 if self.qp_fallback is None else int(self.qp_fallback.sum())
+
+
+class InputSource(Protocol):
+    """What drives a run: a :class:`Movement` (open loop) or a closed-loop operator
+    (:class:`igtbench.sim.operators.OperatorTrial`)."""
+
+    index: int
+
+    def n_steps(self, ts_s: float) -> int:
+        """Samples at most."""
+
+    def desired_at(self, k: int, t_s: float, qs: list[np.ndarray]) -> np.ndarray:
+        """x_d_dot at sample k, given the poses q_0 .. q_k so far."""
+
+    def finished(self, k: int) -> bool:
+        """Stop after sample k?"""
+
+
+def input_source(rec: dict[str, Any], robot: Robot, ts_s: float) -> InputSource:
+    """The input source a run record names: a step movement, or an operator trial (``kind: operator``)."""
+    if rec.get("kind") == "operator":
+        from igtbench.sim.operators import trial_from_record
+
+        return trial_from_record(rec, robot, ts_s)
+    from igtbench.sim.movements import Movement
+
+    return Movement(int(rec["index"]), np.asarray(rec["segments_rad_s"], float), float(rec["segment_duration_s"]))
+
+
+def simulate(world: World, controller: MPCController, movement: InputSource, substeps: int = 4) -> Trajectory:
+    """Run ``controller`` on ``movement`` (any :class:`InputSource`) from the scenario's start pose."""
+    robot, dist = world.robot, world.distances
+    ts = controller.params.ts_s
+    n_steps = movement.n_steps(ts)
+    controller.reset()
+    nj = robot.n_joints
+    q = world.scenario.start_q.astype(float).copy()
+    u_last = np.zeros(nj)
+    u_last2 = np.zeros(nj)
+
+    qs = [q.copy()]
+    d_true = [dist.min_distance(q)]
+    rec: dict[str, list] = {k: [] for k in ("t", "u", "xd", "xe", "dint", "pts", "pd", "plan", "pred", "ms", "tim", "ok", "fb")}
+    for k in range(n_steps):
+        t = k * ts
+        xd = movement.desired_at(k, t, qs)
+        step = controller.step(q, xd, u_last, u_last2)
+        step_ms = step.timings.total_ms
+        u = step.u
+        q_next = q + ts * u
+        # The sampled interval (q, q_next] in one batched query: the substeps, then q_next.
+        d_interval = dist.min_distances_at(np.vstack([q + (q_next - q) * s / substeps for s in range(1, substeps)] + [q_next]))
+        d_between = float(d_interval[:-1].min()) if substeps > 1 else np.inf
+        d_next = float(d_interval[-1])
+        tm = step.timings
+        rec["t"].append(t)
+        rec["u"].append(u)
+        rec["xd"].append(xd)
+        rec["xe"].append(robot.jacobian(q) @ u)
+        rec["dint"].append(min(d_between, d_next, d_true[-1]))
+        rec["pts"].append(step.points.points_world)
+        rec["pd"].append(step.points.distances_m)
+        rec["plan"].append(step.plan)
+        rec["pred"].append(step.predicted_distances_m.min(axis=1))
+        rec["ms"].append(step_ms)
+        rec["tim"].append([tm.distances_ms, tm.points_ms, tm.qp_build_ms, tm.qp_solve_ms])
+        rec["ok"].append(step.success)
+        rec["fb"].append(step.fallback)
+        q = q_next
+        qs.append(q.copy())
+        d_true.append(d_next)
+        u_last2, u_last = u_last, u
+        if movement.finished(k):
+            break
+
+    # The tracked points in the coordinates of their links, for all samples in one batched call.
+    points_world = np.array(rec["pts"])
+    poses = robot.link_poses(np.array(qs[:-1]))[:, controller.core.point_links]  # (K, M, 4, 4)
+    points_link = np.einsum("kmba,kmb->kma", poses[..., :3, :3], points_world - poses[..., :3, 3])
+    return Trajectory(
+        controller=controller.name,
+        movement=movement.index,
+        ts_s=ts,
+        t_s=np.array(rec["t"]),
+        q=np.array(qs),
+        u=np.array(rec["u"]),
+        xd=np.array(rec["xd"]),
+        xe_dot=np.array(rec["xe"]),
+        distance_m=np.array(d_true),
+        interval_min_distance_m=np.array(rec["dint"]),
+        points_world=points_world,
+        points_link=points_link,
+        point_links=controller.core.point_links.copy(),
+        n_current_points=controller.n_current_points,
+        point_distances_m=np.array(rec["pd"]),
+        plans=np.array(rec["plan"]),
+        predicted_min_distance_m=np.array(rec["pred"]),
+        step_ms=np.array(rec["ms"]),
+        timings_ms=np.array(rec["tim"]),
+        success=np.array(rec["ok"], dtype=bool),
+        qp_fallback=np.array(rec["fb"], dtype=bool),
+    )
