@@ -11,12 +11,11 @@ from typing import Optional
 
 import numpy as np
 import typer
-from pydantic import ValidationError
 from rich.console import Console
 from rich.table import Table
 
 from igtbench.experiments.parallel import Runner
-from igtbench.model.config import ConfigError
+from igtbench.model.config import ConfigError, validated
 
 app = typer.Typer(add_completion=False, no_args_is_help=True, help="MPC collision avoidance with predicted closest points (C-arm benchmark).")
 robot_app = typer.Typer(no_args_is_help=True, help="Inspect the robot model and scenario.")
@@ -87,11 +86,9 @@ OPTION_NAMES = {"n_initial_points": "--initial-points", "segment_duration_s": "-
                 "speed_max_rad_s": "--speed-max"}
 
 
-def _option_error(err: ValidationError) -> ConfigError:
-    e = err.errors()[0]
-    field = str(e["loc"][0]) if e["loc"] else ""
-    option = OPTION_NAMES.get(field, "--" + field.replace("_", "-"))
-    return ConfigError(f"{option}: {e['msg'].removeprefix('Value error, ')}")
+def _options_of(given: dict) -> dict[str, str]:
+    """The command-line option of each config field in ``given``."""
+    return {field: OPTION_NAMES.get(field, "--" + field.replace("_", "-")) for field in given}
 
 
 def _with_options(cfg, **options):
@@ -99,10 +96,7 @@ def _with_options(cfg, **options):
     given = {k: v for k, v in options.items() if v is not None}
     if not given:
         return cfg
-    try:
-        return type(cfg).model_validate(cfg.model_dump() | given)
-    except ValidationError as err:
-        raise _option_error(err) from None
+    return validated(type(cfg), cfg.model_dump() | given, type(cfg).__name__, _options_of(given))
 
 
 # --------------------------------------------------------------------------- robot
@@ -201,10 +195,8 @@ def movements_cmd(
     )
 
     check_out_file(out, (".yaml", ".yml"))
-    try:
-        settings = MovementSettings(segments=segments, segment_duration_s=segment_s, speed_max_rad_s=speed_max)
-    except ValidationError as err:
-        raise _option_error(err) from None
+    given = {"segments": segments, "segment_duration_s": segment_s, "speed_max_rad_s": speed_max}
+    settings = validated(MovementSettings, given, "movement settings", _options_of(given))
     world = load_world(robot, scenario)
     mset = generate_movements(count, seed, settings)
     save_movements(mset, out)  # written before the (slower) challenge rate, which only reads it

@@ -17,7 +17,6 @@ import numpy as np
 from pydantic import (
     AliasChoices,
     Field,
-    ValidationError,
     field_validator,
     model_validator,
 )
@@ -30,7 +29,7 @@ from igtbench.control.shrink import (
     smooth_future_points,
 )
 from igtbench.defaults import POINT_SMOOTHING_M
-from igtbench.model.config import ConfigError, load_model
+from igtbench.model.config import load_model, validated
 from igtbench.model.world import World
 
 log = logging.getLogger(__name__)
@@ -83,16 +82,8 @@ def load_params(path: Path | str | None, controller: str, **overrides: object) -
     overrides; a bad value is a one-line :class:`ConfigError` naming the file (once) or the option."""
     base = load_model(ControllerParams, path).model_dump(exclude_unset=True) if path else dict(PAPER_PARAMS[controller])
     given = {k: v for k, v in overrides.items() if v is not None}
-    try:
-        return ControllerParams.model_validate(base | given)
-    except ValidationError as err:
-        e = err.errors()[0]
-        field = str(e["loc"][0]) if e["loc"] else ""
-        msg = e["msg"].removeprefix("Value error, ")
-        if field in given:
-            raise ConfigError(f"--{field.replace('_', '-')}: {msg}") from None
-        where = f"{path}" if path else f"{controller} parameters"
-        raise ConfigError(f"{where}: {'.'.join(map(str, e['loc'])) + ': ' if e['loc'] else ''}{msg}") from None
+    options = {k: "--" + k.replace("_", "-") for k in given}
+    return validated(ControllerParams, base | given, str(path) if path else f"{controller} parameters", options)
 
 
 @dataclass

@@ -37,7 +37,13 @@ from igtbench.io import (
     write_atomic,
     write_json,
 )
-from igtbench.model.config import ConfigError, StrictModel, config_digest, load_model
+from igtbench.model.config import (
+    ConfigError,
+    StrictModel,
+    config_digest,
+    load_model,
+    validation_message,
+)
 from igtbench.model.world import load_world
 from igtbench.sim.movements import generate_movements
 
@@ -88,10 +94,7 @@ class AblationConfig(StrictModel):
             try:
                 self.params_of(v, self.eps_ub[0])
             except ValidationError as err:
-                e = err.errors()[0]
-                where = ".".join(map(str, e["loc"]))
-                raise ValueError(f"variants.{name}.params: {where + ': ' if where else ''}"
-                                 f"{e['msg'].removeprefix('Value error, ')}") from None
+                raise ValueError(validation_message(err, f"variants.{name}.params")) from None
         return self
 
     def params_of(self, variant: Variant, eps_ub: float) -> ControllerParams:

@@ -22,7 +22,7 @@ from typing import Any, Literal
 import numpy as np
 import pandas as pd
 import yaml
-from pydantic import Field, model_validator
+from pydantic import Field, ValidationError, model_validator
 
 from igtbench.control.controllers import ControllerParams
 from igtbench.experiments.metrics import METRICS, MetricsConfig, weighted_cost
@@ -43,6 +43,7 @@ from igtbench.model.config import (
     StrictModel,
     config_digest,
     load_model,
+    validation_message,
 )
 
 DEFAULT_TUNING_CONFIG = CONFIG_DIR / "tuning.yaml"
@@ -88,12 +89,10 @@ class TuningConfig(StrictModel):
             values = dict(self.fixed) | {"N": int(corner[0]), "S": corner[1], "eps_ub": corner[2]}
             try:
                 ControllerParams.model_validate(values)
-            except ValueError as err:
-                first = err.errors()[0] if hasattr(err, "errors") else {"loc": (), "msg": str(err)}
-                where = ".".join(map(str, first["loc"]))
+            except ValidationError as err:
                 raise ValueError(f"search: N, S, eps_ub = {corner[0]:g}, {corner[1]:g}, {corner[2]:g} with fixed "
-                                 f"{dict(self.fixed)} is not a valid parameter set ({where + ': ' if where else ''}"
-                                 f"{first['msg'].removeprefix('Value error, ')})") from None
+                                 f"{dict(self.fixed)} is not a valid parameter set "
+                                 f"({validation_message(err, 'parameters')})") from None
         bad = set(self.initial_points) - {"baseline", "predictive"}
         if bad:
             raise ValueError(f"initial_points: unknown controller(s) {', '.join(sorted(bad))}")

@@ -7,6 +7,7 @@ value becomes a :class:`ConfigError` whose one-line message names the file and t
 from __future__ import annotations
 
 import json
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Annotated, Any, TypeVar
 
@@ -275,13 +276,30 @@ def _refuse_duplicates(names: list[str], what: str) -> None:
 M = TypeVar("M", bound=BaseModel)
 
 
-def _format_validation_error(source: str, err: ValidationError) -> str:
+def validation_message(err: ValidationError, source: str, options: Mapping[str, str] | None = None) -> str:
+    """The one line every validation error becomes: ``source: key.path: message; ...``. When the
+    first problem is in a field that a command-line option set (``options``: field -> option
+    name), the line names that option instead: ``--speed-max: ...``."""
+    errors = err.errors()
+    first = errors[0]
+    field = str(first["loc"][0]) if first["loc"] else ""
+    if options and field in options:
+        return f"{options[field]}: {first['msg'].removeprefix('Value error, ')}"
     parts = []
-    for e in err.errors():
+    for e in errors:
         loc = ".".join(str(p) for p in e["loc"])
         msg = e["msg"].removeprefix("Value error, ")
         parts.append(f"{loc}: {msg}" if loc else msg)
     return f"{source}: " + "; ".join(parts)
+
+
+def validated(model: type[M], data: dict[str, Any], source: str, options: Mapping[str, str] | None = None) -> M:
+    """``model`` from values that are already typed (a parsed config merged with command-line
+    options); a bad value is a one-line :class:`ConfigError` (see :func:`validation_message`)."""
+    try:
+        return model.model_validate(data)
+    except ValidationError as err:
+        raise ConfigError(validation_message(err, source, options)) from None
 
 
 MAX_CONFIG_BYTES = 20_000_000  # a config or movements file larger than this is refused unread
@@ -344,7 +362,7 @@ def parse_model(model: type[M], data: Any, source: str) -> M:
     try:
         return model.model_validate_json(_plain(data, source), strict=True)
     except ValidationError as err:
-        raise ConfigError(_format_validation_error(source, err)) from None
+        raise ConfigError(validation_message(err, source)) from None
 
 
 def read_config(path: Path | str, _depth: int = 0) -> Any:
