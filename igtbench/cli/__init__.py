@@ -1,0 +1,62 @@
+"""The ``igtbench`` command line. Only this package wires the parts together: ``common`` holds
+the app and the shared options, ``single`` and ``stages`` the commands, this module the entry
+point and its error handling."""
+
+from __future__ import annotations
+
+import logging
+import sys
+
+import typer
+
+from igtbench.cli import single, stages  # noqa: F401  (registers the commands)
+from igtbench.cli.common import app
+from igtbench.model.config import ConfigError
+
+INTERRUPTED = "interrupted: finished runs are saved; rerun the same command to resume"
+
+
+def _terminate(signum: int, frame: object) -> None:
+    """SIGTERM (a scheduler's or a user's kill) ends the command like Ctrl-C: workers are stopped,
+    finished runs stay saved."""
+    raise KeyboardInterrupt
+
+
+def main() -> None:
+    """Entry point: bad input (a config error, a bad option, an unusable path) becomes one line on
+    stderr and exit status 2; Ctrl-C or SIGTERM exits 130 with the resume hint."""
+    import signal
+
+    try:  # typer >= 0.25 carries its own click
+        from typer._click.exceptions import ClickException, NoArgsIsHelpError
+    except ImportError:  # pragma: no cover - older typer on the stock click
+        from click.exceptions import ClickException, NoArgsIsHelpError
+
+    logging.basicConfig(level=logging.WARNING, format="%(levelname)s: %(message)s")
+    signal.signal(signal.SIGTERM, _terminate)
+    try:
+        # Not standalone: errors reach the handlers below. typer turns a KeyboardInterrupt into
+        # the return value 130 (and an explicit exit into its code).
+        code = app(standalone_mode=False)
+        if code == 130:
+            raise KeyboardInterrupt
+        if isinstance(code, int) and code != 0:
+            sys.exit(code)
+    except ConfigError as err:
+        print(f"error: {err}", file=sys.stderr)
+        sys.exit(2)
+    except (KeyboardInterrupt, typer.Abort):
+        print(INTERRUPTED, file=sys.stderr)
+        sys.exit(130)
+    except typer.Exit as exc:
+        sys.exit(exc.exit_code)
+    except NoArgsIsHelpError as exc:
+        exc.show()
+        sys.exit(0)
+    except ClickException as exc:  # a bad or missing option, an unknown command: one line
+        print(f"error: {exc.format_message()}", file=sys.stderr)
+        sys.exit(2)
+    except OSError as exc:  # e.g. a path too long, a full disk: name the file, no traceback
+        where = f"{exc.filename}: " if exc.filename else ""
+        print(f"error: {where}{exc.strerror or exc}", file=sys.stderr)
+        sys.exit(2)

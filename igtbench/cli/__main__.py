@@ -1,0 +1,5 @@
+"""``python -m igtbench.cli``."""
+
+from igtbench.cli import main
+
+main()

@@ -1,0 +1,93 @@
+"""What every command shares: the Typer app, the common options, and the option helpers."""
+
+from __future__ import annotations
+
+import contextlib
+from collections.abc import Callable, Iterator
+
+import numpy as np
+import typer
+from rich.console import Console
+
+from igtbench.model.config import ConfigError, validated
+
+app = typer.Typer(add_completion=False, no_args_is_help=True, help="MPC collision avoidance with predicted closest points (C-arm benchmark).")
+robot_app = typer.Typer(no_args_is_help=True, help="Inspect the robot model and scenario.")
+app.add_typer(robot_app, name="robot")
+console = Console()
+
+RobotOpt = typer.Option(None, "--robot", help="Robot YAML (default configs/robot/carm.yaml).")
+ScenarioOpt = typer.Option(None, "--scenario", help="Scenario YAML (default configs/scenario/clinical.yaml; configs/scenario/table.yaml with configs/robot/carm_sid_max.yaml is the table-only scene).")
+BaselineParamsOpt = typer.Option(None, "--baseline-params", help="Baseline parameters YAML (default: paper).")
+PredictiveParamsOpt = typer.Option(None, "--predictive-params", help="Predictive parameters YAML (default: paper).")
+MetricsConfigOpt = typer.Option(None, "--metrics-config", help="Metrics config (default configs/metrics.yaml).")
+JobsOpt = typer.Option(0, "--jobs", help="Worker processes (0: one per core).")
+ExecutorOpt = typer.Option("local", "--executor", help="local (processes) or dask.")
+SchedulerOpt = typer.Option(None, "--scheduler", help="Dask scheduler address (default: a local cluster).")
+
+
+def parse_q(text: str | None, n: int, default: np.ndarray) -> np.ndarray:
+    if text is None:
+        return default
+    try:
+        q = np.array([float(v) for v in text.split(",")])
+    except ValueError:
+        raise ConfigError(f"--q: expected {n} comma-separated numbers, got '{text}'") from None
+    if q.shape != (n,):
+        raise ConfigError(f"--q: expected {n} comma-separated numbers, got {q.size}")
+    return q
+
+
+def check_jobs(jobs: int, executor: str = "local") -> None:
+    from igtbench.experiments.parallel import EXECUTORS
+
+    if jobs < 0:
+        raise ConfigError(f"--jobs: must be >= 0, got {jobs}")
+    if jobs > 256:
+        raise ConfigError(f"--jobs: at most 256 worker processes, got {jobs}")
+    if executor not in EXECUTORS:
+        raise ConfigError(f"--executor: must be one of {', '.join(EXECUTORS)}, got '{executor}'")
+
+
+@contextlib.contextmanager
+def progress(label: str, total: int, completed: int = 0) -> Iterator[Callable[[str], None]]:
+    """A progress bar over runs; yields the function to call, with a line about it, as each run finishes."""
+    from rich.progress import (
+        BarColumn,
+        MofNCompleteColumn,
+        Progress,
+        TextColumn,
+        TimeElapsedColumn,
+        TimeRemainingColumn,
+    )
+
+    with Progress(TextColumn(f"[bold]{label}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
+                  TimeRemainingColumn(), TextColumn("{task.fields[last]}"), console=console) as bar:
+        task = bar.add_task(label, total=total, completed=completed, last="")
+        yield lambda text: bar.update(task, advance=1, last=text)
+
+
+def check_segments(mset, sample_times_s: dict[str, float], source: str) -> None:
+    """Every step input must last at least one sample of every controller (name -> its ts_s)."""
+    for name, ts in sample_times_s.items():
+        if mset.settings.segment_duration_s < ts:
+            raise ConfigError(f"{source}: settings.segment_duration_s: {mset.settings.segment_duration_s:g} s is shorter "
+                              f"than the {name} controller's sample time ts_s = {ts:g} s")
+
+
+# Config fields set by command-line options whose names differ from the field's.
+OPTION_NAMES = {"n_initial_points": "--initial-points", "segment_duration_s": "--segment-s",
+                "speed_max_rad_s": "--speed-max"}
+
+
+def options_of(given: dict) -> dict[str, str]:
+    """The command-line option of each config field in ``given``."""
+    return {field: OPTION_NAMES.get(field, "--" + field.replace("_", "-")) for field in given}
+
+
+def with_options(cfg, **options):
+    """``cfg`` (a config model) with the given command-line values (None: not given), validated."""
+    given = {k: v for k, v in options.items() if v is not None}
+    if not given:
+        return cfg
+    return validated(type(cfg), cfg.model_dump() | given, type(cfg).__name__, options_of(given))

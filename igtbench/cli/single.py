@@ -1,0 +1,237 @@
+"""Commands on one robot, one movement set or one run: robot show/check, movements, simulate,
+view, bench."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Optional
+
+import numpy as np
+import typer
+from rich.table import Table
+
+from igtbench.cli.common import (
+    RobotOpt,
+    ScenarioOpt,
+    app,
+    check_segments,
+    console,
+    options_of,
+    parse_q,
+    robot_app,
+)
+from igtbench.model.config import ConfigError, validated
+
+# --------------------------------------------------------------------------- robot
+
+
+@robot_app.command("show")
+def robot_show(
+    out: Path = typer.Option(..., "--out", help="PNG file to write."),
+    robot: Optional[Path] = RobotOpt,
+    scenario: Optional[Path] = ScenarioOpt,
+    q: Optional[str] = typer.Option(None, "--q", help="Configuration Q1,Q2,Q3 in rad (default: start pose)."),
+) -> None:
+    """Draw the hulls coloured by link, the obstacles, and each link's closest points."""
+    from igtbench.io import check_out_file
+    from igtbench.model.world import load_world
+    from igtbench.report.plots import robot_figure, save
+
+    check_out_file(out, (".png", ".pdf", ".svg"))
+    world = load_world(robot, scenario)
+    qv = parse_q(q, world.robot.n_joints, world.scenario.start_q)
+    if not world.robot.within_limits(qv):
+        raise ConfigError(f"--q: {qv.tolist()} is outside the joint limits")
+    save(robot_figure(world, qv), out)
+    console.print(f"wrote {out} (minimum distance {world.distances.min_distance(qv):.4f} m)")
+
+
+@robot_app.command("check")
+def robot_check(robot: Optional[Path] = RobotOpt, scenario: Optional[Path] = ScenarioOpt) -> None:
+    """Print links, hulls, vertices, limits and the minimum distance at the start pose."""
+    from igtbench.model.world import load_world
+
+    world = load_world(robot, scenario)
+    r, s = world.robot, world.scenario
+    q0 = s.start_q
+    hd = world.distances.hull_distances(q0)
+    lim = Table(title=f"robot '{r.name}': joints")
+    for col in ("joint", "axis", "q range [rad]", "v max [rad/s]", "a max [rad/s^2]", "j max [rad/s^3]"):
+        lim.add_column(col)
+    for j, name in enumerate(r.joint_names):
+        lim.add_row(
+            name, str(np.round(r.axes[j], 3).tolist()),
+            f"[{r.limits.q_min[j]:.3g}, {r.limits.q_max[j]:.3g}]",
+            f"{r.limits.v_max[j]:.3g}", f"{r.limits.a_max[j]:.3g}", f"{r.limits.j_max[j]:.3g}",
+        )
+    console.print(lim)
+    hulls = Table(title=f"hulls at the start pose {q0.tolist()} (scenario '{s.name}')")
+    for col in ("link", "hull", "vertices", "distance [m]", "nearest obstacle"):
+        hulls.add_column(col)
+    for h, hull in enumerate(r.hulls):
+        hulls.add_row(
+            r.link_names[hull.link_index], hull.name.split("/", 1)[1], str(len(hull.mesh.vertices)),
+            f"{hd.distance_m[h]:.4f}", s.obstacle_names[hd.obstacle_index[h]],
+        )
+    console.print(hulls)
+    obs = Table(title="obstacles")
+    obs.add_column("obstacle")
+    obs.add_column("vertices")
+    for name, mesh in zip(s.obstacle_names, s.meshes):
+        obs.add_row(name, str(len(mesh.vertices)))
+    console.print(obs)
+    i = int(np.argmin(hd.distance_m))
+    sid = r.spec.source_image_distance
+    if sid is not None:
+        console.print(f"source-image distance: {sid.value_m:.3f} m (range {sid.range_m[0]:.3f}-{sid.range_m[1]:.3f} m; "
+                      f"'{sid.link}' hulls moved {sid.value_m - sid.nominal_m:+.3f} m from their nominal {sid.nominal_m:.3f} m)",
+                      markup=False)
+    console.print(
+        f"end effector: {r.link_names[r.ee_link]}; {len(r.link_names)} links, {len(r.hulls)} hulls, "
+        f"{len(s.meshes)} obstacles\nminimum distance at the start pose: {hd.distance_m[i]:.4f} m "
+        f"({r.hulls[i].name} to {s.obstacle_names[hd.obstacle_index[i]]})"
+    )
+
+
+# --------------------------------------------------------------------------- movements
+
+
+@app.command("movements")
+def movements_cmd(
+    out: Path = typer.Option(..., "--out", help="YAML file to write."),
+    count: int = typer.Option(60, "--count", help="Number of movements."),
+    seed: int = typer.Option(2, "--seed", help="Seed of the set (SeedSequence(seed).spawn(count))."),
+    speed_max: float = typer.Option(0.25, "--speed-max", help="Components uniform in [-v, v] rad/s."),
+    segment_s: float = typer.Option(2.5, "--segment-s", help="Duration of one step input [s]."),
+    segments: int = typer.Option(4, "--segments", help="Step inputs per movement."),
+    robot: Optional[Path] = RobotOpt,
+    scenario: Optional[Path] = ScenarioOpt,
+) -> None:
+    """Generate random step-input movements and report their challenge rate."""
+    from igtbench.io import check_out_file
+    from igtbench.model.world import load_world
+    from igtbench.sim.movements import (
+        MovementSettings,
+        challenge_rate,
+        generate_movements,
+        save_movements,
+    )
+
+    check_out_file(out, (".yaml", ".yml"))
+    given = {"segments": segments, "segment_duration_s": segment_s, "speed_max_rad_s": speed_max}
+    settings = validated(MovementSettings, given, "movement settings", options_of(given))
+    world = load_world(robot, scenario)
+    mset = generate_movements(count, seed, settings)
+    save_movements(mset, out)  # written before the (slower) challenge rate, which only reads it
+    with console.status("following every movement with ideal tracking, no avoidance ..."):
+        rate, runs = challenge_rate(world, mset)
+    d = np.array([r.min_distance_m for r in runs])
+    console.print(
+        f"wrote {count} movements to {out}\nchallenge rate (ideal tracking without avoidance hits an obstacle): "
+        f"{100 * rate:.0f} % ({sum(r.collided for r in runs)}/{count}); samples within 2.5 cm of an obstacle "
+        f"(or in it): {100 * np.mean([r.near_share for r in runs]):.0f} %\nclosest approach: "
+        f"min {d.min():.3f} m, median {np.median(d):.3f} m, max {d.max():.3f} m"
+    )
+
+
+# --------------------------------------------------------------------------- simulate
+
+
+@app.command("simulate")
+def simulate_cmd(
+    controller: str = typer.Option(..., "--controller", help="baseline or predictive."),
+    movements: Path = typer.Option(..., "--movements", help="Movement set YAML (igtbench movements)."),
+    index: int = typer.Option(0, "--index", help="Movement index in the set."),
+    out: Path = typer.Option(..., "--out", help="Output folder."),
+    params: Optional[Path] = typer.Option(None, "--params", help="Parameter YAML (default: the paper's Table II)."),
+    n: Optional[int] = typer.Option(None, "--N", help="Horizon N (overrides --params)."),
+    s: Optional[float] = typer.Option(None, "--S", help="Slack weight S (overrides --params)."),
+    eps_ub: Optional[float] = typer.Option(None, "--eps-ub", help="Slack bound eps_ub [m] (overrides --params)."),
+    solver: Optional[str] = typer.Option(None, "--solver", help="qpoases (default), osqp, daqp, qrqp, ipopt."),
+    robot: Optional[Path] = RobotOpt,
+    scenario: Optional[Path] = ScenarioOpt,
+    force: bool = typer.Option(False, "--force", help="Overwrite the run in a non-empty --out folder."),
+) -> None:
+    """Run one controller on one movement; write trajectory.csv, summary.json and plots."""
+    from igtbench.control.controllers import CONTROLLERS, load_params, make_controller
+    from igtbench.io import check_out_dir, keep_configs, manifest, write_json
+    from igtbench.model.config import DEFAULT_ROBOT, DEFAULT_SCENARIO
+    from igtbench.model.world import load_world
+    from igtbench.report.runs import write_run
+    from igtbench.sim.movements import load_movements
+    from igtbench.sim.simulator import simulate
+
+    if controller not in CONTROLLERS:
+        raise ConfigError(f"--controller: must be one of {', '.join(CONTROLLERS)}, got '{controller}'")
+    prm = load_params(params, controller, N=n, S=s, eps_ub=eps_ub, solver=solver)
+    mset = load_movements(movements)
+    by_index = {m.index: m for m in mset.movements}
+    if index not in by_index:
+        raise ConfigError(f"--index: {index} is not in {movements} (indices {min(by_index)}..{max(by_index)})")
+    world = load_world(robot, scenario)
+    check_segments(mset, {controller: prm.ts_s}, str(movements))
+    check_out_dir(out, "simulate", force, must_be_empty=True)
+    try:
+        ctrl = make_controller(controller, world, prm)
+    except ValueError as err:
+        raise ConfigError(f"{params or 'parameters'}: {err}") from None
+    from igtbench.control.qp import quiet_stdout
+
+    with console.status(f"simulating {controller} on movement {index} ..."), quiet_stdout():
+        traj = simulate(world, ctrl, by_index[index])
+    summ = write_run(traj, out, prm.distance_lower_bound, prm.eps_ub, {"params": prm.model_dump()})
+    digests = keep_configs(out, robot or DEFAULT_ROBOT, scenario or DEFAULT_SCENARIO)
+    write_json(out / "manifest.json", manifest(
+        {"controller": controller, "params": prm.model_dump(), "movements_file": str(movements), "index": index,
+         "robot": str(robot or "default"), "scenario": str(scenario or "default"), **digests},
+        seed=mset.seed,
+    ))
+    console.print(
+        f"{controller} on movement {index}: collided={summ['collided']}, min distance {summ['min_distance_m']:.4f} m, "
+        f"QP failures {summ['qp_failures']}, {summ['steps']} steps, mean step {summ['mean_step_ms']:.2f} ms -> {out}"
+    )
+
+
+@app.command("view")
+def view_cmd(
+    run_dir: Path = typer.Argument(..., help="Folder of igtbench simulate, evaluate or study."),
+    out: Path = typer.Option(..., "--out", help="HTML file to write (self-contained, opens offline)."),
+    movement: Optional[int] = typer.Option(None, "--movement", help="Movement (or trial) of an evaluate/study folder (default: the first)."),
+    controller: str = typer.Option("predictive", "--controller", help="Controller of an evaluate/study folder."),
+    gif: bool = typer.Option(False, "--gif", help="Also write a short GIF next to the HTML file (same name, .gif)."),
+    max_frames: int = typer.Option(200, "--max-frames", help="Samples shown in the HTML animation at most."),
+) -> None:
+    """Replay a run in 3-D: hulls, table, current and predicted closest points, distance; play / pause / scrub."""
+    from igtbench.report.viewer import load_replay, write_gif, write_html
+
+    if max_frames < 2:
+        raise ConfigError(f"--max-frames: must be at least 2, got {max_frames}")
+    from igtbench.io import check_out_file
+
+    check_out_file(out, (".html", ".htm"))
+    with console.status("loading the run ..."):
+        replay = load_replay(run_dir, movement, controller)
+    with console.status(f"writing {out} ..."):
+        write_html(replay, out, max_frames)
+    console.print(f"wrote {out} ({len(replay.q)} samples, {len(replay.world.robot.hulls)} hulls)", markup=False)
+    if gif:
+        path = out.with_suffix(".gif")
+        with console.status(f"writing {path} ..."):
+            write_gif(replay, path)
+        console.print(f"wrote {path}", markup=False)
+
+
+@app.command("bench")
+def bench_cmd(
+    out: Path = typer.Option(Path("results/bench"), "--out", help="Output folder (bench.json, bench.md)."),
+    quick: bool = typer.Option(False, "--quick", help="Fewer movements and steps."),
+) -> None:
+    """Time the control step: breakdown, IPOPT NLP reference, bare floor, scaling."""
+    from igtbench.io import check_out_dir
+    from igtbench.report.bench import bench_markdown, run_bench, write_bench
+
+    check_out_dir(out, "bench")
+    res = run_bench(quick, say=lambda m: console.print(m, markup=False))
+    write_bench(res, out)
+    print(bench_markdown(res))
+    console.print(f"wrote {out}/bench.json and bench.md", markup=False)

@@ -1,0 +1,263 @@
+"""Commands that run a stage over many runs: evaluate, study, report, ablate, tune, reproduce.
+Each parses its options and calls the stage, which owns its folder and manifest."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Optional
+
+import typer
+
+from igtbench.cli.common import (
+    BaselineParamsOpt,
+    ExecutorOpt,
+    JobsOpt,
+    MetricsConfigOpt,
+    PredictiveParamsOpt,
+    RobotOpt,
+    ScenarioOpt,
+    SchedulerOpt,
+    app,
+    check_jobs,
+    check_segments,
+    console,
+    progress,
+    with_options,
+)
+from igtbench.experiments.parallel import Runner
+from igtbench.model.config import ConfigError
+
+# --------------------------------------------------------------------------- evaluate
+
+EVALUATION_SEED = 2  # the tuning set uses seed 1; the evaluation set must differ
+
+
+def _params_or_exit(path: Path | None, controller: str):
+    from igtbench.control.controllers import load_params
+
+    return load_params(path, controller)
+
+
+@app.command("evaluate")
+def evaluate_cmd(
+    out: Path = typer.Option(..., "--out", help="Output folder."),
+    movements: Optional[Path] = typer.Option(None, "--movements", help="Movement set YAML (else --count/--seed)."),
+    count: int = typer.Option(60, "--count", help="Number of generated movements."),
+    seed: int = typer.Option(EVALUATION_SEED, "--seed", help="Seed of the generated movements."),
+    baseline_params: Optional[Path] = BaselineParamsOpt,
+    predictive_params: Optional[Path] = PredictiveParamsOpt,
+    metrics_config: Optional[Path] = MetricsConfigOpt,
+    jobs: int = JobsOpt,
+    force: bool = typer.Option(False, "--force", help="Overwrite a finished evaluation in --out."),
+    executor: str = ExecutorOpt,
+    scheduler: Optional[str] = SchedulerOpt,
+    robot: Optional[Path] = RobotOpt,
+    scenario: Optional[Path] = ScenarioOpt,
+) -> None:
+    """Run both controllers on the same movements; write metrics, Table III and Fig. 5."""
+    import time
+
+    from igtbench.experiments import evaluation as ev
+    from igtbench.experiments.metrics import load_metrics_config
+    from igtbench.io import check_out_dir
+    from igtbench.model.world import load_world
+    from igtbench.sim.movements import generate_movements, load_movements
+
+    check_jobs(jobs, executor)
+    started = time.time()
+    mcfg = load_metrics_config(metrics_config)
+    params = {"baseline": _params_or_exit(baseline_params, "baseline"),
+              "predictive": _params_or_exit(predictive_params, "predictive")}
+    load_world(robot, scenario)  # validate the files before starting workers
+    mset = load_movements(movements) if movements else generate_movements(count, seed)
+    check_segments(mset, {c: p.ts_s for c, p in params.items()}, str(movements or "--count/--seed"))
+    check_out_dir(out, "evaluation", force)
+    spec = ev.EvaluationSpec(
+        robot=str(robot) if robot else None, scenario=str(scenario) if scenario else None,
+        movements=ev.movement_records(mset.movements),
+        params={c: p.model_dump() for c, p in params.items()}, d_min_m=mcfg.d_min_m,
+    )
+    with progress("evaluate", 2 * len(mset), 0 if force else ev.finished_runs(out)) as advance:
+        def on_done(r: dict) -> None:
+            advance(f"{r['controller']} #{r['movement']}: d_ob {r['d_ob_m']:.3f} m")
+
+        with Runner(jobs, executor, scheduler) as runner:
+            ev.run_evaluation(out, spec, runner, mset.seed, force, on_done=on_done, config={
+                "metrics": mcfg.model_dump(), "movements_file": str(movements) if movements else None,
+                "count": len(mset), "movement_settings": mset.settings.model_dump()})
+    print((out / "table.md").read_text())
+    console.print(f"wrote {out}/ (metrics.csv, table.csv/md/tex, prediction_error.csv/png, manifest.json) "
+                  f"in {time.time() - started:.0f} s")
+
+
+@app.command("study")
+def study_cmd(
+    out: Path = typer.Option(..., "--out", help="Output folder."),
+    participants: Optional[int] = typer.Option(None, "--participants", help="Simulated participants (default: config's, 21)."),
+    trials: Optional[int] = typer.Option(None, "--trials", help="Trials per participant and controller (default: config's, 6)."),
+    seed: Optional[int] = typer.Option(None, "--seed", help="Seed of the population and targets (default: config's)."),
+    config: Optional[Path] = typer.Option(None, "--config", help="Study config (default configs/study.yaml)."),
+    baseline_params: Optional[Path] = BaselineParamsOpt,
+    predictive_params: Optional[Path] = PredictiveParamsOpt,
+    metrics_config: Optional[Path] = MetricsConfigOpt,
+    jobs: int = JobsOpt,
+    force: bool = typer.Option(False, "--force", help="Overwrite a finished study in --out."),
+    executor: str = ExecutorOpt,
+    scheduler: Optional[str] = SchedulerOpt,
+) -> None:
+    """Virtual-operator study: simulated participants drive both controllers to targets (Table III, VR rows)."""
+    from igtbench.experiments.evaluation import finished_runs
+    from igtbench.experiments.metrics import load_metrics_config
+    from igtbench.experiments.paper import REFERENCE
+    from igtbench.experiments.study import run_study
+    from igtbench.io import check_out_dir
+    from igtbench.model.config import read_yaml
+    from igtbench.model.world import load_world
+    from igtbench.sim.operators import load_study_config
+
+    check_jobs(jobs, executor)
+    cfg = load_study_config(config)
+    cfg = with_options(cfg, participants=participants, trials=trials, seed=seed)
+    mcfg = load_metrics_config(metrics_config)
+    params = {"baseline": _params_or_exit(baseline_params, "baseline").model_dump(),
+              "predictive": _params_or_exit(predictive_params, "predictive").model_dump()}
+    world = load_world()
+    check_out_dir(out, "study", force)
+    reference = read_yaml(REFERENCE)["table_iii_vr"]["collisions_pct"]
+    with progress("study", 2 * cfg.participants * cfg.trials, 0 if force else finished_runs(out)) as advance:
+        def on_done(r: dict) -> None:
+            advance(f"{r['controller']} P{r['participant']} T{r['trial']}: "
+                    f"{'collided' if r['collided'] else 'clear'}, {'reached' if r['reached'] else 'not reached'}")
+
+        with Runner(jobs, executor, scheduler) as runner:
+            run_study(out, world, cfg, params, mcfg.d_min_m, runner, force, on_done, reference,
+                      {"metrics": mcfg.model_dump()})
+    print((out / "table.md").read_text())
+    print((out / "collisions.md").read_text())
+    console.print(f"wrote {out}/ (trials.csv, metrics.csv, table.*, collisions.*, prediction_error.*, manifest.json)",
+                  markup=False)
+
+
+@app.command("report")
+def report_cmd(run_dir: Path = typer.Argument(..., help="Folder written by igtbench evaluate.")) -> None:
+    """Rebuild Table III and Fig. 5 from metrics.csv and prediction_error.csv."""
+    from igtbench.experiments.evaluation import report_from_dir
+
+    report_from_dir(run_dir)
+    print((run_dir / "table.md").read_text())
+
+
+@app.command("ablate")
+def ablate_cmd(
+    out: Path = typer.Option(..., "--out", help="Output folder."),
+    config: Optional[Path] = typer.Option(None, "--config", help="Ablation config (default experiments/ablation.yaml)."),
+    quick: bool = typer.Option(False, "--quick", help="The config's small 'quick' sizes (a smoke run)."),
+    metrics_config: Optional[Path] = MetricsConfigOpt,
+    jobs: int = JobsOpt,
+    force: bool = typer.Option(False, "--force", help="Overwrite a finished ablation in --out."),
+    executor: str = ExecutorOpt,
+    scheduler: Optional[str] = SchedulerOpt,
+) -> None:
+    """Equal-margin ablation: every controller variant at the same N and S over eps_ub, per scene."""
+    from igtbench.experiments.ablation import check_scenes, n_runs, run_ablation
+    from igtbench.experiments.evaluation import finished_runs
+    from igtbench.experiments.metrics import load_metrics_config
+    from igtbench.io import check_out_dir
+
+    check_jobs(jobs, executor)
+    mcfg = load_metrics_config(metrics_config)
+    check_scenes(config)
+    check_out_dir(out, "ablation", force)
+    with progress("ablate", n_runs(config, quick), 0 if force else finished_runs(out)) as advance:
+        def on_done(r: dict) -> None:
+            advance(f"{r['scene']} {r['variant']} eps_ub {r['eps_ub']:g} #{r['movement']}")
+
+        with Runner(jobs, executor, scheduler) as runner:
+            run_ablation(out, config, quick, mcfg.d_min_m, runner, force, on_done)
+    print((out / "ablation.md").read_text())
+    console.print(f"wrote {out}/ (runs.csv, ablation.csv/md/tex/png, manifest.json)", markup=False)
+
+
+# --------------------------------------------------------------------------- tune
+
+TUNING_SEED = 1
+
+
+@app.command("tune")
+def tune_cmd(
+    controller: str = typer.Option(..., "--controller", help="baseline or predictive."),
+    out: Path = typer.Option(..., "--out", help="Output folder."),
+    movements: Optional[Path] = typer.Option(None, "--movements", help="Tuning movements YAML (else --count/--seed)."),
+    count: int = typer.Option(30, "--count", help="Number of generated tuning movements."),
+    seed: int = typer.Option(TUNING_SEED, "--seed", help="Seed of the generated tuning movements."),
+    calls: Optional[int] = typer.Option(None, "--calls", help="Objective evaluations (default: the config's, 40)."),
+    n_initial: Optional[int] = typer.Option(None, "--initial-points", help="Random initial points (default: config's)."),
+    config: Optional[Path] = typer.Option(None, "--config", help="Tuning config (default configs/tuning.yaml)."),
+    metrics_config: Optional[Path] = MetricsConfigOpt,
+    jobs: int = JobsOpt,
+    executor: str = ExecutorOpt,
+    scheduler: Optional[str] = SchedulerOpt,
+    resume: bool = typer.Option(False, "--resume", help="Continue an interrupted tune in --out."),
+    robot: Optional[Path] = RobotOpt,
+    scenario: Optional[Path] = ScenarioOpt,
+) -> None:
+    """Tune N, S and eps_ub of one controller by Bayesian optimisation (Table II)."""
+    from igtbench.control.controllers import CONTROLLERS
+    from igtbench.experiments import tuning
+    from igtbench.experiments.evaluation import movement_records
+    from igtbench.experiments.metrics import load_metrics_config
+    from igtbench.io import check_out_dir
+    from igtbench.model.world import load_world
+    from igtbench.sim.movements import generate_movements, load_movements
+
+    if controller not in CONTROLLERS:
+        raise ConfigError(f"--controller: must be one of {', '.join(CONTROLLERS)}, got '{controller}'")
+    check_jobs(jobs, executor)
+    cfg = tuning.load_tuning_config(config)
+    cfg = with_options(cfg, calls=calls, n_initial_points=n_initial)
+    mcfg = load_metrics_config(metrics_config)
+    load_world(robot, scenario)
+    mset = load_movements(movements) if movements else generate_movements(count, seed)
+    ts = tuning.params_for([cfg.search.N.low, cfg.search.S.low, cfg.search.eps_ub.low], cfg.fixed)["ts_s"]
+    check_segments(mset, {controller: ts}, str(movements or "--count/--seed"))
+    check_out_dir(out, "tune")
+    setup = tuning.TuneSetup(controller, cfg, mcfg, movement_records(mset.movements),
+                             str(robot) if robot else None, str(scenario) if scenario else None)
+
+    def on_call(i: int, row: dict, replayed: bool) -> None:
+        tag = "replayed" if replayed else f"{row['wall_time_s']:.0f} s"
+        console.print(f"call {i + 1:>3}/{cfg.calls}  N={row['N']:>2}  S={row['S']:.3g}  eps_ub={row['eps_ub']:.3g}  "
+                      f"cost={row['cost']:.4f}  collisions={row['collisions']}  ({tag})", markup=False, soft_wrap=True)
+
+    with Runner(jobs, executor, scheduler) as runner:
+        frame = tuning.tune(setup, out, resume, runner, on_call, seed=mset.seed, config={
+            "movements_file": str(movements) if movements else None, "count": len(mset),
+            "movement_settings": mset.settings.model_dump()})
+    summary = tuning.tuning_summary(frame, cfg, controller)
+    console.print(f"best: N={summary['best']['N']}, S={summary['best']['S']:.3g}, eps_ub={summary['best']['eps_ub']:.3g} "
+                  f"(cost {summary['best_cost']:.4f}, call {summary['best_call']}) -> {out}/best.yaml", markup=False)
+
+
+# --------------------------------------------------------------------------- reproduce
+
+
+@app.command("reproduce")
+def reproduce_cmd(
+    out: Path = typer.Option(Path("results/paper"), "--out", help="Output folder."),
+    pipeline: Optional[Path] = typer.Option(None, "--pipeline", help="Pipeline YAML (default experiments/paper.yaml)."),
+    quick: bool = typer.Option(False, "--quick", help="Run the pipeline's small 'quick' sizes."),
+    jobs: int = JobsOpt,
+    executor: str = ExecutorOpt,
+    scheduler: Optional[str] = SchedulerOpt,
+) -> None:
+    """The paper's pipeline: tune both controllers, evaluate them, write Tables II/III and Fig. 5."""
+    from igtbench.experiments.paper import load_pipeline, reproduce
+    from igtbench.io import check_out_dir
+
+    check_jobs(jobs, executor)
+    load_pipeline(pipeline, quick)
+    check_out_dir(out, "reproduce")
+    with Runner(jobs, executor, scheduler) as runner:
+        summary = reproduce(out, pipeline, quick, runner, say=lambda m: console.print(m, markup=False, soft_wrap=True))
+    print((out / "README.md").read_text())
+    console.print(f"done in {summary['wall_time_s'] / 60:.1f} min -> {out}/", markup=False)
