@@ -15,7 +15,7 @@ from threadpoolctl import threadpool_limits as _threadpool_limits  # noqa: E402
 
 _threadpool_limits(1, user_api="blas")
 
-from igtbench.model.distance import PairDistance, distance_between  # noqa: E402
+from igtbench.model.pair_distance import PairDistance, distance_between  # noqa: E402
 
 __all__ = ["PairDistance", "distance_between"]
 __version__ = "0.1.0"

@@ -6,8 +6,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from igtbench.model.distance import distance_between
 from igtbench.model.geometry import HullMesh
+from igtbench.model.pair_distance import distance_between
 
 
 class ShrinkError(RuntimeError):

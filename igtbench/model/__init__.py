@@ -4,7 +4,8 @@
 - ``geometry``: shape primitives and convex hulls.
 - ``robot``: the C-arm's kinematics, symbolic and numeric (``Robot``).
 - ``scenario``: the obstacles and the start pose (``Scenario``).
-- ``distance``: signed hull distances through python-fcl (``DistanceModel``, ``distance_between``).
+- ``pair_distance``: the certified signed distance of one hull pair (``distance_between``).
+- ``distance``: the whole robot against the scene, batched (``DistanceModel``).
 - ``world``: a robot in a scenario with its distance model (``World``, ``load_world``).
 """
 
@@ -13,7 +14,7 @@ from igtbench._exports import lazy_exports
 _OFFERS = {
     "ConfigError": "config", "load_model": "config", "RobotSpec": "config", "ScenarioSpec": "config",
     "Robot": "robot", "Scenario": "scenario",
-    "DistanceModel": "distance", "PairDistance": "distance", "distance_between": "distance",
+    "DistanceModel": "distance", "PairDistance": "pair_distance", "distance_between": "pair_distance",
     "World": "world", "build_world": "world", "load_world": "world",
 }
 __all__ = sorted(_OFFERS)

@@ -1,17 +1,9 @@
-"""Distances between the robot's convex hulls and the obstacles (Eq. 1), with python-fcl.
+"""Distances between the robot's convex hulls and the obstacles (Eq. 1), batched.
 
 Every hull becomes one ``fcl.Convex`` built once; a query only moves the robot's objects with
-``setTransform``. Distances are signed: negative (penetration depth) when two hulls intersect.
+``setTransform``, and many configurations or points go through one call. Each fcl answer that is
+about to be used is certified, and recomputed when it fails (:mod:`igtbench.model.pair_distance`).
 Normals are unit vectors from the obstacle's witness point toward the robot's.
-
-python-fcl 0.7's GJK (libccd) sometimes stops early when features are exactly parallel (fcl
-issue #508; the solver-type switch of the C++ library is not reachable from Python): for the
-tube under the table during a pure angulation it reported 0.38 m for a true 0.20 m. Every
-positive answer that is about to be used is therefore *certified*: with ``n`` the unit vector
-between the witness points, the slab between the two supporting planes normal to ``n`` must be
-as wide as the distance (a lower bound equal to the upper bound ``|p_a - p_b|``). An answer that
-fails is recomputed with the arguments swapped (GJK then starts elsewhere) and, failing that,
-with fcl's exact triangle-mesh distance (BVH models of the same hulls).
 """
 
 from __future__ import annotations
@@ -22,130 +14,21 @@ from dataclasses import dataclass
 import fcl
 import numpy as np
 
-from igtbench.model.geometry import HullMesh, convex_hull
+from igtbench.model.geometry import HullMesh
+from igtbench.model.pair_distance import (
+    CERT_TOL_M,
+    EPS_NORMAL,
+    POINT_RADIUS_M,
+    Body,
+    PairDistance,
+    bvh_model,
+    fcl_request,
+    normal_between,
+    robust_query,
+    tiny_octahedron,
+)
 from igtbench.model.robot import Robot
 from igtbench.model.scenario import Scenario
-
-_EPS_NORMAL = 1e-9
-_POINT_RADIUS_M = 1e-6  # a point is queried as a tiny sphere; its radius is added back
-
-
-def _fcl_convex(mesh: HullMesh) -> fcl.Convex:
-    return fcl.Convex(mesh.vertices, len(mesh.triangles), mesh.fcl_faces())
-
-
-def _request() -> fcl.DistanceRequest:
-    return fcl.DistanceRequest(enable_nearest_points=True, enable_signed_distance=True)
-
-
-@dataclass(frozen=True)
-class PairDistance:
-    """Signed distance between two convex sets with witness points and normal (b toward a)."""
-
-    distance_m: float
-    point_a: np.ndarray
-    point_b: np.ndarray
-    normal: np.ndarray
-
-    @property
-    def collision(self) -> bool:
-        return self.distance_m < 0.0
-
-
-def _normal(point_a: np.ndarray, point_b: np.ndarray, distance_m: float, fallback: np.ndarray) -> np.ndarray:
-    """Unit normal from b to a: ``(p_a - p_b) / d`` (also right when d < 0), else ``fallback``."""
-    diff = point_a - point_b
-    if abs(distance_m) > _EPS_NORMAL and np.linalg.norm(diff) > _EPS_NORMAL:
-        n = diff / distance_m
-        return n / np.linalg.norm(n)
-    norm = np.linalg.norm(fallback)
-    return fallback / norm if norm > _EPS_NORMAL else np.array([0.0, 0.0, 1.0])
-
-
-def _query(obj_a: fcl.CollisionObject, obj_b: fcl.CollisionObject, request: fcl.DistanceRequest) -> tuple[float, np.ndarray, np.ndarray]:
-    result = fcl.DistanceResult()
-    d = fcl.distance(obj_a, obj_b, request, result)
-    return float(d), np.asarray(result.nearest_points[0], dtype=float), np.asarray(result.nearest_points[1], dtype=float)
-
-
-_CERT_TOL_M = 1e-6  # fcl's GJK tolerance: answers within it of the certified bound are accepted
-_PLAIN_REQUEST = fcl.DistanceRequest(enable_nearest_points=True)
-
-
-def _tiny_octahedron(radius: float) -> HullMesh:
-    """An octahedron with vertices at ``radius`` on the axes, outward-wound (inside the point's sphere)."""
-    v = radius * np.array([[1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1], [0, 0, -1]], dtype=float)
-    tri = np.array([[0, 2, 4], [2, 1, 4], [1, 3, 4], [3, 0, 4], [2, 0, 5], [1, 2, 5], [3, 1, 5], [0, 3, 5]])
-    return HullMesh(v, tri)
-
-
-def _bvh(mesh: HullMesh) -> fcl.BVHModel:
-    model = fcl.BVHModel()
-    model.beginModel(len(mesh.vertices), len(mesh.triangles))
-    model.addSubModel(mesh.vertices, mesh.triangles)
-    model.endModel()
-    return model
-
-
-@dataclass
-class _Body:
-    """A hull as fcl objects (GJK convex, and a triangle mesh for the exact fallback) and its pose."""
-
-    convex: fcl.CollisionObject
-    mesh: HullMesh  # vertices in the body's own frame
-    rot: np.ndarray
-    trans: np.ndarray
-    bvh: fcl.CollisionObject | None = None
-
-    @classmethod
-    def of(cls, mesh: HullMesh) -> "_Body":
-        return cls(fcl.CollisionObject(_fcl_convex(mesh), fcl.Transform()), mesh, np.eye(3), np.zeros(3))
-
-    def place(self, tf: fcl.Transform, rot: np.ndarray, trans: np.ndarray) -> None:
-        self.convex.setTransform(tf)
-        self.rot, self.trans = rot, trans
-
-    def support_min(self, n: np.ndarray) -> float:
-        """min over the body of n . x (world coordinates)."""
-        return float((self.mesh.vertices @ (self.rot.T @ n)).min() + n @ self.trans)
-
-    def exact_object(self) -> fcl.CollisionObject:
-        if self.bvh is None:
-            self.bvh = fcl.CollisionObject(_bvh(self.mesh), fcl.Transform())
-        self.bvh.setTransform(fcl.Transform(self.rot, self.trans))
-        return self.bvh
-
-
-def _certified(d: float, pa: np.ndarray, pb: np.ndarray, a: _Body, b: _Body) -> bool:
-    """Is a positive answer exact? The slab normal to p_a - p_b must separate a and b by d."""
-    n = (pa - pb) / d
-    gap = a.support_min(n) + b.support_min(-n)
-    return gap >= d - _CERT_TOL_M
-
-
-def _robust_query(a: _Body, b: _Body, request: fcl.DistanceRequest) -> tuple[float, np.ndarray, np.ndarray]:
-    """fcl's signed distance between two placed bodies, certified when positive (module doc)."""
-    d, pa, pb = _query(a.convex, b.convex, request)
-    if d <= _CERT_TOL_M:
-        if d > -_CERT_TOL_M:  # touching, or a penetration GJK reported as touching: ask again
-            d2, pb2, pa2 = _query(b.convex, a.convex, request)
-            if d2 < d:
-                return d2, pa2, pb2
-        return d, pa, pb
-    if _certified(d, pa, pb, a, b):
-        return d, pa, pb
-    d2, pb2, pa2 = _query(b.convex, a.convex, request)
-    if 0.0 < d2 < d and _certified(d2, pa2, pb2, a, b):
-        return d2, pa2, pb2
-    d3, pa3, pb3 = _query(a.exact_object(), b.exact_object(), _PLAIN_REQUEST)  # exact when separated
-    return (d3, pa3, pb3) if d3 < d else (d, pa, pb)
-
-
-def distance_between(vertices_a: np.ndarray, vertices_b: np.ndarray) -> PairDistance:
-    """Signed distance between the convex hulls of two (n, 3) point sets in world coordinates."""
-    mesh_a, mesh_b = convex_hull(vertices_a), convex_hull(vertices_b)
-    d, pa, pb = _robust_query(_Body.of(mesh_a), _Body.of(mesh_b), _request())
-    return PairDistance(d, pa, pb, _normal(pa, pb, d, mesh_a.centre - mesh_b.centre))
 
 
 @dataclass(frozen=True)
@@ -232,19 +115,19 @@ class DistanceModel:
     def __init__(self, robot: Robot, scenario: Scenario) -> None:
         self.robot = robot
         self.scenario = scenario
-        self._request = _request()
+        self.fcl_request = fcl_request()
         # One set of robot bodies per configuration of a batched query (see link_distances_at);
         # the "a" index of a pair runs over all of them: slot k's hull h is k * n_hulls + h.
-        self._bodies: list[_Body] = []
+        self._bodies: list[Body] = []
         self._convex: list[fcl.CollisionObject] = []
-        self._obstacles = [_Body.of(m) for m in scenario.meshes]
+        self._obstacles = [Body.of(m) for m in scenario.meshes]
         self._obstacle_convex = [b.convex for b in self._obstacles]
         # The exact fallback measures the point as a tiny octahedron mesh: fcl's sphere-to-mesh
         # distance returns the sphere's witness in the sphere's own frame and in swapped order, so its
         # normals were wrong (mesh-to-mesh witnesses are in world coordinates, in order).
-        self._point = _Body(fcl.CollisionObject(fcl.Sphere(_POINT_RADIUS_M), fcl.Transform()),
+        self._point = Body(fcl.CollisionObject(fcl.Sphere(POINT_RADIUS_M), fcl.Transform()),
                             HullMesh(np.zeros((1, 3)), np.zeros((0, 3), dtype=int)), np.eye(3), np.zeros(3),
-                            bvh=fcl.CollisionObject(_bvh(_tiny_octahedron(_POINT_RADIUS_M)), fcl.Transform()))
+                            bvh=fcl.CollisionObject(bvh_model(tiny_octahedron(POINT_RADIUS_M)), fcl.Transform()))
         self._eye = np.eye(3)
         self._hull_vertices = _padded([h.mesh.vertices for h in robot.hulls])  # link frame
         self._obstacle_vertices_neg = -_padded([m.vertices for m in scenario.meshes])  # world frame, negated
@@ -273,7 +156,7 @@ class DistanceModel:
         if len(self._bodies) >= n_slots * self.n_hulls:
             return
         while len(self._bodies) < n_slots * self.n_hulls:
-            self._bodies.extend(_Body.of(h.mesh) for h in self.robot.hulls)
+            self._bodies.extend(Body.of(h.mesh) for h in self.robot.hulls)
         self._convex = [b.convex for b in self._bodies]
 
     def _slots_of(self, n_slots: int) -> _Slots:
@@ -327,7 +210,7 @@ class DistanceModel:
         """fcl's (uncertified) signed distances and witness points of the pairs (hulls[k], obstacles[k])."""
         k = len(hulls)
         d, pa, pb = np.empty(k), np.empty((k, 3)), np.empty((k, 3))
-        convex, obstacle_convex, request = self._convex, self._obstacle_convex, self._request
+        convex, obstacle_convex, request = self._convex, self._obstacle_convex, self.fcl_request
         for i, (h, m) in enumerate(zip(hulls.tolist(), obstacles.tolist())):
             result = fcl.DistanceResult()
             d[i] = fcl.distance(convex[h], obstacle_convex[m], request, result)
@@ -338,7 +221,7 @@ class DistanceModel:
         """The same for the points ``points[k]`` (each a tiny sphere)."""
         k = len(points)
         d, pa, pb = np.empty(k), np.empty((k, 3)), np.empty((k, 3))
-        sphere, obstacle_convex, request = self._point.convex, self._obstacle_convex, self._request
+        sphere, obstacle_convex, request = self._point.convex, self._obstacle_convex, self.fcl_request
         for i, m in enumerate(obstacles.tolist()):
             sphere.setTranslation(points[i])  # the sphere's rotation is always the identity
             result = fcl.DistanceResult()
@@ -350,15 +233,15 @@ class DistanceModel:
                  obstacles: np.ndarray) -> np.ndarray:
         """Indices whose answer needs the robust path: a positive answer whose slab certificate
         fails (``own_vertices`` (k, V, 3) world), or a touching one (module doc)."""
-        positive = d > _CERT_TOL_M
+        positive = d > CERT_TOL_M
         if not positive.all():
             idx = np.flatnonzero(positive)
-            touching = np.flatnonzero(~positive & (d > -_CERT_TOL_M))
+            touching = np.flatnonzero(~positive & (d > -CERT_TOL_M))
             return np.concatenate([idx[self._to_redo(d[idx], pa[idx], pb[idx], own_vertices[idx], obstacles[idx])],
                                    touching])
         n = ((pa - pb) / d[:, None])[:, :, None]
         gap = (own_vertices @ n).min(axis=(1, 2)) + (self._obstacle_vertices_neg[obstacles] @ n).min(axis=(1, 2))
-        return np.flatnonzero(gap < d - _CERT_TOL_M)
+        return np.flatnonzero(gap < d - CERT_TOL_M)
 
     def _certify_hulls(self, hulls: np.ndarray, obstacles: np.ndarray, d: np.ndarray, pa: np.ndarray,
                        pb: np.ndarray) -> None:
@@ -369,13 +252,13 @@ class DistanceModel:
         for i in self._to_redo(d, pa, pb, world, obstacles).tolist():
             body, li = self._bodies[hulls[i]], self._hull_links[hulls[i]]
             body.rot, body.trans = self._rot[li], self._trans[li]
-            d[i], pa[i], pb[i] = _robust_query(body, self._obstacles[obstacles[i]], self._request)
+            d[i], pa[i], pb[i] = robust_query(body, self._obstacles[obstacles[i]], self.fcl_request)
 
     def _certify_points(self, points: np.ndarray, obstacles: np.ndarray, d: np.ndarray, pa: np.ndarray,
                         pb: np.ndarray) -> None:
         for i in self._to_redo(d, pa, pb, points[:, None, :], obstacles).tolist():
             self._point.place(fcl.Transform(self._eye, points[i]), self._eye, points[i])
-            d[i], pa[i], pb[i] = _robust_query(self._point, self._obstacles[obstacles[i]], self._request)
+            d[i], pa[i], pb[i] = robust_query(self._point, self._obstacles[obstacles[i]], self.fcl_request)
 
     def _nearest(self, pairs: _Pairs, bounds: np.ndarray, run: QueryFn,
                  certify: Callable[..., None]) -> tuple[np.ndarray, ...]:
@@ -409,7 +292,7 @@ class DistanceModel:
 
     def _normals(self, p_rob: np.ndarray, p_obs: np.ndarray, dist: np.ndarray, fallback: np.ndarray) -> np.ndarray:
         diff = p_rob - p_obs
-        ok = (np.abs(dist) > _EPS_NORMAL) & (np.sqrt((diff * diff).sum(axis=1)) > _EPS_NORMAL)
+        ok = (np.abs(dist) > EPS_NORMAL) & (np.sqrt((diff * diff).sum(axis=1)) > EPS_NORMAL)
         if ok.all():
             normal = diff / dist[:, None]
             return normal / np.sqrt((normal * normal).sum(axis=1))[:, None]
@@ -417,7 +300,7 @@ class DistanceModel:
         normal[ok] = diff[ok] / dist[ok, None]
         normal[ok] /= np.linalg.norm(normal[ok], axis=1, keepdims=True)
         for i in np.flatnonzero(~ok):  # touching: fall back to the centre-to-centre direction
-            normal[i] = _normal(p_rob[i], p_obs[i], dist[i], fallback[i])
+            normal[i] = normal_between(p_rob[i], p_obs[i], dist[i], fallback[i])
         return normal
 
     def _hull_results(self, pairs: _Pairs, qs: np.ndarray, with_hull: bool) -> list[tuple[HullDistances, np.ndarray]]:
@@ -468,7 +351,7 @@ class DistanceModel:
         _, bounds = self._place(np.asarray(q, dtype=float)[None])
         (hull,), (which,), (d,), (pa,), (pb,) = self._nearest(self._pairs_of("whole", 1), bounds, self._fcl_hulls,
                                                               self._certify_hulls)
-        return PairDistance(float(d), pa, pb, _normal(pa, pb, d, self._hull_centres[hull] - self._obstacle_centres[which]))
+        return PairDistance(float(d), pa, pb, normal_between(pa, pb, d, self._hull_centres[hull] - self._obstacle_centres[which]))
 
     def link_min_distances(self, q: np.ndarray) -> np.ndarray:
         """Minimum signed distance of each link (shape (n_links,))."""
@@ -476,11 +359,11 @@ class DistanceModel:
 
     def _points_nearest(self, pts: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Per point: signed distance to the nearest obstacle, the obstacle's witness point, which obstacle."""
-        bounds = self._lower_bounds(pts, _POINT_RADIUS_M)
+        bounds = self._lower_bounds(pts, POINT_RADIUS_M)
         _, which, dist, _, p_obs = self._nearest(
             self._pairs_of("point", len(pts)), bounds, lambda a, m: self._fcl_points(pts[a], m),
             lambda a, m, d, pa, pb: self._certify_points(pts[a], m, d, pa, pb))
-        return dist + _POINT_RADIUS_M, p_obs, which
+        return dist + POINT_RADIUS_M, p_obs, which
 
     def point_distances(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Signed distances (n,) and unit normals (n, 3) of points to their nearest obstacle."""
@@ -499,6 +382,6 @@ class DistanceModel:
             pts, obs = p[None], np.array([m])
             d_raw, pa, p_obs = self._fcl_points(pts, obs)
             self._certify_points(pts, obs, d_raw, pa, p_obs)
-            dist = d_raw + _POINT_RADIUS_M
+            dist = d_raw + POINT_RADIUS_M
         d = float(dist[0])
-        return PairDistance(d, p, p_obs[0], _normal(p, p_obs[0], d, p - self._obstacle_centres[m]))
+        return PairDistance(d, p, p_obs[0], normal_between(p, p_obs[0], d, p - self._obstacle_centres[m]))
