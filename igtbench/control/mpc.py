@@ -130,7 +130,7 @@ class MPCCore:
         (qpOASES hot-starts from the last problem it solved)."""
         with quiet_stdout():  # qpOASES prints its licence banner on first use
             self._qp = make_qp("mpc_qp", self.params.solver, ca.Sparsity.dense(self.n_var, self.n_var),
-                                     ca.Sparsity.dense(self.n_con, self.n_var))
+                               ca.Sparsity.dense(self.n_con, self.n_var))
             self._build_fused()
         self._lam_x = np.zeros(self.n_var)
         self._lam_a = np.zeros(self.n_con)
