@@ -8,6 +8,7 @@ call. Results come back as soon as each task finishes, so callers can checkpoint
 
 from __future__ import annotations
 
+import contextlib
 import os
 import signal
 import sys
@@ -94,15 +95,17 @@ class Runner:
                     yield futures[fut], fut.result()
         except BaseException:
             # Interrupted (Ctrl-C, SIGTERM, an error): stop the workers now rather than let them
-            # finish runs nobody will record.
+            # finish runs nobody will record. A repeated Ctrl-C must not cut this short (the
+            # workers would run on and the exit would wait for them), so it is ignored meanwhile.
             self._pool = None
-            workers = list(getattr(pool, "_processes", {}).values())
-            pool.shutdown(wait=False, cancel_futures=True)
-            for w in workers:
-                if w.is_alive():
-                    w.terminate()
-            for w in workers:
-                w.join(timeout=5)
+            with _signals_held():
+                workers = list(getattr(pool, "_processes", {}).values())
+                pool.shutdown(wait=False, cancel_futures=True)
+                for w in workers:
+                    if w.is_alive():
+                        w.terminate()
+                for w in workers:
+                    w.join(timeout=5)
             raise
 
     # ------------------------------------------------------------------ Dask
@@ -131,6 +134,20 @@ class Runner:
         except BaseException:
             self._client.cancel(futures)
             raise
+
+
+@contextlib.contextmanager
+def _signals_held() -> Iterator[None]:
+    """Ignore SIGINT and SIGTERM inside the block (in the main thread; elsewhere a no-op)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    saved = {sig: signal.signal(sig, signal.SIG_IGN) for sig in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield
+    finally:
+        for sig, handler in saved.items():
+            signal.signal(sig, handler)
 
 
 def _run_here(tasks: Sequence[RunTask]) -> Iterator[tuple[int, dict[str, Any]]]:
