@@ -12,7 +12,7 @@ from typing import Protocol
 
 import numpy as np
 
-from igtbench.controllers import MPCController
+from igtbench.controllers import ControlStep, MPCController
 from igtbench.world import World
 
 
@@ -79,76 +79,113 @@ class InputSource(Protocol):
         """Stop after sample k?"""
 
 
-def simulate(world: World, controller: MPCController, movement: InputSource, substeps: int = 4) -> Trajectory:
-    """Run ``controller`` on ``movement`` (any :class:`InputSource`) from the scenario's start pose."""
-    robot, dist = world.robot, world.distances
-    ts = controller.params.ts_s
-    n_steps = movement.n_steps(ts)
-    controller.reset()
-    nj = robot.n_joints
-    q = world.scenario.start_q.astype(float).copy()
-    u_last = np.zeros(nj)
-    u_last2 = np.zeros(nj)
+@dataclass
+class Sample:
+    """One closed-loop sample: the controller's step at q(k) and the true distances it led to."""
 
-    qs = [q.copy()]
-    d_true = [dist.min_distance(q)]
-    rec: dict[str, list] = {k: [] for k in ("t", "u", "xd", "xe", "dint", "pts", "pd", "plan", "pred", "ms", "tim", "ok", "fb")}
-    for k in range(n_steps):
-        t = k * ts
-        xd = movement.desired_at(k, t, qs)
-        step = controller.step(q, xd, u_last, u_last2)
-        step_ms = step.timings.total_ms
-        u = step.u
-        q_next = q + ts * u
-        # The sampled interval (q, q_next] in one batched query: the substeps, then q_next.
-        d_interval = dist.min_distances_at(np.vstack([q + (q_next - q) * s / substeps for s in range(1, substeps)] + [q_next]))
-        d_between = float(d_interval[:-1].min()) if substeps > 1 else np.inf
-        d_next = float(d_interval[-1])
+    step: ControlStep
+    q_next: np.ndarray
+    interval_min_distance_m: float  # true minimum over [t_k, t_k+1] (the substeps, both ends)
+    distance_next_m: float  # true minimum distance at q(k+1)
+
+
+def advance(world: World, controller: MPCController, q: np.ndarray, xd: np.ndarray, u_last: np.ndarray,
+            u_last2: np.ndarray, d_now_m: float, substeps: int = 4) -> Sample:
+    """One sample of the loop: the controller step at ``q`` (true distance ``d_now_m``), the exact
+    kinematic update and the true distance over the sampled interval. Shared by :func:`simulate`
+    and the live session of ``igtbench teleop``, so both measure the same way."""
+    step = controller.step(q, xd, u_last, u_last2)
+    q_next = q + controller.params.ts_s * step.u
+    # The sampled interval (q, q_next] in one batched query: the substeps, then q_next.
+    d_interval = world.distances.min_distances_at(
+        np.vstack([q + (q_next - q) * s / substeps for s in range(1, substeps)] + [q_next]))
+    d_between = float(d_interval[:-1].min()) if substeps > 1 else np.inf
+    d_next = float(d_interval[-1])
+    return Sample(step, q_next, min(d_between, d_next, d_now_m), d_next)
+
+
+class Recorder:
+    """Collects the samples of one run from the start pose ``q0`` and builds its :class:`Trajectory`."""
+
+    def __init__(self, world: World, controller: MPCController, q0: np.ndarray, d0_m: float) -> None:
+        self.world, self.controller = world, controller
+        self.qs = [np.asarray(q0, dtype=float).copy()]
+        self.d_true = [d0_m]
+        self.rec: dict[str, list] = {k: [] for k in ("t", "u", "xd", "xe", "dint", "pts", "pd", "plan", "pred", "ms",
+                                                      "tim", "ok", "fb")}
+
+    @property
+    def steps(self) -> int:
+        return len(self.rec["t"])
+
+    def add(self, t: float, q: np.ndarray, xd: np.ndarray, sample: Sample) -> None:
+        step, rec = sample.step, self.rec
         tm = step.timings
         rec["t"].append(t)
-        rec["u"].append(u)
+        rec["u"].append(step.u)
         rec["xd"].append(xd)
-        rec["xe"].append(robot.jacobian(q) @ u)
-        rec["dint"].append(min(d_between, d_next, d_true[-1]))
+        rec["xe"].append(self.world.robot.jacobian(q) @ step.u)
+        rec["dint"].append(sample.interval_min_distance_m)
         rec["pts"].append(step.points.points_world)
         rec["pd"].append(step.points.distances_m)
         rec["plan"].append(step.plan)
         rec["pred"].append(step.predicted_distances_m.min(axis=1))
-        rec["ms"].append(step_ms)
+        rec["ms"].append(tm.total_ms)
         rec["tim"].append([tm.distances_ms, tm.points_ms, tm.qp_build_ms, tm.qp_solve_ms])
         rec["ok"].append(step.success)
         rec["fb"].append(step.fallback)
-        q = q_next
-        qs.append(q.copy())
-        d_true.append(d_next)
-        u_last2, u_last = u_last, u
+        self.qs.append(sample.q_next.copy())
+        self.d_true.append(sample.distance_next_m)
+
+    def trajectory(self, index: int) -> Trajectory:
+        """The run so far as a :class:`Trajectory` (at least one sample)."""
+        controller, rec, qs = self.controller, self.rec, self.qs
+        # The tracked points in the coordinates of their links, for all samples in one batched call.
+        points_world = np.array(rec["pts"])
+        poses = self.world.robot.link_poses(np.array(qs[:-1]))[:, controller.core.point_links]  # (K, M, 4, 4)
+        points_link = np.einsum("kmba,kmb->kma", poses[..., :3, :3], points_world - poses[..., :3, 3])
+        return Trajectory(
+            controller=controller.name,
+            movement=index,
+            ts_s=controller.params.ts_s,
+            t_s=np.array(rec["t"]),
+            q=np.array(qs),
+            u=np.array(rec["u"]),
+            xd=np.array(rec["xd"]),
+            xe_dot=np.array(rec["xe"]),
+            distance_m=np.array(self.d_true),
+            interval_min_distance_m=np.array(rec["dint"]),
+            points_world=points_world,
+            points_link=points_link,
+            point_links=controller.core.point_links.copy(),
+            n_current_points=controller.n_current_points,
+            point_distances_m=np.array(rec["pd"]),
+            plans=np.array(rec["plan"]),
+            predicted_min_distance_m=np.array(rec["pred"]),
+            step_ms=np.array(rec["ms"]),
+            timings_ms=np.array(rec["tim"]),
+            success=np.array(rec["ok"], dtype=bool),
+            qp_fallback=np.array(rec["fb"], dtype=bool),
+        )
+
+
+def simulate(world: World, controller: MPCController, movement: InputSource, substeps: int = 4) -> Trajectory:
+    """Run ``controller`` on ``movement`` (any :class:`InputSource`) from the scenario's start pose."""
+    ts = controller.params.ts_s
+    n_steps = movement.n_steps(ts)
+    controller.reset()
+    nj = world.robot.n_joints
+    q = world.scenario.start_q.astype(float).copy()
+    u_last = np.zeros(nj)
+    u_last2 = np.zeros(nj)
+    recorder = Recorder(world, controller, q, world.distances.min_distance(q))
+    for k in range(n_steps):
+        t = k * ts
+        xd = movement.desired_at(k, t, recorder.qs)
+        sample = advance(world, controller, q, xd, u_last, u_last2, recorder.d_true[-1], substeps)
+        recorder.add(t, q, xd, sample)
+        q = sample.q_next
+        u_last2, u_last = u_last, sample.step.u
         if movement.finished(k):
             break
-
-    # The tracked points in the coordinates of their links, for all samples in one batched call.
-    points_world = np.array(rec["pts"])
-    poses = robot.link_poses(np.array(qs[:-1]))[:, controller.core.point_links]  # (K, M, 4, 4)
-    points_link = np.einsum("kmba,kmb->kma", poses[..., :3, :3], points_world - poses[..., :3, 3])
-    return Trajectory(
-        controller=controller.name,
-        movement=movement.index,
-        ts_s=ts,
-        t_s=np.array(rec["t"]),
-        q=np.array(qs),
-        u=np.array(rec["u"]),
-        xd=np.array(rec["xd"]),
-        xe_dot=np.array(rec["xe"]),
-        distance_m=np.array(d_true),
-        interval_min_distance_m=np.array(rec["dint"]),
-        points_world=points_world,
-        points_link=points_link,
-        point_links=controller.core.point_links.copy(),
-        n_current_points=controller.n_current_points,
-        point_distances_m=np.array(rec["pd"]),
-        plans=np.array(rec["plan"]),
-        predicted_min_distance_m=np.array(rec["pred"]),
-        step_ms=np.array(rec["ms"]),
-        timings_ms=np.array(rec["tim"]),
-        success=np.array(rec["ok"], dtype=bool),
-        qp_fallback=np.array(rec["fb"], dtype=bool),
-    )
+    return recorder.trajectory(movement.index)
