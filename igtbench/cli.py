@@ -378,10 +378,18 @@ def study_cmd(
 
 
 @app.command("report")
-def report_cmd(run_dir: Path = typer.Argument(..., help="Folder written by igtbench evaluate.")) -> None:
-    """Rebuild Table III and Fig. 5 from metrics.csv and prediction_error.csv."""
+def report_cmd(run_dir: Path = typer.Argument(..., help="Folder written by igtbench evaluate (or teleop --study).")) -> None:
+    """Rebuild Table III and Fig. 5 from metrics.csv and prediction_error.csv (a human study: from its trials)."""
     from igtbench.evaluation import report_from_dir
+    from igtbench.io import folder_kind
 
+    if (folder_kind(run_dir) or ("",))[0] == "human-study":  # igtbench teleop --study
+        from igtbench.teleop.study import report
+
+        report(run_dir)
+        print((run_dir / "table.md").read_text())
+        print((run_dir / "collisions.md").read_text())
+        return
     report_from_dir(run_dir)
     print((run_dir / "table.md").read_text())
 
@@ -506,7 +514,7 @@ def reproduce_cmd(
 def view_cmd(
     run_dir: Path = typer.Argument(..., help="Folder of igtbench simulate, evaluate or study."),
     out: Path = typer.Option(..., "--out", help="HTML file to write (self-contained, opens offline)."),
-    movement: Optional[int] = typer.Option(None, "--movement", help="Movement (or trial) of an evaluate/study folder (default: the first)."),
+    movement: Optional[int] = typer.Option(None, "--movement", "--trial", help="Movement (or trial index) of an evaluate/study folder, or drive of a teleop folder (default: the first; a teleop folder's last)."),
     controller: str = typer.Option("predictive", "--controller", help="Controller of an evaluate/study folder."),
     gif: bool = typer.Option(False, "--gif", help="Also write a short GIF next to the HTML file (same name, .gif)."),
     max_frames: int = typer.Option(200, "--max-frames", help="Samples shown in the HTML animation at most."),
@@ -545,6 +553,28 @@ def bench_cmd(
     write_bench(res, out)
     print(bench_markdown(res))
     console.print(f"wrote {out}/bench.json and bench.md", markup=False)
+
+
+@app.command("teleop")
+def teleop_cmd(
+    controller: str = typer.Option("predictive", "--controller", help="baseline or predictive (free driving)."),
+    robot: Optional[Path] = RobotOpt,
+    scenario: Optional[Path] = ScenarioOpt,
+    params: Optional[Path] = typer.Option(None, "--params", help="Parameter YAML (default: the paper's Table II)."),
+    port: int = typer.Option(8000, "--port", help="TCP port (0: any free one)."),
+    host: str = typer.Option("127.0.0.1", "--host", help="Address to listen on (default: this machine only)."),
+    out: Optional[Path] = typer.Option(None, "--out", help="Folder to record drives in (study: the study folder)."),
+    study: Optional[Path] = typer.Option(None, "--study", help="Study config (e.g. configs/study.yaml): run the user study."),
+    participant: Optional[str] = typer.Option(None, "--participant", help="Participant ID (study mode)."),
+    baseline_params: Optional[Path] = BaselineParamsOpt,
+    predictive_params: Optional[Path] = PredictiveParamsOpt,
+    speed_max: float = typer.Option(0.25, "--speed-max", help="Full stick = this detector angular velocity per axis [rad/s]."),
+) -> None:
+    """Drive the C-arm yourself in the browser with the real controller (live, at Ts); or run the user study with a person."""
+    from igtbench.teleop.app import run_teleop
+
+    run_teleop(controller, robot, scenario, params, host, port, out, study, participant, baseline_params,
+               predictive_params, speed_max, say=lambda m: console.print(m, markup=False, soft_wrap=True))
 
 
 INTERRUPTED = "interrupted: finished runs are saved; rerun the same command to resume"

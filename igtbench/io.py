@@ -110,6 +110,8 @@ _KIND_MARKERS = (
     ("reproduce", ("table_ii.md", "tune_baseline", "tune_predictive")),
     ("tune", ("tune.json", "calls.jsonl")),
     ("ablation", ("ablation.json",)),
+    ("human-study", ("human_study.json",)),  # igtbench teleop --study
+    ("teleop", ("teleop.json",)),  # igtbench teleop --out
     ("study", ("operators.csv", "trials.csv")),
     ("evaluation", ("evaluation.json", "metrics.csv")),
     ("simulate", ("summary.json", "trajectory.csv")),

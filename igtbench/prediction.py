@@ -69,6 +69,16 @@ def error_sums(errors: np.ndarray) -> dict[str, Any]:
     return {"n": int(errors.shape[0]), "sum": errors.sum(axis=0).tolist(), "sumsq": (errors ** 2).sum(axis=0).tolist()}
 
 
+def run_error_sums(world: World, traj: Trajectory, models: dict[str, MPCController]) -> dict[str, Any]:
+    """A run's Fig. 5 sums: its own point model on its plans, and each of ``models`` (name -> a
+    point model built with :func:`point_model_params`) replayed on the same plans."""
+    true = true_plan_distances(world, traj)
+    out = {traj.controller: error_sums(traj.predicted_min_distance_m - true)}
+    for name, model in models.items():
+        out[name] = error_sums(replayed_predictions(model, traj) - true)
+    return out
+
+
 def prediction_error_frame(results: list[dict[str, Any]]) -> pd.DataFrame:
     """Per (controller whose plans, point model, movement, horizon step i): n, sum, sum of squares."""
     rows = []

@@ -85,13 +85,10 @@ def run_task(task: RunTask) -> dict[str, Any]:
     if rec.get("kind") == "operator":
         out |= {"participant": rec["participant"], "trial": rec["trial"], **source.outcome()}
     if task.point_models is not None:
-        from igtbench.prediction import error_sums, point_model_params, replayed_predictions, true_plan_distances
+        from igtbench.prediction import point_model_params, run_error_sums
 
-        true = true_plan_distances(world, traj)
-        out["pe"] = {task.controller: error_sums(traj.predicted_min_distance_m - true)}
-        for name, params in task.point_models.items():
-            model_params = point_model_params(params, ctrl.params.N).model_dump()
-            model = _controller(name, model_params, task, world)
-            out["pe"][name] = error_sums(replayed_predictions(model, traj) - true)
+        models = {name: _controller(name, point_model_params(params, ctrl.params.N).model_dump(), task, world)
+                  for name, params in task.point_models.items()}
+        out["pe"] = run_error_sums(world, traj, models)
     out["tag"] = task.tag
     return out

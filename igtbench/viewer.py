@@ -88,6 +88,32 @@ def _from_evaluation_dir(run_dir: Path, movement: int | None, controller: str) -
                   _n_current(world, controller, traj.points_world.shape[1]), traj.distance_m[:-1])
 
 
+def _teleop_run(run_dir: Path, index: int | None, controller: str) -> Path | None:
+    """The recorded run a folder of ``igtbench teleop`` names: a study trial (``--trial`` index and
+    ``--controller``) or a drive (``--movement``, default the last); None for other folders."""
+    if (run_dir / "human_study.json").is_file():
+        trials = sorted((run_dir / "trials").glob(f"{controller}_*")) if (run_dir / "trials").is_dir() else []
+        if not trials:
+            raise ConfigError(f"--controller: {run_dir} has no finished trial of the {controller} controller")
+        by_index = {int(p.name.rsplit("_", 1)[1]): p for p in trials}
+        chosen = min(by_index) if index is None else index
+        if chosen not in by_index:
+            raise ConfigError(f"--trial: {chosen} is not a finished {controller} trial in {run_dir} "
+                              f"(indices {', '.join(map(str, sorted(by_index)))})")
+        return by_index[chosen]
+    if (run_dir / "teleop.json").is_file():
+        from igtbench.teleop.drive import drive_folders
+
+        drives = {int(p.name): p for p in drive_folders(run_dir)}
+        if not drives:
+            raise ConfigError(f"{run_dir}: no recorded drive yet")
+        chosen = max(drives) if index is None else index
+        if chosen not in drives:
+            raise ConfigError(f"--movement: drive {chosen} is not in {run_dir} (drives {min(drives)}..{max(drives)})")
+        return drives[chosen]
+    return None
+
+
 def load_replay(run_dir: Path, movement: int | None = None, controller: str = "predictive") -> Replay:
     """A replay of ``run_dir`` (see the module doc for the folders it reads)."""
     if not run_dir.is_dir():
@@ -96,6 +122,9 @@ def load_replay(run_dir: Path, movement: int | None = None, controller: str = "p
         if movement is not None:
             raise ConfigError(f"--movement: {run_dir} holds one run (of igtbench simulate); leave --movement out")
         return _from_simulate_dir(run_dir)
+    teleop = _teleop_run(run_dir, movement, controller)
+    if teleop is not None:
+        return _from_simulate_dir(teleop)
     if (run_dir / "evaluation.json").is_file():
         return _from_evaluation_dir(run_dir, movement, controller)
     raise ConfigError(f"{run_dir}: not a run folder (needs trajectory.npz of igtbench simulate, or evaluation.json "

@@ -1,0 +1,90 @@
+"""``igtbench teleop``: check the inputs, build the mode, serve until Ctrl-C, keep what was done."""
+
+from __future__ import annotations
+
+import asyncio
+import errno
+import socket
+import sys
+from pathlib import Path
+
+from igtbench.config import ConfigError
+from igtbench.controllers import CONTROLLERS, load_params, make_controller
+from igtbench.io import check_out_dir
+from igtbench.metrics import load_metrics_config
+from igtbench.movements import MovementSettings
+from igtbench.world import load_world
+
+LOOPBACK = ("127.0.0.1", "localhost", "::1")
+DEFAULT_SPEED_MAX_RAD_S = MovementSettings().speed_max_rad_s  # the movements' speed limit
+
+
+def check_network(host: str, port: int) -> None:
+    if not 0 <= port <= 65535:
+        raise ConfigError(f"--port: must be in 0..65535 (0: any free port), got {port}")
+    if not host or any(c.isspace() for c in host):
+        raise ConfigError(f"--host: '{host}' is not a host name or address")
+
+
+def run_teleop(controller: str, robot: Path | None, scenario: Path | None, params: Path | None, host: str, port: int,
+               out: Path | None, study: Path | None, participant: str | None, baseline_params: Path | None,
+               predictive_params: Path | None, speed_max_rad_s: float, say=print) -> None:
+    """Everything the command does; bad input is a :class:`ConfigError` before the server starts."""
+    from igtbench.teleop.drive import FreeDrive
+    from igtbench.teleop.server import TeleopServer
+    from igtbench.teleop.session import Session
+
+    check_network(host, port)
+    if not 0.0 < speed_max_rad_s <= 10.0:
+        raise ConfigError(f"--speed-max: must be in (0, 10] rad/s, got {speed_max_rad_s:g}")
+    mcfg = load_metrics_config()
+    if study is not None:
+        from igtbench.operators import load_study_config
+        from igtbench.teleop.study import HumanStudy, check_participant_id
+
+        if participant is None or out is None:
+            raise ConfigError("--study: needs --participant ID and --out DIR (the study folder)")
+        check_participant_id(participant)
+        cfg = load_study_config(study)
+        prm = {"baseline": load_params(baseline_params, "baseline").model_dump(),
+               "predictive": load_params(predictive_params, "predictive").model_dump()}
+        world = load_world(robot, scenario)
+        check_out_dir(out, "human-study")
+        mode = HumanStudy(out, world, cfg, prm, mcfg.d_min_m, participant, speed_max_rad_s, robot, scenario)
+    else:
+        if participant is not None:
+            raise ConfigError("--participant: only with --study")
+        if controller not in CONTROLLERS:
+            raise ConfigError(f"--controller: must be one of {', '.join(CONTROLLERS)}, got '{controller}'")
+        prm1 = load_params(params, controller)
+        world = load_world(robot, scenario)
+        if out is not None:
+            check_out_dir(out, "teleop")
+        try:
+            ctrl = make_controller(controller, world, prm1)
+        except ValueError as err:
+            raise ConfigError(f"{params or 'parameters'}: {err}") from None
+        mode = FreeDrive(Session(world, ctrl, speed_max_rad_s), prm1, out, robot, scenario)
+    server = TeleopServer(world, mode, mcfg.d_min_m)
+    if host not in LOOPBACK:
+        print(f"warning: --host {host}: the page is reachable from other machines, without a password; "
+              "anyone who reaches it can drive", file=sys.stderr)
+
+    def ready(h: str, p: int) -> None:
+        shown = f"[{h}]" if ":" in h else h
+        say(f"igtbench teleop: open http://{shown}:{p}/ (Ctrl-C to stop)")
+        sys.stdout.flush()
+
+    try:
+        asyncio.run(server.run(host, port, ready))
+    except socket.gaierror:
+        raise ConfigError(f"--host: cannot resolve '{host}'") from None
+    except OSError as exc:
+        if exc.errno == errno.EADDRINUSE:
+            raise ConfigError(f"--port: {port} is already in use on {host}; choose another --port") from None
+        if exc.errno in (errno.EADDRNOTAVAIL, errno.EACCES, errno.EAFNOSUPPORT):
+            raise ConfigError(f"--host/--port: cannot listen on {host}:{port} ({exc.strerror})") from None
+        raise
+    finally:
+        # Ctrl-C, SIGTERM or an error: the open trial (or drive) is kept, marked incomplete.
+        mode.abandon("interrupted")

@@ -1,0 +1,85 @@
+"""Free driving: one controller, reset and pause, and (with ``--out``) every drive recorded.
+
+Each drive (from a start or reset to the next reset, or to the end of the server) with at least
+one sample is written to ``DIR/drives/<n>/`` as ``igtbench simulate`` writes a run
+(trajectory.csv/npz, summary.json, plots, manifest.json, the kept robot and scenario files) plus
+``stick.csv``, so ``igtbench view DIR/drives/<n>`` (or ``igtbench view DIR --movement n``)
+replays it. ``DIR/teleop.json`` marks the folder.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from igtbench.config import DEFAULT_ROBOT, DEFAULT_SCENARIO
+from igtbench.controllers import ControllerParams
+from igtbench.io import write_json
+from igtbench.teleop.record import write_live_run
+from igtbench.simulator import Trajectory
+from igtbench.teleop.session import Session
+
+MARKER = "teleop.json"
+
+
+def drive_folders(out_dir: Path) -> list[Path]:
+    """The recorded drives of a free-driving folder, in order."""
+    root = out_dir / "drives"
+    return sorted(p for p in root.iterdir() if p.is_dir() and p.name.isdigit()) if root.is_dir() else []
+
+
+class FreeDrive:
+    """The page's free-driving mode. Phases: ``running`` or ``paused``."""
+
+    def __init__(self, session: Session, params: ControllerParams, out_dir: Path | None = None,
+                 robot: Path | None = None, scenario: Path | None = None) -> None:
+        self.session, self.params, self.out_dir = session, params, out_dir
+        self._robot, self._scenario = robot or DEFAULT_ROBOT, scenario or DEFAULT_SCENARIO
+        self.phase = "running"
+        self.saved: list[Path] = []
+        self.taken: list[int] = []
+        if out_dir is not None:
+            earlier = drive_folders(out_dir)  # a folder of earlier sessions: number on after them
+            self._first = int(earlier[-1].name) + 1 if earlier else 0
+            write_json(out_dir / MARKER, {"kind": "drive", "controller": session.controller.name,
+                                          "params": params.model_dump(), "speed_max_rad_s": session.speed_max_rad_s})
+
+    def step(self, stick: np.ndarray) -> bool:
+        if self.phase == "running":
+            self.session.step(stick)
+        return False  # a drive has no end of its own
+
+    def pause(self, paused: bool) -> None:
+        self.phase = "paused" if paused else "running"
+
+    def reset(self) -> tuple[int, Trajectory, np.ndarray] | None:
+        """Back to the start pose; returns the drive so far (for :meth:`write`), None if nothing to keep."""
+        taken = self._take()
+        self.session.reset()
+        return taken
+
+    def _take(self) -> tuple[int, Trajectory, np.ndarray] | None:
+        if self.out_dir is None or not self.session.steps:
+            return None
+        n = self._first + len(self.taken)
+        self.taken.append(n)
+        return n, self.session.trajectory(n), self.session.stick_trace()
+
+    def write(self, taken: tuple[int, Trajectory, np.ndarray] | None) -> Path | None:
+        """Write a drive taken by :meth:`reset` to ``drives/<n>/``."""
+        if taken is None or self.out_dir is None:
+            return None
+        n, traj, stick = taken
+        folder = self.out_dir / "drives" / f"{n:03d}"
+        write_live_run(folder, traj, stick, self.params, self.session.speed_max_rad_s, self._robot, self._scenario, {})
+        self.saved.append(folder)
+        return folder
+
+    def abandon(self, reason: str) -> None:
+        """The end of the server (or of the driving tab): keep the drive so far."""
+        self.write(self.reset())
+
+    def status(self) -> dict[str, Any]:
+        return {"phase": self.phase, "elapsed_s": self.session.t_s}

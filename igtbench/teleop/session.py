@@ -1,0 +1,113 @@
+"""The live loop's state, without any web code: a person's stick drives the real controller.
+
+A :class:`Session` holds the world, one controller, the pose and the last two inputs; each
+:meth:`Session.step` turns a stick command (a fraction in [-1, 1]^3 of the movement speed limit)
+into the desired detector angular velocity and runs one sample through
+:func:`igtbench.simulator.advance`, the same step, kinematic update and true-distance measurement
+as the offline commands. Every sample since the last :meth:`Session.reset` is kept in a
+:class:`igtbench.simulator.Recorder`, so a drive or a study trial becomes an ordinary
+:class:`igtbench.simulator.Trajectory`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from igtbench.controllers import MPCController
+from igtbench.simulator import Recorder, Trajectory, advance
+from igtbench.world import World
+
+
+@dataclass(frozen=True)
+class LiveState:
+    """What the page shows after a sample (or at rest after a reset)."""
+
+    t_s: float
+    q: np.ndarray  # (n_joints,)
+    distance_m: float  # true minimum distance at q
+    collided: bool  # some sample or interval of this run went below zero
+    step_ms: float  # wall time of the last controller step (0 before the first)
+    link_poses: np.ndarray  # (n_links, 4, 4)
+    points_world: np.ndarray  # (M, 3) tracked points of the last step (none before the first)
+    n_current: int  # the first n_current points are current closest points, the rest future ones
+    pair: tuple[np.ndarray, np.ndarray]  # true closest pair (robot point, obstacle point)
+    stick: np.ndarray  # (3,) the last command, fraction of the speed limit
+
+    def to_json(self) -> dict[str, Any]:
+        return {"t": round(self.t_s, 6), "q": self.q.tolist(), "distance_m": self.distance_m,
+                "collided": self.collided, "step_ms": self.step_ms,
+                "poses": [p[:3, :].ravel().round(6).tolist() for p in self.link_poses],
+                "points": self.points_world.round(5).tolist(), "n_current": self.n_current,
+                "pair": [self.pair[0].round(5).tolist(), self.pair[1].round(5).tolist()],
+                "stick": self.stick.tolist()}
+
+
+class Session:
+    """One controller driven by a stick, sample by sample, from the scenario's start pose."""
+
+    def __init__(self, world: World, controller: MPCController, speed_max_rad_s: float, substeps: int = 4) -> None:
+        self.world = world
+        self.controller = controller
+        self.speed_max_rad_s = float(speed_max_rad_s)
+        self.substeps = substeps
+        self.ts_s = controller.params.ts_s
+        self.reset()
+
+    def reset(self) -> None:
+        """Back to the start pose, at rest, with a fresh controller state and an empty record."""
+        self.controller.reset()
+        nj = self.world.robot.n_joints
+        self.q = self.world.scenario.start_q.astype(float).copy()
+        self.u_last, self.u_last2 = np.zeros(nj), np.zeros(nj)
+        self.recorder = Recorder(self.world, self.controller, self.q, self.world.distances.min_distance(self.q))
+        self.sticks: list[np.ndarray] = []
+        self._last_points = np.zeros((0, 3))
+        self._last_ms = 0.0
+
+    @property
+    def steps(self) -> int:
+        return self.recorder.steps
+
+    @property
+    def t_s(self) -> float:
+        return self.steps * self.ts_s
+
+    def desired(self, stick: np.ndarray) -> np.ndarray:
+        """x_d_dot of a stick command: each component clipped to [-1, 1] times the speed limit."""
+        return self.speed_max_rad_s * np.clip(np.asarray(stick, dtype=float), -1.0, 1.0)
+
+    def step(self, stick: np.ndarray) -> LiveState:
+        """One sample under ``stick``; returns the state after it."""
+        stick = np.clip(np.asarray(stick, dtype=float), -1.0, 1.0)
+        xd = self.desired(stick)
+        sample = advance(self.world, self.controller, self.q, xd, self.u_last, self.u_last2,
+                         self.recorder.d_true[-1], self.substeps)
+        self.recorder.add(self.t_s, self.q, xd, sample)
+        self.sticks.append(stick)
+        self.q = sample.q_next
+        self.u_last2, self.u_last = self.u_last, sample.step.u
+        self._last_points = sample.step.points.points_world
+        self._last_ms = sample.step.timings.total_ms
+        return self.state(stick)
+
+    @property
+    def collided(self) -> bool:
+        rec = self.recorder
+        return bool(min(rec.d_true) < 0.0 or (rec.rec["dint"] and min(rec.rec["dint"]) < 0.0))
+
+    def state(self, stick: np.ndarray | None = None) -> LiveState:
+        pair = self.world.distances.nearest_pair(self.q)
+        return LiveState(self.t_s, self.q.copy(), float(self.recorder.d_true[-1]), self.collided, self._last_ms,
+                         self.world.robot.link_poses(self.q), self._last_points, self.controller.n_current_points,
+                         (pair.point_a, pair.point_b), np.zeros(3) if stick is None else stick)
+
+    def trajectory(self, index: int) -> Trajectory | None:
+        """The run since the last reset (None before its first sample)."""
+        return self.recorder.trajectory(index) if self.steps else None
+
+    def stick_trace(self) -> np.ndarray:
+        """(K, 3) the stick command of every sample, fractions of the speed limit."""
+        return np.array(self.sticks).reshape(-1, 3)

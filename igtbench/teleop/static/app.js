@@ -1,0 +1,274 @@
+// igtbench teleop page: draws the scene the server sends, sends the stick. No external code.
+"use strict";
+
+const DEAD_ZONE = 0.15;
+const HEARTBEAT_MS = 100;
+const KEYS = { ArrowUp: [0, 1], ArrowDown: [0, -1], ArrowLeft: [1, 1], ArrowRight: [1, -1],
+               KeyA: [2, 1], KeyD: [2, -1], PageUp: [2, 1], PageDown: [2, -1] };
+const $ = (id) => document.getElementById(id);
+
+let ws = null, hello = null, state = null, role = "watcher";
+let seq = 0, stick = [0, 0, 0], lastSent = 0, source = "keyboard";
+const held = new Set();
+let pendingChange = null;  // {seq, t}: a changed stick waiting for the state that applied it
+// Latency samples (ms) of changed commands: round trip to the state that applied them, the time
+// the command waited on the server for its tick, and the server's tick work.
+window.igtLatency = [];
+let introShown = false;
+
+// ------------------------------------------------------------------ connection
+
+function connect() {
+  ws = new WebSocket(`ws://${location.host}/ws`);
+  ws.onopen = () => { $("connection").textContent = "connected"; };
+  ws.onclose = () => { $("connection").textContent = "disconnected - reload the page to reconnect"; role = "watcher"; };
+  ws.onmessage = (ev) => {
+    const msg = JSON.parse(ev.data);
+    if (msg.type === "hello") onHello(msg);
+    else if (msg.type === "role") setRole(msg.role);
+    else if (msg.type === "state") onState(msg);
+  };
+}
+
+function send(obj) { if (ws && ws.readyState === 1 && role === "driver") ws.send(JSON.stringify(obj)); }
+
+function sendStick(changed) {
+  seq += 1;
+  if (changed) pendingChange = { seq, t: performance.now() };
+  send({ type: "stick", axes: stick, seq });
+  lastSent = performance.now();
+}
+
+function setRole(r) {
+  role = r;
+  $("role").textContent = r === "driver" ? "You are driving." : "Watching: another tab drives (read-only).";
+  $("role").className = r === "driver" ? "" : "muted";
+  for (const b of document.querySelectorAll("button")) b.disabled = r !== "driver";
+}
+
+// ------------------------------------------------------------------ input
+
+function keyStick() {
+  const s = [0, 0, 0];
+  for (const code of held) { const k = KEYS[code]; if (k) s[k[0]] = Math.max(-1, Math.min(1, s[k[0]] + k[1])); }
+  return s;
+}
+
+function padStick() {
+  const pads = navigator.getGamepads ? navigator.getGamepads() : [];
+  for (const p of pads) {
+    if (!p || p.axes.length < 2) continue;
+    const dz = (v) => (Math.abs(v) < DEAD_ZONE ? 0 : Math.sign(v) * (Math.abs(v) - DEAD_ZONE) / (1 - DEAD_ZONE));
+    const z = p.axes.length >= 4 ? p.axes[2] : 0;
+    const s = [dz(-p.axes[1]), dz(-p.axes[0]), dz(-z)];
+    if (s.some((v) => v !== 0)) return s;
+  }
+  return null;
+}
+
+function updateStick() {
+  const pad = padStick();
+  const next = pad || keyStick();
+  source = pad ? "gamepad" : "keyboard";
+  const changed = next.some((v, i) => v !== stick[i]);
+  stick = next.map((v) => Math.round(v * 1000) / 1000);
+  if (changed || performance.now() - lastSent >= HEARTBEAT_MS) sendStick(changed);
+  $("stick").textContent = stick.map((v) => v.toFixed(2)).join(" ");
+  $("input").textContent = source;
+}
+
+window.addEventListener("keydown", (e) => {
+  if (KEYS[e.code]) { held.add(e.code); e.preventDefault(); updateStick(); return; }
+  if (e.repeat) return;
+  if (e.code === "KeyR" && hello && hello.mode === "drive") send({ type: "reset" });
+  if (e.code === "KeyP" && hello && hello.mode === "drive") togglePause();
+  if (e.code === "Enter" && hello && hello.mode === "study") studyButton();
+});
+window.addEventListener("keyup", (e) => { if (KEYS[e.code]) { held.delete(e.code); e.preventDefault(); updateStick(); } });
+window.addEventListener("blur", () => { held.clear(); updateStick(); });
+setInterval(updateStick, 20);
+
+function togglePause() {
+  const paused = !(state && state.status.phase === "paused");
+  send({ type: "pause", paused });
+}
+
+function studyButton() {
+  if (!state || !introShown) return;
+  const ph = state.status.phase;
+  if (ph === "ready") send({ type: "start" });
+  else if (ph === "ended" && !state.busy) send({ type: "next" });
+}
+
+// ------------------------------------------------------------------ messages
+
+function onHello(msg) {
+  hello = msg;
+  setRole(msg.role);
+  $("controller").textContent = msg.mode === "study" ? "-" : msg.controller;
+  const tb = $("joints").querySelector("tbody");
+  tb.innerHTML = "";
+  msg.joints.forEach((name, j) => {
+    const tr = document.createElement("tr");
+    tr.innerHTML = `<td>${name}</td><td id="q${j + 1}">-</td>`;
+    tb.appendChild(tr);
+  });
+  $("drive-controls").classList.toggle("hidden", msg.mode !== "drive");
+  $("study-panel").classList.toggle("hidden", msg.mode !== "study");
+  if (msg.mode === "study") {
+    const s = msg.study;
+    $("intro-id").textContent = s.participant_id;
+    $("intro-tol").textContent = s.tolerance_deg.toFixed(1);
+    $("intro-hold").textContent = s.hold_s;
+    $("intro-max").textContent = s.max_duration_s;
+    $("intro-trials").textContent = s.trials;
+    $("intro-resume").textContent = s.resumed_at > 0 ? ` (you resume at trial ${s.resumed_at + 1})` : "";
+    $("intro").classList.toggle("hidden", msg.role !== "driver");
+    introShown = msg.role !== "driver";
+  } else {
+    introShown = true;
+  }
+}
+
+function onState(msg) {
+  state = msg;
+  const now = performance.now();
+  if (pendingChange && msg.ack >= pendingChange.seq) {
+    if (msg.ack === pendingChange.seq && msg.wait_ms !== null)
+      window.igtLatency.push({ rtt_ms: now - pendingChange.t, wait_ms: msg.wait_ms, server_ms: msg.server_ms });
+    pendingChange = null;
+  }
+  const d = msg.distance_m, dmin = hello ? hello.d_min_m : 0.025;
+  $("distance").textContent = `${(100 * d).toFixed(1)} cm`;
+  $("distance-box").className = "readout" + (d <= dmin ? " danger" : d <= 2 * dmin ? " near" : "");
+  $("collided").textContent = msg.collided ? "a collision was counted in this run" : "";
+  msg.q.forEach((v, j) => { const el = $(`q${j + 1}`); if (el) el.textContent = (v * 180 / Math.PI).toFixed(1); });
+  $("step-ms").textContent = `${msg.step_ms.toFixed(1)} ms`;
+  $("elapsed").textContent = `${msg.status.elapsed_s.toFixed(1)} s`;
+  if (hello && hello.mode === "drive") $("pause").textContent = msg.status.phase === "paused" ? "Resume (P)" : "Pause (P)";
+  if (hello && hello.mode === "study") showStudy(msg);
+  draw();
+}
+
+function showStudy(msg) {
+  const s = msg.status, total = hello.study.trials;
+  $("controller").textContent = s.label;
+  $("trial").textContent = `${Math.min(s.number + 1, total)} of ${total}`;
+  $("error").textContent = `${s.error_deg.toFixed(1)}\u00b0` + (s.within ? " (within)" : "");
+  $("start").classList.toggle("hidden", s.phase !== "ready");
+  $("next").classList.toggle("hidden", s.phase !== "ended");
+  $("next").disabled = role !== "driver" || msg.busy;
+  const res = $("result"), banner = $("banner");
+  if (s.phase === "ended" && s.result) {
+    const r = s.result;
+    res.className = r.reached ? "reached" : "timeout";
+    res.innerHTML = (r.reached ? `<strong>Target reached</strong> in ${r.time_to_target_s.toFixed(1)} s`
+                               : `<strong>Time limit</strong> (${r.duration_s.toFixed(0)} s), ${r.final_error_deg.toFixed(1)}\u00b0 to go`)
+      + `<br>closest distance ${(100 * r.min_distance_m).toFixed(1)} cm` + (r.collided ? "; <strong>collision counted</strong>" : "");
+    banner.textContent = r.reached ? "Trial over: target reached" : "Trial over: time limit";
+    banner.classList.remove("hidden");
+  } else if (s.phase === "ended") {
+    res.className = ""; res.textContent = "saving ..."; banner.classList.add("hidden");
+  } else if (s.phase === "ready") {
+    res.className = "hidden";
+    banner.textContent = `Trial ${s.number + 1}: controller ${s.label} - press Start`;
+    banner.classList.remove("hidden");
+  } else {
+    res.className = "hidden"; banner.classList.add("hidden");
+  }
+  $("done").classList.toggle("hidden", s.phase !== "done");
+}
+
+$("reset").onclick = () => send({ type: "reset" });
+$("pause").onclick = togglePause;
+$("start").onclick = () => send({ type: "start" });
+$("next").onclick = () => send({ type: "next" });
+$("intro-ok").onclick = () => { $("intro").classList.add("hidden"); introShown = true; };
+
+// ------------------------------------------------------------------ renderer
+// Flat-shaded triangles on a 2-D canvas, back to front (painter's algorithm); z is up.
+
+const canvas = $("scene"), ctx = canvas.getContext("2d");
+const cam = { az: -2.2, el: 0.45, dist: 5.2, target: [-0.3, 0, 0.2] };
+let drag = null;
+canvas.addEventListener("mousedown", (e) => { drag = [e.clientX, e.clientY]; });
+window.addEventListener("mouseup", () => { drag = null; });
+window.addEventListener("mousemove", (e) => {
+  if (!drag) return;
+  cam.az -= (e.clientX - drag[0]) * 0.008;
+  cam.el = Math.max(-1.4, Math.min(1.4, cam.el + (e.clientY - drag[1]) * 0.008));
+  drag = [e.clientX, e.clientY]; draw();
+});
+canvas.addEventListener("wheel", (e) => { cam.dist = Math.max(1.5, Math.min(12, cam.dist * (e.deltaY > 0 ? 1.1 : 0.9))); e.preventDefault(); draw(); },
+  { passive: false });
+
+function camera() {
+  const ce = Math.cos(cam.el), eye = [cam.target[0] + cam.dist * ce * Math.cos(cam.az),
+    cam.target[1] + cam.dist * ce * Math.sin(cam.az), cam.target[2] + cam.dist * Math.sin(cam.el)];
+  const f = norm(sub(cam.target, eye)), r = norm(cross(f, [0, 0, 1])), u = cross(r, f);
+  return { eye, f, r, u };
+}
+const sub = (a, b) => [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
+const dot = (a, b) => a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+const cross = (a, b) => [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]];
+const norm = (a) => { const n = Math.hypot(a[0], a[1], a[2]) || 1; return [a[0] / n, a[1] / n, a[2] / n]; };
+
+function transform(pose, v) {  // pose: 3x4 row-major
+  return [pose[0] * v[0] + pose[1] * v[1] + pose[2] * v[2] + pose[3],
+          pose[4] * v[0] + pose[5] * v[1] + pose[6] * v[2] + pose[7],
+          pose[8] * v[0] + pose[9] * v[1] + pose[10] * v[2] + pose[11]];
+}
+
+function hexRgb(h) { return [parseInt(h.slice(1, 3), 16), parseInt(h.slice(3, 5), 16), parseInt(h.slice(5, 7), 16)]; }
+
+function draw() {
+  if (!hello || !state) return;
+  const w = canvas.clientWidth, h = canvas.clientHeight, dpr = window.devicePixelRatio || 1;
+  if (canvas.width !== Math.round(w * dpr) || canvas.height !== Math.round(h * dpr)) {
+    canvas.width = Math.round(w * dpr); canvas.height = Math.round(h * dpr);
+  }
+  ctx.setTransform(dpr, 0, 0, dpr, 0, 0);
+  ctx.clearRect(0, 0, w, h);
+  const c = camera(), focal = 0.9 * Math.min(w, h), light = norm([0.4, -0.3, 1.0]);
+  const project = (p) => { const d = sub(p, c.eye), z = dot(d, c.f);
+    return [w / 2 + focal * dot(d, c.r) / z, h / 2 - focal * dot(d, c.u) / z, z]; };
+  const tris = [];
+  const addMesh = (verts, faces, rgb, alpha) => {
+    const pr = verts.map(project);
+    for (const [a, b, cc] of faces) {
+      const n = norm(cross(sub(verts[b], verts[a]), sub(verts[cc], verts[a])));
+      const shade = 0.45 + 0.55 * Math.abs(dot(n, light));
+      tris.push({ p: [pr[a], pr[b], pr[cc]], z: (pr[a][2] + pr[b][2] + pr[cc][2]) / 3,
+                  fill: `rgba(${rgb.map((x) => Math.round(x * shade)).join(",")},${alpha})` });
+    }
+  };
+  for (const o of hello.obstacles) addMesh(o.vertices, o.faces, o.name.startsWith("table") || o.name === "pedestal" ? [150, 150, 150] : [214, 178, 150], 1.0);
+  hello.hulls.forEach((hl) => {
+    const pose = state.poses[hl.link];
+    addMesh(hl.vertices.map((v) => transform(pose, v)), hl.faces, hexRgb(hl.colour), 0.92);
+  });
+  if (state.target) {
+    const detector = hello.hulls.filter((hl) => hl.link === hello.ee_link);
+    state.target.forEach((verts, i) => addMesh(verts, detector[i].faces, [46, 160, 60], 0.28));
+  }
+  tris.sort((a, b) => b.z - a.z);
+  for (const t of tris) {
+    if (t.p.some((q) => q[2] <= 0.05)) continue;
+    ctx.beginPath(); ctx.moveTo(t.p[0][0], t.p[0][1]); ctx.lineTo(t.p[1][0], t.p[1][1]); ctx.lineTo(t.p[2][0], t.p[2][1]);
+    ctx.closePath(); ctx.fillStyle = t.fill; ctx.fill();
+  }
+  // Points and the true closest pair on top.
+  state.points.forEach((p, i) => {
+    const q = project(p); if (q[2] <= 0.05) return;
+    ctx.beginPath(); ctx.arc(q[0], q[1], i < state.n_current ? 3.5 : 4.5, 0, 2 * Math.PI);
+    ctx.fillStyle = i < state.n_current ? "#111" : "#ff8c00"; ctx.fill();
+  });
+  const [a, b] = state.pair.map(project);
+  ctx.strokeStyle = "#d62728"; ctx.lineWidth = 3;
+  ctx.beginPath(); ctx.moveTo(a[0], a[1]); ctx.lineTo(b[0], b[1]); ctx.stroke();
+  ctx.fillStyle = "#333"; ctx.font = "13px system-ui, sans-serif";
+  ctx.fillText(`t = ${state.status.elapsed_s.toFixed(1)} s   d = ${(100 * state.distance_m).toFixed(1)} cm`, 12, h - 14);
+}
+window.addEventListener("resize", draw);
+
+connect();

@@ -1,0 +1,320 @@
+"""The paper's user study with people: the protocol of ``igtbench study``, driven by a person.
+
+A participant does every trial of ``configs/study.yaml`` (the same targets, from
+:func:`igtbench.operators.choose_targets`) with both controllers, one block per controller, in
+the counterbalanced order of :func:`igtbench.study.first_controller` applied to the participant's
+number in the folder (the first participant of a folder is number 0, the next 1, ...). The page
+only ever names the controllers "A" (the participant's first block) and "B". A trial ends like a
+simulated one (:class:`igtbench.operators.OperatorTrial`): within ``tolerance_rad`` of the target
+for ``hold_s``, or at ``max_duration_s``; a collision is counted, not a reason to stop.
+
+The folder (``human_study.json`` marks it) accumulates participants:
+
+- ``runs/<controller>_<index>.json``: one record per finished trial, the same record as a
+  simulated trial (metrics, outcome, prediction-error sums), plus the participant's ID and the
+  A/B label; index = participant number * trials + trial, as in the simulated study;
+- ``trials/<controller>_<index>/``: the trial as ``igtbench simulate`` writes a run
+  (trajectory.csv/npz, summary.json, plots, manifest.json) plus ``stick.csv`` (the stick trace);
+- ``trials.csv``: rewritten atomically (whole file to a temporary one, then renamed) after every
+  finished trial, in the columns of ``igtbench study``; ``participants.csv``, ``targets.csv``;
+- ``incomplete.csv`` and ``incomplete/``: trials cut short (tab closed, Ctrl-C): recorded, but
+  excluded from trials.csv and every metric; the participant redoes that trial on resume.
+
+Rerunning the same participant ID in the same folder resumes at their first unfinished trial;
+a participant who has finished every trial is refused in one line.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from igtbench.config import DEFAULT_ROBOT, DEFAULT_SCENARIO, ConfigError, config_digest
+from igtbench.controllers import ControllerParams, MPCController, make_controller
+from igtbench.evaluation import CONTROLLER_ORDER
+from igtbench.io import keep_configs, read_checkpoint, write_atomic, write_json
+from igtbench.metrics import trajectory_metrics
+from igtbench.operators import OperatorTrial, StudyConfig, choose_targets, detector_rotation, orientation_error
+from igtbench.prediction import point_model_params, run_error_sums
+from igtbench.robot import Robot
+from igtbench.simulator import Trajectory
+from igtbench.study import first_controller, load_results, trials_frame, write_study_report
+from igtbench.teleop.record import write_live_run
+from igtbench.teleop.session import Session
+from igtbench.world import World
+
+MARKER = "human_study.json"
+LABELS = ("A", "B")
+ID_PATTERN = re.compile(r"[A-Za-z0-9_-]{1,32}")
+REFERENCE: dict[str, float] | None = None  # no paper column in a human study's collision table
+
+
+class HumanTrial(OperatorTrial):
+    """A person on the stick toward one target: the simulated trial's end and outcome rules
+    (:meth:`finished`, :meth:`outcome`), fed with the pose of every sample by :meth:`observe`."""
+
+    def __init__(self, index: int, target_q: np.ndarray, robot: Robot, cfg: StudyConfig, ts_s: float) -> None:
+        self.index = index
+        self.target_q = np.asarray(target_q, dtype=float)
+        self.target_rot = detector_rotation(robot, self.target_q)
+        self.robot, self.cfg, self.ts_s = robot, cfg, ts_s
+        self.hold_steps = int(round(cfg.hold_s / ts_s))
+        self.errors_rad: list[float] = []
+
+    def error_rad(self, q: np.ndarray) -> float:
+        return float(np.linalg.norm(orientation_error(self.robot, q, self.target_rot)))
+
+    def observe(self, q: np.ndarray) -> None:
+        """The pose at the start of a sample (as :meth:`OperatorTrial.desired_at` records it)."""
+        self.errors_rad.append(self.error_rad(q))
+
+
+@dataclass(frozen=True)
+class PlannedTrial:
+    """One trial of a participant: its place in their sequence and what it drives to."""
+
+    number: int  # 0 .. 2 * trials - 1, in the order the participant does them
+    controller: str
+    label: str  # "A" or "B", all the page shows of the controller
+    trial: int  # the study's trial (target) number
+    index: int  # participant number * trials + trial
+    target_q: np.ndarray
+
+    @property
+    def key(self) -> str:
+        return f"{self.controller}_{self.index:04d}"
+
+
+def study_spec(cfg: StudyConfig, params: dict[str, dict[str, Any]], d_min_m: float, speed_max_rad_s: float,
+               robot: Path | None, scenario: Path | None) -> dict[str, Any]:
+    """What must not change between the participants of one folder."""
+    return {"kind": "human", "study": cfg.model_dump(), "params": params, "d_min_m": d_min_m,
+            "speed_max_rad_s": speed_max_rad_s, "robot": str(robot) if robot else None,
+            "scenario": str(scenario) if scenario else None,
+            "robot_sha256": config_digest(robot or DEFAULT_ROBOT),
+            "scenario_sha256": config_digest(scenario or DEFAULT_SCENARIO)}
+
+
+def check_participant_id(pid: str) -> str:
+    if not ID_PATTERN.fullmatch(pid):
+        raise ConfigError(f"--participant: '{pid}' must be 1-32 letters, digits, '-' or '_'")
+    return pid
+
+
+class HumanStudy:
+    """One participant's session in a study folder: plan, live trial state machine, recording.
+
+    Phases: ``ready`` (a trial is shown, waiting for Start), ``running``, ``ended`` (the result is
+    shown, waiting for Next), ``done`` (every trial finished).
+    """
+
+    def __init__(self, out_dir: Path, world: World, cfg: StudyConfig, params: dict[str, dict[str, Any]],
+                 d_min_m: float, participant_id: str, speed_max_rad_s: float,
+                 robot: Path | None = None, scenario: Path | None = None) -> None:
+        self.out_dir, self.world, self.cfg, self.d_min_m = out_dir, world, cfg, d_min_m
+        self.participant_id = check_participant_id(participant_id)
+        self.params = params
+        self._robot_file, self._scenario_file = robot or DEFAULT_ROBOT, scenario or DEFAULT_SCENARIO
+        spec = study_spec(cfg, params, d_min_m, speed_max_rad_s, robot, scenario)
+        self._prepare(spec)
+        self.participant = self._register()
+        self.targets = choose_targets(world, cfg)
+        first = first_controller(self.participant)
+        order = [first] + [c for c in CONTROLLER_ORDER if c != first]
+        self.plan = [PlannedTrial(b * cfg.trials + j, c, LABELS[b], j, self.participant * cfg.trials + j,
+                                  self.targets[j % len(self.targets)])
+                     for b, c in enumerate(order) for j in range(cfg.trials)]
+        todo = [p for p in self.plan if not (out_dir / "runs" / f"{p.key}.json").exists()]
+        if not todo:
+            raise ConfigError(f"--participant: '{participant_id}' has finished all {len(self.plan)} trials in "
+                              f"{out_dir}; choose another participant ID")
+        self.current = todo[0]
+        self.resumed_at = self.current.number
+        ctrls = {c: make_controller(c, world, ControllerParams.model_validate(params[c])) for c in CONTROLLER_ORDER}
+        self.sessions = {c: Session(world, ctrl, speed_max_rad_s) for c, ctrl in ctrls.items()}
+        self._point_models: dict[str, MPCController] = {}
+        self.phase = "ready"
+        self.result: dict[str, Any] | None = None
+        self._begin(self.current)
+
+    # ------------------------------------------------------------------ folder
+
+    def _prepare(self, spec: dict[str, Any]) -> None:
+        marker = self.out_dir / MARKER
+        if marker.exists():
+            old = read_checkpoint(marker, "delete the folder's human_study.json only if you mean to start it afresh")
+            new = json.loads(json.dumps(spec))
+            if old != new:
+                changed = sorted(k for k in set(old) | set(new) if old.get(k) != new.get(k))
+                raise ConfigError(f"{self.out_dir}: holds a human study with other settings ({', '.join(changed)} "
+                                  "changed); use the same files, or choose another --out")
+        else:
+            write_json(marker, spec)
+            keep_configs(self.out_dir, self._robot_file, self._scenario_file)
+        (self.out_dir / "runs").mkdir(parents=True, exist_ok=True)
+        write_atomic(self.out_dir / "targets.csv", pd.DataFrame(
+            [{"trial": j, "q1_rad": t[0], "q2_rad": t[1], "q3_rad": t[2],
+              "clearance_m": self.world.distances.min_distance(t)}
+             for j, t in enumerate(choose_targets(self.world, self.cfg))]).to_csv(index=False, float_format="%.6g"))
+
+    def _register(self) -> int:
+        """The participant's number in this folder (a new one gets the next free number)."""
+        path = self.out_dir / "participants.csv"
+        table = pd.read_csv(path, dtype={"participant_id": str}) if path.exists() else pd.DataFrame(
+            columns=["participant", "participant_id", "A", "B", "registered"])
+        known = table[table.participant_id == self.participant_id]
+        if len(known):
+            return int(known.participant.iloc[0])
+        number = int(table.participant.max()) + 1 if len(table) else 0
+        first = first_controller(number)
+        row = {"participant": number, "participant_id": self.participant_id, "A": first,
+               "B": next(c for c in CONTROLLER_ORDER if c != first),
+               "registered": time.strftime("%Y-%m-%dT%H:%M:%S")}
+        table = pd.concat([table, pd.DataFrame([row])], ignore_index=True) if len(table) else pd.DataFrame([row])
+        write_atomic(path, table.to_csv(index=False))
+        return number
+
+    # ------------------------------------------------------------------ live trial
+
+    @property
+    def session(self) -> Session:
+        return self.sessions[self.current.controller]
+
+    def _begin(self, planned: PlannedTrial) -> None:
+        self.current = planned
+        self.session.reset()
+        self.trial = HumanTrial(planned.index, planned.target_q, self.world.robot, self.cfg, self.session.ts_s)
+        self.n_steps = int(round(self.cfg.max_duration_s / self.session.ts_s))
+        self.result = None
+        self.phase = "ready"
+
+    def start(self) -> None:
+        if self.phase == "ready":
+            self.phase = "running"
+
+    def step(self, stick: np.ndarray) -> bool:
+        """One sample of the running trial; True when it has just ended (then call :meth:`finish`)."""
+        if self.phase != "running":
+            return False
+        k = self.session.steps
+        self.trial.observe(self.session.q)
+        self.session.step(stick)
+        if self.trial.finished(k) or self.session.steps >= self.n_steps:
+            self.phase = "ended"
+            return True
+        return False
+
+    def finish(self) -> dict[str, Any]:
+        """Record the trial that just ended (runs/, trials/, trials.csv); returns what the page shows."""
+        p, traj = self.current, self.session.trajectory(self.current.index)
+        outcome = self.trial.outcome()
+        record = {"controller": p.controller, "movement": p.index, **trajectory_metrics(traj, self.d_min_m),
+                  "participant": self.participant, "trial": p.trial, **outcome,
+                  "participant_id": self.participant_id, "label": p.label,
+                  "pe": run_error_sums(self.world, traj, self._models_for(p.controller, traj))}
+        self._save_trial(self.out_dir / "trials" / p.key, p, "finished")
+        write_json(self.out_dir / "runs" / f"{p.key}.json", record)
+        results = load_results(self.out_dir)
+        write_atomic(self.out_dir / "trials.csv", trials_frame(results).to_csv(index=False, float_format="%.9g"))
+        self.result = {"reached": outcome["reached"], "time_to_target_s": outcome["time_to_target_s"],
+                       "duration_s": traj.steps * traj.ts_s, "collided": bool(record["collided"]),
+                       "min_distance_m": record["min_distance_m"],
+                       "final_error_deg": float(np.degrees(outcome["final_error_rad"]))}
+        return self.result
+
+    def next(self) -> None:
+        """On to the participant's next unfinished trial (or ``done``)."""
+        if self.phase != "ended":
+            return
+        todo = [q for q in self.plan if q.number > self.current.number
+                and not (self.out_dir / "runs" / f"{q.key}.json").exists()]
+        if todo:
+            self._begin(todo[0])
+        else:
+            self.phase = "done"
+
+    def abandon(self, reason: str) -> None:
+        """A running trial cut short (page closed, Ctrl-C): record it as incomplete, show it again."""
+        if self.phase != "running":
+            return
+        p = self.current
+        traj = self.session.trajectory(p.index)
+        folder = self.out_dir / "incomplete"
+        n = len(list(folder.glob(f"{p.key}_*"))) if folder.is_dir() else 0
+        name = f"{p.key}_{n}"
+        if traj is not None:
+            self._save_trial(folder / name, p, f"incomplete: {reason}")
+        path = self.out_dir / "incomplete.csv"
+        rows = pd.read_csv(path).to_dict("records") if path.exists() else []
+        rows.append({"participant": self.participant, "participant_id": self.participant_id, "trial": p.trial,
+                     "controller": p.controller, "label": p.label, "order": 1 if p.label == "A" else 2,
+                     "folder": f"incomplete/{name}" if traj is not None else "", "reason": reason,
+                     "steps": 0 if traj is None else traj.steps, "recorded": time.strftime("%Y-%m-%dT%H:%M:%S")})
+        write_atomic(path, pd.DataFrame(rows).to_csv(index=False))
+        self._begin(p)
+
+    def _models_for(self, controller: str, traj: Trajectory) -> dict[str, MPCController]:
+        """The other controller's point model on this run's plans (Fig. 5, as the simulated study)."""
+        n = traj.plans.shape[1]
+        models = {}
+        for other in CONTROLLER_ORDER:
+            if other == controller:
+                continue
+            key = f"{other}|{n}"
+            if key not in self._point_models:
+                self._point_models[key] = make_controller(other, self.world, point_model_params(self.params[other], n))
+            models[other] = self._point_models[key]
+        return models
+
+    def _save_trial(self, folder: Path, p: PlannedTrial, status: str) -> None:
+        write_live_run(folder, self.session.trajectory(p.index), self.session.stick_trace(),
+                       ControllerParams.model_validate(self.params[p.controller]), self.session.speed_max_rad_s,
+                       self._robot_file, self._scenario_file,
+                       {"participant": self.participant, "participant_id": self.participant_id, "trial": p.trial,
+                        "label": p.label, "status": status}, seed=self.cfg.seed)
+
+    def write_report(self) -> None:
+        """Table III (VR rows), the collision table and Fig. 5 once both controllers have trials."""
+        report(self.out_dir, quiet=True)
+
+    # ------------------------------------------------------------------ page
+
+    def describe(self) -> dict[str, Any]:
+        """The study's fixed facts for the page (no controller names)."""
+        return {"participant_id": self.participant_id, "trials": len(self.plan),
+                "tolerance_deg": float(np.degrees(self.cfg.tolerance_rad)), "hold_s": self.cfg.hold_s,
+                "max_duration_s": self.cfg.max_duration_s, "resumed_at": self.resumed_at}
+
+    def status(self) -> dict[str, Any]:
+        p = self.current
+        err = self.trial.error_rad(self.session.q)
+        return {"phase": self.phase, "number": p.number, "label": p.label, "trial": p.trial,
+                "error_deg": float(np.degrees(err)), "within": bool(err <= self.cfg.tolerance_rad),
+                "elapsed_s": self.session.t_s, "result": self.result}
+
+    def target_vertices(self) -> list[list[list[float]]]:
+        """World vertices of the detector's hulls at the target pose (the page's ghost)."""
+        robot = self.world.robot
+        verts = robot.all_hull_world_vertices(self.current.target_q)
+        return [v.round(5).tolist() for h, v in zip(robot.hulls, verts) if h.link_index == robot.ee_link]
+
+
+def report(out_dir: Path, quiet: bool = False) -> pd.DataFrame | None:
+    """``igtbench report`` of a human study: the simulated study's outputs from the finished
+    trials (incomplete ones excluded); None (or, unless ``quiet``, a one-line error) while a
+    controller has no finished trial yet."""
+    results = load_results(out_dir)
+    missing = [c for c in CONTROLLER_ORDER if not any(r["controller"] == c for r in results)]
+    if missing:
+        if quiet:
+            return None
+        raise ConfigError(f"{out_dir}: no finished trial of controller {', '.join(missing)} yet; "
+                          "Table III compares both")
+    return write_study_report(out_dir, results, REFERENCE)
