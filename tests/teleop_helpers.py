@@ -1,0 +1,55 @@
+"""Helpers of the teleop tests: a short study config, a server on a free port, a websocket client."""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import yaml
+
+from igtbench.config import CONFIG_DIR
+
+REPO = CONFIG_DIR.parent
+URL = re.compile(r"http://127\.0\.0\.1:(\d+)/")
+
+
+def short_study(tmp: Path, trials: int = 2, max_duration_s: float = 1.0) -> Path:
+    """configs/study.yaml with few, short trials (a time limit the test reaches quickly)."""
+    cfg = yaml.safe_load((CONFIG_DIR / "study.yaml").read_text(encoding="utf-8"))
+    cfg.update(trials=trials, max_duration_s=max_duration_s)
+    cfg["targets"]["count"] = trials
+    path = tmp / "study.yaml"
+    path.write_text(yaml.safe_dump(cfg))
+    return path
+
+
+def start_teleop(args: list[str], cwd: Path, timeout_s: float = 60.0) -> tuple[subprocess.Popen, int]:
+    """``igtbench teleop --port 0 ...`` in a subprocess; returns it and the port it listens on."""
+    env = {**os.environ, "MPLBACKEND": "Agg", "COLUMNS": "200", "PYTHONUNBUFFERED": "1"}
+    proc = subprocess.Popen([sys.executable, "-m", "igtbench.cli", "teleop", "--port", "0", *args], cwd=cwd, env=env,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        line = proc.stdout.readline()
+        match = URL.search(line or "")
+        if match:
+            return proc, int(match.group(1))
+        if proc.poll() is not None:
+            raise AssertionError(f"teleop ended early ({proc.returncode}): {proc.stderr.read()}")
+    proc.kill()
+    raise AssertionError("teleop did not print its address")
+
+
+def recv_state(ws, predicate=lambda s: True, timeout_s: float = 30.0) -> dict:
+    """The next state message (of a websockets sync client) that satisfies ``predicate``."""
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        msg = json.loads(ws.recv(timeout=timeout_s))
+        if msg["type"] == "state" and predicate(msg):
+            return msg
+    raise AssertionError("no such state in time")
