@@ -155,6 +155,21 @@ def test_study_trials_land_in_trials_csv_like_the_simulated_study(tmp_path, clin
     inc = pd.read_csv(out / "incomplete.csv")
     assert inc[["controller", "label", "reason", "steps"]].values.tolist() == [["predictive", "B", "page closed", 2]]
     assert len(pd.read_csv(out / "trials.csv")) == 1
+    with pytest.raises(ConfigError, match="other settings"):
+        make_study(out, clinical_world, study_cfg.model_copy(update={"hold_s": 1.0}), "P02")
+    with pytest.raises(ConfigError, match="--participant"):
+        make_study(out, clinical_world, study_cfg, "../x")
+
+
+@pytest.mark.slow
+def test_study_resumes_counterbalances_and_reports(tmp_path, clinical_world, study_cfg) -> None:
+    out = tmp_path / "st"
+    st = make_study(out, clinical_world, study_cfg, "P01")
+    run_trial(st)
+    st.next()
+    st.start()
+    st.step(np.zeros(3))
+    st.abandon("interrupted")
     # The same participant resumes at the unfinished trial; a second participant starts with B's controller.
     again = make_study(out, clinical_world, study_cfg, "P01")
     assert again.resumed_at == 1 and again.current.controller == "predictive"
@@ -170,14 +185,6 @@ def test_study_trials_land_in_trials_csv_like_the_simulated_study(tmp_path, clin
     table = report(out)
     assert {"collisions.csv", "table.md", "prediction_error.png"} <= {p.name for p in out.iterdir()}
     assert len(table) > 0
-
-
-def test_study_folder_with_other_settings_is_refused(tmp_path, clinical_world, study_cfg) -> None:
-    make_study(tmp_path, clinical_world, study_cfg, "P01")
-    with pytest.raises(ConfigError, match="other settings"):
-        make_study(tmp_path, clinical_world, study_cfg.model_copy(update={"hold_s": 1.0}), "P02")
-    with pytest.raises(ConfigError, match="--participant"):
-        make_study(tmp_path, clinical_world, study_cfg, "../x")
 
 
 # --------------------------------------------------------------------------- the server over a websocket

@@ -69,6 +69,7 @@ class TeleopServer:
         self._busy = False  # a trial is being saved
         self._tick = 0
         self._saving: asyncio.Future | None = None
+        self.stopping = False
 
     @property
     def session(self) -> Session:
@@ -144,10 +145,8 @@ class TeleopServer:
     def _driver_left(self) -> None:
         """The driving tab is gone: stop the robot, keep what it did, hand over to a watcher."""
         self.driver = Driver()
-        if self.mode.phase == "running" and isinstance(self.mode, HumanStudy):
-            self.mode.abandon("page closed")
-        elif isinstance(self.mode, FreeDrive):
-            self.mode.abandon("page closed")
+        reason = "interrupted" if self.stopping else "page closed"
+        self.mode.abandon(reason)  # a running trial is kept as incomplete, a drive is recorded
         if self.connections:
             asyncio.ensure_future(self._send(self.connections[0], {"type": "role", "role": "driver"}))
 
@@ -214,7 +213,7 @@ class TeleopServer:
         data = self.state({"ack": seq, "stick": stick.tolist(),
                            "wait_ms": 1e3 * max(0.0, t0 - changed) if changed else None,
                            "server_ms": 1e3 * (time.monotonic() - t0)})
-        message = json.dumps(data)
+        message = json.dumps(data, allow_nan=False)  # the page's JSON has no NaN
         for ws in list(self.connections):
             try:
                 await ws.send(message)
@@ -232,11 +231,15 @@ class TeleopServer:
                 on_ready(host, bound)
             ts = self.session.ts_s
             due = time.monotonic()
-            while True:
-                due += ts
-                delay = due - time.monotonic()
-                if delay < -ts:  # stalled for more than a sample: skip ahead, do not burst
-                    due = time.monotonic()
-                    delay = 0.0
-                await asyncio.sleep(max(0.0, delay))
-                await self.tick()
+            try:
+                while True:
+                    due += ts
+                    delay = due - time.monotonic()
+                    if delay < -ts:  # stalled for more than a sample: skip ahead, do not burst
+                        due = time.monotonic()
+                        delay = 0.0
+                    await asyncio.sleep(max(0.0, delay))
+                    await self.tick()
+            except asyncio.CancelledError:
+                self.stopping = True  # Ctrl-C: the pages are disconnected by us, not closed
+                raise

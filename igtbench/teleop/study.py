@@ -223,7 +223,8 @@ class HumanStudy:
         write_json(self.out_dir / "runs" / f"{p.key}.json", record)
         results = load_results(self.out_dir)
         write_atomic(self.out_dir / "trials.csv", trials_frame(results).to_csv(index=False, float_format="%.9g"))
-        self.result = {"reached": outcome["reached"], "time_to_target_s": outcome["time_to_target_s"],
+        self.result = {"reached": outcome["reached"],
+                       "time_to_target_s": outcome["time_to_target_s"] if outcome["reached"] else None,
                        "duration_s": traj.steps * traj.ts_s, "collided": bool(record["collided"]),
                        "min_distance_m": record["min_distance_m"],
                        "final_error_deg": float(np.degrees(outcome["final_error_rad"]))}

@@ -1,0 +1,174 @@
+"""igtbench teleop end to end: Ctrl-C of a running study, bad command lines, and the page in a
+real browser (headless Chromium through WebDriver)."""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import signal
+import sys
+import time
+from pathlib import Path
+
+import pandas as pd
+import pytest
+from websockets.sync.client import connect
+
+from helpers import signal_until_it_ends
+from teleop_helpers import recv_state, short_study, start_teleop
+
+pytestmark = pytest.mark.slow
+
+CHROMIUM, CHROMEDRIVER = "/usr/bin/chromium", "/usr/bin/chromedriver"
+
+
+def test_ctrl_c_mid_trial_keeps_finished_trials(tmp_path: Path) -> None:
+    study = short_study(tmp_path)
+    out = tmp_path / "st"
+    proc, port = start_teleop(["--study", str(study), "--participant", "P01", "--out", str(out)], tmp_path)
+    try:
+        with connect(f"ws://127.0.0.1:{port}/ws") as ws:
+            assert json.loads(ws.recv())["role"] == "driver"
+            ws.send(json.dumps({"type": "start"}))
+            recv_state(ws, lambda s: s["status"]["phase"] == "ended" and s["status"]["result"] is not None)
+            ws.send(json.dumps({"type": "next"}))
+            recv_state(ws, lambda s: s["status"]["phase"] == "ready" and s["status"]["number"] == 1)
+            ws.send(json.dumps({"type": "start"}))
+            ws.send(json.dumps({"type": "stick", "axes": [0, 1, 0], "seq": 1}))
+            recv_state(ws, lambda s: s["status"]["phase"] == "running" and s["status"]["elapsed_s"] > 0.3)
+            signal_until_it_ends(proc, signal.SIGINT)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    err = proc.stderr.read()
+    assert proc.returncode == 130 and "interrupted" in err and "Traceback" not in err, err
+    trials = pd.read_csv(out / "trials.csv")
+    assert len(trials) == 1 and trials.controller.iloc[0] == "baseline"
+    inc = pd.read_csv(out / "incomplete.csv")
+    assert inc.reason.tolist() == ["interrupted"] and inc[["controller", "trial"]].values.tolist() == [["baseline", 1]]
+    assert not [p for p in out.rglob(".*.tmp")]
+
+
+@pytest.mark.parametrize("args, fragment", [
+    (["--controller", "fast"], "--controller"),
+    (["--params", "{tmp}/bad.yaml"], "bad.yaml"),
+    (["--study", "{tmp}/bad.yaml", "--participant", "P1", "--out", "{tmp}/o"], "bad.yaml"),
+    (["--study", "{tmp}/study.yaml", "--participant", "P1", "--out", "{tmp}/file"], "is a file"),
+    (["--study", "{tmp}/study.yaml", "--out", "{tmp}/o"], "--participant"),
+    (["--study", "{tmp}/study.yaml", "--participant", "a/b", "--out", "{tmp}/o"], "--participant"),
+    (["--port", "70000"], "--port"),
+    (["--speed-max", "-1"], "--speed-max"),
+])
+def test_bad_teleop_command_lines_are_one_line_errors(tmp_path: Path, args: list[str], fragment: str) -> None:
+    import subprocess
+
+    (tmp_path / "bad.yaml").write_text("N: -3\nparticipants: x\n")
+    (tmp_path / "file").write_text("x")
+    short_study(tmp_path)
+    argv = [a.replace("{tmp}", str(tmp_path)) for a in args]
+    proc = subprocess.run([sys.executable, "-m", "igtbench.cli", "teleop", "--port", "0", *argv], cwd=tmp_path,
+                          capture_output=True, text=True, timeout=120)
+    lines = [ln for ln in proc.stderr.splitlines() if ln.strip()]
+    assert proc.returncode == 2 and len(lines) == 1 and lines[0].startswith("error: ") and fragment in lines[0], proc.stderr
+
+
+# --------------------------------------------------------------------------- the real browser
+
+
+def browser():
+    """Headless Chromium through chromedriver (Debian's packages); skip, or fail under
+    IGTBENCH_REQUIRE_BROWSER=1, when they are missing."""
+    if not (shutil.which(CHROMIUM) and shutil.which(CHROMEDRIVER)):
+        reason = f"headless browser test needs {CHROMIUM} and {CHROMEDRIVER} (apt-get install chromium chromium-driver)"
+        if os.environ.get("IGTBENCH_REQUIRE_BROWSER") == "1":
+            pytest.fail(reason + "; IGTBENCH_REQUIRE_BROWSER=1 is set")
+        pytest.skip(reason)
+    from igtbench_browser import chromium_driver
+
+    return chromium_driver(CHROMIUM, CHROMEDRIVER)
+
+
+def hold_key(driver, key: str, seconds: float) -> None:
+    from selenium.webdriver.common.action_chains import ActionChains
+
+    ActionChains(driver).key_down(key).perform()
+    time.sleep(seconds)
+    ActionChains(driver).key_up(key).perform()
+
+
+def text(driver, element_id: str) -> str:
+    from selenium.webdriver.common.by import By
+
+    return driver.find_element(By.ID, element_id).text
+
+
+def wait_until(predicate, what: str, timeout_s: float = 30.0):
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        value = predicate()
+        if value:
+            return value
+        time.sleep(0.1)
+    raise AssertionError(f"timed out waiting for {what}")
+
+
+def test_browser_drives_the_robot(tmp_path: Path) -> None:
+    from selenium.webdriver.common.keys import Keys
+
+    driver = browser()
+    proc, port = start_teleop(["--out", str(tmp_path / "drive")], tmp_path)
+    try:
+        driver.get(f"http://127.0.0.1:{port}/")
+        wait_until(lambda: text(driver, "role").startswith("You are driving"), "the page to drive")
+        wait_until(lambda: text(driver, "q1") not in ("", "-"), "the joint readout")
+        before = [text(driver, f"q{j}") for j in (1, 2, 3)], text(driver, "distance")
+        hold_key(driver, Keys.ARROW_LEFT, 2.0)
+        after = wait_until(lambda: ([text(driver, f"q{j}") for j in (1, 2, 3)], text(driver, "distance"))
+                           if text(driver, "stick") == "0.00 0.00 0.00" else None, "the stick to be released")
+        assert after[0] != before[0], (before, after)
+        assert after[1] != before[1], (before, after)
+        assert float(text(driver, "step-ms").split()[0]) > 0.0
+        # Reset: back to the start pose, and the drive so far is recorded.
+        driver.find_element("id", "reset").click()
+        wait_until(lambda: [text(driver, f"q{j}") for j in (1, 2, 3)] == before[0], "the reset")
+        wait_until(lambda: (tmp_path / "drive" / "drives" / "000" / "manifest.json").is_file(), "the recorded drive")
+        shot = os.environ.get("IGTBENCH_SCREENSHOT")
+        if shot:
+            hold_key(driver, Keys.ARROW_LEFT, 1.5)
+            time.sleep(0.5)
+            driver.save_screenshot(shot)
+    finally:
+        driver.quit()
+        signal_until_it_ends(proc, signal.SIGINT)
+
+
+def test_browser_runs_a_study_trial(tmp_path: Path) -> None:
+    from selenium.webdriver.common.by import By
+    from selenium.webdriver.common.keys import Keys
+
+    driver = browser()
+    out = tmp_path / "st"
+    proc, port = start_teleop(["--study", str(short_study(tmp_path, max_duration_s=2.0)), "--participant", "P07",
+                               "--out", str(out)], tmp_path)
+    try:
+        driver.get(f"http://127.0.0.1:{port}/")
+        wait_until(lambda: driver.find_element(By.ID, "intro").is_displayed(), "the start screen")
+        assert "P07" in text(driver, "intro-id")
+        driver.find_element(By.ID, "intro-ok").click()
+        wait_until(lambda: text(driver, "controller") in ("A", "B"), "the controller label")
+        assert text(driver, "controller") == "A"
+        driver.find_element(By.ID, "start").click()
+        hold_key(driver, Keys.ARROW_UP, 1.0)
+        wait_until(lambda: "Time limit" in text(driver, "result") or "reached" in text(driver, "result"), "the trial's end")
+        wait_until(lambda: (out / "trials.csv").is_file(), "trials.csv")
+        trials = pd.read_csv(out / "trials.csv")
+        assert len(trials) == 1 and trials.participant.tolist() == [0]
+        stick = pd.read_csv(out / "trials" / "baseline_0000" / "stick.csv")
+        assert stick.stick_x.max() == 1.0  # the key press reached the recorded stick trace
+        driver.find_element(By.ID, "next").click()
+        wait_until(lambda: text(driver, "controller") == "B", "the next trial (controller B)")
+        assert not [e for e in driver.get_log("browser") if e["source"] == "javascript"]  # no script errors
+    finally:
+        driver.quit()
+        signal_until_it_ends(proc, signal.SIGINT)
