@@ -167,7 +167,8 @@ def test_browser_runs_a_study_trial(tmp_path: Path) -> None:
         stick = pd.read_csv(out / "trials" / "baseline_0000" / "stick.csv")
         assert stick.stick_x.max() == 1.0  # the key press reached the recorded stick trace
         driver.find_element(By.ID, "next").click()
-        wait_until(lambda: text(driver, "controller") == "B", "the next trial (controller B)")
+        wait_until(lambda: text(driver, "trial") == "2 of 4" and driver.find_element(By.ID, "start").is_displayed(),
+                   "the next trial")
         assert not [e for e in driver.get_log("browser") if e["source"] == "javascript"]  # no script errors
     finally:
         driver.quit()
