@@ -5,7 +5,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: venv test test-fast bench evaluate reproduce-paper clean
+.PHONY: venv test test-fast bench teleop-latency evaluate reproduce-paper clean
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -25,6 +25,11 @@ test-fast: $(STAMP)
 bench: $(STAMP)
 	$(BIN)/igtbench bench --out results/bench
 	$(BIN)/python benchmarks/bench_distance.py
+
+# Live step latency of igtbench teleop in headless Chromium (a minute of scripted driving) and
+# the README screenshot -> results/teleop/latency.md, docs/teleop.png.
+teleop-latency: $(STAMP)
+	$(BIN)/python benchmarks/teleop_latency.py
 
 # Both controllers (paper parameters) on 60 fresh movements; resumes an interrupted run and
 # only rebuilds the report of a finished one.
