@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 
 from igtbench.controllers import MPCController
+from igtbench.mpc import quiet_stdout
 from igtbench.simulator import Recorder, Trajectory, advance
 from igtbench.world import World
 
@@ -83,8 +84,9 @@ class Session:
         """One sample under ``stick``; returns the state after it."""
         stick = np.clip(np.asarray(stick, dtype=float), -1.0, 1.0)
         xd = self.desired(stick)
-        sample = advance(self.world, self.controller, self.q, xd, self.u_last, self.u_last2,
-                         self.recorder.d_true[-1], self.substeps)
+        with quiet_stdout():  # qpOASES prints every infeasible QP to stdout (as in run_task)
+            sample = advance(self.world, self.controller, self.q, xd, self.u_last, self.u_last2,
+                             self.recorder.d_true[-1], self.substeps)
         self.recorder.add(self.t_s, self.q, xd, sample)
         self.sticks.append(stick)
         self.q = sample.q_next
