@@ -5,7 +5,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: venv test test-fast golden bench evaluate reproduce-paper clean
+.PHONY: venv test test-fast browser golden bench teleop-latency evaluate reproduce-paper clean
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -22,6 +22,12 @@ test: $(STAMP)
 test-fast: $(STAMP)
 	$(BIN)/python -m pytest -m "not slow"
 
+# Debian's Chromium and ChromeDriver for the browser tests of igtbench teleop (as root; without
+# them those tests skip, unless IGTBENCH_REQUIRE_BROWSER=1, which CI sets).
+browser:
+	@if command -v chromium >/dev/null && command -v chromedriver >/dev/null; then echo "chromium and chromedriver found"; \
+	else apt-get update && apt-get install -y --no-install-recommends chromium chromium-driver; fi
+
 # Rewrites the golden regression file (tests/golden/): only in a commit that changes numbers on
 # purpose, saying why.
 golden: $(STAMP)
@@ -30,6 +36,11 @@ golden: $(STAMP)
 bench: $(STAMP)
 	$(BIN)/igtbench bench --out results/bench
 	$(BIN)/python benchmarks/bench_distance.py
+
+# Live step latency of igtbench teleop in headless Chromium (a minute of scripted driving) and
+# the README screenshot -> results/teleop/latency.md, docs/teleop.png.
+teleop-latency: $(STAMP)
+	$(BIN)/python benchmarks/teleop_latency.py
 
 # Both controllers (paper parameters) on 60 fresh movements; resumes an interrupted run and
 # only rebuilds the report of a finished one.

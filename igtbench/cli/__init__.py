@@ -1,5 +1,5 @@
 """The ``igtbench`` command line. Only this package wires the parts together: ``common`` holds
-the app and the shared options, ``single`` and ``stages`` the commands, this module the entry
+the app and the shared options, ``single``, ``stages`` and ``teleop`` the commands, this module the entry
 point and its error handling."""
 
 from __future__ import annotations
@@ -9,7 +9,7 @@ import sys
 
 import typer
 
-from igtbench.cli import single, stages  # noqa: F401  (registers the commands)
+from igtbench.cli import single, stages, teleop  # noqa: F401  (registers the commands)
 from igtbench.cli.common import app
 from igtbench.model.config import ConfigError
 

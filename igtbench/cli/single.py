@@ -196,7 +196,7 @@ def simulate_cmd(
 def view_cmd(
     run_dir: Path = typer.Argument(..., help="Folder of igtbench simulate, evaluate or study."),
     out: Path = typer.Option(..., "--out", help="HTML file to write (self-contained, opens offline)."),
-    movement: Optional[int] = typer.Option(None, "--movement", help="Movement (or trial) of an evaluate/study folder (default: the first)."),
+    movement: Optional[int] = typer.Option(None, "--movement", "--trial", help="Movement (or trial index) of an evaluate/study folder, or drive of a teleop folder (default: the first; a teleop folder's last)."),
     controller: str = typer.Option("predictive", "--controller", help="Controller of an evaluate/study folder."),
     gif: bool = typer.Option(False, "--gif", help="Also write a short GIF next to the HTML file (same name, .gif)."),
     max_frames: int = typer.Option(200, "--max-frames", help="Samples shown in the HTML animation at most."),
@@ -209,8 +209,11 @@ def view_cmd(
     from igtbench.io import check_out_file
 
     check_out_file(out, (".html", ".htm"))
+    from igtbench.teleop.record import recorded_run
+
+    live = recorded_run(run_dir, movement, controller) if run_dir.is_dir() else None
     with console.status("loading the run ..."):
-        replay = load_replay(run_dir, movement, controller)
+        replay = load_replay(live, None, controller) if live is not None else load_replay(run_dir, movement, controller)
     with console.status(f"writing {out} ..."):
         write_html(replay, out, max_frames)
     console.print(f"wrote {out} ({len(replay.q)} samples, {len(replay.world.robot.hulls)} hulls)", markup=False)

@@ -139,10 +139,18 @@ def study_cmd(
 
 
 @app.command("report")
-def report_cmd(run_dir: Path = typer.Argument(..., help="Folder written by igtbench evaluate.")) -> None:
-    """Rebuild Table III and Fig. 5 from metrics.csv and prediction_error.csv."""
+def report_cmd(run_dir: Path = typer.Argument(..., help="Folder written by igtbench evaluate (or teleop --study).")) -> None:
+    """Rebuild Table III and Fig. 5 from metrics.csv and prediction_error.csv (a human study: from its trials)."""
     from igtbench.experiments.evaluation import report_from_dir
+    from igtbench.io import folder_kind
 
+    if (folder_kind(run_dir) or ("",))[0] == "human-study":  # igtbench teleop --study
+        from igtbench.teleop.study import report
+
+        report(run_dir)
+        print((run_dir / "table.md").read_text())
+        print((run_dir / "collisions.md").read_text())
+        return
     report_from_dir(run_dir)
     print((run_dir / "table.md").read_text())
 

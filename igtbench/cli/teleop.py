@@ -1,0 +1,39 @@
+"""The live command: drive the C-arm in the browser, or run the user study with a person."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Optional
+
+import typer
+
+from igtbench.cli.common import (
+    BaselineParamsOpt,
+    PredictiveParamsOpt,
+    RobotOpt,
+    ScenarioOpt,
+    app,
+    console,
+)
+
+
+@app.command("teleop")
+def teleop_cmd(
+    controller: str = typer.Option("predictive", "--controller", help="baseline or predictive (free driving)."),
+    robot: Optional[Path] = RobotOpt,
+    scenario: Optional[Path] = ScenarioOpt,
+    params: Optional[Path] = typer.Option(None, "--params", help="Parameter YAML (default: the paper's Table II)."),
+    port: int = typer.Option(8000, "--port", help="TCP port (0: any free one)."),
+    host: str = typer.Option("127.0.0.1", "--host", help="Address to listen on (default: this machine only)."),
+    out: Optional[Path] = typer.Option(None, "--out", help="Folder to record drives in (study: the study folder)."),
+    study: Optional[Path] = typer.Option(None, "--study", help="Study config (e.g. configs/study.yaml): run the user study."),
+    participant: Optional[str] = typer.Option(None, "--participant", help="Participant ID (study mode)."),
+    baseline_params: Optional[Path] = BaselineParamsOpt,
+    predictive_params: Optional[Path] = PredictiveParamsOpt,
+    speed_max: float = typer.Option(0.25, "--speed-max", help="Full stick = this detector angular velocity per axis [rad/s]."),
+) -> None:
+    """Drive the C-arm yourself in the browser with the real controller (live, at Ts); or run the user study with a person."""
+    from igtbench.teleop.app import run_teleop
+
+    run_teleop(controller, robot, scenario, params, host, port, out, study, participant, baseline_params,
+               predictive_params, speed_max, say=lambda m: console.print(m, markup=False, soft_wrap=True))

@@ -1,0 +1,65 @@
+"""A live run on disk: the folder ``igtbench simulate`` writes, plus the stick trace.
+
+trajectory.csv/npz, summary.json and the plots (:func:`igtbench.report.runs.write_run`), the kept robot
+and scenario files, ``manifest.json`` (whose config has what ``igtbench view`` needs: controller,
+params, index) and ``stick.csv`` (t_s and the stick's three axes, fractions of the speed limit).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from igtbench.control.controllers import ControllerParams
+from igtbench.io import keep_configs, manifest, write_atomic, write_json
+from igtbench.model.config import ConfigError
+from igtbench.report.runs import write_run
+from igtbench.sim.simulator import Trajectory
+
+
+def write_live_run(folder: Path, traj: Trajectory, stick: np.ndarray, params: ControllerParams, speed_max_rad_s: float,
+                   robot: Path, scenario: Path, config: dict[str, Any], seed: int | None = None) -> None:
+    """Write a live run (``stick``: (K, 3) its stick trace) to ``folder``."""
+    write_run(traj, folder, params.distance_lower_bound, params.eps_ub, {"source": "teleop", **config})
+    write_atomic(folder / "stick.csv", pd.DataFrame(
+        {"t_s": traj.t_s, "stick_x": stick[:, 0], "stick_y": stick[:, 1], "stick_z": stick[:, 2]}
+    ).to_csv(index=False, float_format="%.6g"))
+    digests = keep_configs(folder, robot, scenario)
+    write_json(folder / "manifest.json", manifest(
+        {"controller": traj.controller, "params": params.model_dump(), "index": traj.movement,
+         "speed_max_rad_s": speed_max_rad_s, "robot": "kept", "scenario": "kept", **config, **digests},
+        seed=seed))
+
+
+def drive_folders(out_dir: Path) -> list[Path]:
+    """The recorded drives of a free-driving folder, in order."""
+    root = out_dir / "drives"
+    return sorted(p for p in root.iterdir() if p.is_dir() and p.name.isdigit()) if root.is_dir() else []
+
+
+def recorded_run(run_dir: Path, index: int | None, controller: str) -> Path | None:
+    """The folder of the recorded run that a folder of ``igtbench teleop`` names, for ``igtbench
+    view``: a study trial (``--trial`` index and ``--controller``) or a drive (``--movement``,
+    default the last); None for other folders."""
+    if (run_dir / "human_study.json").is_file():
+        trials = sorted((run_dir / "trials").glob(f"{controller}_*")) if (run_dir / "trials").is_dir() else []
+        if not trials:
+            raise ConfigError(f"--controller: {run_dir} has no finished trial of the {controller} controller")
+        by_index = {int(p.name.rsplit("_", 1)[1]): p for p in trials}
+        chosen = min(by_index) if index is None else index
+        if chosen not in by_index:
+            raise ConfigError(f"--trial: {chosen} is not a finished {controller} trial in {run_dir} "
+                              f"(indices {', '.join(map(str, sorted(by_index)))})")
+        return by_index[chosen]
+    if (run_dir / "teleop.json").is_file():
+        drives = {int(p.name): p for p in drive_folders(run_dir)}
+        if not drives:
+            raise ConfigError(f"{run_dir}: no recorded drive yet")
+        chosen = max(drives) if index is None else index
+        if chosen not in drives:
+            raise ConfigError(f"--movement: drive {chosen} is not in {run_dir} (drives {min(drives)}..{max(drives)})")
+        return drives[chosen]
+    return None
