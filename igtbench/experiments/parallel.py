@@ -87,12 +87,15 @@ class Runner:
             self._pool = ProcessPoolExecutor(max_workers=self.jobs, initializer=_worker_init, initargs=(os.getpid(),))
         pool = self._pool
         try:
-            futures = {pool.submit(run_task, t): i for i, t in enumerate(tasks)}
-            pending = set(futures)
-            while pending:
-                done, pending = wait(pending, return_when=FIRST_COMPLETED)
-                for fut in done:
-                    yield futures[fut], fut.result()
+            with _remembered_interrupts() as hit:
+                futures = {pool.submit(run_task, t): i for i, t in enumerate(tasks)}
+                pending = set(futures)
+                while pending:
+                    done, pending = wait(pending, timeout=0.5, return_when=FIRST_COMPLETED)
+                    if hit:  # a Ctrl-C whose KeyboardInterrupt something swallowed
+                        raise KeyboardInterrupt
+                    for fut in done:
+                        yield futures[fut], fut.result()
         except BaseException:
             # Interrupted (Ctrl-C, SIGTERM, an error): stop the workers now rather than let them
             # finish runs nobody will record. A repeated Ctrl-C must not cut this short (the
@@ -150,27 +153,37 @@ def _signals_held() -> Iterator[None]:
             signal.signal(sig, handler)
 
 
-def _run_here(tasks: Sequence[RunTask]) -> Iterator[tuple[int, dict[str, Any]]]:
-    """In this process, one after the other. CasADi's bindings can swallow a KeyboardInterrupt
-    raised inside them; remember the signal and raise it again between tasks, so Ctrl-C always
-    stops the run."""
+@contextlib.contextmanager
+def _remembered_interrupts() -> Iterator[list[int]]:
+    """Ctrl-C (and SIGTERM) raise KeyboardInterrupt as usual and are also remembered in the
+    yielded list, so that a loop can raise it again: CasADi's bindings (and, seen once under heavy
+    load, the wait for the workers) can swallow the exception. Outside the main thread, nothing
+    is installed."""
     hit: list[int] = []
+    if threading.current_thread() is not threading.main_thread():
+        yield hit
+        return
 
-    def on_sigint(signum: int, frame: Any) -> None:
+    def on_signal(signum: int, frame: Any) -> None:
         hit.append(signum)
         raise KeyboardInterrupt
 
-    main = threading.current_thread() is threading.main_thread()
-    old = signal.signal(signal.SIGINT, on_sigint) if main else None
+    saved = {sig: signal.signal(sig, on_signal) for sig in (signal.SIGINT, signal.SIGTERM)}
     try:
+        yield hit
+    finally:
+        for sig, handler in saved.items():
+            signal.signal(sig, handler)
+
+
+def _run_here(tasks: Sequence[RunTask]) -> Iterator[tuple[int, dict[str, Any]]]:
+    """In this process, one after the other; a Ctrl-C swallowed inside a run stops it after the run."""
+    with _remembered_interrupts() as hit:
         for i, t in enumerate(tasks):
             res = run_task(t)
             if hit:
                 raise KeyboardInterrupt
             yield i, res
-    finally:
-        if main:
-            signal.signal(signal.SIGINT, old)
 
 
 def _worker_init(parent_pid: int) -> None:
