@@ -7,6 +7,7 @@ import os
 import re
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -33,16 +34,37 @@ def start_teleop(args: list[str], cwd: Path, timeout_s: float = 60.0) -> tuple[s
     env = {**os.environ, "MPLBACKEND": "Agg", "COLUMNS": "200", "PYTHONUNBUFFERED": "1"}
     proc = subprocess.Popen([sys.executable, "-m", "igtbench.cli", "teleop", "--port", "0", *args], cwd=cwd, env=env,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    # Both pipes are drained all along: a server that blocks on a full pipe would stall its loop.
+    _drain(proc, "stderr")
     deadline = time.monotonic() + timeout_s
     while time.monotonic() < deadline:
         line = proc.stdout.readline()
         match = URL.search(line or "")
         if match:
+            _drain(proc, "stdout")
             return proc, int(match.group(1))
         if proc.poll() is not None:
-            raise AssertionError(f"teleop ended early ({proc.returncode}): {proc.stderr.read()}")
+            raise AssertionError(f"teleop ended early ({proc.returncode}): {output(proc, 'stderr')}")
     proc.kill()
     raise AssertionError("teleop did not print its address")
+
+
+def _drain(proc: subprocess.Popen, name: str) -> None:
+    """Read ``proc``'s pipe ``name`` in a thread into ``proc.captured[name]``."""
+    stream = getattr(proc, name)
+    lines: list[str] = []
+    thread = threading.Thread(target=lambda: lines.extend(iter(stream.readline, "")), daemon=True)
+    thread.start()
+    if not hasattr(proc, "captured"):
+        proc.captured = {}
+    proc.captured[name] = (thread, lines)
+
+
+def output(proc: subprocess.Popen, name: str = "stderr", timeout_s: float = 10.0) -> str:
+    """What ``proc`` wrote to ``name`` (after the address line, for stdout); waits for its end."""
+    thread, lines = proc.captured[name]
+    thread.join(timeout_s)
+    return "".join(lines)
 
 
 def recv_state(ws, predicate=lambda s: True, timeout_s: float = 30.0) -> dict:

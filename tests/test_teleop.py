@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import asyncio
 import json
+import subprocess
+import sys
 import threading
 from pathlib import Path
 
@@ -269,3 +271,40 @@ def test_a_page_of_another_site_is_refused(clinical_world, predictive) -> None:
                 pass
     finally:
         running.stop()
+
+
+def test_solver_output_is_silenced_in_every_thread_while_print_still_works() -> None:
+    # The live server's fix for a stall: qpOASES writes to file descriptor 1 from the loop and
+    # from saving threads; nobody reads those lines, and a full pipe blocked the server.
+    script = (
+        "import os, threading\n"
+        "from igtbench.control.qp import solver_output_silenced\n"
+        "with solver_output_silenced():\n"
+        "    os.write(1, b'C-level main\\n')\n"
+        "    t = threading.Thread(target=lambda: os.write(1, b'C-level thread\\n')); t.start(); t.join()\n"
+        "    print('python print', flush=True)\n"
+        "os.write(1, b'after\\n')\n"
+    )
+    out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=60).stdout
+    assert out.splitlines() == ["python print", "after"]
+
+
+def test_saving_a_trial_while_the_page_is_served_gives_the_same_record(tmp_path, clinical_world, study_cfg) -> None:
+    # The server saves a finished trial in a thread while its loop keeps querying the distances
+    # for the page (Session.state); the two once shared fcl's objects, so the saved Fig. 5 sums
+    # depended on the timing (or the save crashed with an IndexError).
+    study_cfg = study_cfg.model_copy(update={"max_duration_s": 2.0})
+    quiet = make_study(tmp_path / "quiet", clinical_world, study_cfg, "P01")
+    busy = make_study(tmp_path / "busy", clinical_world, study_cfg, "P01")
+    for st in (quiet, busy):
+        st.start()
+        while not st.step(np.array([0.0, 1.0, 0.0])):
+            pass
+    quiet.finish()
+    saver = threading.Thread(target=busy.finish)
+    saver.start()
+    while saver.is_alive():
+        busy.session.state()  # what every tick sends the page
+    saver.join()
+    read = [json.loads((d / "runs" / "baseline_0000.json").read_text()) for d in (tmp_path / "quiet", tmp_path / "busy")]
+    assert read[0]["pe"] == read[1]["pe"] and read[0]["d_ob_m"] == read[1]["d_ob_m"]

@@ -14,7 +14,7 @@ from pathlib import Path
 import pandas as pd
 import pytest
 from helpers import signal_until_it_ends
-from teleop_helpers import recv_state, short_study, start_teleop
+from teleop_helpers import output, recv_state, short_study, start_teleop
 from websockets.sync.client import connect
 
 pytestmark = pytest.mark.slow
@@ -40,7 +40,7 @@ def test_ctrl_c_mid_trial_keeps_finished_trials(tmp_path: Path) -> None:
     finally:
         if proc.poll() is None:
             proc.kill()
-    err = proc.stderr.read()
+    err = output(proc, "stderr")
     assert proc.returncode == 130 and "interrupted" in err and "Traceback" not in err, err
     trials = pd.read_csv(out / "trials.csv")
     assert len(trials) == 1 and trials.controller.iloc[0] == "baseline"

@@ -9,6 +9,7 @@ import sys
 from pathlib import Path
 
 from igtbench.control.controllers import CONTROLLERS, load_params, make_controller
+from igtbench.control.qp import solver_output_silenced
 from igtbench.experiments.metrics import load_metrics_config
 from igtbench.io import check_out_dir
 from igtbench.model.config import ConfigError
@@ -76,7 +77,10 @@ def run_teleop(controller: str, robot: Path | None, scenario: Path | None, param
         sys.stdout.flush()
 
     try:
-        asyncio.run(server.run(host, port, ready))
+        # qpOASES reports every QP it cannot initialise on stdout, from the live step and from a
+        # finished trial's Fig. 5 replay in a saving thread alike: silenced process-wide here.
+        with solver_output_silenced():
+            asyncio.run(server.run(host, port, ready))
     except socket.gaierror:
         raise ConfigError(f"--host: cannot resolve '{host}'") from None
     except OSError as exc:

@@ -17,7 +17,6 @@ from typing import Any
 import numpy as np
 
 from igtbench.control.controllers import MPCController
-from igtbench.control.qp import quiet_stdout
 from igtbench.model.world import World
 from igtbench.sim.simulator import Recorder, Trajectory, advance
 
@@ -84,9 +83,9 @@ class Session:
         """One sample under ``stick``; returns the state after it."""
         stick = np.clip(np.asarray(stick, dtype=float), -1.0, 1.0)
         xd = self.desired(stick)
-        with quiet_stdout():  # qpOASES prints every infeasible QP to stdout (as in run_task)
-            sample = advance(self.world, self.controller, self.q, xd, self.u_last, self.u_last2,
-                             self.recorder.d_true[-1], self.substeps)
+        # qpOASES's reports on stdout are silenced for the whole server (teleop.app), not per step.
+        sample = advance(self.world, self.controller, self.q, xd, self.u_last, self.u_last2,
+                         self.recorder.d_true[-1], self.substeps)
         self.recorder.add(self.t_s, self.q, xd, sample)
         self.sticks.append(stick)
         self.q = sample.q_next

@@ -58,7 +58,7 @@ from igtbench.model.config import (
     config_digest,
 )
 from igtbench.model.robot import Robot
-from igtbench.model.world import World
+from igtbench.model.world import World, build_world
 from igtbench.sim.operators import (
     OperatorTrial,
     StudyConfig,
@@ -159,6 +159,11 @@ class HumanStudy:
         self.resumed_at = self.current.number
         ctrls = {c: make_controller(c, world, ControllerParams.model_validate(params[c])) for c in CONTROLLER_ORDER}
         self.sessions = {c: Session(world, ctrl, speed_max_rad_s) for c, ctrl in ctrls.items()}
+        # A finished trial is saved in a worker thread (its Fig. 5 replay included) while the loop
+        # keeps serving the page, which queries the world's distances every tick: the saving gets
+        # a distance model of its own (fcl's objects are moved in place by every query, so one
+        # model shared by two threads mixed their poses up and once indexed past an array).
+        self._replay_world = build_world(world.robot, world.scenario)
         self._point_models: dict[str, MPCController] = {}
         self.phase = "ready"
         self.result: dict[str, Any] | None = None
@@ -238,7 +243,7 @@ class HumanStudy:
         record = {"controller": p.controller, "movement": p.index, **trajectory_metrics(traj, self.d_min_m),
                   "participant": self.participant, "trial": p.trial, **outcome,
                   "participant_id": self.participant_id, "label": p.label,
-                  "pe": run_error_sums(self.world, traj, self._models_for(p.controller, traj))}
+                  "pe": run_error_sums(self._replay_world, traj, self._models_for(p.controller, traj))}
         self._save_trial(self.out_dir / "trials" / p.key, p, "finished")
         write_json(self.out_dir / "runs" / f"{p.key}.json", record)
         results = load_results(self.out_dir)
@@ -290,7 +295,8 @@ class HumanStudy:
                 continue
             key = f"{other}|{n}"
             if key not in self._point_models:
-                self._point_models[key] = make_controller(other, self.world, point_model_params(self.params[other], n))
+                self._point_models[key] = make_controller(other, self._replay_world,
+                                                          point_model_params(self.params[other], n))
             models[other] = self._point_models[key]
         return models
 
