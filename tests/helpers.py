@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import signal
 import subprocess
 
 
@@ -16,3 +17,10 @@ def signal_until_it_ends(proc: subprocess.Popen, sig: int, tries: int = 5, wait_
             return
         except subprocess.TimeoutExpired:
             continue
+
+
+def default_sigint() -> None:
+    """``preexec_fn`` of a child that a test will Ctrl-C: SIGINT back at its default. A shell that
+    starts the test run in the background (``make test &``) leaves SIGINT ignored, an ignored
+    signal is inherited across exec, and Python then installs no KeyboardInterrupt at all."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)

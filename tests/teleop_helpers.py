@@ -12,6 +12,7 @@ import time
 from pathlib import Path
 
 import yaml
+from helpers import default_sigint
 
 from igtbench.model.config import CONFIG_DIR
 
@@ -33,7 +34,7 @@ def start_teleop(args: list[str], cwd: Path, timeout_s: float = 60.0) -> tuple[s
     """``igtbench teleop --port 0 ...`` in a subprocess; returns it and the port it listens on."""
     env = {**os.environ, "MPLBACKEND": "Agg", "COLUMNS": "200", "PYTHONUNBUFFERED": "1"}
     proc = subprocess.Popen([sys.executable, "-m", "igtbench.cli", "teleop", "--port", "0", *args], cwd=cwd, env=env,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, preexec_fn=default_sigint)
     # Both pipes are drained all along: a server that blocks on a full pipe would stall its loop.
     _drain(proc, "stderr")
     deadline = time.monotonic() + timeout_s

@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
-from helpers import signal_until_it_ends
+from helpers import default_sigint, signal_until_it_ends
 
 from igtbench.experiments.metrics import EXTRA, METRICS
 
@@ -226,7 +226,7 @@ def start_and_interrupt(out: Path, sig: signal.Signals) -> tuple[int, str]:
     env = {**os.environ, "MPLBACKEND": "Agg", "COLUMNS": "200"}
     proc = subprocess.Popen([sys.executable, "-m", "igtbench.cli", *evaluate_args(out, **RESUME)], cwd=out.parent,
                             env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
-                            start_new_session=True)
+                            start_new_session=True, preexec_fn=default_sigint)
     try:
         deadline = time.monotonic() + TIMEOUT_S
         while True:

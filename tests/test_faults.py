@@ -13,7 +13,7 @@ from pathlib import Path
 
 import pytest
 import yaml
-from helpers import signal_until_it_ends
+from helpers import default_sigint, signal_until_it_ends
 
 from igtbench.cli import INTERRUPTED
 from igtbench.model.config import DEFAULT_ROBOT
@@ -24,7 +24,7 @@ ENV = {**os.environ, "MPLBACKEND": "Agg", "COLUMNS": "200"}
 
 def start(args: list[str], cwd: Path) -> subprocess.Popen:
     return subprocess.Popen([sys.executable, "-m", "igtbench.cli", *args], cwd=cwd, env=ENV, stdout=subprocess.DEVNULL,
-                            stderr=subprocess.PIPE, text=True, start_new_session=True)
+                            stderr=subprocess.PIPE, text=True, start_new_session=True, preexec_fn=default_sigint)
 
 
 def children(pid: int) -> list[int]:

@@ -168,7 +168,9 @@ def _remembered_interrupts() -> Iterator[list[int]]:
         hit.append(signum)
         raise KeyboardInterrupt
 
-    saved = {sig: signal.signal(sig, on_signal) for sig in (signal.SIGINT, signal.SIGTERM)}
+    # A signal the process was started with ignored (``nohup``, ``cmd &`` in a script) stays so.
+    saved = {sig: signal.signal(sig, on_signal) for sig in (signal.SIGINT, signal.SIGTERM)
+             if signal.getsignal(sig) is not signal.SIG_IGN}
     try:
         yield hit
     finally:
