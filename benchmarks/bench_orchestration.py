@@ -73,7 +73,9 @@ def main() -> None:
         try:
             samples: dict[str, list[dict[str, float]]] = {"before": [], "after": []}
             for r in range(args.repeats):
-                for label, tree in trees.items():
+                # ABBA order: whichever runs second in a pair is not always the same tree.
+                for label in (("before", "after") if r % 2 == 0 else ("after", "before")):
+                    tree = trees[label]
                     samples[label].append(measure(tree, Path(tmp) / f"{label}-out"))
                     print(f"repeat {r + 1}/{args.repeats} {label}: {samples[label][-1]}", flush=True)
         finally:
@@ -82,7 +84,7 @@ def main() -> None:
     short = {label: subprocess.run(["git", "-C", str(ROOT), "rev-parse", "--short", rev], capture_output=True,
                                    text=True).stdout.strip() for label, rev in revs.items()}
     lines = [f"# Orchestration: {short['before']} (before) against {short['after']} (after)", "",
-             f"Medians over {args.repeats} alternating repeats on {os.cpu_count()} cores "
+             f"Medians over {args.repeats} repeats in ABBA order on {os.cpu_count()} cores "
              "(`benchmarks/bench_orchestration.py`).", "",
              "| measure | before | after | after / before |", "|---|---|---|---|"]
     for key in samples["before"][0]:
