@@ -92,7 +92,7 @@ class Runner:
                 pending = set(futures)
                 while pending:
                     done, pending = wait(pending, timeout=0.5, return_when=FIRST_COMPLETED)
-                    if hit:  # a Ctrl-C whose KeyboardInterrupt something swallowed
+                    if hit:  # a Ctrl-C whose KeyboardInterrupt was swallowed
                         raise KeyboardInterrupt
                     for fut in done:
                         yield futures[fut], fut.result()
@@ -156,9 +156,9 @@ def _signals_held() -> Iterator[None]:
 @contextlib.contextmanager
 def _remembered_interrupts() -> Iterator[list[int]]:
     """Ctrl-C (and SIGTERM) raise KeyboardInterrupt as usual and are also remembered in the
-    yielded list, so that a loop can raise it again: CasADi's bindings (and, seen once under heavy
-    load, the wait for the workers) can swallow the exception. Outside the main thread, nothing
-    is installed."""
+    yielded list, so that a loop can raise it again when something swallowed the exception
+    (CasADi's bindings do, for one raised inside them). Outside the main thread, nothing is
+    installed."""
     hit: list[int] = []
     if threading.current_thread() is not threading.main_thread():
         yield hit
