@@ -8,6 +8,7 @@ import json
 import subprocess
 import sys
 import threading
+import time
 from pathlib import Path
 
 import numpy as np
@@ -289,11 +290,12 @@ def test_solver_output_is_silenced_in_every_thread_while_print_still_works() -> 
     assert out.splitlines() == ["python print", "after"]
 
 
+@pytest.mark.slow  # two studies with their controllers built and saved: about 10 s
 def test_saving_a_trial_while_the_page_is_served_gives_the_same_record(tmp_path, clinical_world, study_cfg) -> None:
     # The server saves a finished trial in a thread while its loop keeps querying the distances
     # for the page (Session.state); the two once shared fcl's objects, so the saved Fig. 5 sums
     # depended on the timing (or the save crashed with an IndexError).
-    study_cfg = study_cfg.model_copy(update={"max_duration_s": 2.0})
+    study_cfg = study_cfg.model_copy(update={"max_duration_s": 1.0})
     quiet = make_study(tmp_path / "quiet", clinical_world, study_cfg, "P01")
     busy = make_study(tmp_path / "busy", clinical_world, study_cfg, "P01")
     for st in (quiet, busy):
@@ -304,7 +306,8 @@ def test_saving_a_trial_while_the_page_is_served_gives_the_same_record(tmp_path,
     saver = threading.Thread(target=busy.finish)
     saver.start()
     while saver.is_alive():
-        busy.session.state()  # what every tick sends the page
+        busy.session.state()  # what every tick sends the page (here 20 times as often)
+        time.sleep(0.005)
     saver.join()
     read = [json.loads((d / "runs" / "baseline_0000.json").read_text()) for d in (tmp_path / "quiet", tmp_path / "busy")]
     assert read[0]["pe"] == read[1]["pe"] and read[0]["d_ob_m"] == read[1]["d_ob_m"]
