@@ -140,42 +140,39 @@ class Runner:
 
 
 @contextlib.contextmanager
-def _signals_held() -> Iterator[None]:
-    """Ignore SIGINT and SIGTERM inside the block (in the main thread; elsewhere a no-op)."""
+def _installed(handlers: dict[int, Any]) -> Iterator[None]:
+    """Signal handlers for the block, in the main thread (elsewhere none can be set); restored after."""
     if threading.current_thread() is not threading.main_thread():
         yield
         return
-    saved = {sig: signal.signal(sig, signal.SIG_IGN) for sig in (signal.SIGINT, signal.SIGTERM)}
+    saved = {sig: signal.signal(sig, handler) for sig, handler in handlers.items()}
     try:
         yield
     finally:
         for sig, handler in saved.items():
             signal.signal(sig, handler)
+
+
+def _signals_held() -> contextlib.AbstractContextManager[None]:
+    """Ignore SIGINT and SIGTERM inside the block."""
+    return _installed({signal.SIGINT: signal.SIG_IGN, signal.SIGTERM: signal.SIG_IGN})
 
 
 @contextlib.contextmanager
 def _remembered_interrupts() -> Iterator[list[int]]:
     """Ctrl-C (and SIGTERM) raise KeyboardInterrupt as usual and are also remembered in the
     yielded list, so that a loop can raise it again when something swallowed the exception
-    (CasADi's bindings do, for one raised inside them). Outside the main thread, nothing is
-    installed."""
+    (CasADi's bindings do, for one raised inside them). A signal the process was started with
+    ignored (``nohup``, ``cmd &`` in a script) stays ignored."""
     hit: list[int] = []
-    if threading.current_thread() is not threading.main_thread():
-        yield hit
-        return
 
     def on_signal(signum: int, frame: Any) -> None:
         hit.append(signum)
         raise KeyboardInterrupt
 
-    # A signal the process was started with ignored (``nohup``, ``cmd &`` in a script) stays so.
-    saved = {sig: signal.signal(sig, on_signal) for sig in (signal.SIGINT, signal.SIGTERM)
-             if signal.getsignal(sig) is not signal.SIG_IGN}
-    try:
+    with _installed({sig: on_signal for sig in (signal.SIGINT, signal.SIGTERM)
+                     if signal.getsignal(sig) is not signal.SIG_IGN}):
         yield hit
-    finally:
-        for sig, handler in saved.items():
-            signal.signal(sig, handler)
 
 
 def _run_here(tasks: Sequence[RunTask]) -> Iterator[tuple[int, dict[str, Any]]]:
