@@ -10,8 +10,8 @@ from __future__ import annotations
 import argparse
 import platform
 import time
+from collections.abc import Callable
 from importlib.metadata import version
-from typing import Callable
 
 import fcl
 import numpy as np
@@ -72,7 +72,7 @@ def main() -> None:
         """Every hull against every obstacle with fcl, no pruning (what a plain loop costs)."""
         p = poses[i % args.poses]
         best = np.inf
-        for obj, h in zip(robot_objects, robot.hulls):
+        for obj, h in zip(robot_objects, robot.hulls, strict=False):
             obj.setTransform(fcl.Transform(p[h.link_index, :3, :3], p[h.link_index, :3, 3]))
             for obs in obstacle_objects:
                 best = min(best, fcl.distance(obj, obs, request, fcl.DistanceResult()))

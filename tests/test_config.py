@@ -4,8 +4,9 @@ and the key path."""
 from __future__ import annotations
 
 import copy
+from collections.abc import Callable
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
 import numpy as np
 import pytest
@@ -173,7 +174,7 @@ def test_sid_moves_only_the_detector_link(tmp_path):
     clinical, nominal = Robot.from_file(), Robot.from_file(TABLE_ROBOT)
     no_key = Robot.from_file(write(tmp_path / "r.yaml", {k: v for k, v in BASE_ROBOT.items() if k != "source_image_distance"}))
     assert no_key.sid_m is None
-    for a, b, c in zip(clinical.hulls, nominal.hulls, no_key.hulls):
+    for a, b, c in zip(clinical.hulls, nominal.hulls, no_key.hulls, strict=False):
         np.testing.assert_array_equal(b.mesh.vertices, c.mesh.vertices)
         shift = [0.0, 0.0, -0.265] if a.name.startswith("detector/") else [0.0, 0.0, 0.0]
         np.testing.assert_allclose(a.mesh.vertices - b.mesh.vertices, np.tile(shift, (len(a.mesh.vertices), 1)), atol=1e-12)

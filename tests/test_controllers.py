@@ -372,7 +372,7 @@ def test_future_point_kept_when_far_from_current(wall_world: World, wall_control
 
 def test_same_seed_gives_identical_trajectories(table_world: World) -> None:
     first, second = generate_movements(3, 42), generate_movements(3, 42)
-    for a, b in zip(first.movements, second.movements):
+    for a, b in zip(first.movements, second.movements, strict=False):
         np.testing.assert_array_equal(a.segments_rad_s, b.segments_rad_s)
     assert not np.array_equal(first.movements[0].segments_rad_s, generate_movements(3, 43).movements[0].segments_rad_s)
 
@@ -385,7 +385,7 @@ def test_same_seed_gives_identical_trajectories(table_world: World) -> None:
 
     runs_a, runs_b = run_all(first), run_all(second)
     for name in runs_a:
-        for ta, tb in zip(runs_a[name], runs_b[name]):
+        for ta, tb in zip(runs_a[name], runs_b[name], strict=False):
             assert np.array_equal(ta.q, tb.q)
             assert np.array_equal(ta.u, tb.u)
             assert np.array_equal(ta.distance_m, tb.distance_m)

@@ -93,7 +93,7 @@ def test_evaluate_writes_outputs(finished):
 
     metrics = pd.read_csv(out / "metrics.csv")
     assert list(metrics.columns) == COLUMNS
-    pairs = list(zip(metrics.controller, metrics.movement))
+    pairs = list(zip(metrics.controller, metrics.movement, strict=False))
     assert sorted(pairs) == sorted((c, m) for c in ("baseline", "predictive") for m in range(3))
     assert len(set(pairs)) == len(pairs) == 6
     assert metrics[list(METRICS)].notna().all().all()
@@ -164,7 +164,7 @@ def test_other_settings_refused_unless_force(finished, tmp_path):
     man = json.loads((out / "manifest.json").read_text())
     assert man["seed"] == 6 and man["resumed_runs"] == 0
     metrics = pd.read_csv(out / "metrics.csv")
-    assert sorted(zip(metrics.controller, metrics.movement)) == [("baseline", 0), ("predictive", 0)]
+    assert sorted(zip(metrics.controller, metrics.movement, strict=False)) == [("baseline", 0), ("predictive", 0)]
     # The old evaluation's run files are gone, not mixed in.
     assert sorted(run_mtimes(out)) == ["baseline_0000.json", "predictive_0000.json"]
 

@@ -263,5 +263,5 @@ def test_batched_link_poses_equal_single_ones(robot):
     qs = rng.uniform(robot.limits.q_min, robot.limits.q_max, size=(7, robot.n_joints))
     batched = robot.link_poses(qs)
     assert batched.shape == (7, len(robot.link_names), 4, 4)
-    for q, poses in zip(qs, batched):
+    for q, poses in zip(qs, batched, strict=False):
         np.testing.assert_array_equal(poses, robot.link_poses(q))

@@ -71,7 +71,7 @@ def test_batched_point_queries_equal_single_queries(table_world: World, poses: n
     for q in poses[:20]:
         pts = dm.hull_distances(q).robot_point[:6] + rng.normal(0.0, 0.05, (6, 3))
         dist, normal = dm.point_distances(pts)
-        for p, d, n in zip(pts, dist, normal):
+        for p, d, n in zip(pts, dist, normal, strict=False):
             per_obstacle = [dm.point_distance(p, m).distance_m for m in range(len(table_world.scenario.meshes))]
             single = dm.point_distance(p)
             assert d == pytest.approx(min(per_obstacle), abs=1e-9)
@@ -86,7 +86,7 @@ def test_batched_link_queries_equal_single_queries(table_world: World, poses: np
     for batch in (poses[:3], poses[10:12], poses[20:21], poses[30:34]):
         answers = dm.link_distances_at(batch)
         assert len(answers) == len(batch)
-        for q, (hd, link_poses) in zip(batch, answers):
+        for q, (hd, link_poses) in zip(batch, answers, strict=False):
             single, single_poses = dm.link_distances(q)
             np.testing.assert_array_equal(link_poses, single_poses)
             for field in ("distance_m", "robot_point", "obstacle_point", "normal", "obstacle_index", "hull_index"):

@@ -193,5 +193,5 @@ def test_links_are_smoothed_independently():
     future, current, prev_current, prev_future = (np.array([c[k] for c in cases]) for k in range(4))
     out = smooth_future_points(future, current, prev_current, prev_future, D_MIN)
     np.testing.assert_array_equal(out, [prev_future[0], future[1], prev_current[2], prev_current[3]])
-    for row, case in zip(out, cases):
+    for row, case in zip(out, cases, strict=False):
         np.testing.assert_array_equal(row, smooth_one(*case))

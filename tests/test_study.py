@@ -94,7 +94,7 @@ def test_targets_are_close_to_the_table_and_seeded(table_world: World, cfg: Stud
         assert cfg.targets.clearance_low_m <= d <= cfg.targets.clearance_high_m
         assert np.all(q >= lim.q_min) and np.all(q <= lim.q_max)
     again = choose_targets(table_world, cfg)
-    assert all(np.array_equal(a, b) for a, b in zip(targets, again))
+    assert all(np.array_equal(a, b) for a, b in zip(targets, again, strict=False))
     other = choose_targets(table_world, cfg.model_copy(update={"seed": cfg.seed + 1}))
     assert not np.array_equal(targets[0], other[0])
 

@@ -4,7 +4,6 @@ view, bench."""
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Optional
 
 import numpy as np
 import typer
@@ -28,9 +27,9 @@ from igtbench.model.config import ConfigError, validated
 @robot_app.command("show")
 def robot_show(
     out: Path = typer.Option(..., "--out", help="PNG file to write."),
-    robot: Optional[Path] = RobotOpt,
-    scenario: Optional[Path] = ScenarioOpt,
-    q: Optional[str] = typer.Option(None, "--q", help="Configuration Q1,Q2,Q3 in rad (default: start pose)."),
+    robot: Path | None = RobotOpt,
+    scenario: Path | None = ScenarioOpt,
+    q: str | None = typer.Option(None, "--q", help="Configuration Q1,Q2,Q3 in rad (default: start pose)."),
 ) -> None:
     """Draw the hulls coloured by link, the obstacles, and each link's closest points."""
     from igtbench.io import check_out_file
@@ -47,7 +46,7 @@ def robot_show(
 
 
 @robot_app.command("check")
-def robot_check(robot: Optional[Path] = RobotOpt, scenario: Optional[Path] = ScenarioOpt) -> None:
+def robot_check(robot: Path | None = RobotOpt, scenario: Path | None = ScenarioOpt) -> None:
     """Print links, hulls, vertices, limits and the minimum distance at the start pose."""
     from igtbench.model.world import load_world
 
@@ -77,7 +76,7 @@ def robot_check(robot: Optional[Path] = RobotOpt, scenario: Optional[Path] = Sce
     obs = Table(title="obstacles")
     obs.add_column("obstacle")
     obs.add_column("vertices")
-    for name, mesh in zip(s.obstacle_names, s.meshes):
+    for name, mesh in zip(s.obstacle_names, s.meshes, strict=False):
         obs.add_row(name, str(len(mesh.vertices)))
     console.print(obs)
     i = int(np.argmin(hd.distance_m))
@@ -104,8 +103,8 @@ def movements_cmd(
     speed_max: float = typer.Option(0.25, "--speed-max", help="Components uniform in [-v, v] rad/s."),
     segment_s: float = typer.Option(2.5, "--segment-s", help="Duration of one step input [s]."),
     segments: int = typer.Option(4, "--segments", help="Step inputs per movement."),
-    robot: Optional[Path] = RobotOpt,
-    scenario: Optional[Path] = ScenarioOpt,
+    robot: Path | None = RobotOpt,
+    scenario: Path | None = ScenarioOpt,
 ) -> None:
     """Generate random step-input movements and report their challenge rate."""
     from igtbench.io import check_out_file
@@ -143,13 +142,13 @@ def simulate_cmd(
     movements: Path = typer.Option(..., "--movements", help="Movement set YAML (igtbench movements)."),
     index: int = typer.Option(0, "--index", help="Movement index in the set."),
     out: Path = typer.Option(..., "--out", help="Output folder."),
-    params: Optional[Path] = typer.Option(None, "--params", help="Parameter YAML (default: the paper's Table II)."),
-    n: Optional[int] = typer.Option(None, "--N", help="Horizon N (overrides --params)."),
-    s: Optional[float] = typer.Option(None, "--S", help="Slack weight S (overrides --params)."),
-    eps_ub: Optional[float] = typer.Option(None, "--eps-ub", help="Slack bound eps_ub [m] (overrides --params)."),
-    solver: Optional[str] = typer.Option(None, "--solver", help="qpoases (default), osqp, daqp, qrqp, ipopt."),
-    robot: Optional[Path] = RobotOpt,
-    scenario: Optional[Path] = ScenarioOpt,
+    params: Path | None = typer.Option(None, "--params", help="Parameter YAML (default: the paper's Table II)."),
+    n: int | None = typer.Option(None, "--N", help="Horizon N (overrides --params)."),
+    s: float | None = typer.Option(None, "--S", help="Slack weight S (overrides --params)."),
+    eps_ub: float | None = typer.Option(None, "--eps-ub", help="Slack bound eps_ub [m] (overrides --params)."),
+    solver: str | None = typer.Option(None, "--solver", help="qpoases (default), osqp, daqp, qrqp, ipopt."),
+    robot: Path | None = RobotOpt,
+    scenario: Path | None = ScenarioOpt,
     force: bool = typer.Option(False, "--force", help="Overwrite the run in a non-empty --out folder."),
 ) -> None:
     """Run one controller on one movement; write trajectory.csv, summary.json and plots."""
@@ -196,7 +195,7 @@ def simulate_cmd(
 def view_cmd(
     run_dir: Path = typer.Argument(..., help="Folder of igtbench simulate, evaluate or study."),
     out: Path = typer.Option(..., "--out", help="HTML file to write (self-contained, opens offline)."),
-    movement: Optional[int] = typer.Option(None, "--movement", "--trial", help="Movement (or trial index) of an evaluate/study folder, or drive of a teleop folder (default: the first; a teleop folder's last)."),
+    movement: int | None = typer.Option(None, "--movement", "--trial", help="Movement (or trial index) of an evaluate/study folder, or drive of a teleop folder (default: the first; a teleop folder's last)."),
     controller: str = typer.Option("predictive", "--controller", help="Controller of an evaluate/study folder."),
     gif: bool = typer.Option(False, "--gif", help="Also write a short GIF next to the HTML file (same name, .gif)."),
     max_frames: int = typer.Option(200, "--max-frames", help="Samples shown in the HTML animation at most."),

@@ -4,7 +4,6 @@ Each parses its options and calls the stage, which owns its folder and manifest.
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Optional
 
 import typer
 
@@ -41,18 +40,18 @@ def _params_or_exit(path: Path | None, controller: str):
 @app.command("evaluate")
 def evaluate_cmd(
     out: Path = typer.Option(..., "--out", help="Output folder."),
-    movements: Optional[Path] = typer.Option(None, "--movements", help="Movement set YAML (else --count/--seed)."),
+    movements: Path | None = typer.Option(None, "--movements", help="Movement set YAML (else --count/--seed)."),
     count: int = typer.Option(60, "--count", help="Number of generated movements."),
     seed: int = typer.Option(EVALUATION_SEED, "--seed", help="Seed of the generated movements."),
-    baseline_params: Optional[Path] = BaselineParamsOpt,
-    predictive_params: Optional[Path] = PredictiveParamsOpt,
-    metrics_config: Optional[Path] = MetricsConfigOpt,
+    baseline_params: Path | None = BaselineParamsOpt,
+    predictive_params: Path | None = PredictiveParamsOpt,
+    metrics_config: Path | None = MetricsConfigOpt,
     jobs: int = JobsOpt,
     force: bool = typer.Option(False, "--force", help="Overwrite a finished evaluation in --out."),
     executor: str = ExecutorOpt,
-    scheduler: Optional[str] = SchedulerOpt,
-    robot: Optional[Path] = RobotOpt,
-    scenario: Optional[Path] = ScenarioOpt,
+    scheduler: str | None = SchedulerOpt,
+    robot: Path | None = RobotOpt,
+    scenario: Path | None = ScenarioOpt,
 ) -> None:
     """Run both controllers on the same movements; write metrics, Table III and Fig. 5."""
     import time
@@ -93,17 +92,17 @@ def evaluate_cmd(
 @app.command("study")
 def study_cmd(
     out: Path = typer.Option(..., "--out", help="Output folder."),
-    participants: Optional[int] = typer.Option(None, "--participants", help="Simulated participants (default: config's, 21)."),
-    trials: Optional[int] = typer.Option(None, "--trials", help="Trials per participant and controller (default: config's, 6)."),
-    seed: Optional[int] = typer.Option(None, "--seed", help="Seed of the population and targets (default: config's)."),
-    config: Optional[Path] = typer.Option(None, "--config", help="Study config (default configs/study.yaml)."),
-    baseline_params: Optional[Path] = BaselineParamsOpt,
-    predictive_params: Optional[Path] = PredictiveParamsOpt,
-    metrics_config: Optional[Path] = MetricsConfigOpt,
+    participants: int | None = typer.Option(None, "--participants", help="Simulated participants (default: config's, 21)."),
+    trials: int | None = typer.Option(None, "--trials", help="Trials per participant and controller (default: config's, 6)."),
+    seed: int | None = typer.Option(None, "--seed", help="Seed of the population and targets (default: config's)."),
+    config: Path | None = typer.Option(None, "--config", help="Study config (default configs/study.yaml)."),
+    baseline_params: Path | None = BaselineParamsOpt,
+    predictive_params: Path | None = PredictiveParamsOpt,
+    metrics_config: Path | None = MetricsConfigOpt,
     jobs: int = JobsOpt,
     force: bool = typer.Option(False, "--force", help="Overwrite a finished study in --out."),
     executor: str = ExecutorOpt,
-    scheduler: Optional[str] = SchedulerOpt,
+    scheduler: str | None = SchedulerOpt,
 ) -> None:
     """Virtual-operator study: simulated participants drive both controllers to targets (Table III, VR rows)."""
     from igtbench.experiments.evaluation import finished_runs
@@ -158,13 +157,13 @@ def report_cmd(run_dir: Path = typer.Argument(..., help="Folder written by igtbe
 @app.command("ablate")
 def ablate_cmd(
     out: Path = typer.Option(..., "--out", help="Output folder."),
-    config: Optional[Path] = typer.Option(None, "--config", help="Ablation config (default experiments/ablation.yaml)."),
+    config: Path | None = typer.Option(None, "--config", help="Ablation config (default experiments/ablation.yaml)."),
     quick: bool = typer.Option(False, "--quick", help="The config's small 'quick' sizes (a smoke run)."),
-    metrics_config: Optional[Path] = MetricsConfigOpt,
+    metrics_config: Path | None = MetricsConfigOpt,
     jobs: int = JobsOpt,
     force: bool = typer.Option(False, "--force", help="Overwrite a finished ablation in --out."),
     executor: str = ExecutorOpt,
-    scheduler: Optional[str] = SchedulerOpt,
+    scheduler: str | None = SchedulerOpt,
 ) -> None:
     """Equal-margin ablation: every controller variant at the same N and S over eps_ub, per scene."""
     from igtbench.experiments.ablation import check_scenes, n_runs, run_ablation
@@ -195,19 +194,19 @@ TUNING_SEED = 1
 def tune_cmd(
     controller: str = typer.Option(..., "--controller", help="baseline or predictive."),
     out: Path = typer.Option(..., "--out", help="Output folder."),
-    movements: Optional[Path] = typer.Option(None, "--movements", help="Tuning movements YAML (else --count/--seed)."),
+    movements: Path | None = typer.Option(None, "--movements", help="Tuning movements YAML (else --count/--seed)."),
     count: int = typer.Option(30, "--count", help="Number of generated tuning movements."),
     seed: int = typer.Option(TUNING_SEED, "--seed", help="Seed of the generated tuning movements."),
-    calls: Optional[int] = typer.Option(None, "--calls", help="Objective evaluations (default: the config's, 40)."),
-    n_initial: Optional[int] = typer.Option(None, "--initial-points", help="Random initial points (default: config's)."),
-    config: Optional[Path] = typer.Option(None, "--config", help="Tuning config (default configs/tuning.yaml)."),
-    metrics_config: Optional[Path] = MetricsConfigOpt,
+    calls: int | None = typer.Option(None, "--calls", help="Objective evaluations (default: the config's, 40)."),
+    n_initial: int | None = typer.Option(None, "--initial-points", help="Random initial points (default: config's)."),
+    config: Path | None = typer.Option(None, "--config", help="Tuning config (default configs/tuning.yaml)."),
+    metrics_config: Path | None = MetricsConfigOpt,
     jobs: int = JobsOpt,
     executor: str = ExecutorOpt,
-    scheduler: Optional[str] = SchedulerOpt,
+    scheduler: str | None = SchedulerOpt,
     resume: bool = typer.Option(False, "--resume", help="Continue an interrupted tune in --out."),
-    robot: Optional[Path] = RobotOpt,
-    scenario: Optional[Path] = ScenarioOpt,
+    robot: Path | None = RobotOpt,
+    scenario: Path | None = ScenarioOpt,
 ) -> None:
     """Tune N, S and eps_ub of one controller by Bayesian optimisation (Table II)."""
     from igtbench.control.controllers import CONTROLLERS
@@ -252,11 +251,11 @@ def tune_cmd(
 @app.command("reproduce")
 def reproduce_cmd(
     out: Path = typer.Option(Path("results/paper"), "--out", help="Output folder."),
-    pipeline: Optional[Path] = typer.Option(None, "--pipeline", help="Pipeline YAML (default experiments/paper.yaml)."),
+    pipeline: Path | None = typer.Option(None, "--pipeline", help="Pipeline YAML (default experiments/paper.yaml)."),
     quick: bool = typer.Option(False, "--quick", help="Run the pipeline's small 'quick' sizes."),
     jobs: int = JobsOpt,
     executor: str = ExecutorOpt,
-    scheduler: Optional[str] = SchedulerOpt,
+    scheduler: str | None = SchedulerOpt,
 ) -> None:
     """The paper's pipeline: tune both controllers, evaluate them, write Tables II/III and Fig. 5."""
     from igtbench.experiments.paper import load_pipeline, reproduce

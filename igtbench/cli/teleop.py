@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Optional
 
 import typer
 
@@ -20,16 +19,16 @@ from igtbench.cli.common import (
 @app.command("teleop")
 def teleop_cmd(
     controller: str = typer.Option("predictive", "--controller", help="baseline or predictive (free driving)."),
-    robot: Optional[Path] = RobotOpt,
-    scenario: Optional[Path] = ScenarioOpt,
-    params: Optional[Path] = typer.Option(None, "--params", help="Parameter YAML (default: the paper's Table II)."),
+    robot: Path | None = RobotOpt,
+    scenario: Path | None = ScenarioOpt,
+    params: Path | None = typer.Option(None, "--params", help="Parameter YAML (default: the paper's Table II)."),
     port: int = typer.Option(8000, "--port", help="TCP port (0: any free one)."),
     host: str = typer.Option("127.0.0.1", "--host", help="Address to listen on (default: this machine only)."),
-    out: Optional[Path] = typer.Option(None, "--out", help="Folder to record drives in (study: the study folder)."),
-    study: Optional[Path] = typer.Option(None, "--study", help="Study config (e.g. configs/study.yaml): run the user study."),
-    participant: Optional[str] = typer.Option(None, "--participant", help="Participant ID (study mode)."),
-    baseline_params: Optional[Path] = BaselineParamsOpt,
-    predictive_params: Optional[Path] = PredictiveParamsOpt,
+    out: Path | None = typer.Option(None, "--out", help="Folder to record drives in (study: the study folder)."),
+    study: Path | None = typer.Option(None, "--study", help="Study config (e.g. configs/study.yaml): run the user study."),
+    participant: str | None = typer.Option(None, "--participant", help="Participant ID (study mode)."),
+    baseline_params: Path | None = BaselineParamsOpt,
+    predictive_params: Path | None = PredictiveParamsOpt,
     speed_max: float = typer.Option(0.25, "--speed-max", help="Full stick = this detector angular velocity per axis [rad/s]."),
 ) -> None:
     """Drive the C-arm yourself in the browser with the real controller (live, at Ts); or run the user study with a person."""

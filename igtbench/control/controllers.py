@@ -61,7 +61,7 @@ class ControllerParams(MPCParams):
         return steps
 
     @model_validator(mode="after")
-    def _within_horizon(self) -> "ControllerParams":
+    def _within_horizon(self) -> ControllerParams:
         if self.future_steps is not None and max(self.future_steps) > self.N:
             raise ValueError(f"future_steps {self.future_steps} exceed the horizon N = {self.N}")
         return self
@@ -270,7 +270,7 @@ class PredictiveController(MPCController):
         p_hat = np.empty((len(futures) * n_links, 3))
         at_future = self.params.future_linearisation == "predicted"
         p_lin = np.empty_like(p_hat) if at_future else p_hat  # where the distance is linearised
-        for fi, (n_i, (fut, poses_f)) in enumerate(zip(self.future_steps, futures)):
+        for fi, (n_i, (fut, poses_f)) in enumerate(zip(self.future_steps, futures, strict=False)):
             r_found = _to_link(poses_f, fut.robot_point)  # Alg. 1 line 4
             for li in np.flatnonzero(fut.distance_m < 0.0).tolist():
                 r_found[li] = self._shrunk_point_link(li, int(fut.hull_index[li]), int(fut.obstacle_index[li]),

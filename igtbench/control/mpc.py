@@ -281,7 +281,7 @@ class MPCCore:
                 self._fallback_fn = self._fused_function(name)
             self._fallback_buf = bind_buffers(self._fallback_fn)
         buf, evaluate, inputs, outputs = self._fallback_buf
-        for dst, src in zip(inputs, self._buf_in):
+        for dst, src in zip(inputs, self._buf_in, strict=False):
             dst[:] = src
         inputs[-2][:] = 0.0  # lam_x0: no multipliers from the failed solver
         inputs[-1][:] = 0.0  # lam_a0

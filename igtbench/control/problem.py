@@ -59,7 +59,7 @@ class MPCParams(StrictModel):
     )
 
     @model_validator(mode="after")
-    def _check(self) -> "MPCParams":
+    def _check(self) -> MPCParams:
         if self.solver not in QP_SOLVERS:
             raise ValueError(f"solver must be one of {', '.join(QP_SOLVERS)}, got '{self.solver}'")
         if self.fallback_solver is not None and self.fallback_solver not in QP_SOLVERS[:-1]:

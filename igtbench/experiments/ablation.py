@@ -87,7 +87,7 @@ class AblationConfig(StrictModel):
     quick: QuickAblation = Field(default_factory=QuickAblation)
 
     @model_validator(mode="after")
-    def _valid(self) -> "AblationConfig":
+    def _valid(self) -> AblationConfig:
         if min(self.eps_ub) <= 0.0 or len(set(self.eps_ub)) != len(self.eps_ub):
             raise ValueError("eps_ub: values must be positive and distinct")
         for name, v in self.variants.items():
@@ -100,7 +100,7 @@ class AblationConfig(StrictModel):
     def params_of(self, variant: Variant, eps_ub: float) -> ControllerParams:
         return ControllerParams.model_validate(variant.params | {"N": self.N, "S": self.S, "eps_ub": eps_ub})
 
-    def sized(self, quick: bool) -> "AblationConfig":
+    def sized(self, quick: bool) -> AblationConfig:
         if not quick:
             return self
         update: dict[str, Any] = {"movements": MovementSize(count=self.quick.count, seed=self.movements.seed)}

@@ -61,7 +61,7 @@ class MetricsConfig(StrictModel):
     scales: dict[str, float]
 
     @model_validator(mode="after")
-    def _complete(self) -> "MetricsConfig":
+    def _complete(self) -> MetricsConfig:
         if set(self.weights) != set(METRICS):
             raise ValueError(f"weights must name exactly the metrics {', '.join(METRICS)}")
         need = set(METRICS) - HIGHER_IS_BETTER

@@ -107,7 +107,7 @@ class Pipeline(StrictModel):
     ablation: AblationStage = Field(default_factory=AblationStage)
     quick: QuickSizes = Field(default_factory=QuickSizes)
 
-    def sized(self, quick: bool, source: str = "pipeline") -> "Pipeline":
+    def sized(self, quick: bool, source: str = "pipeline") -> Pipeline:
         if not quick:
             return self
         data = {"tuning": self.tuning.model_dump() | self.quick.tuning,

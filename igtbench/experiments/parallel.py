@@ -42,7 +42,7 @@ class Runner:
         self._client = None
         self._cluster = None
 
-    def __enter__(self) -> "Runner":
+    def __enter__(self) -> Runner:
         return self
 
     def __exit__(self, *exc: object) -> None:

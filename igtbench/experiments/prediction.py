@@ -89,7 +89,7 @@ def prediction_error_frame(results: list[dict[str, Any]]) -> pd.DataFrame:
     rows = []
     for r in results:
         for points, sums in r["pe"].items():
-            for i, (s, s2) in enumerate(zip(sums["sum"], sums["sumsq"]), start=1):
+            for i, (s, s2) in enumerate(zip(sums["sum"], sums["sumsq"], strict=False), start=1):
                 rows.append({"controller": r["controller"], "points": points, "movement": r["movement"], "i": i,
                              "n": sums["n"], "sum_error_m": s, "sum_sq_error_m2": s2})
     cols = ["controller", "points", "movement", "i", "n", "sum_error_m", "sum_sq_error_m2"]
@@ -131,7 +131,7 @@ def prediction_error_figure(summary: pd.DataFrame, path, ts_s: float = SAMPLE_TI
     fig, axes = plt.subplots(1, 1 + len(same), figsize=(5.2 * (1 + len(same)), 4), sharey=True, squeeze=False)
     panels = [("each on its own plans", [(c, c) for c in owners])]
     panels += [(f"both point models on the {c}'s plans", [(c, m) for m in MODEL_ORDER]) for c in same]
-    for ax, (title, pairs) in zip(axes[0], panels):
+    for ax, (title, pairs) in zip(axes[0], panels, strict=False):
         for plans, points in pairs:
             s = summary[(summary.controller == plans) & (summary.points == points)]
             if s.empty:

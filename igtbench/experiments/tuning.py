@@ -55,7 +55,7 @@ class Bounds(StrictModel):
     high: float
 
     @model_validator(mode="after")
-    def _ordered(self) -> "Bounds":
+    def _ordered(self) -> Bounds:
         if not 0.0 < self.low < self.high:
             raise ValueError("need 0 < low < high")
         return self
@@ -77,7 +77,7 @@ class TuningConfig(StrictModel):
     fixed: dict[str, Any] = Field(default_factory=dict)
 
     @model_validator(mode="after")
-    def _valid(self) -> "TuningConfig":
+    def _valid(self) -> TuningConfig:
         n = self.search.N
         if n.low != int(n.low) or n.high != int(n.high):
             raise ValueError(f"search.N: the horizon bounds must be whole numbers, got [{n.low:g}, {n.high:g}]")
@@ -101,7 +101,7 @@ class TuningConfig(StrictModel):
             raise ValueError(f"fixed: {', '.join(sorted(clash))} are tuned and cannot be fixed")
         for ctrl, points in self.initial_points.items():
             for p in points:
-                for name, v in zip(PARAM_NAMES, p):
+                for name, v in zip(PARAM_NAMES, p, strict=False):
                     b = getattr(self.search, name)
                     if not b.low <= v <= b.high:
                         raise ValueError(f"initial_points.{ctrl}: {name} = {v} is outside [{b.low}, {b.high}]")
@@ -129,7 +129,7 @@ def _plain(x: list[Any]) -> list[float | int]:
 
 
 def params_for(x: list[float | int], fixed: dict[str, Any]) -> dict[str, Any]:
-    values = dict(fixed) | dict(zip(PARAM_NAMES, _plain(x)))
+    values = dict(fixed) | dict(zip(PARAM_NAMES, _plain(x), strict=False))
     return ControllerParams.model_validate(values).model_dump()
 
 
@@ -160,7 +160,7 @@ def evaluate_params(setup: TuneSetup, x: list[Any], runner: Runner) -> dict[str,
     t0 = time.time()
     results = runner.run(tasks)
     costs = [weighted_cost(r, setup.metrics) for r in results]
-    row: dict[str, Any] = dict(zip(PARAM_NAMES, _plain(x)))
+    row: dict[str, Any] = dict(zip(PARAM_NAMES, _plain(x), strict=False))
     for m in METRICS:
         row[m] = float(np.mean([r[m] for r in results]))
     row["collisions"] = int(sum(bool(r["collided"]) for r in results))

@@ -61,7 +61,7 @@ class BoxSpec(StrictModel):
     chamfer: float = Field(0.0, ge=0.0)
 
     @model_validator(mode="after")
-    def _chamfer_fits(self) -> "BoxSpec":
+    def _chamfer_fits(self) -> BoxSpec:
         if self.chamfer >= 0.5 * min(self.size):
             raise ValueError("chamfer must be smaller than half the smallest box size")
         return self
@@ -94,7 +94,7 @@ class ArcSegmentSpec(StrictModel):
     angle_end_deg: float
 
     @model_validator(mode="after")
-    def _ordered(self) -> "ArcSegmentSpec":
+    def _ordered(self) -> ArcSegmentSpec:
         if self.radius_outer <= self.radius_inner:
             raise ValueError("radius_outer must exceed radius_inner")
         span = self.angle_end_deg - self.angle_start_deg
@@ -135,7 +135,7 @@ class ShapeSpec(StrictModel):
     rpy: Vec3 = (0.0, 0.0, 0.0)
 
     @model_validator(mode="after")
-    def _one_primitive(self) -> "ShapeSpec":
+    def _one_primitive(self) -> ShapeSpec:
         given = [k for k in ("box", "cylinder", "arc_segment", "hull") if getattr(self, k) is not None]
         if len(given) != 1:
             raise ValueError(
@@ -181,7 +181,7 @@ class LinkSpec(StrictModel):
     hulls: list[ShapeSpec] = Field(min_length=1)
 
     @model_validator(mode="after")
-    def _unique(self) -> "LinkSpec":
+    def _unique(self) -> LinkSpec:
         _refuse_duplicates([h.name for h in self.hulls], "hull names")
         return self
 
@@ -201,7 +201,7 @@ class SourceImageDistanceSpec(StrictModel):
     value_m: PositiveFloat
 
     @model_validator(mode="after")
-    def _in_range(self) -> "SourceImageDistanceSpec":
+    def _in_range(self) -> SourceImageDistanceSpec:
         lo, hi = self.range_m
         if not lo < hi:
             raise ValueError("range_m must be [lower, upper] with lower < upper")
@@ -226,7 +226,7 @@ class RobotSpec(StrictModel):
     source_image_distance: SourceImageDistanceSpec | None = None
 
     @model_validator(mode="after")
-    def _consistent(self) -> "RobotSpec":
+    def _consistent(self) -> RobotSpec:
         names = [link.name for link in self.links]
         if len(set(names)) != len(names):
             raise ValueError("link names must be unique")
@@ -256,7 +256,7 @@ class ScenarioSpec(StrictModel):
     start_q: list[Annotated[float, Field(ge=-10.0, le=10.0)]]
 
     @model_validator(mode="after")
-    def _unique(self) -> "ScenarioSpec":
+    def _unique(self) -> ScenarioSpec:
         _refuse_duplicates([o.name for o in self.obstacles], "obstacle names")
         return self
 

@@ -72,7 +72,7 @@ class _Pairs:
     rows: np.ndarray  # (G, 1): row index for picking one entry per row and column of ``candidates``
 
     @classmethod
-    def of(cls, groups_of_a: np.ndarray, n_obstacles: int) -> "_Pairs":
+    def of(cls, groups_of_a: np.ndarray, n_obstacles: int) -> _Pairs:
         groups_of_a = np.asarray(groups_of_a, dtype=int)
         n_groups = int(groups_of_a.max()) + 1
         rows = [np.flatnonzero(groups_of_a == g) for g in range(n_groups)]
@@ -199,8 +199,8 @@ class DistanceModel:
         flat = poses.reshape(-1, 4, 4)
         self._rot, self._trans = flat[:, :3, :3], flat[:, :3, 3]
         self._hull_links = links = slots.links
-        transforms = [fcl.Transform(r, t) for r, t in zip(self._rot, self._trans)]
-        for obj, li in zip(self._convex, links.tolist()):
+        transforms = [fcl.Transform(r, t) for r, t in zip(self._rot, self._trans, strict=False)]
+        for obj, li in zip(self._convex, links.tolist(), strict=False):
             obj.setTransform(transforms[li])
         rot, trans = self._rot[links], self._trans[links]
         self._hull_centres = (rot @ slots.centres_link[:, :, None])[:, :, 0] + trans
@@ -211,7 +211,7 @@ class DistanceModel:
         k = len(hulls)
         d, pa, pb = np.empty(k), np.empty((k, 3)), np.empty((k, 3))
         convex, obstacle_convex, request = self._convex, self._obstacle_convex, self.fcl_request
-        for i, (h, m) in enumerate(zip(hulls.tolist(), obstacles.tolist())):
+        for i, (h, m) in enumerate(zip(hulls.tolist(), obstacles.tolist(), strict=False)):
             result = fcl.DistanceResult()
             d[i] = fcl.distance(convex[h], obstacle_convex[m], request, result)
             pa[i], pb[i] = result.nearest_points

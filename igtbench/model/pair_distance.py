@@ -94,7 +94,7 @@ class Body:
     bvh: fcl.CollisionObject | None = None
 
     @classmethod
-    def of(cls, mesh: HullMesh) -> "Body":
+    def of(cls, mesh: HullMesh) -> Body:
         return cls(fcl.CollisionObject(_fcl_convex(mesh), fcl.Transform()), mesh, np.eye(3), np.zeros(3))
 
     def place(self, tf: fcl.Transform, rot: np.ndarray, trans: np.ndarray) -> None:

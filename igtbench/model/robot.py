@@ -80,7 +80,7 @@ class Robot:
         self.hull_links = np.array([h.link_index for h in hulls], dtype=int)
 
     @classmethod
-    def from_file(cls, path: Path | str | None = None) -> "Robot":
+    def from_file(cls, path: Path | str | None = None) -> Robot:
         spec = load_robot_spec(path)
         try:
             return cls(spec)

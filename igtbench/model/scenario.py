@@ -25,7 +25,7 @@ class Scenario:
     source: str = "<memory>"
 
     @classmethod
-    def from_spec(cls, spec: ScenarioSpec, source: str = "<memory>") -> "Scenario":
+    def from_spec(cls, spec: ScenarioSpec, source: str = "<memory>") -> Scenario:
         meshes = []
         for i, o in enumerate(spec.obstacles):
             try:
@@ -41,6 +41,6 @@ class Scenario:
         )
 
     @classmethod
-    def from_file(cls, path: Path | str | None = None) -> "Scenario":
+    def from_file(cls, path: Path | str | None = None) -> Scenario:
         spec = load_scenario_spec(path)
         return cls.from_spec(spec, str(path or DEFAULT_SCENARIO))

@@ -157,12 +157,12 @@ def run_bench(quick: bool = False, say: Callable[[str], None] = print) -> dict[s
         step = np.concatenate([t.step_ms for t in fast])
         parts = np.vstack([t.timings_ms for t in ref])
         fast_parts = np.median(np.vstack([t.timings_ms for t in fast]), axis=0)
-        same = max(float(np.abs(a.q - b.q).max()) for a, b in zip(fast, ref))
+        same = max(float(np.abs(a.q - b.q).max()) for a, b in zip(fast, ref, strict=False))
         ipopt_step = np.concatenate([t.step_ms for t in nlp])
         out["controllers"][name] = {
             "step": _stats(step),
             "reference_step": _stats(np.concatenate([t.step_ms for t in ref])),
-            "breakdown_median_ms": dict(zip(("distances", "alg_1_3", "qp_build", "qp_solve"), np.median(parts, axis=0).tolist())),
+            "breakdown_median_ms": dict(zip(("distances", "alg_1_3", "qp_build", "qp_solve"), np.median(parts, axis=0).tolist(), strict=False)),
             "fast_breakdown_median_ms": {"distances": float(fast_parts[0]), "alg_1_3": float(fast_parts[1]),
                                          "fused_qp": float(fast_parts[3])},
             "fast_vs_reference_max_abs_dq_rad": same,

@@ -23,7 +23,7 @@ def _add_hull(ax, vertices: np.ndarray, triangles: np.ndarray, colour: str, alph
 
 def _draw_scene(ax, world: World, q: np.ndarray, alpha: float) -> None:
     """The robot's hulls at ``q`` coloured by link, and the obstacles in grey."""
-    for hull, v in zip(world.robot.hulls, world.robot.all_hull_world_vertices(q)):
+    for hull, v in zip(world.robot.hulls, world.robot.all_hull_world_vertices(q), strict=False):
         _add_hull(ax, v, hull.mesh.triangles, LINK_COLOURS[hull.link_index % len(LINK_COLOURS)], alpha)
     for mesh in world.scenario.meshes:
         _add_hull(ax, mesh.vertices, mesh.triangles, "#999999", 0.35)

@@ -116,7 +116,7 @@ def html_figure(replay: Replay, max_frames: int = MAX_FRAMES):
 
     def dynamic(k: int) -> list:
         traces = []
-        for hull, v in zip(robot.hulls, robot.all_hull_world_vertices(replay.q[k])):
+        for hull, v in zip(robot.hulls, robot.all_hull_world_vertices(replay.q[k]), strict=False):
             traces.append(go.Mesh3d(x=v[:, 0], y=v[:, 1], z=v[:, 2], i=hull.mesh.triangles[:, 0],
                                     j=hull.mesh.triangles[:, 1], k=hull.mesh.triangles[:, 2], name=hull.name,
                                     color=LINK_COLOURS[hull.link_index % len(LINK_COLOURS)], opacity=0.6,
@@ -141,7 +141,7 @@ def html_figure(replay: Replay, max_frames: int = MAX_FRAMES):
     static = [go.Mesh3d(x=m.vertices[:, 0], y=m.vertices[:, 1], z=m.vertices[:, 2], i=m.triangles[:, 0],
                         j=m.triangles[:, 1], k=m.triangles[:, 2], name=name, color="#9a9a9a", opacity=0.45,
                         flatshading=True, hoverinfo="name", showlegend=False)
-              for name, m in zip(world.scenario.obstacle_names, world.scenario.meshes)]
+              for name, m in zip(world.scenario.obstacle_names, world.scenario.meshes, strict=False)]
     first = dynamic(int(shown[0]))
     n_static = len(static)
     moving = list(range(n_static, n_static + len(first)))

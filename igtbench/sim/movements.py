@@ -98,7 +98,7 @@ class _MovementFile(StrictModel):
     movements: list[_MovementEntry] = Field(min_length=1, max_length=100_000)
 
     @model_validator(mode="after")
-    def _unique(self) -> "_MovementFile":
+    def _unique(self) -> _MovementFile:
         seen: set[int] = set()
         for e in self.movements:
             if e.index in seen:

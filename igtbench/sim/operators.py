@@ -36,7 +36,7 @@ class Range(StrictModel):
     log: bool = False  # log-uniform (low > 0) instead of uniform
 
     @model_validator(mode="after")
-    def _ordered(self) -> "Range":
+    def _ordered(self) -> Range:
         if self.low > self.high or (self.log and self.low <= 0.0):
             raise ValueError("need low <= high (and low > 0 for log)")
         return self

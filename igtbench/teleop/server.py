@@ -19,9 +19,10 @@ import asyncio
 import json
 import logging
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from importlib import resources
-from typing import Any, Callable
+from typing import Any
 
 import numpy as np
 from websockets.asyncio.server import ServerConnection, serve
@@ -115,7 +116,7 @@ class TeleopServer:
                       for h in robot.hulls],
             "ee_link": robot.ee_link,
             "obstacles": [{"name": n, "vertices": m.vertices.round(5).tolist(), "faces": m.triangles.tolist()}
-                          for n, m in zip(scen.obstacle_names, scen.meshes)],
+                          for n, m in zip(scen.obstacle_names, scen.meshes, strict=False)],
             "study": self.mode.describe() if study else None,
         }
 

@@ -330,7 +330,7 @@ class HumanStudy:
         """World vertices of the detector's hulls at the target pose (the page's ghost)."""
         robot = self.world.robot
         verts = robot.all_hull_world_vertices(self.current.target_q)
-        return [v.round(5).tolist() for h, v in zip(robot.hulls, verts) if h.link_index == robot.ee_link]
+        return [v.round(5).tolist() for h, v in zip(robot.hulls, verts, strict=False) if h.link_index == robot.ee_link]
 
 
 def report(out_dir: Path, quiet: bool = False) -> pd.DataFrame | None:
