@@ -12,7 +12,7 @@ import argparse
 
 import numpy as np
 
-from igtbench.control.controllers import load_params, make_controller
+from igtbench.control.registry import load_params, make_controller
 from igtbench.model.world import load_world
 from igtbench.report.bench import BENCH_ROBOT, BENCH_SCENARIO
 from igtbench.sim.movements import generate_movements

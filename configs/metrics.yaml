@@ -1,5 +1,7 @@
 # Table I of the paper: weights of the six metrics in the Bayesian-optimisation cost, with the
-# scales that make each metric dimensionless (cost term = weight * metric / scale; t_ob enters
+# scales that make each metric dimensionless. Each metric's default weight and scale live with its
+# definition (the registry in igtbench/experiments/metrics.py); this file repeats them so that
+# they can be read and changed in one place, and any it leaves out keep the registry's (cost term = weight * metric / scale; t_ob enters
 # as 1 - t_ob / 100). The scales are fixed values of the order of typical means, so every term
 # is O(1): d_ob, f_vt and t_c of the paper's Table III; f_ps and f_vs (igtbench/experiments/metrics.py:
 # the detector driven back against the stick, joint-acceleration reversals) are zero for a

@@ -8,7 +8,8 @@ from __future__ import annotations
 
 import pytest
 
-from igtbench.control.controllers import MPCController, load_params, make_controller
+from igtbench.control.controllers import MPCController
+from igtbench.control.registry import load_params, make_controller
 from igtbench.model.config import TABLE_ROBOT, TABLE_SCENARIO, ScenarioSpec
 from igtbench.model.robot import Robot
 from igtbench.model.scenario import Scenario

@@ -45,8 +45,8 @@ def _cpu_model() -> str:
 
 def compute() -> dict[str, np.ndarray]:
     """The golden arrays, keyed ``<controller>/<movement>/<field>``."""
-    from igtbench.control.controllers import load_params, make_controller
     from igtbench.control.qp import quiet_stdout
+    from igtbench.control.registry import load_params, make_controller
     from igtbench.model.world import load_world
     from igtbench.sim.movements import generate_movements
     from igtbench.sim.simulator import simulate

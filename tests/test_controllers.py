@@ -10,16 +10,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-import igtbench.control.controllers as controllers_module
-from igtbench.control.controllers import (
-    MPCController,
-    PredictiveController,
-    StepTimings,
-    load_params,
-    make_controller,
-    shift_plan,
-)
+import igtbench.control.points as points_module
+from igtbench.control.controllers import MPCController, PredictiveController, StepTimings, shift_plan
 from igtbench.control.mpc import QPResult
+from igtbench.control.registry import load_params, make_controller
 from igtbench.control.shrink import smooth_future_points as real_smooth_future_points
 from igtbench.model.config import ScenarioSpec, load_scenario_spec
 from igtbench.model.scenario import Scenario
@@ -265,7 +259,7 @@ def test_smoothing_branches_occur_in_real_run(
     controller = table_controllers["predictive"]
     assert isinstance(controller, PredictiveController)
     spy = SmoothingSpy()
-    monkeypatch.setattr(controllers_module, "smooth_future_points", spy)
+    monkeypatch.setattr(points_module, "smooth_future_points", spy)
     n_links = len(world.robot.link_names)
     n_future = len(controller.future_steps)
     original_tracked_points = controller.tracked_points
@@ -281,7 +275,7 @@ def test_smoothing_branches_occur_in_real_run(
             li, fi = j % n_links, j // n_links
             row = n_links * (1 + fi) + li
             np.testing.assert_allclose(points.points_world[row], to_world(world, q, li, r_link), atol=1e-12)
-            np.testing.assert_array_equal(controller._prev_future[controller.future_steps[fi]][li], r_link)
+            np.testing.assert_array_equal(controller.points._prev_future[controller.future_steps[fi]][li], r_link)
         return points
 
     monkeypatch.setattr(controller, "tracked_points", checked_tracked_points)
@@ -319,8 +313,8 @@ def test_smoothing_branches_forced_through_controller_state(
     }
     for branch, (prev_current, prev_future) in cases.items():
         controller.reset()
-        controller._prev_current = prev_current.copy()
-        controller._prev_future = {k: v.copy() for k, v in prev_future.items()}
+        controller.points._prev_current = prev_current.copy()
+        controller.points._prev_future = {k: v.copy() for k, v in prev_future.items()}
         points = controller.tracked_points(q, zero_plan, StepTimings())
         for li in range(n_links):
             expected_link = prev_future[n_i][li] if branch == "previous_future" else prev_current[li]
@@ -329,8 +323,8 @@ def test_smoothing_branches_forced_through_controller_state(
             # Its distance is the distance of that point now (Alg. 1's last DistCalc).
             pair = world.distances.point_distance(expected)
             assert points.distances_m[n_links + li] == pytest.approx(pair.distance_m, abs=1e-9)
-            np.testing.assert_allclose(controller._prev_future[n_i][li], expected_link, atol=1e-12)
-            np.testing.assert_allclose(controller._prev_current[li], current[li], atol=1e-12)
+            np.testing.assert_allclose(controller.points._prev_future[n_i][li], expected_link, atol=1e-12)
+            np.testing.assert_allclose(controller.points._prev_current[li], current[li], atol=1e-12)
             # The current point rows are untouched by smoothing.
             np.testing.assert_allclose(points.points_world[li], to_world(world, q, li, current[li]), atol=1e-9)
     controller.reset()
@@ -358,8 +352,8 @@ def test_future_point_kept_when_far_from_current(wall_world: World, wall_control
     assert np.linalg.norm(future[det] - current[det]) > 10 * controller.params.point_smoothing_m
 
     controller.reset()
-    controller._prev_current = np.array(current)  # previous points exist: no first-step shortcut
-    controller._prev_future = {n_i: np.array(current)}
+    controller.points._prev_current = np.array(current)  # previous points exist: no first-step shortcut
+    controller.points._prev_future = {n_i: np.array(current)}
     points = controller.tracked_points(q, plan, StepTimings())
     np.testing.assert_allclose(points.points_world[n_links + det], to_world(world, q, det, future[det]), atol=1e-9)
     # It is the approaching edge: farther now (measured 0.103 m against 0.059 m), closest at q_f.

@@ -10,12 +10,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from igtbench.control.controllers import (
-    _to_link,
-    _to_world,
-    load_params,
-    make_controller,
-)
+from igtbench.control.points import to_link, to_world
+from igtbench.control.registry import load_params, make_controller
 from igtbench.model.config import ScenarioSpec, load_scenario_spec
 from igtbench.model.scenario import Scenario
 from igtbench.model.world import build_world
@@ -49,12 +45,12 @@ def plan_bounds(world, linearisation: str) -> tuple[np.ndarray, np.ndarray]:
         step = ctrl.step(q, MOVEMENT.desired(k * ts), u1, u2)
         pts = step.points
         fut = slice(n_links, None)
-        links = ctrl.core.point_links[fut]
-        r = _to_link(robot.link_poses(q)[links], pts.points_world[fut])  # body points, link coordinates
+        links = ctrl.point_links[fut]
+        r = to_link(robot.link_poses(q)[links], pts.points_world[fut])  # body points, link coordinates
         q_plan = q + ts * np.cumsum(step.plan, axis=0)
         model, true = [], []
         for qi in q_plan:
-            p_i = _to_world(robot.link_poses(qi)[links], r)
+            p_i = to_world(robot.link_poses(qi)[links], r)
             model.append(pts.distances_m[fut] + np.einsum("ij,ij->i", pts.normals[fut], p_i - pts.points_world[fut]))
             true.append(world.distances.point_distances(p_i)[0])
         models.append(model)

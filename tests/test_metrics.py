@@ -10,6 +10,7 @@ import pytest
 from igtbench.experiments.metrics import (
     EXTRA,
     METRICS,
+    REGISTRY,
     MetricsConfig,
     load_metrics_config,
     trajectory_metrics,
@@ -320,12 +321,23 @@ def test_good_yaml_loads(tmp_path):
     assert load_metrics_config(p).weights["f_vs_rad_s2"] == 0.25
 
 
+def test_weights_and_scales_default_to_the_registry(tmp_path):
+    """A file sets only what it names; every other metric keeps the registry's weight and scale."""
+    p = tmp_path / "metrics.yaml"
+    p.write_text("weights:\n  t_c_ms: 0.0\nscales:\n  f_vt_rad_s: 0.25\n")
+    cfg = load_metrics_config(p)
+    assert cfg.weights == {name: (0.0 if name == "t_c_ms" else m.weight) for name, m in REGISTRY.items()}
+    assert cfg.scales == {name: (0.25 if name == "f_vt_rad_s" else m.scale) for name, m in REGISTRY.items()
+                          if m.scale is not None}
+    assert set(cfg.weights) == set(METRICS)
+
+
 @pytest.mark.parametrize(
     "edit, words",
     [
-        (lambda s: s.replace("  t_c_ms: 0.05\n", ""), ["weights"]),  # missing weight
         (lambda s: s.replace("  t_ob_pct: 0.1\n", "  t_ob_pct: 0.1\n  bogus: 1.0\n"), ["weights"]),  # extra weight
-        (lambda s: s.replace("  f_vt_rad_s: 0.5\n", ""), ["scales"]),  # missing scale
+        (lambda s: s.replace("  f_vt_rad_s: 0.5\n", "  f_vt_rad_s: 0.5\n  t_ob_pct: 1.0\n"), ["scales"]),  # unscaled metric
+        (lambda s: s.replace("  d_ob_m: 0.2\n", "  d_ob_m: -0.2\n"), ["weights"]),  # negative weight
         (lambda s: s.replace("  f_vt_rad_s: 0.5\n", "  f_vt_rad_s: 0.0\n"), ["scales"]),  # non-positive scale
         (lambda s: s.replace("d_min_m: 0.025", "d_min_m: -0.1"), ["d_min_m"]),
         (lambda s: s + "unknown_key: 1\n", ["unknown_key"]),

@@ -16,7 +16,8 @@ import numpy as np
 import pytest
 
 from igtbench import distance_between
-from igtbench.control.controllers import StepTimings, load_params, make_controller
+from igtbench.control.controllers import StepTimings
+from igtbench.control.registry import load_params, make_controller
 from igtbench.model.world import World
 from igtbench.sim.movements import generate_movements
 from igtbench.sim.simulator import simulate

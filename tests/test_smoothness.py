@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from igtbench.control.controllers import load_params, make_controller
+from igtbench.control.registry import load_params, make_controller
 from igtbench.experiments.metrics import (
     pose_smoothness,
     trajectory_metrics,

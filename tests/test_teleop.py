@@ -17,7 +17,7 @@ import pytest
 from teleop_helpers import recv_state, short_study
 from websockets.sync.client import connect
 
-from igtbench.control.controllers import load_params, make_controller
+from igtbench.control.registry import load_params, make_controller
 from igtbench.experiments.metrics import EXTRA, METRICS
 from igtbench.model.config import ConfigError
 from igtbench.model.world import World

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import contextlib
 from collections.abc import Callable, Iterator
+from pathlib import Path
+from typing import Any
 
 import numpy as np
 import typer
@@ -20,6 +22,9 @@ RobotOpt = typer.Option(None, "--robot", help="Robot YAML (default configs/robot
 ScenarioOpt = typer.Option(None, "--scenario", help="Scenario YAML (default configs/scenario/clinical.yaml; configs/scenario/table.yaml with configs/robot/carm_sid_max.yaml is the table-only scene).")
 BaselineParamsOpt = typer.Option(None, "--baseline-params", help="Baseline parameters YAML (default: paper).")
 PredictiveParamsOpt = typer.Option(None, "--predictive-params", help="Predictive parameters YAML (default: paper).")
+PluginOpt = typer.Option([], "--plugin", help="A Python file that registers controllers (repeatable).")
+ControllerListOpt = typer.Option(None, "--controller", help="A controller to run (repeatable; default baseline and predictive).")
+ParamsOpt = typer.Option([], "--params", help="NAME=FILE.yaml: that controller's parameters (repeatable; default its own).")
 MetricsConfigOpt = typer.Option(None, "--metrics-config", help="Metrics config (default configs/metrics.yaml).")
 JobsOpt = typer.Option(0, "--jobs", help="Worker processes (0: one per core).")
 ExecutorOpt = typer.Option("local", "--executor", help="local (processes) or dask.")
@@ -91,3 +96,32 @@ def with_options(cfg, **options):
     if not given:
         return cfg
     return validated(type(cfg), cfg.model_dump() | given, type(cfg).__name__, options_of(given))
+
+
+def load_plugin_files(plugins: list[Path] | None) -> None:
+    """Register the controllers of every ``--plugin`` file (one-line errors)."""
+    from igtbench.control.registry import load_plugins
+
+    load_plugins([str(p) for p in plugins or []])
+
+
+def controller_params(controllers: list[str] | None, params: list[str] | None,
+                      files: dict[str, Path | None] | None = None) -> dict[str, Any]:
+    """The parameters of each controller to run: ``--controller`` names (default the paper's two),
+    ``--params NAME=FILE`` (and ``files``, the per-controller options such as
+    ``--baseline-params``), else each controller's defaults."""
+    from igtbench.control.registry import BUILT_IN, check_names, entry
+
+    names = check_names(controllers or list(BUILT_IN), "--controller")
+    chosen: dict[str, Path] = {k: v for k, v in (files or {}).items() if v is not None}
+    for item in params or []:
+        name, sep, path = item.partition("=")
+        if not sep or not name or not path:
+            raise ConfigError(f"--params: expected NAME=FILE.yaml, got '{item}'")
+        if name in chosen:
+            raise ConfigError(f"--params: parameters of '{name}' given twice")
+        chosen[name] = Path(path)
+    extra = sorted(set(chosen) - set(names))
+    if extra:
+        raise ConfigError(f"--params: {', '.join(extra)} is not among the controllers run ({', '.join(names)})")
+    return {c: entry(c).params(chosen.get(c)) for c in names}

@@ -10,11 +10,13 @@ import typer
 from rich.table import Table
 
 from igtbench.cli.common import (
+    PluginOpt,
     RobotOpt,
     ScenarioOpt,
     app,
     check_segments,
     console,
+    load_plugin_files,
     options_of,
     parse_q,
     robot_app,
@@ -138,7 +140,7 @@ def movements_cmd(
 
 @app.command("simulate")
 def simulate_cmd(
-    controller: str = typer.Option(..., "--controller", help="baseline or predictive."),
+    controller: str = typer.Option(..., "--controller", help="baseline, predictive or a plug-in's controller."),
     movements: Path = typer.Option(..., "--movements", help="Movement set YAML (igtbench movements)."),
     index: int = typer.Option(0, "--index", help="Movement index in the set."),
     out: Path = typer.Option(..., "--out", help="Output folder."),
@@ -150,9 +152,10 @@ def simulate_cmd(
     robot: Path | None = RobotOpt,
     scenario: Path | None = ScenarioOpt,
     force: bool = typer.Option(False, "--force", help="Overwrite the run in a non-empty --out folder."),
+    plugins: list[Path] = PluginOpt,
 ) -> None:
     """Run one controller on one movement; write trajectory.csv, summary.json and plots."""
-    from igtbench.control.controllers import CONTROLLERS, load_params, make_controller
+    from igtbench.control.registry import check_names, load_params, make_controller
     from igtbench.io import check_out_dir, keep_configs, manifest, write_json
     from igtbench.model.config import DEFAULT_ROBOT, DEFAULT_SCENARIO
     from igtbench.model.world import load_world
@@ -160,8 +163,8 @@ def simulate_cmd(
     from igtbench.sim.movements import load_movements
     from igtbench.sim.simulator import simulate
 
-    if controller not in CONTROLLERS:
-        raise ConfigError(f"--controller: must be one of {', '.join(CONTROLLERS)}, got '{controller}'")
+    load_plugin_files(plugins)
+    check_names([controller], "--controller")
     prm = load_params(params, controller, N=n, S=s, eps_ub=eps_ub, solver=solver)
     mset = load_movements(movements)
     by_index = {m.index: m for m in mset.movements}
@@ -178,7 +181,8 @@ def simulate_cmd(
 
     with console.status(f"simulating {controller} on movement {index} ..."), quiet_stdout():
         traj = simulate(world, ctrl, by_index[index])
-    summ = write_run(traj, out, prm.distance_lower_bound, prm.eps_ub, {"params": prm.model_dump()})
+    summ = write_run(traj, out, getattr(prm, "distance_lower_bound", None), getattr(prm, "eps_ub", None),
+                     {"params": prm.model_dump()})
     digests = keep_configs(out, robot or DEFAULT_ROBOT, scenario or DEFAULT_SCENARIO)
     write_json(out / "manifest.json", manifest(
         {"controller": controller, "params": prm.model_dump(), "movements_file": str(movements), "index": index,

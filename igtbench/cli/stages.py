@@ -9,9 +9,12 @@ import typer
 
 from igtbench.cli.common import (
     BaselineParamsOpt,
+    ControllerListOpt,
     ExecutorOpt,
     JobsOpt,
     MetricsConfigOpt,
+    ParamsOpt,
+    PluginOpt,
     PredictiveParamsOpt,
     RobotOpt,
     ScenarioOpt,
@@ -20,6 +23,8 @@ from igtbench.cli.common import (
     check_jobs,
     check_segments,
     console,
+    controller_params,
+    load_plugin_files,
     progress,
     with_options,
 )
@@ -31,20 +36,17 @@ from igtbench.model.config import ConfigError
 EVALUATION_SEED = 2  # the tuning set uses seed 1; the evaluation set must differ
 
 
-def _params_or_exit(path: Path | None, controller: str):
-    from igtbench.control.controllers import load_params
-
-    return load_params(path, controller)
-
-
 @app.command("evaluate")
 def evaluate_cmd(
     out: Path = typer.Option(..., "--out", help="Output folder."),
     movements: Path | None = typer.Option(None, "--movements", help="Movement set YAML (else --count/--seed)."),
     count: int = typer.Option(60, "--count", help="Number of generated movements."),
     seed: int = typer.Option(EVALUATION_SEED, "--seed", help="Seed of the generated movements."),
+    controllers: list[str] | None = ControllerListOpt,
+    params_files: list[str] = ParamsOpt,
     baseline_params: Path | None = BaselineParamsOpt,
     predictive_params: Path | None = PredictiveParamsOpt,
+    plugins: list[Path] = PluginOpt,
     metrics_config: Path | None = MetricsConfigOpt,
     jobs: int = JobsOpt,
     force: bool = typer.Option(False, "--force", help="Overwrite a finished evaluation in --out."),
@@ -53,7 +55,7 @@ def evaluate_cmd(
     robot: Path | None = RobotOpt,
     scenario: Path | None = ScenarioOpt,
 ) -> None:
-    """Run both controllers on the same movements; write metrics, Table III and Fig. 5."""
+    """Run the controllers (default both of the paper) on the same movements; write metrics, Table III and Fig. 5."""
     import time
 
     from igtbench.experiments import evaluation as ev
@@ -65,8 +67,11 @@ def evaluate_cmd(
     check_jobs(jobs, executor)
     started = time.time()
     mcfg = load_metrics_config(metrics_config)
-    params = {"baseline": _params_or_exit(baseline_params, "baseline"),
-              "predictive": _params_or_exit(predictive_params, "predictive")}
+    load_plugin_files(plugins)
+    params = controller_params(controllers, params_files,
+                               {"baseline": baseline_params, "predictive": predictive_params})
+    if "baseline" not in params or len(params) < 2:
+        raise ConfigError("--controller: Table III compares every controller with the baseline: run it and at least one other")
     load_world(robot, scenario)  # validate the files before starting workers
     mset = load_movements(movements) if movements else generate_movements(count, seed)
     check_segments(mset, {c: p.ts_s for c, p in params.items()}, str(movements or "--count/--seed"))
@@ -76,7 +81,7 @@ def evaluate_cmd(
         movements=ev.movement_records(mset.movements),
         params={c: p.model_dump() for c, p in params.items()}, d_min_m=mcfg.d_min_m,
     )
-    with progress("evaluate", 2 * len(mset), 0 if force else ev.finished_runs(out)) as advance:
+    with progress("evaluate", len(params) * len(mset), 0 if force else ev.finished_runs(out)) as advance:
         def on_done(r: dict) -> None:
             advance(f"{r['controller']} #{r['movement']}: d_ob {r['d_ob_m']:.3f} m")
 
@@ -118,8 +123,8 @@ def study_cmd(
     cfg = load_study_config(config)
     cfg = with_options(cfg, participants=participants, trials=trials, seed=seed)
     mcfg = load_metrics_config(metrics_config)
-    params = {"baseline": _params_or_exit(baseline_params, "baseline").model_dump(),
-              "predictive": _params_or_exit(predictive_params, "predictive").model_dump()}
+    params = {c: p.model_dump() for c, p in controller_params(
+        None, None, {"baseline": baseline_params, "predictive": predictive_params}).items()}
     world = load_world()
     check_out_dir(out, "study", force)
     reference = read_yaml(REFERENCE)["table_iii_vr"]["collisions_pct"]
@@ -138,11 +143,13 @@ def study_cmd(
 
 
 @app.command("report")
-def report_cmd(run_dir: Path = typer.Argument(..., help="Folder written by igtbench evaluate (or teleop --study).")) -> None:
+def report_cmd(run_dir: Path = typer.Argument(..., help="Folder written by igtbench evaluate (or teleop --study)."),
+               plugins: list[Path] = PluginOpt) -> None:
     """Rebuild Table III and Fig. 5 from metrics.csv and prediction_error.csv (a human study: from its trials)."""
     from igtbench.experiments.evaluation import report_from_dir
     from igtbench.io import folder_kind
 
+    load_plugin_files(plugins)
     if (folder_kind(run_dir) or ("",))[0] == "human-study":  # igtbench teleop --study
         from igtbench.teleop.study import report
 
@@ -159,6 +166,7 @@ def ablate_cmd(
     out: Path = typer.Option(..., "--out", help="Output folder."),
     config: Path | None = typer.Option(None, "--config", help="Ablation config (default experiments/ablation.yaml)."),
     quick: bool = typer.Option(False, "--quick", help="The config's small 'quick' sizes (a smoke run)."),
+    plugins: list[Path] = PluginOpt,
     metrics_config: Path | None = MetricsConfigOpt,
     jobs: int = JobsOpt,
     force: bool = typer.Option(False, "--force", help="Overwrite a finished ablation in --out."),
@@ -172,6 +180,7 @@ def ablate_cmd(
     from igtbench.io import check_out_dir
 
     check_jobs(jobs, executor)
+    load_plugin_files(plugins)
     mcfg = load_metrics_config(metrics_config)
     check_scenes(config)
     check_out_dir(out, "ablation", force)
@@ -192,7 +201,7 @@ TUNING_SEED = 1
 
 @app.command("tune")
 def tune_cmd(
-    controller: str = typer.Option(..., "--controller", help="baseline or predictive."),
+    controller: str = typer.Option(..., "--controller", help="The controller to tune (baseline, predictive or a plug-in's)."),
     out: Path = typer.Option(..., "--out", help="Output folder."),
     movements: Path | None = typer.Option(None, "--movements", help="Tuning movements YAML (else --count/--seed)."),
     count: int = typer.Option(30, "--count", help="Number of generated tuning movements."),
@@ -207,9 +216,10 @@ def tune_cmd(
     resume: bool = typer.Option(False, "--resume", help="Continue an interrupted tune in --out."),
     robot: Path | None = RobotOpt,
     scenario: Path | None = ScenarioOpt,
+    plugins: list[Path] = PluginOpt,
 ) -> None:
     """Tune N, S and eps_ub of one controller by Bayesian optimisation (Table II)."""
-    from igtbench.control.controllers import CONTROLLERS
+    from igtbench.control.registry import check_names
     from igtbench.experiments import tuning
     from igtbench.experiments.evaluation import movement_records
     from igtbench.experiments.metrics import load_metrics_config
@@ -217,15 +227,16 @@ def tune_cmd(
     from igtbench.model.world import load_world
     from igtbench.sim.movements import generate_movements, load_movements
 
-    if controller not in CONTROLLERS:
-        raise ConfigError(f"--controller: must be one of {', '.join(CONTROLLERS)}, got '{controller}'")
+    load_plugin_files(plugins)
+    check_names([controller], "--controller")
+    tuning.check_tunable(controller)
     check_jobs(jobs, executor)
     cfg = tuning.load_tuning_config(config)
     cfg = with_options(cfg, calls=calls, n_initial_points=n_initial)
     mcfg = load_metrics_config(metrics_config)
     load_world(robot, scenario)
     mset = load_movements(movements) if movements else generate_movements(count, seed)
-    ts = tuning.params_for([cfg.search.N.low, cfg.search.S.low, cfg.search.eps_ub.low], cfg.fixed)["ts_s"]
+    ts = tuning.params_for([cfg.search.N.low, cfg.search.S.low, cfg.search.eps_ub.low], cfg.fixed, controller).ts_s
     check_segments(mset, {controller: ts}, str(movements or "--count/--seed"))
     check_out_dir(out, "tune")
     setup = tuning.TuneSetup(controller, cfg, mcfg, movement_records(mset.movements),

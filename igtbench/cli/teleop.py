@@ -8,17 +8,19 @@ import typer
 
 from igtbench.cli.common import (
     BaselineParamsOpt,
+    PluginOpt,
     PredictiveParamsOpt,
     RobotOpt,
     ScenarioOpt,
     app,
     console,
+    load_plugin_files,
 )
 
 
 @app.command("teleop")
 def teleop_cmd(
-    controller: str = typer.Option("predictive", "--controller", help="baseline or predictive (free driving)."),
+    controller: str = typer.Option("predictive", "--controller", help="baseline, predictive or a plug-in's (free driving)."),
     robot: Path | None = RobotOpt,
     scenario: Path | None = ScenarioOpt,
     params: Path | None = typer.Option(None, "--params", help="Parameter YAML (default: the paper's Table II)."),
@@ -30,9 +32,11 @@ def teleop_cmd(
     baseline_params: Path | None = BaselineParamsOpt,
     predictive_params: Path | None = PredictiveParamsOpt,
     speed_max: float = typer.Option(0.25, "--speed-max", help="Full stick = this detector angular velocity per axis [rad/s]."),
+    plugins: list[Path] = PluginOpt,
 ) -> None:
     """Drive the C-arm yourself in the browser with the real controller (live, at Ts); or run the user study with a person."""
     from igtbench.teleop.app import run_teleop
 
+    load_plugin_files(plugins)
     run_teleop(controller, robot, scenario, params, host, port, out, study, participant, baseline_params,
                predictive_params, speed_max, say=lambda m: console.print(m, markup=False, soft_wrap=True))

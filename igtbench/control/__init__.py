@@ -5,7 +5,9 @@
 - ``qp``: the QP solvers through CasADi (qpOASES and its fallbacks), buffer binding.
 - ``mpc``: the solver paths (fused real-time SQP, reference QP, IPOPT NLP) (``MPCCore``).
 - ``shrink``: the convex-hull shrinking and point smoothing of Alg. 2 and 3.
-- ``controllers``: the baseline and the predictive controller (``make_controller``, ``load_params``).
+- ``points``: the point-selection strategies (per hull or per link, current or current + future).
+- ``controllers``: the :class:`Controller` protocol and the MPC controller.
+- ``registry``: the named controllers, built in and plugged in (``make_controller``, ``load_params``).
 """
 
 from igtbench._exports import lazy_exports
@@ -13,8 +15,9 @@ from igtbench._exports import lazy_exports
 _OFFERS = {
     "MPCParams": "problem", "PointSet": "problem", "MPCCore": "mpc", "quiet_stdout": "qp",
     "ControllerParams": "controllers", "MPCController": "controllers", "BaselineController": "controllers",
-    "PredictiveController": "controllers", "make_controller": "controllers", "load_params": "controllers",
-    "CONTROLLERS": "controllers",
+    "PredictiveController": "controllers", "Controller": "controllers", "PointSelection": "points",
+    "PointModel": "points", "POINT_SELECTIONS": "points", "ControllerEntry": "registry", "register": "registry",
+    "make_controller": "registry", "load_params": "registry", "names": "registry", "load_plugins": "registry",
 }
 __all__ = sorted(_OFFERS)
 __getattr__, __dir__ = lazy_exports(__name__, _OFFERS)

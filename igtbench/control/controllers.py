@@ -1,8 +1,9 @@
-"""The two controllers: baseline (current closest point per hull) and predictive (Alg. 1-3).
+"""What a controller is (:class:`Controller`) and the MPC shared controller of Eq. 16.
 
-Both share :class:`MPCController`: the same MPC core, warm start, failure handling and step
-bookkeeping. They differ only in :meth:`MPCController.tracked_points`, i.e. which points the
-distance constraints hold.
+The simulator, the live session and every stage depend only on :class:`Controller`. The MPC
+controllers share :class:`MPCController` (one core, warm start, failure handling and step
+bookkeeping) and differ only in their point selection (:mod:`igtbench.control.points`). The named
+controllers (baseline, predictive, plug-ins) are in :mod:`igtbench.control.registry`.
 """
 
 from __future__ import annotations
@@ -10,101 +11,55 @@ from __future__ import annotations
 import logging
 import time
 from dataclasses import dataclass, field
-from pathlib import Path
-from typing import Literal
+from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
-from pydantic import (
-    AliasChoices,
-    Field,
-    field_validator,
-    model_validator,
-)
 
 from igtbench.control.mpc import MPCCore
-from igtbench.control.problem import MPCParams, PointSet
-from igtbench.control.shrink import (
-    ShrinkError,
-    shrink_closest_point,
-    smooth_future_points,
-)
-from igtbench.defaults import POINT_SMOOTHING_M
-from igtbench.model.config import load_model, validated
+from igtbench.control.params import ControllerParams, StepTimings
+from igtbench.control.points import make_point_selection
+from igtbench.control.problem import PointSet
 from igtbench.model.world import World
 
+__all__ = ["Controller", "ControllerParams", "ControlStep", "MPCController", "BaselineController",
+           "PredictiveController", "StepTimings", "shift_plan"]
+
 log = logging.getLogger(__name__)
-
-CONTROLLERS = ("baseline", "predictive")
-ControllerName = Literal["baseline", "predictive"]
-
-
-class ControllerParams(MPCParams):
-    """MPC parameters plus the predictive controller's own settings (ignored by the baseline)."""
-
-    future_steps: list[int] | None = Field(None, description="n_i; default [N // 2]")
-    point_smoothing_m: float = Field(
-        POINT_SMOOTHING_M, ge=0.0, validation_alias=AliasChoices("point_smoothing_m", "d_min_m"),
-        description="point-smoothing threshold of Alg. 3 (the paper's d_min; files may still call it d_min_m)")
-    shrink_gamma: float = Field(0.9, gt=0.0, lt=1.0)
-    shrink_max_iterations: int = Field(8, ge=1, le=50)
-    future_linearisation: Literal["current", "predicted"] = Field(
-        "current",
-        description="where the future point's distance is linearised: at x(k) (the paper's Alg. 1) "
-                    "or at its predicted configuration x_{n_i|k}",
-    )
-
-    @field_validator("future_steps")
-    @classmethod
-    def _positive(cls, steps: list[int] | None) -> list[int] | None:
-        if steps is not None and (not steps or min(steps) < 1):
-            raise ValueError("future_steps must be a non-empty list of steps >= 1")
-        return steps
-
-    @model_validator(mode="after")
-    def _within_horizon(self) -> ControllerParams:
-        if self.future_steps is not None and max(self.future_steps) > self.N:
-            raise ValueError(f"future_steps {self.future_steps} exceed the horizon N = {self.N}")
-        return self
-
-    def resolved_future_steps(self) -> list[int]:
-        return sorted(set(self.future_steps or [self.N // 2]))  # within N: checked on validation
-
-
-# The paper's tuned parameters (Table II).
-PAPER_PARAMS: dict[str, dict] = {
-    "baseline": {"N": 16, "S": 1.1e5, "eps_ub": 0.12},
-    "predictive": {"N": 16, "S": 1.8e5, "eps_ub": 5.2e-3},
-}
-
-
-def load_params(path: Path | str | None, controller: str, **overrides: object) -> ControllerParams:
-    """Parameters from a YAML file (or the paper's for ``controller``), with command-line
-    overrides; a bad value is a one-line :class:`ConfigError` naming the file (once) or the option."""
-    base = load_model(ControllerParams, path).model_dump(exclude_unset=True) if path else dict(PAPER_PARAMS[controller])
-    given = {k: v for k, v in overrides.items() if v is not None}
-    options = {k: "--" + k.replace("_", "-") for k in given}
-    return validated(ControllerParams, base | given, str(path) if path else f"{controller} parameters", options)
-
-
-@dataclass
-class StepTimings:
-    distances_ms: float = 0.0  # geometry queries at x(k) (and along the plan for Alg. 1)
-    points_ms: float = 0.0  # Alg. 1-3 bookkeeping beyond the queries
-    qp_build_ms: float = 0.0
-    qp_solve_ms: float = 0.0
-    total_ms: float = 0.0  # the whole control step (what t_c measures), without logging work
 
 
 @dataclass
 class ControlStep:
     u: np.ndarray  # applied input (3,)
-    plan: np.ndarray  # (N, 3)
-    points: PointSet
-    predicted_distances_m: np.ndarray  # (N, M): linear model for steps i = 1..N
+    plan: np.ndarray  # (N, 3): the inputs it expects to apply (N = 1 for a controller without a plan)
+    points: PointSet  # the closest points it looked at (M may be 0)
+    predicted_distances_m: np.ndarray | None  # (N, M): its distance model at steps i = 1..N; None: none
     success: bool
     status: str
     timings: StepTimings = field(default_factory=StepTimings)
     fallback: bool = False  # the QP was solved by the fallback solver
+
+
+@runtime_checkable
+class Controller(Protocol):
+    """What the simulator, the live session and the stages need of a controller.
+
+    ``point_links`` is the link of each point in ``ControlStep.points`` (the first
+    ``n_current_points`` are current closest points); ``qp_failures`` counts the steps whose
+    optimisation failed since ``reset`` (0 for a controller that solves none).
+    """
+
+    name: str
+    params: Any  # a pydantic model with at least ts_s
+    point_links: np.ndarray
+    n_current_points: int
+    qp_failures: int
+
+    @property
+    def ts_s(self) -> float: ...
+
+    def reset(self) -> None: ...
+
+    def step(self, q: np.ndarray, xd: np.ndarray, u_last: np.ndarray, u_last2: np.ndarray) -> ControlStep: ...
 
 
 def _stops_without_reversing(u: float, a: float, da: float, ts: float) -> bool:
@@ -126,22 +81,37 @@ def shift_plan(plan: np.ndarray) -> np.ndarray:
 
 
 class MPCController:
-    """Common step logic; subclasses choose the tracked points."""
+    """The MPC shared controller of Eq. 16 with a point-selection strategy
+    (:mod:`igtbench.control.points`): the same core, warm start and failure handling for every
+    strategy. Satisfies :class:`Controller`."""
 
-    name = "mpc"
-
-    def __init__(self, world: World, params: ControllerParams, point_links: np.ndarray, n_current_points: int) -> None:
-        """``point_links``: the link of each tracked point; the first ``n_current_points`` are
-        current closest points (the rest, of the predictive controller, future ones)."""
+    def __init__(self, world: World, params: ControllerParams, points: str, name: str = "mpc") -> None:
+        """``points``: the point selection (``params.points`` overrides it)."""
         self.world = world
-        self.n_current_points = n_current_points
+        self.name = name
         self.params = params
-        self.core = MPCCore(world.robot, point_links, params)
+        self.points = make_point_selection(params.points or points, world, params)
+        self.point_links = self.points.point_links
+        self.n_current_points = self.points.n_current_points
+        self.core = MPCCore(world.robot, self.point_links, params)
         self._reset_state()
 
+    @property
+    def ts_s(self) -> float:
+        return self.params.ts_s
+
+    @property
+    def future_steps(self) -> list[int]:
+        return self.points.future_steps
+
+    @property
+    def shrink_failures(self) -> int:
+        return self.points.shrink_failures
+
     def reset(self) -> None:
-        """Forget everything of the previous run (plan, solver state, counters)."""
+        """Forget everything of the previous run (plan, solver state, counters, Alg. 3 state)."""
         self.core.reset()
+        self.points.reset()
         self._reset_state()
 
     def _reset_state(self) -> None:
@@ -150,7 +120,11 @@ class MPCController:
         self.qp_failures = 0
 
     def tracked_points(self, q: np.ndarray, plan_shifted: np.ndarray, timings: StepTimings) -> PointSet:
-        raise NotImplementedError
+        return self.points.select(q, plan_shifted, timings)
+
+    def predicted_distances(self, q: np.ndarray, plan: np.ndarray, points: PointSet) -> np.ndarray:
+        """(N, M): the linear model's distance of every tracked point at steps i = 1..N of ``plan``."""
+        return self.core.predicted_distances(q, plan, points)[0]
 
     def _brake(self, u_last: np.ndarray, u_last2: np.ndarray) -> np.ndarray:
         """A plan to rest within the velocity, acceleration and jerk limits.
@@ -201,28 +175,22 @@ class MPCController:
         self._plan = plan
         timings.total_ms = 1e3 * (time.perf_counter() - t_start)
         # For the record only (Fig. 5), so outside the timed step.
-        predicted, _ = self.core.predicted_distances(q, plan, points)
+        predicted = self.predicted_distances(q, plan, points)
         return ControlStep(plan[0].copy(), plan, points, predicted, result.success, result.status, timings,
                            result.fallback)
 
 
 class BaselineController(MPCController):
-    """One current closest point per convex hull, fixed on its link over the horizon."""
-
-    name = "baseline"
+    """The paper's baseline: one current closest point per convex hull, fixed on its link over
+    the horizon."""
 
     def __init__(self, world: World, params: ControllerParams) -> None:
-        super().__init__(world, params, world.robot.hull_links, len(world.robot.hulls))
-
-    def tracked_points(self, q: np.ndarray, plan_shifted: np.ndarray, timings: StepTimings) -> PointSet:
-        t0 = time.perf_counter()
-        hd = self.world.distances.hull_distances(q)
-        timings.distances_ms += 1e3 * (time.perf_counter() - t0)
-        return PointSet(hd.robot_point, hd.distance_m, hd.normal)
+        super().__init__(world, params, "hull_current", "baseline")
 
 
 class PredictiveController(MPCController):
-    """Per link: the current closest point and the future closest point(s) of Alg. 1-3.
+    """The paper's new controller (Alg. 1-3): per link, the current closest point and the future
+    closest point(s) at n_i.
 
     ``future_linearisation: predicted`` (beyond the paper) linearises a future point's distance at
     the configuration where it was found, x_{n_i|k}, instead of at x(k): still a lower bound of the
@@ -230,85 +198,5 @@ class PredictiveController(MPCController):
     the linearisation at x(k) predicts contacts that are not there.
     """
 
-    name = "predictive"
-
     def __init__(self, world: World, params: ControllerParams) -> None:
-        self.future_steps = params.resolved_future_steps()
-        n_links = len(world.robot.link_names)
-        links = np.arange(n_links)
-        super().__init__(world, params, np.concatenate([links] + [links] * len(self.future_steps)), n_links)
-
-    def _reset_state(self) -> None:
-        super()._reset_state()
-        self.shrink_failures = 0
-        self._prev_current: np.ndarray | None = None  # (n_links, 3), link coordinates
-        self._prev_future: dict[int, np.ndarray] = {}  # per future step n_i, (n_links, 3)
-
-    def _shrunk_point_link(self, link: int, hull: int, obstacle: int, pose: np.ndarray, witness_link: np.ndarray) -> np.ndarray:
-        """Alg. 1 lines 5-8 for a link that intersects an obstacle at the predicted pose: its
-        closest point by shrinking (Alg. 2), in link coordinates; the witness point if that fails."""
-        try:
-            return shrink_closest_point(
-                self.world.robot.hulls[hull].mesh, pose, self.world.scenario.meshes[obstacle],
-                self.params.shrink_gamma, self.params.shrink_max_iterations,
-            ).point_link
-        except ShrinkError as exc:
-            self.shrink_failures += 1
-            log.debug("link %d: shrinking failed (%s); using the witness point", link, exc)
-            return witness_link
-
-    def tracked_points(self, q: np.ndarray, plan_shifted: np.ndarray, timings: StepTimings) -> PointSet:
-        distances = self.world.distances
-        n_links = len(self.world.robot.link_names)
-        t_start = time.perf_counter()
-        q_plan = q + self.params.ts_s * np.cumsum(plan_shifted, axis=0)  # x_{i|k}, i = 1..N (Alg. 1 line 3)
-        configs = np.vstack([q[None], q_plan[np.asarray(self.future_steps) - 1]])
-        t0 = time.perf_counter()
-        (now, poses_now), *futures = distances.link_distances_at(configs)  # x(k) and every x_{n_i|k}
-        t_query = time.perf_counter() - t0
-        current_link = _to_link(poses_now, now.robot_point)
-        p_hat = np.empty((len(futures) * n_links, 3))
-        at_future = self.params.future_linearisation == "predicted"
-        p_lin = np.empty_like(p_hat) if at_future else p_hat  # where the distance is linearised
-        for fi, (n_i, (fut, poses_f)) in enumerate(zip(self.future_steps, futures, strict=False)):
-            r_found = _to_link(poses_f, fut.robot_point)  # Alg. 1 line 4
-            for li in np.flatnonzero(fut.distance_m < 0.0).tolist():
-                r_found[li] = self._shrunk_point_link(li, int(fut.hull_index[li]), int(fut.obstacle_index[li]),
-                                                      poses_f[li], r_found[li])
-            r_hat = smooth_future_points(r_found, current_link, self._prev_current, self._prev_future.get(n_i),
-                                         self.params.point_smoothing_m)
-            self._prev_future[n_i] = r_hat
-            p_hat[fi * n_links:(fi + 1) * n_links] = _to_world(poses_now, r_hat)  # Alg. 1: p = H(x(k)) r
-            if at_future:
-                p_lin[fi * n_links:(fi + 1) * n_links] = _to_world(poses_f, r_hat)  # the point at x_{n_i|k}
-        t0 = time.perf_counter()
-        d_hat, n_hat = distances.point_distances(p_lin)
-        t_query += time.perf_counter() - t0
-        if at_future:
-            # The distance of a point to a convex obstacle is convex in the point, so its tangent
-            # plane at the predicted position p_f, d(p) >= d_f + n_f^T (p - p_f), is a lower bound
-            # everywhere. The MPC moves the point from p_hat, so shift the offset there.
-            d_hat = d_hat + np.einsum("ij,ij->i", n_hat, p_hat - p_lin)
-        self._prev_current = current_link
-        timings.distances_ms += 1e3 * t_query
-        timings.points_ms += 1e3 * (time.perf_counter() - t_start - t_query)
-        return PointSet(np.vstack([now.robot_point, p_hat]), np.concatenate([now.distance_m, d_hat]),
-                        np.vstack([now.normal, n_hat]))
-
-
-def _to_link(poses: np.ndarray, points_world: np.ndarray) -> np.ndarray:
-    """Points (n, 3) in world coordinates to the coordinates of their links (poses (n, 4, 4))."""
-    return (poses[:, :3, :3].transpose(0, 2, 1) @ (points_world - poses[:, :3, 3])[:, :, None])[:, :, 0]
-
-
-def _to_world(poses: np.ndarray, points_link: np.ndarray) -> np.ndarray:
-    """Points (n, 3) in link coordinates to world coordinates."""
-    return (poses[:, :3, :3] @ points_link[:, :, None])[:, :, 0] + poses[:, :3, 3]
-
-
-def make_controller(name: str, world: World, params: ControllerParams) -> MPCController:
-    if name == "baseline":
-        return BaselineController(world, params)
-    if name == "predictive":
-        return PredictiveController(world, params)
-    raise ValueError(f"unknown controller '{name}' (choose {', '.join(CONTROLLERS)})")
+        super().__init__(world, params, "link_current_future", "predictive")

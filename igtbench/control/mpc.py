@@ -21,7 +21,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from igtbench.control.problem import MPCParams, MPCProblem, PointSet
+from igtbench.control.problem import MPCParams, MPCProblem, PointPrediction, PointSet
 from igtbench.control.qp import bind_buffers, make_qp, quiet_stdout
 from igtbench.model.robot import Robot
 
@@ -95,8 +95,7 @@ class MPCCore:
         A = prob.constraint_matrix(G)
         lba, uba = prob.constraint_bounds(q0, ulast, ulast2, dlb, dist, G, Ubar)
         self._qp_data = ca.Function("qp_data", [Ubar, *params_in], [H, g, A, lba, uba])
-        self._predict = ca.Function("predict", [Ubar, q0, P0, nrm, d0], [dist, ca.horzcat(*qs)])
-        self._predict_buf = bind_buffers(self._predict)
+        self.prediction = PointPrediction(prob)
         G_adj = prob.distance_jacobian_sym(Ubar, qs, points, nrm) if M else G
         self._lin = ca.Function("linearise", [Ubar, *params_in], [res, E, dist, G_adj], {"cse": True})
         self._param_shapes = [x.sparsity().shape for x in params_in]
@@ -134,6 +133,13 @@ class MPCCore:
             self._build_fused()
         self._lam_x = np.zeros(self.n_var)
         self._lam_a = np.zeros(self.n_con)
+
+    def fresh_qp_solver(self, name: str = "qp") -> ca.Function:
+        """A new QP solver of the kind and matrix sparsity the step uses: benchmarks time the bare
+        solve on it with the QPs the reference path recorded (``recorder``)."""
+        with quiet_stdout():
+            return make_qp(name, self.params.solver, ca.Sparsity.dense(self.n_var, self.n_var),
+                           ca.Sparsity.dense(self.n_con, self.n_var))
 
     def _build_fused(self) -> None:
         """The fused step with the main solver, its buffers bound; the fallback's is built on
@@ -310,12 +316,5 @@ class MPCCore:
 
     def predicted_distances(self, q: np.ndarray, plan: np.ndarray, points: PointSet) -> tuple[np.ndarray, np.ndarray]:
         """Distances the model predicts for every point and step i = 1..N ((N, M)), and q_0..q_N
-        ((N + 1, 3)); through buffers bound once, as the fused step."""
-        _, evaluate, (b_u, b_q, b_P, b_n, b_d), (o_d, o_q) = self._predict_buf
-        b_u[:] = plan.reshape(-1)
-        b_q[:] = q
-        b_P[:] = points.points_world.reshape(-1)
-        b_n[:] = points.normals.reshape(-1)
-        b_d[:] = points.distances_m
-        evaluate()
-        return o_d.reshape(self.params.N, self.n_points).copy(), o_q.reshape(self.params.N + 1, self.n_u).copy()
+        ((N + 1, 3)) (:class:`PointPrediction`)."""
+        return self.prediction(q, plan, points)

@@ -201,3 +201,40 @@ class MPCProblem:
             lba.append(dlb - dist + ca.mtimes(G, ubar))
             uba.append(ca.DM.ones(self.n_points * N) * np.inf)
         return ca.vertcat(*lba), ca.vertcat(*uba)
+
+
+class PointPrediction:
+    """The linear distance model alone (Eq. 4/5 along Eq. 14): the distance every tracked point
+    is predicted to have at steps i = 1..N under a plan. The MPC constrains these; Fig. 5 scores
+    them against the true distances. Cheap to build (one SX function, no QP), so a point model
+    can be replayed on any plans without an MPC."""
+
+    def __init__(self, problem: MPCProblem) -> None:
+        from igtbench.control.qp import bind_buffers
+
+        self.problem = problem
+        N, nu, M = problem.params.N, problem.n_u, problem.n_points
+        U = ca.SX.sym("U", nu * N)
+        q0 = ca.SX.sym("q0", nu)
+        P0 = ca.SX.sym("P0", 3 * M)
+        nrm = ca.SX.sym("nrm", 3 * M)
+        d0 = ca.SX.sym("d0", M)
+        qs, points = problem.predict_sym(U, q0, P0)
+        dist = ca.vertcat(*[
+            d0[m] + ca.dot(nrm[3 * m: 3 * m + 3], points[m][i] - points[m][0])
+            for i in range(1, N + 1) for m in range(M)
+        ]) if M else ca.SX(0, 1)
+        self._function = ca.Function("predict", [U, q0, P0, nrm, d0], [dist, ca.horzcat(*qs)])
+        self._buffers = bind_buffers(self._function)
+
+    def __call__(self, q: np.ndarray, plan: np.ndarray, points: PointSet) -> tuple[np.ndarray, np.ndarray]:
+        """Predicted distances of every point at steps i = 1..N ((N, M)), and q_0..q_N ((N + 1, n_u))."""
+        _, evaluate, (b_u, b_q, b_P, b_n, b_d), (o_d, o_q) = self._buffers
+        b_u[:] = plan.reshape(-1)
+        b_q[:] = q
+        b_P[:] = points.points_world.reshape(-1)
+        b_n[:] = points.normals.reshape(-1)
+        b_d[:] = points.distances_m
+        evaluate()
+        N = self.problem.params.N
+        return o_d.reshape(N, self.problem.n_points).copy(), o_q.reshape(N + 1, self.problem.n_u).copy()

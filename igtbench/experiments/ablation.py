@@ -24,12 +24,13 @@ from typing import Any
 import pandas as pd
 from pydantic import Field, ValidationError, field_validator, model_validator
 
-from igtbench.control.controllers import CONTROLLERS, ControllerParams
+from igtbench.control.controllers import ControllerParams
+from igtbench.control.registry import entry, names
 from igtbench.defaults import NEAR_OBSTACLE_M, REPO_ROOT
 from igtbench.experiments.evaluation import movement_records, prepare_dir
 from igtbench.experiments.metrics import METRICS
 from igtbench.experiments.parallel import Runner
-from igtbench.experiments.task import RunTask
+from igtbench.experiments.task import RunRecord, RunTask
 from igtbench.io import (
     keep_configs,
     manifest,
@@ -46,6 +47,7 @@ from igtbench.model.config import (
 )
 from igtbench.model.world import load_world
 from igtbench.sim.movements import generate_movements
+from igtbench.sim.simulator import source_from_json
 
 DEFAULT_ABLATION = REPO_ROOT / "experiments" / "ablation.yaml"
 
@@ -62,8 +64,10 @@ class Variant(StrictModel):
     @field_validator("controller")
     @classmethod
     def _known(cls, name: str) -> str:
-        if name not in CONTROLLERS:
-            raise ValueError(f"must be one of {', '.join(CONTROLLERS)}, got '{name}'")
+        if name not in names():
+            raise ValueError(f"must be one of {', '.join(names())}, got '{name}'")
+        if not entry(name).tunable:
+            raise ValueError(f"'{name}' has no N, S and eps_ub: the ablation compares MPCs at equal N, S and margin")
         return name
 
 
@@ -161,19 +165,19 @@ def run_ablation(
     for scene, (robot, scenario) in scenes.items():
         for vname, variant in cfg.variants.items():
             for eps in cfg.eps_ub:
-                params = cfg.params_of(variant, eps).model_dump()
+                params = cfg.params_of(variant, eps)
                 for m in movements:
                     tag = {"scene": scene, "variant": vname, "eps_ub": eps, "movement": m["index"]}
                     files.append(_run_file(out_dir, tag))
                     if not files[-1].exists():
-                        tasks.append(RunTask(variant.controller, params, m, robot, scenario, d_min_m,
+                        tasks.append(RunTask(variant.controller, params, source_from_json(m), robot, scenario, d_min_m,
                                              point_models={}, tag=tag))
 
-    def record(result: dict[str, Any]) -> None:
-        tag = result.pop("tag")
-        write_json(_run_file(out_dir, tag), result | tag)
+    def record(result: RunRecord) -> None:
+        rec = result.to_json() | result.tag
+        write_json(_run_file(out_dir, result.tag), rec)
         if on_done:
-            on_done(result | tag)
+            on_done(rec)
 
     runner = runner or Runner()
     runner.run(tasks, record)

@@ -19,6 +19,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from igtbench.control.registry import entry, names
 from igtbench.experiments.metrics import EXTRA, METRICS
 from igtbench.experiments.parallel import Runner
 from igtbench.experiments.prediction import (
@@ -27,8 +28,8 @@ from igtbench.experiments.prediction import (
     prediction_error_markdown,
     prediction_error_summary,
 )
-from igtbench.experiments.stats import table_iii, table_latex, table_markdown
-from igtbench.experiments.task import RunTask
+from igtbench.experiments.stats import REFERENCE, controller_order, table_iii, table_latex, table_markdown
+from igtbench.experiments.task import RunRecord, RunTask
 from igtbench.io import (
     keep_configs,
     manifest,
@@ -43,8 +44,7 @@ from igtbench.model.config import (
     config_digest,
 )
 from igtbench.sim.movements import Movement
-
-CONTROLLER_ORDER = ("baseline", "predictive")
+from igtbench.sim.simulator import source_from_json
 
 
 @dataclass(frozen=True)
@@ -66,8 +66,19 @@ class EvaluationSpec:
 
 
 def movement_records(movements: Iterable[Movement]) -> list[dict[str, Any]]:
-    return [{"index": m.index, "segments_rad_s": m.segments_rad_s.tolist(), "segment_duration_s": m.segment_duration_s}
-            for m in movements]
+    return [m.to_json() for m in movements]
+
+
+def evaluation_tasks(spec: EvaluationSpec, skip: Callable[[str, int], bool] = lambda c, i: False) -> list[RunTask]:
+    """One task per (movement, controller) not ``skip``ped, movement-major, controllers in the
+    registry's order; each run also scores the other controllers' point models (Fig. 5)."""
+    order = controller_order(set(spec.params))
+    params = {c: entry(c).params_from(spec.params[c], f"evaluation spec: params of {c}") for c in order}
+    sources = [source_from_json(m) for m in spec.movements]
+    scored = {c: p for c, p in params.items() if entry(c).points is not None}
+    return [RunTask(c, params[c], src, spec.robot, spec.scenario, spec.d_min_m,
+                    point_models={o: p for o, p in scored.items() if o != c} if c in scored else None)
+            for src in sources for c in order if not skip(c, src.index)]
 
 
 # --------------------------------------------------------------------------- driver
@@ -115,21 +126,17 @@ def run_tasks(
     on_done: Callable[[dict[str, Any]], None] | None = None,
 ) -> list[dict[str, Any]]:
     """Run every unfinished (controller, movement); checkpoint each; return all results."""
-    keys = [(c, m) for m in spec.movements for c in CONTROLLER_ORDER if c in spec.params]
-    todo = [
-        RunTask(c, spec.params[c], m, spec.robot, spec.scenario, spec.d_min_m,
-                point_models={o: p for o, p in spec.params.items() if o != c})
-        for c, m in keys if not _task_file(out_dir, c, m["index"]).exists()
-    ]
+    keys = [(t.controller, t.source.index) for t in evaluation_tasks(spec)]
+    todo = evaluation_tasks(spec, skip=lambda c, i: _task_file(out_dir, c, i).exists())
 
-    def record(result: dict[str, Any]) -> None:
-        result.pop("tag", None)
-        write_json(_task_file(out_dir, result["controller"], result["movement"]), result)
+    def record(result: RunRecord) -> None:
+        rec = result.to_json()
+        write_json(_task_file(out_dir, result.controller, result.movement), rec)
         if on_done:
-            on_done(result)
+            on_done(rec)
 
     runner.run(todo, record)
-    return [read_checkpoint(_task_file(out_dir, c, m["index"]), "delete it to redo that run") for c, m in keys]
+    return [read_checkpoint(_task_file(out_dir, c, i), "delete it to redo that run") for c, i in keys]
 
 
 def run_evaluation(
@@ -203,12 +210,14 @@ def report_from_dir(out_dir: Path) -> pd.DataFrame:
     missing = [c for c in ("controller", "movement", *METRICS, *EXTRA) if c not in metrics.columns]
     if missing:
         raise ConfigError(f"{path}: missing columns {', '.join(missing)}")
-    unknown = sorted(set(metrics.controller.astype(str)) - set(CONTROLLER_ORDER))
+    present = set(metrics.controller.astype(str))
+    unknown = sorted(present - set(names()))
     if unknown:
-        raise ConfigError(f"{path}: unknown controller(s) {', '.join(unknown)} (expected {', '.join(CONTROLLER_ORDER)})")
-    for c in CONTROLLER_ORDER:
-        if not (metrics.controller == c).any():
-            raise ConfigError(f"{path}: no rows of the {c} controller; Table III compares both")
+        raise ConfigError(f"{path}: unknown controller(s) {', '.join(unknown)} (known: {', '.join(names())}; "
+                          "a plug-in's: --plugin FILE.py)")
+    if REFERENCE not in present or len(present) < 2:
+        raise ConfigError(f"{path}: Table III compares every controller with the {REFERENCE}: "
+                          f"needs its rows and another's (found {', '.join(sorted(present)) or 'none'})")
     for col in ("movement", *METRICS, "qp_failures", "qp_fallbacks", "min_distance_m", "point_switches"):
         values = pd.to_numeric(metrics[col], errors="coerce")
         bad = values.isna() | ~np.isfinite(values.astype(float))

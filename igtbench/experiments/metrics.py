@@ -37,7 +37,10 @@ monotonically, within its acceleration limits or not, and grow with chattering a
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from pydantic import Field, model_validator
@@ -46,30 +49,87 @@ from igtbench.defaults import NEAR_OBSTACLE_M
 from igtbench.model.config import CONFIG_DIR, StrictModel, load_model
 from igtbench.sim.simulator import Trajectory
 
-METRICS = ("d_ob_m", "t_ob_pct", "f_ps_rad", "f_vs_rad_s2", "f_vt_rad_s", "t_c_ms")
-EXTRA = ("collided", "qp_failures", "qp_fallbacks", "min_distance_m", "point_switches")
 POINT_SWITCH_JUMP_M = 0.05  # a closest point that moves this far on its body between two steps ...
 POINT_SWITCH_NEAR_M = 0.05  # ... while its body is this close to an obstacle has switched
-HIGHER_IS_BETTER = {"t_ob_pct"}
 DEFAULT_METRICS_CONFIG = CONFIG_DIR / "metrics.yaml"
 
 
+@dataclass(frozen=True)
+class Metric:
+    """One metric of Table I: how it is computed from a run, how it is shown and how it enters
+    the tuning cost (``weight * value / scale``; a percentage that is better higher enters as
+    ``weight * (1 - value / 100)``)."""
+
+    name: str  # its column, with its unit: d_ob_m
+    symbol: str  # d_ob
+    unit: str  # m
+    higher_is_better: bool
+    weight: float  # default weight in the tuning cost (configs/metrics.yaml may set another)
+    scale: float | None  # default scale that makes it dimensionless; None for a percentage better higher
+    compute: Callable[[Trajectory, float], float]  # (run, d_min_m) -> value
+    description: str
+    latex_unit: str = ""
+
+    @property
+    def latex(self) -> str:
+        return self.latex_unit or self.unit
+
+
+# The one place a metric is defined: every table, the tuning cost and its history take it from here.
+REGISTRY: dict[str, Metric] = {m.name: m for m in (
+    Metric("d_ob_m", "d_ob", "m", False, 0.2, 0.1, lambda t, d: obstacle_proximity(t.distance_m),
+           "obstacle proximity: closest approach, min over the samples of the true minimum distance"),
+    Metric("t_ob_pct", "t_ob", "%", True, 0.1, None, lambda t, d: time_near_obstacles(t.distance_m, d),
+           "time near obstacles: share of samples within d_min of one", r"\%"),
+    Metric("f_ps_rad", "f_ps", "rad", False, 0.2, 0.05, lambda t, d: pose_smoothness(t.xe_dot, t.xd, t.ts_s),
+           "pose smoothness: the angle the detector is driven back against the command"),
+    Metric("f_vs_rad_s2", "f_vs", "rad/s^2", False, 0.25, 0.01, lambda t, d: velocity_smoothness(t.u, t.ts_s),
+           "velocity smoothness: mean size of the joint-acceleration reversals", r"rad/s$^2$"),
+    Metric("f_vt_rad_s", "f_vt", "rad/s", False, 0.2, 0.5, lambda t, d: velocity_tracking(t.xe_dot, t.xd),
+           "velocity tracking: mean error of the detector's angular velocity against the command"),
+    Metric("t_c_ms", "t_c", "ms", False, 0.05, 10.0, lambda t, d: computation_time(t.step_ms),
+           "computation time: mean wall time of one controller step"),
+)}
+METRICS = tuple(REGISTRY)
+EXTRA = ("collided", "qp_failures", "qp_fallbacks", "min_distance_m", "point_switches")
+HIGHER_IS_BETTER = {m.name for m in REGISTRY.values() if m.higher_is_better}
+
+
 class MetricsConfig(StrictModel):
+    """The tuning cost's settings; weights and scales default to the registry's and a file may
+    set any of them (a name that is not a metric is refused)."""
+
     d_min_m: float = Field(NEAR_OBSTACLE_M, gt=0.0)
     collision_penalty: float = Field(10.0, ge=0.0)
-    weights: dict[str, float]
-    scales: dict[str, float]
+    weights: dict[str, float] = Field(default_factory=dict)
+    scales: dict[str, float] = Field(default_factory=dict)
 
     @model_validator(mode="after")
     def _complete(self) -> MetricsConfig:
-        if set(self.weights) != set(METRICS):
-            raise ValueError(f"weights must name exactly the metrics {', '.join(METRICS)}")
-        need = set(METRICS) - HIGHER_IS_BETTER
-        if set(self.scales) != need:
-            raise ValueError(f"scales must name exactly {', '.join(sorted(need))}")
-        if min(self.scales.values()) <= 0.0:
+        unknown = sorted(set(self.weights) - set(REGISTRY))
+        if unknown:
+            raise ValueError(f"weights: unknown metric(s) {', '.join(unknown)} (the metrics are {', '.join(METRICS)})")
+        scaled = {n for n, m in REGISTRY.items() if m.scale is not None}
+        unknown = sorted(set(self.scales) - scaled)
+        if unknown:
+            raise ValueError(f"scales: {', '.join(unknown)} take no scale (scaled metrics: {', '.join(sorted(scaled))})")
+        if self.scales and min(self.scales.values()) <= 0.0:
             raise ValueError("scales must be positive")
+        if self.weights and min(self.weights.values()) < 0.0:
+            raise ValueError("weights must not be negative")
         return self
+
+    @model_validator(mode="before")
+    @classmethod
+    def _defaults(cls, data: Any) -> Any:
+        """Every metric's weight and scale: the file's where it gives one, else the registry's."""
+        if not isinstance(data, dict):
+            return data
+        weights, scales = data.get("weights") or {}, data.get("scales") or {}
+        if not isinstance(weights, dict) or not isinstance(scales, dict):
+            return data  # the field validation names the wrong type
+        return data | {"weights": {n: m.weight for n, m in REGISTRY.items()} | weights,
+                       "scales": {n: m.scale for n, m in REGISTRY.items() if m.scale is not None} | scales}
 
 
 def load_metrics_config(path: Path | str | None = None) -> MetricsConfig:
@@ -137,12 +197,7 @@ def computation_time(step_ms: np.ndarray) -> float:
 def trajectory_metrics(traj: Trajectory, d_min_m: float = NEAR_OBSTACLE_M) -> dict[str, float | int | bool]:
     """The six metrics plus collided, qp_failures, min_distance_m and point_switches of one run."""
     return {
-        "d_ob_m": obstacle_proximity(traj.distance_m),
-        "t_ob_pct": time_near_obstacles(traj.distance_m, d_min_m),
-        "f_ps_rad": pose_smoothness(traj.xe_dot, traj.xd, traj.ts_s),
-        "f_vs_rad_s2": velocity_smoothness(traj.u, traj.ts_s),
-        "f_vt_rad_s": velocity_tracking(traj.xe_dot, traj.xd),
-        "t_c_ms": computation_time(traj.step_ms),
+        **{name: metric.compute(traj, d_min_m) for name, metric in REGISTRY.items()},
         "collided": traj.collided,
         "qp_failures": traj.qp_failures,
         "qp_fallbacks": traj.qp_fallbacks,
@@ -154,8 +209,8 @@ def trajectory_metrics(traj: Trajectory, d_min_m: float = NEAR_OBSTACLE_M) -> di
 def weighted_cost(metrics: dict[str, float], config: MetricsConfig) -> float:
     """Table I's dimensionless weighted cost of one run (lower is better)."""
     cost = 0.0
-    for name in METRICS:
-        if name in HIGHER_IS_BETTER:
+    for name, metric in REGISTRY.items():
+        if metric.scale is None:
             term = 1.0 - metrics[name] / 100.0
         else:
             term = metrics[name] / config.scales[name]

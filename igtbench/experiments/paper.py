@@ -16,7 +16,8 @@ from typing import Any
 import pandas as pd
 from pydantic import Field
 
-from igtbench.control.controllers import CONTROLLERS, ControllerParams
+from igtbench.control.controllers import ControllerParams
+from igtbench.control.registry import BUILT_IN, entry
 from igtbench.defaults import REPO_ROOT
 from igtbench.experiments.ablation import (
     DEFAULT_ABLATION,
@@ -32,9 +33,8 @@ from igtbench.experiments.evaluation import (
     movement_records,
     run_evaluation,
 )
-from igtbench.experiments.metrics import METRICS, load_metrics_config
+from igtbench.experiments.metrics import METRICS, REGISTRY, load_metrics_config
 from igtbench.experiments.parallel import Runner
-from igtbench.experiments.stats import SYMBOLS, UNITS
 from igtbench.experiments.study import (
     load_results,
     run_study,
@@ -57,6 +57,7 @@ from igtbench.model.config import (
     read_yaml,
 )
 from igtbench.model.world import load_world
+from igtbench.report.tables import Table, sci
 from igtbench.sim.movements import generate_movements
 from igtbench.sim.operators import StudyConfig, load_study_config
 
@@ -121,56 +122,47 @@ def load_pipeline(path: Path | str | None = None, quick: bool = False) -> Pipeli
     return load_model(Pipeline, path or DEFAULT_PIPELINE).sized(quick, str(path or DEFAULT_PIPELINE))
 
 
-def _sci(v: float) -> str:
-    v = float(v)
-    if v == 0:
-        return "0"
-    return f"{v:.2g}" if 1e-2 <= abs(v) < 1e3 else f"{v:.1e}"
-
-
 def table_ii(best: dict[str, dict[str, Any]], reference: dict[str, Any]) -> pd.DataFrame:
     rows = []
-    for c in CONTROLLERS:
+    for c in BUILT_IN:
         ref = reference["table_ii"][c]
         rows.append({"controller": c, "N": best[c]["N"], "S": best[c]["S"], "eps_ub_m": best[c]["eps_ub"],
                      "paper_N": ref["N"], "paper_S": ref["S"], "paper_eps_ub_m": ref["eps_ub"]})
     return pd.DataFrame(rows)
 
 
-def table_ii_markdown(t: pd.DataFrame) -> str:
-    lines = ["**Table II: tuned MPC parameters (ours; the paper's in brackets)**", "",
-             "| controller | N | S | eps_ub [m] |", "|---|---|---|---|"]
+def _table_ii(t: pd.DataFrame) -> Table:
+    table = Table(["controller", "N", "S", "eps_ub [m]"], title="Table II: tuned MPC parameters (ours; the paper's in brackets)",
+                  caption="Optimized MPC parameters (paper's values in brackets).", align="c",
+                  latex_header=["Method", "$N$ [-]", "$S$ [-]", "$\\epsilon_{ub}$ [m]"])
     for _, r in t.iterrows():
-        lines.append(f"| {r.controller} | {int(r.N)} ({int(r.paper_N)}) | {_sci(r.S)} ({_sci(r.paper_S)}) | "
-                     f"{_sci(r.eps_ub_m)} ({_sci(r.paper_eps_ub_m)}) |")
-    return "\n".join(lines) + "\n"
+        table.add(r.controller, f"{int(r.N)} ({int(r.paper_N)})", f"{sci(r.S)} ({sci(r.paper_S)})",
+                  f"{sci(r.eps_ub_m)} ({sci(r.paper_eps_ub_m)})")
+    return table
+
+
+def table_ii_markdown(t: pd.DataFrame) -> str:
+    return _table_ii(t).markdown()
 
 
 def table_ii_latex(t: pd.DataFrame) -> str:
-    lines = ["\\begin{table}[htbp]", "\\caption{Optimized MPC parameters (paper's values in brackets).}", "\\centering",
-             "\\begin{tabular}{l|ccc}", "Method & $N$ [-] & $S$ [-] & $\\epsilon_{ub}$ [m] \\\\ \\hline"]
-    for _, r in t.iterrows():
-        lines.append(f"{r.controller} & {int(r.N)} ({int(r.paper_N)}) & {_sci(r.S)} ({_sci(r.paper_S)}) & "
-                     f"{_sci(r.eps_ub_m)} ({_sci(r.paper_eps_ub_m)}) \\\\")
-    lines += ["\\end{tabular}", "\\end{table}"]
-    return "\n".join(lines) + "\n"
+    return _table_ii(t).latex()
 
 
 def comparison_markdown(table: pd.DataFrame, reference: dict[str, Any], rows: str = "table_iii_sim") -> str:
     """Our Table III rows beside the paper's (its simulation or its VR rows)."""
     ref = reference[rows]
-    head = "| | " + " | ".join(f"{SYMBOLS[m]} [{UNITS[m]}]" for m in METRICS) + " | collisions | point switches |"
-    lines = [head, "|" + "---|" * (len(METRICS) + 3)]
-    lines.append("| t-test, ours | " + " | ".join(str(int(table.loc["t-test", m])) if pd.notna(table.loc["t-test", m]) else ""
-                                               for m in METRICS) + " | | |")
-    lines.append("| t-test, paper | " + " | ".join(str(ref["t_test"][m]) for m in METRICS) + " | | |")
-    for c, label in (("baseline", "Base"), ("predictive", "New")):
-        ours = " | ".join(f"{_sci(table.loc[f'{label} mean', m])} ({_sci(table.loc[f'{label} sd', m])})" for m in METRICS)
-        switches = (f"{table.loc[f'{label} mean', 'point_switches']:.1f}" if "point_switches" in table.columns else "")
-        lines.append(f"| {label}, ours | {ours} | {int(table.loc[f'{label} mean', 'collisions'])} | {switches} |")
-        paper = " | ".join(f"{_sci(ref[c]['mean'][m])} ({_sci(ref[c]['sd'][m])})" for m in METRICS)
-        lines.append(f"| {label}, paper | {paper} | | |")
-    return "\n".join(lines) + "\n"
+    out = Table(["", *[f"{REGISTRY[m].symbol} [{REGISTRY[m].unit}]" for m in METRICS], "collisions", "point switches"])
+    out.add("t-test, ours", *[str(int(table.loc["t-test", m])) if pd.notna(table.loc["t-test", m]) else "" for m in METRICS],
+            "", "")
+    out.add("t-test, paper", *[str(ref["t_test"][m]) for m in METRICS], "", "")
+    for c in BUILT_IN:
+        label = entry(c).label
+        switches = f"{table.loc[f'{label} mean', 'point_switches']:.1f}" if "point_switches" in table.columns else ""
+        out.add(f"{label}, ours", *[f"{sci(table.loc[f'{label} mean', m])} ({sci(table.loc[f'{label} sd', m])})"
+                                    for m in METRICS], int(table.loc[f"{label} mean", "collisions"]), switches)
+        out.add(f"{label}, paper", *[f"{sci(ref[c]['mean'][m])} ({sci(ref[c]['sd'][m])})" for m in METRICS], "", "")
+    return out.markdown()
 
 
 def _finished(stage_dir: Path, spec: dict[str, Any]) -> bool:
@@ -217,7 +209,7 @@ def reproduce(
 
     best: dict[str, dict[str, Any]] = {}
     summaries: dict[str, Any] = {}
-    for c in CONTROLLERS:
+    for c in BUILT_IN:
         tdir = out_dir / f"tune_{c}"
         setup = TuneSetup(c, cfg, tune_mcfg, movement_records(tune_set.movements))
         say(f"tuning {c}: {cfg.calls} calls on {len(tune_set)} movements -> {tdir}")
@@ -228,7 +220,7 @@ def reproduce(
         best[c] = summaries[c]["best"]
 
     edir = out_dir / "evaluation"
-    params = {c: ControllerParams.model_validate(dict(cfg.fixed) | best[c]).model_dump() for c in CONTROLLERS}
+    params = {c: ControllerParams.model_validate(dict(cfg.fixed) | best[c]).model_dump() for c in BUILT_IN}
     spec = EvaluationSpec(None, None, movement_records(eval_set.movements), params, mcfg.d_min_m)
     finished = _finished(edir, spec.to_json())
     if not finished:

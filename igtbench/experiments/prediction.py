@@ -21,18 +21,18 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from igtbench.control.controllers import (
-    ControllerParams,
-    MPCController,
-    StepTimings,
-    shift_plan,
-)
+from igtbench.control.controllers import ControllerParams, StepTimings, shift_plan
+from igtbench.control.points import PointModel
 from igtbench.defaults import SAMPLE_TIME_S
 from igtbench.model.world import World
 from igtbench.sim.simulator import Trajectory
 
-MODEL_ORDER = ("baseline", "predictive")
 COLOURS = {"baseline": "#c44e52", "predictive": "#4c72b0"}
+PALETTE = ("#55a868", "#8172b2", "#ccb974", "#64b5cd", "#937860")  # for the other controllers
+
+
+def _colour(name: str, order: list[str]) -> str:
+    return COLOURS.get(name) or PALETTE[order.index(name) % len(PALETTE)]
 
 
 def true_plan_distances(world: World, traj: Trajectory) -> np.ndarray:
@@ -44,40 +44,42 @@ def true_plan_distances(world: World, traj: Trajectory) -> np.ndarray:
     return out
 
 
-def replayed_predictions(model: MPCController, traj: Trajectory) -> np.ndarray:
+def replayed_predictions(model: PointModel, traj: Trajectory) -> np.ndarray:
     """(K, N): ``model``'s predicted minimum distance along ``traj``'s plans (its N must be the plans')."""
     K, N, nu = traj.plans.shape
-    if model.params.N != N:
-        raise ValueError(f"point model has N = {model.params.N}, the plans N = {N}")
-    model.reset()
+    if model.horizon != N:
+        raise ValueError(f"point model has N = {model.horizon}, the plans N = {N}")
+    model.selection.reset()
     out = np.empty((K, N))
     previous = np.zeros((N, nu))
     timings = StepTimings()
     for k in range(K):
-        points = model.tracked_points(traj.q[k], shift_plan(previous), timings)
-        predicted, _ = model.core.predicted_distances(traj.q[k], traj.plans[k], points)
+        points = model.selection.select(traj.q[k], shift_plan(previous), timings)
+        predicted, _ = model.prediction(traj.q[k], traj.plans[k], points)
         out[k] = predicted.min(axis=1)
         previous = traj.plans[k]
     return out
 
 
-def point_model_params(params: dict[str, Any], horizon: int) -> ControllerParams:
+def point_model_params(params: ControllerParams, horizon: int) -> ControllerParams:
     """A controller's parameters as a point model on plans of length ``horizon``: its own N is
     replaced (only the point selection and the linear model are used, not its QP)."""
-    p = dict(params) | {"N": horizon}
-    if p.get("future_steps") and max(p["future_steps"]) > horizon:
-        p["future_steps"] = None  # the default n_i = N / 2 of the plans' horizon
-    return ControllerParams.model_validate(p)
+    future = params.future_steps
+    if future and max(future) > horizon:
+        future = None  # the default n_i = N / 2 of the plans' horizon
+    return params.model_copy(update={"N": horizon, "future_steps": future})
 
 
 def error_sums(errors: np.ndarray) -> dict[str, Any]:
     return {"n": int(errors.shape[0]), "sum": errors.sum(axis=0).tolist(), "sumsq": (errors ** 2).sum(axis=0).tolist()}
 
 
-def run_error_sums(world: World, traj: Trajectory, models: dict[str, MPCController]) -> dict[str, Any]:
+def run_error_sums(world: World, traj: Trajectory, models: dict[str, PointModel]) -> dict[str, Any]:
     """A run's Fig. 5 sums: its own point model on its plans, and each of ``models`` (name -> a
     point model built with :func:`point_model_params`) replayed on the same plans."""
     true = true_plan_distances(world, traj)
+    if traj.predicted_min_distance_m is None:
+        raise ValueError(f"{traj.controller} has no distance model to score")
     out = {traj.controller: error_sums(traj.predicted_min_distance_m - true)}
     for name, model in models.items():
         out[name] = error_sums(replayed_predictions(model, traj) - true)
@@ -124,19 +126,22 @@ def prediction_error_markdown(summary: pd.DataFrame) -> str:
 def prediction_error_figure(summary: pd.DataFrame, path, ts_s: float = SAMPLE_TIME_S) -> None:
     """Left: each controller on its own plans (the paper's Fig. 5). Then, per controller's plans,
     both point models on those same plans."""
+    from igtbench.control.registry import names
     from igtbench.report.plots import plt, save
 
-    owners = [c for c in MODEL_ORDER if c in set(summary.controller)]
+    present = set(summary.controller) | set(summary.points)
+    order = [c for c in names() if c in present] + sorted(present - set(names()))
+    owners = [c for c in order if c in set(summary.controller)]
     same = [c for c in owners if len(set(summary[summary.controller == c].points)) > 1]
     fig, axes = plt.subplots(1, 1 + len(same), figsize=(5.2 * (1 + len(same)), 4), sharey=True, squeeze=False)
     panels = [("each on its own plans", [(c, c) for c in owners])]
-    panels += [(f"both point models on the {c}'s plans", [(c, m) for m in MODEL_ORDER]) for c in same]
+    panels += [(f"every point model on the {c}'s plans", [(c, m) for m in order]) for c in same]
     for ax, (title, pairs) in zip(axes[0], panels, strict=False):
         for plans, points in pairs:
             s = summary[(summary.controller == plans) & (summary.points == points)]
             if s.empty:
                 continue
-            colour = COLOURS[points]
+            colour = _colour(points, order)
             ax.plot(s.i, s.mean_error_m, color=colour, label=f"{points} points, mean")
             ax.fill_between(s.i, s.mean_error_m - s.sd_error_m, s.mean_error_m + s.sd_error_m, color=colour,
                             alpha=0.2, label=f"{points} points, sd")

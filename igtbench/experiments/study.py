@@ -23,6 +23,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from igtbench.control.registry import BUILT_IN
 from igtbench.experiments.evaluation import (
     EvaluationSpec,
     build_report,
@@ -33,8 +34,10 @@ from igtbench.experiments.evaluation import (
 from igtbench.experiments.metrics import EXTRA, METRICS
 from igtbench.experiments.parallel import Runner
 from igtbench.experiments.prediction import prediction_error_frame
+from igtbench.experiments.stats import controller_order
 from igtbench.io import manifest, write_atomic, write_json
 from igtbench.model.world import World
+from igtbench.report.tables import Table
 from igtbench.sim.operators import (
     StudyConfig,
     choose_targets,
@@ -52,16 +55,24 @@ def study_spec(world: World, cfg: StudyConfig, params: dict[str, dict[str, Any]]
     return EvaluationSpec(None, None, records, params, d_min_m)
 
 
-def first_controller(participant: int) -> str:
-    return "baseline" if participant % 2 == 0 else "predictive"
+def presentation_order(participant: int, controllers: list[str]) -> list[str]:
+    """The order in which ``participant`` drives the controllers: rotated by one per participant
+    (a Latin square; with two, even participants start with the first)."""
+    k = participant % len(controllers)
+    return controllers[k:] + controllers[:k]
+
+
+def first_controller(participant: int, controllers: list[str] | None = None) -> str:
+    return presentation_order(participant, controllers or list(BUILT_IN))[0]
 
 
 def trials_frame(results: list[dict[str, Any]]) -> pd.DataFrame:
     cols = ["participant", "trial", "controller", "order", *METRICS, *EXTRA, "reached", "time_to_target_s",
             "final_error_rad"]
+    controllers = controller_order({str(r["controller"]) for r in results})
     rows = []
     for r in results:
-        order = 1 if r["controller"] == first_controller(int(r["participant"])) else 2
+        order = 1 + presentation_order(int(r["participant"]), controllers).index(r["controller"])
         rows.append({**{k: r[k] for k in cols if k in r}, "order": order})
     return pd.DataFrame(rows, columns=cols).sort_values(["participant", "trial", "controller"]).reset_index(drop=True)
 
@@ -80,13 +91,13 @@ def collision_summary(trials: pd.DataFrame) -> pd.DataFrame:
 
 
 def collision_markdown(summary: pd.DataFrame, reference: dict[str, float] | None = None) -> str:
-    lines = ["| controller | trials | collisions | collisions [%] | paper [%] | reached [%] | median time to target [s] |",
-             "|---|---|---|---|---|---|---|"]
+    table = Table(["controller", "trials", "collisions", "collisions [%]", "paper [%]", "reached [%]",
+                   "median time to target [s]"])
     for _, r in summary.iterrows():
         paper = f"{reference[r.controller]:.1f}" if reference and r.controller in reference else ""
-        lines.append(f"| {r.controller} | {int(r.trials)} | {int(r.collisions)} | {r.collisions_pct:.1f} | {paper} | "
-                     f"{r.reached_pct:.1f} | {r.median_time_to_target_s:.1f} |")
-    return "\n".join(lines) + "\n"
+        table.add(r.controller, int(r.trials), int(r.collisions), f"{r.collisions_pct:.1f}", paper,
+                  f"{r.reached_pct:.1f}", f"{r.median_time_to_target_s:.1f}")
+    return table.markdown()
 
 
 def write_study_report(out_dir: Path, results: list[dict[str, Any]], reference: dict[str, float] | None = None) -> pd.DataFrame:
@@ -117,7 +128,8 @@ def run_study(
     spec = study_spec(world, cfg, params, d_min_m)
     prepare_dir(out_dir, spec, force, kind="study")
     ops = draw_operators(cfg)
-    write_atomic(out_dir / "operators.csv", pd.DataFrame([o.to_json() | {"first": first_controller(o.participant)}
+    controllers = controller_order(set(params))
+    write_atomic(out_dir / "operators.csv", pd.DataFrame([o.to_json() | {"first": first_controller(o.participant, controllers)}
                                                           for o in ops]).to_csv(index=False, float_format="%.6g"))
     targets = [np.asarray(r["target_q"]) for r in spec.movements[:cfg.trials]]
     write_atomic(out_dir / "targets.csv", pd.DataFrame(

@@ -1,40 +1,77 @@
-"""What one closed-loop run is: a self-contained task, its world and controller, and its record.
+"""What one closed-loop run is: a self-contained, typed task and its typed record.
 
 A :class:`RunTask` names everything a run needs (robot and scenario paths, controller name and
 parameters, the movement or operator trial, which Fig. 5 point models to score), so any worker
-process, local or on a cluster, can run it. A worker keeps its worlds and its last few
+process, local or on a cluster, can run it; it pickles with the plug-in files it needs, which a
+worker loads before it reads the parameters. A worker keeps its worlds and its last few
 controllers between tasks, because building a controller's symbolic functions costs far more
-than a run. :func:`run_task` returns the run's record: its metrics, the operator trial's outcome,
-and the prediction-error sums.
+than a run. :func:`run_task` returns a :class:`RunRecord`: the run's metrics, the operator
+trial's outcome and the prediction-error sums.
 """
 
 from __future__ import annotations
 
-import json
+import pickle
 from dataclasses import dataclass, field
 from typing import Any
 
+from igtbench.control.registry import load_plugins, plugin_files
 from igtbench.defaults import NEAR_OBSTACLE_M
+from igtbench.sim.simulator import SourceSpec
 
 
 @dataclass(frozen=True)
 class RunTask:
     controller: str
-    params: dict[str, Any]  # ControllerParams dump
-    movement: dict[str, Any]  # index, segments_rad_s, segment_duration_s; or an operator trial record
+    params: Any  # the controller's parameter model (ControllerParams for the MPCs)
+    source: SourceSpec  # a Movement or an operator TrialSpec
     robot: str | None = None
     scenario: str | None = None
     d_min_m: float = NEAR_OBSTACLE_M  # of the metric t_ob
     # Fig. 5: None skips the prediction error; otherwise the run's own point model is scored on its
-    # plans, and so is every point model named here (name -> its controller's parameters).
-    point_models: dict[str, dict[str, Any]] | None = None
+    # plans, and so is every point model named here (controller name -> its parameters).
+    point_models: dict[str, Any] | None = None
     tag: dict[str, Any] = field(default_factory=dict)  # caller's bookkeeping, returned as is
+    plugins: tuple[str, ...] = field(default_factory=plugin_files)  # plug-in files to load first
+
+    def __reduce__(self) -> tuple[Any, tuple[Any, ...]]:
+        # The parameters may be a plug-in's model: pickle them apart, so that a worker loads the
+        # plug-ins before it unpickles them.
+        fields = (self.controller, self.params, self.source, self.robot, self.scenario, self.d_min_m,
+                  self.point_models, self.tag)
+        return _rebuild_task, (self.plugins, pickle.dumps(fields))
+
+
+def _rebuild_task(plugins: tuple[str, ...], fields: bytes) -> RunTask:
+    load_plugins(plugins)
+    return RunTask(*pickle.loads(fields), plugins=plugins)
+
+
+@dataclass
+class RunRecord:
+    """What one run returns: its metrics (the six of Table I and the extras), the operator
+    trial's identity and outcome, the Fig. 5 sums, and the task's tag."""
+
+    controller: str
+    movement: int
+    metrics: dict[str, Any]
+    outcome: dict[str, Any] | None = None  # operator trials: participant, trial, reached, time_to_target_s, ...
+    pe: dict[str, Any] | None = None  # Fig. 5: point model -> {n, sum, sumsq}
+    tag: dict[str, Any] = field(default_factory=dict)
+
+    def to_json(self) -> dict[str, Any]:
+        """The checkpoint's content: one flat object (metrics.csv's row, plus ``pe``)."""
+        out: dict[str, Any] = {"controller": self.controller, "movement": self.movement, **self.metrics,
+                               **(self.outcome or {})}
+        if self.pe is not None:
+            out["pe"] = self.pe
+        return out
 
 
 _CACHE: dict[str, Any] = {}
 
 
-def _world(robot: str | None, scenario: str | None):
+def _world(robot: str | None, scenario: str | None) -> Any:
     from igtbench.model.world import load_world
 
     key = f"world|{robot}|{scenario}"
@@ -43,39 +80,53 @@ def _world(robot: str | None, scenario: str | None):
     return _CACHE[key]
 
 
-def _controller(name: str, params: dict[str, Any], task: RunTask, world):
-    from igtbench.control.controllers import ControllerParams, make_controller
-
-    key = f"ctrl|{task.robot}|{task.scenario}|{name}|{json.dumps(params, sort_keys=True)}"
+def _cached(key: str, build: Any) -> Any:
     if key not in _CACHE:
-        # Keep a few controllers only: a tune visits many parameter sets.
-        for old in [k for k in _CACHE if k.startswith("ctrl|")][:-5]:
+        # Keep a few controllers and point models only: a tune visits many parameter sets.
+        for old in [k for k in _CACHE if not k.startswith("world|")][:-5]:
             del _CACHE[old]
-        _CACHE[key] = make_controller(name, world, ControllerParams.model_validate(params))
+        _CACHE[key] = build()
     return _CACHE[key]
 
 
-def run_task(task: RunTask) -> dict[str, Any]:
-    """Simulate one task; return its metrics (and prediction-error sums), plus the task's tag."""
+def _controller(name: str, params: Any, task: RunTask, world: Any) -> Any:
+    from igtbench.control.registry import make_controller
+
+    key = f"ctrl|{task.robot}|{task.scenario}|{name}|{params.model_dump_json()}"
+    return _cached(key, lambda: make_controller(name, world, params))
+
+
+def _point_model(name: str, params: Any, horizon: int, task: RunTask, world: Any) -> Any:
+    from igtbench.control.points import PointModel
+    from igtbench.control.registry import entry
+    from igtbench.experiments.prediction import point_model_params
+
+    points = params.points or entry(name).points
+    p = point_model_params(params, horizon)
+    key = f"points|{task.robot}|{task.scenario}|{points}|{p.model_dump_json()}"
+    return _cached(key, lambda: PointModel.build(points, world, p))
+
+
+def run_task(task: RunTask) -> RunRecord:
+    """Simulate one task; return its :class:`RunRecord`."""
     from igtbench.control.qp import quiet_stdout
     from igtbench.experiments.metrics import trajectory_metrics
-    from igtbench.sim.simulator import input_source, simulate
+    from igtbench.sim.simulator import simulate
 
+    load_plugins(task.plugins)
     world = _world(task.robot, task.scenario)
     ctrl = _controller(task.controller, task.params, task, world)
-    rec = task.movement
-    source = input_source(rec, world.robot, ctrl.params.ts_s)
+    source = task.source.source(world.robot, ctrl.ts_s)
     with quiet_stdout():  # qpOASES prints every infeasible QP to stdout, whatever its print level
         traj = simulate(world, ctrl, source)
-    out: dict[str, Any] = {"controller": task.controller, "movement": source.index,
-                           **trajectory_metrics(traj, task.d_min_m)}
-    if rec.get("kind") == "operator":
-        out |= {"participant": rec["participant"], "trial": rec["trial"], **source.outcome()}
-    if task.point_models is not None:
-        from igtbench.experiments.prediction import point_model_params, run_error_sums
+    record = RunRecord(task.controller, source.index, trajectory_metrics(traj, task.d_min_m), tag=task.tag)
+    outcome = source.outcome()
+    if outcome is not None:
+        record.outcome = task.source.identity() | outcome
+    if task.point_models is not None and traj.predicted_min_distance_m is not None:
+        from igtbench.experiments.prediction import run_error_sums
 
-        models = {name: _controller(name, point_model_params(params, ctrl.params.N).model_dump(), task, world)
-                  for name, params in task.point_models.items()}
-        out["pe"] = run_error_sums(world, traj, models)
-    out["tag"] = task.tag
-    return out
+        horizon = traj.plans.shape[1]
+        models = {name: _point_model(name, params, horizon, task, world) for name, params in task.point_models.items()}
+        record.pe = run_error_sums(world, traj, models)
+    return record

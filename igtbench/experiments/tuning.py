@@ -25,6 +25,7 @@ import yaml
 from pydantic import Field, ValidationError, model_validator
 
 from igtbench.control.controllers import ControllerParams
+from igtbench.control.registry import entry, names
 from igtbench.experiments.metrics import METRICS, MetricsConfig, weighted_cost
 from igtbench.experiments.parallel import Runner
 from igtbench.experiments.task import RunTask
@@ -45,6 +46,7 @@ from igtbench.model.config import (
     load_model,
     validation_message,
 )
+from igtbench.sim.simulator import source_from_json
 
 DEFAULT_TUNING_CONFIG = CONFIG_DIR / "tuning.yaml"
 PARAM_NAMES = ("N", "S", "eps_ub")
@@ -93,9 +95,9 @@ class TuningConfig(StrictModel):
                 raise ValueError(f"search: N, S, eps_ub = {corner[0]:g}, {corner[1]:g}, {corner[2]:g} with fixed "
                                  f"{dict(self.fixed)} is not a valid parameter set "
                                  f"({validation_message(err, 'parameters')})") from None
-        bad = set(self.initial_points) - {"baseline", "predictive"}
+        bad = set(self.initial_points) - set(names())
         if bad:
-            raise ValueError(f"initial_points: unknown controller(s) {', '.join(sorted(bad))}")
+            raise ValueError(f"initial_points: unknown controller(s) {', '.join(sorted(bad))} (known: {', '.join(names())})")
         clash = set(self.fixed) & set(PARAM_NAMES)
         if clash:
             raise ValueError(f"fixed: {', '.join(sorted(clash))} are tuned and cannot be fixed")
@@ -128,9 +130,17 @@ def _plain(x: list[Any]) -> list[float | int]:
     return [int(x[0]), float(x[1]), float(x[2])]
 
 
-def params_for(x: list[float | int], fixed: dict[str, Any]) -> dict[str, Any]:
-    values = dict(fixed) | dict(zip(PARAM_NAMES, _plain(x), strict=False))
-    return ControllerParams.model_validate(values).model_dump()
+def check_tunable(controller: str) -> None:
+    """Table II's search needs N, S and eps_ub: a controller without them is a one-line error."""
+    if not entry(controller).tunable:
+        raise ConfigError(f"controller '{controller}' has no N, S and eps_ub to tune "
+                          f"(its parameters are {entry(controller).params_model.__name__})")
+
+
+def params_for(x: list[float | int], fixed: dict[str, Any], controller: str = "baseline") -> ControllerParams:
+    """``controller``'s parameters at the search point ``x`` (N, S, eps_ub) with the fixed ones."""
+    values = dict(fixed) | dict(zip(PARAM_NAMES, _plain(x), strict=True))
+    return entry(controller).params_model.model_validate(values)  # type: ignore[return-value]
 
 
 @dataclass
@@ -141,6 +151,9 @@ class TuneSetup:
     movements: list[dict[str, Any]]
     robot: str | None = None
     scenario: str | None = None
+
+    def __post_init__(self) -> None:
+        check_tunable(self.controller)
 
     def identity(self) -> dict[str, Any]:
         """What must match for a resume to be valid (more calls may be asked for)."""
@@ -155,17 +168,18 @@ class TuneSetup:
 
 def evaluate_params(setup: TuneSetup, x: list[Any], runner: Runner) -> dict[str, Any]:
     """One objective call: all tuning movements with parameters x; mean metrics and cost."""
-    params = params_for(x, setup.config.fixed)
-    tasks = [RunTask(setup.controller, params, m, setup.robot, setup.scenario, setup.metrics.d_min_m) for m in setup.movements]
+    params = params_for(x, setup.config.fixed, setup.controller)
+    tasks = [RunTask(setup.controller, params, source_from_json(m), setup.robot, setup.scenario, setup.metrics.d_min_m)
+             for m in setup.movements]
     t0 = time.time()
-    results = runner.run(tasks)
+    results = [r.metrics for r in runner.run(tasks)]
     costs = [weighted_cost(r, setup.metrics) for r in results]
-    row: dict[str, Any] = dict(zip(PARAM_NAMES, _plain(x), strict=False))
+    row: dict[str, Any] = dict(zip(PARAM_NAMES, _plain(x), strict=True))
     for m in METRICS:
         row[m] = float(np.mean([r[m] for r in results]))
     row["collisions"] = int(sum(bool(r["collided"]) for r in results))
     row["qp_failures"] = int(sum(int(r["qp_failures"]) for r in results))
-    row["qp_fallbacks"] = int(sum(int(r.get("qp_fallbacks", 0)) for r in results))
+    row["qp_fallbacks"] = int(sum(int(r["qp_fallbacks"]) for r in results))
     row["min_distance_m"] = float(min(r["min_distance_m"] for r in results))
     row["cost"] = float(np.mean(costs))
     row["wall_time_s"] = time.time() - t0

@@ -169,11 +169,10 @@ class DistanceModel:
         return slots
 
     def _pairs_of(self, kind: str, n: int) -> _Pairs:
-        """The candidate pairs of a query, built once: per ``hull`` (one configuration), per
-        ``link`` or for the ``whole`` robot at each of ``n`` configurations, or per ``point`` of ``n``."""
+        """The candidate pairs of a query, built once: per ``hull``, per ``link`` or for the ``whole`` robot at each of ``n`` configurations, or per ``point`` of ``n``."""
         pairs = self._pairs.get((kind, n))
         if pairs is None:
-            groups = {"hull": lambda: np.arange(self.n_hulls),
+            groups = {"hull": lambda: np.arange(n * self.n_hulls),
                       "link": lambda: self._slots_of(n).links,
                       "whole": lambda: np.repeat(np.arange(n), self.n_hulls),
                       "point": lambda: np.arange(n)}[kind]()
@@ -322,6 +321,12 @@ class DistanceModel:
     def hull_distances(self, q: np.ndarray) -> HullDistances:
         """Every robot hull against its nearest obstacle at configuration ``q``."""
         return self._hull_results(self._pairs_of("hull", 1), np.asarray(q, dtype=float)[None], with_hull=False)[0][0]
+
+    def hull_distances_at(self, qs: np.ndarray) -> list[tuple[HullDistances, np.ndarray]]:
+        """:meth:`hull_distances` at several configurations ``qs`` ((K, n_joints)) in one query,
+        each with the link poses."""
+        qs = np.asarray(qs, dtype=float).reshape(-1, self.robot.n_joints)
+        return self._hull_results(self._pairs_of("hull", len(qs)), qs, with_hull=False)
 
     def link_distances(self, q: np.ndarray) -> tuple[HullDistances, np.ndarray]:
         """Per link: its closest hull to its nearest obstacle (entries indexed by link), and the

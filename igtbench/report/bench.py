@@ -21,12 +21,8 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from igtbench.control.controllers import (
-    PredictiveController,
-    load_params,
-    make_controller,
-)
 from igtbench.control.qp import bind_buffers
+from igtbench.control.registry import BUILT_IN, load_params, make_controller
 from igtbench.defaults import SAMPLE_TIME_S
 from igtbench.io import write_atomic, write_json
 from igtbench.model.config import (
@@ -41,7 +37,7 @@ from igtbench.model.world import World, build_world, load_world
 from igtbench.sim.movements import Movement, generate_movements
 from igtbench.sim.simulator import Trajectory, simulate
 
-CONTROLLERS = ("baseline", "predictive")
+CONTROLLERS = BUILT_IN  # the paper's two MPCs (the bench times MPC internals)
 
 
 def _stats(ms: np.ndarray) -> dict[str, float]:
@@ -85,9 +81,9 @@ def _floor(world: World, name: str, movements: list[Movement]) -> dict[str, Any]
     ctrl = make_controller(name, world, load_params(None, name))
     ctrl.core.fast = False
     future: list[tuple[np.ndarray, np.ndarray]] = []  # per step: future configurations, future points
-    if isinstance(ctrl, PredictiveController):
+    if ctrl.future_steps:
         real = ctrl.tracked_points
-        n_links = len(world.robot.link_names)
+        n_links = ctrl.n_current_points
 
         def spy(q, plan_shifted, timings):
             out = real(q, plan_shifted, timings)
@@ -107,7 +103,7 @@ def _floor(world: World, name: str, movements: list[Movement]) -> dict[str, Any]
         # The bare solve: a fresh solver of the same kind and matrix sparsity as the fused
         # step's, called through CasADi's buffer interface (no conversion in the timed call) on
         # each recorded QP in turn, hot-starting as the run did.
-        qp = ctrl.core._make_qp("floor_qp", ctrl.core.h_sparsity, ctrl.core.a_sparsity)
+        qp = ctrl.core.fresh_qp_solver("floor_qp")
         buf, evaluate, ins, outs = bind_buffers(qp)  # buf and outs must stay alive while evaluating
         for args in recorded:
             for i in range(qp.n_in()):

@@ -91,16 +91,19 @@ def replay_axes(ax, world: World, q: np.ndarray, points: np.ndarray, n_current: 
     ax.set_title(title, fontsize=8)
 
 
-def trajectory_figures(traj: Trajectory, d_lb_m: float, eps_ub_m: float, out_dir: Path) -> list[Path]:
-    """distance.png, joints.png and velocity.png for one run; returns the paths written."""
+def trajectory_figures(traj: Trajectory, d_lb_m: float | None, eps_ub_m: float | None, out_dir: Path) -> list[Path]:
+    """distance.png, joints.png and velocity.png for one run (the margin lines where the
+    controller has a margin); returns the paths written."""
     t = traj.t_s
     t_q = np.append(t, t[-1] + traj.ts_s)
     paths = []
 
     fig, ax = plt.subplots(figsize=(8, 3.5))
     ax.plot(t_q, traj.distance_m, label="true minimum distance")
-    ax.axhline(d_lb_m, color="g", ls="--", lw=1, label="d_lb")
-    ax.axhline(d_lb_m - eps_ub_m, color="r", ls=":", lw=1, label="d_lb - eps_ub (hard)")
+    if d_lb_m is not None:
+        ax.axhline(d_lb_m, color="g", ls="--", lw=1, label="d_lb")
+        if eps_ub_m is not None:
+            ax.axhline(d_lb_m - eps_ub_m, color="r", ls=":", lw=1, label="d_lb - eps_ub (hard)")
     ax.axhline(0.0, color="k", lw=0.5)
     ax.set_xlabel("t [s]")
     ax.set_ylabel("distance [m]")

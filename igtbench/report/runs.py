@@ -26,8 +26,9 @@ def trajectory_frame(traj: Trajectory) -> pd.DataFrame:
         cols[f"xe_{ax}_rad_s"] = traj.xe_dot[:, j]
     cols["distance_m"] = traj.distance_m[:-1]
     cols["interval_min_distance_m"] = traj.interval_min_distance_m
-    cols["tracked_min_distance_m"] = traj.point_distances_m.min(axis=1)
-    cols["predicted_min_distance_N_m"] = traj.predicted_min_distance_m[:, -1]
+    cols["tracked_min_distance_m"] = traj.point_distances_m.min(axis=1, initial=np.inf)
+    pred = traj.predicted_min_distance_m
+    cols["predicted_min_distance_N_m"] = pred[:, -1] if pred is not None else np.full(traj.steps, np.nan)
     cols["step_ms"] = traj.step_ms
     for j, name in enumerate(("distances_ms", "points_ms", "qp_build_ms", "qp_solve_ms")):
         cols[name] = traj.timings_ms[:, j]
@@ -51,7 +52,8 @@ def summary(traj: Trajectory) -> dict[str, Any]:
     }
 
 
-def write_run(traj: Trajectory, out_dir: Path, d_lb_m: float, eps_ub_m: float, extra: dict[str, Any]) -> dict[str, Any]:
+def write_run(traj: Trajectory, out_dir: Path, d_lb_m: float | None, eps_ub_m: float | None,
+              extra: dict[str, Any]) -> dict[str, Any]:
     """Write the trajectory CSV, the arrays (npz), summary.json and the PNG plots of one run."""
     from igtbench.report.plots import trajectory_figures
 
@@ -60,7 +62,9 @@ def write_run(traj: Trajectory, out_dir: Path, d_lb_m: float, eps_ub_m: float, e
     tmp = out_dir / ".trajectory.tmp.npz"
     np.savez_compressed(
         tmp, q=traj.q, u=traj.u, plans=traj.plans, points_world=traj.points_world,
-        point_distances_m=traj.point_distances_m, predicted_min_distance_m=traj.predicted_min_distance_m,
+        point_distances_m=traj.point_distances_m,
+        predicted_min_distance_m=traj.predicted_min_distance_m if traj.predicted_min_distance_m is not None
+        else np.full((traj.steps, 0), np.nan),
     )
     tmp.replace(out_dir / "trajectory.npz")
     summ = summary(traj) | extra

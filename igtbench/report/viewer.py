@@ -68,8 +68,8 @@ def _from_simulate_dir(run_dir: Path) -> Replay:
 
 
 def _from_evaluation_dir(run_dir: Path, movement: int | None, controller: str) -> Replay:
-    from igtbench.control.controllers import ControllerParams, make_controller
-    from igtbench.sim.simulator import input_source, simulate
+    from igtbench.control.registry import entry
+    from igtbench.sim.simulator import simulate, source_from_json
 
     spec = json.loads((run_dir / "evaluation.json").read_text())
     if controller not in spec["params"]:
@@ -79,12 +79,13 @@ def _from_evaluation_dir(run_dir: Path, movement: int | None, controller: str) -
     if index not in records:
         raise ConfigError(f"--movement: {index} is not in {run_dir} (indices {min(records)}..{max(records)})")
     world = _world_of(run_dir, spec.get("robot"), spec.get("scenario"))
-    params = ControllerParams.model_validate(spec["params"][controller])
-    ctrl = make_controller(controller, world, params)
-    traj = simulate(world, ctrl, input_source(records[index], world.robot, params.ts_s))
+    ctrl_entry = entry(controller)
+    params = ctrl_entry.params_from(spec["params"][controller], f"{run_dir / 'evaluation.json'}: params of {controller}")
+    ctrl = ctrl_entry.build(world, params)
+    traj = simulate(world, ctrl, source_from_json(records[index]).source(world.robot, params.ts_s))
     what = "trial" if records[index].get("kind") == "operator" else "movement"
     return Replay(world, controller, f"{controller}, {what} {index}", traj.t_s, traj.q[:-1], traj.points_world,
-                  _n_current(world, controller, traj.points_world.shape[1]), traj.distance_m[:-1])
+                  ctrl.n_current_points, traj.distance_m[:-1])
 
 
 def load_replay(run_dir: Path, movement: int | None = None, controller: str = "predictive") -> Replay:

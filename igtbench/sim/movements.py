@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Any
 
 import numpy as np
 import yaml
@@ -54,6 +54,26 @@ class Movement:
 
     def finished(self, k: int) -> bool:
         return False
+
+    def outcome(self) -> None:
+        """An open-loop movement has no goal to reach."""
+        return None
+
+    def source(self, robot: object = None, ts_s: float = TS_S) -> Movement:
+        """The input source of this movement: itself (open loop)."""
+        return self
+
+    def identity(self) -> dict[str, Any]:
+        """What names this movement in a record beyond its index: nothing."""
+        return {}
+
+    def to_json(self) -> dict[str, Any]:
+        return {"index": self.index, "segments_rad_s": self.segments_rad_s.tolist(),
+                "segment_duration_s": self.segment_duration_s}
+
+    @classmethod
+    def from_json(cls, rec: dict[str, Any]) -> Movement:
+        return cls(int(rec["index"]), np.asarray(rec["segments_rad_s"], float), float(rec["segment_duration_s"]))
 
 
 @dataclass(frozen=True)

@@ -188,15 +188,40 @@ class OperatorTrial:
                 "final_error_rad": float(self.errors_rad[-1]) if self.errors_rad else float("nan")}
 
 
+@dataclass(frozen=True)
+class TrialSpec:
+    """A self-contained description of one operator trial: what a worker needs to rebuild it."""
+
+    index: int
+    participant: int
+    trial: int
+    operator: Operator
+    target_q: tuple[float, ...]
+    noise_seed: tuple[int, ...]
+    study: StudyConfig
+
+    def source(self, robot: Robot, ts_s: float) -> OperatorTrial:
+        """The closed-loop input source of this trial."""
+        return OperatorTrial(self.index, self.operator, np.asarray(self.target_q, float), list(self.noise_seed),
+                             robot, self.study, ts_s)
+
+    def identity(self) -> dict[str, Any]:
+        """What names this trial in a record: participant and trial (target) number."""
+        return {"participant": self.participant, "trial": self.trial}
+
+    def to_json(self) -> dict[str, Any]:
+        return {"kind": "operator", "index": self.index, "participant": self.participant, "trial": self.trial,
+                "operator": self.operator.to_json(), "target_q": list(self.target_q),
+                "noise_seed": list(self.noise_seed), "study": self.study.model_dump()}
+
+    @classmethod
+    def from_json(cls, rec: dict[str, Any]) -> TrialSpec:
+        return cls(int(rec["index"]), int(rec["participant"]), int(rec["trial"]), Operator(**rec["operator"]),
+                   tuple(float(v) for v in rec["target_q"]), tuple(int(v) for v in rec["noise_seed"]),
+                   StudyConfig.model_validate(rec["study"]))
+
+
 def trial_record(participant: Operator, trial: int, target_q: np.ndarray, cfg: StudyConfig) -> dict[str, Any]:
-    """A self-contained description of one trial (what a worker needs to rebuild it)."""
-    return {"kind": "operator", "index": participant.participant * cfg.trials + trial,
-            "participant": participant.participant, "trial": trial, "operator": participant.to_json(),
-            "target_q": [float(v) for v in target_q], "noise_seed": [cfg.seed, 2, participant.participant, trial],
-            "study": cfg.model_dump()}
-
-
-def trial_from_record(rec: dict[str, Any], robot: Robot, ts_s: float) -> OperatorTrial:
-    op = rec["operator"]
-    return OperatorTrial(int(rec["index"]), Operator(**op), np.asarray(rec["target_q"], float), list(rec["noise_seed"]),
-                         robot, StudyConfig.model_validate(rec["study"]), ts_s)
+    """The JSON of one trial's :class:`TrialSpec` (as stored in a study's spec)."""
+    return TrialSpec(participant.participant * cfg.trials + trial, participant.participant, trial, participant,
+                     tuple(float(v) for v in target_q), (cfg.seed, 2, participant.participant, trial), cfg).to_json()

@@ -12,7 +12,7 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from igtbench.control.controllers import ControlStep, MPCController
+from igtbench.control.controllers import Controller, ControlStep
 from igtbench.model.robot import Robot
 from igtbench.model.world import World
 
@@ -37,7 +37,7 @@ class Trajectory:
     n_current_points: int  # the first n_current_points of the M are current closest points
     point_distances_m: np.ndarray  # (K, M)
     plans: np.ndarray  # (K, N, 3)
-    predicted_min_distance_m: np.ndarray  # (K, N): min over points of the linear model, i = 1..N
+    predicted_min_distance_m: np.ndarray | None  # (K, N): min over points of its distance model, i = 1..N
     step_ms: np.ndarray  # (K,) wall time of each controller step (distances, Alg. 1-3, QP)
     timings_ms: np.ndarray  # (K, 4): distances, points (Alg. 1-3), QP build, QP solve
     success: np.ndarray  # (K,) bool
@@ -79,16 +79,34 @@ class InputSource(Protocol):
     def finished(self, k: int) -> bool:
         """Stop after sample k?"""
 
+    def outcome(self) -> dict[str, Any] | None:
+        """After the run: what a closed-loop trial achieved (None for an open-loop movement)."""
 
-def input_source(rec: dict[str, Any], robot: Robot, ts_s: float) -> InputSource:
-    """The input source a run record names: a step movement, or an operator trial (``kind: operator``)."""
+
+class SourceSpec(Protocol):
+    """A typed, picklable description of a run's input: a :class:`~igtbench.sim.movements.Movement`
+    or an operator :class:`~igtbench.sim.operators.TrialSpec`."""
+
+    index: int
+
+    def source(self, robot: Robot, ts_s: float) -> InputSource:
+        """The input source to simulate (fresh per run: an operator trial keeps state)."""
+
+    def identity(self) -> dict[str, Any]:
+        """Fields that name the run in its record beyond the index (an operator trial's participant and trial)."""
+
+    def to_json(self) -> dict[str, Any]: ...
+
+
+def source_from_json(rec: dict[str, Any]) -> SourceSpec:
+    """The spec a stored record describes (the one place that reads a spec's JSON ``kind``)."""
     if rec.get("kind") == "operator":
-        from igtbench.sim.operators import trial_from_record
+        from igtbench.sim.operators import TrialSpec
 
-        return trial_from_record(rec, robot, ts_s)
+        return TrialSpec.from_json(rec)
     from igtbench.sim.movements import Movement
 
-    return Movement(int(rec["index"]), np.asarray(rec["segments_rad_s"], float), float(rec["segment_duration_s"]))
+    return Movement.from_json(rec)
 
 
 @dataclass
@@ -101,13 +119,13 @@ class Sample:
     distance_next_m: float  # true minimum distance at q(k+1)
 
 
-def advance(world: World, controller: MPCController, q: np.ndarray, xd: np.ndarray, u_last: np.ndarray,
+def advance(world: World, controller: Controller, q: np.ndarray, xd: np.ndarray, u_last: np.ndarray,
             u_last2: np.ndarray, d_now_m: float, substeps: int = 4) -> Sample:
     """One sample of the loop: the controller step at ``q`` (true distance ``d_now_m``), the exact
     kinematic update and the true distance over the sampled interval. Shared by :func:`simulate`
     and the live session of ``igtbench teleop``, so both measure the same way."""
     step = controller.step(q, xd, u_last, u_last2)
-    q_next = q + controller.params.ts_s * step.u
+    q_next = q + controller.ts_s * step.u
     # The sampled interval (q, q_next] in one batched query: the substeps, then q_next.
     d_interval = world.distances.min_distances_at(
         np.vstack([q + (q_next - q) * s / substeps for s in range(1, substeps)] + [q_next]))
@@ -119,7 +137,7 @@ def advance(world: World, controller: MPCController, q: np.ndarray, xd: np.ndarr
 class Recorder:
     """Collects the samples of one run from the start pose ``q0`` and builds its :class:`Trajectory`."""
 
-    def __init__(self, world: World, controller: MPCController, q0: np.ndarray, d0_m: float) -> None:
+    def __init__(self, world: World, controller: Controller, q0: np.ndarray, d0_m: float) -> None:
         self.world, self.controller = world, controller
         self.qs = [np.asarray(q0, dtype=float).copy()]
         self.d_true = [d0_m]
@@ -141,7 +159,8 @@ class Recorder:
         rec["pts"].append(step.points.points_world)
         rec["pd"].append(step.points.distances_m)
         rec["plan"].append(step.plan)
-        rec["pred"].append(step.predicted_distances_m.min(axis=1))
+        pred = step.predicted_distances_m
+        rec["pred"].append(None if pred is None else pred.min(axis=1, initial=np.inf))
         rec["ms"].append(tm.total_ms)
         rec["tim"].append([tm.distances_ms, tm.points_ms, tm.qp_build_ms, tm.qp_solve_ms])
         rec["ok"].append(step.success)
@@ -154,12 +173,12 @@ class Recorder:
         controller, rec, qs = self.controller, self.rec, self.qs
         # The tracked points in the coordinates of their links, for all samples in one batched call.
         points_world = np.array(rec["pts"])
-        poses = self.world.robot.link_poses(np.array(qs[:-1]))[:, controller.core.point_links]  # (K, M, 4, 4)
+        poses = self.world.robot.link_poses(np.array(qs[:-1]))[:, controller.point_links]  # (K, M, 4, 4)
         points_link = np.einsum("kmba,kmb->kma", poses[..., :3, :3], points_world - poses[..., :3, 3])
         return Trajectory(
             controller=controller.name,
             movement=index,
-            ts_s=controller.params.ts_s,
+            ts_s=controller.ts_s,
             t_s=np.array(rec["t"]),
             q=np.array(qs),
             u=np.array(rec["u"]),
@@ -169,11 +188,11 @@ class Recorder:
             interval_min_distance_m=np.array(rec["dint"]),
             points_world=points_world,
             points_link=points_link,
-            point_links=controller.core.point_links.copy(),
+            point_links=np.array(controller.point_links, dtype=int),
             n_current_points=controller.n_current_points,
             point_distances_m=np.array(rec["pd"]),
             plans=np.array(rec["plan"]),
-            predicted_min_distance_m=np.array(rec["pred"]),
+            predicted_min_distance_m=None if any(p is None for p in rec["pred"]) else np.array(rec["pred"]),
             step_ms=np.array(rec["ms"]),
             timings_ms=np.array(rec["tim"]),
             success=np.array(rec["ok"], dtype=bool),
@@ -181,9 +200,9 @@ class Recorder:
         )
 
 
-def simulate(world: World, controller: MPCController, movement: InputSource, substeps: int = 4) -> Trajectory:
+def simulate(world: World, controller: Controller, movement: InputSource, substeps: int = 4) -> Trajectory:
     """Run ``controller`` on ``movement`` (any :class:`InputSource`) from the scenario's start pose."""
-    ts = controller.params.ts_s
+    ts = controller.ts_s
     n_steps = movement.n_steps(ts)
     controller.reset()
     nj = world.robot.n_joints

@@ -8,8 +8,8 @@ import socket
 import sys
 from pathlib import Path
 
-from igtbench.control.controllers import CONTROLLERS, load_params, make_controller
 from igtbench.control.qp import solver_output_silenced
+from igtbench.control.registry import check_names, load_params, make_controller
 from igtbench.experiments.metrics import load_metrics_config
 from igtbench.io import check_out_dir
 from igtbench.model.config import ConfigError
@@ -55,8 +55,7 @@ def run_teleop(controller: str, robot: Path | None, scenario: Path | None, param
     else:
         if participant is not None:
             raise ConfigError("--participant: only with --study")
-        if controller not in CONTROLLERS:
-            raise ConfigError(f"--controller: must be one of {', '.join(CONTROLLERS)}, got '{controller}'")
+        check_names([controller], "--controller")
         prm1 = load_params(params, controller)
         world = load_world(robot, scenario)
         if out is not None:

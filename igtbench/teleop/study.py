@@ -36,17 +36,15 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from igtbench.control.controllers import (
-    ControllerParams,
-    MPCController,
-    make_controller,
-)
-from igtbench.experiments.evaluation import CONTROLLER_ORDER
+from igtbench.control.controllers import ControllerParams
+from igtbench.control.points import PointModel
+from igtbench.control.registry import BUILT_IN, entry, make_controller
 from igtbench.experiments.metrics import trajectory_metrics
 from igtbench.experiments.prediction import point_model_params, run_error_sums
 from igtbench.experiments.study import (
     first_controller,
     load_results,
+    presentation_order,
     trials_frame,
     write_study_report,
 )
@@ -146,8 +144,7 @@ class HumanStudy:
         self._prepare(spec)
         self.participant = self._register()
         self.targets = choose_targets(world, cfg)
-        first = first_controller(self.participant)
-        order = [first] + [c for c in CONTROLLER_ORDER if c != first]
+        order = presentation_order(self.participant, list(BUILT_IN))
         self.plan = [PlannedTrial(b * cfg.trials + j, c, LABELS[b], j, self.participant * cfg.trials + j,
                                   self.targets[j % len(self.targets)])
                      for b, c in enumerate(order) for j in range(cfg.trials)]
@@ -157,14 +154,14 @@ class HumanStudy:
                               f"{out_dir}; choose another participant ID")
         self.current = todo[0]
         self.resumed_at = self.current.number
-        ctrls = {c: make_controller(c, world, ControllerParams.model_validate(params[c])) for c in CONTROLLER_ORDER}
+        ctrls = {c: make_controller(c, world, ControllerParams.model_validate(params[c])) for c in BUILT_IN}
         self.sessions = {c: Session(world, ctrl, speed_max_rad_s) for c, ctrl in ctrls.items()}
         # A finished trial is saved in a worker thread (its Fig. 5 replay included) while the loop
         # keeps serving the page, which queries the world's distances every tick: the saving gets
         # a distance model of its own (fcl's objects are moved in place by every query, so one
         # model shared by two threads mixed their poses up and once indexed past an array).
         self._replay_world = build_world(world.robot, world.scenario)
-        self._point_models: dict[str, MPCController] = {}
+        self._point_models: dict[str, PointModel] = {}
         self.phase = "ready"
         self.result: dict[str, Any] | None = None
         self._begin(self.current)
@@ -200,7 +197,7 @@ class HumanStudy:
         number = int(table.participant.max()) + 1 if len(table) else 0
         first = first_controller(number)
         row = {"participant": number, "participant_id": self.participant_id, "A": first,
-               "B": next(c for c in CONTROLLER_ORDER if c != first),
+               "B": next(c for c in BUILT_IN if c != first),
                "registered": time.strftime("%Y-%m-%dT%H:%M:%S")}
         table = pd.concat([table, pd.DataFrame([row])], ignore_index=True) if len(table) else pd.DataFrame([row])
         write_atomic(path, table.to_csv(index=False))
@@ -286,17 +283,18 @@ class HumanStudy:
         write_atomic(path, pd.DataFrame(rows).to_csv(index=False))
         self._begin(p)
 
-    def _models_for(self, controller: str, traj: Trajectory) -> dict[str, MPCController]:
+    def _models_for(self, controller: str, traj: Trajectory) -> dict[str, PointModel]:
         """The other controller's point model on this run's plans (Fig. 5, as the simulated study)."""
         n = traj.plans.shape[1]
         models = {}
-        for other in CONTROLLER_ORDER:
+        for other in BUILT_IN:
             if other == controller:
                 continue
             key = f"{other}|{n}"
             if key not in self._point_models:
-                self._point_models[key] = make_controller(other, self._replay_world,
-                                                          point_model_params(self.params[other], n))
+                params = point_model_params(ControllerParams.model_validate(self.params[other]), n)
+                self._point_models[key] = PointModel.build(params.points or str(entry(other).points),
+                                                           self._replay_world, params)
             models[other] = self._point_models[key]
         return models
 
@@ -338,7 +336,7 @@ def report(out_dir: Path, quiet: bool = False) -> pd.DataFrame | None:
     trials (incomplete ones excluded); None (or, unless ``quiet``, a one-line error) while a
     controller has no finished trial yet."""
     results = load_results(out_dir)
-    missing = [c for c in CONTROLLER_ORDER if not any(r["controller"] == c for r in results)]
+    missing = [c for c in BUILT_IN if not any(r["controller"] == c for r in results)]
     if missing:
         if quiet:
             return None

@@ -1,0 +1,65 @@
+"""The parameters of an MPC controller and its point selection, and a step's timings.
+
+Apart from :mod:`igtbench.control.controllers`, so that the point-selection strategies
+(:mod:`igtbench.control.points`) and the controllers can both use them without an import cycle.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal
+
+from pydantic import AliasChoices, Field, field_validator, model_validator
+
+from igtbench.control.problem import MPCParams
+from igtbench.defaults import POINT_SMOOTHING_M
+
+PointSelectionName = Literal["hull_current", "link_current", "link_current_future", "hull_current_future"]
+POINT_SELECTIONS: tuple[PointSelectionName, ...] = (
+    "hull_current", "link_current", "link_current_future", "hull_current_future")
+
+
+class ControllerParams(MPCParams):
+    """MPC parameters plus the point selection's settings (the future-point ones are ignored by
+    strategies without future points)."""
+
+    points: PointSelectionName | None = Field(
+        None, description="point selection; default the controller's own (baseline: hull_current, "
+                          "predictive: link_current_future)")
+
+    future_steps: list[int] | None = Field(None, description="n_i; default [N // 2]")
+    point_smoothing_m: float = Field(
+        POINT_SMOOTHING_M, ge=0.0, validation_alias=AliasChoices("point_smoothing_m", "d_min_m"),
+        description="point-smoothing threshold of Alg. 3 (the paper's d_min; files may still call it d_min_m)")
+    shrink_gamma: float = Field(0.9, gt=0.0, lt=1.0)
+    shrink_max_iterations: int = Field(8, ge=1, le=50)
+    future_linearisation: Literal["current", "predicted"] = Field(
+        "current",
+        description="where the future point's distance is linearised: at x(k) (the paper's Alg. 1) "
+                    "or at its predicted configuration x_{n_i|k}",
+    )
+
+    @field_validator("future_steps")
+    @classmethod
+    def _positive(cls, steps: list[int] | None) -> list[int] | None:
+        if steps is not None and (not steps or min(steps) < 1):
+            raise ValueError("future_steps must be a non-empty list of steps >= 1")
+        return steps
+
+    @model_validator(mode="after")
+    def _within_horizon(self) -> ControllerParams:
+        if self.future_steps is not None and max(self.future_steps) > self.N:
+            raise ValueError(f"future_steps {self.future_steps} exceed the horizon N = {self.N}")
+        return self
+
+    def resolved_future_steps(self) -> list[int]:
+        return sorted(set(self.future_steps or [self.N // 2]))  # within N: checked on validation
+
+
+@dataclass
+class StepTimings:
+    distances_ms: float = 0.0  # geometry queries at x(k) (and along the plan for Alg. 1)
+    points_ms: float = 0.0  # Alg. 1-3 bookkeeping beyond the queries
+    qp_build_ms: float = 0.0
+    qp_solve_ms: float = 0.0
+    total_ms: float = 0.0  # the whole control step (what t_c measures), without logging work

@@ -1,0 +1,178 @@
+"""Point selection: which closest points an MPC's distance constraints hold, as a strategy.
+
+The paper's two controllers differ only here. Four strategies are built in, along two axes:
+
+- granularity: one current closest point per convex **hull** (the paper's baseline) or per
+  **link** (over the link's hulls);
+- time: the **current** closest points only, or **current + future**: also the closest point at
+  each predicted step n_i (default N/2) found by rolling the previous plan forward from x(k),
+  shrunk where the body intersects (Alg. 2), smoothed (Alg. 3) and brought back to x(k) (Alg. 1).
+
+``link_current_future`` is the paper's new controller; ``hull_current`` its baseline. The other two
+isolate each axis: ``link_current`` has the new controller's granularity without its future
+points, ``hull_current_future`` the baseline's granularity with them. A strategy is cheap (no
+symbolic work), so a point model can be replayed along any run without building an MPC
+(:class:`PointModel`).
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+
+from igtbench.control.params import POINT_SELECTIONS, ControllerParams, PointSelectionName, StepTimings
+from igtbench.control.problem import MPCProblem, PointPrediction, PointSet
+from igtbench.control.shrink import ShrinkError, shrink_closest_point, smooth_future_points
+from igtbench.model.distance import HullDistances
+from igtbench.model.world import World
+
+log = logging.getLogger(__name__)
+
+
+
+class PointSelection:
+    """Closest points per hull or per link, at x(k) and optionally at predicted steps n_i.
+
+    ``point_links`` gives the link of every tracked point: the first ``n_current_points`` are
+    current closest points, the rest future ones (n_i-major). ``select`` keeps Alg. 3's state from
+    step to step; ``reset`` forgets it.
+    """
+
+    def __init__(self, world: World, params: ControllerParams, per: Literal["hull", "link"], future: bool) -> None:
+        self.world, self.params, self.per = world, params, per
+        self.name: PointSelectionName = f"{per}_current{'_future' if future else ''}"  # type: ignore[assignment]
+        self.future_steps = params.resolved_future_steps() if future else []
+        robot = world.robot
+        # The link of each body whose closest point is tracked.
+        self.body_links = robot.hull_links.copy() if per == "hull" else np.arange(len(robot.link_names))
+        n = len(self.body_links)
+        self.n_current_points = n
+        self.point_links = np.concatenate([self.body_links] * (1 + len(self.future_steps)))
+        self.n_bodies = n
+        self.reset()
+
+    def reset(self) -> None:
+        self.shrink_failures = 0
+        self._prev_current: np.ndarray | None = None  # (n_bodies, 3), link coordinates
+        self._prev_future: dict[int, np.ndarray] = {}  # per future step n_i, (n_bodies, 3)
+
+    def select(self, q: np.ndarray, plan_shifted: np.ndarray, timings: StepTimings) -> PointSet:
+        """The tracked points at ``q``, the future ones along ``plan_shifted`` (the previous plan
+        shifted by one sample); adds its query and bookkeeping time to ``timings``."""
+        if not self.future_steps:
+            return self._current_only(q, timings)
+        return self._with_future(q, plan_shifted, timings)
+
+    # ------------------------------------------------------------------ current points only
+
+    def _current_only(self, q: np.ndarray, timings: StepTimings) -> PointSet:
+        t0 = time.perf_counter()
+        distances = self.world.distances
+        hd = distances.hull_distances(q) if self.per == "hull" else distances.link_distances(q)[0]
+        timings.distances_ms += 1e3 * (time.perf_counter() - t0)
+        return PointSet(hd.robot_point, hd.distance_m, hd.normal)
+
+    # ------------------------------------------------------------------ Alg. 1-3
+
+    def _at(self, configs: np.ndarray) -> list[tuple[HullDistances, np.ndarray]]:
+        """Per configuration: the bodies' closest points (per hull or per link) and the poses of
+        the bodies' links."""
+        distances = self.world.distances
+        if self.per == "link":
+            return distances.link_distances_at(configs)
+        links = self.world.robot.hull_links
+        return [(hd, poses[links]) for hd, poses in distances.hull_distances_at(configs)]
+
+    def _hull_of(self, body: int, found: HullDistances) -> int:
+        if self.per == "hull" or found.hull_index is None:
+            return body
+        return int(found.hull_index[body])
+
+    def _shrunk_point(self, body: int, hull: int, obstacle: int, pose: np.ndarray, witness: np.ndarray) -> np.ndarray:
+        """Alg. 1 lines 5-8 for a body that intersects an obstacle at the predicted pose: its
+        closest point by shrinking (Alg. 2), in link coordinates; the witness point if that fails."""
+        try:
+            return shrink_closest_point(
+                self.world.robot.hulls[hull].mesh, pose, self.world.scenario.meshes[obstacle],
+                self.params.shrink_gamma, self.params.shrink_max_iterations,
+            ).point_link
+        except ShrinkError as exc:
+            self.shrink_failures += 1
+            log.debug("body %d: shrinking failed (%s); using the witness point", body, exc)
+            return witness
+
+    def _with_future(self, q: np.ndarray, plan_shifted: np.ndarray, timings: StepTimings) -> PointSet:
+        n = self.n_bodies
+        t_start = time.perf_counter()
+        q_plan = q + self.params.ts_s * np.cumsum(plan_shifted, axis=0)  # x_{i|k}, i = 1..N (Alg. 1 line 3)
+        configs = np.vstack([q[None], q_plan[np.asarray(self.future_steps) - 1]])
+        t0 = time.perf_counter()
+        (now, poses_now), *futures = self._at(configs)  # x(k) and every x_{n_i|k}
+        t_query = time.perf_counter() - t0
+        current_link = to_link(poses_now, now.robot_point)
+        p_hat = np.empty((len(futures) * n, 3))
+        at_future = self.params.future_linearisation == "predicted"
+        p_lin = np.empty_like(p_hat) if at_future else p_hat  # where the distance is linearised
+        for fi, (n_i, (fut, poses_f)) in enumerate(zip(self.future_steps, futures, strict=True)):
+            r_found = to_link(poses_f, fut.robot_point)  # Alg. 1 line 4
+            for b in np.flatnonzero(fut.distance_m < 0.0).tolist():
+                r_found[b] = self._shrunk_point(b, self._hull_of(b, fut), int(fut.obstacle_index[b]),
+                                                poses_f[b], r_found[b])
+            r_hat = smooth_future_points(r_found, current_link, self._prev_current, self._prev_future.get(n_i),
+                                         self.params.point_smoothing_m)
+            self._prev_future[n_i] = r_hat
+            p_hat[fi * n:(fi + 1) * n] = to_world(poses_now, r_hat)  # Alg. 1: p = H(x(k)) r
+            if at_future:
+                p_lin[fi * n:(fi + 1) * n] = to_world(poses_f, r_hat)  # the point at x_{n_i|k}
+        t0 = time.perf_counter()
+        d_hat, n_hat = self.world.distances.point_distances(p_lin)
+        t_query += time.perf_counter() - t0
+        if at_future:
+            # The distance of a point to a convex obstacle is convex in the point, so its tangent
+            # plane at the predicted position p_f, d(p) >= d_f + n_f^T (p - p_f), is a lower bound
+            # everywhere. The MPC moves the point from p_hat, so shift the offset there.
+            d_hat = d_hat + np.einsum("ij,ij->i", n_hat, p_hat - p_lin)
+        self._prev_current = current_link
+        timings.distances_ms += 1e3 * t_query
+        timings.points_ms += 1e3 * (time.perf_counter() - t_start - t_query)
+        return PointSet(np.vstack([now.robot_point, p_hat]), np.concatenate([now.distance_m, d_hat]),
+                        np.vstack([now.normal, n_hat]))
+
+
+def make_point_selection(name: str, world: World, params: ControllerParams) -> PointSelection:
+    """The strategy called ``name`` (one of :data:`POINT_SELECTIONS`)."""
+    if name not in POINT_SELECTIONS:
+        raise ValueError(f"unknown point selection '{name}' (choose {', '.join(POINT_SELECTIONS)})")
+    per, _, rest = name.partition("_")
+    return PointSelection(world, params, per, future=rest.endswith("future"))  # type: ignore[arg-type]
+
+
+@dataclass
+class PointModel:
+    """A point selection with its linear distance model: what Fig. 5 scores, without an MPC."""
+
+    selection: PointSelection
+    prediction: PointPrediction
+
+    @classmethod
+    def build(cls, name: str, world: World, params: ControllerParams) -> PointModel:
+        selection = make_point_selection(name, world, params)
+        return cls(selection, PointPrediction(MPCProblem(world.robot, selection.point_links, params)))
+
+    @property
+    def horizon(self) -> int:
+        return self.prediction.problem.params.N
+
+
+def to_link(poses: np.ndarray, points_world: np.ndarray) -> np.ndarray:
+    """Points (n, 3) in world coordinates to the coordinates of their links (poses (n, 4, 4))."""
+    return (poses[:, :3, :3].transpose(0, 2, 1) @ (points_world - poses[:, :3, 3])[:, :, None])[:, :, 0]
+
+
+def to_world(poses: np.ndarray, points_link: np.ndarray) -> np.ndarray:
+    """Points (n, 3) in link coordinates to world coordinates."""
+    return (poses[:, :3, :3] @ points_link[:, :, None])[:, :, 0] + poses[:, :3, 3]
