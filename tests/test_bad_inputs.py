@@ -173,7 +173,7 @@ CASES = [
     ("tuning-duplicate-key", {"t.yaml": duplicate_key_text(TUNING, "calls", 40, 50)},
      ["tune", "--controller", "baseline", "--config", "{tmp}/t.yaml", "--out", "{tmp}/out"], ("duplicate key 'calls'",)),
     # ---- metrics configs
-    metrics_case("missing-weight", lambda m: m["weights"].pop("t_c_ms"), "weights"),
+    metrics_case("unknown-weight", set_in("weights.t_x_ms", 0.1), "weights", "unknown metric"),
     metrics_case("zero-scale", set_in("scales.f_vt_rad_s", 0.0), "scales"),
     metrics_case("string-weight", set_in("weights.d_ob_m", "0.2"), "weights.d_ob_m"),
     # ---- pipeline configs

@@ -90,7 +90,7 @@ def prediction_error_frame(results: list[dict[str, Any]]) -> pd.DataFrame:
     """Per (controller whose plans, point model, movement, horizon step i): n, sum, sum of squares."""
     rows = []
     for r in results:
-        for points, sums in r["pe"].items():
+        for points, sums in (r.get("pe") or {}).items():
             for i, (s, s2) in enumerate(zip(sums["sum"], sums["sumsq"], strict=False), start=1):
                 rows.append({"controller": r["controller"], "points": points, "movement": r["movement"], "i": i,
                              "n": sums["n"], "sum_error_m": s, "sum_sq_error_m2": s2})
