@@ -16,7 +16,6 @@ from helpers import default_sigint
 
 from igtbench.model.config import CONFIG_DIR
 
-REPO = CONFIG_DIR.parent
 URL = re.compile(r"http://127\.0\.0\.1:(\d+)/")
 
 

@@ -17,16 +17,16 @@ import pytest
 import yaml
 
 from igtbench.cli import main
-from igtbench.model.config import CONFIG_DIR, DEFAULT_ROBOT, DEFAULT_SCENARIO
+from igtbench.defaults import CONFIG_DIR, EXPERIMENTS_DIR
+from igtbench.model.config import DEFAULT_ROBOT, DEFAULT_SCENARIO
 
-REPO = CONFIG_DIR.parent
 ROBOT = yaml.safe_load(DEFAULT_ROBOT.read_text(encoding="utf-8"))
 SCENARIO = yaml.safe_load(DEFAULT_SCENARIO.read_text(encoding="utf-8"))
 TUNING = yaml.safe_load((CONFIG_DIR / "tuning.yaml").read_text(encoding="utf-8"))
 METRICS = yaml.safe_load((CONFIG_DIR / "metrics.yaml").read_text(encoding="utf-8"))
 STUDY = yaml.safe_load((CONFIG_DIR / "study.yaml").read_text(encoding="utf-8"))
-PIPELINE = yaml.safe_load((REPO / "experiments" / "paper.yaml").read_text(encoding="utf-8"))
-ABLATION = yaml.safe_load((REPO / "experiments" / "ablation.yaml").read_text(encoding="utf-8"))
+PIPELINE = yaml.safe_load((EXPERIMENTS_DIR / "paper.yaml").read_text(encoding="utf-8"))
+ABLATION = yaml.safe_load((EXPERIMENTS_DIR / "ablation.yaml").read_text(encoding="utf-8"))
 MOVEMENTS = {"seed": 2, "settings": {"segments": 1, "segment_duration_s": 1.0, "speed_max_rad_s": 0.25},
              "movements": [{"index": 0, "segments_rad_s": [[0.1, 0.0, 0.0]]}]}
 
@@ -98,7 +98,7 @@ def ablation_case(name, change, *fragments):
     for scene in data.get("scenes", {}).values():  # scene paths are relative to the config file
         for k in ("robot", "scenario"):
             if isinstance(scene, dict) and isinstance(scene.get(k), str) and scene[k].startswith("../"):
-                scene[k] = str((REPO / "experiments" / scene[k]).resolve())
+                scene[k] = str((EXPERIMENTS_DIR / scene[k]).resolve())
     return (f"ablation-{name}", {"a.yaml": data}, ["ablate", "--config", "{tmp}/a.yaml", "--out", "{tmp}/out"], fragments)
 
 

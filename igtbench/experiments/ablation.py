@@ -25,7 +25,7 @@ import pandas as pd
 from pydantic import Field, ValidationError, field_validator, model_validator
 
 from igtbench.control.controllers import CONTROLLERS, ControllerParams
-from igtbench.defaults import NEAR_OBSTACLE_M, REPO_ROOT
+from igtbench.defaults import EXPERIMENTS_DIR, NEAR_OBSTACLE_M
 from igtbench.experiments.evaluation import movement_records, prepare_dir
 from igtbench.experiments.metrics import METRICS
 from igtbench.experiments.parallel import Runner
@@ -47,7 +47,7 @@ from igtbench.model.config import (
 from igtbench.model.world import load_world
 from igtbench.sim.movements import generate_movements
 
-DEFAULT_ABLATION = REPO_ROOT / "experiments" / "ablation.yaml"
+DEFAULT_ABLATION = EXPERIMENTS_DIR / "ablation.yaml"
 
 
 class Scene(StrictModel):

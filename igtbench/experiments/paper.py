@@ -17,7 +17,7 @@ import pandas as pd
 from pydantic import Field
 
 from igtbench.control.controllers import CONTROLLERS, ControllerParams
-from igtbench.defaults import REPO_ROOT
+from igtbench.defaults import EXPERIMENTS_DIR
 from igtbench.experiments.ablation import (
     DEFAULT_ABLATION,
     ablation_finished,
@@ -60,8 +60,8 @@ from igtbench.model.world import load_world
 from igtbench.sim.movements import generate_movements
 from igtbench.sim.operators import StudyConfig, load_study_config
 
-DEFAULT_PIPELINE = REPO_ROOT / "experiments" / "paper.yaml"
-REFERENCE = REPO_ROOT / "experiments" / "paper_reference.yaml"
+DEFAULT_PIPELINE = EXPERIMENTS_DIR / "paper.yaml"
+REFERENCE = EXPERIMENTS_DIR / "paper_reference.yaml"
 
 
 class TuningSize(StrictModel):

@@ -22,9 +22,8 @@ from pydantic import (
     model_validator,
 )
 
-from igtbench.defaults import REPO_ROOT
+from igtbench.defaults import CONFIG_DIR
 
-CONFIG_DIR = REPO_ROOT / "configs"
 DEFAULT_ROBOT = CONFIG_DIR / "robot" / "carm.yaml"
 DEFAULT_SCENARIO = CONFIG_DIR / "scenario" / "clinical.yaml"
 # The earlier default scene, kept as a named alternative: the detector at its largest SID over the
