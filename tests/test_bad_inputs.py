@@ -107,7 +107,8 @@ def duplicate_key_text(base: dict, key: str, first, second) -> str:
     return f"{key}: {json.dumps(first)}\n{key}: {json.dumps(second)}\n" + text
 
 
-HEADER = "controller,movement,d_ob_m,t_ob_pct,f_ps_rad,f_vs_rad_s2,f_vt_rad_s,t_c_ms,collided,qp_failures,qp_fallbacks,min_distance_m,point_switches"
+HEADER = ("controller,movement,d_ob_m,t_ob_pct,f_ps_rad,f_vs_rad_s2,f_vt_rad_s,t_c_ms,collided,qp_failures,qp_fallbacks,"
+          "min_distance_m,point_switches")
 CALL = json.dumps({"call": 0, "N": 16, "S": 1.1e5, "eps_ub": 0.12, "cost": 1.0})
 
 CASES = [
@@ -122,7 +123,8 @@ CASES = [
     robot_case("sid-out-of-range", set_in("source_image_distance.value_m", 2.0), "outside range_m"),
     robot_case("too-many-vertices", set_in("links.1.hulls.0", {"name": "big", "hull": {"vertices": [[0.0, 0.0, 0.0]] * 10001}}),
                "at most 10000"),
-    robot_case("collinear-hull", set_in("links.1.hulls.0", {"name": "line", "hull": {"vertices": [[0, 0, 0], [1, 0, 0], [2, 0, 0], [3, 0, 0]]}}),
+    robot_case("collinear-hull",
+               set_in("links.1.hulls.0", {"name": "line", "hull": {"vertices": [[0, 0, 0], [1, 0, 0], [2, 0, 0], [3, 0, 0]]}}),
                "coplanar"),
     ("robot-duplicate-key", {"r.yaml": duplicate_key_text(ROBOT, "name", "a", "b")},
      ["robot", "check", "--robot", "{tmp}/r.yaml"], ("duplicate key 'name'",)),
@@ -137,7 +139,8 @@ CASES = [
     scenario_case("bool-start-q", set_in("start_q", [True, False, False]), "start_q.0"),
     scenario_case("string-start-q", set_in("start_q", ["0", 0.0, 0.0]), "start_q.0"),
     scenario_case("start-in-collision", set_in("start_q", [0.0, 0.0, 0.6]), "collides with obstacle"),
-    scenario_case("huge-vertex", set_in("obstacles.0", {"name": "x", "hull": {"vertices": [[1e300, 0, 0], [0, 1, 0], [0, 0, 1], [1, 1, 1]]}}),
+    scenario_case("huge-vertex",
+                  set_in("obstacles.0", {"name": "x", "hull": {"vertices": [[1e300, 0, 0], [0, 1, 0], [0, 0, 1], [1, 1, 1]]}}),
                   "obstacles.0.hull.vertices"),
     scenario_case("no-obstacles", set_in("obstacles", []), "obstacles"),
     scenario_case("start-q-length", set_in("start_q", [0.0]), "start_q"),
@@ -231,7 +234,8 @@ CASES = [
     ("checkpoint-calls-middle-line", {"out/tune.json": "{}", "out/calls.jsonl": CALL + "\n{garbage\n" + CALL + "\n"},
      ["tune", "--controller", "baseline", "--resume", "--out", "{tmp}/out"], ("calls.jsonl: line 2 is damaged",)),
     # ---- report inputs
-    ("report-not-a-number", {"ev/metrics.csv": HEADER + "\nbaseline,0,abc,0,0,0,0,1,False,0,0,0.1,0\npredictive,0,0.1,0,0,0,0,1,False,0,0,0.1,0\n",
+    ("report-not-a-number", {"ev/metrics.csv": HEADER + "\nbaseline,0,abc,0,0,0,0,1,False,0,0,0.1,0"
+                                                        "\npredictive,0,0.1,0,0,0,0,1,False,0,0,0.1,0\n",
                              "ev/prediction_error.csv": "controller\n"},
      ["report", "{tmp}/ev"], ("column d_ob_m", "'abc' is not a finite number")),
     ("report-misspelt-controller", {"ev/metrics.csv": HEADER + "\nbasline,0,0.1,0,0,0,0,1,False,0,0,0.1,0\n",

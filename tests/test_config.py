@@ -11,6 +11,7 @@ from typing import Any
 import numpy as np
 import pytest
 import yaml
+from pydantic import ValidationError
 
 from igtbench.model.config import (
     DEFAULT_ROBOT,
@@ -89,7 +90,7 @@ def test_shipped_world_loads(tmp_path):
 
 def test_configs_are_immutable():
     spec = load_robot_spec()
-    with pytest.raises(Exception):
+    with pytest.raises(ValidationError, match="frozen"):
         spec.name = "other"  # type: ignore[misc]
 
 
@@ -203,7 +204,8 @@ SCENARIO_ERRORS = [
      ["obstacles.0.box.size.1: Input should be greater than 0"]),
     ("no_obstacles", lambda s: s.update(obstacles=[]), ["obstacles: List should have at least 1 item"]),
     ("missing_name", lambda s: s.pop("name"), ["name: Field required"]),
-    ("too_few_vertices", lambda s: s["obstacles"].append({"name": "tri", "hull": {"vertices": [[0, 0, -2], [1, 0, -2], [0, 1, -2]]}}),
+    ("too_few_vertices",
+     lambda s: s["obstacles"].append({"name": "tri", "hull": {"vertices": [[0, 0, -2], [1, 0, -2], [0, 1, -2]]}}),
      ["obstacles.5.hull.vertices: a hull needs at least 4 vertices, got 3"]),
     ("coplanar_vertices",
      lambda s: s["obstacles"].append({"name": "flat", "hull": {"vertices": [[0, 0, -2], [1, 0, -2], [0, 1, -2], [1, 1, -2]]}}),

@@ -11,13 +11,16 @@ from rich.console import Console
 
 from igtbench.model.config import ConfigError, validated
 
-app = typer.Typer(add_completion=False, no_args_is_help=True, help="MPC collision avoidance with predicted closest points (C-arm benchmark).")
+app = typer.Typer(add_completion=False, no_args_is_help=True,
+                  help="MPC collision avoidance with predicted closest points (C-arm benchmark).")
 robot_app = typer.Typer(no_args_is_help=True, help="Inspect the robot model and scenario.")
 app.add_typer(robot_app, name="robot")
 console = Console()
 
 RobotOpt = typer.Option(None, "--robot", help="Robot YAML (default configs/robot/carm.yaml).")
-ScenarioOpt = typer.Option(None, "--scenario", help="Scenario YAML (default configs/scenario/clinical.yaml; configs/scenario/table.yaml with configs/robot/carm_sid_max.yaml is the table-only scene).")
+ScenarioOpt = typer.Option(None, "--scenario", help=(
+    "Scenario YAML (default configs/scenario/clinical.yaml; configs/scenario/table.yaml with configs/robot/carm_sid_max.yaml"
+    " is the table-only scene)."))
 BaselineParamsOpt = typer.Option(None, "--baseline-params", help="Baseline parameters YAML (default: paper).")
 PredictiveParamsOpt = typer.Option(None, "--predictive-params", help="Predictive parameters YAML (default: paper).")
 MetricsConfigOpt = typer.Option(None, "--metrics-config", help="Metrics config (default configs/metrics.yaml).")

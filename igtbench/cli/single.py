@@ -195,7 +195,9 @@ def simulate_cmd(
 def view_cmd(
     run_dir: Path = typer.Argument(..., help="Folder of igtbench simulate, evaluate or study."),
     out: Path = typer.Option(..., "--out", help="HTML file to write (self-contained, opens offline)."),
-    movement: int | None = typer.Option(None, "--movement", "--trial", help="Movement (or trial index) of an evaluate/study folder, or drive of a teleop folder (default: the first; a teleop folder's last)."),
+    movement: int | None = typer.Option(None, "--movement", "--trial", help=(
+        "Movement (or trial index) of an evaluate/study folder, or drive of a teleop folder (default: the first; a teleop"
+        " folder's last).")),
     controller: str = typer.Option("predictive", "--controller", help="Controller of an evaluate/study folder."),
     gif: bool = typer.Option(False, "--gif", help="Also write a short GIF next to the HTML file (same name, .gif)."),
     max_frames: int = typer.Option(200, "--max-frames", help="Samples shown in the HTML animation at most."),

@@ -158,7 +158,7 @@ class MPCProblem:
                 blocks = [ca.SX(1, nu) for _ in range(N)]  # structurally zero for l >= i
                 lam = n_row  # lambda_{i,l+1}, starting at l = i - 1
                 acc = ca.SX.zeros(1, nu)
-                for l in range(i - 1, -1, -1):
+                for l in range(i - 1, -1, -1):  # noqa: E741 (l: the step index of the docstring's G_i[l])
                     blocks[l] = ts * ca.mtimes(lam, Jp[l]) + acc
                     acc = acc + ts * ts * ca.mtimes(lam, Vq[l])
                     lam = ca.mtimes(lam, A[l])

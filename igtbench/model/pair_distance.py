@@ -58,7 +58,9 @@ def normal_between(point_a: np.ndarray, point_b: np.ndarray, distance_m: float, 
     return fallback / norm if norm > EPS_NORMAL else np.array([0.0, 0.0, 1.0])
 
 
-def _query(obj_a: fcl.CollisionObject, obj_b: fcl.CollisionObject, request: fcl.DistanceRequest) -> tuple[float, np.ndarray, np.ndarray]:
+def _query(
+    obj_a: fcl.CollisionObject, obj_b: fcl.CollisionObject, request: fcl.DistanceRequest
+) -> tuple[float, np.ndarray, np.ndarray]:
     result = fcl.DistanceResult()
     d = fcl.distance(obj_a, obj_b, request, result)
     return float(d), np.asarray(result.nearest_points[0], dtype=float), np.asarray(result.nearest_points[1], dtype=float)
