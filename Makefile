@@ -5,7 +5,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: venv test test-fast browser golden bench teleop-latency evaluate reproduce-paper clean
+.PHONY: venv test test-fast lint browser golden bench teleop-latency evaluate reproduce-paper clean
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -21,6 +21,12 @@ test: $(STAMP)
 # The quick loop: unit and component tests, without the end-to-end runs marked slow.
 test-fast: $(STAMP)
 	$(BIN)/python -m pytest -m "not slow"
+
+# ruff (the rules in pyproject.toml's [tool.ruff]) over the package, tests and benchmarks; mypy
+# ([tool.mypy]) over the package.
+lint: $(STAMP)
+	$(BIN)/ruff check igtbench tests benchmarks
+	$(BIN)/mypy
 
 # Debian's Chromium and ChromeDriver for the browser tests of igtbench teleop (as root; without
 # them those tests skip, unless IGTBENCH_REQUIRE_BROWSER=1, which CI sets).

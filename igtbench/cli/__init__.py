@@ -30,7 +30,7 @@ def main() -> None:
     try:  # typer >= 0.25 carries its own click
         from typer._click.exceptions import ClickException, NoArgsIsHelpError
     except ImportError:  # pragma: no cover - older typer on the stock click
-        from click.exceptions import ClickException, NoArgsIsHelpError
+        from click.exceptions import ClickException, NoArgsIsHelpError  # type: ignore[assignment]  # the same classes
 
     logging.basicConfig(level=logging.WARNING, format="%(levelname)s: %(message)s")
     signal.signal(signal.SIGTERM, _terminate)

@@ -272,6 +272,7 @@ class PredictiveController(MPCController):
         p_lin = np.empty_like(p_hat) if at_future else p_hat  # where the distance is linearised
         for fi, (n_i, (fut, poses_f)) in enumerate(zip(self.future_steps, futures, strict=False)):
             r_found = _to_link(poses_f, fut.robot_point)  # Alg. 1 line 4
+            assert fut.hull_index is not None  # per-link results name their closest hull
             for li in np.flatnonzero(fut.distance_m < 0.0).tolist():
                 r_found[li] = self._shrunk_point_link(li, int(fut.hull_index[li]), int(fut.obstacle_index[li]),
                                                       poses_f[li], r_found[li])

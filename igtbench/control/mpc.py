@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
+from typing import Any
 
 import casadi as ca
 import numpy as np
@@ -117,7 +118,7 @@ class MPCCore:
         f = ca.sumsqr(res) + p.R * ca.sumsqr(Ubar - uref) + p.S * ca.sumsqr(eps)
         g = ca.vertcat(ca.mtimes(ca.DM(prob.A_const), z), dist + ca.mtimes(ca.DM(prob.eps_sel), eps))
         par = ca.vertcat(*params_in)
-        opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes", "error_on_fail": False,
+        opts: dict[str, Any] = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes", "error_on_fail": False,
                 "ipopt.tol": 1e-8, "ipopt.warm_start_init_point": "yes"}
         self._nlp = ca.nlpsol("mpc_nlp", "ipopt", {"x": z, "p": par, "f": f, "g": g}, opts)
         n_lin = prob.A_const.shape[0]

@@ -174,7 +174,7 @@ class MPCProblem:
         g = ca.vertcat(2.0 * (ca.mtimes(E.T, res - ca.mtimes(E, ubar)) - p.R * uref), ca.DM.zeros(p.N))
         return H, g
 
-    def constraint_matrix(self, G: Sym) -> Sym:
+    def constraint_matrix(self, G: Sym) -> Sym | ca.DM:
         """The constraint rows: the constant ones, then the linearised distances ``G`` (with
         their slacks); structural zeros stay out."""
         const = ca.sparsify(ca.DM(self.A_const))
@@ -196,7 +196,7 @@ class MPCProblem:
         a_step = ca.DM(np.tile(lim.a_max * ts, N))
         j_step = ca.DM(np.tile(lim.j_max * ts ** 2, N))
         lba = [ca.DM(np.tile(lim.q_min, N)) - q_rep, first - a_step, -second - j_step]
-        uba = [ca.DM(np.tile(lim.q_max, N)) - q_rep, first + a_step, -second + j_step]
+        uba: list[Sym | ca.DM] = [ca.DM(np.tile(lim.q_max, N)) - q_rep, first + a_step, -second + j_step]
         if self.n_points:
             lba.append(dlb - dist + ca.mtimes(G, ubar))
             uba.append(ca.DM.ones(self.n_points * N) * np.inf)

@@ -68,10 +68,12 @@ def bind_buffers(f: ca.Function) -> tuple[Any, Callable[[], None], list[np.ndarr
     buf, evaluate = f.buffer()
     inputs = [np.zeros(f.nnz_in(i)) for i in range(f.n_in())]
     outputs = [np.zeros(f.nnz_out(i)) for i in range(f.n_out())]
+    # CasADi's stub lists the buffer's size as an argument of its own; the binding reads it off
+    # the buffer.
     for i, arr in enumerate(inputs):
-        buf.set_arg(i, memoryview(arr))
+        buf.set_arg(i, arr.data)  # type: ignore[call-arg]
     for i, arr in enumerate(outputs):
-        buf.set_res(i, memoryview(arr))
+        buf.set_res(i, arr.data)  # type: ignore[call-arg]
     return buf, evaluate, inputs, outputs
 
 

@@ -15,10 +15,13 @@ import sys
 import threading
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from igtbench.experiments.task import RunTask, run_task
 from igtbench.model.config import ConfigError
+
+if TYPE_CHECKING:  # the distributed extra, imported when the Dask executor is chosen
+    from dask.distributed import Client, LocalCluster
 
 EXECUTORS = ("local", "dask")
 
@@ -39,8 +42,8 @@ class Runner:
         self.executor = executor
         self.scheduler = scheduler
         self._pool: ProcessPoolExecutor | None = None
-        self._client = None
-        self._cluster = None
+        self._client: Client | None = None
+        self._cluster: LocalCluster | None = None
 
     def __enter__(self) -> Runner:
         return self

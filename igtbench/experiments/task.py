@@ -70,6 +70,9 @@ def run_task(task: RunTask) -> dict[str, Any]:
     out: dict[str, Any] = {"controller": task.controller, "movement": source.index,
                            **trajectory_metrics(traj, task.d_min_m)}
     if rec.get("kind") == "operator":
+        from igtbench.sim.operators import OperatorTrial
+
+        assert isinstance(source, OperatorTrial)
         out |= {"participant": rec["participant"], "trial": rec["trial"], **source.outcome()}
     if task.point_models is not None:
         from igtbench.experiments.prediction import point_model_params, run_error_sums

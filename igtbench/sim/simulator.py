@@ -68,7 +68,8 @@ class InputSource(Protocol):
     """What drives a run: a :class:`Movement` (open loop) or a closed-loop operator
     (:class:`igtbench.sim.operators.OperatorTrial`)."""
 
-    index: int
+    @property
+    def index(self) -> int: ...
 
     def n_steps(self, ts_s: float) -> int:
         """Samples at most."""

@@ -51,7 +51,8 @@ def run_teleop(controller: str, robot: Path | None, scenario: Path | None, param
                "predictive": load_params(predictive_params, "predictive").model_dump()}
         world = load_world(robot, scenario)
         check_out_dir(out, "human-study")
-        mode = HumanStudy(out, world, cfg, prm, mcfg.d_min_m, participant, speed_max_rad_s, robot, scenario)
+        mode: HumanStudy | FreeDrive = HumanStudy(out, world, cfg, prm, mcfg.d_min_m, participant, speed_max_rad_s,
+                                                  robot, scenario)
     else:
         if participant is not None:
             raise ConfigError("--participant: only with --study")

@@ -58,8 +58,10 @@ class FreeDrive:
         if self.out_dir is None or not self.session.steps:
             return None
         n = self._first + len(self.taken)
+        traj = self.session.trajectory(n)
+        assert traj is not None  # the session has samples
         self.taken.append(n)
-        return n, self.session.trajectory(n), self.session.stick_trace()
+        return n, traj, self.session.stick_trace()
 
     def write(self, taken: tuple[int, Trajectory, np.ndarray] | None) -> Path | None:
         """Write a drive taken by :meth:`reset` to ``drives/<n>/``."""

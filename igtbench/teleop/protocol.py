@@ -93,7 +93,8 @@ def validate(data: object) -> Message:
         if not isinstance(data["paused"], bool):
             raise InvalidMessage("pause: paused must be true or false")
         return Pause(data["paused"])
-    return {"reset": Reset, "start": Start, "next": Next}[kind]()
+    bare: dict[str, type[Reset | Start | Next]] = {"reset": Reset, "start": Start, "next": Next}
+    return bare[kind]()
 
 
 def parse(raw: str | bytes) -> Message | None:

@@ -117,7 +117,7 @@ class TeleopServer:
             "ee_link": robot.ee_link,
             "obstacles": [{"name": n, "vertices": m.vertices.round(5).tolist(), "faces": m.triangles.tolist()}
                           for n, m in zip(scen.obstacle_names, scen.meshes, strict=False)],
-            "study": self.mode.describe() if study else None,
+            "study": self.mode.describe() if isinstance(self.mode, HumanStudy) else None,
         }
 
     async def _handler(self, ws: ServerConnection) -> None:
@@ -220,7 +220,7 @@ class TeleopServer:
                 await ws.send(message)
             except ConnectionClosed:
                 pass
-        if ended:
+        if ended and isinstance(self.mode, HumanStudy):  # a drive never ends by itself
             self._saving = asyncio.ensure_future(self._in_background(self.mode.finish))
 
     async def run(self, host: str, port: int, on_ready: Callable[[str, int], None] | None = None) -> None:

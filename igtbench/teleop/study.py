@@ -239,6 +239,7 @@ class HumanStudy:
     def finish(self) -> dict[str, Any]:
         """Record the trial that just ended (runs/, trials/, trials.csv); returns what the page shows."""
         p, traj = self.current, self.session.trajectory(self.current.index)
+        assert traj is not None  # a trial ends on a sample
         outcome = self.trial.outcome()
         record = {"controller": p.controller, "movement": p.index, **trajectory_metrics(traj, self.d_min_m),
                   "participant": self.participant, "trial": p.trial, **outcome,
@@ -301,7 +302,9 @@ class HumanStudy:
         return models
 
     def _save_trial(self, folder: Path, p: PlannedTrial, status: str) -> None:
-        write_live_run(folder, self.session.trajectory(p.index), self.session.stick_trace(),
+        traj = self.session.trajectory(p.index)
+        assert traj is not None  # saved once the trial has samples
+        write_live_run(folder, traj, self.session.stick_trace(),
                        ControllerParams.model_validate(self.params[p.controller]), self.session.speed_max_rad_s,
                        self._robot_file, self._scenario_file,
                        {"participant": self.participant, "participant_id": self.participant_id, "trial": p.trial,
