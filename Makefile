@@ -44,7 +44,7 @@ bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_distance.py
 
 # Live step latency of igtbench teleop in headless Chromium (a minute of scripted driving) and
-# the README screenshot -> results/teleop/latency.md, docs/teleop.png.
+# the screenshot of docs/teleop.md -> results/teleop/latency.md, docs/teleop.png.
 teleop-latency: $(STAMP)
 	$(BIN)/python benchmarks/teleop_latency.py
 

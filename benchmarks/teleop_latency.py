@@ -1,4 +1,4 @@
-"""Latency of one live step of ``igtbench teleop`` as the page sees it, and the README screenshot.
+"""Latency of one live step of ``igtbench teleop`` as the page sees it, and the screenshot of docs/teleop.md.
 
 Starts the server on a free loopback port, opens the page in headless Chromium (Debian's
 chromium and chromedriver), drives for a minute with scripted key presses and reads the page's

@@ -127,7 +127,7 @@ def test_fused_mpc_step_equals_reference_path(table_world: World, name: str) -> 
 
 
 def test_blas_runs_one_thread() -> None:
-    """igtbench limits BLAS to one thread per process (README, Benchmarks): extra threads spin on
+    """igtbench limits BLAS to one thread per process (docs/performance.md): extra threads spin on
     the cores of parallel workers, and the thread count changes the kernels and so the numbers."""
     from threadpoolctl import threadpool_info
 

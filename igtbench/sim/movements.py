@@ -2,7 +2,7 @@
 
 Each movement has its own random stream, ``SeedSequence(seed).spawn(count)[i]``, so a set is a
 pure function of (seed, count, settings) and movement i does not depend on how many others exist.
-Defaults (chosen with :func:`challenge_rate`, see the README): four segments of 2.5 s with
+Defaults (chosen with :func:`challenge_rate`, see docs/model.md): four segments of 2.5 s with
 components uniform in [-0.25, 0.25] rad/s, from the scenario's start pose.
 """
 
