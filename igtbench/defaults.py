@@ -1,4 +1,4 @@
-"""The shared default values, in one place; each is also a config key where a user may change it.
+"""The shared default values, in one place, and where the shipped data is.
 
 - ``CONFIG_DIR``, ``EXPERIMENTS_DIR``: the shipped configs (robot, scenario, metrics, tuning,
   study) and experiment descriptions (pipeline, ablation, the paper's reference numbers). They are
@@ -6,6 +6,8 @@
   package (editable or not) runs from any folder. The repository's top-level ``configs/`` and
   ``experiments/`` are links to these folders.
 - ``REPO_ROOT``: the folder the package directory is in (the repository for an editable install).
+
+Each value below is also a config key where a user may change it:
 
 - ``SAMPLE_TIME_S``: the controller's sample time Ts (``ts_s`` of the controller parameters); a
   movement's step count and the ideal tracker of the challenge rate use it too.
