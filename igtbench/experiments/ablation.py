@@ -26,7 +26,7 @@ from pydantic import Field, ValidationError, field_validator, model_validator
 
 from igtbench.control.controllers import ControllerParams
 from igtbench.control.registry import entry, names
-from igtbench.defaults import NEAR_OBSTACLE_M, REPO_ROOT
+from igtbench.defaults import EXPERIMENTS_DIR, NEAR_OBSTACLE_M
 from igtbench.experiments.evaluation import movement_records, prepare_dir
 from igtbench.experiments.metrics import METRICS
 from igtbench.experiments.parallel import Runner
@@ -49,7 +49,7 @@ from igtbench.model.world import load_world
 from igtbench.sim.movements import generate_movements
 from igtbench.sim.simulator import source_from_json
 
-DEFAULT_ABLATION = REPO_ROOT / "experiments" / "ablation.yaml"
+DEFAULT_ABLATION = EXPERIMENTS_DIR / "ablation.yaml"
 
 
 class Scene(StrictModel):

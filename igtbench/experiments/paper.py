@@ -18,7 +18,7 @@ from pydantic import Field
 
 from igtbench.control.controllers import ControllerParams
 from igtbench.control.registry import BUILT_IN, entry
-from igtbench.defaults import REPO_ROOT
+from igtbench.defaults import EXPERIMENTS_DIR
 from igtbench.experiments.ablation import (
     DEFAULT_ABLATION,
     ablation_finished,
@@ -61,8 +61,8 @@ from igtbench.report.tables import Table, sci
 from igtbench.sim.movements import generate_movements
 from igtbench.sim.operators import StudyConfig, load_study_config
 
-DEFAULT_PIPELINE = REPO_ROOT / "experiments" / "paper.yaml"
-REFERENCE = REPO_ROOT / "experiments" / "paper_reference.yaml"
+DEFAULT_PIPELINE = EXPERIMENTS_DIR / "paper.yaml"
+REFERENCE = EXPERIMENTS_DIR / "paper_reference.yaml"
 
 
 class TuningSize(StrictModel):

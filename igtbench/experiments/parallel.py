@@ -15,10 +15,13 @@ import sys
 import threading
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from igtbench.experiments.task import RunTask, run_task
+from igtbench.experiments.task import RunRecord, RunTask, run_task
 from igtbench.model.config import ConfigError
+
+if TYPE_CHECKING:  # the distributed extra, imported when the Dask executor is chosen
+    from dask.distributed import Client, LocalCluster
 
 EXECUTORS = ("local", "dask")
 
@@ -39,8 +42,8 @@ class Runner:
         self.executor = executor
         self.scheduler = scheduler
         self._pool: ProcessPoolExecutor | None = None
-        self._client = None
-        self._cluster = None
+        self._client: Client | None = None
+        self._cluster: LocalCluster | None = None
 
     def __enter__(self) -> Runner:
         return self
@@ -52,9 +55,9 @@ class Runner:
         """For manifests."""
         return {"jobs": self.jobs, "executor": self.executor}
 
-    def run(self, tasks: Sequence[RunTask], on_done: Callable[[dict[str, Any]], None] | None = None) -> list[dict[str, Any]]:
+    def run(self, tasks: Sequence[RunTask], on_done: Callable[[RunRecord], None] | None = None) -> list[RunRecord]:
         """Run ``tasks``; call ``on_done`` with each result as it finishes; return them in task order."""
-        results: list[dict[str, Any] | None] = [None] * len(tasks)
+        results: list[RunRecord | None] = [None] * len(tasks)
         if not tasks:
             return []
         if self.executor == "dask":
@@ -82,7 +85,7 @@ class Runner:
 
     # ------------------------------------------------------------------ local processes
 
-    def _run_pool(self, tasks: Sequence[RunTask]) -> Iterator[tuple[int, dict[str, Any]]]:
+    def _run_pool(self, tasks: Sequence[RunTask]) -> Iterator[tuple[int, RunRecord]]:
         if self._pool is None:
             self._pool = ProcessPoolExecutor(max_workers=self.jobs, initializer=_worker_init, initargs=(os.getpid(),))
         pool = self._pool
@@ -113,7 +116,7 @@ class Runner:
 
     # ------------------------------------------------------------------ Dask
 
-    def _run_dask(self, tasks: Sequence[RunTask]) -> Iterator[tuple[int, dict[str, Any]]]:
+    def _run_dask(self, tasks: Sequence[RunTask]) -> Iterator[tuple[int, RunRecord]]:
         try:
             from dask.distributed import Client, LocalCluster, as_completed
         except ImportError:
@@ -175,7 +178,7 @@ def _remembered_interrupts() -> Iterator[list[int]]:
         yield hit
 
 
-def _run_here(tasks: Sequence[RunTask]) -> Iterator[tuple[int, dict[str, Any]]]:
+def _run_here(tasks: Sequence[RunTask]) -> Iterator[tuple[int, RunRecord]]:
     """In this process, one after the other; a Ctrl-C swallowed inside a run stops it after the run."""
     with _remembered_interrupts() as hit:
         for i, t in enumerate(tasks):

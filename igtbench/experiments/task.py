@@ -44,7 +44,8 @@ class RunTask:
 
 def _rebuild_task(plugins: tuple[str, ...], fields: bytes) -> RunTask:
     load_plugins(plugins)
-    return RunTask(*pickle.loads(fields), plugins=plugins)
+    controller, params, source, robot, scenario, d_min_m, point_models, tag = pickle.loads(fields)
+    return RunTask(controller, params, source, robot, scenario, d_min_m, point_models, tag, plugins)
 
 
 @dataclass
@@ -102,6 +103,8 @@ def _point_model(name: str, params: Any, horizon: int, task: RunTask, world: Any
     from igtbench.experiments.prediction import point_model_params
 
     points = params.points or entry(name).points
+    if points is None:
+        raise ValueError(f"controller '{name}' has no point model to replay")
     p = point_model_params(params, horizon)
     key = f"points|{task.robot}|{task.scenario}|{points}|{p.model_dump_json()}"
     return _cached(key, lambda: PointModel.build(points, world, p))

@@ -309,7 +309,8 @@ def write_outputs(out_dir: Path, rows: list[dict[str, Any]], setup: TuneSetup) -
     frame = history_frame(rows)
     write_atomic(out_dir / "history.csv", frame.to_csv(index=False, float_format="%.9g"))
     best = best_params(rows, setup.config.fixed)
-    header = f"# {setup.controller} parameters tuned by igtbench tune (call {int(frame.cost.idxmin())}, cost {frame.cost.min():.6g})\n"
+    header = (f"# {setup.controller} parameters tuned by igtbench tune "
+              f"(call {int(frame.cost.idxmin())}, cost {frame.cost.min():.6g})\n")
     write_atomic(out_dir / "best.yaml", header + yaml.safe_dump(best, sort_keys=False))
     convergence_figure(frame, out_dir / "convergence.png", setup.controller, setup.config)
 

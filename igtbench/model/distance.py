@@ -169,7 +169,8 @@ class DistanceModel:
         return slots
 
     def _pairs_of(self, kind: str, n: int) -> _Pairs:
-        """The candidate pairs of a query, built once: per ``hull``, per ``link`` or for the ``whole`` robot at each of ``n`` configurations, or per ``point`` of ``n``."""
+        """The candidate pairs of a query, built once: per ``hull``, per ``link`` or for the
+        ``whole`` robot at each of ``n`` configurations, or per ``point`` of ``n``."""
         pairs = self._pairs.get((kind, n))
         if pairs is None:
             groups = {"hull": lambda: np.arange(n * self.n_hulls),

@@ -21,6 +21,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
+from igtbench.control.controllers import MPCController
 from igtbench.control.qp import bind_buffers
 from igtbench.control.registry import BUILT_IN, load_params, make_controller
 from igtbench.defaults import SAMPLE_TIME_S
@@ -65,20 +66,28 @@ def carc_variant(spec: RobotSpec, segments: int) -> RobotSpec:
         proto = arcs[0]["arc_segment"]
         edges = np.linspace(a0, a1, segments + 1)
         link["hulls"] = [
-            {"name": f"arc_{i:02d}", "arc_segment": {**proto, "angle_start_deg": float(edges[i]), "angle_end_deg": float(edges[i + 1])}}
+            {"name": f"arc_{i:02d}",
+             "arc_segment": {**proto, "angle_start_deg": float(edges[i]), "angle_end_deg": float(edges[i + 1])}}
             for i in range(segments)
         ] + rest
     return RobotSpec.model_validate(data)
 
 
-def _runs(world: World, name: str, movements: list[Movement], **overrides: Any) -> tuple[list[Trajectory], Any]:
+def _mpc(world: World, name: str, **overrides: Any) -> MPCController:
+    """The MPC controller ``name`` (the bench times an MPC's parts)."""
     ctrl = make_controller(name, world, load_params(None, name, **overrides))
+    assert isinstance(ctrl, MPCController), f"{name} is not an MPC"
+    return ctrl
+
+
+def _runs(world: World, name: str, movements: list[Movement], **overrides: Any) -> tuple[list[Trajectory], Any]:
+    ctrl = _mpc(world, name, **overrides)
     return [simulate(world, ctrl, m) for m in movements], ctrl
 
 
 def _floor(world: World, name: str, movements: list[Movement]) -> dict[str, Any]:
     """Replay the runs' QPs through a fresh solver, and their distance queries, alone."""
-    ctrl = make_controller(name, world, load_params(None, name))
+    ctrl = _mpc(world, name)
     ctrl.core.fast = False
     future: list[tuple[np.ndarray, np.ndarray]] = []  # per step: future configurations, future points
     if ctrl.future_steps:
@@ -91,7 +100,7 @@ def _floor(world: World, name: str, movements: list[Movement]) -> dict[str, Any]
             future.append((q_plan[[n - 1 for n in ctrl.future_steps]], out.points_world[n_links:].copy()))
             return out
 
-        ctrl.tracked_points = spy
+        ctrl.tracked_points = spy  # type: ignore[method-assign]  # a spy on the real method
     solve_ms: list[float] = []
     query_ms: list[float] = []
     dist = world.distances
@@ -127,7 +136,8 @@ def _floor(world: World, name: str, movements: list[Movement]) -> dict[str, Any]
             query_ms.append(1e3 * (time.perf_counter() - t0))
     ctrl.core.recorder = None
     total = np.array(solve_ms) + np.array(query_ms)
-    return {"qp_solve_only": _stats(solve_ms), "distance_queries_only": _stats(query_ms), "floor": _stats(total)}
+    return {"qp_solve_only": _stats(np.asarray(solve_ms)), "distance_queries_only": _stats(np.asarray(query_ms)),
+            "floor": _stats(total)}
 
 
 # The benchmark's scene: the table-only scene. On the clinical scene the paper's baseline starts
@@ -145,7 +155,7 @@ def run_bench(quick: bool = False, say: Callable[[str], None] = print) -> dict[s
     for name in CONTROLLERS:
         say(f"{name}: fast path, reference path, IPOPT NLP, floor ...")
         fast, _ = _runs(world, name, movements)
-        ref_ctrl = make_controller(name, world, load_params(None, name))
+        ref_ctrl = _mpc(world, name)
         ref_ctrl.core.fast = False
         ref = [simulate(world, ref_ctrl, m) for m in movements]
         nlp, _ = _runs(world, name, [_truncate(movements[0], steps_nlp)], formulation="nlp")
@@ -158,7 +168,8 @@ def run_bench(quick: bool = False, say: Callable[[str], None] = print) -> dict[s
         out["controllers"][name] = {
             "step": _stats(step),
             "reference_step": _stats(np.concatenate([t.step_ms for t in ref])),
-            "breakdown_median_ms": dict(zip(("distances", "alg_1_3", "qp_build", "qp_solve"), np.median(parts, axis=0).tolist(), strict=False)),
+            "breakdown_median_ms": dict(zip(("distances", "alg_1_3", "qp_build", "qp_solve"),
+                                            np.median(parts, axis=0).tolist(), strict=True)),
             "fast_breakdown_median_ms": {"distances": float(fast_parts[0]), "alg_1_3": float(fast_parts[1]),
                                          "fused_qp": float(fast_parts[3])},
             "fast_vs_reference_max_abs_dq_rad": same,
@@ -185,7 +196,7 @@ def run_bench(quick: bool = False, say: Callable[[str], None] = print) -> dict[s
             trajs, _ = _runs(w, name, short)
             scale_h[name][len(w.robot.hulls)] = float(np.median(np.concatenate([t.step_ms for t in trajs])))
     out["scaling_hulls"] = scale_h
-    out["versions"] = {"casadi": ca.__version__}
+    out["versions"] = {"casadi": ca.CasadiMeta.version()}
     return out
 
 
@@ -194,7 +205,8 @@ def bench_markdown(res: dict[str, Any]) -> str:
              f"Both controllers at N = 16 on {res['movements']} movement(s) (seed {res['seed']}), paper parameters, "
              "the table-only scene; "
              "all figures from one run on this machine, in ms.", "",
-             "| controller | step median | p95 | p99 | IPOPT NLP step | floor (QP solve + queries) | step / IPOPT | step / floor |",
+             "| controller | step median | p95 | p99 | IPOPT NLP step | floor (QP solve + queries) | step / IPOPT "
+             "| step / floor |",
              "|---|---|---|---|---|---|---|---|"]
     for name, r in res["controllers"].items():
         lines.append(f"| {name} | {r['step']['median_ms']:.3f} | {r['step']['p95_ms']:.3f} | {r['step']['p99_ms']:.3f} | "
@@ -204,9 +216,11 @@ def bench_markdown(res: dict[str, Any]) -> str:
               "| controller | distances | Alg. 1-3 | fused linearisation + QP build + solve | step |", "|---|---|---|---|---|"]
     for name, r in res["controllers"].items():
         b = r["fast_breakdown_median_ms"]
-        lines.append(f"| {name} | {b['distances']:.3f} | {b['alg_1_3']:.3f} | {b['fused_qp']:.3f} | {r['step']['median_ms']:.3f} |")
+        lines.append(f"| {name} | {b['distances']:.3f} | {b['alg_1_3']:.3f} | {b['fused_qp']:.3f} "
+                     f"| {r['step']['median_ms']:.3f} |")
     lines += ["", "Breakdown (reference path, medians per step, ms):", "",
-              "| controller | distances | Alg. 1-3 | QP build | QP solve | QP solve alone | queries alone | fast == reference (max abs dq) |",
+              "| controller | distances | Alg. 1-3 | QP build | QP solve | QP solve alone | queries alone "
+              "| fast == reference (max abs dq) |",
               "|---|---|---|---|---|---|---|---|"]
     for name, r in res["controllers"].items():
         b = r["breakdown_median_ms"]

@@ -47,7 +47,7 @@ class Table:
     """A table's header and rows as text; ``latex_header`` overrides the header in LaTeX."""
 
     header: Sequence[str]
-    rows: list[Sequence[str]] = field(default_factory=list)
+    rows: list[list[str]] = field(default_factory=list)
     title: str | None = None  # Markdown: a bold line above the table
     caption: str | None = None  # LaTeX caption
     latex_header: Sequence[str] | None = None

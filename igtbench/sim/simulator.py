@@ -68,7 +68,8 @@ class InputSource(Protocol):
     """What drives a run: a :class:`Movement` (open loop) or a closed-loop operator
     (:class:`igtbench.sim.operators.OperatorTrial`)."""
 
-    index: int
+    @property
+    def index(self) -> int: ...
 
     def n_steps(self, ts_s: float) -> int:
         """Samples at most."""
@@ -87,7 +88,8 @@ class SourceSpec(Protocol):
     """A typed, picklable description of a run's input: a :class:`~igtbench.sim.movements.Movement`
     or an operator :class:`~igtbench.sim.operators.TrialSpec`."""
 
-    index: int
+    @property
+    def index(self) -> int: ...
 
     def source(self, robot: Robot, ts_s: float) -> InputSource:
         """The input source to simulate (fresh per run: an operator trial keeps state)."""

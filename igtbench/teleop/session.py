@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from igtbench.control.controllers import MPCController
+from igtbench.control.controllers import Controller
 from igtbench.model.world import World
 from igtbench.sim.simulator import Recorder, Trajectory, advance
 
@@ -48,12 +48,12 @@ class LiveState:
 class Session:
     """One controller driven by a stick, sample by sample, from the scenario's start pose."""
 
-    def __init__(self, world: World, controller: MPCController, speed_max_rad_s: float, substeps: int = 4) -> None:
+    def __init__(self, world: World, controller: Controller, speed_max_rad_s: float, substeps: int = 4) -> None:
         self.world = world
         self.controller = controller
         self.speed_max_rad_s = float(speed_max_rad_s)
         self.substeps = substeps
-        self.ts_s = controller.params.ts_s
+        self.ts_s = controller.ts_s
         self.reset()
 
     def reset(self) -> None:
