@@ -46,6 +46,7 @@ from igtbench.model.config import (
     validation_message,
 )
 from igtbench.model.world import load_world
+from igtbench.report.tables import Table
 from igtbench.sim.movements import generate_movements
 from igtbench.sim.simulator import source_from_json
 
@@ -220,7 +221,7 @@ def ablation_table(runs: pd.DataFrame) -> pd.DataFrame:
     """Means per (scene, variant, eps_ub); collisions and QP failures are counts, min_d_ob_m the
     closest approach of any movement."""
     g = runs.groupby(["scene", "variant", "eps_ub_m"], sort=False)
-    table = g[["d_ob_m", "t_ob_pct", "f_ps_rad", "f_vs_rad_s2", "f_vt_rad_s", "point_switches", "pe_half_cm"]].mean()
+    table = g[[*METRICS, "point_switches", "pe_half_cm"]].mean()
     table.insert(0, "collisions", g["collided"].sum().astype(int))
     table.insert(2, "min_d_ob_m", g["min_distance_m"].min())
     table["qp_failures"] = g["qp_failures"].sum().astype(int)
@@ -239,26 +240,23 @@ def _cell(v: Any, col: str) -> str:
     return f"{v:.3g}" if v != 0 else "0"
 
 
-def ablation_markdown(table: pd.DataFrame) -> str:
-    cols = [c for c in table.columns]
-    lines = ["**Equal-margin ablation: means over the movements (collisions, QP failures and fallbacks: counts; "
-             "min_d_ob_m: the closest approach of any movement; pe_half_cm: Fig. 5 error at i = N/2, own plans)**", "",
-             "| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
+def _ablation_table(table: pd.DataFrame) -> Table:
+    cols = list(table.columns)
+    out = Table(cols, title="Equal-margin ablation: means over the movements (collisions, QP failures and fallbacks: "
+                            "counts; min_d_ob_m: the closest approach of any movement; pe_half_cm: Fig. 5 error at "
+                            "i = N/2, own plans)",
+                caption="Equal-margin ablation (means over the movements).")
     for _, r in table.iterrows():
-        lines.append("| " + " | ".join(str(r[c]) if c in ("scene", "variant") else _cell(r[c], c) for c in cols) + " |")
-    return "\n".join(lines) + "\n"
+        out.add(*[str(r[c]) if c in ("scene", "variant") else _cell(r[c], c) for c in cols])
+    return out
+
+
+def ablation_markdown(table: pd.DataFrame) -> str:
+    return _ablation_table(table).markdown()
 
 
 def ablation_latex(table: pd.DataFrame) -> str:
-    cols = list(table.columns)
-    esc = [c.replace("_", "\\_") for c in cols]
-    lines = ["\\begin{table}[htbp]", "\\caption{Equal-margin ablation (means over the movements).}", "\\centering",
-             "\\begin{tabular}{" + "l" * len(cols) + "}", " & ".join(esc) + " \\\\ \\hline"]
-    for _, r in table.iterrows():
-        lines.append(" & ".join((str(r[c]) if c in ("scene", "variant") else _cell(r[c], c)).replace("_", "\\_")
-                                for c in cols) + " \\\\")
-    lines += ["\\end{tabular}", "\\end{table}"]
-    return "\n".join(lines) + "\n"
+    return _ablation_table(table).latex()
 
 
 def ablation_figure(table: pd.DataFrame, path: Path) -> None:

@@ -25,6 +25,7 @@ from igtbench.control.controllers import ControllerParams, StepTimings, shift_pl
 from igtbench.control.points import PointModel
 from igtbench.defaults import SAMPLE_TIME_S
 from igtbench.model.world import World
+from igtbench.report.tables import Table
 from igtbench.sim.simulator import Trajectory
 
 COLOURS = {"baseline": "#c44e52", "predictive": "#4c72b0"}
@@ -111,7 +112,7 @@ def prediction_error_summary(pe: pd.DataFrame) -> pd.DataFrame:
 
 def prediction_error_markdown(summary: pd.DataFrame) -> str:
     """Mean (sd) error in cm at i = N/2 and i = N, for every (plans, point model) pair."""
-    lines = ["| plans of | point model | i = N/2 [cm] | i = N [cm] |", "|---|---|---|---|"]
+    table = Table(["plans of", "point model", "i = N/2 [cm]", "i = N [cm]"])
     for (plans, points), s in summary.groupby(["controller", "points"], sort=False):
         n = int(s.i.max())
         cells = []
@@ -119,8 +120,8 @@ def prediction_error_markdown(summary: pd.DataFrame) -> str:
             r = s[s.i == i].iloc[0]
             cells.append(f"{100 * r.mean_error_m:+.2f} ({100 * r.sd_error_m:.2f}), i = {i}")
         own = " (own)" if plans == points else ""
-        lines.append(f"| {plans} | {points}{own} | {cells[0]} | {cells[1]} |")
-    return "\n".join(lines) + "\n"
+        table.add(plans, f"{points}{own}", *cells)
+    return table.markdown()
 
 
 def prediction_error_figure(summary: pd.DataFrame, path, ts_s: float = SAMPLE_TIME_S) -> None:

@@ -35,6 +35,7 @@ from igtbench.model.config import (
 from igtbench.model.robot import Robot
 from igtbench.model.scenario import Scenario
 from igtbench.model.world import World, build_world, load_world
+from igtbench.report.tables import Table
 from igtbench.sim.movements import Movement, generate_movements
 from igtbench.sim.simulator import Trajectory, simulate
 
@@ -85,9 +86,9 @@ def _runs(world: World, name: str, movements: list[Movement], **overrides: Any) 
     return [simulate(world, ctrl, m) for m in movements], ctrl
 
 
-def _floor(world: World, name: str, movements: list[Movement]) -> dict[str, Any]:
-    """Replay the runs' QPs through a fresh solver, and their distance queries, alone."""
-    ctrl = _mpc(world, name)
+def _floor(world: World, ctrl: MPCController, movements: list[Movement]) -> dict[str, Any]:
+    """Replay the runs' QPs through a fresh solver, and their distance queries, alone (on
+    ``ctrl``'s reference path; its fast path is restored afterwards)."""
     ctrl.core.fast = False
     future: list[tuple[np.ndarray, np.ndarray]] = []  # per step: future configurations, future points
     if ctrl.future_steps:
@@ -135,6 +136,8 @@ def _floor(world: World, name: str, movements: list[Movement]) -> dict[str, Any]
                 dist.hull_distances(traj.q[k])
             query_ms.append(1e3 * (time.perf_counter() - t0))
     ctrl.core.recorder = None
+    ctrl.core.fast = True
+    vars(ctrl).pop("tracked_points", None)  # the spy (an instance attribute) goes; the method is back
     total = np.array(solve_ms) + np.array(query_ms)
     return {"qp_solve_only": _stats(np.asarray(solve_ms)), "distance_queries_only": _stats(np.asarray(query_ms)),
             "floor": _stats(total)}
@@ -147,19 +150,24 @@ BENCH_ROBOT, BENCH_SCENARIO = TABLE_ROBOT, TABLE_SCENARIO
 
 
 def run_bench(quick: bool = False, say: Callable[[str], None] = print) -> dict[str, Any]:
+    """The benchmark; ``quick`` (a smoke run of every part: the fast tier of the tests runs it)
+    times one movement cut to 40 steps, the NLP on 10 and the scaling on 20 steps at fewer sizes."""
     count = 1 if quick else 3
-    steps_nlp = 15 if quick else 40
+    steps_nlp = 10 if quick else 40
     world = load_world(BENCH_ROBOT, BENCH_SCENARIO)
     movements = generate_movements(count, 11).movements
+    if quick:
+        movements = [_truncate(movements[0], 40)]
     out: dict[str, Any] = {"quick": quick, "movements": count, "seed": 11, "controllers": {}}
+    controllers: dict[str, MPCController] = {}  # N = 16 on the default robot, reused below
     for name in CONTROLLERS:
         say(f"{name}: fast path, reference path, IPOPT NLP, floor ...")
-        fast, _ = _runs(world, name, movements)
-        ref_ctrl = _mpc(world, name)
-        ref_ctrl.core.fast = False
-        ref = [simulate(world, ref_ctrl, m) for m in movements]
+        fast, ctrl = _runs(world, name, movements)
+        controllers[name] = ctrl
+        ctrl.core.fast = False  # the same controller on its reference path (a fresh build costs seconds)
+        ref = [simulate(world, ctrl, m) for m in movements]
         nlp, _ = _runs(world, name, [_truncate(movements[0], steps_nlp)], formulation="nlp")
-        floor = _floor(world, name, movements)
+        floor = _floor(world, ctrl, movements)
         step = np.concatenate([t.step_ms for t in fast])
         parts = np.vstack([t.timings_ms for t in ref])
         fast_parts = np.median(np.vstack([t.timings_ms for t in fast]), axis=0)
@@ -180,20 +188,22 @@ def run_bench(quick: bool = False, say: Callable[[str], None] = print) -> dict[s
         }
     say("scaling with N ...")
     scale_n: dict[str, dict[int, float]] = {c: {} for c in CONTROLLERS}
-    short = [_truncate(movements[0], 50)]
-    for n in (8, 16, 24, 32):
+    short = [_truncate(movements[0], 20 if quick else 50)]
+    for n in (8, 16) if quick else (8, 16, 24, 32):
         for name in CONTROLLERS:
-            trajs, _ = _runs(world, name, short, N=n)
+            trajs = ([simulate(world, controllers[name], m) for m in short] if n == controllers[name].params.N
+                     else _runs(world, name, short, N=n)[0])
             scale_n[name][n] = float(np.median(np.concatenate([t.step_ms for t in trajs])))
     out["scaling_N"] = scale_n
     say("scaling with the number of hulls ...")
     spec = load_robot_spec(BENCH_ROBOT)
     scenario = Scenario.from_file(BENCH_SCENARIO)
     scale_h: dict[str, dict[int, float]] = {c: {} for c in CONTROLLERS}
-    for segments in (10, 20, 40):
+    for segments in (10, 20) if quick else (10, 20, 40):
         w = build_world(Robot(carc_variant(spec, segments)), scenario)
+        same_robot = len(w.robot.hulls) == len(world.robot.hulls)  # the default C-arc: reuse its controllers
         for name in CONTROLLERS:
-            trajs, _ = _runs(w, name, short)
+            trajs = ([simulate(world, controllers[name], m) for m in short] if same_robot else _runs(w, name, short)[0])
             scale_h[name][len(w.robot.hulls)] = float(np.median(np.concatenate([t.step_ms for t in trajs])))
     out["scaling_hulls"] = scale_h
     out["versions"] = {"casadi": ca.CasadiMeta.version()}
@@ -201,43 +211,42 @@ def run_bench(quick: bool = False, say: Callable[[str], None] = print) -> dict[s
 
 
 def bench_markdown(res: dict[str, Any]) -> str:
-    lines = ["# igtbench bench", "",
-             f"Both controllers at N = 16 on {res['movements']} movement(s) (seed {res['seed']}), paper parameters, "
-             "the table-only scene; "
-             "all figures from one run on this machine, in ms.", "",
-             "| controller | step median | p95 | p99 | IPOPT NLP step | floor (QP solve + queries) | step / IPOPT "
-             "| step / floor |",
-             "|---|---|---|---|---|---|---|---|"]
-    for name, r in res["controllers"].items():
-        lines.append(f"| {name} | {r['step']['median_ms']:.3f} | {r['step']['p95_ms']:.3f} | {r['step']['p99_ms']:.3f} | "
-                     f"{r['ipopt_step']['median_ms']:.1f} | {r['floor']['median_ms']:.3f} | "
-                     f"{r['ratio_step_to_ipopt']:.4f} | {r['ratio_step_to_floor']:.2f} |")
-    lines += ["", "Where the step goes (medians per step, ms; the rest is bookkeeping between the parts):", "",
-              "| controller | distances | Alg. 1-3 | fused linearisation + QP build + solve | step |", "|---|---|---|---|---|"]
-    for name, r in res["controllers"].items():
+    ctrls = res["controllers"]
+    step = Table(["controller", "step median", "p95", "p99", "IPOPT NLP step", "floor (QP solve + queries)",
+                  "step / IPOPT", "step / floor"])
+    for name, r in ctrls.items():
+        step.add(name, f"{r['step']['median_ms']:.3f}", f"{r['step']['p95_ms']:.3f}", f"{r['step']['p99_ms']:.3f}",
+                 f"{r['ipopt_step']['median_ms']:.1f}", f"{r['floor']['median_ms']:.3f}",
+                 f"{r['ratio_step_to_ipopt']:.4f}", f"{r['ratio_step_to_floor']:.2f}")
+    fast = Table(["controller", "distances", "Alg. 1-3", "fused linearisation + QP build + solve", "step"])
+    for name, r in ctrls.items():
         b = r["fast_breakdown_median_ms"]
-        lines.append(f"| {name} | {b['distances']:.3f} | {b['alg_1_3']:.3f} | {b['fused_qp']:.3f} "
-                     f"| {r['step']['median_ms']:.3f} |")
-    lines += ["", "Breakdown (reference path, medians per step, ms):", "",
-              "| controller | distances | Alg. 1-3 | QP build | QP solve | QP solve alone | queries alone "
-              "| fast == reference (max abs dq) |",
-              "|---|---|---|---|---|---|---|---|"]
-    for name, r in res["controllers"].items():
+        fast.add(name, f"{b['distances']:.3f}", f"{b['alg_1_3']:.3f}", f"{b['fused_qp']:.3f}", f"{r['step']['median_ms']:.3f}")
+    ref = Table(["controller", "distances", "Alg. 1-3", "QP build", "QP solve", "QP solve alone", "queries alone",
+                 "fast == reference (max abs dq)"])
+    for name, r in ctrls.items():
         b = r["breakdown_median_ms"]
-        lines.append(f"| {name} | {b['distances']:.3f} | {b['alg_1_3']:.3f} | {b['qp_build']:.3f} | {b['qp_solve']:.3f} | "
-                     f"{r['qp_solve_only']['median_ms']:.3f} | {r['distance_queries_only']['median_ms']:.3f} | "
-                     f"{r['fast_vs_reference_max_abs_dq_rad']:.1e} |")
+        ref.add(name, f"{b['distances']:.3f}", f"{b['alg_1_3']:.3f}", f"{b['qp_build']:.3f}", f"{b['qp_solve']:.3f}",
+                f"{r['qp_solve_only']['median_ms']:.3f}", f"{r['distance_queries_only']['median_ms']:.3f}",
+                f"{r['fast_vs_reference_max_abs_dq_rad']:.1e}")
     ns = sorted(next(iter(res["scaling_N"].values())))
-    lines += ["", "Median step [ms] against the horizon N:", "", "| controller | " + " | ".join(f"N = {n}" for n in ns) + " |",
-              "|---|" + "---|" * len(ns)]
+    by_n = Table(["controller", *[f"N = {n}" for n in ns]])
     for name, d in res["scaling_N"].items():
-        lines.append(f"| {name} | " + " | ".join(f"{d[n]:.3f}" for n in ns) + " |")
+        by_n.add(name, *[f"{d[n]:.3f}" for n in ns])
     hs = sorted(next(iter(res["scaling_hulls"].values())))
-    lines += ["", "Median step [ms] against the number of robot hulls (C-arc cut finer), N = 16:", "",
-              "| controller | " + " | ".join(f"{h} hulls" for h in hs) + " |", "|---|" + "---|" * len(hs)]
+    by_h = Table(["controller", *[f"{h} hulls" for h in hs]])
     for name, d in res["scaling_hulls"].items():
-        lines.append(f"| {name} | " + " | ".join(f"{d[h]:.3f}" for h in hs) + " |")
-    return "\n".join(lines) + "\n"
+        by_h.add(name, *[f"{d[h]:.3f}" for h in hs])
+    parts = [
+        "# igtbench bench\n\n"
+        f"Both controllers at N = 16 on {res['movements']} movement(s) (seed {res['seed']}), paper parameters, "
+        "the table-only scene; all figures from one run on this machine, in ms.\n\n" + step.markdown(),
+        "Where the step goes (medians per step, ms; the rest is bookkeeping between the parts):\n\n" + fast.markdown(),
+        "Breakdown (reference path, medians per step, ms):\n\n" + ref.markdown(),
+        "Median step [ms] against the horizon N:\n\n" + by_n.markdown(),
+        "Median step [ms] against the number of robot hulls (C-arc cut finer), N = 16:\n\n" + by_h.markdown(),
+    ]
+    return "\n".join(parts)
 
 
 def write_bench(res: dict[str, Any], out_dir: Path) -> None:
