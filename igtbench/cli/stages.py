@@ -101,15 +101,19 @@ def study_cmd(
     trials: int | None = typer.Option(None, "--trials", help="Trials per participant and controller (default: config's, 6)."),
     seed: int | None = typer.Option(None, "--seed", help="Seed of the population and targets (default: config's)."),
     config: Path | None = typer.Option(None, "--config", help="Study config (default configs/study.yaml)."),
+    controllers: list[str] | None = ControllerListOpt,
+    params_files: list[str] = ParamsOpt,
     baseline_params: Path | None = BaselineParamsOpt,
     predictive_params: Path | None = PredictiveParamsOpt,
+    plugins: list[Path] = PluginOpt,
     metrics_config: Path | None = MetricsConfigOpt,
     jobs: int = JobsOpt,
     force: bool = typer.Option(False, "--force", help="Overwrite a finished study in --out."),
     executor: str = ExecutorOpt,
     scheduler: str | None = SchedulerOpt,
 ) -> None:
-    """Virtual-operator study: simulated participants drive both controllers to targets (Table III, VR rows)."""
+    """Virtual-operator study: simulated participants drive the controllers to targets (Table III, VR rows);
+    each participant's order of the controllers is rotated (counterbalanced)."""
     from igtbench.experiments.evaluation import finished_runs
     from igtbench.experiments.metrics import load_metrics_config
     from igtbench.experiments.paper import REFERENCE
@@ -123,12 +127,15 @@ def study_cmd(
     cfg = load_study_config(config)
     cfg = with_options(cfg, participants=participants, trials=trials, seed=seed)
     mcfg = load_metrics_config(metrics_config)
+    load_plugin_files(plugins)
     params = {c: p.model_dump() for c, p in controller_params(
-        None, None, {"baseline": baseline_params, "predictive": predictive_params}).items()}
+        controllers, params_files, {"baseline": baseline_params, "predictive": predictive_params}).items()}
+    if "baseline" not in params or len(params) < 2:
+        raise ConfigError("--controller: Table III compares every controller with the baseline: run it and at least one other")
     world = load_world()
     check_out_dir(out, "study", force)
     reference = read_yaml(REFERENCE)["table_iii_vr"]["collisions_pct"]
-    with progress("study", 2 * cfg.participants * cfg.trials, 0 if force else finished_runs(out)) as advance:
+    with progress("study", len(params) * cfg.participants * cfg.trials, 0 if force else finished_runs(out)) as advance:
         def on_done(r: dict) -> None:
             advance(f"{r['controller']} P{r['participant']} T{r['trial']}: "
                     f"{'collided' if r['collided'] else 'clear'}, {'reached' if r['reached'] else 'not reached'}")

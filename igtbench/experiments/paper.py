@@ -155,13 +155,14 @@ def comparison_markdown(table: pd.DataFrame, reference: dict[str, Any], rows: st
     out = Table(["", *[f"{REGISTRY[m].symbol} [{REGISTRY[m].unit}]" for m in METRICS], "collisions", "point switches"])
     out.add("t-test, ours", *[str(int(table.loc["t-test", m])) if pd.notna(table.loc["t-test", m]) else "" for m in METRICS],
             "", "")
-    out.add("t-test, paper", *[str(ref["t_test"][m]) for m in METRICS], "", "")
+    out.add("t-test, paper", *[str(ref["t_test"].get(m, "")) for m in METRICS], "", "")
     for c in BUILT_IN:
         label = entry(c).label
         switches = f"{table.loc[f'{label} mean', 'point_switches']:.1f}" if "point_switches" in table.columns else ""
         out.add(f"{label}, ours", *[f"{sci(table.loc[f'{label} mean', m])} ({sci(table.loc[f'{label} sd', m])})"
                                     for m in METRICS], int(table.loc[f"{label} mean", "collisions"]), switches)
-        out.add(f"{label}, paper", *[f"{sci(ref[c]['mean'][m])} ({sci(ref[c]['sd'][m])})" for m in METRICS], "", "")
+        out.add(f"{label}, paper", *[f"{sci(ref[c]['mean'][m])} ({sci(ref[c]['sd'][m])})" if m in ref[c]["mean"] else ""
+                                     for m in METRICS], "", "")
     return out.markdown()
 
 
@@ -233,7 +234,7 @@ def reproduce(
     world = load_world()
     collisions_ref = reference["table_iii_vr"]["collisions_pct"]
     sspec = study_spec(world, scfg, params, mcfg.d_min_m)
-    if _finished(sdir, sspec.to_json()) and len(load_results(sdir)) == 2 * len(sspec.movements):
+    if _finished(sdir, sspec.to_json()) and len(load_results(sdir)) == len(params) * len(sspec.movements):
         study_table = write_study_report(sdir, load_results(sdir), collisions_ref)
     else:
         say(f"virtual-operator study: {scfg.participants} participants x {scfg.trials} trials x 2 controllers -> {sdir}")
