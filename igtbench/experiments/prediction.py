@@ -36,13 +36,17 @@ def _colour(name: str, order: list[str]) -> str:
     return COLOURS.get(name) or PALETTE[order.index(name) % len(PALETTE)]
 
 
+TRUE_DISTANCE_BATCH = 128  # configurations per batched query (each one's answer is as alone)
+
+
 def true_plan_distances(world: World, traj: Trajectory) -> np.ndarray:
-    """(K, N): the true minimum distance at q_{i|k}, i = 1..N, following step k's plan from q_k."""
-    K, N, _ = traj.plans.shape
-    out = np.empty((K, N))
-    for k in range(K):
-        out[k] = world.distances.min_distances_at(traj.q[k] + traj.ts_s * np.cumsum(traj.plans[k], axis=0))
-    return out
+    """(K, N): the true minimum distance at q_{i|k}, i = 1..N, following step k's plan from q_k;
+    all K * N poses in a few batched queries."""
+    K, N, nu = traj.plans.shape
+    poses = (traj.q[:K, None, :] + traj.ts_s * np.cumsum(traj.plans, axis=1)).reshape(-1, nu)
+    out = np.concatenate([world.distances.min_distances_at(poses[i:i + TRUE_DISTANCE_BATCH])
+                          for i in range(0, len(poses), TRUE_DISTANCE_BATCH)])
+    return out.reshape(K, N)
 
 
 def replayed_predictions(model: PointModel, traj: Trajectory) -> np.ndarray:
