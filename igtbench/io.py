@@ -105,36 +105,12 @@ def manifest(config: dict[str, Any], seed: int | None = None, **extra: Any) -> d
 
 # --------------------------------------------------------------------------- output folders
 
-# What each kind of results folder holds: the first marker found names the folder's kind.
-_KIND_MARKERS = (
-    ("reproduce", ("table_ii.md", "tune_baseline", "tune_predictive")),
-    ("tune", ("tune.json", "calls.jsonl")),
-    ("ablation", ("ablation.json",)),
-    ("human-study", ("human_study.json",)),  # igtbench teleop --study
-    ("teleop", ("teleop.json",)),  # igtbench teleop --out
-    ("study", ("operators.csv", "trials.csv")),
-    ("evaluation", ("evaluation.json", "metrics.csv")),
-    ("simulate", ("summary.json", "trajectory.csv")),
-    ("bench", ("bench.json",)),
-)
-
-
 def folder_kind(folder: Path) -> tuple[str, str] | None:
-    """(kind, marker file) of a results folder, or None for a folder that holds no run."""
-    for kind, markers in _KIND_MARKERS:
-        for name in markers:
-            if (folder / name).exists():
-                if name == "evaluation.json" and _holds_operator_trials(folder / name):
-                    return "study", name  # a study stopped before its first own file
-                return kind, name
-    return None
+    """(kind, marker file) of a results folder, or None for a folder that holds no run; the
+    markers are the stages' own (:mod:`igtbench.experiments.folder`)."""
+    from igtbench.experiments.folder import folder_kind as kind_of
 
-
-def _holds_operator_trials(spec_file: Path) -> bool:
-    try:
-        return '"kind": "operator"' in spec_file.read_text(encoding="utf-8", errors="replace")
-    except OSError:
-        return False
+    return kind_of(folder)
 
 
 def _check_writable(path: Path, option: str) -> None:
@@ -178,14 +154,6 @@ def check_out_file(out: Path, suffixes: tuple[str, ...], option: str = "--out") 
         _check_writable(out.parent, option)
     except OSError as exc:
         raise ConfigError(f"{option}: {out}: {exc.strerror or exc}") from None
-
-
-def read_checkpoint(path: Path, way_out: str = "delete it to redo that part, or pass --force") -> Any:
-    """A JSON checkpoint; a truncated or damaged one is a one-line error naming it and the way out."""
-    try:
-        return json.loads(path.read_text(encoding="utf-8"))
-    except (json.JSONDecodeError, UnicodeDecodeError):
-        raise ConfigError(f"{path}: damaged checkpoint (not JSON); {way_out}") from None
 
 
 KEPT_ROBOT, KEPT_SCENARIO = "robot.yaml", "scenario.yaml"

@@ -299,13 +299,15 @@ def test_params_file_is_named_once(tmp_path, monkeypatch, capsys):
 
 
 def test_folder_kinds_of_unfinished_runs(tmp_path):
-    """A run stopped right after its spec was written is still recognised as its own kind."""
+    """A run stopped right after its spec was written is still recognised as its own kind: a
+    study writes its own files (operators.csv) before its spec (evaluation.json, as an evaluation's)."""
     from igtbench.io import check_out_dir, folder_kind
 
     study = tmp_path / "st"
     study.mkdir()
+    (study / "operators.csv").write_text("participant\n0\n")
     (study / "evaluation.json").write_text(json.dumps({"movements": [{"kind": "operator", "index": 0}]}))
-    assert folder_kind(study) == ("study", "evaluation.json")
+    assert folder_kind(study) == ("study", "operators.csv")
     check_out_dir(study, "study")  # resumable
     ev = tmp_path / "ev"
     ev.mkdir()

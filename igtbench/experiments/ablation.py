@@ -14,10 +14,10 @@ per scene, variant and eps_ub) and ``ablation.png``.
 
 from __future__ import annotations
 
-import json
 import math
 import time
 from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -26,19 +26,13 @@ from pydantic import Field, ValidationError, field_validator, model_validator
 
 from igtbench.control.controllers import CONTROLLERS, ControllerParams
 from igtbench.defaults import NEAR_OBSTACLE_M, REPO_ROOT
-from igtbench.experiments.evaluation import movement_records, prepare_dir
+from igtbench.experiments.evaluation import EVALUATION, movement_records
+from igtbench.experiments.folder import RunFolder, Stage, check_name, check_unique, key_digest
 from igtbench.experiments.metrics import METRICS
 from igtbench.experiments.parallel import Runner
 from igtbench.experiments.task import RunTask
-from igtbench.io import (
-    keep_configs,
-    manifest,
-    read_checkpoint,
-    write_atomic,
-    write_json,
-)
+from igtbench.io import write_atomic
 from igtbench.model.config import (
-    ConfigError,
     StrictModel,
     config_digest,
     load_model,
@@ -48,6 +42,15 @@ from igtbench.model.world import load_world
 from igtbench.sim.movements import generate_movements
 
 DEFAULT_ABLATION = REPO_ROOT / "experiments" / "ablation.yaml"
+
+
+def _run_name(key: dict[str, Any]) -> str:
+    """Readable, and unique by the digest of the key's full values (eps_ub to every digit)."""
+    return f"{key['scene']}__{key['variant']}__{int(key['movement']):04d}__{key_digest(key)[:16]}"
+
+
+ABLATION = Stage("ablation", "ablation.json", ("ablation.json",), precedence=30, run_name=_run_name,
+                 numbers=EVALUATION.numbers, flags=EVALUATION.flags, objects=EVALUATION.objects)
 
 
 class Scene(StrictModel):
@@ -76,6 +79,21 @@ class QuickAblation(StrictModel):
     count: int = Field(2, ge=1)
     eps_ub: list[float] | None = None
 
+    @model_validator(mode="after")
+    def _valid(self) -> QuickAblation:
+        if self.eps_ub is not None:
+            _check_margins(self.eps_ub, "quick.eps_ub")
+        return self
+
+
+def _check_margins(values: list[float], what: str) -> None:
+    if not values or min(values) <= 0.0 or not all(math.isfinite(v) for v in values):
+        raise ValueError(f"{what}: values must be positive finite numbers")
+    try:
+        check_unique(values, what)
+    except ValueError as err:
+        raise ValueError(str(err)) from None
+
 
 class AblationConfig(StrictModel):
     movements: MovementSize = Field(default_factory=MovementSize)
@@ -88,8 +106,13 @@ class AblationConfig(StrictModel):
 
     @model_validator(mode="after")
     def _valid(self) -> AblationConfig:
-        if min(self.eps_ub) <= 0.0 or len(set(self.eps_ub)) != len(self.eps_ub):
-            raise ValueError("eps_ub: values must be positive and distinct")
+        _check_margins(self.eps_ub, "eps_ub")
+        for what, names in (("scenes", self.scenes), ("variants", self.variants)):
+            for name in names:  # they name files and folders
+                try:
+                    check_name(name, what)
+                except ValueError as err:
+                    raise ValueError(str(err)) from None
         for name, v in self.variants.items():
             try:
                 self.params_of(v, self.eps_ub[0])
@@ -125,16 +148,33 @@ def _scene_paths(cfg: AblationConfig, base: Path) -> dict[str, tuple[str, str]]:
     return out
 
 
-def _run_file(out_dir: Path, tag: dict[str, Any]) -> Path:
-    return out_dir / "runs" / f"{tag['scene']}__{tag['variant']}__{tag['eps_ub']:.6g}__{tag['movement']:04d}.json"
-
-
 def _spec(cfg: AblationConfig, base: Path, movements: list[dict[str, Any]], d_min_m: float) -> dict[str, Any]:
     """What determines the numbers: the config (scene paths as it gives them, relative to it), the
     content digests of the scene files, the movements."""
     digests = {name: [config_digest(base / s.robot), config_digest(base / s.scenario)] for name, s in cfg.scenes.items()}
     return {"config": cfg.model_dump(exclude={"quick"}), "scenes_sha256": digests, "movements": movements,
             "d_min_m": d_min_m}
+
+
+@dataclass(frozen=True)
+class AblationPlan:
+    """What an ablation runs: its spec, and one key (with its task's inputs) per run."""
+
+    cfg: AblationConfig
+    scenes: dict[str, tuple[str, str]]
+    spec: dict[str, Any]
+    movements: list[dict[str, Any]]
+    keys: list[dict[str, Any]]
+
+
+def plan(config_path: Path | str | None = None, quick: bool = False, d_min_m: float = NEAR_OBSTACLE_M) -> AblationPlan:
+    cfg, base = load_ablation_config(config_path)
+    cfg = cfg.sized(quick)
+    scenes = _scene_paths(cfg, base)
+    movements = movement_records(generate_movements(cfg.movements.count, cfg.movements.seed).movements)
+    keys = [{"scene": scene, "variant": vname, "controller": variant.controller, "eps_ub": eps, "movement": m["index"]}
+            for scene in scenes for vname, variant in cfg.variants.items() for eps in cfg.eps_ub for m in movements]
+    return AblationPlan(cfg, scenes, _spec(cfg, base, movements, d_min_m), movements, keys)
 
 
 def run_ablation(
@@ -148,40 +188,34 @@ def run_ablation(
 ) -> pd.DataFrame:
     """Run (or finish) the ablation into ``out_dir``; write every output and the manifest."""
     started = time.time()
-    cfg, base = load_ablation_config(config_path)
-    cfg = cfg.sized(quick)
-    scenes = _scene_paths(cfg, base)
-    mset = generate_movements(cfg.movements.count, cfg.movements.seed)
-    movements = movement_records(mset.movements)
-    spec = _spec(cfg, base, movements, d_min_m)
-    prepare_dir(out_dir, spec, force, kind="ablation")
-    for name, (robot, scenario) in scenes.items():  # each scene's files, resolved, kept with the run
-        keep_configs(out_dir / "scenes" / name, robot, scenario)
-    tasks, files = [], []
-    for scene, (robot, scenario) in scenes.items():
-        for vname, variant in cfg.variants.items():
-            for eps in cfg.eps_ub:
-                params = cfg.params_of(variant, eps).model_dump()
-                for m in movements:
-                    tag = {"scene": scene, "variant": vname, "eps_ub": eps, "movement": m["index"]}
-                    files.append(_run_file(out_dir, tag))
-                    if not files[-1].exists():
-                        tasks.append(RunTask(variant.controller, params, m, robot, scenario, d_min_m,
-                                             point_models={}, tag=tag))
+    p = plan(config_path, quick, d_min_m)
+    cfg, spec = p.cfg, p.spec
+    movements = {m["index"]: m for m in p.movements}
+    with RunFolder(ABLATION, out_dir).open(spec, p.keys, force=force) as folder:
+        for name, (robot, scenario) in p.scenes.items():  # each scene's files, resolved, kept with the run
+            folder.keep(robot, scenario, under=f"scenes/{name}")
+        tasks = []
+        for key in p.keys:
+            if not folder.done(key):
+                robot, scenario = p.scenes[key["scene"]]
+                params = cfg.params_of(cfg.variants[key["variant"]], key["eps_ub"]).model_dump()
+                tag = {k: key[k] for k in ("scene", "variant", "eps_ub", "movement")}
+                tasks.append(RunTask(key["controller"], params, movements[key["movement"]], robot, scenario, d_min_m,
+                                     point_models={}, tag=tag))
 
-    def record(result: dict[str, Any]) -> None:
-        tag = result.pop("tag")
-        write_json(_run_file(out_dir, tag), result | tag)
-        if on_done:
-            on_done(result | tag)
+        def record(result: dict[str, Any]) -> None:
+            tag = result.pop("tag")
+            folder.write({**tag, "controller": result["controller"]}, result | tag)
+            if on_done:
+                on_done(result | tag)
 
-    runner = runner or Runner()
-    runner.run(tasks, record)
-    runs = runs_frame([read_checkpoint(f, "delete it to redo that run") for f in files])
-    table = write_ablation_report(out_dir, runs)
-    write_json(out_dir / "manifest.json", manifest(
-        {"ablation": spec | {"movements": None}, "quick": quick}, seed=cfg.movements.seed,
-        wall_time_s=time.time() - started, **runner.describe(), runs=len(files), resumed_runs=len(files) - len(tasks)))
+        runner = runner or Runner()
+        runner.run(tasks, record)
+        runs = runs_frame(folder.records(p.keys))
+        table = write_ablation_report(out_dir, runs)
+        folder.write_manifest({"ablation": spec | {"movements": None}, "quick": quick}, seed=cfg.movements.seed,
+                              wall_time_s=time.time() - started, **runner.describe(), runs=len(p.keys),
+                              resumed_runs=len(p.keys) - len(tasks))
     return table
 
 
@@ -300,19 +334,12 @@ def write_ablation_report(out_dir: Path, runs: pd.DataFrame) -> pd.DataFrame:
 def ablation_finished(out_dir: Path, config_path: Path | str | None = None, quick: bool = False,
                       d_min_m: float = NEAR_OBSTACLE_M) -> bool:
     """Did an ablation with exactly these settings finish in ``out_dir``?"""
-    spec_file = out_dir / "ablation.json"
-    if not ((out_dir / "manifest.json").exists() and spec_file.exists()):
-        return False
-    cfg, base = load_ablation_config(config_path)
-    cfg = cfg.sized(quick)
-    spec = _spec(cfg, base, movement_records(generate_movements(cfg.movements.count, cfg.movements.seed).movements), d_min_m)
-    try:
-        return json.loads(spec_file.read_text()) == json.loads(json.dumps(spec))
-    except json.JSONDecodeError:
-        raise ConfigError(f"{spec_file}: damaged; delete it or pass --force") from None
+    p = plan(config_path, quick, d_min_m)
+    return RunFolder(ABLATION, out_dir).finished(p.spec, p.keys)
 
 
-def rebuild_report(out_dir: Path) -> pd.DataFrame:
-    runs = runs_frame([json.loads(p.read_text()) for p in sorted((out_dir / "runs").glob("*.json"))])
-    return write_ablation_report(out_dir, runs)
-
+def rebuild_report(out_dir: Path, config_path: Path | str | None = None, quick: bool = False,
+                   d_min_m: float = NEAR_OBSTACLE_M) -> pd.DataFrame:
+    """The outputs again from the checked checkpoints of a finished ablation."""
+    p = plan(config_path, quick, d_min_m)
+    return write_ablation_report(out_dir, runs_frame(RunFolder(ABLATION, out_dir).records(p.keys)))

@@ -9,7 +9,6 @@ aggregated outputs (metrics.csv, Table III, Fig. 5) are rebuilt from those files
 from __future__ import annotations
 
 import io
-import json
 import time
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
@@ -19,6 +18,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from igtbench.experiments.folder import RunFolder, Stage, controller_run_name
 from igtbench.experiments.metrics import EXTRA, METRICS
 from igtbench.experiments.parallel import Runner
 from igtbench.experiments.prediction import (
@@ -29,13 +29,7 @@ from igtbench.experiments.prediction import (
 )
 from igtbench.experiments.stats import table_iii, table_latex, table_markdown
 from igtbench.experiments.task import RunTask
-from igtbench.io import (
-    keep_configs,
-    manifest,
-    read_checkpoint,
-    write_atomic,
-    write_json,
-)
+from igtbench.io import write_atomic
 from igtbench.model.config import (
     DEFAULT_ROBOT,
     DEFAULT_SCENARIO,
@@ -73,63 +67,49 @@ def movement_records(movements: Iterable[Movement]) -> list[dict[str, Any]]:
 # --------------------------------------------------------------------------- driver
 
 
-def _task_file(out_dir: Path, controller: str, index: int) -> Path:
-    return out_dir / "runs" / f"{controller}_{index:04d}.json"
+# Every run's record: its key (controller, movement), the metrics and the Fig. 5 sums.
+RECORD_NUMBERS = (*METRICS, "qp_failures", "qp_fallbacks", "min_distance_m", "point_switches")
+EVALUATION = Stage("evaluation", "evaluation.json", ("evaluation.json", "metrics.csv"), precedence=60,
+                   run_name=controller_run_name, numbers=RECORD_NUMBERS, flags=("collided",), objects=("pe",))
 
 
-def prepare_dir(out_dir: Path, spec: EvaluationSpec | dict[str, Any], force: bool, kind: str = "evaluation") -> None:
-    """Create DIR, or check that it holds the same run (resume); refuse a finished one.
-    ``kind`` names the stage ("evaluation", "study", "ablation"): its spec is ``DIR/<kind>.json``
-    (the study's is evaluation.json, as it is an evaluation of operator trials)."""
-    spec_json = spec.to_json() if isinstance(spec, EvaluationSpec) else spec
-    spec_file = out_dir / ("ablation.json" if kind == "ablation" else "evaluation.json")
-    if not force:  # a damaged checkpoint stops the run before anything is written
-        for f in sorted((out_dir / "runs").glob("*.json")) if (out_dir / "runs").is_dir() else []:
-            read_checkpoint(f, "delete it to redo that run, or pass --force")
-    if spec_file.exists() and not force:
-        try:
-            old = json.loads(spec_file.read_text())
-        except json.JSONDecodeError:
-            raise ConfigError(f"{spec_file}: damaged; delete it or pass --force") from None
-        new = json.loads(json.dumps(spec_json))
-        if old != new:
-            changed = sorted(k for k in set(old) | set(new) if old.get(k) != new.get(k))
-            raise ConfigError(f"{out_dir}: holds a {kind} with other settings ({', '.join(changed)} changed); "
-                              f"rerun the same command with the same files, or choose another --out, or pass --force")
-        if (out_dir / "manifest.json").exists():
-            raise ConfigError(f"{out_dir}: {kind} already finished; pass --force to run it again")
-    if force and out_dir.exists():
-        for f in (out_dir / "runs").glob("*.json") if (out_dir / "runs").exists() else []:
-            f.unlink()
-        (out_dir / "manifest.json").unlink(missing_ok=True)
-    (out_dir / "runs").mkdir(parents=True, exist_ok=True)
-    write_json(spec_file, spec_json)
-    if isinstance(spec, EvaluationSpec):
-        keep_configs(out_dir, spec.robot or DEFAULT_ROBOT, spec.scenario or DEFAULT_SCENARIO)
+def run_keys(spec: EvaluationSpec) -> list[dict[str, Any]]:
+    """One key per (controller, movement) of the spec, in run order."""
+    return [{"controller": c, "movement": int(m["index"])} for m in spec.movements for c in CONTROLLER_ORDER
+            if c in spec.params]
+
+
+def open_folder(out_dir: Path, spec: EvaluationSpec, force: bool, stage: Stage = EVALUATION,
+                before_spec: Callable[[], None] | None = None) -> RunFolder:
+    """Create ``out_dir``, or check that it holds the same run (resume), and lock it; a finished
+    one is refused (``force`` starts it afresh). The study opens its folder through here too."""
+    return RunFolder(stage, out_dir).open(spec.to_json(), run_keys(spec), force=force, before_spec=before_spec,
+                                          configs=(spec.robot or DEFAULT_ROBOT, spec.scenario or DEFAULT_SCENARIO))
 
 
 def run_tasks(
-    out_dir: Path,
+    folder: RunFolder,
     spec: EvaluationSpec,
     runner: Runner,
     on_done: Callable[[dict[str, Any]], None] | None = None,
 ) -> list[dict[str, Any]]:
     """Run every unfinished (controller, movement); checkpoint each; return all results."""
-    keys = [(c, m) for m in spec.movements for c in CONTROLLER_ORDER if c in spec.params]
+    keys = run_keys(spec)
+    movements = {int(m["index"]): m for m in spec.movements}
     todo = [
-        RunTask(c, spec.params[c], m, spec.robot, spec.scenario, spec.d_min_m,
-                point_models={o: p for o, p in spec.params.items() if o != c})
-        for c, m in keys if not _task_file(out_dir, c, m["index"]).exists()
+        RunTask(k["controller"], spec.params[k["controller"]], movements[k["movement"]], spec.robot, spec.scenario,
+                spec.d_min_m, point_models={o: p for o, p in spec.params.items() if o != k["controller"]})
+        for k in keys if not folder.done(k)
     ]
 
     def record(result: dict[str, Any]) -> None:
         result.pop("tag", None)
-        write_json(_task_file(out_dir, result["controller"], result["movement"]), result)
+        folder.write({"controller": result["controller"], "movement": result["movement"]}, result)
         if on_done:
             on_done(result)
 
     runner.run(todo, record)
-    return [read_checkpoint(_task_file(out_dir, c, m["index"]), "delete it to redo that run") for c, m in keys]
+    return folder.records(keys)
 
 
 def run_evaluation(
@@ -144,19 +124,19 @@ def run_evaluation(
     """The evaluation stage: prepare (or resume) ``out_dir``, run what is missing, write the
     report and the manifest (``config`` adds to the spec in it); return Table III."""
     started = time.time()
-    prepare_dir(out_dir, spec, force)
-    resumed = finished_runs(out_dir)
-    results = run_tasks(out_dir, spec, runner, on_done)
-    table = build_report(out_dir, metrics_frame(results), prediction_error_frame(results))
-    write_json(out_dir / "manifest.json", manifest(
-        {"evaluation": {k: v for k, v in spec.to_json().items() if k != "movements"}} | (config or {}),
-        seed=seed, wall_time_s=time.time() - started, resumed_runs=resumed, **runner.describe()))
+    with open_folder(out_dir, spec, force) as folder:
+        resumed = folder.finished_runs()
+        results = run_tasks(folder, spec, runner, on_done)
+        table = build_report(out_dir, metrics_frame(results), prediction_error_frame(results))
+        folder.write_manifest(
+            {"evaluation": {k: v for k, v in spec.to_json().items() if k != "movements"}} | (config or {}),
+            seed=seed, wall_time_s=time.time() - started, resumed_runs=resumed, **runner.describe())
     return table
 
 
 def finished_runs(out_dir: Path) -> int:
     """Runs already checkpointed in ``out_dir`` (for a progress bar that starts where it stopped)."""
-    return len(list((out_dir / "runs").glob("*.json"))) if (out_dir / "runs").is_dir() else 0
+    return RunFolder(EVALUATION, out_dir).finished_runs()
 
 
 # --------------------------------------------------------------------------- outputs

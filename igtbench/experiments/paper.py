@@ -6,10 +6,10 @@ resumes), so rerunning an interrupted ``make reproduce-paper`` finishes only wha
 
 from __future__ import annotations
 
-import json
 import os
 import time
 from collections.abc import Callable
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -19,6 +19,7 @@ from pydantic import Field
 from igtbench.control.controllers import CONTROLLERS, ControllerParams
 from igtbench.defaults import REPO_ROOT
 from igtbench.experiments.ablation import (
+    ABLATION,
     DEFAULT_ABLATION,
     ablation_finished,
     check_scenes,
@@ -27,21 +28,26 @@ from igtbench.experiments.ablation import (
     run_ablation,
 )
 from igtbench.experiments.evaluation import (
+    EVALUATION,
     EvaluationSpec,
     build_report,
     movement_records,
     run_evaluation,
+    run_keys,
 )
+from igtbench.experiments.folder import RunFolder, Stage
 from igtbench.experiments.metrics import METRICS, load_metrics_config
 from igtbench.experiments.parallel import Runner
 from igtbench.experiments.stats import SYMBOLS, UNITS
 from igtbench.experiments.study import (
+    STUDY,
     load_results,
     run_study,
     study_spec,
     write_study_report,
 )
 from igtbench.experiments.tuning import (
+    TUNE,
     TuneSetup,
     TuningConfig,
     load_tuning_config,
@@ -173,12 +179,125 @@ def comparison_markdown(table: pd.DataFrame, reference: dict[str, Any], rows: st
     return "\n".join(lines) + "\n"
 
 
-def _finished(stage_dir: Path, spec: dict[str, Any]) -> bool:
-    """Did a stage finish in ``stage_dir`` with exactly this spec? (Its checkpoint files are not
-    committed with the results, so a fresh clone recomputes every stage.)"""
-    spec_file = stage_dir / "evaluation.json"
-    return ((stage_dir / "manifest.json").exists() and spec_file.exists()
-            and json.loads(spec_file.read_text()) == json.loads(json.dumps(spec)))
+# The pipeline's folder: each stage in its own subfolder (with its own spec and lock); the pipeline
+# itself holds the lock on the top folder and writes the tables there.
+PIPELINE = Stage("reproduce", None, ("table_ii.md", "tune_baseline", "tune_predictive"), precedence=10, noun="pipeline")
+
+
+@dataclass
+class PipelineRun:
+    """What the pipeline's stages share: the inputs, and what each stage hands on."""
+
+    out_dir: Path
+    pipe: Pipeline
+    quick: bool
+    runner: Runner
+    say: Callable[[str], None]
+    reference: dict[str, Any]
+    cfg: TuningConfig
+    mcfg: Any
+    tune_mcfg: Any
+    tune_set: Any
+    eval_set: Any
+    scfg: StudyConfig
+    ablation_config: Path
+    best: dict[str, dict[str, Any]] = field(default_factory=dict)
+    summaries: dict[str, Any] = field(default_factory=dict)
+    params: dict[str, dict[str, Any]] = field(default_factory=dict)
+    table: pd.DataFrame | None = None
+    study_table: pd.DataFrame | None = None
+    ablation_md: str = ""
+
+    @property
+    def ablation_quick(self) -> bool:
+        return self.quick or self.pipe.ablation.quick
+
+
+def _setup(out_dir: Path, pipeline_path: Path | None, quick: bool, runner: Runner, say: Callable[[str], None]) -> PipelineRun:
+    """Every stage's inputs, checked before the first call of the first tune."""
+    source = pipeline_path or DEFAULT_PIPELINE
+    pipe = load_pipeline(pipeline_path, quick)
+    ablation_config = (Path(source).resolve().parent / pipe.ablation.config if pipe.ablation.config else DEFAULT_ABLATION)
+    mcfg = load_metrics_config()
+    tune_mcfg = mcfg
+    if pipe.tuning.t_c_weight is not None:
+        tune_mcfg = mcfg.model_copy(update={"weights": mcfg.weights | {"t_c_ms": pipe.tuning.t_c_weight}})
+    cfg = TuningConfig.model_validate(
+        load_tuning_config().model_dump() | {"calls": pipe.tuning.calls, "n_initial_points": pipe.tuning.n_initial_points})
+    if pipe.tuning.seed == pipe.evaluation.seed:
+        raise ConfigError(f"{source}: tuning and evaluation seeds must differ")
+    scfg = parse_model(StudyConfig, load_study_config().model_dump() | pipe.study.model_dump(), f"{source}: study")
+    if pipe.ablation.run:
+        check_scenes(ablation_config)
+    return PipelineRun(out_dir, pipe, quick, runner, say, read_yaml(REFERENCE), cfg, mcfg, tune_mcfg,
+                       generate_movements(pipe.tuning.count, pipe.tuning.seed),
+                       generate_movements(pipe.evaluation.count, pipe.evaluation.seed), scfg, ablation_config)
+
+
+def _tune_stage(controller: str) -> Callable[[PipelineRun], None]:
+    def run_tune(run: PipelineRun) -> None:
+        tdir, cfg = run.out_dir / f"tune_{controller}", run.cfg
+        setup = TuneSetup(controller, cfg, run.tune_mcfg, movement_records(run.tune_set.movements))
+        run.say(f"tuning {controller}: {cfg.calls} calls on {len(run.tune_set)} movements -> {tdir}")
+        frame = tune(setup, tdir, resume=(tdir / str(TUNE.spec_file)).exists(), runner=run.runner, seed=run.tune_set.seed,
+                     on_call=lambda i, r, rep: run.say(f"  call {i + 1}/{cfg.calls}: cost {r['cost']:.4f}"
+                                                       + (" (replayed)" if rep else "")))
+        run.summaries[controller] = tuning_summary(frame, cfg, controller)
+        run.best[controller] = run.summaries[controller]["best"]
+
+    return run_tune
+
+
+def _evaluation_stage(run: PipelineRun) -> None:
+    edir = run.out_dir / "evaluation"
+    run.params = {c: ControllerParams.model_validate(dict(run.cfg.fixed) | run.best[c]).model_dump() for c in CONTROLLERS}
+    spec = EvaluationSpec(None, None, movement_records(run.eval_set.movements), run.params, run.mcfg.d_min_m)
+    folder = RunFolder(EVALUATION, edir)
+    if folder.finished(spec.to_json(), run_keys(spec)):
+        run.table = build_report(edir, pd.read_csv(edir / "metrics.csv"), pd.read_csv(edir / "prediction_error.csv"))
+    else:
+        run.say(f"evaluating both tuned controllers on {len(run.eval_set)} movements -> {edir}")
+        run.table = run_evaluation(edir, spec, run.runner, run.eval_set.seed, force=folder.has_manifest)
+    for name in ("table.csv", "table.md", "table.tex"):
+        write_atomic(run.out_dir / name.replace("table", "table_iii"), (edir / name).read_text())
+    write_atomic(run.out_dir / "fig5_prediction_error.png", (edir / "prediction_error.png").read_bytes())
+
+
+def _study_stage(run: PipelineRun) -> None:
+    sdir, scfg = run.out_dir / "study", run.scfg
+    world = load_world()
+    collisions_ref = run.reference["table_iii_vr"]["collisions_pct"]
+    sspec = study_spec(world, scfg, run.params, run.mcfg.d_min_m)
+    folder = RunFolder(STUDY, sdir)
+    if folder.finished(sspec.to_json(), run_keys(sspec)):
+        run.study_table = write_study_report(sdir, load_results(sdir), collisions_ref)
+    else:
+        run.say(f"virtual-operator study: {scfg.participants} participants x {scfg.trials} trials x 2 controllers -> {sdir}")
+        run.study_table = run_study(sdir, world, scfg, run.params, run.mcfg.d_min_m, run.runner,
+                                    force=folder.has_manifest, reference=collisions_ref)
+    for name in ("table.csv", "table.md", "table.tex"):
+        write_atomic(run.out_dir / name.replace("table", "table_iii_vr"), (sdir / name).read_text())
+    write_atomic(run.out_dir / "collisions_vr.md", (sdir / "collisions.md").read_text())
+    write_atomic(run.out_dir / "prediction_error_vr.png", (sdir / "prediction_error.png").read_bytes())
+
+
+def _ablation_stage(run: PipelineRun) -> None:
+    adir, d_min_m = run.out_dir / "ablation", run.mcfg.d_min_m
+    if ablation_finished(adir, run.ablation_config, run.ablation_quick, d_min_m):
+        rebuild_report(adir, run.ablation_config, run.ablation_quick, d_min_m)
+    else:
+        run.say(f"equal-margin ablation: {n_runs(run.ablation_config, run.ablation_quick)} runs -> {adir}")
+        run_ablation(adir, run.ablation_config, run.ablation_quick, d_min_m, run.runner,
+                     force=RunFolder(ABLATION, adir).has_manifest)
+    for name in ("ablation.md", "ablation.png"):
+        write_atomic(run.out_dir / name, (adir / name).read_bytes())
+    run.ablation_md = (adir / "ablation.md").read_text()
+
+
+def pipeline_stages(pipe: Pipeline) -> list[Callable[[PipelineRun], None]]:
+    """The stages in order: each finishes (or resumes, or only rebuilds) its subfolder."""
+    return [*(_tune_stage(c) for c in CONTROLLERS), _evaluation_stage, _study_stage,
+            *([_ablation_stage] if pipe.ablation.run else [])]
 
 
 def reproduce(
@@ -190,96 +309,33 @@ def reproduce(
 ) -> dict[str, Any]:
     """Run (or finish) the pipeline into ``out_dir``; return a summary. One ``runner`` (its worker
     processes) serves every stage."""
-    runner = runner or Runner()
     started = time.time()
-    pipe = load_pipeline(pipeline_path, quick)
-    ablation_config = (Path(pipeline_path or DEFAULT_PIPELINE).resolve().parent / pipe.ablation.config
-                       if pipe.ablation.config else DEFAULT_ABLATION)
-    ablation_quick = quick or pipe.ablation.quick
-    reference = read_yaml(REFERENCE)
-    base_cfg = load_tuning_config()
-    mcfg = load_metrics_config()
-    tune_mcfg = mcfg
-    if pipe.tuning.t_c_weight is not None:
-        tune_mcfg = mcfg.model_copy(update={"weights": mcfg.weights | {"t_c_ms": pipe.tuning.t_c_weight}})
-    cfg = TuningConfig.model_validate(
-        base_cfg.model_dump() | {"calls": pipe.tuning.calls, "n_initial_points": pipe.tuning.n_initial_points}
-    )
-    tune_set = generate_movements(pipe.tuning.count, pipe.tuning.seed)
-    eval_set = generate_movements(pipe.evaluation.count, pipe.evaluation.seed)
-    if pipe.tuning.seed == pipe.evaluation.seed:
-        raise ConfigError(f"{pipeline_path or DEFAULT_PIPELINE}: tuning and evaluation seeds must differ")
-    # Every later stage's inputs too, before the first call of the first tune.
-    scfg = parse_model(StudyConfig, load_study_config().model_dump() | pipe.study.model_dump(),
-                       f"{pipeline_path or DEFAULT_PIPELINE}: study")
-    if pipe.ablation.run:
-        check_scenes(ablation_config)
+    run = _setup(out_dir, pipeline_path, quick, runner or Runner(), say)
+    with RunFolder(PIPELINE, out_dir).lock():
+        for stage in pipeline_stages(run.pipe):
+            stage(run)
+        return _write_outputs(run, time.time() - started)
 
-    best: dict[str, dict[str, Any]] = {}
-    summaries: dict[str, Any] = {}
-    for c in CONTROLLERS:
-        tdir = out_dir / f"tune_{c}"
-        setup = TuneSetup(c, cfg, tune_mcfg, movement_records(tune_set.movements))
-        say(f"tuning {c}: {cfg.calls} calls on {len(tune_set)} movements -> {tdir}")
-        frame = tune(setup, tdir, resume=(tdir / "tune.json").exists(), runner=runner, seed=tune_set.seed,
-                     on_call=lambda i, r, rep: say(f"  call {i + 1}/{cfg.calls}: cost {r['cost']:.4f}"
-                                                   + (" (replayed)" if rep else "")))
-        summaries[c] = tuning_summary(frame, cfg, c)
-        best[c] = summaries[c]["best"]
 
-    edir = out_dir / "evaluation"
-    params = {c: ControllerParams.model_validate(dict(cfg.fixed) | best[c]).model_dump() for c in CONTROLLERS}
-    spec = EvaluationSpec(None, None, movement_records(eval_set.movements), params, mcfg.d_min_m)
-    finished = _finished(edir, spec.to_json())
-    if not finished:
-        say(f"evaluating both tuned controllers on {len(eval_set)} movements -> {edir}")
-        table = run_evaluation(edir, spec, runner, eval_set.seed, force=(edir / "manifest.json").exists())
-    else:
-        table = build_report(edir, pd.read_csv(edir / "metrics.csv"), pd.read_csv(edir / "prediction_error.csv"))
-
-    sdir = out_dir / "study"
-    world = load_world()
-    collisions_ref = reference["table_iii_vr"]["collisions_pct"]
-    sspec = study_spec(world, scfg, params, mcfg.d_min_m)
-    if _finished(sdir, sspec.to_json()) and len(load_results(sdir)) == 2 * len(sspec.movements):
-        study_table = write_study_report(sdir, load_results(sdir), collisions_ref)
-    else:
-        say(f"virtual-operator study: {scfg.participants} participants x {scfg.trials} trials x 2 controllers -> {sdir}")
-        study_table = run_study(sdir, world, scfg, params, mcfg.d_min_m, runner, force=(sdir / "manifest.json").exists(),
-                                reference=collisions_ref)
-    for name in ("table.csv", "table.md", "table.tex"):
-        write_atomic(out_dir / name.replace("table", "table_iii_vr"), (sdir / name).read_text())
-    write_atomic(out_dir / "collisions_vr.md", (sdir / "collisions.md").read_text())
-    write_atomic(out_dir / "prediction_error_vr.png", (sdir / "prediction_error.png").read_bytes())
-
-    ablation_md = ""
-    if pipe.ablation.run:
-        adir = out_dir / "ablation"
-        if ablation_finished(adir, ablation_config, ablation_quick, mcfg.d_min_m):
-            rebuild_report(adir)
-        else:
-            say(f"equal-margin ablation: {n_runs(ablation_config, ablation_quick)} runs -> {adir}")
-            run_ablation(adir, ablation_config, ablation_quick, mcfg.d_min_m, runner, force=(adir / "manifest.json").exists())
-        for name in ("ablation.md", "ablation.png"):
-            write_atomic(out_dir / name, (adir / name).read_bytes())
-        ablation_md = (adir / "ablation.md").read_text()
-
-    t2 = table_ii(best, reference)
+def _write_outputs(run: PipelineRun, wall: float) -> dict[str, Any]:
+    """Table II, the manifest and the README of the pipeline's folder."""
+    out_dir, pipe = run.out_dir, run.pipe
+    t2 = table_ii(run.best, run.reference)
     write_atomic(out_dir / "table_ii.csv", t2.to_csv(index=False, float_format="%.6g"))
     write_atomic(out_dir / "table_ii.md", table_ii_markdown(t2))
     write_atomic(out_dir / "table_ii.tex", table_ii_latex(t2))
-    for name in ("table.csv", "table.md", "table.tex"):
-        write_atomic(out_dir / name.replace("table", "table_iii"), (edir / name).read_text())
-    write_atomic(out_dir / "fig5_prediction_error.png", (edir / "prediction_error.png").read_bytes())
-    challenge = scene_challenge(eval_set)
-    wall = time.time() - started
-    summary = {"quick": quick, "pipeline": pipe.model_dump(), "tuning": summaries, "best": best, "wall_time_s": wall}
-    write_json(out_dir / "manifest.json", manifest({"pipeline": pipe.model_dump(), "tuning": cfg.model_dump(),
-                                                    "metrics": mcfg.model_dump(), "tuning_metrics": tune_mcfg.model_dump()},
+    challenge = scene_challenge(run.eval_set)
+    summary = {"quick": run.quick, "pipeline": pipe.model_dump(), "tuning": run.summaries, "best": run.best,
+               "wall_time_s": wall}
+    write_json(out_dir / "manifest.json", manifest({"pipeline": pipe.model_dump(), "tuning": run.cfg.model_dump(),
+                                                    "metrics": run.mcfg.model_dump(),
+                                                    "tuning_metrics": run.tune_mcfg.model_dump()},
                                                    seed=None, summary=summary))
+    sdir, edir = out_dir / "study", out_dir / "evaluation"
     write_atomic(out_dir / "README.md", results_readme(
-        t2, table, summaries, pipe, quick, wall, reference, study_table, (sdir / "collisions.md").read_text(),
-        challenge, (edir / "prediction_error.md").read_text(), (sdir / "prediction_error.md").read_text(), ablation_md))
+        t2, run.table, run.summaries, pipe, run.quick, wall, run.reference, run.study_table,
+        (sdir / "collisions.md").read_text(), challenge, (edir / "prediction_error.md").read_text(),
+        (sdir / "prediction_error.md").read_text(), run.ablation_md))
     return summary
 
 

@@ -14,7 +14,6 @@ so the order cannot change their numbers.
 
 from __future__ import annotations
 
-import json
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -24,16 +23,18 @@ import numpy as np
 import pandas as pd
 
 from igtbench.experiments.evaluation import (
+    EVALUATION,
     EvaluationSpec,
     build_report,
     metrics_frame,
-    prepare_dir,
+    open_folder,
     run_tasks,
 )
+from igtbench.experiments.folder import RunFolder, Stage
 from igtbench.experiments.metrics import EXTRA, METRICS
 from igtbench.experiments.parallel import Runner
 from igtbench.experiments.prediction import prediction_error_frame
-from igtbench.io import manifest, write_atomic, write_json
+from igtbench.io import write_atomic
 from igtbench.model.world import World
 from igtbench.sim.operators import (
     StudyConfig,
@@ -43,6 +44,11 @@ from igtbench.sim.operators import (
 )
 
 TITLE = "Table III (virtual-operator study)"
+# An evaluation of operator trials: its spec is evaluation.json too; its own files mark it (the
+# first of them written before the spec).
+STUDY = Stage("study", "evaluation.json", ("operators.csv", "trials.csv"), precedence=50, noun="study",
+              run_name=EVALUATION.run_name, numbers=EVALUATION.numbers, flags=(*EVALUATION.flags, "reached"),
+              objects=EVALUATION.objects)
 
 
 def study_spec(world: World, cfg: StudyConfig, params: dict[str, dict[str, Any]], d_min_m: float) -> EvaluationSpec:
@@ -115,21 +121,31 @@ def run_study(
     """Run (or finish) the study into ``out_dir``; write every output and the manifest."""
     started = time.time()
     spec = study_spec(world, cfg, params, d_min_m)
-    prepare_dir(out_dir, spec, force, kind="study")
     ops = draw_operators(cfg)
-    write_atomic(out_dir / "operators.csv", pd.DataFrame([o.to_json() | {"first": first_controller(o.participant)}
-                                                          for o in ops]).to_csv(index=False, float_format="%.6g"))
     targets = [np.asarray(r["target_q"]) for r in spec.movements[:cfg.trials]]
-    write_atomic(out_dir / "targets.csv", pd.DataFrame(
-        [{"trial": j, "q1_rad": t[0], "q2_rad": t[1], "q3_rad": t[2], "clearance_m": world.distances.min_distance(t)}
-         for j, t in enumerate(targets)]).to_csv(index=False, float_format="%.6g"))
-    results = run_tasks(out_dir, spec, runner, on_done)
-    table = write_study_report(out_dir, results, reference)
-    write_json(out_dir / "manifest.json", manifest(
-        (config or {}) | {"study": cfg.model_dump(), "params": params, "d_min_m": d_min_m},
-        seed=cfg.seed, wall_time_s=time.time() - started, **runner.describe()))
+
+    def own_files() -> None:
+        write_atomic(out_dir / "operators.csv", pd.DataFrame([o.to_json() | {"first": first_controller(o.participant)}
+                                                              for o in ops]).to_csv(index=False, float_format="%.6g"))
+        write_atomic(out_dir / "targets.csv", pd.DataFrame(
+            [{"trial": j, "q1_rad": t[0], "q2_rad": t[1], "q3_rad": t[2], "clearance_m": world.distances.min_distance(t)}
+             for j, t in enumerate(targets)]).to_csv(index=False, float_format="%.6g"))
+
+    with open_folder(out_dir, spec, force, STUDY, before_spec=own_files) as folder:
+        results = run_tasks(folder, spec, runner, on_done)
+        table = write_study_report(out_dir, results, reference)
+        folder.write_manifest((config or {}) | {"study": cfg.model_dump(), "params": params, "d_min_m": d_min_m},
+                              seed=cfg.seed, wall_time_s=time.time() - started, **runner.describe())
     return table
 
 
-def load_results(out_dir: Path) -> list[dict[str, Any]]:
-    return [json.loads(p.read_text()) for p in sorted((out_dir / "runs").glob("*.json"))]
+def load_results(out_dir: Path, stage: Stage = STUDY) -> list[dict[str, Any]]:
+    """Every checkpointed trial of a study folder (in file order), each checked against the key
+    (controller, index) its file name stands for."""
+    folder = RunFolder(stage, out_dir)
+    out = []
+    for p in sorted((out_dir / "runs").glob("*.json")):
+        controller, _, index = p.stem.rpartition("_")
+        key = {"controller": controller, "movement": int(index) if index.isdigit() else index}
+        out.append(folder.check_record(p, key, folder.load(p, stage.run_hint)))
+    return out

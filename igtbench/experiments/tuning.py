@@ -25,16 +25,11 @@ import yaml
 from pydantic import Field, ValidationError, model_validator
 
 from igtbench.control.controllers import ControllerParams
+from igtbench.experiments.folder import RunFolder, Stage
 from igtbench.experiments.metrics import METRICS, MetricsConfig, weighted_cost
 from igtbench.experiments.parallel import Runner
 from igtbench.experiments.task import RunTask
-from igtbench.io import (
-    keep_configs,
-    manifest,
-    read_checkpoint,
-    write_atomic,
-    write_json,
-)
+from igtbench.io import write_atomic
 from igtbench.model.config import (
     CONFIG_DIR,
     DEFAULT_ROBOT,
@@ -48,6 +43,10 @@ from igtbench.model.config import (
 
 DEFAULT_TUNING_CONFIG = CONFIG_DIR / "tuning.yaml"
 PARAM_NAMES = ("N", "S", "eps_ub")
+# A tune's checkpoint is its call log, calls.jsonl (replayed on --resume), not per-run files.
+TUNE = Stage("tune", "tune.json", ("tune.json", "calls.jsonl"), precedence=20,
+             rerun_hint="--resume needs the same command and the same files",
+             spec_hint="delete the tune folder to start again")
 
 
 class Bounds(StrictModel):
@@ -189,13 +188,23 @@ def _read_calls(path: Path) -> list[dict[str, Any]]:
             row = json.loads(line)
             if not isinstance(row, dict) or not {"call", "cost", *PARAM_NAMES} <= set(row):
                 raise ValueError
-            rows.append(row)
         except ValueError:
             if n == len(lines):
                 break  # a line cut by a kill: the call is redone
             raise ConfigError(f"{path}: line {n} is damaged (later calls follow it); repair or delete that line, "
                               f"or delete the tune folder to start again") from None
+        bad = [k for k in ("cost", *PARAM_NAMES) if not _finite(row[k])]
+        if row["call"] != len(rows) or bad:
+            what = f"call {row['call']!r}, expected {len(rows)}" if row["call"] != len(rows) else \
+                f"{bad[0]} is {json.dumps(row[bad[0]])}, not a finite number"
+            raise ConfigError(f"{path}: line {n} is not the record of call {len(rows)} ({what}); repair or delete "
+                              "that line and the ones after it, or delete the tune folder to start again")
+        rows.append(row)
     return rows
+
+
+def _finite(v: Any) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
 
 
 def _append_call(path: Path, row: dict[str, Any]) -> None:
@@ -205,27 +214,22 @@ def _append_call(path: Path, row: dict[str, Any]) -> None:
         os.fsync(fh.fileno())
 
 
-def prepare_tune_dir(out_dir: Path, setup: TuneSetup, resume: bool) -> list[dict[str, Any]]:
-    """Create DIR or check it for a resume; return the calls already finished."""
-    ident_file = out_dir / "tune.json"
+def prepare_tune_dir(out_dir: Path, setup: TuneSetup, resume: bool) -> tuple[RunFolder, list[dict[str, Any]]]:
+    """Create DIR or check it for a resume, and lock it; return it and the calls already finished."""
     calls_file = out_dir / "calls.jsonl"
-    done = _read_calls(calls_file)
-    if ident_file.exists():
-        if not resume:
-            raise ConfigError(f"{out_dir}: holds a tune already; pass --resume to continue it or choose another --out")
-        old, new = read_checkpoint(ident_file, "delete the tune folder to start again"), setup.identity()
-        if old != new:
-            changed = sorted(k for k in set(old) | set(new) if old.get(k) != new.get(k))
-            raise ConfigError(f"{out_dir}: holds a tune with other settings ({', '.join(changed)} changed); "
-                              f"--resume needs the same command and the same files")
-        # Rewrite the call log without a trailing partial line.
-        write_atomic(calls_file, "".join(json.dumps(r) + "\n" for r in done))
-        return done
-    out_dir.mkdir(parents=True, exist_ok=True)
-    write_json(ident_file, setup.identity())
-    keep_configs(out_dir, setup.robot or DEFAULT_ROBOT, setup.scenario or DEFAULT_SCENARIO)
-    write_atomic(calls_file, "")
-    return []
+    _read_calls(calls_file)  # a damaged log is refused before anything is written
+    folder = RunFolder(TUNE, out_dir)
+    resuming = folder.stored_spec() is not None
+    folder.open(setup.identity(), resume=resume, refuse_finished=False,
+                configs=None if resuming else (setup.robot or DEFAULT_ROBOT, setup.scenario or DEFAULT_SCENARIO))
+    try:
+        done = _read_calls(calls_file)  # again, under the lock
+    except BaseException:
+        folder.close()
+        raise
+    # Rewrite the call log without a trailing partial line (empty for a new tune).
+    write_atomic(calls_file, "".join(json.dumps(r) + "\n" for r in done) if resuming else "")
+    return folder, (done if resuming else [])
 
 
 def tune(
@@ -239,12 +243,19 @@ def tune(
 ) -> pd.DataFrame:
     """The tuning stage: run (or finish) the tune in ``out_dir``; write history.csv, best.yaml,
     convergence.png and the manifest (``seed`` of the movements, ``config`` adds to it)."""
+    started = time.time()
+    folder, done = prepare_tune_dir(out_dir, setup, resume)
+    with folder:
+        return _run_calls(folder, setup, done, runner or Runner(), on_call, started, seed, config)
+
+
+def _run_calls(folder: RunFolder, setup: TuneSetup, done: list[dict[str, Any]], runner: Runner,
+               on_call: Callable[[int, dict[str, Any], bool], None] | None, started: float, seed: int | None,
+               config: dict[str, Any] | None) -> pd.DataFrame:
+    """Replay the finished calls, run the others, write the outputs and the manifest."""
     from skopt import Optimizer
 
-    started = time.time()
-    runner = runner or Runner()
-    cfg = setup.config
-    done = prepare_tune_dir(out_dir, setup, resume)
+    out_dir, cfg = folder.root, setup.config
     if len(done) > cfg.calls:
         raise ConfigError(f"{out_dir}: holds {len(done)} calls, more than --calls {cfg.calls}")
     opt = Optimizer(_space(cfg), base_estimator="GP", n_initial_points=cfg.n_initial_points,
@@ -270,11 +281,11 @@ def tune(
         if on_call:
             on_call(i, row, replayed)
     frame = pd.DataFrame(rows)
-    write_json(out_dir / "manifest.json", manifest(
+    folder.write_manifest(
         {"controller": setup.controller, "tuning": cfg.model_dump(), "metrics": setup.metrics.model_dump(),
          "robot": setup.robot, "scenario": setup.scenario} | (config or {}),
         seed=seed, wall_time_s=time.time() - started, **runner.describe(),
-        summary=tuning_summary(frame, cfg, setup.controller)))
+        summary=tuning_summary(frame, cfg, setup.controller))
     return frame
 
 

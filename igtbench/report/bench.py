@@ -28,6 +28,7 @@ from igtbench.control.controllers import (
 )
 from igtbench.control.qp import bind_buffers
 from igtbench.defaults import SAMPLE_TIME_S
+from igtbench.experiments.folder import Stage
 from igtbench.io import write_atomic, write_json
 from igtbench.model.config import (
     TABLE_ROBOT,
@@ -42,6 +43,8 @@ from igtbench.sim.movements import Movement, generate_movements
 from igtbench.sim.simulator import Trajectory, simulate
 
 CONTROLLERS = ("baseline", "predictive")
+
+BENCH = Stage("bench", None, ("bench.json",), precedence=80)
 
 
 def _stats(ms: np.ndarray) -> dict[str, float]:

@@ -8,8 +8,11 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from igtbench.experiments.folder import Stage
 from igtbench.io import write_atomic, write_json
 from igtbench.sim.simulator import Trajectory
+
+SIMULATE = Stage("simulate", None, ("summary.json", "trajectory.csv"), precedence=70)  # igtbench simulate
 
 
 def trajectory_frame(traj: Trajectory) -> pd.DataFrame:

@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 
 from igtbench.control.controllers import ControllerParams
+from igtbench.experiments.folder import Stage
 from igtbench.io import write_json
 from igtbench.model.config import DEFAULT_ROBOT, DEFAULT_SCENARIO
 from igtbench.sim.simulator import Trajectory
@@ -22,6 +23,7 @@ from igtbench.teleop.record import drive_folders, write_live_run
 from igtbench.teleop.session import Session
 
 MARKER = "teleop.json"
+TELEOP = Stage("teleop", None, (MARKER,), precedence=45)  # igtbench teleop --out
 
 
 class FreeDrive:

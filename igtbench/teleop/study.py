@@ -26,9 +26,9 @@ a participant who has finished every trial is refused in one line.
 
 from __future__ import annotations
 
-import json
 import re
 import time
+import weakref
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -42,15 +42,17 @@ from igtbench.control.controllers import (
     make_controller,
 )
 from igtbench.experiments.evaluation import CONTROLLER_ORDER
+from igtbench.experiments.folder import RunFolder, Stage, controller_run_name
 from igtbench.experiments.metrics import trajectory_metrics
 from igtbench.experiments.prediction import point_model_params, run_error_sums
 from igtbench.experiments.study import (
+    STUDY,
     first_controller,
     load_results,
     trials_frame,
     write_study_report,
 )
-from igtbench.io import keep_configs, read_checkpoint, write_atomic, write_json
+from igtbench.io import write_atomic, write_json
 from igtbench.model.config import (
     DEFAULT_ROBOT,
     DEFAULT_SCENARIO,
@@ -71,6 +73,11 @@ from igtbench.teleop.record import write_live_run
 from igtbench.teleop.session import Session
 
 MARKER = "human_study.json"
+HUMAN_STUDY = Stage("human-study", MARKER, (MARKER,), precedence=40, noun="human study",
+                    rerun_hint="use the same files, or choose another --out",
+                    spec_hint=f"delete the folder's {MARKER} only if you mean to start it afresh",
+                    run_hint="delete it to redo that trial", run_name=controller_run_name, numbers=STUDY.numbers,
+                    flags=STUDY.flags, objects=STUDY.objects)
 LABELS = ("A", "B")
 ID_PATTERN = re.compile(r"[A-Za-z0-9_-]{1,32}")
 REFERENCE: dict[str, float] | None = None  # no paper column in a human study's collision table
@@ -172,18 +179,12 @@ class HumanStudy:
     # ------------------------------------------------------------------ folder
 
     def _prepare(self, spec: dict[str, Any]) -> None:
-        marker = self.out_dir / MARKER
-        if marker.exists():
-            old = read_checkpoint(marker, "delete the folder's human_study.json only if you mean to start it afresh")
-            new = json.loads(json.dumps(spec))
-            if old != new:
-                changed = sorted(k for k in set(old) | set(new) if old.get(k) != new.get(k))
-                raise ConfigError(f"{self.out_dir}: holds a human study with other settings ({', '.join(changed)} "
-                                  "changed); use the same files, or choose another --out")
-        else:
-            write_json(marker, spec)
-            keep_configs(self.out_dir, self._robot_file, self._scenario_file)
-        (self.out_dir / "runs").mkdir(parents=True, exist_ok=True)
+        """Create the folder or check that it holds this study, and hold its lock while this
+        participant's session lasts."""
+        folder = RunFolder(HUMAN_STUDY, self.out_dir)
+        new = folder.stored_spec() is None
+        folder.open(spec, refuse_finished=False, configs=(self._robot_file, self._scenario_file) if new else None)
+        weakref.finalize(self, folder.close)
         write_atomic(self.out_dir / "targets.csv", pd.DataFrame(
             [{"trial": j, "q1_rad": t[0], "q2_rad": t[1], "q3_rad": t[2],
               "clearance_m": self.world.distances.min_distance(t)}
