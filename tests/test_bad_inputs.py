@@ -188,6 +188,12 @@ CASES = [
     # ---- ablation configs
     ablation_case("unknown-controller", set_in("variants.baseline.controller", "magic"), "variants.baseline.controller"),
     ablation_case("negative-eps", set_in("eps_ub", [-0.01, 0.05]), "eps_ub"),
+    ablation_case("scene-outside-out", lambda d: d["scenes"].update({"../evil": d["scenes"]["clinical"]}),
+                  "scenes: '../evil' must be"),
+    ablation_case("variant-double-underscore", lambda d: d["variants"].update({"a__b": {"controller": "baseline"}}),
+                  "variants: 'a__b'", "no '__'"),
+    ablation_case("duplicate-eps", set_in("eps_ub", [0.05, 0.01, 0.05]), "eps_ub: 0.05 is listed twice"),
+    ablation_case("quick-duplicate-eps", set_in("quick.eps_ub", [0.05, 0.05]), "quick.eps_ub: 0.05 is listed twice"),
     ablation_case("bad-variant-param", set_in("variants.baseline.params", {"bogus": 1}), "variants.baseline.params"),
     ablation_case("missing-scene-file", set_in("scenes.table", {"robot": "nowhere.yaml", "scenario": "nowhere.yaml"}),
                   "nowhere.yaml: file not found"),
@@ -230,6 +236,11 @@ CASES = [
      ["tune", "--controller", "baseline", "--resume", "--out", "{tmp}/out"], ("tune.json: damaged checkpoint",)),
     ("checkpoint-calls-middle-line", {"out/tune.json": "{}", "out/calls.jsonl": CALL + "\n{garbage\n" + CALL + "\n"},
      ["tune", "--controller", "baseline", "--resume", "--out", "{tmp}/out"], ("calls.jsonl: line 2 is damaged",)),
+    ("checkpoint-calls-nan-cost", {"out/tune.json": "{}", "out/calls.jsonl": CALL.replace('"cost": 1.0', '"cost": NaN') + "\n"
+                                   + CALL.replace('"call": 0', '"call": 1') + "\n"},
+     ["tune", "--controller", "baseline", "--resume", "--out", "{tmp}/out"], ("calls.jsonl: line 1", "cost is NaN")),
+    ("checkpoint-calls-out-of-order", {"out/tune.json": "{}", "out/calls.jsonl": CALL.replace('"call": 0', '"call": 1') + "\n"},
+     ["tune", "--controller", "baseline", "--resume", "--out", "{tmp}/out"], ("calls.jsonl: line 1", "expected 0")),
     # ---- report inputs
     ("report-not-a-number", {"ev/metrics.csv": HEADER + "\nbaseline,0,abc,0,0,0,0,1,False,0,0,0.1,0\npredictive,0,0.1,0,0,0,0,1,False,0,0,0.1,0\n",
                              "ev/prediction_error.csv": "controller\n"},
