@@ -245,6 +245,11 @@ CASES = [
     ("report-not-a-number", {"ev/metrics.csv": HEADER + "\nbaseline,0,abc,0,0,0,0,1,False,0,0,0.1,0\npredictive,0,0.1,0,0,0,0,1,False,0,0,0.1,0\n",
                              "ev/prediction_error.csv": "controller\n"},
      ["report", "{tmp}/ev"], ("column d_ob_m", "'abc' is not a finite number")),
+    ("report-duplicate-row", {"ev/metrics.csv": HEADER + "\nbaseline,0,0.1,0,0,0,0,1,False,0,0,0.1,0"
+                                                 "\npredictive,0,0.1,0,0,0,0,1,False,0,0,0.1,0"
+                                                 "\nbaseline,0,0.1,0,0,0,0,1,False,0,0,0.1,0\n",
+                              "ev/prediction_error.csv": "controller\n"},
+     ["report", "{tmp}/ev"], ("row 4: baseline movement 0 is listed twice",)),
     ("report-misspelt-controller", {"ev/metrics.csv": HEADER + "\nbasline,0,0.1,0,0,0,0,1,False,0,0,0.1,0\n",
                                     "ev/prediction_error.csv": "controller\n"},
      ["report", "{tmp}/ev"], ("unknown controller(s) basline",)),

@@ -196,6 +196,11 @@ def report_from_dir(out_dir: Path) -> pd.DataFrame:
             row = int(np.flatnonzero(bad.to_numpy())[0])
             raise ConfigError(f"{path}: column {col}, row {row + 2}: '{metrics[col].iloc[row]}' is not a finite number")
         metrics[col] = values
+    twice = metrics.duplicated(["controller", "movement"])
+    if twice.any():
+        row = int(np.flatnonzero(twice.to_numpy())[0])
+        raise ConfigError(f"{path}: row {row + 2}: {metrics.controller.iloc[row]} movement {metrics.movement.iloc[row]:g} "
+                          "is listed twice; delete one of the rows")
     if not metrics["collided"].astype(str).str.lower().isin(["true", "false", "1", "0"]).all():
         raise ConfigError(f"{path}: column collided: expected True or False")
     metrics["collided"] = metrics["collided"].astype(str).str.lower().isin(["true", "1"])

@@ -135,6 +135,12 @@ def stages() -> list[Stage]:
     return sorted(_STAGES.values(), key=lambda s: s.precedence)
 
 
+def stage_of(folder: Path) -> Stage | None:
+    """The stage whose folder ``folder`` is (by its markers), None for a folder that holds no run."""
+    found = folder_kind(folder)
+    return _STAGES[found[0]] if found else None
+
+
 def folder_kind(folder: Path) -> tuple[str, str] | None:
     """(kind, marker file) of a results folder, or None for a folder that holds no run."""
     for stage in stages():

@@ -30,7 +30,7 @@ from igtbench.experiments.evaluation import (
     open_folder,
     run_tasks,
 )
-from igtbench.experiments.folder import RunFolder, Stage
+from igtbench.experiments.folder import RunFolder, Stage, stage_of
 from igtbench.experiments.metrics import EXTRA, METRICS
 from igtbench.experiments.parallel import Runner
 from igtbench.experiments.prediction import prediction_error_frame
@@ -139,9 +139,11 @@ def run_study(
     return table
 
 
-def load_results(out_dir: Path, stage: Stage = STUDY) -> list[dict[str, Any]]:
-    """Every checkpointed trial of a study folder (in file order), each checked against the key
-    (controller, index) its file name stands for."""
+def load_results(out_dir: Path) -> list[dict[str, Any]]:
+    """Every checkpointed trial of a study folder (simulated or with people: its stage names the
+    way out of a bad record), in file order, each checked against the key (controller, index) its
+    file name stands for."""
+    stage = stage_of(out_dir) or STUDY
     folder = RunFolder(stage, out_dir)
     out = []
     for p in sorted((out_dir / "runs").glob("*.json")):
