@@ -138,12 +138,14 @@ def load_ablation_config(path: Path | str | None = None) -> tuple[AblationConfig
     return load_model(AblationConfig, p), p.resolve().parent
 
 
-def _scene_paths(cfg: AblationConfig, base: Path) -> dict[str, tuple[str, str]]:
-    """Scene name -> (robot, scenario) as absolute paths; each world is loaded once to check it."""
+def _scene_paths(cfg: AblationConfig, base: Path, check: bool = True) -> dict[str, tuple[str, str]]:
+    """Scene name -> (robot, scenario) as absolute paths; with ``check``, each world is loaded
+    once to check it."""
     out = {}
     for name, scene in cfg.scenes.items():
         robot, scenario = (str((base / f).resolve()) for f in (scene.robot, scene.scenario))
-        load_world(robot, scenario)
+        if check:
+            load_world(robot, scenario)
         out[name] = (robot, scenario)
     return out
 
@@ -167,10 +169,12 @@ class AblationPlan:
     keys: list[dict[str, Any]]
 
 
-def plan(config_path: Path | str | None = None, quick: bool = False, d_min_m: float = NEAR_OBSTACLE_M) -> AblationPlan:
+def plan(config_path: Path | str | None = None, quick: bool = False, d_min_m: float = NEAR_OBSTACLE_M,
+         check: bool = True) -> AblationPlan:
+    """The ablation of the config at its (quick) sizes; ``check`` loads every scene's world."""
     cfg, base = load_ablation_config(config_path)
     cfg = cfg.sized(quick)
-    scenes = _scene_paths(cfg, base)
+    scenes = _scene_paths(cfg, base, check)
     movements = movement_records(generate_movements(cfg.movements.count, cfg.movements.seed).movements)
     keys = [{"scene": scene, "variant": vname, "controller": variant.controller, "eps_ub": eps, "movement": m["index"]}
             for scene in scenes for vname, variant in cfg.variants.items() for eps in cfg.eps_ub for m in movements]
@@ -334,12 +338,12 @@ def write_ablation_report(out_dir: Path, runs: pd.DataFrame) -> pd.DataFrame:
 def ablation_finished(out_dir: Path, config_path: Path | str | None = None, quick: bool = False,
                       d_min_m: float = NEAR_OBSTACLE_M) -> bool:
     """Did an ablation with exactly these settings finish in ``out_dir``?"""
-    p = plan(config_path, quick, d_min_m)
+    p = plan(config_path, quick, d_min_m, check=False)
     return RunFolder(ABLATION, out_dir).finished(p.spec, p.keys)
 
 
 def rebuild_report(out_dir: Path, config_path: Path | str | None = None, quick: bool = False,
                    d_min_m: float = NEAR_OBSTACLE_M) -> pd.DataFrame:
     """The outputs again from the checked checkpoints of a finished ablation."""
-    p = plan(config_path, quick, d_min_m)
+    p = plan(config_path, quick, d_min_m, check=False)
     return write_ablation_report(out_dir, runs_frame(RunFolder(ABLATION, out_dir).records(p.keys)))
