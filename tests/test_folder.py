@@ -139,6 +139,9 @@ def test_a_record_must_match_its_key_and_hold_finite_numbers(tmp_path):
     with RunFolder(TOY, tmp_path).open({"a": 1}) as folder:
         with pytest.raises(ConfigError, match='holds the run of i 1, not of i 0'):
             folder.write({"i": 0}, {"i": 1, "x": 0.0, "ok": True})
+        with pytest.raises(ConfigError, match="x is NaN, not a finite number; the run was not checkpointed"):
+            folder.write({"i": 0}, {"i": 0, "x": math.nan, "ok": True})
+        assert list((tmp_path / "runs").glob("*.json")) == []
         folder.write({"i": 0}, {"i": 0, "x": 0.0, "ok": True})
     path = tmp_path / "runs" / f"{key_digest({'i': 0})[:24]}.json"
     for content, fragment in (('{"i": 0, "x": NaN, "ok": true}', "x is NaN, not a finite number"),

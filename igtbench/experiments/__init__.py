@@ -5,8 +5,11 @@
 - ``prediction``: the distance-prediction error of Fig. 5.
 - ``task``: what one run is, for any worker (``RunTask``, ``run_task``).
 - ``parallel``: the long-lived pool of workers (``Runner``).
-- ``evaluation``, ``tuning``, ``study``, ``ablation``: the stages, each owning its folder and
-  manifest (``run_evaluation``, ``tune``, ``run_study``, ``run_ablation``).
+- ``folder``: the run-folder protocol every stage shares (``Stage``, ``RunFolder``): spec
+  identity, keyed and checked checkpoints, kept configs, manifest, one writer per folder.
+- ``evaluation``, ``tuning``, ``study``, ``ablation``: the stages, each declaring its ``Stage``
+  and writing its folder through a ``RunFolder`` (``run_evaluation``, ``tune``, ``run_study``,
+  ``run_ablation``).
 - ``paper``: the whole pipeline of the paper (``reproduce``).
 """
 

@@ -410,10 +410,11 @@ class RunFolder:
         except OSError as exc:
             raise ConfigError(f"{path}: cannot read ({exc.strerror or exc})") from None
 
-    def check_record(self, path: Path, key: dict[str, Any], record: Any) -> dict[str, Any]:
+    def check_record(self, path: Path, key: dict[str, Any], record: Any, hint: str | None = None) -> dict[str, Any]:
         """``record`` is a run record of ``key``: a JSON object holding the key's values and the
-        stage's fields; else a one-line error naming ``path`` and the way out."""
-        hint = self.stage.run_hint
+        stage's fields; else a one-line error naming ``path`` and the way out (``hint``, default
+        the stage's)."""
+        hint = hint or self.stage.run_hint
         if not isinstance(record, dict):
             raise ConfigError(f"{path}: not a run record (a JSON {_type_name(record)}, not an object); {hint}")
         wrong = [k for k, v in key.items() if json.dumps(record.get(k)) != json.dumps(v)]
@@ -445,9 +446,10 @@ class RunFolder:
         return self.run_path(key).exists()
 
     def write(self, key: dict[str, Any], record: dict[str, Any]) -> None:
-        """Checkpoint ``record`` under ``key`` (atomically)."""
+        """Checkpoint ``record`` under ``key`` (atomically); a record that a resume would refuse
+        (a NaN metric, say) is a one-line error instead, and is not written."""
         path = self.run_path(key)
-        write_json(path, self.check_record(path, key, _plain(record)))
+        write_json(path, self.check_record(path, key, _plain(record), hint="the run was not checkpointed"))
 
     # ------------------------------------------------------------------ kept files, manifest
 
