@@ -40,13 +40,13 @@ def write_atomic(path: Path | str, data: str | bytes) -> None:
         raise
 
 
-def _jsonable(obj: Any) -> Any:
+def jsonable(obj: Any) -> Any:
     if isinstance(obj, dict):
-        return {str(k): _jsonable(v) for k, v in obj.items()}
+        return {str(k): jsonable(v) for k, v in obj.items()}
     if isinstance(obj, (list, tuple)):
-        return [_jsonable(v) for v in obj]
+        return [jsonable(v) for v in obj]
     if isinstance(obj, np.ndarray):
-        return _jsonable(obj.tolist())
+        return jsonable(obj.tolist())
     if isinstance(obj, np.integer):
         return int(obj)
     if isinstance(obj, np.floating):
@@ -59,7 +59,7 @@ def _jsonable(obj: Any) -> Any:
 
 
 def write_json(path: Path | str, obj: Any) -> None:
-    write_atomic(path, json.dumps(_jsonable(obj), indent=2, sort_keys=False) + "\n")
+    write_atomic(path, json.dumps(jsonable(obj), indent=2, sort_keys=False) + "\n")
 
 
 def git_commit() -> str | None:
@@ -103,41 +103,10 @@ def manifest(config: dict[str, Any], seed: int | None = None, **extra: Any) -> d
     }
 
 
-# --------------------------------------------------------------------------- output folders
-
-# What each kind of results folder holds: the first marker found names the folder's kind.
-_KIND_MARKERS = (
-    ("reproduce", ("table_ii.md", "tune_baseline", "tune_predictive")),
-    ("tune", ("tune.json", "calls.jsonl")),
-    ("ablation", ("ablation.json",)),
-    ("human-study", ("human_study.json",)),  # igtbench teleop --study
-    ("teleop", ("teleop.json",)),  # igtbench teleop --out
-    ("study", ("operators.csv", "trials.csv")),
-    ("evaluation", ("evaluation.json", "metrics.csv")),
-    ("simulate", ("summary.json", "trajectory.csv")),
-    ("bench", ("bench.json",)),
-)
+# --------------------------------------------------------------------------- output files
 
 
-def folder_kind(folder: Path) -> tuple[str, str] | None:
-    """(kind, marker file) of a results folder, or None for a folder that holds no run."""
-    for kind, markers in _KIND_MARKERS:
-        for name in markers:
-            if (folder / name).exists():
-                if name == "evaluation.json" and _holds_operator_trials(folder / name):
-                    return "study", name  # a study stopped before its first own file
-                return kind, name
-    return None
-
-
-def _holds_operator_trials(spec_file: Path) -> bool:
-    try:
-        return '"kind": "operator"' in spec_file.read_text(encoding="utf-8", errors="replace")
-    except OSError:
-        return False
-
-
-def _check_writable(path: Path, option: str) -> None:
+def check_writable(path: Path, option: str) -> None:
     """``path`` (a folder, existing or not) can be created or written in: its nearest existing
     ancestor is a writable folder."""
     base = path.absolute()
@@ -147,27 +116,6 @@ def _check_writable(path: Path, option: str) -> None:
         raise ConfigError(f"{option}: cannot write in {base}")
 
 
-def check_out_dir(out: Path, kind: str, force: bool = False, must_be_empty: bool = False, option: str = "--out") -> None:
-    """Before any work: ``out`` can hold this ``kind`` of run. It must be a folder (or not exist
-    yet, with a writable parent); a folder of another kind of run is refused, even with --force
-    (a folder holds one kind of run); a non-empty folder that holds no run (or, with
-    ``must_be_empty``, any non-empty folder) is refused without --force."""
-    try:
-        if out.exists() and not out.is_dir():
-            raise ConfigError(f"{option}: {out} is a file, not a folder")
-        if out.is_dir():
-            found = folder_kind(out)
-            if found and found[0] != kind:
-                article = "an" if found[0][0] in "aeiou" else "a"
-                raise ConfigError(f"{option}: {out} holds {article} {found[0]} run ({found[1]}); choose another folder")
-            visible = [p for p in out.iterdir() if not p.name.startswith(".")]
-            if visible and not force and (must_be_empty or found is None):
-                raise ConfigError(f"{option}: {out} is not empty; pass --force to write there anyway, or choose another folder")
-        _check_writable(out, option)
-    except OSError as exc:
-        raise ConfigError(f"{option}: {out}: {exc.strerror or exc}") from None
-
-
 def check_out_file(out: Path, suffixes: tuple[str, ...], option: str = "--out") -> None:
     """Before any work: ``out`` is a file name with one of ``suffixes`` in a writable place."""
     try:
@@ -175,17 +123,9 @@ def check_out_file(out: Path, suffixes: tuple[str, ...], option: str = "--out") 
             raise ConfigError(f"{option}: expected a {' or '.join(suffixes)} file, got '{out}'")
         if out.is_dir():
             raise ConfigError(f"{option}: {out} is a folder, not a file")
-        _check_writable(out.parent, option)
+        check_writable(out.parent, option)
     except OSError as exc:
         raise ConfigError(f"{option}: {out}: {exc.strerror or exc}") from None
-
-
-def read_checkpoint(path: Path, way_out: str = "delete it to redo that part, or pass --force") -> Any:
-    """A JSON checkpoint; a truncated or damaged one is a one-line error naming it and the way out."""
-    try:
-        return json.loads(path.read_text(encoding="utf-8"))
-    except (json.JSONDecodeError, UnicodeDecodeError):
-        raise ConfigError(f"{path}: damaged checkpoint (not JSON); {way_out}") from None
 
 
 KEPT_ROBOT, KEPT_SCENARIO = "robot.yaml", "scenario.yaml"

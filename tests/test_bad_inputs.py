@@ -191,6 +191,12 @@ CASES = [
     # ---- ablation configs
     ablation_case("unknown-controller", set_in("variants.baseline.controller", "magic"), "variants.baseline.controller"),
     ablation_case("negative-eps", set_in("eps_ub", [-0.01, 0.05]), "eps_ub"),
+    ablation_case("scene-outside-out", lambda d: d["scenes"].update({"../evil": d["scenes"]["clinical"]}),
+                  "scenes: '../evil' must be"),
+    ablation_case("variant-double-underscore", lambda d: d["variants"].update({"a__b": {"controller": "baseline"}}),
+                  "variants: 'a__b'", "no '__'"),
+    ablation_case("duplicate-eps", set_in("eps_ub", [0.05, 0.01, 0.05]), "eps_ub: 0.05 is listed twice"),
+    ablation_case("quick-duplicate-eps", set_in("quick.eps_ub", [0.05, 0.05]), "quick.eps_ub: 0.05 is listed twice"),
     ablation_case("bad-variant-param", set_in("variants.baseline.params", {"bogus": 1}), "variants.baseline.params"),
     ablation_case("missing-scene-file", set_in("scenes.table", {"robot": "nowhere.yaml", "scenario": "nowhere.yaml"}),
                   "nowhere.yaml: file not found"),
@@ -233,11 +239,21 @@ CASES = [
      ["tune", "--controller", "baseline", "--resume", "--out", "{tmp}/out"], ("tune.json: damaged checkpoint",)),
     ("checkpoint-calls-middle-line", {"out/tune.json": "{}", "out/calls.jsonl": CALL + "\n{garbage\n" + CALL + "\n"},
      ["tune", "--controller", "baseline", "--resume", "--out", "{tmp}/out"], ("calls.jsonl: line 2 is damaged",)),
+    ("checkpoint-calls-nan-cost", {"out/tune.json": "{}", "out/calls.jsonl": CALL.replace('"cost": 1.0', '"cost": NaN') + "\n"
+                                   + CALL.replace('"call": 0', '"call": 1') + "\n"},
+     ["tune", "--controller", "baseline", "--resume", "--out", "{tmp}/out"], ("calls.jsonl: line 1", "cost is NaN")),
+    ("checkpoint-calls-out-of-order", {"out/tune.json": "{}", "out/calls.jsonl": CALL.replace('"call": 0', '"call": 1') + "\n"},
+     ["tune", "--controller", "baseline", "--resume", "--out", "{tmp}/out"], ("calls.jsonl: line 1", "expected 0")),
     # ---- report inputs
     ("report-not-a-number", {"ev/metrics.csv": HEADER + "\nbaseline,0,abc,0,0,0,0,1,False,0,0,0.1,0"
                                                         "\npredictive,0,0.1,0,0,0,0,1,False,0,0,0.1,0\n",
                              "ev/prediction_error.csv": "controller\n"},
      ["report", "{tmp}/ev"], ("column d_ob_m", "'abc' is not a finite number")),
+    ("report-duplicate-row", {"ev/metrics.csv": HEADER + "\nbaseline,0,0.1,0,0,0,0,1,False,0,0,0.1,0"
+                                                 "\npredictive,0,0.1,0,0,0,0,1,False,0,0,0.1,0"
+                                                 "\nbaseline,0,0.1,0,0,0,0,1,False,0,0,0.1,0\n",
+                              "ev/prediction_error.csv": "controller\n"},
+     ["report", "{tmp}/ev"], ("row 4: baseline movement 0 is listed twice",)),
     ("report-misspelt-controller", {"ev/metrics.csv": HEADER + "\nbasline,0,0.1,0,0,0,0,1,False,0,0,0.1,0\n",
                                     "ev/prediction_error.csv": "controller\n"},
      ["report", "{tmp}/ev"], ("unknown controller(s) basline",)),
@@ -303,13 +319,15 @@ def test_params_file_is_named_once(tmp_path, monkeypatch, capsys):
 
 
 def test_folder_kinds_of_unfinished_runs(tmp_path):
-    """A run stopped right after its spec was written is still recognised as its own kind."""
-    from igtbench.io import check_out_dir, folder_kind
+    """A run stopped right after its spec was written is still recognised as its own kind: a
+    study writes its own files (operators.csv) before its spec (evaluation.json, as an evaluation's)."""
+    from igtbench.folder import check_out_dir, folder_kind
 
     study = tmp_path / "st"
     study.mkdir()
+    (study / "operators.csv").write_text("participant\n0\n")
     (study / "evaluation.json").write_text(json.dumps({"movements": [{"kind": "operator", "index": 0}]}))
-    assert folder_kind(study) == ("study", "evaluation.json")
+    assert folder_kind(study) == ("study", "operators.csv")
     check_out_dir(study, "study")  # resumable
     ev = tmp_path / "ev"
     ev.mkdir()

@@ -11,7 +11,7 @@ import igtbench
 PACKAGE = Path(igtbench.__file__).parent
 # Bottom to top. Top-level modules other than the CLI (defaults, io, _exports) are shared by all.
 LAYERS = ["model", "control", "sim", "report", "experiments", "teleop", "cli"]
-SHARED = {"igtbench", "igtbench.defaults", "igtbench.io", "igtbench._exports"}
+SHARED = {"igtbench", "igtbench.defaults", "igtbench.io", "igtbench.folder", "igtbench._exports"}
 
 
 def _module_name(path: Path) -> str:
@@ -75,9 +75,11 @@ def test_layers_import_only_downward() -> None:
 
 
 def test_shared_modules_import_only_the_model_config() -> None:
+    """The shared modules import only the model's config and each other (the run-folder protocol
+    writes through io)."""
     graph = import_graph()
     for module in SHARED - {"igtbench"}:
-        assert graph[module] <= {"igtbench.model.config", "igtbench.defaults"}, (module, graph[module])
+        assert graph[module] <= {"igtbench.model.config", "igtbench.defaults", "igtbench.io"}, (module, graph[module])
 
 
 def test_graph_sees_function_level_imports() -> None:

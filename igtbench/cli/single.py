@@ -156,7 +156,8 @@ def simulate_cmd(
 ) -> None:
     """Run one controller on one movement; write trajectory.csv, summary.json and plots."""
     from igtbench.control.registry import check_names, load_params, make_controller
-    from igtbench.io import check_out_dir, keep_configs, manifest, write_json
+    from igtbench.folder import check_out_dir
+    from igtbench.io import keep_configs, manifest, write_json
     from igtbench.model.config import DEFAULT_ROBOT, DEFAULT_SCENARIO
     from igtbench.model.world import load_world
     from igtbench.report.runs import write_run
@@ -235,7 +236,7 @@ def bench_cmd(
     quick: bool = typer.Option(False, "--quick", help="Fewer movements and steps."),
 ) -> None:
     """Time the control step: breakdown, IPOPT NLP reference, bare floor, scaling."""
-    from igtbench.io import check_out_dir
+    from igtbench.folder import check_out_dir
     from igtbench.report.bench import bench_markdown, run_bench, write_bench
 
     check_out_dir(out, "bench")

@@ -60,7 +60,7 @@ def evaluate_cmd(
 
     from igtbench.experiments import evaluation as ev
     from igtbench.experiments.metrics import load_metrics_config
-    from igtbench.io import check_out_dir
+    from igtbench.folder import check_out_dir
     from igtbench.model.world import load_world
     from igtbench.sim.movements import generate_movements, load_movements
 
@@ -118,7 +118,7 @@ def study_cmd(
     from igtbench.experiments.metrics import load_metrics_config
     from igtbench.experiments.paper import REFERENCE
     from igtbench.experiments.study import run_study
-    from igtbench.io import check_out_dir
+    from igtbench.folder import check_out_dir
     from igtbench.model.config import read_yaml
     from igtbench.model.world import load_world
     from igtbench.sim.operators import load_study_config
@@ -154,7 +154,7 @@ def report_cmd(run_dir: Path = typer.Argument(..., help="Folder written by igtbe
                plugins: list[Path] = PluginOpt) -> None:
     """Rebuild Table III and Fig. 5 from metrics.csv and prediction_error.csv (a human study: from its trials)."""
     from igtbench.experiments.evaluation import report_from_dir
-    from igtbench.io import folder_kind
+    from igtbench.folder import folder_kind
 
     load_plugin_files(plugins)
     if (folder_kind(run_dir) or ("",))[0] == "human-study":  # igtbench teleop --study
@@ -184,7 +184,7 @@ def ablate_cmd(
     from igtbench.experiments.ablation import check_scenes, n_runs, run_ablation
     from igtbench.experiments.evaluation import finished_runs
     from igtbench.experiments.metrics import load_metrics_config
-    from igtbench.io import check_out_dir
+    from igtbench.folder import check_out_dir
 
     check_jobs(jobs, executor)
     load_plugin_files(plugins)
@@ -230,7 +230,7 @@ def tune_cmd(
     from igtbench.experiments import tuning
     from igtbench.experiments.evaluation import movement_records
     from igtbench.experiments.metrics import load_metrics_config
-    from igtbench.io import check_out_dir
+    from igtbench.folder import check_out_dir
     from igtbench.model.world import load_world
     from igtbench.sim.movements import generate_movements, load_movements
 
@@ -277,7 +277,7 @@ def reproduce_cmd(
 ) -> None:
     """The paper's pipeline: tune both controllers, evaluate them, write Tables II/III and Fig. 5."""
     from igtbench.experiments.paper import load_pipeline, reproduce
-    from igtbench.io import check_out_dir
+    from igtbench.folder import check_out_dir
 
     check_jobs(jobs, executor)
     load_pipeline(pipeline, quick)

@@ -9,7 +9,6 @@ aggregated outputs (metrics.csv, Table III, Fig. 5) are rebuilt from those files
 from __future__ import annotations
 
 import io
-import json
 import time
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
@@ -30,13 +29,8 @@ from igtbench.experiments.prediction import (
 )
 from igtbench.experiments.stats import REFERENCE, controller_order, table_iii, table_latex, table_markdown
 from igtbench.experiments.task import RunRecord, RunTask
-from igtbench.io import (
-    keep_configs,
-    manifest,
-    read_checkpoint,
-    write_atomic,
-    write_json,
-)
+from igtbench.folder import RunFolder, Stage, controller_run_name
+from igtbench.io import write_atomic
 from igtbench.model.config import (
     DEFAULT_ROBOT,
     DEFAULT_SCENARIO,
@@ -84,59 +78,44 @@ def evaluation_tasks(spec: EvaluationSpec, skip: Callable[[str, int], bool] = la
 # --------------------------------------------------------------------------- driver
 
 
-def _task_file(out_dir: Path, controller: str, index: int) -> Path:
-    return out_dir / "runs" / f"{controller}_{index:04d}.json"
+# Every run's record: its key (controller, movement), the metrics and the Fig. 5 sums.
+RECORD_NUMBERS = (*METRICS, "qp_failures", "qp_fallbacks", "min_distance_m", "point_switches")
+EVALUATION = Stage("evaluation", "evaluation.json", ("evaluation.json", "metrics.csv"), precedence=60,
+                   run_name=controller_run_name, numbers=RECORD_NUMBERS, flags=("collided",), objects=("pe",))
 
 
-def prepare_dir(out_dir: Path, spec: EvaluationSpec | dict[str, Any], force: bool, kind: str = "evaluation") -> None:
-    """Create DIR, or check that it holds the same run (resume); refuse a finished one.
-    ``kind`` names the stage ("evaluation", "study", "ablation"): its spec is ``DIR/<kind>.json``
-    (the study's is evaluation.json, as it is an evaluation of operator trials)."""
-    spec_json = spec.to_json() if isinstance(spec, EvaluationSpec) else spec
-    spec_file = out_dir / ("ablation.json" if kind == "ablation" else "evaluation.json")
-    if not force:  # a damaged checkpoint stops the run before anything is written
-        for f in sorted((out_dir / "runs").glob("*.json")) if (out_dir / "runs").is_dir() else []:
-            read_checkpoint(f, "delete it to redo that run, or pass --force")
-    if spec_file.exists() and not force:
-        try:
-            old = json.loads(spec_file.read_text())
-        except json.JSONDecodeError:
-            raise ConfigError(f"{spec_file}: damaged; delete it or pass --force") from None
-        new = json.loads(json.dumps(spec_json))
-        if old != new:
-            changed = sorted(k for k in set(old) | set(new) if old.get(k) != new.get(k))
-            raise ConfigError(f"{out_dir}: holds a {kind} with other settings ({', '.join(changed)} changed); "
-                              f"rerun the same command with the same files, or choose another --out, or pass --force")
-        if (out_dir / "manifest.json").exists():
-            raise ConfigError(f"{out_dir}: {kind} already finished; pass --force to run it again")
-    if force and out_dir.exists():
-        for f in (out_dir / "runs").glob("*.json") if (out_dir / "runs").exists() else []:
-            f.unlink()
-        (out_dir / "manifest.json").unlink(missing_ok=True)
-    (out_dir / "runs").mkdir(parents=True, exist_ok=True)
-    write_json(spec_file, spec_json)
-    if isinstance(spec, EvaluationSpec):
-        keep_configs(out_dir, spec.robot or DEFAULT_ROBOT, spec.scenario or DEFAULT_SCENARIO)
+def run_keys(spec: EvaluationSpec) -> list[dict[str, Any]]:
+    """One key per (controller, movement) of the spec, in run order."""
+    return [{"controller": c, "movement": int(m["index"])} for m in spec.movements
+            for c in controller_order(set(spec.params))]
+
+
+def open_folder(out_dir: Path, spec: EvaluationSpec, force: bool, stage: Stage = EVALUATION,
+                before_spec: Callable[[], None] | None = None) -> RunFolder:
+    """Create ``out_dir``, or check that it holds the same run (resume), and lock it; a finished
+    one is refused (``force`` starts it afresh). The study opens its folder through here too."""
+    return RunFolder(stage, out_dir).open(spec.to_json(), run_keys(spec), force=force, before_spec=before_spec,
+                                          configs=(spec.robot or DEFAULT_ROBOT, spec.scenario or DEFAULT_SCENARIO))
 
 
 def run_tasks(
-    out_dir: Path,
+    folder: RunFolder,
     spec: EvaluationSpec,
     runner: Runner,
     on_done: Callable[[dict[str, Any]], None] | None = None,
 ) -> list[dict[str, Any]]:
     """Run every unfinished (controller, movement); checkpoint each; return all results."""
-    keys = [(t.controller, t.source.index) for t in evaluation_tasks(spec)]
-    todo = evaluation_tasks(spec, skip=lambda c, i: _task_file(out_dir, c, i).exists())
+    keys = run_keys(spec)
+    todo = evaluation_tasks(spec, skip=lambda c, i: folder.done({"controller": c, "movement": i}))
 
     def record(result: RunRecord) -> None:
         rec = result.to_json()
-        write_json(_task_file(out_dir, result.controller, result.movement), rec)
+        folder.write({"controller": result.controller, "movement": result.movement}, rec)
         if on_done:
             on_done(rec)
 
     runner.run(todo, record)
-    return [read_checkpoint(_task_file(out_dir, c, i), "delete it to redo that run") for c, i in keys]
+    return folder.records(keys)
 
 
 def run_evaluation(
@@ -151,19 +130,19 @@ def run_evaluation(
     """The evaluation stage: prepare (or resume) ``out_dir``, run what is missing, write the
     report and the manifest (``config`` adds to the spec in it); return Table III."""
     started = time.time()
-    prepare_dir(out_dir, spec, force)
-    resumed = finished_runs(out_dir)
-    results = run_tasks(out_dir, spec, runner, on_done)
-    table = build_report(out_dir, metrics_frame(results), prediction_error_frame(results))
-    write_json(out_dir / "manifest.json", manifest(
-        {"evaluation": {k: v for k, v in spec.to_json().items() if k != "movements"}} | (config or {}),
-        seed=seed, wall_time_s=time.time() - started, resumed_runs=resumed, **runner.describe()))
+    with open_folder(out_dir, spec, force) as folder:
+        resumed = folder.finished_runs()
+        results = run_tasks(folder, spec, runner, on_done)
+        table = build_report(out_dir, metrics_frame(results), prediction_error_frame(results))
+        folder.write_manifest(
+            {"evaluation": {k: v for k, v in spec.to_json().items() if k != "movements"}} | (config or {}),
+            seed=seed, wall_time_s=time.time() - started, resumed_runs=resumed, **runner.describe())
     return table
 
 
 def finished_runs(out_dir: Path) -> int:
     """Runs already checkpointed in ``out_dir`` (for a progress bar that starts where it stopped)."""
-    return len(list((out_dir / "runs").glob("*.json"))) if (out_dir / "runs").is_dir() else 0
+    return RunFolder(EVALUATION, out_dir).finished_runs()
 
 
 # --------------------------------------------------------------------------- outputs
@@ -225,6 +204,11 @@ def report_from_dir(out_dir: Path) -> pd.DataFrame:
             row = int(np.flatnonzero(bad.to_numpy())[0])
             raise ConfigError(f"{path}: column {col}, row {row + 2}: '{metrics[col].iloc[row]}' is not a finite number")
         metrics[col] = values
+    twice = metrics.duplicated(["controller", "movement"])
+    if twice.any():
+        row = int(np.flatnonzero(twice.to_numpy())[0])
+        raise ConfigError(f"{path}: row {row + 2}: {metrics.controller.iloc[row]} movement {metrics.movement.iloc[row]:g} "
+                          "is listed twice; delete one of the rows")
     if not metrics["collided"].astype(str).str.lower().isin(["true", "false", "1", "0"]).all():
         raise ConfigError(f"{path}: column collided: expected True or False")
     metrics["collided"] = metrics["collided"].astype(str).str.lower().isin(["true", "1"])

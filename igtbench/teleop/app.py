@@ -11,7 +11,7 @@ from pathlib import Path
 from igtbench.control.qp import solver_output_silenced
 from igtbench.control.registry import check_names, load_params, make_controller
 from igtbench.experiments.metrics import load_metrics_config
-from igtbench.io import check_out_dir
+from igtbench.folder import check_out_dir
 from igtbench.model.config import ConfigError
 from igtbench.model.world import load_world
 from igtbench.sim.movements import MovementSettings
