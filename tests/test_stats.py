@@ -258,3 +258,98 @@ def test_markdown_counts_are_integers():
     rows = _md_rows(table_markdown(table_iii(big)))
     assert rows["Base mean"][len(METRICS)] == str(n)  # collisions
     assert rows["Base mean"][len(METRICS) + 1] == str(n)  # movements
+
+
+# --------------------------------------------------------------------------- paired tests
+
+
+def _paired_frame(n: int, shift: dict[str, float], collided_ref: int = 0, collided_new: int = 0,
+                  seed: int = 3) -> pd.DataFrame:
+    """Baseline and predictive on the same n movements; the predictive's metrics shifted by ``shift``."""
+    from igtbench.experiments.metrics import METRICS
+
+    rng = np.random.default_rng(seed)
+    rows = []
+    for m in range(n):
+        base = {k: 1.0 + rng.random() for k in METRICS}
+        rows.append({"controller": "baseline", "movement": m, **base, "collided": m < collided_ref})
+        rows.append({"controller": "predictive", "movement": m, **{k: v + shift.get(k, 0.0) for k, v in base.items()},
+                     "collided": m < collided_new})
+    frame = pd.DataFrame(rows)
+    return frame.sample(frac=1.0, random_state=1)  # the pairing must not depend on the row order
+
+
+def test_holm_known_values():
+    from igtbench.experiments.stats import holm
+
+    assert holm([0.01, 0.04, 0.03]) == pytest.approx([0.03, 0.06, 0.06])
+    assert holm([0.5, 0.01]) == pytest.approx([0.5, 0.02])
+    adjusted = holm([0.2, float("nan"), 0.01])
+    assert adjusted[0] == pytest.approx(0.2) and math.isnan(adjusted[1]) and adjusted[2] == pytest.approx(0.02)
+
+
+def test_paired_constant_shift_is_better_in_every_pair():
+    """d_ob lower by 1 cm in each of 10 pairs: better 10/0/0, mean diff exactly -0.01 with a
+    degenerate CI, rank-biserial +1, and the exact two-sided signed-rank p = 2 / 2^10."""
+    from igtbench.experiments.stats import paired_tests
+
+    paired = paired_tests(_paired_frame(10, {"d_ob_m": -0.01})).set_index("metric")
+    r = paired.loc["d_ob_m"]
+    assert (r.pairs, r.better, r.worse, r.tied) == (10, 10, 0, 0)
+    assert r.mean_diff == pytest.approx(-0.01) and r.ci_low == pytest.approx(-0.01) and r.ci_high == pytest.approx(-0.01)
+    assert r.rank_biserial == pytest.approx(1.0)
+    assert r.p_value == pytest.approx(2 / 2 ** 10)
+    # Holm over the six: the other five are tied everywhere (p = 1), so d_ob's p is multiplied by 6.
+    assert r.p_holm == pytest.approx(6 * 2 / 2 ** 10) and r.verdict == "better"
+    tied = paired.loc["f_vt_rad_s"]
+    assert (tied.tied, tied.p_value, tied.verdict) == (10, 1.0, "")
+
+
+def test_paired_direction_follows_the_metric():
+    """t_ob is better higher: a higher t_ob counts as better; a higher f_vs as worse."""
+    from igtbench.experiments.stats import paired_tests
+
+    paired = paired_tests(_paired_frame(12, {"t_ob_pct": 5.0, "f_vs_rad_s2": 0.2})).set_index("metric")
+    assert paired.loc["t_ob_pct", "better"] == 12 and paired.loc["t_ob_pct", "verdict"] == "better"
+    assert paired.loc["f_vs_rad_s2", "worse"] == 12 and paired.loc["f_vs_rad_s2", "verdict"] == "worse"
+    assert paired.loc["f_vs_rad_s2", "rank_biserial"] == pytest.approx(-1.0)
+
+
+def test_paired_ci_covers_a_noisy_true_shift():
+    """The 95 % interval of the mean paired difference covers the true shift in about 95 % of
+    repeated noisy experiments (200 of them, fixed seeds), and the shift is called worse."""
+    from igtbench.experiments.stats import paired_tests
+
+    frame = _paired_frame(30, {})
+    new = (frame.controller == "predictive").to_numpy()
+    covered, worse = 0, 0
+    for seed in range(200):
+        noisy = frame.copy()
+        noise = 0.05 + 0.02 * np.random.default_rng(seed).standard_normal(int(new.sum()))
+        noisy.loc[new, "f_ps_rad"] = noisy.loc[new, "f_ps_rad"] + noise
+        r = paired_tests(noisy).set_index("metric").loc["f_ps_rad"]
+        covered += r.ci_low < 0.05 < r.ci_high
+        worse += r.verdict == "worse"
+    assert 0.90 <= covered / 200 <= 0.99
+    assert worse == 200
+
+
+def test_mcnemar_on_collisions():
+    """5 movements collide with the baseline only, none with the predictive only: exact McNemar
+    p = 2 * 0.5^5; the collided row counts the discordant pairs."""
+    from igtbench.experiments.stats import paired_tests
+
+    r = paired_tests(_paired_frame(20, {}, collided_ref=5)).set_index("metric").loc["collided"]
+    assert (r.better, r.worse, r.tied) == (5, 0, 15)
+    assert r.p_value == pytest.approx(2 * 0.5 ** 5)
+    assert r.verdict == ""  # 0.0625 is not below 0.05
+    r = paired_tests(_paired_frame(20, {}, collided_ref=8)).set_index("metric").loc["collided"]
+    assert r.p_value == pytest.approx(2 * 0.5 ** 8) and r.verdict == "better"
+
+
+def test_unpaired_rows_are_left_out():
+    from igtbench.experiments.stats import paired_tests
+
+    frame = _paired_frame(10, {"d_ob_m": -0.01})
+    frame = frame[~((frame.controller == "predictive") & (frame.movement == 3))]
+    assert paired_tests(frame).set_index("metric").loc["d_ob_m", "pairs"] == 9

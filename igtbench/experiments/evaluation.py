@@ -27,7 +27,16 @@ from igtbench.experiments.prediction import (
     prediction_error_markdown,
     prediction_error_summary,
 )
-from igtbench.experiments.stats import REFERENCE, controller_order, table_iii, table_latex, table_markdown
+from igtbench.experiments.stats import (
+    REFERENCE,
+    controller_order,
+    paired_latex,
+    paired_markdown,
+    paired_tests,
+    table_iii,
+    table_latex,
+    table_markdown,
+)
 from igtbench.experiments.task import RunRecord, RunTask
 from igtbench.folder import RunFolder, Stage, controller_run_name
 from igtbench.io import write_atomic
@@ -156,7 +165,9 @@ def metrics_frame(results: list[dict[str, Any]]) -> pd.DataFrame:
 
 
 def build_report(out_dir: Path, metrics: pd.DataFrame, pe: pd.DataFrame, title: str = "Table III (simulation)") -> pd.DataFrame:
-    """Write metrics.csv, table.{csv,md,tex}, prediction_error.{csv,png}; return the table.
+    """Write metrics.csv, paired.{csv,md,tex} (the paired tests, primary), table.{csv,md,tex} (the
+    paper's Table III with its one-tailed Welch tests, for comparison), prediction_error.{csv,png};
+    return Table III.
     The tables are computed from metrics.csv as written, so ``igtbench report`` rebuilds them
     to the digit."""
     text = metrics.to_csv(index=False, float_format="%.9g")
@@ -165,6 +176,10 @@ def build_report(out_dir: Path, metrics: pd.DataFrame, pe: pd.DataFrame, title: 
     metrics["collided"] = metrics["collided"].astype(str).str.lower().isin(["true", "1"])
     write_atomic(out_dir / "prediction_error.csv", pe.to_csv(index=False, float_format="%.12g"))
     table = table_iii(metrics)
+    paired = paired_tests(metrics)
+    write_atomic(out_dir / "paired.csv", paired.to_csv(index=False, float_format="%.6g"))
+    write_atomic(out_dir / "paired.md", paired_markdown(paired, f"{title}: paired comparisons (primary)"))
+    write_atomic(out_dir / "paired.tex", paired_latex(paired, f"{title}: paired comparisons (primary)"))
     write_atomic(out_dir / "table.csv", table.to_csv(float_format="%.6g"))
     write_atomic(out_dir / "table.md", table_markdown(table, title))
     write_atomic(out_dir / "table.tex", table_latex(table))

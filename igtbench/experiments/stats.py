@@ -136,3 +136,114 @@ def table_markdown(table: pd.DataFrame, title: str = "Table III (simulation)") -
 def table_latex(table: pd.DataFrame, caption: str = "Mean performance metric values (standard deviation in brackets).") -> str:
     return Table(["", *table.columns], _cells(table), caption=caption,
                  latex_header=["", *[_header(c, True) for c in table.columns]]).latex()
+
+
+# --------------------------------------------------------------------------- paired tests
+
+def holm(p_values: list[float]) -> list[float]:
+    """Holm's step-down adjustment of a family of p-values (NaN stays NaN and is not counted)."""
+    idx = [i for i, p in enumerate(p_values) if not math.isnan(p)]
+    order = sorted(idx, key=lambda i: p_values[i])
+    out = [math.nan] * len(p_values)
+    running = 0.0
+    for rank, i in enumerate(order):
+        running = max(running, min(1.0, (len(order) - rank) * p_values[i]))
+        out[i] = running
+    return out
+
+
+def _signed_rank(better_by: np.ndarray) -> tuple[float, float]:
+    """Two-sided Wilcoxon signed-rank p-value of the paired differences ``better_by`` (positive:
+    the controller is better; zeros dropped) and the matched-pairs rank-biserial correlation
+    (+1: better in every pair that differs, -1: worse in every one)."""
+    nonzero = better_by[better_by != 0.0]
+    if len(nonzero) == 0:
+        return 1.0, 0.0
+    ranks = stats.rankdata(np.abs(nonzero))
+    w_plus, w_minus = float(ranks[nonzero > 0].sum()), float(ranks[nonzero < 0].sum())
+    p = float(stats.wilcoxon(nonzero, zero_method="wilcox", alternative="two-sided").pvalue)
+    return p, (w_plus - w_minus) / (w_plus + w_minus)
+
+
+def _mcnemar(controller: np.ndarray, reference: np.ndarray) -> tuple[float, int, int]:
+    """Exact McNemar test of a binary endpoint (True = the event, e.g. a collision): two-sided
+    p-value, and the discordant pairs (only the reference had it, only the controller had it)."""
+    only_ref = int(np.sum(reference & ~controller))
+    only_ctrl = int(np.sum(controller & ~reference))
+    n = only_ref + only_ctrl
+    p = 1.0 if n == 0 else float(stats.binomtest(min(only_ref, only_ctrl), n, 0.5).pvalue)
+    return p, only_ref, only_ctrl
+
+
+PAIRED_COLUMNS = ["controller", "reference", "metric", "pairs", "better", "worse", "tied", "mean_diff", "ci_low",
+                  "ci_high", "median_diff", "rank_biserial", "p_value", "p_holm", "verdict"]
+
+
+def paired_tests(metrics: pd.DataFrame, reference: str = REFERENCE, alpha: float = ALPHA) -> pd.DataFrame:
+    """Every controller against ``reference`` on the same movements (paired by ``movement``).
+
+    Per metric: the pairs, how many movements the controller is better / worse / tied on (in
+    the metric's direction), the mean paired difference (controller - reference) with its 95 %
+    t-interval, the median difference, the rank-biserial correlation (+1: better everywhere),
+    the two-sided Wilcoxon signed-rank p-value and its Holm adjustment over the six metrics; the
+    verdict is "better" or "worse" where the adjusted p is below ``alpha``. Collisions are a
+    binary endpoint: exact McNemar (better = fewer collisions), not in the Holm family.
+    """
+    order = controller_order(set(metrics.controller.astype(str)))
+    if reference not in order:
+        raise ValueError(f"the reference controller '{reference}' has no rows (controllers: {', '.join(order)})")
+    ref = metrics[metrics.controller == reference]
+    rows: list[dict[str, object]] = []
+    for c in (c for c in order if c != reference):
+        joined = metrics[metrics.controller == c].merge(ref, on="movement", how="inner", suffixes=("", "_ref"))
+        family: list[dict[str, object]] = []
+        for m in METRICS:
+            diff = (joined[m] - joined[f"{m}_ref"]).to_numpy(float)
+            better_by = diff if REGISTRY[m].higher_is_better else -diff
+            p, r = _signed_rank(better_by)
+            n = len(diff)
+            half = (float(stats.t.ppf(0.975, n - 1) * diff.std(ddof=1) / math.sqrt(n)) if n > 1 else math.nan)
+            family.append({"controller": c, "reference": reference, "metric": m, "pairs": n,
+                           "better": int(np.sum(better_by > 0)), "worse": int(np.sum(better_by < 0)),
+                           "tied": int(np.sum(better_by == 0)), "mean_diff": float(diff.mean()) if n else math.nan,
+                           "ci_low": float(diff.mean()) - half if n else math.nan,
+                           "ci_high": float(diff.mean()) + half if n else math.nan,
+                           "median_diff": float(np.median(diff)) if n else math.nan, "rank_biserial": r,
+                           "p_value": p})
+        for row, p_adj in zip(family, holm([float(f["p_value"]) for f in family]), strict=True):  # type: ignore[arg-type]
+            row["p_holm"] = p_adj
+            row["verdict"] = ("better" if float(row["rank_biserial"]) > 0 else "worse") if p_adj < alpha else ""  # type: ignore[arg-type]
+        rows += family
+        hit, hit_ref = joined["collided"].to_numpy(bool), joined["collided_ref"].to_numpy(bool)
+        p, only_ref, only_ctrl = _mcnemar(hit, hit_ref)
+        rows.append({"controller": c, "reference": reference, "metric": "collided", "pairs": len(hit),
+                     "better": only_ref, "worse": only_ctrl, "tied": len(hit) - only_ref - only_ctrl,
+                     "mean_diff": float(hit.mean() - hit_ref.mean()) if len(hit) else math.nan,
+                     "ci_low": math.nan, "ci_high": math.nan, "median_diff": math.nan, "rank_biserial": math.nan,
+                     "p_value": p, "p_holm": math.nan,
+                     "verdict": ("better" if only_ref > only_ctrl else "worse") if p < alpha else ""})
+    return pd.DataFrame(rows, columns=PAIRED_COLUMNS)
+
+
+def _paired_table(paired: pd.DataFrame, title: str) -> Table:
+    table = Table(["controller vs reference", "metric", "pairs", "better / worse / tied", "mean diff [95 % CI]",
+                   "median diff", "rank-biserial", "p (Wilcoxon / McNemar)", "p (Holm)", "verdict"], title=title,
+                  caption="Paired comparisons: Wilcoxon signed-rank, two-sided, Holm-adjusted over the six metrics; "
+                          "collisions by exact McNemar.")
+    for _, r in paired.iterrows():
+        metric = REGISTRY.get(str(r.metric))
+        unit = f" [{metric.unit}]" if metric else ""
+        ci = "" if math.isnan(r.ci_low) else f" [{number(r.ci_low)}, {number(r.ci_high)}]"
+        table.add(f"{_label(str(r.controller))} vs {_label(str(r.reference))}", f"{r.metric}{unit}", int(r.pairs),
+                  f"{int(r.better)} / {int(r.worse)} / {int(r.tied)}", f"{number(r.mean_diff)}{ci}",
+                  number(r.median_diff), "" if math.isnan(r.rank_biserial) else f"{r.rank_biserial:+.2f}",
+                  number(r.p_value), number(r.p_holm), r.verdict if isinstance(r.verdict, str) else "")
+    return table
+
+
+def paired_markdown(paired: pd.DataFrame, title: str = "Paired comparisons (primary)") -> str:
+    return _paired_table(paired, title).markdown()
+
+
+def paired_latex(paired: pd.DataFrame, title: str = "Paired comparisons (primary)") -> str:
+    return _paired_table(paired, title).latex()
