@@ -75,56 +75,112 @@ def point_model_params(params: ControllerParams, horizon: int) -> ControllerPara
     return params.model_copy(update={"N": horizon, "future_steps": future})
 
 
-def error_sums(errors: np.ndarray) -> dict[str, Any]:
-    return {"n": int(errors.shape[0]), "sum": errors.sum(axis=0).tolist(), "sumsq": (errors ** 2).sum(axis=0).tolist()}
+NEAR_M = 0.05  # Fig. 5 is also summarised over the steps whose true distance is below this
 
 
-def run_error_sums(world: World, traj: Trajectory, models: dict[str, PointModel]) -> dict[str, Any]:
-    """A run's Fig. 5 sums: its own point model on its plans, and each of ``models`` (name -> a
-    point model built with :func:`point_model_params`) replayed on the same plans."""
+def error_sums(errors: np.ndarray, true_m: np.ndarray, margin_m: float) -> dict[str, Any]:
+    """Per horizon step i, over a run's K steps: the sums that the summaries need (n, sum, sum
+    of squares, sum of absolute values, count of optimistic errors above ``margin_m``), over all
+    steps and over the steps whose true distance is below :data:`NEAR_M` (the "near" sums)."""
+    near = true_m < NEAR_M
+    optimistic = errors > margin_m  # predicts more clearance than there is, by more than the margin
+    return {"n": int(errors.shape[0]), "sum": errors.sum(axis=0).tolist(), "sumsq": (errors ** 2).sum(axis=0).tolist(),
+            "sumabs": np.abs(errors).sum(axis=0).tolist(), "optimistic": optimistic.sum(axis=0).tolist(),
+            "margin_m": float(margin_m),
+            "near": {"n": near.sum(axis=0).tolist(), "sum": np.where(near, errors, 0.0).sum(axis=0).tolist(),
+                     "sumsq": np.where(near, errors ** 2, 0.0).sum(axis=0).tolist(),
+                     "sumabs": np.where(near, np.abs(errors), 0.0).sum(axis=0).tolist(),
+                     "optimistic": (near & optimistic).sum(axis=0).tolist()}}
+
+
+def run_error_sums(world: World, traj: Trajectory, models: dict[str, PointModel], own_margin_m: float) -> dict[str, Any]:
+    """A run's Fig. 5 sums: its own point model on its plans (its margin ``own_margin_m``), and
+    each of ``models`` (name -> a point model built with :func:`point_model_params`) replayed on
+    the same plans (with its own controller's margin)."""
     true = true_plan_distances(world, traj)
     if traj.predicted_min_distance_m is None:
         raise ValueError(f"{traj.controller} has no distance model to score")
-    out = {traj.controller: error_sums(traj.predicted_min_distance_m - true)}
+    out = {traj.controller: error_sums(traj.predicted_min_distance_m - true, true, own_margin_m)}
     for name, model in models.items():
-        out[name] = error_sums(replayed_predictions(model, traj) - true)
+        out[name] = error_sums(replayed_predictions(model, traj) - true, true, model.prediction.problem.params.eps_ub)
     return out
 
 
+# The record's sums and their columns, over all steps and over the near ones.
+_SUMS = (("sum", "sum_error_m", "sum_error_near_m"), ("sumsq", "sum_sq_error_m2", "sum_sq_error_near_m2"),
+         ("sumabs", "sum_abs_error_m", "sum_abs_error_near_m"), ("optimistic", "optimistic", "optimistic_near"))
+PE_COLUMNS = ["controller", "points", "movement", "i", "n", "sum_error_m", "sum_sq_error_m2", "sum_abs_error_m",
+              "optimistic", "margin_m", "n_near", "sum_error_near_m", "sum_sq_error_near_m2", "sum_abs_error_near_m",
+              "optimistic_near"]
+
+
 def prediction_error_frame(results: list[dict[str, Any]]) -> pd.DataFrame:
-    """Per (controller whose plans, point model, movement, horizon step i): n, sum, sum of squares."""
+    """Per (controller whose plans, point model, movement, horizon step i): the sums of
+    :func:`error_sums` (columns :data:`PE_COLUMNS`; NaN where a record predates a sum)."""
     rows = []
     for r in results:
         for points, sums in (r.get("pe") or {}).items():
-            for i, (s, s2) in enumerate(zip(sums["sum"], sums["sumsq"], strict=False), start=1):
-                rows.append({"controller": r["controller"], "points": points, "movement": r["movement"], "i": i,
-                             "n": sums["n"], "sum_error_m": s, "sum_sq_error_m2": s2})
-    cols = ["controller", "points", "movement", "i", "n", "sum_error_m", "sum_sq_error_m2"]
-    return pd.DataFrame(rows, columns=cols).sort_values(["controller", "points", "movement", "i"]).reset_index(drop=True)
+            near = sums.get("near", {})
+            for i in range(len(sums["sum"])):
+                row: dict[str, Any] = {"controller": r["controller"], "points": points, "movement": r["movement"],
+                                       "i": i + 1, "n": sums["n"], "margin_m": sums.get("margin_m", np.nan),
+                                       "n_near": near["n"][i] if near else np.nan}
+                for key, col, near_col in _SUMS:
+                    row[col] = sums[key][i] if key in sums else np.nan
+                    row[near_col] = near[key][i] if near else np.nan
+                rows.append(row)
+    frame = pd.DataFrame(rows, columns=PE_COLUMNS)
+    return frame.sort_values(["controller", "points", "movement", "i"]).reset_index(drop=True)
 
 
 def prediction_error_summary(pe: pd.DataFrame) -> pd.DataFrame:
-    """Mean and sd of the error per (plans, point model, i) over every step of every movement."""
+    """Per (plans, point model, i), over every step of every movement: mean and sd of the error,
+    its mean absolute value and RMS, the rate of optimistic errors above the model's margin; and
+    the same over the steps whose true distance is below :data:`NEAR_M` (``*_near``)."""
     if "points" not in pe.columns:  # a folder written before the same-plans scoring
         pe = pe.assign(points=pe.controller)
-    g = pe.groupby(["controller", "points", "i"])[["n", "sum_error_m", "sum_sq_error_m2"]].sum().reset_index()
+    pe = pe.reindex(columns=PE_COLUMNS)  # a folder written before the absolute and near sums: NaN
+    sums = [c for c in PE_COLUMNS[4:] if c != "margin_m"]
+    g = pe.groupby(["controller", "points", "i"])[sums].sum(min_count=1).reset_index()
     g["mean_error_m"] = g.sum_error_m / g.n
     var = (g.sum_sq_error_m2 - g.n * g.mean_error_m ** 2) / np.maximum(g.n - 1, 1)
     g["sd_error_m"] = np.sqrt(np.maximum(var, 0.0))
-    return g[["controller", "points", "i", "n", "mean_error_m", "sd_error_m"]]
+    g["mae_m"] = g.sum_abs_error_m / g.n
+    g["rmse_m"] = np.sqrt(g.sum_sq_error_m2 / g.n)
+    g["optimistic_rate"] = g.optimistic / g.n
+    near = g.n_near.where(g.n_near > 0)
+    g["mean_error_near_m"] = g.sum_error_near_m / near
+    g["mae_near_m"] = g.sum_abs_error_near_m / near
+    g["rmse_near_m"] = np.sqrt(g.sum_sq_error_near_m2 / near)
+    g["optimistic_rate_near"] = g.optimistic_near / near
+    return g[["controller", "points", "i", "n", "mean_error_m", "sd_error_m", "mae_m", "rmse_m", "optimistic_rate",
+              "n_near", "mean_error_near_m", "mae_near_m", "rmse_near_m", "optimistic_rate_near"]]
+
+
+def _cm(v: float, signed: bool = False) -> str:
+    return "" if np.isnan(v) else (f"{100 * v:+.2f}" if signed else f"{100 * v:.2f}")
+
+
+def _pct(v: float) -> str:
+    return "" if np.isnan(v) else f"{100 * v:.1f}"
 
 
 def prediction_error_markdown(summary: pd.DataFrame) -> str:
-    """Mean (sd) error in cm at i = N/2 and i = N, for every (plans, point model) pair."""
-    table = Table(["plans of", "point model", "i = N/2 [cm]", "i = N [cm]"])
+    """At i = N/2 and i = N, for every (plans, point model) pair: the mean (sd) error, MAE and RMSE
+    in cm and the optimistic rate (errors above the model's margin) in %, over all steps and over
+    the steps within 5 cm of an obstacle."""
+    table = Table(["plans of", "point model", "i", "mean (sd) [cm]", "MAE [cm]", "RMSE [cm]", "optimistic [%]",
+                   "near: steps", "near: mean [cm]", "near: MAE [cm]", "near: optimistic [%]"],
+                  title=f"Fig. 5 summaries (optimistic: predicted minus true above the model's eps_ub; "
+                        f"near: true distance below {100 * NEAR_M:.0f} cm)")
     for (plans, points), s in summary.groupby(["controller", "points"], sort=False):
         n = int(s.i.max())
-        cells = []
+        own = " (own)" if plans == points else ""
         for i in (n // 2, n):
             r = s[s.i == i].iloc[0]
-            cells.append(f"{100 * r.mean_error_m:+.2f} ({100 * r.sd_error_m:.2f}), i = {i}")
-        own = " (own)" if plans == points else ""
-        table.add(plans, f"{points}{own}", *cells)
+            table.add(plans, f"{points}{own}", i, f"{_cm(r.mean_error_m, True)} ({_cm(r.sd_error_m)})", _cm(r.mae_m),
+                      _cm(r.rmse_m), _pct(r.optimistic_rate), "" if np.isnan(r.n_near) else int(r.n_near),
+                      _cm(r.mean_error_near_m, True), _cm(r.mae_near_m), _pct(r.optimistic_rate_near))
     return table.markdown()
 
 

@@ -15,6 +15,8 @@ import pickle
 from dataclasses import dataclass, field
 from typing import Any
 
+import numpy as np
+
 from igtbench.control.registry import load_plugins, plugin_files
 from igtbench.defaults import NEAR_OBSTACLE_M
 from igtbench.sim.simulator import SourceSpec
@@ -131,5 +133,5 @@ def run_task(task: RunTask) -> RunRecord:
 
         horizon = traj.plans.shape[1]
         models = {name: _point_model(name, params, horizon, task, world) for name, params in task.point_models.items()}
-        record.pe = run_error_sums(world, traj, models)
+        record.pe = run_error_sums(world, traj, models, float(getattr(ctrl.params, "eps_ub", np.nan)))
     return record

@@ -242,7 +242,8 @@ class HumanStudy:
         record = {"controller": p.controller, "movement": p.index, **trajectory_metrics(traj, self.d_min_m),
                   "participant": self.participant, "trial": p.trial, **outcome,
                   "participant_id": self.participant_id, "label": p.label,
-                  "pe": run_error_sums(self._replay_world, traj, self._models_for(p.controller, traj))}
+                  "pe": run_error_sums(self._replay_world, traj, self._models_for(p.controller, traj),
+                                       float(self.params[p.controller]["eps_ub"]))}
         self._save_trial(self.out_dir / "trials" / p.key, p, "finished")
         write_json(self.out_dir / "runs" / f"{p.key}.json", record)
         results = load_results(self.out_dir)
