@@ -353,3 +353,12 @@ def test_unpaired_rows_are_left_out():
     frame = _paired_frame(10, {"d_ob_m": -0.01})
     frame = frame[~((frame.controller == "predictive") & (frame.movement == 3))]
     assert paired_tests(frame).set_index("metric").loc["d_ob_m", "pairs"] == 9
+
+
+def test_rounding_level_differences_are_ties():
+    """Two controllers that solve the same QP differ in the last bits: tied, not better."""
+    from igtbench.experiments.stats import paired_difference
+
+    ref = np.array([0.1, 0.2, 0.3, 1e-17])
+    r = paired_difference(ref * (1 + 1e-15), ref, higher_is_better=False)
+    assert (r["better"], r["worse"], r["tied"], r["p_value"]) == (0, 0, 4, 1.0)

@@ -21,6 +21,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pandas as pd
 from pydantic import Field, ValidationError, field_validator, model_validator
 
@@ -28,6 +29,7 @@ from igtbench.control.controllers import ControllerParams
 from igtbench.control.registry import entry, names
 from igtbench.defaults import EXPERIMENTS_DIR, NEAR_OBSTACLE_M
 from igtbench.experiments.evaluation import EVALUATION, movement_records
+from igtbench.experiments.factorial import write_factorial_report
 from igtbench.experiments.metrics import METRICS
 from igtbench.experiments.parallel import Runner
 from igtbench.experiments.task import RunRecord, RunTask
@@ -83,6 +85,7 @@ class MovementSize(StrictModel):
 class QuickAblation(StrictModel):
     count: int = Field(2, ge=1)
     eps_ub: list[float] | None = None
+    N: list[int] | None = None
 
     @model_validator(mode="after")
     def _valid(self) -> QuickAblation:
@@ -102,16 +105,34 @@ def _check_margins(values: list[float], what: str) -> None:
 
 class AblationConfig(StrictModel):
     movements: MovementSize = Field(default_factory=MovementSize)
-    N: int = Field(16, ge=2, le=200)
+    N: int | list[int] = Field(16, description="the horizon, or a list of horizons (a factor of the design)")
     S: float = Field(1.8e5, gt=0.0)
     eps_ub: list[float] = Field(min_length=1)
     scenes: dict[str, Scene] = Field(min_length=1)
     variants: dict[str, Variant] = Field(min_length=1)
+    reference: str | None = Field(None, description="the variant every other is tested against (default: the first)")
     quick: QuickAblation = Field(default_factory=QuickAblation)
+
+    @property
+    def horizons(self) -> list[int]:
+        return [self.N] if isinstance(self.N, int) else list(self.N)
+
+    @property
+    def reference_variant(self) -> str:
+        return self.reference or next(iter(self.variants))
 
     @model_validator(mode="after")
     def _valid(self) -> AblationConfig:
         _check_margins(self.eps_ub, "eps_ub")
+        for what, ns in (("N", self.horizons), ("quick.N", self.quick.N or [])):
+            if (what == "N" and not ns) or any(not 2 <= n <= 200 for n in ns):
+                raise ValueError(f"{what}: horizons must be whole numbers in [2, 200], got {ns}")
+            try:
+                check_unique(ns, what)
+            except ValueError as err:
+                raise ValueError(str(err)) from None
+        if self.reference is not None and self.reference not in self.variants:
+            raise ValueError(f"reference: '{self.reference}' is not one of the variants ({', '.join(self.variants)})")
         for what, listed in (("scenes", self.scenes), ("variants", self.variants)):
             for name in listed:  # they name files and folders
                 try:
@@ -120,13 +141,13 @@ class AblationConfig(StrictModel):
                     raise ValueError(str(err)) from None
         for name, v in self.variants.items():
             try:
-                self.params_of(v, self.eps_ub[0])
+                self.params_of(v, self.eps_ub[0], self.horizons[0])
             except ValidationError as err:
                 raise ValueError(validation_message(err, f"variants.{name}.params")) from None
         return self
 
-    def params_of(self, variant: Variant, eps_ub: float) -> ControllerParams:
-        return ControllerParams.model_validate(variant.params | {"N": self.N, "S": self.S, "eps_ub": eps_ub})
+    def params_of(self, variant: Variant, eps_ub: float, horizon: int) -> ControllerParams:
+        return ControllerParams.model_validate(variant.params | {"N": horizon, "S": self.S, "eps_ub": eps_ub})
 
     def sized(self, quick: bool) -> AblationConfig:
         if not quick:
@@ -134,6 +155,8 @@ class AblationConfig(StrictModel):
         update: dict[str, Any] = {"movements": MovementSize(count=self.quick.count, seed=self.movements.seed)}
         if self.quick.eps_ub:
             update["eps_ub"] = self.quick.eps_ub
+        if self.quick.N:
+            update["N"] = self.quick.N
         return self.model_copy(update=update)
 
 
@@ -181,8 +204,10 @@ def plan(config_path: Path | str | None = None, quick: bool = False, d_min_m: fl
     cfg = cfg.sized(quick)
     scenes = _scene_paths(cfg, base, check)
     movements = movement_records(generate_movements(cfg.movements.count, cfg.movements.seed).movements)
-    keys = [{"scene": scene, "variant": vname, "controller": variant.controller, "eps_ub": eps, "movement": m["index"]}
-            for scene in scenes for vname, variant in cfg.variants.items() for eps in cfg.eps_ub for m in movements]
+    keys = [{"scene": scene, "variant": vname, "controller": variant.controller, "N": n, "eps_ub": eps,
+             "movement": m["index"]}
+            for scene in scenes for vname, variant in cfg.variants.items() for n in cfg.horizons for eps in cfg.eps_ub
+            for m in movements]
     return AblationPlan(cfg, scenes, _spec(cfg, base, movements, d_min_m), movements, keys)
 
 
@@ -207,21 +232,22 @@ def run_ablation(
         for key in p.keys:
             if not folder.done(key):
                 robot, scenario = p.scenes[key["scene"]]
-                params = cfg.params_of(cfg.variants[key["variant"]], key["eps_ub"])
-                tag = {k: key[k] for k in ("scene", "variant", "eps_ub", "movement")}
+                params = cfg.params_of(cfg.variants[key["variant"]], key["eps_ub"], key["N"])
+                tag = {k: key[k] for k in ("scene", "variant", "N", "eps_ub", "movement")} | {
+                    "d_lb": params.distance_lower_bound}
                 tasks.append(RunTask(key["controller"], params, source_from_json(movements[key["movement"]]), robot,
                                      scenario, d_min_m, point_models={}, tag=tag))
 
         def record(result: RunRecord) -> None:
             rec = result.to_json() | result.tag
-            folder.write({**result.tag, "controller": result.controller}, rec)
+            folder.write({k: v for k, v in result.tag.items() if k != "d_lb"} | {"controller": result.controller}, rec)
             if on_done:
                 on_done(rec)
 
         runner = runner or Runner()
         runner.run(tasks, record)
         runs = runs_frame(folder.records(p.keys))
-        table = write_ablation_report(out_dir, runs)
+        table = write_ablation_report(out_dir, runs, cfg.reference_variant)
         folder.write_manifest({"ablation": spec | {"movements": None}, "quick": quick}, seed=cfg.movements.seed,
                               wall_time_s=time.time() - started, **runner.describe(), runs=len(p.keys),
                               resumed_runs=len(p.keys) - len(tasks))
@@ -236,7 +262,7 @@ def check_scenes(config_path: Path | str | None = None) -> None:
 
 def n_runs(config_path: Path | str | None = None, quick: bool = False) -> int:
     cfg = load_ablation_config(config_path)[0].sized(quick)
-    return len(cfg.scenes) * len(cfg.variants) * len(cfg.eps_ub) * cfg.movements.count
+    return len(cfg.scenes) * len(cfg.variants) * len(cfg.horizons) * len(cfg.eps_ub) * cfg.movements.count
 
 
 # --------------------------------------------------------------------------- outputs
@@ -248,9 +274,11 @@ def runs_frame(results: list[dict[str, Any]]) -> pd.DataFrame:
     for r in results:
         pe = r["pe"][r["controller"]]
         half = len(pe["sum"]) // 2
-        rows.append({"scene": r["scene"], "variant": r["variant"], "eps_ub_m": r["eps_ub"], "movement": r["movement"],
+        rows.append({"scene": r["scene"], "variant": r["variant"], "N": r["N"], "eps_ub_m": r["eps_ub"],
+                     "movement": r["movement"], "d_lb_m": r.get("d_lb", r["eps_ub"]),
                      **{k: r[k] for k in (*METRICS, "collided", "qp_failures", "qp_fallbacks", "min_distance_m",
                                           "point_switches")},
+                     "qp_failure_episodes": r.get("qp_failure_episodes", np.nan),
                      "pe_half_cm": 100.0 * pe["sum"][half - 1] / pe["n"]})
     return pd.DataFrame(rows)
 
@@ -258,7 +286,7 @@ def runs_frame(results: list[dict[str, Any]]) -> pd.DataFrame:
 def ablation_table(runs: pd.DataFrame) -> pd.DataFrame:
     """Means per (scene, variant, eps_ub); collisions and QP failures are counts, min_d_ob_m the
     closest approach of any movement."""
-    g = runs.groupby(["scene", "variant", "eps_ub_m"], sort=False)
+    g = runs.groupby(["scene", "variant", "N", "eps_ub_m"], sort=False)
     table = g[[*METRICS, "point_switches", "pe_half_cm"]].mean()
     table.insert(0, "collisions", g["collided"].sum().astype(int))
     table.insert(2, "min_d_ob_m", g["min_distance_m"].min())
@@ -269,7 +297,7 @@ def ablation_table(runs: pd.DataFrame) -> pd.DataFrame:
 
 
 def _cell(v: Any, col: str) -> str:
-    if col in ("collisions", "qp_failures", "qp_fallbacks", "movements"):
+    if col in ("collisions", "qp_failures", "qp_fallbacks", "movements", "N"):
         return str(int(v))
     if isinstance(v, float) and math.isnan(v):
         return ""
@@ -310,8 +338,10 @@ def ablation_figure(table: pd.DataFrame, path: Path) -> None:
     for j, scene in enumerate(scenes):
         for i, (col, label) in enumerate(panels):
             ax = axes[i][j]
-            for v, (variant, rows) in enumerate(table[table.scene == scene].groupby("variant", sort=False)):
-                ax.plot(rows.eps_ub_m, rows[col], styles[v % len(styles)], label=variant, ms=4)
+            lines = table[table.scene == scene].groupby(["variant", "N"], sort=False)
+            for v, ((variant, n), rows) in enumerate(lines):
+                label = variant if table.N.nunique() == 1 else f"{variant}, N = {n}"
+                ax.plot(rows.eps_ub_m, rows[col], styles[v % len(styles)], label=label, ms=4)
             ax.set_xscale("log")
             ax.set_xticks(sorted(set(table.eps_ub_m)), [f"{v:g}" for v in sorted(set(table.eps_ub_m))], fontsize=7)
             ax.minorticks_off()
@@ -327,8 +357,11 @@ def ablation_figure(table: pd.DataFrame, path: Path) -> None:
     save(fig, path)
 
 
-def write_ablation_report(out_dir: Path, runs: pd.DataFrame) -> pd.DataFrame:
+def write_ablation_report(out_dir: Path, runs: pd.DataFrame, reference: str) -> pd.DataFrame:
+    """runs.csv, the means (ablation.*), and the paired factorial against ``reference`` (factorial.*)."""
     write_atomic(out_dir / "runs.csv", runs.to_csv(index=False, float_format="%.9g"))
+    if runs.variant.nunique() > 1:
+        write_factorial_report(out_dir, runs, reference)
     table = ablation_table(runs)
     write_atomic(out_dir / "ablation.csv", table.to_csv(index=False, float_format="%.9g"))
     write_atomic(out_dir / "ablation.md", ablation_markdown(table))
@@ -348,4 +381,4 @@ def rebuild_report(out_dir: Path, config_path: Path | str | None = None, quick: 
                    d_min_m: float = NEAR_OBSTACLE_M) -> pd.DataFrame:
     """The outputs again from the checked checkpoints of a finished ablation."""
     p = plan(config_path, quick, d_min_m, check=False)
-    return write_ablation_report(out_dir, runs_frame(RunFolder(ABLATION, out_dir).records(p.keys)))
+    return write_ablation_report(out_dir, runs_frame(RunFolder(ABLATION, out_dir).records(p.keys)), p.cfg.reference_variant)

@@ -194,8 +194,16 @@ def computation_time(step_ms: np.ndarray) -> float:
     return float(np.mean(step_ms))
 
 
+def failure_episodes(success: np.ndarray) -> int:
+    """Maximal runs of consecutive failed optimisations (a controller that fails for 30 steps in a
+    row has one episode: what a collision after a QP failure follows)."""
+    failed = ~np.asarray(success, dtype=bool)
+    return int(np.sum(failed[1:] & ~failed[:-1]) + (failed[0] if len(failed) else 0))
+
+
 def trajectory_metrics(traj: Trajectory, d_min_m: float = NEAR_OBSTACLE_M) -> dict[str, float | int | bool]:
-    """The six metrics plus collided, qp_failures, min_distance_m and point_switches of one run."""
+    """The six metrics plus collided, qp_failures, min_distance_m and point_switches of one run
+    (the columns of metrics.csv), and qp_failure_episodes (for the ablation's endpoints)."""
     return {
         **{name: metric.compute(traj, d_min_m) for name, metric in REGISTRY.items()},
         "collided": traj.collided,
@@ -203,6 +211,7 @@ def trajectory_metrics(traj: Trajectory, d_min_m: float = NEAR_OBSTACLE_M) -> di
         "qp_fallbacks": traj.qp_fallbacks,
         "min_distance_m": traj.min_distance_m,
         "point_switches": point_switches(traj.points_link, traj.point_distances_m, traj.n_current_points),
+        "qp_failure_episodes": failure_episodes(traj.success),
     }
 
 

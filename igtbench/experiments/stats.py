@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -19,6 +20,7 @@ from igtbench.experiments.metrics import HIGHER_IS_BETTER, METRICS, REGISTRY
 from igtbench.report.tables import Table, latex_text, number
 
 ALPHA = 0.05
+TIE_REL, TIE_ABS = 1e-9, 1e-15  # paired values this close are tied (rounding, not an effect)
 REFERENCE = "baseline"  # the controller every other one is tested against, by default
 
 
@@ -179,49 +181,71 @@ PAIRED_COLUMNS = ["controller", "reference", "metric", "pairs", "better", "worse
                   "ci_high", "median_diff", "rank_biserial", "p_value", "p_holm", "verdict"]
 
 
+def paired_difference(controller: np.ndarray, reference: np.ndarray, higher_is_better: bool) -> dict[str, Any]:
+    """One continuous endpoint on paired runs: pairs, better / worse / tied counts (in the
+    endpoint's direction; equal to rounding, :data:`TIE_REL`, counts as tied), the mean
+    difference (controller - reference) with its 95 % t-interval, the median difference, the
+    rank-biserial correlation (+1: better in every pair that differs) and the two-sided Wilcoxon
+    signed-rank p-value."""
+    a, b = np.asarray(controller, float), np.asarray(reference, float)
+    diff = a - b
+    # Differences at the level of rounding are ties: two controllers whose extra constraints are
+    # inactive solve the same QP, and differ in the last bits only.
+    diff = np.where(np.abs(diff) <= TIE_REL * np.maximum(np.abs(a), np.abs(b)) + TIE_ABS, 0.0, diff)
+    better_by = diff if higher_is_better else -diff
+    p, r = _signed_rank(better_by)
+    n = len(diff)
+    mean = float(diff.mean()) if n else math.nan
+    half = float(stats.t.ppf(0.975, n - 1) * diff.std(ddof=1) / math.sqrt(n)) if n > 1 else math.nan
+    return {"pairs": n, "better": int(np.sum(better_by > 0)), "worse": int(np.sum(better_by < 0)),
+            "tied": int(np.sum(better_by == 0)), "mean_diff": mean, "ci_low": mean - half, "ci_high": mean + half,
+            "median_diff": float(np.median(diff)) if n else math.nan, "rank_biserial": r, "p_value": p}
+
+
+def binary_difference(controller: np.ndarray, reference: np.ndarray) -> dict[str, Any]:
+    """One binary endpoint (True = the event: a collision, a breach) on paired runs: exact McNemar
+    on the discordant pairs; better = only the reference had the event."""
+    hit, hit_ref = np.asarray(controller, bool), np.asarray(reference, bool)
+    p, only_ref, only_ctrl = _mcnemar(hit, hit_ref)
+    n = len(hit)
+    return {"pairs": n, "better": only_ref, "worse": only_ctrl, "tied": n - only_ref - only_ctrl,
+            "mean_diff": float(hit.mean() - hit_ref.mean()) if n else math.nan, "ci_low": math.nan,
+            "ci_high": math.nan, "median_diff": math.nan, "rank_biserial": math.nan, "p_value": p}
+
+
+def verdict(row: dict[str, Any], p: float, alpha: float = ALPHA) -> str:
+    """"better" or "worse" where ``p`` (adjusted) is below ``alpha``: by the sign of the
+    rank-biserial correlation (a binary endpoint: of the discordant pairs); else ""."""
+    if math.isnan(p) or p >= alpha:
+        return ""
+    r = row["rank_biserial"]
+    lean = r if not math.isnan(r) else row["better"] - row["worse"]
+    return "better" if lean > 0 else "worse"
+
+
 def paired_tests(metrics: pd.DataFrame, reference: str = REFERENCE, alpha: float = ALPHA) -> pd.DataFrame:
     """Every controller against ``reference`` on the same movements (paired by ``movement``).
 
-    Per metric: the pairs, how many movements the controller is better / worse / tied on (in
-    the metric's direction), the mean paired difference (controller - reference) with its 95 %
-    t-interval, the median difference, the rank-biserial correlation (+1: better everywhere),
-    the two-sided Wilcoxon signed-rank p-value and its Holm adjustment over the six metrics; the
-    verdict is "better" or "worse" where the adjusted p is below ``alpha``. Collisions are a
-    binary endpoint: exact McNemar (better = fewer collisions), not in the Holm family.
+    Per metric (:func:`paired_difference`), with the Wilcoxon p-values Holm-adjusted over the six
+    metrics; the verdict is "better" or "worse" where the adjusted p is below ``alpha``.
+    Collisions are a binary endpoint (:func:`binary_difference`), not in the Holm family.
     """
     order = controller_order(set(metrics.controller.astype(str)))
     if reference not in order:
         raise ValueError(f"the reference controller '{reference}' has no rows (controllers: {', '.join(order)})")
     ref = metrics[metrics.controller == reference]
-    rows: list[dict[str, object]] = []
+    rows: list[dict[str, Any]] = []
     for c in (c for c in order if c != reference):
         joined = metrics[metrics.controller == c].merge(ref, on="movement", how="inner", suffixes=("", "_ref"))
-        family: list[dict[str, object]] = []
-        for m in METRICS:
-            diff = (joined[m] - joined[f"{m}_ref"]).to_numpy(float)
-            better_by = diff if REGISTRY[m].higher_is_better else -diff
-            p, r = _signed_rank(better_by)
-            n = len(diff)
-            half = (float(stats.t.ppf(0.975, n - 1) * diff.std(ddof=1) / math.sqrt(n)) if n > 1 else math.nan)
-            family.append({"controller": c, "reference": reference, "metric": m, "pairs": n,
-                           "better": int(np.sum(better_by > 0)), "worse": int(np.sum(better_by < 0)),
-                           "tied": int(np.sum(better_by == 0)), "mean_diff": float(diff.mean()) if n else math.nan,
-                           "ci_low": float(diff.mean()) - half if n else math.nan,
-                           "ci_high": float(diff.mean()) + half if n else math.nan,
-                           "median_diff": float(np.median(diff)) if n else math.nan, "rank_biserial": r,
-                           "p_value": p})
-        for row, p_adj in zip(family, holm([float(f["p_value"]) for f in family]), strict=True):  # type: ignore[arg-type]
-            row["p_holm"] = p_adj
-            row["verdict"] = ("better" if float(row["rank_biserial"]) > 0 else "worse") if p_adj < alpha else ""  # type: ignore[arg-type]
+        family = [{"controller": c, "reference": reference, "metric": m,
+                   **paired_difference(joined[m].to_numpy(), joined[f"{m}_ref"].to_numpy(), REGISTRY[m].higher_is_better)}
+                  for m in METRICS]
+        for row, p_adj in zip(family, holm([row["p_value"] for row in family]), strict=True):
+            row["p_holm"], row["verdict"] = p_adj, verdict(row, p_adj, alpha)
         rows += family
-        hit, hit_ref = joined["collided"].to_numpy(bool), joined["collided_ref"].to_numpy(bool)
-        p, only_ref, only_ctrl = _mcnemar(hit, hit_ref)
-        rows.append({"controller": c, "reference": reference, "metric": "collided", "pairs": len(hit),
-                     "better": only_ref, "worse": only_ctrl, "tied": len(hit) - only_ref - only_ctrl,
-                     "mean_diff": float(hit.mean() - hit_ref.mean()) if len(hit) else math.nan,
-                     "ci_low": math.nan, "ci_high": math.nan, "median_diff": math.nan, "rank_biserial": math.nan,
-                     "p_value": p, "p_holm": math.nan,
-                     "verdict": ("better" if only_ref > only_ctrl else "worse") if p < alpha else ""})
+        collided = binary_difference(joined["collided"].to_numpy(), joined["collided_ref"].to_numpy())
+        rows.append({"controller": c, "reference": reference, "metric": "collided", **collided, "p_holm": math.nan,
+                     "verdict": verdict(collided, collided["p_value"], alpha)})
     return pd.DataFrame(rows, columns=PAIRED_COLUMNS)
 
 

@@ -1,0 +1,69 @@
+"""The paired factorial's analysis on constructed runs with known answers: cells, the reference,
+McNemar on collisions and breaches, Holm per endpoint over all cells, and the report files."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from igtbench.experiments.factorial import BREACH_TOL_M, factorial_tests, with_endpoints, write_factorial_report
+from igtbench.experiments.metrics import METRICS
+
+
+def _runs(n_movements: int = 12) -> pd.DataFrame:
+    """Two scenes x two N x one margin; variants ref and new. In scene 'a' at N = 4 the reference
+    collides in 8 movements and breaches its 1 cm margin in 10, the new variant in none; every
+    other cell is identical between the two."""
+    rng = np.random.default_rng(0)
+    rows = []
+    for scene in ("a", "b"):
+        for n in (4, 16):
+            for m in range(n_movements):
+                base = {k: 1.0 + rng.random() for k in METRICS}
+                for variant in ("ref", "new"):
+                    hit = scene == "a" and n == 4 and variant == "ref"
+                    min_d = -0.01 if hit and m < 8 else (0.005 if hit and m < 10 else 0.02)
+                    rows.append({"scene": scene, "variant": variant, "N": n, "eps_ub_m": 0.01, "movement": m,
+                                 "d_lb_m": 0.01, **base, "collided": min_d < 0.0, "min_distance_m": min_d,
+                                 "qp_failures": 0, "qp_fallbacks": 0, "point_switches": 1,
+                                 "qp_failure_episodes": 2 if hit else 0, "pe_half_cm": 0.0})
+    return pd.DataFrame(rows)
+
+
+def test_endpoints():
+    runs = with_endpoints(_runs())
+    hit = runs[(runs.scene == "a") & (runs.N == 4) & (runs.variant == "ref")]
+    assert hit.breach.sum() == 10 and hit.collided.sum() == 8
+    assert hit.breach_depth_m.max() == pytest.approx(0.02)
+    edge = runs.assign(min_distance_m=0.01 - BREACH_TOL_M / 2)
+    assert not with_endpoints(edge).breach.any()  # within the tolerance: no breach
+
+
+def test_mcnemar_and_holm_over_cells():
+    tests = factorial_tests(_runs(), "ref").set_index(["scene", "N", "endpoint"])
+    coll = tests.loc[("a", 4, "collided")]
+    assert (coll.better, coll.worse, coll.tied) == (8, 0, 4)
+    assert coll.p_value == pytest.approx(2 * 0.5 ** 8)
+    # Four cells in the collided family: three with p = 1, so Holm multiplies by 4.
+    assert coll.p_holm == pytest.approx(4 * 2 * 0.5 ** 8) and coll.verdict == "better"
+    breach = tests.loc[("a", 4, "breach")]
+    assert (breach.better, breach.p_value) == (10, pytest.approx(2 * 0.5 ** 10))
+    assert breach.verdict == "better"
+    for cell in (("a", 16), ("b", 4), ("b", 16)):
+        row = tests.loc[(*cell, "collided")]
+        assert (row.better, row.worse, row.p_value, row.verdict) == (0, 0, 1.0, "")
+    closest = tests.loc[("a", 4, "min_distance_m")]
+    assert closest.better == 10 and closest.verdict == "better"  # higher closest approach is better
+    episodes = tests.loc[("a", 4, "qp_failure_episodes")]
+    assert episodes.better == 12 and episodes.median_diff == pytest.approx(-2.0)
+
+
+def test_report_files(tmp_path: Path):
+    write_factorial_report(tmp_path, _runs(), "ref")
+    text = (tmp_path / "factorial.md").read_text()
+    assert "| a | 4 | 0.01 | new vs ref | 0 : 8 (p 0.031)* | 0 : 10 (p 7.81e-03)* |" in text
+    assert (tmp_path / "factorial_collided.png").stat().st_size > 0
+    assert len(pd.read_csv(tmp_path / "factorial.csv")) == 4 * (2 + len(METRICS) + 3)
