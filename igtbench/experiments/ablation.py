@@ -287,7 +287,9 @@ def ablation_table(runs: pd.DataFrame) -> pd.DataFrame:
     """Means per (scene, variant, eps_ub); collisions and QP failures are counts, min_d_ob_m the
     closest approach of any movement."""
     g = runs.groupby(["scene", "variant", "N", "eps_ub_m"], sort=False)
-    table = g[[*METRICS, "point_switches", "pe_half_cm"]].mean()
+    # Every metric but the computation time, which varies from run to run (the bench measures it):
+    # the same config gives the same table to the digit.
+    table = g[[*(m for m in METRICS if m != "t_c_ms"), "point_switches", "pe_half_cm"]].mean()
     table.insert(0, "collisions", g["collided"].sum().astype(int))
     table.insert(2, "min_d_ob_m", g["min_distance_m"].min())
     table["qp_failures"] = g["qp_failures"].sum().astype(int)

@@ -59,15 +59,14 @@ class RunRecord:
     movement: int
     metrics: dict[str, Any]
     outcome: dict[str, Any] | None = None  # operator trials: participant, trial, reached, time_to_target_s, ...
-    pe: dict[str, Any] | None = None  # Fig. 5: point model -> {n, sum, sumsq}
+    pe: dict[str, Any] | None = None  # Fig. 5: point model -> its error sums (prediction.error_sums)
     tag: dict[str, Any] = field(default_factory=dict)
 
     def to_json(self) -> dict[str, Any]:
         """The checkpoint's content: one flat object (metrics.csv's row, plus ``pe``)."""
         out: dict[str, Any] = {"controller": self.controller, "movement": self.movement, **self.metrics,
                                **(self.outcome or {})}
-        if self.pe is not None:
-            out["pe"] = self.pe
+        out["pe"] = self.pe if self.pe is not None else {}  # {}: no point model scored (none asked, or none to score)
         return out
 
 
