@@ -7,6 +7,7 @@ value becomes a :class:`ConfigError` whose one-line message names the file and t
 from __future__ import annotations
 
 import json
+import re
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Annotated, Any, TypeVar
@@ -23,6 +24,16 @@ from pydantic import (
 )
 
 from igtbench.defaults import CONFIG_DIR
+from igtbench.model.limits import (
+    MAX_CONFIG_BYTES,
+    MAX_COORD_M,
+    MAX_HULL_VERTICES,
+    MAX_HULLS,
+    MAX_HULLS_PER_LINK,
+    MAX_OBSTACLES,
+    MAX_YAML_DEPTH,
+    MAX_YAML_NODES,
+)
 
 DEFAULT_ROBOT = CONFIG_DIR / "robot" / "carm.yaml"
 DEFAULT_SCENARIO = CONFIG_DIR / "scenario" / "clinical.yaml"
@@ -31,10 +42,8 @@ DEFAULT_SCENARIO = CONFIG_DIR / "scenario" / "clinical.yaml"
 TABLE_ROBOT = CONFIG_DIR / "robot" / "carm_sid_max.yaml"
 TABLE_SCENARIO = CONFIG_DIR / "scenario" / "table.yaml"
 
-# Limits on magnitudes: a scene of a medical robot fits in 100 m; beyond, a value is a typo (and
-# coordinates of 1e300 broke the hull computation).
-MAX_COORD_M = 100.0
-MAX_HULL_VERTICES = 10_000  # convex hulls are built once, but a million vertices took minutes
+# Limits on sizes and magnitudes (igtbench/model/limits.py): a scene of a medical robot fits in
+# 100 m; beyond, a value is a typo (and coordinates of 1e300 broke the hull computation).
 Coord = Annotated[float, Field(ge=-MAX_COORD_M, le=MAX_COORD_M)]
 Vec3 = tuple[Coord, Coord, Coord]
 PositiveFloat = Annotated[float, Field(gt=0.0, le=MAX_COORD_M)]
@@ -181,6 +190,8 @@ class LinkSpec(StrictModel):
 
     @model_validator(mode="after")
     def _unique(self) -> LinkSpec:
+        if len(self.hulls) > MAX_HULLS_PER_LINK:
+            raise ValueError(f"hulls: {len(self.hulls)} hulls, more than MAX_HULLS_PER_LINK = {MAX_HULLS_PER_LINK}")
         _refuse_duplicates([h.name for h in self.hulls], "hull names")
         return self
 
@@ -230,6 +241,9 @@ class RobotSpec(StrictModel):
         if len(set(names)) != len(names):
             raise ValueError("link names must be unique")
         _refuse_duplicates([j.name for j in self.joints], "joint names")
+        total = sum(len(link.hulls) for link in self.links)
+        if total > MAX_HULLS:
+            raise ValueError(f"links: {total} hulls in all, more than MAX_HULLS = {MAX_HULLS}")
         if self.end_effector not in names:
             raise ValueError(f"end_effector '{self.end_effector}' is not one of the links {names}")
         sid = self.source_image_distance
@@ -256,6 +270,8 @@ class ScenarioSpec(StrictModel):
 
     @model_validator(mode="after")
     def _unique(self) -> ScenarioSpec:
+        if len(self.obstacles) > MAX_OBSTACLES:
+            raise ValueError(f"obstacles: {len(self.obstacles)} obstacles, more than MAX_OBSTACLES = {MAX_OBSTACLES}")
         _refuse_duplicates([o.name for o in self.obstacles], "obstacle names")
         return self
 
@@ -301,11 +317,54 @@ def validated(model: type[M], data: dict[str, Any], source: str, options: Mappin
         raise ConfigError(validation_message(err, source, options)) from None
 
 
-MAX_CONFIG_BYTES = 20_000_000  # a config or movements file larger than this is refused unread
+class _Refused(yaml.YAMLError):
+    """A YAML file over one of the parsing limits; the message names the limit."""
 
 
 class _UniqueKeyLoader(yaml.SafeLoader):
-    """YAML's safe loader, refusing a mapping that repeats a key (YAML keeps the last silently)."""
+    """YAML's safe loader, refusing a mapping that repeats a key (YAML keeps the last silently),
+    nesting deeper than MAX_YAML_DEPTH and, with aliases expanded, more than MAX_YAML_NODES
+    values (an alias bomb). Numbers are read as YAML 1.2 (and JSON) read them: ``1e-3``,
+    ``1.8e5``, ``1E5`` and ``.5`` are floats (YAML 1.1 wants a dot and a signed exponent)."""
+
+    _depth = 0
+
+    def compose_node(self, parent: Any, index: Any) -> Any:
+        self._depth += 1
+        try:
+            if self._depth > MAX_YAML_DEPTH:
+                mark = self.peek_event().start_mark
+                raise _Refused(f"nested more than MAX_YAML_DEPTH = {MAX_YAML_DEPTH} levels (line {mark.line + 1})")
+            return super().compose_node(parent, index)
+        finally:
+            self._depth -= 1
+
+    def get_single_node(self) -> Any:
+        node = super().get_single_node()
+        if node is not None:
+            _count_nodes(node, {}, set())
+        return node
+
+
+def _count_nodes(node: yaml.Node, sizes: dict[int, int], open_: set[int]) -> int:
+    """The number of values under ``node`` with every alias expanded (each shared node counted
+    once per reference); over MAX_YAML_NODES it is refused."""
+    key = id(node)
+    if key in sizes:
+        return sizes[key]
+    if key in open_:
+        raise _Refused("an alias refers to a value that contains it (a recursive alias)")
+    open_.add(key)
+    n = 1
+    if isinstance(node, yaml.SequenceNode):
+        n += sum(_count_nodes(child, sizes, open_) for child in node.value)
+    elif isinstance(node, yaml.MappingNode):
+        n += sum(_count_nodes(k, sizes, open_) + _count_nodes(v, sizes, open_) for k, v in node.value)
+    open_.discard(key)
+    if n > MAX_YAML_NODES:
+        raise _Refused(f"more than MAX_YAML_NODES = {MAX_YAML_NODES} values with its aliases expanded (an alias bomb?)")
+    sizes[key] = n
+    return n
 
 
 def _unique_mapping(loader: _UniqueKeyLoader, node: yaml.MappingNode, deep: bool = False) -> dict:
@@ -319,6 +378,10 @@ def _unique_mapping(loader: _UniqueKeyLoader, node: yaml.MappingNode, deep: bool
 
 
 _UniqueKeyLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _unique_mapping)
+# After YAML 1.1's int and float forms (so 16 stays an int): YAML 1.2's core-schema floats.
+_UniqueKeyLoader.add_implicit_resolver(
+    "tag:yaml.org,2002:float", re.compile(r"^[-+]?(?:\.[0-9]+|[0-9]+(?:\.[0-9]*)?)(?:[eE][-+]?[0-9]+)?$"),
+    list("-+0123456789."))
 
 
 def read_yaml(path: Path | str) -> Any:
@@ -329,7 +392,8 @@ def read_yaml(path: Path | str) -> Any:
         if not p.is_file():
             raise ConfigError(f"{p}: file not found")
         if p.stat().st_size > MAX_CONFIG_BYTES:
-            raise ConfigError(f"{p}: larger than {MAX_CONFIG_BYTES // 1_000_000} MB; not a config file")
+            raise ConfigError(f"{p}: {p.stat().st_size} bytes, larger than MAX_CONFIG_BYTES = {MAX_CONFIG_BYTES}; "
+                              "not a config file")
         text = p.read_text(encoding="utf-8")
     except UnicodeDecodeError as exc:
         raise ConfigError(f"{p}: not UTF-8 text (byte {exc.start})") from None
@@ -337,6 +401,8 @@ def read_yaml(path: Path | str) -> Any:
         raise ConfigError(f"{p}: cannot read ({exc.strerror or exc})") from None
     try:
         return yaml.load(text, Loader=_UniqueKeyLoader)  # noqa: S506 (a SafeLoader)
+    except _Refused as exc:
+        raise ConfigError(f"{p}: {exc}") from None
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f" (line {mark.line + 1})" if mark is not None else ""

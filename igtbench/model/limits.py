@@ -1,0 +1,50 @@
+"""The limits on input sizes and magnitudes, in one place.
+
+Each bounds the work one input can ask for (parse time, hull count, run count, simulated time),
+or refuses a magnitude that is a typo rather than a setting. Every error that a limit raises
+names the limit, e.g. ``more than MAX_OBSTACLES = 256 obstacles``, so the constant is found here.
+"""
+
+from __future__ import annotations
+
+# ---- parsing (every YAML config and movement file)
+# Size: the pure-Python YAML parser reads the densest YAML (a flow list of one-digit numbers,
+# nested lists) at about 90 kB/s on a loaded 2-core machine; at this size any accepted file
+# parses, validated, in under 2 s (docs/reliability.md gives the measurement).
+MAX_CONFIG_BYTES = 100_000
+MAX_YAML_DEPTH = 32  # nested lists and mappings (the shipped configs nest 8 deep)
+MAX_YAML_NODES = 200_000  # values after expanding aliases (an "alias bomb" expands 9 levels of 9 to 4e8)
+
+# ---- geometry
+MAX_COORD_M = 100.0  # a scene of a medical robot fits in 100 m
+MAX_HULL_VERTICES = 10_000  # per hull
+MAX_HULLS_PER_LINK = 64
+MAX_HULLS = 256  # over all links of a robot (the C-arm has 14)
+MAX_OBSTACLES = 256  # in a scenario (the clinical scene has 8)
+
+# ---- movements
+MAX_SEGMENTS = 1000  # step inputs per movement
+MAX_MOVEMENT_DURATION_S = 600.0  # one movement (the paper's: 10 s)
+MAX_MOVEMENTS = 100_000  # in a set
+MAX_SET_DURATION_S = 100_000.0  # all movements of a set together (the evaluation's: 600 s)
+
+# ---- tuning
+MAX_TUNING_CALLS = 1000  # objective evaluations (the paper's: 40)
+MAX_RANDOM_STATE = 2**32 - 1  # the optimiser's seed (numpy's range)
+MAX_SEED = 2**63 - 1  # seeds of generated movements, populations and targets
+
+# ---- study
+MAX_PARTICIPANTS = 1000
+MAX_TRIALS = 100  # per participant and controller
+MAX_TARGETS = 100  # targets.count
+MAX_TARGET_DRAWS = 100_000  # targets.max_draws
+MAX_TARGET_CLEARANCE_M = 1.0  # a target within this of an obstacle (the default: 4-9 cm)
+MAX_TRIAL_DURATION_S = 600.0  # max_duration_s of a trial (the default: 25 s)
+MAX_REACTION_DELAY_S = 5.0  # population.delay_s (the default: 0.15-0.4 s)
+MAX_TOLERANCE_RAD = 0.5  # tolerance_rad (the default: 0.035 rad, 2 degrees)
+MAX_GAIN_PER_S = 100.0  # population.gain_per_s
+MAX_STICK_RAD_S = 10.0  # population.noise_rad_s and saturation_rad_s (joint speeds are at most 10 rad/s)
+
+# ---- metrics
+MAX_D_MIN_M = 1.0  # d_min_m of t_ob (the paper's: 2.5 cm)
+MAX_COST_FACTOR = 1e6  # a metric's weight or scale, and the collision penalty
