@@ -121,8 +121,10 @@ CASES = [
     robot_case("duplicate-hull-names", set_in("links.0.hulls.1.name", "beam_horizontal"), "hull names must be unique"),
     robot_case("duplicate-joint-names", set_in("joints.1.name", "q1_larm"), "joint names must be unique"),
     robot_case("sid-out-of-range", set_in("source_image_distance.value_m", 2.0), "outside range_m"),
-    robot_case("too-many-vertices", set_in("links.1.hulls.0", {"name": "big", "hull": {"vertices": [[0.0, 0.0, 0.0]] * 10001}}),
-               "at most 10000"),
+    # As compact JSON (also YAML): in block YAML, 10,001 vertices exceed the file-size limit first.
+    ("robot-too-many-vertices", {"r.yaml": json.dumps(edited(ROBOT, set_in("links.1.hulls.0", {
+        "name": "big", "hull": {"vertices": [[0, 0, 0]] * 10001}})), separators=(",", ":"))},
+     ["robot", "check", "--robot", "{tmp}/r.yaml"], ("at most 10000",)),
     robot_case("collinear-hull",
                set_in("links.1.hulls.0", {"name": "line", "hull": {"vertices": [[0, 0, 0], [1, 0, 0], [2, 0, 0], [3, 0, 0]]}}),
                "coplanar"),

@@ -57,6 +57,16 @@ def main() -> None:
         print(f"error: {exc.format_message()}", file=sys.stderr)
         sys.exit(2)
     except OSError as exc:  # e.g. a path too long, a full disk: name the file, no traceback
-        where = f"{exc.filename}: " if exc.filename else ""
-        print(f"error: {where}{exc.strerror or exc}", file=sys.stderr)
+        print(f"error: {os_error_line(exc)}", file=sys.stderr)
         sys.exit(2)
+
+
+def os_error_line(exc: OSError) -> str:
+    """One line for an OS error: the file (both, for a rename), the reason and its errno name
+    (``out/metrics.csv: No space left on device (ENOSPC)``)."""
+    import errno
+
+    where = "".join(f"{f}: " for f in (exc.filename, exc.filename2) if f)
+    name = errno.errorcode.get(exc.errno or 0)
+    reason = exc.strerror or str(exc) or type(exc).__name__
+    return f"{where}{reason}" + (f" ({name})" if name and name not in reason else "")

@@ -46,7 +46,8 @@ def parse_q(text: str | None, n: int, default: np.ndarray) -> np.ndarray:
     return q
 
 
-def check_jobs(jobs: int, executor: str = "local") -> None:
+def check_jobs(jobs: int, executor: str = "local", scheduler: str | None = None) -> None:
+    """The worker options, before any work: a --scheduler needs --executor dask and must answer."""
     from igtbench.experiments.parallel import EXECUTORS
 
     if jobs < 0:
@@ -55,6 +56,41 @@ def check_jobs(jobs: int, executor: str = "local") -> None:
         raise ConfigError(f"--jobs: at most 256 worker processes, got {jobs}")
     if executor not in EXECUTORS:
         raise ConfigError(f"--executor: must be one of {', '.join(EXECUTORS)}, got '{executor}'")
+    if scheduler is not None and executor != "dask":
+        raise ConfigError(f"--scheduler: only used with --executor dask (the executor is '{executor}')")
+    if scheduler is not None:
+        check_scheduler(scheduler)
+
+
+SCHEDULER_TIMEOUT_S = 5.0
+
+
+def check_scheduler(address: str) -> None:
+    """A Dask scheduler's address answers (a TCP connection), before any file is written."""
+    import socket
+    from urllib.parse import urlsplit
+
+    url = urlsplit(address if "://" in address else f"tcp://{address}")
+    if url.scheme not in ("tcp", "tls"):
+        return  # another transport (inproc, ucx): Dask checks it when it connects
+    try:
+        host, port = url.hostname, url.port
+    except ValueError:
+        host, port = None, None
+    if not host or port is None:
+        raise ConfigError(f"--scheduler: expected tcp://HOST:PORT, got '{address}'")
+    try:
+        with socket.create_connection((host, port), timeout=SCHEDULER_TIMEOUT_S):
+            pass
+    except OSError as exc:
+        raise ConfigError(f"--scheduler: cannot connect to '{address}' ({exc.strerror or exc})") from None
+
+
+def check_movement_options(movements: Path | None, count: int | None, seed: int | None) -> None:
+    """--count and --seed generate a set; with --movements (a set from a file) they would be ignored."""
+    given = [name for name, value in (("--count", count), ("--seed", seed)) if value is not None]
+    if movements is not None and given:
+        raise ConfigError(f"{given[0]}: not used with --movements (the file gives the movements); give one or the other")
 
 
 @contextlib.contextmanager

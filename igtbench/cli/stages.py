@@ -3,6 +3,7 @@ Each parses its options and calls the stage, which owns its folder and manifest.
 
 from __future__ import annotations
 
+import logging
 from pathlib import Path
 
 import typer
@@ -21,6 +22,7 @@ from igtbench.cli.common import (
     SchedulerOpt,
     app,
     check_jobs,
+    check_movement_options,
     check_segments,
     console,
     controller_params,
@@ -31,6 +33,7 @@ from igtbench.cli.common import (
 from igtbench.experiments.parallel import Runner
 from igtbench.model.config import ConfigError
 
+log = logging.getLogger("igtbench")
 # --------------------------------------------------------------------------- evaluate
 
 EVALUATION_SEED = 2  # the tuning set uses seed 1; the evaluation set must differ
@@ -40,8 +43,8 @@ EVALUATION_SEED = 2  # the tuning set uses seed 1; the evaluation set must diffe
 def evaluate_cmd(
     out: Path = typer.Option(..., "--out", help="Output folder."),
     movements: Path | None = typer.Option(None, "--movements", help="Movement set YAML (else --count/--seed)."),
-    count: int = typer.Option(60, "--count", help="Number of generated movements."),
-    seed: int = typer.Option(EVALUATION_SEED, "--seed", help="Seed of the generated movements."),
+    count: int | None = typer.Option(None, "--count", help="Number of generated movements (default 60)."),
+    seed: int | None = typer.Option(None, "--seed", help=f"Seed of the generated movements (default {EVALUATION_SEED})."),
     controllers: list[str] | None = ControllerListOpt,
     params_files: list[str] = ParamsOpt,
     baseline_params: Path | None = BaselineParamsOpt,
@@ -64,7 +67,8 @@ def evaluate_cmd(
     from igtbench.model.world import load_world
     from igtbench.sim.movements import generate_movements, load_movements
 
-    check_jobs(jobs, executor)
+    check_movement_options(movements, count, seed)
+    check_jobs(jobs, executor, scheduler)
     started = time.time()
     mcfg = load_metrics_config(metrics_config)
     load_plugin_files(plugins)
@@ -73,7 +77,8 @@ def evaluate_cmd(
     if "baseline" not in params or len(params) < 2:
         raise ConfigError("--controller: Table III compares every controller with the baseline: run it and at least one other")
     load_world(robot, scenario)  # validate the files before starting workers
-    mset = load_movements(movements) if movements else generate_movements(count, seed)
+    mset = (load_movements(movements) if movements
+            else generate_movements(60 if count is None else count, EVALUATION_SEED if seed is None else seed))
     check_segments(mset, {c: p.ts_s for c, p in params.items()}, str(movements or "--count/--seed"))
     check_out_dir(out, "evaluation", force)
     spec = ev.EvaluationSpec(
@@ -123,7 +128,7 @@ def study_cmd(
     from igtbench.model.world import load_world
     from igtbench.sim.operators import load_study_config
 
-    check_jobs(jobs, executor)
+    check_jobs(jobs, executor, scheduler)
     cfg = load_study_config(config)
     cfg = with_options(cfg, participants=participants, trials=trials, seed=seed)
     mcfg = load_metrics_config(metrics_config)
@@ -186,7 +191,7 @@ def ablate_cmd(
     from igtbench.experiments.metrics import load_metrics_config
     from igtbench.io import check_out_dir
 
-    check_jobs(jobs, executor)
+    check_jobs(jobs, executor, scheduler)
     load_plugin_files(plugins)
     mcfg = load_metrics_config(metrics_config)
     check_scenes(config)
@@ -211,8 +216,8 @@ def tune_cmd(
     controller: str = typer.Option(..., "--controller", help="The controller to tune (baseline, predictive or a plug-in's)."),
     out: Path = typer.Option(..., "--out", help="Output folder."),
     movements: Path | None = typer.Option(None, "--movements", help="Tuning movements YAML (else --count/--seed)."),
-    count: int = typer.Option(30, "--count", help="Number of generated tuning movements."),
-    seed: int = typer.Option(TUNING_SEED, "--seed", help="Seed of the generated tuning movements."),
+    count: int | None = typer.Option(None, "--count", help="Number of generated tuning movements (default 30)."),
+    seed: int | None = typer.Option(None, "--seed", help=f"Seed of the generated tuning movements (default {TUNING_SEED})."),
     calls: int | None = typer.Option(None, "--calls", help="Objective evaluations (default: the config's, 40)."),
     n_initial: int | None = typer.Option(None, "--initial-points", help="Random initial points (default: config's)."),
     config: Path | None = typer.Option(None, "--config", help="Tuning config (default configs/tuning.yaml)."),
@@ -237,12 +242,22 @@ def tune_cmd(
     load_plugin_files(plugins)
     check_names([controller], "--controller")
     tuning.check_tunable(controller)
-    check_jobs(jobs, executor)
+    check_movement_options(movements, count, seed)
+    check_jobs(jobs, executor, scheduler)
     cfg = tuning.load_tuning_config(config)
     cfg = with_options(cfg, calls=calls, n_initial_points=n_initial)
+    if cfg.n_initial_points > cfg.calls:
+        if n_initial is not None:
+            raise ConfigError(f"--initial-points: {cfg.n_initial_points} random initial points is more than the "
+                              f"{cfg.calls} calls (--calls): the optimiser would never propose a point")
+        log.warning(f"--calls {cfg.calls} is below the config's n_initial_points ({cfg.n_initial_points}): "
+                    "every call is a random initial point")
+    if resume and not (out / "tune.json").exists():
+        log.warning(f"--resume: {out} holds no tune to resume; starting a new one")
     mcfg = load_metrics_config(metrics_config)
     load_world(robot, scenario)
-    mset = load_movements(movements) if movements else generate_movements(count, seed)
+    mset = (load_movements(movements) if movements
+            else generate_movements(30 if count is None else count, TUNING_SEED if seed is None else seed))
     ts = tuning.params_for([cfg.search.N.low, cfg.search.S.low, cfg.search.eps_ub.low], cfg.fixed, controller).ts_s
     check_segments(mset, {controller: ts}, str(movements or "--count/--seed"))
     check_out_dir(out, "tune")
@@ -279,7 +294,7 @@ def reproduce_cmd(
     from igtbench.experiments.paper import load_pipeline, reproduce
     from igtbench.io import check_out_dir
 
-    check_jobs(jobs, executor)
+    check_jobs(jobs, executor, scheduler)
     load_pipeline(pipeline, quick)
     check_out_dir(out, "reproduce")
     with Runner(jobs, executor, scheduler) as runner:

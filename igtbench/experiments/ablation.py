@@ -19,7 +19,7 @@ import math
 import time
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any
+from typing import Annotated, Any
 
 import pandas as pd
 from pydantic import Field, ValidationError, field_validator, model_validator
@@ -45,12 +45,14 @@ from igtbench.model.config import (
     load_model,
     validation_message,
 )
+from igtbench.model.limits import at_most
 from igtbench.model.world import load_world
 from igtbench.report.tables import Table
 from igtbench.sim.movements import generate_movements
 from igtbench.sim.simulator import source_from_json
 
 DEFAULT_ABLATION = EXPERIMENTS_DIR / "ablation.yaml"
+COMMON = ("N", "S", "eps_ub")  # set once for every variant
 
 
 class Scene(StrictModel):
@@ -61,6 +63,15 @@ class Scene(StrictModel):
 class Variant(StrictModel):
     controller: str
     params: dict[str, Any] = Field(default_factory=dict)  # ControllerParams keys beyond N, S, eps_ub
+
+    @field_validator("params")
+    @classmethod
+    def _not_common(cls, params: dict[str, Any]) -> dict[str, Any]:
+        common = sorted(set(params) & set(COMMON))
+        if common:
+            raise ValueError(f"sets {', '.join(common)}: every variant runs at the config's N and S and at each eps_ub "
+                             "(equal N, S and margin); set them at the top level")
+        return params
 
     @field_validator("controller")
     @classmethod
@@ -73,13 +84,13 @@ class Variant(StrictModel):
 
 
 class MovementSize(StrictModel):
-    count: int = Field(30, ge=1)
-    seed: int = 2
+    count: Annotated[int, Field(ge=1), at_most("MAX_MOVEMENTS")] = 30
+    seed: Annotated[int, Field(ge=0), at_most("MAX_SEED")] = 2
 
 
 class QuickAblation(StrictModel):
-    count: int = Field(2, ge=1)
-    eps_ub: list[float] | None = None
+    count: Annotated[int, Field(ge=1), at_most("MAX_MOVEMENTS")] = 2
+    eps_ub: list[float] | None = Field(None, min_length=1)
 
 
 class AblationConfig(StrictModel):
@@ -93,13 +104,17 @@ class AblationConfig(StrictModel):
 
     @model_validator(mode="after")
     def _valid(self) -> AblationConfig:
-        if min(self.eps_ub) <= 0.0 or len(set(self.eps_ub)) != len(self.eps_ub):
-            raise ValueError("eps_ub: values must be positive and distinct")
-        for name, v in self.variants.items():
-            try:
-                self.params_of(v, self.eps_ub[0])
-            except ValidationError as err:
-                raise ValueError(validation_message(err, f"variants.{name}.params")) from None
+        lists = [("eps_ub", self.eps_ub)] + ([("quick.eps_ub", self.quick.eps_ub)] if self.quick.eps_ub else [])
+        for where, values in lists:
+            if min(values) <= 0.0 or len(set(values)) != len(values):
+                raise ValueError(f"{where}: values must be positive and distinct")
+            for eps in values:  # every margin of either list is a valid parameter set of every variant
+                for name, v in self.variants.items():
+                    try:
+                        self.params_of(v, eps)
+                    except ValidationError as err:
+                        raise ValueError(f"{where}: {eps:g}: "
+                                         + validation_message(err, f"variants.{name}.params")) from None
         return self
 
     def params_of(self, variant: Variant, eps_ub: float) -> ControllerParams:

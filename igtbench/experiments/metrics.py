@@ -40,13 +40,14 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Annotated, Any
 
 import numpy as np
 from pydantic import Field, model_validator
 
 from igtbench.defaults import NEAR_OBSTACLE_M
 from igtbench.model.config import CONFIG_DIR, StrictModel, load_model
+from igtbench.model.limits import at_most
 from igtbench.sim.simulator import Trajectory
 
 POINT_SWITCH_JUMP_M = 0.05  # a closest point that moves this far on its body between two steps ...
@@ -99,10 +100,10 @@ class MetricsConfig(StrictModel):
     """The tuning cost's settings; weights and scales default to the registry's and a file may
     set any of them (a name that is not a metric is refused)."""
 
-    d_min_m: float = Field(NEAR_OBSTACLE_M, gt=0.0)
-    collision_penalty: float = Field(10.0, ge=0.0)
-    weights: dict[str, float] = Field(default_factory=dict)
-    scales: dict[str, float] = Field(default_factory=dict)
+    d_min_m: Annotated[float, Field(gt=0.0), at_most("MAX_D_MIN_M")] = NEAR_OBSTACLE_M
+    collision_penalty: Annotated[float, Field(ge=0.0), at_most("MAX_COST_FACTOR")] = 10.0
+    weights: dict[str, Annotated[float, at_most("MAX_COST_FACTOR")]] = Field(default_factory=dict)
+    scales: dict[str, Annotated[float, at_most("MAX_COST_FACTOR")]] = Field(default_factory=dict)
 
     @model_validator(mode="after")
     def _complete(self) -> MetricsConfig:

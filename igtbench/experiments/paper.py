@@ -11,7 +11,7 @@ import os
 import time
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any
+from typing import Annotated, Any
 
 import pandas as pd
 from pydantic import Field
@@ -56,6 +56,7 @@ from igtbench.model.config import (
     parse_model,
     read_yaml,
 )
+from igtbench.model.limits import at_most
 from igtbench.model.world import load_world
 from igtbench.report.tables import Table, sci
 from igtbench.sim.movements import generate_movements
@@ -65,25 +66,30 @@ DEFAULT_PIPELINE = EXPERIMENTS_DIR / "paper.yaml"
 REFERENCE = EXPERIMENTS_DIR / "paper_reference.yaml"
 
 
+Count = Annotated[int, Field(ge=1), at_most("MAX_MOVEMENTS")]
+Seed = Annotated[int, Field(ge=0), at_most("MAX_SEED")]
+Calls = Annotated[int, Field(ge=1), at_most("MAX_TUNING_CALLS")]
+
+
 class TuningSize(StrictModel):
-    count: int = Field(30, ge=1)
-    seed: int = 1
-    calls: int = Field(40, ge=1)
-    n_initial_points: int = Field(10, ge=1)
+    count: Count = 30
+    seed: Seed = 1
+    calls: Calls = 40
+    n_initial_points: Calls = 10
     # Weight of t_c in the tuning cost, replacing configs/metrics.yaml's (None keeps it); see
     # experiments/paper.yaml for why the pipeline sets 0.
-    t_c_weight: float | None = Field(None, ge=0.0)
+    t_c_weight: Annotated[float, Field(ge=0.0), at_most("MAX_COST_FACTOR")] | None = None
 
 
 class EvaluationSize(StrictModel):
-    count: int = Field(60, ge=1)
-    seed: int = 2
+    count: Count = 60
+    seed: Seed = 2
 
 
 class StudySize(StrictModel):
-    participants: int = Field(21, ge=2)
-    trials: int = Field(6, ge=1)
-    seed: int = 3
+    participants: Annotated[int, Field(ge=2), at_most("MAX_PARTICIPANTS")] = 21
+    trials: Annotated[int, Field(ge=1), at_most("MAX_TRIALS")] = 6
+    seed: Seed = 3
 
 
 class AblationStage(StrictModel):

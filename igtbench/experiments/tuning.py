@@ -17,7 +17,7 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 
 import numpy as np
 import pandas as pd
@@ -32,6 +32,7 @@ from igtbench.experiments.task import RunTask
 from igtbench.io import (
     keep_configs,
     manifest,
+    named_os_errors,
     read_checkpoint,
     write_atomic,
     write_json,
@@ -46,6 +47,7 @@ from igtbench.model.config import (
     load_model,
     validation_message,
 )
+from igtbench.model.limits import at_most
 from igtbench.sim.simulator import source_from_json
 
 DEFAULT_TUNING_CONFIG = CONFIG_DIR / "tuning.yaml"
@@ -70,10 +72,10 @@ class SearchSpace(StrictModel):
 
 
 class TuningConfig(StrictModel):
-    calls: int = Field(40, ge=1)
-    n_initial_points: int = Field(10, ge=1)
+    calls: Annotated[int, Field(ge=1), at_most("MAX_TUNING_CALLS")] = 40
+    n_initial_points: Annotated[int, Field(ge=1), at_most("MAX_TUNING_CALLS")] = 10
     acq_func: Literal["EI", "PI", "LCB", "gp_hedge"] = "EI"
-    random_state: int = 0
+    random_state: Annotated[int, Field(ge=0), at_most("MAX_RANDOM_STATE")] = 0
     search: SearchSpace
     initial_points: dict[str, list[tuple[float, float, float]]] = Field(default_factory=dict)
     fixed: dict[str, Any] = Field(default_factory=dict)
@@ -213,7 +215,7 @@ def _read_calls(path: Path) -> list[dict[str, Any]]:
 
 
 def _append_call(path: Path, row: dict[str, Any]) -> None:
-    with path.open("a", encoding="utf-8") as fh:
+    with named_os_errors(path), path.open("a", encoding="utf-8") as fh:
         fh.write(json.dumps(row) + "\n")
         fh.flush()
         os.fsync(fh.fileno())

@@ -7,6 +7,8 @@ names the limit, e.g. ``more than MAX_OBSTACLES = 256 obstacles``, so the consta
 
 from __future__ import annotations
 
+from typing import Any
+
 # ---- parsing (every YAML config and movement file)
 # Size: the pure-Python YAML parser reads the densest YAML (a flow list of one-digit numbers,
 # nested lists) at about 90 kB/s on a loaded 2-core machine; at this size any accepted file
@@ -48,3 +50,22 @@ MAX_STICK_RAD_S = 10.0  # population.noise_rad_s and saturation_rad_s (joint spe
 # ---- metrics
 MAX_D_MIN_M = 1.0  # d_min_m of t_ob (the paper's: 2.5 cm)
 MAX_COST_FACTOR = 1e6  # a metric's weight or scale, and the collision penalty
+
+
+def at_most(name: str) -> Any:
+    """A pydantic validator (``Annotated[int, at_most("MAX_TRIALS")]``) refusing a value above
+    the limit ``name``, naming it: ``1000000 is above MAX_PARTICIPANTS = 1000``."""
+    from pydantic import AfterValidator
+
+    limit = globals()[name]
+
+    def check(value: Any) -> Any:
+        if value > limit:
+            raise ValueError(f"{_shown(value)} is above {name} = {_shown(limit)}")
+        return value
+
+    return AfterValidator(check)
+
+
+def _shown(value: Any) -> str:
+    return f"{value:g}" if isinstance(value, float) else str(value)

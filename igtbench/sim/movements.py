@@ -19,15 +19,31 @@ from pydantic import Field, model_validator
 from igtbench.defaults import NEAR_OBSTACLE_M, SAMPLE_TIME_S
 from igtbench.io import write_atomic
 from igtbench.model.config import ConfigError, StrictModel, parse_model, read_yaml
+from igtbench.model.limits import (
+    MAX_CONFIG_BYTES,
+    MAX_MOVEMENT_DURATION_S,
+    MAX_MOVEMENTS,
+    MAX_SEED,
+    MAX_SEGMENTS,
+    MAX_SET_DURATION_S,
+)
 from igtbench.model.world import World
 
 TS_S = SAMPLE_TIME_S  # the default controller sample time [s]
 
 
 class MovementSettings(StrictModel):
-    segments: int = Field(4, ge=1, le=1000)
-    segment_duration_s: float = Field(2.5, ge=TS_S, le=600.0, description="at least one control sample")
+    segments: int = Field(4, ge=1, le=MAX_SEGMENTS)
+    segment_duration_s: float = Field(2.5, ge=TS_S, le=MAX_MOVEMENT_DURATION_S, description="at least one control sample")
     speed_max_rad_s: float = Field(0.25, gt=0.0, le=10.0)
+
+    @model_validator(mode="after")
+    def _bounded(self) -> MovementSettings:
+        duration = self.segments * self.segment_duration_s
+        if duration > MAX_MOVEMENT_DURATION_S:
+            raise ValueError(f"a movement of {self.segments} segments of {self.segment_duration_s:g} s lasts "
+                             f"{duration:g} s, more than MAX_MOVEMENT_DURATION_S = {MAX_MOVEMENT_DURATION_S:g}")
+        return self
 
 
 @dataclass(frozen=True)
@@ -90,11 +106,15 @@ def generate_movements(count: int, seed: int, settings: MovementSettings | None 
     """``count`` movements, movement i drawn from ``SeedSequence(seed).spawn(count)[i]``."""
     if count < 1:
         raise ConfigError(f"--count: must be at least 1, got {count}")
-    if count > 100_000:
-        raise ConfigError(f"--count: at most 100000 movements, got {count}")
-    if seed < 0:
-        raise ConfigError(f"--seed: must be >= 0, got {seed}")
+    if count > MAX_MOVEMENTS:
+        raise ConfigError(f"--count: {count} movements, more than MAX_MOVEMENTS = {MAX_MOVEMENTS}")
+    if not 0 <= seed <= MAX_SEED:
+        raise ConfigError(f"--seed: must be in [0, MAX_SEED = {MAX_SEED}], got {seed}")
     settings = settings or MovementSettings()
+    total = count * settings.segments * settings.segment_duration_s
+    if total > MAX_SET_DURATION_S:
+        raise ConfigError(f"--count: {count} movements of {settings.segments * settings.segment_duration_s:g} s last "
+                          f"{total:g} s in all, more than MAX_SET_DURATION_S = {MAX_SET_DURATION_S:g}")
     streams = np.random.SeedSequence(seed).spawn(count)
     movements = []
     for i, stream in enumerate(streams):
@@ -109,25 +129,35 @@ Speed = Annotated[float, Field(ge=-10.0, le=10.0)]
 
 class _MovementEntry(StrictModel):
     index: int = Field(ge=0)
-    segments_rad_s: list[tuple[Speed, Speed, Speed]] = Field(min_length=1, max_length=1000)
+    segments_rad_s: list[tuple[Speed, Speed, Speed]] = Field(min_length=1, max_length=MAX_SEGMENTS)
 
 
 class _MovementFile(StrictModel):
-    seed: int = Field(ge=0)
+    seed: int = Field(ge=0, le=MAX_SEED)
     settings: MovementSettings
-    movements: list[_MovementEntry] = Field(min_length=1, max_length=100_000)
+    movements: list[_MovementEntry] = Field(min_length=1, max_length=MAX_MOVEMENTS)
 
     @model_validator(mode="after")
     def _unique(self) -> _MovementFile:
         seen: set[int] = set()
+        total_s = 0.0
         for e in self.movements:
             if e.index in seen:
                 raise ValueError(f"movements: index {e.index} given twice (each run is keyed by its index)")
             seen.add(e.index)
+            duration = len(e.segments_rad_s) * self.settings.segment_duration_s
+            if duration > MAX_MOVEMENT_DURATION_S:
+                raise ValueError(f"movements: movement {e.index} lasts {duration:g} s ({len(e.segments_rad_s)} segments), "
+                                 f"more than MAX_MOVEMENT_DURATION_S = {MAX_MOVEMENT_DURATION_S:g}")
+            total_s += duration
+        if total_s > MAX_SET_DURATION_S:
+            raise ValueError(f"movements: {total_s:g} s in all, more than MAX_SET_DURATION_S = {MAX_SET_DURATION_S:g}")
         return self
 
 
-def save_movements(movement_set: MovementSet, path: Path) -> None:
+def movements_text(movement_set: MovementSet) -> str:
+    """The YAML of a movement set, as :func:`save_movements` writes it; a set whose file would
+    exceed MAX_CONFIG_BYTES (so could not be read back) is refused."""
     data = {
         "seed": int(movement_set.seed),
         "settings": movement_set.settings.model_dump(),
@@ -136,7 +166,16 @@ def save_movements(movement_set: MovementSet, path: Path) -> None:
             for m in movement_set.movements
         ],
     }
-    write_atomic(Path(path), yaml.safe_dump(data, sort_keys=False))
+    text = yaml.safe_dump(data, sort_keys=False)
+    if len(text.encode("utf-8")) > MAX_CONFIG_BYTES:
+        raise ConfigError(f"--count: {len(movement_set)} movements make a file of {len(text.encode('utf-8'))} bytes, "
+                          f"more than MAX_CONFIG_BYTES = {MAX_CONFIG_BYTES} (evaluate and tune generate larger sets "
+                          "from --count and --seed without a file)")
+    return text
+
+
+def save_movements(movement_set: MovementSet, path: Path) -> None:
+    write_atomic(Path(path), movements_text(movement_set))
 
 
 def load_movements(path: Path | str) -> MovementSet:

@@ -17,13 +17,14 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Annotated, Any
 
 import numpy as np
 from pydantic import Field, model_validator
 from scipy.spatial.transform import Rotation
 
 from igtbench.model.config import CONFIG_DIR, ConfigError, StrictModel, load_model
+from igtbench.model.limits import MAX_GAIN_PER_S, MAX_REACTION_DELAY_S, MAX_STICK_RAD_S, at_most
 from igtbench.model.robot import Robot
 from igtbench.model.world import World
 
@@ -53,25 +54,59 @@ class Population(StrictModel):
     noise_rad_s: Range
     saturation_rad_s: Range
 
+    @model_validator(mode="after")
+    def _bounded(self) -> Population:
+        for name, limit, limit_name in (("gain_per_s", MAX_GAIN_PER_S, "MAX_GAIN_PER_S"),
+                                        ("delay_s", MAX_REACTION_DELAY_S, "MAX_REACTION_DELAY_S"),
+                                        ("noise_rad_s", MAX_STICK_RAD_S, "MAX_STICK_RAD_S"),
+                                        ("saturation_rad_s", MAX_STICK_RAD_S, "MAX_STICK_RAD_S")):
+            high = getattr(self, name).high
+            if high > limit:
+                raise ValueError(f"{name}: high {high:g} is above {limit_name} = {limit:g}")
+        return self
+
 
 class TargetSettings(StrictModel):
-    count: int = Field(6, ge=1)
+    count: Annotated[int, Field(ge=1), at_most("MAX_TARGETS")] = 6
     limit_fraction: float = Field(0.8, gt=0.0, le=1.0)  # targets within this share of the joint range
-    clearance_low_m: float = Field(0.04, gt=0.0, description="the target pose is at least this far from obstacles")
-    clearance_high_m: float = Field(0.09, gt=0.0, description="... and at most this far: the path ends close to one")
-    min_angle_rad: float = Field(0.5, gt=0.0, description="targets at least this far from the start orientation")
-    max_draws: int = Field(20000, ge=1)
+    # The target pose is at least clearance_low_m from obstacles and at most clearance_high_m
+    # (the path ends close to one).
+    clearance_low_m: Annotated[float, Field(gt=0.0), at_most("MAX_TARGET_CLEARANCE_M")] = 0.04
+    clearance_high_m: Annotated[float, Field(gt=0.0), at_most("MAX_TARGET_CLEARANCE_M")] = 0.09
+    min_angle_rad: float = Field(0.5, gt=0.0, le=3.14, description="targets at least this far from the start orientation")
+    max_draws: Annotated[int, Field(ge=1), at_most("MAX_TARGET_DRAWS")] = 20000
+
+    @model_validator(mode="after")
+    def _ordered(self) -> TargetSettings:
+        if not self.clearance_low_m < self.clearance_high_m:
+            raise ValueError(f"clearance_low_m ({self.clearance_low_m:g}) must be below clearance_high_m "
+                             f"({self.clearance_high_m:g})")
+        if self.count > self.max_draws:
+            raise ValueError(f"count ({self.count}) cannot exceed max_draws ({self.max_draws})")
+        return self
 
 
 class StudyConfig(StrictModel):
-    participants: int = Field(21, ge=2)
-    trials: int = Field(6, ge=1)
-    seed: int = 3
-    tolerance_rad: float = Field(0.035, gt=0.0)
-    hold_s: float = Field(0.5, ge=0.0)
-    max_duration_s: float = Field(25.0, gt=0.0)
+    participants: Annotated[int, Field(ge=2), at_most("MAX_PARTICIPANTS")] = 21
+    trials: Annotated[int, Field(ge=1), at_most("MAX_TRIALS")] = 6
+    seed: Annotated[int, Field(ge=0), at_most("MAX_SEED")] = 3
+    tolerance_rad: Annotated[float, Field(gt=0.0), at_most("MAX_TOLERANCE_RAD")] = 0.035
+    hold_s: Annotated[float, Field(ge=0.0), at_most("MAX_TRIAL_DURATION_S")] = 0.5
+    max_duration_s: Annotated[float, Field(gt=0.0), at_most("MAX_TRIAL_DURATION_S")] = 25.0
     population: Population
     targets: TargetSettings = Field(default_factory=TargetSettings)
+
+    @model_validator(mode="after")
+    def _consistent(self) -> StudyConfig:
+        if self.hold_s >= self.max_duration_s:
+            raise ValueError(f"hold_s ({self.hold_s:g} s) must be shorter than max_duration_s ({self.max_duration_s:g} s)")
+        if self.population.delay_s.high >= self.max_duration_s:
+            raise ValueError(f"population.delay_s: a reaction delay of {self.population.delay_s.high:g} s does not fit in "
+                             f"a trial of max_duration_s = {self.max_duration_s:g} s")
+        if self.tolerance_rad >= self.targets.min_angle_rad:
+            raise ValueError(f"tolerance_rad ({self.tolerance_rad:g}) must be below targets.min_angle_rad "
+                             f"({self.targets.min_angle_rad:g}): else every trial is reached at t = 0")
+        return self
 
 
 def load_study_config(path: Path | str | None = None) -> StudyConfig:
@@ -127,17 +162,23 @@ def choose_targets(world: World, cfg: StudyConfig) -> list[np.ndarray]:
     start_rot = detector_rotation(robot, start)
     rng = np.random.default_rng(np.random.SeedSequence([cfg.seed, 1]))
     targets: list[np.ndarray] = []
+    seen = [np.inf, -np.inf]  # the clearances of the poses drawn, for the error
     for _ in range(t.max_draws):
         q = rng.uniform(centre - half, centre + half)
         angle = np.linalg.norm(Rotation.from_matrix(detector_rotation(robot, q) @ start_rot.T).as_rotvec())
-        if angle < t.min_angle_rad or not t.clearance_low_m <= dm.min_distance(q) <= t.clearance_high_m:
+        if angle < t.min_angle_rad:
+            continue
+        d = dm.min_distance(q)
+        seen = [min(seen[0], d), max(seen[1], d)]
+        if not t.clearance_low_m <= d <= t.clearance_high_m:
             continue
         path = start + np.linspace(0.0, 1.0, 41)[:, None] * (q - start)
         if min(dm.min_distance(p) for p in path) > 0.0:  # reachable along the direct path
             targets.append(q)
             if len(targets) == t.count:
                 return targets
-    raise ConfigError(f"targets: found only {len(targets)} of {t.count} target poses in {t.max_draws} draws; "
+    drawn = f"; the poses drawn were {seen[0]:.3f} to {seen[1]:.3f} m from obstacles" if seen[0] <= seen[1] else ""
+    raise ConfigError(f"targets: found only {len(targets)} of {t.count} target poses in {t.max_draws} draws{drawn}; "
                       "widen clearance_low_m .. clearance_high_m")
 
 

@@ -35,6 +35,9 @@ def run_teleop(controller: str, robot: Path | None, scenario: Path | None, param
     from igtbench.teleop.server import TeleopServer
     from igtbench.teleop.session import Session
 
+    if study is not None and params is not None:
+        raise ConfigError("--params: not used with --study (the study runs both controllers of the paper; give "
+                          "--baseline-params and --predictive-params)")
     check_network(host, port)
     if not 0.0 < speed_max_rad_s <= 10.0:
         raise ConfigError(f"--speed-max: must be in (0, 10] rad/s, got {speed_max_rad_s:g}")
