@@ -321,29 +321,42 @@ class _Refused(yaml.YAMLError):
     """A YAML file over one of the parsing limits; the message names the limit."""
 
 
-class _UniqueKeyLoader(yaml.SafeLoader):
-    """YAML's safe loader, refusing a mapping that repeats a key (YAML keeps the last silently),
-    nesting deeper than MAX_YAML_DEPTH and, with aliases expanded, more than MAX_YAML_NODES
-    values (an alias bomb). Numbers are read as YAML 1.2 (and JSON) read them: ``1e-3``,
-    ``1.8e5``, ``1E5`` and ``.5`` are floats (YAML 1.1 wants a dot and a signed exponent)."""
+# libyaml's parser where PyYAML has it (4 times the pure-Python one's speed), else the pure-Python one.
+_SafeLoader: type = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
 
-    _depth = 0
 
-    def compose_node(self, parent: Any, index: Any) -> Any:
-        self._depth += 1
-        try:
-            if self._depth > MAX_YAML_DEPTH:
-                mark = self.peek_event().start_mark
-                raise _Refused(f"nested more than MAX_YAML_DEPTH = {MAX_YAML_DEPTH} levels (line {mark.line + 1})")
-            return super().compose_node(parent, index)
-        finally:
-            self._depth -= 1
+class _UniqueKeyLoader(_SafeLoader):
+    """YAML's safe loader, refusing a mapping that repeats a key (YAML keeps the last silently)
+    and, with aliases expanded, more than MAX_YAML_NODES values (an alias bomb); the nesting
+    limit is checked on the events first (:func:`_check_depth`). Numbers are read as YAML 1.2
+    (and JSON) read them: ``1e-3``, ``1.8e5``, ``1E5`` and ``.5`` are floats (YAML 1.1 wants a
+    dot and a signed exponent)."""
 
     def get_single_node(self) -> Any:
         node = super().get_single_node()
         if node is not None:
             _count_nodes(node, {}, set())
         return node
+
+
+def _check_depth(text: str) -> None:
+    """Refuse lists and mappings nested deeper than MAX_YAML_DEPTH, from the parser's events,
+    before any node is built (building them recurses once per level)."""
+    depth = 0
+    refused = f"nested more than MAX_YAML_DEPTH = {MAX_YAML_DEPTH} levels"
+    try:
+        for event in yaml.parse(text, Loader=_SafeLoader):
+            if isinstance(event, (yaml.SequenceStartEvent, yaml.MappingStartEvent)):
+                depth += 1
+                if depth > MAX_YAML_DEPTH:
+                    line = event.start_mark.line + 1 if event.start_mark is not None else "?"
+                    raise _Refused(f"{refused} (line {line})")
+            elif isinstance(event, (yaml.SequenceEndEvent, yaml.MappingEndEvent)):
+                depth -= 1
+    except yaml.MarkedYAMLError as exc:
+        if "nesting depth" in str(exc.problem):  # libyaml's own limit (1000), met while scanning ahead
+            raise _Refused(refused) from None
+        raise
 
 
 def _count_nodes(node: yaml.Node, sizes: dict[int, int], open_: set[int]) -> int:
@@ -400,6 +413,7 @@ def read_yaml(path: Path | str) -> Any:
     except OSError as exc:
         raise ConfigError(f"{p}: cannot read ({exc.strerror or exc})") from None
     try:
+        _check_depth(text)
         return yaml.load(text, Loader=_UniqueKeyLoader)  # noqa: S506 (a SafeLoader)
     except _Refused as exc:
         raise ConfigError(f"{p}: {exc}") from None

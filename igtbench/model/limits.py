@@ -10,9 +10,10 @@ from __future__ import annotations
 from typing import Any
 
 # ---- parsing (every YAML config and movement file)
-# Size: the pure-Python YAML parser reads the densest YAML (a flow list of one-digit numbers,
-# nested lists) at about 90 kB/s on a loaded 2-core machine; at this size any accepted file
-# parses, validated, in under 2 s (docs/reliability.md gives the measurement).
+# Size: libyaml's parser reads the densest YAML (flow lists of one-digit numbers, lists nested to
+# the depth limit) at about 120 kB/s on a loaded 2-core machine (the pure-Python parser, used
+# where PyYAML lacks libyaml, at about 40 kB/s); at this size any accepted file parses in under
+# 1 s (docs/reliability.md gives the measurement and its command).
 MAX_CONFIG_BYTES = 100_000
 MAX_YAML_DEPTH = 32  # nested lists and mappings (the shipped configs nest 8 deep)
 MAX_YAML_NODES = 200_000  # values after expanding aliases (an "alias bomb" expands 9 levels of 9 to 4e8)
