@@ -210,15 +210,13 @@ def keep_configs(folder: Path, robot: Path | str, scenario: Path | str) -> dict[
     """Copy the resolved robot and scenario files (``extends`` followed) into a run folder, so the
     folder can be replayed and rerun after the configs have moved on; return their sha256 (of the
     resolved content, as :func:`igtbench.model.config.config_digest`)."""
-    import yaml
-
-    from igtbench.model.config import config_digest, read_config
+    from igtbench.model.config import config_digest, dump_yaml, read_config
 
     folder.mkdir(parents=True, exist_ok=True)
     digests = {}
     for name, path in ((KEPT_ROBOT, robot), (KEPT_SCENARIO, scenario)):
         header = f"# resolved copy of {_shown(Path(path))} (sha256 {config_digest(path)}), kept with the run\n"
-        write_atomic(folder / name, header + yaml.safe_dump(read_config(path), sort_keys=False))
+        write_atomic(folder / name, header + dump_yaml(read_config(path)))
         digests[name.removesuffix(".yaml") + "_sha256"] = config_digest(path)
     return digests
 

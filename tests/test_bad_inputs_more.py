@@ -103,6 +103,14 @@ CASES = [
     ("scenario-obstacles",
      {"s.yaml": compact(edited(SCENARIO, set_in("obstacles", [box(f"o{i}", 0.02 * i) for i in range(257)])))},
      ["robot", "check", "--scenario", "{tmp}/s.yaml"], ("MAX_OBSTACLES",)),
+    robot_case("joints", lambda r: r.update(joints=[dict(r["joints"][0], name=f"j{i}") for i in range(33)]), "MAX_JOINTS"),
+    robot_case("arc-angle-huge", set_in("links.2.hulls.0", {"name": "arc", "arc_segment": {
+        "radius_inner": 0.5, "radius_outer": 0.6, "width": 0.1, "angle_start_deg": 1e300, "angle_end_deg": 1e300}}),
+               "angle_start_deg"),
+    params_case("point-smoothing-huge", {"point_smoothing_m": 1e308}, "point_smoothing_m"),
+    ablation_case("runs-limit", lambda a: a.update(eps_ub=[0.01 * (i + 1) for i in range(40)], movements={"count": 1000}),
+                  "MAX_ABLATION_RUNS"),
+    ablation_case("quick-runs-limit", set_in("quick.count", 40_000), "quick:", "MAX_ABLATION_RUNS"),
     movements_case("long-movement", edited(MOVEMENTS, set_in("movements.0.segments_rad_s", [[0.1, 0.0, 0.0]] * 601)),
                    "MAX_MOVEMENT_DURATION_S"),
     movements_case("long-settings", edited(MOVEMENTS, set_in("settings", {"segments": 2, "segment_duration_s": 600.0,
@@ -134,8 +142,10 @@ CASES = [
     study_case("clearance-equal", set_in("targets", STUDY["targets"] | {"clearance_low_m": 0.05, "clearance_high_m": 0.05}),
                "clearance_low_m"),
     study_case("clearance-beyond-limit", set_in("targets.clearance_high_m", 5.0), "MAX_TARGET_CLEARANCE_M"),
-    study_case("clearance-unachievable", set_in("targets", STUDY["targets"] | {"clearance_low_m": 0.9, "clearance_high_m": 1.0,
-                                                                             "max_draws": 300}),
+    study_case("clearance-unachievable", set_in("targets", STUDY["targets"] | {"clearance_low_m": 0.9, "clearance_high_m": 1.0}),
+               "TARGET_PROBE_DRAWS", "0.9 to 1 m from an obstacle"),
+    study_case("clearance-too-few-draws", set_in("targets", STUDY["targets"] | {"clearance_low_m": 0.9, "clearance_high_m": 1.0,
+                                                                              "max_draws": 300}),
                "found only 0 of 6 target poses", "m from obstacles"),
     pipeline_case("tuning-calls-limit", set_in("tuning.calls", 10**9), "tuning.calls", "MAX_TUNING_CALLS"),
     pipeline_case("evaluation-count-limit", set_in("evaluation.count", 10**9), "evaluation.count", "MAX_MOVEMENTS"),
@@ -469,8 +479,21 @@ def test_a_reachable_scheduler_passes_the_check():
 
 def test_the_limits_are_named_constants():
     """Every limit an error names is a constant of igtbench/model/limits.py."""
-    named = {name for name in dir(limits) if name.startswith("MAX_")}
+    named = {name for name in dir(limits) if name.isupper()}
     for case in CASES:
         for fragment in case[3]:
-            if fragment.startswith("MAX_"):
+            if fragment.startswith(("MAX_", "TARGET_")):
                 assert fragment.strip() in named, fragment
+
+
+def test_what_is_written_reads_back(tmp_path):
+    """A kept config copy quotes the strings that YAML 1.2 would read as numbers."""
+    from igtbench.io import keep_configs
+    from igtbench.model.config import read_config
+
+    robot = edited(ROBOT, set_in("name", "1e5"))
+    (tmp_path / "r.yaml").write_text('name: "1e5"\n' + yaml.safe_dump({k: v for k, v in robot.items() if k != "name"}))
+    (tmp_path / "s.yaml").write_text(yaml.safe_dump(SCENARIO))
+    keep_configs(tmp_path / "run", tmp_path / "r.yaml", tmp_path / "s.yaml")
+    assert read_config(tmp_path / "run" / "robot.yaml")["name"] == "1e5"
+    assert read_config(tmp_path / "run" / "robot.yaml") == read_config(tmp_path / "r.yaml")

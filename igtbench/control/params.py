@@ -13,6 +13,7 @@ from pydantic import AliasChoices, Field, field_validator, model_validator
 
 from igtbench.control.problem import MPCParams
 from igtbench.defaults import POINT_SMOOTHING_M
+from igtbench.model.limits import MAX_D_MIN_M
 
 PointSelectionName = Literal["hull_current", "link_current", "link_current_future", "hull_current_future"]
 POINT_SELECTIONS: tuple[PointSelectionName, ...] = (
@@ -29,7 +30,7 @@ class ControllerParams(MPCParams):
 
     future_steps: list[int] | None = Field(None, description="n_i; default [N // 2]")
     point_smoothing_m: float = Field(
-        POINT_SMOOTHING_M, ge=0.0, validation_alias=AliasChoices("point_smoothing_m", "d_min_m"),
+        POINT_SMOOTHING_M, ge=0.0, le=MAX_D_MIN_M, validation_alias=AliasChoices("point_smoothing_m", "d_min_m"),
         description="point-smoothing threshold of Alg. 3 (the paper's d_min; files may still call it d_min_m)")
     shrink_gamma: float = Field(0.9, gt=0.0, lt=1.0)
     shrink_max_iterations: int = Field(8, ge=1, le=50)

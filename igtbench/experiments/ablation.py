@@ -45,7 +45,7 @@ from igtbench.model.config import (
     load_model,
     validation_message,
 )
-from igtbench.model.limits import at_most
+from igtbench.model.limits import MAX_ABLATION_RUNS, at_most
 from igtbench.model.world import load_world
 from igtbench.report.tables import Table
 from igtbench.sim.movements import generate_movements
@@ -104,6 +104,13 @@ class AblationConfig(StrictModel):
 
     @model_validator(mode="after")
     def _valid(self) -> AblationConfig:
+        for quick in (False, True):
+            sized = self.sized(quick) if quick else self
+            runs = len(sized.scenes) * len(sized.variants) * len(sized.eps_ub) * sized.movements.count
+            if runs > MAX_ABLATION_RUNS:
+                raise ValueError(f"{'quick: ' if quick else ''}{len(sized.scenes)} scenes x {len(sized.variants)} variants x "
+                                 f"{len(sized.eps_ub)} eps_ub x {sized.movements.count} movements = {runs} runs, more "
+                                 f"than MAX_ABLATION_RUNS = {MAX_ABLATION_RUNS}")
         lists = [("eps_ub", self.eps_ub)] + ([("quick.eps_ub", self.quick.eps_ub)] if self.quick.eps_ub else [])
         for where, values in lists:
             if min(values) <= 0.0 or len(set(values)) != len(values):

@@ -60,7 +60,7 @@ from igtbench.model.limits import at_most
 from igtbench.model.world import load_world
 from igtbench.report.tables import Table, sci
 from igtbench.sim.movements import generate_movements
-from igtbench.sim.operators import StudyConfig, load_study_config
+from igtbench.sim.operators import StudyConfig, choose_targets, load_study_config
 
 DEFAULT_PIPELINE = EXPERIMENTS_DIR / "paper.yaml"
 REFERENCE = EXPERIMENTS_DIR / "paper_reference.yaml"
@@ -211,6 +211,7 @@ def reproduce(
     # Every later stage's inputs too, before the first call of the first tune.
     scfg = parse_model(StudyConfig, load_study_config().model_dump() | pipe.study.model_dump(),
                        f"{pipeline_path or DEFAULT_PIPELINE}: study")
+    choose_targets(load_world(), scfg)  # an unachievable target clearance, before hours of tuning
     if pipe.ablation.run:
         check_scenes(ablation_config)
 

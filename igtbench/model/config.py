@@ -25,11 +25,13 @@ from pydantic import (
 
 from igtbench.defaults import CONFIG_DIR
 from igtbench.model.limits import (
+    MAX_ANGLE_DEG,
     MAX_CONFIG_BYTES,
     MAX_COORD_M,
     MAX_HULL_VERTICES,
     MAX_HULLS,
     MAX_HULLS_PER_LINK,
+    MAX_JOINTS,
     MAX_OBSTACLES,
     MAX_YAML_DEPTH,
     MAX_YAML_NODES,
@@ -98,8 +100,8 @@ class ArcSegmentSpec(StrictModel):
     radius_inner: PositiveFloat
     radius_outer: PositiveFloat
     width: PositiveFloat
-    angle_start_deg: float
-    angle_end_deg: float
+    angle_start_deg: Annotated[float, Field(ge=-MAX_ANGLE_DEG, le=MAX_ANGLE_DEG)]
+    angle_end_deg: Annotated[float, Field(ge=-MAX_ANGLE_DEG, le=MAX_ANGLE_DEG)]
 
     @model_validator(mode="after")
     def _ordered(self) -> ArcSegmentSpec:
@@ -241,6 +243,8 @@ class RobotSpec(StrictModel):
         if len(set(names)) != len(names):
             raise ValueError("link names must be unique")
         _refuse_duplicates([j.name for j in self.joints], "joint names")
+        if len(self.joints) > MAX_JOINTS:
+            raise ValueError(f"joints: {len(self.joints)} joints, more than MAX_JOINTS = {MAX_JOINTS}")
         total = sum(len(link.hulls) for link in self.links)
         if total > MAX_HULLS:
             raise ValueError(f"links: {total} hulls in all, more than MAX_HULLS = {MAX_HULLS}")
@@ -390,11 +394,22 @@ def _unique_mapping(loader: _UniqueKeyLoader, node: yaml.MappingNode, deep: bool
     return loader.construct_mapping(node, deep=deep)
 
 
+class _Dumper(yaml.SafeDumper):
+    """YAML's safe dumper, quoting a string that :func:`read_yaml` would read as a number
+    (``"1e5"``), so that what it writes reads back the same."""
+
+
 _UniqueKeyLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _unique_mapping)
 # After YAML 1.1's int and float forms (so 16 stays an int): YAML 1.2's core-schema floats.
-_UniqueKeyLoader.add_implicit_resolver(
-    "tag:yaml.org,2002:float", re.compile(r"^[-+]?(?:\.[0-9]+|[0-9]+(?:\.[0-9]*)?)(?:[eE][-+]?[0-9]+)?$"),
-    list("-+0123456789."))
+for _cls in (_UniqueKeyLoader, _Dumper):
+    _cls.add_implicit_resolver(
+        "tag:yaml.org,2002:float", re.compile(r"^[-+]?(?:\.[0-9]+|[0-9]+(?:\.[0-9]*)?)(?:[eE][-+]?[0-9]+)?$"),
+        list("-+0123456789."))
+
+
+def dump_yaml(data: Any) -> str:
+    """``data`` as YAML (keys in their order) that :func:`read_yaml` reads back as ``data``."""
+    return yaml.dump(data, Dumper=_Dumper, sort_keys=False)
 
 
 def read_yaml(path: Path | str) -> Any:

@@ -24,12 +24,15 @@ MAX_HULL_VERTICES = 10_000  # per hull
 MAX_HULLS_PER_LINK = 64
 MAX_HULLS = 256  # over all links of a robot (the C-arm has 14)
 MAX_OBSTACLES = 256  # in a scenario (the clinical scene has 8)
+MAX_JOINTS = 32  # of a robot (the C-arm has 3)
+MAX_ANGLE_DEG = 360.0  # an arc segment's start and end angles, in [-MAX_ANGLE_DEG, MAX_ANGLE_DEG]
 
 # ---- movements
 MAX_SEGMENTS = 1000  # step inputs per movement
 MAX_MOVEMENT_DURATION_S = 600.0  # one movement (the paper's: 10 s)
 MAX_MOVEMENTS = 100_000  # in a set
 MAX_SET_DURATION_S = 100_000.0  # all movements of a set together (the evaluation's: 600 s)
+MAX_ABLATION_RUNS = 100_000  # scenes x variants x eps_ub values x movements (the default: 300)
 
 # ---- tuning
 MAX_TUNING_CALLS = 1000  # objective evaluations (the paper's: 40)
@@ -41,6 +44,7 @@ MAX_PARTICIPANTS = 1000
 MAX_TRIALS = 100  # per participant and controller
 MAX_TARGETS = 100  # targets.count
 MAX_TARGET_DRAWS = 100_000  # targets.max_draws
+TARGET_PROBE_DRAWS = 2000  # no target among this many draws: the clearance band is refused (the default finds 6 in ~200)
 MAX_TARGET_CLEARANCE_M = 1.0  # a target within this of an obstacle (the default: 4-9 cm)
 MAX_TRIAL_DURATION_S = 600.0  # max_duration_s of a trial (the default: 25 s)
 MAX_REACTION_DELAY_S = 5.0  # population.delay_s (the default: 0.15-0.4 s)

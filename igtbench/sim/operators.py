@@ -24,7 +24,7 @@ from pydantic import Field, model_validator
 from scipy.spatial.transform import Rotation
 
 from igtbench.model.config import CONFIG_DIR, ConfigError, StrictModel, load_model
-from igtbench.model.limits import MAX_GAIN_PER_S, MAX_REACTION_DELAY_S, MAX_STICK_RAD_S, at_most
+from igtbench.model.limits import MAX_GAIN_PER_S, MAX_REACTION_DELAY_S, MAX_STICK_RAD_S, TARGET_PROBE_DRAWS, at_most
 from igtbench.model.robot import Robot
 from igtbench.model.world import World
 
@@ -163,7 +163,11 @@ def choose_targets(world: World, cfg: StudyConfig) -> list[np.ndarray]:
     rng = np.random.default_rng(np.random.SeedSequence([cfg.seed, 1]))
     targets: list[np.ndarray] = []
     seen = [np.inf, -np.inf]  # the clearances of the poses drawn, for the error
-    for _ in range(t.max_draws):
+    for draw in range(t.max_draws):
+        if draw == TARGET_PROBE_DRAWS and not targets:  # an unachievable band fails fast
+            raise ConfigError(f"targets: none of the first TARGET_PROBE_DRAWS = {TARGET_PROBE_DRAWS} poses drawn is "
+                              f"{t.clearance_low_m:g} to {t.clearance_high_m:g} m from an obstacle (they were "
+                              f"{seen[0]:.3f} to {seen[1]:.3f} m); widen clearance_low_m .. clearance_high_m")
         q = rng.uniform(centre - half, centre + half)
         angle = np.linalg.norm(Rotation.from_matrix(detector_rotation(robot, q) @ start_rot.T).as_rotvec())
         if angle < t.min_angle_rad:
