@@ -70,8 +70,8 @@ EVALUATE = ["evaluate", "--count", "1", "--out", "{tmp}/out"]
 TUNE = ["tune", "--controller", "baseline", "--count", "1", "--out", "{tmp}/out"]
 TELEOP_STUDY = ["teleop", "--study", "{tmp}/st.yaml", "--participant", "p1", "--port", "0", "--out", "{tmp}/out"]
 
-CASES = [
-    # ================================================================ item 3: bounded parsing
+# Item 3 of the reliability issue: bounded parsing and sizes.
+BOUNDED = [
     ("parse-robot-alias-bomb", {"r.yaml": alias_bomb()}, ["robot", "check", "--robot", "{tmp}/r.yaml"],
      ("MAX_YAML_NODES",)),
     ("parse-scenario-alias-bomb", {"s.yaml": alias_bomb()}, ["robot", "check", "--scenario", "{tmp}/s.yaml"],
@@ -152,7 +152,10 @@ CASES = [
     pipeline_case("study-participants-limit", set_in("study.participants", 10**9), "study.participants", "MAX_PARTICIPANTS"),
     pipeline_case("quick-calls-limit", set_in("quick.tuning", {"calls": 10**9}), "MAX_TUNING_CALLS", quick=True),
     ablation_case("movements-count-limit", set_in("movements.count", 10**9), "movements.count", "MAX_MOVEMENTS"),
-    # ================================================================ item 4: every check before any work
+]
+
+# Item 4: every check before any work (the out folder stays absent).
+EARLY = [
     tuning_case("random-state-negative", set_in("random_state", -1), "random_state"),
     tuning_case("random-state-huge", set_in("random_state", 2**40), "random_state", "MAX_RANDOM_STATE"),
     tuning_case("calls-limit", set_in("calls", 10**6), "calls", "MAX_TUNING_CALLS"),
@@ -179,7 +182,10 @@ CASES = [
      ["reproduce", "--out", "{tmp}/out", "--executor", "dask", "--scheduler", UNREACHABLE], ("--scheduler", "cannot connect")),
     ("cli-scheduler-without-port", {}, [*EVALUATE, "--executor", "dask", "--scheduler", "tcp://127.0.0.1"],
      ("--scheduler", "tcp://HOST:PORT")),
-    # ================================================================ item 6: strings and booleans stay refused
+]
+
+# Item 6: YAML 1.2 numbers; strings and booleans where a number belongs stay refused.
+NUMBERS = [
     # As text: yaml.safe_dump writes the string "1e5" unquoted (a string in YAML 1.1).
     params_case("quoted-exponent", 'S: "1e5"\n', "S"),
     params_case("bool-slack", {"S": True}, "S"),
@@ -197,7 +203,10 @@ CASES = [
     ("params-exponent-out-of-range", {"p.yaml": "S: 1e13\n", "m.yaml": MOVEMENTS},
      ["simulate", "--controller", "predictive", "--movements", "{tmp}/m.yaml", "--params", "{tmp}/p.yaml", "--out", "{tmp}/out"],
      ("S",)),
-    # ================================================================ item 8: nothing silently ignored
+]
+
+# Item 8: nothing silently ignored, every magnitude bounded.
+IGNORED = [
     ("cli-evaluate-count-with-movements", {"m.yaml": MOVEMENTS},
      ["evaluate", "--movements", "{tmp}/m.yaml", "--count", "5", "--out", "{tmp}/out"], ("--count", "--movements")),
     ("cli-evaluate-seed-with-movements", {"m.yaml": MOVEMENTS},
@@ -233,10 +242,7 @@ CASES = [
     movements_case("seed-huge", edited(MOVEMENTS, set_in("seed", 2**64)), "seed"),
 ]
 
-# The cases' categories (the part of the id before the first '-') and the items they test.
-ITEMS = {"parse": 3, "robot": 3, "scenario": 3, "movements": 3, "cli": 3, "study": 3, "pipeline": 3, "ablation": 3,
-         "tuning": 4, "params": 6, "metrics": 8}
-
+CASES = BOUNDED + EARLY + NUMBERS + IGNORED
 
 @pytest.mark.parametrize("files, argv, fragments", [c[1:] for c in CASES], ids=[c[0] for c in CASES])
 def test_bad_input_is_one_line_and_writes_nothing(tmp_path, monkeypatch, capsys, files, argv, fragments):
@@ -258,7 +264,7 @@ def test_the_corpus_is_large_and_unique():
     ids = [c[0] for c in CASES]
     assert len(ids) == len(set(ids))
     assert len(CASES) >= 60
-    assert {i.split("-")[0] for i in ids} <= set(ITEMS)
+    assert all(len(part) >= 5 for part in (BOUNDED, EARLY, NUMBERS, IGNORED))
 
 
 # ---------------------------------------------------------------------------- parse time

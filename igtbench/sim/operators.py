@@ -98,9 +98,9 @@ class StudyConfig(StrictModel):
 
     @model_validator(mode="after")
     def _consistent(self) -> StudyConfig:
-        if self.hold_s >= self.max_duration_s:
-            raise ValueError(f"hold_s ({self.hold_s:g} s) must be shorter than max_duration_s ({self.max_duration_s:g} s)")
-        if self.population.delay_s.high >= self.max_duration_s:
+        if self.hold_s > self.max_duration_s:
+            raise ValueError(f"hold_s ({self.hold_s:g} s) must not exceed max_duration_s ({self.max_duration_s:g} s)")
+        if self.population.delay_s.high > self.max_duration_s:
             raise ValueError(f"population.delay_s: a reaction delay of {self.population.delay_s.high:g} s does not fit in "
                              f"a trial of max_duration_s = {self.max_duration_s:g} s")
         if self.tolerance_rad >= self.targets.min_angle_rad:
