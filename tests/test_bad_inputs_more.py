@@ -166,7 +166,7 @@ EARLY = [
     study_case("seed-negative", set_in("seed", -1), "seed"),
     ablation_case("quick-eps-too-large", set_in("quick.eps_ub", [5.0]), "quick.eps_ub", "eps_ub"),
     ablation_case("quick-eps-negative", set_in("quick.eps_ub", [-0.01]), "quick.eps_ub", "positive"),
-    ablation_case("quick-eps-repeated", set_in("quick.eps_ub", [0.01, 0.01]), "quick.eps_ub", "distinct"),
+    ablation_case("quick-eps-repeated", set_in("quick.eps_ub", [0.01, 0.01]), "quick.eps_ub", "listed twice"),
     ablation_case("quick-eps-empty", set_in("quick.eps_ub", []), "quick.eps_ub"),
     ablation_case("quick-count-limit", set_in("quick.count", 10**9), "quick.count", "MAX_MOVEMENTS"),
     ablation_case("seed-negative", set_in("movements.seed", -1), "movements.seed"),

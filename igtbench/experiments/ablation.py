@@ -14,10 +14,10 @@ per scene, variant and eps_ub) and ``ablation.png``.
 
 from __future__ import annotations
 
-import json
 import math
 import time
 from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated, Any
 
@@ -27,19 +27,13 @@ from pydantic import Field, ValidationError, field_validator, model_validator
 from igtbench.control.controllers import ControllerParams
 from igtbench.control.registry import entry, names
 from igtbench.defaults import EXPERIMENTS_DIR, NEAR_OBSTACLE_M
-from igtbench.experiments.evaluation import movement_records, prepare_dir
+from igtbench.experiments.evaluation import EVALUATION, movement_records
 from igtbench.experiments.metrics import METRICS
 from igtbench.experiments.parallel import Runner
 from igtbench.experiments.task import RunRecord, RunTask
-from igtbench.io import (
-    keep_configs,
-    manifest,
-    read_checkpoint,
-    write_atomic,
-    write_json,
-)
+from igtbench.folder import RunFolder, Stage, check_name, check_unique, key_digest
+from igtbench.io import write_atomic
 from igtbench.model.config import (
-    ConfigError,
     StrictModel,
     config_digest,
     load_model,
@@ -53,6 +47,15 @@ from igtbench.sim.simulator import source_from_json
 
 DEFAULT_ABLATION = EXPERIMENTS_DIR / "ablation.yaml"
 COMMON = ("N", "S", "eps_ub")  # set once for every variant
+
+
+def _run_name(key: dict[str, Any]) -> str:
+    """Readable, and unique by the digest of the key's full values (eps_ub to every digit)."""
+    return f"{key['scene']}__{key['variant']}__{int(key['movement']):04d}__{key_digest(key)[:16]}"
+
+
+ABLATION = Stage("ablation", "ablation.json", ("ablation.json",), precedence=30, run_name=_run_name,
+                 numbers=EVALUATION.numbers, flags=EVALUATION.flags, objects=EVALUATION.objects)
 
 
 class Scene(StrictModel):
@@ -92,6 +95,21 @@ class QuickAblation(StrictModel):
     count: Annotated[int, Field(ge=1), at_most("MAX_MOVEMENTS")] = 2
     eps_ub: list[float] | None = Field(None, min_length=1)
 
+    @model_validator(mode="after")
+    def _valid(self) -> QuickAblation:
+        if self.eps_ub is not None:
+            _check_margins(self.eps_ub, "quick.eps_ub")
+        return self
+
+
+def _check_margins(values: list[float], what: str) -> None:
+    if not values or min(values) <= 0.0 or not all(math.isfinite(v) for v in values):
+        raise ValueError(f"{what}: values must be positive finite numbers")
+    try:
+        check_unique(values, what)
+    except ValueError as err:
+        raise ValueError(str(err)) from None
+
 
 class AblationConfig(StrictModel):
     movements: MovementSize = Field(default_factory=MovementSize)
@@ -111,10 +129,15 @@ class AblationConfig(StrictModel):
                 raise ValueError(f"{'quick: ' if quick else ''}{len(sized.scenes)} scenes x {len(sized.variants)} variants x "
                                  f"{len(sized.eps_ub)} eps_ub x {sized.movements.count} movements = {runs} runs, more "
                                  f"than MAX_ABLATION_RUNS = {MAX_ABLATION_RUNS}")
+        for what, listed in (("scenes", self.scenes), ("variants", self.variants)):
+            for name in listed:  # they name files and folders
+                try:
+                    check_name(name, what)
+                except ValueError as err:
+                    raise ValueError(str(err)) from None
         lists = [("eps_ub", self.eps_ub)] + ([("quick.eps_ub", self.quick.eps_ub)] if self.quick.eps_ub else [])
         for where, values in lists:
-            if min(values) <= 0.0 or len(set(values)) != len(values):
-                raise ValueError(f"{where}: values must be positive and distinct")
+            _check_margins(values, where)
             for eps in values:  # every margin of either list is a valid parameter set of every variant
                 for name, v in self.variants.items():
                     try:
@@ -142,18 +165,16 @@ def load_ablation_config(path: Path | str | None = None) -> tuple[AblationConfig
     return load_model(AblationConfig, p), p.resolve().parent
 
 
-def _scene_paths(cfg: AblationConfig, base: Path) -> dict[str, tuple[str, str]]:
-    """Scene name -> (robot, scenario) as absolute paths; each world is loaded once to check it."""
+def _scene_paths(cfg: AblationConfig, base: Path, check: bool = True) -> dict[str, tuple[str, str]]:
+    """Scene name -> (robot, scenario) as absolute paths; with ``check``, each world is loaded
+    once to check it."""
     out = {}
     for name, scene in cfg.scenes.items():
         robot, scenario = (str((base / f).resolve()) for f in (scene.robot, scene.scenario))
-        load_world(robot, scenario)
+        if check:
+            load_world(robot, scenario)
         out[name] = (robot, scenario)
     return out
-
-
-def _run_file(out_dir: Path, tag: dict[str, Any]) -> Path:
-    return out_dir / "runs" / f"{tag['scene']}__{tag['variant']}__{tag['eps_ub']:.6g}__{tag['movement']:04d}.json"
 
 
 def _spec(cfg: AblationConfig, base: Path, movements: list[dict[str, Any]], d_min_m: float) -> dict[str, Any]:
@@ -162,6 +183,29 @@ def _spec(cfg: AblationConfig, base: Path, movements: list[dict[str, Any]], d_mi
     digests = {name: [config_digest(base / s.robot), config_digest(base / s.scenario)] for name, s in cfg.scenes.items()}
     return {"config": cfg.model_dump(exclude={"quick"}), "scenes_sha256": digests, "movements": movements,
             "d_min_m": d_min_m}
+
+
+@dataclass(frozen=True)
+class AblationPlan:
+    """What an ablation runs: its spec, and one key (with its task's inputs) per run."""
+
+    cfg: AblationConfig
+    scenes: dict[str, tuple[str, str]]
+    spec: dict[str, Any]
+    movements: list[dict[str, Any]]
+    keys: list[dict[str, Any]]
+
+
+def plan(config_path: Path | str | None = None, quick: bool = False, d_min_m: float = NEAR_OBSTACLE_M,
+         check: bool = True) -> AblationPlan:
+    """The ablation of the config at its (quick) sizes; ``check`` loads every scene's world."""
+    cfg, base = load_ablation_config(config_path)
+    cfg = cfg.sized(quick)
+    scenes = _scene_paths(cfg, base, check)
+    movements = movement_records(generate_movements(cfg.movements.count, cfg.movements.seed).movements)
+    keys = [{"scene": scene, "variant": vname, "controller": variant.controller, "eps_ub": eps, "movement": m["index"]}
+            for scene in scenes for vname, variant in cfg.variants.items() for eps in cfg.eps_ub for m in movements]
+    return AblationPlan(cfg, scenes, _spec(cfg, base, movements, d_min_m), movements, keys)
 
 
 def run_ablation(
@@ -175,40 +219,34 @@ def run_ablation(
 ) -> pd.DataFrame:
     """Run (or finish) the ablation into ``out_dir``; write every output and the manifest."""
     started = time.time()
-    cfg, base = load_ablation_config(config_path)
-    cfg = cfg.sized(quick)
-    scenes = _scene_paths(cfg, base)
-    mset = generate_movements(cfg.movements.count, cfg.movements.seed)
-    movements = movement_records(mset.movements)
-    spec = _spec(cfg, base, movements, d_min_m)
-    prepare_dir(out_dir, spec, force, kind="ablation")
-    for name, (robot, scenario) in scenes.items():  # each scene's files, resolved, kept with the run
-        keep_configs(out_dir / "scenes" / name, robot, scenario)
-    tasks, files = [], []
-    for scene, (robot, scenario) in scenes.items():
-        for vname, variant in cfg.variants.items():
-            for eps in cfg.eps_ub:
-                params = cfg.params_of(variant, eps)
-                for m in movements:
-                    tag = {"scene": scene, "variant": vname, "eps_ub": eps, "movement": m["index"]}
-                    files.append(_run_file(out_dir, tag))
-                    if not files[-1].exists():
-                        tasks.append(RunTask(variant.controller, params, source_from_json(m), robot, scenario, d_min_m,
-                                             point_models={}, tag=tag))
+    p = plan(config_path, quick, d_min_m)
+    cfg, spec = p.cfg, p.spec
+    movements = {m["index"]: m for m in p.movements}
+    with RunFolder(ABLATION, out_dir).open(spec, p.keys, force=force) as folder:
+        for name, (robot, scenario) in p.scenes.items():  # each scene's files, resolved, kept with the run
+            folder.keep(robot, scenario, under=f"scenes/{name}")
+        tasks = []
+        for key in p.keys:
+            if not folder.done(key):
+                robot, scenario = p.scenes[key["scene"]]
+                params = cfg.params_of(cfg.variants[key["variant"]], key["eps_ub"])
+                tag = {k: key[k] for k in ("scene", "variant", "eps_ub", "movement")}
+                tasks.append(RunTask(key["controller"], params, source_from_json(movements[key["movement"]]), robot,
+                                     scenario, d_min_m, point_models={}, tag=tag))
 
-    def record(result: RunRecord) -> None:
-        rec = result.to_json() | result.tag
-        write_json(_run_file(out_dir, result.tag), rec)
-        if on_done:
-            on_done(rec)
+        def record(result: RunRecord) -> None:
+            rec = result.to_json() | result.tag
+            folder.write({**result.tag, "controller": result.controller}, rec)
+            if on_done:
+                on_done(rec)
 
-    runner = runner or Runner()
-    runner.run(tasks, record)
-    runs = runs_frame([read_checkpoint(f, "delete it to redo that run") for f in files])
-    table = write_ablation_report(out_dir, runs)
-    write_json(out_dir / "manifest.json", manifest(
-        {"ablation": spec | {"movements": None}, "quick": quick}, seed=cfg.movements.seed,
-        wall_time_s=time.time() - started, **runner.describe(), runs=len(files), resumed_runs=len(files) - len(tasks)))
+        runner = runner or Runner()
+        runner.run(tasks, record)
+        runs = runs_frame(folder.records(p.keys))
+        table = write_ablation_report(out_dir, runs)
+        folder.write_manifest({"ablation": spec | {"movements": None}, "quick": quick}, seed=cfg.movements.seed,
+                              wall_time_s=time.time() - started, **runner.describe(), runs=len(p.keys),
+                              resumed_runs=len(p.keys) - len(tasks))
     return table
 
 
@@ -324,19 +362,12 @@ def write_ablation_report(out_dir: Path, runs: pd.DataFrame) -> pd.DataFrame:
 def ablation_finished(out_dir: Path, config_path: Path | str | None = None, quick: bool = False,
                       d_min_m: float = NEAR_OBSTACLE_M) -> bool:
     """Did an ablation with exactly these settings finish in ``out_dir``?"""
-    spec_file = out_dir / "ablation.json"
-    if not ((out_dir / "manifest.json").exists() and spec_file.exists()):
-        return False
-    cfg, base = load_ablation_config(config_path)
-    cfg = cfg.sized(quick)
-    spec = _spec(cfg, base, movement_records(generate_movements(cfg.movements.count, cfg.movements.seed).movements), d_min_m)
-    try:
-        return json.loads(spec_file.read_text()) == json.loads(json.dumps(spec))
-    except json.JSONDecodeError:
-        raise ConfigError(f"{spec_file}: damaged; delete it or pass --force") from None
+    p = plan(config_path, quick, d_min_m, check=False)
+    return RunFolder(ABLATION, out_dir).finished(p.spec, p.keys)
 
 
-def rebuild_report(out_dir: Path) -> pd.DataFrame:
-    runs = runs_frame([json.loads(p.read_text()) for p in sorted((out_dir / "runs").glob("*.json"))])
-    return write_ablation_report(out_dir, runs)
-
+def rebuild_report(out_dir: Path, config_path: Path | str | None = None, quick: bool = False,
+                   d_min_m: float = NEAR_OBSTACLE_M) -> pd.DataFrame:
+    """The outputs again from the checked checkpoints of a finished ablation."""
+    p = plan(config_path, quick, d_min_m, check=False)
+    return write_ablation_report(out_dir, runs_frame(RunFolder(ABLATION, out_dir).records(p.keys)))

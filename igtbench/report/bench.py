@@ -25,6 +25,7 @@ from igtbench.control.controllers import MPCController
 from igtbench.control.qp import bind_buffers
 from igtbench.control.registry import BUILT_IN, load_params, make_controller
 from igtbench.defaults import SAMPLE_TIME_S
+from igtbench.folder import Stage
 from igtbench.io import write_atomic, write_json
 from igtbench.model.config import (
     TABLE_ROBOT,
@@ -40,6 +41,8 @@ from igtbench.sim.movements import Movement, generate_movements
 from igtbench.sim.simulator import Trajectory, simulate
 
 CONTROLLERS = BUILT_IN  # the paper's two MPCs (the bench times MPC internals)
+
+BENCH = Stage("bench", None, ("bench.json",), precedence=80)
 
 
 def _stats(ms: np.ndarray) -> dict[str, float]:
