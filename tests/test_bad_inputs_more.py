@@ -503,3 +503,13 @@ def test_what_is_written_reads_back(tmp_path):
     keep_configs(tmp_path / "run", tmp_path / "r.yaml", tmp_path / "s.yaml")
     assert read_config(tmp_path / "run" / "robot.yaml")["name"] == "1e5"
     assert read_config(tmp_path / "run" / "robot.yaml") == read_config(tmp_path / "r.yaml")
+
+
+def test_an_os_error_saving_a_figure_names_it(tmp_path, monkeypatch):
+    from igtbench.report.plots import plt, save
+
+    fig = plt.figure()
+    monkeypatch.setattr(type(fig), "savefig", _fail_with(errno.ENOSPC))
+    with pytest.raises(OSError) as info:
+        save(fig, tmp_path / "fig.png")
+    assert info.value.filename == str(tmp_path / "fig.png") and info.value.errno == errno.ENOSPC

@@ -30,12 +30,17 @@ def _draw_scene(ax, world: World, q: np.ndarray, alpha: float) -> None:
 
 
 def save(fig, path: Path | str) -> None:
+    from igtbench.io import named_os_errors
+
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(f".{path.stem}.tmp{path.suffix}")
-    fig.savefig(tmp, dpi=130, bbox_inches="tight")
-    plt.close(fig)
-    tmp.replace(path)
+    try:
+        with named_os_errors(path):  # a full disk names the figure
+            path.parent.mkdir(parents=True, exist_ok=True)
+            fig.savefig(tmp, dpi=130, bbox_inches="tight")
+            tmp.replace(path)
+    finally:
+        plt.close(fig)
 
 
 def robot_figure(world: World, q: np.ndarray):

@@ -9,7 +9,7 @@ import numpy as np
 import pandas as pd
 
 from igtbench.folder import Stage
-from igtbench.io import write_atomic, write_json
+from igtbench.io import named_os_errors, write_atomic, write_json
 from igtbench.sim.simulator import Trajectory
 
 SIMULATE = Stage("simulate", None, ("summary.json", "trajectory.csv"), precedence=70)  # igtbench simulate
@@ -63,13 +63,14 @@ def write_run(traj: Trajectory, out_dir: Path, d_lb_m: float | None, eps_ub_m: f
     out_dir.mkdir(parents=True, exist_ok=True)
     write_atomic(out_dir / "trajectory.csv", trajectory_frame(traj).to_csv(index=False, float_format="%.9g"))
     tmp = out_dir / ".trajectory.tmp.npz"
-    np.savez_compressed(
-        tmp, q=traj.q, u=traj.u, plans=traj.plans, points_world=traj.points_world,
-        point_distances_m=traj.point_distances_m,
-        predicted_min_distance_m=traj.predicted_min_distance_m if traj.predicted_min_distance_m is not None
-        else np.full((traj.steps, 0), np.nan),
-    )
-    tmp.replace(out_dir / "trajectory.npz")
+    with named_os_errors(out_dir / "trajectory.npz"):
+        np.savez_compressed(
+            tmp, q=traj.q, u=traj.u, plans=traj.plans, points_world=traj.points_world,
+            point_distances_m=traj.point_distances_m,
+            predicted_min_distance_m=traj.predicted_min_distance_m if traj.predicted_min_distance_m is not None
+            else np.full((traj.steps, 0), np.nan),
+        )
+        tmp.replace(out_dir / "trajectory.npz")
     summ = summary(traj) | extra
     write_json(out_dir / "summary.json", summ)
     trajectory_figures(traj, d_lb_m, eps_ub_m, out_dir)
