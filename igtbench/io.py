@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import platform
 import subprocess
 import sys
 import tempfile
+from collections.abc import Iterator
 from importlib import metadata
 from pathlib import Path
 from typing import Any
@@ -25,19 +27,32 @@ os.umask(_UMASK)
 
 
 def write_atomic(path: Path | str, data: str | bytes) -> None:
-    """Write a file atomically (temporary file in the same folder + rename)."""
+    """Write a file atomically (temporary file in the same folder + rename). An OS error (a full
+    disk, a folder without write permission) names ``path``, the file that was being written."""
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    with named_os_errors(path):
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+        try:
+            with os.fdopen(fd, "wb") as fh:
+                fh.write(data.encode("utf-8") if isinstance(data, str) else data)
+            os.chmod(tmp, 0o666 & ~_UMASK)  # mkstemp creates 0600; give the file the usual mode
+            os.replace(tmp, path)
+        except BaseException:
+            if os.path.exists(tmp):
+                os.unlink(tmp)
+            raise
+
+
+@contextlib.contextmanager
+def named_os_errors(path: Path | str) -> Iterator[None]:
+    """An OSError in the block names ``path`` (ENOSPC from a write names no file by itself)."""
     try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data.encode("utf-8") if isinstance(data, str) else data)
-        os.chmod(tmp, 0o666 & ~_UMASK)  # mkstemp creates 0600; give the file the usual mode
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+        yield
+    except OSError as exc:
+        if exc.filename is not None and str(exc.filename) == str(path):
+            raise
+        raise OSError(exc.errno, exc.strerror or str(exc), str(path)) from exc
 
 
 def jsonable(obj: Any) -> Any:
@@ -135,15 +150,13 @@ def keep_configs(folder: Path, robot: Path | str, scenario: Path | str) -> dict[
     """Copy the resolved robot and scenario files (``extends`` followed) into a run folder, so the
     folder can be replayed and rerun after the configs have moved on; return their sha256 (of the
     resolved content, as :func:`igtbench.model.config.config_digest`)."""
-    import yaml
-
-    from igtbench.model.config import config_digest, read_config
+    from igtbench.model.config import config_digest, dump_yaml, read_config
 
     folder.mkdir(parents=True, exist_ok=True)
     digests = {}
     for name, path in ((KEPT_ROBOT, robot), (KEPT_SCENARIO, scenario)):
         header = f"# resolved copy of {_shown(Path(path))} (sha256 {config_digest(path)}), kept with the run\n"
-        write_atomic(folder / name, header + yaml.safe_dump(read_config(path), sort_keys=False))
+        write_atomic(folder / name, header + dump_yaml(read_config(path)))
         digests[name.removesuffix(".yaml") + "_sha256"] = config_digest(path)
     return digests
 

@@ -19,7 +19,7 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Annotated, Any
 
 import numpy as np
 import pandas as pd
@@ -41,12 +41,14 @@ from igtbench.model.config import (
     load_model,
     validation_message,
 )
+from igtbench.model.limits import MAX_ABLATION_RUNS, at_most
 from igtbench.model.world import load_world
 from igtbench.report.tables import Table
 from igtbench.sim.movements import generate_movements
 from igtbench.sim.simulator import source_from_json
 
 DEFAULT_ABLATION = EXPERIMENTS_DIR / "ablation.yaml"
+COMMON = ("N", "S", "eps_ub")  # set once for every variant
 
 
 def _run_name(key: dict[str, Any]) -> str:
@@ -67,6 +69,15 @@ class Variant(StrictModel):
     controller: str
     params: dict[str, Any] = Field(default_factory=dict)  # ControllerParams keys beyond N, S, eps_ub
 
+    @field_validator("params")
+    @classmethod
+    def _not_common(cls, params: dict[str, Any]) -> dict[str, Any]:
+        common = sorted(set(params) & set(COMMON))
+        if common:
+            raise ValueError(f"sets {', '.join(common)}: every variant runs at the config's N and S and at each eps_ub "
+                             "(equal N, S and margin); set them at the top level")
+        return params
+
     @field_validator("controller")
     @classmethod
     def _known(cls, name: str) -> str:
@@ -78,14 +89,14 @@ class Variant(StrictModel):
 
 
 class MovementSize(StrictModel):
-    count: int = Field(30, ge=1)
-    seed: int = 2
+    count: Annotated[int, Field(ge=1), at_most("MAX_MOVEMENTS")] = 30
+    seed: Annotated[int, Field(ge=0), at_most("MAX_SEED")] = 2
 
 
 class QuickAblation(StrictModel):
-    count: int = Field(2, ge=1)
-    eps_ub: list[float] | None = None
-    N: list[int] | None = None
+    count: Annotated[int, Field(ge=1), at_most("MAX_MOVEMENTS")] = 2
+    eps_ub: list[float] | None = Field(None, min_length=1)
+    N: list[int] | None = Field(None, min_length=1)
 
     @model_validator(mode="after")
     def _valid(self) -> QuickAblation:
@@ -123,7 +134,6 @@ class AblationConfig(StrictModel):
 
     @model_validator(mode="after")
     def _valid(self) -> AblationConfig:
-        _check_margins(self.eps_ub, "eps_ub")
         for what, ns in (("N", self.horizons), ("quick.N", self.quick.N or [])):
             if (what == "N" and not ns) or any(not 2 <= n <= 200 for n in ns):
                 raise ValueError(f"{what}: horizons must be whole numbers in [2, 200], got {ns}")
@@ -133,17 +143,31 @@ class AblationConfig(StrictModel):
                 raise ValueError(str(err)) from None
         if self.reference is not None and self.reference not in self.variants:
             raise ValueError(f"reference: '{self.reference}' is not one of the variants ({', '.join(self.variants)})")
+        for quick in (False, True):
+            sized = self.sized(quick) if quick else self
+            runs = len(sized.scenes) * len(sized.variants) * len(sized.horizons) * len(sized.eps_ub) * sized.movements.count
+            if runs > MAX_ABLATION_RUNS:
+                raise ValueError(f"{'quick: ' if quick else ''}{len(sized.scenes)} scenes x {len(sized.variants)} variants x "
+                                 f"{len(sized.horizons)} N x {len(sized.eps_ub)} eps_ub x {sized.movements.count} "
+                                 f"movements = {runs} runs, more than MAX_ABLATION_RUNS = {MAX_ABLATION_RUNS}")
         for what, listed in (("scenes", self.scenes), ("variants", self.variants)):
             for name in listed:  # they name files and folders
                 try:
                     check_name(name, what)
                 except ValueError as err:
                     raise ValueError(str(err)) from None
-        for name, v in self.variants.items():
-            try:
-                self.params_of(v, self.eps_ub[0], self.horizons[0])
-            except ValidationError as err:
-                raise ValueError(validation_message(err, f"variants.{name}.params")) from None
+        lists = [("eps_ub", self.eps_ub)] + ([("quick.eps_ub", self.quick.eps_ub)] if self.quick.eps_ub else [])
+        horizons = sorted(set(self.horizons) | set(self.quick.N or []))
+        for where, values in lists:
+            _check_margins(values, where)
+            for eps in values:  # every margin of either list is a valid parameter set of every variant
+                for name, v in self.variants.items():
+                    for n in horizons:
+                        try:
+                            self.params_of(v, eps, n)
+                        except ValidationError as err:
+                            raise ValueError(f"{where}: {eps:g}, N = {n}: "
+                                             + validation_message(err, f"variants.{name}.params")) from None
         return self
 
     def params_of(self, variant: Variant, eps_ub: float, horizon: int) -> ControllerParams:
