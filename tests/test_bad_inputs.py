@@ -183,6 +183,8 @@ CASES = [
     metrics_case("string-weight", set_in("weights.d_ob_m", "0.2"), "weights.d_ob_m"),
     # ---- pipeline configs
     pipeline_case("string-calls", set_in("tuning.calls", "many"), "pipe.yaml", "calls"),
+    pipeline_case("initial-points-above-calls", set_in("tuning.n_initial_points", 50), "pipe.yaml",
+                  "n_initial_points (50) exceeds calls (40)"),
     pipeline_case("quick-count-zero", set_in("quick", {"evaluation": {"count": 0}}), "pipe.yaml", "quick", "count", quick=True),
     pipeline_case("unknown-stage", set_in("analysis", {}), "analysis"),
     pipeline_case("same-seeds", set_in("evaluation.seed", 1), "seeds must differ"),

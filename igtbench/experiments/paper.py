@@ -14,7 +14,7 @@ from pathlib import Path
 from typing import Annotated, Any
 
 import pandas as pd
-from pydantic import Field
+from pydantic import Field, model_validator
 
 from igtbench.control.controllers import ControllerParams
 from igtbench.control.registry import BUILT_IN, entry
@@ -85,6 +85,13 @@ class TuningSize(StrictModel):
     # Weight of t_c in the tuning cost, replacing configs/metrics.yaml's (None keeps it); see
     # experiments/paper.yaml for why the pipeline sets 0.
     t_c_weight: Annotated[float, Field(ge=0.0), at_most("MAX_COST_FACTOR")] | None = None
+
+    @model_validator(mode="after")
+    def _initial_within_calls(self) -> TuningSize:
+        if self.n_initial_points > self.calls:
+            raise ValueError(f"n_initial_points ({self.n_initial_points}) exceeds calls ({self.calls}): "
+                             "the optimiser would never fit its model")
+        return self
 
 
 class EvaluationSize(StrictModel):
