@@ -229,11 +229,22 @@ def test_point_switches_counts_jumps_near_an_obstacle():
 
 def test_trajectory_metrics_keys_and_types():
     m = trajectory_metrics(make_traj(distance_m=DIST))
-    assert list(m) == [*METRICS, *EXTRA]
+    assert list(m) == [*METRICS, *EXTRA, "qp_failure_episodes"]
     for name in METRICS:
         assert isinstance(m[name], float) and math.isfinite(m[name])
     assert isinstance(m["collided"], bool)
     assert m["min_distance_m"] == pytest.approx(0.01)
+
+
+def test_failure_episodes_count_runs_of_failed_steps():
+    from igtbench.experiments.metrics import failure_episodes
+
+    ok = np.ones(12, dtype=bool)
+    assert failure_episodes(ok) == 0
+    ok[[0, 1, 4, 7, 8, 9]] = False  # three runs: [0, 1], [4], [7, 8, 9]
+    assert failure_episodes(ok) == 3
+    assert failure_episodes(np.zeros(5, dtype=bool)) == 1
+    assert failure_episodes(np.array([], dtype=bool)) == 0
 
 
 # --------------------------------------------------------------------------- weighted cost
