@@ -52,6 +52,10 @@ class ControllerParams(MPCParams):
         description="where the future point's distance is linearised: at x(k) (the paper's Alg. 1) "
                     "or at its predicted configuration x_{n_i|k}",
     )
+    on_qp_failure: Literal["hold_plan", "brake"] = Field(
+        "hold_plan",
+        description="a step whose QP failed: apply the previous plan (brake once it is used up), or brake at once",
+    )
 
     @field_validator("future_steps")
     @classmethod
@@ -194,10 +198,12 @@ class MPCController:
             self.qp_failures += 1
             self._failures_in_a_row += 1
             if self.qp_failures == 1:
-                log.warning("%s: QP failed (%s); applying the previous plan", self.name, result.status)
+                log.warning("%s: QP failed (%s); %s", self.name, result.status,
+                            "applying the previous plan" if self.params.on_qp_failure == "hold_plan" else "braking")
             # The previous plan's next input satisfied the limits when it was planned; once it
             # is used up, brake.
-            plan = shifted if self._failures_in_a_row < self.params.N else self._brake(u_last, u_last2)
+            hold = self.params.on_qp_failure == "hold_plan" and self._failures_in_a_row < self.params.N
+            plan = shifted if hold else self._brake(u_last, u_last2)
         self._plan = plan
         timings.total_ms = 1e3 * (time.perf_counter() - t_start)
         # For the record only (Fig. 5), so outside the timed step.

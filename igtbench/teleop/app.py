@@ -8,7 +8,9 @@ import socket
 import sys
 from pathlib import Path
 
-from igtbench.control.controllers import CONTROLLERS, load_params, make_controller
+import numpy as np
+
+from igtbench.control.controllers import CONTROLLERS, ControllerParams, load_params, make_controller
 from igtbench.control.qp import solver_output_silenced
 from igtbench.experiments.metrics import load_metrics_config
 from igtbench.io import check_out_dir
@@ -18,6 +20,29 @@ from igtbench.sim.movements import MovementSettings
 
 LOOPBACK = ("127.0.0.1", "localhost", "::1")
 DEFAULT_SPEED_MAX_RAD_S = MovementSettings().speed_max_rad_s  # the movements' speed limit
+
+
+def speed_bound_rad_s(robot, q: np.ndarray) -> float:
+    """The largest ``--speed-max`` the joints can deliver at pose ``q``: full stick in every
+    direction of the cube (each axis at +-speed) needs joint velocities ``J(q)^-1 x_d_dot``
+    within the velocity limits; the worst direction of each joint is the sum of its row's
+    absolute values. 0 at a singular pose."""
+    jac = np.asarray(robot.jacobian(np.asarray(q, float)), float)
+    if np.linalg.matrix_rank(jac, tol=1e-9) < 3:
+        return 0.0
+    need = np.abs(np.linalg.pinv(jac)).sum(axis=1)
+    return float(np.min(robot.limits.v_max / need))
+
+
+def check_speed(speed_max_rad_s: float, bound_rad_s: float) -> None:
+    if not 0.0 < speed_max_rad_s <= bound_rad_s * (1 + 1e-9):
+        raise ConfigError(f"--speed-max: must be in (0, {bound_rad_s:.4g}] rad/s (what the joint velocity limits "
+                          f"deliver in every stick direction at the start pose), got {speed_max_rad_s:g}")
+
+
+def live_params(params: ControllerParams) -> ControllerParams:
+    """Driving live, a step whose QP failed brakes the robot at once (``on_qp_failure: brake``)."""
+    return ControllerParams.model_validate({**params.model_dump(), "on_qp_failure": "brake"})
 
 
 def check_network(host: str, port: int) -> None:
@@ -36,7 +61,7 @@ def run_teleop(controller: str, robot: Path | None, scenario: Path | None, param
     from igtbench.teleop.session import Session
 
     check_network(host, port)
-    if not 0.0 < speed_max_rad_s <= 10.0:
+    if not 0.0 < speed_max_rad_s <= 10.0:  # before any file is read; the robot's bound below
         raise ConfigError(f"--speed-max: must be in (0, 10] rad/s, got {speed_max_rad_s:g}")
     mcfg = load_metrics_config()
     if study is not None:
@@ -47,9 +72,10 @@ def run_teleop(controller: str, robot: Path | None, scenario: Path | None, param
             raise ConfigError("--study: needs --participant ID and --out DIR (the study folder)")
         check_participant_id(participant)
         cfg = load_study_config(study)
-        prm = {"baseline": load_params(baseline_params, "baseline").model_dump(),
-               "predictive": load_params(predictive_params, "predictive").model_dump()}
+        prm = {"baseline": live_params(load_params(baseline_params, "baseline")).model_dump(),
+               "predictive": live_params(load_params(predictive_params, "predictive")).model_dump()}
         world = load_world(robot, scenario)
+        check_speed(speed_max_rad_s, speed_bound_rad_s(world.robot, world.scenario.start_q))
         check_out_dir(out, "human-study")
         mode = HumanStudy(out, world, cfg, prm, mcfg.d_min_m, participant, speed_max_rad_s, robot, scenario)
     else:
@@ -57,8 +83,9 @@ def run_teleop(controller: str, robot: Path | None, scenario: Path | None, param
             raise ConfigError("--participant: only with --study")
         if controller not in CONTROLLERS:
             raise ConfigError(f"--controller: must be one of {', '.join(CONTROLLERS)}, got '{controller}'")
-        prm1 = load_params(params, controller)
+        prm1 = live_params(load_params(params, controller))
         world = load_world(robot, scenario)
+        check_speed(speed_max_rad_s, speed_bound_rad_s(world.robot, world.scenario.start_q))
         if out is not None:
             check_out_dir(out, "teleop")
         try:

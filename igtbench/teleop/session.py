@@ -11,14 +11,15 @@ as the offline commands. Every sample since the last :meth:`Session.reset` is ke
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
 
-from igtbench.control.controllers import MPCController
+from igtbench.control.controllers import ControlStep, MPCController
 from igtbench.model.world import World
 from igtbench.sim.simulator import Recorder, Trajectory, advance
+from igtbench.teleop.brake import brake_plan, check_stopping_path
 
 
 @dataclass(frozen=True)
@@ -35,10 +36,14 @@ class LiveState:
     n_current: int  # the first n_current points are current closest points, the rest future ones
     pair: tuple[np.ndarray, np.ndarray]  # true closest pair (robot point, obstacle point)
     stick: np.ndarray  # (3,) the last command, fraction of the speed limit
+    braking: bool = False  # the last sample was the braking override's
+    moving: bool = False  # some joint had a non-zero input in the last sample
+    solver: dict[str, int] | None = None  # this run's QP counts (see Session.solver_counts)
 
     def to_json(self) -> dict[str, Any]:
         return {"t": round(self.t_s, 6), "q": self.q.tolist(), "distance_m": self.distance_m,
-                "collided": self.collided, "step_ms": self.step_ms,
+                "collided": self.collided, "step_ms": self.step_ms, "braking": self.braking, "moving": self.moving,
+                "solver": self.solver or {},
                 "poses": [p[:3, :].ravel().round(6).tolist() for p in self.link_poses],
                 "points": self.points_world.round(5).tolist(), "n_current": self.n_current,
                 "pair": [self.pair[0].round(5).tolist(), self.pair[1].round(5).tolist()],
@@ -48,24 +53,31 @@ class LiveState:
 class Session:
     """One controller driven by a stick, sample by sample, from the scenario's start pose."""
 
-    def __init__(self, world: World, controller: MPCController, speed_max_rad_s: float, substeps: int = 4) -> None:
+    def __init__(self, world: World, controller: MPCController, speed_max_rad_s: float, substeps: int = 4,
+                 brake: bool = True) -> None:
+        """``brake``: a released stick (all axes zero) brakes the robot to rest (:mod:`.brake`)."""
         self.world = world
         self.controller = controller
         self.speed_max_rad_s = float(speed_max_rad_s)
         self.substeps = substeps
+        self.brake = brake
         self.ts_s = controller.params.ts_s
         self.reset()
 
-    def reset(self) -> None:
-        """Back to the start pose, at rest, with a fresh controller state and an empty record."""
+    def reset(self, start_q: np.ndarray | None = None) -> None:
+        """Back to the start pose (the scenario's, or ``start_q``), at rest, with a fresh
+        controller state and an empty record."""
         self.controller.reset()
         nj = self.world.robot.n_joints
-        self.q = self.world.scenario.start_q.astype(float).copy()
+        self.q = np.asarray(self.world.scenario.start_q if start_q is None else start_q, dtype=float).copy()
         self.u_last, self.u_last2 = np.zeros(nj), np.zeros(nj)
         self.recorder = Recorder(self.world, self.controller, self.q, self.world.distances.min_distance(self.q))
         self.sticks: list[np.ndarray] = []
+        self.braked: list[bool] = []  # per sample: the braking override's input was applied
+        self.brake_refused = 0  # samples whose stopping path was not safe (the controller kept the robot)
         self._last_points = np.zeros((0, 3))
         self._last_ms = 0.0
+        self._last_status = ""
 
     @property
     def steps(self) -> int:
@@ -83,16 +95,29 @@ class Session:
         """One sample under ``stick``; returns the state after it."""
         stick = np.clip(np.asarray(stick, dtype=float), -1.0, 1.0)
         xd = self.desired(stick)
+        braking = self.brake and not stick.any()
+        controller = _Braking(self) if braking else self.controller
         # qpOASES's reports on stdout are silenced for the whole server (teleop.app), not per step.
-        sample = advance(self.world, self.controller, self.q, xd, self.u_last, self.u_last2,
+        sample = advance(self.world, controller, self.q, xd, self.u_last, self.u_last2,
                          self.recorder.d_true[-1], self.substeps)
         self.recorder.add(self.t_s, self.q, xd, sample)
         self.sticks.append(stick)
+        self.braked.append(bool(braking and controller.applied))
         self.q = sample.q_next
         self.u_last2, self.u_last = self.u_last, sample.step.u
         self._last_points = sample.step.points.points_world
         self._last_ms = sample.step.timings.total_ms
+        self._last_status = sample.step.status
         return self.state(stick)
+
+    def solver_counts(self) -> dict[str, int]:
+        """This run's QP record: samples solved by the fallback solver, failed QPs (the robot
+        braked), braking samples, and stopping paths refused as unsafe."""
+        rec = self.recorder.rec
+        return {"fallbacks": int(sum(rec["fb"])), "failures": int(len(rec["ok"]) - sum(rec["ok"])),
+                "last_fallback": bool(rec["fb"][-1]) if rec["fb"] else False,
+                "last_failure": bool(not rec["ok"][-1]) if rec["ok"] else False,
+                "braked": int(sum(self.braked)), "brake_refused": self.brake_refused}
 
     @property
     def collided(self) -> bool:
@@ -103,7 +128,8 @@ class Session:
         pair = self.world.distances.nearest_pair(self.q)
         return LiveState(self.t_s, self.q.copy(), float(self.recorder.d_true[-1]), self.collided, self._last_ms,
                          self.world.robot.link_poses(self.q), self._last_points, self.controller.n_current_points,
-                         (pair.point_a, pair.point_b), np.zeros(3) if stick is None else stick)
+                         (pair.point_a, pair.point_b), np.zeros(3) if stick is None else stick,
+                         bool(self.braked and self.braked[-1]), bool(np.any(self.u_last)), self.solver_counts())
 
     def trajectory(self, index: int) -> Trajectory | None:
         """The run since the last reset (None before its first sample)."""
@@ -112,3 +138,42 @@ class Session:
     def stick_trace(self) -> np.ndarray:
         """(K, 3) the stick command of every sample, fractions of the speed limit."""
         return np.array(self.sticks).reshape(-1, 3)
+
+    def brake_trace(self) -> np.ndarray:
+        """(K,) bool: the braking override drove that sample."""
+        return np.array(self.braked, dtype=bool)
+
+
+class _Braking:
+    """The session's controller with the braking override on top, for one released-stick sample.
+
+    The controller still runs its step (with a desired velocity of zero), so its plan, tracked
+    points and solver state stay current; its input is replaced by the first input of the
+    fastest stop (:func:`igtbench.teleop.brake.brake_plan`) if the whole stopping path keeps the
+    true distance at or above the smaller of the present one and the controller's bound
+    (:func:`igtbench.teleop.brake.check_stopping_path`). Otherwise the controller's own input,
+    constrained away from the obstacles, is applied and the refusal counted.
+    """
+
+    def __init__(self, session: Session) -> None:
+        self.session = session
+        self.params = session.controller.params
+        self.applied = False
+
+    def step(self, q: np.ndarray, xd: np.ndarray, u_last: np.ndarray, u_last2: np.ndarray) -> ControlStep:
+        s = self.session
+        step = s.controller.step(q, xd, u_last, u_last2)
+        ts, lim = self.params.ts_s, s.world.robot.limits
+        plan = brake_plan(u_last, u_last2, lim, ts)
+        if plan.any():
+            safe, _ = check_stopping_path(s.world, q, plan, ts, s.recorder.d_true[-1],
+                                          self.params.distance_lower_bound, s.substeps)
+            if not safe:
+                s.brake_refused += 1
+                return step
+        n = self.params.N
+        padded = np.zeros((n, len(u_last)))
+        padded[:min(n, len(plan))] = plan[:n]
+        predicted, _ = s.controller.core.predicted_distances(q, padded, step.points)
+        self.applied = True
+        return replace(step, u=padded[0].copy(), plan=padded, predicted_distances_m=predicted)

@@ -1,0 +1,116 @@
+"""The braking override of the live loop: the fastest stop the joint limits allow.
+
+When the stick is released (all axes zero) or the driver falls silent (the dead-man), the robot
+is brought to rest as fast as its acceleration and jerk limits allow, per joint. The override
+only ever takes speed away: every joint keeps the sign of its velocity and its speed never
+grows, so the robot only travels the remainder of the path it is already on and nothing is ever
+added toward an obstacle. Before a braking step is applied, the whole stopping path (to rest,
+with the sampled intervals in between) is checked against the true geometry
+(:func:`check_stopping_path`); a path that would end closer than allowed is not used, and the
+controller, whose constraints steer away, keeps the robot instead.
+
+Discrete model, the one of the MPC's constraints (input u held over a sample of Ts):
+acceleration ``a_k = (u_k - u_{k-1}) / Ts`` with ``|a_k| <= a_max`` and jerk
+``|a_k - a_{k-1}| <= j_max Ts``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from igtbench.model.robot import JointLimits
+from igtbench.model.world import World
+
+_TOL = 1e-12
+
+
+def _can_land(u: float, a: float, da: float, a_max: float, ts: float) -> bool:
+    """From speed u >= 0 and acceleration a, can the next sample be at rest (u = 0) and the one
+    after it stay there (acceleration back to 0 within the jerk limit)?"""
+    a_land = -u / ts
+    return a_land >= max(a - da, -a_max) - _TOL and a_land <= min(a + da, a_max) + _TOL and -a_land <= da + _TOL
+
+
+def stops_without_reversing(u: float, a: float, da: float, a_max: float, ts: float) -> bool:
+    """From speed u >= 0 and acceleration a, is a stop without reversing still possible? Ramps
+    the acceleration up by the jerk limit every sample (the gentlest braking from here) until it
+    can land at rest or no longer decelerates; the speed must not go below zero on the way."""
+    for _ in range(100_000):
+        if u < -_TOL:
+            return False
+        if _can_land(u, a, da, a_max, ts):
+            return True
+        if a >= 0.0:
+            return True  # no longer decelerating: the stop can start later
+        a = min(a + da, a_max)
+        u += ts * a
+    return False
+
+
+def brake_joint(u: float, u_prev: float, a_max: float, j_max: float, ts: float) -> float:
+    """The next input of one joint: the strongest deceleration within the acceleration and jerk
+    limits from which it still comes to rest without reversing."""
+    if u == 0.0:
+        return 0.0  # at rest: stay there
+    sgn = 1.0 if u > 0.0 else -1.0
+    a = (u - u_prev) / ts
+    u, a = sgn * u, sgn * a  # work with u >= 0; braking means a < 0
+    da = j_max * ts
+    lo, hi = max(a - da, -a_max), min(a + da, a_max)
+    if _can_land(u, a, da, a_max, ts):
+        return 0.0
+    if not stops_without_reversing(u + ts * lo, lo, da, a_max, ts):
+        # Bisect for the strongest deceleration that still stops without reversing (the
+        # property is monotone: braking less never makes it harder to stop without reversing).
+        low, high = lo, hi
+        for _ in range(60):
+            mid = 0.5 * (low + high)
+            if stops_without_reversing(u + ts * mid, mid, da, a_max, ts):
+                high = mid
+            else:
+                low = mid
+        lo = high
+    # Never more speed: a joint that was still speeding up stops doing so at once (here, and
+    # only here, the rule that braking adds nothing comes before the jerk limit).
+    return sgn * min(max(u + ts * lo, 0.0), u)
+
+
+def brake_plan(u_last: np.ndarray, u_last2: np.ndarray, limits: JointLimits, ts: float, max_steps: int = 200) -> np.ndarray:
+    """(K, n) the inputs from now until every joint is at rest (the last row is all zeros),
+    braking as fast as the limits allow; ``u_last``, ``u_last2``: the inputs of the last two samples."""
+    prev, cur = np.asarray(u_last2, float).copy(), np.asarray(u_last, float).copy()
+    rows = []
+    for _ in range(max_steps):
+        nxt = np.array([brake_joint(cur[j], prev[j], limits.a_max[j], limits.j_max[j], ts) for j in range(len(cur))])
+        rows.append(nxt)
+        prev, cur = cur, nxt
+        if not nxt.any() and not prev.any():
+            break
+        if not nxt.any() and np.all(np.abs(prev) <= limits.j_max * ts * ts + _TOL):
+            break
+    return np.array(rows).reshape(-1, len(cur))
+
+
+def stopping_path(q: np.ndarray, plan: np.ndarray, ts: float, substeps: int = 4) -> np.ndarray:
+    """The poses the robot passes through under ``plan`` from ``q``: every sample and ``substeps``
+    points per sampled interval (the last one is the pose at rest)."""
+    poses = [q + ts * np.cumsum(plan, axis=0)]
+    starts = np.vstack([q[None], poses[0][:-1]])
+    inner = [starts + (poses[0] - starts) * s / substeps for s in range(1, substeps)]
+    return np.vstack([*inner, poses[0]]) if len(plan) else q[None]
+
+
+def check_stopping_path(world: World, q: np.ndarray, plan: np.ndarray, ts: float, d_now_m: float, d_lb_m: float,
+                        substeps: int = 4) -> tuple[bool, float]:
+    """Is braking along ``plan`` safe: does the true distance stay at or above the smaller of the
+    present distance and the controller's distance bound ``d_lb_m`` all the way to rest?
+    Returns the verdict and the path's smallest true distance."""
+    d_path = float(world.distances.min_distances_at(stopping_path(q, plan, ts, substeps)).min())
+    return d_path >= min(d_now_m, d_lb_m) - 1e-6, d_path
+
+
+def time_to_rest(plan: np.ndarray, ts: float) -> float:
+    """Seconds until the plan is at rest for good (the index of its first zero row after which
+    every row is zero, times Ts)."""
+    moving = np.flatnonzero(np.abs(plan).max(axis=1) > 0.0)
+    return 0.0 if not len(moving) else float((moving[-1] + 1) * ts)
