@@ -76,3 +76,69 @@ def recv_state(ws, predicate=lambda s: True, timeout_s: float = 30.0) -> dict:
         if msg["type"] == "state" and predicate(msg):
             return msg
     raise AssertionError("no such state in time")
+
+
+class Running:
+    """A TeleopServer on a free loopback port in a background thread of this process."""
+
+    def __init__(self, server) -> None:
+        import asyncio
+
+        self.server, self.port = server, None
+        ready = threading.Event()
+
+        def on_ready(host: str, port: int) -> None:
+            self.port = port
+            ready.set()
+
+        self.loop = asyncio.new_event_loop()
+        self.task = None
+
+        def run() -> None:
+            asyncio.set_event_loop(self.loop)
+            self.task = self.loop.create_task(server.run("127.0.0.1", 0, on_ready))
+            try:
+                self.loop.run_until_complete(self.task)
+            except asyncio.CancelledError:
+                pass
+
+        self.thread = threading.Thread(target=run, daemon=True)
+        self.thread.start()
+        assert ready.wait(30)
+
+    @property
+    def url(self) -> str:
+        return f"ws://127.0.0.1:{self.port}/ws"
+
+    def stop(self) -> None:
+        self.loop.call_soon_threadsafe(self.task.cancel)
+        self.thread.join(10)
+        self.server.drain_saving()
+
+
+def http_status(port: int, request: str, timeout_s: float = 10.0) -> int | None:
+    """The status code of a raw HTTP request to 127.0.0.1:port (None if the server answered nothing)."""
+    import socket
+
+    with socket.create_connection(("127.0.0.1", port), timeout=timeout_s) as sock:
+        sock.sendall(request.encode("latin-1"))
+        data = b""
+        try:
+            while b"\r\n" not in data:
+                chunk = sock.recv(4096)
+                if not chunk:
+                    break
+                data += chunk
+        except TimeoutError:
+            pass
+    line = data.split(b"\r\n", 1)[0].split()
+    return int(line[1]) if len(line) >= 2 and line[1].isdigit() else None
+
+
+def largest_gap_s(states: list[dict], moving_only: bool = False) -> float:
+    """The longest interval between consecutive states by the server's clock (``moving_only``:
+    between states in which the robot's time advanced)."""
+    if moving_only:
+        states = [s for prev, s in zip(states, states[1:], strict=False) if s["t"] != prev["t"]]
+    clocks = [s["clock_s"] for s in states if "clock_s" in s]
+    return max((b - a for a, b in zip(clocks, clocks[1:], strict=False)), default=0.0)

@@ -12,7 +12,6 @@ from igtbench.cli.common import (
     RobotOpt,
     ScenarioOpt,
     app,
-    console,
 )
 
 
@@ -35,4 +34,4 @@ def teleop_cmd(
     from igtbench.teleop.app import run_teleop
 
     run_teleop(controller, robot, scenario, params, host, port, out, study, participant, baseline_params,
-               predictive_params, speed_max, say=lambda m: console.print(m, markup=False, soft_wrap=True))
+               predictive_params, speed_max)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import asyncio
 import errno
+import secrets
 import socket
 import sys
 from pathlib import Path
@@ -11,12 +12,12 @@ from pathlib import Path
 import numpy as np
 
 from igtbench.control.controllers import CONTROLLERS, ControllerParams, load_params, make_controller
-from igtbench.control.qp import solver_output_silenced
 from igtbench.experiments.metrics import load_metrics_config
 from igtbench.io import check_out_dir
 from igtbench.model.config import ConfigError
 from igtbench.model.world import load_world
 from igtbench.sim.movements import MovementSettings
+from igtbench.teleop.console import SolverConsole
 
 LOOPBACK = ("127.0.0.1", "localhost", "::1")
 DEFAULT_SPEED_MAX_RAD_S = MovementSettings().speed_max_rad_s  # the movements' speed limit
@@ -54,8 +55,21 @@ def check_network(host: str, port: int) -> None:
 
 def run_teleop(controller: str, robot: Path | None, scenario: Path | None, params: Path | None, host: str, port: int,
                out: Path | None, study: Path | None, participant: str | None, baseline_params: Path | None,
-               predictive_params: Path | None, speed_max_rad_s: float, say=print) -> None:
+               predictive_params: Path | None, speed_max_rad_s: float) -> None:
     """Everything the command does; bad input is a :class:`ConfigError` before the server starts."""
+    # qpOASES prints its banner when a controller's solver first runs and a line for every QP it
+    # cannot start from the last one, on stdout from C, from the live step and from a finished
+    # trial's Fig. 5 replay in a saving thread alike: counted process-wide from here on (the
+    # page shows the counts), never printed.
+    with SolverConsole() as console:
+        _run_teleop(console, controller, robot, scenario, params, host, port, out, study, participant,
+                    baseline_params, predictive_params, speed_max_rad_s, console.say)
+
+
+def _run_teleop(console: SolverConsole, controller: str, robot: Path | None, scenario: Path | None,
+                params: Path | None, host: str, port: int, out: Path | None, study: Path | None,
+                participant: str | None, baseline_params: Path | None, predictive_params: Path | None,
+                speed_max_rad_s: float, say) -> None:
     from igtbench.teleop.drive import FreeDrive
     from igtbench.teleop.server import TeleopServer
     from igtbench.teleop.session import Session
@@ -93,21 +107,31 @@ def run_teleop(controller: str, robot: Path | None, scenario: Path | None, param
         except ValueError as err:
             raise ConfigError(f"{params or 'parameters'}: {err}") from None
         mode = FreeDrive(Session(world, ctrl, speed_max_rad_s), prm1, out, robot, scenario)
-    server = TeleopServer(world, mode, mcfg.d_min_m)
-    if host not in LOOPBACK:
-        print(f"warning: --host {host}: the page is reachable from other machines, without a password; "
-              "anyone who reaches it can drive", file=sys.stderr)
+    # Beyond loopback the page and the websocket need a token, printed here and carried by the
+    # page's address (a page of another site cannot know it).
+    token = None if host in LOOPBACK else secrets.token_urlsafe(18)
+    server = TeleopServer(world, mode, mcfg.d_min_m, token=token, console=console)
+    if token is not None:
+        print(f"warning: --host {host}: the page is reachable from other machines; whoever has the address "
+              "with its token can drive", file=sys.stderr)
 
     def ready(h: str, p: int) -> None:
-        shown = f"[{h}]" if ":" in h else h
-        say(f"igtbench teleop: open http://{shown}:{p}/ (Ctrl-C to stop)")
+        if token is None:
+            shown = f"[{h}]" if ":" in h else h
+            say(f"igtbench teleop: open http://{shown}:{p}/ (Ctrl-C to stop)")
+        elif h in ("0.0.0.0", "::"):
+            say(f"igtbench teleop: open http://127.0.0.1:{p}/?token={token} here, or "
+                f"http://<this machine's address>:{p}/?token={token} from another machine (Ctrl-C to stop)")
+        else:
+            shown = f"[{h}]" if ":" in h else h
+            say(f"igtbench teleop: open http://{shown}:{p}/?token={token} (Ctrl-C to stop)")
         sys.stdout.flush()
 
     try:
-        # qpOASES reports every QP it cannot initialise on stdout, from the live step and from a
-        # finished trial's Fig. 5 replay in a saving thread alike: silenced process-wide here.
-        with solver_output_silenced():
+        try:
             asyncio.run(server.run(host, port, ready))
+        finally:
+            server.drain_saving()  # the saves queued before the end are finished first
     except socket.gaierror:
         raise ConfigError(f"--host: cannot resolve '{host}'") from None
     except OSError as exc:

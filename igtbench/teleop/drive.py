@@ -9,6 +9,7 @@ replays it. ``DIR/teleop.json`` marks the folder.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -32,6 +33,8 @@ class FreeDrive:
         self.session, self.params, self.out_dir = session, params, out_dir
         self._robot, self._scenario = robot or DEFAULT_ROBOT, scenario or DEFAULT_SCENARIO
         self.phase = "running"
+        # Runs a write (function, arguments): directly, or in another process (the server's).
+        self.writer: Callable[..., Any] = lambda fn, *args: fn(*args)
         self.saved: list[Path] = []
         self.taken: list[int] = []
         if out_dir is not None:
@@ -48,32 +51,41 @@ class FreeDrive:
     def pause(self, paused: bool) -> None:
         self.phase = "paused" if paused else "running"
 
-    def reset(self) -> tuple[int, Trajectory, np.ndarray] | None:
+    def reset(self) -> tuple[int, Trajectory, np.ndarray, np.ndarray] | None:
         """Back to the start pose; returns the drive so far (for :meth:`write`), None if nothing to keep."""
         taken = self._take()
         self.session.reset()
         return taken
 
-    def _take(self) -> tuple[int, Trajectory, np.ndarray] | None:
+    def _take(self) -> tuple[int, Trajectory, np.ndarray, np.ndarray] | None:
+        """The drive so far, as independent arrays (cheap: no file, no distance query), so that
+        :meth:`write` can run in another thread while the session drives on."""
         if self.out_dir is None or not self.session.steps:
             return None
         n = self._first + len(self.taken)
         self.taken.append(n)
-        return n, self.session.trajectory(n), self.session.stick_trace()
+        return n, self.session.trajectory(n), self.session.stick_trace(), self.session.brake_trace()
 
-    def write(self, taken: tuple[int, Trajectory, np.ndarray] | None) -> Path | None:
-        """Write a drive taken by :meth:`reset` to ``drives/<n>/``."""
+    def write(self, taken: tuple[int, Trajectory, np.ndarray, np.ndarray] | None) -> Path | None:
+        """Write a drive taken by :meth:`reset` to ``drives/<n>/`` (touches nothing the live
+        loop uses: safe in a saving thread)."""
         if taken is None or self.out_dir is None:
             return None
-        n, traj, stick = taken
+        n, traj, stick, brake = taken
         folder = self.out_dir / "drives" / f"{n:03d}"
-        write_live_run(folder, traj, stick, self.params, self.session.speed_max_rad_s, self._robot, self._scenario, {})
+        self.writer(write_live_run, folder, traj, stick, self.params, self.session.speed_max_rad_s, self._robot,
+                    self._scenario, {}, None, brake)
         self.saved.append(folder)
         return folder
 
-    def abandon(self, reason: str) -> None:
-        """The end of the server (or of the driving tab): keep the drive so far."""
-        self.write(self.reset())
+    def abandon(self, reason: str, deferred: bool = False) -> Callable[[], Path | None] | None:
+        """The end of the server (or of the driving tab): keep the drive so far. ``deferred``:
+        take it now, and return the writing for the caller to run (in a saving thread)."""
+        taken = self.reset()
+        if deferred:
+            return None if taken is None else (lambda: self.write(taken))
+        self.write(taken)
+        return None
 
     def status(self) -> dict[str, Any]:
         return {"phase": self.phase, "elapsed_s": self.session.t_s}

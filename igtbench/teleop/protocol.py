@@ -5,6 +5,11 @@ Everything from the page is untrusted: a message that is not a JSON object, has 
 value of the wrong type is ignored and logged (:func:`parse` returns None); the server keeps
 running. No message names a file or carries anything the server would execute.
 
+Sizes: a message of more than :data:`MAX_MESSAGE_BYTES` (1024 bytes) is ignored and logged like
+any invalid one, and the connection is kept; a frame of more than :data:`MAX_FRAME_BYTES`
+(64 KiB) is not read at all: the websocket layer closes that connection (close code 1009,
+"message too big") and the server logs it once.
+
 Messages (JSON objects):
   {"type": "stick", "axes": [x, y, z], "seq": n}   command, each axis in [-1, 1] (fraction of the
                                                    speed limit); seq: the page's counter, echoed
@@ -25,6 +30,7 @@ from dataclasses import dataclass
 log = logging.getLogger(__name__)
 
 MAX_MESSAGE_BYTES = 1024
+MAX_FRAME_BYTES = 65536
 MAX_SEQ = 2 ** 53  # the largest integer a page's number counts exactly
 
 
@@ -96,15 +102,25 @@ def validate(data: object) -> Message:
     return {"reset": Reset, "start": Start, "next": Next}[kind]()
 
 
-def parse(raw: str | bytes) -> Message | None:
-    """The message in a websocket frame, or None (logged) if it is not a valid one."""
+def check(raw: str | bytes) -> Message:
+    """The message in a websocket frame; :class:`InvalidMessage` (saying why) if it is not a valid one."""
     try:
         if len(raw) > MAX_MESSAGE_BYTES:
             raise InvalidMessage(f"{len(raw)} bytes, more than {MAX_MESSAGE_BYTES}")
         # NaN and Infinity are not JSON; Python's parser accepts them unless told otherwise.
         data = json.loads(raw, parse_constant=_refuse_constant)
         return validate(data)
-    except (InvalidMessage, ValueError, UnicodeDecodeError, RecursionError) as exc:
+    except InvalidMessage:
+        raise
+    except (ValueError, UnicodeDecodeError, RecursionError) as exc:
+        raise InvalidMessage(str(exc)[:200] or type(exc).__name__) from None
+
+
+def parse(raw: str | bytes) -> Message | None:
+    """The message in a websocket frame, or None (logged) if it is not a valid one."""
+    try:
+        return check(raw)
+    except InvalidMessage as exc:
         log.warning("ignored a message from the page: %s", exc)
         return None
 

@@ -2,7 +2,8 @@
 
 trajectory.csv/npz, summary.json and the plots (:func:`igtbench.report.runs.write_run`), the kept robot
 and scenario files, ``manifest.json`` (whose config has what ``igtbench view`` needs: controller,
-params, index) and ``stick.csv`` (t_s and the stick's three axes, fractions of the speed limit).
+params, index) and ``stick.csv`` (t_s, the stick's three axes, fractions of the speed limit, and ``brake``: 1 where
+the braking override drove the sample).
 """
 
 from __future__ import annotations
@@ -21,11 +22,15 @@ from igtbench.sim.simulator import Trajectory
 
 
 def write_live_run(folder: Path, traj: Trajectory, stick: np.ndarray, params: ControllerParams, speed_max_rad_s: float,
-                   robot: Path, scenario: Path, config: dict[str, Any], seed: int | None = None) -> None:
-    """Write a live run (``stick``: (K, 3) its stick trace) to ``folder``."""
+                   robot: Path, scenario: Path, config: dict[str, Any], seed: int | None = None,
+                   brake: np.ndarray | None = None) -> None:
+    """Write a live run (``stick``: (K, 3) its stick trace; ``brake``: (K,) the samples the
+    braking override drove) to ``folder``."""
     write_run(traj, folder, params.distance_lower_bound, params.eps_ub, {"source": "teleop", **config})
+    brake = np.zeros(len(traj.t_s), dtype=bool) if brake is None else np.asarray(brake, dtype=bool)
     write_atomic(folder / "stick.csv", pd.DataFrame(
-        {"t_s": traj.t_s, "stick_x": stick[:, 0], "stick_y": stick[:, 1], "stick_z": stick[:, 2]}
+        {"t_s": traj.t_s, "stick_x": stick[:, 0], "stick_y": stick[:, 1], "stick_z": stick[:, 2],
+         "brake": brake.astype(int)}
     ).to_csv(index=False, float_format="%.6g"))
     digests = keep_configs(folder, robot, scenario)
     write_json(folder / "manifest.json", manifest(

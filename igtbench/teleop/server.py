@@ -3,26 +3,41 @@
 ``websockets`` answers plain HTTP GETs of three fixed routes (``/``, ``/app.js``,
 ``/style.css``, the package's ``static/`` files; nothing else, so the client never names a
 file) and upgrades ``/ws``. The first websocket connection drives; later ones watch (read-only)
-and the oldest watcher takes over when the driver leaves. A connection from another site's page
-(an ``Origin`` that is not this server) is refused.
+and the oldest watcher takes over when the driver leaves.
+
+Every request passes :class:`Gate` first: exactly one ``Host`` header naming this server
+(127.0.0.1, localhost, [::1] or the ``--host`` value, with the server's own port; a page from
+any other name, such as a DNS-rebinding attacker's, is refused with 403), at most one of each
+handshake header (else 400, without a traceback), an ``Origin`` of this server for the
+websocket, and, when the server listens beyond loopback, the token printed at start-up
+(``?token=``) for the page and the websocket.
 
 The loop ticks every Ts on a monotonic-clock schedule (no drift; after a stall it skips ahead
 instead of bursting), applies the driver's latest stick (zero if it has been silent for more
-than :data:`DEAD_MAN_S`: the dead-man), runs one controller step inline (about 1-5 ms) and
-sends the state to every connection. Saving a finished trial runs in a worker thread while the
-loop keeps ticking (the robot rests then).
+than :data:`DEAD_MAN_S`: the dead-man, which brakes the robot to rest), runs one controller
+step inline (about 1-5 ms) and hands the state to every connection without waiting for any
+(a connection still sending the previous state skips this one). Messages are read as they
+come, yielding to the loop after each, and only the latest stick of a tick is applied (the
+others are dropped and counted). Saving a drive runs in a writing process and saving a trial in a worker thread, each in order,
+while the loop keeps ticking: the robot can be driven right after a Reset.
 """
 
 from __future__ import annotations
 
 import asyncio
+import hmac
+import ipaddress
 import json
 import logging
 import time
 from collections.abc import Callable
+import multiprocessing
+import signal
+from concurrent.futures import Future, ProcessPoolExecutor, ThreadPoolExecutor
 from dataclasses import dataclass, field
 from importlib import resources
 from typing import Any
+from urllib.parse import parse_qs, urlsplit
 
 import numpy as np
 from websockets.asyncio.server import ServerConnection, serve
@@ -34,19 +49,147 @@ from igtbench.defaults import NEAR_OBSTACLE_M
 from igtbench.model.world import World
 from igtbench.teleop import protocol
 from igtbench.teleop.drive import FreeDrive
-from igtbench.teleop.session import Session
 from igtbench.teleop.study import HumanStudy
 
 log = logging.getLogger(__name__)
 
 DEAD_MAN_S = 0.5
+LOOPBACK_NAMES = ("127.0.0.1", "localhost", "[::1]")
 ROUTES = {"/": ("index.html", "text/html; charset=utf-8"), "/app.js": ("app.js", "text/javascript; charset=utf-8"),
           "/style.css": ("style.css", "text/css; charset=utf-8")}
+TOKEN_ROUTES = ("/", "/ws")  # what needs the token when one is required (the code files do not)
+SINGLE_HEADERS = ("Host", "Origin", "Upgrade", "Connection", "Sec-WebSocket-Key", "Sec-WebSocket-Version")
 CSP = "default-src 'self'; connect-src 'self'; img-src 'self' data:; base-uri 'none'; form-action 'none'"
+LOG_WINDOW_S = 1.0
 
 
 def _static(name: str) -> bytes:
     return resources.files("igtbench.teleop").joinpath("static", name).read_bytes()
+
+
+class RateLimitedLog:
+    """Warnings of one kind at most once per :data:`LOG_WINDOW_S`: the first is logged, the rest
+    of the window counted, and one summary line says how many there were (flood control)."""
+
+    def __init__(self, logger: logging.Logger = log, window_s: float = LOG_WINDOW_S) -> None:
+        self.logger, self.window_s = logger, window_s
+        self._windows: dict[str, list[float | int | str]] = {}  # key -> [start, suppressed, last message]
+
+    def warning(self, key: str, message: str) -> None:
+        now = time.monotonic()
+        window = self._windows.get(key)
+        if window is not None and now - window[0] < self.window_s:
+            window[1] += 1
+            window[2] = message
+            return
+        self._summary(key)
+        self.logger.warning(message)
+        self._windows[key] = [now, 0, message]
+
+    def _summary(self, key: str) -> None:
+        window = self._windows.get(key)
+        if window is not None and window[1]:
+            self.logger.warning("... %d more of that kind within %.0f s, the last: %s", window[1], self.window_s, window[2])
+            window[1] = 0
+
+    def flush(self) -> None:
+        """The summary lines of the windows that have ended (called every tick)."""
+        now = time.monotonic()
+        for key, window in list(self._windows.items()):
+            if now - window[0] >= self.window_s:
+                self._summary(key)
+                del self._windows[key]
+
+
+def _split_host(value: str) -> tuple[str, int | None] | None:
+    """``name[:port]`` or ``[v6][:port]`` of a Host header, lower case; None if malformed."""
+    value = value.strip().lower()
+    if not value or any(c.isspace() or c in "/\\@?#" for c in value):
+        return None
+    if value.startswith("["):
+        close = value.find("]")
+        if close < 0:
+            return None
+        name, rest = value[:close + 1], value[close + 1:]
+        if rest and not rest.startswith(":"):
+            return None
+        port = rest[1:] if rest else None
+    else:
+        name, _, port = value.partition(":")
+        port = port if ":" in value else None
+        if ":" in (port or ""):
+            return None
+    if port is not None:
+        if not port.isdigit() or not 0 < int(port) < 65536:
+            return None
+        return name, int(port)
+    return name, None
+
+
+def _is_ip_literal(name: str) -> bool:
+    try:
+        ipaddress.ip_address(name.strip("[]"))
+    except ValueError:
+        return False
+    return True
+
+
+@dataclass
+class Gate:
+    """Who may load the page and open the websocket (see the module's docstring)."""
+
+    host: str  # the --host value
+    port: int = 0  # the bound port (set once listening)
+    token: str | None = None  # required when listening beyond loopback
+
+    def names(self) -> set[str]:
+        own = f"[{self.host}]" if ":" in self.host and not self.host.startswith("[") else self.host
+        return {*LOOPBACK_NAMES, own.lower()}
+
+    def host_ok(self, value: str) -> bool:
+        split = _split_host(value)
+        if split is None:
+            return False
+        name, port = split
+        if (port if port is not None else 80) != self.port:
+            return False
+        # With a token, any numeric address of this machine is fine: a rebinding attack needs a
+        # name, and the token is checked as well.
+        return name in self.names() or (self.token is not None and _is_ip_literal(name))
+
+    def check(self, request: Request) -> tuple[int, str] | None:
+        """None if ``request`` may proceed, else the status and the reason (one line)."""
+        for name in SINGLE_HEADERS:
+            values = request.headers.get_all(name)
+            if len(values) > 1:
+                return 400, f"duplicate {name} header"
+        hosts = request.headers.get_all("Host")
+        if not hosts:
+            return 400, "no Host header"
+        if _split_host(hosts[0]) is None:
+            return 400, f"malformed Host header {hosts[0][:80]!r}"
+        if not self.host_ok(hosts[0]):
+            return 403, f"foreign Host {hosts[0][:80]!r}"
+        split = urlsplit(request.path)
+        if split.path == "/ws":
+            origin = request.headers.get_all("Origin")
+            if origin and origin[0] != f"http://{hosts[0].strip()}":
+                return 403, f"foreign Origin {origin[0][:80]!r}"
+        if self.token is not None and split.path in TOKEN_ROUTES:
+            given = parse_qs(split.query).get("token", [""])[0]
+            if not hmac.compare_digest(given.encode(), self.token.encode()):
+                return 403, "missing or wrong token"
+        return None
+
+
+def _writer_init() -> None:
+    """The writing process: Ctrl-C is the server's to handle (it waits for the writes)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def _log_failure(future: Future) -> None:
+    if not future.cancelled() and future.exception() is not None:
+        log.error("saving failed: %s", future.exception())
 
 
 @dataclass
@@ -57,42 +200,76 @@ class Driver:
     seq: int = -1
     received: float = 0.0  # monotonic time of the last stick message
     changed: float = 0.0  # ... of the last message that changed the stick
+    pending: int = 0  # stick messages since the last tick (all but the latest are dropped)
+
+
+@dataclass
+class Counters:
+    """What the server refused or dropped, for the page and the log."""
+
+    ignored: int = 0  # invalid messages
+    dropped: int = 0  # stick messages overtaken by a later one before a tick applied them
+    skipped_states: int = 0  # states not sent to a connection still sending the previous one
+    refused: int = 0  # HTTP requests and websocket handshakes refused by the gate
 
 
 class TeleopServer:
     """Serves one mode (:class:`FreeDrive` or :class:`HumanStudy`) to the page."""
 
-    def __init__(self, world: World, mode: FreeDrive | HumanStudy, d_min_m: float = NEAR_OBSTACLE_M) -> None:
+    def __init__(self, world: World, mode: FreeDrive | HumanStudy, d_min_m: float = NEAR_OBSTACLE_M,
+                 token: str | None = None, console: Any = None) -> None:
         self.world, self.mode, self.d_min_m = world, mode, d_min_m
         self.connections: list[ServerConnection] = []
         self.driver = Driver()
-        self.ignored = 0  # invalid messages from the page (logged)
-        self._busy = False  # a trial is being saved
+        self.counters = Counters()
+        self.gate = Gate("127.0.0.1", token=token)
+        self.console = console  # a solver-output counter (teleop.console), shown on the page
+        self.warn = RateLimitedLog()
+        self._busy = False  # a finished trial is being saved (the page waits for it before Next)
         self._tick = 0
         self._saving: asyncio.Future | None = None
+        self._sending: dict[ServerConnection, asyncio.Future] = {}
+        self._saver = ThreadPoolExecutor(max_workers=1, thread_name_prefix="igtbench-save")
+        # A drive's files (its plots above all) are written in a process of their own: in a
+        # thread, the plotting held the interpreter long enough to delay the loop's ticks.
+        self._writer: ProcessPoolExecutor | None = None
+        if isinstance(mode, FreeDrive) and mode.out_dir is not None:
+            mode.writer = self._write_elsewhere
         self.stopping = False
 
     @property
-    def session(self) -> Session:
+    def ignored(self) -> int:
+        return self.counters.ignored
+
+    @property
+    def session(self):
         return self.mode.session
 
     # ------------------------------------------------------------------ http
 
     def _http(self, connection: ServerConnection, request: Request) -> Response | None:
-        path = request.path.split("?", 1)[0]
-        if path == "/ws":
-            origin, host = request.headers.get("Origin"), request.headers.get("Host")
-            if origin is not None and origin != f"http://{host}":
-                log.warning("refused a websocket from origin %s", origin[:80])
-                return connection.respond(403, "Forbidden origin\n")
-            return None
-        if request.headers.get("Upgrade") or path not in ROUTES:
-            return connection.respond(404, "Not found\n")
-        name, ctype = ROUTES[path]
-        body = _static(name)
-        headers = Headers([("Content-Type", ctype), ("Content-Length", str(len(body))), ("Cache-Control", "no-store"),
-                           ("Content-Security-Policy", CSP), ("X-Content-Type-Options", "nosniff")])
-        return Response(200, "OK", headers, body)
+        try:
+            verdict = self.gate.check(request)
+            if verdict is not None:
+                status, reason = verdict
+                self.counters.refused += 1
+                self.warn.warning("refused", f"refused a request for {request.path[:40]!r}: {reason}")
+                return connection.respond(status, "Bad request\n" if status == 400 else "Forbidden\n")
+            path = urlsplit(request.path).path
+            if path == "/ws":
+                return None
+            if request.headers.get_all("Upgrade") or path not in ROUTES:
+                return connection.respond(404, "Not found\n")
+            name, ctype = ROUTES[path]
+            body = _static(name)
+            headers = Headers([("Content-Type", ctype), ("Content-Length", str(len(body))), ("Cache-Control", "no-store"),
+                               ("Content-Security-Policy", CSP), ("X-Content-Type-Options", "nosniff"),
+                               ("Referrer-Policy", "no-referrer")])
+            return Response(200, "OK", headers, body)
+        except Exception as exc:  # whatever a request holds, one line and a 400, never a traceback
+            self.counters.refused += 1
+            self.warn.warning("refused", f"refused a malformed request ({type(exc).__name__})")
+            return connection.respond(400, "Bad request\n")
 
     # ------------------------------------------------------------------ websocket
 
@@ -110,6 +287,7 @@ class TeleopServer:
             "type": "hello", "role": role, "mode": "study" if study else "drive",
             "controller": None if study else self.session.controller.name,
             "ts_s": self.session.ts_s, "speed_max_rad_s": self.session.speed_max_rad_s, "d_min_m": self.d_min_m,
+            "dead_man_s": DEAD_MAN_S,
             "joints": robot.joint_names, "q_min": lim.q_min.tolist(), "q_max": lim.q_max.tolist(),
             "hulls": [{"link": h.link_index, "vertices": h.mesh.vertices.round(5).tolist(),
                        "faces": h.mesh.triangles.tolist(), "colour": LINK_COLOURS[h.link_index % len(LINK_COLOURS)]}
@@ -128,26 +306,40 @@ class TeleopServer:
             await ws.send(json.dumps(self.hello(role)))
             await ws.send(json.dumps(self.state()))
             async for raw in ws:
-                message = protocol.parse(raw)
+                message = self._parse(raw)
                 if message is None:
-                    self.ignored += 1
+                    self.counters.ignored += 1
                 elif self._role(ws) != "driver":
-                    log.info("ignored a %s message from a watching page", type(message).__name__.lower())
+                    self.warn.warning("watcher", f"ignored a {type(message).__name__.lower()} message from a watching page")
                 else:
                     await self._apply(message)
-        except ConnectionClosed:
-            pass
+                await asyncio.sleep(0)  # one message at a time: a flood cannot starve the tick
+        except ConnectionClosed as exc:
+            codes = {frame.code for frame in (exc.sent, exc.rcvd) if frame is not None}
+            if 1009 in codes:
+                self.warn.warning("oversized", f"closed a connection that sent a frame of more than "
+                                               f"{protocol.MAX_FRAME_BYTES} bytes (close code 1009)")
         finally:
             was_driver = self._role(ws) == "driver"
             self.connections.remove(ws)
+            self._sending.pop(ws, None)
             if was_driver:
                 self._driver_left()
+
+    def _parse(self, raw: str | bytes) -> protocol.Message | None:
+        try:
+            return protocol.check(raw)
+        except protocol.InvalidMessage as exc:
+            self.warn.warning("invalid", f"ignored a message from the page: {exc}")
+            return None
 
     def _driver_left(self) -> None:
         """The driving tab is gone: stop the robot, keep what it did, hand over to a watcher."""
         self.driver = Driver()
         reason = "interrupted" if self.stopping else "page closed"
-        self.mode.abandon(reason)  # a running trial is kept as incomplete, a drive is recorded
+        save = self.mode.abandon(reason, deferred=True)  # a running trial is kept as incomplete, a drive is recorded
+        if save is not None:
+            self._background(save)
         if self.connections:
             asyncio.ensure_future(self._send(self.connections[0], {"type": "role", "role": "driver"}))
 
@@ -158,12 +350,14 @@ class TeleopServer:
             if not np.array_equal(stick, self.driver.stick):
                 self.driver.changed = now
             self.driver.stick, self.driver.seq, self.driver.received = stick, message.seq, now
+            self.driver.pending += 1
         elif self._busy:
             log.info("ignored a %s message while saving", type(message).__name__.lower())
         elif isinstance(self.mode, FreeDrive):
             if isinstance(message, protocol.Reset):
                 taken = self.mode.reset()  # the drive so far, taken before the robot goes back
-                await self._in_background(self.mode.write, taken)
+                if taken is not None:
+                    self._background(self.mode.write, taken)
             elif isinstance(message, protocol.Pause):
                 self.mode.pause(message.paused)
         elif isinstance(message, protocol.Start):
@@ -171,23 +365,50 @@ class TeleopServer:
         elif isinstance(message, protocol.Next):
             self.mode.next()
             if self.mode.phase == "done":
-                await self._in_background(self.mode.write_report)
+                self._background(self.mode.write_report)
 
-    async def _in_background(self, fn: Callable[..., Any], *args: Any) -> None:
-        """Run slow file writing in a thread; the loop keeps ticking (the mode does not step)."""
-        self._busy = True
+    def _background(self, fn: Callable[..., Any], *args: Any):
+        """Run slow file writing in the saving thread (one at a time, in order); the loop keeps
+        ticking and the robot keeps being driven. Returns the thread's future (not the loop's:
+        a save still running when the loop ends finishes all the same, see :meth:`drain_saving`)."""
+        return self._saver.submit(self._guarded, fn, *args)
+
+    @staticmethod
+    def _guarded(fn: Callable[..., Any], *args: Any) -> Any:
         try:
-            await asyncio.to_thread(fn, *args)
+            return fn(*args)
         except Exception:  # a failed write must not take the server down: log it, keep serving
             log.exception("saving failed")
+            return None
+
+    async def _finish_trial(self) -> None:
+        """A study trial ended: save it off the loop; Next waits until it is saved."""
+        self._busy = True
+        try:
+            await asyncio.wrap_future(self._background(self.mode.finish))
         finally:
             self._busy = False
 
-    async def _send(self, ws: ServerConnection, data: dict[str, Any]) -> None:
+    async def _send(self, ws: ServerConnection, data: dict[str, Any] | str) -> None:
         try:
-            await ws.send(json.dumps(data))
+            await ws.send(data if isinstance(data, str) else json.dumps(data))
         except ConnectionClosed:
             pass
+
+    def _write_elsewhere(self, fn: Callable[..., Any], *args: Any) -> Future:
+        """``fn(*args)`` (module-level, picklable) in the writing process, in order."""
+        if self._writer is None:
+            self._writer = ProcessPoolExecutor(max_workers=1, mp_context=multiprocessing.get_context("forkserver"),
+                                               initializer=_writer_init)
+        future = self._writer.submit(fn, *args)
+        future.add_done_callback(_log_failure)
+        return future
+
+    def drain_saving(self) -> None:
+        """Wait for every queued save (at the end of the server)."""
+        self._saver.shutdown(wait=True)
+        if self._writer is not None:
+            self._writer.shutdown(wait=True)
 
     # ------------------------------------------------------------------ loop
 
@@ -196,8 +417,13 @@ class TeleopServer:
         return self.driver.stick if fresh else np.zeros(3)
 
     def state(self, extra: dict[str, Any] | None = None) -> dict[str, Any]:
+        c = self.counters
         out = {"type": "state", "tick": self._tick, **self.session.state().to_json(), "status": self.mode.status(),
-               "busy": self._busy, "watchers": max(0, len(self.connections) - 1), **(extra or {})}
+               "busy": self._busy, "watchers": max(0, len(self.connections) - 1),
+               "server": {"ignored": c.ignored, "dropped": c.dropped, "skipped_states": c.skipped_states,
+                          "refused": c.refused,
+                          "solver_messages": self.console.counts() if self.console is not None else {}},
+               **(extra or {})}
         if isinstance(self.mode, HumanStudy):
             out["target"] = self.mode.target_vertices()
         return out
@@ -207,27 +433,34 @@ class TeleopServer:
         t0 = time.monotonic()
         self._tick += 1
         stick = self._stick(t0)
+        if self.driver.pending > 1:
+            self.counters.dropped += self.driver.pending - 1
+        self.driver.pending = 0
         seq, changed = self.driver.seq, self.driver.changed
         ended = False
-        if not self._busy and self.mode.phase == "running" and self.connections:  # no page, no driving
+        if self.mode.phase == "running" and self.connections:  # no page, no driving
             ended = self.mode.step(stick)
-        data = self.state({"ack": seq, "stick": stick.tolist(),
+        data = self.state({"ack": seq, "stick": stick.tolist(), "clock_s": t0,
                            "wait_ms": 1e3 * max(0.0, t0 - changed) if changed else None,
                            "server_ms": 1e3 * (time.monotonic() - t0)})
         message = json.dumps(data, allow_nan=False)  # the page's JSON has no NaN
         for ws in list(self.connections):
-            try:
-                await ws.send(message)
-            except ConnectionClosed:
-                pass
+            pending = self._sending.get(ws)
+            if pending is not None and not pending.done():
+                self.counters.skipped_states += 1  # a slow page misses a state, nobody waits for it
+                continue
+            self._sending[ws] = asyncio.ensure_future(self._send(ws, message))
         if ended:
-            self._saving = asyncio.ensure_future(self._in_background(self.mode.finish))
+            self._saving = asyncio.ensure_future(self._finish_trial())
+        self.warn.flush()
 
     async def run(self, host: str, port: int, on_ready: Callable[[str, int], None] | None = None) -> None:
         """Serve until cancelled (Ctrl-C)."""
+        self.gate.host = host
         async with serve(self._handler, host, port, process_request=self._http,
-                         max_size=protocol.MAX_MESSAGE_BYTES, ping_interval=5, ping_timeout=10) as server:
+                         max_size=protocol.MAX_FRAME_BYTES, ping_interval=5, ping_timeout=10) as server:
             bound = next(iter(server.sockets)).getsockname()[1]
+            self.gate.port = bound
             if on_ready:
                 on_ready(host, bound)
             ts = self.session.ts_s

@@ -16,7 +16,9 @@ The folder (``human_study.json`` marks it) accumulates participants:
 - ``trials/<controller>_<index>/``: the trial as ``igtbench simulate`` writes a run
   (trajectory.csv/npz, summary.json, plots, manifest.json) plus ``stick.csv`` (the stick trace);
 - ``trials.csv``: rewritten atomically (whole file to a temporary one, then renamed) after every
-  finished trial, in the columns of ``igtbench study``; ``participants.csv``, ``targets.csv``;
+  finished trial, in the columns of ``igtbench study``; ``targets.csv``; ``participants.csv``,
+  where a participant is written at their first finished trial (so a server started, or a trial
+  cut short, never takes a number and shifts the counterbalancing);
 - ``incomplete.csv`` and ``incomplete/``: trials cut short (tab closed, Ctrl-C): recorded, but
   excluded from trials.csv and every metric; the participant redoes that trial on resume.
 
@@ -29,6 +31,7 @@ from __future__ import annotations
 import json
 import re
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -144,7 +147,7 @@ class HumanStudy:
         self._robot_file, self._scenario_file = robot or DEFAULT_ROBOT, scenario or DEFAULT_SCENARIO
         spec = study_spec(cfg, params, d_min_m, speed_max_rad_s, robot, scenario)
         self._prepare(spec)
-        self.participant = self._register()
+        self.participant, self.registered = self._number()
         self.targets = choose_targets(world, cfg)
         first = first_controller(self.participant)
         order = [first] + [c for c in CONTROLLER_ORDER if c != first]
@@ -189,22 +192,33 @@ class HumanStudy:
               "clearance_m": self.world.distances.min_distance(t)}
              for j, t in enumerate(choose_targets(self.world, self.cfg))]).to_csv(index=False, float_format="%.6g"))
 
-    def _register(self) -> int:
-        """The participant's number in this folder (a new one gets the next free number)."""
+    def _participants(self) -> pd.DataFrame:
         path = self.out_dir / "participants.csv"
-        table = pd.read_csv(path, dtype={"participant_id": str}) if path.exists() else pd.DataFrame(
+        return pd.read_csv(path, dtype={"participant_id": str}) if path.exists() else pd.DataFrame(
             columns=["participant", "participant_id", "A", "B", "registered"])
+
+    def _number(self) -> tuple[int, bool]:
+        """The participant's number in this folder and whether they are registered. A new one
+        gets the next free number, but is registered only at their first finished trial
+        (:meth:`_register`): starting the server, or trials cut short, shift nobody's order."""
+        table = self._participants()
         known = table[table.participant_id == self.participant_id]
         if len(known):
-            return int(known.participant.iloc[0])
-        number = int(table.participant.max()) + 1 if len(table) else 0
-        first = first_controller(number)
-        row = {"participant": number, "participant_id": self.participant_id, "A": first,
+            return int(known.participant.iloc[0]), True
+        return (int(table.participant.max()) + 1 if len(table) else 0), False
+
+    def _register(self) -> None:
+        """Write the participant into participants.csv (at their first finished trial)."""
+        if self.registered:
+            return
+        table = self._participants()
+        first = first_controller(self.participant)
+        row = {"participant": self.participant, "participant_id": self.participant_id, "A": first,
                "B": next(c for c in CONTROLLER_ORDER if c != first),
                "registered": time.strftime("%Y-%m-%dT%H:%M:%S")}
         table = pd.concat([table, pd.DataFrame([row])], ignore_index=True) if len(table) else pd.DataFrame([row])
-        write_atomic(path, table.to_csv(index=False))
-        return number
+        write_atomic(self.out_dir / "participants.csv", table.to_csv(index=False))
+        self.registered = True
 
     # ------------------------------------------------------------------ live trial
 
@@ -239,12 +253,14 @@ class HumanStudy:
     def finish(self) -> dict[str, Any]:
         """Record the trial that just ended (runs/, trials/, trials.csv); returns what the page shows."""
         p, traj = self.current, self.session.trajectory(self.current.index)
+        stick, brake = self.session.stick_trace(), self.session.brake_trace()
         outcome = self.trial.outcome()
         record = {"controller": p.controller, "movement": p.index, **trajectory_metrics(traj, self.d_min_m),
                   "participant": self.participant, "trial": p.trial, **outcome,
                   "participant_id": self.participant_id, "label": p.label,
                   "pe": run_error_sums(self._replay_world, traj, self._models_for(p.controller, traj))}
-        self._save_trial(self.out_dir / "trials" / p.key, p, "finished")
+        self._save_trial(self.out_dir / "trials" / p.key, p, "finished", traj, stick, brake)
+        self._register()
         write_json(self.out_dir / "runs" / f"{p.key}.json", record)
         results = load_results(self.out_dir)
         write_atomic(self.out_dir / "trials.csv", trials_frame(results).to_csv(index=False, float_format="%.9g"))
@@ -266,17 +282,29 @@ class HumanStudy:
         else:
             self.phase = "done"
 
-    def abandon(self, reason: str) -> None:
-        """A running trial cut short (page closed, Ctrl-C): record it as incomplete, show it again."""
+    def abandon(self, reason: str, deferred: bool = False) -> Callable[[], None] | None:
+        """A running trial cut short (page closed, Ctrl-C): record it as incomplete, show it again.
+        ``deferred``: take the trial now and return its writing for the caller to run (in a
+        saving thread; it touches nothing the live loop uses)."""
         if self.phase != "running":
-            return
+            return None
         p = self.current
         traj = self.session.trajectory(p.index)
+        stick, brake = self.session.stick_trace(), self.session.brake_trace()
+        self._begin(p)
+        write = lambda: self._write_incomplete(p, reason, traj, stick, brake)  # noqa: E731
+        if deferred:
+            return write
+        write()
+        return None
+
+    def _write_incomplete(self, p: PlannedTrial, reason: str, traj: Trajectory | None, stick: np.ndarray,
+                          brake: np.ndarray) -> None:
         folder = self.out_dir / "incomplete"
         n = len(list(folder.glob(f"{p.key}_*"))) if folder.is_dir() else 0
         name = f"{p.key}_{n}"
         if traj is not None:
-            self._save_trial(folder / name, p, f"incomplete: {reason}")
+            self._save_trial(folder / name, p, f"incomplete: {reason}", traj, stick, brake)
         path = self.out_dir / "incomplete.csv"
         rows = pd.read_csv(path).to_dict("records") if path.exists() else []
         rows.append({"participant": self.participant, "participant_id": self.participant_id, "trial": p.trial,
@@ -284,7 +312,6 @@ class HumanStudy:
                      "folder": f"incomplete/{name}" if traj is not None else "", "reason": reason,
                      "steps": 0 if traj is None else traj.steps, "recorded": time.strftime("%Y-%m-%dT%H:%M:%S")})
         write_atomic(path, pd.DataFrame(rows).to_csv(index=False))
-        self._begin(p)
 
     def _models_for(self, controller: str, traj: Trajectory) -> dict[str, MPCController]:
         """The other controller's point model on this run's plans (Fig. 5, as the simulated study)."""
@@ -300,12 +327,12 @@ class HumanStudy:
             models[other] = self._point_models[key]
         return models
 
-    def _save_trial(self, folder: Path, p: PlannedTrial, status: str) -> None:
-        write_live_run(folder, self.session.trajectory(p.index), self.session.stick_trace(),
-                       ControllerParams.model_validate(self.params[p.controller]), self.session.speed_max_rad_s,
-                       self._robot_file, self._scenario_file,
+    def _save_trial(self, folder: Path, p: PlannedTrial, status: str, traj: Trajectory, stick: np.ndarray,
+                    brake: np.ndarray) -> None:
+        write_live_run(folder, traj, stick, ControllerParams.model_validate(self.params[p.controller]),
+                       self.sessions[p.controller].speed_max_rad_s, self._robot_file, self._scenario_file,
                        {"participant": self.participant, "participant_id": self.participant_id, "trial": p.trial,
-                        "label": p.label, "status": status}, seed=self.cfg.seed)
+                        "label": p.label, "status": status}, seed=self.cfg.seed, brake=brake)
 
     def write_report(self) -> None:
         """Table III (VR rows), the collision table and Fig. 5 once both controllers have trials."""

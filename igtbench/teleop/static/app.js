@@ -19,7 +19,9 @@ let introShown = false;
 // ------------------------------------------------------------------ connection
 
 function connect() {
-  ws = new WebSocket(`ws://${location.host}/ws`);
+  // Beyond loopback the server needs the token of the page's own address (?token=...).
+  const token = new URLSearchParams(location.search).get("token");
+  ws = new WebSocket(`ws://${location.host}/ws` + (token ? `?token=${encodeURIComponent(token)}` : ""));
   ws.onopen = () => { $("connection").textContent = "connected"; };
   ws.onclose = () => { $("connection").textContent = "disconnected - reload the page to reconnect"; role = "watcher"; };
   ws.onmessage = (ev) => {
@@ -82,7 +84,10 @@ window.addEventListener("keydown", (e) => {
   if (e.repeat) return;
   if (e.code === "KeyR" && hello && hello.mode === "drive") send({ type: "reset" });
   if (e.code === "KeyP" && hello && hello.mode === "drive") togglePause();
-  if (e.code === "Enter" && hello && hello.mode === "study") studyButton();
+  if ((e.code === "Enter" || e.code === "NumpadEnter" || e.key === "Enter") && hello && hello.mode === "study") {
+    e.preventDefault();  // not also a click of the focused button
+    studyButton();
+  }
 });
 window.addEventListener("keyup", (e) => { if (KEYS[e.code]) { held.delete(e.code); e.preventDefault(); updateStick(); } });
 window.addEventListener("blur", () => { held.clear(); updateStick(); });
@@ -144,10 +149,24 @@ function onState(msg) {
   $("collided").textContent = msg.collided ? "a collision was counted in this run" : "";
   msg.q.forEach((v, j) => { const el = $(`q${j + 1}`); if (el) el.textContent = (v * 180 / Math.PI).toFixed(1); });
   $("step-ms").textContent = `${msg.step_ms.toFixed(1)} ms`;
+  showHonestStatus(msg);
   $("elapsed").textContent = `${msg.status.elapsed_s.toFixed(1)} s`;
   if (hello && hello.mode === "drive") $("pause").textContent = msg.status.phase === "paused" ? "Resume (P)" : "Pause (P)";
   if (hello && hello.mode === "study") showStudy(msg);
   draw();
+}
+
+function showHonestStatus(msg) {
+  // What the controller and the server really did in this run: braking, QP fallbacks and
+  // failures, the solvers' console lines, dropped and invalid messages.
+  const q = msg.solver || {}, srv = msg.server || {}, con = srv.solver_messages || {};
+  $("motion").textContent = msg.braking ? (msg.moving ? "braking" : "at rest") : (msg.moving ? "moving" : "at rest");
+  $("motion").className = msg.braking && msg.moving ? "warn" : "";
+  const fb = q.fallbacks || 0, fail = q.failures || 0;
+  $("qp").textContent = `${fb} fallback${fb === 1 ? "" : "s"}, ${fail} failed` + (q.last_failure ? " (braking)" : q.last_fallback ? " (now)" : "");
+  $("qp").className = fail > 0 ? "bad" : fb > 0 ? "warn" : "";
+  $("solver-lines").textContent = `${con.homotopy || 0} homotopy, ${(con.errors || 0) + (con.warnings || 0) + (con.other || 0)} other`;
+  $("dropped").textContent = `${srv.dropped || 0} dropped, ${srv.ignored || 0} invalid`;
 }
 
 function showStudy(msg) {
@@ -183,6 +202,8 @@ $("reset").onclick = () => send({ type: "reset" });
 $("pause").onclick = togglePause;
 $("start").onclick = () => send({ type: "start" });
 $("next").onclick = () => send({ type: "next" });
+// Buttons are not focus targets: Enter and Space belong to the study's keys, never to a button.
+for (const b of document.querySelectorAll("button")) b.addEventListener("mousedown", (e) => e.preventDefault());
 $("intro-ok").onclick = () => { $("intro").classList.add("hidden"); introShown = true; };
 
 // ------------------------------------------------------------------ renderer
