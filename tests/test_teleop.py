@@ -187,6 +187,8 @@ def test_study_resumes_counterbalances_and_reports(tmp_path, clinical_world, stu
     table = report(out)
     assert {"collisions.csv", "table.md", "prediction_error.png"} <= {p.name for p in out.iterdir()}
     assert len(table) > 0
+    title = (out / "table.md").read_text()
+    assert "study with people" in title and "virtual-operator" not in title
 
 
 # --------------------------------------------------------------------------- the server over a websocket

@@ -58,6 +58,7 @@ def test_ctrl_c_mid_trial_keeps_finished_trials(tmp_path: Path) -> None:
     (["--study", "{tmp}/study.yaml", "--participant", "a/b", "--out", "{tmp}/o"], "--participant"),
     (["--port", "70000"], "--port"),
     (["--speed-max", "-1"], "--speed-max"),
+    (["--speed-max", "5"], "--speed-max"),  # more than the joints deliver (0.3 rad/s)
 ])
 def test_bad_teleop_command_lines_are_one_line_errors(tmp_path: Path, args: list[str], fragment: str) -> None:
     import subprocess

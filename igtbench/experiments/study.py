@@ -89,9 +89,10 @@ def collision_markdown(summary: pd.DataFrame, reference: dict[str, float] | None
     return "\n".join(lines) + "\n"
 
 
-def write_study_report(out_dir: Path, results: list[dict[str, Any]], reference: dict[str, float] | None = None) -> pd.DataFrame:
+def write_study_report(out_dir: Path, results: list[dict[str, Any]], reference: dict[str, float] | None = None,
+                       title: str = TITLE) -> pd.DataFrame:
     """All outputs from the per-run results; returns Table III (VR rows)."""
-    table = build_report(out_dir, metrics_frame(results), prediction_error_frame(results), title=TITLE)
+    table = build_report(out_dir, metrics_frame(results), prediction_error_frame(results), title=title)
     trials = trials_frame(results)
     write_atomic(out_dir / "trials.csv", trials.to_csv(index=False, float_format="%.9g"))
     coll = collision_summary(trials)

@@ -77,6 +77,7 @@ MARKER = "human_study.json"
 LABELS = ("A", "B")
 ID_PATTERN = re.compile(r"[A-Za-z0-9_-]{1,32}")
 REFERENCE: dict[str, float] | None = None  # no paper column in a human study's collision table
+TITLE = "Table III (study with people)"  # never the simulated, virtual-operator study's title
 
 
 class HumanTrial(OperatorTrial):
@@ -371,4 +372,4 @@ def report(out_dir: Path, quiet: bool = False) -> pd.DataFrame | None:
             return None
         raise ConfigError(f"{out_dir}: no finished trial of controller {', '.join(missing)} yet; "
                           "Table III compares both")
-    return write_study_report(out_dir, results, REFERENCE)
+    return write_study_report(out_dir, results, REFERENCE, title=TITLE)
