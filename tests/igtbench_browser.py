@@ -1,4 +1,5 @@
-"""Headless Chromium for the tests and benchmarks, with the flags it needs as root and offline."""
+"""Headless Chromium for the tests and benchmarks, with the flags it needs as root and offline;
+WebGL runs on SwiftShader (the CPU), so the 3-D view renders without a GPU."""
 
 from __future__ import annotations
 
@@ -13,7 +14,8 @@ def chromium_driver(binary: str = "/usr/bin/chromium", chromedriver: str = "/usr
 
     options = webdriver.ChromeOptions()
     options.binary_location = binary
-    for flag in ("--headless=new", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+    for flag in ("--headless=new", "--no-sandbox", "--use-angle=swiftshader", "--enable-unsafe-swiftshader",
+                 "--ignore-gpu-blocklist", "--disable-quic", "--no-first-run",
                  "--disable-background-networking", "--disable-component-update", "--disable-sync",
                  "--disable-dev-shm-usage", f"--window-size={size[0]},{size[1]}",
                  f"--user-data-dir={tempfile.mkdtemp(prefix='igtbench-chromium-')}"):

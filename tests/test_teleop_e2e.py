@@ -173,3 +173,42 @@ def test_browser_runs_a_study_trial(tmp_path: Path) -> None:
     finally:
         driver.quit()
         signal_until_it_ends(proc, signal.SIGINT)
+
+
+def test_the_3d_view_has_depth_the_pair_on_top_and_frames_the_scene(tmp_path: Path) -> None:
+    """three.js in headless Chromium (SwiftShader WebGL): the known scene at rest. Where the
+    patient lies on the table, the patient's colour is seen (the table behind it is hidden); the
+    table shows where nothing lies on it; the closest pair is drawn on top of everything."""
+    driver = browser()
+    proc, port = start_teleop([], tmp_path)
+    try:
+        driver.get(f"http://127.0.0.1:{port}/")
+        wait_until(lambda: driver.execute_script("return !!window.igtView"), "the 3-D view")
+
+        def rgb_at(point, robot: bool = True) -> list[int]:
+            return driver.execute_script(
+                "const v = window.igtView; v.setVisible('robot', arguments[1]); v.setVisible('overlay', arguments[1]);"
+                "v.setCamera({az: -2.2, el: 0.45}); v.frame(); v.render(); const p = v.project(arguments[0]);"
+                "return v.pixel(p[0], p[1]);", point, robot)[:3]
+
+        torso_top, table_top = [0.0, 0.0, 0.022], [-1.9, 0.0, -0.2]
+        skin, grey = rgb_at(torso_top, robot=False), rgb_at(table_top, robot=False)
+        assert skin[0] > skin[2] + 40 and skin[0] > 120, skin  # the patient's tan, not the table
+        assert max(grey) - min(grey) < 20 and 60 < grey[0] < 220, grey  # the table's grey
+        # The scene fills the canvas: the framed obstacles span most of its width.
+        width = driver.execute_script("return document.getElementById('scene').clientWidth")
+        xs = [driver.execute_script("return window.igtView.project(arguments[0])[0]", p)
+              for p in ([-2.1, 0.0, -0.2], [0.7, 0.0, -0.2])]
+        assert abs(xs[1] - xs[0]) > 0.4 * width, (xs, width)
+        pair = driver.execute_script("return window.igtLastPair")
+        mid = [(a + b) / 2 for a, b in zip(*pair, strict=True)]  # between the detector and the patient
+        red = rgb_at(mid, robot=True)
+        assert red[0] > 150 and red[1] < 90 and red[2] < 90, red  # the pair's red, on top
+        out = os.environ.get("IGTBENCH_VIEW_SCREENSHOT")
+        if out:
+            rgb_at(torso_top, robot=True)
+            driver.save_screenshot(out)
+        assert not [e for e in driver.get_log("browser") if e["source"] == "javascript"]
+    finally:
+        driver.quit()
+        signal_until_it_ends(proc, signal.SIGINT)

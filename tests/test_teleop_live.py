@@ -466,7 +466,8 @@ def test_solver_lines_are_counted_not_printed(capfd) -> None:
 
     with SolverConsole() as console:
         print("->ERROR:  Unable to perform homotopy as previous QP is not solved")
-        sys.stdout.write("qpOASES -- An Implementation of the Online Active Set Strategy.\nfree text\n")
+        sys.stdout.write("qpOASES -- An Implementation of the Online Active Set Strategy.\n"
+                         "Copyright (C) 2007-2015 by Hans Joachim Ferreau, Andreas Potschka,\nfree text\n")
         os.write(1, b"ERROR:  Division by zero\n")
         console.say("the address line")
     out = capfd.readouterr().out

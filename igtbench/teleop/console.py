@@ -20,11 +20,17 @@ import threading
 from types import TracebackType
 
 KINDS = (("homotopy", "homotopy"), ("banner", "qpoases --"), ("errors", "error"), ("warnings", "warning"))
+# The rest of qpOASES's banner (its licence text): part of the banner counted once above.
+BANNER_TEXT = ("copyright (c)", "christian kirches", "qpoases is distributed", "gnu lesser general public",
+               "useful, but without", "of merchantability", "see the gnu lesser")
 
 
 def kind_of(line: str) -> str:
-    """What a console line is: homotopy, banner, errors, warnings or other (first match)."""
+    """What a console line is: homotopy, banner, errors, warnings, other (first match), or
+    banner_text (the banner's licence lines, not counted)."""
     low = line.lower()
+    if any(text in low for text in BANNER_TEXT):
+        return "banner_text"
     for kind, needle in KINDS:
         if needle in low:
             return kind
@@ -83,8 +89,9 @@ class SolverConsole:
     def _count(self, text: str) -> None:
         with self._lock:
             for line in text.splitlines():
-                if line.strip():
-                    self._counts[kind_of(line)] += 1
+                kind = kind_of(line)
+                if line.strip() and kind in self._counts:
+                    self._counts[kind] += 1
 
     def _drain(self, fd: int) -> None:
         rest = b""

@@ -1,8 +1,8 @@
 """The web layer of ``igtbench teleop``: one asyncio server for the page and its websocket.
 
-``websockets`` answers plain HTTP GETs of three fixed routes (``/``, ``/app.js``,
-``/style.css``, the package's ``static/`` files; nothing else, so the client never names a
-file) and upgrades ``/ws``. The first websocket connection drives; later ones watch (read-only)
+``websockets`` answers plain HTTP GETs of five fixed routes (``/``, ``/app.js``, ``/scene.js``,
+``/three.module.min.js``, ``/style.css``: the package's ``static/`` files, three.js vendored
+among them; nothing else, so the client never names a file) and upgrades ``/ws``. The first websocket connection drives; later ones watch (read-only)
 and the oldest watcher takes over when the driver leaves.
 
 Every request passes :class:`Gate` first: exactly one ``Host`` header naming this server
@@ -56,6 +56,8 @@ log = logging.getLogger(__name__)
 DEAD_MAN_S = 0.5
 LOOPBACK_NAMES = ("127.0.0.1", "localhost", "[::1]")
 ROUTES = {"/": ("index.html", "text/html; charset=utf-8"), "/app.js": ("app.js", "text/javascript; charset=utf-8"),
+          "/scene.js": ("scene.js", "text/javascript; charset=utf-8"),
+          "/three.module.min.js": ("three.module.min.js", "text/javascript; charset=utf-8"),
           "/style.css": ("style.css", "text/css; charset=utf-8")}
 TOKEN_ROUTES = ("/", "/ws")  # what needs the token when one is required (the code files do not)
 SINGLE_HEADERS = ("Host", "Origin", "Upgrade", "Connection", "Sec-WebSocket-Key", "Sec-WebSocket-Version")

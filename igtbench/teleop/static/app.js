@@ -1,5 +1,7 @@
-// igtbench teleop page: draws the scene the server sends, sends the stick. No external code.
-"use strict";
+// igtbench teleop page: draws the scene the server sends, sends the stick. No external code:
+// three.js is vendored in the package and served by igtbench itself.
+import * as THREE from "/three.module.min.js";
+import { createView } from "/scene.js";
 
 const DEAD_ZONE = 0.15;
 const HEARTBEAT_MS = 100;
@@ -207,89 +209,23 @@ for (const b of document.querySelectorAll("button")) b.addEventListener("mousedo
 $("intro-ok").onclick = () => { $("intro").classList.add("hidden"); introShown = true; };
 
 // ------------------------------------------------------------------ renderer
-// Flat-shaded triangles on a 2-D canvas, back to front (painter's algorithm); z is up.
+// three.js with a depth buffer (scene.js, the same view as the replays of igtbench view).
 
-const canvas = $("scene"), ctx = canvas.getContext("2d");
-const cam = { az: -2.2, el: 0.45, dist: 5.2, target: [-0.3, 0, 0.2] };
-let drag = null;
-canvas.addEventListener("mousedown", (e) => { drag = [e.clientX, e.clientY]; });
-window.addEventListener("mouseup", () => { drag = null; });
-window.addEventListener("mousemove", (e) => {
-  if (!drag) return;
-  cam.az -= (e.clientX - drag[0]) * 0.008;
-  cam.el = Math.max(-1.4, Math.min(1.4, cam.el + (e.clientY - drag[1]) * 0.008));
-  drag = [e.clientX, e.clientY]; draw();
-});
-canvas.addEventListener("wheel", (e) => { cam.dist = Math.max(1.5, Math.min(12, cam.dist * (e.deltaY > 0 ? 1.1 : 0.9))); e.preventDefault(); draw(); },
-  { passive: false });
-
-function camera() {
-  const ce = Math.cos(cam.el), eye = [cam.target[0] + cam.dist * ce * Math.cos(cam.az),
-    cam.target[1] + cam.dist * ce * Math.sin(cam.az), cam.target[2] + cam.dist * Math.sin(cam.el)];
-  const f = norm(sub(cam.target, eye)), r = norm(cross(f, [0, 0, 1])), u = cross(r, f);
-  return { eye, f, r, u };
-}
-const sub = (a, b) => [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
-const dot = (a, b) => a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
-const cross = (a, b) => [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]];
-const norm = (a) => { const n = Math.hypot(a[0], a[1], a[2]) || 1; return [a[0] / n, a[1] / n, a[2] / n]; };
-
-function transform(pose, v) {  // pose: 3x4 row-major
-  return [pose[0] * v[0] + pose[1] * v[1] + pose[2] * v[2] + pose[3],
-          pose[4] * v[0] + pose[5] * v[1] + pose[6] * v[2] + pose[7],
-          pose[8] * v[0] + pose[9] * v[1] + pose[10] * v[2] + pose[11]];
-}
-
-function hexRgb(h) { return [parseInt(h.slice(1, 3), 16), parseInt(h.slice(3, 5), 16), parseInt(h.slice(5, 7), 16)]; }
+let view = null;
+const canvas = $("scene");
 
 function draw() {
   if (!hello || !state) return;
-  const w = canvas.clientWidth, h = canvas.clientHeight, dpr = window.devicePixelRatio || 1;
-  if (canvas.width !== Math.round(w * dpr) || canvas.height !== Math.round(h * dpr)) {
-    canvas.width = Math.round(w * dpr); canvas.height = Math.round(h * dpr);
+  if (!view) {
+    view = createView(THREE, canvas, { hulls: hello.hulls, obstacles: hello.obstacles, ee_link: hello.ee_link });
+    window.igtView = view;
+    view.update(state);
+    view.frame();
   }
-  ctx.setTransform(dpr, 0, 0, dpr, 0, 0);
-  ctx.clearRect(0, 0, w, h);
-  const c = camera(), focal = 0.9 * Math.min(w, h), light = norm([0.4, -0.3, 1.0]);
-  const project = (p) => { const d = sub(p, c.eye), z = dot(d, c.f);
-    return [w / 2 + focal * dot(d, c.r) / z, h / 2 - focal * dot(d, c.u) / z, z]; };
-  const tris = [];
-  const addMesh = (verts, faces, rgb, alpha) => {
-    const pr = verts.map(project);
-    for (const [a, b, cc] of faces) {
-      const n = norm(cross(sub(verts[b], verts[a]), sub(verts[cc], verts[a])));
-      const shade = 0.45 + 0.55 * Math.abs(dot(n, light));
-      tris.push({ p: [pr[a], pr[b], pr[cc]], z: (pr[a][2] + pr[b][2] + pr[cc][2]) / 3,
-                  fill: `rgba(${rgb.map((x) => Math.round(x * shade)).join(",")},${alpha})` });
-    }
-  };
-  for (const o of hello.obstacles) addMesh(o.vertices, o.faces, o.name.startsWith("table") || o.name === "pedestal" ? [150, 150, 150] : [214, 178, 150], 1.0);
-  hello.hulls.forEach((hl) => {
-    const pose = state.poses[hl.link];
-    addMesh(hl.vertices.map((v) => transform(pose, v)), hl.faces, hexRgb(hl.colour), 0.92);
-  });
-  if (state.target) {
-    const detector = hello.hulls.filter((hl) => hl.link === hello.ee_link);
-    state.target.forEach((verts, i) => addMesh(verts, detector[i].faces, [46, 160, 60], 0.28));
-  }
-  tris.sort((a, b) => b.z - a.z);
-  for (const t of tris) {
-    if (t.p.some((q) => q[2] <= 0.05)) continue;
-    ctx.beginPath(); ctx.moveTo(t.p[0][0], t.p[0][1]); ctx.lineTo(t.p[1][0], t.p[1][1]); ctx.lineTo(t.p[2][0], t.p[2][1]);
-    ctx.closePath(); ctx.fillStyle = t.fill; ctx.fill();
-  }
-  // Points and the true closest pair on top.
-  state.points.forEach((p, i) => {
-    const q = project(p); if (q[2] <= 0.05) return;
-    ctx.beginPath(); ctx.arc(q[0], q[1], i < state.n_current ? 3.5 : 4.5, 0, 2 * Math.PI);
-    ctx.fillStyle = i < state.n_current ? "#111" : "#ff8c00"; ctx.fill();
-  });
-  const [a, b] = state.pair.map(project);
-  ctx.strokeStyle = "#d62728"; ctx.lineWidth = 3;
-  ctx.beginPath(); ctx.moveTo(a[0], a[1]); ctx.lineTo(b[0], b[1]); ctx.stroke();
-  ctx.fillStyle = "#333"; ctx.font = "13px system-ui, sans-serif";
-  ctx.fillText(`t = ${state.status.elapsed_s.toFixed(1)} s   d = ${(100 * state.distance_m).toFixed(1)} cm`, 12, h - 14);
+  view.update(state);
+  view.render();
+  window.igtLastPair = state.pair;
+  $("overlay-text").textContent = `t = ${state.status.elapsed_s.toFixed(1)} s   d = ${(100 * state.distance_m).toFixed(1)} cm`;
 }
-window.addEventListener("resize", draw);
 
 connect();
