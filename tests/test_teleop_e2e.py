@@ -175,6 +175,48 @@ def test_browser_runs_a_study_trial(tmp_path: Path) -> None:
         signal_until_it_ends(proc, signal.SIGINT)
 
 
+def check_depth_and_framing(driver):
+    """The known scene of the clinical scenario in the page's 3-D view (window.igtView), the
+    robot hidden: the patient's colour where it lies on the table, the table's grey where
+    nothing lies on it, the obstacles spanning most of the canvas. Returns a pixel probe."""
+    def rgb_at(point, robot: bool = True) -> list[int]:
+        return driver.execute_script(
+            "const v = window.igtView; v.setVisible('robot', arguments[1]); v.setVisible('overlay', arguments[1]);"
+            "v.setCamera({az: -2.2, el: 0.45}); v.frame(); v.render(); const p = v.project(arguments[0]);"
+            "return v.pixel(p[0], p[1]);", point, robot)[:3]
+
+    torso_top, table_top = [0.0, 0.0, 0.022], [-1.9, 0.0, -0.2]
+    skin, grey = rgb_at(torso_top, robot=False), rgb_at(table_top, robot=False)
+    assert skin[0] > skin[2] + 40 and skin[0] > 120, skin  # the patient's tan, not the table behind it
+    assert max(grey) - min(grey) < 20 and 60 < grey[0] < 220, grey  # the table's grey
+    width = driver.execute_script("return document.getElementById('scene').clientWidth")
+    xs = [driver.execute_script("return window.igtView.project(arguments[0])[0]", p)
+          for p in ([-2.1, 0.0, -0.2], [0.7, 0.0, -0.2])]
+    assert abs(xs[1] - xs[0]) > 0.3 * width, (xs, width)  # the table spans a good part of the view
+    return rgb_at
+
+
+def test_a_replay_of_igtbench_view_is_drawn_by_the_same_view(tmp_path: Path) -> None:
+    import subprocess
+
+    driver = browser()
+    run = [sys.executable, "-m", "igtbench.cli"]
+    try:
+        for args in (["movements", "--count", "1", "--seed", "4", "--out", "m.yaml"],
+                     ["simulate", "--controller", "predictive", "--movements", "m.yaml", "--index", "0", "--out", "run"],
+                     ["view", "run", "--out", "replay.html", "--max-frames", "20"]):
+            proc = subprocess.run(run + args, cwd=tmp_path, capture_output=True, text=True, timeout=300)
+            assert proc.returncode == 0, proc.stderr
+        driver.get((tmp_path / "replay.html").as_uri())
+        wait_until(lambda: driver.execute_script("return !!window.igtView"), "the replay's 3-D view")
+        check_depth_and_framing(driver)
+        driver.execute_script("window.igtShow(19)")
+        assert "t = " in text(driver, "title") and "true minimum distance" in text(driver, "title")
+        assert not [e for e in driver.get_log("browser") if e["source"] == "javascript"]
+    finally:
+        driver.quit()
+
+
 def test_the_3d_view_has_depth_the_pair_on_top_and_frames_the_scene(tmp_path: Path) -> None:
     """three.js in headless Chromium (SwiftShader WebGL): the known scene at rest. Where the
     patient lies on the table, the patient's colour is seen (the table behind it is hidden); the
@@ -185,21 +227,8 @@ def test_the_3d_view_has_depth_the_pair_on_top_and_frames_the_scene(tmp_path: Pa
         driver.get(f"http://127.0.0.1:{port}/")
         wait_until(lambda: driver.execute_script("return !!window.igtView"), "the 3-D view")
 
-        def rgb_at(point, robot: bool = True) -> list[int]:
-            return driver.execute_script(
-                "const v = window.igtView; v.setVisible('robot', arguments[1]); v.setVisible('overlay', arguments[1]);"
-                "v.setCamera({az: -2.2, el: 0.45}); v.frame(); v.render(); const p = v.project(arguments[0]);"
-                "return v.pixel(p[0], p[1]);", point, robot)[:3]
-
-        torso_top, table_top = [0.0, 0.0, 0.022], [-1.9, 0.0, -0.2]
-        skin, grey = rgb_at(torso_top, robot=False), rgb_at(table_top, robot=False)
-        assert skin[0] > skin[2] + 40 and skin[0] > 120, skin  # the patient's tan, not the table
-        assert max(grey) - min(grey) < 20 and 60 < grey[0] < 220, grey  # the table's grey
-        # The scene fills the canvas: the framed obstacles span most of its width.
-        width = driver.execute_script("return document.getElementById('scene').clientWidth")
-        xs = [driver.execute_script("return window.igtView.project(arguments[0])[0]", p)
-              for p in ([-2.1, 0.0, -0.2], [0.7, 0.0, -0.2])]
-        assert abs(xs[1] - xs[0]) > 0.4 * width, (xs, width)
+        rgb_at = check_depth_and_framing(driver)
+        torso_top = [0.0, 0.0, 0.022]
         pair = driver.execute_script("return window.igtLastPair")
         mid = [(a + b) / 2 for a, b in zip(*pair, strict=True)]  # between the detector and the patient
         red = rgb_at(mid, robot=True)

@@ -1,4 +1,4 @@
-"""``igtbench view``: the offline HTML replay and the GIF, from simulate and evaluate folders."""
+"""``igtbench view``: the offline HTML replay (three.js) and the GIF, from simulate and evaluate folders."""
 
 from __future__ import annotations
 
@@ -34,17 +34,11 @@ def sim_dir(tmp_path_factory) -> Path:
     return root / "run"
 
 
-def figure_json(html: str) -> tuple[list[dict], list[dict]]:
-    """The traces and frames plotly was given (the arguments of Plotly.newPlot)."""
-    call = html[html.index("Plotly.newPlot("):]
-    args = json.JSONDecoder().raw_decode(call[call.index("[", call.index(",")):])[0]
-    frames_at = call.index("frames: ") if "frames: " in call else None
-    if frames_at is None:  # newer plotly: addFrames(...)
-        add = call[call.index("Plotly.addFrames("):]
-        frames = json.JSONDecoder().raw_decode(add[add.index("[", add.index(",")):])[0]
-    else:
-        frames = json.JSONDecoder().raw_decode(call[frames_at + 8:])[0]
-    return args, frames
+def replay_json(html: str) -> tuple[dict, list[dict]]:
+    """The scene and the frames the page was given (its replay-data JSON)."""
+    start = html.index('<script type="application/json" id="replay-data">') + len('<script type="application/json" id="replay-data">')
+    data = json.loads(html[start:html.index("</script>", start)])
+    return data, data["frames"]
 
 
 def test_html_is_self_contained_and_shows_every_hull(sim_dir: Path, tmp_path: Path) -> None:
@@ -56,18 +50,18 @@ def test_html_is_self_contained_and_shows_every_hull(sim_dir: Path, tmp_path: Pa
     assert not re.search(r"<script[^>]*\ssrc=", html)
     assert not re.search(r"<link[^>]*\shref=", html)
     assert not re.search(r"@import\s+url\(\s*['\"]?https?:", html)
-    assert "cdn.plot.ly/plotly" not in html.split("<body>", 1)[-1].split("<script")[0]
-    traces, frames = figure_json(html)
-    names = {t.get("name") for t in traces}
+    assert not re.search(r"https?://(?!www\.w3\.org)", html.split('id="replay-code"')[0])
+    assert "Plotly" not in html
+    assert len(html) < 2_000_000  # three.js and the view inlined: about 1 MB (the plotly page was 6.9 MB)
+    scene, frames = replay_json(html)
     robot, scenario = Robot.from_file(), Scenario.from_file()
-    for hull in robot.hulls:
-        assert hull.name in names, hull.name
-    for name in scenario.obstacle_names:
-        assert name in names, name
+    assert [h["name"] for h in scene["hulls"]] == [h.name for h in robot.hulls]
+    assert [o["name"] for o in scene["obstacles"]] == scenario.obstacle_names
     assert len(frames) == 30
-    moving = {t.get("name") for t in frames[0]["data"]}
-    assert {h.name for h in robot.hulls} <= moving  # every hull moves with the robot
-    assert "play" in html and "pause" in html  # the animation controls
+    assert all(len(f["poses"]) == len(robot.link_names) for f in frames)
+    assert frames[0]["poses"] != frames[-1]["poses"]  # the robot moves
+    assert frames[0]["t"] == 0.0 and frames[-1]["t"] > frames[0]["t"]
+    assert 'id="play"' in html and 'id="pause"' in html and 'id="slider"' in html  # the animation controls
     gif = Image.open(out.with_suffix(".gif"))
     assert gif.n_frames > 1
 
@@ -80,7 +74,7 @@ def test_view_of_an_evaluation_resimulates_the_movement(tmp_path: Path) -> None:
     proc = cli("view", str(ev), "--movement", "0", "--controller", "baseline", "--max-frames", "10", "--out", str(out),
                cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr
-    traces, frames = figure_json(out.read_text())
+    _, frames = replay_json(out.read_text())
     assert len(frames) == 10
     bad = cli("view", str(ev), "--movement", "7", "--out", str(out), cwd=tmp_path)
     assert bad.returncode == 2 and bad.stderr.startswith("error: --movement"), bad.stderr

@@ -2,7 +2,7 @@
 
 - ``plots``: matplotlib figures of the robot and of a run.
 - ``runs``: one simulated run written as a folder (``write_run``).
-- ``viewer``: the replay of a run as HTML (plotly) or GIF (``load_replay``, ``write_html``).
+- ``viewer``: the replay of a run as HTML (three.js, the live page's 3-D view) or GIF (``load_replay``, ``write_html``).
 - ``bench``: the control step's timing benchmark (``run_bench``).
 """
 

@@ -1,10 +1,12 @@
-"""Replay of a recorded run: a self-contained HTML animation (plotly) and a short GIF (matplotlib).
+"""Replay of a recorded run: a self-contained HTML animation (three.js) and a short GIF (matplotlib).
 
-The HTML page inlines plotly.js, so it opens offline; it animates every robot hull and obstacle
-over the run, with the tracked closest points (current ones in black, the predictive
-controller's future points carried back to the current pose in orange), the true closest pair
-of the whole robot as a red segment, and the time and true distance in the title; plotly's
-play / pause buttons and slider scrub through the samples.
+The HTML page is drawn by the 3-D view of the live page (``igtbench/teleop/static/scene.js``,
+three.js vendored in the package, with a depth buffer), both inlined, so it opens offline and
+is a fraction of a megabyte beside the run's data; it animates every robot hull over the
+obstacles, with the tracked closest points (current ones in black, the predictive controller's
+future points carried back to the current pose in orange), the true closest pair of the whole
+robot as a thick red segment on top, and the time and true distance in the title; play / pause
+buttons and a slider scrub through the samples.
 
 A run is either a folder written by ``igtbench simulate`` (its ``trajectory.npz``), or a folder
 written by ``igtbench evaluate`` or ``igtbench study``: their runs keep only metrics, so the
@@ -14,8 +16,10 @@ same numbers as the recorded run, computation time aside).
 
 from __future__ import annotations
 
+import base64
 import json
 from dataclasses import dataclass
+from importlib import resources
 from pathlib import Path
 
 import numpy as np
@@ -105,73 +109,118 @@ def _frames(n: int, max_frames: int) -> np.ndarray:
     return np.unique(np.linspace(0, n - 1, min(n, max_frames)).round().astype(int))
 
 
-def html_figure(replay: Replay, max_frames: int = MAX_FRAMES):
-    """The plotly figure: one trace per hull and obstacle, the points, and one frame per shown sample."""
-    import plotly.graph_objects as go
-
+def replay_data(replay: Replay, max_frames: int = MAX_FRAMES) -> dict:
+    """What the page draws: the static scene (hulls in link coordinates, obstacles) and, per shown
+    sample, the link poses (3 x 4, row-major), the tracked points, the true closest pair, t and d."""
     from igtbench.report.plots import LINK_COLOURS
 
     world, robot = replay.world, replay.world.robot
     shown = _frames(len(replay.q), max_frames)
-
-    def dynamic(k: int) -> list:
-        traces = []
-        for hull, v in zip(robot.hulls, robot.all_hull_world_vertices(replay.q[k]), strict=False):
-            traces.append(go.Mesh3d(x=v[:, 0], y=v[:, 1], z=v[:, 2], i=hull.mesh.triangles[:, 0],
-                                    j=hull.mesh.triangles[:, 1], k=hull.mesh.triangles[:, 2], name=hull.name,
-                                    color=LINK_COLOURS[hull.link_index % len(LINK_COLOURS)], opacity=0.6,
-                                    flatshading=True, hoverinfo="name", showlegend=False))
-        pts = replay.points_world[k]
-        cur, fut = pts[:replay.n_current], pts[replay.n_current:]
-        traces.append(go.Scatter3d(x=cur[:, 0], y=cur[:, 1], z=cur[:, 2], mode="markers", name="current closest points",
-                                   marker={"size": 3, "color": CURRENT_COLOUR}))
-        traces.append(go.Scatter3d(x=fut[:, 0], y=fut[:, 1], z=fut[:, 2], mode="markers",
-                                   name="future closest points (Alg. 1)", marker={"size": 4, "color": FUTURE_COLOUR}))
+    frames = []
+    for k in (int(k) for k in shown):
         pair = world.distances.nearest_pair(replay.q[k])
-        pr, po = pair.point_a, pair.point_b
-        traces.append(go.Scatter3d(x=[pr[0], po[0]], y=[pr[1], po[1]], z=[pr[2], po[2]], mode="lines+markers",
-                                   name="true closest pair", line={"color": PAIR_COLOUR, "width": 6},
-                                   marker={"size": 2, "color": PAIR_COLOUR}))
-        return traces
+        frames.append({"k": k, "t": round(float(replay.t_s[k]), 6), "d": float(replay.distance_m[k]),
+                       "poses": [p[:3, :].ravel().round(6).tolist() for p in robot.link_poses(replay.q[k])],
+                       "points": replay.points_world[k].round(5).tolist(), "n_current": replay.n_current,
+                       "pair": [pair.point_a.round(5).tolist(), pair.point_b.round(5).tolist()]})
+    return {
+        "title": f"{robot.name} in '{world.scenario.name}': {replay.title}",
+        "hulls": [{"link": h.link_index, "name": h.name, "vertices": h.mesh.vertices.round(5).tolist(),
+                   "faces": h.mesh.triangles.tolist(), "colour": LINK_COLOURS[h.link_index % len(LINK_COLOURS)]}
+                  for h in robot.hulls],
+        "obstacles": [{"name": n, "vertices": m.vertices.round(5).tolist(), "faces": m.triangles.tolist()}
+                      for n, m in zip(world.scenario.obstacle_names, world.scenario.meshes, strict=False)],
+        "ee_link": robot.ee_link,
+        "frame_ms": 1000 * float(np.median(np.diff(replay.t_s[shown]))) if len(shown) > 1 else 100.0,
+        "frames": frames,
+    }
 
-    def title(k: int) -> str:
-        return (f"{robot.name} in '{world.scenario.name}': {replay.title}; t = {replay.t_s[k]:.1f} s, "
-                f"true minimum distance {replay.distance_m[k]:.3f} m")
 
-    static = [go.Mesh3d(x=m.vertices[:, 0], y=m.vertices[:, 1], z=m.vertices[:, 2], i=m.triangles[:, 0],
-                        j=m.triangles[:, 1], k=m.triangles[:, 2], name=name, color="#9a9a9a", opacity=0.45,
-                        flatshading=True, hoverinfo="name", showlegend=False)
-              for name, m in zip(world.scenario.obstacle_names, world.scenario.meshes, strict=False)]
-    first = dynamic(int(shown[0]))
-    n_static = len(static)
-    moving = list(range(n_static, n_static + len(first)))
-    frames = [go.Frame(data=dynamic(int(k)), traces=moving, name=str(int(k)), layout={"title": {"text": title(int(k))}})
-              for k in shown]
-    fig = go.Figure(data=static + first, frames=frames)
-    play = {"frame": {"duration": 1000 * float(np.median(np.diff(replay.t_s[shown]))) if len(shown) > 1 else 100,
-                      "redraw": True}, "fromcurrent": True, "transition": {"duration": 0}}
-    fig.update_layout(
-        title={"text": title(int(shown[0])), "font": {"size": 13}},
-        scene={"xaxis": {"range": [-1.6, 1.6], "title": "x [m]"}, "yaxis": {"range": [-1.6, 1.6], "title": "y [m]"},
-               "zaxis": {"range": [-1.2, 2.0], "title": "z [m]"}, "aspectmode": "cube"},
-        legend={"x": 0.0, "y": 0.95},
-        margin={"l": 0, "r": 0, "t": 40, "b": 0},
-        updatemenus=[{"type": "buttons", "direction": "left", "x": 0.05, "y": 0.02, "xanchor": "left",
-                      "buttons": [{"label": "play", "method": "animate", "args": [None, play]},
-                                  {"label": "pause", "method": "animate",
-                                   "args": [[None], {"frame": {"duration": 0, "redraw": False}, "mode": "immediate"}]}]}],
-        sliders=[{"x": 0.2, "len": 0.78, "y": 0.02, "currentvalue": {"prefix": "t = ", "suffix": " s"},
-                  "steps": [{"label": f"{replay.t_s[k]:.1f}", "method": "animate",
-                             "args": [[str(int(k))], {"frame": {"duration": 0, "redraw": True}, "mode": "immediate"}]}
-                            for k in shown]}],
-    )
-    return fig
+def _static_code(name: str) -> str:
+    return base64.b64encode(resources.files("igtbench.teleop").joinpath("static", name).read_bytes()).decode("ascii")
+
+
+PAGE = """<!doctype html>
+<html lang="en">
+<head>
+<meta charset="utf-8">
+<title>igtbench replay: __TITLE__</title>
+<style>
+  body { margin: 0; font: 13px/1.4 system-ui, sans-serif; color: #222; background: #f2f4f7; }
+  #wrap { position: fixed; inset: 0; display: flex; flex-direction: column; }
+  #title { padding: 8px 12px; background: #fff; border-bottom: 1px solid #d8dbe0; }
+  #scene { flex: 1; width: 100%; min-height: 0; display: block; cursor: grab; }
+  #controls { display: flex; gap: 8px; align-items: center; padding: 8px 12px; background: #fff; border-top: 1px solid #d8dbe0; }
+  #slider { flex: 1; }
+  .legend span { display: inline-block; width: 10px; height: 10px; border-radius: 50%; margin: 0 3px 0 10px; vertical-align: middle; }
+</style>
+</head>
+<body>
+<div id="wrap">
+  <div id="title">loading ...</div>
+  <canvas id="scene" aria-label="3-D replay of the run"></canvas>
+  <div id="controls">
+    <button id="play" type="button">play</button>
+    <button id="pause" type="button">pause</button>
+    <input id="slider" type="range" min="0" max="0" value="0" aria-label="sample">
+    <span class="legend"><span style="background:#111"></span>current closest points
+      <span style="background:#ff8c00"></span>future (Alg. 1)<span style="background:#d62728"></span>true closest pair</span>
+  </div>
+</div>
+<script type="application/json" id="replay-data">__DATA__</script>
+<script type="application/json" id="replay-code">__CODE__</script>
+<script type="module">
+// The vendored three.js and the 3-D view of the live page, inlined (base64): no address is fetched.
+const code = JSON.parse(document.getElementById("replay-code").textContent);
+const load = (b64) => import(URL.createObjectURL(new Blob([Uint8Array.from(atob(b64), (c) => c.charCodeAt(0))],
+                                                          { type: "text/javascript" })));
+const THREE = await load(code.three);
+const { createView } = await load(code.scene);
+const data = JSON.parse(document.getElementById("replay-data").textContent);
+const view = createView(THREE, document.getElementById("scene"), data);
+window.igtView = view;
+window.igtReplay = data;
+const slider = document.getElementById("slider"), title = document.getElementById("title");
+slider.max = String(data.frames.length - 1);
+function show(i) {
+  const f = data.frames[i];
+  view.update(f);
+  view.render();
+  slider.value = String(i);
+  title.textContent = `${data.title}; t = ${f.t.toFixed(1)} s, true minimum distance ${f.d.toFixed(3)} m`;
+}
+view.update(data.frames[0]);
+view.frame();
+show(0);
+let timer = null;
+const stop = () => { if (timer) clearInterval(timer); timer = null; };
+document.getElementById("play").onclick = () => {
+  stop();
+  if (Number(slider.value) >= data.frames.length - 1) show(0);
+  timer = setInterval(() => { const i = Number(slider.value) + 1; if (i >= data.frames.length) stop(); else show(i); },
+                      data.frame_ms);
+};
+document.getElementById("pause").onclick = stop;
+slider.oninput = () => { stop(); show(Number(slider.value)); };
+window.igtShow = show;
+</script>
+</body>
+</html>
+"""
+
+
+def replay_html(replay: Replay, max_frames: int = MAX_FRAMES) -> str:
+    """One self-contained page: the data, three.js and the view inlined, no network needed."""
+    data = replay_data(replay, max_frames)
+    safe = lambda obj: json.dumps(obj, separators=(",", ":")).replace("</", "<\\/")  # noqa: E731
+    code = {"three": _static_code("three.module.min.js"), "scene": _static_code("scene.js")}
+    title = data["title"].replace("&", "&amp;").replace("<", "&lt;").replace(">", "&gt;")
+    return PAGE.replace("__TITLE__", title).replace("__CODE__", safe(code)).replace("__DATA__", safe(data))
 
 
 def write_html(replay: Replay, out: Path, max_frames: int = MAX_FRAMES) -> None:
-    """One self-contained page (plotly.js inlined, no network needed)."""
-    html = html_figure(replay, max_frames).to_html(include_plotlyjs=True, full_html=True, auto_play=False)
-    write_atomic(out, html)
+    """One self-contained page (three.js and the 3-D view inlined, no network needed)."""
+    write_atomic(out, replay_html(replay, max_frames))
 
 
 def write_gif(replay: Replay, out: Path, frames: int = 36, fps: int = 6) -> None:

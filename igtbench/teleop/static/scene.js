@@ -110,6 +110,27 @@ export function createView(THREE, canvas, scene) {
     const half = Math.min(fov / 2, Math.atan(Math.tan(fov / 2) * aspect));
     cam.target = sphere.center.toArray();
     cam.dist = 1.08 * sphere.radius / Math.sin(half);
+    // Then closer, until the box's corners span 90 % of the view's narrower side.
+    const corners = [];
+    for (const x of [box.min.x, box.max.x]) for (const y of [box.min.y, box.max.y]) for (const z of [box.min.z, box.max.z])
+      corners.push(new THREE.Vector3(x, y, z));
+    for (let i = 0; i < 4; i++) {
+      placeCamera();
+      camera.updateProjectionMatrix();
+      let lo = [Infinity, Infinity], hi = [-Infinity, -Infinity];
+      for (const c of corners) {
+        const v = c.clone().project(camera);
+        lo = [Math.min(lo[0], v.x), Math.min(lo[1], v.y)];
+        hi = [Math.max(hi[0], v.x), Math.max(hi[1], v.y)];
+      }
+      const extent = Math.max(hi[0] - lo[0], hi[1] - lo[1]) / 2;  // of the NDC half-size 1
+      // Recentre on the projected box, then scale the distance (apparent size ~ 1 / distance).
+      const centre = new THREE.Vector3((lo[0] + hi[0]) / 2, (lo[1] + hi[1]) / 2, 0.5).unproject(camera);
+      const dir = centre.sub(camera.position).normalize();
+      const t = new THREE.Vector3(...cam.target).sub(camera.position).dot(dir);
+      cam.target = camera.position.clone().add(dir.multiplyScalar(t)).toArray();
+      cam.dist *= extent / 0.9;
+    }
     placeCamera();
   }
 
