@@ -144,6 +144,7 @@ def test_browser_drives_the_robot(tmp_path: Path) -> None:
 
 
 def test_browser_runs_a_study_trial(tmp_path: Path) -> None:
+    from selenium.webdriver.common.action_chains import ActionChains
     from selenium.webdriver.common.by import By
     from selenium.webdriver.common.keys import Keys
 
@@ -158,7 +159,9 @@ def test_browser_runs_a_study_trial(tmp_path: Path) -> None:
         driver.find_element(By.ID, "intro-ok").click()
         wait_until(lambda: text(driver, "controller") in ("A", "B"), "the controller label")
         assert text(driver, "controller") == "A"
-        driver.find_element(By.ID, "start").click()
+        # The keypad's Enter starts the trial (WebDriver's ENTER key is the keypad's: code NumpadEnter).
+        ActionChains(driver).send_keys(Keys.ENTER).perform()
+        wait_until(lambda: not driver.find_element(By.ID, "start").is_displayed(), "the trial to start")
         hold_key(driver, Keys.ARROW_UP, 1.0)
         wait_until(lambda: "Time limit" in text(driver, "result") or "reached" in text(driver, "result"), "the trial's end")
         wait_until(lambda: (out / "trials.csv").is_file(), "trials.csv")
@@ -166,7 +169,8 @@ def test_browser_runs_a_study_trial(tmp_path: Path) -> None:
         assert len(trials) == 1 and trials.participant.tolist() == [0]
         stick = pd.read_csv(out / "trials" / "baseline_0000" / "stick.csv")
         assert stick.stick_x.max() == 1.0  # the key press reached the recorded stick trace
-        driver.find_element(By.ID, "next").click()
+        wait_until(lambda: driver.find_element(By.ID, "next").is_enabled(), "the trial to be saved")
+        ActionChains(driver).send_keys(Keys.RETURN).perform()  # the main Enter key: on to the next trial
         wait_until(lambda: text(driver, "trial") == "2 of 4" and driver.find_element(By.ID, "start").is_displayed(),
                    "the next trial")
         assert not [e for e in driver.get_log("browser") if e["source"] == "javascript"]  # no script errors

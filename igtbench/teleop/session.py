@@ -75,6 +75,7 @@ class Session:
         self.sticks: list[np.ndarray] = []
         self.braked: list[bool] = []  # per sample: the braking override's input was applied
         self.brake_refused = 0  # samples whose stopping path was not safe (the controller kept the robot)
+        self._counts = {"fallbacks": 0, "failures": 0, "braked": 0}  # kept as the run goes (no sum per tick)
         self._last_points = np.zeros((0, 3))
         self._last_ms = 0.0
         self._last_status = ""
@@ -103,6 +104,9 @@ class Session:
         self.recorder.add(self.t_s, self.q, xd, sample)
         self.sticks.append(stick)
         self.braked.append(bool(braking and controller.applied))
+        self._counts["fallbacks"] += bool(sample.step.fallback)
+        self._counts["failures"] += not sample.step.success
+        self._counts["braked"] += self.braked[-1]
         self.q = sample.q_next
         self.u_last2, self.u_last = self.u_last, sample.step.u
         self._last_points = sample.step.points.points_world
@@ -114,10 +118,10 @@ class Session:
         """This run's QP record: samples solved by the fallback solver, failed QPs (the robot
         braked), braking samples, and stopping paths refused as unsafe."""
         rec = self.recorder.rec
-        return {"fallbacks": int(sum(rec["fb"])), "failures": int(len(rec["ok"]) - sum(rec["ok"])),
+        return {"fallbacks": int(self._counts["fallbacks"]), "failures": int(self._counts["failures"]),
                 "last_fallback": bool(rec["fb"][-1]) if rec["fb"] else False,
                 "last_failure": bool(not rec["ok"][-1]) if rec["ok"] else False,
-                "braked": int(sum(self.braked)), "brake_refused": self.brake_refused}
+                "braked": int(self._counts["braked"]), "brake_refused": self.brake_refused}
 
     @property
     def collided(self) -> bool:
