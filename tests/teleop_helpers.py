@@ -42,6 +42,7 @@ def start_teleop(args: list[str], cwd: Path, timeout_s: float = 60.0) -> tuple[s
         line = proc.stdout.readline()
         match = URL.search(line or "")
         if match:
+            proc.address_line = line.strip()
             _drain(proc, "stdout")
             return proc, int(match.group(1))
         if proc.poll() is not None:

@@ -73,6 +73,35 @@ def test_bad_teleop_command_lines_are_one_line_errors(tmp_path: Path, args: list
     assert proc.returncode == 2 and len(lines) == 1 and lines[0].startswith("error: ") and fragment in lines[0], proc.stderr
 
 
+def test_beyond_loopback_the_page_and_the_websocket_need_the_printed_token(tmp_path: Path) -> None:
+    import re
+    import urllib.error
+    import urllib.request
+
+    from teleop_helpers import http_status
+    from websockets.exceptions import InvalidStatus
+
+    proc, port = start_teleop(["--host", "0.0.0.0"], tmp_path)
+    try:
+        token = re.search(r"\?token=([A-Za-z0-9_-]+)", proc.address_line).group(1)
+        assert len(token) >= 20
+        base = f"http://127.0.0.1:{port}"
+        assert urllib.request.urlopen(f"{base}/?token={token}", timeout=10).status == 200
+        with pytest.raises(urllib.error.HTTPError) as refused:
+            urllib.request.urlopen(f"{base}/", timeout=10)
+        assert refused.value.code == 403
+        assert http_status(port, f"GET /?token={token} HTTP/1.1\r\nHost: evil.example:{port}\r\n\r\n") == 403
+        with pytest.raises(InvalidStatus):
+            with connect(f"ws://127.0.0.1:{port}/ws"):
+                pass
+        with connect(f"ws://127.0.0.1:{port}/ws?token={token}") as ws:
+            assert json.loads(ws.recv())["role"] == "driver"
+    finally:
+        signal_until_it_ends(proc, signal.SIGINT)
+    err = output(proc, "stderr")
+    assert "token" in err and "Traceback" not in err, err
+
+
 # --------------------------------------------------------------------------- the real browser
 
 
