@@ -36,7 +36,8 @@ def sim_dir(tmp_path_factory) -> Path:
 
 def replay_json(html: str) -> tuple[dict, list[dict]]:
     """The scene and the frames the page was given (its replay-data JSON)."""
-    start = html.index('<script type="application/json" id="replay-data">') + len('<script type="application/json" id="replay-data">')
+    tag = '<script type="application/json" id="replay-data">'
+    start = html.index(tag) + len(tag)
     data = json.loads(html[start:html.index("</script>", start)])
     return data, data["frames"]
 

@@ -152,7 +152,8 @@ PAGE = """<!doctype html>
   #scene { flex: 1; width: 100%; min-height: 0; display: block; cursor: grab; }
   #controls { display: flex; gap: 8px; align-items: center; padding: 8px 12px; background: #fff; border-top: 1px solid #d8dbe0; }
   #slider { flex: 1; }
-  .legend span { display: inline-block; width: 10px; height: 10px; border-radius: 50%; margin: 0 3px 0 10px; vertical-align: middle; }
+  .legend span { display: inline-block; width: 10px; height: 10px; border-radius: 50%; margin: 0 3px 0 10px;
+                 vertical-align: middle; }
 </style>
 </head>
 <body>

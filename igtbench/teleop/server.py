@@ -2,8 +2,9 @@
 
 ``websockets`` answers plain HTTP GETs of five fixed routes (``/``, ``/app.js``, ``/scene.js``,
 ``/three.module.min.js``, ``/style.css``: the package's ``static/`` files, three.js vendored
-among them; nothing else, so the client never names a file) and upgrades ``/ws``. The first websocket connection drives; later ones watch (read-only)
-and the oldest watcher takes over when the driver leaves.
+among them; nothing else, so the client never names a file) and upgrades ``/ws``. The first
+websocket connection drives; later ones watch (read-only) and the oldest watcher takes over when
+the driver leaves.
 
 Every request passes :class:`Gate` first: exactly one ``Host`` header naming this server
 (127.0.0.1, localhost, [::1] or the ``--host`` value, with the server's own port; a page from
@@ -29,10 +30,10 @@ import hmac
 import ipaddress
 import json
 import logging
-import time
-from collections.abc import Callable
 import multiprocessing
 import signal
+import time
+from collections.abc import Callable
 from concurrent.futures import Future, ProcessPoolExecutor, ThreadPoolExecutor
 from dataclasses import dataclass, field
 from importlib import resources
