@@ -197,6 +197,29 @@ def test_full_stick_in_every_cube_direction_never_collides_with_the_predictive_c
     print(f"collisions {collisions}, closest distance [m] {closest}")
 
 
+def test_a_silent_driver_is_braked_to_rest_by_the_dead_man(clinical_world, live_predictive, bound) -> None:
+    """Full stick, then the tab falls silent (no message at all, not even a zero stick): after
+    0.5 s the server commands zero and the robot brakes to rest within the limits."""
+    running = Running(TeleopServer(clinical_world, FreeDrive(Session(clinical_world, live_predictive, bound),
+                                                             live_predictive.params)))
+    try:
+        with connect(running.url) as ws:
+            ws.recv()
+            for seq in range(1, 21):  # 2 s of full stick, a message per tick
+                ws.send(json.dumps({"type": "stick", "axes": [0.0, 0.0, 1.0], "seq": seq}))
+                last = recv_state(ws)
+            assert last["moving"]
+            states = [recv_state(ws) for _ in range(25)]  # then silence
+        silent = [s for s in states if s["stick"] == [0.0, 0.0, 0.0]]
+        assert silent and all(s["braking"] for s in silent)
+        rest = next(i for i, s in enumerate(silent) if not s["moving"])
+        assert rest * TS <= 0.7 + 1e-9  # at rest within the braking time from full speed
+        assert all(not s["moving"] for s in silent[rest:])
+        assert states[0]["stick"] == [0.0, 0.0, 1.0]  # the last stick held until the dead-man's 0.5 s
+    finally:
+        running.stop()
+
+
 # --------------------------------------------------------------------------- who may connect
 
 
