@@ -280,6 +280,10 @@ def test_the_server_refuses_foreign_hosts_and_bad_headers_without_a_traceback(cl
                                      f"Origin: http://evil.example:{port}\r\n{ws_headers}\r\n") == 403
             assert http_status(port, f"GET /ws HTTP/1.1\r\nHost: 127.0.0.1:{port}\r\n{ws_headers}"
                                      f"Sec-WebSocket-Key: dGhlIHNhbXBsZSBub25jZQ==\r\n\r\n") == 400
+            # Not HTTP at all (a header line without a colon, a bad request line): 400 too.
+            assert http_status(port, f"GET / HTTP/1.1\r\nHost: 127.0.0.1:{port}\r\nno colon here\r\n\r\n") == 400
+            assert http_status(port, "GARBAGE\r\n\r\n") == 400
+            assert http_status(port, f"GET / HTTP/1.1\r\nHost: 127.0.0.1:{port}\r\nX: \x01\r\n\r\n") == 400
             with pytest.raises(InvalidStatus):
                 with connect(running.url, additional_headers={"Host": f"evil.example:{port}"}):
                     pass

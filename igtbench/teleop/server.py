@@ -9,9 +9,9 @@ the driver leaves.
 Every request passes :class:`Gate` first: exactly one ``Host`` header naming this server
 (127.0.0.1, localhost, [::1] or the ``--host`` value, with the server's own port; a page from
 any other name, such as a DNS-rebinding attacker's, is refused with 403), at most one of each
-handshake header (else 400, without a traceback), an ``Origin`` of this server for the
-websocket, and, when the server listens beyond loopback, the token printed at start-up
-(``?token=``) for the page and the websocket.
+handshake header (else 400, without a traceback; so is a request that does not parse as HTTP),
+an ``Origin`` of this server for the websocket, and, when the server listens beyond loopback,
+the token printed at start-up (``?token=``) for the page and the websocket.
 
 The loop ticks every Ts on a monotonic-clock schedule (no drift; after a stall it skips ahead
 instead of bursting), applies the driver's latest stick (zero if it has been silent for more
@@ -43,8 +43,10 @@ from urllib.parse import parse_qs, urlsplit
 import numpy as np
 from websockets.asyncio.server import ServerConnection, serve
 from websockets.datastructures import Headers
-from websockets.exceptions import ConnectionClosed
+from websockets.exceptions import ConnectionClosed, InvalidMessage
 from websockets.http11 import Request, Response
+from websockets.protocol import CONNECTING
+from websockets.server import ServerProtocol
 
 from igtbench.defaults import NEAR_OBSTACLE_M
 from igtbench.model.world import World
@@ -183,6 +185,35 @@ class Gate:
             if not hmac.compare_digest(given.encode(), self.token.encode()):
                 return 403, "missing or wrong token"
         return None
+
+
+class _StrictProtocol(ServerProtocol):
+    """websockets' server protocol, except that a request it cannot parse as HTTP (a malformed
+    request or header line) gets a 400 instead of a closed connection without an answer."""
+
+    def parse(self):  # type: ignore[override]
+        if self.state is CONNECTING:
+            try:
+                request = yield from Request.parse(self.reader.read_line)
+            except Exception as exc:  # noqa: BLE001 - whatever the bytes were: 400, one line
+                self.handshake_exc = InvalidMessage("did not receive a valid HTTP request")
+                self.handshake_exc.__cause__ = exc
+                status = getattr(exc, "status", None)
+                self.send_response(self.reject(status if isinstance(status, int) and status >= 400 else 400,
+                                               "Bad request\n"))
+                yield
+            self.events.append(request)
+        yield from super(ServerProtocol, self).parse()
+
+
+class _StrictConnection(ServerConnection):
+    """A connection whose protocol answers unparseable requests with 400 (:class:`_StrictProtocol`)."""
+
+    def __init__(self, protocol: ServerProtocol, *args: Any, **kwargs: Any) -> None:
+        protocol.__class__ = _StrictProtocol
+        protocol.parser = protocol.parse()  # nothing was received yet: start the strict parser
+        next(protocol.parser)
+        super().__init__(protocol, *args, **kwargs)
 
 
 def _writer_init() -> None:
@@ -460,7 +491,7 @@ class TeleopServer:
     async def run(self, host: str, port: int, on_ready: Callable[[str, int], None] | None = None) -> None:
         """Serve until cancelled (Ctrl-C)."""
         self.gate.host = host
-        async with serve(self._handler, host, port, process_request=self._http,
+        async with serve(self._handler, host, port, process_request=self._http, create_connection=_StrictConnection,
                          max_size=protocol.MAX_FRAME_BYTES, ping_interval=5, ping_timeout=10) as server:
             bound = next(iter(server.sockets)).getsockname()[1]
             self.gate.port = bound
