@@ -524,3 +524,8 @@ def test_a_participant_is_registered_only_at_their_first_finished_trial(tmp_path
     table = pd.read_csv(out / "participants.csv", dtype={"participant_id": str})
     assert table[["participant", "participant_id"]].values.tolist() == [[0, "P02"]]
     assert HumanStudy(out, clinical_world, cfg, params, 0.025, "P01", 0.25).participant == 1
+    # Its replay says what it was: a trial of the study with people.
+    from igtbench.report.viewer import load_replay
+
+    title = load_replay(out / "trials" / "baseline_0000").title
+    assert "study with people" in title and "P02" in title and "movement" not in title, title

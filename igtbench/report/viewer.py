@@ -67,8 +67,19 @@ def _from_simulate_dir(run_dir: Path) -> Replay:
     t = np.arange(len(q)) * ts
     dist = np.array([world.distances.min_distance(qk) for qk in q])
     ctrl = manifest["controller"]
-    return Replay(world, ctrl, f"{ctrl}, movement {manifest['index']}", t, q, points,
-                  _n_current(world, ctrl, points.shape[1]), dist)
+    return Replay(world, ctrl, _run_title(run_dir, manifest), t, q, points, _n_current(world, ctrl, points.shape[1]), dist)
+
+
+def _run_title(run_dir: Path, manifest: dict) -> str:
+    """What the run was: a trial of the study with people, a live drive, or a movement."""
+    ctrl = manifest["controller"]
+    if "participant_id" in manifest:  # igtbench teleop --study
+        status = manifest.get("status", "finished")
+        return (f"{ctrl} ({manifest.get('label', '?')}), study with people: participant {manifest['participant_id']}, "
+                f"trial {manifest.get('trial', manifest['index'])}" + ("" if status == "finished" else f" ({status})"))
+    if (run_dir / "stick.csv").is_file():  # igtbench teleop --out
+        return f"{ctrl}, live drive {manifest['index']}"
+    return f"{ctrl}, movement {manifest['index']}"
 
 
 def _from_evaluation_dir(run_dir: Path, movement: int | None, controller: str) -> Replay:
