@@ -6,8 +6,9 @@ only ever takes speed away: every joint keeps the sign of its velocity and its s
 grows, so the robot only travels the remainder of the path it is already on and nothing is ever
 added toward an obstacle. Before a braking step is applied, the whole stopping path (to rest,
 with the sampled intervals in between) is checked against the true geometry
-(:func:`check_stopping_path`); a path that would end closer than allowed is not used, and the
-controller, whose constraints steer away, keeps the robot instead.
+(:func:`check_stopping_path`); a path that would come closer than allowed is used only if the
+controller's own step (whose constraints steer away), followed by the fastest stop, would come
+closer still; otherwise the controller keeps the robot for that sample.
 
 Discrete model, the one of the MPC's constraints (input u held over a sample of Ts):
 acceleration ``a_k = (u_k - u_{k-1}) / Ts`` with ``|a_k| <= a_max`` and jerk

@@ -154,9 +154,11 @@ class _Braking:
     The controller still runs its step (with a desired velocity of zero), so its plan, tracked
     points and solver state stay current; its input is replaced by the first input of the
     fastest stop (:func:`igtbench.teleop.brake.brake_plan`) if the whole stopping path keeps the
-    true distance at or above the smaller of the present one and the controller's bound
-    (:func:`igtbench.teleop.brake.check_stopping_path`). Otherwise the controller's own input,
-    constrained away from the obstacles, is applied and the refusal counted.
+    true distance at or above the smaller of the present one and the controller's hard bound,
+    d_lb - eps_ub (:func:`igtbench.teleop.brake.check_stopping_path`). If it does not, the controller's own
+    input (constrained away from the obstacles) followed by the fastest stop is checked the same
+    way, and applied (the refusal counted) only if its path stays farther from the obstacles
+    than the braking path's; otherwise the robot brakes all the same.
     """
 
     def __init__(self, session: Session) -> None:
@@ -170,11 +172,18 @@ class _Braking:
         ts, lim = self.params.ts_s, s.world.robot.limits
         plan = brake_plan(u_last, u_last2, lim, ts)
         if plan.any():
-            safe, _ = check_stopping_path(s.world, q, plan, ts, s.recorder.d_true[-1],
-                                          self.params.distance_lower_bound, s.substeps)
+            # The bound below which the controller's constraints never let the robot go (its
+            # margin d_lb less the largest slack eps_ub; zero, contact, with the paper's values).
+            d_now, d_lb = s.recorder.d_true[-1], max(0.0, self.params.distance_lower_bound - self.params.eps_ub)
+            safe, d_brake = check_stopping_path(s.world, q, plan, ts, d_now, d_lb, s.substeps)
             if not safe:
-                s.brake_refused += 1
-                return step
+                # The controller's input now, then the fastest stop from there: used instead
+                # only if its path keeps the robot farther from every obstacle.
+                alternative = np.vstack([step.u[None], brake_plan(step.u, u_last, lim, ts)])
+                _, d_alt = check_stopping_path(s.world, q, alternative, ts, d_now, d_lb, s.substeps)
+                if d_alt > d_brake:
+                    s.brake_refused += 1
+                    return step
         n = self.params.N
         padded = np.zeros((n, len(u_last)))
         padded[:min(n, len(plan))] = plan[:n]
