@@ -106,7 +106,7 @@ def _run_teleop(console: SolverConsole, controller: str, robot: Path | None, sce
             ctrl = make_controller(controller, world, prm1)
         except ValueError as err:
             raise ConfigError(f"{params or 'parameters'}: {err}") from None
-        mode = FreeDrive(Session(world, ctrl, speed_max_rad_s), prm1, out, robot, scenario)
+        mode = FreeDrive(Session(world, ctrl, speed_max_rad_s, guard_m=mcfg.d_min_m), prm1, out, robot, scenario)
     # Beyond loopback the page and the websocket need a token, printed here and carried by the
     # page's address (a page of another site cannot know it).
     token = None if host in LOOPBACK else secrets.token_urlsafe(18)

@@ -104,7 +104,7 @@ def stopping_path(q: np.ndarray, plan: np.ndarray, ts: float, substeps: int = 4)
 def check_stopping_path(world: World, q: np.ndarray, plan: np.ndarray, ts: float, d_now_m: float, d_lb_m: float,
                         substeps: int = 4) -> tuple[bool, float]:
     """Is braking along ``plan`` safe: does the true distance stay at or above the smaller of the
-    present distance and the controller's distance bound ``d_lb_m`` all the way to rest?
+    present distance and the bound ``d_lb_m`` (the live loop: d_min) all the way to rest?
     Returns the verdict and the path's smallest true distance."""
     d_path = float(world.distances.min_distances_at(stopping_path(q, plan, ts, substeps)).min())
     return d_path >= min(d_now_m, d_lb_m) - 1e-6, d_path

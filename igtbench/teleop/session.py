@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 
 from igtbench.control.controllers import ControlStep, MPCController
+from igtbench.defaults import NEAR_OBSTACLE_M
 from igtbench.model.world import World
 from igtbench.sim.simulator import Recorder, Trajectory, advance
 from igtbench.teleop.brake import brake_plan, check_stopping_path
@@ -54,8 +55,11 @@ class Session:
     """One controller driven by a stick, sample by sample, from the scenario's start pose."""
 
     def __init__(self, world: World, controller: MPCController, speed_max_rad_s: float, substeps: int = 4,
-                 brake: bool = True) -> None:
-        """``brake``: a released stick (all axes zero) brakes the robot to rest (:mod:`.brake`)."""
+                 brake: bool = True, guard_m: float = NEAR_OBSTACLE_M) -> None:
+        """``brake``: a released stick (all axes zero) brakes the robot to rest (:mod:`.brake`),
+        along a stopping path that stays at ``guard_m`` or more from every obstacle (or no
+        closer than now, if closer already), unless the controller's own step would do better."""
+        self.guard_m = float(guard_m)
         self.world = world
         self.controller = controller
         self.speed_max_rad_s = float(speed_max_rad_s)
@@ -154,8 +158,8 @@ class _Braking:
     The controller still runs its step (with a desired velocity of zero), so its plan, tracked
     points and solver state stay current; its input is replaced by the first input of the
     fastest stop (:func:`igtbench.teleop.brake.brake_plan`) if the whole stopping path keeps the
-    true distance at or above the smaller of the present one and the controller's hard bound,
-    d_lb - eps_ub (:func:`igtbench.teleop.brake.check_stopping_path`). If it does not, the controller's own
+    true distance at or above the smaller of the present one and the near-obstacle distance
+    ``guard_m`` (d_min, 2.5 cm: the page's red zone) (:func:`igtbench.teleop.brake.check_stopping_path`). If it does not, the controller's own
     input (constrained away from the obstacles) followed by the fastest stop is checked the same
     way, and applied (the refusal counted) only if its path stays farther from the obstacles
     than the braking path's; otherwise the robot brakes all the same.
@@ -172,9 +176,8 @@ class _Braking:
         ts, lim = self.params.ts_s, s.world.robot.limits
         plan = brake_plan(u_last, u_last2, lim, ts)
         if plan.any():
-            # The bound below which the controller's constraints never let the robot go (its
-            # margin d_lb less the largest slack eps_ub; zero, contact, with the paper's values).
-            d_now, d_lb = s.recorder.d_true[-1], max(0.0, self.params.distance_lower_bound - self.params.eps_ub)
+            # No closer than the clinical near-obstacle distance d_min, or than now if closer already.
+            d_now, d_lb = s.recorder.d_true[-1], s.guard_m
             safe, d_brake = check_stopping_path(s.world, q, plan, ts, d_now, d_lb, s.substeps)
             if not safe:
                 # The controller's input now, then the fastest stop from there: used instead

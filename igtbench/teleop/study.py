@@ -162,7 +162,7 @@ class HumanStudy:
         self.current = todo[0]
         self.resumed_at = self.current.number
         ctrls = {c: make_controller(c, world, ControllerParams.model_validate(params[c])) for c in CONTROLLER_ORDER}
-        self.sessions = {c: Session(world, ctrl, speed_max_rad_s) for c, ctrl in ctrls.items()}
+        self.sessions = {c: Session(world, ctrl, speed_max_rad_s, guard_m=d_min_m) for c, ctrl in ctrls.items()}
         # A finished trial is saved in a worker thread (its Fig. 5 replay included) while the loop
         # keeps serving the page, which queries the world's distances every tick: the saving gets
         # a distance model of its own (fcl's objects are moved in place by every query, so one
