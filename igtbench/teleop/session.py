@@ -159,10 +159,11 @@ class _Braking:
     points and solver state stay current; its input is replaced by the first input of the
     fastest stop (:func:`igtbench.teleop.brake.brake_plan`) if the whole stopping path keeps the
     true distance at or above the smaller of the present one and the near-obstacle distance
-    ``guard_m`` (d_min, 2.5 cm: the page's red zone) (:func:`igtbench.teleop.brake.check_stopping_path`). If it does not, the controller's own
-    input (constrained away from the obstacles) followed by the fastest stop is checked the same
-    way, and applied (the refusal counted) only if its path stays farther from the obstacles
-    than the braking path's; otherwise the robot brakes all the same.
+    ``guard_m`` (d_min, 2.5 cm: the page's red zone; :func:`igtbench.teleop.brake.check_stopping_path`).
+    If it does not, the controller's own input (constrained away from the obstacles) followed by
+    the fastest stop is checked the same way, and applied (the refusal counted) only if its path
+    stays farther from the obstacles than the braking path's; otherwise the robot brakes all the
+    same.
     """
 
     def __init__(self, session: Session) -> None:
