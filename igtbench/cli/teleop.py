@@ -13,7 +13,6 @@ from igtbench.cli.common import (
     RobotOpt,
     ScenarioOpt,
     app,
-    console,
     load_plugin_files,
 )
 
@@ -39,4 +38,4 @@ def teleop_cmd(
 
     load_plugin_files(plugins)
     run_teleop(controller, robot, scenario, params, host, port, out, study, participant, baseline_params,
-               predictive_params, speed_max, say=lambda m: console.print(m, markup=False, soft_wrap=True))
+               predictive_params, speed_max)

@@ -48,11 +48,20 @@ class Controller(Protocol):
     optimisation failed since ``reset`` (0 for a controller that solves none).
     """
 
-    name: str
-    params: Any  # a pydantic model with at least ts_s
-    point_links: np.ndarray
-    n_current_points: int
-    qp_failures: int
+    @property
+    def name(self) -> str: ...
+
+    @property
+    def params(self) -> Any: ...  # a pydantic model with at least ts_s
+
+    @property
+    def point_links(self) -> np.ndarray: ...
+
+    @property
+    def n_current_points(self) -> int: ...
+
+    @property
+    def qp_failures(self) -> int: ...
 
     @property
     def ts_s(self) -> float: ...
@@ -168,10 +177,12 @@ class MPCController:
             self.qp_failures += 1
             self._failures_in_a_row += 1
             if self.qp_failures == 1:
-                log.warning("%s: QP failed (%s); applying the previous plan", self.name, result.status)
+                log.warning("%s: QP failed (%s); %s", self.name, result.status,
+                            "applying the previous plan" if self.params.on_qp_failure == "hold_plan" else "braking")
             # The previous plan's next input satisfied the limits when it was planned; once it
             # is used up, brake.
-            plan = shifted if self._failures_in_a_row < self.params.N else self._brake(u_last, u_last2)
+            hold = self.params.on_qp_failure == "hold_plan" and self._failures_in_a_row < self.params.N
+            plan = shifted if hold else self._brake(u_last, u_last2)
         self._plan = plan
         timings.total_ms = 1e3 * (time.perf_counter() - t_start)
         # For the record only (Fig. 5), so outside the timed step.

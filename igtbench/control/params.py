@@ -39,6 +39,10 @@ class ControllerParams(MPCParams):
         description="where the future point's distance is linearised: at x(k) (the paper's Alg. 1) "
                     "or at its predicted configuration x_{n_i|k}",
     )
+    on_qp_failure: Literal["hold_plan", "brake"] = Field(
+        "hold_plan",
+        description="a step whose QP failed: apply the previous plan (brake once it is used up), or brake at once",
+    )
 
     @field_validator("future_steps")
     @classmethod

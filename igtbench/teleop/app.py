@@ -4,20 +4,51 @@ from __future__ import annotations
 
 import asyncio
 import errno
+import secrets
 import socket
 import sys
 from pathlib import Path
+from typing import Any
 
-from igtbench.control.qp import solver_output_silenced
+import numpy as np
+
+from igtbench.control.controllers import ControllerParams
 from igtbench.control.registry import check_names, load_params, make_controller
 from igtbench.experiments.metrics import load_metrics_config
 from igtbench.folder import check_out_dir
 from igtbench.model.config import ConfigError
 from igtbench.model.world import load_world
 from igtbench.sim.movements import MovementSettings
+from igtbench.teleop.console import SolverConsole
 
 LOOPBACK = ("127.0.0.1", "localhost", "::1")
 DEFAULT_SPEED_MAX_RAD_S = MovementSettings().speed_max_rad_s  # the movements' speed limit
+
+
+def speed_bound_rad_s(robot, q: np.ndarray) -> float:
+    """The largest ``--speed-max`` the joints can deliver at pose ``q``: full stick in every
+    direction of the cube (each axis at +-speed) needs joint velocities ``J(q)^-1 x_d_dot``
+    within the velocity limits; the worst direction of each joint is the sum of its row's
+    absolute values. 0 at a singular pose."""
+    jac = np.asarray(robot.jacobian(np.asarray(q, float)), float)
+    if np.linalg.matrix_rank(jac, tol=1e-9) < 3:
+        return 0.0
+    need = np.abs(np.linalg.pinv(jac)).sum(axis=1)
+    return float(np.min(robot.limits.v_max / need))
+
+
+def check_speed(speed_max_rad_s: float, bound_rad_s: float) -> None:
+    if not 0.0 < speed_max_rad_s <= bound_rad_s * (1 + 1e-9):
+        raise ConfigError(f"--speed-max: must be in (0, {bound_rad_s:.4g}] rad/s (what the joint velocity limits "
+                          f"deliver in every stick direction at the start pose), got {speed_max_rad_s:g}")
+
+
+def live_params(params: Any) -> Any:
+    """Driving live, an MPC whose QP failed brakes the robot at once (``on_qp_failure: brake``);
+    a controller without a QP keeps its parameters."""
+    if not isinstance(params, ControllerParams):
+        return params
+    return ControllerParams.model_validate({**params.model_dump(), "on_qp_failure": "brake"})
 
 
 def check_network(host: str, port: int) -> None:
@@ -29,8 +60,21 @@ def check_network(host: str, port: int) -> None:
 
 def run_teleop(controller: str, robot: Path | None, scenario: Path | None, params: Path | None, host: str, port: int,
                out: Path | None, study: Path | None, participant: str | None, baseline_params: Path | None,
-               predictive_params: Path | None, speed_max_rad_s: float, say=print) -> None:
+               predictive_params: Path | None, speed_max_rad_s: float) -> None:
     """Everything the command does; bad input is a :class:`ConfigError` before the server starts."""
+    # qpOASES prints its banner when a controller's solver first runs and a line for every QP it
+    # cannot start from the last one, on stdout from C, from the live step and from a finished
+    # trial's Fig. 5 replay in a saving thread alike: counted process-wide from here on (the
+    # page shows the counts), never printed.
+    with SolverConsole() as console:
+        _run_teleop(console, controller, robot, scenario, params, host, port, out, study, participant,
+                    baseline_params, predictive_params, speed_max_rad_s, console.say)
+
+
+def _run_teleop(console: SolverConsole, controller: str, robot: Path | None, scenario: Path | None,
+                params: Path | None, host: str, port: int, out: Path | None, study: Path | None,
+                participant: str | None, baseline_params: Path | None, predictive_params: Path | None,
+                speed_max_rad_s: float, say) -> None:
     from igtbench.teleop.drive import FreeDrive
     from igtbench.teleop.server import TeleopServer
     from igtbench.teleop.session import Session
@@ -39,7 +83,7 @@ def run_teleop(controller: str, robot: Path | None, scenario: Path | None, param
         raise ConfigError("--params: not used with --study (the study runs both controllers of the paper; give "
                           "--baseline-params and --predictive-params)")
     check_network(host, port)
-    if not 0.0 < speed_max_rad_s <= 10.0:
+    if not 0.0 < speed_max_rad_s <= 10.0:  # before any file is read; the robot's bound below
         raise ConfigError(f"--speed-max: must be in (0, 10] rad/s, got {speed_max_rad_s:g}")
     mcfg = load_metrics_config()
     if study is not None:
@@ -50,9 +94,10 @@ def run_teleop(controller: str, robot: Path | None, scenario: Path | None, param
             raise ConfigError("--study: needs --participant ID and --out DIR (the study folder)")
         check_participant_id(participant)
         cfg = load_study_config(study)
-        prm = {"baseline": load_params(baseline_params, "baseline").model_dump(),
-               "predictive": load_params(predictive_params, "predictive").model_dump()}
+        prm = {"baseline": live_params(load_params(baseline_params, "baseline")).model_dump(),
+               "predictive": live_params(load_params(predictive_params, "predictive")).model_dump()}
         world = load_world(robot, scenario)
+        check_speed(speed_max_rad_s, speed_bound_rad_s(world.robot, world.scenario.start_q))
         check_out_dir(out, "human-study")
         mode: HumanStudy | FreeDrive = HumanStudy(out, world, cfg, prm, mcfg.d_min_m, participant, speed_max_rad_s,
                                                   robot, scenario)
@@ -60,30 +105,41 @@ def run_teleop(controller: str, robot: Path | None, scenario: Path | None, param
         if participant is not None:
             raise ConfigError("--participant: only with --study")
         check_names([controller], "--controller")
-        prm1 = load_params(params, controller)
+        prm1 = live_params(load_params(params, controller))
         world = load_world(robot, scenario)
+        check_speed(speed_max_rad_s, speed_bound_rad_s(world.robot, world.scenario.start_q))
         if out is not None:
             check_out_dir(out, "teleop")
         try:
             ctrl = make_controller(controller, world, prm1)
         except ValueError as err:
             raise ConfigError(f"{params or 'parameters'}: {err}") from None
-        mode = FreeDrive(Session(world, ctrl, speed_max_rad_s), prm1, out, robot, scenario)
-    server = TeleopServer(world, mode, mcfg.d_min_m)
-    if host not in LOOPBACK:
-        print(f"warning: --host {host}: the page is reachable from other machines, without a password; "
-              "anyone who reaches it can drive", file=sys.stderr)
+        mode = FreeDrive(Session(world, ctrl, speed_max_rad_s, guard_m=mcfg.d_min_m), prm1, out, robot, scenario)
+    # Beyond loopback the page and the websocket need a token, printed here and carried by the
+    # page's address (a page of another site cannot know it).
+    token = None if host in LOOPBACK else secrets.token_urlsafe(18)
+    server = TeleopServer(world, mode, mcfg.d_min_m, token=token, console=console)
+    if token is not None:
+        print(f"warning: --host {host}: the page is reachable from other machines; whoever has the address "
+              "with its token can drive", file=sys.stderr)
 
     def ready(h: str, p: int) -> None:
-        shown = f"[{h}]" if ":" in h else h
-        say(f"igtbench teleop: open http://{shown}:{p}/ (Ctrl-C to stop)")
+        if token is None:
+            shown = f"[{h}]" if ":" in h else h
+            say(f"igtbench teleop: open http://{shown}:{p}/ (Ctrl-C to stop)")
+        elif h in ("0.0.0.0", "::"):
+            say(f"igtbench teleop: open http://127.0.0.1:{p}/?token={token} here, or "
+                f"http://<this machine's address>:{p}/?token={token} from another machine (Ctrl-C to stop)")
+        else:
+            shown = f"[{h}]" if ":" in h else h
+            say(f"igtbench teleop: open http://{shown}:{p}/?token={token} (Ctrl-C to stop)")
         sys.stdout.flush()
 
     try:
-        # qpOASES reports every QP it cannot initialise on stdout, from the live step and from a
-        # finished trial's Fig. 5 replay in a saving thread alike: silenced process-wide here.
-        with solver_output_silenced():
+        try:
             asyncio.run(server.run(host, port, ready))
+        finally:
+            server.drain_saving()  # the saves queued before the end are finished first
     except socket.gaierror:
         raise ConfigError(f"--host: cannot resolve '{host}'") from None
     except OSError as exc:
