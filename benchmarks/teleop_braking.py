@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from igtbench.control.controllers import load_params, make_controller
+from igtbench.control.registry import load_params, make_controller
 from igtbench.model.world import load_world
 from igtbench.teleop.app import live_params, speed_bound_rad_s
 from igtbench.teleop.console import SolverConsole

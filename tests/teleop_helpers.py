@@ -22,7 +22,7 @@ URL = re.compile(r"http://127\.0\.0\.1:(\d+)/")
 def short_study(tmp: Path, trials: int = 2, max_duration_s: float = 1.0) -> Path:
     """configs/study.yaml with few, short trials (a time limit the test reaches quickly)."""
     cfg = yaml.safe_load((CONFIG_DIR / "study.yaml").read_text(encoding="utf-8"))
-    cfg.update(trials=trials, max_duration_s=max_duration_s)
+    cfg.update(trials=trials, max_duration_s=max_duration_s, hold_s=min(cfg["hold_s"], max_duration_s))
     cfg["targets"]["count"] = trials
     path = tmp / "study.yaml"
     path.write_text(yaml.safe_dump(cfg))

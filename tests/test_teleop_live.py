@@ -16,8 +16,8 @@ from websockets.datastructures import Headers
 from websockets.http11 import Request
 from websockets.sync.client import connect
 
-from igtbench.control.controllers import load_params, make_controller
 from igtbench.control.mpc import QPResult
+from igtbench.control.registry import load_params, make_controller
 from igtbench.model.world import World
 from igtbench.sim.operators import load_study_config
 from igtbench.teleop import protocol
