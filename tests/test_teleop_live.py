@@ -506,7 +506,7 @@ def test_solver_lines_are_counted_not_printed(capfd) -> None:
 def test_a_participant_is_registered_only_at_their_first_finished_trial(tmp_path, clinical_world) -> None:
     import pandas as pd
 
-    cfg = load_study_config(short_study(tmp_path, trials=1, max_duration_s=0.3))
+    cfg = load_study_config(short_study(tmp_path, trials=1, max_duration_s=0.5))
     params = {c: load_params(None, c).model_dump() for c in ("baseline", "predictive")}
     out = tmp_path / "st"
     first = HumanStudy(out, clinical_world, cfg, params, 0.025, "P01", 0.25)
