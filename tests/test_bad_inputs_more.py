@@ -224,6 +224,8 @@ IGNORED = [
     ("cli-initial-points-above-config-calls", {}, [*TUNE, "--initial-points", "41"], ("--initial-points", "40 calls")),
     ("cli-teleop-study-params", {"st.yaml": STUDY, "p.yaml": {"N": 16}}, [*TELEOP_STUDY, "--params", "{tmp}/p.yaml"],
      ("--params", "--study")),
+    ("cli-teleop-free-drive-baseline-params", {"p.yaml": {"N": 16}},
+     ["teleop", "--port", "0", "--baseline-params", "{tmp}/p.yaml"], ("--baseline-params", "only with --study")),
     ablation_case("variant-sets-N", set_in("variants.baseline.params", {"N": 8}), "variants.baseline.params", "sets N"),
     ablation_case("variant-sets-S", set_in("variants.predictive.params", {"S": 1.0}), "variants.predictive.params", "sets S"),
     ablation_case("variant-sets-eps", set_in("variants.baseline.params", {"eps_ub": 0.05}), "sets eps_ub"),

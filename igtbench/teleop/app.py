@@ -104,6 +104,9 @@ def _run_teleop(console: SolverConsole, controller: str, robot: Path | None, sce
     else:
         if participant is not None:
             raise ConfigError("--participant: only with --study")
+        given = [o for o, v in (("--baseline-params", baseline_params), ("--predictive-params", predictive_params)) if v]
+        if given:
+            raise ConfigError(f"{given[0]}: only with --study; free driving takes --controller and --params")
         check_names([controller], "--controller")
         prm1 = live_params(load_params(params, controller))
         world = load_world(robot, scenario)
