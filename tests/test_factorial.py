@@ -55,10 +55,19 @@ def test_mcnemar_and_holm_over_cells():
     for cell in (("a", 16), ("b", 4), ("b", 16)):
         row = tests.loc[(*cell, "collided")]
         assert (row.better, row.worse, row.p_value, row.verdict) == (0, 0, 1.0, "")
-    closest = tests.loc[("a", 4, "min_distance_m")]
-    assert closest.better == 10 and closest.verdict == "better"  # higher closest approach is better
+    assert ("a", 4, "min_distance_m") not in tests.index  # the closest approach is tested once, as d_ob
+    depth = tests.loc[("a", 4, "breach_depth_m")]
+    assert depth.better == 10 and depth.verdict == "better"  # the new variant never breaches
     episodes = tests.loc[("a", 4, "qp_failure_episodes")]
     assert episodes.better == 12 and episodes.median_diff == pytest.approx(-2.0)
+
+
+def test_a_cell_without_the_reference_is_named(caplog):
+    runs = _runs()
+    runs = runs[~((runs.scene == "b") & (runs.N == 16) & (runs.variant == "ref"))]
+    tests = factorial_tests(runs, "ref")
+    assert not ((tests.scene == "b") & (tests.N == 16)).any()
+    assert "cell {'scene': 'b', 'N': 16, 'eps_ub_m': 0.01} has no run of the reference variant 'ref'" in caplog.text
 
 
 def test_report_files(tmp_path: Path):
@@ -66,4 +75,4 @@ def test_report_files(tmp_path: Path):
     text = (tmp_path / "factorial.md").read_text()
     assert "| a | 4 | 0.01 | new vs ref | 0 : 8 (p 0.031)* | 0 : 10 (p 7.81e-03)* |" in text
     assert (tmp_path / "factorial_collided.png").stat().st_size > 0
-    assert len(pd.read_csv(tmp_path / "factorial.csv")) == 4 * (2 + len(METRICS) + 3)
+    assert len(pd.read_csv(tmp_path / "factorial.csv")) == 4 * (2 + len(METRICS) + 2)

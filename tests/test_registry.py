@@ -26,7 +26,7 @@ from igtbench.control.registry import ControllerEntry, entry, load_params, make_
 from igtbench.experiments.prediction import replayed_predictions
 from igtbench.experiments.stats import table_iii
 from igtbench.experiments.task import RunTask, run_task
-from igtbench.model.config import ConfigError
+from igtbench.model.config import TABLE_ROBOT, TABLE_SCENARIO, ConfigError
 from igtbench.model.world import World
 from igtbench.sim.movements import generate_movements
 from igtbench.sim.simulator import simulate
@@ -105,9 +105,13 @@ def test_point_model_replay_equals_the_mpc_own_prediction(table_world: World, ta
 
 
 @pytest.fixture(scope="module")
-def plugin() -> ControllerEntry:
+def plugin():
+    """The example plug-in, loaded for this module's tests and unloaded after them (the registry
+    is process-wide: other test modules must not see it, nor its digest in their specs)."""
     registry.load_plugins([PLUGIN])
-    return entry("velocity_scaling")
+    yield entry("velocity_scaling")
+    registry._PLUGIN_FILES.remove(str(PLUGIN.resolve()))
+    registry._ENTRIES.pop("velocity_scaling", None)
 
 
 def test_plugin_controller_runs_and_keeps_clear_of_a_wall(wall_world: World, plugin: ControllerEntry):
@@ -201,3 +205,49 @@ def test_evaluate_with_plugin_beside_both_mpcs(tmp_path: Path):
     pe = pd.read_csv(out / "prediction_error.csv")
     assert "velocity_scaling" not in set(pe.controller) | set(pe.points)  # it has no distance model to score
     assert json.loads((out / "evaluation.json").read_text())["params"]["velocity_scaling"]["d_slow_m"] == 0.15
+
+
+def test_a_partial_params_file_keeps_the_controller_defaults(tmp_path: Path):
+    f = tmp_path / "p.yaml"
+    f.write_text("N: 12\n")
+    p = entry("predictive").params(f)
+    assert (p.N, p.S, p.eps_ub) == (12, 1.8e5, 5.2e-3)  # not the baseline's S and eps_ub
+
+
+def test_labels_are_unique():
+    from igtbench.control.controllers import BaselineController
+
+    with pytest.raises(ConfigError, match="label 'Base' is the label of 'baseline'"):
+        registry.register(ControllerEntry("base2", "Base", BaselineController))
+    assert "base2" not in registry.names()
+
+
+def test_a_run_is_scored_under_its_registry_name(table_world: World):
+    """A plug-in built on the predictive controller under its own name: its Fig. 5 sums are its
+    own (not the predictive controller's), and its defaults reach the ablation's parameters."""
+    from igtbench.control.controllers import PredictiveController
+    from igtbench.sim.movements import Movement
+
+    lin = ControllerEntry("pred_lin_test", "LinT", PredictiveController, points="link_current_future",
+                          defaults={"N": 16, "S": 1.8e5, "eps_ub": 5.2e-3, "future_linearisation": "predicted"})
+    registry.register(lin)
+    try:
+        params = lin.params()
+        assert params.future_linearisation == "predicted"
+        movement = Movement(0, np.array([[0.0, 0.1, 0.0]]), 1.0)
+        task = RunTask("pred_lin_test", params, movement, str(TABLE_ROBOT), str(TABLE_SCENARIO),
+                       point_models={"predictive": load_params(None, "predictive")})
+        record = run_task(task)
+        assert set(record.pe) == {"pred_lin_test", "predictive"}
+        assert record.pe["pred_lin_test"] != record.pe["predictive"]
+        assert lin.params_with({"N": 8}).future_linearisation == "predicted"  # what the ablation's params_of uses
+    finally:
+        registry._ENTRIES.pop("pred_lin_test", None)
+
+
+def test_specs_carry_the_plugin_digests(plugin: ControllerEntry):
+    from igtbench.control.registry import plugin_digests, with_plugins
+
+    digests = plugin_digests()
+    assert digests["velocity_scaling.py"] == __import__("hashlib").sha256(PLUGIN.read_bytes()).hexdigest()
+    assert with_plugins({"a": 1}) == {"a": 1, "plugins_sha256": digests}

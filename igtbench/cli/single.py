@@ -206,8 +206,10 @@ def view_cmd(
     controller: str = typer.Option("predictive", "--controller", help="Controller of an evaluate/study folder."),
     gif: bool = typer.Option(False, "--gif", help="Also write a short GIF next to the HTML file (same name, .gif)."),
     max_frames: int = typer.Option(200, "--max-frames", help="Samples shown in the HTML animation at most."),
+    plugins: list[Path] = PluginOpt,
 ) -> None:
     """Replay a run in 3-D: hulls, table, current and predicted closest points, distance; play / pause / scrub."""
+    load_plugin_files(plugins)
     from igtbench.report.viewer import load_replay, write_gif, write_html
 
     if max_frames < 2:

@@ -169,7 +169,13 @@ def report_cmd(run_dir: Path = typer.Argument(..., help="Folder written by igtbe
         print((run_dir / "table.md").read_text())
         print((run_dir / "collisions.md").read_text())
         return
-    report_from_dir(run_dir)
+    kind = (folder_kind(run_dir) or ("",))[0]
+    if kind == "study":  # igtbench study: an evaluation of operator trials, with its own title
+        from igtbench.experiments.study import TITLE
+
+        report_from_dir(run_dir, TITLE)
+    else:
+        report_from_dir(run_dir)
     print((run_dir / "table.md").read_text())
 
 

@@ -55,16 +55,23 @@ class ControllerEntry:
         return issubclass(self.params_model, ControllerParams)
 
     def params(self, path: Path | str | None = None, **overrides: object) -> Any:
-        """Parameters from a YAML file (or the defaults), with command-line overrides; a bad
-        value is a one-line :class:`ConfigError` naming the file or the option."""
-        base = load_model(self.params_model, path).model_dump(exclude_unset=True) if path else dict(self.defaults)
+        """The defaults, then what a YAML file sets, then command-line overrides (a file that sets
+        only N keeps the controller's own S and eps_ub); a bad value is a one-line
+        :class:`ConfigError` naming the file or the option."""
+        base = dict(self.defaults)
+        if path:
+            base |= load_model(self.params_model, path).model_dump(exclude_unset=True)
         given = {k: v for k, v in overrides.items() if v is not None}
         options = {k: "--" + k.replace("_", "-") for k in given}
         return validated(self.params_model, base | given, str(path) if path else f"{self.name} parameters", options)
 
     def params_from(self, values: Mapping[str, Any], source: str) -> Any:
-        """Parameters from a mapping (a config file's section), validated."""
+        """Parameters from a mapping (a stored spec's complete set), validated."""
         return validated(self.params_model, dict(values), source)
+
+    def params_with(self, values: Mapping[str, Any]) -> Any:
+        """The defaults with ``values`` on top, validated (pydantic's error on a bad value)."""
+        return self.params_model.model_validate(dict(self.defaults) | dict(values))
 
 
 _ENTRIES: dict[str, ControllerEntry] = {}
@@ -78,6 +85,10 @@ def register(entry: ControllerEntry, replace: bool = False) -> ControllerEntry:
         raise ConfigError(f"controller name '{entry.name}': use letters, digits, '_' and '-' only")
     if entry.name in _ENTRIES and not replace and _ENTRIES[entry.name] is not entry:
         raise ConfigError(f"controller '{entry.name}' is registered twice")
+    clash = [e.name for e in _ENTRIES.values() if e.label == entry.label and e.name != entry.name]
+    if clash:
+        raise ConfigError(f"controller '{entry.name}': its label '{entry.label}' is the label of '{clash[0]}' "
+                          "(labels name the rows of the tables)")
     _ENTRIES[entry.name] = entry
     return entry
 
@@ -140,6 +151,18 @@ def plugin_files() -> tuple[str, ...]:
     return tuple(_PLUGIN_FILES)
 
 
+def plugin_digests() -> dict[str, str]:
+    """The sha256 of every loaded plug-in file, by file name: part of a run's spec, so that a
+    resume refuses a plug-in whose code changed (its results would mix two versions)."""
+    return {Path(p).name: hashlib.sha256(Path(p).read_bytes()).hexdigest() for p in _PLUGIN_FILES}
+
+
+def with_plugins(spec: dict[str, Any]) -> dict[str, Any]:
+    """``spec`` with the loaded plug-ins' digests (unchanged when none is loaded)."""
+    digests = plugin_digests()
+    return spec | {"plugins_sha256": digests} if digests else spec
+
+
 def names() -> tuple[str, ...]:
     """Every registered controller: the paper's two first, then the others in registration order."""
     _load_entry_points()
@@ -176,7 +199,3 @@ def make_controller(name: str, world: World, params: Any) -> Controller:
 def load_params(path: Path | str | None, controller: str, **overrides: object) -> Any:
     """``controller``'s parameters from ``path`` (or its defaults), with overrides."""
     return entry(controller).params(path, **overrides)
-
-
-def label(name: str) -> str:
-    return entry(name).label

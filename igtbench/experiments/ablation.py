@@ -26,7 +26,7 @@ import pandas as pd
 from pydantic import Field, ValidationError, field_validator, model_validator
 
 from igtbench.control.controllers import ControllerParams
-from igtbench.control.registry import entry, names
+from igtbench.control.registry import entry, names, with_plugins
 from igtbench.defaults import EXPERIMENTS_DIR, NEAR_OBSTACLE_M
 from igtbench.experiments.evaluation import EVALUATION, movement_records
 from igtbench.experiments.factorial import write_factorial_report
@@ -171,7 +171,8 @@ class AblationConfig(StrictModel):
         return self
 
     def params_of(self, variant: Variant, eps_ub: float, horizon: int) -> ControllerParams:
-        return ControllerParams.model_validate(variant.params | {"N": horizon, "S": self.S, "eps_ub": eps_ub})
+        """The variant's controller's defaults, its params, then the cell's N, S and eps_ub."""
+        return entry(variant.controller).params_with(variant.params | {"N": horizon, "S": self.S, "eps_ub": eps_ub})
 
     def sized(self, quick: bool) -> AblationConfig:
         if not quick:
@@ -206,8 +207,8 @@ def _spec(cfg: AblationConfig, base: Path, movements: list[dict[str, Any]], d_mi
     """What determines the numbers: the config (scene paths as it gives them, relative to it), the
     content digests of the scene files, the movements."""
     digests = {name: [config_digest(base / s.robot), config_digest(base / s.scenario)] for name, s in cfg.scenes.items()}
-    return {"config": cfg.model_dump(exclude={"quick"}), "scenes_sha256": digests, "movements": movements,
-            "d_min_m": d_min_m}
+    return with_plugins({"config": cfg.model_dump(exclude={"quick"}), "scenes_sha256": digests, "movements": movements,
+                         "d_min_m": d_min_m})
 
 
 @dataclass(frozen=True)

@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from igtbench.control.registry import entry, names
+from igtbench.control.registry import entry, names, with_plugins
 from igtbench.experiments.metrics import EXTRA, METRICS
 from igtbench.experiments.parallel import Runner
 from igtbench.experiments.prediction import (
@@ -62,10 +62,10 @@ class EvaluationSpec:
 
     def to_json(self) -> dict[str, Any]:
         """The spec, with the content digests of the robot and scenario files (by content, not path)."""
-        return {"robot": self.robot, "scenario": self.scenario,
-                "robot_sha256": config_digest(self.robot or DEFAULT_ROBOT),
-                "scenario_sha256": config_digest(self.scenario or DEFAULT_SCENARIO),
-                "movements": self.movements, "params": self.params, "d_min_m": self.d_min_m}
+        return with_plugins({"robot": self.robot, "scenario": self.scenario,
+                             "robot_sha256": config_digest(self.robot or DEFAULT_ROBOT),
+                             "scenario_sha256": config_digest(self.scenario or DEFAULT_SCENARIO),
+                             "movements": self.movements, "params": self.params, "d_min_m": self.d_min_m})
 
 
 def movement_records(movements: Iterable[Movement]) -> list[dict[str, Any]]:
@@ -190,8 +190,9 @@ def build_report(out_dir: Path, metrics: pd.DataFrame, pe: pd.DataFrame, title: 
     return table
 
 
-def report_from_dir(out_dir: Path) -> pd.DataFrame:
-    """``igtbench report``: rebuild tables and figures from metrics.csv and prediction_error.csv."""
+def report_from_dir(out_dir: Path, title: str = "Table III (simulation)") -> pd.DataFrame:
+    """``igtbench report``: rebuild tables and figures from metrics.csv and prediction_error.csv
+    (``title``: the tables' title, a study's own)."""
     for name in ("metrics.csv", "prediction_error.csv"):
         if not (out_dir / name).is_file():
             raise ConfigError(f"{out_dir / name}: file not found (run igtbench evaluate first)")
@@ -227,4 +228,4 @@ def report_from_dir(out_dir: Path) -> pd.DataFrame:
     if not metrics["collided"].astype(str).str.lower().isin(["true", "false", "1", "0"]).all():
         raise ConfigError(f"{path}: column collided: expected True or False")
     metrics["collided"] = metrics["collided"].astype(str).str.lower().isin(["true", "1"])
-    return build_report(out_dir, metrics, pe)
+    return build_report(out_dir, metrics, pe, title)

@@ -5,9 +5,10 @@ is compared with the reference variant movement by movement. Endpoints:
 
 - binary: ``collided`` (any true distance below zero) and ``breach`` (the minimum distance below
   the margin d_lb by more than :data:`BREACH_TOL_M`): exact McNemar on the discordant pairs;
-- continuous: the six metrics, the closest approach ``min_distance_m``, the ``breach_depth_m``
-  (how far below d_lb) and the ``qp_failure_episodes`` (runs of consecutive failed QPs): the
-  two-sided Wilcoxon signed-rank test, with paired effect sizes and better / worse / tied counts.
+- continuous: the six metrics (the closest approach is d_ob: lower is less conservative), the
+  ``breach_depth_m`` (how far below d_lb) and the ``qp_failure_episodes`` (runs of consecutive
+  failed QPs): the two-sided Wilcoxon signed-rank test, with paired effect sizes and better /
+  worse / tied counts.
 
 Per endpoint, the p-values of all (cell, variant) comparisons form one Holm family, so a table of
 many cells does not find effects by multiplicity.
@@ -15,6 +16,7 @@ many cells does not find effects by multiplicity.
 
 from __future__ import annotations
 
+import logging
 import math
 from pathlib import Path
 from typing import Any
@@ -27,11 +29,15 @@ from igtbench.experiments.stats import binary_difference, holm, paired_differenc
 from igtbench.io import write_atomic
 from igtbench.report.tables import Table, number
 
+log = logging.getLogger(__name__)
+
 BREACH_TOL_M = 1e-4  # a margin breach is the minimum distance below d_lb by more than this
 CELL = ["scene", "N", "eps_ub_m"]
 BINARY = ("collided", "breach")
 # Continuous endpoints and whether higher is better.
-CONTINUOUS: dict[str, bool] = {**{m: REGISTRY[m].higher_is_better for m in METRICS}, "min_distance_m": True,
+# The closest approach is d_ob, in the paper's direction (lower: less conservative); its
+# between-samples twin min_distance_m is not tested again with the opposite sign.
+CONTINUOUS: dict[str, bool] = {**{m: REGISTRY[m].higher_is_better for m in METRICS},
                                "breach_depth_m": False, "qp_failure_episodes": False}
 COLUMNS = [*CELL, "variant", "reference", "endpoint", "pairs", "better", "worse", "tied", "mean_diff", "ci_low",
            "ci_high", "median_diff", "rank_biserial", "p_value", "p_holm", "verdict"]
@@ -53,6 +59,8 @@ def factorial_tests(runs: pd.DataFrame, reference: str) -> pd.DataFrame:
     for cell, frame in runs.groupby(CELL, sort=False):
         ref = frame[frame.variant == reference]
         if ref.empty:
+            log.warning("factorial: cell %s has no run of the reference variant '%s': not tested",
+                        dict(zip(CELL, cell, strict=True)), reference)
             continue
         for variant in (v for v in dict.fromkeys(frame.variant) if v != reference):
             joined = frame[frame.variant == variant].merge(ref, on="movement", suffixes=("", "_ref"))
@@ -82,12 +90,13 @@ def main_table(tests: pd.DataFrame, runs: pd.DataFrame) -> Table:
     reference, McNemar p after Holm), and for the closest approach and the smoothness and tracking
     metrics the median paired difference with better/worse counts (* where Holm's p < 0.05)."""
     counts = _counts(runs)
-    shown = ["d_ob_m", "t_ob_pct", "f_ps_rad", "f_vs_rad_s2", "f_vt_rad_s", "qp_failure_episodes"]
+    shown = ["d_ob_m", "t_ob_pct", "f_ps_rad", "f_vs_rad_s2", "f_vt_rad_s", "qp_failure_episodes"]  # d_ob: lower = closer
     table = Table([*CELL, "variant vs ref", "collisions", "breaches",
                    *[f"{e} median diff (b/w)" for e in shown]],
                   title="Paired factorial: each variant against the reference in its cell (counts variant : "
                         "reference, p by exact McNemar; differences variant - reference, b/w = movements better / "
-                        "worse; Holm over all cells per endpoint; * p < 0.05)")
+                        "worse in the metric's direction, d_ob lower = closer = less conservative; Holm over all "
+                        "cells per endpoint; * p < 0.05)")
     by = tests.set_index([*CELL, "variant", "endpoint"])
     for (scene, n, eps, variant), _ in tests.groupby([*CELL, "variant"], sort=False):
         key = (scene, n, eps, variant)

@@ -83,24 +83,33 @@ def error_sums(errors: np.ndarray, true_m: np.ndarray, margin_m: float) -> dict[
     of squares, sum of absolute values, count of optimistic errors above ``margin_m``), over all
     steps and over the steps whose true distance is below :data:`NEAR_M` (the "near" sums)."""
     near = true_m < NEAR_M
-    optimistic = errors > margin_m  # predicts more clearance than there is, by more than the margin
+    # Predicts more clearance than there is, by more than the margin; with no margin known, the
+    # counts are null (missing), not zero.
+    known = bool(np.isfinite(margin_m))
+    optimistic = errors > margin_m
+
+    def counts(mask: np.ndarray) -> list[Any]:
+        return mask.sum(axis=0).tolist() if known else [None] * errors.shape[1]
+
     return {"n": int(errors.shape[0]), "sum": errors.sum(axis=0).tolist(), "sumsq": (errors ** 2).sum(axis=0).tolist(),
-            "sumabs": np.abs(errors).sum(axis=0).tolist(), "optimistic": optimistic.sum(axis=0).tolist(),
-            "margin_m": float(margin_m),
+            "sumabs": np.abs(errors).sum(axis=0).tolist(), "optimistic": counts(optimistic),
+            "margin_m": float(margin_m) if known else None,
             "near": {"n": near.sum(axis=0).tolist(), "sum": np.where(near, errors, 0.0).sum(axis=0).tolist(),
                      "sumsq": np.where(near, errors ** 2, 0.0).sum(axis=0).tolist(),
                      "sumabs": np.where(near, np.abs(errors), 0.0).sum(axis=0).tolist(),
-                     "optimistic": (near & optimistic).sum(axis=0).tolist()}}
+                     "optimistic": counts(near & optimistic)}}
 
 
-def run_error_sums(world: World, traj: Trajectory, models: dict[str, PointModel], own_margin_m: float) -> dict[str, Any]:
-    """A run's Fig. 5 sums: its own point model on its plans (its margin ``own_margin_m``), and
-    each of ``models`` (name -> a point model built with :func:`point_model_params`) replayed on
-    the same plans (with its own controller's margin)."""
+def run_error_sums(world: World, traj: Trajectory, models: dict[str, PointModel], own_margin_m: float,
+                   own: str) -> dict[str, Any]:
+    """A run's Fig. 5 sums: its own point model on its plans (under ``own``, the run's controller
+    name in the registry; its margin ``own_margin_m``), and each of ``models`` (name -> a point
+    model built with :func:`point_model_params`) replayed on the same plans (with its own
+    controller's margin)."""
     true = true_plan_distances(world, traj)
     if traj.predicted_min_distance_m is None:
-        raise ValueError(f"{traj.controller} has no distance model to score")
-    out = {traj.controller: error_sums(traj.predicted_min_distance_m - true, true, own_margin_m)}
+        raise ValueError(f"{own} has no distance model to score")
+    out = {own: error_sums(traj.predicted_min_distance_m - true, true, own_margin_m)}
     for name, model in models.items():
         out[name] = error_sums(replayed_predictions(model, traj) - true, true, model.prediction.problem.params.eps_ub)
     return out

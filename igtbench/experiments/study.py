@@ -15,6 +15,7 @@ so the order cannot change their numbers.
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -103,7 +104,7 @@ def collision_markdown(summary: pd.DataFrame, reference: dict[str, float] | None
     for _, r in summary.iterrows():
         paper = f"{reference[r.controller]:.1f}" if reference and r.controller in reference else ""
         table.add(r.controller, int(r.trials), int(r.collisions), f"{r.collisions_pct:.1f}", paper,
-                  f"{r.reached_pct:.1f}", f"{r.median_time_to_target_s:.1f}")
+                  f"{r.reached_pct:.1f}", "" if math.isnan(r.median_time_to_target_s) else f"{r.median_time_to_target_s:.1f}")
     return table.markdown()
 
 

@@ -82,12 +82,18 @@ def _world(robot: str | None, scenario: str | None) -> Any:
     return _CACHE[key]
 
 
+CACHE_SIZE = 12  # controllers and point models kept per worker (an evaluation of k MPCs uses k * k)
+
+
 def _cached(key: str, build: Any) -> Any:
-    if key not in _CACHE:
-        # Keep a few controllers and point models only: a tune visits many parameter sets.
-        for old in [k for k in _CACHE if not k.startswith("world|")][:-5]:
-            del _CACHE[old]
-        _CACHE[key] = build()
+    """The built object of ``key``, least recently used first out: a tune visits many parameter
+    sets, an evaluation the same few for every movement."""
+    if key in _CACHE:
+        _CACHE[key] = _CACHE.pop(key)  # now the most recently used
+        return _CACHE[key]
+    for old in [k for k in _CACHE if not k.startswith("world|")][:-(CACHE_SIZE - 1)]:
+        del _CACHE[old]
+    _CACHE[key] = build()
     return _CACHE[key]
 
 
@@ -132,5 +138,5 @@ def run_task(task: RunTask) -> RunRecord:
 
         horizon = traj.plans.shape[1]
         models = {name: _point_model(name, params, horizon, task, world) for name, params in task.point_models.items()}
-        record.pe = run_error_sums(world, traj, models, float(getattr(ctrl.params, "eps_ub", np.nan)))
+        record.pe = run_error_sums(world, traj, models, float(getattr(ctrl.params, "eps_ub", np.nan)), task.controller)
     return record

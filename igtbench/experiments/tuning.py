@@ -25,7 +25,7 @@ import yaml
 from pydantic import Field, ValidationError, model_validator
 
 from igtbench.control.controllers import ControllerParams
-from igtbench.control.registry import entry, names
+from igtbench.control.registry import entry, names, with_plugins
 from igtbench.experiments.metrics import METRICS, MetricsConfig, weighted_cost
 from igtbench.experiments.parallel import Runner
 from igtbench.experiments.task import RunTask
@@ -140,7 +140,7 @@ def check_tunable(controller: str) -> None:
 def params_for(x: list[float | int], fixed: dict[str, Any], controller: str = "baseline") -> ControllerParams:
     """``controller``'s parameters at the search point ``x`` (N, S, eps_ub) with the fixed ones."""
     values = dict(fixed) | dict(zip(PARAM_NAMES, _plain(x), strict=True))
-    return entry(controller).params_model.model_validate(values)  # type: ignore[return-value]
+    return entry(controller).params_with(values)
 
 
 @dataclass
@@ -157,13 +157,13 @@ class TuneSetup:
 
     def identity(self) -> dict[str, Any]:
         """What must match for a resume to be valid (more calls may be asked for)."""
-        return json.loads(json.dumps({
+        return json.loads(json.dumps(with_plugins({
             "controller": self.controller, "config": self.config.model_dump(exclude={"calls"}),
             "metrics": self.metrics.model_dump(),
             "movements": self.movements, "robot": self.robot, "scenario": self.scenario,
             "robot_sha256": config_digest(self.robot or DEFAULT_ROBOT),
             "scenario_sha256": config_digest(self.scenario or DEFAULT_SCENARIO),
-        }))
+        })))
 
 
 def evaluate_params(setup: TuneSetup, x: list[Any], runner: Runner) -> dict[str, Any]:

@@ -32,7 +32,7 @@ MAX_SEGMENTS = 1000  # step inputs per movement
 MAX_MOVEMENT_DURATION_S = 600.0  # one movement (the paper's: 10 s)
 MAX_MOVEMENTS = 100_000  # in a set
 MAX_SET_DURATION_S = 100_000.0  # all movements of a set together (the evaluation's: 600 s)
-MAX_ABLATION_RUNS = 100_000  # scenes x variants x eps_ub values x movements (the default: 300)
+MAX_ABLATION_RUNS = 100_000  # scenes x variants x N x eps_ub values x movements (the default 900, the factorial 16,000)
 
 # ---- tuning
 MAX_TUNING_CALLS = 1000  # objective evaluations (the paper's: 40)

@@ -14,19 +14,19 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from igtbench.control.controllers import ControllerParams
 from igtbench.io import keep_configs, manifest, write_atomic, write_json
 from igtbench.model.config import ConfigError
 from igtbench.report.runs import write_run
 from igtbench.sim.simulator import Trajectory
 
 
-def write_live_run(folder: Path, traj: Trajectory, stick: np.ndarray, params: ControllerParams, speed_max_rad_s: float,
+def write_live_run(folder: Path, traj: Trajectory, stick: np.ndarray, params: Any, speed_max_rad_s: float,
                    robot: Path, scenario: Path, config: dict[str, Any], seed: int | None = None,
                    brake: np.ndarray | None = None) -> None:
     """Write a live run (``stick``: (K, 3) its stick trace; ``brake``: (K,) the samples the
     braking override drove) to ``folder``."""
-    write_run(traj, folder, params.distance_lower_bound, params.eps_ub, {"source": "teleop", **config})
+    write_run(traj, folder, getattr(params, "distance_lower_bound", None), getattr(params, "eps_ub", None),
+              {"source": "teleop", **config})
     brake = np.zeros(len(traj.t_s), dtype=bool) if brake is None else np.asarray(brake, dtype=bool)
     write_atomic(folder / "stick.csv", pd.DataFrame(
         {"t_s": traj.t_s, "stick_x": stick[:, 0], "stick_y": stick[:, 1], "stick_z": stick[:, 2],

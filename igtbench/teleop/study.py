@@ -259,7 +259,7 @@ class HumanStudy:
                   "participant": self.participant, "trial": p.trial, **outcome,
                   "participant_id": self.participant_id, "label": p.label,
                   "pe": run_error_sums(self._replay_world, traj, self._models_for(p.controller, traj),
-                                       float(self.params[p.controller]["eps_ub"]))}
+                                       float(self.params[p.controller]["eps_ub"]), p.controller)}
         self._save_trial(self.out_dir / "trials" / p.key, p, "finished", traj, stick, brake)
         self._register()
         write_json(self.out_dir / "runs" / f"{p.key}.json", record)
