@@ -5,7 +5,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: venv test test-fast lint browser golden bench teleop-latency evaluate reproduce-paper clean
+.PHONY: venv test test-fast lint browser golden bench teleop-latency evaluate factorial reproduce-paper clean
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -54,6 +54,18 @@ EVAL_DIR ?= results/evaluation
 evaluate: $(STAMP)
 	@if [ -f $(EVAL_DIR)/manifest.json ]; then $(BIN)/igtbench report $(EVAL_DIR); \
 	else $(BIN)/igtbench evaluate --out $(EVAL_DIR); fi
+
+# The paired factorial of the point models (experiments/factorial.yaml, 16,000 runs: a cluster's
+# job; QUICK=1 runs its small sizes into results/factorial-quick/). Resumes an interrupted run.
+ifeq ($(QUICK),1)
+FACTORIAL_DIR ?= results/factorial-quick
+FACTORIAL_FLAGS := --quick
+else
+FACTORIAL_DIR ?= results/factorial
+FACTORIAL_FLAGS :=
+endif
+factorial: $(STAMP)
+	$(BIN)/igtbench ablate --config experiments/factorial.yaml --out $(FACTORIAL_DIR) $(FACTORIAL_FLAGS)
 
 # The paper's pipeline (experiments/paper.yaml): tune both controllers, evaluate, Tables II/III,
 # Fig. 5 -> results/paper/. QUICK=1 runs it small (a smoke run) into results/paper-quick/.
