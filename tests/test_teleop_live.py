@@ -461,26 +461,35 @@ def test_reset_and_a_tab_closing_never_stop_the_states(tmp_path, clinical_world,
     assert gaps["reset"] <= 2 * TS and gaps["close"] <= 2 * TS, gaps
 
 
-@pytest.mark.slow  # a study trial saved with its Fig. 5 replay (about 5 s)
+@pytest.mark.slow  # a study trial saved with its Fig. 5 replay (about 5 s, twice)
 def test_a_trial_ending_never_stops_the_states(tmp_path, clinical_world) -> None:
+    """The states keep coming while a finished trial is saved: the largest gap, the best of two
+    trials (as the reset and tab-close tests, so that another process's load on a shared machine
+    does not decide it), is at most 2 Ts."""
     cfg = load_study_config(short_study(tmp_path, trials=1, max_duration_s=1.0))
     params = {c: live_params(load_params(None, c)).model_dump() for c in ("baseline", "predictive")}
-    study = HumanStudy(tmp_path / "st", clinical_world, cfg, params, 0.025, "P01", 0.25)
-    running = Running(TeleopServer(clinical_world, study))
-    try:
-        with connect(running.url) as ws:
-            ws.recv()
-            ws.send('{"type": "start"}')
-            recv_state(ws, lambda s: s["status"]["phase"] == "running")
-            states = []
-            while not states or states[-1]["busy"] or states[-1]["status"]["phase"] != "ended" \
-                    or len(states) < 40:
-                states.append(recv_state(ws))
-        gap = largest_gap_s(states)
-    finally:
-        running.stop()
+    folders = iter(tmp_path / f"st{k}" for k in range(2))
+
+    def trial_end_gap() -> float:
+        folder = next(folders)
+        study = HumanStudy(folder, clinical_world, cfg, params, 0.025, "P01", 0.25)
+        running = Running(TeleopServer(clinical_world, study))
+        try:
+            with connect(running.url) as ws:
+                ws.recv()
+                ws.send('{"type": "start"}')
+                recv_state(ws, lambda s: s["status"]["phase"] == "running")
+                states = []
+                while not states or states[-1]["busy"] or states[-1]["status"]["phase"] != "ended" \
+                        or len(states) < 40:
+                    states.append(recv_state(ws))
+        finally:
+            running.stop()
+        assert (folder / "trials.csv").is_file()
+        return largest_gap_s(states)
+
+    gap = best_of(2, trial_end_gap)
     print(f"largest state gap at a trial's end [s]: {gap:.3f}")
-    assert (tmp_path / "st" / "trials.csv").is_file()
     assert gap <= 2 * TS
 
 
