@@ -95,7 +95,7 @@ def evaluate_cmd(
                 "metrics": mcfg.model_dump(), "movements_file": str(movements) if movements else None,
                 "count": len(mset), "movement_settings": mset.settings.model_dump()})
     print((out / "table.md").read_text())
-    console.print(f"wrote {out}/ (metrics.csv, table.csv/md/tex, prediction_error.csv/png, manifest.json) "
+    console.print(f"wrote {out}/ (metrics.csv, paired.csv/md/tex, table.csv/md/tex, prediction_error.csv/md/png, manifest.json) "
                   f"in {time.time() - started:.0f} s")
 
 
