@@ -293,8 +293,9 @@ def run_main(argv: list[str], monkeypatch, capsys) -> tuple[int, str, str]:
     return code, out, err
 
 
-@pytest.mark.parametrize("files, argv, fragments", [c[1:] for c in CASES], ids=[c[0] for c in CASES])
-def test_bad_input_is_one_line_and_writes_nothing(tmp_path, monkeypatch, capsys, files, argv, fragments):
+def assert_refused_in_one_line(tmp_path, monkeypatch, capsys, files, argv, fragments) -> None:
+    """Run a corpus case in ``tmp_path``: exit 2, one ``error:`` line holding every fragment, no
+    traceback, and not a file written."""
     write_inputs(tmp_path, files)
     before = snapshot(tmp_path)
     monkeypatch.chdir(tmp_path)
@@ -306,6 +307,11 @@ def test_bad_input_is_one_line_and_writes_nothing(tmp_path, monkeypatch, capsys,
     for fragment in fragments:
         assert fragment in lines[0], lines[0]
     assert snapshot(tmp_path) == before, "a refused command wrote files"
+
+
+@pytest.mark.parametrize("files, argv, fragments", [c[1:] for c in CASES], ids=[c[0] for c in CASES])
+def test_bad_input_is_one_line_and_writes_nothing(tmp_path, monkeypatch, capsys, files, argv, fragments):
+    assert_refused_in_one_line(tmp_path, monkeypatch, capsys, files, argv, fragments)
 
 
 def test_the_corpus_is_large_and_covers_every_kind():

@@ -25,6 +25,7 @@ from test_bad_inputs import (
     STUDY,
     TUNING,
     ablation_case,
+    assert_refused_in_one_line,
     edited,
     metrics_case,
     movements_case,
@@ -33,10 +34,8 @@ from test_bad_inputs import (
     robot_case,
     run_main,
     set_in,
-    snapshot,
     study_case,
     tuning_case,
-    write_inputs,
 )
 
 from igtbench.model import limits
@@ -248,17 +247,7 @@ CASES = BOUNDED + EARLY + NUMBERS + IGNORED
 
 @pytest.mark.parametrize("files, argv, fragments", [c[1:] for c in CASES], ids=[c[0] for c in CASES])
 def test_bad_input_is_one_line_and_writes_nothing(tmp_path, monkeypatch, capsys, files, argv, fragments):
-    write_inputs(tmp_path, files)
-    before = snapshot(tmp_path)
-    monkeypatch.chdir(tmp_path)
-    code, _, err = run_main([a.replace("{tmp}", str(tmp_path)) for a in argv], monkeypatch, capsys)
-    lines = [ln for ln in err.splitlines() if ln.strip()]
-    assert code == 2, err
-    assert len(lines) == 1 and lines[0].startswith("error: "), err
-    assert "Traceback" not in err
-    for fragment in fragments:
-        assert fragment in lines[0], lines[0]
-    assert snapshot(tmp_path) == before, "a refused command wrote files"
+    assert_refused_in_one_line(tmp_path, monkeypatch, capsys, files, argv, fragments)
     assert not (tmp_path / "out").exists()
 
 

@@ -16,8 +16,8 @@ from pathlib import Path
 import pandas as pd
 import pytest
 import yaml
+from test_bad_inputs import run_main as run_cli
 
-from igtbench.cli import main
 from igtbench.experiments.ablation import ABLATION, _run_name
 from igtbench.experiments.evaluation import EVALUATION
 from igtbench.folder import (
@@ -38,13 +38,8 @@ TOY = Stage("toy-run", "toy.json", ("toy.json",), precedence=99, numbers=("x",),
 
 
 def run_main(argv: list[str], monkeypatch, capsys) -> tuple[int, list[str]]:
-    monkeypatch.setattr(sys, "argv", ["igtbench", *argv])
-    code = 0
-    try:
-        main()
-    except SystemExit as exc:
-        code = int(exc.code or 0)
-    err = capsys.readouterr().err
+    """The command in this process: its exit status and the non-empty lines of its stderr."""
+    code, _, err = run_cli(argv, monkeypatch, capsys)
     return code, [ln for ln in err.splitlines() if ln.strip()]
 
 

@@ -3,7 +3,6 @@ recording, and the server over a websocket."""
 
 from __future__ import annotations
 
-import asyncio
 import json
 import subprocess
 import sys
@@ -14,7 +13,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
-from teleop_helpers import recv_state, short_study
+from teleop_helpers import Running, recv_state, short_study
 from websockets.sync.client import connect
 
 from igtbench.control.registry import load_params, make_controller
@@ -192,37 +191,6 @@ def test_study_resumes_counterbalances_and_reports(tmp_path, clinical_world, stu
 
 
 # --------------------------------------------------------------------------- the server over a websocket
-
-
-class Running:
-    """A TeleopServer on a free loopback port in a background thread."""
-
-    def __init__(self, server: TeleopServer) -> None:
-        self.server, self.port = server, None
-        ready = threading.Event()
-
-        def on_ready(host: str, port: int) -> None:
-            self.port = port
-            ready.set()
-
-        self.loop = asyncio.new_event_loop()
-        self.task = None
-
-        def run() -> None:
-            asyncio.set_event_loop(self.loop)
-            self.task = self.loop.create_task(server.run("127.0.0.1", 0, on_ready))
-            try:
-                self.loop.run_until_complete(self.task)
-            except asyncio.CancelledError:
-                pass
-
-        self.thread = threading.Thread(target=run, daemon=True)
-        self.thread.start()
-        assert ready.wait(30)
-
-    def stop(self) -> None:
-        self.loop.call_soon_threadsafe(self.task.cancel)
-        self.thread.join(10)
 
 
 def test_websocket_drive_watch_and_bad_messages(clinical_world, predictive, caplog) -> None:
