@@ -146,12 +146,17 @@ def load_plugin_files(plugins: list[Path] | None) -> None:
 
 def controller_params(controllers: list[str] | None, params: list[str] | None,
                       files: dict[str, Path | None] | None = None) -> dict[str, Any]:
-    """The parameters of each controller to run: ``--controller`` names (default the paper's two),
-    ``--params NAME=FILE`` (and ``files``, the per-controller options such as
-    ``--baseline-params``), else each controller's defaults."""
+    """The parameters of each controller to run and compare: ``--controller`` names (default the
+    paper's two; Table III needs the reference and another), ``--params NAME=FILE`` (and
+    ``files``, the per-controller options such as ``--baseline-params``), else each controller's
+    defaults."""
     from igtbench.control.registry import BUILT_IN, check_names, entry
+    from igtbench.experiments.stats import REFERENCE
 
     names = check_names(controllers or list(BUILT_IN), "--controller")
+    if REFERENCE not in names or len(names) < 2:
+        raise ConfigError(f"--controller: Table III compares every controller with the {REFERENCE}: "
+                          "run it and at least one other")
     chosen: dict[str, Path] = {k: v for k, v in (files or {}).items() if v is not None}
     for item in params or []:
         name, sep, path = item.partition("=")

@@ -74,8 +74,6 @@ def evaluate_cmd(
     load_plugin_files(plugins)
     params = controller_params(controllers, params_files,
                                {"baseline": baseline_params, "predictive": predictive_params})
-    if "baseline" not in params or len(params) < 2:
-        raise ConfigError("--controller: Table III compares every controller with the baseline: run it and at least one other")
     load_world(robot, scenario)  # validate the files before starting workers
     mset = (load_movements(movements) if movements
             else generate_movements(60 if count is None else count, EVALUATION_SEED if seed is None else seed))
@@ -135,8 +133,6 @@ def study_cmd(
     load_plugin_files(plugins)
     params = {c: p.model_dump() for c, p in controller_params(
         controllers, params_files, {"baseline": baseline_params, "predictive": predictive_params}).items()}
-    if "baseline" not in params or len(params) < 2:
-        raise ConfigError("--controller: Table III compares every controller with the baseline: run it and at least one other")
     world = load_world()
     check_out_dir(out, "study", force)
     reference = read_yaml(REFERENCE)["table_iii_vr"]["collisions_pct"]

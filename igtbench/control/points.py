@@ -52,13 +52,12 @@ class PointSelection:
         n = len(self.body_links)
         self.n_current_points = n
         self.point_links = np.concatenate([self.body_links] * (1 + len(self.future_steps)))
-        self.n_bodies = n
         self.reset()
 
     def reset(self) -> None:
         self.shrink_failures = 0
-        self._prev_current: np.ndarray | None = None  # (n_bodies, 3), link coordinates
-        self._prev_future: dict[int, np.ndarray] = {}  # per future step n_i, (n_bodies, 3)
+        self._prev_current: np.ndarray | None = None  # (n_current_points, 3), link coordinates
+        self._prev_future: dict[int, np.ndarray] = {}  # per future step n_i, (n_current_points, 3)
 
     def select(self, q: np.ndarray, plan_shifted: np.ndarray, timings: StepTimings) -> PointSet:
         """The tracked points at ``q``, the future ones along ``plan_shifted`` (the previous plan
@@ -106,7 +105,7 @@ class PointSelection:
             return witness
 
     def _with_future(self, q: np.ndarray, plan_shifted: np.ndarray, timings: StepTimings) -> PointSet:
-        n = self.n_bodies
+        n = self.n_current_points
         t_start = time.perf_counter()
         q_plan = q + self.params.ts_s * np.cumsum(plan_shifted, axis=0)  # x_{i|k}, i = 1..N (Alg. 1 line 3)
         configs = np.vstack([q[None], q_plan[np.asarray(self.future_steps) - 1]])

@@ -196,11 +196,10 @@ def prediction_error_markdown(summary: pd.DataFrame) -> str:
 def prediction_error_figure(summary: pd.DataFrame, path, ts_s: float = SAMPLE_TIME_S) -> None:
     """Left: each controller on its own plans (the paper's Fig. 5). Then, per controller's plans,
     both point models on those same plans."""
-    from igtbench.control.registry import names
+    from igtbench.experiments.stats import controller_order
     from igtbench.report.plots import plt, save
 
-    present = set(summary.controller) | set(summary.points)
-    order = [c for c in names() if c in present] + sorted(present - set(names()))
+    order = controller_order(set(summary.controller) | set(summary.points))
     owners = [c for c in order if c in set(summary.controller)]
     same = [c for c in owners if len(set(summary[summary.controller == c].points)) > 1]
     fig, axes = plt.subplots(1, 1 + len(same), figsize=(5.2 * (1 + len(same)), 4), sharey=True, squeeze=False)
