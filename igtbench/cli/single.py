@@ -182,8 +182,7 @@ def simulate_cmd(
 
     with console.status(f"simulating {controller} on movement {index} ..."), quiet_stdout():
         traj = simulate(world, ctrl, by_index[index])
-    summ = write_run(traj, out, getattr(prm, "distance_lower_bound", None), getattr(prm, "eps_ub", None),
-                     {"params": prm.model_dump()})
+    summ = write_run(traj, out, prm, {"params": prm.model_dump()})
     digests = keep_configs(out, robot or DEFAULT_ROBOT, scenario or DEFAULT_SCENARIO)
     write_json(out / "manifest.json", manifest(
         {"controller": controller, "params": prm.model_dump(), "movements_file": str(movements), "index": index,

@@ -55,10 +55,12 @@ def summary(traj: Trajectory) -> dict[str, Any]:
     }
 
 
-def write_run(traj: Trajectory, out_dir: Path, d_lb_m: float | None, eps_ub_m: float | None,
-              extra: dict[str, Any]) -> dict[str, Any]:
-    """Write the trajectory CSV, the arrays (npz), summary.json and the PNG plots of one run."""
+def write_run(traj: Trajectory, out_dir: Path, params: Any, extra: dict[str, Any]) -> dict[str, Any]:
+    """Write the trajectory CSV, the arrays (npz), summary.json and the PNG plots of one run
+    (``params``: the controller's; the distance plot marks its margin if it has one)."""
     from igtbench.report.plots import trajectory_figures
+
+    d_lb_m, eps_ub_m = getattr(params, "distance_lower_bound", None), getattr(params, "eps_ub", None)
 
     out_dir.mkdir(parents=True, exist_ok=True)
     write_atomic(out_dir / "trajectory.csv", trajectory_frame(traj).to_csv(index=False, float_format="%.9g"))

@@ -25,8 +25,7 @@ def write_live_run(folder: Path, traj: Trajectory, stick: np.ndarray, params: An
                    brake: np.ndarray | None = None) -> None:
     """Write a live run (``stick``: (K, 3) its stick trace; ``brake``: (K,) the samples the
     braking override drove) to ``folder``."""
-    write_run(traj, folder, getattr(params, "distance_lower_bound", None), getattr(params, "eps_ub", None),
-              {"source": "teleop", **config})
+    write_run(traj, folder, params, {"source": "teleop", **config})
     brake = np.zeros(len(traj.t_s), dtype=bool) if brake is None else np.asarray(brake, dtype=bool)
     write_atomic(folder / "stick.csv", pd.DataFrame(
         {"t_s": traj.t_s, "stick_x": stick[:, 0], "stick_y": stick[:, 1], "stick_z": stick[:, 2],
