@@ -161,6 +161,17 @@ def keep_configs(folder: Path, robot: Path | str, scenario: Path | str) -> dict[
     return digests
 
 
+def portable_path(path: Path | str) -> str:
+    """A file path for a spec that workers read and results keep: relative to the working folder
+    when the file is under it (no machine's absolute path in committed results; the worker
+    processes share that folder), else absolute."""
+    resolved = Path(path).resolve()
+    try:
+        return str(resolved.relative_to(Path.cwd().resolve()))
+    except ValueError:
+        return str(resolved)
+
+
 def _shown(path: Path) -> str:
     """A config path as results show it: relative to the repository for the shipped configs (no
     machine's absolute paths in committed results), else as given."""

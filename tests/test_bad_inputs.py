@@ -27,6 +27,7 @@ METRICS = yaml.safe_load((CONFIG_DIR / "metrics.yaml").read_text(encoding="utf-8
 STUDY = yaml.safe_load((CONFIG_DIR / "study.yaml").read_text(encoding="utf-8"))
 PIPELINE = yaml.safe_load((EXPERIMENTS_DIR / "paper.yaml").read_text(encoding="utf-8"))
 ABLATION = yaml.safe_load((EXPERIMENTS_DIR / "ablation.yaml").read_text(encoding="utf-8"))
+PAPER_SCENE = yaml.safe_load((CONFIG_DIR / "scenario" / "paper.yaml").read_text(encoding="utf-8"))
 MOVEMENTS = {"seed": 2, "settings": {"segments": 1, "segment_duration_s": 1.0, "speed_max_rad_s": 0.25},
              "movements": [{"index": 0, "segments_rad_s": [[0.1, 0.0, 0.0]]}]}
 
@@ -83,8 +84,22 @@ def metrics_case(name, change, *fragments):
             ["evaluate", "--count", "1", "--metrics-config", "{tmp}/mc.yaml", "--out", "{tmp}/out"], fragments)
 
 
-def pipeline_case(name, change, *fragments, quick=False):
-    return (f"pipeline-{name}", {"pipe.yaml": edited(PIPELINE, change)},
+def shipped_paths(data: dict) -> dict:
+    """The pipeline's scene and factorial paths, relative to the shipped file, made absolute (the
+    case's copy lives elsewhere)."""
+    scene = data.get("scene")
+    if isinstance(scene, dict):
+        for k in ("robot", "scenario"):
+            if isinstance(scene.get(k), str) and scene[k].startswith("../"):
+                scene[k] = str((EXPERIMENTS_DIR / scene[k]).resolve())
+    factorial = data.get("factorial")
+    if isinstance(factorial, dict) and isinstance(factorial.get("config"), str):
+        factorial["config"] = str(EXPERIMENTS_DIR / factorial["config"])
+    return data
+
+
+def pipeline_case(name, change, *fragments, quick=False, files=None):
+    return (f"pipeline-{name}", {"pipe.yaml": shipped_paths(edited(PIPELINE, change)), **(files or {})},
             ["reproduce", "--pipeline", "{tmp}/pipe.yaml", "--out", "{tmp}/out", *(["--quick"] if quick else [])], fragments)
 
 
@@ -184,10 +199,31 @@ CASES = [
     # ---- pipeline configs
     pipeline_case("string-calls", set_in("tuning.calls", "many"), "pipe.yaml", "calls"),
     pipeline_case("initial-points-above-calls", set_in("tuning.n_initial_points", 50), "pipe.yaml",
-                  "n_initial_points (50) exceeds calls (40)"),
+                  "n_initial_points (50) exceeds calls (20)"),
     pipeline_case("quick-count-zero", set_in("quick", {"evaluation": {"count": 0}}), "pipe.yaml", "quick", "count", quick=True),
     pipeline_case("unknown-stage", set_in("analysis", {}), "analysis"),
     pipeline_case("same-seeds", set_in("evaluation.seed", 1), "seeds must differ"),
+    pipeline_case("no-tune-left", lambda d: d["tuning"].update(fixed_N=None, free_N=False), "no tune left to run"),
+    pipeline_case("bo-seed-twice", set_in("tuning.bo_seeds", [0, 1, 0]), "bo_seeds", "lists a seed twice"),
+    # a scene whose start lies 0.10 m from the raised table, inside the search's upper margin 0.15 m
+    pipeline_case("scene-starts-inside-the-search-margin",
+                  lambda d: d.update(scene={"robot": str(DEFAULT_ROBOT), "scenario": "close.yaml"}),
+                  "tuning (tune_baseline_N16_bo0)", "search bound eps_ub = 0.15", "starts 0.1 m",
+                  "inside its margin", files={"close.yaml": edited(PAPER_SCENE, set_in("obstacles", [
+                      {"name": "table_top", "box": {"size": [2.8, 0.5, 0.06]}, "position": [-0.7, 0.0, 0.045]}]))}),
+    # ---- no run starts inside its margin (the scenes start 0.150 m from an obstacle)
+    ("margin-evaluate", {"p.yaml": {"eps_ub": 0.2}},
+     ["evaluate", "--count", "1", "--baseline-params", "{tmp}/p.yaml", "--out", "{tmp}/out"],
+     ("evaluate: baseline has the margin d_lb = 0.2 m", "starts 0.1501 m ('carc/arc_03' to 'table_top')",
+      "--allow-start-inside-margin")),
+    ("margin-study", {"p.yaml": {"eps_ub": 0.2}},
+     ["study", "--participants", "2", "--trials", "1", "--predictive-params", "{tmp}/p.yaml", "--out", "{tmp}/out"],
+     ("study: predictive has the margin d_lb = 0.2 m",)),
+    ("margin-simulate", {"p.yaml": {"eps_ub": 0.05, "d_lb": 0.3}, "m.yaml": MOVEMENTS},
+     ["simulate", "--controller", "baseline", "--movements", "{tmp}/m.yaml", "--params", "{tmp}/p.yaml", "--out", "{tmp}/out"],
+     ("simulate: baseline has the margin d_lb = 0.3 m",)),
+    tuning_case("search-bound-inside-the-start-clearance", set_in("search.eps_ub", {"low": 1e-3, "high": 0.2}),
+                "tune: baseline at the search bound eps_ub = 0.2", "inside its margin"),
     # ---- study configs
     study_case("one-participant", set_in("participants", 1), "participants"),
     study_case("unknown-key", set_in("colour", "blue"), "colour"),
@@ -195,6 +231,11 @@ CASES = [
     # ---- ablation configs
     ablation_case("unknown-controller", set_in("variants.baseline.controller", "magic"), "variants.baseline.controller"),
     ablation_case("negative-eps", set_in("eps_ub", [-0.01, 0.05]), "eps_ub"),
+    ablation_case("eps-inside-the-start-clearance", set_in("eps_ub", [0.05, 0.2]), "ablate: scene clinical",
+                  "variant baseline at eps_ub = 0.2", "inside its margin"),
+    ablation_case("slice-not-a-horizon", set_in("variants.predictive.N", [12]), "variants.predictive.N: [12]"),
+    ablation_case("slice-the-reference", set_in("variants.baseline.N", [16]), "the reference runs in every cell"),
+    ablation_case("versus-unknown", set_in("variants.predictive.versus", "nobody"), "variants.predictive.versus"),
     ablation_case("scene-outside-out", lambda d: d["scenes"].update({"../evil": d["scenes"]["clinical"]}),
                   "scenes: '../evil' must be"),
     ablation_case("variant-double-underscore", lambda d: d["variants"].update({"a__b": {"controller": "baseline"}}),

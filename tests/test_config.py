@@ -62,7 +62,7 @@ def test_shipped_configs_load():
     assert [j.name for j in robot.joints] == ["q1_larm", "q2_roll", "q3_angulation"]
     assert [link.name for link in robot.links] == ["larm", "holder", "carc", "detector", "tube"]
     assert sum(len(link.hulls) for link in robot.links) == 20
-    assert robot.source_image_distance.value_m == 0.93
+    assert robot.source_image_distance.value_m == 0.985
     scenario = load_scenario_spec()
     assert isinstance(scenario, ScenarioSpec)
     assert load_scenario_spec(DEFAULT_SCENARIO) == scenario
@@ -168,7 +168,7 @@ def test_several_errors_in_one_line(tmp_path):
 
 
 def test_sid_moves_only_the_detector_link(tmp_path):
-    """SID 0.93 m moves the detector's hulls 0.265 m down the source-detector axis and nothing
+    """SID 0.985 m moves the detector's hulls 0.21 m down the source-detector axis and nothing
     else; a robot file without the key keeps its hulls where they are drawn."""
     from igtbench.model.robot import Robot
 
@@ -177,10 +177,10 @@ def test_sid_moves_only_the_detector_link(tmp_path):
     assert no_key.sid_m is None
     for a, b, c in zip(clinical.hulls, nominal.hulls, no_key.hulls, strict=False):
         np.testing.assert_array_equal(b.mesh.vertices, c.mesh.vertices)
-        shift = [0.0, 0.0, -0.265] if a.name.startswith("detector/") else [0.0, 0.0, 0.0]
+        shift = [0.0, 0.0, -0.21] if a.name.startswith("detector/") else [0.0, 0.0, 0.0]
         np.testing.assert_allclose(a.mesh.vertices - b.mesh.vertices, np.tile(shift, (len(a.mesh.vertices), 1)), atol=1e-12)
     housing = [h.name for h in clinical.hulls].index("detector/housing")
-    assert abs(clinical.hulls[housing].mesh.vertices[:, 2].min() - 0.12) < 1e-12  # face = SID - 0.81
+    assert abs(clinical.hulls[housing].mesh.vertices[:, 2].min() - 0.175) < 1e-12  # face = SID - 0.81
 
 
 def test_extends_replaces_top_level_keys(tmp_path):
@@ -240,8 +240,8 @@ def test_start_pose_wrong_length(tmp_path):
 
 
 def test_start_pose_in_collision(tmp_path):
-    # a block in the detector housing (0.5 x 0.5 x 0.15 m box centred 0.195 m above the isocenter at SID 0.93 m)
-    block = {"name": "block", "box": {"size": [0.2, 0.2, 0.1]}, "position": [0.0, 0.0, 0.17]}
+    # a block in the detector housing (0.5 x 0.5 x 0.15 m box centred 0.25 m above the isocenter at SID 0.985 m)
+    block = {"name": "block", "box": {"size": [0.2, 0.2, 0.1]}, "position": [0.0, 0.0, 0.225]}
     path = write(tmp_path / "scenario.yaml", modified(BASE_SCENARIO, lambda s: s["obstacles"].append(block)))
     expect_config_error(lambda: load_world(DEFAULT_ROBOT, path), path,
                         "start_q: robot hull 'detector/housing' collides with obstacle 'block' at the start pose")
@@ -254,7 +254,7 @@ def test_start_pose_in_collision_from_the_pose(tmp_path):
     msg = expect_config_error(lambda: load_world(TABLE_ROBOT, path), path, "start_q: robot hull", "at the start pose")
     assert "collides with obstacle 'table_top'" in msg or "collides with obstacle 'pedestal'" in msg
     # at the clinical SID a small angulation already brings the detector onto the patient
-    path = write(tmp_path / "clinical.yaml", modified(BASE_SCENARIO, lambda s: s.update(start_q=[0.0, 0.0, 0.5])))
+    path = write(tmp_path / "clinical.yaml", modified(BASE_SCENARIO, lambda s: s.update(start_q=[0.0, 0.0, 0.7])))
     msg = expect_config_error(lambda: load_world(DEFAULT_ROBOT, path), path, "start_q: robot hull 'detector/housing'")
     assert "collides with obstacle 'torso'" in msg or "collides with obstacle 'head'" in msg
 

@@ -615,15 +615,34 @@ def test_hull_distances_equal_pairwise_queries_at_start(world):
 
 
 def test_clinical_scene_detector_over_the_torso():
-    """The default scene at its start pose: the detector face at SID 0.93 m is 0.12 m above the
+    """The default scene at its start pose: the detector face at SID 0.985 m is 0.175 m above the
     isocenter; the torso's top is a ridge of its circumscribed 16-gon (vertical semi-axis 0.11 m,
-    centred 0.09 m below the isocenter), at -0.09 + 0.11 / cos(pi / 16)."""
+    centred 0.09 m below the isocenter), at -0.09 + 0.11 / cos(pi / 16): 0.153 m below the face.
+    The closest pair of the scene is the C-arc's segment arc_03 and the table's end (0.150 m): the
+    start lies outside every margin the experiments try (up to 0.12 m)."""
     world = load_world()
     hd = world.distances.hull_distances(world.scenario.start_q)
-    det = [h.name for h in world.robot.hulls].index("detector/housing")
+    names = [h.name for h in world.robot.hulls]
+    det = names.index("detector/housing")
     assert world.scenario.obstacle_names[hd.obstacle_index[det]] == "torso"
-    assert abs(hd.distance_m[det] - (0.12 - (-0.09 + 0.11 / np.cos(np.pi / 16)))) < TOL
+    assert abs(hd.distance_m[det] - (0.175 - (-0.09 + 0.11 / np.cos(np.pi / 16)))) < TOL
+    assert names[int(np.argmin(hd.distance_m))] == "carc/arc_03"
+    assert 0.15 <= hd.min_distance_m < hd.distance_m[det]
+
+
+def test_paper_scene_table_parallel_under_the_detector():
+    """The paper scene: the table top (z = -0.01 + 0.03) 0.155 m below the detector face (z =
+    0.175), parallel to it, is the closest obstacle at the start; the whole face is at that
+    distance, so its closest point is anywhere on it."""
+    from igtbench.defaults import CONFIG_DIR
+
+    world = load_world(None, CONFIG_DIR / "scenario" / "paper.yaml")
+    hd = world.distances.hull_distances(world.scenario.start_q)
+    det = [h.name for h in world.robot.hulls].index("detector/housing")
+    assert world.scenario.obstacle_names[hd.obstacle_index[det]] == "table_top"
+    assert abs(hd.distance_m[det] - 0.155) < TOL
     assert hd.min_distance_m == hd.distance_m[det]
+    assert abs(hd.normal[det] @ np.array([0.0, 0.0, 1.0]) - 1.0) < 1e-9
 
 
 def test_hull_distances_match_oracle_at_random_poses(world):

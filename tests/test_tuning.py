@@ -81,13 +81,14 @@ def test_tune_outputs(reference: Path) -> None:
     assert h["call"].tolist() == list(range(CALLS))
     # The first call is the paper's baseline value (configs/tuning.yaml initial_points).
     assert (h.loc[0, "N"], h.loc[0, "S"], h.loc[0, "eps_ub"]) == (16, 1.1e5, 0.12)
-    assert ((h.N >= 4) & (h.N <= 30) & (h.S >= 1e2) & (h.S <= 1e7) & (h.eps_ub >= 1e-3) & (h.eps_ub <= 0.2)).all()
+    assert ((h.N >= 4) & (h.N <= 30) & (h.S >= 1e2) & (h.S <= 1e7) & (h.eps_ub >= 1e-3) & (h.eps_ub <= 0.15)).all()
     assert (h["best_cost"] == h["cost"].cummin()).all()
     best = yaml.safe_load((reference / "best.yaml").read_text())
     row = h.loc[h["cost"].idxmin()]
     assert (best["N"], best["S"], best["eps_ub"]) == (int(row.N), pytest.approx(row.S), pytest.approx(row.eps_ub))
     ControllerParams.model_validate(best)  # loadable by --params
     assert (reference / "convergence.png").stat().st_size > 1000
+    assert (reference / "objective.png").stat().st_size > 1000  # skopt's plot_objective of the last GP
     manifest = json.loads((reference / "manifest.json").read_text())
     assert manifest["config"]["controller"] == "baseline" and manifest["seed"] == 3
     assert len((reference / "calls.jsonl").read_text().splitlines()) == CALLS

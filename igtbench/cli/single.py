@@ -153,9 +153,13 @@ def simulate_cmd(
     scenario: Path | None = ScenarioOpt,
     force: bool = typer.Option(False, "--force", help="Overwrite the run in a non-empty --out folder."),
     plugins: list[Path] = PluginOpt,
+    allow_start_inside_margin: bool = typer.Option(
+        False, "--allow-start-inside-margin",
+        help="Run even if the start pose is closer to an obstacle than the controller's margin d_lb."),
 ) -> None:
     """Run one controller on one movement; write trajectory.csv, summary.json and plots."""
     from igtbench.control.registry import check_names, load_params, make_controller
+    from igtbench.experiments.margins import check_start_outside_margins, margin_of
     from igtbench.folder import check_out_dir
     from igtbench.io import keep_configs, manifest, write_json
     from igtbench.model.config import DEFAULT_ROBOT, DEFAULT_SCENARIO
@@ -172,6 +176,8 @@ def simulate_cmd(
     if index not in by_index:
         raise ConfigError(f"--index: {index} is not in {movements} (indices {min(by_index)}..{max(by_index)})")
     world = load_world(robot, scenario)
+    if not allow_start_inside_margin:
+        check_start_outside_margins(world, {controller: margin_of(prm)}, "simulate")
     check_segments(mset, {controller: prm.ts_s}, str(movements))
     check_out_dir(out, "simulate", force, must_be_empty=True)
     try:

@@ -32,6 +32,7 @@ from igtbench.cli.common import (
 )
 from igtbench.experiments.parallel import Runner
 from igtbench.model.config import ConfigError
+from igtbench.model.limits import MAX_MOVEMENTS
 
 log = logging.getLogger("igtbench")
 # --------------------------------------------------------------------------- evaluate
@@ -114,6 +115,8 @@ def study_cmd(
     force: bool = typer.Option(False, "--force", help="Overwrite a finished study in --out."),
     executor: str = ExecutorOpt,
     scheduler: str | None = SchedulerOpt,
+    robot: Path | None = RobotOpt,
+    scenario: Path | None = ScenarioOpt,
 ) -> None:
     """Virtual-operator study: simulated participants drive the controllers to targets (Table III, VR rows);
     each participant's order of the controllers is rotated (counterbalanced)."""
@@ -133,7 +136,7 @@ def study_cmd(
     load_plugin_files(plugins)
     params = {c: p.model_dump() for c, p in controller_params(
         controllers, params_files, {"baseline": baseline_params, "predictive": predictive_params}).items()}
-    world = load_world()
+    world = load_world(robot, scenario)
     check_out_dir(out, "study", force)
     reference = read_yaml(REFERENCE)["table_iii_vr"]["collisions_pct"]
     with progress("study", len(params) * cfg.participants * cfg.trials, 0 if force else finished_runs(out)) as advance:
@@ -143,7 +146,7 @@ def study_cmd(
 
         with Runner(jobs, executor, scheduler) as runner:
             run_study(out, world, cfg, params, mcfg.d_min_m, runner, force, on_done, reference,
-                      {"metrics": mcfg.model_dump()})
+                      {"metrics": mcfg.model_dump()}, str(robot) if robot else None, str(scenario) if scenario else None)
     print((out / "table.md").read_text())
     print((out / "collisions.md").read_text())
     console.print(f"wrote {out}/ (trials.csv, metrics.csv, table.*, collisions.*, prediction_error.*, manifest.json)",
@@ -180,6 +183,7 @@ def ablate_cmd(
     out: Path = typer.Option(..., "--out", help="Output folder."),
     config: Path | None = typer.Option(None, "--config", help="Ablation config (default experiments/ablation.yaml)."),
     quick: bool = typer.Option(False, "--quick", help="The config's small 'quick' sizes (a smoke run)."),
+    count: int | None = typer.Option(None, "--count", help="Paired movements per cell (default: the config's)."),
     plugins: list[Path] = PluginOpt,
     metrics_config: Path | None = MetricsConfigOpt,
     jobs: int = JobsOpt,
@@ -194,16 +198,18 @@ def ablate_cmd(
     from igtbench.folder import check_out_dir
 
     check_jobs(jobs, executor, scheduler)
+    if count is not None and not 1 <= count <= MAX_MOVEMENTS:
+        raise ConfigError(f"--count: must be in [1, MAX_MOVEMENTS = {MAX_MOVEMENTS}], got {count}")
     load_plugin_files(plugins)
     mcfg = load_metrics_config(metrics_config)
     check_scenes(config)
     check_out_dir(out, "ablation", force)
-    with progress("ablate", n_runs(config, quick), 0 if force else finished_runs(out)) as advance:
+    with progress("ablate", n_runs(config, quick, count), 0 if force else finished_runs(out)) as advance:
         def on_done(r: dict) -> None:
             advance(f"{r['scene']} {r['variant']} eps_ub {r['eps_ub']:g} #{r['movement']}")
 
         with Runner(jobs, executor, scheduler) as runner:
-            run_ablation(out, config, quick, mcfg.d_min_m, runner, force, on_done)
+            run_ablation(out, config, quick, mcfg.d_min_m, runner, force, on_done, count)
     print((out / "ablation.md").read_text())
     console.print(f"wrote {out}/ (runs.csv, ablation.csv/md/tex/png, manifest.json)", markup=False)
 

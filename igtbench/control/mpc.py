@@ -27,6 +27,77 @@ from igtbench.control.qp import bind_buffers, make_qp, quiet_stdout
 from igtbench.model.robot import Robot
 
 
+@dataclass
+class Linearisation:
+    """The symbolic part of a step that depends only on the problem's structure (robot, N, Ts,
+    Q and the tracked-point links), not on S, R, eps_ub or d_lb: built once per process and
+    shared by every MPC of that structure, so that a tune, which asks for a new S and eps_ub at
+    every call, does not rebuild it (the largest part of an MPC's set-up)."""
+
+    function: ca.Function  # Ubar, q0, xd, uref, ulast, ulast2, P0, nrm, d0, dlb -> res, E, dist, G
+    prediction: PointPrediction
+    param_shapes: list[tuple[int, int]]
+    symbols: tuple[ca.SX, list[ca.SX], ca.SX, ca.SX, ca.SX, ca.SX]  # Ubar, params_in, res, E, dist, G (reference, NLP)
+
+
+_LINEARISATIONS: dict[tuple, tuple[Robot, Linearisation]] = {}
+LINEARISATION_CACHE_SIZE = 8  # structures kept per process (a tune with N free visits many horizons)
+
+
+def _structure_key(robot: Robot, point_links: np.ndarray, params: MPCParams) -> tuple:
+    return (id(robot), tuple(int(v) for v in point_links), params.N, params.ts_s, params.Q)
+
+
+def linearisation(robot: Robot, problem: MPCProblem) -> Linearisation:
+    """The shared :class:`Linearisation` of ``problem``'s structure (built on first use; the
+    robot is kept with it, so its ``id`` in the key cannot be reused by another robot)."""
+    key = _structure_key(robot, problem.point_links, problem.params)
+    if key in _LINEARISATIONS:
+        _LINEARISATIONS[key] = _LINEARISATIONS.pop(key)  # now the most recently used
+        return _LINEARISATIONS[key][1]
+    while len(_LINEARISATIONS) >= LINEARISATION_CACHE_SIZE:
+        del _LINEARISATIONS[next(iter(_LINEARISATIONS))]
+    built = _build_linearisation(robot, problem)
+    _LINEARISATIONS[key] = (robot, built)
+    return built
+
+
+def _build_linearisation(robot: Robot, prob: MPCProblem) -> Linearisation:
+    """The tracking residuals and their Gauss-Newton Jacobian, the predicted distances and their
+    Jacobian (SX, shared subexpressions)."""
+    p = prob.params
+    N, nu, M = p.N, robot.n_joints, prob.n_points
+    Ubar = ca.SX.sym("Ubar", nu * N)  # linearisation point
+    q0 = ca.SX.sym("q0", nu)
+    xd = ca.SX.sym("xd", 3)
+    uref = ca.SX.sym("uref", nu * N)  # previous plan aligned in time (Delta u)
+    ulast = ca.SX.sym("ulast", nu)
+    ulast2 = ca.SX.sym("ulast2", nu)
+    P0 = ca.SX.sym("P0", 3 * M)
+    nrm = ca.SX.sym("nrm", 3 * M)
+    d0 = ca.SX.sym("d0", M)
+    dlb = ca.SX.sym("dlb")
+    params_in = [q0, xd, uref, ulast, ulast2, P0, nrm, d0, dlb]
+
+    qs, points = prob.predict_sym(Ubar, q0, P0)
+    # Tracking residuals and their Gauss-Newton linearisation.
+    res = ca.vertcat(*[
+        np.sqrt(p.Q) * (ca.mtimes(robot.jacobian_sym(qs[i]), Ubar[nu * i: nu * (i + 1)]) - xd)
+        for i in range(N)
+    ])
+    E = ca.jacobian(res, Ubar)
+    # Predicted distances d_{m,i}, i = 1..N, ordered (i, m).
+    dist = ca.vertcat(*[
+        d0[m] + ca.dot(nrm[3 * m: 3 * m + 3], points[m][i] - points[m][0])
+        for i in range(1, N + 1) for m in range(M)
+    ]) if M else ca.SX(0, 1)
+    G = ca.jacobian(dist, Ubar) if M else ca.SX(0, nu * N)
+    G_adj = prob.distance_jacobian_sym(Ubar, qs, points, nrm) if M else G
+    function = ca.Function("linearise", [Ubar, *params_in], [res, E, dist, G_adj], {"cse": True})
+    return Linearisation(function, PointPrediction(prob), [x.sparsity().shape for x in params_in],
+                         (Ubar, params_in, res, E, dist, G))
+
+
 @dataclass(frozen=True)
 class QPResult:
     plan: np.ndarray  # (N, 3) inputs; the first is applied
@@ -61,48 +132,33 @@ class MPCCore:
     # ------------------------------------------------------------------ symbolic set-up
 
     def _build(self) -> None:
-        """The linearisation (SX, shared subexpressions), the reference QP's data, the model's
-        prediction; the fused step is built by :meth:`reset`."""
-        p, prob = self.params, self.problem
-        N, nu, M = p.N, self.n_u, self.n_points
-
-        Ubar = ca.SX.sym("Ubar", nu * N)  # linearisation point
-        q0 = ca.SX.sym("q0", nu)
-        xd = ca.SX.sym("xd", 3)
-        uref = ca.SX.sym("uref", nu * N)  # previous plan aligned in time (Delta u)
-        ulast = ca.SX.sym("ulast", nu)
-        ulast2 = ca.SX.sym("ulast2", nu)
-        P0 = ca.SX.sym("P0", 3 * M)
-        nrm = ca.SX.sym("nrm", 3 * M)
-        d0 = ca.SX.sym("d0", M)
-        dlb = ca.SX.sym("dlb")
-        params_in = [q0, xd, uref, ulast, ulast2, P0, nrm, d0, dlb]
-
-        qs, points = prob.predict_sym(Ubar, q0, P0)
-        # Tracking residuals and their Gauss-Newton linearisation.
-        res = ca.vertcat(*[
-            np.sqrt(p.Q) * (ca.mtimes(self.robot.jacobian_sym(qs[i]), Ubar[nu * i: nu * (i + 1)]) - xd)
-            for i in range(N)
-        ])
-        E = ca.jacobian(res, Ubar)
-        # Predicted distances d_{m,i}, i = 1..N, ordered (i, m).
-        dist = ca.vertcat(*[
-            d0[m] + ca.dot(nrm[3 * m: 3 * m + 3], points[m][i] - points[m][0])
-            for i in range(1, N + 1) for m in range(M)
-        ]) if M else ca.SX(0, 1)
-        G = ca.jacobian(dist, Ubar) if M else ca.SX(0, nu * N)
-
-        H, g = prob.cost(res, E, Ubar, uref)
-        A = prob.constraint_matrix(G)
-        lba, uba = prob.constraint_bounds(q0, ulast, ulast2, dlb, dist, G, Ubar)
-        self._qp_data = ca.Function("qp_data", [Ubar, *params_in], [H, g, A, lba, uba])
-        self.prediction = PointPrediction(prob)
-        G_adj = prob.distance_jacobian_sym(Ubar, qs, points, nrm) if M else G
-        self._lin = ca.Function("linearise", [Ubar, *params_in], [res, E, dist, G_adj], {"cse": True})
-        self._param_shapes = [x.sparsity().shape for x in params_in]
+        """The shared linearisation (:func:`linearisation`) and the model's prediction; the fused
+        step is built by :meth:`reset`, the reference QP's data on first use."""
+        lin = linearisation(self.robot, self.problem)
+        self._lin = lin.function
+        self.prediction = lin.prediction
+        self._param_shapes = lin.param_shapes
+        self._symbols = lin.symbols
+        self._qp_data_fn: ca.Function | None = None
         self.reset()
-        if p.formulation == "nlp":
+        if self.params.formulation == "nlp":
+            Ubar, params_in, res, _E, dist, G = self._symbols
+            q0, _xd, _uref, ulast, ulast2, _P0, _nrm, _d0, dlb = params_in
+            lba, uba = self.problem.constraint_bounds(q0, ulast, ulast2, dlb, dist, G, Ubar)
             self._build_nlp(Ubar, params_in, res, dist, lba, uba)
+
+    @property
+    def _qp_data(self) -> ca.Function:
+        """The reference path's QP, expanded symbolically (built on its first use)."""
+        if self._qp_data_fn is None:
+            prob = self.problem
+            Ubar, params_in, res, E, dist, G = self._symbols
+            q0, _xd, uref, ulast, ulast2, _P0, _nrm, _d0, dlb = params_in
+            H, g = prob.cost(res, E, Ubar, uref)
+            A = prob.constraint_matrix(G)
+            lba, uba = prob.constraint_bounds(q0, ulast, ulast2, dlb, dist, G, Ubar)
+            self._qp_data_fn = ca.Function("qp_data", [Ubar, *params_in], [H, g, A, lba, uba])
+        return self._qp_data_fn
 
     def _build_nlp(self, Ubar: ca.SX, params_in: list[ca.SX], res: ca.SX, dist: ca.SX, lba: ca.SX, uba: ca.SX) -> None:
         """The same MPC as a nonlinear program for IPOPT: nonlinear tracking residuals and

@@ -30,6 +30,7 @@ from igtbench.control.registry import entry, names, with_plugins
 from igtbench.defaults import EXPERIMENTS_DIR, NEAR_OBSTACLE_M
 from igtbench.experiments.evaluation import EVALUATION, movement_records
 from igtbench.experiments.factorial import write_factorial_report
+from igtbench.experiments.margins import check_start_outside_margins, margin_of
 from igtbench.experiments.metrics import METRICS
 from igtbench.experiments.parallel import Runner
 from igtbench.experiments.task import RunRecord, RunTask
@@ -44,7 +45,7 @@ from igtbench.model.config import (
 from igtbench.model.limits import MAX_ABLATION_RUNS, at_most
 from igtbench.model.world import load_world
 from igtbench.report.tables import Table
-from igtbench.sim.movements import generate_movements
+from igtbench.sim.movements import MovementSettings, generate_movements
 from igtbench.sim.simulator import source_from_json
 
 DEFAULT_ABLATION = EXPERIMENTS_DIR / "ablation.yaml"
@@ -68,6 +69,11 @@ class Scene(StrictModel):
 class Variant(StrictModel):
     controller: str
     params: dict[str, Any] = Field(default_factory=dict)  # ControllerParams keys beyond N, S, eps_ub
+    N: list[int] | None = Field(None, min_length=1, description="run only at these of the config's horizons (a slice)")
+    versus: str | None = Field(None, description="the variant this one is tested against (default: the reference)")
+
+    def runs_at(self, horizon: int) -> bool:
+        return self.N is None or horizon in self.N
 
     @field_validator("params")
     @classmethod
@@ -88,9 +94,14 @@ class Variant(StrictModel):
         return name
 
 
-class MovementSize(StrictModel):
+class MovementSize(MovementSettings):
+    """How many movements, their seed, and their settings (segments, duration, speed)."""
+
     count: Annotated[int, Field(ge=1), at_most("MAX_MOVEMENTS")] = 30
     seed: Annotated[int, Field(ge=0), at_most("MAX_SEED")] = 2
+
+    def settings(self) -> MovementSettings:
+        return MovementSettings(**{k: getattr(self, k) for k in MovementSettings.model_fields})
 
 
 class QuickAblation(StrictModel):
@@ -132,6 +143,10 @@ class AblationConfig(StrictModel):
     def reference_variant(self) -> str:
         return self.reference or next(iter(self.variants))
 
+    def versus(self) -> dict[str, str]:
+        """The variants tested against another than the reference, and that one."""
+        return {name: v.versus for name, v in self.variants.items() if v.versus is not None}
+
     @model_validator(mode="after")
     def _valid(self) -> AblationConfig:
         for what, ns in (("N", self.horizons), ("quick.N", self.quick.N or [])):
@@ -143,9 +158,22 @@ class AblationConfig(StrictModel):
                 raise ValueError(str(err)) from None
         if self.reference is not None and self.reference not in self.variants:
             raise ValueError(f"reference: '{self.reference}' is not one of the variants ({', '.join(self.variants)})")
+        if self.variants[self.reference_variant].N is not None:
+            raise ValueError(f"variants.{self.reference_variant}.N: the reference runs in every cell; only other variants "
+                             "may be restricted to a slice of the horizons")
+        for name, v in self.variants.items():
+            if v.versus is not None and (v.versus not in self.variants or v.versus == name):
+                raise ValueError(f"variants.{name}.versus: must name another variant ({', '.join(self.variants)}), "
+                                 f"got '{v.versus}'")
+            if v.versus is not None and self.variants[v.versus].N is not None and not set(v.N or self.horizons) <= set(
+                    self.variants[v.versus].N or []):
+                raise ValueError(f"variants.{name}.versus: '{v.versus}' does not run at every horizon '{name}' runs at")
+            missing = sorted(set(v.N or []) - set(self.horizons) - set(self.quick.N or []))
+            if missing:
+                raise ValueError(f"variants.{name}.N: {missing} are not horizons of the config (N: {self.horizons})")
         for quick in (False, True):
             sized = self.sized(quick) if quick else self
-            runs = len(sized.scenes) * len(sized.variants) * len(sized.horizons) * len(sized.eps_ub) * sized.movements.count
+            runs = sized.n_runs()
             if runs > MAX_ABLATION_RUNS:
                 raise ValueError(f"{'quick: ' if quick else ''}{len(sized.scenes)} scenes x {len(sized.variants)} variants x "
                                  f"{len(sized.horizons)} N x {len(sized.eps_ub)} eps_ub x {sized.movements.count} "
@@ -170,14 +198,24 @@ class AblationConfig(StrictModel):
                                              + validation_message(err, f"variants.{name}.params")) from None
         return self
 
+    def cells(self) -> list[tuple[str, int, float]]:
+        """(variant, N, eps_ub) of every cell a variant runs in, per scene and movement."""
+        return [(name, n, eps) for name, v in self.variants.items() for n in self.horizons if v.runs_at(n)
+                for eps in self.eps_ub]
+
+    def n_runs(self) -> int:
+        return len(self.scenes) * len(self.cells()) * self.movements.count
+
     def params_of(self, variant: Variant, eps_ub: float, horizon: int) -> ControllerParams:
         """The variant's controller's defaults, its params, then the cell's N, S and eps_ub."""
         return entry(variant.controller).params_with(variant.params | {"N": horizon, "S": self.S, "eps_ub": eps_ub})
 
-    def sized(self, quick: bool) -> AblationConfig:
+    def sized(self, quick: bool, count: int | None = None) -> AblationConfig:
+        """At the quick sizes if asked; ``count`` movements if given (after the quick sizes)."""
         if not quick:
-            return self
-        update: dict[str, Any] = {"movements": MovementSize(count=self.quick.count, seed=self.movements.seed)}
+            return self if count is None else self.model_copy(
+                update={"movements": self.movements.model_copy(update={"count": count})})
+        update: dict[str, Any] = {"movements": self.movements.model_copy(update={"count": count or self.quick.count})}
         if self.quick.eps_ub:
             update["eps_ub"] = self.quick.eps_ub
         if self.quick.N:
@@ -198,7 +236,9 @@ def _scene_paths(cfg: AblationConfig, base: Path, check: bool = True) -> dict[st
     for name, scene in cfg.scenes.items():
         robot, scenario = (str((base / f).resolve()) for f in (scene.robot, scene.scenario))
         if check:
-            load_world(robot, scenario)
+            margins = {f"variant {v} at eps_ub = {eps:g}, N = {n}": margin_of(cfg.params_of(cfg.variants[v], eps, n))
+                       for v, n, eps in cfg.cells()}
+            check_start_outside_margins(load_world(robot, scenario), margins, f"ablate: scene {name}")
         out[name] = (robot, scenario)
     return out
 
@@ -223,16 +263,17 @@ class AblationPlan:
 
 
 def plan(config_path: Path | str | None = None, quick: bool = False, d_min_m: float = NEAR_OBSTACLE_M,
-         check: bool = True) -> AblationPlan:
-    """The ablation of the config at its (quick) sizes; ``check`` loads every scene's world."""
+         check: bool = True, count: int | None = None) -> AblationPlan:
+    """The ablation of the config at its (quick) sizes, or on ``count`` movements; ``check``
+    loads every scene's world and refuses a margin above its start clearance."""
     cfg, base = load_ablation_config(config_path)
-    cfg = cfg.sized(quick)
+    cfg = cfg.sized(quick, count)
     scenes = _scene_paths(cfg, base, check)
-    movements = movement_records(generate_movements(cfg.movements.count, cfg.movements.seed).movements)
-    keys = [{"scene": scene, "variant": vname, "controller": variant.controller, "N": n, "eps_ub": eps,
+    movements = movement_records(generate_movements(cfg.movements.count, cfg.movements.seed,
+                                                    cfg.movements.settings()).movements)
+    keys = [{"scene": scene, "variant": vname, "controller": cfg.variants[vname].controller, "N": n, "eps_ub": eps,
              "movement": m["index"]}
-            for scene in scenes for vname, variant in cfg.variants.items() for n in cfg.horizons for eps in cfg.eps_ub
-            for m in movements]
+            for scene in scenes for vname, n, eps in cfg.cells() for m in movements]
     return AblationPlan(cfg, scenes, _spec(cfg, base, movements, d_min_m), movements, keys)
 
 
@@ -244,10 +285,11 @@ def run_ablation(
     runner: Runner | None = None,
     force: bool = False,
     on_done: Callable[[dict[str, Any]], None] | None = None,
+    count: int | None = None,
 ) -> pd.DataFrame:
     """Run (or finish) the ablation into ``out_dir``; write every output and the manifest."""
     started = time.time()
-    p = plan(config_path, quick, d_min_m)
+    p = plan(config_path, quick, d_min_m, count=count)
     cfg, spec = p.cfg, p.spec
     movements = {m["index"]: m for m in p.movements}
     with RunFolder(ABLATION, out_dir).open(spec, p.keys, force=force) as folder:
@@ -272,7 +314,7 @@ def run_ablation(
         runner = runner or Runner()
         runner.run(tasks, record)
         runs = runs_frame(folder.records(p.keys))
-        table = write_ablation_report(out_dir, runs, cfg.reference_variant)
+        table = write_ablation_report(out_dir, runs, cfg.reference_variant, cfg.versus())
         folder.write_manifest({"ablation": spec | {"movements": None}, "quick": quick}, seed=cfg.movements.seed,
                               wall_time_s=time.time() - started, **runner.describe(), runs=len(p.keys),
                               resumed_runs=len(p.keys) - len(tasks))
@@ -285,9 +327,8 @@ def check_scenes(config_path: Path | str | None = None) -> None:
     _scene_paths(cfg, base)
 
 
-def n_runs(config_path: Path | str | None = None, quick: bool = False) -> int:
-    cfg = load_ablation_config(config_path)[0].sized(quick)
-    return len(cfg.scenes) * len(cfg.variants) * len(cfg.horizons) * len(cfg.eps_ub) * cfg.movements.count
+def n_runs(config_path: Path | str | None = None, quick: bool = False, count: int | None = None) -> int:
+    return load_ablation_config(config_path)[0].sized(quick, count).n_runs()
 
 
 # --------------------------------------------------------------------------- outputs
@@ -384,11 +425,13 @@ def ablation_figure(table: pd.DataFrame, path: Path) -> None:
     save(fig, path)
 
 
-def write_ablation_report(out_dir: Path, runs: pd.DataFrame, reference: str) -> pd.DataFrame:
-    """runs.csv, the means (ablation.*), and the paired factorial against ``reference`` (factorial.*)."""
+def write_ablation_report(out_dir: Path, runs: pd.DataFrame, reference: str,
+                          versus: dict[str, str] | None = None) -> pd.DataFrame:
+    """runs.csv, the means (ablation.*), and the paired factorial against ``reference`` (or each
+    variant's ``versus``) (factorial.*)."""
     write_atomic(out_dir / "runs.csv", runs.to_csv(index=False, float_format="%.9g"))
     if runs.variant.nunique() > 1:
-        write_factorial_report(out_dir, runs, reference)
+        write_factorial_report(out_dir, runs, reference, versus)
     table = ablation_table(runs)
     write_atomic(out_dir / "ablation.csv", table.to_csv(index=False, float_format="%.9g"))
     write_atomic(out_dir / "ablation.md", ablation_markdown(table))
@@ -398,14 +441,15 @@ def write_ablation_report(out_dir: Path, runs: pd.DataFrame, reference: str) -> 
 
 
 def ablation_finished(out_dir: Path, config_path: Path | str | None = None, quick: bool = False,
-                      d_min_m: float = NEAR_OBSTACLE_M) -> bool:
+                      d_min_m: float = NEAR_OBSTACLE_M, count: int | None = None) -> bool:
     """Did an ablation with exactly these settings finish in ``out_dir``?"""
-    p = plan(config_path, quick, d_min_m, check=False)
+    p = plan(config_path, quick, d_min_m, check=False, count=count)
     return RunFolder(ABLATION, out_dir).finished(p.spec, p.keys)
 
 
 def rebuild_report(out_dir: Path, config_path: Path | str | None = None, quick: bool = False,
-                   d_min_m: float = NEAR_OBSTACLE_M) -> pd.DataFrame:
+                   d_min_m: float = NEAR_OBSTACLE_M, count: int | None = None) -> pd.DataFrame:
     """The outputs again from the checked checkpoints of a finished ablation."""
-    p = plan(config_path, quick, d_min_m, check=False)
-    return write_ablation_report(out_dir, runs_frame(RunFolder(ABLATION, out_dir).records(p.keys)), p.cfg.reference_variant)
+    p = plan(config_path, quick, d_min_m, check=False, count=count)
+    runs = runs_frame(RunFolder(ABLATION, out_dir).records(p.keys))
+    return write_ablation_report(out_dir, runs, p.cfg.reference_variant, p.cfg.versus())

@@ -19,6 +19,7 @@ import numpy as np
 import pandas as pd
 
 from igtbench.control.registry import entry, names, with_plugins
+from igtbench.experiments.margins import check_start_outside_margins, margin_of
 from igtbench.experiments.metrics import EXTRA, METRICS
 from igtbench.experiments.parallel import Runner
 from igtbench.experiments.prediction import (
@@ -46,6 +47,7 @@ from igtbench.model.config import (
     ConfigError,
     config_digest,
 )
+from igtbench.model.world import load_world
 from igtbench.sim.movements import Movement
 from igtbench.sim.simulator import source_from_json
 
@@ -59,6 +61,10 @@ class EvaluationSpec:
     movements: list[dict[str, Any]]  # index, segments_rad_s, segment_duration_s
     params: dict[str, dict[str, Any]]  # controller -> ControllerParams dump
     d_min_m: float
+
+    def margins(self) -> dict[str, float | None]:
+        """Each controller's distance lower bound d_lb (None for one without a margin)."""
+        return {c: margin_of(entry(c).params_from(p, f"evaluation spec: params of {c}")) for c, p in self.params.items()}
 
     def to_json(self) -> dict[str, Any]:
         """The spec, with the content digests of the robot and scenario files (by content, not path)."""
@@ -139,6 +145,7 @@ def run_evaluation(
     """The evaluation stage: prepare (or resume) ``out_dir``, run what is missing, write the
     report and the manifest (``config`` adds to the spec in it); return Table III."""
     started = time.time()
+    check_start_outside_margins(load_world(spec.robot, spec.scenario), spec.margins(), "evaluate")
     with open_folder(out_dir, spec, force) as folder:
         resumed = folder.finished_runs()
         results = run_tasks(folder, spec, runner, on_done)

@@ -51,20 +51,23 @@ def with_endpoints(runs: pd.DataFrame) -> pd.DataFrame:
     return out
 
 
-def factorial_tests(runs: pd.DataFrame, reference: str) -> pd.DataFrame:
+def factorial_tests(runs: pd.DataFrame, reference: str, versus: dict[str, str] | None = None) -> pd.DataFrame:
     """One row per (cell, variant other than ``reference``, endpoint): the paired comparison
-    with ``reference`` in the same cell, Holm-adjusted per endpoint over all cells and variants."""
+    with ``reference`` (or the variant's own in ``versus``) in the same cell, Holm-adjusted per
+    endpoint over all cells and variants."""
     runs = with_endpoints(runs)
+    versus = versus or {}
     rows: list[dict[str, Any]] = []
     for cell, frame in runs.groupby(CELL, sort=False):
-        ref = frame[frame.variant == reference]
-        if ref.empty:
-            log.warning("factorial: cell %s has no run of the reference variant '%s': not tested",
-                        dict(zip(CELL, cell, strict=True)), reference)
-            continue
         for variant in (v for v in dict.fromkeys(frame.variant) if v != reference):
+            against = versus.get(variant, reference)
+            ref = frame[frame.variant == against]
+            if ref.empty:
+                log.warning("factorial: cell %s has no run of the variant '%s' that '%s' is tested against: not tested",
+                            dict(zip(CELL, cell, strict=True)), against, variant)
+                continue
             joined = frame[frame.variant == variant].merge(ref, on="movement", suffixes=("", "_ref"))
-            head = dict(zip(CELL, cell, strict=True)) | {"variant": variant, "reference": reference}
+            head = dict(zip(CELL, cell, strict=True)) | {"variant": variant, "reference": against}
             for e in BINARY:
                 rows.append(head | {"endpoint": e} | binary_difference(joined[e].to_numpy(), joined[f"{e}_ref"].to_numpy()))
             for e, higher in CONTINUOUS.items():
@@ -98,9 +101,9 @@ def main_table(tests: pd.DataFrame, runs: pd.DataFrame) -> Table:
                         "worse in the metric's direction, d_ob lower = closer = less conservative; Holm over all "
                         "cells per endpoint; * p < 0.05)")
     by = tests.set_index([*CELL, "variant", "endpoint"])
-    for (scene, n, eps, variant), _ in tests.groupby([*CELL, "variant"], sort=False):
+    for (scene, n, eps, variant), rows in tests.groupby([*CELL, "variant"], sort=False):
         key = (scene, n, eps, variant)
-        ref = tests[(tests.scene == scene) & (tests.N == n) & (tests.eps_ub_m == eps)].reference.iloc[0]
+        ref = rows.reference.iloc[0]
         cells = []
         for e, col in (("collided", "collisions"), ("breach", "breaches")):
             r = by.loc[(*key, e)]
@@ -149,10 +152,11 @@ def endpoint_figure(runs: pd.DataFrame, endpoint: str, path: Path) -> None:
     save(fig, path)
 
 
-def write_factorial_report(out_dir: Path, runs: pd.DataFrame, reference: str) -> pd.DataFrame:
+def write_factorial_report(out_dir: Path, runs: pd.DataFrame, reference: str,
+                           versus: dict[str, str] | None = None) -> pd.DataFrame:
     """factorial.csv (every comparison), factorial.md/tex (the main table), and one figure per
     endpoint (factorial_<endpoint>.png)."""
-    tests = factorial_tests(runs, reference)
+    tests = factorial_tests(runs, reference, versus)
     write_atomic(out_dir / "factorial.csv", tests.to_csv(index=False, float_format="%.6g"))
     table = main_table(tests, runs)
     write_atomic(out_dir / "factorial.md", table.markdown())

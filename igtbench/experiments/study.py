@@ -33,6 +33,7 @@ from igtbench.experiments.evaluation import (
     open_folder,
     run_tasks,
 )
+from igtbench.experiments.margins import check_start_outside_margins
 from igtbench.experiments.metrics import EXTRA, METRICS
 from igtbench.experiments.parallel import Runner
 from igtbench.experiments.prediction import prediction_error_frame
@@ -56,11 +57,14 @@ STUDY = Stage("study", "evaluation.json", ("operators.csv", "trials.csv"), prece
               objects=EVALUATION.objects)
 
 
-def study_spec(world: World, cfg: StudyConfig, params: dict[str, dict[str, Any]], d_min_m: float) -> EvaluationSpec:
+def study_spec(world: World, cfg: StudyConfig, params: dict[str, dict[str, Any]], d_min_m: float,
+               robot: str | None = None, scenario: str | None = None) -> EvaluationSpec:
+    """The study's trials as an evaluation spec; ``robot`` and ``scenario`` are the files of
+    ``world`` (None: the default ones)."""
     targets = choose_targets(world, cfg)
     records = [trial_record(op, j, targets[j % len(targets)], cfg)
                for op in draw_operators(cfg) for j in range(cfg.trials)]
-    return EvaluationSpec(None, None, records, params, d_min_m)
+    return EvaluationSpec(robot, scenario, records, params, d_min_m)
 
 
 def presentation_order(participant: int, controllers: list[str]) -> list[str]:
@@ -131,10 +135,14 @@ def run_study(
     on_done: Callable[[dict[str, Any]], None] | None = None,
     reference: dict[str, float] | None = None,
     config: dict[str, Any] | None = None,
+    robot: str | None = None,
+    scenario: str | None = None,
 ) -> pd.DataFrame:
-    """Run (or finish) the study into ``out_dir``; write every output and the manifest."""
+    """Run (or finish) the study into ``out_dir`` on ``world`` (from the files ``robot`` and
+    ``scenario``, None: the default ones); write every output and the manifest."""
     started = time.time()
-    spec = study_spec(world, cfg, params, d_min_m)
+    spec = study_spec(world, cfg, params, d_min_m, robot, scenario)
+    check_start_outside_margins(world, spec.margins(), "study")
     ops = draw_operators(cfg)
     targets = [np.asarray(r["target_q"]) for r in spec.movements[:cfg.trials]]
 

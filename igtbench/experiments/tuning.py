@@ -26,6 +26,7 @@ from pydantic import Field, ValidationError, model_validator
 
 from igtbench.control.controllers import ControllerParams
 from igtbench.control.registry import entry, names, with_plugins
+from igtbench.experiments.margins import check_start_outside_margins, margin_of
 from igtbench.experiments.metrics import METRICS, MetricsConfig, weighted_cost
 from igtbench.experiments.parallel import Runner
 from igtbench.experiments.task import RunTask
@@ -42,6 +43,7 @@ from igtbench.model.config import (
     validation_message,
 )
 from igtbench.model.limits import at_most
+from igtbench.model.world import load_world
 from igtbench.sim.simulator import source_from_json
 
 DEFAULT_TUNING_CONFIG = CONFIG_DIR / "tuning.yaml"
@@ -58,9 +60,14 @@ class Bounds(StrictModel):
 
     @model_validator(mode="after")
     def _ordered(self) -> Bounds:
-        if not 0.0 < self.low < self.high:
-            raise ValueError("need 0 < low < high")
+        if not 0.0 < self.low <= self.high:
+            raise ValueError("need 0 < low <= high")
         return self
+
+    @property
+    def fixed(self) -> bool:
+        """low == high: the parameter is held at that value and is not searched."""
+        return self.low == self.high
 
 
 class SearchSpace(StrictModel):
@@ -98,6 +105,8 @@ class TuningConfig(StrictModel):
         bad = set(self.initial_points) - set(names())
         if bad:
             raise ValueError(f"initial_points: unknown controller(s) {', '.join(sorted(bad))} (known: {', '.join(names())})")
+        if all(getattr(self.search, n).fixed for n in PARAM_NAMES):
+            raise ValueError("search: N, S and eps_ub are all fixed (low == high); nothing is left to tune")
         clash = set(self.fixed) & set(PARAM_NAMES)
         if clash:
             raise ValueError(f"fixed: {', '.join(sorted(clash))} are tuned and cannot be fixed")
@@ -114,15 +123,27 @@ def load_tuning_config(path: Path | str | None = None) -> TuningConfig:
     return load_model(TuningConfig, path or DEFAULT_TUNING_CONFIG)
 
 
-def _space(cfg: TuningConfig):
+def _space(cfg: TuningConfig) -> list[Any]:
+    """The searched dimensions: those of N, S and eps_ub whose bounds differ (a fixed one, low ==
+    high, is not searched; :func:`_full` puts it back)."""
     from skopt.space import Integer, Real
 
     s = cfg.search
-    return [
-        Integer(int(s.N.low), int(s.N.high), name="N"),
-        Real(s.S.low, s.S.high, prior="log-uniform", name="S"),
-        Real(s.eps_ub.low, s.eps_ub.high, prior="log-uniform", name="eps_ub"),
-    ]
+    dims = {"N": lambda: Integer(int(s.N.low), int(s.N.high), name="N"),
+            "S": lambda: Real(s.S.low, s.S.high, prior="log-uniform", name="S"),
+            "eps_ub": lambda: Real(s.eps_ub.low, s.eps_ub.high, prior="log-uniform", name="eps_ub")}
+    return [dims[n]() for n in PARAM_NAMES if not getattr(s, n).fixed]
+
+
+def _full(cfg: TuningConfig, searched: list[Any]) -> list[Any]:
+    """(N, S, eps_ub) from a point of the searched dimensions."""
+    it = iter(searched)
+    return [getattr(cfg.search, n).low if getattr(cfg.search, n).fixed else next(it) for n in PARAM_NAMES]
+
+
+def _searched(cfg: TuningConfig, x: list[Any]) -> list[Any]:
+    """The searched dimensions of (N, S, eps_ub)."""
+    return [v for n, v in zip(PARAM_NAMES, x, strict=True) if not getattr(cfg.search, n).fixed]
 
 
 def _plain(x: list[Any]) -> list[float | int]:
@@ -247,6 +268,16 @@ def prepare_tune_dir(out_dir: Path, setup: TuneSetup, resume: bool) -> tuple[Run
     return folder, (done if resuming else [])
 
 
+def search_margins(setup: TuneSetup) -> dict[str, float | None]:
+    """The largest margin d_lb the tune can try: at the search's upper eps_ub bound (d_lb =
+    eps_ub unless the fixed parameters set d_lb), and at each initial point."""
+    cfg = setup.config
+    points = {f"{setup.controller} at the search bound eps_ub = {cfg.search.eps_ub.high:g}":
+              [cfg.search.N.low, cfg.search.S.low, cfg.search.eps_ub.high]}
+    points |= {f"{setup.controller}'s initial point {list(p)}": list(p) for p in cfg.initial_points.get(setup.controller, [])}
+    return {name: margin_of(params_for(x, cfg.fixed, setup.controller)) for name, x in points.items()}
+
+
 def tune(
     setup: TuneSetup,
     out_dir: Path,
@@ -259,6 +290,7 @@ def tune(
     """The tuning stage: run (or finish) the tune in ``out_dir``; write history.csv, best.yaml,
     convergence.png and the manifest (``seed`` of the movements, ``config`` adds to it)."""
     started = time.time()
+    check_start_outside_margins(load_world(setup.robot, setup.scenario), search_margins(setup), "tune")
     folder, done = prepare_tune_dir(out_dir, setup, resume)
     with folder:
         return _run_calls(folder, setup, done, runner or Runner(), on_call, started, seed, config)
@@ -278,8 +310,7 @@ def _run_calls(folder: RunFolder, setup: TuneSetup, done: list[dict[str, Any]], 
     initial = cfg.initial_points.get(setup.controller, [])
     rows: list[dict[str, Any]] = []
     for i in range(cfg.calls):
-        x = list(initial[i]) if i < len(initial) else opt.ask()
-        x = _plain(x)
+        x = _plain(list(initial[i]) if i < len(initial) else _full(cfg, opt.ask()))
         if i < len(done):
             rec = done[i]
             if not np.allclose([rec[n] for n in PARAM_NAMES], x, rtol=1e-9, atol=0.0):
@@ -290,12 +321,13 @@ def _run_calls(folder: RunFolder, setup: TuneSetup, done: list[dict[str, Any]], 
             row = {"call": i, **evaluate_params(setup, x, runner)}
             _append_call(out_dir / "calls.jsonl", row)
             replayed = False
-        opt.tell(x, float(row["cost"]))
+        opt.tell(_searched(cfg, x), float(row["cost"]))
         rows.append(row)
         write_outputs(out_dir, rows, setup)
         if on_call:
             on_call(i, row, replayed)
     frame = pd.DataFrame(rows)
+    objective_figure(opt, out_dir / "objective.png", setup.controller)
     folder.write_manifest(
         {"controller": setup.controller, "tuning": cfg.model_dump(), "metrics": setup.metrics.model_dump(),
          "robot": setup.robot, "scenario": setup.scenario} | (config or {}),
@@ -358,13 +390,39 @@ def convergence_figure(frame: pd.DataFrame, path: Path, controller: str, cfg: Tu
     save(fig, path)
 
 
+def objective_figure(opt: Any, path: Path, controller: str) -> None:
+    """The cost landscape as the optimiser's last Gaussian process sees it (skopt's
+    ``plot_objective``: partial dependence on each searched parameter and on each pair, the
+    calls as dots, the best as a star). Nothing is drawn before the GP is fitted (fewer calls
+    than initial points)."""
+    from skopt.plots import plot_objective
+
+    from igtbench.report.plots import plt, save
+
+    result = opt.get_result()
+    if not result.models:
+        return
+    axes = plot_objective(result, dimensions=[d.name for d in result.space.dimensions], n_points=24)
+    fig = np.asarray(axes).ravel()[0].figure if isinstance(axes, np.ndarray) else axes.figure
+    fig.suptitle(f"{controller}: cost landscape of the GP after {len(result.x_iters)} calls", fontsize=10)
+    save(fig, path)
+    plt.close(fig)
+
+
+def _at_bound(value: float, bounds: Bounds) -> bool:
+    """Within 1 % of the (log) search range of either bound: the optimum may lie beyond it."""
+    span = math.log(bounds.high / bounds.low)
+    return min(abs(math.log(value / bounds.low)), abs(math.log(bounds.high / value))) <= 0.01 * span
+
+
 def tuning_summary(frame: pd.DataFrame, cfg: TuningConfig, controller: str) -> dict[str, Any]:
     """Best call, and whether the GP's proposals beat the initial points."""
     best = frame.loc[frame.cost.idxmin()]
     n_init = max(cfg.n_initial_points, len(cfg.initial_points.get(controller, [])))
     init_best = float(frame.cost[:n_init].min())
     gp_best = float(frame.cost[n_init:].min()) if len(frame) > n_init else math.nan
+    at_bound = [n for n in PARAM_NAMES if not getattr(cfg.search, n).fixed and _at_bound(float(best[n]), getattr(cfg.search, n))]
     return {"best_call": int(best.call), "best_cost": float(best.cost),
-            "best": {n: (int(best[n]) if n == "N" else float(best[n])) for n in PARAM_NAMES},
+            "best": {n: (int(best[n]) if n == "N" else float(best[n])) for n in PARAM_NAMES}, "at_bound": at_bound,
             "calls": int(len(frame)), "best_initial_cost": init_best, "best_gp_cost": gp_best,
             "gp_improved_on_initial_points": bool(gp_best < init_best)}

@@ -9,7 +9,7 @@ random_state: 0
 search:
   N: {low: 4, high: 30}                 # integer
   S: {low: 1.0e+2, high: 1.0e+7}          # log-uniform
-  eps_ub: {low: 1.0e-3, high: 0.2}      # log-uniform [m]
+  eps_ub: {low: 1.0e-3, high: 0.15}     # log-uniform [m]; at most the scenes' start clearance (0.150 m): no run starts inside its margin
 # Evaluated first, in this order: the paper's tuned values, as a reference the optimiser has to beat.
 initial_points:
   baseline: [[16, 1.1e+5, 0.12]]

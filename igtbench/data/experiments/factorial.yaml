@@ -1,21 +1,27 @@
-# The decisive paired factorial (igtbench ablate --config experiments/factorial.yaml): does the
-# predicted closest point matter? Every point model at the same N, S and margin, on the same
-# movements, in every cell of N x eps_ub x scene; each variant is tested against the baseline's
-# point model (hull_current) movement by movement: exact McNemar on collisions and margin
-# breaches, two-sided Wilcoxon signed-rank on the continuous endpoints, Holm over all cells per
-# endpoint (factorial.md, factorial.csv, factorial_<endpoint>.png).
+# The decisive paired factorial (igtbench ablate --config experiments/factorial.yaml, and the
+# `factorial` stage of make reproduce-paper): does the predicted closest point matter? Every
+# point model at the same N, S and margin, on the same movements, in every cell of
+# N x eps_ub x scene; each variant is tested against the baseline's point model (hull_current)
+# movement by movement: exact McNemar on collisions and margin breaches, two-sided Wilcoxon
+# signed-rank on the continuous endpoints, Holm over all cells per endpoint (factorial.md,
+# factorial.csv, factorial_<endpoint>.png).
 #
-# The margins stay below both scenes' start clearance (clinical 0.098 m, table-only 0.585 m), so
-# no run starts inside its margin. 200 paired movements per cell: 2 scenes x 4 N x 2 eps_ub x 5
-# variants x 200 = 16,000 runs (about 1.6 million simulated steps: run it on a Dask cluster,
-# docs/performance.md). --quick runs 4 movements at N = 4 and 16, eps_ub = 0.025.
-movements: {count: 200, seed: 2}
+# Scenes: the paper's (the table alone, close under the detector) and the clinical one (a
+# patient on the table). Both start 0.150 m or more from every obstacle, above every margin
+# here, so no run starts inside its margin (the stage refuses one that would).
+# Movements: the paper scene's calibrated settings (experiments/paper.yaml), the same in every cell.
+# Size: 200 paired movements per cell = 2 scenes x (4 N x 2 eps_ub x 5 point models + 2 eps_ub x
+# 2 failure-policy variants at N = 16) x 200 = 17,600 runs (about 2.8 million simulated steps): a
+# cluster's job (docs/performance.md: igtbench ablate ... --executor dask --scheduler HOST:8786).
+# make reproduce-paper runs it on fewer movements (experiments/paper.yaml, factorial.count);
+# --quick runs 2 movements at N = 4 and 16, eps_ub = 0.025.
+movements: {count: 200, seed: 2, segments: 4, segment_duration_s: 4.0, speed_max_rad_s: 0.3}
 N: [4, 8, 16, 30]
 S: 1.8e+5
 eps_ub: [0.005, 0.025]
 scenes:
+  paper: {robot: ../configs/robot/carm.yaml, scenario: ../configs/scenario/paper.yaml}
   clinical: {robot: ../configs/robot/carm.yaml, scenario: ../configs/scenario/clinical.yaml}
-  table: {robot: ../configs/robot/carm_sid_max.yaml, scenario: ../configs/scenario/table.yaml}
 reference: hull_current
 variants:
   hull_current: {controller: baseline}                                  # the paper's baseline
@@ -23,4 +29,8 @@ variants:
   link_current_future: {controller: predictive}                         # the paper's new controller
   hull_current_future: {controller: baseline, params: {points: hull_current_future}}
   link_future_at_predicted: {controller: predictive, params: {future_linearisation: predicted}}
-quick: {count: 4, eps_ub: [0.025], N: [4, 16]}
+  # The QP-failure policy, on the N = 16 slice: brake at the limits at once instead of holding
+  # the previous plan (every baseline collision seen so far followed a run of failed QPs).
+  hull_current_brake: {controller: baseline, params: {on_qp_failure: brake}, N: [16]}  # against hull_current
+  link_current_future_brake: {controller: predictive, params: {on_qp_failure: brake}, N: [16], versus: link_current_future}
+quick: {count: 2, eps_ub: [0.025], N: [4, 16]}

@@ -11,15 +11,16 @@ end_effector: detector
 # Source-image distance: the detector housing slides along the source-detector axis (z at q = 0).
 # Its hulls below are drawn at the largest SID, 1.195 m (face 0.385 m above the isocenter, the
 # focal spot 0.81 m below it); the Azurion's flat detector travels over about 0.89-1.195 m.
-# Clinicians bring the detector down onto the patient to limit scatter and magnification: at
-# 0.93 m its face is 0.12 m above the isocenter, about 10 cm over the patient of
-# configs/scenario/clinical.yaml.
+# Clinicians bring the detector down toward the patient to limit scatter and magnification: at
+# 0.985 m its face is 0.175 m above the isocenter, 0.153 m over the patient of
+# configs/scenario/clinical.yaml (outside every margin the experiments test, up to 0.12 m, so no
+# run starts inside its own margin).
 source_image_distance:
   link: detector
   axis: [0.0, 0.0, 1.0]
   nominal_m: 1.195
   range_m: [0.89, 1.195]
-  value_m: 0.93
+  value_m: 0.985
 joints:
   - name: q1_larm
     axis: [0.0, 0.0, 1.0]

@@ -1,6 +1,6 @@
 # Clinical scene (the default): a patient lying supine on the operating table, head toward the
 # C-arm, with the detector brought down to a clinical source-image distance (configs/robot/
-# carm.yaml: SID 0.93 m, face 0.12 m above the isocenter, about 10 cm above the patient).
+# carm.yaml: SID 0.985 m, face 0.175 m above the isocenter, 0.153 m above the patient).
 #
 # Table as in table.yaml: top surface 0.20 m below the isocenter, its end 0.7 m past the
 # isocenter inside the C-arc's throat, the pedestal further along -x.
