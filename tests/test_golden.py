@@ -38,9 +38,11 @@ def test_golden_file_covers_both_controllers_near_the_patient(golden) -> None:
         for m in range(golden_runs.MOVEMENTS):
             d = arrays[f"{name}/{m}/point_distances_m"]
             assert len(arrays[f"{name}/{m}/u"]) >= 50
-            # Every run comes inside the paper's baseline margin of 12 cm (the baseline starts
-            # there), the predictive ones within 2 cm: the obstacle constraints act, not idle.
-            assert d.min() < (0.12 if name == "baseline" else 0.02)
+            # Every baseline run reaches its 12 cm margin (to within 1 mm; it starts outside it,
+            # 0.150 m from the scene), the predictive ones come within 2 cm: the obstacle
+            # constraints act, not idle.
+            assert d[0].min() >= 0.15 - 1e-9
+            assert d.min() < (0.12 + 1e-3 if name == "baseline" else 0.02)
 
 
 def test_closed_loop_matches_golden(golden, current) -> None:
