@@ -8,6 +8,8 @@ Normals are unit vectors from the obstacle's witness point toward the robot's.
 
 from __future__ import annotations
 
+import sys
+import time
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -15,6 +17,13 @@ import fcl
 import numpy as np
 
 from igtbench.model.geometry import HullMesh
+from igtbench.model.pair_bounds import (
+    PRUNINGS,
+    LinkBoxes,
+    Pruning,
+    ball_bounds,
+    box_bounds,
+)
 from igtbench.model.pair_distance import (
     CERT_TOL_M,
     EPS_NORMAL,
@@ -27,6 +36,7 @@ from igtbench.model.pair_distance import (
     robust_query,
     tiny_octahedron,
 )
+from igtbench.model.query_stats import QueryStats
 from igtbench.model.robot import Robot
 from igtbench.model.scenario import Scenario
 
@@ -62,6 +72,31 @@ def _padded(vertex_sets: list[np.ndarray]) -> np.ndarray:
     return np.stack([np.vstack([v, np.repeat(v[:1], width - len(v), axis=0)]) for v in vertex_sets])
 
 
+def _world_vertices_t(vertices_t: np.ndarray, rot: np.ndarray, trans: np.ndarray) -> np.ndarray:
+    """Hull vertices in world coordinates, coordinate-major (n, 3, V), from their link-frame
+    vertices (n, 3, V) and link poses (rot (n, 3, 3), trans (n, 3)); coordinate-major keeps the
+    certificate's reductions over vertices on the last axis."""
+    return rot @ vertices_t + trans[:, :, None]
+
+
+_NO_ANSWER = sys.float_info.max  # a DistanceResult's initial distance: fcl only writes a smaller one
+
+
+def _reset(result: fcl.DistanceResult) -> None:
+    """Make a used DistanceResult take the next answer (cheaper than a new one per call); a call
+    that writes nothing then fails loudly on the missing points instead of repeating the last."""
+    result.min_distance = _NO_ANSWER
+    result.nearest_points = None
+
+
+def _answers(dist: list[float], points: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The distances and the two witness points (k, 3) each, from the calls' lists."""
+    if not dist:
+        return np.empty(0), np.empty((0, 3)), np.empty((0, 3))
+    pts = np.array(points).reshape(-1, 2, 3)
+    return np.array(dist), pts[:, 0], pts[:, 1]
+
+
 @dataclass(frozen=True)
 class _Pairs:
     """Candidate pairs (a, obstacle) in groups, one row per group: flat pair indices
@@ -85,17 +120,8 @@ class _Pairs:
         return cls(cand, n_obstacles, np.arange(n_groups)[:, None])
 
 
-@dataclass(frozen=True)
-class _Slots:
-    """The robot's bodies for K configurations at once, slot-major (slot k's hull h is row
-    k * n_hulls + h): the row of each body's link pose, and its centre (link frame) and radius."""
-
-    links: np.ndarray
-    centres_link: np.ndarray
-    radii: np.ndarray
-
-
 _INF = np.array([np.inf])
+PRUNE_MARGIN_M = 1e-9  # a pair is skipped only when its bound exceeds the best answer by more (rounding)
 QueryFn = Callable[[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray, np.ndarray]]
 
 
@@ -104,22 +130,30 @@ class DistanceModel:
 
     A query asks, per group of candidate pairs (a hull, a link or the whole robot against every
     obstacle), for the nearest pair, in two vectorised passes over a cheap lower bound of each
-    pair's distance (a ball around the hull against the obstacle's bounding box): first each
+    pair's distance (:mod:`igtbench.model.pair_bounds`; ``pruning`` picks it): first each
     group's pair with the lowest bound, then only the pairs whose bound is below the distance
     that pass found. The fcl answers are certified (module doc) for all visited pairs at once,
     after both passes: an uncertified answer can only be too large, so the second pass visits
-    a superset of the pairs it needs. This changes no answer (the nearest pair, ties going to
-    the lower bound, as a sequential visit in bound order would give) and skips most queries.
+    a superset of the pairs it needs. This changes no answer: each group's nearest pair, exact
+    ties going to the pair with the lower ball bound (then the lower index), whatever the
+    pruning, as a visit of every pair would give.
+
+    The robot has one set of fcl objects; each GJK call first moves the one it asks about to
+    its pose (``setTransform`` is a copy), and the fcl transforms are built only for the links
+    asked about, so a batch of K configurations costs its GJK calls and a few array operations.
+    Attach a :class:`~igtbench.model.query_stats.QueryStats` as ``stats`` to count the calls.
     """
 
-    def __init__(self, robot: Robot, scenario: Scenario) -> None:
+    def __init__(self, robot: Robot, scenario: Scenario, pruning: Pruning = "box") -> None:
+        if pruning not in PRUNINGS:
+            raise ValueError(f"unknown pruning '{pruning}' (choose {', '.join(PRUNINGS)})")
         self.robot = robot
         self.scenario = scenario
+        self.pruning = pruning
+        self.stats: QueryStats | None = None
         self.fcl_request = fcl_request()
-        # One set of robot bodies per configuration of a batched query (see link_distances_at);
-        # the "a" index of a pair runs over all of them: slot k's hull h is k * n_hulls + h.
-        self._bodies: list[Body] = []
-        self._convex: list[fcl.CollisionObject] = []
+        self._bodies = [Body.of(h.mesh) for h in robot.hulls]
+        self._convex = [b.convex for b in self._bodies]
         self._obstacles = [Body.of(m) for m in scenario.meshes]
         self._obstacle_convex = [b.convex for b in self._obstacles]
         # The exact fallback measures the point as a tiny octahedron mesh: fcl's sphere-to-mesh
@@ -129,44 +163,43 @@ class DistanceModel:
                             HullMesh(np.zeros((1, 3)), np.zeros((0, 3), dtype=int)), np.eye(3), np.zeros(3),
                             bvh=fcl.CollisionObject(bvh_model(tiny_octahedron(POINT_RADIUS_M)), fcl.Transform()))
         self._eye = np.eye(3)
-        self._hull_vertices = _padded([h.mesh.vertices for h in robot.hulls])  # link frame
-        self._obstacle_vertices_neg = -_padded([m.vertices for m in scenario.meshes])  # world frame, negated
+        self._hull_vertices_t = np.ascontiguousarray(_padded([h.mesh.vertices for h in robot.hulls]).transpose(0, 2, 1))
+        self._obstacle_vertices_neg_t = np.ascontiguousarray(
+            -_padded([m.vertices for m in scenario.meshes]).transpose(0, 2, 1))  # world frame, negated
+        self._link_boxes = LinkBoxes.of([h.mesh.vertices for h in robot.hulls])
         self._hull_centres_link = np.array([h.mesh.centre for h in robot.hulls])
         self._hull_radii = np.array([np.linalg.norm(h.mesh.vertices - h.mesh.centre, axis=1).max() for h in robot.hulls])
         self._obstacle_centres = np.array([m.centre for m in scenario.meshes])
         self._aabb_lo = np.array([m.vertices.min(axis=0) for m in scenario.meshes])
         self._aabb_hi = np.array([m.vertices.max(axis=0) for m in scenario.meshes])
         self._n_links = len(robot.link_names)
+        self._hull_links_list: list[int] = robot.hull_links.tolist()
         self._pairs: dict[tuple[str, int], _Pairs] = {}  # see _pairs_of
-        self._slots: dict[int, _Slots] = {}  # see _slots_of
-        self._add_slots(1)
-        # Set by _place: the link poses ((K * n_links, ...), slot-major), the link of every body
-        # in use and the bodies' world centres.
+        self._slots: dict[int, np.ndarray] = {}  # see _slot_links
+        # Set by _place: the link poses ((K * n_links, ...), slot-major), the link-pose row of
+        # every body in use (body b of slot k is b = k * n_hulls + h), the fcl transforms built so
+        # far (by link-pose row).
         self._rot = np.zeros((self._n_links, 3, 3))
         self._trans = np.zeros((self._n_links, 3))
-        self._hull_links = robot.hull_links
-        self._hull_centres = np.zeros((len(robot.hulls), 3))
+        self._body_links = robot.hull_links
+        self._transforms: list[fcl.Transform | None] = [None] * self._n_links
 
     @property
     def n_hulls(self) -> int:
         return len(self.robot.hulls)
 
-    def _add_slots(self, n_slots: int) -> None:
-        """Robot bodies for ``n_slots`` configurations at once (fcl objects hold one pose each)."""
-        if len(self._bodies) >= n_slots * self.n_hulls:
-            return
-        while len(self._bodies) < n_slots * self.n_hulls:
-            self._bodies.extend(Body.of(h.mesh) for h in self.robot.hulls)
-        self._convex = [b.convex for b in self._bodies]
+    def count_queries(self) -> QueryStats:
+        """Start counting GJK calls (a fresh counter, attached as ``stats``) and return the counter."""
+        self.stats = QueryStats()
+        return self.stats
 
-    def _slots_of(self, n_slots: int) -> _Slots:
-        """The bodies of ``n_slots`` configurations (slot-major): link-pose row, centre, radius."""
-        slots = self._slots.get(n_slots)
-        if slots is None:
-            links = (self.robot.hull_links[None] + self._n_links * np.arange(n_slots)[:, None]).ravel()
-            slots = self._slots[n_slots] = _Slots(links, np.tile(self._hull_centres_link, (n_slots, 1)),
-                                                  np.tile(self._hull_radii, n_slots))
-        return slots
+    def _slot_links(self, n_slots: int) -> np.ndarray:
+        """The link-pose row of every body of ``n_slots`` configurations (slot-major), built once."""
+        links = self._slots.get(n_slots)
+        if links is None:
+            links = self._slots[n_slots] = (self.robot.hull_links[None]
+                                            + self._n_links * np.arange(n_slots)[:, None]).ravel()
+        return links
 
     def _pairs_of(self, kind: str, n: int) -> _Pairs:
         """The candidate pairs of a query, built once: per ``hull``, per ``link`` or for the
@@ -174,7 +207,7 @@ class DistanceModel:
         pairs = self._pairs.get((kind, n))
         if pairs is None:
             groups = {"hull": lambda: np.arange(n * self.n_hulls),
-                      "link": lambda: self._slots_of(n).links,
+                      "link": lambda: self._slot_links(n),
                       "whole": lambda: np.repeat(np.arange(n), self.n_hulls),
                       "point": lambda: np.arange(n)}[kind]()
             pairs = self._pairs[(kind, n)] = _Pairs.of(groups, len(self._obstacles))
@@ -182,88 +215,124 @@ class DistanceModel:
 
     # ------------------------------------------------------------------ building blocks
 
-    def _lower_bounds(self, centres: np.ndarray, radii: np.ndarray | float) -> np.ndarray:
-        """Lower bounds (n, n_obstacles) on the signed distance of balls around the hulls to the
-        obstacles' bounding boxes."""
-        gaps = np.maximum(self._aabb_lo[None] - centres[:, None], centres[:, None] - self._aabb_hi[None])
-        outside = np.sqrt(np.square(np.maximum(gaps, 0.0)).sum(axis=2))
-        inside = np.minimum(gaps.max(axis=2), 0.0)  # -depth when the centre is inside
-        return outside + inside - np.reshape(radii, (-1, 1))
+    def _centres(self, bodies: np.ndarray) -> np.ndarray:
+        """World centres (n, 3) of the bodies (slot-major indices) at the placed poses."""
+        links = self._body_links[bodies]
+        centres_link = self._hull_centres_link[bodies % self.n_hulls]
+        return (self._rot[links] @ centres_link[:, :, None])[:, :, 0] + self._trans[links]
+
+    def _ball_bounds_of(self, bodies: np.ndarray, obstacles: np.ndarray) -> np.ndarray:
+        """The ball bound of each pair (bodies[k], obstacles[k]) (the tie rule's key)."""
+        m = obstacles
+        full = ball_bounds(self._centres(bodies), self._hull_radii[bodies % self.n_hulls], self._aabb_lo, self._aabb_hi)
+        return full[np.arange(len(m)), m]
 
     def _place(self, qs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Move slot k's fcl objects to ``qs[k]`` ((K, n_joints)); return the link poses
+        """Take the link poses at ``qs`` ((K, n_joints)) for the bodies of K slots; return them
         (K, n_links, 4, 4) and the bounds (K * n_hulls, n_obstacles) of every body."""
-        self._add_slots(len(qs))
-        slots = self._slots_of(len(qs))
         poses = self.robot.link_poses(qs)
         flat = poses.reshape(-1, 4, 4)
-        self._rot, self._trans = flat[:, :3, :3], flat[:, :3, 3]
-        self._hull_links = links = slots.links
-        transforms = [fcl.Transform(r, t) for r, t in zip(self._rot, self._trans, strict=False)]
-        for obj, li in zip(self._convex, links.tolist(), strict=False):
-            obj.setTransform(transforms[li])
-        rot, trans = self._rot[links], self._trans[links]
-        self._hull_centres = (rot @ slots.centres_link[:, :, None])[:, :, 0] + trans
-        return poses, self._lower_bounds(self._hull_centres, slots.radii)
+        self._rot, self._trans = rot, trans = flat[:, :3, :3], flat[:, :3, 3]
+        self._body_links = links = self._slot_links(len(qs))
+        self._transforms = [None] * len(flat)
+        if self.pruning == "ball":
+            radii = np.tile(self._hull_radii, len(qs))
+            return poses, ball_bounds(self._centres(np.arange(len(links))), radii, self._aabb_lo, self._aabb_hi)
+        lo, hi = self._link_boxes.world_bounds(rot[links], trans[links])
+        return poses, box_bounds(lo, hi, self._aabb_lo, self._aabb_hi)
 
-    def _fcl_hulls(self, hulls: np.ndarray, obstacles: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """fcl's (uncertified) signed distances and witness points of the pairs (hulls[k], obstacles[k])."""
-        k = len(hulls)
-        d, pa, pb = np.empty(k), np.empty((k, 3)), np.empty((k, 3))
+    def _fcl_hulls(self, bodies: np.ndarray, obstacles: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """fcl's (uncertified) signed distances and witness points of the pairs (bodies[k], obstacles[k])."""
+        stats = self.stats
+        t0 = time.perf_counter() if stats is not None else 0.0
         convex, obstacle_convex, request = self._convex, self._obstacle_convex, self.fcl_request
-        for i, (h, m) in enumerate(zip(hulls.tolist(), obstacles.tolist(), strict=False)):
-            result = fcl.DistanceResult()
-            d[i] = fcl.distance(convex[h], obstacle_convex[m], request, result)
-            pa[i], pb[i] = result.nearest_points
-        return d, pa, pb
+        transforms, rot, trans = self._transforms, self._rot, self._trans
+        n_hulls, n_links, hull_links = self.n_hulls, self._n_links, self._hull_links_list
+        result, distance = fcl.DistanceResult(), fcl.distance
+        dist: list[float] = []
+        points: list[np.ndarray] = []
+        for b, m in zip(bodies.tolist(), obstacles.tolist(), strict=False):
+            slot, h = divmod(b, n_hulls)
+            li = slot * n_links + hull_links[h]
+            tf = transforms[li]
+            if tf is None:
+                tf = transforms[li] = fcl.Transform(rot[li], trans[li])
+            obj = convex[h]
+            obj.setTransform(tf)
+            _reset(result)
+            dist.append(distance(obj, obstacle_convex[m], request, result))
+            points.extend(result.nearest_points)
+        if stats is not None:
+            stats.add_gjk(len(dist), time.perf_counter() - t0)
+        return _answers(dist, points)
 
     def _fcl_points(self, points: np.ndarray, obstacles: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The same for the points ``points[k]`` (each a tiny sphere)."""
-        k = len(points)
-        d, pa, pb = np.empty(k), np.empty((k, 3)), np.empty((k, 3))
+        stats = self.stats
+        t0 = time.perf_counter() if stats is not None else 0.0
         sphere, obstacle_convex, request = self._point.convex, self._obstacle_convex, self.fcl_request
+        result, distance = fcl.DistanceResult(), fcl.distance
+        dist: list[float] = []
+        witness: list[np.ndarray] = []
         for i, m in enumerate(obstacles.tolist()):
             sphere.setTranslation(points[i])  # the sphere's rotation is always the identity
-            result = fcl.DistanceResult()
-            d[i] = fcl.distance(sphere, obstacle_convex[m], request, result)
-            pa[i], pb[i] = result.nearest_points
-        return d, pa, pb
+            _reset(result)
+            dist.append(distance(sphere, obstacle_convex[m], request, result))
+            witness.extend(result.nearest_points)
+        if stats is not None:
+            stats.add_gjk(len(dist), time.perf_counter() - t0)
+        return _answers(dist, witness)
 
-    def _to_redo(self, d: np.ndarray, pa: np.ndarray, pb: np.ndarray, own_vertices: np.ndarray,
+    def _to_redo(self, d: np.ndarray, pa: np.ndarray, pb: np.ndarray, own_vertices_t: np.ndarray,
                  obstacles: np.ndarray) -> np.ndarray:
         """Indices whose answer needs the robust path: a positive answer whose slab certificate
-        fails (``own_vertices`` (k, V, 3) world), or a touching one (module doc)."""
+        fails (``own_vertices_t`` (k, 3, V) world), or a touching one (module doc)."""
         positive = d > CERT_TOL_M
         if not positive.all():
             idx = np.flatnonzero(positive)
             touching = np.flatnonzero(~positive & (d > -CERT_TOL_M))
-            return np.concatenate([idx[self._to_redo(d[idx], pa[idx], pb[idx], own_vertices[idx], obstacles[idx])],
+            return np.concatenate([idx[self._to_redo(d[idx], pa[idx], pb[idx], own_vertices_t[idx], obstacles[idx])],
                                    touching])
-        n = ((pa - pb) / d[:, None])[:, :, None]
-        gap = (own_vertices @ n).min(axis=(1, 2)) + (self._obstacle_vertices_neg[obstacles] @ n).min(axis=(1, 2))
+        n = ((pa - pb) / d[:, None])[:, None, :]
+        gap = (n @ own_vertices_t).min(axis=(1, 2)) + (n @ self._obstacle_vertices_neg_t[obstacles]).min(axis=(1, 2))
         return np.flatnonzero(gap < d - CERT_TOL_M)
 
-    def _certify_hulls(self, hulls: np.ndarray, obstacles: np.ndarray, d: np.ndarray, pa: np.ndarray,
+    def _robust(self, redo: list[int], redo_one: Callable[[int], None]) -> None:
+        """Recompute the answers ``redo`` with ``redo_one``, counted when ``stats`` is attached."""
+        if not redo:
+            return
+        t0 = time.perf_counter()
+        for i in redo:
+            redo_one(i)
+        if self.stats is not None:
+            self.stats.add_robust(len(redo), time.perf_counter() - t0)
+
+    def _certify_hulls(self, bodies: np.ndarray, obstacles: np.ndarray, d: np.ndarray, pa: np.ndarray,
                        pb: np.ndarray) -> None:
         """Replace, in place, every answer that fails its certificate by the robust one."""
-        links = self._hull_links[hulls]  # world vertices of the visited hulls only
-        own = hulls % self.n_hulls
-        world = self._hull_vertices[own] @ self._rot[links].transpose(0, 2, 1) + self._trans[links][:, None]
-        for i in self._to_redo(d, pa, pb, world, obstacles).tolist():
-            body, li = self._bodies[hulls[i]], self._hull_links[hulls[i]]
-            body.rot, body.trans = self._rot[li], self._trans[li]
+        links = self._body_links[bodies]  # world vertices of the visited bodies only
+        world = _world_vertices_t(self._hull_vertices_t[bodies % self.n_hulls], self._rot[links], self._trans[links])
+
+        def redo_one(i: int) -> None:
+            body, li = self._bodies[bodies[i] % self.n_hulls], links[i]
+            body.place(fcl.Transform(self._rot[li], self._trans[li]), self._rot[li], self._trans[li])
             d[i], pa[i], pb[i] = robust_query(body, self._obstacles[obstacles[i]], self.fcl_request)
+
+        self._robust(self._to_redo(d, pa, pb, world, obstacles).tolist(), redo_one)
 
     def _certify_points(self, points: np.ndarray, obstacles: np.ndarray, d: np.ndarray, pa: np.ndarray,
                         pb: np.ndarray) -> None:
-        for i in self._to_redo(d, pa, pb, points[:, None, :], obstacles).tolist():
+        def redo_one(i: int) -> None:
             self._point.place(fcl.Transform(self._eye, points[i]), self._eye, points[i])
             d[i], pa[i], pb[i] = robust_query(self._point, self._obstacles[obstacles[i]], self.fcl_request)
 
-    def _nearest(self, pairs: _Pairs, bounds: np.ndarray, run: QueryFn,
-                 certify: Callable[..., None]) -> tuple[np.ndarray, ...]:
+        self._robust(self._to_redo(d, pa, pb, points[:, :, None], obstacles).tolist(), redo_one)
+
+    def _nearest(self, pairs: _Pairs, bounds: np.ndarray, run: QueryFn, certify: Callable[..., None],
+                 tie_key: Callable[[np.ndarray, np.ndarray], np.ndarray] | None) -> tuple[np.ndarray, ...]:
         """Per group of ``pairs``: the nearest pair's (a, obstacle), certified signed distance and
-        witness points, by the two passes of the class doc. ``bounds`` is (n_a, n_obstacles)."""
+        witness points, by the two passes of the class doc. ``bounds`` is (n_a, n_obstacles);
+        ``tie_key`` gives the tie rule's key of pairs (None: the bounds are that key)."""
         n_obs = pairs.n_obstacles
         flat = np.concatenate((bounds.ravel(), _INF))
         bound = flat[pairs.candidates]
@@ -272,7 +341,7 @@ class DistanceModel:
         bound = bound[pairs.rows, order]
         a, m = np.divmod(cand[:, 0], n_obs)
         d, pa, pb = run(a, m)
-        more = bound[:, 1:] < d[:, None]
+        more = bound[:, 1:] < d[:, None] + PRUNE_MARGIN_M
         n_groups = len(cand)
         if more.any():
             a2, m2 = np.divmod(cand[:, 1:][more], n_obs)
@@ -287,10 +356,35 @@ class DistanceModel:
         slot = np.zeros(bound.shape, dtype=np.intp)
         grid[:, 0], slot[:, 0] = d[:n_groups], np.arange(n_groups)
         grid[:, 1:][more], slot[:, 1:][more] = d[n_groups:], np.arange(n_groups, len(d))
-        sel = slot[np.arange(n_groups), grid.argmin(axis=1)]
+        col = grid.argmin(axis=1)
+        if tie_key is not None:
+            col = self._break_ties(grid, slot, col, a, m, tie_key, n_obs)
+        sel = slot[np.arange(n_groups), col]
         return a[sel], m[sel], d[sel], pa[sel], pb[sel]
 
-    def _normals(self, p_rob: np.ndarray, p_obs: np.ndarray, dist: np.ndarray, fallback: np.ndarray) -> np.ndarray:
+    @staticmethod
+    def _break_ties(grid: np.ndarray, slot: np.ndarray, col: np.ndarray, a: np.ndarray, m: np.ndarray,
+                    tie_key: Callable[[np.ndarray, np.ndarray], np.ndarray], n_obs: int) -> np.ndarray:
+        """``col`` with each group's exact ties (equal distances) settled by the tie rule: the
+        lower ``tie_key``, then the lower pair index (the ball bound's order, whatever the pruning)."""
+        equal = grid == grid[np.arange(len(grid)), col][:, None]
+        if np.count_nonzero(equal) == len(grid):  # no ties (the usual case)
+            return col
+        for g in np.flatnonzero(equal.sum(axis=1) > 1).tolist():
+            cols = np.flatnonzero(grid[g] == grid[g, col[g]])
+            s = slot[g, cols]
+            key = tie_key(a[s], m[s])
+            pair = a[s] * n_obs + m[s]
+            col[g] = cols[np.lexsort((pair, key))[0]]
+        return col
+
+    def _tie_key(self) -> Callable[[np.ndarray, np.ndarray], np.ndarray] | None:
+        return None if self.pruning == "ball" else self._ball_bounds_of
+
+    def _normals(self, p_rob: np.ndarray, p_obs: np.ndarray, dist: np.ndarray,
+                 fallback: Callable[[np.ndarray], np.ndarray]) -> np.ndarray:
+        """Unit normals (obstacle toward robot); ``fallback(rows)`` gives the centre-to-centre
+        directions of the touching rows (only asked for when there are any)."""
         diff = p_rob - p_obs
         ok = (np.abs(dist) > EPS_NORMAL) & (np.sqrt((diff * diff).sum(axis=1)) > EPS_NORMAL)
         if ok.all():
@@ -299,16 +393,19 @@ class DistanceModel:
         normal = np.empty_like(diff)
         normal[ok] = diff[ok] / dist[ok, None]
         normal[ok] /= np.linalg.norm(normal[ok], axis=1, keepdims=True)
-        for i in np.flatnonzero(~ok):  # touching: fall back to the centre-to-centre direction
-            normal[i] = normal_between(p_rob[i], p_obs[i], dist[i], fallback[i])
+        touching = np.flatnonzero(~ok)  # fall back to the centre-to-centre direction
+        for i, direction in zip(touching.tolist(), fallback(touching), strict=True):
+            normal[i] = normal_between(p_rob[i], p_obs[i], dist[i], direction)
         return normal
 
     def _hull_results(self, pairs: _Pairs, qs: np.ndarray, with_hull: bool) -> list[tuple[HullDistances, np.ndarray]]:
         """Per configuration ``qs[k]``: the nearest pair of every group of ``pairs`` (groups of
         slot k are rows k * G / K ..), and the link poses."""
         poses, bounds = self._place(qs)
-        bodies, which, dist, p_rob, p_obs = self._nearest(pairs, bounds, self._fcl_hulls, self._certify_hulls)
-        normal = self._normals(p_rob, p_obs, dist, self._hull_centres[bodies] - self._obstacle_centres[which])
+        bodies, which, dist, p_rob, p_obs = self._nearest(pairs, bounds, self._fcl_hulls, self._certify_hulls,
+                                                          self._tie_key())
+        normal = self._normals(p_rob, p_obs, dist,
+                               lambda rows: self._centres(bodies[rows]) - self._obstacle_centres[which[rows]])
         per = len(dist) // len(qs)
         out = []
         for k in range(len(qs)):
@@ -349,15 +446,17 @@ class DistanceModel:
         each exactly as alone (shape (K,))."""
         qs = np.asarray(qs, dtype=float).reshape(-1, self.robot.n_joints)
         _, bounds = self._place(qs)
-        return self._nearest(self._pairs_of("whole", len(qs)), bounds, self._fcl_hulls, self._certify_hulls)[2]
+        return self._nearest(self._pairs_of("whole", len(qs)), bounds, self._fcl_hulls, self._certify_hulls,
+                             self._tie_key())[2]
 
     def nearest_pair(self, q: np.ndarray) -> PairDistance:
         """The whole robot's closest pair at ``q``: signed distance, robot and obstacle witness
         points, normal."""
         _, bounds = self._place(np.asarray(q, dtype=float)[None])
         (hull,), (which,), (d,), (pa,), (pb,) = self._nearest(self._pairs_of("whole", 1), bounds, self._fcl_hulls,
-                                                              self._certify_hulls)
-        return PairDistance(float(d), pa, pb, normal_between(pa, pb, d, self._hull_centres[hull] - self._obstacle_centres[which]))
+                                                              self._certify_hulls, self._tie_key())
+        centre = self._centres(np.array([hull]))[0]
+        return PairDistance(float(d), pa, pb, normal_between(pa, pb, d, centre - self._obstacle_centres[which]))
 
     def link_min_distances(self, q: np.ndarray) -> np.ndarray:
         """Minimum signed distance of each link (shape (n_links,))."""
@@ -365,17 +464,17 @@ class DistanceModel:
 
     def _points_nearest(self, pts: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Per point: signed distance to the nearest obstacle, the obstacle's witness point, which obstacle."""
-        bounds = self._lower_bounds(pts, POINT_RADIUS_M)
+        bounds = ball_bounds(pts, POINT_RADIUS_M, self._aabb_lo, self._aabb_hi)  # a point's ball is its box
         _, which, dist, _, p_obs = self._nearest(
             self._pairs_of("point", len(pts)), bounds, lambda a, m: self._fcl_points(pts[a], m),
-            lambda a, m, d, pa, pb: self._certify_points(pts[a], m, d, pa, pb))
+            lambda a, m, d, pa, pb: self._certify_points(pts[a], m, d, pa, pb), None)
         return dist + POINT_RADIUS_M, p_obs, which
 
     def point_distances(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Signed distances (n,) and unit normals (n, 3) of points to their nearest obstacle."""
         pts = np.asarray(points, dtype=float).reshape(-1, 3)
         dist, p_obs, which = self._points_nearest(pts)
-        return dist, self._normals(pts, p_obs, dist, pts - self._obstacle_centres[which])
+        return dist, self._normals(pts, p_obs, dist, lambda rows: pts[rows] - self._obstacle_centres[which[rows]])
 
     def point_distance(self, p_world: np.ndarray, obstacle: int | None = None) -> PairDistance:
         """Signed distance from a point to the nearest obstacle (or to ``obstacle``)."""

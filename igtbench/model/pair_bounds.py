@@ -1,0 +1,63 @@
+"""Cheap lower bounds on the signed distance of robot hulls to obstacles, to skip GJK calls.
+
+A distance query only asks GJK about the pairs whose lower bound is below the best distance
+found so far, so a tighter bound means fewer calls; any valid bound gives the same answers.
+
+- ``ball``: a ball around the hull (centre, radius) against the obstacle's axis-aligned box.
+- ``box``: the hull's box in its link's frame, carried to the world by the link pose and
+  enclosed in an axis-aligned box there, against the obstacle's box. The signed distance can only
+  fall when either set grows (it is the largest gap between the two along any direction), so the
+  boxes' signed distance bounds the hulls'. On the C-arm near the table it skips about half the
+  calls the ball bound makes (an arc segment's ball is far larger than its box), nearly as many as
+  the box around the hull's vertices at the pose, for a few products of 3 x 3 matrices.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+
+Pruning = Literal["ball", "box"]
+PRUNINGS: tuple[Pruning, ...] = ("ball", "box")
+
+
+def box_bounds(lo: np.ndarray, hi: np.ndarray, obstacle_lo: np.ndarray, obstacle_hi: np.ndarray) -> np.ndarray:
+    """Signed distances (n, M) between n axis-aligned boxes ``[lo, hi]`` ((n, 3) each) and the
+    M obstacle boxes: outside, the Euclidean gap; overlapping, minus the least overlap along an axis.
+    Computed coordinate-major (3, n, M), so the sums and maxima over the axes are over whole planes
+    (numpy reduces a short last axis several times slower)."""
+    gaps = np.maximum(obstacle_lo.T[:, None, :] - hi.T[:, :, None], lo.T[:, :, None] - obstacle_hi.T[:, None, :])
+    outside = np.sqrt(np.square(np.maximum(gaps, 0.0)).sum(axis=0))
+    inside = np.minimum(gaps.max(axis=0), 0.0)  # -depth when the boxes overlap
+    return outside + inside
+
+
+def ball_bounds(centres: np.ndarray, radii: np.ndarray | float, obstacle_lo: np.ndarray,
+                obstacle_hi: np.ndarray) -> np.ndarray:
+    """Lower bounds (n, M) for balls (centres (n, 3), radii) around the hulls against the obstacle boxes."""
+    return box_bounds(centres, centres, obstacle_lo, obstacle_hi) - np.reshape(radii, (-1, 1))
+
+
+@dataclass(frozen=True)
+class LinkBoxes:
+    """Each hull's axis-aligned box in its link's frame: centre and half extents ((H, 3) each)."""
+
+    centres: np.ndarray
+    halves: np.ndarray
+
+    @classmethod
+    def of(cls, vertex_sets: list[np.ndarray]) -> LinkBoxes:
+        lo = np.array([v.min(axis=0) for v in vertex_sets])
+        hi = np.array([v.max(axis=0) for v in vertex_sets])
+        return cls(0.5 * (lo + hi), 0.5 * (hi - lo))
+
+    def world_bounds(self, rot: np.ndarray, trans: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """World axis-aligned boxes (lo, hi, (K * H, 3) each) around the hulls' boxes, for the
+        poses (rot (K * H, 3, 3), trans (K * H, 3)) of K configurations' bodies (slot-major)."""
+        n_hulls = len(self.centres)
+        stacked = rot.reshape(-1, n_hulls, 3, 3)
+        centre = (stacked @ self.centres[None, :, :, None]).reshape(-1, 3) + trans
+        half = (np.abs(stacked) @ self.halves[None, :, :, None]).reshape(-1, 3)
+        return centre - half, centre + half
