@@ -22,7 +22,6 @@ from igtbench.model.pair_bounds import (
     LinkBoxes,
     Pruning,
     ball_bounds,
-    box_bounds,
 )
 from igtbench.model.pair_distance import (
     CERT_TOL_M,
@@ -238,8 +237,7 @@ class DistanceModel:
         if self.pruning == "ball":
             radii = np.tile(self._hull_radii, len(qs))
             return poses, ball_bounds(self._centres(np.arange(len(links))), radii, self._aabb_lo, self._aabb_hi)
-        lo, hi = self._link_boxes.world_bounds(rot[links], trans[links])
-        return poses, box_bounds(lo, hi, self._aabb_lo, self._aabb_hi)
+        return poses, self._link_boxes.bounds(rot[links], trans[links], self._aabb_lo, self._aabb_hi)
 
     def _fcl_hulls(self, bodies: np.ndarray, obstacles: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """fcl's (uncertified) signed distances and witness points of the pairs (bodies[k], obstacles[k])."""

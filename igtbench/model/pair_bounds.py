@@ -42,22 +42,29 @@ def ball_bounds(centres: np.ndarray, radii: np.ndarray | float, obstacle_lo: np.
 
 @dataclass(frozen=True)
 class LinkBoxes:
-    """Each hull's axis-aligned box in its link's frame: centre and half extents ((H, 3) each)."""
+    """Each hull's axis-aligned box in its link's frame: centre and half extents ((H, 3) each),
+    and the radius of the ball about that centre through the farthest vertex."""
 
     centres: np.ndarray
     halves: np.ndarray
+    radii: np.ndarray
 
     @classmethod
     def of(cls, vertex_sets: list[np.ndarray]) -> LinkBoxes:
         lo = np.array([v.min(axis=0) for v in vertex_sets])
         hi = np.array([v.max(axis=0) for v in vertex_sets])
-        return cls(0.5 * (lo + hi), 0.5 * (hi - lo))
+        centres = 0.5 * (lo + hi)
+        radii = np.array([np.linalg.norm(v - c, axis=1).max() for v, c in zip(vertex_sets, centres, strict=True)])
+        return cls(centres, 0.5 * (hi - lo), radii)
 
-    def world_bounds(self, rot: np.ndarray, trans: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """World axis-aligned boxes (lo, hi, (K * H, 3) each) around the hulls' boxes, for the
-        poses (rot (K * H, 3, 3), trans (K * H, 3)) of K configurations' bodies (slot-major)."""
+    def bounds(self, rot: np.ndarray, trans: np.ndarray, obstacle_lo: np.ndarray, obstacle_hi: np.ndarray) -> np.ndarray:
+        """Lower bounds (K * H, M) for the hulls at the poses (rot (K * H, 3, 3), trans
+        (K * H, 3)) of K configurations' bodies (slot-major): the larger of the box bound and the
+        bound of the ball about the box's centre (neither is always the tighter one)."""
         n_hulls = len(self.centres)
         stacked = rot.reshape(-1, n_hulls, 3, 3)
         centre = (stacked @ self.centres[None, :, :, None]).reshape(-1, 3) + trans
         half = (np.abs(stacked) @ self.halves[None, :, :, None]).reshape(-1, 3)
-        return centre - half, centre + half
+        box = box_bounds(centre - half, centre + half, obstacle_lo, obstacle_hi)
+        ball = ball_bounds(centre, np.tile(self.radii, len(stacked)), obstacle_lo, obstacle_hi)
+        return np.maximum(box, ball)
