@@ -19,7 +19,11 @@ from igtbench.sim.operators import (
     Operator,
     OperatorTrial,
     StudyConfig,
+    TrialSpec,
     choose_targets,
+    choose_vias,
+    closest_point_on_body,
+    detector_rotation,
     draw_operators,
     load_study_config,
     orientation_error,
@@ -97,6 +101,58 @@ def test_targets_are_close_to_the_table_and_seeded(table_world: World, cfg: Stud
     assert all(np.array_equal(a, b) for a, b in zip(targets, again, strict=False))
     other = choose_targets(table_world, cfg.model_copy(update={"seed": cfg.seed + 1}))
     assert not np.array_equal(targets[0], other[0])
+
+
+@pytest.fixture(scope="module")
+def paper_world() -> World:
+    from igtbench.defaults import CONFIG_DIR
+    from igtbench.model.world import load_world
+
+    return load_world(None, CONFIG_DIR / "scenario" / "paper.yaml")
+
+
+def test_vias_turn_the_detector_close_over_the_table(paper_world: World, cfg: StudyConfig) -> None:
+    """Each via pose is as close as a target, and the straight path from it to its target stays
+    within turn_path_clearance_m of the table, clear of it, while the closest point moves at
+    least turn_shift_m across the same body: the precondition of the paper's effect."""
+    t = cfg.targets
+    assert t.turn
+    targets = choose_targets(paper_world, cfg)
+    vias = choose_vias(paper_world, cfg, targets)
+    dm = paper_world.distances
+    for target, via in zip(targets, vias, strict=True):
+        link_t, point_t, _ = closest_point_on_body(paper_world, target)
+        link_v, point_v, d_v = closest_point_on_body(paper_world, via)
+        assert t.clearance_low_m <= d_v <= t.clearance_high_m
+        assert link_t == link_v and np.linalg.norm(point_t - point_v) >= t.turn_shift_m
+        path = dm.min_distances_at(via + np.linspace(0.0, 1.0, 21)[:, None] * (target - via))
+        assert 0.0 < path.min() and path.max() <= t.turn_path_clearance_m
+    again = choose_vias(paper_world, cfg, targets)
+    assert all(np.array_equal(a, b) for a, b in zip(vias, again, strict=True))
+
+
+def test_operator_turns_through_the_via_before_the_target(paper_world: World, cfg: StudyConfig) -> None:
+    targets = choose_targets(paper_world, cfg)
+    vias = choose_vias(paper_world, cfg, targets)
+    op = Operator(0, gain_per_s=1.2, delay_s=0.2, noise_rad_s=0.0, saturation_rad_s=0.3)
+    robot = paper_world.robot
+    for j, (target, via) in enumerate(zip(targets, vias, strict=True)):
+        trial = OperatorTrial(j, op, target, [0], robot, cfg, TS, via_q=via)
+        qs = drive_without_controller(paper_world, trial)
+        assert trial.outcome()["reached"], j
+        to_via = [np.linalg.norm(orientation_error(robot, q, detector_rotation(robot, via))) for q in qs]
+        passed = int(np.argmax(np.array(to_via) <= 2 * cfg.tolerance_rad))
+        assert to_via[passed] <= 2 * cfg.tolerance_rad, j  # went to the via pose ...
+        assert np.linalg.norm(orientation_error(robot, qs[-1], trial.target_rot)) <= cfg.tolerance_rad  # ... then on
+        assert passed < len(qs) - 1
+
+
+def test_trial_spec_keeps_its_via_pose(cfg: StudyConfig) -> None:
+    op = Operator(3, gain_per_s=1.0, delay_s=0.2, noise_rad_s=0.01, saturation_rad_s=0.3)
+    spec = TrialSpec(1, 3, 0, op, (0.1, 0.2, 0.3), (1, 2), cfg, (0.4, 0.5, 0.6))
+    assert TrialSpec.from_json(json.loads(json.dumps(spec.to_json()))) == spec
+    plain = TrialSpec(1, 3, 0, op, (0.1, 0.2, 0.3), (1, 2), cfg)
+    assert "via_q" not in plain.to_json() and TrialSpec.from_json(plain.to_json()) == plain
 
 
 def test_population_is_seeded_and_in_range(cfg: StudyConfig) -> None:

@@ -45,6 +45,7 @@ from igtbench.report.tables import Table
 from igtbench.sim.operators import (
     StudyConfig,
     choose_targets,
+    choose_vias,
     draw_operators,
     trial_record,
 )
@@ -62,7 +63,8 @@ def study_spec(world: World, cfg: StudyConfig, params: dict[str, dict[str, Any]]
     """The study's trials as an evaluation spec; ``robot`` and ``scenario`` are the files of
     ``world`` (None: the default ones)."""
     targets = choose_targets(world, cfg)
-    records = [trial_record(op, j, targets[j % len(targets)], cfg)
+    vias = choose_vias(world, cfg, targets) if cfg.targets.turn else [None] * len(targets)
+    records = [trial_record(op, j, targets[j % len(targets)], cfg, vias[j % len(targets)])
                for op in draw_operators(cfg) for j in range(cfg.trials)]
     return EvaluationSpec(robot, scenario, records, params, d_min_m)
 
@@ -145,6 +147,7 @@ def run_study(
     check_start_outside_margins(world, spec.margins(), "study")
     ops = draw_operators(cfg)
     targets = [np.asarray(r["target_q"]) for r in spec.movements[:cfg.trials]]
+    vias = [r.get("via_q") for r in spec.movements[:cfg.trials]]
 
     def own_files() -> None:
         controllers = controller_order(set(params))
@@ -152,7 +155,9 @@ def run_study(
         write_atomic(out_dir / "operators.csv", pd.DataFrame(firsts).to_csv(index=False, float_format="%.6g"))
         write_atomic(out_dir / "targets.csv", pd.DataFrame(
             [{"trial": j, "q1_rad": t[0], "q2_rad": t[1], "q3_rad": t[2], "clearance_m": world.distances.min_distance(t)}
-             for j, t in enumerate(targets)]).to_csv(index=False, float_format="%.6g"))
+             | ({} if v is None else {"via_q1_rad": v[0], "via_q2_rad": v[1], "via_q3_rad": v[2],
+                                      "via_clearance_m": world.distances.min_distance(np.asarray(v))})
+             for j, (t, v) in enumerate(zip(targets, vias, strict=True))]).to_csv(index=False, float_format="%.6g"))
 
     with open_folder(out_dir, spec, force, STUDY, before_spec=own_files) as folder:
         results = run_tasks(folder, spec, runner, on_done)

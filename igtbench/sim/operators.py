@@ -75,6 +75,13 @@ class TargetSettings(StrictModel):
     clearance_high_m: Annotated[float, Field(gt=0.0), at_most("MAX_TARGET_CLEARANCE_M")] = 0.09
     min_angle_rad: float = Field(0.5, gt=0.0, le=3.14, description="targets at least this far from the start orientation")
     max_draws: Annotated[int, Field(ge=1), at_most("MAX_TARGET_DRAWS")] = 20000
+    # The paper's precondition: the detector turns close over an obstacle, so that its closest
+    # point moves across it. Each trial then first goes to a via pose (as close as a target),
+    # from which the straight path to the target stays close while the closest point on the
+    # robot moves at least turn_shift_m on its body.
+    turn: bool = False
+    turn_shift_m: float = Field(0.2, gt=0.0, le=2.0)
+    turn_path_clearance_m: Annotated[float, Field(gt=0.0), at_most("MAX_TARGET_CLEARANCE_M")] = 0.12
 
     @model_validator(mode="after")
     def _ordered(self) -> TargetSettings:
@@ -186,15 +193,66 @@ def choose_targets(world: World, cfg: StudyConfig) -> list[np.ndarray]:
                       "widen clearance_low_m .. clearance_high_m")
 
 
+def closest_point_on_body(world: World, q: np.ndarray) -> tuple[int, np.ndarray, float]:
+    """The link of the robot's closest point to an obstacle at ``q``, that point in the link's
+    frame, and the distance."""
+    robot = world.robot
+    hd = world.distances.hull_distances(q)
+    h = int(np.argmin(hd.distance_m))
+    link = int(robot.hull_links[h])
+    pose = robot.link_pose(q, link)
+    return link, pose[:3, :3].T @ (hd.robot_point[h] - pose[:3, 3]), float(hd.distance_m[h])
+
+
+def choose_vias(world: World, cfg: StudyConfig, targets: list[np.ndarray]) -> list[np.ndarray]:
+    """One via pose per target (``targets.turn``), drawn from the study seed: as close to an
+    obstacle as a target, reachable from the start along the straight joint path, and such that
+    the straight path from it to the target stays within ``turn_path_clearance_m`` of an
+    obstacle (without collision) while the closest point on the robot moves at least
+    ``turn_shift_m`` on its body: the operator turns the detector close over the obstacle."""
+    t = cfg.targets
+    robot, dm = world.robot, world.distances
+    lim = robot.limits
+    centre, half = (lim.q_max + lim.q_min) / 2, (lim.q_max - lim.q_min) / 2 * t.limit_fraction
+    start = world.scenario.start_q.astype(float)
+    rng = np.random.default_rng(np.random.SeedSequence([cfg.seed, 4]))
+    vias: list[np.ndarray] = []
+    for j, target in enumerate(targets):
+        t_link, t_point, _ = closest_point_on_body(world, target)
+        for _draw in range(t.max_draws):
+            # near the target (a turn, not a second journey), within the targets' joint range
+            q = np.clip(target + rng.normal(0.0, 0.4, size=3), centre - half, centre + half)
+            link, point, d = closest_point_on_body(world, q)
+            if not t.clearance_low_m <= d <= t.clearance_high_m or link != t_link:
+                continue
+            if np.linalg.norm(point - t_point) < t.turn_shift_m:
+                continue
+            turn = dm.min_distances_at(q + np.linspace(0.0, 1.0, 21)[:, None] * (target - q))
+            if turn.min() <= 0.0 or turn.max() > t.turn_path_clearance_m:
+                continue
+            if dm.min_distances_at(start + np.linspace(0.0, 1.0, 41)[:, None] * (q - start)).min() > 0.0:
+                vias.append(q)
+                break
+        else:
+            raise ConfigError(f"targets.turn: no via pose for target {j} in {t.max_draws} draws (the closest point must "
+                              f"move {t.turn_shift_m:g} m on the robot along a path within {t.turn_path_clearance_m:g} m "
+                              "of an obstacle); lower turn_shift_m or raise turn_path_clearance_m")
+    return vias
+
+
 class OperatorTrial:
-    """An operator driving toward one target: the closed-loop input source of the simulator."""
+    """An operator driving toward one target (through a via pose first, if given): the
+    closed-loop input source of the simulator."""
 
     def __init__(self, index: int, operator: Operator, target_q: np.ndarray, noise_seed: list[int], robot: Robot,
-                 cfg: StudyConfig, ts_s: float) -> None:
+                 cfg: StudyConfig, ts_s: float, via_q: np.ndarray | None = None) -> None:
         self.index = index
         self.operator = operator
         self.target_q = np.asarray(target_q, dtype=float)
         self.target_rot = detector_rotation(robot, self.target_q)
+        # The goals in order; the operator heads for the next once within twice the tolerance.
+        self._goals = ([detector_rotation(robot, np.asarray(via_q, float))] if via_q is not None else []) + [self.target_rot]
+        self._goal = 0
         self.robot = robot
         self.cfg = cfg
         self.ts_s = ts_s
@@ -211,7 +269,10 @@ class OperatorTrial:
         """The stick at sample k, from the pose the operator saw ``delay`` ago."""
         self.errors_rad.append(float(np.linalg.norm(orientation_error(self.robot, qs[-1], self.target_rot))))
         seen = qs[max(0, len(qs) - 1 - self.delay_steps)]
-        e = orientation_error(self.robot, seen, self.target_rot)
+        e = orientation_error(self.robot, seen, self._goals[self._goal])
+        if self._goal < len(self._goals) - 1 and np.linalg.norm(e) <= 2.0 * self.cfg.tolerance_rad:
+            self._goal += 1  # via pose passed: on to the target
+            e = orientation_error(self.robot, seen, self._goals[self._goal])
         if np.linalg.norm(e) <= self.cfg.tolerance_rad:
             return np.zeros(3)
         push = self.operator.gain_per_s * e
@@ -221,7 +282,10 @@ class OperatorTrial:
         return push + self.operator.noise_rad_s * self._noise[k]
 
     def finished(self, k: int) -> bool:
-        """Within the tolerance for the last ``hold_steps`` samples."""
+        """Heading for the target (via pose passed) and within its tolerance for the last
+        ``hold_steps`` samples."""
+        if self._goal < len(self._goals) - 1:
+            return False
         recent = self.errors_rad[-(self.hold_steps + 1):]
         return len(recent) == self.hold_steps + 1 and max(recent) <= self.cfg.tolerance_rad
 
@@ -244,11 +308,12 @@ class TrialSpec:
     target_q: tuple[float, ...]
     noise_seed: tuple[int, ...]
     study: StudyConfig
+    via_q: tuple[float, ...] | None = None  # the pose to turn through first (targets.turn)
 
     def source(self, robot: Robot, ts_s: float) -> OperatorTrial:
         """The closed-loop input source of this trial."""
         return OperatorTrial(self.index, self.operator, np.asarray(self.target_q, float), list(self.noise_seed),
-                             robot, self.study, ts_s)
+                             robot, self.study, ts_s, None if self.via_q is None else np.asarray(self.via_q, float))
 
     def identity(self) -> dict[str, Any]:
         """What names this trial in a record: participant and trial (target) number."""
@@ -257,16 +322,20 @@ class TrialSpec:
     def to_json(self) -> dict[str, Any]:
         return {"kind": "operator", "index": self.index, "participant": self.participant, "trial": self.trial,
                 "operator": self.operator.to_json(), "target_q": list(self.target_q),
-                "noise_seed": list(self.noise_seed), "study": self.study.model_dump()}
+                "noise_seed": list(self.noise_seed), "study": self.study.model_dump()} | (
+                    {} if self.via_q is None else {"via_q": list(self.via_q)})
 
     @classmethod
     def from_json(cls, rec: dict[str, Any]) -> TrialSpec:
         return cls(int(rec["index"]), int(rec["participant"]), int(rec["trial"]), Operator(**rec["operator"]),
                    tuple(float(v) for v in rec["target_q"]), tuple(int(v) for v in rec["noise_seed"]),
-                   StudyConfig.model_validate(rec["study"]))
+                   StudyConfig.model_validate(rec["study"]),
+                   None if rec.get("via_q") is None else tuple(float(v) for v in rec["via_q"]))
 
 
-def trial_record(participant: Operator, trial: int, target_q: np.ndarray, cfg: StudyConfig) -> dict[str, Any]:
+def trial_record(participant: Operator, trial: int, target_q: np.ndarray, cfg: StudyConfig,
+                 via_q: np.ndarray | None = None) -> dict[str, Any]:
     """The JSON of one trial's :class:`TrialSpec` (as stored in a study's spec)."""
     return TrialSpec(participant.participant * cfg.trials + trial, participant.participant, trial, participant,
-                     tuple(float(v) for v in target_q), (cfg.seed, 2, participant.participant, trial), cfg).to_json()
+                     tuple(float(v) for v in target_q), (cfg.seed, 2, participant.participant, trial), cfg,
+                     None if via_q is None else tuple(float(v) for v in via_q)).to_json()

@@ -15,7 +15,13 @@ population:               # per participant, uniform (log-uniform where log: tru
 targets:                  # one target per trial, shared by all participants
   count: 6
   limit_fraction: 0.8
-  clearance_low_m: 0.04   # the target pose is 4-9 cm from an obstacle (the patient, on the
+  clearance_low_m: 0.03   # the target pose is 3-7 cm from an obstacle (the patient, on the
                           # clinical scene): the direct path ends close
-  clearance_high_m: 0.09  # to it, and an overshoot heads into it
+  clearance_high_m: 0.07  # to it, and an overshoot heads into it
   min_angle_rad: 0.5
+  # The paper's precondition: each trial first turns the detector through a via pose as close as
+  # a target, from which the straight path to the target stays within 8 cm of an obstacle while
+  # the closest point on the robot moves at least 0.2 m across the detector.
+  turn: true
+  turn_shift_m: 0.2
+  turn_path_clearance_m: 0.08
