@@ -1,4 +1,4 @@
-# Equal-margin ablation (igtbench ablate, and a stage of make reproduce-paper): every variant at
+# Equal-margin ablation (igtbench ablate): every variant at
 # the same N and S, at each eps_ub (= d_lb, the soft margin), on each scene, on the same
 # movements (seed 2: the evaluation's). eps_ub runs from the paper's tuned predictive margin
 # (5.2e-3) to its tuned baseline margin (0.12). Scene paths are relative to this file.
