@@ -55,7 +55,7 @@ evaluate: $(STAMP)
 	@if [ -f $(EVAL_DIR)/manifest.json ]; then $(BIN)/igtbench report $(EVAL_DIR); \
 	else $(BIN)/igtbench evaluate --out $(EVAL_DIR); fi
 
-# The paired factorial of the point models (experiments/factorial.yaml, 16,000 runs: a cluster's
+# The paired factorial of the point models (experiments/factorial.yaml, 17,600 runs: a cluster's
 # job; QUICK=1 runs its small sizes into results/factorial-quick/). Resumes an interrupted run.
 ifeq ($(QUICK),1)
 FACTORIAL_DIR ?= results/factorial-quick

@@ -67,7 +67,20 @@ def test_a_cell_without_the_reference_is_named(caplog):
     runs = runs[~((runs.scene == "b") & (runs.N == 16) & (runs.variant == "ref"))]
     tests = factorial_tests(runs, "ref")
     assert not ((tests.scene == "b") & (tests.N == 16)).any()
-    assert "cell {'scene': 'b', 'N': 16, 'eps_ub_m': 0.01} has no run of the reference variant 'ref'" in caplog.text
+    assert "cell {'scene': 'b', 'N': 16, 'eps_ub_m': 0.01} has no run of the variant 'ref' that 'new' is tested against" \
+        in caplog.text
+
+
+def test_a_variant_is_tested_against_its_versus():
+    """``versus`` pairs a variant with another than the reference: the brake policy of the new
+    controller against the new controller itself (here: identical runs, so every pair ties)."""
+    runs = _runs()
+    brake = runs[runs.variant == "new"].assign(variant="new_brake")
+    tests = factorial_tests(pd.concat([runs, brake], ignore_index=True), "ref", {"new_brake": "new"})
+    own = tests[tests.variant == "new_brake"]
+    assert set(own.reference) == {"new"} and set(tests[tests.variant == "new"].reference) == {"ref"}
+    d_ob = own[own.endpoint == "d_ob_m"]
+    assert (d_ob.tied == d_ob.pairs).all() and (d_ob.better == 0).all()
 
 
 def test_report_files(tmp_path: Path):
@@ -76,3 +89,22 @@ def test_report_files(tmp_path: Path):
     assert "| a | 4 | 0.01 | new vs ref | 0 : 8 (p 0.031)* | 0 : 10 (p 7.81e-03)* |" in text
     assert (tmp_path / "factorial_collided.png").stat().st_size > 0
     assert len(pd.read_csv(tmp_path / "factorial.csv")) == 4 * (2 + len(METRICS) + 2)
+
+
+def test_the_shipped_factorial_runs_the_failure_policy_on_its_slice_only():
+    """experiments/factorial.yaml: every point model in every cell, the brake variants at N = 16
+    only, the same movements everywhere (the paper scene's calibrated ones), no margin above a
+    scene's start clearance (the plan refuses one)."""
+    from collections import Counter
+
+    from igtbench.defaults import EXPERIMENTS_DIR
+    from igtbench.experiments.ablation import plan
+
+    p = plan(EXPERIMENTS_DIR / "factorial.yaml", count=2)
+    per_variant = Counter((k["variant"], k["N"]) for k in p.keys)
+    assert {n for v, n in per_variant if v.endswith("_brake")} == {16}
+    assert {n for v, n in per_variant if v == "hull_current"} == {4, 8, 16, 30}
+    assert len(p.keys) == 2 * 2 * (4 * 2 * 5 + 2 * 2) and set(per_variant.values()) == {2 * 2 * 2}
+    assert p.cfg.versus() == {"link_current_future_brake": "link_current_future"}
+    assert {len(m["segments_rad_s"]) for m in p.movements} == {4}
+    assert {m["segment_duration_s"] for m in p.movements} == {4.0}
