@@ -7,7 +7,8 @@ one problem definition:
 
 - fused (the default): linearisation, QP assembly and solve in one CasADi function, through
   buffers bound once, so no matrix crosses into Python; a fallback solver takes a QP the main
-  one fails on;
+  one fails on. The linearisation and assembly are compiled C where a compiler is found
+  (:mod:`igtbench.control.jit`; same numbers, bit for bit), interpreted otherwise;
 - reference (``fast=False``): the QP expanded symbolically, returned to Python, then solved
   (it times build and solve apart, and can record every QP);
 - NLP (``formulation: nlp``): the nonlinear MPC solved by IPOPT.
@@ -22,6 +23,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
+from igtbench.control.jit import compiled
 from igtbench.control.problem import MPCParams, MPCProblem, PointPrediction, PointSet
 from igtbench.control.qp import bind_buffers, make_qp, quiet_stdout
 from igtbench.model.robot import Robot
@@ -100,6 +102,7 @@ class MPCCore:
         G_adj = prob.distance_jacobian_sym(Ubar, qs, points, nrm) if M else G
         self._lin = ca.Function("linearise", [Ubar, *params_in], [res, E, dist, G_adj], {"cse": True})
         self._param_shapes = [x.sparsity().shape for x in params_in]
+        self._matrices, self.compiled = compiled(self._matrices_function())
         self.reset()
         if p.formulation == "nlp":
             self._build_nlp(Ubar, params_in, res, dist, lba, uba)
@@ -156,23 +159,32 @@ class MPCCore:
         self._fallback_buf: tuple | None = None
         self._qp(h=ca.DM.eye(self.n_var), lbx=-1.0, ubx=1.0, lba=-1.0, uba=1.0)
 
-    def _fused_function(self, solver: str) -> ca.Function:
-        """One MX function: SX linearisation (shared subexpressions), then the QP's products as
-        sparse matrix operations and the QP solve, all inside CasADi. The solver is created with
-        the matrices' own sparsity: it receives the same numbers as a dense one, in about half
-        the time (bench)."""
+    def _matrices_function(self) -> ca.Function:
+        """The QP's matrices and bounds from the linearisation point and the step's inputs: the
+        SX linearisation (shared subexpressions), then the QP's products as sparse matrix
+        operations (MX); the part of the fused step that :func:`compiled` can compile."""
         prob = self.problem
         ub = ca.MX.sym("Ubar", self.n_u * self.params.N)
         pars = [ca.MX.sym(f"p{i}", *shape) for i, shape in enumerate(self._param_shapes)]
         q0, xd, uref, ulast, ulast2, P0, nrm, d0, dlb = pars
-        ubx = ca.MX.sym("ubx", self.n_var)
-        x0 = ca.MX.sym("x0", self.n_var)
-        lam_x0 = ca.MX.sym("lam_x0", self.n_var)
-        lam_a0 = ca.MX.sym("lam_a0", self.n_con)
         r, Em, dm, Gm = self._lin(ub, *pars)
         H, g = prob.cost(r, Em, ub, uref)
         A = prob.constraint_matrix(Gm)
         lba, uba = prob.constraint_bounds(q0, ulast, ulast2, dlb, dm, Gm, ub)
+        return ca.Function("qp_matrices", [ub, *pars], [H, g, A, lba, uba])
+
+    def _fused_function(self, solver: str) -> ca.Function:
+        """One MX function: the QP's matrices (:meth:`_matrices_function`, compiled or not) and
+        the QP solve, all inside CasADi. The solver is created with the matrices' own sparsity:
+        it receives the same numbers as a dense one, in about half the time (bench)."""
+        prob = self.problem
+        ub = ca.MX.sym("Ubar", self.n_u * self.params.N)
+        pars = [ca.MX.sym(f"p{i}", *shape) for i, shape in enumerate(self._param_shapes)]
+        ubx = ca.MX.sym("ubx", self.n_var)
+        x0 = ca.MX.sym("x0", self.n_var)
+        lam_x0 = ca.MX.sym("lam_x0", self.n_var)
+        lam_a0 = ca.MX.sym("lam_a0", self.n_con)
+        H, g, A, lba, uba = self._matrices(ub, *pars)
         self.h_sparsity, self.a_sparsity = H.sparsity(), A.sparsity()
         qp = make_qp(f"mpc_qp_fused_{solver}", solver, self.h_sparsity, self.a_sparsity)
         sol = qp(h=H, g=g, a=A, lba=lba, uba=uba, lbx=ca.DM(prob.lbx), ubx=ubx, x0=x0,

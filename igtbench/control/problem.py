@@ -206,10 +206,12 @@ class MPCProblem:
 class PointPrediction:
     """The linear distance model alone (Eq. 4/5 along Eq. 14): the distance every tracked point
     is predicted to have at steps i = 1..N under a plan. The MPC constrains these; Fig. 5 scores
-    them against the true distances. Cheap to build (one SX function, no QP), so a point model
-    can be replayed on any plans without an MPC."""
+    them against the true distances. Cheap to build (one SX function, no QP, compiled where a
+    compiler is found: :mod:`igtbench.control.jit`), so a point model can be replayed on any plans
+    without an MPC."""
 
     def __init__(self, problem: MPCProblem) -> None:
+        from igtbench.control.jit import compiled
         from igtbench.control.qp import bind_buffers
 
         self.problem = problem
@@ -224,7 +226,7 @@ class PointPrediction:
             d0[m] + ca.dot(nrm[3 * m: 3 * m + 3], points[m][i] - points[m][0])
             for i in range(1, N + 1) for m in range(M)
         ]) if M else ca.SX(0, 1)
-        self._function = ca.Function("predict", [U, q0, P0, nrm, d0], [dist, ca.horzcat(*qs)])
+        self._function, self.compiled = compiled(ca.Function("predict", [U, q0, P0, nrm, d0], [dist, ca.horzcat(*qs)]))
         self._buffers = bind_buffers(self._function)
 
     def __call__(self, q: np.ndarray, plan: np.ndarray, points: PointSet) -> tuple[np.ndarray, np.ndarray]:
