@@ -20,12 +20,19 @@ def test_bench_quick_fast_path_equals_reference(tmp_path: Path, monkeypatch, cap
     res = json.loads((out / "bench.json").read_text())
     assert set(res["controllers"]) == {"baseline", "predictive"}
     for name, r in res["controllers"].items():
-        # The fused step and the reference QP path drive the robot the same way.
+        # The fused step and the reference QP path drive the robot the same way; the compiled
+        # functions give the interpreted numbers.
         assert r["fast_vs_reference_max_abs_dq_rad"] < 1e-9, name
-        for part in ("step", "reference_step", "ipopt_step", "qp_solve_only", "distance_queries_only", "floor"):
+        assert r["compiled_vs_interpreted_max_abs_dq_rad"] <= 1e-12, name
+        for part in ("step", "step_interpreted", "reference_step", "ipopt_step", "qp_solve_only",
+                     "distance_queries_only", "floor"):
             assert r[part]["n"] > 0 and r[part]["median_ms"] > 0.0, (name, part)
-    assert sorted(map(int, res["scaling_N"]["baseline"])) == [8, 16]
-    assert len(res["scaling_hulls"]["predictive"]) == 2
+    for key in ("scaling_N", "scaling_N_interpreted"):
+        assert sorted(map(int, res[key]["baseline"])) == [8, 16]
+    for key in ("scaling_hulls", "scaling_hulls_interpreted"):
+        assert len(res[key]["predictive"]) == 2
+    for solvers in res["qp_solvers"]["baseline"].values():
+        assert "qpoases" in solvers and all(r["qps"] > 0 for r in solvers.values())
     text = (out / "bench.md").read_text()
-    for heading in ("Where the step goes", "Breakdown", "against the horizon N", "number of robot hulls"):
+    for heading in ("Where the step goes", "Breakdown", "against the horizon N", "number of robot hulls", "QP solvers"):
         assert heading in text

@@ -3,12 +3,16 @@
 Everything is measured in one run on the same machine and the same problems, so the ratios
 are meaningful even on a noisy, shared machine; medians and percentiles, never single runs.
 
-- step: the controllers as used everywhere (fused CasADi QP step), N = 16;
+- step: the controllers as used everywhere (fused CasADi QP step), N = 16, with the linearisation
+  and QP assembly compiled (:mod:`igtbench.control.jit`) and interpreted, side by side on the
+  same movements;
 - breakdown: the same runs through the reference path, which times the QP build apart;
 - ipopt: the same MPC as a full NLP solved by IPOPT (``formulation: nlp``);
 - floor: the QP solve alone on the recorded QP matrices (a solver of the same kind and sparsity),
   plus the same distance queries alone, on the same movements as the step;
-- scaling: median step for N in {8, 16, 24, 32} and for C-arcs cut into more hulls.
+- scaling: median step for N in {8, 16, 32} and for C-arcs cut into more hulls, both paths;
+- QP solvers: HPIPM and FATROP against qpOASES on the QPs recorded at each N
+  (:mod:`igtbench.report.bench_qp`).
 """
 
 from __future__ import annotations
@@ -21,6 +25,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
+from igtbench.control import jit
 from igtbench.control.controllers import MPCController
 from igtbench.control.qp import bind_buffers
 from igtbench.control.registry import BUILT_IN, load_params, make_controller
@@ -36,6 +41,7 @@ from igtbench.model.config import (
 from igtbench.model.robot import Robot
 from igtbench.model.scenario import Scenario
 from igtbench.model.world import World, build_world, load_world
+from igtbench.report.bench_qp import TOLERANCE, compare_on, record_qps
 from igtbench.report.tables import Table
 from igtbench.sim.movements import Movement, generate_movements
 from igtbench.sim.simulator import Trajectory, simulate
@@ -87,6 +93,34 @@ def _mpc(world: World, name: str, **overrides: Any) -> MPCController:
 def _runs(world: World, name: str, movements: list[Movement], **overrides: Any) -> tuple[list[Trajectory], Any]:
     ctrl = _mpc(world, name, **overrides)
     return [simulate(world, ctrl, m) for m in movements], ctrl
+
+
+def _pair(world: World, name: str, **overrides: Any) -> tuple[MPCController, MPCController]:
+    """The controller ``name`` with compiled functions (where a compiler is found) and without."""
+    with jit.forced(True):
+        compiled = _mpc(world, name, **overrides)
+    with jit.forced(False):
+        interpreted = _mpc(world, name, **overrides)
+    return compiled, interpreted
+
+
+def _side_by_side(world: World, ctrls: tuple[MPCController, MPCController],
+                  movements: list[Movement]) -> tuple[list[Trajectory], list[Trajectory]]:
+    """Both controllers on every movement in turn, the order alternating, so that the machine's
+    noise hits both alike."""
+    runs: tuple[list[Trajectory], list[Trajectory]] = ([], [])
+    for k, movement in enumerate(movements):
+        for i in ((0, 1) if k % 2 == 0 else (1, 0)):
+            runs[i].append(simulate(world, ctrls[i], movement))
+    return runs
+
+
+def _median_step(trajs: list[Trajectory]) -> float:
+    return float(np.median(np.concatenate([t.step_ms for t in trajs])))
+
+
+def _max_dq(a: list[Trajectory], b: list[Trajectory]) -> float:
+    return max(float(np.abs(x.q - y.q).max()) for x, y in zip(a, b, strict=True))
 
 
 def _floor(world: World, ctrl: MPCController, movements: list[Movement]) -> dict[str, Any]:
@@ -162,92 +196,142 @@ def run_bench(quick: bool = False, say: Callable[[str], None] = print) -> dict[s
     if quick:
         movements = [_truncate(movements[0], 40)]
     out: dict[str, Any] = {"quick": quick, "movements": count, "seed": 11, "controllers": {}}
-    controllers: dict[str, MPCController] = {}  # N = 16 on the default robot, reused below
+    controllers: dict[str, tuple[MPCController, MPCController]] = {}  # N = 16, default robot: reused below
     for name in CONTROLLERS:
-        say(f"{name}: fast path, reference path, IPOPT NLP, floor ...")
-        fast, ctrl = _runs(world, name, movements)
-        controllers[name] = ctrl
+        say(f"{name}: compiled and interpreted fast path, reference path, IPOPT NLP, floor ...")
+        pair = _pair(world, name)
+        ctrl = pair[0]
+        controllers[name] = pair
+        fast, plain = _side_by_side(world, pair, movements)
         ctrl.core.fast = False  # the same controller on its reference path (a fresh build costs seconds)
         ref = [simulate(world, ctrl, m) for m in movements]
         nlp, _ = _runs(world, name, [_truncate(movements[0], steps_nlp)], formulation="nlp")
         floor = _floor(world, ctrl, movements)
         step = np.concatenate([t.step_ms for t in fast])
+        plain_step = np.concatenate([t.step_ms for t in plain])
         parts = np.vstack([t.timings_ms for t in ref])
         fast_parts = np.median(np.vstack([t.timings_ms for t in fast]), axis=0)
-        same = max(float(np.abs(a.q - b.q).max()) for a, b in zip(fast, ref, strict=False))
+        plain_parts = np.median(np.vstack([t.timings_ms for t in plain]), axis=0)
         ipopt_step = np.concatenate([t.step_ms for t in nlp])
         out["controllers"][name] = {
+            "compiled": ctrl.core.compiled,
             "step": _stats(step),
+            "step_interpreted": _stats(plain_step),
             "reference_step": _stats(np.concatenate([t.step_ms for t in ref])),
             "breakdown_median_ms": dict(zip(("distances", "alg_1_3", "qp_build", "qp_solve"),
                                             np.median(parts, axis=0).tolist(), strict=True)),
             "fast_breakdown_median_ms": {"distances": float(fast_parts[0]), "alg_1_3": float(fast_parts[1]),
                                          "fused_qp": float(fast_parts[3])},
-            "fast_vs_reference_max_abs_dq_rad": same,
+            "fast_breakdown_interpreted_median_ms": {"distances": float(plain_parts[0]),
+                                                     "alg_1_3": float(plain_parts[1]), "fused_qp": float(plain_parts[3])},
+            "fast_vs_reference_max_abs_dq_rad": _max_dq(fast, ref),
+            "compiled_vs_interpreted_max_abs_dq_rad": _max_dq(fast, plain),
+            "qp_fallback_steps": int(sum(t.qp_fallbacks for t in fast)),
+            "qp_rows": int(ctrl.core.n_con),
             "ipopt_step": _stats(ipopt_step),
             **floor,
             "ratio_step_to_ipopt": float(np.median(step) / np.median(ipopt_step)),
             "ratio_step_to_floor": float(np.median(step) / floor["floor"]["median_ms"]),
+            "ratio_interpreted_step_to_floor": float(np.median(plain_step) / floor["floor"]["median_ms"]),
         }
-    say("scaling with N ...")
+    say("scaling with N, and the QP solvers on the same QPs ...")
     scale_n: dict[str, dict[int, float]] = {c: {} for c in CONTROLLERS}
+    scale_n_plain: dict[str, dict[int, float]] = {c: {} for c in CONTROLLERS}
+    qp_solvers: dict[str, dict[int, Any]] = {c: {} for c in CONTROLLERS}
     short = [_truncate(movements[0], 20 if quick else 50)]
-    for n in (8, 16) if quick else (8, 16, 24, 32):
+    for n in (8, 16) if quick else (8, 16, 32):
         for name in CONTROLLERS:
-            trajs = ([simulate(world, controllers[name], m) for m in short] if n == controllers[name].params.N
-                     else _runs(world, name, short, N=n)[0])
-            scale_n[name][n] = float(np.median(np.concatenate([t.step_ms for t in trajs])))
-    out["scaling_N"] = scale_n
+            pair = controllers[name] if n == controllers[name][0].params.N else _pair(world, name, N=n)
+            fast, plain = _side_by_side(world, pair, short)
+            scale_n[name][n], scale_n_plain[name][n] = _median_step(fast), _median_step(plain)
+            if not quick or n == 8:
+                qps = record_qps(world, pair[0], short[0])
+                qp_solvers[name][n] = compare_on(qps[:5] if quick else qps, pair[0].core.n_var, pair[0].core.n_con)
+    out["scaling_N"], out["scaling_N_interpreted"], out["qp_solvers"] = scale_n, scale_n_plain, qp_solvers
+    out["qp_solver_tolerance"] = TOLERANCE
     say("scaling with the number of hulls ...")
     spec = load_robot_spec(BENCH_ROBOT)
     scenario = Scenario.from_file(BENCH_SCENARIO)
     scale_h: dict[str, dict[int, float]] = {c: {} for c in CONTROLLERS}
+    scale_h_plain: dict[str, dict[int, float]] = {c: {} for c in CONTROLLERS}
     for segments in (10, 20) if quick else (10, 20, 40):
         w = build_world(Robot(carc_variant(spec, segments)), scenario)
         same_robot = len(w.robot.hulls) == len(world.robot.hulls)  # the default C-arc: reuse its controllers
         for name in CONTROLLERS:
-            trajs = ([simulate(world, controllers[name], m) for m in short] if same_robot else _runs(w, name, short)[0])
-            scale_h[name][len(w.robot.hulls)] = float(np.median(np.concatenate([t.step_ms for t in trajs])))
-    out["scaling_hulls"] = scale_h
+            pair = controllers[name] if same_robot else _pair(w, name)
+            fast, plain = _side_by_side(world if same_robot else w, pair, short)
+            scale_h[name][len(w.robot.hulls)], scale_h_plain[name][len(w.robot.hulls)] = _median_step(fast), _median_step(plain)
+    out["scaling_hulls"], out["scaling_hulls_interpreted"] = scale_h, scale_h_plain
+    out["jit"] = {"compiler": Path(cc).name if (cc := jit.find_compiler()) else None, "flags": " ".join(jit.CFLAGS),
+                  "compiled": all(pair[0].core.compiled for pair in controllers.values())}
     out["versions"] = {"casadi": ca.CasadiMeta.version()}
     return out
 
 
+def _scaling_table(res: dict[str, Any], key: str, label: Callable[[int], str]) -> Table:
+    """Median step per controller and size, compiled and interpreted rows side by side."""
+    sizes = sorted(next(iter(res[key].values())), key=int)
+    table = Table(["controller", "path", *[label(int(n)) for n in sizes]])
+    for name, d in res[key].items():
+        table.add(name, "compiled", *[f"{d[n]:.3f}" for n in sizes])
+        table.add(name, "interpreted", *[f"{res[key + '_interpreted'][name][n]:.3f}" for n in sizes])
+    return table
+
+
+def _solver_table(res: dict[str, Any]) -> Table:
+    """HPIPM and FATROP against qpOASES per controller and N: median solve and the largest
+    difference of the solutions."""
+    table = Table(["controller", "N", "solver", "QPs", "solved", "median solve", "max abs diff to qpOASES",
+                   f"same (<= {res['qp_solver_tolerance']:g})"])
+    for name, by_n in res["qp_solvers"].items():
+        for n, solvers in sorted(by_n.items(), key=lambda kv: int(kv[0])):
+            for solver, r in solvers.items():
+                diff = r["max_abs_diff_to_qpoases"]
+                same = "" if solver == "qpoases" else ("yes" if diff <= res["qp_solver_tolerance"] else "no")
+                table.add(name, str(n), solver, str(r["qps"]), str(r["solved"]), f"{r['median_ms']:.3f}",
+                          "" if solver == "qpoases" else f"{diff:.1e}", same)
+    return table
+
+
 def bench_markdown(res: dict[str, Any]) -> str:
     ctrls = res["controllers"]
-    step = Table(["controller", "step median", "p95", "p99", "IPOPT NLP step", "floor (QP solve + queries)",
-                  "step / IPOPT", "step / floor"])
+    step = Table(["controller", "step median", "interpreted", "p95", "p99", "IPOPT NLP step",
+                  "floor (QP solve + queries)", "step / IPOPT", "step / floor", "interpreted / floor"])
     for name, r in ctrls.items():
-        step.add(name, f"{r['step']['median_ms']:.3f}", f"{r['step']['p95_ms']:.3f}", f"{r['step']['p99_ms']:.3f}",
-                 f"{r['ipopt_step']['median_ms']:.1f}", f"{r['floor']['median_ms']:.3f}",
-                 f"{r['ratio_step_to_ipopt']:.4f}", f"{r['ratio_step_to_floor']:.2f}")
-    fast = Table(["controller", "distances", "Alg. 1-3", "fused linearisation + QP build + solve", "step"])
+        step.add(name, f"{r['step']['median_ms']:.3f}", f"{r['step_interpreted']['median_ms']:.3f}",
+                 f"{r['step']['p95_ms']:.3f}", f"{r['step']['p99_ms']:.3f}", f"{r['ipopt_step']['median_ms']:.1f}",
+                 f"{r['floor']['median_ms']:.3f}", f"{r['ratio_step_to_ipopt']:.4f}", f"{r['ratio_step_to_floor']:.2f}",
+                 f"{r['ratio_interpreted_step_to_floor']:.2f}")
+    fast = Table(["controller", "path", "distances", "Alg. 1-3", "fused linearisation + QP build + solve", "step"])
     for name, r in ctrls.items():
-        b = r["fast_breakdown_median_ms"]
-        fast.add(name, f"{b['distances']:.3f}", f"{b['alg_1_3']:.3f}", f"{b['fused_qp']:.3f}", f"{r['step']['median_ms']:.3f}")
+        for path, b, st in (("compiled", r["fast_breakdown_median_ms"], r["step"]),
+                            ("interpreted", r["fast_breakdown_interpreted_median_ms"], r["step_interpreted"])):
+            fast.add(name, path, f"{b['distances']:.3f}", f"{b['alg_1_3']:.3f}", f"{b['fused_qp']:.3f}",
+                     f"{st['median_ms']:.3f}")
     ref = Table(["controller", "distances", "Alg. 1-3", "QP build", "QP solve", "QP solve alone", "queries alone",
-                 "fast == reference (max abs dq)"])
+                 "fast == reference (max abs dq)", "compiled == interpreted (max abs dq)"])
     for name, r in ctrls.items():
         b = r["breakdown_median_ms"]
         ref.add(name, f"{b['distances']:.3f}", f"{b['alg_1_3']:.3f}", f"{b['qp_build']:.3f}", f"{b['qp_solve']:.3f}",
                 f"{r['qp_solve_only']['median_ms']:.3f}", f"{r['distance_queries_only']['median_ms']:.3f}",
-                f"{r['fast_vs_reference_max_abs_dq_rad']:.1e}")
-    ns = sorted(next(iter(res["scaling_N"].values())))
-    by_n = Table(["controller", *[f"N = {n}" for n in ns]])
-    for name, d in res["scaling_N"].items():
-        by_n.add(name, *[f"{d[n]:.3f}" for n in ns])
-    hs = sorted(next(iter(res["scaling_hulls"].values())))
-    by_h = Table(["controller", *[f"{h} hulls" for h in hs]])
-    for name, d in res["scaling_hulls"].items():
-        by_h.add(name, *[f"{d[h]:.3f}" for h in hs])
+                f"{r['fast_vs_reference_max_abs_dq_rad']:.1e}", f"{r['compiled_vs_interpreted_max_abs_dq_rad']:.1e}")
+    j = res["jit"]
+    compiled_note = (f"compiled with {j['compiler']} {j['flags']}" if j["compiled"]
+                     else "no compiled path on this machine: both columns are the interpreted path")
     parts = [
         "# igtbench bench\n\n"
         f"Both controllers at N = 16 on {res['movements']} movement(s) (seed {res['seed']}), paper parameters, "
-        "the table-only scene; all figures from one run on this machine, in ms.\n\n" + step.markdown(),
+        "the table-only scene; all figures from one run on this machine, in ms. \"compiled\": the linearisation "
+        f"and QP assembly as C ({compiled_note}); \"interpreted\": CasADi's virtual machine (IGTBENCH_JIT=0), "
+        "run side by side on the same movements.\n\n" + step.markdown(),
         "Where the step goes (medians per step, ms; the rest is bookkeeping between the parts):\n\n" + fast.markdown(),
         "Breakdown (reference path, medians per step, ms):\n\n" + ref.markdown(),
-        "Median step [ms] against the horizon N:\n\n" + by_n.markdown(),
-        "Median step [ms] against the number of robot hulls (C-arc cut finer), N = 16:\n\n" + by_h.markdown(),
+        "Median step [ms] against the horizon N:\n\n" + _scaling_table(res, "scaling_N", lambda n: f"N = {n}").markdown(),
+        "Median step [ms] against the number of robot hulls (C-arc cut finer), N = 16:\n\n"
+        + _scaling_table(res, "scaling_hulls", lambda h: f"{h} hulls").markdown(),
+        "QP solvers on the same recorded QPs (the condensed QP as one stage for HPIPM and FATROP, which cannot "
+        "split it into stages; qpOASES hot-started as in the run, the others cold; solve times in ms):\n\n"
+        + _solver_table(res).markdown(),
     ]
     return "\n".join(parts)
 
