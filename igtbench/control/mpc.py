@@ -7,7 +7,8 @@ one problem definition:
 
 - fused (the default): linearisation, QP assembly and solve in one CasADi function, through
   buffers bound once, so no matrix crosses into Python; a fallback solver takes a QP the main
-  one fails on;
+  one fails on. With ``IGTBENCH_JIT=1`` the linearisation is compiled C
+  (:mod:`igtbench.control.jit`; same numbers, bit for bit);
 - reference (``fast=False``): the QP expanded symbolically, returned to Python, then solved
   (it times build and solve apart, and can record every QP);
 - NLP (``formulation: nlp``): the nonlinear MPC solved by IPOPT.
@@ -22,6 +23,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
+from igtbench.control.jit import compiled, jit_requested
 from igtbench.control.problem import MPCParams, MPCProblem, PointPrediction, PointSet
 from igtbench.control.qp import bind_buffers, make_qp, quiet_stdout
 from igtbench.model.robot import Robot
@@ -35,6 +37,7 @@ class Linearisation:
     every call, does not rebuild it (the largest part of an MPC's set-up)."""
 
     function: ca.Function  # Ubar, q0, xd, uref, ulast, ulast2, P0, nrm, d0, dlb -> res, E, dist, G
+    compiled: bool  # ``function`` is compiled C (igtbench.control.jit), not interpreted
     prediction: PointPrediction
     param_shapes: list[tuple[int, int]]
     symbols: tuple[ca.SX, list[ca.SX], ca.SX, ca.SX, ca.SX, ca.SX]  # Ubar, params_in, res, E, dist, G (reference, NLP)
@@ -45,7 +48,7 @@ LINEARISATION_CACHE_SIZE = 8  # structures kept per process (a tune with N free 
 
 
 def _structure_key(robot: Robot, point_links: np.ndarray, params: MPCParams) -> tuple:
-    return (id(robot), tuple(int(v) for v in point_links), params.N, params.ts_s, params.Q)
+    return (id(robot), tuple(int(v) for v in point_links), params.N, params.ts_s, params.Q, jit_requested())
 
 
 def linearisation(robot: Robot, problem: MPCProblem) -> Linearisation:
@@ -93,8 +96,8 @@ def _build_linearisation(robot: Robot, prob: MPCProblem) -> Linearisation:
     ]) if M else ca.SX(0, 1)
     G = ca.jacobian(dist, Ubar) if M else ca.SX(0, nu * N)
     G_adj = prob.distance_jacobian_sym(Ubar, qs, points, nrm) if M else G
-    function = ca.Function("linearise", [Ubar, *params_in], [res, E, dist, G_adj], {"cse": True})
-    return Linearisation(function, PointPrediction(prob), [x.sparsity().shape for x in params_in],
+    function, is_compiled = compiled(ca.Function("linearise", [Ubar, *params_in], [res, E, dist, G_adj], {"cse": True}))
+    return Linearisation(function, is_compiled, PointPrediction(prob), [x.sparsity().shape for x in params_in],
                          (Ubar, params_in, res, E, dist, G))
 
 
@@ -136,6 +139,7 @@ class MPCCore:
         step is built by :meth:`reset`, the reference QP's data on first use."""
         lin = linearisation(self.robot, self.problem)
         self._lin = lin.function
+        self.compiled = lin.compiled
         self.prediction = lin.prediction
         self._param_shapes = lin.param_shapes
         self._symbols = lin.symbols
