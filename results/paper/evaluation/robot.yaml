@@ -1,4 +1,4 @@
-# resolved copy of configs/robot/carm.yaml (sha256 b21e14ee91f8ae4bae765c68dbf8b8d400ea94d9848bb57ab077aa4aff964410), kept with the run
+# resolved copy of configs/robot/carm.yaml (sha256 cfb7bc30ca45acc7a044e9ded8bff01bda93d3e0ad9b2074fefa7a4734390f01), kept with the run
 name: azurion_like_carm
 end_effector: detector
 source_image_distance:
@@ -11,7 +11,7 @@ source_image_distance:
   range_m:
   - 0.89
   - 1.195
-  value_m: 0.93
+  value_m: 0.985
 joints:
 - name: q1_larm
   axis:
