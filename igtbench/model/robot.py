@@ -17,6 +17,9 @@ import numpy as np
 from igtbench.model.config import DEFAULT_ROBOT, ConfigError, RobotSpec, load_robot_spec
 from igtbench.model.geometry import HullMesh, convex_hull, shape_vertices
 
+# world_axes_sym's last answer: (robot, the SX q it was asked for, (axes, origins)).
+_AXES_MEMO: tuple[Robot, ca.SX, tuple[tuple[ca.SX, ...], tuple[ca.SX, ...]]] | None = None
+
 
 def _skew(a: np.ndarray) -> np.ndarray:
     return np.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]])
@@ -164,9 +167,19 @@ class Robot:
         return frames
 
     def world_axes_sym(self, q: ca.SX) -> tuple[list[ca.SX], list[ca.SX]]:
+        """Symbolic joint axes and joint origins in world coordinates at ``q``.
+
+        The answer for the last ``q`` object is kept: a horizon's prediction asks for the same
+        step's axes once per tracked point, and sharing them (rather than building the same
+        expressions again) makes a controller's build faster with the same numbers."""
+        global _AXES_MEMO
+        if _AXES_MEMO is not None and _AXES_MEMO[0] is self and _AXES_MEMO[1] is q:
+            kept_axes, kept_points = _AXES_MEMO[2]
+            return list(kept_axes), list(kept_points)
         frames = self.joint_frames_sym(q)
         axes = [ca.mtimes(frames[j][0], ca.DM(self.axes[j])) for j in range(self.n_joints)]
         points = [ca.mtimes(frames[j][0], ca.DM(self.origins[j])) + frames[j][1] for j in range(self.n_joints)]
+        _AXES_MEMO = (self, q, (tuple(axes), tuple(points)))
         return axes, points
 
     def jacobian_sym(self, q: ca.SX) -> ca.SX:
