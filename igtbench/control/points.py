@@ -32,6 +32,8 @@ from igtbench.model.world import World
 
 log = logging.getLogger(__name__)
 
+REPLAY_BATCH_CONFIGS = 128  # configurations per batched query of select_along (each answer is as alone)
+
 
 
 class PointSelection:
@@ -65,6 +67,31 @@ class PointSelection:
         if not self.future_steps:
             return self._current_only(q, timings)
         return self._with_future(q, plan_shifted, timings)
+
+    def select_along(self, qs: np.ndarray, plans_shifted: np.ndarray) -> list[PointSet]:
+        """:meth:`select` at every ``qs[k]`` in turn (plans ``plans_shifted[k]``), from a reset
+        state, with the same answers; the distance queries, which do not depend on Alg. 3's state,
+        go in a few batched calls (a replay of a whole run, for Fig. 5)."""
+        self.reset()
+        found: list[list[tuple[HullDistances, np.ndarray]]] = []
+        per = 1 + len(self.future_steps)
+        steps = max(1, REPLAY_BATCH_CONFIGS // per)
+        for start in range(0, len(qs), steps):
+            configs = np.vstack([self._configs(q, plan) for q, plan in
+                                 zip(qs[start:start + steps], plans_shifted[start:start + steps], strict=True)])
+            answers = self._at(configs)
+            found.extend(answers[i:i + per] for i in range(0, len(answers), per))
+        timings = StepTimings()
+        if not self.future_steps:
+            return [PointSet(hd.robot_point, hd.distance_m, hd.normal) for (hd, _), in found]
+        return [self._with_future(q, plan, timings, f) for q, plan, f in zip(qs, plans_shifted, found, strict=True)]
+
+    def _configs(self, q: np.ndarray, plan_shifted: np.ndarray) -> np.ndarray:
+        """The configurations of one step's queries: x(k), then every x_{n_i|k} along the plan."""
+        if not self.future_steps:
+            return np.asarray(q, dtype=float)[None]
+        q_plan = q + self.params.ts_s * np.cumsum(plan_shifted, axis=0)  # x_{i|k}, i = 1..N (Alg. 1 line 3)
+        return np.vstack([q[None], q_plan[np.asarray(self.future_steps) - 1]])
 
     # ------------------------------------------------------------------ current points only
 
@@ -104,13 +131,14 @@ class PointSelection:
             log.debug("body %d: shrinking failed (%s); using the witness point", body, exc)
             return witness
 
-    def _with_future(self, q: np.ndarray, plan_shifted: np.ndarray, timings: StepTimings) -> PointSet:
+    def _with_future(self, q: np.ndarray, plan_shifted: np.ndarray, timings: StepTimings,
+                     found: list[tuple[HullDistances, np.ndarray]] | None = None) -> PointSet:
+        """Alg. 1-3 at ``q``; ``found``: this step's answers at :meth:`_configs`, if already queried."""
         n = self.n_current_points
         t_start = time.perf_counter()
-        q_plan = q + self.params.ts_s * np.cumsum(plan_shifted, axis=0)  # x_{i|k}, i = 1..N (Alg. 1 line 3)
-        configs = np.vstack([q[None], q_plan[np.asarray(self.future_steps) - 1]])
+        configs = self._configs(q, plan_shifted)
         t0 = time.perf_counter()
-        (now, poses_now), *futures = self._at(configs)  # x(k) and every x_{n_i|k}
+        (now, poses_now), *futures = self._at(configs) if found is None else found  # x(k) and every x_{n_i|k}
         t_query = time.perf_counter() - t0
         current_link = to_link(poses_now, now.robot_point)
         p_hat = np.empty((len(futures) * n, 3))

@@ -21,7 +21,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from igtbench.control.controllers import ControllerParams, StepTimings, shift_plan
+from igtbench.control.controllers import ControllerParams
 from igtbench.control.points import PointModel
 from igtbench.defaults import SAMPLE_TIME_S
 from igtbench.model.world import World
@@ -41,28 +41,34 @@ TRUE_DISTANCE_BATCH = 128  # configurations per batched query (each one's answer
 
 def true_plan_distances(world: World, traj: Trajectory) -> np.ndarray:
     """(K, N): the true minimum distance at q_{i|k}, i = 1..N, following step k's plan from q_k;
-    all K * N poses in a few batched queries."""
+    all K * N poses in a few batched queries. Where q_{1|k} is the simulated q_{k+1} (the plan's
+    first input was applied), the simulator's distance there is taken instead of asked again."""
     K, N, nu = traj.plans.shape
-    poses = (traj.q[:K, None, :] + traj.ts_s * np.cumsum(traj.plans, axis=1)).reshape(-1, nu)
-    out = np.concatenate([world.distances.min_distances_at(poses[i:i + TRUE_DISTANCE_BATCH])
-                          for i in range(0, len(poses), TRUE_DISTANCE_BATCH)])
-    return out.reshape(K, N)
+    poses = traj.q[:K, None, :] + traj.ts_s * np.cumsum(traj.plans, axis=1)  # (K, N, nu)
+    out = np.empty((K, N))
+    known = np.zeros((K, N), dtype=bool)
+    known[:, 0] = (poses[:, 0] == traj.q[1:K + 1]).all(axis=1)
+    out[:, 0][known[:, 0]] = traj.distance_m[1:K + 1][known[:, 0]]
+    todo = poses[~known]
+    if len(todo):
+        out[~known] = np.concatenate([world.distances.min_distances_at(todo[i:i + TRUE_DISTANCE_BATCH])
+                                      for i in range(0, len(todo), TRUE_DISTANCE_BATCH)])
+    return out
 
 
 def replayed_predictions(model: PointModel, traj: Trajectory) -> np.ndarray:
-    """(K, N): ``model``'s predicted minimum distance along ``traj``'s plans (its N must be the plans')."""
+    """(K, N): ``model``'s predicted minimum distance along ``traj``'s plans (its N must be the
+    plans'); its points selected along the run as it would have (Alg. 3's state carried from step
+    to step, the future pose found by this run's previous plan), in batched queries."""
     K, N, nu = traj.plans.shape
     if model.horizon != N:
         raise ValueError(f"point model has N = {model.horizon}, the plans N = {N}")
-    model.selection.reset()
+    previous = np.concatenate([np.zeros((1, N, nu)), traj.plans[:K - 1]])
+    shifted = np.concatenate([previous[:, 1:], previous[:, -1:]], axis=1)  # shift_plan of each
     out = np.empty((K, N))
-    previous = np.zeros((N, nu))
-    timings = StepTimings()
-    for k in range(K):
-        points = model.selection.select(traj.q[k], shift_plan(previous), timings)
+    for k, points in enumerate(model.selection.select_along(traj.q[:K], shifted)):
         predicted, _ = model.prediction(traj.q[k], traj.plans[k], points)
         out[k] = predicted.min(axis=1)
-        previous = traj.plans[k]
     return out
 
 
