@@ -1,13 +1,18 @@
-"""Orchestration cost, before against after, side by side in one run.
+"""Orchestration cost, before against after, side by side in one run; and Dask throughput.
 
-Three measures, each taken alternately on two git revisions (``--before`` and ``--after``, default
+Each measure is taken alternately on two git revisions (``--before`` and ``--after``, default
 HEAD, each checked out into a temporary worktree), so that both see the same machine load:
 
-- the wall time of ``igtbench reproduce --quick`` (the pipeline at its smoke-run sizes);
-- the wall time of a 5-call tune (predictive controller, 8 movements, one worker per core);
-- the evaluation's wall time per simulated step on one worker (``evaluate --count 8 --jobs 1``),
-  against the control step's own time t_c: what the loop, the metrics and the process around the
-  controller cost per step.
+- ``quick``: the wall time of ``igtbench reproduce --quick`` (the pipeline at its smoke-run sizes);
+- ``tune``: the wall time of a 5-call tune (predictive controller, 8 movements, one worker per core);
+- ``marginal``: an evaluation's marginal wall time per simulated step on one worker, Fig. 5
+  scoring on: ``evaluate --jobs 1`` at two sizes (``--small`` and ``--large`` movements, both
+  controllers), so that start-up (imports, building the controllers) cancels; beside it the mean
+  control step t_c of the large one, their ratio, and the marginal steps per second on that core.
+
+``dask`` (after tree only, not a comparison): the marginal throughput in steps/s of the same two
+evaluations on a Dask cluster on loopback (``dask scheduler`` and 1 or 2 ``dask worker``
+processes, one thread each) beside the local process pool with 1 and 2 workers.
 
 Run with ``.venv/bin/python benchmarks/bench_orchestration.py --before <rev>``; it prints medians
 over ``--repeats`` and the after/before ratios, and writes them to ``--out`` as markdown.
@@ -16,19 +21,24 @@ over ``--repeats`` and the after/before ratios, and writes them to ``--out`` as 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import os
 import shutil
+import socket
 import statistics
 import subprocess
 import sys
 import tempfile
 import time
+from collections.abc import Iterator
 from pathlib import Path
 
 import pandas as pd
 
 ROOT = Path(__file__).resolve().parents[1]
 LAUNCH = "import sys; from igtbench.cli import main; sys.exit(main())"
+STEPS_PER_RUN = 100  # a generated movement: 10 s at Ts = 0.1 s
+MEASURES = ("quick", "tune", "marginal", "dask")
 
 
 def igtbench(tree: Path, *args: str) -> float:
@@ -40,21 +50,87 @@ def igtbench(tree: Path, *args: str) -> float:
     return time.perf_counter() - t0
 
 
-def measure(tree: Path, scratch: Path) -> dict[str, float]:
-    """One sample of each measure on ``tree``."""
-    for sub in ("quick", "tune", "eval"):
-        shutil.rmtree(scratch / sub, ignore_errors=True)
+def evaluation(tree: Path, out: Path, count: int, *runner: str) -> tuple[float, float]:
+    """Wall seconds of ``evaluate --count count`` (both controllers) and its mean t_c [ms]."""
+    shutil.rmtree(out, ignore_errors=True)
+    wall = igtbench(tree, "evaluate", "--count", str(count), "--out", str(out), *runner)
+    return wall, float(pd.read_csv(out / "metrics.csv")["t_c_ms"].mean())
+
+
+def marginal(tree: Path, scratch: Path, small: int, large: int, *runner: str) -> dict[str, float]:
+    """Marginal wall per step between the two sizes, t_c, their ratio and steps/s."""
+    wall_s, _ = evaluation(tree, scratch / "small", small, *runner)
+    wall_l, t_c = evaluation(tree, scratch / "large", large, *runner)
+    per_step_s = (wall_l - wall_s) / (2 * STEPS_PER_RUN * (large - small))
+    return {"marginal wall per step [ms]": 1e3 * per_step_s, "t_c per step [ms]": t_c,
+            "marginal wall / t_c": 1e3 * per_step_s / t_c, "steps/s": 1.0 / per_step_s}
+
+
+def measure(tree: Path, scratch: Path, which: list[str], small: int, large: int) -> dict[str, float]:
+    """One sample of each chosen side-by-side measure on ``tree``."""
+    shutil.rmtree(scratch, ignore_errors=True)
     out: dict[str, float] = {}
-    out["reproduce --quick [s]"] = igtbench(tree, "reproduce", "--out", str(scratch / "quick"), "--quick")
-    out["tune, 5 calls [s]"] = igtbench(tree, "tune", "--controller", "predictive", "--calls", "5",
-                                        "--initial-points", "3", "--count", "8", "--out", str(scratch / "tune"))
-    wall = igtbench(tree, "evaluate", "--count", "8", "--jobs", "1", "--out", str(scratch / "eval"))
-    runs = pd.read_csv(scratch / "eval" / "metrics.csv")
-    steps = 8 * 2 * 100  # 8 movements of 10 s at Ts = 0.1 s, two controllers
-    out["evaluate: wall per step [ms]"] = 1e3 * wall / steps
-    out["evaluate: t_c per step [ms]"] = float(runs["t_c_ms"].mean())
-    out["evaluate: steps/s per core"] = steps / wall
+    if "quick" in which:
+        out["reproduce --quick [s]"] = igtbench(tree, "reproduce", "--out", str(scratch / "quick"), "--quick")
+    if "tune" in which:
+        out["tune, 5 calls [s]"] = igtbench(tree, "tune", "--controller", "predictive", "--calls", "5",
+                                            "--initial-points", "3", "--count", "8", "--out", str(scratch / "tune"))
+    if "marginal" in which:
+        m = marginal(tree, scratch, small, large, "--jobs", "1")
+        out |= {f"evaluate: {k}" if k != "steps/s" else "evaluate: steps/s per core": v for k, v in m.items()}
     return out
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+@contextlib.contextmanager
+def dask_cluster(tree: Path, workers: int, logs: Path) -> Iterator[str]:
+    """``dask scheduler`` and ``workers`` single-threaded ``dask worker`` processes on loopback
+    (the package of ``tree`` on their path); yields the scheduler's address."""
+    dask = Path(sys.executable).parent / "dask"
+    port = _free_port()
+    address = f"tcp://127.0.0.1:{port}"
+    env = dict(os.environ, PYTHONPATH=str(tree))
+    logs.mkdir(parents=True, exist_ok=True)
+    files = [open(logs / f"dask_{i}.log", "w") for i in range(1 + workers)]  # noqa: SIM115 (closed below)
+    procs = [subprocess.Popen([str(dask), "scheduler", "--host", "127.0.0.1", "--port", str(port),
+                               "--dashboard-address", ":0"], stdout=files[0], stderr=subprocess.STDOUT, cwd=tree, env=env)]
+    try:
+        for i in range(workers):
+            procs.append(subprocess.Popen([str(dask), "worker", address, "--nworkers", "1", "--nthreads", "1",
+                                           "--no-dashboard"], stdout=files[1 + i], stderr=subprocess.STDOUT,
+                                          cwd=tree, env=env))
+        from dask.distributed import Client
+
+        with Client(address, timeout="60s") as client:
+            client.wait_for_workers(workers, timeout=120)
+        yield address
+    finally:
+        for p in reversed(procs):
+            p.terminate()
+        for p in procs:
+            try:
+                p.wait(timeout=20)
+            except subprocess.TimeoutExpired:
+                p.kill()
+        for f in files:
+            f.close()
+
+
+def dask_throughput(tree: Path, scratch: Path, small: int, large: int) -> list[tuple[str, dict[str, float]]]:
+    """Marginal steps/s of the evaluation on the local pool and on loopback Dask, 1 and 2 workers."""
+    rows = []
+    for workers in (1, 2):
+        rows.append((f"local pool, {workers} worker(s)", marginal(tree, scratch, small, large, "--jobs", str(workers))))
+        with dask_cluster(tree, workers, scratch / "logs") as address:
+            rows.append((f"Dask on loopback, {workers} worker(s)",
+                         marginal(tree, scratch, small, large, "--executor", "dask", "--scheduler", address)))
+        print(rows[-2:], flush=True)
+    return rows
 
 
 def main() -> None:
@@ -62,35 +138,65 @@ def main() -> None:
     ap.add_argument("--before", required=True, help="git revision to compare against")
     ap.add_argument("--after", default="HEAD", help="git revision to measure (default HEAD)")
     ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--measures", default=",".join(MEASURES), help=f"comma-separated, of {', '.join(MEASURES)}")
+    ap.add_argument("--small", type=int, default=4, help="movements of the small evaluation (marginal, dask)")
+    ap.add_argument("--large", type=int, default=12, help="movements of the large evaluation (marginal, dask)")
     ap.add_argument("--out", type=Path, default=ROOT / "results" / "bench" / "orchestration.md")
     args = ap.parse_args()
+    which = [m.strip() for m in args.measures.split(",") if m.strip()]
+    unknown = sorted(set(which) - set(MEASURES))
+    if unknown:
+        ap.error(f"--measures: unknown {', '.join(unknown)}")
+    side = [m for m in which if m != "dask"]
+    revs = {"before": args.before, "after": args.after}
+    samples: dict[str, list[dict[str, float]]] = {"before": [], "after": []}
+    order: list[str] = []
+    dask_rows: list[tuple[str, dict[str, float]]] = []
     with tempfile.TemporaryDirectory(prefix="igtbench-orch-") as tmp:
         trees = {"before": Path(tmp) / "before", "after": Path(tmp) / "after"}
-        revs = {"before": args.before, "after": args.after}
         for label, tree in trees.items():
             subprocess.run(["git", "-C", str(ROOT), "worktree", "add", "--detach", str(tree), revs[label]],
                            check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
         try:
-            samples: dict[str, list[dict[str, float]]] = {"before": [], "after": []}
-            for r in range(args.repeats):
+            for r in range(args.repeats if side else 0):
                 # ABBA order: whichever runs second in a pair is not always the same tree.
                 for label in (("before", "after") if r % 2 == 0 else ("after", "before")):
-                    tree = trees[label]
-                    samples[label].append(measure(tree, Path(tmp) / f"{label}-out"))
+                    samples[label].append(measure(trees[label], Path(tmp) / f"{label}-out", side, args.small,
+                                                  args.large))
+                    order.append(label)
                     print(f"repeat {r + 1}/{args.repeats} {label}: {samples[label][-1]}", flush=True)
+            if "dask" in which:
+                dask_rows = dask_throughput(trees["after"], Path(tmp) / "dask-out", args.small, args.large)
         finally:
             for tree in trees.values():
                 subprocess.run(["git", "-C", str(ROOT), "worktree", "remove", "--force", str(tree)], check=False)
     short = {label: subprocess.run(["git", "-C", str(ROOT), "rev-parse", "--short", rev], capture_output=True,
                                    text=True).stdout.strip() for label, rev in revs.items()}
     lines = [f"# Orchestration: {short['before']} (before) against {short['after']} (after)", "",
-             f"Medians over {args.repeats} repeats in ABBA order on {os.cpu_count()} cores "
-             "(`benchmarks/bench_orchestration.py`).", "",
-             "| measure | before | after | after / before |", "|---|---|---|---|"]
-    for key in samples["before"][0]:
-        b = statistics.median(s[key] for s in samples["before"])
-        a = statistics.median(s[key] for s in samples["after"])
-        lines.append(f"| {key} | {b:.3g} | {a:.3g} | {a / b:.2f} |")
+             f"`benchmarks/bench_orchestration.py --before {short['before']} --measures {','.join(which)}` on "
+             f"{os.cpu_count()} cores; marginal: `evaluate --jobs 1`, {args.small} against {args.large} movements "
+             f"(both controllers, {STEPS_PER_RUN} steps a run, Fig. 5 scoring on).", ""]
+    if side:
+        lines += [f"Medians over {args.repeats} repeats in ABBA order:", "",
+                  "| measure | before | after | after / before |", "|---|---|---|---|"]
+        for key in samples["before"][0]:
+            b = statistics.median(s[key] for s in samples["before"])
+            a = statistics.median(s[key] for s in samples["after"])
+            lines.append(f"| {key} | {b:.3g} | {a:.3g} | {a / b:.2f} |")
+        keys = list(samples["before"][0])
+        lines += ["", "Every sample, in the order taken:", "", "| repeat | tree | " + " | ".join(keys) + " |",
+                  "|---|---|" + "---|" * len(keys)]
+        seen = {"before": 0, "after": 0}
+        for i, label in enumerate(order):
+            s = samples[label][seen[label]]
+            seen[label] += 1
+            lines.append(f"| {i // 2 + 1} | {label} | " + " | ".join(f"{s[k]:.3g}" for k in keys) + " |")
+    if dask_rows:
+        lines += ["", f"Throughput of the after tree ({short['after']}), marginal between the two sizes, one sample:", "",
+                  "| runner | steps/s | marginal wall per step [ms] | t_c [ms] |", "|---|---|---|---|"]
+        for name, m in dask_rows:
+            lines.append(f"| {name} | {m['steps/s']:.0f} | {m['marginal wall per step [ms]']:.2f} | "
+                         f"{m['t_c per step [ms]']:.2f} |")
     text = "\n".join(lines) + "\n"
     print(text)
     args.out.parent.mkdir(parents=True, exist_ok=True)
