@@ -1,7 +1,8 @@
 """Shared fixtures: the shipped table-only and clinical worlds, a flat-wall world, and reusable controllers.
 
-Building a controller costs about 0.5 s (CasADi set-up), a 100-step run about 0.3 s, so the
-controllers are module-scoped and reused; :func:`igtbench.sim.simulator.simulate` resets them.
+Building a controller costs seconds (CasADi set-up), a 100-step run a fraction of one, so the
+controllers are built once per session and reused; :func:`igtbench.sim.simulator.simulate` resets
+them (tests that change a controller build their own).
 """
 
 from __future__ import annotations
@@ -60,13 +61,13 @@ def wall_world(robot: Robot) -> World:
     return build_world(robot, Scenario.from_spec(wall_scenario_spec()))
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture(scope="session")
 def table_controllers(table_world: World) -> dict[str, MPCController]:
     """Both controllers on the table world with the paper's parameters (Table II)."""
     return {name: make_controller(name, table_world, load_params(None, name)) for name in ("baseline", "predictive")}
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture(scope="session")
 def wall_controllers(wall_world: World) -> dict[str, MPCController]:
     """Both controllers on the wall world with identical MPC parameters (the predictive set).
 

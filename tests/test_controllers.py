@@ -389,8 +389,8 @@ def test_same_seed_gives_identical_trajectories(table_world: World) -> None:
     assert not np.array_equal(runs_a["baseline"][0].u, runs_a["predictive"][0].u)
 
 
-def test_reset_controller_reproduces_its_own_run(table_world: World) -> None:
-    controller = make_controller("predictive", table_world, load_params(None, "predictive"))
+def test_reset_controller_reproduces_its_own_run(table_world: World, table_controllers: dict[str, MPCController]) -> None:
+    controller = table_controllers["predictive"]  # shared: whatever ran on it before, reset forgets
     m0, m1 = generate_movements(2, 0).movements
     before = simulate(table_world, controller, m0)
     simulate(table_world, controller, m1)

@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 from igtbench import distance_between
-from igtbench.control.controllers import StepTimings
+from igtbench.control.controllers import MPCController, StepTimings
 from igtbench.control.registry import load_params, make_controller
 from igtbench.model.world import World
 from igtbench.sim.movements import generate_movements
@@ -114,9 +114,10 @@ def test_fused_step_reports_infeasible_qp(table_world: World, solver: str) -> No
 
 
 @pytest.mark.parametrize("name", ["baseline", "predictive"])
-def test_fused_mpc_step_equals_reference_path(table_world: World, name: str) -> None:
+def test_fused_mpc_step_equals_reference_path(table_world: World, table_controllers: dict[str, MPCController],
+                                              name: str) -> None:
     movement = generate_movements(1, 11).movements[0]
-    fast = make_controller(name, table_world, load_params(None, name))
+    fast = table_controllers[name]
     ref = make_controller(name, table_world, load_params(None, name))
     ref.core.fast = False
     a, b = simulate(table_world, fast, movement), simulate(table_world, ref, movement)
