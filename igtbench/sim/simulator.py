@@ -121,6 +121,18 @@ class Sample:
     distance_next_m: float  # true minimum distance at q(k+1)
 
 
+def interval_poses(q: np.ndarray, q_next: np.ndarray, substeps: int) -> np.ndarray:
+    """The poses at which the sampled interval (q, q_next] is checked: the substeps, then q_next."""
+    return np.vstack([q + (q_next - q) * s / substeps for s in range(1, substeps)] + [q_next])
+
+
+def _sample(step: ControlStep, q_next: np.ndarray, d_interval: np.ndarray, d_now_m: float, substeps: int) -> Sample:
+    """A :class:`Sample` from the true distances at :func:`interval_poses`."""
+    d_between = float(d_interval[:-1].min()) if substeps > 1 else np.inf
+    d_next = float(d_interval[-1])
+    return Sample(step, q_next, min(d_between, d_next, d_now_m), d_next)
+
+
 def advance(world: World, controller: Controller, q: np.ndarray, xd: np.ndarray, u_last: np.ndarray,
             u_last2: np.ndarray, d_now_m: float, substeps: int = 4) -> Sample:
     """One sample of the loop: the controller step at ``q`` (true distance ``d_now_m``), the exact
@@ -129,11 +141,11 @@ def advance(world: World, controller: Controller, q: np.ndarray, xd: np.ndarray,
     step = controller.step(q, xd, u_last, u_last2)
     q_next = q + controller.ts_s * step.u
     # The sampled interval (q, q_next] in one batched query: the substeps, then q_next.
-    d_interval = world.distances.min_distances_at(
-        np.vstack([q + (q_next - q) * s / substeps for s in range(1, substeps)] + [q_next]))
-    d_between = float(d_interval[:-1].min()) if substeps > 1 else np.inf
-    d_next = float(d_interval[-1])
-    return Sample(step, q_next, min(d_between, d_next, d_now_m), d_next)
+    return _sample(step, q_next, world.distances.min_distances_at(interval_poses(q, q_next, substeps)), d_now_m,
+                   substeps)
+
+
+INTERVAL_BATCH = 32  # sampled intervals per batched true-distance query of simulate (each answer is as alone)
 
 
 class Recorder:
@@ -203,7 +215,10 @@ class Recorder:
 
 
 def simulate(world: World, controller: Controller, movement: InputSource, substeps: int = 4) -> Trajectory:
-    """Run ``controller`` on ``movement`` (any :class:`InputSource`) from the scenario's start pose."""
+    """Run ``controller`` on ``movement`` (any :class:`InputSource`) from the scenario's start pose.
+
+    The same samples as :func:`advance` in a loop: nothing in the loop reads the true distances,
+    so those of the sampled intervals are asked for afterwards, many intervals per query."""
     ts = controller.ts_s
     n_steps = movement.n_steps(ts)
     controller.reset()
@@ -211,14 +226,24 @@ def simulate(world: World, controller: Controller, movement: InputSource, subste
     q = world.scenario.start_q.astype(float).copy()
     u_last = np.zeros(nj)
     u_last2 = np.zeros(nj)
-    recorder = Recorder(world, controller, q, world.distances.min_distance(q))
+    qs = [q.copy()]
+    steps: list[tuple[float, np.ndarray, np.ndarray, ControlStep, np.ndarray]] = []  # t, q, xd, step, q_next
     for k in range(n_steps):
         t = k * ts
-        xd = movement.desired_at(k, t, recorder.qs)
-        sample = advance(world, controller, q, xd, u_last, u_last2, recorder.d_true[-1], substeps)
-        recorder.add(t, q, xd, sample)
-        q = sample.q_next
-        u_last2, u_last = u_last, sample.step.u
+        xd = movement.desired_at(k, t, qs)
+        step = controller.step(q, xd, u_last, u_last2)
+        q_next = q + controller.ts_s * step.u
+        steps.append((t, q, xd, step, q_next))
+        qs.append(q_next.copy())
+        q = q_next
+        u_last2, u_last = u_last, step.u
         if movement.finished(k):
             break
+    recorder = Recorder(world, controller, qs[0], world.distances.min_distance(qs[0]))
+    for start in range(0, len(steps), INTERVAL_BATCH):
+        chunk = steps[start:start + INTERVAL_BATCH]
+        d = world.distances.min_distances_at(np.vstack([interval_poses(q, q_next, substeps)
+                                                        for _, q, _, _, q_next in chunk])).reshape(len(chunk), substeps)
+        for (t, q, xd, step, q_next), d_interval in zip(chunk, d, strict=True):
+            recorder.add(t, q, xd, _sample(step, q_next, d_interval, recorder.d_true[-1], substeps))
     return recorder.trajectory(movement.index)
