@@ -7,7 +7,11 @@ them (tests that change a controller build their own).
 
 from __future__ import annotations
 
+import subprocess
+from pathlib import Path
+
 import pytest
+from helpers import plugin_evaluate_command
 
 from igtbench.control.controllers import MPCController
 from igtbench.control.registry import load_params, make_controller
@@ -78,3 +82,15 @@ def wall_controllers(wall_world: World) -> dict[str, MPCController]:
     return {name: make_controller(name, wall_world, params) for name in ("baseline", "predictive")}
 
 
+
+
+@pytest.fixture(scope="session")
+def plugin_evaluation(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """That evaluation on one local worker, run from another folder, once per session: the
+    plug-in test reads it and the Dask test compares its cluster's run with it."""
+    root = tmp_path_factory.mktemp("plugin_eval")
+    out = root / "ev"
+    res = subprocess.run(plugin_evaluate_command(out, "--jobs", "1"), capture_output=True, text=True, timeout=900,
+                         cwd=root)
+    assert res.returncode == 0, res.stderr[-3000:]
+    return out

@@ -364,20 +364,22 @@ def test_future_point_kept_when_far_from_current(wall_world: World, wall_control
 # --------------------------------------------------------------------------- (e) determinism
 
 
-def test_same_seed_gives_identical_trajectories(table_world: World) -> None:
+def test_same_seed_gives_identical_trajectories(table_world: World,
+                                                table_controllers: dict[str, MPCController]) -> None:
     first, second = generate_movements(3, 42), generate_movements(3, 42)
     for a, b in zip(first.movements, second.movements, strict=False):
         np.testing.assert_array_equal(a.segments_rad_s, b.segments_rad_s)
     assert not np.array_equal(first.movements[0].segments_rad_s, generate_movements(3, 43).movements[0].segments_rad_s)
 
-    def run_all(movement_set):
+    def run_all(movement_set, fresh: bool):
         out = {}
         for name in ("baseline", "predictive"):
-            controller = make_controller(name, table_world, load_params(None, name))  # fresh
+            # Fresh controllers for one set, the session's (reset by simulate) for the other.
+            controller = make_controller(name, table_world, load_params(None, name)) if fresh else table_controllers[name]
             out[name] = [simulate(table_world, controller, m) for m in movement_set.movements]
         return out
 
-    runs_a, runs_b = run_all(first), run_all(second)
+    runs_a, runs_b = run_all(first, fresh=True), run_all(second, fresh=False)
     for name in runs_a:
         for ta, tb in zip(runs_a[name], runs_b[name], strict=False):
             assert np.array_equal(ta.q, tb.q)

@@ -12,10 +12,10 @@ from pathlib import Path
 
 import pandas as pd
 import pytest
+from helpers import plugin_evaluate_command
 
 pytest.importorskip("dask.distributed")
 
-REPO = Path(__file__).resolve().parents[1]
 DASK = Path(sys.executable).parent / "dask"
 
 
@@ -66,20 +66,19 @@ def cluster(tmp_path: Path):
 
 
 def _evaluate(out: Path, *extra: str) -> pd.DataFrame:
-    cmd = [sys.executable, "-m", "igtbench.cli", "evaluate", "--count", "2", "--plugin",
-           str(REPO / "examples" / "velocity_scaling.py"), "--controller", "baseline", "--controller", "predictive",
-           "--controller", "velocity_scaling", "--out", str(out), *extra]
-    res = subprocess.run(cmd, capture_output=True, text=True, timeout=900, cwd=out.parent)
+    res = subprocess.run(plugin_evaluate_command(out, *extra), capture_output=True, text=True, timeout=900,
+                         cwd=out.parent)
     assert res.returncode == 0, res.stderr[-3000:]
     return pd.read_csv(out / "metrics.csv").drop(columns=["t_c_ms"])
 
 
 @pytest.mark.slow
-def test_dask_cluster_equals_local_workers(tmp_path: Path, cluster: str) -> None:
+def test_dask_cluster_equals_local_workers(tmp_path: Path, cluster: str, plugin_evaluation: Path) -> None:
+    """The cluster's run against the same evaluation on one local worker (shared with the plug-in test)."""
     on_dask = _evaluate(tmp_path / "dask", "--executor", "dask", "--scheduler", cluster)
-    local = _evaluate(tmp_path / "local", "--jobs", "1")
+    local = pd.read_csv(plugin_evaluation / "metrics.csv").drop(columns=["t_c_ms"])
     pd.testing.assert_frame_equal(on_dask, local)
     assert sorted(set(local.controller)) == ["baseline", "predictive", "velocity_scaling"]
     pe_dask = pd.read_csv(tmp_path / "dask" / "prediction_error.csv")
-    pe_local = pd.read_csv(tmp_path / "local" / "prediction_error.csv")
+    pe_local = pd.read_csv(plugin_evaluation / "prediction_error.csv")
     pd.testing.assert_frame_equal(pe_dask, pe_local)

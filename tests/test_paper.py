@@ -27,15 +27,36 @@ def cli(*args: str, cwd: Path) -> subprocess.CompletedProcess:
                           text=True, timeout=400)
 
 
+# What is committed of a run (no runs/, calls.jsonl, tune.json, evaluation.json, ablation.json).
+CHECKPOINTS = ("**/runs", "**/calls.jsonl", "**/tune.json", "**/evaluation.json", "**/ablation.json")
+# The outputs that the two runs must agree on; each must have been written again by the second.
+COMPARED = ("table_ii.md", "table_ii.csv", "table_ii.tex", "tune_baseline/history.csv", "tune_predictive/history.csv",
+            "evaluation/metrics.csv", "study/trials.csv", "ablation/runs.csv", "ablation/ablation.md")
+
+
 @pytest.fixture(scope="module")
-def two_runs(tmp_path_factory) -> tuple[Path, Path, Path]:
+def two_runs(tmp_path_factory) -> tuple[Path, Path, Path, subprocess.CompletedProcess]:
+    """Two runs of the same pipeline: ``a`` from an empty folder, then ``b`` from a copy of
+    ``a``'s outputs without its checkpoints, which recomputes every stage (so the two are two
+    computations with the same seeds); with ``b``'s process."""
+    import shutil
+
     root = tmp_path_factory.mktemp("paper")
     pipe = root / "tiny.yaml"
     pipe.write_text(yaml.safe_dump(TINY))
-    for name in ("a", "b"):
-        proc = cli("reproduce", "--pipeline", str(pipe), "--jobs", "2", "--out", str(root / name), cwd=root)
-        assert proc.returncode == 0, proc.stderr
-    return root / "a", root / "b", pipe
+    a, b = root / "a", root / "b"
+    proc = cli("reproduce", "--pipeline", str(pipe), "--jobs", "2", "--out", str(a), cwd=root)
+    assert proc.returncode == 0, proc.stderr
+    shutil.copytree(a, b)
+    for pattern in CHECKPOINTS:
+        for p in b.glob(pattern):
+            shutil.rmtree(p) if p.is_dir() else p.unlink()
+    copied = {name: (b / name).stat().st_mtime_ns for name in COMPARED}
+    proc = cli("reproduce", "--pipeline", str(pipe), "--jobs", "2", "--out", str(b), cwd=root)
+    assert proc.returncode == 0, proc.stderr
+    stale = [name for name in COMPARED if (b / name).stat().st_mtime_ns == copied[name]]
+    assert not stale, f"not written again: {stale}"
+    return a, b, pipe, proc
 
 
 def without_tc(frame: pd.DataFrame) -> pd.DataFrame:
@@ -43,7 +64,7 @@ def without_tc(frame: pd.DataFrame) -> pd.DataFrame:
 
 
 def test_same_seeds_same_numbers(two_runs) -> None:
-    a, b, _ = two_runs
+    a, b, _, _ = two_runs
     for name in ("table_ii.md", "table_ii.csv", "table_ii.tex"):
         assert (a / name).read_text() == (b / name).read_text(), name
     for c in ("baseline", "predictive"):
@@ -63,7 +84,7 @@ def test_same_seeds_same_numbers(two_runs) -> None:
 
 
 def test_rerun_of_a_finished_pipeline_only_rebuilds_tables(two_runs) -> None:
-    a, _, pipe = two_runs
+    a, _, pipe, _ = two_runs
     before = (a / "evaluation/metrics.csv").read_text()
     proc = cli("reproduce", "--pipeline", str(pipe), "--jobs", "2", "--out", str(a), cwd=a.parent)
     assert proc.returncode == 0, proc.stderr
@@ -82,22 +103,13 @@ def test_bad_pipeline_file_is_one_line_error(tmp_path: Path) -> None:
     assert len(lines) == 1 and "bad.yaml" in lines[0] and "calls" in lines[0], proc.stderr
 
 
-def test_outputs_without_checkpoints_are_recomputed_alike(two_runs, tmp_path: Path) -> None:
-    """What is committed of a run (no runs/, calls.jsonl, tune.json, evaluation.json): rerunning
-    recomputes every stage and gives the same numbers."""
-    import shutil
-
-    a, _, pipe = two_runs
-    c = tmp_path / "c"
-    shutil.copytree(a, c)
-    for pattern in ("**/runs", "**/calls.jsonl", "**/tune.json", "**/evaluation.json", "**/ablation.json"):
-        for p in c.glob(pattern):
-            shutil.rmtree(p) if p.is_dir() else p.unlink()
-    proc = cli("reproduce", "--pipeline", str(pipe), "--jobs", "2", "--out", str(c), cwd=tmp_path)
-    assert proc.returncode == 0, proc.stderr
+def test_outputs_without_checkpoints_are_recomputed_alike(two_runs) -> None:
+    """What is committed of a run (no checkpoints): rerunning recomputes every stage and gives
+    the same numbers (the second of the two runs)."""
+    a, b, _, proc = two_runs
     assert "(replayed)" not in proc.stdout
     assert "evaluating" in proc.stdout and "virtual-operator study:" in proc.stdout
     assert "equal-margin ablation:" in proc.stdout
-    assert (a / "table_ii.csv").read_text() == (c / "table_ii.csv").read_text()
+    assert (a / "table_ii.csv").read_text() == (b / "table_ii.csv").read_text()
     pd.testing.assert_frame_equal(without_tc(pd.read_csv(a / "study/trials.csv")),
-                                  without_tc(pd.read_csv(c / "study/trials.csv")))
+                                  without_tc(pd.read_csv(b / "study/trials.csv")))

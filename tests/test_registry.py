@@ -191,14 +191,9 @@ def test_table_iii_compares_every_controller_with_the_reference():
 
 
 @pytest.mark.slow
-def test_evaluate_with_plugin_beside_both_mpcs(tmp_path: Path):
+def test_evaluate_with_plugin_beside_both_mpcs(plugin_evaluation: Path):
     """The command line: a plug-in controller in an evaluation of three, from another folder."""
-    out = tmp_path / "ev"
-    cmd = [sys.executable, "-m", "igtbench.cli", "evaluate", "--plugin", str(PLUGIN), "--controller", "baseline",
-           "--controller", "predictive", "--controller", "velocity_scaling", "--count", "2", "--jobs", "1",
-           "--out", str(out)]
-    res = subprocess.run(cmd, capture_output=True, text=True, timeout=600, cwd=tmp_path)
-    assert res.returncode == 0, res.stderr[-2000:]
+    out = plugin_evaluation
     metrics = pd.read_csv(out / "metrics.csv")
     assert sorted(set(metrics.controller)) == ["baseline", "predictive", "velocity_scaling"]
     assert "t-test Scale vs Base" in (out / "table.md").read_text()
