@@ -48,12 +48,20 @@ bench: $(STAMP)
 teleop-latency: $(STAMP)
 	$(BIN)/python benchmarks/teleop_latency.py
 
+# SCHEDULER=tcp://HOST:8786 runs evaluate, factorial and reproduce-paper on that Dask cluster
+# (docs/performance.md); without it, on local worker processes.
+ifneq ($(SCHEDULER),)
+RUNNER_FLAGS := --executor dask --scheduler $(SCHEDULER)
+else
+RUNNER_FLAGS :=
+endif
+
 # Both controllers (paper parameters) on 60 fresh movements; resumes an interrupted run and
 # only rebuilds the report of a finished one.
 EVAL_DIR ?= results/evaluation
 evaluate: $(STAMP)
 	@if [ -f $(EVAL_DIR)/manifest.json ]; then $(BIN)/igtbench report $(EVAL_DIR); \
-	else $(BIN)/igtbench evaluate --out $(EVAL_DIR); fi
+	else $(BIN)/igtbench evaluate --out $(EVAL_DIR) $(RUNNER_FLAGS); fi
 
 # The paired factorial of the point models (experiments/factorial.yaml, 16,000 runs: a cluster's
 # job; QUICK=1 runs its small sizes into results/factorial-quick/). Resumes an interrupted run.
@@ -65,7 +73,7 @@ FACTORIAL_DIR ?= results/factorial
 FACTORIAL_FLAGS :=
 endif
 factorial: $(STAMP)
-	$(BIN)/igtbench ablate --config experiments/factorial.yaml --out $(FACTORIAL_DIR) $(FACTORIAL_FLAGS)
+	$(BIN)/igtbench ablate --config experiments/factorial.yaml --out $(FACTORIAL_DIR) $(FACTORIAL_FLAGS) $(RUNNER_FLAGS)
 
 # The paper's pipeline (experiments/paper.yaml): tune both controllers, evaluate, Tables II/III,
 # Fig. 5 -> results/paper/. QUICK=1 runs it small (a smoke run) into results/paper-quick/.
@@ -77,7 +85,7 @@ PAPER_DIR ?= results/paper
 PAPER_FLAGS :=
 endif
 reproduce-paper: $(STAMP)
-	$(BIN)/igtbench reproduce --out $(PAPER_DIR) $(PAPER_FLAGS)
+	$(BIN)/igtbench reproduce --out $(PAPER_DIR) $(PAPER_FLAGS) $(RUNNER_FLAGS)
 
 clean:
 	rm -rf $(VENV) build *.egg-info

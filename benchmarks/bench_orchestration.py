@@ -121,14 +121,25 @@ def dask_cluster(tree: Path, workers: int, logs: Path) -> Iterator[str]:
             f.close()
 
 
+def dask_marginal(tree: Path, scratch: Path, small: int, large: int, workers: int) -> dict[str, float]:
+    """:func:`marginal` on loopback Dask: a new cluster for each size, so that both evaluations
+    build their controllers (a worker keeps them between tasks, and so between evaluations)."""
+    walls, t_c = [], 0.0
+    for i, count in enumerate((small, large)):
+        with dask_cluster(tree, workers, scratch / "logs") as address:
+            wall, t_c = evaluation(tree, scratch / f"dask{i}", count, "--executor", "dask", "--scheduler", address)
+        walls.append(wall)
+    per_step_s = (walls[1] - walls[0]) / (2 * STEPS_PER_RUN * (large - small))
+    return {"marginal wall per step [ms]": 1e3 * per_step_s, "t_c per step [ms]": t_c,
+            "marginal wall / t_c": 1e3 * per_step_s / t_c, "steps/s": 1.0 / per_step_s}
+
+
 def dask_throughput(tree: Path, scratch: Path, small: int, large: int) -> list[tuple[str, dict[str, float]]]:
     """Marginal steps/s of the evaluation on the local pool and on loopback Dask, 1 and 2 workers."""
     rows = []
     for workers in (1, 2):
         rows.append((f"local pool, {workers} worker(s)", marginal(tree, scratch, small, large, "--jobs", str(workers))))
-        with dask_cluster(tree, workers, scratch / "logs") as address:
-            rows.append((f"Dask on loopback, {workers} worker(s)",
-                         marginal(tree, scratch, small, large, "--executor", "dask", "--scheduler", address)))
+        rows.append((f"Dask on loopback, {workers} worker(s)", dask_marginal(tree, scratch, small, large, workers)))
         print(rows[-2:], flush=True)
     return rows
 
