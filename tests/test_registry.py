@@ -19,7 +19,7 @@ import pandas as pd
 import pytest
 
 from igtbench.control import registry
-from igtbench.control.controllers import Controller, StepTimings
+from igtbench.control.controllers import Controller, StepTimings, shift_plan
 from igtbench.control.params import POINT_SELECTIONS
 from igtbench.control.points import PointModel, make_point_selection
 from igtbench.control.registry import ControllerEntry, entry, load_params, make_controller
@@ -99,6 +99,22 @@ def test_point_model_replay_equals_the_mpc_own_prediction(table_world: World, ta
     ctrl = table_controllers[name]
     model = PointModel.build(entry(name).points, table_world, ctrl.params)
     np.testing.assert_array_equal(replayed_predictions(model, traj), traj.predicted_min_distance_m)
+
+
+@pytest.mark.parametrize("selection", POINT_SELECTIONS)
+def test_batched_selection_along_a_run_equals_step_by_step(table_world: World, table_controllers, selection):
+    """Fig. 5's replay selects a whole run's points with batched queries (select_along): the same
+    points, distances and normals as selecting step by step, Alg. 3's state carried alike."""
+    traj = simulate(table_world, table_controllers["predictive"], generate_movements(1, 5).movements[0])
+    sel = make_point_selection(selection, table_world, table_controllers["predictive"].params)
+    K = traj.steps
+    shifted = np.array([shift_plan(traj.plans[k - 1]) if k else np.zeros_like(traj.plans[0]) for k in range(K)])
+    batched = sel.select_along(traj.q[:K], shifted)
+    sel.reset()
+    for k in range(K):
+        one = sel.select(traj.q[k], shifted[k], StepTimings())
+        for field in ("points_world", "distances_m", "normals"):
+            np.testing.assert_array_equal(getattr(batched[k], field), getattr(one, field), err_msg=f"{field}, step {k}")
 
 
 # --------------------------------------------------------------------------- plug-ins
