@@ -1,12 +1,17 @@
 """Shared fixtures: the shipped table-only and clinical worlds, a flat-wall world, and reusable controllers.
 
-Building a controller costs about 0.5 s (CasADi set-up), a 100-step run about 0.3 s, so the
-controllers are module-scoped and reused; :func:`igtbench.sim.simulator.simulate` resets them.
+Building a controller costs seconds (CasADi set-up), a 100-step run a fraction of one, so the
+controllers are built once per session and reused; :func:`igtbench.sim.simulator.simulate` resets
+them (tests that change a controller build their own).
 """
 
 from __future__ import annotations
 
+import subprocess
+from pathlib import Path
+
 import pytest
+from helpers import plugin_evaluate_command
 
 from igtbench.control.controllers import MPCController
 from igtbench.control.registry import load_params, make_controller
@@ -60,13 +65,13 @@ def wall_world(robot: Robot) -> World:
     return build_world(robot, Scenario.from_spec(wall_scenario_spec()))
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture(scope="session")
 def table_controllers(table_world: World) -> dict[str, MPCController]:
     """Both controllers on the table world with the paper's parameters (Table II)."""
     return {name: make_controller(name, table_world, load_params(None, name)) for name in ("baseline", "predictive")}
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture(scope="session")
 def wall_controllers(wall_world: World) -> dict[str, MPCController]:
     """Both controllers on the wall world with identical MPC parameters (the predictive set).
 
@@ -77,3 +82,15 @@ def wall_controllers(wall_world: World) -> dict[str, MPCController]:
     return {name: make_controller(name, wall_world, params) for name in ("baseline", "predictive")}
 
 
+
+
+@pytest.fixture(scope="session")
+def plugin_evaluation(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """That evaluation on one local worker, run from another folder, once per session: the
+    plug-in test reads it and the Dask test compares its cluster's run with it."""
+    root = tmp_path_factory.mktemp("plugin_eval")
+    out = root / "ev"
+    res = subprocess.run(plugin_evaluate_command(out, "--jobs", "1"), capture_output=True, text=True, timeout=900,
+                         cwd=root)
+    assert res.returncode == 0, res.stderr[-3000:]
+    return out
