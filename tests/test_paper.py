@@ -13,12 +13,15 @@ import yaml
 
 pytestmark = pytest.mark.slow  # end to end: the command line in subprocesses
 
+# The default (clinical) scene and movements; N fixed and N free, one optimiser seed each.
 TINY = {
-    "tuning": {"count": 2, "seed": 1, "calls": 3, "n_initial_points": 2, "t_c_weight": 0.0},
+    "tuning": {"count": 2, "seed": 1, "calls": 3, "n_initial_points": 2, "t_c_weight": 0.0, "bo_seeds": [0],
+               "fixed_N": 16, "free_N": True},
     "evaluation": {"count": 2, "seed": 2},
     "study": {"participants": 2, "trials": 1, "seed": 3},
-    "ablation": {"quick": True},
+    "factorial": {"quick": True},
 }
+TUNES = ("tune_baseline_N16_bo0", "tune_baseline_Nfree_bo0", "tune_predictive_N16_bo0", "tune_predictive_Nfree_bo0")
 
 
 def cli(*args: str, cwd: Path) -> subprocess.CompletedProcess:
@@ -30,8 +33,8 @@ def cli(*args: str, cwd: Path) -> subprocess.CompletedProcess:
 # What is committed of a run (no runs/, calls.jsonl, tune.json, evaluation.json, ablation.json).
 CHECKPOINTS = ("**/runs", "**/calls.jsonl", "**/tune.json", "**/evaluation.json", "**/ablation.json")
 # The outputs that the two runs must agree on; each must have been written again by the second.
-COMPARED = ("table_ii.md", "table_ii.csv", "table_ii.tex", "tune_baseline/history.csv", "tune_predictive/history.csv",
-            "evaluation/metrics.csv", "study/trials.csv", "ablation/runs.csv", "ablation/ablation.md")
+COMPARED = ("table_ii.md", "table_ii.csv", "table_ii.tex", *(f"{t}/history.csv" for t in TUNES),
+            "evaluation/metrics.csv", "study/trials.csv", "factorial/runs.csv", "factorial/factorial.md")
 
 
 @pytest.fixture(scope="module")
@@ -67,20 +70,25 @@ def test_same_seeds_same_numbers(two_runs) -> None:
     a, b, _, _ = two_runs
     for name in ("table_ii.md", "table_ii.csv", "table_ii.tex"):
         assert (a / name).read_text() == (b / name).read_text(), name
-    for c in ("baseline", "predictive"):
+    for t in TUNES:
         pd.testing.assert_frame_equal(
-            pd.read_csv(a / f"tune_{c}/history.csv").drop(columns=["t_c_ms", "wall_time_s"]),
-            pd.read_csv(b / f"tune_{c}/history.csv").drop(columns=["t_c_ms", "wall_time_s"]))
+            pd.read_csv(a / f"{t}/history.csv").drop(columns=["t_c_ms", "wall_time_s"]),
+            pd.read_csv(b / f"{t}/history.csv").drop(columns=["t_c_ms", "wall_time_s"]))
+    for t in TUNES[::2]:  # N fixed: every call at N = 16
+        assert set(pd.read_csv(a / f"{t}/history.csv").N) == {16}
     pd.testing.assert_frame_equal(without_tc(pd.read_csv(a / "evaluation/metrics.csv")),
                                   without_tc(pd.read_csv(b / "evaluation/metrics.csv")))
     pd.testing.assert_frame_equal(without_tc(pd.read_csv(a / "study/trials.csv")),
                                   without_tc(pd.read_csv(b / "study/trials.csv")))
-    pd.testing.assert_frame_equal(without_tc(pd.read_csv(a / "ablation/runs.csv")),
-                                  without_tc(pd.read_csv(b / "ablation/runs.csv")))
-    assert (a / "ablation/ablation.md").read_text() == (b / "ablation/ablation.md").read_text()
-    for name in ("README.md", "table_iii.md", "table_iii_vr.md", "fig5_prediction_error.png", "collisions_vr.md",
-                 "ablation.md", "ablation.png", "manifest.json"):
+    pd.testing.assert_frame_equal(without_tc(pd.read_csv(a / "factorial/runs.csv")),
+                                  without_tc(pd.read_csv(b / "factorial/runs.csv")))
+    assert (a / "factorial/factorial.md").read_text() == (b / "factorial/factorial.md").read_text()
+    for name in ("README.md", "table_iii.md", "table_iii_paired.md", "table_iii_vr.md", "table_iii_vr_paired.md",
+                 "fig5_prediction_error.png", "collisions_vr.md", "manifest.json"):
         assert (a / name).is_file(), name
+    t2 = pd.read_csv(a / "table_ii.csv")
+    assert list(zip(t2.controller, t2.tuned_with, strict=True)) == [
+        ("baseline", "N = 16"), ("baseline", "N free"), ("predictive", "N = 16"), ("predictive", "N free")]
 
 
 def test_rerun_of_a_finished_pipeline_only_rebuilds_tables(two_runs) -> None:
@@ -88,9 +96,9 @@ def test_rerun_of_a_finished_pipeline_only_rebuilds_tables(two_runs) -> None:
     before = (a / "evaluation/metrics.csv").read_text()
     proc = cli("reproduce", "--pipeline", str(pipe), "--jobs", "2", "--out", str(a), cwd=a.parent)
     assert proc.returncode == 0, proc.stderr
-    assert proc.stdout.count("(replayed)") == 2 * TINY["tuning"]["calls"]
+    assert proc.stdout.count("(replayed)") == len(TUNES) * TINY["tuning"]["calls"]
     assert "evaluating" not in proc.stdout and "virtual-operator study:" not in proc.stdout
-    assert "equal-margin ablation:" not in proc.stdout
+    assert "paired factorial of the point models:" not in proc.stdout
     assert (a / "evaluation/metrics.csv").read_text() == before
 
 
@@ -109,7 +117,7 @@ def test_outputs_without_checkpoints_are_recomputed_alike(two_runs) -> None:
     a, b, _, proc = two_runs
     assert "(replayed)" not in proc.stdout
     assert "evaluating" in proc.stdout and "virtual-operator study:" in proc.stdout
-    assert "equal-margin ablation:" in proc.stdout
+    assert "paired factorial of the point models:" in proc.stdout
     assert (a / "table_ii.csv").read_text() == (b / "table_ii.csv").read_text()
     pd.testing.assert_frame_equal(without_tc(pd.read_csv(a / "study/trials.csv")),
                                   without_tc(pd.read_csv(b / "study/trials.csv")))
