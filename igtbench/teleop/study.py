@@ -96,6 +96,8 @@ class HumanTrial(OperatorTrial):
         self.robot, self.cfg, self.ts_s = robot, cfg, ts_s
         self.hold_steps = int(round(cfg.hold_s / ts_s))
         self.errors_rad: list[float] = []
+        # A person sees one target (the page shows no via pose): the target is the only goal.
+        self._goals, self._goal = [self.target_rot], 0
 
     def error_rad(self, q: np.ndarray) -> float:
         return float(np.linalg.norm(orientation_error(self.robot, q, self.target_rot)))
