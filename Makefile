@@ -15,12 +15,15 @@ $(STAMP): pyproject.toml
 
 venv: $(STAMP)
 
+# Two pytest workers (pytest-xdist), a test file each at a time (--dist loadfile: a module's
+# fixtures are built once); TEST_WORKERS=0 runs in one process.
+TEST_WORKERS ?= 2
 test: $(STAMP)
-	$(BIN)/python -m pytest
+	$(BIN)/python -m pytest -n $(TEST_WORKERS) --dist loadfile
 
 # The quick loop: unit and component tests, without the end-to-end runs marked slow.
 test-fast: $(STAMP)
-	$(BIN)/python -m pytest -m "not slow"
+	$(BIN)/python -m pytest -m "not slow" -n $(TEST_WORKERS) --dist loadfile
 
 # ruff (the rules in pyproject.toml's [tool.ruff]) over the package, tests and benchmarks; mypy
 # ([tool.mypy]) over the package.

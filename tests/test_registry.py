@@ -190,7 +190,8 @@ def test_entry_point_group_is_read(monkeypatch):
         registry._ENTRIES.pop("ep_baseline", None)
 
 
-def test_table_iii_compares_every_controller_with_the_reference():
+def test_table_iii_compares_every_controller_with_the_reference(plugin):
+    """Any number of controllers against the reference (the plug-in's label, Scale, from its entry)."""
     rng = np.random.default_rng(0)
     rows = []
     for c, shift in (("baseline", 0.0), ("predictive", -0.05), ("velocity_scaling", 0.05)):
