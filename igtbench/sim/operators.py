@@ -81,7 +81,7 @@ class TargetSettings(StrictModel):
     # robot moves at least turn_shift_m on its body.
     turn: bool = False
     turn_shift_m: float = Field(0.2, gt=0.0, le=2.0)
-    turn_path_clearance_m: Annotated[float, Field(gt=0.0), at_most("MAX_TARGET_CLEARANCE_M")] = 0.12
+    turn_path_clearance_m: Annotated[float, Field(gt=0.0), at_most("MAX_TARGET_CLEARANCE_M")] = 0.08
 
     @model_validator(mode="after")
     def _ordered(self) -> TargetSettings:
