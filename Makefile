@@ -43,7 +43,7 @@ golden: $(STAMP)
 	$(BIN)/python tests/golden_runs.py
 
 bench: $(STAMP)
-	$(BIN)/igtbench bench --out results/bench
+	$(BIN)/igtbench bench --out results/bench $(if $(COMPILED),--compiled,)
 	$(BIN)/python benchmarks/bench_distance.py
 
 # Live step latency of igtbench teleop in headless Chromium (a minute of scripted driving) and

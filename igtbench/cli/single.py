@@ -241,13 +241,16 @@ def view_cmd(
 def bench_cmd(
     out: Path = typer.Option(Path("results/bench"), "--out", help="Output folder (bench.json, bench.md)."),
     quick: bool = typer.Option(False, "--quick", help="Fewer movements and steps."),
+    compiled: bool = typer.Option(False, "--compiled", help=(
+        "Also time the compiled linearisation (IGTBENCH_JIT) beside the interpreted one; a first run compiles "
+        "every size, minutes at N = 32.")),
 ) -> None:
     """Time the control step: breakdown, IPOPT NLP reference, bare floor, scaling."""
     from igtbench.folder import check_out_dir
     from igtbench.report.bench import bench_markdown, run_bench, write_bench
 
     check_out_dir(out, "bench")
-    res = run_bench(quick, say=lambda m: console.print(m, markup=False))
+    res = run_bench(quick, say=lambda m: console.print(m, markup=False), with_compiled=compiled)
     write_bench(res, out)
     print(bench_markdown(res))
     console.print(f"wrote {out}/bench.json and bench.md", markup=False)

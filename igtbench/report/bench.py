@@ -97,7 +97,7 @@ def _runs(world: World, name: str, movements: list[Movement], **overrides: Any) 
 
 def _pair(world: World, name: str, with_compiled: bool = True, **overrides: Any) -> tuple[MPCController, MPCController]:
     """The controller ``name`` with compiled functions (where a compiler is found, and if
-    ``with_compiled``: the quick bench does not, as a first compile takes seconds to minutes) and
+    ``with_compiled``: off by default, as a first compile takes seconds to minutes) and
     without."""
     with jit.forced(with_compiled):
         compiled = _mpc(world, name, **overrides)
@@ -188,9 +188,11 @@ def _floor(world: World, ctrl: MPCController, movements: list[Movement]) -> dict
 BENCH_ROBOT, BENCH_SCENARIO = TABLE_ROBOT, TABLE_SCENARIO
 
 
-def run_bench(quick: bool = False, say: Callable[[str], None] = print) -> dict[str, Any]:
+def run_bench(quick: bool = False, say: Callable[[str], None] = print, with_compiled: bool = False) -> dict[str, Any]:
     """The benchmark; ``quick`` (a smoke run of every part: the fast tier of the tests runs it)
-    times one movement cut to 40 steps, the NLP on 10 and the scaling on 20 steps at fewer sizes."""
+    times one movement cut to 40 steps, the NLP on 10 and the scaling on 20 steps at fewer sizes.
+    ``with_compiled`` times the compiled linearisation beside the interpreted one (otherwise
+    both columns are the interpreted path, the default one)."""
     count = 1 if quick else 3
     steps_nlp = 10 if quick else 40
     world = load_world(BENCH_ROBOT, BENCH_SCENARIO)
@@ -201,7 +203,7 @@ def run_bench(quick: bool = False, say: Callable[[str], None] = print) -> dict[s
     controllers: dict[str, tuple[MPCController, MPCController]] = {}  # N = 16, default robot: reused below
     for name in CONTROLLERS:
         say(f"{name}: compiled and interpreted fast path, reference path, IPOPT NLP, floor ...")
-        pair = _pair(world, name, not quick)
+        pair = _pair(world, name, with_compiled)
         ctrl = pair[0]
         controllers[name] = pair
         fast, plain = _side_by_side(world, pair, movements)
@@ -243,7 +245,7 @@ def run_bench(quick: bool = False, say: Callable[[str], None] = print) -> dict[s
     short = [_truncate(movements[0], 20 if quick else 50)]
     for n in (8, 16) if quick else (8, 16, 32):
         for name in CONTROLLERS:
-            pair = controllers[name] if n == controllers[name][0].params.N else _pair(world, name, not quick, N=n)
+            pair = controllers[name] if n == controllers[name][0].params.N else _pair(world, name, with_compiled, N=n)
             fast, plain = _side_by_side(world, pair, short)
             scale_n[name][n], scale_n_plain[name][n] = _median_step(fast), _median_step(plain)
             if not quick or n == 8:
@@ -260,7 +262,7 @@ def run_bench(quick: bool = False, say: Callable[[str], None] = print) -> dict[s
         w = build_world(Robot(carc_variant(spec, segments)), scenario)
         same_robot = len(w.robot.hulls) == len(world.robot.hulls)  # the default C-arc: reuse its controllers
         for name in CONTROLLERS:
-            pair = controllers[name] if same_robot else _pair(w, name, not quick)
+            pair = controllers[name] if same_robot else _pair(w, name, with_compiled)
             fast, plain = _side_by_side(world if same_robot else w, pair, short)
             scale_h[name][len(w.robot.hulls)], scale_h_plain[name][len(w.robot.hulls)] = _median_step(fast), _median_step(plain)
     out["scaling_hulls"], out["scaling_hulls_interpreted"] = scale_h, scale_h_plain
@@ -319,12 +321,12 @@ def bench_markdown(res: dict[str, Any]) -> str:
                 f"{r['fast_vs_reference_max_abs_dq_rad']:.1e}", f"{r['compiled_vs_interpreted_max_abs_dq_rad']:.1e}")
     j = res["jit"]
     compiled_note = (f"compiled with {j['compiler']} {j['flags']}" if j["compiled"]
-                     else "no compiled path on this machine: both columns are the interpreted path")
+                     else "not asked for (igtbench bench --compiled) or no compiler: both columns are the interpreted path")
     parts = [
         "# igtbench bench\n\n"
         f"Both controllers at N = 16 on {res['movements']} movement(s) (seed {res['seed']}), paper parameters, "
         "the table-only scene; all figures from one run on this machine, in ms. \"compiled\": the linearisation "
-        f"and QP assembly as C ({compiled_note}); \"interpreted\": CasADi's virtual machine (IGTBENCH_JIT=0), "
+        f"as C ({compiled_note}); \"interpreted\": CasADi's virtual machine (the default), "
         "run side by side on the same movements.\n\n" + step.markdown(),
         "Where the step goes (medians per step, ms; the rest is bookkeeping between the parts):\n\n" + fast.markdown(),
         "Breakdown (reference path, medians per step, ms):\n\n" + ref.markdown(),
