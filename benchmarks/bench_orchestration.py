@@ -39,6 +39,10 @@ ROOT = Path(__file__).resolve().parents[1]
 LAUNCH = "import sys; from igtbench.cli import main; sys.exit(main())"
 STEPS_PER_RUN = 100  # a generated movement: 10 s at Ts = 0.1 s
 MEASURES = ("quick", "tune", "marginal", "dask")
+# --scene table: the table-only scene (robot and scenario the same in both trees), so that a
+# change of the default scene between the trees does not enter the comparison.
+SCENES = {"default": (), "table": ("--robot", "configs/robot/carm_sid_max.yaml", "--scenario", "configs/scenario/table.yaml")}
+SCENE_ARGS: tuple[str, ...] = ()
 
 
 def igtbench(tree: Path, *args: str) -> float:
@@ -53,7 +57,7 @@ def igtbench(tree: Path, *args: str) -> float:
 def evaluation(tree: Path, out: Path, count: int, *runner: str) -> tuple[float, float]:
     """Wall seconds of ``evaluate --count count`` (both controllers) and its mean t_c [ms]."""
     shutil.rmtree(out, ignore_errors=True)
-    wall = igtbench(tree, "evaluate", "--count", str(count), "--out", str(out), *runner)
+    wall = igtbench(tree, "evaluate", "--count", str(count), "--out", str(out), *SCENE_ARGS, *runner)
     return wall, float(pd.read_csv(out / "metrics.csv")["t_c_ms"].mean())
 
 
@@ -74,7 +78,8 @@ def measure(tree: Path, scratch: Path, which: list[str], small: int, large: int)
         out["reproduce --quick [s]"] = igtbench(tree, "reproduce", "--out", str(scratch / "quick"), "--quick")
     if "tune" in which:
         out["tune, 5 calls [s]"] = igtbench(tree, "tune", "--controller", "predictive", "--calls", "5",
-                                            "--initial-points", "3", "--count", "8", "--out", str(scratch / "tune"))
+                                            "--initial-points", "3", "--count", "8", "--out", str(scratch / "tune"),
+                                            *SCENE_ARGS)
     if "marginal" in which:
         m = marginal(tree, scratch, small, large, "--jobs", "1")
         out |= {f"evaluate: {k}" if k != "steps/s" else "evaluate: steps/s per core": v for k, v in m.items()}
@@ -153,7 +158,11 @@ def main() -> None:
     ap.add_argument("--small", type=int, default=4, help="movements of the small evaluation (marginal, dask)")
     ap.add_argument("--large", type=int, default=12, help="movements of the large evaluation (marginal, dask)")
     ap.add_argument("--out", type=Path, default=ROOT / "results" / "bench" / "orchestration.md")
+    ap.add_argument("--scene", choices=sorted(SCENES), default="default",
+                    help="table: the table-only scene in both trees (for trees whose default scene differs)")
     args = ap.parse_args()
+    global SCENE_ARGS
+    SCENE_ARGS = SCENES[args.scene]
     which = [m.strip() for m in args.measures.split(",") if m.strip()]
     unknown = sorted(set(which) - set(MEASURES))
     if unknown:
@@ -184,7 +193,8 @@ def main() -> None:
     short = {label: subprocess.run(["git", "-C", str(ROOT), "rev-parse", "--short", rev], capture_output=True,
                                    text=True).stdout.strip() for label, rev in revs.items()}
     lines = [f"# Orchestration: {short['before']} (before) against {short['after']} (after)", "",
-             f"`benchmarks/bench_orchestration.py --before {short['before']} --measures {','.join(which)}` on "
+             f"`benchmarks/bench_orchestration.py --before {short['before']} --measures {','.join(which)} "
+             f"--scene {args.scene}` on "
              f"{os.cpu_count()} cores; marginal: `evaluate --jobs 1`, {args.small} against {args.large} movements "
              f"(both controllers, {STEPS_PER_RUN} steps a run, Fig. 5 scoring on).", ""]
     if side:
