@@ -66,29 +66,23 @@ evaluate: $(STAMP)
 	@if [ -f $(EVAL_DIR)/manifest.json ]; then $(BIN)/igtbench report $(EVAL_DIR); \
 	else $(BIN)/igtbench evaluate --out $(EVAL_DIR) $(RUNNER_FLAGS); fi
 
+# QUICK=1: a command's small 'quick' sizes (a smoke run), into a results folder of its own.
+ifeq ($(QUICK),1)
+QUICK_SUFFIX := -quick
+QUICK_FLAG := --quick
+endif
+
 # The paired factorial of the point models (experiments/factorial.yaml, 17,600 runs: a cluster's
 # job; QUICK=1 runs its small sizes into results/factorial-quick/). Resumes an interrupted run.
-ifeq ($(QUICK),1)
-FACTORIAL_DIR ?= results/factorial-quick
-FACTORIAL_FLAGS := --quick
-else
-FACTORIAL_DIR ?= results/factorial
-FACTORIAL_FLAGS :=
-endif
+FACTORIAL_DIR ?= results/factorial$(QUICK_SUFFIX)
 factorial: $(STAMP)
-	$(BIN)/igtbench ablate --config experiments/factorial.yaml --out $(FACTORIAL_DIR) $(FACTORIAL_FLAGS) $(RUNNER_FLAGS)
+	$(BIN)/igtbench ablate --config experiments/factorial.yaml --out $(FACTORIAL_DIR) $(QUICK_FLAG) $(RUNNER_FLAGS)
 
 # The paper's pipeline (experiments/paper.yaml): tune both controllers, evaluate, Tables II/III,
 # Fig. 5 -> results/paper/. QUICK=1 runs it small (a smoke run) into results/paper-quick/.
-ifeq ($(QUICK),1)
-PAPER_DIR ?= results/paper-quick
-PAPER_FLAGS := --quick
-else
-PAPER_DIR ?= results/paper
-PAPER_FLAGS :=
-endif
+PAPER_DIR ?= results/paper$(QUICK_SUFFIX)
 reproduce-paper: $(STAMP)
-	$(BIN)/igtbench reproduce --out $(PAPER_DIR) $(PAPER_FLAGS) $(RUNNER_FLAGS)
+	$(BIN)/igtbench reproduce --out $(PAPER_DIR) $(QUICK_FLAG) $(RUNNER_FLAGS)
 
 clean:
 	rm -rf $(VENV) build *.egg-info

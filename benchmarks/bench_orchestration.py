@@ -24,13 +24,11 @@ import argparse
 import contextlib
 import os
 import shutil
-import socket
 import statistics
 import subprocess
 import sys
 import tempfile
 import time
-from collections.abc import Iterator
 from pathlib import Path
 
 import pandas as pd
@@ -86,44 +84,12 @@ def measure(tree: Path, scratch: Path, which: list[str], small: int, large: int)
     return out
 
 
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return int(s.getsockname()[1])
+def dask_cluster(tree: Path, workers: int, logs: Path) -> contextlib.AbstractContextManager[str]:
+    """A loopback Dask cluster of ``workers`` single-threaded workers with the package of ``tree``
+    on their path (:func:`igtbench.experiments.parallel.loopback_cluster`)."""
+    from igtbench.experiments.parallel import loopback_cluster
 
-
-@contextlib.contextmanager
-def dask_cluster(tree: Path, workers: int, logs: Path) -> Iterator[str]:
-    """``dask scheduler`` and ``workers`` single-threaded ``dask worker`` processes on loopback
-    (the package of ``tree`` on their path); yields the scheduler's address."""
-    dask = Path(sys.executable).parent / "dask"
-    port = _free_port()
-    address = f"tcp://127.0.0.1:{port}"
-    env = dict(os.environ, PYTHONPATH=str(tree))
-    logs.mkdir(parents=True, exist_ok=True)
-    files = [open(logs / f"dask_{i}.log", "w") for i in range(1 + workers)]  # noqa: SIM115 (closed below)
-    procs = [subprocess.Popen([str(dask), "scheduler", "--host", "127.0.0.1", "--port", str(port),
-                               "--dashboard-address", ":0"], stdout=files[0], stderr=subprocess.STDOUT, cwd=tree, env=env)]
-    try:
-        for i in range(workers):
-            procs.append(subprocess.Popen([str(dask), "worker", address, "--nworkers", "1", "--nthreads", "1",
-                                           "--no-dashboard"], stdout=files[1 + i], stderr=subprocess.STDOUT,
-                                          cwd=tree, env=env))
-        from dask.distributed import Client
-
-        with Client(address, timeout="60s") as client:
-            client.wait_for_workers(workers, timeout=120)
-        yield address
-    finally:
-        for p in reversed(procs):
-            p.terminate()
-        for p in procs:
-            try:
-                p.wait(timeout=20)
-            except subprocess.TimeoutExpired:
-                p.kill()
-        for f in files:
-            f.close()
+    return loopback_cluster(workers, logs, tree, dict(os.environ, PYTHONPATH=str(tree)))
 
 
 def dask_marginal(tree: Path, scratch: Path, small: int, large: int, workers: int) -> dict[str, float]:

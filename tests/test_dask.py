@@ -4,10 +4,8 @@ reaches the workers with its task."""
 
 from __future__ import annotations
 
-import socket
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import pandas as pd
@@ -19,50 +17,15 @@ pytest.importorskip("dask.distributed")
 DASK = Path(sys.executable).parent / "dask"
 
 
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return int(s.getsockname()[1])
-
-
 @pytest.fixture
 def cluster(tmp_path: Path):
     """``dask scheduler`` and two ``dask worker`` processes on 127.0.0.1; yields the address."""
-    from dask.distributed import Client
+    from igtbench.experiments.parallel import loopback_cluster
 
     if not DASK.exists():
         pytest.skip("the dask command is not installed")
-    port = _free_port()
-    address = f"tcp://127.0.0.1:{port}"
-    logs = [open(tmp_path / f"dask_{i}.log", "w") for i in range(3)]  # closed in the finally block
-    procs = [subprocess.Popen([str(DASK), "scheduler", "--host", "127.0.0.1", "--port", str(port),
-                               "--dashboard-address", ":0"], stdout=logs[0], stderr=subprocess.STDOUT, cwd=tmp_path)]
-    try:
-        deadline = time.time() + 60
-        while True:
-            try:
-                socket.create_connection(("127.0.0.1", port), timeout=1).close()
-                break
-            except OSError:
-                if time.time() > deadline:
-                    pytest.fail("the dask scheduler did not start: " + (tmp_path / "dask_0.log").read_text())
-                time.sleep(0.2)
-        for i in (1, 2):
-            procs.append(subprocess.Popen([str(DASK), "worker", address, "--nworkers", "1", "--nthreads", "1",
-                                           "--no-dashboard"], stdout=logs[i], stderr=subprocess.STDOUT, cwd=tmp_path))
-        with Client(address, timeout="30s") as client:
-            client.wait_for_workers(2, timeout=60)
+    with loopback_cluster(2, tmp_path, tmp_path) as address:
         yield address
-    finally:
-        for p in reversed(procs):
-            p.terminate()
-        for p in procs:
-            try:
-                p.wait(timeout=20)
-            except subprocess.TimeoutExpired:
-                p.kill()
-        for f in logs:
-            f.close()
 
 
 def _evaluate(out: Path, *extra: str) -> pd.DataFrame:

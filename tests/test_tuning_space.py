@@ -5,9 +5,8 @@ from __future__ import annotations
 
 import pytest
 
-from igtbench.experiments.metrics import load_metrics_config
 from igtbench.experiments.paper import TuneRun, TuningSize
-from igtbench.experiments.tuning import TuneSetup, _full, _searched, _space, load_tuning_config, search_margins
+from igtbench.experiments.tuning import _full, _searched, _space, load_tuning_config, search_margins
 
 
 def test_fixed_horizon_is_not_searched_and_comes_back():
@@ -38,7 +37,6 @@ def test_pipeline_tunes_every_controller_setting_and_seed():
 
 
 def test_search_margins_are_the_upper_bound_and_the_initial_points():
-    setup = TuneSetup("baseline", load_tuning_config(), load_metrics_config(), [])
-    margins = search_margins(setup)
+    margins = search_margins(load_tuning_config(), "baseline")
     assert max(margins.values()) == pytest.approx(0.15)  # configs/tuning.yaml's eps_ub high
     assert pytest.approx(0.12) in margins.values()  # the paper's baseline value, an initial point

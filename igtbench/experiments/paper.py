@@ -6,6 +6,7 @@ resumes), so rerunning an interrupted ``make reproduce-paper`` finishes only wha
 
 from __future__ import annotations
 
+import json
 import os
 import time
 from collections.abc import Callable
@@ -325,8 +326,7 @@ def _setup(out_dir: Path, pipeline_path: Path | None, quick: bool, runner: Runne
     choose_targets(world, scfg)  # an unachievable target clearance, before hours of tuning
     tune_set = generate_movements(pipe.tuning.count, pipe.tuning.seed, pipe.movements)
     for t in pipe.tuning.runs(BUILT_IN):
-        setup = TuneSetup(t.controller, t.config(cfg), tune_mcfg, [], robot, scenario)
-        check_start_outside_margins(world, search_margins(setup), f"{source}: tuning ({t.folder})")
+        check_start_outside_margins(world, search_margins(t.config(cfg), t.controller), f"{source}: tuning ({t.folder})")
     clearance = start_clearance(world)
     if pipe.factorial.run:
         check_scenes(factorial_config)
@@ -442,8 +442,6 @@ def reproduce(
 
 def stage_wall_times(out_dir: Path) -> dict[str, float]:
     """Each stage folder's wall time [s], from its manifest (a resumed stage: its last run's)."""
-    import json
-
     out = {}
     for manifest_file in sorted(out_dir.glob("*/manifest.json")):
         data = json.loads(manifest_file.read_text())

@@ -11,10 +11,14 @@ from __future__ import annotations
 import contextlib
 import os
 import signal
+import socket
+import subprocess
 import sys
 import threading
-from collections.abc import Callable, Iterator, Sequence
+import time
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from igtbench.experiments.task import RunRecord, RunTask, run_task
@@ -28,6 +32,58 @@ EXECUTORS = ("local", "dask")
 
 def default_jobs() -> int:
     return max(1, min(os.cpu_count() or 1, 8))
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+@contextlib.contextmanager
+def loopback_cluster(workers: int, logs: Path, cwd: Path, env: Mapping[str, str] | None = None,
+                     timeout_s: float = 120.0) -> Iterator[str]:
+    """A Dask cluster as a user starts one, on 127.0.0.1: ``dask scheduler`` and ``workers``
+    single-threaded ``dask worker`` processes (the commands of this environment, run in ``cwd``
+    with ``env``; their output in ``logs/dask_<i>.log``). Yields the scheduler's address once
+    every worker has joined; stops them all on exit. For the tests and benchmarks of the Dask
+    executor (``--executor dask --scheduler ADDRESS``)."""
+    from dask.distributed import Client
+
+    dask = Path(sys.executable).parent / "dask"
+    port = _free_port()
+    address = f"tcp://127.0.0.1:{port}"
+    logs.mkdir(parents=True, exist_ok=True)
+    files = [open(logs / f"dask_{i}.log", "w") for i in range(1 + workers)]  # noqa: SIM115 (closed below)
+    procs = [subprocess.Popen([str(dask), "scheduler", "--host", "127.0.0.1", "--port", str(port),
+                               "--dashboard-address", ":0"], stdout=files[0], stderr=subprocess.STDOUT, cwd=cwd, env=env)]
+    try:
+        deadline = time.time() + timeout_s
+        while True:  # the scheduler listens before any worker is started
+            try:
+                socket.create_connection(("127.0.0.1", port), timeout=1).close()
+                break
+            except OSError:
+                if time.time() > deadline:
+                    raise RuntimeError("the dask scheduler did not start: " + (logs / "dask_0.log").read_text()) from None
+                time.sleep(0.2)
+        for i in range(workers):
+            procs.append(subprocess.Popen([str(dask), "worker", address, "--nworkers", "1", "--nthreads", "1",
+                                           "--no-dashboard"], stdout=files[1 + i], stderr=subprocess.STDOUT,
+                                          cwd=cwd, env=env))
+        with Client(address, timeout="60s") as client:
+            client.wait_for_workers(workers, timeout=timeout_s)
+        yield address
+    finally:
+        for p in reversed(procs):
+            p.terminate()
+        for p in procs:
+            try:
+                p.wait(timeout=20)
+            except subprocess.TimeoutExpired:
+                p.kill()
+        for f in files:
+            f.close()
 
 
 class Runner:

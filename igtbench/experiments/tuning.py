@@ -268,14 +268,13 @@ def prepare_tune_dir(out_dir: Path, setup: TuneSetup, resume: bool) -> tuple[Run
     return folder, (done if resuming else [])
 
 
-def search_margins(setup: TuneSetup) -> dict[str, float | None]:
-    """The largest margin d_lb the tune can try: at the search's upper eps_ub bound (d_lb =
-    eps_ub unless the fixed parameters set d_lb), and at each initial point."""
-    cfg = setup.config
-    points = {f"{setup.controller} at the search bound eps_ub = {cfg.search.eps_ub.high:g}":
+def search_margins(cfg: TuningConfig, controller: str) -> dict[str, float | None]:
+    """The largest margin d_lb a tune of ``controller`` can try: at the search's upper eps_ub
+    bound (d_lb = eps_ub unless the fixed parameters set d_lb), and at each initial point."""
+    points = {f"{controller} at the search bound eps_ub = {cfg.search.eps_ub.high:g}":
               [cfg.search.N.low, cfg.search.S.low, cfg.search.eps_ub.high]}
-    points |= {f"{setup.controller}'s initial point {list(p)}": list(p) for p in cfg.initial_points.get(setup.controller, [])}
-    return {name: margin_of(params_for(x, cfg.fixed, setup.controller)) for name, x in points.items()}
+    points |= {f"{controller}'s initial point {list(p)}": list(p) for p in cfg.initial_points.get(controller, [])}
+    return {name: margin_of(params_for(x, cfg.fixed, controller)) for name, x in points.items()}
 
 
 def tune(
@@ -290,7 +289,8 @@ def tune(
     """The tuning stage: run (or finish) the tune in ``out_dir``; write history.csv, best.yaml,
     convergence.png and the manifest (``seed`` of the movements, ``config`` adds to it)."""
     started = time.time()
-    check_start_outside_margins(load_world(setup.robot, setup.scenario), search_margins(setup), "tune")
+    check_start_outside_margins(load_world(setup.robot, setup.scenario), search_margins(setup.config, setup.controller),
+                                "tune")
     folder, done = prepare_tune_dir(out_dir, setup, resume)
     with folder:
         return _run_calls(folder, setup, done, runner or Runner(), on_call, started, seed, config)
@@ -397,7 +397,7 @@ def objective_figure(opt: Any, path: Path, controller: str) -> None:
     than initial points)."""
     from skopt.plots import plot_objective
 
-    from igtbench.report.plots import plt, save
+    from igtbench.report.plots import save
 
     result = opt.get_result()
     if not result.models:
@@ -405,8 +405,7 @@ def objective_figure(opt: Any, path: Path, controller: str) -> None:
     axes = plot_objective(result, dimensions=[d.name for d in result.space.dimensions], n_points=24)
     fig = np.asarray(axes).ravel()[0].figure if isinstance(axes, np.ndarray) else axes.figure
     fig.suptitle(f"{controller}: cost landscape of the GP after {len(result.x_iters)} calls", fontsize=10)
-    save(fig, path)
-    plt.close(fig)
+    save(fig, path)  # closes the figure
 
 
 def _at_bound(value: float, bounds: Bounds) -> bool:
