@@ -21,7 +21,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from igtbench.control.controllers import ControllerParams
+from igtbench.control.controllers import ControllerParams, shift_plan
 from igtbench.control.points import PointModel
 from igtbench.defaults import SAMPLE_TIME_S
 from igtbench.model.world import World
@@ -64,7 +64,7 @@ def replayed_predictions(model: PointModel, traj: Trajectory) -> np.ndarray:
     if model.horizon != N:
         raise ValueError(f"point model has N = {model.horizon}, the plans N = {N}")
     previous = np.concatenate([np.zeros((1, N, nu)), traj.plans[:K - 1]])
-    shifted = np.concatenate([previous[:, 1:], previous[:, -1:]], axis=1)  # shift_plan of each
+    shifted = np.stack([shift_plan(p) for p in previous])
     out = np.empty((K, N))
     for k, points in enumerate(model.selection.select_along(traj.q[:K], shifted)):
         predicted, _ = model.prediction(traj.q[k], traj.plans[k], points)
