@@ -5,9 +5,11 @@ QP; more SQP iterations are an option. All symbolic work happens once per (robot
 links); a step only evaluates one CasADi function and calls the QP solver. Three paths share
 one problem definition:
 
-- fused (the default): linearisation, QP assembly and solve in one CasADi function, through
-  buffers bound once, so no matrix crosses into Python; a fallback solver takes a QP the main
-  one fails on. With ``IGTBENCH_JIT=1`` the linearisation is compiled C
+- fused (the default): linearisation and QP assembly in one CasADi function, whose output
+  buffers are the QP solver's input buffers, so no matrix crosses into Python; a fallback solver
+  takes a QP the main one fails on. The assembly is built once per controller; a run's reset
+  only makes a fresh solver (a few hundredths of a millisecond, where rebuilding the whole step
+  took about 10 ms a run). With ``IGTBENCH_JIT=1`` the linearisation is compiled C
   (:mod:`igtbench.control.jit`; same numbers, bit for bit);
 - reference (``fast=False``): the QP expanded symbolically, returned to Python, then solved
   (it times build and solve apart, and can record every QP);
@@ -117,9 +119,10 @@ class MPCCore:
     """QP construction and solution for a fixed robot, horizon and set of tracked-point links."""
 
     def __init__(self, robot: Robot, point_links: np.ndarray, params: MPCParams, fast: bool = True) -> None:
-        """``fast=True`` fuses linearisation, QP assembly and solve into one CasADi function, so
-        no matrix crosses into Python; ``fast=False`` is the reference: the whole QP expanded
-        symbolically, returned to Python, then solved (it also times build and solve apart)."""
+        """``fast=True`` fuses linearisation and QP assembly into one CasADi function that writes
+        straight into the solver's inputs, so no matrix crosses into Python; ``fast=False`` is
+        the reference: the whole QP expanded symbolically, returned to Python, then solved (it
+        also times build and solve apart)."""
         self.robot = robot
         self.params = params
         self.fast = fast
@@ -135,8 +138,9 @@ class MPCCore:
     # ------------------------------------------------------------------ symbolic set-up
 
     def _build(self) -> None:
-        """The shared linearisation (:func:`linearisation`) and the model's prediction; the fused
-        step is built by :meth:`reset`, the reference QP's data on first use."""
+        """The shared linearisation (:func:`linearisation`), the model's prediction and the fused
+        step's assembly; :meth:`reset` makes the solvers, the reference QP's data is built on
+        first use."""
         lin = linearisation(self.robot, self.problem)
         self._lin = lin.function
         self.compiled = lin.compiled
@@ -144,6 +148,7 @@ class MPCCore:
         self._param_shapes = lin.param_shapes
         self._symbols = lin.symbols
         self._qp_data_fn: ca.Function | None = None
+        self._build_assembly()
         self.reset()
         if self.params.formulation == "nlp":
             Ubar, params_in, res, _E, dist, G = self._symbols
@@ -187,13 +192,25 @@ class MPCCore:
 
     def reset(self) -> None:
         """Fresh solver instances and multipliers: a run must not depend on the runs before it
-        (qpOASES hot-starts from the last problem it solved)."""
+        (qpOASES hot-starts from the last problem it solved). The main solver first solves the
+        QP of all-zero inputs, then hot-starts from it, as the step always has."""
         with quiet_stdout():  # qpOASES prints its licence banner on first use
-            self._qp = make_qp("mpc_qp", self.params.solver, ca.Sparsity.dense(self.n_var, self.n_var),
-                               ca.Sparsity.dense(self.n_con, self.n_var))
-            self._build_fused()
+            solver = make_qp(f"mpc_qp_fused_{self.params.solver}", self.params.solver, self.h_sparsity,
+                             self.a_sparsity)
+            self._solver = self._bind_solver(solver, self._qp_in)
+            self._solve_zero_qp()
+        self._reference_qp: ca.Function | None = None  # the reference path's solver, made on its first use in a run
+        self._fallback: tuple | None = None  # built on the first failure of a run
         self._lam_x = np.zeros(self.n_var)
         self._lam_a = np.zeros(self.n_con)
+
+    def _fresh_reference_qp(self) -> ca.Function:
+        """The reference path's dense solver for this run, hot-starting from a trivial QP (a
+        fresh qpOASES costs about 3 ms on its first solve, so a fast run does not make one)."""
+        with quiet_stdout():
+            self._reference_qp = qp = self.fresh_qp_solver("mpc_qp")
+            qp(h=ca.DM.eye(self.n_var), lbx=-1.0, ubx=1.0, lba=-1.0, uba=1.0)
+        return qp
 
     def fresh_qp_solver(self, name: str = "qp") -> ca.Function:
         """A new QP solver of the kind and matrix sparsity the step uses: benchmarks time the bare
@@ -202,43 +219,47 @@ class MPCCore:
             return make_qp(name, self.params.solver, ca.Sparsity.dense(self.n_var, self.n_var),
                            ca.Sparsity.dense(self.n_con, self.n_var))
 
-    def _build_fused(self) -> None:
-        """The fused step with the main solver, its buffers bound; the fallback's is built on
-        the first failure only."""
-        p = self.params
-        self._fused = self._fused_function(p.solver)
-        self._fused(np.zeros(self.n_u * p.N), *[np.zeros(shape) for shape in self._param_shapes],
-                    np.ones(self.n_var), np.zeros(self.n_var), np.zeros(self.n_var), np.zeros(self.n_con))
-        # Bind numpy arrays to the inputs and outputs (see _solve_fast).
-        self._buf, self._buf_eval, self._buf_in, self._buf_out = bind_buffers(self._fused)
-        self._buf_in[9][:] = p.distance_lower_bound
-        self._buf_in[10][:] = self.problem.ubx
-        self._fallback_buf: tuple | None = None
-        self._qp(h=ca.DM.eye(self.n_var), lbx=-1.0, ubx=1.0, lba=-1.0, uba=1.0)
-
-    def _fused_function(self, solver: str) -> ca.Function:
-        """One MX function: SX linearisation (shared subexpressions), then the QP's products as
-        sparse matrix operations and the QP solve, all inside CasADi. The solver is created with
-        the matrices' own sparsity: it receives the same numbers as a dense one, in about half
-        the time (bench)."""
+    def _build_assembly(self) -> None:
+        """The fused step's QP data: one MX function, the SX linearisation (shared
+        subexpressions) then the QP's products as sparse matrix operations, on buffers bound
+        once. Its outputs are the QP solver's inputs (``_qp_in``), with the bounds on z, the start
+        and the multipliers; the solver is created with the matrices' own sparsity (it receives
+        the same numbers as a dense one, in about half the time: bench)."""
         prob = self.problem
         ub = ca.MX.sym("Ubar", self.n_u * self.params.N)
         pars = [ca.MX.sym(f"p{i}", *shape) for i, shape in enumerate(self._param_shapes)]
         q0, xd, uref, ulast, ulast2, P0, nrm, d0, dlb = pars
-        ubx = ca.MX.sym("ubx", self.n_var)
-        x0 = ca.MX.sym("x0", self.n_var)
-        lam_x0 = ca.MX.sym("lam_x0", self.n_var)
-        lam_a0 = ca.MX.sym("lam_a0", self.n_con)
         r, Em, dm, Gm = self._lin(ub, *pars)
         H, g = prob.cost(r, Em, ub, uref)
         A = prob.constraint_matrix(Gm)
         lba, uba = prob.constraint_bounds(q0, ulast, ulast2, dlb, dm, Gm, ub)
         self.h_sparsity, self.a_sparsity = H.sparsity(), A.sparsity()
-        qp = make_qp(f"mpc_qp_fused_{solver}", solver, self.h_sparsity, self.a_sparsity)
-        sol = qp(h=H, g=g, a=A, lba=lba, uba=uba, lbx=ca.DM(prob.lbx), ubx=ubx, x0=x0,
-                 lam_x0=lam_x0, lam_a0=lam_a0)
-        return ca.Function(f"mpc_step_{solver}", [ub, *pars, ubx, x0, lam_x0, lam_a0],
-                           [sol["x"], sol["lam_x"], sol["lam_a"]])
+        assembly = ca.Function("mpc_qp_data_fused", [ub, *pars], [H, g, A, lba, uba])
+        self._asm = bind_buffers(assembly)
+        # The solver's inputs h, g, a, lba, uba, lbx, ubx, x0, lam_x0, lam_a0, q, p.
+        self._qp_in = [*self._asm[3], np.array(prob.lbx, dtype=float), np.zeros(self.n_var), np.zeros(self.n_var),
+                       np.zeros(self.n_var), np.zeros(self.n_con), np.zeros(0), np.zeros(0)]
+
+    def _solve_zero_qp(self) -> None:
+        """Solve, through the bound buffers, the QP of all-zero inputs (d_lb 0, z <= 1), which a
+        fresh main solver hot-starts the run from; then set the inputs that stay fixed over a
+        run (d_lb, the bounds on z) and clear the start and the multipliers."""
+        _, assemble, asm_in, _ = self._asm
+        for arr in asm_in:
+            arr[:] = 0.0
+        ubx, x0, lam_x0, lam_a0 = self._qp_in[6:10]
+        ubx[:] = 1.0
+        x0[:] = lam_x0[:] = lam_a0[:] = 0.0
+        assemble()
+        self._solver[1]()
+        asm_in[9][:] = self.params.distance_lower_bound
+        ubx[:] = self.problem.ubx
+
+    @staticmethod
+    def _bind_solver(solver: ca.Function, inputs: list[np.ndarray]) -> tuple:
+        """``solver`` on the given input arrays; returns the buffer, its evaluate, the inputs and
+        the outputs x, cost, lam_a, lam_x."""
+        return bind_buffers(solver, dict(enumerate(inputs)))
 
     # ------------------------------------------------------------------ numeric step
 
@@ -277,8 +298,9 @@ class MPCCore:
                            lam_x0=self._lam_x, lam_a0=self._lam_a)
             if self.recorder is not None:
                 self.recorder.append(qp_args)
-            sol = self._qp(**qp_args)
-            stats = self._qp.stats()
+            qp = self._fresh_reference_qp() if self._reference_qp is None else self._reference_qp
+            sol = qp(**qp_args)
+            stats = qp.stats()
             build_s += t1 - t0
             solve_s += time.perf_counter() - t1
             success = bool(stats.get("success", False))
@@ -298,10 +320,11 @@ class MPCCore:
     def _solve_fast(self, q: np.ndarray, xd: np.ndarray, ubar: np.ndarray, u_last: np.ndarray,
                     u_last2: np.ndarray, points: PointSet) -> QPResult:
         """The fused step through CasADi's buffer interface: numpy arrays are bound to the
-        function's inputs and outputs once, so a call converts nothing."""
+        functions' inputs and outputs once, so a call converts nothing."""
         N, nU = self.params.N, self.n_u * self.params.N
-        (b_ub, b_q, b_xd, b_uref, b_ul, b_ul2, b_P, b_n, b_d, _dlb, _ubx, b_x0, b_lx, b_la) = self._buf_in
-        o_x, o_lx, o_la = self._buf_out
+        _, assemble, (b_ub, b_q, b_xd, b_uref, b_ul, b_ul2, b_P, b_n, b_d, _dlb), _ = self._asm
+        b_x0, b_lx, b_la = self._qp_in[7:10]
+        _, solve, _, (o_x, _cost, o_la, o_lx) = self._solver
         b_ub[:] = ubar
         b_q[:] = q
         b_xd[:] = xd
@@ -317,8 +340,9 @@ class MPCCore:
         success, status, fallback = True, "ok", False
         z = b_x0.copy()
         for _ in range(self.params.sqp_iterations):
-            self._buf_eval()
-            success, status = self._fused_status()
+            assemble()
+            solve()
+            success, status = self._solver_status()
             if not success:
                 fallback_z = self._solve_fallback()
                 if fallback_z is not None:  # solved; the main solver restarts cold next step
@@ -338,31 +362,30 @@ class MPCCore:
                         fallback)
 
     def _solve_fallback(self) -> np.ndarray | None:
-        """The QP of the last fused evaluation (same inputs) with the fallback solver, from a cold
+        """The QP of the last assembly (same buffers) with the fallback solver, from a cold
         start; its solution, or None when there is no fallback or it fails too."""
         name = self.params.fallback_solver
         if name is None or name == self.params.solver:
             return None
-        if self._fallback_buf is None:
+        if self._fallback is None:
             with quiet_stdout():
-                self._fallback_fn = self._fused_function(name)
-            self._fallback_buf = bind_buffers(self._fallback_fn)
-        buf, evaluate, inputs, outputs = self._fallback_buf
-        for dst, src in zip(inputs, self._buf_in, strict=False):
-            dst[:] = src
-        inputs[-2][:] = 0.0  # lam_x0: no multipliers from the failed solver
-        inputs[-1][:] = 0.0  # lam_a0
+                solver = make_qp(f"mpc_qp_fused_{name}", name, self.h_sparsity, self.a_sparsity)
+            # No multipliers from the failed solver: its own, always zero.
+            inputs = [*self._qp_in[:8], np.zeros(self.n_var), np.zeros(self.n_con), *self._qp_in[10:]]
+            self._fallback = self._bind_solver(solver, inputs)
+        buf, evaluate, _, outputs = self._fallback
         evaluate()
         stats = buf.stats()
         return outputs[0].copy() if bool(stats.get("success", False)) else None
 
-    def _fused_status(self) -> tuple[bool, str]:
-        """Success and status of the last fused evaluation. qpOASES reports failure in the
+    def _solver_status(self) -> tuple[bool, str]:
+        """Success and status of the main solver's last solve. qpOASES reports failure in the
         return code, which costs nothing to read; the statistics dict costs ~10-40 us, so it is
         only read on failure, or for the solvers whose return code is 0 even when they fail."""
-        if self.params.solver == "qpoases" and self._buf.ret() == 0:
+        buf = self._solver[0]
+        if self.params.solver == "qpoases" and buf.ret() == 0:
             return True, "ok"
-        stats = self._buf.stats()
+        stats = buf.stats()
         return bool(stats.get("success", False)), str(stats.get("return_status", "unknown"))
 
     def _solve_nlp(self, args: tuple, z0: np.ndarray, ubx: np.ndarray) -> QPResult:

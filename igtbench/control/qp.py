@@ -61,20 +61,27 @@ def solver_output_silenced() -> Iterator[None]:
         os.close(devnull)
 
 
-def bind_buffers(f: ca.Function) -> tuple[Any, Callable[[], None], list[np.ndarray], list[np.ndarray]]:
+def bind_buffers(f: ca.Function, inputs: dict[int, np.ndarray] | None = None
+                 ) -> tuple[Any, Callable[[], None], list[np.ndarray], list[np.ndarray]]:
     """``f`` through CasADi's buffer interface, on numpy arrays bound once: write the inputs in
-    place, call ``evaluate()``, read the outputs; nothing is converted per call. The caller keeps
-    all four alive for as long as it evaluates (``evaluate`` points into the buffer's memory)."""
+    place, call ``evaluate()``, read the outputs; nothing is converted per call. ``inputs`` binds
+    given arrays (by input index) instead of new ones, e.g. another buffer's outputs, so that one
+    function reads what another wrote without a copy. The caller keeps all four alive for as long
+    as it evaluates (``evaluate`` points into the buffer's memory)."""
     buf, evaluate = f.buffer()
-    inputs = [np.zeros(f.nnz_in(i)) for i in range(f.n_in())]
+    given = inputs or {}
+    for i, arr in given.items():
+        if arr.dtype != np.float64 or not arr.flags.c_contiguous or arr.size != f.nnz_in(i):
+            raise ValueError(f"{f.name()}: input {i} needs a contiguous float64 array of {f.nnz_in(i)} entries")
+    ins = [given[i] if i in given else np.zeros(f.nnz_in(i)) for i in range(f.n_in())]
     outputs = [np.zeros(f.nnz_out(i)) for i in range(f.n_out())]
     # CasADi's stub lists the buffer's size as an argument of its own; the binding reads it off
     # the buffer.
-    for i, arr in enumerate(inputs):
+    for i, arr in enumerate(ins):
         buf.set_arg(i, arr.data)  # type: ignore[call-arg]
     for i, arr in enumerate(outputs):
         buf.set_res(i, arr.data)  # type: ignore[call-arg]
-    return buf, evaluate, inputs, outputs
+    return buf, evaluate, ins, outputs
 
 
 def _solver_options(name: str) -> dict:
