@@ -23,15 +23,23 @@ Pruning = Literal["ball", "box"]
 PRUNINGS: tuple[Pruning, ...] = ("ball", "box")
 
 
+def _signed_from_gaps(gaps: np.ndarray) -> np.ndarray:
+    """Signed distances (n, M) from the per-axis gaps (3, n, M) between boxes: outside, the
+    Euclidean norm of the positive gaps; overlapping, minus the least overlap (the largest gap).
+    The three axes are combined one by one, not reduced over: numpy reduces a short first axis
+    several times slower than it adds three planes."""
+    pos = np.maximum(gaps, 0.0)
+    pos *= pos
+    outside = np.sqrt(pos[0] + pos[1] + pos[2])
+    return outside + np.minimum(np.maximum(np.maximum(gaps[0], gaps[1]), gaps[2]), 0.0)
+
+
 def box_bounds(lo: np.ndarray, hi: np.ndarray, obstacle_lo: np.ndarray, obstacle_hi: np.ndarray) -> np.ndarray:
     """Signed distances (n, M) between n axis-aligned boxes ``[lo, hi]`` ((n, 3) each) and the
     M obstacle boxes: outside, the Euclidean gap; overlapping, minus the least overlap along an axis.
-    Computed coordinate-major (3, n, M), so the sums and maxima over the axes are over whole planes
-    (numpy reduces a short last axis several times slower)."""
-    gaps = np.maximum(obstacle_lo.T[:, None, :] - hi.T[:, :, None], lo.T[:, :, None] - obstacle_hi.T[:, None, :])
-    outside = np.sqrt(np.square(np.maximum(gaps, 0.0)).sum(axis=0))
-    inside = np.minimum(gaps.max(axis=0), 0.0)  # -depth when the boxes overlap
-    return outside + inside
+    Computed coordinate-major (3, n, M), so that the axes are whole planes."""
+    return _signed_from_gaps(np.maximum(obstacle_lo.T[:, None, :] - hi.T[:, :, None],
+                                        lo.T[:, :, None] - obstacle_hi.T[:, None, :]))
 
 
 def ball_bounds(centres: np.ndarray, radii: np.ndarray | float, obstacle_lo: np.ndarray,
@@ -65,6 +73,11 @@ class LinkBoxes:
         stacked = rot.reshape(-1, n_hulls, 3, 3)
         centre = (stacked @ self.centres[None, :, :, None]).reshape(-1, 3) + trans
         half = (np.abs(stacked) @ self.halves[None, :, :, None]).reshape(-1, 3)
-        box = box_bounds(centre - half, centre + half, obstacle_lo, obstacle_hi)
-        ball = ball_bounds(centre, np.tile(self.radii, len(stacked)), obstacle_lo, obstacle_hi)
+        # The gaps of the box centres to the obstacle boxes serve both bounds: the box's gaps are
+        # the centre's less the half extents (equal up to rounding, which the pruning's margin
+        # covers), the ball's are the centre's (bit for bit those of ball_bounds).
+        centre_t = centre.T[:, :, None]
+        gaps = np.maximum(obstacle_lo.T[:, None, :] - centre_t, centre_t - obstacle_hi.T[:, None, :])
+        ball = _signed_from_gaps(gaps) - np.tile(self.radii, len(stacked))[:, None]
+        box = _signed_from_gaps(gaps - half.T[:, :, None])
         return np.maximum(box, ball)
