@@ -81,10 +81,17 @@ class PointSelection:
                                  zip(qs[start:start + steps], plans_shifted[start:start + steps], strict=True)])
             answers = self._at(configs)
             found.extend(answers[i:i + per] for i in range(0, len(answers), per))
-        timings = StepTimings()
         if not self.future_steps:
             return [PointSet(hd.robot_point, hd.distance_m, hd.normal) for (hd, _), in found]
-        return [self._with_future(q, plan, timings, f) for q, plan, f in zip(qs, plans_shifted, found, strict=True)]
+        # Alg. 1-3 step by step (its state carries over), then the future points' distances,
+        # which do not feed back into that state, in one batched query.
+        futures = [self._future_points(q, plan, f) for q, plan, f in zip(qs, plans_shifted, found, strict=True)]
+        if not futures:
+            return []
+        d_all, n_all = self.world.distances.point_distances(np.vstack([p_lin for _, _, p_lin in futures]))
+        n = len(futures[0][1])
+        return [self._point_set(now, p_hat, p_lin, d_all[k * n:(k + 1) * n], n_all[k * n:(k + 1) * n])
+                for k, (now, p_hat, p_lin) in enumerate(futures)]
 
     def _configs(self, q: np.ndarray, plan_shifted: np.ndarray) -> np.ndarray:
         """The configurations of one step's queries: x(k), then every x_{n_i|k} along the plan."""
@@ -131,19 +138,34 @@ class PointSelection:
             log.debug("body %d: shrinking failed (%s); using the witness point", body, exc)
             return witness
 
-    def _with_future(self, q: np.ndarray, plan_shifted: np.ndarray, timings: StepTimings,
-                     found: list[tuple[HullDistances, np.ndarray]] | None = None) -> PointSet:
-        """Alg. 1-3 at ``q``; ``found``: this step's answers at :meth:`_configs`, if already queried."""
-        n = self.n_current_points
+    def _with_future(self, q: np.ndarray, plan_shifted: np.ndarray, timings: StepTimings) -> PointSet:
+        """Alg. 1-3 at ``q``: its queries' time goes to ``timings.distances_ms``, the rest to
+        ``timings.points_ms``."""
         t_start = time.perf_counter()
         configs = self._configs(q, plan_shifted)
         t0 = time.perf_counter()
-        (now, poses_now), *futures = self._at(configs) if found is None else found  # x(k) and every x_{n_i|k}
+        found = self._at(configs)  # x(k) and every x_{n_i|k}
         t_query = time.perf_counter() - t0
+        now, p_hat, p_lin = self._future_points(q, plan_shifted, found)
+        t0 = time.perf_counter()
+        d_lin, n_lin = self.world.distances.point_distances(p_lin)
+        t_query += time.perf_counter() - t0
+        points = self._point_set(now, p_hat, p_lin, d_lin, n_lin)
+        timings.distances_ms += 1e3 * t_query
+        timings.points_ms += 1e3 * (time.perf_counter() - t_start - t_query)
+        return points
+
+    def _future_points(self, q: np.ndarray, plan_shifted: np.ndarray, found: list[tuple[HullDistances, np.ndarray]]
+                       ) -> tuple[HullDistances, np.ndarray, np.ndarray]:
+        """Alg. 1-3 from this step's answers ``found`` at :meth:`_configs` (advancing Alg. 3's
+        state): the current closest points, the future points at x(k) (``p_hat``) and where their
+        distance is linearised (``p_lin``: ``p_hat``, or the point at x_{n_i|k})."""
+        n = self.n_current_points
+        (now, poses_now), *futures = found
         current_link = to_link(poses_now, now.robot_point)
         p_hat = np.empty((len(futures) * n, 3))
         at_future = self.params.future_linearisation == "predicted"
-        p_lin = np.empty_like(p_hat) if at_future else p_hat  # where the distance is linearised
+        p_lin = np.empty_like(p_hat) if at_future else p_hat
         for fi, (n_i, (fut, poses_f)) in enumerate(zip(self.future_steps, futures, strict=True)):
             r_found = to_link(poses_f, fut.robot_point)  # Alg. 1 line 4
             for b in np.flatnonzero(fut.distance_m < 0.0).tolist():
@@ -155,19 +177,21 @@ class PointSelection:
             p_hat[fi * n:(fi + 1) * n] = to_world(poses_now, r_hat)  # Alg. 1: p = H(x(k)) r
             if at_future:
                 p_lin[fi * n:(fi + 1) * n] = to_world(poses_f, r_hat)  # the point at x_{n_i|k}
-        t0 = time.perf_counter()
-        d_hat, n_hat = self.world.distances.point_distances(p_lin)
-        t_query += time.perf_counter() - t0
-        if at_future:
+        self._prev_current = current_link
+        return now, p_hat, p_lin
+
+    def _point_set(self, now: HullDistances, p_hat: np.ndarray, p_lin: np.ndarray, d_lin: np.ndarray,
+                   n_lin: np.ndarray) -> PointSet:
+        """The step's tracked points: the current ones, then the future ones with the distances
+        and normals found at ``p_lin``."""
+        d_hat = d_lin
+        if self.params.future_linearisation == "predicted":
             # The distance of a point to a convex obstacle is convex in the point, so its tangent
             # plane at the predicted position p_f, d(p) >= d_f + n_f^T (p - p_f), is a lower bound
             # everywhere. The MPC moves the point from p_hat, so shift the offset there.
-            d_hat = d_hat + np.einsum("ij,ij->i", n_hat, p_hat - p_lin)
-        self._prev_current = current_link
-        timings.distances_ms += 1e3 * t_query
-        timings.points_ms += 1e3 * (time.perf_counter() - t_start - t_query)
+            d_hat = d_lin + np.einsum("ij,ij->i", n_lin, p_hat - p_lin)
         return PointSet(np.vstack([now.robot_point, p_hat]), np.concatenate([now.distance_m, d_hat]),
-                        np.vstack([now.normal, n_hat]))
+                        np.vstack([now.normal, n_lin]))
 
 
 def make_point_selection(name: str, world: World, params: ControllerParams) -> PointSelection:
