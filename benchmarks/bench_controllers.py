@@ -1,6 +1,5 @@
 """Median controller step time of both controllers at N = 16 on a fixed movement set, on the
-table-only scene (as ``igtbench bench``: on the clinical scene the paper's baseline starts inside
-its margin and every step goes to the fallback QP solver).
+benchmark's scene (``igtbench bench``'s: the paper scene and its movements, or ``--scene table``).
 
 Run: .venv/bin/python benchmarks/bench_controllers.py [--count 5] [--seed 11]
 Both controllers run side by side (alternating movements) so machine noise hits both alike.
@@ -14,7 +13,7 @@ import numpy as np
 
 from igtbench.control.registry import load_params, make_controller
 from igtbench.model.world import load_world
-from igtbench.report.bench import BENCH_ROBOT, BENCH_SCENARIO
+from igtbench.report.bench import BENCH_SCENES, bench_scene
 from igtbench.sim.movements import generate_movements
 from igtbench.sim.simulator import simulate
 
@@ -25,9 +24,11 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--count", type=int, default=5)
     ap.add_argument("--seed", type=int, default=11)
+    ap.add_argument("--scene", choices=BENCH_SCENES, default="paper")
     args = ap.parse_args()
-    world = load_world(BENCH_ROBOT, BENCH_SCENARIO)
-    mset = generate_movements(args.count, args.seed)
+    where = bench_scene(args.scene)
+    world = load_world(where.robot, where.scenario)
+    mset = generate_movements(args.count, args.seed, where.movements)
     ctrls = {name: make_controller(name, world, load_params(None, name)) for name in ("baseline", "predictive")}
     steps: dict[str, list[np.ndarray]] = {n: [] for n in ctrls}
     parts: dict[str, list[np.ndarray]] = {n: [] for n in ctrls}

@@ -262,6 +262,8 @@ CASES = [
     ("cli-view-extension", {}, ["view", "{tmp}", "--out", "{tmp}/replay.txt"], ("--out", ".html")),
     ("cli-out-is-a-file", {"afile.yaml": "x: 1\n"}, ["evaluate", "--count", "1", "--out", "{tmp}/afile.yaml"], ("is a file",)),
     ("cli-bench-out-is-a-file", {"afile.yaml": "x: 1\n"}, ["bench", "--out", "{tmp}/afile.yaml"], ("is a file",)),
+    ("cli-bench-unknown-scene", {}, ["bench", "--quick", "--out", "{tmp}/b", "--scene", "ward"],
+     ("--scene", "unknown bench scene 'ward'", "paper, table")),
     ("cli-out-too-long", {}, ["evaluate", "--count", "1", "--out", "{tmp}/" + "a" * 300], ("--out",)),
     ("cli-unknown-option", {}, ["evaluate", "--out", "{tmp}/out", "--bogus", "1"], ("--bogus",)),
     ("cli-missing-option", {}, ["evaluate"], ("--out",)),

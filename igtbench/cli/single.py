@@ -244,13 +244,16 @@ def bench_cmd(
     compiled: bool = typer.Option(False, "--compiled", help=(
         "Also time the compiled linearisation (IGTBENCH_JIT) beside the interpreted one; a first run compiles "
         "every size, minutes at N = 32.")),
+    scene: str = typer.Option("paper", "--scene", help=(
+        "paper: the scene and movements of experiments/paper.yaml; table: the table-only scene with the default "
+        "movements (the scene of earlier versions' benchmarks).")),
 ) -> None:
     """Time the control step: breakdown, IPOPT NLP reference, bare floor, scaling."""
     from igtbench.folder import check_out_dir
     from igtbench.report.bench import bench_markdown, run_bench, write_bench
 
     check_out_dir(out, "bench")
-    res = run_bench(quick, say=lambda m: console.print(m, markup=False), with_compiled=compiled)
+    res = run_bench(quick, say=lambda m: console.print(m, markup=False), with_compiled=compiled, scene=scene)
     write_bench(res, out)
     print(bench_markdown(res))
     console.print(f"wrote {out}/bench.json and bench.md", markup=False)

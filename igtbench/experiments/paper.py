@@ -194,6 +194,15 @@ def load_pipeline(path: Path | str | None = None, quick: bool = False) -> Pipeli
     return load_model(Pipeline, path or DEFAULT_PIPELINE).sized(quick, str(path or DEFAULT_PIPELINE))
 
 
+def scene_files(pipe: Pipeline, source: Path | str | None = None) -> tuple[str | None, str | None]:
+    """The robot and scenario files of the pipeline's scene (``source``: its file, which the
+    paths are relative to), as portable paths; (None, None) for the default scene."""
+    if pipe.scene is None:
+        return None, None
+    base = Path(source or DEFAULT_PIPELINE).resolve().parent
+    return portable_path(base / pipe.scene.robot), portable_path(base / pipe.scene.scenario)
+
+
 def table_ii(summaries: dict[str, dict[str, Any]], runs: list[TuneRun], reference: dict[str, Any]) -> pd.DataFrame:
     """One row per controller and horizon setting (N fixed, N free): the best parameters over the
     optimiser seeds, their cost, and the spread (min, max) of each over the seeds."""
@@ -313,8 +322,7 @@ def _setup(out_dir: Path, pipeline_path: Path | None, quick: bool, runner: Runne
     factorial_config = base / pipe.factorial.config if pipe.factorial.config else DEFAULT_FACTORIAL
     if pipe.tuning.seed == pipe.evaluation.seed:
         raise ConfigError(f"{source}: tuning and evaluation seeds must differ")
-    robot = portable_path(base / pipe.scene.robot) if pipe.scene else None
-    scenario = portable_path(base / pipe.scene.scenario) if pipe.scene else None
+    robot, scenario = scene_files(pipe, source)
     world = load_world(robot, scenario)
     mcfg = load_metrics_config()
     tune_mcfg = mcfg

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -27,7 +28,7 @@ import numpy as np
 
 from igtbench.control import jit
 from igtbench.control.controllers import MPCController
-from igtbench.control.qp import bind_buffers
+from igtbench.control.qp import bind_buffers, quiet_stdout
 from igtbench.control.registry import BUILT_IN, load_params, make_controller
 from igtbench.defaults import SAMPLE_TIME_S
 from igtbench.folder import Stage
@@ -35,6 +36,7 @@ from igtbench.io import write_atomic, write_json
 from igtbench.model.config import (
     TABLE_ROBOT,
     TABLE_SCENARIO,
+    ConfigError,
     RobotSpec,
     load_robot_spec,
 )
@@ -43,7 +45,7 @@ from igtbench.model.scenario import Scenario
 from igtbench.model.world import World, build_world, load_world
 from igtbench.report.bench_qp import TOLERANCE, compare_on, record_qps
 from igtbench.report.tables import Table
-from igtbench.sim.movements import Movement, generate_movements
+from igtbench.sim.movements import Movement, MovementSettings, generate_movements
 from igtbench.sim.simulator import Trajectory, simulate
 
 CONTROLLERS = BUILT_IN  # the paper's two MPCs (the bench times MPC internals)
@@ -153,15 +155,16 @@ def _floor(world: World, ctrl: MPCController, movements: list[Movement]) -> dict
         # step's, called through CasADi's buffer interface (no conversion in the timed call) on
         # each recorded QP in turn, hot-starting as the run did.
         qp = ctrl.core.fresh_qp_solver("floor_qp")
-        buf, evaluate, ins, outs = bind_buffers(qp)  # buf and outs must stay alive while evaluating
-        for args in recorded:
-            for i in range(qp.n_in()):
-                value = args.get(qp.name_in(i), 0.0)
-                dm = ca.DM.ones(qp.sparsity_in(i)) * float(value) if isinstance(value, (int, float)) else ca.DM(value)
-                ins[i][:] = np.asarray(ca.project(dm, qp.sparsity_in(i)).nonzeros())
-            t0 = time.perf_counter()
-            evaluate()
-            solve_ms.append(1e3 * (time.perf_counter() - t0))
+        with quiet_stdout():  # qpOASES's banner (on a new solver memory) and messages, outside the timed calls
+            buf, evaluate, ins, outs = bind_buffers(qp)  # buf and outs must stay alive while evaluating
+            for args in recorded:
+                for i in range(qp.n_in()):
+                    value = args.get(qp.name_in(i), 0.0)
+                    dm = ca.DM.ones(qp.sparsity_in(i)) * float(value) if isinstance(value, (int, float)) else ca.DM(value)
+                    ins[i][:] = np.asarray(ca.project(dm, qp.sparsity_in(i)).nonzeros())
+                t0 = time.perf_counter()
+                evaluate()
+                solve_ms.append(1e3 * (time.perf_counter() - t0))
         # The same queries the controller makes: per hull at x(k) for the baseline; per link at
         # x(k) and at each future configuration (one batched query), then the future points,
         # for the predictive controller.
@@ -182,24 +185,55 @@ def _floor(world: World, ctrl: MPCController, movements: list[Movement]) -> dict
             "floor": _stats(total)}
 
 
-# The benchmark's scene: the table-only scene. On the clinical scene the paper's baseline starts
-# inside its 12 cm margin, every step's QP goes to the fallback solver, and the benchmark would time
-# the fallback rather than the controller (measured: baseline 3.6 ms, predictive 1.3 ms there).
-BENCH_ROBOT, BENCH_SCENARIO = TABLE_ROBOT, TABLE_SCENARIO
+@dataclass(frozen=True)
+class BenchScene:
+    """Where the benchmark runs: robot and scenario files (None: the defaults) and the movements."""
+
+    name: str
+    description: str
+    robot: str | Path | None
+    scenario: str | Path | None
+    movements: MovementSettings
 
 
-def run_bench(quick: bool = False, say: Callable[[str], None] = print, with_compiled: bool = False) -> dict[str, Any]:
-    """The benchmark; ``quick`` (a smoke run of every part: the fast tier of the tests runs it)
-    times one movement cut to 40 steps, the NLP on 10 and the scaling on 20 steps at fewer sizes.
-    ``with_compiled`` times the compiled linearisation beside the interpreted one (otherwise
-    both columns are the interpreted path, the default one)."""
+# The benchmark's scenes. "paper" (the default): the paper's conditions, the scene and the
+# calibrated movements of experiments/paper.yaml, where both controllers work near the table.
+# "table": the table-only scene with the default movements, whose start and obstacles are the same
+# in every version, to compare with benchmarks of earlier versions.
+BENCH_SCENES = ("paper", "table")
+
+
+def bench_scene(name: str = "paper") -> BenchScene:
+    """The benchmark scene ``name`` (one of :data:`BENCH_SCENES`)."""
+    if name == "table":
+        return BenchScene("table", "the table-only scene, default movements", TABLE_ROBOT, TABLE_SCENARIO,
+                          MovementSettings())
+    if name != "paper":
+        raise ConfigError(f"--scene: unknown bench scene '{name}' (choose {', '.join(BENCH_SCENES)})")
+    from igtbench.experiments.paper import load_pipeline, scene_files
+
+    pipe = load_pipeline()
+    robot, scenario = scene_files(pipe)
+    mv = pipe.movements
+    return BenchScene("paper", f"the paper scene (experiments/paper.yaml), its movements ({mv.segments} x "
+                      f"{mv.segment_duration_s:g} s, +-{mv.speed_max_rad_s:g} rad/s)", robot, scenario, mv)
+
+
+def run_bench(quick: bool = False, say: Callable[[str], None] = print, with_compiled: bool = False,
+              scene: str = "paper") -> dict[str, Any]:
+    """The benchmark on :func:`bench_scene` ``scene``; ``quick`` (a smoke run of every part: the
+    fast tier of the tests runs it) times one movement cut to 40 steps, the NLP on 10 and the
+    scaling on 20 steps at fewer sizes. ``with_compiled`` times the compiled linearisation beside
+    the interpreted one (otherwise both columns are the interpreted path, the default one)."""
+    where = bench_scene(scene)
     count = 1 if quick else 3
     steps_nlp = 10 if quick else 40
-    world = load_world(BENCH_ROBOT, BENCH_SCENARIO)
-    movements = generate_movements(count, 11).movements
+    world = load_world(where.robot, where.scenario)
+    movements = generate_movements(count, 11, where.movements).movements
     if quick:
         movements = [_truncate(movements[0], 40)]
-    out: dict[str, Any] = {"quick": quick, "movements": count, "seed": 11, "controllers": {}}
+    out: dict[str, Any] = {"quick": quick, "movements": count, "seed": 11, "scene": where.name,
+                           "scene_description": where.description, "controllers": {}}
     controllers: dict[str, tuple[MPCController, MPCController]] = {}  # N = 16, default robot: reused below
     for name in CONTROLLERS:
         say(f"{name}: compiled and interpreted fast path, reference path, IPOPT NLP, floor ...")
@@ -254,8 +288,8 @@ def run_bench(quick: bool = False, say: Callable[[str], None] = print, with_comp
     out["scaling_N"], out["scaling_N_interpreted"], out["qp_solvers"] = scale_n, scale_n_plain, qp_solvers
     out["qp_solver_tolerance"] = TOLERANCE
     say("scaling with the number of hulls ...")
-    spec = load_robot_spec(BENCH_ROBOT)
-    scenario = Scenario.from_file(BENCH_SCENARIO)
+    spec = load_robot_spec(where.robot)
+    scenario = Scenario.from_file(where.scenario)
     scale_h: dict[str, dict[int, float]] = {c: {} for c in CONTROLLERS}
     scale_h_plain: dict[str, dict[int, float]] = {c: {} for c in CONTROLLERS}
     for segments in (10, 20) if quick else (10, 20, 40):
@@ -325,8 +359,8 @@ def bench_markdown(res: dict[str, Any]) -> str:
     parts = [
         "# igtbench bench\n\n"
         f"Both controllers at N = 16 on {res['movements']} movement(s) (seed {res['seed']}), paper parameters, "
-        "the table-only scene; all figures from one run on this machine, in ms. \"compiled\": the linearisation "
-        f"as C ({compiled_note}); \"interpreted\": CasADi's virtual machine (the default), "
+        f"{res.get('scene_description', 'the table-only scene')}; all figures from one run on this machine, in ms. "
+        f"\"compiled\": the linearisation as C ({compiled_note}); \"interpreted\": CasADi's virtual machine (the default), "
         "run side by side on the same movements.\n\n" + step.markdown(),
         "Where the step goes (medians per step, ms; the rest is bookkeeping between the parts):\n\n" + fast.markdown(),
         "Breakdown (reference path, medians per step, ms):\n\n" + ref.markdown(),
