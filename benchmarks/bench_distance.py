@@ -11,8 +11,9 @@ as "after"), alternating which goes first, ``--repeats`` times. Per pattern it p
 (fcl.distance) calls per step, the time per call and the median distance time per step, and the
 after / before ratios. The patterns: the controller's own (per hull at x(k) for the baseline;
 per link at x(k) and the future configuration in one query, then the future points, for the
-predictive one), the simulator's (the interval's substeps and x(k+1) in one query) and the
-Fig. 5 plan scoring (the true distance at every pose of every plan, 128 poses per query).
+predictive one), the simulator's (the sampled intervals' substeps and x(k+1), 32 intervals per
+query) and the Fig. 5 plan scoring (the true distance at every pose of every plan, 128 poses per
+query); the batched patterns are given per simulated step (total time / steps).
 
 Second part: every query timed on its own with ``time.perf_counter`` at random poses within the
 joint limits (fixed seed), after a warm-up; the table gives the median and the 95th percentile.
@@ -81,12 +82,13 @@ def record_steps(world: World, name: str, movements: int, seed: int) -> dict[str
             for movement in generate_movements(movements, seed).movements:
                 log.clear()
                 traj = simulate(world, ctrl, movement)
-                ctrl_calls = [c for c in log[1:] if c[0] != "min_distances_at"]  # log[0]: the start pose
-                for c in ctrl_calls:
+                # The controllers never ask min_distances_at; the simulator asks it for the start
+                # pose (its first call, after the loop), then for the batched sampled intervals.
+                for c in (c for c in log if c[0] != "min_distances_at"):
                     if c[0] != "point_distances":
                         steps["controller"].append([])
                     steps["controller"][-1].append(c)
-                steps["simulator"] += [[c] for c in log[1:] if c[0] == "min_distances_at"]
+                steps["simulator"] += [[c] for c in [c for c in log if c[0] == "min_distances_at"][1:]]
                 k, n, nu = traj.plans.shape
                 plan_poses = (traj.q[:k, None, :] + traj.ts_s * np.cumsum(traj.plans, axis=1)).reshape(-1, nu)
                 batches = [[("min_distances_at", plan_poses[i:i + PLAN_BATCH])]
@@ -138,14 +140,14 @@ def patterns(movements: int, repeats: int, seed: int) -> None:
                 if pattern == "simulator" and name != BUILT_IN[0]:
                     continue  # the same pattern for both controllers
                 res = replay(models, per_step, repeats)
-                if pattern == "plan scoring":  # per simulated step, not per query of 128 poses
+                if pattern in ("simulator", "plan scoring"):  # per simulated step, not per batched query
                     for r in res.values():
                         r["gjk_per_step"] *= len(per_step) / n_steps
                         r["ms_per_step"] = r["ms_total"] / n_steps
                 rows.append((scene, name if pattern != "simulator" else "both", pattern, res))
     print(f"Distance queries per simulated step, pruning '{BEFORE}' (before) against '{AFTER}' (after), "
           f"{movements} movement(s) (seed {seed}) per controller and scene, {repeats} replays; medians per step "
-          "(plan scoring: total time / steps)\n")
+          "(simulator and plan scoring: total time / steps)\n")
     head = (f"{'scene':<11} {'controller':<11} {'pattern':<13} {'GJK/step':>17} {'us/GJK':>13} "
             f"{'ms/step':>15} {'ratio':>6}")
     print(head)
