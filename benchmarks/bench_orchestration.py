@@ -8,7 +8,10 @@ HEAD, each checked out into a temporary worktree), so that both see the same mac
 - ``marginal``: an evaluation's marginal wall time per simulated step on one worker, Fig. 5
   scoring on: ``evaluate --jobs 1`` at two sizes (``--small`` and ``--large`` movements, both
   controllers), so that start-up (imports, building the controllers) cancels; beside it the mean
-  control step t_c of the large one, their ratio, and the marginal steps per second on that core.
+  control step t_c of the large one, their ratio, and the marginal steps per second on that core;
+- ``step``: the control step's median at N = 8, 16 and 32 for both controllers, on the paper
+  scene with its calibrated movements (the same files in both trees), and a controller's reset
+  (what every run pays before its first step).
 
 ``dask`` (after tree only, not a comparison): the marginal throughput in steps/s of the same two
 evaluations on a Dask cluster on loopback (``dask scheduler`` and 1 or 2 ``dask worker``
@@ -22,6 +25,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import json
 import os
 import shutil
 import statistics
@@ -36,7 +40,7 @@ import pandas as pd
 ROOT = Path(__file__).resolve().parents[1]
 LAUNCH = "import sys; from igtbench.cli import main; sys.exit(main())"
 STEPS_PER_RUN = 100  # a generated movement: 10 s at Ts = 0.1 s
-MEASURES = ("quick", "tune", "marginal", "dask")
+MEASURES = ("quick", "tune", "marginal", "step", "dask")
 # --scene table: the table-only scene (robot and scenario the same in both trees), so that a
 # change of the default scene between the trees does not enter the comparison.
 SCENES = {"default": (), "table": ("--robot", "configs/robot/carm_sid_max.yaml", "--scenario", "configs/scenario/table.yaml")}
@@ -57,6 +61,43 @@ def evaluation(tree: Path, out: Path, count: int, *runner: str) -> tuple[float, 
     shutil.rmtree(out, ignore_errors=True)
     wall = igtbench(tree, "evaluate", "--count", str(count), "--out", str(out), *SCENE_ARGS, *runner)
     return wall, float(pd.read_csv(out / "metrics.csv")["t_c_ms"].mean())
+
+
+# The step measure, run inside a tree: only interfaces both trees have.
+STEP_SCRIPT = """
+import json, time
+import numpy as np
+from igtbench.control.qp import quiet_stdout
+from igtbench.control.registry import load_params, make_controller
+from igtbench.model.world import load_world
+from igtbench.sim.movements import MovementSettings, generate_movements
+from igtbench.sim.simulator import simulate
+world = load_world("configs/robot/carm.yaml", "configs/scenario/paper.yaml")
+moves = generate_movements(2, 11, MovementSettings(segments=4, segment_duration_s=4.0, speed_max_rad_s=0.3)).movements
+out = {}
+for n in (8, 16, 32):
+    for name in ("baseline", "predictive"):
+        ctrl = make_controller(name, world, load_params(None, name, N=n))
+        with quiet_stdout():
+            out[f"{name}: step, N = {n} [ms]"] = float(np.median(np.concatenate([simulate(world, ctrl, m).step_ms
+                                                                                 for m in moves])))
+            if n == 16:
+                times = []
+                for _ in range(20):
+                    t0 = time.perf_counter()
+                    ctrl.reset()
+                    times.append(time.perf_counter() - t0)
+                out[f"{name}: reset [ms]"] = 1e3 * float(np.median(times))
+print(json.dumps(out))
+"""
+
+
+def steps(tree: Path) -> dict[str, float]:
+    """The step measure (:data:`STEP_SCRIPT`) in ``tree``."""
+    env = dict(os.environ, PYTHONPATH=str(tree))
+    proc = subprocess.run([sys.executable, "-c", STEP_SCRIPT], cwd=tree, env=env, check=True, capture_output=True,
+                          text=True)
+    return json.loads(proc.stdout.strip().splitlines()[-1])
 
 
 def marginal(tree: Path, scratch: Path, small: int, large: int, *runner: str) -> dict[str, float]:
@@ -81,6 +122,8 @@ def measure(tree: Path, scratch: Path, which: list[str], small: int, large: int)
     if "marginal" in which:
         m = marginal(tree, scratch, small, large, "--jobs", "1")
         out |= {f"evaluate: {k}" if k != "steps/s" else "evaluate: steps/s per core": v for k, v in m.items()}
+    if "step" in which:
+        out |= steps(tree)
     return out
 
 
