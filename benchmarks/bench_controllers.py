@@ -12,8 +12,8 @@ import argparse
 import numpy as np
 
 from igtbench.control.registry import load_params, make_controller
+from igtbench.experiments.paper import BENCH_SCENES, bench_scene
 from igtbench.model.world import load_world
-from igtbench.report.bench import BENCH_SCENES, bench_scene
 from igtbench.sim.movements import generate_movements
 from igtbench.sim.simulator import simulate
 

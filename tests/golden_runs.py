@@ -43,8 +43,10 @@ def _cpu_model() -> str:
     return platform.processor() or "unknown"
 
 
-def compute() -> dict[str, np.ndarray]:
-    """The golden arrays, keyed ``<controller>/<movement>/<field>``."""
+def compute(current_points: dict[str, int] | None = None) -> dict[str, np.ndarray]:
+    """The golden arrays, keyed ``<controller>/<movement>/<field>``; ``current_points`` (if
+    given) receives each controller's number of current closest points, the first columns of
+    ``point_distances_m`` (the rest are future points)."""
     from igtbench.control.qp import quiet_stdout
     from igtbench.control.registry import load_params, make_controller
     from igtbench.model.world import load_world
@@ -56,6 +58,8 @@ def compute() -> dict[str, np.ndarray]:
     arrays: dict[str, np.ndarray] = {}
     for name in CONTROLLERS:
         controller = make_controller(name, world, load_params(None, name))
+        if current_points is not None:
+            current_points[name] = controller.n_current_points
         for movement in movements:
             with quiet_stdout():  # qpOASES reports each QP it cannot initialise on stdout
                 traj = simulate(world, controller, movement)

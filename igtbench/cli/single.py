@@ -249,11 +249,13 @@ def bench_cmd(
         "movements (the scene of earlier versions' benchmarks).")),
 ) -> None:
     """Time the control step: breakdown, IPOPT NLP reference, bare floor, scaling."""
+    from igtbench.experiments.paper import bench_scene
     from igtbench.folder import check_out_dir
     from igtbench.report.bench import bench_markdown, run_bench, write_bench
 
     check_out_dir(out, "bench")
-    res = run_bench(quick, say=lambda m: console.print(m, markup=False), with_compiled=compiled, scene=scene)
+    where = bench_scene(scene)
+    res = run_bench(where, quick, say=lambda m: console.print(m, markup=False), with_compiled=compiled)
     write_bench(res, out)
     print(bench_markdown(res))
     console.print(f"wrote {out}/bench.json and bench.md", markup=False)

@@ -66,6 +66,7 @@ from igtbench.model.config import (
 )
 from igtbench.model.limits import at_most
 from igtbench.model.world import World, load_world
+from igtbench.report.bench import BenchScene, table_scene
 from igtbench.report.tables import Table, sci
 from igtbench.sim.movements import MovementSettings, generate_movements
 from igtbench.sim.operators import StudyConfig, choose_targets, load_study_config
@@ -130,7 +131,7 @@ class TuneRun:
     def config(self, base: TuningConfig) -> TuningConfig:
         """``base`` with this run's optimiser seed, and N held at its value (the initial points
         moved to it) when fixed."""
-        data = base.model_dump() | {"random_state": self.bo_seed}
+        data: dict[str, Any] = {**base.model_dump(), "random_state": self.bo_seed}
         if self.horizon is not None:
             data["search"]["N"] = {"low": self.horizon, "high": self.horizon}
             data["initial_points"] = {c: [[self.horizon, *p[1:]] for p in pts] for c, pts in data["initial_points"].items()}
@@ -201,6 +202,26 @@ def scene_files(pipe: Pipeline, source: Path | str | None = None) -> tuple[str |
         return None, None
     base = Path(source or DEFAULT_PIPELINE).resolve().parent
     return portable_path(base / pipe.scene.robot), portable_path(base / pipe.scene.scenario)
+
+
+# The benchmark's scenes (igtbench bench --scene). "paper" (the default): the paper's
+# conditions, the scene and the calibrated movements of the pipeline, where both controllers work
+# near the table. "table": the table-only scene with the default movements, to compare with
+# benchmarks of earlier versions.
+BENCH_SCENES = ("paper", "table")
+
+
+def bench_scene(name: str = "paper") -> BenchScene:
+    """The benchmark scene ``name`` (one of :data:`BENCH_SCENES`)."""
+    if name == "table":
+        return table_scene()
+    if name != "paper":
+        raise ConfigError(f"--scene: unknown bench scene '{name}' (choose {', '.join(BENCH_SCENES)})")
+    pipe = load_pipeline()
+    robot, scenario = scene_files(pipe)
+    mv = pipe.movements
+    return BenchScene("paper", f"the paper scene (experiments/paper.yaml), its movements ({mv.segments} x "
+                      f"{mv.segment_duration_s:g} s, +-{mv.speed_max_rad_s:g} rad/s)", robot, scenario, mv)
 
 
 def table_ii(summaries: dict[str, dict[str, Any]], runs: list[TuneRun], reference: dict[str, Any]) -> pd.DataFrame:

@@ -36,7 +36,6 @@ from igtbench.io import write_atomic, write_json
 from igtbench.model.config import (
     TABLE_ROBOT,
     TABLE_SCENARIO,
-    ConfigError,
     RobotSpec,
     load_robot_spec,
 )
@@ -196,36 +195,19 @@ class BenchScene:
     movements: MovementSettings
 
 
-# The benchmark's scenes. "paper" (the default): the paper's conditions, the scene and the
-# calibrated movements of experiments/paper.yaml, where both controllers work near the table.
-# "table": the table-only scene with the default movements, whose start and obstacles are the same
-# in every version, to compare with benchmarks of earlier versions.
-BENCH_SCENES = ("paper", "table")
+def table_scene() -> BenchScene:
+    """The table-only scene with the default movements: its start and obstacles are the same in
+    every version, to compare with benchmarks of earlier versions."""
+    return BenchScene("table", "the table-only scene, default movements", TABLE_ROBOT, TABLE_SCENARIO,
+                      MovementSettings())
 
 
-def bench_scene(name: str = "paper") -> BenchScene:
-    """The benchmark scene ``name`` (one of :data:`BENCH_SCENES`)."""
-    if name == "table":
-        return BenchScene("table", "the table-only scene, default movements", TABLE_ROBOT, TABLE_SCENARIO,
-                          MovementSettings())
-    if name != "paper":
-        raise ConfigError(f"--scene: unknown bench scene '{name}' (choose {', '.join(BENCH_SCENES)})")
-    from igtbench.experiments.paper import load_pipeline, scene_files
-
-    pipe = load_pipeline()
-    robot, scenario = scene_files(pipe)
-    mv = pipe.movements
-    return BenchScene("paper", f"the paper scene (experiments/paper.yaml), its movements ({mv.segments} x "
-                      f"{mv.segment_duration_s:g} s, +-{mv.speed_max_rad_s:g} rad/s)", robot, scenario, mv)
-
-
-def run_bench(quick: bool = False, say: Callable[[str], None] = print, with_compiled: bool = False,
-              scene: str = "paper") -> dict[str, Any]:
-    """The benchmark on :func:`bench_scene` ``scene``; ``quick`` (a smoke run of every part: the
+def run_bench(where: BenchScene, quick: bool = False, say: Callable[[str], None] = print,
+              with_compiled: bool = False) -> dict[str, Any]:
+    """The benchmark on the scene ``where``; ``quick`` (a smoke run of every part: the
     fast tier of the tests runs it) times one movement cut to 40 steps, the NLP on 10 and the
     scaling on 20 steps at fewer sizes. ``with_compiled`` times the compiled linearisation beside
     the interpreted one (otherwise both columns are the interpreted path, the default one)."""
-    where = bench_scene(scene)
     count = 1 if quick else 3
     steps_nlp = 10 if quick else 40
     world = load_world(where.robot, where.scenario)
