@@ -151,3 +151,23 @@ def test_nearest_pair_is_the_whole_robot_minimum(table_world: World, poses: np.n
         assert pair.distance_m == dm.min_distance(q)
         if pair.distance_m > 0.0:
             assert np.linalg.norm(pair.point_a - pair.point_b) == pytest.approx(pair.distance_m, abs=1e-6)
+
+
+def test_robots_of_one_spec_share_the_linearisation() -> None:
+    """Two scenes of one robot file (two Robot objects) share the symbolic linearisation; a robot
+    whose spec differs (a longer first joint offset) gets its own."""
+    from igtbench.control.mpc import linearisation
+    from igtbench.control.params import MPCParams
+    from igtbench.control.problem import MPCProblem
+    from igtbench.model.config import TABLE_ROBOT
+    from igtbench.model.robot import Robot
+
+    a, b = Robot.from_file(TABLE_ROBOT), Robot.from_file(TABLE_ROBOT)
+    joints = [j.model_copy(update={"origin": tuple(o + 0.01 for o in j.origin)}) if i == 1 else j
+              for i, j in enumerate(a.spec.joints)]
+    other = Robot(a.spec.model_copy(update={"joints": joints}))
+    params = MPCParams(N=4)
+    links = np.arange(len(a.link_names))
+    shared = linearisation(a, MPCProblem(a, links, params))
+    assert linearisation(b, MPCProblem(b, links, params)) is shared
+    assert linearisation(other, MPCProblem(other, links, params)) is not shared

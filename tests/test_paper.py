@@ -13,14 +13,27 @@ import yaml
 
 pytestmark = pytest.mark.slow  # end to end: the command line in subprocesses
 
-# The default (clinical) scene and movements; N fixed and N free, one optimiser seed each.
+REPO = Path(__file__).resolve().parents[1]
+# The default (clinical) scene and movements; N fixed and N free, one optimiser seed each; the
+# factorial's quick sizes on movements of 2 x 2 s (tiny_factorial), a quarter of its steps.
 TINY = {
     "tuning": {"count": 2, "seed": 1, "calls": 3, "n_initial_points": 2, "t_c_weight": 0.0, "bo_seeds": [0],
                "fixed_N": 16, "free_N": True},
     "evaluation": {"count": 2, "seed": 2},
     "study": {"participants": 2, "trials": 1, "seed": 3},
-    "factorial": {"quick": True},
+    "factorial": {"quick": True, "config": "factorial.yaml"},
 }
+
+
+def tiny_factorial(folder: Path) -> None:
+    """experiments/factorial.yaml with shorter movements, its scene files found from ``folder``."""
+    source = REPO / "experiments" / "factorial.yaml"
+    cfg = yaml.safe_load(source.read_text())
+    cfg["movements"] |= {"segments": 2, "segment_duration_s": 2.0}
+    for scene in cfg["scenes"].values():
+        for key in ("robot", "scenario"):
+            scene[key] = str((source.parent / scene[key]).resolve())
+    (folder / "factorial.yaml").write_text(yaml.safe_dump(cfg))
 TUNES = ("tune_baseline_N16_bo0", "tune_baseline_Nfree_bo0", "tune_predictive_N16_bo0", "tune_predictive_Nfree_bo0")
 
 
@@ -47,6 +60,7 @@ def two_runs(tmp_path_factory) -> tuple[Path, Path, Path, subprocess.CompletedPr
     root = tmp_path_factory.mktemp("paper")
     pipe = root / "tiny.yaml"
     pipe.write_text(yaml.safe_dump(TINY))
+    tiny_factorial(root)
     a, b = root / "a", root / "b"
     proc = cli("reproduce", "--pipeline", str(pipe), "--jobs", "2", "--out", str(a), cwd=root)
     assert proc.returncode == 0, proc.stderr

@@ -45,25 +45,27 @@ class Linearisation:
     symbols: tuple[ca.SX, list[ca.SX], ca.SX, ca.SX, ca.SX, ca.SX]  # Ubar, params_in, res, E, dist, G (reference, NLP)
 
 
-_LINEARISATIONS: dict[tuple, tuple[Robot, Linearisation]] = {}
+_LINEARISATIONS: dict[tuple, Linearisation] = {}
 LINEARISATION_CACHE_SIZE = 8  # structures kept per process (a tune with N free visits many horizons)
 
 
 def _structure_key(robot: Robot, point_links: np.ndarray, params: MPCParams) -> tuple:
-    return (id(robot), tuple(int(v) for v in point_links), params.N, params.ts_s, params.Q, jit_requested())
+    # The robot by its spec, which alone makes a Robot: two scenes of one robot file share.
+    return (robot.spec.model_dump_json(), tuple(int(v) for v in point_links), params.N, params.ts_s, params.Q,
+            jit_requested())
 
 
 def linearisation(robot: Robot, problem: MPCProblem) -> Linearisation:
-    """The shared :class:`Linearisation` of ``problem``'s structure (built on first use; the
-    robot is kept with it, so its ``id`` in the key cannot be reused by another robot)."""
+    """The shared :class:`Linearisation` of ``problem``'s structure (built on first use), for
+    every robot of the same spec."""
     key = _structure_key(robot, problem.point_links, problem.params)
     if key in _LINEARISATIONS:
         _LINEARISATIONS[key] = _LINEARISATIONS.pop(key)  # now the most recently used
-        return _LINEARISATIONS[key][1]
+        return _LINEARISATIONS[key]
     while len(_LINEARISATIONS) >= LINEARISATION_CACHE_SIZE:
         del _LINEARISATIONS[next(iter(_LINEARISATIONS))]
     built = _build_linearisation(robot, problem)
-    _LINEARISATIONS[key] = (robot, built)
+    _LINEARISATIONS[key] = built
     return built
 
 
