@@ -20,6 +20,22 @@ from igtbench.model.robot import Robot
 from igtbench.model.scenario import Scenario
 from igtbench.model.world import World, build_world, load_world
 
+# The test files of many seconds, slowest first (measured with --durations on two workers). They
+# are collected first: pytest-xdist's --dist loadfile hands out whole files in collection order,
+# so the long ones start at once and the short ones fill in behind them, and the workers finish
+# together instead of one running the last long file alone.
+SLOW_FILES_FIRST = (
+    "test_paper.py", "test_tuning.py", "test_teleop_live.py", "test_evaluation.py", "test_teleop_e2e.py",
+    "test_study.py", "test_bench.py", "test_dask.py", "test_install.py", "test_viewer.py", "test_distance.py",
+    "test_teleop.py", "test_registry.py", "test_controllers.py",
+)
+
+
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    rank = {name: i for i, name in enumerate(SLOW_FILES_FIRST)}
+    items.sort(key=lambda item: rank.get(item.path.name, len(rank)))  # stable: within a file, as written
+
+
 # Flat wall beside the detector housing (a 0.50 x 0.50 x 0.15 m box centred 0.46 m above the
 # isocenter, on the L-arm's vertical axis q1). The wall's inner face is the plane x = WALL_X_M;
 # it spans z in [0.36, 0.52] m, i.e. the housing's height but below the C-arc, so only the
