@@ -8,8 +8,8 @@ one problem definition:
 - fused (the default): linearisation and QP assembly in one CasADi function, whose output
   buffers are the QP solver's input buffers, so no matrix crosses into Python; a fallback solver
   takes a QP the main one fails on. The assembly is built once per controller; a run's reset
-  only makes a fresh solver (a few hundredths of a millisecond, where rebuilding the whole step
-  took about 10 ms a run). With ``IGTBENCH_JIT=1`` the linearisation is compiled C
+  only makes a fresh solver and solves the QP it hot-starts from (about 3 ms, where rebuilding
+  the whole step took about 10 ms a run). With ``IGTBENCH_JIT=1`` the linearisation is compiled C
   (:mod:`igtbench.control.jit`; same numbers, bit for bit);
 - reference (``fast=False``): the QP expanded symbolically, returned to Python, then solved
   (it times build and solve apart, and can record every QP);
