@@ -10,7 +10,8 @@ HEAD, each checked out into a temporary worktree), so that both see the same mac
   controllers), so that start-up (imports, building the controllers) cancels; beside it the mean
   control step t_c of the large one, their ratio, and the marginal steps per second on that core;
 - ``step``: the control step's median at N = 8, 16 and 32 for both controllers, on the paper
-  scene with its calibrated movements (the same files in both trees), and a controller's reset
+  scene with its calibrated movements (with ``--scene table``: the table-only scene and the
+  default movements, which trees older than the paper scene have too), and a controller's reset
   (what every run pays before its first step).
 
 ``dask`` (after tree only, not a comparison): the marginal throughput in steps/s of the same two
@@ -72,8 +73,8 @@ from igtbench.control.registry import load_params, make_controller
 from igtbench.model.world import load_world
 from igtbench.sim.movements import MovementSettings, generate_movements
 from igtbench.sim.simulator import simulate
-world = load_world("configs/robot/carm.yaml", "configs/scenario/paper.yaml")
-moves = generate_movements(2, 11, MovementSettings(segments=4, segment_duration_s=4.0, speed_max_rad_s=0.3)).movements
+world = load_world(ROBOT, SCENARIO)
+moves = generate_movements(2, 11, MovementSettings(**MOVEMENTS)).movements
 out = {}
 for n in (8, 16, 32):
     for name in ("baseline", "predictive"):
@@ -92,10 +93,21 @@ print(json.dumps(out))
 """
 
 
+# The step measure's scenes: robot, scenario and movement settings.
+STEP_SCENES = {
+    "default": ("configs/robot/carm.yaml", "configs/scenario/paper.yaml",
+                {"segments": 4, "segment_duration_s": 4.0, "speed_max_rad_s": 0.3}),
+    "table": ("configs/robot/carm_sid_max.yaml", "configs/scenario/table.yaml", {}),
+}
+STEP_SCENE = STEP_SCENES["default"]
+
+
 def steps(tree: Path) -> dict[str, float]:
-    """The step measure (:data:`STEP_SCRIPT`) in ``tree``."""
+    """The step measure (:data:`STEP_SCRIPT`) in ``tree``, on :data:`STEP_SCENE`."""
     env = dict(os.environ, PYTHONPATH=str(tree))
-    proc = subprocess.run([sys.executable, "-c", STEP_SCRIPT], cwd=tree, env=env, check=True, capture_output=True,
+    robot, scenario, movements = STEP_SCENE
+    script = f"ROBOT, SCENARIO, MOVEMENTS = {robot!r}, {scenario!r}, {movements!r}\n" + STEP_SCRIPT
+    proc = subprocess.run([sys.executable, "-c", script], cwd=tree, env=env, check=True, capture_output=True,
                           text=True)
     return json.loads(proc.stdout.strip().splitlines()[-1])
 
@@ -170,8 +182,8 @@ def main() -> None:
     ap.add_argument("--scene", choices=sorted(SCENES), default="default",
                     help="table: the table-only scene in both trees (for trees whose default scene differs)")
     args = ap.parse_args()
-    global SCENE_ARGS
-    SCENE_ARGS = SCENES[args.scene]
+    global SCENE_ARGS, STEP_SCENE
+    SCENE_ARGS, STEP_SCENE = SCENES[args.scene], STEP_SCENES[args.scene]
     which = [m.strip() for m in args.measures.split(",") if m.strip()]
     unknown = sorted(set(which) - set(MEASURES))
     if unknown:
