@@ -26,7 +26,8 @@ TINY = {
 
 
 def tiny_factorial(folder: Path) -> None:
-    """experiments/factorial.yaml with shorter movements, its scene files found from ``folder``."""
+    """experiments/factorial.yaml with shorter movements and its scene files as absolute paths,
+    written to ``folder`` (where the pipeline file names it)."""
     source = REPO / "experiments" / "factorial.yaml"
     cfg = yaml.safe_load(source.read_text())
     cfg["movements"] |= {"segments": 2, "segment_duration_s": 2.0}
@@ -34,6 +35,8 @@ def tiny_factorial(folder: Path) -> None:
         for key in ("robot", "scenario"):
             scene[key] = str((source.parent / scene[key]).resolve())
     (folder / "factorial.yaml").write_text(yaml.safe_dump(cfg))
+
+
 TUNES = ("tune_baseline_N16_bo0", "tune_baseline_Nfree_bo0", "tune_predictive_N16_bo0", "tune_predictive_Nfree_bo0")
 
 
