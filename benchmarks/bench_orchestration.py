@@ -44,7 +44,8 @@ STEPS_PER_RUN = 100  # a generated movement: 10 s at Ts = 0.1 s
 MEASURES = ("quick", "tune", "marginal", "step", "dask")
 # --scene table: the table-only scene (robot and scenario the same in both trees), so that a
 # change of the default scene between the trees does not enter the comparison.
-SCENES = {"default": (), "table": ("--robot", "configs/robot/carm_sid_max.yaml", "--scenario", "configs/scenario/table.yaml")}
+TABLE_FILES = ("configs/robot/carm_sid_max.yaml", "configs/scenario/table.yaml")
+SCENES = {"default": (), "table": ("--robot", TABLE_FILES[0], "--scenario", TABLE_FILES[1])}
 SCENE_ARGS: tuple[str, ...] = ()
 
 
@@ -97,7 +98,7 @@ print(json.dumps(out))
 STEP_SCENES = {
     "default": ("configs/robot/carm.yaml", "configs/scenario/paper.yaml",
                 {"segments": 4, "segment_duration_s": 4.0, "speed_max_rad_s": 0.3}),
-    "table": ("configs/robot/carm_sid_max.yaml", "configs/scenario/table.yaml", {}),
+    "table": (*TABLE_FILES, {}),
 }
 STEP_SCENE = STEP_SCENES["default"]
 

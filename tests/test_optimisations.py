@@ -155,7 +155,7 @@ def test_nearest_pair_is_the_whole_robot_minimum(table_world: World, poses: np.n
 
 def test_robots_of_one_spec_share_the_linearisation() -> None:
     """Two scenes of one robot file (two Robot objects) share the symbolic linearisation; a robot
-    whose spec differs (a longer first joint offset) gets its own."""
+    whose spec differs (its second joint's origin moved by 1 cm) gets its own."""
     from igtbench.control.mpc import linearisation
     from igtbench.control.params import MPCParams
     from igtbench.control.problem import MPCProblem
