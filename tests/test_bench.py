@@ -33,6 +33,12 @@ def test_bench_quick_fast_path_equals_reference(tmp_path: Path, monkeypatch, cap
         assert len(res[key]["predictive"]) == 2
     for solvers in res["qp_solvers"]["baseline"].values():
         assert "qpoases" in solvers and all(r["qps"] > 0 for r in solvers.values())
+        # Both active-set solvers get the recorded QPs through bound buffers: the same strictly
+        # convex QPs, so the same solutions, up to where each solver stops (at most 2e-5 apart on
+        # the full bench's QPs); an input filled wrongly moves a solution by orders more.
+        if "daqp" in solvers:
+            assert solvers["daqp"]["solved"] == solvers["qpoases"]["solved"] == solvers["qpoases"]["qps"]
+            assert solvers["daqp"]["max_abs_diff_to_qpoases"] <= 1e-4
     text = (out / "bench.md").read_text()
     for heading in ("Where the step goes", "Breakdown", "against the horizon N", "number of robot hulls", "QP solvers"):
         assert heading in text

@@ -176,12 +176,15 @@ class DistanceModel:
         self._pairs: dict[tuple[str, int], _Pairs] = {}  # see _pairs_of
         self._slots: dict[int, np.ndarray] = {}  # see _slot_links
         # Set by _place: the link poses ((K * n_links, ...), slot-major), the link-pose row of
-        # every body in use (body b of slot k is b = k * n_hulls + h), the fcl transforms built so
-        # far (by link-pose row).
+        # every body in use (body b of slot k is b = k * n_hulls + h), the fcl transforms set so
+        # far (by link-pose row: an entry of ``_transform_pool`` once set for this query, else None).
         self._rot = np.zeros((self._n_links, 3, 3))
         self._trans = np.zeros((self._n_links, 3))
         self._body_links = robot.hull_links
         self._transforms: list[fcl.Transform | None] = [None] * self._n_links
+        # One fcl.Transform per link-pose row, made once and overwritten: setting a transform's
+        # rotation and translation costs about a third of making one, for the same numbers.
+        self._transform_pool: list[fcl.Transform] = []
 
     @property
     def n_hulls(self) -> int:
@@ -234,6 +237,9 @@ class DistanceModel:
         self._rot, self._trans = rot, trans = flat[:, :3, :3], flat[:, :3, 3]
         self._body_links = links = self._slot_links(len(qs))
         self._transforms = [None] * len(flat)
+        pool = self._transform_pool
+        if len(pool) < len(flat):
+            pool.extend(fcl.Transform() for _ in range(len(flat) - len(pool)))
         if self.pruning == "ball":
             radii = np.tile(self._hull_radii, len(qs))
             return poses, ball_bounds(self._centres(np.arange(len(links))), radii, self._aabb_lo, self._aabb_hi)
@@ -244,7 +250,7 @@ class DistanceModel:
         stats = self.stats
         t0 = time.perf_counter() if stats is not None else 0.0
         convex, obstacle_convex, request = self._convex, self._obstacle_convex, self.fcl_request
-        transforms, rot, trans = self._transforms, self._rot, self._trans
+        transforms, pool, rot, trans = self._transforms, self._transform_pool, self._rot, self._trans
         n_hulls, n_links, hull_links = self.n_hulls, self._n_links, self._hull_links_list
         result, distance = fcl.DistanceResult(), fcl.distance
         dist: list[float] = []
@@ -254,7 +260,9 @@ class DistanceModel:
             li = slot * n_links + hull_links[h]
             tf = transforms[li]
             if tf is None:
-                tf = transforms[li] = fcl.Transform(rot[li], trans[li])
+                tf = transforms[li] = pool[li]
+                tf.setRotation(rot[li])
+                tf.setTranslation(trans[li])
             obj = convex[h]
             obj.setTransform(tf)
             _reset(result)

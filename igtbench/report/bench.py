@@ -11,8 +11,8 @@ are meaningful even on a noisy, shared machine; medians and percentiles, never s
 - floor: the QP solve alone on the recorded QP matrices (a solver of the same kind and sparsity),
   plus the same distance queries alone, on the same movements as the step;
 - scaling: median step for N in {8, 16, 32} and for C-arcs cut into more hulls, both paths;
-- QP solvers: HPIPM and FATROP against qpOASES on the QPs recorded at each N
-  (:mod:`igtbench.report.bench_qp`).
+- QP solvers: daqp, HPIPM and FATROP against qpOASES on the QPs recorded at each N, and HPIPM on
+  an OCP of the lifted problem's size (:mod:`igtbench.report.bench_qp`).
 """
 
 from __future__ import annotations
@@ -28,7 +28,6 @@ import numpy as np
 
 from igtbench.control import jit
 from igtbench.control.controllers import MPCController
-from igtbench.control.qp import bind_buffers, quiet_stdout
 from igtbench.control.registry import BUILT_IN, load_params, make_controller
 from igtbench.defaults import SAMPLE_TIME_S
 from igtbench.folder import Stage
@@ -42,7 +41,7 @@ from igtbench.model.config import (
 from igtbench.model.robot import Robot
 from igtbench.model.scenario import Scenario
 from igtbench.model.world import World, build_world, load_world
-from igtbench.report.bench_qp import TOLERANCE, compare_on, record_qps
+from igtbench.report.bench_qp import LIFTED, TOLERANCE, compare_on, lifted_ocp_estimate, record_qps, timed_solves
 from igtbench.report.tables import Table
 from igtbench.sim.movements import Movement, MovementSettings, generate_movements
 from igtbench.sim.simulator import Trajectory, simulate
@@ -153,17 +152,7 @@ def _floor(world: World, ctrl: MPCController, movements: list[Movement]) -> dict
         # The bare solve: a fresh solver of the same kind and matrix sparsity as the fused
         # step's, called through CasADi's buffer interface (no conversion in the timed call) on
         # each recorded QP in turn, hot-starting as the run did.
-        qp = ctrl.core.fresh_qp_solver("floor_qp")
-        with quiet_stdout():  # qpOASES's banner (on a new solver memory) and messages, outside the timed calls
-            buf, evaluate, ins, outs = bind_buffers(qp)  # buf and outs must stay alive while evaluating
-            for args in recorded:
-                for i in range(qp.n_in()):
-                    value = args.get(qp.name_in(i), 0.0)
-                    dm = ca.DM.ones(qp.sparsity_in(i)) * float(value) if isinstance(value, (int, float)) else ca.DM(value)
-                    ins[i][:] = np.asarray(ca.project(dm, qp.sparsity_in(i)).nonzeros())
-                t0 = time.perf_counter()
-                evaluate()
-                solve_ms.append(1e3 * (time.perf_counter() - t0))
+        solve_ms += timed_solves(ctrl.core.fresh_qp_solver("floor_qp"), recorded)[0]
         # The same queries the controller makes: per hull at x(k) for the baseline; per link at
         # x(k) and at each future configuration (one batched query), then the future points,
         # for the predictive controller.
@@ -265,8 +254,10 @@ def run_bench(where: BenchScene, quick: bool = False, say: Callable[[str], None]
             fast, plain = _side_by_side(world, pair, short)
             scale_n[name][n], scale_n_plain[name][n] = _median_step(fast), _median_step(plain)
             if not quick or n == 8:
+                core = pair[0].core
                 qps = record_qps(world, pair[0], short[0])
-                qp_solvers[name][n] = compare_on(qps[:5] if quick else qps, pair[0].core.n_var, pair[0].core.n_con)
+                qp_solvers[name][n] = compare_on(qps[:5] if quick else qps, core.n_var, core.n_con)
+                qp_solvers[name][n][LIFTED] = lifted_ocp_estimate(n, core.n_points, core.n_u, repeats=3 if quick else 10)
     out["scaling_N"], out["scaling_N_interpreted"], out["qp_solvers"] = scale_n, scale_n_plain, qp_solvers
     out["qp_solver_tolerance"] = TOLERANCE
     say("scaling with the number of hulls ...")
@@ -299,17 +290,20 @@ def _scaling_table(res: dict[str, Any], key: str, label: Callable[[int], str]) -
 
 
 def _solver_table(res: dict[str, Any]) -> Table:
-    """HPIPM and FATROP against qpOASES per controller and N: median solve and the largest
-    difference of the solutions."""
+    """The other solvers against qpOASES per controller and N: median solve and the largest
+    difference of the solutions (none for the lifted OCP, whose data are not the MPC's)."""
     table = Table(["controller", "N", "solver", "QPs", "solved", "median solve", "max abs diff to qpOASES",
                    f"same (<= {res['qp_solver_tolerance']:g})"])
     for name, by_n in res["qp_solvers"].items():
         for n, solvers in sorted(by_n.items(), key=lambda kv: int(kv[0])):
             for solver, r in solvers.items():
                 diff = r["max_abs_diff_to_qpoases"]
-                same = "" if solver == "qpoases" else ("yes" if diff <= res["qp_solver_tolerance"] else "no")
-                table.add(name, str(n), solver, str(r["qps"]), str(r["solved"]), f"{r['median_ms']:.3f}",
-                          "" if solver == "qpoases" else f"{diff:.1e}", same)
+                if solver == "qpoases" or diff is None:
+                    shown, same = ("" if diff is not None else "other data"), ""
+                else:
+                    shown, same = f"{diff:.1e}", "yes" if diff <= res["qp_solver_tolerance"] else "no"
+                label = f"{solver} (nx = {r['nx']}, {r['iterations']} iterations)" if "nx" in r else solver
+                table.add(name, str(n), label, str(r["qps"]), str(r["solved"]), f"{r['median_ms']:.3f}", shown, same)
     return table
 
 
@@ -349,8 +343,11 @@ def bench_markdown(res: dict[str, Any]) -> str:
         "Median step [ms] against the horizon N:\n\n" + _scaling_table(res, "scaling_N", lambda n: f"N = {n}").markdown(),
         "Median step [ms] against the number of robot hulls (C-arc cut finer), N = 16:\n\n"
         + _scaling_table(res, "scaling_hulls", lambda h: f"{h} hulls").markdown(),
-        "QP solvers on the same recorded QPs (the condensed QP as one stage for HPIPM and FATROP, which cannot "
-        "split it into stages; qpOASES hot-started as in the run, the others cold; solve times in ms):\n\n"
+        "QP solvers on the same recorded QPs, through bound buffers (the condensed QP as one stage for HPIPM and "
+        "FATROP, which cannot split it into stages; qpOASES hot-started as in the run, daqp as CasADi calls it, the "
+        "interior-point solvers cold), and HPIPM's Riccati recursion on an OCP of the lifted problem's size (joint "
+        "motion, tracked points and the last two inputs as states; random data of a fixed seed, so no solution to "
+        "compare); solve times in ms:\n\n"
         + _solver_table(res).markdown(),
     ]
     return "\n".join(parts)
