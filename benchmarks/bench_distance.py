@@ -234,6 +234,14 @@ def main() -> None:
     from igtbench import distance_between
 
     n_pairs = len(robot.hulls) * len(scenario.meshes)
+    link = robot.hulls[det].link_index
+    pooled = fcl.Transform()
+
+    def set_pooled(i: int) -> None:
+        pose = poses[i % args.poses]
+        pooled.setRotation(pose[link, :3, :3])
+        pooled.setTranslation(pose[link, :3, 3])
+
     rows = [
         (f"DistanceModel.hull_distances(q)  ({len(robot.hulls)} hulls x {len(scenario.meshes)} obstacles)",
          time_calls(lambda i: dm.hull_distances(q_of(i)), n)),
@@ -243,6 +251,9 @@ def main() -> None:
         ("fcl.distance: carc/arc_03 vs table_top", time_calls(pair_call(names.index("carc/arc_03")), n)),
         ("fcl.distance: larm/bearing vs table_top", time_calls(pair_call(names.index("larm/bearing")), n)),
         ("DistanceModel.point_distance(p)", time_calls(lambda i: dm.point_distance(points[i % args.poses]), n)),
+        ("fcl.Transform(R, t): a link pose's transform, built",
+         time_calls(lambda i: fcl.Transform(poses[i % args.poses][link, :3, :3], poses[i % args.poses][link, :3, 3]), n)),
+        ("the same set on a pooled transform (what a query does)", time_calls(set_pooled, n)),
         ("distance_between(detector/housing, table_top)  (hulls + fcl objects built per call)",
          time_calls(lambda i: distance_between(det_vertices[i % args.poses], table_vertices), n)),
     ]

@@ -93,7 +93,7 @@ def timed_solves(qp: ca.Function, qps: list[dict[str, Any]], skip: tuple[str, ..
     with quiet_stdout():  # banners on a new solver memory, and messages, outside the timed calls
         buf, evaluate, ins, outs = bind_buffers(qp)  # buf and outs must stay alive while evaluating
         for k, args in enumerate(qps):
-            if cold and k:  # a fresh memory: HPIPM's keeps its last iterate and starts from it
+            if cold and k:  # a fresh memory: on a reused one, HPIPM's solutions drift (docs/performance.md)
                 buf, evaluate, ins, outs = bind_buffers(qp)
             fill_inputs(qp, ins, args, skip)
             t0 = time.perf_counter()
