@@ -183,7 +183,8 @@ class DistanceModel:
         self._body_links = robot.hull_links
         self._transforms: list[fcl.Transform | None] = [None] * self._n_links
         # One fcl.Transform per link-pose row, made once and overwritten: setting a transform's
-        # rotation and translation costs about a third of making one, for the same numbers.
+        # rotation and translation costs less than making one (benchmarks/bench_distance.py),
+        # and fcl receives the same numbers.
         self._transform_pool: list[fcl.Transform] = []
 
     @property

@@ -41,7 +41,15 @@ from igtbench.model.config import (
 from igtbench.model.robot import Robot
 from igtbench.model.scenario import Scenario
 from igtbench.model.world import World, build_world, load_world
-from igtbench.report.bench_qp import LIFTED, TOLERANCE, compare_on, lifted_ocp_estimate, record_qps, timed_solves
+from igtbench.report.bench_qp import (
+    LIFTED,
+    LIFTED_REPEATS,
+    TOLERANCE,
+    compare_on,
+    lifted_ocp_estimate,
+    record_qps,
+    timed_solves,
+)
 from igtbench.report.tables import Table
 from igtbench.sim.movements import Movement, MovementSettings, generate_movements
 from igtbench.sim.simulator import Trajectory, simulate
@@ -257,7 +265,8 @@ def run_bench(where: BenchScene, quick: bool = False, say: Callable[[str], None]
                 core = pair[0].core
                 qps = record_qps(world, pair[0], short[0])
                 qp_solvers[name][n] = compare_on(qps[:5] if quick else qps, core.n_var, core.n_con)
-                qp_solvers[name][n][LIFTED] = lifted_ocp_estimate(n, core.n_points, core.n_u, repeats=3 if quick else 10)
+                qp_solvers[name][n][LIFTED] = lifted_ocp_estimate(n, core.n_points, core.n_u,
+                                                                     repeats=3 if quick else LIFTED_REPEATS)
     out["scaling_N"], out["scaling_N_interpreted"], out["qp_solvers"] = scale_n, scale_n_plain, qp_solvers
     out["qp_solver_tolerance"] = TOLERANCE
     say("scaling with the number of hulls ...")
