@@ -126,3 +126,31 @@ def test_interrupt_prints_the_resume_hint_and_stops_the_workers(tmp_path, sig):
         assert len(runs(out)) >= 2
     finally:
         cleanup(proc)
+
+
+def _echo_after(task: int) -> int:
+    """A stand-in for a run: the first returns at once, the others take a while."""
+    time.sleep(0.0 if task == 0 else 2.0)
+    return task
+
+
+def test_an_interrupted_pool_is_shut_down_before_the_exit(monkeypatch):
+    """After an interrupt, the pool's manager thread has ended and closed its wake-up pipe before
+    the interpreter's exit handler writes to it: Python 3.11 does that write without a lock, and
+    the race printed a traceback (EBADF) after the resume hint, under load."""
+    from igtbench.experiments import parallel
+
+    monkeypatch.setattr(parallel, "run_task", _echo_after)
+    runner = parallel.Runner(jobs=2)
+    stream = runner._run_pool(list(range(6)))  # type: ignore[arg-type]  # ints stand in for tasks
+    assert next(stream) == (0, 0)
+    pool = runner._pool
+    assert pool is not None
+    # Taken now: the pool's shutdown drops its references to both.
+    manager, wakeup = pool._executor_manager_thread, pool._executor_manager_thread_wakeup
+    assert manager.is_alive() and not wakeup._closed
+    with pytest.raises(KeyboardInterrupt):
+        stream.throw(KeyboardInterrupt)
+    assert runner._pool is None
+    assert not manager.is_alive()
+    assert wakeup._closed

@@ -162,12 +162,19 @@ class Runner:
             self._pool = None
             with _signals_held():
                 workers = list(getattr(pool, "_processes", {}).values())
+                manager = getattr(pool, "_executor_manager_thread", None)  # shutdown drops it
                 pool.shutdown(wait=False, cancel_futures=True)
                 for w in workers:
                     if w.is_alive():
                         w.terminate()
                 for w in workers:
                     w.join(timeout=5)
+                # The pool's manager thread now closes its wake-up pipe, while Python 3.11's exit
+                # handler writes to that pipe without its lock: a race that printed a traceback
+                # (EBADF) after the resume hint. Once the thread has ended, the pipe is marked
+                # closed and the exit handler leaves it alone.
+                if manager is not None:
+                    manager.join(timeout=5)
             raise
 
     # ------------------------------------------------------------------ Dask
