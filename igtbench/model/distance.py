@@ -138,8 +138,9 @@ class DistanceModel:
     pruning, as a visit of every pair would give.
 
     The robot has one set of fcl objects; each GJK call first moves the one it asks about to
-    its pose (``setTransform`` is a copy), and the fcl transforms are built only for the links
-    asked about, so a batch of K configurations costs its GJK calls and a few array operations.
+    its pose (``setTransform`` is a copy), and the fcl transforms are set (on a pool made once)
+    only for the links asked about, so a batch of K configurations costs its GJK calls and a few
+    array operations.
     Attach a :class:`~igtbench.model.query_stats.QueryStats` as ``stats`` to count the calls.
     """
 

@@ -6,11 +6,11 @@ in N) want the OCP's variables ordered stage by stage, ``[x0 u0 x1 u1 ...]``, wi
 as equality rows. The MPC's QP is condensed: its variables are ``[u_0 .. u_{N-1}, eps_0 ..
 eps_{N-1}]`` with no states, the joint-position rows are sums of all earlier inputs and the
 distance rows are dense lower-triangular in the inputs, so no stage split exists (CasADi's
-structure detection refuses it). HPIPM and FATROP are therefore measured twice:
+structure detection refuses it). So HPIPM and FATROP are measured:
 
 - on the recorded QPs as one stage of ``n_var`` controls and ``n_con`` general constraints (a
   dense QP for them), with the largest difference of their solutions from qpOASES's;
-- HPIPM on an OCP of the *lifted* problem's dimensions (:func:`lifted_ocp_estimate`): per stage
+- and HPIPM also on an OCP of the *lifted* problem's dimensions (:func:`lifted_ocp_estimate`): per stage
   the joint motion, every tracked point's position and the last two inputs as states, the inputs
   and the slack as controls, the distance, acceleration and jerk rows as constraints. Its data are
   random (a fixed seed), so it times the Riccati recursion at the right sizes without building
@@ -93,7 +93,7 @@ def timed_solves(qp: ca.Function, qps: list[dict[str, Any]], skip: tuple[str, ..
     with quiet_stdout():  # banners on a new solver memory, and messages, outside the timed calls
         buf, evaluate, ins, outs = bind_buffers(qp)  # buf and outs must stay alive while evaluating
         for k, args in enumerate(qps):
-            if cold and k:  # a fresh memory: on a reused one, HPIPM's solutions drift (docs/performance.md)
+            if cold and k:  # a new buffer: on a reused one, HPIPM's solutions drift (docs/performance.md)
                 buf, evaluate, ins, outs = bind_buffers(qp)
             fill_inputs(qp, ins, args, skip)
             t0 = time.perf_counter()
