@@ -5,7 +5,8 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: venv test test-fast lint browser golden bench teleop-latency evaluate factorial reproduce-paper clean
+PHONY_ROBOTS := panda-robot
+.PHONY: $(PHONY_ROBOTS) venv test test-fast lint browser golden bench teleop-latency evaluate factorial reproduce-paper clean
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -41,6 +42,18 @@ browser:
 # purpose, saying why.
 golden: $(STAMP)
 	$(BIN)/python tests/golden_runs.py
+
+# Re-import the shipped Franka Panda (configs/robot/panda.yaml) from example-robot-data's URDF
+# (the optional extra "robots", about 130 MB); docs/robots.md walks through it.
+ERD = $(shell $(BIN)/python -c "import sysconfig; print(sysconfig.get_paths()['purelib'])")/cmeel.prefix/share/example-robot-data/robots/panda_description
+panda-robot: $(STAMP)
+	$(BIN)/python -m pip install --quiet -e ".[robots]"
+	$(BIN)/igtbench robot import $(ERD)/urdf/panda.urdf --package-dir $(ERD)/../../.. --srdf $(ERD)/srdf/panda.srdf \
+	  --freeze panda_finger_joint1=0.02 --home 0,-0.785398,0,-2.35619,0,1.5707,0.785398 --tool-link panda_hand_tcp \
+	  --posture-weight 0.01 --out configs/robot/panda.yaml \
+	  --note "The Franka Emika Panda, from example-robot-data 6.0.0's panda_description (upstream: frankaemika/franka_ros," \
+	  --note "franka_description), Apache License 2.0: panda.LICENSE beside this file. Regenerate with make panda-robot." \
+	  --note "The gripper is held open at 0.02 m (its fingers merged into panda_link7); home is the SRDF's ready pose."
 
 bench: $(STAMP)
 	$(BIN)/igtbench bench --out results/bench $(if $(COMPILED),--compiled,)

@@ -26,6 +26,97 @@ from igtbench.model.config import ConfigError, validated
 # --------------------------------------------------------------------------- robot
 
 
+def _floats(text: str | None, option: str) -> list[float] | None:
+    if text is None:
+        return None
+    try:
+        values = [float(v) for v in text.split(",")]
+    except ValueError:
+        raise ConfigError(f"{option}: expected comma-separated numbers, got '{text}'") from None
+    if not all(np.isfinite(values)):
+        raise ConfigError(f"{option}: values must be finite")
+    return values
+
+
+def _freeze(items: list[str]) -> dict[str, float]:
+    out: dict[str, float] = {}
+    for item in items:
+        name, sep, value = item.partition("=")
+        vals = _floats(value, "--freeze") if sep else None
+        if not name or vals is None or len(vals) != 1:
+            raise ConfigError(f"--freeze: expected JOINT=VALUE, got '{item}'")
+        out[name] = vals[0]
+    return out
+
+
+@robot_app.command("import")
+def robot_import(
+    urdf: Path = typer.Argument(..., help="The robot's URDF file."),
+    out: Path = typer.Option(..., "--out", help="Robot YAML file to write."),
+    package_dir: list[Path] = typer.Option([], "--package-dir", help="Folder of package:// meshes (repeatable)."),
+    geometry: str = typer.Option("collision", "--geometry", help="collision (what planners use) or visual."),
+    decompose: str = typer.Option("none", "--decompose", help="none (one hull per element) or coacd (needs the decompose extra)."),
+    threshold: float = typer.Option(0.05, "--threshold", help="coacd's concavity threshold."),
+    max_hulls: int = typer.Option(16, "--max-hulls", help="At most this many hulls per link."),
+    max_vertices: int = typer.Option(256, "--max-vertices", help="A hull with more vertices is replaced by its 26-DOP cover."),
+    limits: Path | None = typer.Option(None, "--limits", help="YAML {joint: {acceleration: A, jerk: J}} (URDF has neither)."),
+    home: str | None = typer.Option(None, "--home", help="Home pose Q1,..,Qn (default: the limits' midpoints)."),
+    freeze: list[str] = typer.Option([], "--freeze", help="Hold a joint fixed: JOINT=VALUE (repeatable)."),
+    srdf: Path | None = typer.Option(None, "--srdf", help="SRDF whose disable_collisions pairs are never checked."),
+    task: str = typer.Option("linear_velocity", "--task", help="angular_velocity, linear_velocity or twist."),
+    tool_link: str | None = typer.Option(None, "--tool-link", help="URDF link whose origin is the tool point."),
+    tool_point: str = typer.Option("0,0,0", "--tool-point", help="Tool point X,Y,Z in the tool link's frame [m]."),
+    posture_weight: float = typer.Option(0.0, "--posture-weight", help="Cost on q - home per step (redundant arms)."),
+    no_self_collision: bool = typer.Option(False, "--no-self-collision", help="Do not check self-collision."),
+    note: list[str] = typer.Option([], "--note", help="A comment line for the file's header (repeatable): licence, origin."),
+) -> None:
+    """Write a robot file from a URDF: the chain, its hulls, its limits (docs/robots.md)."""
+    import time
+
+    from igtbench.io import check_out_file, write_atomic
+    from igtbench.model.config import dump_yaml
+    from igtbench.model.limits import MAX_CONFIG_BYTES
+    from igtbench.model.robot import Robot
+    from igtbench.model.urdf import ImportOptions, import_urdf
+
+    check_out_file(out, (".yaml", ".yml"))
+    for name, value, allowed in (("--geometry", geometry, ("collision", "visual")),
+                                 ("--decompose", decompose, ("none", "coacd")),
+                                 ("--task", task, ("angular_velocity", "linear_velocity", "twist"))):
+        if value not in allowed:
+            raise ConfigError(f"{name}: expected one of {', '.join(allowed)}, got '{value}'")
+    for name, number, lo, hi in (("--threshold", threshold, 0.0, 1.0), ("--max-hulls", max_hulls, 1, 64),
+                                 ("--max-vertices", max_vertices, 8, 10_000), ("--posture-weight", posture_weight, 0.0, 1e6)):
+        if not lo <= number <= hi or (name == "--threshold" and number == 0.0):
+            raise ConfigError(f"{name}: {number:g} is outside [{lo:g}, {hi:g}]")
+    point = _floats(tool_point, "--tool-point")
+    if point is None or len(point) != 3:
+        raise ConfigError(f"--tool-point: expected X,Y,Z, got '{tool_point}'")
+    opts = ImportOptions(
+        package_dirs=package_dir, geometry=geometry, decompose=decompose, coacd_threshold=threshold,
+        max_hulls_per_link=max_hulls, max_vertices=max_vertices, limits_file=limits, home=_floats(home, "--home"),
+        freeze=_freeze(freeze), srdf=srdf, task=task, tool_link=tool_link, tool_point=point,
+        posture_weight=posture_weight, self_collision=not no_self_collision)
+    started = time.time()
+    with console.status(f"importing {urdf.name} ..."):
+        result = import_urdf(urdf, opts)
+        robot = Robot(result.spec)
+    if any("\n" in line or "\r" in line for line in note):
+        raise ConfigError("--note: one line each (no line breaks)")
+    header = [f"Imported from {urdf.name} by igtbench robot import (provenance below).", *note]
+    text = "".join(f"# {line}\n" for line in header) + dump_yaml(result.data, flow_leaves=True)
+    if len(text.encode("utf-8")) > MAX_CONFIG_BYTES:
+        raise ConfigError(f"--out: the robot file would be {len(text.encode('utf-8'))} bytes, more than MAX_CONFIG_BYTES = "
+                          f"{MAX_CONFIG_BYTES}; lower --max-vertices or --max-hulls")
+    write_atomic(out, text)
+    for w in result.warnings:
+        console.print(f"[yellow]warning:[/yellow] {w}")
+    hulls = ", ".join(f"{k} {v}" for k, v in result.hulls_per_link.items())
+    console.print(f"wrote {out}: {robot.n_joints} joints, {len(robot.link_names)} moving links"
+                  f" + static base {robot.base_link_names or 'none'}; hulls per link: {hulls}; "
+                  f"task {result.spec.task.kind} of '{result.spec.task_link}' in {time.time() - started:.1f} s")
+
+
 @robot_app.command("show")
 def robot_show(
     out: Path = typer.Option(..., "--out", help="PNG file to write."),
@@ -116,13 +207,14 @@ def movements_cmd(
         challenge_rate,
         generate_movements,
         save_movements,
+        settings_for,
     )
 
     check_out_file(out, (".yaml", ".yml"))
     given = {"segments": segments, "segment_duration_s": segment_s, "speed_max_rad_s": speed_max}
     settings = validated(MovementSettings, given, "movement settings", options_of(given))
     world = load_world(robot, scenario)
-    mset = generate_movements(count, seed, settings)
+    mset = generate_movements(count, seed, settings_for(world, settings))
     save_movements(mset, out)  # written before the (slower) challenge rate, which only reads it
     with console.status("following every movement with ideal tracking, no avoidance ..."):
         rate, runs = challenge_rate(world, mset)
@@ -165,7 +257,7 @@ def simulate_cmd(
     from igtbench.model.config import DEFAULT_ROBOT, DEFAULT_SCENARIO
     from igtbench.model.world import load_world
     from igtbench.report.runs import write_run
-    from igtbench.sim.movements import load_movements
+    from igtbench.sim.movements import check_axes, load_movements
     from igtbench.sim.simulator import simulate
 
     load_plugin_files(plugins)
@@ -176,6 +268,7 @@ def simulate_cmd(
     if index not in by_index:
         raise ConfigError(f"--index: {index} is not in {movements} (indices {min(by_index)}..{max(by_index)})")
     world = load_world(robot, scenario)
+    check_axes(world, mset.settings.axes)
     if not allow_start_inside_margin:
         check_start_outside_margins(world, {controller: margin_of(prm)}, "simulate")
     check_segments(mset, {controller: prm.ts_s}, str(movements))

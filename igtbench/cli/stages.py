@@ -66,7 +66,7 @@ def evaluate_cmd(
     from igtbench.experiments.metrics import load_metrics_config
     from igtbench.folder import check_out_dir
     from igtbench.model.world import load_world
-    from igtbench.sim.movements import generate_movements, load_movements
+    from igtbench.sim.movements import check_axes, generate_movements, load_movements, settings_for
 
     check_movement_options(movements, count, seed)
     check_jobs(jobs, executor, scheduler)
@@ -75,9 +75,11 @@ def evaluate_cmd(
     load_plugin_files(plugins)
     params = controller_params(controllers, params_files,
                                {"baseline": baseline_params, "predictive": predictive_params})
-    load_world(robot, scenario)  # validate the files before starting workers
+    world = load_world(robot, scenario)  # validate the files before starting workers
     mset = (load_movements(movements) if movements
-            else generate_movements(60 if count is None else count, EVALUATION_SEED if seed is None else seed))
+            else generate_movements(60 if count is None else count, EVALUATION_SEED if seed is None else seed,
+                                    settings_for(world)))
+    check_axes(world, mset.settings.axes)
     check_segments(mset, {c: p.ts_s for c, p in params.items()}, str(movements or "--count/--seed"))
     check_out_dir(out, "evaluation", force)
     spec = ev.EvaluationSpec(
@@ -245,7 +247,7 @@ def tune_cmd(
     from igtbench.experiments.metrics import load_metrics_config
     from igtbench.folder import check_out_dir
     from igtbench.model.world import load_world
-    from igtbench.sim.movements import generate_movements, load_movements
+    from igtbench.sim.movements import check_axes, generate_movements, load_movements, settings_for
 
     load_plugin_files(plugins)
     check_names([controller], "--controller")
@@ -263,9 +265,11 @@ def tune_cmd(
     if resume and not (out / "tune.json").exists():
         log.warning(f"--resume: {out} holds no tune to resume; starting a new one")
     mcfg = load_metrics_config(metrics_config)
-    load_world(robot, scenario)
+    world = load_world(robot, scenario)
     mset = (load_movements(movements) if movements
-            else generate_movements(30 if count is None else count, TUNING_SEED if seed is None else seed))
+            else generate_movements(30 if count is None else count, TUNING_SEED if seed is None else seed,
+                                    settings_for(world)))
+    check_axes(world, mset.settings.axes)
     ts = tuning.params_for([cfg.search.N.low, cfg.search.S.low, cfg.search.eps_ub.low], cfg.fixed, controller).ts_s
     check_segments(mset, {controller: ts}, str(movements or "--count/--seed"))
     check_out_dir(out, "tune")

@@ -76,7 +76,7 @@ def _build_linearisation(robot: Robot, prob: MPCProblem) -> Linearisation:
     N, nu, M = p.N, robot.n_joints, prob.n_points
     Ubar = ca.SX.sym("Ubar", nu * N)  # linearisation point
     q0 = ca.SX.sym("q0", nu)
-    xd = ca.SX.sym("xd", 3)
+    xd = ca.SX.sym("xd", robot.task_dim)
     uref = ca.SX.sym("uref", nu * N)  # previous plan aligned in time (Delta u)
     ulast = ca.SX.sym("ulast", nu)
     ulast2 = ca.SX.sym("ulast2", nu)
@@ -92,6 +92,10 @@ def _build_linearisation(robot: Robot, prob: MPCProblem) -> Linearisation:
         np.sqrt(p.Q) * (ca.mtimes(robot.jacobian_sym(qs[i]), Ubar[nu * i: nu * (i + 1)]) - xd)
         for i in range(N)
     ])
+    w_posture = robot.task.posture_weight
+    if w_posture > 0.0:  # a redundant arm's null space held by its home pose (TaskSpec)
+        home = ca.DM(robot.home_q if robot.home_q is not None else np.zeros(nu))
+        res = ca.vertcat(res, *[np.sqrt(w_posture) * (qs[i] - home) for i in range(1, N + 1)])
     E = ca.jacobian(res, Ubar)
     # Predicted distances d_{m,i}, i = 1..N, ordered (i, m).
     dist = ca.vertcat(*[
@@ -99,7 +103,9 @@ def _build_linearisation(robot: Robot, prob: MPCProblem) -> Linearisation:
         for i in range(1, N + 1) for m in range(M)
     ]) if M else ca.SX(0, 1)
     G = ca.jacobian(dist, Ubar) if M else ca.SX(0, nu * N)
-    G_adj = prob.distance_jacobian_sym(Ubar, qs, points, nrm) if M else G
+    # The adjoint recursion is written for revolute joints; a robot with a prismatic one takes the
+    # generic derivative (the same numbers, more operations).
+    G_adj = prob.distance_jacobian_sym(Ubar, qs, points, nrm) if M and not robot.any_prismatic else G
     function, is_compiled = compiled(ca.Function("linearise", [Ubar, *params_in], [res, E, dist, G_adj], {"cse": True}))
     return Linearisation(function, is_compiled, PointPrediction(prob), [x.sparsity().shape for x in params_in],
                          (Ubar, params_in, res, E, dist, G))

@@ -10,7 +10,7 @@ import json
 import re
 from collections.abc import Mapping
 from pathlib import Path
-from typing import Annotated, Any, TypeVar
+from typing import Annotated, Any, Literal, TypeVar
 
 import numpy as np
 import yaml
@@ -158,9 +158,13 @@ class ShapeSpec(StrictModel):
 
 
 class JointSpec(StrictModel):
-    """A revolute joint: axis and a point on it, both in world coordinates at q = 0."""
+    """A joint: its axis and a point on it, both in world coordinates at q = 0.
+
+    ``type: revolute`` turns about the axis (q in rad); ``type: prismatic`` slides along it (q
+    in m; the ``_rad`` limits below are then metres, metres per second and so on)."""
 
     name: str
+    type: Literal["revolute", "prismatic"] = "revolute"
     axis: Vec3
     origin: Vec3 = (0.0, 0.0, 0.0)
     position_limits_rad: tuple[Annotated[float, Field(ge=-10.0, le=10.0)], Annotated[float, Field(ge=-10.0, le=10.0)]]
@@ -184,10 +188,14 @@ class JointSpec(StrictModel):
 
 
 class LinkSpec(StrictModel):
-    """A rigid body moved by the first ``after_joint`` joints; its hulls are given at q = 0."""
+    """A rigid body moved by the first ``after_joint`` joints; its hulls are given at q = 0.
+
+    ``after_joint: 0`` is the robot's static base (the root link and anything above the first
+    moving joint): it never moves, so it is no obstacle constraint, but the moving links can hit
+    it (``self_collision``)."""
 
     name: str
-    after_joint: int = Field(ge=1)
+    after_joint: int = Field(ge=0)
     hulls: list[ShapeSpec] = Field(min_length=1)
 
     @model_validator(mode="after")
@@ -230,12 +238,53 @@ class SourceImageDistanceSpec(StrictModel):
         return (self.value_m - self.nominal_m) * axis / np.linalg.norm(axis)
 
 
+class TaskSpec(StrictModel):
+    """What the operator commands, x_e_dot = J(q) u: the ``link``'s angular velocity, the linear
+    velocity of a ``point`` fixed on it (link coordinates = world coordinates at q = 0), or the
+    twist of that point (linear then angular, 6 axes). ``posture_weight`` > 0 adds the cost
+    ``posture_weight * ||q_i - home_q||^2`` at every predicted step: a redundant arm's null space
+    is then held by its home pose, not by the input-rate penalty alone."""
+
+    kind: Literal["angular_velocity", "linear_velocity", "twist"] = "angular_velocity"
+    link: str | None = Field(None, description="default: the end effector")
+    point: Vec3 = (0.0, 0.0, 0.0)
+    posture_weight: float = Field(0.0, ge=0.0, le=1e6)
+
+    @property
+    def dim(self) -> int:
+        return 6 if self.kind == "twist" else 3
+
+    @property
+    def axis_names(self) -> list[str]:
+        """Names of the task's axes (columns of recorded x_d and x_e_dot)."""
+        lin, ang = ["vx", "vy", "vz"], ["wx", "wy", "wz"]
+        return {"angular_velocity": ang, "linear_velocity": lin, "twist": lin + ang}[self.kind]
+
+
+class SelfCollisionSpec(StrictModel):
+    """The robot's link pairs that can hit each other. ``pairs: auto`` checks every pair of
+    links that neither moves rigidly together (same ``after_joint``) nor is adjacent (after
+    consecutive joints), minus the ``allow`` list (an SRDF's ``disable_collisions``) and minus
+    pairs already in contact at the home pose; or give the pairs to check as a list. The
+    simulator counts a self-collision as a collision; ``constrain: true`` also gives the MPC a
+    distance row per pair (both witness points move)."""
+
+    pairs: Literal["auto"] | list[tuple[str, str]] = "auto"
+    allow: list[tuple[str, str]] = Field(default_factory=list)
+    constrain: bool = False
+
+
 class RobotSpec(StrictModel):
     name: str
     joints: list[JointSpec] = Field(min_length=1)
     links: list[LinkSpec] = Field(min_length=1)
     end_effector: str
     source_image_distance: SourceImageDistanceSpec | None = None
+    task: TaskSpec = TaskSpec()
+    home_q: list[Annotated[float, Field(ge=-10.0, le=10.0)]] | None = Field(
+        None, description="the home pose (inside the limits): a scenario's default start")
+    self_collision: SelfCollisionSpec | None = None
+    provenance: dict[str, Any] | None = Field(None, description="where the file came from (robot import writes it)")
 
     @model_validator(mode="after")
     def _consistent(self) -> RobotSpec:
@@ -259,7 +308,34 @@ class RobotSpec(StrictModel):
                     f"link '{link.name}' has after_joint {link.after_joint} but the robot has "
                     f"{len(self.joints)} joints"
                 )
+        moving = [link.name for link in self.links if link.after_joint > 0]
+        if not moving:
+            raise ValueError("links: every link has after_joint 0 (a static base); nothing moves")
+        if self.end_effector not in moving:
+            raise ValueError(f"end_effector '{self.end_effector}' is part of the static base (after_joint 0)")
+        if self.task.link is not None and self.task.link not in moving:
+            raise ValueError(f"task.link '{self.task.link}' is not one of the moving links {moving}")
+        if self.home_q is not None:
+            if len(self.home_q) != len(self.joints):
+                raise ValueError(f"home_q: expected {len(self.joints)} joint values, got {len(self.home_q)}")
+            for j, v in zip(self.joints, self.home_q, strict=True):
+                lo, hi = j.position_limits_rad
+                if not lo <= v <= hi:
+                    raise ValueError(f"home_q: {j.name} = {v:g} is outside its limits [{lo:g}, {hi:g}]")
+        sc = self.self_collision
+        if sc is not None:
+            named = list(sc.allow) + (list(sc.pairs) if isinstance(sc.pairs, list) else [])
+            for a, b in named:
+                for n in (a, b):
+                    if n not in names:
+                        raise ValueError(f"self_collision: '{n}' is not one of the links {names}")
+                if a == b:
+                    raise ValueError(f"self_collision: pair ({a}, {b}) names one link twice")
         return self
+
+    @property
+    def task_link(self) -> str:
+        return self.task.link or self.end_effector
 
 
 # --------------------------------------------------------------------------- scenario
@@ -270,7 +346,8 @@ class ScenarioSpec(StrictModel):
 
     name: str
     obstacles: list[ShapeSpec] = Field(min_length=1)
-    start_q: list[Annotated[float, Field(ge=-10.0, le=10.0)]]
+    start_q: list[Annotated[float, Field(ge=-10.0, le=10.0)]] | None = Field(
+        None, description="default: the robot's home_q")
 
     @model_validator(mode="after")
     def _unique(self) -> ScenarioSpec:
@@ -407,9 +484,10 @@ for _cls in (_UniqueKeyLoader, _Dumper):
         list("-+0123456789."))
 
 
-def dump_yaml(data: Any) -> str:
-    """``data`` as YAML (keys in their order) that :func:`read_yaml` reads back as ``data``."""
-    return yaml.dump(data, Dumper=_Dumper, sort_keys=False)
+def dump_yaml(data: Any, flow_leaves: bool = False) -> str:
+    """``data`` as YAML (keys in their order) that :func:`read_yaml` reads back as ``data``;
+    ``flow_leaves`` writes lists of plain values on one line (``[0.1, 0.2, 0.3]``)."""
+    return yaml.dump(data, Dumper=_Dumper, sort_keys=False, default_flow_style=None if flow_leaves else False)
 
 
 def read_yaml(path: Path | str) -> Any:

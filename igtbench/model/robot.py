@@ -1,9 +1,15 @@
-"""The robot: a serial chain of revolute joints carrying links made of convex hulls.
+"""The robot: a serial chain of revolute and prismatic joints carrying links made of convex hulls.
 
 Kinematics are defined once by the joint axes and origins (world coordinates at q = 0) and
 evaluated either in numpy (simulation, distance queries) or symbolically in CasADi (the MPC).
-Joint ``j``'s frame is ``H_j(q) = H_{j-1}(q) T(o_j) Rot(a_j, q_j) T(-o_j)``; a link moved by the
-first ``after_joint`` joints has pose ``H_after_joint(q)``, and at q = 0 every frame is the world.
+Joint ``j``'s frame is ``H_j(q) = H_{j-1}(q) T(o_j) Rot(a_j, q_j) T(-o_j)`` for a revolute joint
+and ``H_j(q) = H_{j-1}(q) T(q_j a_j)`` for a prismatic one; a link moved by the first
+``after_joint`` joints has pose ``H_after_joint(q)``, and at q = 0 every frame is the world.
+Links with ``after_joint: 0`` are the static base: kept apart (:attr:`Robot.base_hulls`), never an
+obstacle constraint, only a partner of self-collision pairs.
+
+The task Jacobian ``J(q)`` (:meth:`Robot.jacobian`) maps u to what the operator commands: the
+task link's angular velocity (the C-arm's detector), a tool point's linear velocity, or both.
 """
 
 from __future__ import annotations
@@ -51,6 +57,9 @@ class Robot:
         self.name = spec.name
         self.joint_names = [j.name for j in spec.joints]
         self.n_joints = len(spec.joints)
+        self.prismatic = np.array([j.type == "prismatic" for j in spec.joints], dtype=bool)
+        self.any_prismatic = bool(self.prismatic.any())
+        self._revolute_f = (~self.prismatic).astype(float)
         axes = np.array([j.axis for j in spec.joints], dtype=float)
         self.axes = axes / np.linalg.norm(axes, axis=1, keepdims=True)
         self.origins = np.array([j.origin for j in spec.joints], dtype=float)
@@ -65,22 +74,37 @@ class Robot:
             a_max=np.array([j.acceleration_limit_rad_s2 for j in spec.joints]),
             j_max=np.array([j.jerk_limit_rad_s3 for j in spec.joints]),
         )
-        self.link_names = [link.name for link in spec.links]
-        self.link_frames = np.array([link.after_joint for link in spec.links], dtype=int)
+        moving = [link for link in spec.links if link.after_joint > 0]
+        base = [link for link in spec.links if link.after_joint == 0]
+        self.link_names = [link.name for link in moving]
+        self.link_frames = np.array([link.after_joint for link in moving], dtype=int)
+        self.base_link_names = [link.name for link in base]
         self.ee_link = self.link_names.index(spec.end_effector)
+        self.task = spec.task
+        self.task_dim = spec.task.dim
+        self.task_link = self.link_names.index(spec.task_link)
+        self.task_point = np.asarray(spec.task.point, dtype=float)
+        self.home_q: np.ndarray | None = None if spec.home_q is None else np.asarray(spec.home_q, dtype=float)
         sid = spec.source_image_distance
         self.sid_m: float | None = sid.value_m if sid is not None else None
-        hulls: list[RobotHull] = []
-        for li, link in enumerate(spec.links):
-            shift = sid.offset_m if sid is not None and sid.link == link.name else np.zeros(3)
-            for shape in link.hulls:
-                try:
-                    mesh = convex_hull(shape_vertices(shape) + shift)
-                except ValueError as exc:
-                    raise ConfigError(f"links.{li}.hulls: '{shape.name}': {exc}") from None
-                hulls.append(RobotHull(f"{link.name}/{shape.name}", li, mesh))
-        self.hulls = hulls
-        self.hull_links = np.array([h.link_index for h in hulls], dtype=int)
+        spec_index = {link.name: i for i, link in enumerate(spec.links)}
+
+        def link_hulls(links: list, what: str) -> list[RobotHull]:
+            out: list[RobotHull] = []
+            for li, link in enumerate(links):
+                shift = sid.offset_m if sid is not None and sid.link == link.name else np.zeros(3)
+                for shape in link.hulls:
+                    try:
+                        mesh = convex_hull(shape_vertices(shape) + shift)
+                    except ValueError as exc:
+                        raise ConfigError(f"links.{spec_index[link.name]}.hulls: '{shape.name}': {exc}") from None
+                    out.append(RobotHull(f"{link.name}/{shape.name}", li, mesh))
+            return out
+
+        self.hulls = link_hulls(moving, "links")
+        self.hull_links = np.array([h.link_index for h in self.hulls], dtype=int)
+        # The static base's hulls, in world coordinates (link_index: into base_link_names).
+        self.base_hulls = link_hulls(base, "base")
 
     @classmethod
     def from_file(cls, path: Path | str | None = None) -> Robot:
@@ -97,11 +121,15 @@ class Robot:
         ``q`` may also be (K, n) configurations: then (K, n + 1, 4, 4), each exactly as alone."""
         q = np.asarray(q, dtype=float)
         s, c = np.sin(q)[..., None, None], (1.0 - np.cos(q))[..., None, None]
+        if self.any_prismatic:  # a prismatic joint's rotation is the identity
+            s, c = s * self._revolute_f[:, None, None], c * self._revolute_f[:, None, None]
         rot = self._eye3 + s * self._k + c * self._k2
         batch = q.shape[:-1]
         local = np.tile(self._local_template, batch + (1, 1, 1)) if batch else self._local_template.copy()  # last row 0 0 0 1
         local[..., :3, :3] = rot
         local[..., :3, 3] = self.origins - (rot @ self.origins[:, :, None])[..., 0]
+        if self.any_prismatic:
+            local[..., :3, 3] += (self.prismatic * q)[..., None] * self.axes
         frames = np.empty(batch + (self.n_joints + 1, 4, 4))
         chain, steps = frames.reshape(-1, self.n_joints + 1, 4, 4), local.reshape(-1, self.n_joints, 4, 4)  # views
         chain[:, 0] = self._eye4
@@ -127,16 +155,31 @@ class Robot:
         return axes, points
 
     def jacobian(self, q: np.ndarray) -> np.ndarray:
-        """End-effector angular-velocity Jacobian ``J(q)`` (3 x n): ``x_e_dot = J(q) u``."""
+        """The task Jacobian ``J(q)`` (task_dim x n): ``x_e_dot = J(q) u`` (module doc)."""
+        kind = self.task.kind
+        parts = []
+        if kind != "angular_velocity":
+            pose = self.link_pose(q, self.task_link)
+            parts.append(self.point_jacobian(q, self.task_link, pose[:3, :3] @ self.task_point + pose[:3, 3]))
+        if kind != "linear_velocity":
+            parts.append(self.angular_jacobian(q, self.task_link))
+        return parts[0] if len(parts) == 1 else np.vstack(parts)
+
+    def angular_jacobian(self, q: np.ndarray, link: int) -> np.ndarray:
+        """Angular-velocity Jacobian (3 x n) of ``link``."""
         axes, _ = self.world_axes(q)
         jac = axes.T.copy()
-        jac[:, self.link_frames[self.ee_link]:] = 0.0
+        if self.any_prismatic:
+            jac[:, self.prismatic] = 0.0
+        jac[:, self.link_frames[link]:] = 0.0
         return jac
 
     def point_jacobian(self, q: np.ndarray, link: int, p_world: np.ndarray) -> np.ndarray:
         """Jacobian (3 x n) of a point fixed on ``link`` currently at ``p_world``."""
         axes, points = self.world_axes(q)
         jac = np.cross(axes, np.asarray(p_world, dtype=float) - points).T
+        if self.any_prismatic:
+            jac[:, self.prismatic] = axes[self.prismatic].T
         jac[:, self.link_frames[link]:] = 0.0
         return jac
 
@@ -160,9 +203,12 @@ class Robot:
         """Symbolic ``(R_j, t_j)`` for frames 0..n, mirroring :meth:`joint_frames`."""
         frames = [(ca.SX.eye(3), ca.SX.zeros(3))]
         for j in range(self.n_joints):
+            r_prev, t_prev = frames[-1]
+            if self.prismatic[j]:
+                frames.append((r_prev, ca.mtimes(r_prev, q[j] * ca.DM(self.axes[j])) + t_prev))
+                continue
             rot = ca.DM.eye(3) + ca.sin(q[j]) * ca.DM(self._k[j]) + (1.0 - ca.cos(q[j])) * ca.DM(self._k2[j])
             t_local = ca.DM(self.origins[j]) - ca.mtimes(rot, ca.DM(self.origins[j]))
-            r_prev, t_prev = frames[-1]
             frames.append((ca.mtimes(r_prev, rot), ca.mtimes(r_prev, t_local) + t_prev))
         return frames
 
@@ -183,15 +229,24 @@ class Robot:
         return axes, points
 
     def jacobian_sym(self, q: ca.SX) -> ca.SX:
-        axes, _ = self.world_axes_sym(q)
-        n_active = int(self.link_frames[self.ee_link])
-        cols = [axes[j] if j < n_active else ca.SX.zeros(3) for j in range(self.n_joints)]
-        return ca.horzcat(*cols)
+        """Symbolic task Jacobian, mirroring :meth:`jacobian`."""
+        kind = self.task.kind
+        parts = []
+        if kind != "angular_velocity":
+            r, t = self.joint_frames_sym(q)[self.link_frames[self.task_link]]
+            parts.append(self.point_jacobian_sym(q, self.task_link, ca.mtimes(r, ca.DM(self.task_point)) + t))
+        if kind != "linear_velocity":
+            axes, _ = self.world_axes_sym(q)
+            n_active = int(self.link_frames[self.task_link])
+            parts.append(ca.horzcat(*[axes[j] if j < n_active and not self.prismatic[j] else ca.SX.zeros(3)
+                                      for j in range(self.n_joints)]))
+        return parts[0] if len(parts) == 1 else ca.vertcat(*parts)
 
     def point_jacobian_sym(self, q: ca.SX, link: int, p_world: ca.SX) -> ca.SX:
         axes, points = self.world_axes_sym(q)
         n_active = int(self.link_frames[link])
-        cols = [ca.cross(axes[j], p_world - points[j]) if j < n_active else ca.SX.zeros(3) for j in range(self.n_joints)]
+        cols = [(axes[j] if self.prismatic[j] else ca.cross(axes[j], p_world - points[j])) if j < n_active
+                else ca.SX.zeros(3) for j in range(self.n_joints)]
         return ca.horzcat(*cols)
 
     def casadi_functions(self) -> dict[str, ca.Function]:

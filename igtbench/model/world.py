@@ -2,13 +2,14 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 from igtbench.model.config import DEFAULT_ROBOT, DEFAULT_SCENARIO, ConfigError
 from igtbench.model.distance import DistanceModel
 from igtbench.model.robot import Robot
 from igtbench.model.scenario import Scenario
+from igtbench.model.self_collision import SelfCollision
 
 
 @dataclass
@@ -16,11 +17,17 @@ class World:
     robot: Robot
     scenario: Scenario
     distances: DistanceModel
+    self_collision: SelfCollision | None = None  # the robot's self pairs (None: it has none)
 
 
 def build_world(robot: Robot, scenario: Scenario) -> World:
     """Combine a robot and a scenario; the start pose must be in the limits and collision-free."""
     src = scenario.source
+    if scenario.start_q is None:
+        if robot.home_q is None:
+            raise ConfigError(f"{src}: start_q: not given, and robot '{robot.name}' has no home_q")
+        scenario = replace(scenario, start_q=robot.home_q.copy())
+    assert scenario.start_q is not None
     if scenario.start_q.shape != (robot.n_joints,):
         raise ConfigError(
             f"{src}: start_q: expected {robot.n_joints} joint values, got {scenario.start_q.size}"
@@ -35,7 +42,16 @@ def build_world(robot: Robot, scenario: Scenario) -> World:
             f"{src}: start_q: robot hull '{robot.hulls[h].name}' collides with obstacle "
             f"'{scenario.obstacle_names[hd.obstacle_index[h]]}' at the start pose"
         )
-    return World(robot, scenario, distances)
+    sc = SelfCollision(robot) if robot.spec.self_collision is not None else None
+    if sc is not None and not sc.pairs:
+        sc = None
+    if sc is not None:
+        pd = sc.pair_distances(scenario.start_q)
+        k = int(pd.distance_m.argmin())
+        if pd.distance_m[k] <= 0.0:
+            a, b = sc.pair_names[k]
+            raise ConfigError(f"{src}: start_q: robot link '{a}' collides with its link '{b}' at the start pose")
+    return World(robot, scenario, distances, sc)
 
 
 def load_world(robot_path: Path | str | None = None, scenario_path: Path | str | None = None) -> World:

@@ -15,6 +15,13 @@ from igtbench.sim.simulator import Trajectory
 SIMULATE = Stage("simulate", None, ("summary.json", "trajectory.csv"), precedence=70)  # igtbench simulate
 
 
+def task_columns(kind: str) -> list[str]:
+    """Column names of the task axes: ``x_rad_s`` .. for an angular velocity (the C-arm's), ``vx_m_s``
+    .. for a linear velocity, both for a twist."""
+    ang, lin = [f"{a}_rad_s" for a in "xyz"], [f"v{a}_m_s" for a in "xyz"]
+    return {"angular_velocity": ang, "linear_velocity": lin, "twist": lin + [f"w{a}_rad_s" for a in "xyz"]}[kind]
+
+
 def trajectory_frame(traj: Trajectory) -> pd.DataFrame:
     """One row per sample k: time, q, u, x_d_dot, x_e_dot, distances, timings, QP status."""
     cols: dict[str, Any] = {"t_s": traj.t_s}
@@ -23,12 +30,14 @@ def trajectory_frame(traj: Trajectory) -> pd.DataFrame:
         cols[f"q{j + 1}_rad"] = traj.q[:-1, j]
     for j in range(nj):
         cols[f"u{j + 1}_rad_s"] = traj.u[:, j]
-    for j, ax in enumerate("xyz"):
-        cols[f"xd_{ax}_rad_s"] = traj.xd[:, j]
-    for j, ax in enumerate("xyz"):
-        cols[f"xe_{ax}_rad_s"] = traj.xe_dot[:, j]
+    for prefix, values in (("xd", traj.xd), ("xe", traj.xe_dot)):
+        for j, name in enumerate(task_columns(traj.task_kind)):
+            cols[f"{prefix}_{name}"] = values[:, j]
     cols["distance_m"] = traj.distance_m[:-1]
     cols["interval_min_distance_m"] = traj.interval_min_distance_m
+    if traj.self_distance_m is not None and traj.self_interval_min_m is not None:
+        cols["self_distance_m"] = traj.self_distance_m[:-1]
+        cols["self_interval_min_distance_m"] = traj.self_interval_min_m
     cols["tracked_min_distance_m"] = traj.point_distances_m.min(axis=1, initial=np.inf)
     pred = traj.predicted_min_distance_m
     cols["predicted_min_distance_N_m"] = pred[:, -1] if pred is not None else np.full(traj.steps, np.nan)
@@ -47,6 +56,8 @@ def summary(traj: Trajectory) -> dict[str, Any]:
         "movement": traj.movement,
         "collided": traj.collided,
         "min_distance_m": traj.min_distance_m,
+        **({} if traj.self_min_distance_m is None else {"self_collided": traj.self_collided,
+                                                        "self_min_distance_m": traj.self_min_distance_m}),
         "qp_failures": traj.qp_failures,
         "qp_fallbacks": traj.qp_fallbacks,
         "steps": traj.steps,

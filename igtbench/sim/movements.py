@@ -1,4 +1,8 @@
-"""Random joystick movements: consecutive step inputs of the desired detector angular velocity.
+"""Random joystick movements: consecutive step inputs of the desired task velocity.
+
+The task is the robot file's (the C-arm's detector angular velocity; an arm's tool velocity or
+twist): a set has ``axes`` components per segment, in the task's units (rad/s or m/s), and the
+simulator refuses a set whose axes differ from the robot's task.
 
 Each movement has its own random stream, ``SeedSequence(seed).spawn(count)[i]``, so a set is a
 pure function of (seed, count, settings) and movement i does not depend on how many others exist.
@@ -35,7 +39,8 @@ TS_S = SAMPLE_TIME_S  # the default controller sample time [s]
 class MovementSettings(StrictModel):
     segments: int = Field(4, ge=1, le=MAX_SEGMENTS)
     segment_duration_s: float = Field(2.5, ge=TS_S, le=MAX_MOVEMENT_DURATION_S, description="at least one control sample")
-    speed_max_rad_s: float = Field(0.25, gt=0.0, le=10.0)
+    speed_max_rad_s: float = Field(0.25, gt=0.0, le=10.0, description="per component, in the task's units")
+    axes: int = Field(3, ge=1, le=6, description="task axes per segment (the robot's task dimension)")
 
     @model_validator(mode="after")
     def _bounded(self) -> MovementSettings:
@@ -49,7 +54,7 @@ class MovementSettings(StrictModel):
 @dataclass(frozen=True)
 class Movement:
     index: int
-    segments_rad_s: np.ndarray  # (n_segments, 3) desired detector angular velocity per segment
+    segments_rad_s: np.ndarray  # (n_segments, axes) desired task velocity per segment
     segment_duration_s: float
 
     @property
@@ -119,7 +124,7 @@ def generate_movements(count: int, seed: int, settings: MovementSettings | None 
     movements = []
     for i, stream in enumerate(streams):
         rng = np.random.default_rng(stream)
-        seg = rng.uniform(-settings.speed_max_rad_s, settings.speed_max_rad_s, size=(settings.segments, 3))
+        seg = rng.uniform(-settings.speed_max_rad_s, settings.speed_max_rad_s, size=(settings.segments, settings.axes))
         movements.append(Movement(i, seg, settings.segment_duration_s))
     return MovementSet(seed, settings, movements)
 
@@ -129,7 +134,7 @@ Speed = Annotated[float, Field(ge=-10.0, le=10.0)]
 
 class _MovementEntry(StrictModel):
     index: int = Field(ge=0)
-    segments_rad_s: list[tuple[Speed, Speed, Speed]] = Field(min_length=1, max_length=MAX_SEGMENTS)
+    segments_rad_s: list[list[Speed]] = Field(min_length=1, max_length=MAX_SEGMENTS)
 
 
 class _MovementFile(StrictModel):
@@ -145,6 +150,10 @@ class _MovementFile(StrictModel):
             if e.index in seen:
                 raise ValueError(f"movements: index {e.index} given twice (each run is keyed by its index)")
             seen.add(e.index)
+            widths = {len(row) for row in e.segments_rad_s}
+            if widths != {self.settings.axes}:
+                raise ValueError(f"movements: movement {e.index} has segments of {sorted(widths)} components, "
+                                 f"not settings.axes = {self.settings.axes}")
             duration = len(e.segments_rad_s) * self.settings.segment_duration_s
             if duration > MAX_MOVEMENT_DURATION_S:
                 raise ValueError(f"movements: movement {e.index} lasts {duration:g} s ({len(e.segments_rad_s)} segments), "
@@ -227,5 +236,20 @@ def ideal_tracking_run(world: World, movement: Movement, ts_s: float = TS_S, sub
 
 def challenge_rate(world: World, movement_set: MovementSet) -> tuple[float, list[IdealRun]]:
     """Share of movements that hit an obstacle with ideal tracking and no avoidance."""
+    check_axes(world, movement_set.settings.axes)
     runs = [ideal_tracking_run(world, m) for m in movement_set.movements]
     return float(np.mean([r.collided for r in runs])), runs
+
+
+def check_axes(world: World, axes: int) -> None:
+    """Refuse movements whose axes are not the robot's task axes, in one line."""
+    task = world.robot.task
+    if axes != task.dim:
+        raise ConfigError(f"movements have {axes} axes per segment but robot '{world.robot.name}' commands "
+                          f"{task.dim} ({task.kind}); generate them with axes: {task.dim}")
+
+
+def settings_for(world: World, settings: MovementSettings | None = None) -> MovementSettings:
+    """``settings`` (default: the defaults) with the robot's task axes."""
+    settings = settings or MovementSettings()
+    return settings if settings.axes == world.robot.task_dim else settings.model_copy(update={"axes": world.robot.task_dim})

@@ -3,6 +3,8 @@
 The robot is kinematic, ``q_dot = u`` with u constant over a sample, so ``q(k+1) = q(k) + Ts u(k)``
 is exact. The true minimum distance is computed from the real geometry at every sample and at
 ``substeps`` points in between, so a collision that happens between samples is still counted.
+A robot with self-collision pairs (:mod:`igtbench.model.self_collision`) has its self distances
+checked at the same poses, and a self-collision counts as a collision.
 """
 
 from __future__ import annotations
@@ -13,6 +15,7 @@ from typing import Any, Protocol
 import numpy as np
 
 from igtbench.control.controllers import Controller, ControlStep
+from igtbench.model.config import ConfigError
 from igtbench.model.robot import Robot
 from igtbench.model.world import World
 
@@ -25,10 +28,10 @@ class Trajectory:
     movement: int
     ts_s: float
     t_s: np.ndarray  # (K,)
-    q: np.ndarray  # (K + 1, 3): q[k] at t_k, q[K] after the last input
-    u: np.ndarray  # (K, 3) applied inputs
-    xd: np.ndarray  # (K, 3) desired detector angular velocity
-    xe_dot: np.ndarray  # (K, 3) achieved detector angular velocity J(q_k) u_k
+    q: np.ndarray  # (K + 1, n): q[k] at t_k, q[K] after the last input (n joints)
+    u: np.ndarray  # (K, n) applied inputs
+    xd: np.ndarray  # (K, m) desired task velocity (m task axes: the C-arm's detector angular velocity)
+    xe_dot: np.ndarray  # (K, m) achieved task velocity J(q_k) u_k
     distance_m: np.ndarray  # (K + 1,) true minimum distance at each sample
     interval_min_distance_m: np.ndarray  # (K,) true minimum over [t_k, t_k+1] (substeps)
     points_world: np.ndarray  # (K, M, 3) tracked points
@@ -36,12 +39,15 @@ class Trajectory:
     point_links: np.ndarray  # (M,) link of each tracked point
     n_current_points: int  # the first n_current_points of the M are current closest points
     point_distances_m: np.ndarray  # (K, M)
-    plans: np.ndarray  # (K, N, 3)
+    plans: np.ndarray  # (K, N, n)
     predicted_min_distance_m: np.ndarray | None  # (K, N): min over points of its distance model, i = 1..N
     step_ms: np.ndarray  # (K,) wall time of each controller step (distances, Alg. 1-3, QP)
     timings_ms: np.ndarray  # (K, 4): distances, points (Alg. 1-3), QP build, QP solve
     success: np.ndarray  # (K,) bool
     qp_fallback: np.ndarray | None = None  # (K,) bool: solved by the fallback solver
+    self_distance_m: np.ndarray | None = None  # (K + 1,) smallest self-pair distance (None: no pairs)
+    self_interval_min_m: np.ndarray | None = None  # (K,) its minimum over [t_k, t_k+1]
+    task_kind: str = "angular_velocity"  # what xd and xe_dot are (igtbench.model.config.TaskSpec)
 
     @property
     def steps(self) -> int:
@@ -49,7 +55,20 @@ class Trajectory:
 
     @property
     def collided(self) -> bool:
-        return bool(self.interval_min_distance_m.min() < 0.0 or self.distance_m.min() < 0.0)
+        """Any obstacle or self collision, at a sample or between samples."""
+        return bool(self.interval_min_distance_m.min() < 0.0 or self.distance_m.min() < 0.0 or self.self_collided)
+
+    @property
+    def self_collided(self) -> bool:
+        if self.self_interval_min_m is None or self.self_distance_m is None:
+            return False
+        return bool(self.self_interval_min_m.min(initial=np.inf) < 0.0 or self.self_distance_m.min() < 0.0)
+
+    @property
+    def self_min_distance_m(self) -> float | None:
+        if self.self_interval_min_m is None or self.self_distance_m is None:
+            return None
+        return float(min(self.self_interval_min_m.min(initial=np.inf), self.self_distance_m.min()))
 
     @property
     def min_distance_m(self) -> float:
@@ -119,6 +138,8 @@ class Sample:
     q_next: np.ndarray
     interval_min_distance_m: float  # true minimum over [t_k, t_k+1] (the substeps, both ends)
     distance_next_m: float  # true minimum distance at q(k+1)
+    self_interval_min_m: float | None = None  # the same for the self pairs (None: no pairs)
+    self_distance_next_m: float | None = None
 
 
 def interval_poses(q: np.ndarray, q_next: np.ndarray, substeps: int) -> np.ndarray:
@@ -141,8 +162,13 @@ def advance(world: World, controller: Controller, q: np.ndarray, xd: np.ndarray,
     step = controller.step(q, xd, u_last, u_last2)
     q_next = q + controller.ts_s * step.u
     # The sampled interval (q, q_next] in one batched query: the substeps, then q_next.
-    return _sample(step, q_next, world.distances.min_distances_at(interval_poses(q, q_next, substeps)), d_now_m,
-                   substeps)
+    poses = interval_poses(q, q_next, substeps)
+    sample = _sample(step, q_next, world.distances.min_distances_at(poses), d_now_m, substeps)
+    if world.self_collision is not None:
+        d_self = world.self_collision.min_distances_at(poses)
+        sample.self_interval_min_m = float(min(d_self.min(), world.self_collision.min_distance(q)))
+        sample.self_distance_next_m = float(d_self[-1])
+    return sample
 
 
 INTERVAL_BATCH = 32  # sampled intervals per batched true-distance query of simulate (each answer is as alone)
@@ -155,6 +181,9 @@ class Recorder:
         self.world, self.controller = world, controller
         self.qs = [np.asarray(q0, dtype=float).copy()]
         self.d_true = [d0_m]
+        sc = world.self_collision
+        self.d_self: list[float] | None = None if sc is None else [sc.min_distance(self.qs[0])]
+        self.d_self_interval: list[float] = []
         self.rec: dict[str, list] = {k: [] for k in ("t", "u", "xd", "xe", "dint", "pts", "pd", "plan", "pred", "ms",
                                                       "tim", "ok", "fb")}
 
@@ -181,6 +210,10 @@ class Recorder:
         rec["fb"].append(step.fallback)
         self.qs.append(sample.q_next.copy())
         self.d_true.append(sample.distance_next_m)
+        if self.d_self is not None:
+            assert sample.self_interval_min_m is not None and sample.self_distance_next_m is not None
+            self.d_self_interval.append(sample.self_interval_min_m)
+            self.d_self.append(sample.self_distance_next_m)
 
     def trajectory(self, index: int) -> Trajectory:
         """The run so far as a :class:`Trajectory` (at least one sample)."""
@@ -211,6 +244,9 @@ class Recorder:
             timings_ms=np.array(rec["tim"]),
             success=np.array(rec["ok"], dtype=bool),
             qp_fallback=np.array(rec["fb"], dtype=bool),
+            self_distance_m=None if self.d_self is None else np.array(self.d_self),
+            self_interval_min_m=None if self.d_self is None else np.array(self.d_self_interval),
+            task_kind=self.world.robot.task.kind,
         )
 
 
@@ -231,6 +267,9 @@ def simulate(world: World, controller: Controller, movement: InputSource, subste
     for k in range(n_steps):
         t = k * ts
         xd = movement.desired_at(k, t, qs)
+        if k == 0 and np.shape(xd) != (world.robot.task_dim,):
+            raise ConfigError(f"the input has {np.size(xd)} task axes but robot '{world.robot.name}' commands "
+                              f"{world.robot.task_dim} ({world.robot.task.kind})")
         step = controller.step(q, xd, u_last, u_last2)
         q_next = q + controller.ts_s * step.u
         steps.append((t, q, xd, step, q_next))
@@ -244,6 +283,12 @@ def simulate(world: World, controller: Controller, movement: InputSource, subste
         chunk = steps[start:start + INTERVAL_BATCH]
         d = world.distances.min_distances_at(np.vstack([interval_poses(q, q_next, substeps)
                                                         for _, q, _, _, q_next in chunk])).reshape(len(chunk), substeps)
-        for (t, q, xd, step, q_next), d_interval in zip(chunk, d, strict=True):
-            recorder.add(t, q, xd, _sample(step, q_next, d_interval, recorder.d_true[-1], substeps))
+        d_self = None if world.self_collision is None else world.self_collision.min_distances_at(
+            np.vstack([interval_poses(q, q_next, substeps) for _, q, _, _, q_next in chunk])).reshape(len(chunk), substeps)
+        for i, ((t, q, xd, step, q_next), d_interval) in enumerate(zip(chunk, d, strict=True)):
+            sample = _sample(step, q_next, d_interval, recorder.d_true[-1], substeps)
+            if d_self is not None and recorder.d_self is not None:
+                sample.self_interval_min_m = float(min(d_self[i].min(), recorder.d_self[-1]))
+                sample.self_distance_next_m = float(d_self[i][-1])
+            recorder.add(t, q, xd, sample)
     return recorder.trajectory(movement.index)
