@@ -18,7 +18,7 @@ import numpy as np
 from igtbench.control.mpc import MPCCore
 from igtbench.control.params import ControllerParams, StepTimings
 from igtbench.control.points import make_point_selection
-from igtbench.control.problem import PointSet
+from igtbench.control.problem import PairSet, PointSet
 from igtbench.model.world import World
 
 __all__ = ["Controller", "ControllerParams", "ControlStep", "MPCController", "BaselineController",
@@ -102,7 +102,13 @@ class MPCController:
         self.points = make_point_selection(params.points or points, world, params)
         self.point_links = self.points.point_links
         self.n_current_points = self.points.n_current_points
-        self.core = MPCCore(world.robot, self.point_links, params)
+        # Self pairs the MPC constrains (the robot file's self_collision.constrain); the static
+        # base's side of a pair is link -1.
+        sc, spec = world.self_collision, world.robot.spec.self_collision
+        self.self_pairs = sc if sc is not None and spec is not None and spec.constrain else None
+        pair_links = None if self.self_pairs is None else np.array(
+            [[a if a < len(world.robot.link_names) else -1 for a in pair] for pair in self.self_pairs.pairs], dtype=int)
+        self.core = MPCCore(world.robot, self.point_links, params, pair_links=pair_links)
         self._reset_state()
 
     @property
@@ -168,7 +174,11 @@ class MPCController:
         timings = StepTimings()
         shifted = shift_plan(self._plan)
         points = self.tracked_points(q, shifted, timings)
-        result = self.core.solve(q, xd, shifted, u_last, u_last2, points)
+        pairs = None
+        if self.self_pairs is not None:
+            d = self.self_pairs.pair_distances(q)
+            pairs = PairSet(d.point_a, d.point_b, d.distance_m, d.normal)
+        result = self.core.solve(q, xd, shifted, u_last, u_last2, points, pairs)
         timings.qp_build_ms, timings.qp_solve_ms = result.build_ms, result.solve_ms
         if result.success:
             plan = result.plan

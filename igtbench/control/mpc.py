@@ -26,7 +26,7 @@ import casadi as ca
 import numpy as np
 
 from igtbench.control.jit import compiled, jit_requested
-from igtbench.control.problem import MPCParams, MPCProblem, PointPrediction, PointSet
+from igtbench.control.problem import MPCParams, MPCProblem, PairSet, PointPrediction, PointSet
 from igtbench.control.qp import bind_buffers, make_qp, quiet_stdout
 from igtbench.model.robot import Robot
 
@@ -55,10 +55,15 @@ def _structure_key(robot: Robot, point_links: np.ndarray, params: MPCParams) -> 
             jit_requested())
 
 
+def _key_of(problem: MPCProblem) -> tuple:
+    return (*_structure_key(problem.robot, problem.point_links, problem.params),
+            tuple(map(tuple, problem.pair_links.tolist())))
+
+
 def linearisation(robot: Robot, problem: MPCProblem) -> Linearisation:
     """The shared :class:`Linearisation` of ``problem``'s structure (built on first use), for
     every robot of the same spec."""
-    key = _structure_key(robot, problem.point_links, problem.params)
+    key = _key_of(problem)
     if key in _LINEARISATIONS:
         _LINEARISATIONS[key] = _LINEARISATIONS.pop(key)  # now the most recently used
         return _LINEARISATIONS[key]
@@ -85,6 +90,9 @@ def _build_linearisation(robot: Robot, prob: MPCProblem) -> Linearisation:
     d0 = ca.SX.sym("d0", M)
     dlb = ca.SX.sym("dlb")
     params_in = [q0, xd, uref, ulast, ulast2, P0, nrm, d0, dlb]
+    if prob.n_pairs:  # the self pairs' witness points (a then b), normals and distances
+        S0, snrm, sd0 = ca.SX.sym("S0", 6 * prob.n_pairs), ca.SX.sym("snrm", 3 * prob.n_pairs), ca.SX.sym("sd0", prob.n_pairs)
+        params_in += [S0, snrm, sd0]
 
     qs, points = prob.predict_sym(Ubar, q0, P0)
     # Tracking residuals and their Gauss-Newton linearisation.
@@ -106,6 +114,10 @@ def _build_linearisation(robot: Robot, prob: MPCProblem) -> Linearisation:
     # The adjoint recursion is written for revolute joints; a robot with a prismatic one takes the
     # generic derivative (the same numbers, more operations).
     G_adj = prob.distance_jacobian_sym(Ubar, qs, points, nrm) if M and not robot.any_prismatic else G
+    if prob.n_pairs:
+        dist_pairs = prob.pair_distances_sym(Ubar, qs, S0, snrm, sd0)
+        G_pairs = ca.jacobian(dist_pairs, Ubar)
+        dist, G, G_adj = ca.vertcat(dist, dist_pairs), ca.vertcat(G, G_pairs), ca.vertcat(G_adj, G_pairs)
     function, is_compiled = compiled(ca.Function("linearise", [Ubar, *params_in], [res, E, dist, G_adj], {"cse": True}))
     return Linearisation(function, is_compiled, PointPrediction(prob), [x.sparsity().shape for x in params_in],
                          (Ubar, params_in, res, E, dist, G))
@@ -126,7 +138,8 @@ class QPResult:
 class MPCCore:
     """QP construction and solution for a fixed robot, horizon and set of tracked-point links."""
 
-    def __init__(self, robot: Robot, point_links: np.ndarray, params: MPCParams, fast: bool = True) -> None:
+    def __init__(self, robot: Robot, point_links: np.ndarray, params: MPCParams, fast: bool = True,
+                 pair_links: np.ndarray | None = None) -> None:
         """``fast=True`` fuses linearisation and QP assembly into one CasADi function that writes
         straight into the solver's inputs, so no matrix crosses into Python; ``fast=False`` is
         the reference: the whole QP expanded symbolically, returned to Python, then solved (it
@@ -135,7 +148,7 @@ class MPCCore:
         self.params = params
         self.fast = fast
         self.recorder: list[dict] | None = None  # reference path: keep each QP (benchmark floor)
-        self.problem = MPCProblem(robot, point_links, params)
+        self.problem = MPCProblem(robot, point_links, params, pair_links)
         self.point_links = self.problem.point_links
         self.n_points = self.problem.n_points
         self.n_u = robot.n_joints
@@ -160,7 +173,7 @@ class MPCCore:
         self.reset()
         if self.params.formulation == "nlp":
             Ubar, params_in, res, _E, dist, G = self._symbols
-            q0, _xd, _uref, ulast, ulast2, _P0, _nrm, _d0, dlb = params_in
+            q0, _xd, _uref, ulast, ulast2, _P0, _nrm, _d0, dlb = params_in[:9]
             lba, uba = self.problem.constraint_bounds(q0, ulast, ulast2, dlb, dist, G, Ubar)
             self._build_nlp(Ubar, params_in, res, dist, lba, uba)
 
@@ -170,7 +183,7 @@ class MPCCore:
         if self._qp_data_fn is None:
             prob = self.problem
             Ubar, params_in, res, E, dist, G = self._symbols
-            q0, _xd, uref, ulast, ulast2, _P0, _nrm, _d0, dlb = params_in
+            q0, _xd, uref, ulast, ulast2, _P0, _nrm, _d0, dlb = params_in[:9]
             H, g = prob.cost(res, E, Ubar, uref)
             A = prob.constraint_matrix(G)
             lba, uba = prob.constraint_bounds(q0, ulast, ulast2, dlb, dist, G, Ubar)
@@ -182,10 +195,10 @@ class MPCCore:
         point predictions (Eq. 14) instead of their linearisation; what one writes first. The
         constant rows and their bounds are the QP's."""
         p, prob = self.params, self.problem
-        N, M = p.N, self.n_points
+        N, M = p.N, self.n_points + prob.n_pairs
         eps = ca.SX.sym("eps", N)
         uref = params_in[2]
-        dlb = params_in[-1]
+        dlb = params_in[8]
         z = ca.vertcat(Ubar, eps)
         f = ca.sumsqr(res) + p.R * ca.sumsqr(Ubar - uref) + p.S * ca.sumsqr(eps)
         g = ca.vertcat(ca.mtimes(ca.DM(prob.A_const), z), dist + ca.mtimes(ca.DM(prob.eps_sel), eps))
@@ -236,7 +249,7 @@ class MPCCore:
         prob = self.problem
         ub = ca.MX.sym("Ubar", self.n_u * self.params.N)
         pars = [ca.MX.sym(f"p{i}", *shape) for i, shape in enumerate(self._param_shapes)]
-        q0, xd, uref, ulast, ulast2, P0, nrm, d0, dlb = pars
+        q0, xd, uref, ulast, ulast2, P0, nrm, d0, dlb = pars[:9]
         r, Em, dm, Gm = self._lin(ub, *pars)
         H, g = prob.cost(r, Em, ub, uref)
         A = prob.constraint_matrix(Gm)
@@ -279,18 +292,21 @@ class MPCCore:
         u_last: np.ndarray,
         u_last2: np.ndarray,
         points: PointSet,
+        pairs: PairSet | None = None,
     ) -> QPResult:
-        """Solve the step's QP(s), linearised around ``plan_shifted`` ((N, 3), also the Delta-u reference)."""
+        """Solve the step's QP(s), linearised around ``plan_shifted`` ((N, n), also the Delta-u
+        reference); ``pairs``: the constrained self pairs' distances (the core's ``pair_links``)."""
         p = self.params
         N = p.N
         ubar = plan_shifted.reshape(-1)
+        pair_args = self._pair_args(pairs)
         if self.fast and p.formulation == "rti":
-            return self._solve_fast(q, xd, ubar, u_last, u_last2, points)
+            return self._solve_fast(q, xd, ubar, u_last, u_last2, points, pair_args)
         uref = ubar.copy()
         args = (
             q, xd, uref, u_last, u_last2,
             points.points_world.reshape(-1), points.normals.reshape(-1), points.distances_m,
-            p.distance_lower_bound,
+            p.distance_lower_bound, *pair_args,
         )
         ubx = self.problem.ubx
         z0 = np.concatenate([ubar, np.zeros(N)])
@@ -325,12 +341,23 @@ class MPCCore:
         return QPResult(z0[: self.n_u * N].reshape(N, self.n_u), z0[self.n_u * N:], success, status,
                         1e3 * build_s, 1e3 * solve_s)
 
+    def _pair_args(self, pairs: PairSet | None) -> tuple[np.ndarray, ...]:
+        """The self pairs' inputs of the linearisation (none without constrained pairs)."""
+        if not self.problem.n_pairs:
+            return ()
+        if pairs is None or len(pairs.distances_m) != self.problem.n_pairs:
+            raise ValueError(f"this MPC constrains {self.problem.n_pairs} self pairs: give their distances")
+        return (np.hstack([pairs.points_a, pairs.points_b]).reshape(-1), pairs.normals.reshape(-1), pairs.distances_m)
+
     def _solve_fast(self, q: np.ndarray, xd: np.ndarray, ubar: np.ndarray, u_last: np.ndarray,
-                    u_last2: np.ndarray, points: PointSet) -> QPResult:
+                    u_last2: np.ndarray, points: PointSet, pair_args: tuple[np.ndarray, ...] = ()) -> QPResult:
         """The fused step through CasADi's buffer interface: numpy arrays are bound to the
         functions' inputs and outputs once, so a call converts nothing."""
         N, nU = self.params.N, self.n_u * self.params.N
-        _, assemble, (b_ub, b_q, b_xd, b_uref, b_ul, b_ul2, b_P, b_n, b_d, _dlb), _ = self._asm
+        _, assemble, asm_in, _ = self._asm
+        b_ub, b_q, b_xd, b_uref, b_ul, b_ul2, b_P, b_n, b_d = asm_in[:9]
+        for buf, value in zip(asm_in[10:], pair_args, strict=True):
+            buf[:] = value
         b_x0, b_lx, b_la = self._qp_in[7:10]
         _, solve, _, (o_x, _cost, o_la, o_lx) = self._solver
         b_ub[:] = ubar

@@ -83,15 +83,31 @@ class PointSet:
     normals: np.ndarray  # (M, 3)
 
 
+@dataclass(frozen=True)
+class PairSet:
+    """The robot's self pairs of one step (:mod:`igtbench.model.self_collision`): both witness
+    points, the signed distance and the unit normal from b toward a."""
+
+    points_a: np.ndarray  # (P, 3)
+    points_b: np.ndarray  # (P, 3)
+    distances_m: np.ndarray  # (P,)
+    normals: np.ndarray  # (P, 3)
+
+
 class MPCProblem:
     """Eq. 16 for a fixed robot, horizon and set of tracked-point links: the point prediction,
     its distance Jacobian, and the QP's cost and constraints as expressions of their inputs."""
 
-    def __init__(self, robot: Robot, point_links: np.ndarray, params: MPCParams) -> None:
+    def __init__(self, robot: Robot, point_links: np.ndarray, params: MPCParams,
+                 pair_links: np.ndarray | None = None) -> None:
+        """``pair_links``: (P, 2) links of the constrained self pairs (-1: the static base),
+        whose rows follow the obstacle points' (ordered (i, pair))."""
         self.robot = robot
         self.params = params
         self.point_links = np.asarray(point_links, dtype=int)
         self.n_points = len(self.point_links)
+        self.pair_links = np.zeros((0, 2), dtype=int) if pair_links is None else np.asarray(pair_links, dtype=int)
+        self.n_pairs = len(self.pair_links)
         self.n_u = robot.n_joints
         N, nu, ts = params.N, self.n_u, params.ts_s
         self.n_var = (nu + 1) * N
@@ -103,8 +119,11 @@ class MPCProblem:
         zeros_eps = np.zeros((nu * N, N))
         self.A_const = np.vstack([np.hstack([ts * lower_tri, zeros_eps]), np.hstack([diff1, zeros_eps]),
                                   np.hstack([diff2, zeros_eps])])
-        self.eps_sel = np.kron(np.eye(N), np.ones((self.n_points, 1)))  # eps_{i-1} enters every row of step i
-        self.n_con = self.A_const.shape[0] + self.n_points * N
+        # eps_{i-1} enters every distance row of step i (the points', then the pairs').
+        self.eps_sel = np.vstack([np.kron(np.eye(N), np.ones((self.n_points, 1))),
+                                  np.kron(np.eye(N), np.ones((self.n_pairs, 1)))])
+        self.n_dist_rows = (self.n_points + self.n_pairs) * N
+        self.n_con = self.A_const.shape[0] + self.n_dist_rows
         lim = robot.limits
         self.lbx = np.concatenate([-np.tile(lim.v_max, N), np.zeros(N)])
         self.ubx = np.concatenate([np.tile(lim.v_max, N), np.full(N, params.eps_ub)])
@@ -121,6 +140,28 @@ class MPCProblem:
                 points[m].append(p + ts * ca.mtimes(self.robot.point_jacobian_sym(qs[-1], int(link), p), u))
             qs.append(qs[-1] + ts * u)
         return qs, points
+
+    def pair_distances_sym(self, U: ca.SX, qs: list[ca.SX], S0: ca.SX, snrm: ca.SX, sd0: ca.SX) -> ca.SX:
+        """The self pairs' linearised distances at steps i = 1..N (rows ordered (i, pair)):
+        ``d(k) + n^T ((p_a,i - p_a(k)) - (p_b,i - p_b(k)))``, both points moving with their links
+        (Eq. 14); a point on the static base stays where it is."""
+        ts, nu, N = self.params.ts_s, self.n_u, self.params.N
+        paths = []
+        for k, links in enumerate(self.pair_links):
+            ends = []
+            for side, link in enumerate(links):
+                p = S0[6 * k + 3 * side: 6 * k + 3 * side + 3]
+                path = [p]
+                for i in range(N):
+                    if link >= 0:
+                        p = p + ts * ca.mtimes(self.robot.point_jacobian_sym(qs[i], int(link), p), U[nu * i: nu * (i + 1)])
+                    path.append(p)
+                ends.append(path)
+            paths.append(ends)
+        return ca.vertcat(*[
+            sd0[k] + ca.dot(snrm[3 * k: 3 * k + 3], (paths[k][0][i] - paths[k][0][0]) - (paths[k][1][i] - paths[k][1][0]))
+            for i in range(1, N + 1) for k in range(self.n_pairs)
+        ])
 
     def distance_jacobian_sym(self, U: ca.SX, qs: list[ca.SX], points: list[list[ca.SX]], nrm: ca.SX) -> ca.SX:
         """d d_{m,i} / d U for the Euler point model, by an adjoint recursion (rows ordered (i, m)).
@@ -178,7 +219,7 @@ class MPCProblem:
         """The constraint rows: the constant ones, then the linearised distances ``G`` (with
         their slacks); structural zeros stay out."""
         const = ca.sparsify(ca.DM(self.A_const))
-        if not self.n_points:
+        if not self.n_dist_rows:
             return const
         return ca.vertcat(const, ca.horzcat(G, ca.sparsify(ca.DM(self.eps_sel))))
 
@@ -197,9 +238,9 @@ class MPCProblem:
         j_step = ca.DM(np.tile(lim.j_max * ts ** 2, N))
         lba = [ca.DM(np.tile(lim.q_min, N)) - q_rep, first - a_step, -second - j_step]
         uba: list[Sym | ca.DM] = [ca.DM(np.tile(lim.q_max, N)) - q_rep, first + a_step, -second + j_step]
-        if self.n_points:
+        if self.n_dist_rows:
             lba.append(dlb - dist + ca.mtimes(G, ubar))
-            uba.append(ca.DM.ones(self.n_points * N) * np.inf)
+            uba.append(ca.DM.ones(self.n_dist_rows) * np.inf)
         return ca.vertcat(*lba), ca.vertcat(*uba)
 
 

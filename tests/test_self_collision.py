@@ -1,0 +1,117 @@
+"""Self-collision: which pairs are checked, their distances by hand, a constructed self-collision
+counted by the simulator, and avoided by the MPC when the pair is constrained."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from igtbench.control.registry import load_params, make_controller
+from igtbench.model.config import ConfigError, RobotSpec, ScenarioSpec, parse_model
+from igtbench.model.robot import Robot
+from igtbench.model.scenario import Scenario
+from igtbench.model.self_collision import SelfCollision
+from igtbench.model.world import build_world
+from igtbench.sim.movements import Movement
+from igtbench.sim.simulator import simulate
+
+LIMITS = {"velocity_limit_rad_s": 0.5, "acceleration_limit_rad_s2": 2.0, "jerk_limit_rad_s3": 20.0}
+
+
+def folding_arm(constrain: bool, pairs: object = (("forearm", "column"),)) -> dict:
+    """A column turning about z (with a plate sticking out along +x at z 0.30-0.35) and a forearm
+    pitching about y at (0, 0, 0.5), 0.13 m above the plate at q = 0. The task is the forearm's
+    angular velocity, so a command about +y tilts it down onto the plate."""
+    return {
+        "name": "folding_arm", "end_effector": "forearm",
+        "joints": [
+            {"name": "yaw", "axis": [0, 0, 1], "position_limits_rad": [-3, 3], **LIMITS},
+            {"name": "pitch", "axis": [0, 1, 0], "origin": [0, 0, 0.5], "position_limits_rad": [-2, 2], **LIMITS},
+        ],
+        "links": [
+            {"name": "column", "after_joint": 1, "hulls": [
+                {"name": "post", "box": {"size": [0.1, 0.1, 0.3]}, "position": [0, 0, 0.15]},
+                {"name": "plate", "box": {"size": [0.4, 0.2, 0.05]}, "position": [0.3, 0, 0.325]}]},
+            {"name": "forearm", "after_joint": 2, "hulls": [
+                {"name": "beam", "box": {"size": [0.4, 0.08, 0.04]}, "position": [0.25, 0, 0.5]}]},
+        ],
+        "self_collision": {"pairs": [list(p) for p in pairs], "constrain": constrain},
+    }
+
+
+SCENE = {"name": "far", "obstacles": [{"name": "wall", "box": {"size": [0.1, 1, 1]}, "position": [-2, 0, 0.5]}],
+         "start_q": [0.0, 0.0]}
+
+
+def world_of(robot: dict):
+    return build_world(Robot(parse_model(RobotSpec, robot, "robot")), Scenario.from_spec(parse_model(ScenarioSpec, SCENE, "s")))
+
+
+def test_pair_distance_by_hand():
+    world = world_of(folding_arm(False))
+    sc = world.self_collision
+    assert sc is not None and sc.pair_names == [("forearm", "column")]
+    d = sc.pair_distances(np.zeros(2))
+    assert d.distance_m[0] == pytest.approx(0.48 - 0.35, abs=1e-9)  # the beam's bottom over the plate's top
+    assert d.normal[0] == pytest.approx([0, 0, 1], abs=1e-9)  # from the column toward the forearm
+    # Tilted by 0.15 rad about y the beam's lower far corner is the nearest point.
+    th = 0.15
+    corner = np.array([0.45, 0.0, 0.48 - 0.5])
+    rot = np.array([[np.cos(th), 0, np.sin(th)], [0, 1, 0], [-np.sin(th), 0, np.cos(th)]])
+    z = (rot @ corner)[2] + 0.5
+    assert sc.pair_distances(np.array([0.0, th])).distance_m[0] == pytest.approx(z - 0.35, abs=1e-9)
+
+
+def test_auto_pairs_skip_adjacent_rigid_allowed_and_touching_links():
+    robot = folding_arm(False)
+    robot["joints"].append({"name": "wrist", "axis": [0, 1, 0], "origin": [0.45, 0, 0.5],
+                            "position_limits_rad": [-2, 2], **LIMITS})
+    robot["links"].append({"name": "hand", "after_joint": 3, "hulls": [
+        {"name": "h", "box": {"size": [0.2, 0.06, 0.04]}, "position": [0.56, 0, 0.5]}]})
+    robot["links"].append({"name": "foot", "after_joint": 0, "hulls": [
+        {"name": "f", "box": {"size": [0.5, 0.5, 0.05]}, "position": [0, 0, -0.2]}]})
+    robot["links"].append({"name": "sensor", "after_joint": 1, "hulls": [  # touches the column: never checked
+        {"name": "s", "box": {"size": [0.05, 0.05, 0.05]}, "position": [-0.075, 0, 0.3]}]})
+    robot["self_collision"] = {"pairs": "auto"}
+    names = SelfCollision(Robot(parse_model(RobotSpec, robot, "r"))).pair_names
+    # hand-column (2 joints apart), foot-forearm and foot-hand (the base, 2 and 3 apart); sensor-forearm and
+    # sensor-hand are 1 and 2 apart: only the latter. column-sensor share a frame; foot-column are adjacent.
+    assert sorted(map(sorted, names)) == sorted(map(sorted, [("column", "hand"), ("foot", "forearm"), ("foot", "hand"),
+                                                             ("sensor", "hand")]))
+    robot["self_collision"] = {"pairs": "auto", "allow": [["foot", "hand"]]}
+    names = SelfCollision(Robot(parse_model(RobotSpec, robot, "r"))).pair_names
+    assert ("foot", "hand") not in names and ("hand", "foot") not in names
+
+
+def test_a_pair_naming_an_unknown_link_is_refused():
+    with pytest.raises(ConfigError, match="'elbow' is not one of the links"):
+        parse_model(RobotSpec, folding_arm(False, pairs=[("forearm", "elbow")]), "robot")
+
+
+def test_a_start_in_self_collision_is_refused():
+    scene = dict(SCENE, start_q=[0.0, 0.9])
+    with pytest.raises(ConfigError, match="collides with its link"):
+        build_world(Robot(parse_model(RobotSpec, folding_arm(False), "r")), Scenario.from_spec(parse_model(ScenarioSpec, scene, "s")))
+
+
+MOVEMENT = Movement(0, np.array([[0.0, 0.3, 0.0]]), 6.0)  # tilt the forearm down for 6 s (1.8 rad asked)
+
+
+def _run(constrain: bool):
+    world = world_of(folding_arm(constrain))
+    params = load_params(None, "baseline", N=8, eps_ub=0.02)
+    return simulate(world, make_controller("baseline", world, params), MOVEMENT)
+
+
+def test_a_self_collision_is_counted():
+    traj = _run(constrain=False)
+    assert traj.self_collided and traj.collided
+    assert traj.self_min_distance_m is not None and traj.self_min_distance_m < 0.0
+    assert traj.min_distance_m > 1.0  # the far wall is never near: the collision is the robot's own
+
+
+def test_a_constrained_self_pair_is_avoided():
+    traj = _run(constrain=True)
+    assert not traj.collided
+    assert traj.self_min_distance_m is not None and 0.0 < traj.self_min_distance_m < 0.05  # it came close and stopped
+    assert traj.qp_failures == 0
