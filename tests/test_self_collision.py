@@ -91,7 +91,8 @@ def test_a_pair_naming_an_unknown_link_is_refused():
 def test_a_start_in_self_collision_is_refused():
     scene = dict(SCENE, start_q=[0.0, 0.9])
     with pytest.raises(ConfigError, match="collides with its link"):
-        build_world(Robot(parse_model(RobotSpec, folding_arm(False), "r")), Scenario.from_spec(parse_model(ScenarioSpec, scene, "s")))
+        build_world(Robot(parse_model(RobotSpec, folding_arm(False), "r")),
+                    Scenario.from_spec(parse_model(ScenarioSpec, scene, "s")))
 
 
 MOVEMENT = Movement(0, np.array([[0.0, 0.3, 0.0]]), 6.0)  # tilt the forearm down for 6 s (1.8 rad asked)

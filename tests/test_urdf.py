@@ -33,7 +33,8 @@ CHAIN_URDF = """<?xml version="1.0"?>
     <collision><geometry><sphere radius="0.04"/></geometry></collision>
   </link>
   <link name="l3">
-    <collision><origin xyz="0 0 -0.05" rpy="0.3 0.2 0.1"/><geometry><mesh filename="meshes/tool.stl" scale="1 1 2"/></geometry></collision>
+    <collision><origin xyz="0 0 -0.05" rpy="0.3 0.2 0.1"/>
+      <geometry><mesh filename="meshes/tool.stl" scale="1 1 2"/></geometry></collision>
   </link>
   <joint name="j1" type="revolute">
     <parent link="base"/><child link="l1"/><origin xyz="0 0 0.05" rpy="0 0 0.4"/><axis xyz="0 0 1"/>

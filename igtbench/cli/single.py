@@ -55,7 +55,7 @@ def robot_import(
     out: Path = typer.Option(..., "--out", help="Robot YAML file to write."),
     package_dir: list[Path] = typer.Option([], "--package-dir", help="Folder of package:// meshes (repeatable)."),
     geometry: str = typer.Option("collision", "--geometry", help="collision (what planners use) or visual."),
-    decompose: str = typer.Option("none", "--decompose", help="none (one hull per element) or coacd (needs the decompose extra)."),
+    decompose: str = typer.Option("none", "--decompose", help="none (a hull per element) or coacd (the decompose extra)."),
     threshold: float = typer.Option(0.05, "--threshold", help="coacd's concavity threshold."),
     max_hulls: int = typer.Option(16, "--max-hulls", help="At most this many hulls per link."),
     max_vertices: int = typer.Option(256, "--max-vertices", help="A hull with more vertices is replaced by its 26-DOP cover."),
@@ -339,15 +339,32 @@ def bench_cmd(
         "every size, minutes at N = 32.")),
     scene: str = typer.Option("paper", "--scene", help=(
         "paper: the scene and movements of experiments/paper.yaml; table: the table-only scene with the default "
-        "movements (the scene of earlier versions' benchmarks).")),
+        "movements (the scene of earlier versions' benchmarks); panda: the Franka Panda's scene and movements "
+        "(experiments/panda.yaml). --robot and --scenario replace it.")),
+    robot: Path | None = RobotOpt,
+    scenario: Path | None = ScenarioOpt,
+    speed_max: float | None = typer.Option(None, "--speed-max", help="With --robot/--scenario: the movements' speed "
+                                           "per task axis (default: the movements' default)."),
 ) -> None:
     """Time the control step: breakdown, IPOPT NLP reference, bare floor, scaling."""
     from igtbench.experiments.paper import bench_scene
     from igtbench.folder import check_out_dir
-    from igtbench.report.bench import bench_markdown, run_bench, write_bench
+    from igtbench.report.bench import BenchScene, bench_markdown, run_bench, write_bench
 
     check_out_dir(out, "bench")
-    where = bench_scene(scene)
+    if robot is not None or scenario is not None:
+        from igtbench.model.world import load_world
+        from igtbench.sim.movements import MovementSettings, settings_for
+
+        world = load_world(robot, scenario)
+        given = {} if speed_max is None else {"speed_max_rad_s": speed_max}
+        settings = settings_for(world, validated(MovementSettings, given, "movement settings", options_of(given)))
+        where = BenchScene(world.scenario.name, f"robot '{world.robot.name}' in scene '{world.scenario.name}', "
+                           f"default movements at +-{settings.speed_max_rad_s:g} per task axis", robot, scenario, settings)
+    else:
+        if speed_max is not None:
+            raise ConfigError("--speed-max: only with --robot or --scenario (a named scene has its own movements)")
+        where = bench_scene(scene)
     res = run_bench(where, quick, say=lambda m: console.print(m, markup=False), with_compiled=compiled)
     write_bench(res, out)
     print(bench_markdown(res))

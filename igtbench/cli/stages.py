@@ -266,6 +266,12 @@ def tune_cmd(
         log.warning(f"--resume: {out} holds no tune to resume; starting a new one")
     mcfg = load_metrics_config(metrics_config)
     world = load_world(robot, scenario)
+    if config is None:  # the shipped search follows the scene's start clearance
+        from igtbench.experiments.margins import start_clearance
+
+        cfg, note = tuning.fit_to_clearance(cfg, start_clearance(world).distance_m)
+        if note:
+            log.warning(note)
     mset = (load_movements(movements) if movements
             else generate_movements(30 if count is None else count, TUNING_SEED if seed is None else seed,
                                     settings_for(world)))

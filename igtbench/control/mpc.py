@@ -303,7 +303,7 @@ class MPCCore:
         if self.fast and p.formulation == "rti":
             return self._solve_fast(q, xd, ubar, u_last, u_last2, points, pair_args)
         uref = ubar.copy()
-        args = (
+        args: tuple[np.ndarray | float, ...] = (
             q, xd, uref, u_last, u_last2,
             points.points_world.reshape(-1), points.normals.reshape(-1), points.distances_m,
             p.distance_lower_bound, *pair_args,

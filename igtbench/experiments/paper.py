@@ -515,6 +515,8 @@ def _minutes(seconds: float | None) -> str:
 
 def results_readme(run: PipelineRun, t2: pd.DataFrame, wall_s: float, challenge: dict[str, Any]) -> str:
     """The pipeline folder's README: what ran, on which scene, every table beside the paper's."""
+    sid = challenge.get("sid_m")  # None: a robot without a source-image distance (not a C-arm)
+    sid_text = "" if sid is None else f" (detector at a source-image distance of {sid:.3f} m)"
     pipe, quick, out_dir = run.pipe, run.quick, run.out_dir
     size = "QUICK (a smoke run, not a result)" if quick else "full"
     tc = "as configs/metrics.yaml" if pipe.tuning.t_c_weight is None else f"{pipe.tuning.t_c_weight:g}"
@@ -555,7 +557,7 @@ and Predicted Closest Points* (kept in `experiments/paper_reference.yaml`).
 {wall_rows.markdown()}
 ## Scene and movements
 
-Scene `{challenge['scene']}` (detector at a source-image distance of {challenge['sid_m']:.3f} m). The robot
+Scene `{challenge['scene']}`{sid_text}. The robot
 starts {run.clearance.describe()} from an obstacle: outside every margin tried (every stage refuses a
 margin d_lb above it). Movements: {mv.segments} joystick steps of {mv.segment_duration_s:g} s, each
 component uniform in +-{mv.speed_max_rad_s:g} rad/s (the calibration is in `experiments/paper.yaml`).

@@ -268,6 +268,23 @@ def prepare_tune_dir(out_dir: Path, setup: TuneSetup, resume: bool) -> tuple[Run
     return folder, (done if resuming else [])
 
 
+CLEARANCE_SHARE = 0.9  # a default search's eps_ub bound is at most this share of the start clearance
+
+
+def fit_to_clearance(cfg: TuningConfig, clearance_m: float) -> tuple[TuningConfig, str | None]:
+    """The search with its upper eps_ub bound lowered to ``CLEARANCE_SHARE`` of the scene's start
+    clearance where it lies above (the shipped bound, 0.15 m, is the C-arm scenes'; an arm's scene
+    may start closer), and a line saying so; unchanged otherwise."""
+    bounds = cfg.search.eps_ub
+    cap = CLEARANCE_SHARE * clearance_m
+    if bounds.high <= cap or bounds.low > cap:
+        return cfg, None
+    search = cfg.search.model_copy(update={"eps_ub": bounds.model_copy(update={"high": cap})})
+    return cfg.model_copy(update={"search": search}), (
+        f"eps_ub's search bound {bounds.high:g} m lies above the scene's start clearance {clearance_m:.4g} m: "
+        f"searching up to {cap:.4g} m ({CLEARANCE_SHARE:g} of it)")
+
+
 def search_margins(cfg: TuningConfig, controller: str) -> dict[str, float | None]:
     """The largest margin d_lb a tune of ``controller`` can try: at the search's upper eps_ub
     bound (d_lb = eps_ub unless the fixed parameters set d_lb), and at each initial point."""

@@ -21,7 +21,7 @@ class Scenario:
     name: str
     obstacle_names: list[str]
     meshes: list[HullMesh]
-    start_q: np.ndarray | None  # None: the robot's home pose (resolved by build_world)
+    start_q: np.ndarray  # empty when the file gives none: the robot's home pose (build_world puts it in)
     source: str = "<memory>"
 
     @classmethod
@@ -36,7 +36,7 @@ class Scenario:
             name=spec.name,
             obstacle_names=[o.name for o in spec.obstacles],
             meshes=meshes,
-            start_q=None if spec.start_q is None else np.asarray(spec.start_q, dtype=float),
+            start_q=np.asarray(spec.start_q if spec.start_q is not None else [], dtype=float),
             source=source,
         )
 

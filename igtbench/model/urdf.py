@@ -192,11 +192,12 @@ def _decompose(mesh_path: Path, vertices: np.ndarray, faces: np.ndarray, opts: I
         import coacd
     except ImportError:
         raise ConfigError("--decompose coacd needs the optional package coacd (pip install 'igtbench[decompose]')") from None
-    key = hashlib.sha256(f"{_sha256(mesh_path)}:{opts.coacd_threshold}:{opts.max_hulls_per_link}:{vertices.shape}".encode()).hexdigest()
+    recipe = f"{_sha256(mesh_path)}:{opts.coacd_threshold}:{opts.max_hulls_per_link}:{vertices.shape}"
+    key = hashlib.sha256(recipe.encode()).hexdigest()
     cached = _cache_dir() / f"{key}.npz"
     if cached.is_file():
         with np.load(cached) as z:
-            return [z[k] for k in sorted(z.files, key=int)]
+            return [z[f"arr_{i}"] for i in range(len(z.files))]
     coacd.set_log_level("error")
     parts = coacd.run_coacd(coacd.Mesh(vertices, faces), threshold=opts.coacd_threshold,
                             max_convex_hull=opts.max_hulls_per_link)
@@ -205,7 +206,7 @@ def _decompose(mesh_path: Path, vertices: np.ndarray, faces: np.ndarray, opts: I
         raise ConfigError(f"{where}: coacd returned no convex part for '{mesh_path.name}'")
     cached.parent.mkdir(parents=True, exist_ok=True)
     tmp = cached.with_suffix(".tmp.npz")
-    np.savez(tmp, **{str(i): h for i, h in enumerate(hulls)})
+    np.savez(tmp, *hulls)
     os.replace(tmp, cached)
     return hulls
 
@@ -224,7 +225,7 @@ def _element_hulls(geom: Any, urdf_path: Path, opts: ImportOptions, where: str) 
 
         path = _resolve_mesh(geom.mesh.filename, urdf_path, opts.package_dirs, where)
         try:
-            mesh = trimesh.load(str(path), force="mesh", process=False)
+            mesh: Any = trimesh.load(str(path), force="mesh", process=False)
         except Exception as exc:
             raise ConfigError(f"{where}: cannot read mesh '{path.name}' ({type(exc).__name__}: {exc})") from None
         v = np.asarray(mesh.vertices, dtype=float)
@@ -262,8 +263,9 @@ def _read_limits(path: Path | None, joint_names: list[str]) -> dict[str, dict[st
         if not isinstance(lim, dict) or set(lim) - {"acceleration", "jerk"}:
             raise ConfigError(f"{path}: {name}: expected {{acceleration: A, jerk: J}}")
         for k, v in lim.items():
-            if isinstance(v, bool) or not isinstance(v, (int, float)) or not 0.0 < float(v) <= (MAX_ACCEL if k == "acceleration" else MAX_JERK):
-                raise ConfigError(f"{path}: {name}.{k}: expected a number in (0, {MAX_ACCEL if k == 'acceleration' else MAX_JERK:g}]")
+            top = MAX_ACCEL if k == "acceleration" else MAX_JERK
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not 0.0 < float(v) <= top:
+                raise ConfigError(f"{path}: {name}.{k}: expected a number in (0, {top:g}]")
         out[name] = {k: float(v) for k, v in lim.items()}
     return out
 
@@ -341,7 +343,7 @@ def import_urdf(urdf_path: Path | str, opts: ImportOptions | None = None) -> Imp
     if not moving:
         raise ConfigError(f"{src}: no moving joint (all fixed or frozen)")
     chain = max(path_of.values(), key=len)
-    for name, p in path_of.items():
+    for p in path_of.values():
         if p != chain[:len(p)]:
             other = next(n for n in p if n not in chain)
             raise ConfigError(f"{src}: joint '{other}' is on another branch than '{chain[-1]}': igtbench models one "
@@ -356,7 +358,7 @@ def import_urdf(urdf_path: Path | str, opts: ImportOptions | None = None) -> Imp
     warnings: list[str] = []
     joint_data: list[dict[str, Any]] = []
     defaulted: list[str] = []
-    for k, j in enumerate(chain_joints, start=1):
+    for j in chain_joints:
         where = f"{src}: joint '{j.name}'"
         parent_pose = pose[j.parent] @ _origin(j)
         axis_local = np.asarray(j.axis if j.axis is not None else (1.0, 0.0, 0.0), dtype=float)
@@ -449,10 +451,10 @@ def import_urdf(urdf_path: Path | str, opts: ImportOptions | None = None) -> Imp
     if opts.self_collision:
         allow: list[list[str]] = []
         if opts.srdf is not None:
-            for a, b in _srdf_disabled(Path(opts.srdf)):
-                if a not in links or b not in links:
+            for la, lb in _srdf_disabled(Path(opts.srdf)):
+                if la not in links or lb not in links:
                     continue
-                ba, bb = body_name[body_of(a)], body_name[body_of(b)]
+                ba, bb = body_name[body_of(la)], body_name[body_of(lb)]
                 if ba != bb and [ba, bb] not in allow and [bb, ba] not in allow:
                     allow.append([ba, bb])
         present = {lk["name"] for lk in link_data}

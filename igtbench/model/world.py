@@ -23,11 +23,10 @@ class World:
 def build_world(robot: Robot, scenario: Scenario) -> World:
     """Combine a robot and a scenario; the start pose must be in the limits and collision-free."""
     src = scenario.source
-    if scenario.start_q is None:
+    if scenario.start_q.size == 0:
         if robot.home_q is None:
             raise ConfigError(f"{src}: start_q: not given, and robot '{robot.name}' has no home_q")
         scenario = replace(scenario, start_q=robot.home_q.copy())
-    assert scenario.start_q is not None
     if scenario.start_q.shape != (robot.n_joints,):
         raise ConfigError(
             f"{src}: start_q: expected {robot.n_joints} joint values, got {scenario.start_q.size}"

@@ -15,6 +15,37 @@ from igtbench.model.world import World  # noqa: E402
 from igtbench.sim.simulator import Trajectory  # noqa: E402
 
 LINK_COLOURS = ["#4c72b0", "#dd8452", "#55a868", "#8172b3", "#c44e52", "#937860", "#da8bc3"]
+OBSTACLE_GREYS = ["#999999", "#b3a38f", "#8f9fb3", "#a3b38f", "#b38fa8", "#7f7f7f"]
+BASE_COLOUR = "#555555"
+
+
+def link_colour(index: int) -> str:
+    """A colour per link: the seven above, then matplotlib's tab20 for robots with more links."""
+    if index < len(LINK_COLOURS):
+        return LINK_COLOURS[index]
+    return matplotlib.colors.to_hex(plt.get_cmap("tab20")((index - len(LINK_COLOURS)) % 20))
+
+
+def obstacle_colour(index: int) -> str:
+    return OBSTACLE_GREYS[index % len(OBSTACLE_GREYS)]
+
+
+def scene_bounds(world: World, q: np.ndarray, margin: float = 0.15) -> tuple[np.ndarray, float]:
+    """The centre and half-width of a cube holding the obstacles, the static base and the robot
+    at ``q`` and at its start pose (a frame that fits every robot, not only the C-arm)."""
+    pts = [m.vertices for m in world.scenario.meshes] + [h.mesh.vertices for h in world.robot.base_hulls]
+    for pose in (q, world.scenario.start_q):
+        pts += world.robot.all_hull_world_vertices(pose)
+    allv = np.vstack(pts)
+    lo, hi = allv.min(axis=0), allv.max(axis=0)
+    return 0.5 * (lo + hi), 0.5 * float((hi - lo).max()) * (1.0 + margin)
+
+
+def _frame(ax, world: World, q: np.ndarray, zoom: float = 1.0) -> None:
+    centre, half = scene_bounds(world, q)
+    for setter, c in zip((ax.set_xlim, ax.set_ylim, ax.set_zlim), centre, strict=True):
+        setter(c - half, c + half)
+    ax.set_box_aspect((1.0, 1.0, 1.0), zoom=zoom)
 
 
 def _add_hull(ax, vertices: np.ndarray, triangles: np.ndarray, colour: str, alpha: float) -> None:
@@ -24,9 +55,11 @@ def _add_hull(ax, vertices: np.ndarray, triangles: np.ndarray, colour: str, alph
 def _draw_scene(ax, world: World, q: np.ndarray, alpha: float) -> None:
     """The robot's hulls at ``q`` coloured by link, and the obstacles in grey."""
     for hull, v in zip(world.robot.hulls, world.robot.all_hull_world_vertices(q), strict=False):
-        _add_hull(ax, v, hull.mesh.triangles, LINK_COLOURS[hull.link_index % len(LINK_COLOURS)], alpha)
-    for mesh in world.scenario.meshes:
-        _add_hull(ax, mesh.vertices, mesh.triangles, "#999999", 0.35)
+        _add_hull(ax, v, hull.mesh.triangles, link_colour(hull.link_index), alpha)
+    for hull in world.robot.base_hulls:
+        _add_hull(ax, hull.mesh.vertices, hull.mesh.triangles, BASE_COLOUR, 0.5)
+    for i, mesh in enumerate(world.scenario.meshes):
+        _add_hull(ax, mesh.vertices, mesh.triangles, obstacle_colour(i), 0.35)
 
 
 def save(fig, path: Path | str) -> None:
@@ -53,13 +86,16 @@ def robot_figure(world: World, q: np.ndarray):
     best = hd.link_argmin(robot.hull_links, len(robot.link_names))
     for li, h in enumerate(best):
         pr, po = hd.robot_point[h], hd.obstacle_point[h]
-        ax.plot(*np.column_stack([pr, po]), color=LINK_COLOURS[li % len(LINK_COLOURS)], lw=2)
+        ax.plot(*np.column_stack([pr, po]), color=link_colour(li), lw=2)
         ax.scatter(*pr, color="k", s=12)
         ax.scatter(*po, color="r", s=12)
         ax.text(*(0.5 * (pr + po)), f"{hd.distance_m[h]:.3f} m", fontsize=7)
     for li, name in enumerate(robot.link_names):
-        ax.plot([], [], color=LINK_COLOURS[li % len(LINK_COLOURS)], lw=6, label=name)
-    ax.plot([], [], color="#999999", lw=6, label="obstacles")
+        ax.plot([], [], color=link_colour(li), lw=6, label=name)
+    if robot.base_hulls:
+        ax.plot([], [], color=BASE_COLOUR, lw=6, label="static base")
+    for i, name in enumerate(scen.obstacle_names):
+        ax.plot([], [], color=obstacle_colour(i), lw=6, label=name)
     i_min = int(np.argmin(hd.distance_m))
     ax.set_title(
         f"{robot.name} in '{scen.name}' at q = {np.round(q, 3).tolist()} rad\n"
@@ -68,10 +104,7 @@ def robot_figure(world: World, q: np.ndarray):
         fontsize=9,
     )
     ax.legend(loc="upper left", fontsize=8)
-    ax.set_xlim(-1.5, 1.5)
-    ax.set_ylim(-1.5, 1.5)
-    ax.set_zlim(-1.1, 1.9)
-    ax.set_box_aspect((3.0, 3.0, 3.0))
+    _frame(ax, world, q)
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
     ax.set_zlabel("z [m]")
@@ -87,10 +120,7 @@ def replay_axes(ax, world: World, q: np.ndarray, points: np.ndarray, n_current: 
         ax.scatter(*points[n_current:].T, color="#ff8c00", s=28, depthshade=False)
     pair = world.distances.nearest_pair(q)
     ax.plot(*np.column_stack([pair.point_a, pair.point_b]), color="#d62728", lw=2)
-    ax.set_xlim(-1.3, 1.3)
-    ax.set_ylim(-1.3, 1.3)
-    ax.set_zlim(-1.0, 1.6)
-    ax.set_box_aspect((2.6, 2.6, 2.6), zoom=1.15)
+    _frame(ax, world, world.scenario.start_q, zoom=1.15)
     ax.set_axis_off()
     ax.view_init(elev=18, azim=-60)
     ax.set_title(title, fontsize=8)
