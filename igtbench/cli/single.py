@@ -67,7 +67,8 @@ def robot_import(
     tool_link: str | None = typer.Option(None, "--tool-link", help="URDF link whose origin is the tool point."),
     tool_point: str = typer.Option("0,0,0", "--tool-point", help="Tool point X,Y,Z in the tool link's frame [m]."),
     posture_weight: float = typer.Option(0.0, "--posture-weight", help="Cost on q - home per step (redundant arms)."),
-    no_self_collision: bool = typer.Option(False, "--no-self-collision", help="Do not check self-collision."),
+    self_collision: str = typer.Option("constrain", "--self-collision", help=(
+        "constrain: self pairs counted as collisions and kept apart by the MPC; check: counted only; off.")),
     note: list[str] = typer.Option([], "--note", help="A comment line for the file's header (repeatable): licence, origin."),
 ) -> None:
     """Write a robot file from a URDF: the chain, its hulls, its limits (docs/robots.md)."""
@@ -82,7 +83,8 @@ def robot_import(
     check_out_file(out, (".yaml", ".yml"))
     for name, value, allowed in (("--geometry", geometry, ("collision", "visual")),
                                  ("--decompose", decompose, ("none", "coacd")),
-                                 ("--task", task, ("angular_velocity", "linear_velocity", "twist"))):
+                                 ("--task", task, ("angular_velocity", "linear_velocity", "twist")),
+                                 ("--self-collision", self_collision, ("constrain", "check", "off"))):
         if value not in allowed:
             raise ConfigError(f"{name}: expected one of {', '.join(allowed)}, got '{value}'")
     for name, number, lo, hi in (("--threshold", threshold, 0.0, 1.0), ("--max-hulls", max_hulls, 1, 64),
@@ -96,7 +98,7 @@ def robot_import(
         package_dirs=package_dir, geometry=geometry, decompose=decompose, coacd_threshold=threshold,
         max_hulls_per_link=max_hulls, max_vertices=max_vertices, limits_file=limits, home=_floats(home, "--home"),
         freeze=_freeze(freeze), srdf=srdf, task=task, tool_link=tool_link, tool_point=point,
-        posture_weight=posture_weight, self_collision=not no_self_collision)
+        posture_weight=posture_weight, self_collision=self_collision)
     started = time.time()
     with console.status(f"importing {urdf.name} ..."):
         result = import_urdf(urdf, opts)

@@ -37,6 +37,7 @@ from igtbench.experiments.task import RunRecord, RunTask
 from igtbench.folder import RunFolder, Stage, check_name, check_unique, key_digest
 from igtbench.io import write_atomic
 from igtbench.model.config import (
+    ConfigError,
     StrictModel,
     config_digest,
     load_model,
@@ -45,7 +46,7 @@ from igtbench.model.config import (
 from igtbench.model.limits import MAX_ABLATION_RUNS, at_most
 from igtbench.model.world import load_world
 from igtbench.report.tables import Table
-from igtbench.sim.movements import MovementSettings, generate_movements
+from igtbench.sim.movements import MovementSettings, check_axes, generate_movements
 from igtbench.sim.simulator import source_from_json
 
 DEFAULT_ABLATION = EXPERIMENTS_DIR / "ablation.yaml"
@@ -238,7 +239,12 @@ def _scene_paths(cfg: AblationConfig, base: Path, check: bool = True) -> dict[st
         if check:
             margins = {f"variant {v} at eps_ub = {eps:g}, N = {n}": margin_of(cfg.params_of(cfg.variants[v], eps, n))
                        for v, n, eps in cfg.cells()}
-            check_start_outside_margins(load_world(robot, scenario), margins, f"ablate: scene {name}")
+            world = load_world(robot, scenario)
+            check_start_outside_margins(world, margins, f"ablate: scene {name}")
+            try:
+                check_axes(world, cfg.movements.axes)
+            except ConfigError as err:
+                raise ConfigError(f"ablate: scene {name}: {err}") from None
         out[name] = (robot, scenario)
     return out
 

@@ -58,6 +58,11 @@ STUDY = Stage("study", "evaluation.json", ("operators.csv", "trials.csv"), prece
               objects=EVALUATION.objects)
 
 
+def joint_columns(q: Any, prefix: str = "") -> dict[str, float]:
+    """``{prefix}q1_rad .. {prefix}qn_rad`` of a pose, one column per joint."""
+    return {f"{prefix}q{j + 1}_rad": float(v) for j, v in enumerate(q)}
+
+
 def study_spec(world: World, cfg: StudyConfig, params: dict[str, dict[str, Any]], d_min_m: float,
                robot: str | None = None, scenario: str | None = None) -> EvaluationSpec:
     """The study's trials as an evaluation spec; ``robot`` and ``scenario`` are the files of
@@ -154,8 +159,8 @@ def run_study(
         firsts = [o.to_json() | {"first": first_controller(o.participant, controllers)} for o in ops]
         write_atomic(out_dir / "operators.csv", pd.DataFrame(firsts).to_csv(index=False, float_format="%.6g"))
         write_atomic(out_dir / "targets.csv", pd.DataFrame(
-            [{"trial": j, "q1_rad": t[0], "q2_rad": t[1], "q3_rad": t[2], "clearance_m": world.distances.min_distance(t)}
-             | ({} if v is None else {"via_q1_rad": v[0], "via_q2_rad": v[1], "via_q3_rad": v[2],
+            [{"trial": j, **joint_columns(t), "clearance_m": world.distances.min_distance(t)}
+             | ({} if v is None else {**joint_columns(v, "via_"),
                                       "via_clearance_m": world.distances.min_distance(np.asarray(v))})
              for j, (t, v) in enumerate(zip(targets, vias, strict=True))]).to_csv(index=False, float_format="%.6g"))
 

@@ -57,7 +57,7 @@ class ImportOptions:
     tool_link: str | None = None
     tool_point: Sequence[float] = (0.0, 0.0, 0.0)
     posture_weight: float = 0.0
-    self_collision: bool = True
+    self_collision: str = "constrain"  # constrain (checked and an MPC row per pair) | check (counted only) | off
 
     def as_record(self) -> dict[str, Any]:
         return {
@@ -448,7 +448,7 @@ def import_urdf(urdf_path: Path | str, opts: ImportOptions | None = None) -> Imp
         "joints": joint_data,
         "links": link_data,
     }
-    if opts.self_collision:
+    if opts.self_collision != "off":
         allow: list[list[str]] = []
         if opts.srdf is not None:
             for la, lb in _srdf_disabled(Path(opts.srdf)):
@@ -458,7 +458,8 @@ def import_urdf(urdf_path: Path | str, opts: ImportOptions | None = None) -> Imp
                 if ba != bb and [ba, bb] not in allow and [bb, ba] not in allow:
                     allow.append([ba, bb])
         present = {lk["name"] for lk in link_data}
-        data["self_collision"] = {"pairs": "auto", "allow": [p for p in allow if set(p) <= present]}
+        data["self_collision"] = {"pairs": "auto", "allow": [p for p in allow if set(p) <= present],
+                                  "constrain": opts.self_collision == "constrain"}
     data["provenance"] = _provenance(urdf_path, opts)
     spec = parse_model(RobotSpec, data, f"{src} (imported)")
     return ImportResult(data, spec, warnings, {lk["name"]: len(lk["hulls"]) for lk in link_data})

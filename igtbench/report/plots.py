@@ -12,22 +12,8 @@ import numpy as np  # noqa: E402
 from mpl_toolkits.mplot3d.art3d import Poly3DCollection  # noqa: E402
 
 from igtbench.model.world import World  # noqa: E402
+from igtbench.report.colours import BASE_COLOUR, link_colour, obstacle_colour  # noqa: E402
 from igtbench.sim.simulator import Trajectory  # noqa: E402
-
-LINK_COLOURS = ["#4c72b0", "#dd8452", "#55a868", "#8172b3", "#c44e52", "#937860", "#da8bc3"]
-OBSTACLE_GREYS = ["#999999", "#b3a38f", "#8f9fb3", "#a3b38f", "#b38fa8", "#7f7f7f"]
-BASE_COLOUR = "#555555"
-
-
-def link_colour(index: int) -> str:
-    """A colour per link: the seven above, then matplotlib's tab20 for robots with more links."""
-    if index < len(LINK_COLOURS):
-        return LINK_COLOURS[index]
-    return matplotlib.colors.to_hex(plt.get_cmap("tab20")((index - len(LINK_COLOURS)) % 20))
-
-
-def obstacle_colour(index: int) -> str:
-    return OBSTACLE_GREYS[index % len(OBSTACLE_GREYS)]
 
 
 def scene_bounds(world: World, q: np.ndarray, margin: float = 0.15) -> tuple[np.ndarray, float]:

@@ -79,7 +79,7 @@ def write_run(traj: Trajectory, out_dir: Path, params: Any, extra: dict[str, Any
     with named_os_errors(out_dir / "trajectory.npz"):
         np.savez_compressed(
             tmp, q=traj.q, u=traj.u, plans=traj.plans, points_world=traj.points_world,
-            point_distances_m=traj.point_distances_m,
+            point_distances_m=traj.point_distances_m, n_current_points=traj.n_current_points,
             predicted_min_distance_m=traj.predicted_min_distance_m if traj.predicted_min_distance_m is not None
             else np.full((traj.steps, 0), np.nan),
         )

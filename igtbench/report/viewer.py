@@ -28,6 +28,7 @@ from igtbench.defaults import SAMPLE_TIME_S
 from igtbench.io import kept_configs, write_atomic
 from igtbench.model.config import ConfigError
 from igtbench.model.world import World, load_world
+from igtbench.report.colours import BASE_COLOUR, link_colour, obstacle_colour
 
 CURRENT_COLOUR, FUTURE_COLOUR, PAIR_COLOUR = "#111111", "#ff8c00", "#d62728"
 MAX_FRAMES = 200
@@ -55,6 +56,8 @@ def _world_of(run_dir: Path, robot: str | None, scenario: str | None) -> World:
 
 
 def _n_current(world: World, controller: str, n_points: int) -> int:
+    """A folder written before runs recorded their count of current points: the built-in
+    controllers' (the predictive controller's current points are one per link)."""
     return len(world.robot.link_names) if controller == "predictive" else n_points
 
 
@@ -63,11 +66,13 @@ def _from_simulate_dir(run_dir: Path) -> Replay:
     world = _world_of(run_dir, *(None if manifest.get(k) in (None, "default") else manifest[k] for k in ("robot", "scenario")))
     with np.load(run_dir / "trajectory.npz") as npz:
         q, points = npz["q"][:-1], npz["points_world"]
+        recorded = int(npz["n_current_points"]) if "n_current_points" in npz.files else None
     ts = float(manifest["params"].get("ts_s", SAMPLE_TIME_S))
     t = np.arange(len(q)) * ts
     dist = np.array([world.distances.min_distance(qk) for qk in q])
     ctrl = manifest["controller"]
-    return Replay(world, ctrl, _run_title(run_dir, manifest), t, q, points, _n_current(world, ctrl, points.shape[1]), dist)
+    n_current = recorded if recorded is not None else _n_current(world, ctrl, points.shape[1])
+    return Replay(world, ctrl, _run_title(run_dir, manifest), t, q, points, n_current, dist)
 
 
 def _run_title(run_dir: Path, manifest: dict) -> str:
@@ -121,11 +126,25 @@ def _frames(n: int, max_frames: int) -> np.ndarray:
     return np.unique(np.linspace(0, n - 1, min(n, max_frames)).round().astype(int))
 
 
+def static_scene(world: World) -> dict:
+    """The scene a 3-D page draws once (the replay and the live page): the robot's hulls in link
+    coordinates with a colour per link, the obstacles and the static base in world coordinates
+    with a colour each (by index, not by name), and the task link."""
+    robot, scen = world.robot, world.scenario
+    fixed = [(n, m, obstacle_colour(i)) for i, (n, m) in enumerate(zip(scen.obstacle_names, scen.meshes, strict=True))]
+    fixed += [(f"static base {h.name}", h.mesh, BASE_COLOUR) for h in robot.base_hulls]
+    return {
+        "hulls": [{"link": h.link_index, "name": h.name, "vertices": h.mesh.vertices.round(5).tolist(),
+                   "faces": h.mesh.triangles.tolist(), "colour": link_colour(h.link_index)} for h in robot.hulls],
+        "obstacles": [{"name": n, "vertices": m.vertices.round(5).tolist(), "faces": m.triangles.tolist(), "colour": c}
+                      for n, m, c in fixed],
+        "ee_link": robot.task_link,
+    }
+
+
 def replay_data(replay: Replay, max_frames: int = MAX_FRAMES) -> dict:
     """What the page draws: the static scene (hulls in link coordinates, obstacles) and, per shown
     sample, the link poses (3 x 4, row-major), the tracked points, the true closest pair, t and d."""
-    from igtbench.report.plots import LINK_COLOURS
-
     world, robot = replay.world, replay.world.robot
     shown = _frames(len(replay.q), max_frames)
     frames = []
@@ -137,12 +156,7 @@ def replay_data(replay: Replay, max_frames: int = MAX_FRAMES) -> dict:
                        "pair": [pair.point_a.round(5).tolist(), pair.point_b.round(5).tolist()]})
     return {
         "title": f"{robot.name} in '{world.scenario.name}': {replay.title}",
-        "hulls": [{"link": h.link_index, "name": h.name, "vertices": h.mesh.vertices.round(5).tolist(),
-                   "faces": h.mesh.triangles.tolist(), "colour": LINK_COLOURS[h.link_index % len(LINK_COLOURS)]}
-                  for h in robot.hulls],
-        "obstacles": [{"name": n, "vertices": m.vertices.round(5).tolist(), "faces": m.triangles.tolist()}
-                      for n, m in zip(world.scenario.obstacle_names, world.scenario.meshes, strict=False)],
-        "ee_link": robot.ee_link,
+        **static_scene(world),
         "frame_ms": 1000 * float(np.median(np.diff(replay.t_s[shown]))) if len(shown) > 1 else 100.0,
         "frames": frames,
     }

@@ -74,6 +74,8 @@ class TargetSettings(StrictModel):
     clearance_low_m: Annotated[float, Field(gt=0.0), at_most("MAX_TARGET_CLEARANCE_M")] = 0.04
     clearance_high_m: Annotated[float, Field(gt=0.0), at_most("MAX_TARGET_CLEARANCE_M")] = 0.09
     min_angle_rad: float = Field(0.5, gt=0.0, le=3.14, description="targets at least this far from the start orientation")
+    min_travel_m: float = Field(0.1, gt=0.0, le=10.0, description="a linear task's targets at least this far from the "
+                                                                    "start position of the tool point")
     max_draws: Annotated[int, Field(ge=1), at_most("MAX_TARGET_DRAWS")] = 20000
     # The paper's precondition: the detector turns close over an obstacle, so that its closest
     # point moves across it. Each trial then first goes to a via pose (as close as a target),
@@ -98,6 +100,7 @@ class StudyConfig(StrictModel):
     trials: Annotated[int, Field(ge=1), at_most("MAX_TRIALS")] = 6
     seed: Annotated[int, Field(ge=0), at_most("MAX_SEED")] = 3
     tolerance_rad: Annotated[float, Field(gt=0.0), at_most("MAX_TOLERANCE_RAD")] = 0.035
+    tolerance_m: float = Field(0.01, gt=0.0, le=0.5, description="a linear task's position tolerance")
     hold_s: Annotated[float, Field(ge=0.0), at_most("MAX_TRIAL_DURATION_S")] = 0.5
     max_duration_s: Annotated[float, Field(gt=0.0), at_most("MAX_TRIAL_DURATION_S")] = 25.0
     population: Population
@@ -146,12 +149,65 @@ def draw_operators(cfg: StudyConfig) -> list[Operator]:
 
 
 def detector_rotation(robot: Robot, q: np.ndarray) -> np.ndarray:
-    return robot.link_pose(q, robot.ee_link)[:3, :3]
+    """The task link's orientation (the C-arm's detector)."""
+    return robot.link_pose(q, robot.task_link)[:3, :3]
 
 
 def orientation_error(robot: Robot, q: np.ndarray, target_rot: np.ndarray) -> np.ndarray:
     """Rotation vector (world frame) turning the detector at ``q`` onto ``target_rot``."""
     return Rotation.from_matrix(target_rot @ detector_rotation(robot, q).T).as_rotvec()
+
+
+def tool_position(robot: Robot, q: np.ndarray) -> np.ndarray:
+    """The task's tool point in world coordinates."""
+    pose = robot.link_pose(q, robot.task_link)
+    return pose[:3, :3] @ robot.task_point + pose[:3, 3]
+
+
+@dataclass(frozen=True)
+class TaskGoal:
+    """Where an operator steers the task to: the task link's orientation and the tool point."""
+
+    rotation: np.ndarray
+    position: np.ndarray
+
+    @classmethod
+    def at(cls, robot: Robot, q: np.ndarray) -> TaskGoal:
+        return cls(detector_rotation(robot, q), tool_position(robot, q))
+
+
+def task_error(robot: Robot, q: np.ndarray, goal: TaskGoal) -> np.ndarray:
+    """The error an operator sees, on the task's axes: the rotation vector to the goal's
+    orientation (angular velocity task), the tool point's offset (linear), or both (twist)."""
+    kind = robot.task.kind
+    parts = []
+    if kind != "angular_velocity":
+        parts.append(goal.position - tool_position(robot, q))
+    if kind != "linear_velocity":
+        parts.append(orientation_error(robot, q, goal.rotation))
+    return parts[0] if len(parts) == 1 else np.concatenate(parts)
+
+
+def within(robot: Robot, error: np.ndarray, cfg: StudyConfig, factor: float = 1.0) -> bool:
+    """Is a task error inside the study's tolerance (``tolerance_m`` on the position part,
+    ``tolerance_rad`` on the orientation part)?"""
+    kind = robot.task.kind
+    if kind == "angular_velocity":
+        return bool(np.linalg.norm(error) <= factor * cfg.tolerance_rad)
+    if kind == "linear_velocity":
+        return bool(np.linalg.norm(error) <= factor * cfg.tolerance_m)
+    return bool(np.linalg.norm(error[:3]) <= factor * cfg.tolerance_m and np.linalg.norm(error[3:]) <= factor * cfg.tolerance_rad)
+
+
+def far_enough(robot: Robot, start: TaskGoal, q: np.ndarray, t: TargetSettings) -> bool:
+    """Is the pose ``q`` a target worth driving to from ``start`` (turned at least
+    ``min_angle_rad``, or moved at least ``min_travel_m`` for a linear task; either for a twist)?"""
+    kind = robot.task.kind
+    turned = float(np.linalg.norm(Rotation.from_matrix(detector_rotation(robot, q) @ start.rotation.T).as_rotvec()))
+    if kind == "angular_velocity":
+        return turned >= t.min_angle_rad
+    moved = float(np.linalg.norm(tool_position(robot, q) - start.position))
+    return moved >= t.min_travel_m if kind == "linear_velocity" else (moved >= t.min_travel_m or turned >= t.min_angle_rad)
 
 
 def choose_targets(world: World, cfg: StudyConfig) -> list[np.ndarray]:
@@ -166,7 +222,7 @@ def choose_targets(world: World, cfg: StudyConfig) -> list[np.ndarray]:
     lim = robot.limits
     centre, half = (lim.q_max + lim.q_min) / 2, (lim.q_max - lim.q_min) / 2 * t.limit_fraction
     start = world.scenario.start_q.astype(float)
-    start_rot = detector_rotation(robot, start)
+    start_goal = TaskGoal.at(robot, start)
     rng = np.random.default_rng(np.random.SeedSequence([cfg.seed, 1]))
     targets: list[np.ndarray] = []
     seen = [np.inf, -np.inf]  # the clearances of the poses drawn, for the error
@@ -176,8 +232,7 @@ def choose_targets(world: World, cfg: StudyConfig) -> list[np.ndarray]:
                               f"{t.clearance_low_m:g} to {t.clearance_high_m:g} m from an obstacle (they were "
                               f"{seen[0]:.3f} to {seen[1]:.3f} m); widen clearance_low_m .. clearance_high_m")
         q = rng.uniform(centre - half, centre + half)
-        angle = np.linalg.norm(Rotation.from_matrix(detector_rotation(robot, q) @ start_rot.T).as_rotvec())
-        if angle < t.min_angle_rad:
+        if not far_enough(robot, start_goal, q, t):
             continue
         d = dm.min_distance(q)
         seen = [min(seen[0], d), max(seen[1], d)]
@@ -221,7 +276,7 @@ def choose_vias(world: World, cfg: StudyConfig, targets: list[np.ndarray]) -> li
         t_link, t_point, _ = closest_point_on_body(world, target)
         for _draw in range(t.max_draws):
             # near the target (a turn, not a second journey), within the targets' joint range
-            q = np.clip(target + rng.normal(0.0, 0.4, size=3), centre - half, centre + half)
+            q = np.clip(target + rng.normal(0.0, 0.4, size=robot.n_joints), centre - half, centre + half)
             link, point, d = closest_point_on_body(world, q)
             if not t.clearance_low_m <= d <= t.clearance_high_m or link != t_link:
                 continue
@@ -249,9 +304,9 @@ class OperatorTrial:
         self.index = index
         self.operator = operator
         self.target_q = np.asarray(target_q, dtype=float)
-        self.target_rot = detector_rotation(robot, self.target_q)
+        self.target = TaskGoal.at(robot, self.target_q)
         # The goals in order; the operator heads for the next once within twice the tolerance.
-        self._goals = ([detector_rotation(robot, np.asarray(via_q, float))] if via_q is not None else []) + [self.target_rot]
+        self._goals = ([TaskGoal.at(robot, np.asarray(via_q, float))] if via_q is not None else []) + [self.target]
         self._goal = 0
         self.robot = robot
         self.cfg = cfg
@@ -259,22 +314,25 @@ class OperatorTrial:
         self.delay_steps = int(round(operator.delay_s / ts_s))
         self.hold_steps = int(round(cfg.hold_s / ts_s))
         self._noise = np.random.default_rng(np.random.SeedSequence(noise_seed)).normal(
-            0.0, 1.0, size=(self.n_steps(ts_s), 3))
-        self.errors_rad: list[float] = []  # |e| at every sample seen so far (actual, not delayed)
+            0.0, 1.0, size=(self.n_steps(ts_s), robot.task_dim))
+        self.errors_rad: list[float] = []  # |e| at every sample seen so far (actual, not delayed; m for a linear task)
+        self._inside: list[bool] = []  # the actual error within the tolerance, at every sample
 
     def n_steps(self, ts_s: float) -> int:
         return int(round(self.cfg.max_duration_s / ts_s))
 
     def desired_at(self, k: int, t_s: float, qs: list[np.ndarray]) -> np.ndarray:
         """The stick at sample k, from the pose the operator saw ``delay`` ago."""
-        self.errors_rad.append(float(np.linalg.norm(orientation_error(self.robot, qs[-1], self.target_rot))))
+        actual = task_error(self.robot, qs[-1], self.target)
+        self.errors_rad.append(float(np.linalg.norm(actual)))
+        self._inside.append(within(self.robot, actual, self.cfg))
         seen = qs[max(0, len(qs) - 1 - self.delay_steps)]
-        e = orientation_error(self.robot, seen, self._goals[self._goal])
-        if self._goal < len(self._goals) - 1 and np.linalg.norm(e) <= 2.0 * self.cfg.tolerance_rad:
+        e = task_error(self.robot, seen, self._goals[self._goal])
+        if self._goal < len(self._goals) - 1 and within(self.robot, e, self.cfg, 2.0):
             self._goal += 1  # via pose passed: on to the target
-            e = orientation_error(self.robot, seen, self._goals[self._goal])
-        if np.linalg.norm(e) <= self.cfg.tolerance_rad:
-            return np.zeros(3)
+            e = task_error(self.robot, seen, self._goals[self._goal])
+        if within(self.robot, e, self.cfg):
+            return np.zeros(self.robot.task_dim)
         push = self.operator.gain_per_s * e
         mag = float(np.linalg.norm(push))
         if mag > self.operator.saturation_rad_s:
@@ -286,8 +344,8 @@ class OperatorTrial:
         ``hold_steps`` samples."""
         if self._goal < len(self._goals) - 1:
             return False
-        recent = self.errors_rad[-(self.hold_steps + 1):]
-        return len(recent) == self.hold_steps + 1 and max(recent) <= self.cfg.tolerance_rad
+        recent = self._inside[-(self.hold_steps + 1):]
+        return len(recent) == self.hold_steps + 1 and all(recent)
 
     def outcome(self) -> dict[str, Any]:
         """reached, time to target (first sample of the final hold), final error."""

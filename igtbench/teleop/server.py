@@ -50,6 +50,7 @@ from websockets.server import ServerProtocol
 
 from igtbench.defaults import NEAR_OBSTACLE_M
 from igtbench.model.world import World
+from igtbench.report.viewer import static_scene
 from igtbench.teleop import protocol
 from igtbench.teleop.drive import FreeDrive
 from igtbench.teleop.study import HumanStudy
@@ -322,9 +323,7 @@ class TeleopServer:
 
     def hello(self, role: str) -> dict[str, Any]:
         """The static scene, once per connection: hulls in link coordinates, obstacles in world ones."""
-        from igtbench.report.plots import LINK_COLOURS
-
-        robot, scen = self.world.robot, self.world.scenario
+        robot = self.world.robot
         study = isinstance(self.mode, HumanStudy)
         lim = robot.limits
         return {
@@ -333,12 +332,7 @@ class TeleopServer:
             "ts_s": self.session.ts_s, "speed_max_rad_s": self.session.speed_max_rad_s, "d_min_m": self.d_min_m,
             "dead_man_s": DEAD_MAN_S,
             "joints": robot.joint_names, "q_min": lim.q_min.tolist(), "q_max": lim.q_max.tolist(),
-            "hulls": [{"link": h.link_index, "vertices": h.mesh.vertices.round(5).tolist(),
-                       "faces": h.mesh.triangles.tolist(), "colour": LINK_COLOURS[h.link_index % len(LINK_COLOURS)]}
-                      for h in robot.hulls],
-            "ee_link": robot.ee_link,
-            "obstacles": [{"name": n, "vertices": m.vertices.round(5).tolist(), "faces": m.triangles.tolist()}
-                          for n, m in zip(scen.obstacle_names, scen.meshes, strict=False)],
+            **static_scene(self.world),
             "study": self.mode.describe() if isinstance(self.mode, HumanStudy) else None,
         }
 

@@ -47,6 +47,7 @@ from igtbench.experiments.prediction import point_model_params, run_error_sums
 from igtbench.experiments.study import (
     STUDY,
     first_controller,
+    joint_columns,
     load_results,
     presentation_order,
     trials_frame,
@@ -189,8 +190,7 @@ class HumanStudy:
         folder.open(spec, refuse_finished=False, configs=(self._robot_file, self._scenario_file) if new else None)
         weakref.finalize(self, folder.close)
         write_atomic(self.out_dir / "targets.csv", pd.DataFrame(
-            [{"trial": j, "q1_rad": t[0], "q2_rad": t[1], "q3_rad": t[2],
-              "clearance_m": self.world.distances.min_distance(t)}
+            [{"trial": j, **joint_columns(t), "clearance_m": self.world.distances.min_distance(t)}
              for j, t in enumerate(choose_targets(self.world, self.cfg))]).to_csv(index=False, float_format="%.6g"))
 
     def _participants(self) -> pd.DataFrame:

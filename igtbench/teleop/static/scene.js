@@ -3,7 +3,7 @@
 // (vendored in the package), the scene comes from the server or from the replay file.
 //
 // createView(THREE, canvas, scene) -> view
-//   scene: {hulls: [{link, name?, vertices, faces, colour}], obstacles: [{name, vertices, faces}], ee_link}
+//   scene: {hulls: [{link, name?, vertices, faces, colour}], obstacles: [{name, vertices, faces, colour?}], ee_link}
 //   view.update({poses, points, n_current, pair, target})  poses: per link a 3x4 row-major pose
 //   view.render(), view.frame() (camera to the whole scene), view.setCamera({az, el, dist, target})
 //   view.project([x, y, z]) -> [px, py] in CSS pixels, view.pixel(px, py) -> [r, g, b, a]
@@ -12,8 +12,10 @@
 export const COLOURS = { table: 0x9a9a9a, patient: 0xd6b296, current: 0x111111, future: 0xff8c00, pair: 0xd62728,
                          ghost: 0x2ea03c };
 
-export function obstacleColour(name) {
-  return name.startsWith("table") || name === "pedestal" ? COLOURS.table : COLOURS.patient;
+export function obstacleColour(o) {
+  // The server gives each obstacle its colour (by index); older replays named them only.
+  if (o.colour) return o.colour;
+  return o.name.startsWith("table") || o.name === "pedestal" ? COLOURS.table : COLOURS.patient;
 }
 
 export function createView(THREE, canvas, scene) {
@@ -43,7 +45,7 @@ export function createView(THREE, canvas, scene) {
 
   for (const o of scene.obstacles) {
     const mesh = new THREE.Mesh(geometry(o.vertices, o.faces),
-      new THREE.MeshLambertMaterial({ color: obstacleColour(o.name), flatShading: true }));
+      new THREE.MeshLambertMaterial({ color: obstacleColour(o), flatShading: true }));
     mesh.name = o.name;
     groups.obstacles.add(mesh);
   }

@@ -1397,6 +1397,7 @@ self_collision:
   - [panda_link4, panda_link5]
   - [panda_link4, panda_link6]
   - [panda_link5, panda_link6]
+  constrain: true
 provenance:
   urdf: panda.urdf
   urdf_sha256: 63792d2679f22c4e41cda2c4d9d903644e628970ad0656b9eec8485113941555
@@ -1416,4 +1417,4 @@ provenance:
     tool_link: panda_hand_tcp
     tool_point: [0.0, 0.0, 0.0]
     posture_weight: 0.01
-    self_collision: true
+    self_collision: constrain
