@@ -65,7 +65,7 @@ def test_every_operator_reaches_every_target_in_free_space(table_world: World, c
             out = trial.outcome()
             assert out["reached"], (op, j, out)
             assert 0.0 < out["time_to_target_s"] < cfg.max_duration_s
-            assert np.linalg.norm(orientation_error(robot, qs[-1], trial.target_rot)) <= cfg.tolerance_rad
+            assert np.linalg.norm(orientation_error(robot, qs[-1], trial.target.rotation)) <= cfg.tolerance_rad
 
 
 def test_a_quick_delayed_operator_overshoots_and_corrects(table_world: World, cfg: StudyConfig, targets) -> None:
@@ -143,7 +143,7 @@ def test_operator_turns_through_the_via_before_the_target(paper_world: World, cf
         to_via = [np.linalg.norm(orientation_error(robot, q, detector_rotation(robot, via))) for q in qs]
         passed = int(np.argmax(np.array(to_via) <= 2 * cfg.tolerance_rad))
         assert to_via[passed] <= 2 * cfg.tolerance_rad, j  # went to the via pose ...
-        assert np.linalg.norm(orientation_error(robot, qs[-1], trial.target_rot)) <= cfg.tolerance_rad  # ... then on
+        assert np.linalg.norm(orientation_error(robot, qs[-1], trial.target.rotation)) <= cfg.tolerance_rad  # ... then on
         assert passed < len(qs) - 1
 
 

@@ -15,7 +15,7 @@ from pathlib import Path
 from typing import Annotated, Any
 
 import pandas as pd
-from pydantic import Field, model_validator
+from pydantic import Field, field_validator, model_validator
 
 from igtbench.control.controllers import ControllerParams
 from igtbench.control.registry import BUILT_IN, entry
@@ -50,6 +50,7 @@ from igtbench.experiments.tuning import (
     TUNE,
     TuneSetup,
     TuningConfig,
+    fit_to_clearance,
     load_tuning_config,
     search_margins,
     tune,
@@ -147,6 +148,7 @@ class StudySize(StrictModel):
     participants: Annotated[int, Field(ge=2), at_most("MAX_PARTICIPANTS")] = 21
     trials: Annotated[int, Field(ge=1), at_most("MAX_TRIALS")] = 6
     seed: Seed = 3
+    config: str | None = None  # the study config, relative to the pipeline file (default configs/study.yaml)
 
 
 class FactorialStage(StrictModel):
@@ -173,6 +175,8 @@ class QuickSizes(StrictModel):
 
 
 class Pipeline(StrictModel):
+    # The controllers every stage runs (registered ones with N, S and eps_ub: they are tuned).
+    controllers: list[str] = Field(default_factory=lambda: list(BUILT_IN), min_length=1)
     scene: SceneFiles | None = None  # every stage's scene but the factorial's (default: the clinical one)
     movements: MovementSettings = Field(default_factory=MovementSettings)  # of the tuning and evaluation sets
     tuning: TuningSize
@@ -180,6 +184,20 @@ class Pipeline(StrictModel):
     study: StudySize = Field(default_factory=StudySize)
     factorial: FactorialStage = Field(default_factory=FactorialStage)
     quick: QuickSizes = Field(default_factory=QuickSizes)
+
+    @field_validator("controllers")
+    @classmethod
+    def _tunable(cls, names: list[str]) -> list[str]:
+        from igtbench.control.registry import names as registered
+
+        for n in names:
+            if n not in registered():
+                raise ValueError(f"'{n}' is not a registered controller ({', '.join(registered())})")
+            if not entry(n).tunable:
+                raise ValueError(f"'{n}' has no N, S and eps_ub to tune")
+        if len(set(names)) != len(names):
+            raise ValueError(f"{names} names a controller twice")
+        return names
 
     def sized(self, quick: bool, source: str = "pipeline") -> Pipeline:
         if not quick:
@@ -282,7 +300,7 @@ def comparison_markdown(table: pd.DataFrame, reference: dict[str, Any], rows: st
     out.add("t-test, ours", *[str(int(table.loc["t-test", m])) if pd.notna(table.loc["t-test", m]) else "" for m in METRICS],
             "", "")
     out.add("t-test, paper", *[str(ref["t_test"].get(m, "")) for m in METRICS], "", "")
-    for c in BUILT_IN:
+    for c in [c for c in BUILT_IN if c in ref and f"{entry(c).label} mean" in table.index]:
         label = entry(c).label
         switches = f"{table.loc[f'{label} mean', 'point_switches']:.1f}" if "point_switches" in table.columns else ""
         out.add(f"{label}, ours", *[f"{sci(table.loc[f'{label} mean', m])} ({sci(table.loc[f'{label} sd', m])})"
@@ -331,7 +349,7 @@ class PipelineRun:
 
     @property
     def tune_runs(self) -> list[TuneRun]:
-        return self.pipe.tuning.runs(BUILT_IN)
+        return self.pipe.tuning.runs(tuple(self.pipe.controllers))
 
 
 def _setup(out_dir: Path, pipeline_path: Path | None, quick: bool, runner: Runner, say: Callable[[str], None]) -> PipelineRun:
@@ -351,10 +369,15 @@ def _setup(out_dir: Path, pipeline_path: Path | None, quick: bool, runner: Runne
         tune_mcfg = mcfg.model_copy(update={"weights": mcfg.weights | {"t_c_ms": pipe.tuning.t_c_weight}})
     cfg = TuningConfig.model_validate(
         load_tuning_config().model_dump() | {"calls": pipe.tuning.calls, "n_initial_points": pipe.tuning.n_initial_points})
-    scfg = parse_model(StudyConfig, load_study_config().model_dump() | pipe.study.model_dump(), f"{source}: study")
+    cfg, note = fit_to_clearance(cfg, start_clearance(world).distance_m)
+    if note:
+        say(note)
+    study_file = base / pipe.study.config if pipe.study.config else None
+    scfg = parse_model(StudyConfig, load_study_config(study_file).model_dump() | pipe.study.model_dump(exclude={"config"}),
+                       f"{source}: study")
     choose_targets(world, scfg)  # an unachievable target clearance, before hours of tuning
     tune_set = generate_movements(pipe.tuning.count, pipe.tuning.seed, pipe.movements)
-    for t in pipe.tuning.runs(BUILT_IN):
+    for t in pipe.tuning.runs(tuple(pipe.controllers)):
         check_start_outside_margins(world, search_margins(t.config(cfg), t.controller), f"{source}: tuning ({t.folder})")
     clearance = start_clearance(world)
     if pipe.factorial.run:
@@ -390,10 +413,11 @@ def _choose_stage(run: PipelineRun) -> None:
     """The parameters to evaluate: per controller, the best over the optimiser seeds of the
     evaluated setting."""
     setting = evaluated_setting(run.pipe)
-    for c in BUILT_IN:
+    for c in run.pipe.controllers:
         ss = [run.summaries[t.folder] for t in run.tune_runs if t.controller == c and t.setting == setting]
         run.best[c] = min(ss, key=lambda x: x["best_cost"])["best"]
-    run.params = {c: ControllerParams.model_validate(dict(run.cfg.fixed) | run.best[c]).model_dump() for c in BUILT_IN}
+    run.params = {c: ControllerParams.model_validate(dict(run.cfg.fixed) | run.best[c]).model_dump()
+                  for c in run.pipe.controllers}
 
 
 def _evaluation_stage(run: PipelineRun) -> None:
@@ -448,7 +472,7 @@ def _factorial_stage(run: PipelineRun) -> None:
 
 def pipeline_stages(pipe: Pipeline) -> list[Callable[[PipelineRun], None]]:
     """The stages in order: each finishes (or resumes, or only rebuilds) its subfolder."""
-    return [*(_tune_stage(t) for t in pipe.tuning.runs(BUILT_IN)), _choose_stage, _evaluation_stage, _study_stage,
+    return [*(_tune_stage(t) for t in pipe.tuning.runs(tuple(pipe.controllers))), _choose_stage, _evaluation_stage, _study_stage,
             *([_factorial_stage] if pipe.factorial.run else [])]
 
 

@@ -66,9 +66,10 @@ from igtbench.model.world import World, build_world
 from igtbench.sim.operators import (
     OperatorTrial,
     StudyConfig,
+    TaskGoal,
     choose_targets,
-    detector_rotation,
-    orientation_error,
+    task_error,
+    within,
 )
 from igtbench.sim.simulator import Trajectory
 from igtbench.teleop.record import write_live_run
@@ -93,19 +94,22 @@ class HumanTrial(OperatorTrial):
     def __init__(self, index: int, target_q: np.ndarray, robot: Robot, cfg: StudyConfig, ts_s: float) -> None:
         self.index = index
         self.target_q = np.asarray(target_q, dtype=float)
-        self.target_rot = detector_rotation(robot, self.target_q)
+        self.target = TaskGoal.at(robot, self.target_q)
         self.robot, self.cfg, self.ts_s = robot, cfg, ts_s
         self.hold_steps = int(round(cfg.hold_s / ts_s))
         self.errors_rad: list[float] = []
+        self._inside: list[bool] = []
         # A person sees one target (the page shows no via pose): the target is the only goal.
-        self._goals, self._goal = [self.target_rot], 0
+        self._goals, self._goal = [self.target], 0
 
     def error_rad(self, q: np.ndarray) -> float:
-        return float(np.linalg.norm(orientation_error(self.robot, q, self.target_rot)))
+        return float(np.linalg.norm(task_error(self.robot, q, self.target)))
 
     def observe(self, q: np.ndarray) -> None:
         """The pose at the start of a sample (as :meth:`OperatorTrial.desired_at` records it)."""
-        self.errors_rad.append(self.error_rad(q))
+        e = task_error(self.robot, q, self.target)
+        self.errors_rad.append(float(np.linalg.norm(e)))
+        self._inside.append(within(self.robot, e, self.cfg))
 
 
 @dataclass(frozen=True)
