@@ -116,3 +116,31 @@ def test_a_constrained_self_pair_is_avoided():
     assert not traj.collided
     assert traj.self_min_distance_m is not None and 0.0 < traj.self_min_distance_m < 0.05  # it came close and stopped
     assert traj.qp_failures == 0
+
+
+def test_the_pairs_adjoint_jacobian_equals_generic_ad():
+    import casadi as ca
+
+    from igtbench.control.problem import MPCParams, MPCProblem
+
+    robot = Robot(parse_model(RobotSpec, folding_arm(True, pairs=[("forearm", "column")]), "r"))
+    problem = MPCProblem(robot, np.array([0, 1]), MPCParams(N=5), pair_links=np.array([[1, 0]]))
+    U, q0 = ca.SX.sym("U", 2 * 5), ca.SX.sym("q0", 2)
+    S0, snrm, sd0 = ca.SX.sym("S0", 6), ca.SX.sym("n", 3), ca.SX.sym("d", 1)
+    fast = ca.Function("f", [U, q0, S0, snrm, sd0], list(problem.pair_distances_sym(U, q0, S0, snrm, sd0)))
+    ad = ca.Function("g", [U, q0, S0, snrm, sd0], list(problem.pair_distances_sym(U, q0, S0, snrm, sd0, adjoint=False)))
+    rng = np.random.default_rng(3)
+    for _ in range(5):
+        args = [rng.normal(size=10) * 0.3, rng.normal(size=2) * 0.5, rng.normal(size=6) * 0.3, rng.normal(size=3), rng.normal(size=1)]
+        (d1, g1), (d2, g2) = fast(*args), ad(*args)
+        assert np.abs(np.asarray(d1) - np.asarray(d2)).max() < 1e-12
+        assert np.abs(np.asarray(g1) - np.asarray(g2)).max() < 1e-10
+
+
+def test_the_pruned_minimum_equals_every_pair_visited():
+    world = world_of(folding_arm(False))
+    sc = world.self_collision
+    assert sc is not None
+    rng = np.random.default_rng(5)
+    for q in rng.uniform([-3, -2], [3, 2], size=(50, 2)):
+        assert sc.min_distance(q) == sc.pair_distances(q).distance_m.min()

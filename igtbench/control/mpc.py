@@ -115,8 +115,8 @@ def _build_linearisation(robot: Robot, prob: MPCProblem) -> Linearisation:
     # generic derivative (the same numbers, more operations).
     G_adj = prob.distance_jacobian_sym(Ubar, qs, points, nrm) if M and not robot.any_prismatic else G
     if prob.n_pairs:
-        dist_pairs = prob.pair_distances_sym(Ubar, qs, S0, snrm, sd0)
-        G_pairs = ca.jacobian(dist_pairs, Ubar)
+        dist_pairs, G_pairs = prob.pair_distances_sym(Ubar, q0, S0, snrm, sd0, adjoint=not robot.any_prismatic)
+        # Both paths take the pairs' adjoint Jacobian (tests check it against generic AD).
         dist, G, G_adj = ca.vertcat(dist, dist_pairs), ca.vertcat(G, G_pairs), ca.vertcat(G_adj, G_pairs)
     function, is_compiled = compiled(ca.Function("linearise", [Ubar, *params_in], [res, E, dist, G_adj], {"cse": True}))
     return Linearisation(function, is_compiled, PointPrediction(prob), [x.sparsity().shape for x in params_in],

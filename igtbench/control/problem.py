@@ -128,42 +128,51 @@ class MPCProblem:
         self.lbx = np.concatenate([-np.tile(lim.v_max, N), np.zeros(N)])
         self.ubx = np.concatenate([np.tile(lim.v_max, N), np.full(N, params.eps_ub)])
 
-    def predict_sym(self, U: ca.SX, q0: ca.SX, P0: ca.SX) -> tuple[list[ca.SX], list[list[ca.SX]]]:
-        """Joint states q_0..q_N and point positions p_{m,0..N} under inputs U (Eq. 14)."""
+    def predict_sym(self, U: ca.SX, q0: ca.SX, P0: ca.SX,
+                    links: np.ndarray | None = None) -> tuple[list[ca.SX], list[list[ca.SX]]]:
+        """Joint states q_0..q_N and point positions p_{m,0..N} under inputs U (Eq. 14), for the
+        tracked points (or points on ``links``)."""
         ts, nu, N = self.params.ts_s, self.n_u, self.params.N
+        links = self.point_links if links is None else links
         qs = [q0]
-        points = [[P0[3 * m: 3 * m + 3]] for m in range(self.n_points)]
+        points = [[P0[3 * m: 3 * m + 3]] for m in range(len(links))]
         for i in range(N):
             u = U[nu * i: nu * (i + 1)]
-            for m, link in enumerate(self.point_links):
+            for m, link in enumerate(links):
                 p = points[m][-1]
                 points[m].append(p + ts * ca.mtimes(self.robot.point_jacobian_sym(qs[-1], int(link), p), u))
             qs.append(qs[-1] + ts * u)
         return qs, points
 
-    def pair_distances_sym(self, U: ca.SX, qs: list[ca.SX], S0: ca.SX, snrm: ca.SX, sd0: ca.SX) -> ca.SX:
-        """The self pairs' linearised distances at steps i = 1..N (rows ordered (i, pair)):
-        ``d(k) + n^T ((p_a,i - p_a(k)) - (p_b,i - p_b(k)))``, both points moving with their links
-        (Eq. 14); a point on the static base stays where it is."""
-        ts, nu, N = self.params.ts_s, self.n_u, self.params.N
-        paths = []
-        for k, links in enumerate(self.pair_links):
-            ends = []
-            for side, link in enumerate(links):
-                p = S0[6 * k + 3 * side: 6 * k + 3 * side + 3]
-                path = [p]
-                for i in range(N):
-                    if link >= 0:
-                        p = p + ts * ca.mtimes(self.robot.point_jacobian_sym(qs[i], int(link), p), U[nu * i: nu * (i + 1)])
-                    path.append(p)
-                ends.append(path)
-            paths.append(ends)
-        return ca.vertcat(*[
-            sd0[k] + ca.dot(snrm[3 * k: 3 * k + 3], (paths[k][0][i] - paths[k][0][0]) - (paths[k][1][i] - paths[k][1][0]))
-            for i in range(1, N + 1) for k in range(self.n_pairs)
-        ])
+    def pair_distances_sym(self, U: ca.SX, q0: ca.SX, S0: ca.SX, snrm: ca.SX, sd0: ca.SX,
+                           adjoint: bool = True) -> tuple[ca.SX, ca.SX]:
+        """The self pairs' linearised distances at steps i = 1..N (rows ordered (i, pair)) and
+        their Jacobian in U: ``d(k) + n^T (p_a,i - p_a(k)) + (-n)^T (p_b,i - p_b(k))``, each
+        witness point moving with its link (Eq. 14) as a tracked point with the normal toward
+        the other, so the row's Jacobian is the sum of the two points' rows (the difference of
+        their point Jacobians along n), by :meth:`distance_jacobian_sym`'s adjoint recursion
+        (``adjoint=False``: generic AD). A point on the static base stays where it is."""
+        N = self.params.N
+        sides: list[tuple[int, int, int]] = []  # (pair, side, link) of the moving witness points
+        for k, (a, b) in enumerate(self.pair_links):
+            sides += [(k, s, int(link)) for s, link in ((0, a), (1, b)) if link >= 0]
+        links = np.array([link for _, _, link in sides], dtype=int)
+        P0 = ca.vertcat(*[S0[6 * k + 3 * s: 6 * k + 3 * s + 3] for k, s, _ in sides])
+        nrm = ca.vertcat(*[(1.0 if s == 0 else -1.0) * snrm[3 * k: 3 * k + 3] for k, s, _ in sides])
+        qs, points = self.predict_sym(U, q0, P0, links)
+        S = len(sides)
+        side_d = [[ca.dot(nrm[3 * m: 3 * m + 3], points[m][i] - points[m][0]) for m in range(S)] for i in range(N + 1)]
+        dist = ca.vertcat(*[sd0[k] + sum((side_d[i][m] for m in range(S) if sides[m][0] == k), ca.SX(0))
+                            for i in range(1, N + 1) for k in range(self.n_pairs)])
+        if not adjoint:
+            return dist, ca.jacobian(dist, U)
+        G_sides = self.distance_jacobian_sym(U, qs, points, nrm, links)  # rows (i, side)
+        rows = [sum((G_sides[(i - 1) * S + m, :] for m in range(S) if sides[m][0] == k), ca.SX(1, U.numel()))
+                for i in range(1, N + 1) for k in range(self.n_pairs)]
+        return dist, ca.vertcat(*rows)
 
-    def distance_jacobian_sym(self, U: ca.SX, qs: list[ca.SX], points: list[list[ca.SX]], nrm: ca.SX) -> ca.SX:
+    def distance_jacobian_sym(self, U: ca.SX, qs: list[ca.SX], points: list[list[ca.SX]], nrm: ca.SX,
+                              links: np.ndarray | None = None) -> ca.SX:
         """d d_{m,i} / d U for the Euler point model, by an adjoint recursion (rows ordered (i, m)).
 
         Same derivative as ``ca.jacobian`` (the reference path uses that), written out: with
@@ -174,9 +183,11 @@ class MPCProblem:
         """
         p = self.params
         N, nu, ts = p.N, self.n_u, p.ts_s
+        links = self.point_links if links is None else links
+        n_points = len(links)
         world = [self.robot.world_axes_sym(qs[i]) for i in range(N)]
-        rows: list[ca.SX] = [None] * (N * self.n_points)  # type: ignore[list-item]
-        for m, link in enumerate(self.point_links):
+        rows: list[ca.SX] = [None] * (N * n_points)  # type: ignore[list-item]
+        for m, link in enumerate(links):
             f = int(self.robot.link_frames[int(link)])
             n_row = nrm[3 * m: 3 * m + 3].T
             A, Jp, Vq = [], [], []
@@ -203,7 +214,7 @@ class MPCProblem:
                     blocks[l] = ts * ca.mtimes(lam, Jp[l]) + acc
                     acc = acc + ts * ts * ca.mtimes(lam, Vq[l])
                     lam = ca.mtimes(lam, A[l])
-                rows[(i - 1) * self.n_points + m] = ca.horzcat(*blocks)
+                rows[(i - 1) * n_points + m] = ca.horzcat(*blocks)
         return ca.vertcat(*rows)
 
     def cost(self, res: Sym, E: Sym, ubar: Sym, uref: Sym) -> tuple[Sym, Sym]:
