@@ -87,9 +87,17 @@ endif
 
 # The paired factorial of the point models (experiments/factorial.yaml, 17,600 runs: a cluster's
 # job; QUICK=1 runs its small sizes into results/factorial-quick/). Resumes an interrupted run.
+# ROBOT=panda: the same design on the Franka Panda (experiments/factorial_panda.yaml, 2,400 runs)
+# into results/panda/.
+ifeq ($(ROBOT),panda)
+FACTORIAL_CONFIG := experiments/factorial_panda.yaml
+FACTORIAL_DIR ?= results/panda$(QUICK_SUFFIX)
+else
+FACTORIAL_CONFIG := experiments/factorial.yaml
 FACTORIAL_DIR ?= results/factorial$(QUICK_SUFFIX)
+endif
 factorial: $(STAMP)
-	$(BIN)/igtbench ablate --config experiments/factorial.yaml --out $(FACTORIAL_DIR) $(QUICK_FLAG) $(RUNNER_FLAGS)
+	$(BIN)/igtbench ablate --config $(FACTORIAL_CONFIG) --out $(FACTORIAL_DIR) $(QUICK_FLAG) $(RUNNER_FLAGS)
 
 # The paper's pipeline (experiments/paper.yaml): tune both controllers, evaluate, Tables II/III,
 # Fig. 5 -> results/paper/. QUICK=1 runs it small (a smoke run) into results/paper-quick/.
