@@ -67,7 +67,7 @@ def six_joint_urdf() -> str:
 
 
 SIX_JOINT_SCENE = {"name": "ledge", "obstacles": [{"name": "ledge", "box": {"size": [0.3, 0.4, 0.05]},
-                                                   "position": [0.7, 0, -0.08]}]}
+                                                   "position": [0.65, 0, -0.505]}]}
 
 
 def igtbench(*args: str | Path, ok: bool = True) -> subprocess.CompletedProcess:

@@ -131,7 +131,8 @@ def test_the_pairs_adjoint_jacobian_equals_generic_ad():
     ad = ca.Function("g", [U, q0, S0, snrm, sd0], list(problem.pair_distances_sym(U, q0, S0, snrm, sd0, adjoint=False)))
     rng = np.random.default_rng(3)
     for _ in range(5):
-        args = [rng.normal(size=10) * 0.3, rng.normal(size=2) * 0.5, rng.normal(size=6) * 0.3, rng.normal(size=3), rng.normal(size=1)]
+        args = [rng.normal(size=10) * 0.3, rng.normal(size=2) * 0.5, rng.normal(size=6) * 0.3, rng.normal(size=3),
+                rng.normal(size=1)]
         (d1, g1), (d2, g2) = fast(*args), ad(*args)
         assert np.abs(np.asarray(d1) - np.asarray(d2)).max() < 1e-12
         assert np.abs(np.asarray(g1) - np.asarray(g2)).max() < 1e-10

@@ -332,6 +332,7 @@ class TeleopServer:
             "ts_s": self.session.ts_s, "speed_max_rad_s": self.session.speed_max_rad_s, "d_min_m": self.d_min_m,
             "dead_man_s": DEAD_MAN_S,
             "joints": robot.joint_names, "q_min": lim.q_min.tolist(), "q_max": lim.q_max.tolist(),
+            "task": {"kind": robot.task.kind, "axes": robot.task.axis_names[:3]},
             **static_scene(self.world),
             "study": self.mode.describe() if isinstance(self.mode, HumanStudy) else None,
         }

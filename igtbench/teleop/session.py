@@ -93,8 +93,12 @@ class Session:
         return self.steps * self.ts_s
 
     def desired(self, stick: np.ndarray) -> np.ndarray:
-        """x_d_dot of a stick command: each component clipped to [-1, 1] times the speed limit."""
-        return self.speed_max_rad_s * np.clip(np.asarray(stick, dtype=float), -1.0, 1.0)
+        """x_d_dot of a stick command: each component clipped to [-1, 1] times the speed limit, on
+        the task's first three axes (the C-arm's detector rotation, an arm's tool velocity; a
+        twist's angular part stays zero: a stick has three axes)."""
+        xd = np.zeros(self.world.robot.task_dim)
+        xd[:3] = self.speed_max_rad_s * np.clip(np.asarray(stick, dtype=float), -1.0, 1.0)
+        return xd
 
     def step(self, stick: np.ndarray) -> LiveState:
         """One sample under ``stick``; returns the state after it."""

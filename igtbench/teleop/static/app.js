@@ -112,6 +112,9 @@ function studyButton() {
 function onHello(msg) {
   hello = msg;
   setRole(msg.role);
+  if (msg.task && msg.task.kind !== "angular_velocity") {  // an arm: the keys move its tool point
+    document.querySelectorAll(".task-axis").forEach((el, i) => { el.textContent = `move the tool along ${"xyz"[i]}`; });
+  }
   $("controller").textContent = msg.mode === "study" ? "-" : msg.controller;
   const tb = $("joints").querySelector("tbody");
   tb.innerHTML = "";
