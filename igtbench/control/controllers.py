@@ -175,9 +175,11 @@ class MPCController:
         shifted = shift_plan(self._plan)
         points = self.tracked_points(q, shifted, timings)
         pairs = None
-        if self.self_pairs is not None:
+        if self.self_pairs is not None:  # a distance query too: timed with the obstacles'
+            t0 = time.perf_counter()
             d = self.self_pairs.pair_distances(q)
             pairs = PairSet(d.point_a, d.point_b, d.distance_m, d.normal)
+            timings.distances_ms += 1e3 * (time.perf_counter() - t0)
         result = self.core.solve(q, xd, shifted, u_last, u_last2, points, pairs)
         timings.qp_build_ms, timings.qp_solve_ms = result.build_ms, result.solve_ms
         if result.success:

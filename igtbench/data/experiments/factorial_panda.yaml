@@ -15,7 +15,11 @@
 # (baseline d_ob 0.12 m, its margin, in every setting). The arm's tool spends far less time near an
 # obstacle than the C-arm's detector (39 %): a translating hand turns little, so its closest point
 # rarely jumps (docs/robots.md).
-# Size: 3 point models x 2 N x 2 eps_ub x 200 movements = 2,400 runs.
+# Size: 2 point models (the paper's two: the baseline's per-hull current points against the new
+# controller's per-link current and future points) x 2 N x 2 eps_ub x 200 movements = 1,600 runs
+# (about 80 min on 2 cores). The C-arm's factorial also crosses the granularity (link_current,
+# hull_current_future); add them here to separate the future point from the granularity on the
+# arm (each 800 runs more).
 movements: {count: 200, seed: 12, segments: 4, segment_duration_s: 4.0, speed_max_rad_s: 0.1, axes: 3}
 N: [8, 16]
 S: 1.8e+5
@@ -25,6 +29,5 @@ scenes:
 reference: hull_current
 variants:
   hull_current: {controller: baseline}                                  # the paper's baseline
-  link_current: {controller: baseline, params: {points: link_current}}  # its granularity, no future point
   link_current_future: {controller: predictive}                         # the paper's new controller
 quick: {count: 2, eps_ub: [0.025], N: [8]}
