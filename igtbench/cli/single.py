@@ -150,11 +150,11 @@ def robot_check(robot: Path | None = RobotOpt, scenario: Path | None = ScenarioO
     q0 = s.start_q
     hd = world.distances.hull_distances(q0)
     lim = Table(title=f"robot '{r.name}': joints")
-    for col in ("joint", "axis", "q range [rad]", "v max [rad/s]", "a max [rad/s^2]", "j max [rad/s^3]"):
+    for col in ("joint", "type", "axis", "q range (rad or m)", "v max (/s)", "a max (/s^2)", "j max (/s^3)"):
         lim.add_column(col)
     for j, name in enumerate(r.joint_names):
         lim.add_row(
-            name, str(np.round(r.axes[j], 3).tolist()),
+            name, "prismatic" if r.prismatic[j] else "revolute", str(np.round(r.axes[j], 3).tolist()),
             f"[{r.limits.q_min[j]:.3g}, {r.limits.q_max[j]:.3g}]",
             f"{r.limits.v_max[j]:.3g}", f"{r.limits.a_max[j]:.3g}", f"{r.limits.j_max[j]:.3g}",
         )
@@ -180,11 +180,23 @@ def robot_check(robot: Path | None = RobotOpt, scenario: Path | None = ScenarioO
         console.print(f"source-image distance: {sid.value_m:.3f} m (range {sid.range_m[0]:.3f}-{sid.range_m[1]:.3f} m; "
                       f"'{sid.link}' hulls moved {sid.value_m - sid.nominal_m:+.3f} m from their nominal {sid.nominal_m:.3f} m)",
                       markup=False)
+    task = r.task
+    base = f"; static base {', '.join(r.base_link_names)} ({len(r.base_hulls)} hulls)" if r.base_link_names else ""
     console.print(
-        f"end effector: {r.link_names[r.ee_link]}; {len(r.link_names)} links, {len(r.hulls)} hulls, "
-        f"{len(s.meshes)} obstacles\nminimum distance at the start pose: {hd.distance_m[i]:.4f} m "
-        f"({r.hulls[i].name} to {s.obstacle_names[hd.obstacle_index[i]]})"
+        f"end effector: {r.link_names[r.ee_link]}; {len(r.link_names)} links, {len(r.hulls)} hulls{base}, "
+        f"{len(s.meshes)} obstacles\ntask: {task.kind} of '{r.link_names[r.task_link]}' ({r.task_dim} axes"
+        + (f", tool point {np.round(r.task_point, 4).tolist()}" if task.kind != "angular_velocity" else "")
+        + (f", posture weight {task.posture_weight:g}" if task.posture_weight else "") + ")"
+        f"\nminimum distance at the start pose: {hd.distance_m[i]:.4f} m "
+        f"({r.hulls[i].name} to {s.obstacle_names[hd.obstacle_index[i]]})", markup=False,
     )
+    if world.self_collision is not None:
+        sc = world.self_collision
+        d = sc.pair_distances(q0).distance_m
+        k = int(np.argmin(d))
+        mode = "constrained by the MPC" if r.spec.self_collision and r.spec.self_collision.constrain else "counted only"
+        console.print(f"self-collision: {len(sc.pairs)} link pairs ({mode}); nearest at the start pose "
+                      f"{sc.pair_names[k][0]} - {sc.pair_names[k][1]}, {d[k]:.4f} m", markup=False)
 
 
 # --------------------------------------------------------------------------- movements
