@@ -3,6 +3,7 @@ prismatic Jacobians against finite differences, one-line errors, and the shipped
 
 from __future__ import annotations
 
+import importlib.util
 import subprocess
 import sys
 import sysconfig
@@ -235,3 +236,24 @@ def test_the_shipped_panda_is_the_import_of_its_urdf():
     fresh["provenance"].pop("versions"), committed["provenance"].pop("versions")
     fresh["provenance"]["options"]["package_dirs"] = committed["provenance"]["options"]["package_dirs"]
     assert fresh == committed
+
+
+@pytest.mark.skipif(importlib.util.find_spec("coacd") is None, reason="coacd is not installed (extra 'decompose')")
+def test_a_concave_mesh_is_decomposed_and_cached(tmp_path, monkeypatch):
+    """An L-shaped mesh becomes several convex parts (coacd approximates; it does not promise a
+    cover); the second import reads them from the cache (keyed by the mesh's sha256)."""
+    monkeypatch.setenv("IGTBENCH_CACHE_DIR", str(tmp_path / "cache"))
+    arm = trimesh.creation.box([0.1, 0.3, 0.1], trimesh.transformations.translation_matrix([-0.1, 0.2, 0]))
+    ell = trimesh.util.concatenate([trimesh.creation.box([0.3, 0.1, 0.1]), arm])
+    (tmp_path / "ell.stl").write_bytes(trimesh.exchange.stl.export_stl(ell))
+    (tmp_path / "ell.urdf").write_text(
+        '<robot name="ell"><link name="base"/><link name="l1"><collision><geometry><mesh filename="ell.stl"/></geometry>'
+        '</collision></link><joint name="j1" type="revolute"><parent link="base"/><child link="l1"/><axis xyz="0 0 1"/>'
+        '<limit lower="-1" upper="1" velocity="1" effort="1"/></joint></robot>')
+    opts = ImportOptions(decompose="coacd", coacd_threshold=0.05, max_hulls_per_link=8)
+    first = import_urdf(tmp_path / "ell.urdf", opts)
+    hulls = [np.asarray(h.hull.vertices) for h in first.spec.links[0].hulls]
+    assert len(hulls) >= 2
+    assert list((tmp_path / "cache" / "coacd").glob("*.npz"))
+    again = import_urdf(tmp_path / "ell.urdf", opts)
+    assert again.data["links"] == first.data["links"]
