@@ -100,16 +100,23 @@ def robot_files(request, tmp_path_factory) -> tuple[Path, Path, int, int]:
 def test_inspect_and_draw(robot_files, tmp_path):
     robot, scene, n, _ = robot_files
     r = igtbench("robot", "check", "--robot", robot, "--scenario", scene)
-    assert "minimum distance" in r.stdout.lower() or "min" in r.stdout.lower()
+    assert "minimum distance at the start pose" in r.stdout and "task:" in r.stdout
+    assert sum(line.startswith("│ ") and ("revolute" in line or "prismatic" in line) for line in r.stdout.splitlines()) == n
     igtbench("robot", "show", "--robot", robot, "--scenario", scene, "--out", tmp_path / "robot.png")
     assert (tmp_path / "robot.png").stat().st_size > 10_000
+
+
+def movements(where: tuple, out: Path, seed: int) -> Path:
+    """Two short movements (2 x 1 s at +-0.05 per task axis) for the robot and scene ``where``."""
+    igtbench("movements", *where, "--count", "2", "--seed", str(seed), "--segments", "2", "--segment-s", "1.0",
+             "--speed-max", "0.05", "--out", out)
+    return out
 
 
 def test_movements_simulate_and_view(robot_files, tmp_path):
     robot, scene, n, axes = robot_files
     where = ("--robot", robot, "--scenario", scene)
-    igtbench("movements", *where, "--count", "2", "--seed", "3", "--segments", "2", "--segment-s", "1.0",
-             "--speed-max", "0.05", "--out", tmp_path / "m.yaml")
+    movements(where, tmp_path / "m.yaml", 3)
     first = yaml.safe_load((tmp_path / "m.yaml").read_text())["movements"][0]["segments_rad_s"][0]
     assert len(first) == axes
     igtbench("simulate", *where, "--controller", "predictive", "--movements", tmp_path / "m.yaml", "--index", "0",
@@ -124,8 +131,7 @@ def test_movements_simulate_and_view(robot_files, tmp_path):
 def test_evaluate_tune_and_ablate(robot_files, tmp_path):
     robot, scene, _, axes = robot_files
     where = ("--robot", robot, "--scenario", scene)
-    igtbench("movements", *where, "--count", "2", "--seed", "4", "--segments", "2", "--segment-s", "1.0",
-             "--speed-max", "0.05", "--out", tmp_path / "m.yaml")
+    movements(where, tmp_path / "m.yaml", 4)
     igtbench("evaluate", *where, "--movements", tmp_path / "m.yaml", "--jobs", "1", "--out", tmp_path / "eval")
     metrics = pd.read_csv(tmp_path / "eval" / "metrics.csv")
     assert set(metrics["controller"]) == {"baseline", "predictive"} and len(metrics) == 4

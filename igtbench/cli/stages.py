@@ -269,7 +269,7 @@ def tune_cmd(
     if config is None:  # the shipped search follows the scene's start clearance
         from igtbench.experiments.margins import start_clearance
 
-        cfg, note = tuning.fit_to_clearance(cfg, start_clearance(world).distance_m)
+        cfg, note = tuning.fit_to_clearance(cfg, start_clearance(world).distance_m, [controller])
         if note:
             log.warning(note)
     mset = (load_movements(movements) if movements

@@ -271,16 +271,19 @@ def prepare_tune_dir(out_dir: Path, setup: TuneSetup, resume: bool) -> tuple[Run
 CLEARANCE_SHARE = 0.95  # a default search's eps_ub bound above the start clearance is lowered to this share of it
 
 
-def fit_to_clearance(cfg: TuningConfig, clearance_m: float) -> tuple[TuningConfig, str | None]:
+def fit_to_clearance(cfg: TuningConfig, clearance_m: float,
+                     controllers: list[str] | None = None) -> tuple[TuningConfig, str | None]:
     """The search with its upper eps_ub bound lowered to ``CLEARANCE_SHARE`` of the scene's start
     clearance where it lies above the clearance (the shipped bound, 0.15 m, is the C-arm scenes'; an arm's scene
     may start closer), and a line saying so; unchanged otherwise, and unchanged when an initial
-    point lies above the lowered bound (the start-margin check then names it)."""
+    point of the ``controllers`` tuned (default: all) lies above the lowered bound (the
+    start-margin check then names it)."""
     bounds = cfg.search.eps_ub
     cap = CLEARANCE_SHARE * clearance_m
     if bounds.high <= clearance_m or bounds.low > cap:
         return cfg, None
-    if any(p[2] > cap for pts in cfg.initial_points.values() for p in pts):
+    tuned = cfg.initial_points if controllers is None else {c: cfg.initial_points.get(c, []) for c in controllers}
+    if any(p[2] > cap for pts in tuned.values() for p in pts):
         return cfg, None  # an initial point above it: left to the start-margin check, which refuses in one line
     search = cfg.search.model_copy(update={"eps_ub": bounds.model_copy(update={"high": cap})})
     return cfg.model_copy(update={"search": search}), (
