@@ -11,6 +11,7 @@ from igtbench.experiments.metrics import (
     EXTRA,
     METRICS,
     REGISTRY,
+    SAFETY,
     MetricsConfig,
     load_metrics_config,
     trajectory_metrics,
@@ -229,7 +230,7 @@ def test_point_switches_counts_jumps_near_an_obstacle():
 
 def test_trajectory_metrics_keys_and_types():
     m = trajectory_metrics(make_traj(distance_m=DIST))
-    assert list(m) == [*METRICS, *EXTRA, "qp_failure_episodes"]
+    assert list(m) == [*METRICS, *EXTRA, "qp_failure_episodes", *SAFETY]
     for name in METRICS:
         assert isinstance(m[name], float) and math.isfinite(m[name])
     assert isinstance(m["collided"], bool)

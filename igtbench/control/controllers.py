@@ -37,6 +37,7 @@ class ControlStep:
     status: str
     timings: StepTimings = field(default_factory=StepTimings)
     fallback: bool = False  # the QP was solved by the fallback solver
+    recovered: bool = False  # the QP failed and its relaxed version (on_qp_failure: recover) gave the plan
 
 
 @runtime_checkable
@@ -127,6 +128,7 @@ class MPCController:
         self._plan = np.zeros((self.params.N, self.world.robot.n_joints))
         self._failures_in_a_row = 0
         self.qp_failures = 0
+        self.qp_recoveries = 0  # failed steps whose plan came from the recovery QP
 
     def tracked_points(self, q: np.ndarray, plan_shifted: np.ndarray, timings: StepTimings) -> PointSet:
         return self.points.select(q, plan_shifted, timings)
@@ -170,25 +172,36 @@ class MPCController:
         points = self.tracked_points(q, shifted, timings)
         result = self.core.solve(q, xd, shifted, u_last, u_last2, points)
         timings.qp_build_ms, timings.qp_solve_ms = result.build_ms, result.solve_ms
+        recovered = False
         if result.success:
             plan = result.plan
             self._failures_in_a_row = 0
         else:
             self.qp_failures += 1
             self._failures_in_a_row += 1
+            policy = self.params.on_qp_failure
             if self.qp_failures == 1:
                 log.warning("%s: QP failed (%s); %s", self.name, result.status,
-                            "applying the previous plan" if self.params.on_qp_failure == "hold_plan" else "braking")
-            # The previous plan's next input satisfied the limits when it was planned; once it
-            # is used up, brake.
-            hold = self.params.on_qp_failure == "hold_plan" and self._failures_in_a_row < self.params.N
-            plan = shifted if hold else self._brake(u_last, u_last2)
+                            {"hold_plan": "applying the previous plan", "brake": "braking",
+                             "recover": "solving it relaxed to no closer than braking"}[policy])
+            if policy == "recover":
+                brake = self._brake(u_last, u_last2)
+                relaxed = self.core.recover(brake)
+                timings.qp_solve_ms += relaxed.solve_ms
+                recovered = relaxed.success
+                plan = relaxed.plan if recovered else brake
+                self.qp_recoveries += int(recovered)
+            else:
+                # The previous plan's next input satisfied the limits when it was planned; once it
+                # is used up, brake.
+                hold = policy == "hold_plan" and self._failures_in_a_row < self.params.N
+                plan = shifted if hold else self._brake(u_last, u_last2)
         self._plan = plan
         timings.total_ms = 1e3 * (time.perf_counter() - t_start)
         # For the record only (Fig. 5), so outside the timed step.
         predicted = self.predicted_distances(q, plan, points)
         return ControlStep(plan[0].copy(), plan, points, predicted, result.success, result.status, timings,
-                           result.fallback)
+                           result.fallback, recovered)
 
 
 class BaselineController(MPCController):

@@ -14,6 +14,9 @@ one problem definition:
 - reference (``fast=False``): the QP expanded symbolically, returned to Python, then solved
   (it times build and solve apart, and can record every QP);
 - NLP (``formulation: nlp``): the nonlinear MPC solved by IPOPT.
+
+:meth:`MPCCore.recover` solves a failed step's QP again with its violated distance rows relaxed
+(``on_qp_failure: recover``), on either QP path.
 """
 
 from __future__ import annotations
@@ -116,6 +119,34 @@ class QPResult:
     fallback: bool = False  # solved by the fallback solver after the main one failed
 
 
+RECOVERY_TOL = 1e-9  # relative slack added to a relaxed row's floor, so that braking meets it in floating point
+
+
+def relaxed_slack_coefficients(a_nz: np.ndarray, rows: np.ndarray, cols: np.ndarray, lba: np.ndarray,
+                               n_const: int, n_inputs: int, brake: np.ndarray, d_lb: float,
+                               eps_ub: float) -> np.ndarray:
+    """The distance rows' slack coefficients that make the QP feasible with ``brake`` applied.
+
+    A distance row r of step i reads ``G_r U + c_r eps_i >= lba_r`` with ``c_r = 1``: its
+    linearised distance ``d_r(U) = d_lb - lba_r + G_r U`` plus the slack must reach d_lb, so its
+    hard floor (eps_i at eps_ub) is ``d_lb - eps_ub``. A row whose distance under the braking
+    plan ``brake`` ((N, n_u), within the velocity, acceleration and jerk limits) lies below that
+    floor gets ``c_r = (d_lb - d_r(brake)) / eps_ub``: its floor becomes ``d_r(brake)``, "no
+    closer than braking leaves it" (at rest: no closer than now), so braking with eps at eps_ub
+    meets every row and the QP is feasible. Its soft target stays d_lb, so the slack's cost S
+    eps^2 keeps pushing the robot out. ``a_nz``, ``rows``, ``cols``: the constraint matrix's
+    nonzeros and their triplets; returns the new values of every nonzero (the others unchanged)."""
+    z = np.zeros(max(int(cols.max(initial=0)) + 1, n_inputs))
+    z[:n_inputs] = brake.reshape(-1)
+    in_u = cols < n_inputs
+    az = np.bincount(rows[in_u], weights=a_nz[in_u] * z[cols[in_u]], minlength=len(lba))
+    d_brake = d_lb - lba + az  # the linearised distance of every row under the brake (distance rows only)
+    need = (d_lb - d_brake) / eps_ub * (1.0 + RECOVERY_TOL) + RECOVERY_TOL
+    out = a_nz.copy()
+    slack = (~in_u) & (rows >= n_const)
+    out[slack] = np.maximum(a_nz[slack], need[rows[slack]])
+    return out
+
 
 class MPCCore:
     """QP construction and solution for a fixed robot, horizon and set of tracked-point links."""
@@ -203,6 +234,9 @@ class MPCCore:
             self._solve_zero_qp()
         self._reference_qp: ca.Function | None = None  # the reference path's solver, made on its first use in a run
         self._fallback: tuple | None = None  # built on the first failure of a run
+        self._recovery: tuple | None = None  # on_qp_failure: recover; built on its first use in a run
+        self._reference_recovery: ca.Function | None = None
+        self._last_reference_qp: dict[str, Any] | None = None
         self._lam_x = np.zeros(self.n_var)
         self._lam_a = np.zeros(self.n_con)
 
@@ -300,6 +334,7 @@ class MPCCore:
                            lam_x0=self._lam_x, lam_a0=self._lam_a)
             if self.recorder is not None:
                 self.recorder.append(qp_args)
+            self._last_reference_qp = qp_args
             qp = self._fresh_reference_qp() if self._reference_qp is None else self._reference_qp
             sol = qp(**qp_args)
             stats = qp.stats()
@@ -379,6 +414,67 @@ class MPCCore:
         evaluate()
         stats = buf.stats()
         return outputs[0].copy() if bool(stats.get("success", False)) else None
+
+    # ------------------------------------------------------------------ recovery
+
+    @property
+    def recovery_solver(self) -> str:
+        """The solver of :meth:`recover`: the fallback solver, else daqp (a cold start either way)."""
+        return self.params.fallback_solver or "daqp"
+
+    def recover(self, brake: np.ndarray) -> QPResult:
+        """The QP of the last :meth:`solve` (which failed) again, with every distance row that
+        braking cannot keep above its floor relaxed to "no closer than braking leaves it"
+        (:func:`relaxed_slack_coefficients`): feasible whenever ``brake`` ((N, n_u)) keeps the
+        joint limits, and its slack cost pushes the robot back out. Solved from a cold start by
+        :attr:`recovery_solver`; a failure here is reported as such (the caller brakes)."""
+        p = self.params
+        if p.formulation != "rti":
+            raise ValueError("recovery needs the real-time SQP (formulation: rti)")
+        t0 = time.perf_counter()
+        nU = self.n_u * p.N
+        n_const = self.problem.A_const.shape[0]
+        if self.fast:
+            a_nz = self._qp_in[2]
+            rows, cols = (np.asarray(v, dtype=int) for v in self.a_sparsity.get_triplet())
+            original = a_nz.copy()
+            a_nz[:] = relaxed_slack_coefficients(original, rows, cols, self._qp_in[3], n_const, nU, brake,
+                                                 p.distance_lower_bound, p.eps_ub)
+            try:
+                if self._recovery is None:
+                    with quiet_stdout():
+                        solver = make_qp("mpc_qp_recovery", self.recovery_solver, self.h_sparsity, self.a_sparsity)
+                    inputs = [*self._qp_in[:8], np.zeros(self.n_var), np.zeros(self.n_con), *self._qp_in[10:]]
+                    self._recovery = self._bind_solver(solver, inputs)
+                buf, evaluate, _, outputs = self._recovery
+                evaluate()
+                stats = buf.stats()
+                z = outputs[0].copy()
+            finally:
+                a_nz[:] = original  # the shared buffers as assembled (the next step assembles afresh anyway)
+        else:
+            if self._last_reference_qp is None:
+                raise ValueError("recover: no QP has been solved in this run")
+            args = dict(self._last_reference_qp)
+            A = ca.DM(args["a"])
+            rows, cols = (np.asarray(v, dtype=int) for v in A.sparsity().get_triplet())
+            new = relaxed_slack_coefficients(np.asarray(A.nonzeros(), dtype=float), rows, cols,
+                                             np.asarray(args["lba"], dtype=float).ravel(), n_const, nU, brake,
+                                             p.distance_lower_bound, p.eps_ub)
+            args["a"] = ca.DM(A.sparsity(), new)
+            args["lam_x0"], args["lam_a0"] = np.zeros(self.n_var), np.zeros(self.n_con)
+            if self._reference_recovery is None:
+                with quiet_stdout():
+                    self._reference_recovery = make_qp(
+                        "mpc_qp_recovery", self.recovery_solver, ca.Sparsity.dense(self.n_var, self.n_var),
+                        ca.Sparsity.dense(self.n_con, self.n_var))
+            sol = self._reference_recovery(**args)
+            stats = self._reference_recovery.stats()
+            z = np.asarray(sol["x"]).ravel()
+        success = bool(stats.get("success", False)) and bool(np.all(np.isfinite(z)))
+        status = "recovered" if success else f"recovery failed ({stats.get('return_status', 'unknown')})"
+        return QPResult(z[:nU].reshape(p.N, self.n_u), z[nU:], success, status, 0.0,
+                        1e3 * (time.perf_counter() - t0))
 
     def _solver_status(self) -> tuple[bool, str]:
         """Success and status of the main solver's last solve. qpOASES reports failure in the

@@ -39,9 +39,11 @@ class ControllerParams(MPCParams):
         description="where the future point's distance is linearised: at x(k) (the paper's Alg. 1) "
                     "or at its predicted configuration x_{n_i|k}",
     )
-    on_qp_failure: Literal["hold_plan", "brake"] = Field(
+    on_qp_failure: Literal["hold_plan", "brake", "recover"] = Field(
         "hold_plan",
-        description="a step whose QP failed: apply the previous plan (brake once it is used up), or brake at once",
+        description="a step whose QP failed: apply the previous plan (brake once it is used up), brake at once, "
+                    "or recover: solve it again with each violated distance row relaxed to 'no closer than "
+                    "braking leaves it', which pushes back out (brake if that fails too)",
     )
 
     @field_validator("future_steps")
@@ -55,6 +57,8 @@ class ControllerParams(MPCParams):
     def _within_horizon(self) -> ControllerParams:
         if self.future_steps is not None and max(self.future_steps) > self.N:
             raise ValueError(f"future_steps {self.future_steps} exceed the horizon N = {self.N}")
+        if self.on_qp_failure == "recover" and self.formulation != "rti":
+            raise ValueError("on_qp_failure: recover needs formulation: rti (it solves the step's QP again)")
         return self
 
     def resolved_future_steps(self) -> list[int]:

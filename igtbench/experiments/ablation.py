@@ -31,7 +31,7 @@ from igtbench.defaults import EXPERIMENTS_DIR, NEAR_OBSTACLE_M
 from igtbench.experiments.evaluation import EVALUATION, movement_records
 from igtbench.experiments.factorial import write_factorial_report
 from igtbench.experiments.margins import check_start_outside_margins, margin_of
-from igtbench.experiments.metrics import METRICS
+from igtbench.experiments.metrics import METRICS, SAFETY
 from igtbench.experiments.parallel import Runner
 from igtbench.experiments.task import RunRecord, RunTask
 from igtbench.folder import RunFolder, Stage, check_name, check_unique, key_digest
@@ -345,6 +345,7 @@ def runs_frame(results: list[dict[str, Any]]) -> pd.DataFrame:
                      **{k: r[k] for k in (*METRICS, "collided", "qp_failures", "qp_fallbacks", "min_distance_m",
                                           "point_switches")},
                      "qp_failure_episodes": r.get("qp_failure_episodes", np.nan),
+                     **{k: r.get(k, np.nan) for k in SAFETY},  # NaN in checkpoints made before they were recorded
                      "pe_half_cm": 100.0 * pe["sum"][half - 1] / pe["n"]})
     return pd.DataFrame(rows)
 

@@ -9,6 +9,16 @@ Definitions (the papers give only names and units; fixed here, per movement, ove
   t_c_ms      computation time: mean wall time of one controller step               (lower better)
 plus point_switches, the precondition of the paper's effect (see :func:`point_switches`).
 
+Safety endpoints beside them (:data:`SAFETY`), none of which rewards penetration:
+  clearance_m          the closest approach clipped at zero: max(0, min distance)   (a collision
+                       scores 0 however deep; compare it with collisions and depth beside it)
+  collision_depth_m    the deepest penetration: max(0, -min distance), between samples too
+  contact_time_s       Ts x the sampled intervals whose true minimum is below zero
+  contact_exit_s       time to leave contact: the longest contact episode (consecutive intervals
+                       in contact); one still in contact at the end runs to the end
+  ended_in_contact     the last sample is inside an obstacle (contact_exit_s is then censored)
+  qp_recoveries        failed steps whose plan the recovery QP gave (on_qp_failure: recover)
+
 Why the two smoothness metrics are defined so. A smoothness metric of a shared controller must
 score the robot's own oscillation and jerks, not how faithfully it follows the stick (that is
 f_vt). The first definitions, mean ||Delta^2 q|| and mean ||Delta u|| / Ts, failed that: with exact
@@ -93,6 +103,7 @@ REGISTRY: dict[str, Metric] = {m.name: m for m in (
 )}
 METRICS = tuple(REGISTRY)
 EXTRA = ("collided", "qp_failures", "qp_fallbacks", "min_distance_m", "point_switches")
+SAFETY = ("clearance_m", "collision_depth_m", "contact_time_s", "contact_exit_s", "ended_in_contact", "qp_recoveries")
 HIGHER_IS_BETTER = {m.name for m in REGISTRY.values() if m.higher_is_better}
 
 
@@ -202,9 +213,38 @@ def failure_episodes(success: np.ndarray) -> int:
     return int(np.sum(failed[1:] & ~failed[:-1]) + (failed[0] if len(failed) else 0))
 
 
+def clearance(min_distance_m: float) -> float:
+    """The closest approach clipped at zero: a collision scores 0 however deep, never below a
+    shallower one."""
+    return max(0.0, float(min_distance_m))
+
+
+def collision_depth(min_distance_m: float) -> float:
+    """The deepest penetration [m]: 0 without a collision."""
+    return max(0.0, -float(min_distance_m))
+
+
+def contact_episodes(interval_min_distance_m: np.ndarray) -> np.ndarray:
+    """Lengths, in sampled intervals, of the runs of consecutive intervals in contact (true
+    minimum below zero)."""
+    inside = np.concatenate([[False], np.asarray(interval_min_distance_m) < 0.0, [False]])
+    edges = np.flatnonzero(np.diff(inside.astype(int)))
+    return edges[1::2] - edges[::2]
+
+
+def contact_endpoints(traj: Trajectory) -> dict[str, float | bool]:
+    """Time in contact, time to leave contact (the longest episode) and whether the run ends in
+    contact (module docstring)."""
+    episodes = contact_episodes(traj.interval_min_distance_m)
+    return {"contact_time_s": float(traj.ts_s * episodes.sum()),
+            "contact_exit_s": float(traj.ts_s * episodes.max(initial=0)),
+            "ended_in_contact": bool(traj.distance_m[-1] < 0.0)}
+
+
 def trajectory_metrics(traj: Trajectory, d_min_m: float = NEAR_OBSTACLE_M) -> dict[str, float | int | bool]:
     """The six metrics plus collided, qp_failures, min_distance_m and point_switches of one run
-    (the columns of metrics.csv), and qp_failure_episodes (for the ablation's endpoints)."""
+    (the columns of metrics.csv), qp_failure_episodes (for the ablation's endpoints) and the
+    safety endpoints (:data:`SAFETY`)."""
     return {
         **{name: metric.compute(traj, d_min_m) for name, metric in REGISTRY.items()},
         "collided": traj.collided,
@@ -213,6 +253,10 @@ def trajectory_metrics(traj: Trajectory, d_min_m: float = NEAR_OBSTACLE_M) -> di
         "min_distance_m": traj.min_distance_m,
         "point_switches": point_switches(traj.points_link, traj.point_distances_m, traj.n_current_points),
         "qp_failure_episodes": failure_episodes(traj.success),
+        "clearance_m": clearance(traj.min_distance_m),
+        "collision_depth_m": collision_depth(traj.min_distance_m),
+        **contact_endpoints(traj),
+        "qp_recoveries": traj.qp_recoveries,
     }
 
 

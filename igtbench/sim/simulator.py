@@ -42,6 +42,7 @@ class Trajectory:
     timings_ms: np.ndarray  # (K, 4): distances, points (Alg. 1-3), QP build, QP solve
     success: np.ndarray  # (K,) bool
     qp_fallback: np.ndarray | None = None  # (K,) bool: solved by the fallback solver
+    qp_recovered: np.ndarray | None = None  # (K,) bool: failed, and the recovery QP gave the plan
 
     @property
     def steps(self) -> int:
@@ -62,6 +63,10 @@ class Trajectory:
     @property
     def qp_fallbacks(self) -> int:
         return 0 if self.qp_fallback is None else int(self.qp_fallback.sum())
+
+    @property
+    def qp_recoveries(self) -> int:
+        return 0 if self.qp_recovered is None else int(self.qp_recovered.sum())
 
 
 class InputSource(Protocol):
@@ -156,7 +161,7 @@ class Recorder:
         self.qs = [np.asarray(q0, dtype=float).copy()]
         self.d_true = [d0_m]
         self.rec: dict[str, list] = {k: [] for k in ("t", "u", "xd", "xe", "dint", "pts", "pd", "plan", "pred", "ms",
-                                                      "tim", "ok", "fb")}
+                                                      "tim", "ok", "fb", "rec")}
 
     @property
     def steps(self) -> int:
@@ -179,6 +184,7 @@ class Recorder:
         rec["tim"].append([tm.distances_ms, tm.points_ms, tm.qp_build_ms, tm.qp_solve_ms])
         rec["ok"].append(step.success)
         rec["fb"].append(step.fallback)
+        rec["rec"].append(step.recovered)
         self.qs.append(sample.q_next.copy())
         self.d_true.append(sample.distance_next_m)
 
@@ -211,6 +217,7 @@ class Recorder:
             timings_ms=np.array(rec["tim"]),
             success=np.array(rec["ok"], dtype=bool),
             qp_fallback=np.array(rec["fb"], dtype=bool),
+            qp_recovered=np.array(rec["rec"], dtype=bool),
         )
 
 
