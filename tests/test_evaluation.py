@@ -20,11 +20,11 @@ import pandas as pd
 import pytest
 from helpers import default_sigint, signal_until_it_ends
 
-from igtbench.experiments.metrics import EXTRA, METRICS
+from igtbench.experiments.metrics import EXTRA, METRICS, SAFETY
 
 pytestmark = pytest.mark.slow  # end to end: the command line in subprocesses
 
-COLUMNS = ["controller", "movement", *METRICS, *EXTRA]
+COLUMNS = ["controller", "movement", *METRICS, *EXTRA, *SAFETY, "d_lb_m"]
 TIMEOUT_S = 180
 
 
@@ -85,7 +85,7 @@ def copy_of(finished, tmp_path: Path) -> Path:
 
 def test_evaluate_writes_outputs(finished):
     out, proc = finished
-    for name in ("metrics.csv", "table.csv", "table.md", "table.tex", "prediction_error.csv",
+    for name in ("metrics.csv", "table.csv", "table.md", "table.tex", "safety.csv", "safety.md", "prediction_error.csv",
                  "prediction_error.png", "manifest.json", "evaluation.json"):
         assert (out / name).is_file() and (out / name).stat().st_size > 0, name
     assert (out / "prediction_error.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
@@ -111,6 +111,10 @@ def test_evaluate_writes_outputs(finished):
     for label in table.index:
         assert f"| {label} |" in md
     assert "t-test" in (out / "table.tex").read_text()
+    # Collision and breach rates never without their exact interval.
+    safety = pd.read_csv(out / "safety.csv").set_index("controller")
+    assert (safety.movements == 3).all() and (safety.collision_ci_high >= 0.7).all()
+    assert "/3 [" in (out / "safety.md").read_text()
 
     pe = pd.read_csv(out / "prediction_error.csv")
     assert {"controller", "movement", "i", "n", "sum_error_m", "sum_sq_error_m2"} <= set(pe.columns)

@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
+from scipy.stats import beta
 
 from igtbench.experiments.factorial import BREACH_TOL_M, factorial_tests, with_endpoints, write_factorial_report
 from igtbench.experiments.metrics import METRICS
@@ -86,9 +87,39 @@ def test_a_variant_is_tested_against_its_versus():
 def test_report_files(tmp_path: Path):
     write_factorial_report(tmp_path, _runs(), "ref")
     text = (tmp_path / "factorial.md").read_text()
-    assert "| a | 4 | 0.01 | new vs ref | 0 : 8 (p 0.031)* | 0 : 10 (p 7.81e-03)* |" in text
+    # 0 of 12: the exact 95 % interval reaches 1 - 0.025^(1/12) = 26 %.
+    assert "| a | 4 | 0.01 | new vs ref | 0 [0-26 %] : 8 (p 0.031)* | 0 [0-26 %] : 10 (p 7.81e-03)* |" in text
     assert (tmp_path / "factorial_collided.png").stat().st_size > 0
-    assert len(pd.read_csv(tmp_path / "factorial.csv")) == 4 * (2 + len(METRICS) + 2)
+    # Per comparison: 2 binary endpoints, the six metrics, breach depth, QP-failure episodes and
+    # d_ob on the unbreached pairs (the constructed runs have no safety endpoints recorded).
+    assert len(pd.read_csv(tmp_path / "factorial.csv")) == 4 * (2 + len(METRICS) + 2 + 1)
+    rates = pd.read_csv(tmp_path / "factorial_rates.csv").set_index(["scene", "N", "variant"])
+    hit = rates.loc[("a", 4, "ref")]
+    assert (hit.collisions, hit.breaches, hit.movements) == (8, 10, 12)
+    lo, hi = beta.ppf(0.025, 8, 5), beta.ppf(0.975, 9, 4)
+    assert (hit.collision_ci_low, hit.collision_ci_high) == (pytest.approx(lo, rel=1e-5), pytest.approx(hi, rel=1e-5))
+    assert hit.depth_median_m == pytest.approx(0.01) and hit.depth_max_m == pytest.approx(0.01)
+    assert "8/12 [34.9-90.1 %]" in (tmp_path / "factorial_rates.md").read_text()
+
+
+def test_a_deeper_collision_never_scores_closer():
+    """d_ob (the paper's) calls a run that goes deeper into the obstacle "closer, less
+    conservative": here the new variant collides 5 cm deep where the reference stops 1 mm short,
+    and d_ob scores it better in every one of those pairs. d_ob on the unbreached pairs leaves
+    them out, and the collision depth scores them worse."""
+    runs = _runs()
+    deeper = (runs.scene == "b") & (runs.N == 4) & (runs.movement < 6)
+    runs.loc[deeper & (runs.variant == "new"), ["min_distance_m", "d_ob_m", "collided"]] = [-0.05, -0.05, True]
+    runs.loc[deeper & (runs.variant == "ref"), ["min_distance_m", "d_ob_m"]] = [0.011, 0.011]
+    runs["collision_depth_m"] = (-runs.min_distance_m).clip(lower=0.0)
+    for e in ("contact_time_s", "contact_exit_s"):
+        runs[e] = 0.0
+    tests = factorial_tests(runs, "ref").set_index(["scene", "N", "endpoint"])
+    assert tests.loc[("b", 4, "d_ob_m")].better >= 6  # the paper's d_ob rewards the penetration
+    clean = tests.loc[("b", 4, "d_ob_unbreached_m")]
+    assert clean.pairs == 6 and clean.better == 0  # the 6 breached pairs are not scored
+    depth = tests.loc[("b", 4, "collision_depth_m")]
+    assert (depth.worse, depth.better) == (6, 0)
 
 
 def test_the_shipped_factorial_runs_the_failure_policy_on_its_slice_only():

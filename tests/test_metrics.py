@@ -372,3 +372,23 @@ def test_bad_metrics_config_raises_config_error(tmp_path, edit, words):
 def test_missing_metrics_config_file(tmp_path):
     with pytest.raises(ConfigError, match="file not found"):
         load_metrics_config(tmp_path / "nope.yaml")
+
+
+def test_clearance_and_depth_never_reward_penetration():
+    """The same run, ever deeper into the obstacle at sample 3: d_ob (the paper's) falls, so it
+    calls the deeper run closer and less conservative; the clipped clearance stays at 0 and the
+    collision depth grows with it."""
+    scores = []
+    for depth in (0.0, 0.001, 0.01, 0.05):
+        dist = np.full(K + 1, 0.02)
+        dist[3] = -depth
+        interval = np.minimum(dist[:-1], dist[1:])
+        m = trajectory_metrics(make_traj(distance_m=dist, interval_min_distance_m=interval))
+        scores.append((m["d_ob_m"], m["clearance_m"], m["collision_depth_m"], m["contact_time_s"]))
+    d_ob, clear, depth, contact = (np.array(v) for v in zip(*scores, strict=True))
+    assert np.all(np.diff(d_ob) < 0.0)  # the paper's definition rewards it
+    np.testing.assert_array_equal(clear, 0.0)
+    np.testing.assert_allclose(depth, [0.0, 0.001, 0.01, 0.05])
+    # Intervals 2 and 3 touch the sample inside (TS each); the touching run (depth 0) is not inside.
+    np.testing.assert_allclose(contact, [0.0, 2 * TS, 2 * TS, 2 * TS])
+    assert trajectory_metrics(make_traj(distance_m=DIST))["clearance_m"] == pytest.approx(0.01)

@@ -12,7 +12,9 @@ from scipy import stats as sps
 
 from igtbench.experiments.metrics import HIGHER_IS_BETTER, METRICS
 from igtbench.experiments.stats import (
+    clopper_pearson,
     one_tailed_test,
+    rate_text,
     table_iii,
     table_latex,
     table_markdown,
@@ -220,8 +222,9 @@ def test_markdown(frame):
     # sd cells in brackets, means not
     assert all(c.startswith("(") and c.endswith(")") for c in rows["Base sd"][: len(METRICS)])
     assert not any(c.startswith("(") for c in rows["Base mean"])
-    assert rows["Base mean"][len(METRICS)] == "3"  # collisions
-    assert rows["New mean"][len(METRICS)] == "1"
+    # Collisions with their exact 95 % interval (Clopper-Pearson).
+    assert rows["Base mean"][len(METRICS)] == rate_text(3, N_RUNS) and rate_text(3, N_RUNS).startswith("3/")
+    assert rows["New mean"][len(METRICS)] == rate_text(1, N_RUNS)
     assert rows["Base mean"][len(METRICS) + 1] == str(N_RUNS)  # movements
 
 
@@ -256,7 +259,7 @@ def test_markdown_counts_are_integers():
         "collided": [True] * n + [False] * n, "qp_failures": 0, "min_distance_m": 0.1,
     })
     rows = _md_rows(table_markdown(table_iii(big)))
-    assert rows["Base mean"][len(METRICS)] == str(n)  # collisions
+    assert rows["Base mean"][len(METRICS)] == f"{n}/{n} [97.6-100.0 %]"  # collisions, with their interval
     assert rows["Base mean"][len(METRICS) + 1] == str(n)  # movements
 
 
@@ -362,3 +365,70 @@ def test_rounding_level_differences_are_ties():
     ref = np.array([0.1, 0.2, 0.3, 1e-17])
     r = paired_difference(ref * (1 + 1e-15), ref, higher_is_better=False)
     assert (r["better"], r["worse"], r["tied"], r["p_value"]) == (0, 0, 4, 1.0)
+
+
+# --------------------------------------------------------------------------- rates
+
+
+def test_clopper_pearson_known_values():
+    # 0 of 60: the upper bound is 1 - 0.025^(1/60) = 0.0596 (the "3/n" rule's 0.05 is the one-sided
+    # 95 % bound); n of n mirrors it.
+    low, high = clopper_pearson(0, 60)
+    assert low == 0.0 and high == pytest.approx(1 - 0.025 ** (1 / 60), rel=1e-12) and round(high, 4) == 0.0596
+    assert clopper_pearson(60, 60) == (pytest.approx(0.025 ** (1 / 60), rel=1e-12), 1.0)
+    for k, n in ((0, 60), (3, 60), (1, 24), (57, 200), (99, 200), (12, 12)):
+        ref = sps.binomtest(k, n).proportion_ci(0.95, method="exact")
+        assert clopper_pearson(k, n) == (pytest.approx(ref.low, abs=1e-12), pytest.approx(ref.high, abs=1e-12))
+        # The exact interval: at its ends the binomial tail is alpha / 2.
+        lo, hi = clopper_pearson(k, n)
+        if k > 0:
+            assert sps.binom.sf(k - 1, n, lo) == pytest.approx(0.025, rel=1e-8)
+        if k < n:
+            assert sps.binom.cdf(k, n, hi) == pytest.approx(0.025, rel=1e-8)
+    assert rate_text(0, 60) == "0/60 [0.0-6.0 %]"
+    assert rate_text(3, 60) == "3/60 [1.0-13.9 %]"
+    with pytest.raises(ValueError):
+        clopper_pearson(5, 4)
+
+
+def _safety_frame() -> pd.DataFrame:
+    """12 paired movements, both margins 5 mm. In movements 0-3 the predictive controller goes 4 cm
+    into the obstacle where the baseline stops 1 mm short of its margin; elsewhere both keep 2 cm."""
+    rows = []
+    for m in range(12):
+        deep = m < 4
+        for c in ("baseline", "predictive"):
+            d = -0.04 if deep and c == "predictive" else (0.006 if deep else 0.02)
+            rows.append({"controller": c, "movement": m, **{k: 1.0 for k in METRICS}, "d_ob_m": d,
+                         "min_distance_m": d, "collided": d < 0.0, "d_lb_m": 0.005, "clearance_m": max(d, 0.0),
+                         "collision_depth_m": max(-d, 0.0), "contact_time_s": 0.5 if d < 0 else 0.0,
+                         "contact_exit_s": 0.5 if d < 0 else 0.0, "ended_in_contact": False, "qp_recoveries": 0})
+    return pd.DataFrame(rows)
+
+
+def test_safety_rows_never_reward_penetration():
+    from igtbench.experiments.stats import paired_tests
+
+    paired = paired_tests(_safety_frame()).set_index("metric")
+    assert paired.loc["d_ob_m"].better == 4  # the paper's d_ob: the collisions look "closer"
+    clean = paired.loc["d_ob_unbreached_m"]
+    assert clean.pairs == 8 and clean.better == clean.worse == 0  # the breached pairs are left out
+    depth = paired.loc["collision_depth_m"]
+    assert (depth.better, depth.worse) == (0, 4)
+    breach = paired.loc["breach"]
+    assert (breach.better, breach.worse, breach.p_value) == (0, 4, pytest.approx(2 * 0.5 ** 4))
+    # The six metrics keep their own Holm family: the safety rows are adjusted among themselves.
+    assert paired.loc["collision_depth_m"].p_holm >= paired.loc["collision_depth_m"].p_value
+
+
+def test_safety_summary_rates_with_intervals():
+    from igtbench.experiments.stats import safety_markdown, safety_summary
+
+    s = safety_summary(_safety_frame()).set_index("controller")
+    new, base = s.loc["predictive"], s.loc["baseline"]
+    assert (new.collisions, new.breaches, base.collisions, base.breaches) == (4, 4, 0, 0)
+    assert (new.collision_ci_low, new.collision_ci_high) == clopper_pearson(4, 12)
+    assert base.collision_ci_high == pytest.approx(1 - 0.025 ** (1 / 12))
+    assert new.depth_median_m == pytest.approx(0.04) and new.depth_max_m == pytest.approx(0.04)
+    md = safety_markdown(s.reset_index())
+    assert "0/12 [0.0-26.5 %]" in md and "4/12 [9.9-65.1 %]" in md

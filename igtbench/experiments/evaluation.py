@@ -20,7 +20,7 @@ import pandas as pd
 
 from igtbench.control.registry import entry, names, with_plugins
 from igtbench.experiments.margins import check_start_outside_margins, margin_of
-from igtbench.experiments.metrics import EXTRA, METRICS
+from igtbench.experiments.metrics import EXTRA, METRICS, SAFETY
 from igtbench.experiments.parallel import Runner
 from igtbench.experiments.prediction import (
     prediction_error_figure,
@@ -34,6 +34,8 @@ from igtbench.experiments.stats import (
     paired_latex,
     paired_markdown,
     paired_tests,
+    safety_markdown,
+    safety_summary,
     table_iii,
     table_latex,
     table_markdown,
@@ -149,7 +151,7 @@ def run_evaluation(
     with open_folder(out_dir, spec, force) as folder:
         resumed = folder.finished_runs()
         results = run_tasks(folder, spec, runner, on_done)
-        table = build_report(out_dir, metrics_frame(results), prediction_error_frame(results))
+        table = build_report(out_dir, metrics_frame(results, spec.margins()), prediction_error_frame(results))
         folder.write_manifest(
             {"evaluation": {k: v for k, v in spec.to_json().items() if k != "movements"}} | (config or {}),
             seed=seed, wall_time_s=time.time() - started, resumed_runs=resumed, **runner.describe())
@@ -164,16 +166,24 @@ def finished_runs(out_dir: Path) -> int:
 # --------------------------------------------------------------------------- outputs
 
 
-def metrics_frame(results: list[dict[str, Any]]) -> pd.DataFrame:
-    cols = ["controller", "movement", *METRICS, *EXTRA]
+def metrics_frame(results: list[dict[str, Any]], margins: dict[str, float | None] | None = None) -> pd.DataFrame:
+    """metrics.csv: one row per run; the safety endpoints where every run recorded them, and each
+    controller's margin d_lb (``margins``; blank for one without) for the breach endpoints."""
+    safety = [k for k in SAFETY if results and all(k in r for r in results)]
+    cols = ["controller", "movement", *METRICS, *EXTRA, *safety]
     frame = pd.DataFrame([{k: r[k] for k in cols} for r in results], columns=cols)
     frame["collided"] = frame["collided"].astype(bool)
+    if "ended_in_contact" in frame:
+        frame["ended_in_contact"] = frame["ended_in_contact"].astype(bool)
+    if margins is not None:
+        frame["d_lb_m"] = [np.nan if margins.get(c) is None else margins[c] for c in frame.controller]
     return frame.sort_values(["controller", "movement"]).reset_index(drop=True)
 
 
 def build_report(out_dir: Path, metrics: pd.DataFrame, pe: pd.DataFrame, title: str = "Table III (simulation)") -> pd.DataFrame:
-    """Write metrics.csv, paired.{csv,md,tex} (the paired tests, primary), table.{csv,md,tex} (the
-    paper's Table III with its one-tailed Welch tests, for comparison), prediction_error.{csv,png};
+    """Write metrics.csv, paired.{csv,md,tex} (the paired tests, primary), safety.{csv,md} (collision
+    and breach rates with exact intervals, the collision depth), table.{csv,md,tex} (the paper's
+    Table III with its one-tailed Welch tests, for comparison), prediction_error.{csv,png};
     return Table III.
     The tables are computed from metrics.csv as written, so ``igtbench report`` rebuilds them
     to the digit."""
@@ -182,7 +192,12 @@ def build_report(out_dir: Path, metrics: pd.DataFrame, pe: pd.DataFrame, title: 
     metrics = pd.read_csv(io.StringIO(text))
     metrics["collided"] = metrics["collided"].astype(str).str.lower().isin(["true", "1"])
     write_atomic(out_dir / "prediction_error.csv", pe.to_csv(index=False, float_format="%.12g"))
+    if "ended_in_contact" in metrics:
+        metrics["ended_in_contact"] = metrics["ended_in_contact"].astype(str).str.lower().isin(["true", "1"])
     table = table_iii(metrics)
+    safety = safety_summary(metrics)
+    write_atomic(out_dir / "safety.csv", safety.to_csv(index=False, float_format="%.6g"))
+    write_atomic(out_dir / "safety.md", safety_markdown(safety, title))
     paired = paired_tests(metrics)
     write_atomic(out_dir / "paired.csv", paired.to_csv(index=False, float_format="%.6g"))
     write_atomic(out_dir / "paired.md", paired_markdown(paired, f"{title}: paired comparisons (primary)"))

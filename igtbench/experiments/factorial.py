@@ -10,8 +10,17 @@ is compared with the reference variant movement by movement. Endpoints:
   failed QPs): the two-sided Wilcoxon signed-rank test, with paired effect sizes and better /
   worse / tied counts.
 
+- safety, where the runs recorded them (:data:`igtbench.experiments.metrics.SAFETY`): the
+  collision depth, the time in contact and the time to leave contact (lower is better), by the
+  same signed-rank test;
+- closeness without reward for penetration: ``d_ob_unbreached_m``, d_ob on the pairs in which
+  neither run breached its margin (a breach or a collision cannot make a run look "closer, less
+  conservative"); d_ob itself stays as the paper defines it.
+
 Per endpoint, the p-values of all (cell, variant) comparisons form one Holm family, so a table of
-many cells does not find effects by multiplicity.
+many cells does not find effects by multiplicity. Rates (collisions, breaches) are reported with
+exact Clopper-Pearson intervals (``factorial_rates.csv|md``), with the collision depth's median
+and maximum beside them.
 """
 
 from __future__ import annotations
@@ -25,13 +34,20 @@ import numpy as np
 import pandas as pd
 
 from igtbench.experiments.metrics import METRICS, REGISTRY
-from igtbench.experiments.stats import binary_difference, holm, paired_difference, verdict
+from igtbench.experiments.stats import (
+    BREACH_TOL_M,
+    binary_difference,
+    clopper_pearson,
+    holm,
+    paired_difference,
+    rate_text,
+    verdict,
+)
 from igtbench.io import write_atomic
 from igtbench.report.tables import Table, number
 
 log = logging.getLogger(__name__)
 
-BREACH_TOL_M = 1e-4  # a margin breach is the minimum distance below d_lb by more than this
 CELL = ["scene", "N", "eps_ub_m"]
 BINARY = ("collided", "breach")
 # Continuous endpoints and whether higher is better.
@@ -39,6 +55,10 @@ BINARY = ("collided", "breach")
 # between-samples twin min_distance_m is not tested again with the opposite sign.
 CONTINUOUS: dict[str, bool] = {**{m: REGISTRY[m].higher_is_better for m in METRICS},
                                "breach_depth_m": False, "qp_failure_episodes": False}
+# The safety endpoints, tested where the runs have them (checkpoints made before they were
+# recorded have not); lower is better for each.
+SAFETY_CONTINUOUS: dict[str, bool] = {"collision_depth_m": False, "contact_time_s": False, "contact_exit_s": False}
+UNBREACHED = "d_ob_unbreached_m"  # d_ob on the pairs in which neither run breached its margin
 COLUMNS = [*CELL, "variant", "reference", "endpoint", "pairs", "better", "worse", "tied", "mean_diff", "ci_low",
            "ci_high", "median_diff", "rank_biserial", "p_value", "p_holm", "verdict"]
 
@@ -73,6 +93,13 @@ def factorial_tests(runs: pd.DataFrame, reference: str, versus: dict[str, str] |
             for e, higher in CONTINUOUS.items():
                 rows.append(head | {"endpoint": e}
                             | paired_difference(joined[e].to_numpy(), joined[f"{e}_ref"].to_numpy(), higher))
+            clean = joined[~joined.breach & ~joined.breach_ref]
+            rows.append(head | {"endpoint": UNBREACHED}
+                        | paired_difference(clean.d_ob_m.to_numpy(), clean.d_ob_m_ref.to_numpy(), False))
+            for e, higher in SAFETY_CONTINUOUS.items():
+                if e in joined and not joined[[e, f"{e}_ref"]].isna().any(axis=None):
+                    rows.append(head | {"endpoint": e}
+                                | paired_difference(joined[e].to_numpy(), joined[f"{e}_ref"].to_numpy(), higher))
     out = pd.DataFrame(rows, columns=[c for c in COLUMNS if c not in ("p_holm", "verdict")])
     out["p_holm"] = math.nan
     for _, idx in out.groupby("endpoint", sort=False).groups.items():
@@ -88,17 +115,64 @@ def _counts(runs: pd.DataFrame) -> pd.DataFrame:
                          "movements": g.size()})
 
 
+RATE_COLUMNS = [*CELL, "variant", "movements", "collisions", "collision_rate", "collision_ci_low", "collision_ci_high",
+                "breaches", "breach_rate", "breach_ci_low", "breach_ci_high", "depth_median_m", "depth_max_m",
+                "contact_time_median_s", "contact_exit_max_s", "ended_in_contact"]
+
+
+def rates(runs: pd.DataFrame) -> pd.DataFrame:
+    """Per (cell, variant): collision and breach rates with exact 95 % intervals, the collision
+    depth of the colliding runs (median, max), the time in contact of those runs (median), the
+    longest time to leave contact and the runs that ended in contact (NaN where the runs did not
+    record them)."""
+    rows = []
+    for key, g in with_endpoints(runs).groupby([*CELL, "variant"], sort=False):
+        n, k_c, k_b = len(g), int(g.collided.sum()), int(g.breach.sum())
+        hit = g[g.collided]
+        has = "collision_depth_m" in g and not g.collision_depth_m.isna().any()
+        depth = (-hit.min_distance_m).clip(lower=0.0)
+        rows.append(dict(zip([*CELL, "variant"], key, strict=True)) | {
+            "movements": n, "collisions": k_c, "collision_rate": k_c / n,
+            **dict(zip(("collision_ci_low", "collision_ci_high"), clopper_pearson(k_c, n), strict=True)),
+            "breaches": k_b, "breach_rate": k_b / n,
+            **dict(zip(("breach_ci_low", "breach_ci_high"), clopper_pearson(k_b, n), strict=True)),
+            "depth_median_m": float(depth.median()) if k_c else 0.0, "depth_max_m": float(depth.max()) if k_c else 0.0,
+            "contact_time_median_s": (float(hit.contact_time_s.median()) if k_c else 0.0) if has else math.nan,
+            "contact_exit_max_s": float(g.contact_exit_s.max()) if has else math.nan,
+            "ended_in_contact": int(g.ended_in_contact.astype(bool).sum()) if has else math.nan})
+    return pd.DataFrame(rows, columns=RATE_COLUMNS)
+
+
+def rates_table(table: pd.DataFrame) -> Table:
+    """The rates with their intervals, and the depth, in Markdown / LaTeX."""
+    out = Table([*CELL, "variant", "collisions [95 % CI]", "breaches [95 % CI]", "depth median / max [mm]",
+                 "time in contact, median [s]", "time to leave, max [s]", "ended in contact"],
+                title="Rates per cell and variant: exact Clopper-Pearson 95 % intervals; the collision depth over "
+                      "the colliding runs; time in contact over the colliding runs; the longest time to leave "
+                      "contact (a run that ends in contact counts to its end)")
+    for r in table.itertuples(index=False):
+        depth = f"{1e3 * r.depth_median_m:.1f} / {1e3 * r.depth_max_m:.1f}" if r.collisions else "-"
+        ended = "" if math.isnan(r.ended_in_contact) else str(int(r.ended_in_contact))
+        out.add(r.scene, int(r.N), f"{r.eps_ub_m:g}", r.variant, rate_text(r.collisions, r.movements),
+                rate_text(r.breaches, r.movements), depth, number(r.contact_time_median_s),
+                number(r.contact_exit_max_s), ended)
+    return out
+
+
 def main_table(tests: pd.DataFrame, runs: pd.DataFrame) -> Table:
     """The factorial's main table: per cell and variant, collisions and breaches (variant :
     reference, McNemar p after Holm), and for the closest approach and the smoothness and tracking
     metrics the median paired difference with better/worse counts (* where Holm's p < 0.05)."""
     counts = _counts(runs)
-    shown = ["d_ob_m", "t_ob_pct", "f_ps_rad", "f_vs_rad_s2", "f_vt_rad_s", "qp_failure_episodes"]  # d_ob: lower = closer
+    shown = ["d_ob_m", UNBREACHED, "t_ob_pct", "f_ps_rad", "f_vs_rad_s2", "f_vt_rad_s", "qp_failure_episodes",
+             *(e for e in SAFETY_CONTINUOUS if e in set(tests.endpoint))]  # d_ob: lower = closer
     table = Table([*CELL, "variant vs ref", "collisions", "breaches",
                    *[f"{e} median diff (b/w)" for e in shown]],
                   title="Paired factorial: each variant against the reference in its cell (counts variant : "
-                        "reference, p by exact McNemar; differences variant - reference, b/w = movements better / "
-                        "worse in the metric's direction, d_ob lower = closer = less conservative; Holm over all "
+                        "reference with the variant's exact 95 % interval (factorial_rates.md: every rate's), p "
+                        "by exact McNemar; differences variant - reference, b/w = movements better / "
+                        "worse in the metric's direction, d_ob lower = closer = less conservative, "
+                        "d_ob_unbreached_m on the pairs where neither run breached its margin; Holm over all "
                         "cells per endpoint; * p < 0.05)")
     by = tests.set_index([*CELL, "variant", "endpoint"])
     for (scene, n, eps, variant), rows in tests.groupby([*CELL, "variant"], sort=False):
@@ -108,9 +182,13 @@ def main_table(tests: pd.DataFrame, runs: pd.DataFrame) -> Table:
         for e, col in (("collided", "collisions"), ("breach", "breaches")):
             r = by.loc[(*key, e)]
             star = "*" if r.p_holm < 0.05 else ""
-            cells.append(f"{counts.loc[key, col]} : {counts.loc[(scene, n, eps, ref), col]} "
-                         f"(p {number(r.p_holm)}){star}")
+            low, high = clopper_pearson(int(counts.loc[key, col]), int(counts.loc[key, "movements"]))
+            cells.append(f"{counts.loc[key, col]} [{100 * low:.0f}-{100 * high:.0f} %] : "
+                         f"{counts.loc[(scene, n, eps, ref), col]} (p {number(r.p_holm)}){star}")
         for e in shown:
+            if (*key, e) not in by.index:
+                cells.append("")
+                continue
             r = by.loc[(*key, e)]
             star = "*" if r.p_holm < 0.05 else ""
             cells.append(f"{number(r.median_diff)} ({int(r.better)}/{int(r.worse)}){star}")
@@ -119,6 +197,7 @@ def main_table(tests: pd.DataFrame, runs: pd.DataFrame) -> Table:
 
 
 FIGURE_ENDPOINTS = {"collided": "collision rate", "breach": "margin-breach rate", "breach_depth_m": "breach depth [m]",
+                    "collision_depth_m": "collision depth [m]", "contact_exit_s": "time to leave contact [s]",
                     "qp_failure_episodes": "QP-failure episodes", "min_distance_m": "closest approach [m]",
                     **{m: f"{REGISTRY[m].symbol} [{REGISTRY[m].unit}]" for m in METRICS},
                     "point_switches": "point switches [steps]"}
@@ -154,13 +233,19 @@ def endpoint_figure(runs: pd.DataFrame, endpoint: str, path: Path) -> None:
 
 def write_factorial_report(out_dir: Path, runs: pd.DataFrame, reference: str,
                            versus: dict[str, str] | None = None) -> pd.DataFrame:
-    """factorial.csv (every comparison), factorial.md/tex (the main table), and one figure per
-    endpoint (factorial_<endpoint>.png)."""
+    """factorial.csv (every comparison), factorial.md/tex (the main table), factorial_rates.csv|md
+    (rates with exact intervals, collision depth) and one figure per endpoint
+    (factorial_<endpoint>.png)."""
     tests = factorial_tests(runs, reference, versus)
     write_atomic(out_dir / "factorial.csv", tests.to_csv(index=False, float_format="%.6g"))
     table = main_table(tests, runs)
     write_atomic(out_dir / "factorial.md", table.markdown())
     write_atomic(out_dir / "factorial.tex", table.latex())
+    rate_frame = rates(runs)
+    write_atomic(out_dir / "factorial_rates.csv", rate_frame.to_csv(index=False, float_format="%.6g"))
+    write_atomic(out_dir / "factorial_rates.md", rates_table(rate_frame).markdown())
+    recorded = with_endpoints(runs)
     for endpoint in FIGURE_ENDPOINTS:
-        endpoint_figure(runs, endpoint, out_dir / f"factorial_{endpoint}.png")
+        if endpoint in recorded and not recorded[endpoint].isna().all():  # older checkpoints lack the safety endpoints
+            endpoint_figure(runs, endpoint, out_dir / f"factorial_{endpoint}.png")
     return tests

@@ -117,6 +117,8 @@ def _cells(table: pd.DataFrame) -> list[list[str]]:
         cells = []
         for c in table.columns:
             txt = _fmt(values[c], str(row), c)
+            if c == "collisions" and txt and "movements" in table.columns and not math.isnan(values["movements"]):
+                txt = rate_text(int(values[c]), int(values["movements"]))  # a count never without its interval
             cells.append(f"({txt})" if str(row).endswith("sd") and txt else txt)
         rows.append([str(row), *cells])
     return rows
@@ -138,6 +140,32 @@ def table_markdown(table: pd.DataFrame, title: str = "Table III (simulation)") -
 def table_latex(table: pd.DataFrame, caption: str = "Mean performance metric values (standard deviation in brackets).") -> str:
     return Table(["", *table.columns], _cells(table), caption=caption,
                  latex_header=["", *[_header(c, True) for c in table.columns]]).latex()
+
+
+# --------------------------------------------------------------------------- rates
+
+RATE_LEVEL = 0.95  # of the exact intervals on event rates
+
+
+def clopper_pearson(k: int, n: int, level: float = RATE_LEVEL) -> tuple[float, float]:
+    """The exact (Clopper-Pearson) two-sided interval of a binomial rate with ``k`` events in ``n``
+    trials: beta quantiles, so 0 of 60 gives [0, 0.0596] at 95 %. NaN for n = 0."""
+    if n <= 0:
+        return math.nan, math.nan
+    if not 0 <= k <= n:
+        raise ValueError(f"clopper_pearson: k = {k} events in n = {n} trials")
+    alpha = 1.0 - level
+    low = 0.0 if k == 0 else float(stats.beta.ppf(alpha / 2, k, n - k + 1))
+    high = 1.0 if k == n else float(stats.beta.ppf(1 - alpha / 2, k + 1, n - k))
+    return low, high
+
+
+def rate_text(k: int, n: int, level: float = RATE_LEVEL) -> str:
+    """``k/n [low-high %]``: an event count never without its exact interval."""
+    low, high = clopper_pearson(k, n, level)
+    if math.isnan(low):
+        return f"{k}/{n}"
+    return f"{k}/{n} [{100 * low:.1f}-{100 * high:.1f} %]"
 
 
 # --------------------------------------------------------------------------- paired tests
@@ -246,14 +274,104 @@ def paired_tests(metrics: pd.DataFrame, reference: str = REFERENCE, alpha: float
         collided = binary_difference(joined["collided"].to_numpy(), joined["collided_ref"].to_numpy())
         rows.append({"controller": c, "reference": reference, "metric": "collided", **collided, "p_holm": math.nan,
                      "verdict": verdict(collided, collided["p_value"], alpha)})
+        rows += safety_tests(joined, c, reference, alpha)
     return pd.DataFrame(rows, columns=PAIRED_COLUMNS)
+
+
+BREACH_TOL_M = 1e-4  # a margin breach is the minimum distance below d_lb by more than this
+# The safety family (Holm among themselves, apart from the six metrics): closeness without reward
+# for penetration, then the contact endpoints; lower is better for each.
+UNBREACHED = "d_ob_unbreached_m"
+SAFETY_ENDPOINTS = ("collision_depth_m", "contact_time_s", "contact_exit_s")
+
+
+def breached(frame: pd.DataFrame, suffix: str = "") -> np.ndarray:
+    """Per run: the minimum distance below its margin ``d_lb_m`` by more than :data:`BREACH_TOL_M`
+    (a run without a margin, or a frame without the column: below zero, a collision)."""
+    d_min = frame[f"min_distance_m{suffix}"].to_numpy(float)
+    d_lb = frame[f"d_lb_m{suffix}"].to_numpy(float) if f"d_lb_m{suffix}" in frame else np.zeros(len(frame))
+    return d_min < np.where(np.isnan(d_lb), 0.0, d_lb) - BREACH_TOL_M
+
+
+def safety_tests(joined: pd.DataFrame, controller: str, reference: str, alpha: float = ALPHA) -> list[dict[str, Any]]:
+    """Rows of a paired comparison (``joined``: the controller's runs, the reference's with the
+    suffix ``_ref``) that never reward penetration: margin breaches by exact McNemar (where both
+    have a margin), d_ob on the pairs in which neither run breached (:data:`UNBREACHED`) and, where
+    recorded, the collision depth and the contact times (Wilcoxon), Holm over those."""
+    if "collision_depth_m" not in joined:  # runs recorded before the safety endpoints: none
+        return []
+    head: dict[str, Any] = {"controller": controller, "reference": reference}
+    rows: list[dict[str, Any]] = []
+    hit, hit_ref = breached(joined), breached(joined, "_ref")
+    if "d_lb_m" in joined and joined[["d_lb_m", "d_lb_m_ref"]].notna().all(axis=None):
+        b = binary_difference(hit, hit_ref)
+        rows.append(head | {"metric": "breach", **b, "p_holm": math.nan, "verdict": verdict(b, b["p_value"], alpha)})
+    clean = joined[~hit & ~hit_ref]
+    family: list[dict[str, Any]] = [head | {"metric": UNBREACHED, **paired_difference(clean.d_ob_m.to_numpy(), clean.d_ob_m_ref.to_numpy(),
+                                                                 False)}]
+    family += [head | {"metric": e, **paired_difference(joined[e].to_numpy(float), joined[f"{e}_ref"].to_numpy(float),
+                                                        False)}
+               for e in SAFETY_ENDPOINTS if not joined[[e, f"{e}_ref"]].isna().any(axis=None)]
+    for row, p_adj in zip(family, holm([r["p_value"] for r in family]), strict=True):
+        row["p_holm"], row["verdict"] = p_adj, verdict(row, p_adj, alpha)
+    return rows + family
+
+
+SAFETY_COLUMNS = ["controller", "movements", "collisions", "collision_rate", "collision_ci_low", "collision_ci_high",
+                  "breaches", "breach_rate", "breach_ci_low", "breach_ci_high", "depth_median_m", "depth_max_m",
+                  "contact_time_median_s", "contact_exit_max_s", "ended_in_contact", "clearance_mean_m"]
+
+
+def safety_summary(metrics: pd.DataFrame) -> pd.DataFrame:
+    """Per controller: collision and breach rates with exact 95 % intervals (breaches blank for
+    a controller without a margin), the collision depth over the colliding runs (median, max),
+    their median time in contact, the longest time to leave contact, the runs that ended in
+    contact and the mean clipped clearance (NaN where the runs did not record them)."""
+    rows = []
+    for c in controller_order(set(metrics.controller.astype(str))):
+        g = metrics[metrics.controller == c]
+        n, k_c = len(g), int(g.collided.sum())
+        hit = g[g.collided.astype(bool)]
+        depth = (-hit.min_distance_m).clip(lower=0.0)
+        has_margin = "d_lb_m" in g and g.d_lb_m.notna().all()
+        k_b = int(breached(g).sum()) if has_margin else None
+        has = "collision_depth_m" in g and g.collision_depth_m.notna().all()
+        b_low, b_high = clopper_pearson(k_b, n) if k_b is not None else (math.nan, math.nan)
+        rows.append({"controller": c, "movements": n, "collisions": k_c, "collision_rate": k_c / n,
+                     **dict(zip(("collision_ci_low", "collision_ci_high"), clopper_pearson(k_c, n), strict=True)),
+                     "breaches": math.nan if k_b is None else k_b, "breach_rate": math.nan if k_b is None else k_b / n,
+                     "breach_ci_low": b_low, "breach_ci_high": b_high,
+                     "depth_median_m": float(depth.median()) if k_c else 0.0,
+                     "depth_max_m": float(depth.max()) if k_c else 0.0,
+                     "contact_time_median_s": (float(hit.contact_time_s.median()) if k_c else 0.0) if has else math.nan,
+                     "contact_exit_max_s": float(g.contact_exit_s.max()) if has else math.nan,
+                     "ended_in_contact": int(g.ended_in_contact.astype(bool).sum()) if has else math.nan,
+                     "clearance_mean_m": float(g.clearance_m.mean()) if has else math.nan})
+    return pd.DataFrame(rows, columns=SAFETY_COLUMNS)
+
+
+def safety_markdown(summary: pd.DataFrame, title: str = "Safety") -> str:
+    """The rates with their exact intervals, and the depth: "0 collisions" never without its interval."""
+    table = Table(["controller", "collisions [95 % CI]", "margin breaches [95 % CI]", "depth median / max [mm]",
+                   "time in contact, median [s]", "time to leave, max [s]", "ended in contact", "clearance mean [m]"],
+                  title=f"{title}: rates with exact Clopper-Pearson 95 % intervals; the depth and the time in "
+                        "contact over the colliding runs; the longest time to leave contact (a run that ends in "
+                        "contact counts to its end); the closest approach clipped at zero")
+    for r in summary.itertuples(index=False):
+        breaches = "" if math.isnan(r.breaches) else rate_text(int(r.breaches), r.movements)
+        depth = f"{1e3 * r.depth_median_m:.1f} / {1e3 * r.depth_max_m:.1f}" if r.collisions else "-"
+        ended = "" if math.isnan(r.ended_in_contact) else str(int(r.ended_in_contact))
+        table.add(_label(r.controller), rate_text(r.collisions, r.movements), breaches, depth,
+                  number(r.contact_time_median_s), number(r.contact_exit_max_s), ended, number(r.clearance_mean_m))
+    return table.markdown()
 
 
 def _paired_table(paired: pd.DataFrame, title: str) -> Table:
     table = Table(["controller vs reference", "metric", "pairs", "better / worse / tied", "mean diff [95 % CI]",
                    "median diff", "rank-biserial", "p (Wilcoxon / McNemar)", "p (Holm)", "verdict"], title=title,
                   caption="Paired comparisons: Wilcoxon signed-rank, two-sided, Holm-adjusted over the six metrics; "
-                          "collisions by exact McNemar.")
+                          "collisions and breaches by exact McNemar; the safety rows (d_ob on the pairs where "
+                          "neither run breached, collision depth, contact times) Holm-adjusted among themselves.")
     for _, r in paired.iterrows():
         metric = REGISTRY.get(str(r.metric))
         unit = f" [{metric.unit}]" if metric else ""
