@@ -307,8 +307,8 @@ def safety_tests(joined: pd.DataFrame, controller: str, reference: str, alpha: f
         b = binary_difference(hit, hit_ref)
         rows.append(head | {"metric": "breach", **b, "p_holm": math.nan, "verdict": verdict(b, b["p_value"], alpha)})
     clean = joined[~hit & ~hit_ref]
-    family: list[dict[str, Any]] = [head | {"metric": UNBREACHED, **paired_difference(clean.d_ob_m.to_numpy(), clean.d_ob_m_ref.to_numpy(),
-                                                                 False)}]
+    closeness = paired_difference(clean.d_ob_m.to_numpy(), clean.d_ob_m_ref.to_numpy(), False)
+    family: list[dict[str, Any]] = [head | {"metric": UNBREACHED, **closeness}]
     family += [head | {"metric": e, **paired_difference(joined[e].to_numpy(float), joined[f"{e}_ref"].to_numpy(float),
                                                         False)}
                for e in SAFETY_ENDPOINTS if not joined[[e, f"{e}_ref"]].isna().any(axis=None)]
