@@ -46,6 +46,7 @@ from igtbench.model.limits import MAX_ABLATION_RUNS, at_most
 from igtbench.model.world import load_world
 from igtbench.report.tables import Table
 from igtbench.sim.movements import MovementSettings, generate_movements
+from igtbench.sim.plant import PlantConfig, offset_world
 from igtbench.sim.simulator import source_from_json
 
 DEFAULT_ABLATION = EXPERIMENTS_DIR / "ablation.yaml"
@@ -71,6 +72,7 @@ class Variant(StrictModel):
     params: dict[str, Any] = Field(default_factory=dict)  # ControllerParams keys beyond N, S, eps_ub
     N: list[int] | None = Field(None, min_length=1, description="run only at these of the config's horizons (a slice)")
     versus: str | None = Field(None, description="the variant this one is tested against (default: the reference)")
+    plant: PlantConfig | None = Field(None, description="a plant the controller does not know (default: the exact one)")
 
     def runs_at(self, horizon: int) -> bool:
         return self.N is None or horizon in self.N
@@ -238,7 +240,11 @@ def _scene_paths(cfg: AblationConfig, base: Path, check: bool = True) -> dict[st
         if check:
             margins = {f"variant {v} at eps_ub = {eps:g}, N = {n}": margin_of(cfg.params_of(cfg.variants[v], eps, n))
                        for v, n, eps in cfg.cells()}
-            check_start_outside_margins(load_world(robot, scenario), margins, f"ablate: scene {name}")
+            world = load_world(robot, scenario)
+            check_start_outside_margins(world, margins, f"ablate: scene {name}")
+            for v in cfg.variants.values():  # the true obstacles of a pose error must be clear of the start too
+                if v.plant is not None and any(v.plant.obstacle_offset_m):
+                    offset_world(world, v.plant.obstacle_offset_m)
         out[name] = (robot, scenario)
     return out
 
@@ -247,7 +253,11 @@ def _spec(cfg: AblationConfig, base: Path, movements: list[dict[str, Any]], d_mi
     """What determines the numbers: the config (scene paths as it gives them, relative to it), the
     content digests of the scene files, the movements."""
     digests = {name: [config_digest(base / s.robot), config_digest(base / s.scenario)] for name, s in cfg.scenes.items()}
-    return with_plugins({"config": cfg.model_dump(exclude={"quick"}), "scenes_sha256": digests, "movements": movements,
+    config = cfg.model_dump(exclude={"quick"})
+    for v in config["variants"].values():  # a config without plants has the spec it had before they existed
+        if v.get("plant") is None:
+            v.pop("plant", None)
+    return with_plugins({"config": config, "scenes_sha256": digests, "movements": movements,
                          "d_min_m": d_min_m})
 
 
@@ -303,7 +313,8 @@ def run_ablation(
                 tag = {k: key[k] for k in ("scene", "variant", "N", "eps_ub", "movement")} | {
                     "d_lb": params.distance_lower_bound}
                 tasks.append(RunTask(key["controller"], params, source_from_json(movements[key["movement"]]), robot,
-                                     scenario, d_min_m, point_models={}, tag=tag))
+                                     scenario, d_min_m, point_models={}, tag=tag,
+                                     plant=cfg.variants[key["variant"]].plant))
 
         def record(result: RunRecord) -> None:
             rec = result.to_json() | result.tag

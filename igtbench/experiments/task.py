@@ -35,19 +35,20 @@ class RunTask:
     point_models: dict[str, Any] | None = None
     tag: dict[str, Any] = field(default_factory=dict)  # caller's bookkeeping, returned as is
     plugins: tuple[str, ...] = field(default_factory=plugin_files)  # plug-in files to load first
+    plant: Any = None  # a PlantConfig the controller does not know (igtbench.sim.plant); None: the exact plant
 
     def __reduce__(self) -> tuple[Any, tuple[Any, ...]]:
         # The parameters may be a plug-in's model: pickle them apart, so that a worker loads the
         # plug-ins before it unpickles them.
         fields = (self.controller, self.params, self.source, self.robot, self.scenario, self.d_min_m,
-                  self.point_models, self.tag)
+                  self.point_models, self.tag, self.plant)
         return _rebuild_task, (self.plugins, pickle.dumps(fields))
 
 
 def _rebuild_task(plugins: tuple[str, ...], fields: bytes) -> RunTask:
     load_plugins(plugins)
-    controller, params, source, robot, scenario, d_min_m, point_models, tag = pickle.loads(fields)
-    return RunTask(controller, params, source, robot, scenario, d_min_m, point_models, tag, plugins)
+    controller, params, source, robot, scenario, d_min_m, point_models, tag, plant = pickle.loads(fields)
+    return RunTask(controller, params, source, robot, scenario, d_min_m, point_models, tag, plugins, plant)
 
 
 @dataclass
@@ -117,6 +118,19 @@ def _point_model(name: str, params: Any, horizon: int, task: RunTask, world: Any
     return _cached(key, lambda: PointModel.build(points, world, p))
 
 
+def _true_world(task: RunTask, world: Any) -> Any:
+    """The world the plant lives in: the controller's, or its obstacles moved by the plant's pose error."""
+    offset = tuple(task.plant.obstacle_offset_m)
+    if not any(offset):
+        return world
+    from igtbench.sim.plant import offset_world
+
+    key = f"world|{task.robot}|{task.scenario}|offset {offset}"
+    if key not in _CACHE:
+        _CACHE[key] = offset_world(world, offset)
+    return _CACHE[key]
+
+
 def run_task(task: RunTask) -> RunRecord:
     """Simulate one task; return its :class:`RunRecord`."""
     from igtbench.control.qp import quiet_stdout
@@ -128,7 +142,12 @@ def run_task(task: RunTask) -> RunRecord:
     ctrl = _controller(task.controller, task.params, task, world)
     source = task.source.source(world.robot, ctrl.ts_s)
     with quiet_stdout():  # qpOASES prints every infeasible QP to stdout, whatever its print level
-        traj = simulate(world, ctrl, source)
+        if task.plant is None or task.plant.exact:
+            traj = simulate(world, ctrl, source)
+        else:
+            from igtbench.sim.plant import simulate_with_plant
+
+            traj = simulate_with_plant(_true_world(task, world), ctrl, source, task.plant)
     record = RunRecord(task.controller, source.index, trajectory_metrics(traj, task.d_min_m), tag=task.tag)
     outcome = source.outcome()
     if outcome is not None:
