@@ -39,6 +39,7 @@ from igtbench.experiments.evaluation import (
 from igtbench.experiments.margins import StartClearance, check_start_outside_margins, start_clearance
 from igtbench.experiments.metrics import METRICS, REGISTRY, load_metrics_config
 from igtbench.experiments.parallel import Runner
+from igtbench.experiments.stats import rate_text
 from igtbench.experiments.study import (
     STUDY,
     load_results,
@@ -286,7 +287,9 @@ def comparison_markdown(table: pd.DataFrame, reference: dict[str, Any], rows: st
         label = entry(c).label
         switches = f"{table.loc[f'{label} mean', 'point_switches']:.1f}" if "point_switches" in table.columns else ""
         out.add(f"{label}, ours", *[f"{sci(table.loc[f'{label} mean', m])} ({sci(table.loc[f'{label} sd', m])})"
-                                    for m in METRICS], int(table.loc[f"{label} mean", "collisions"]), switches)
+                                    for m in METRICS],
+                rate_text(int(table.loc[f"{label} mean", "collisions"]), int(table.loc[f"{label} mean", "movements"])),
+                switches)
         out.add(f"{label}, paper", *[f"{sci(ref[c]['mean'][m])} ({sci(ref[c]['sd'][m])})" if m in ref[c]["mean"] else ""
                                      for m in METRICS], "", "")
     return out.markdown()

@@ -37,7 +37,7 @@ from igtbench.experiments.margins import check_start_outside_margins
 from igtbench.experiments.metrics import EXTRA, METRICS
 from igtbench.experiments.parallel import Runner
 from igtbench.experiments.prediction import prediction_error_frame
-from igtbench.experiments.stats import controller_order
+from igtbench.experiments.stats import controller_order, rate_text
 from igtbench.folder import RunFolder, Stage, stage_of
 from igtbench.io import write_atomic
 from igtbench.model.world import World
@@ -105,11 +105,11 @@ def collision_summary(trials: pd.DataFrame) -> pd.DataFrame:
 
 
 def collision_markdown(summary: pd.DataFrame, reference: dict[str, float] | None = None) -> str:
-    table = Table(["controller", "trials", "collisions", "collisions [%]", "paper [%]", "reached [%]",
+    table = Table(["controller", "trials", "collisions [95 % CI]", "collisions [%]", "paper [%]", "reached [%]",
                    "median time to target [s]"])
     for _, r in summary.iterrows():
         paper = f"{reference[r.controller]:.1f}" if reference and r.controller in reference else ""
-        table.add(r.controller, int(r.trials), int(r.collisions), f"{r.collisions_pct:.1f}", paper,
+        table.add(r.controller, int(r.trials), rate_text(int(r.collisions), int(r.trials)), f"{r.collisions_pct:.1f}", paper,
                   f"{r.reached_pct:.1f}", "" if math.isnan(r.median_time_to_target_s) else f"{r.median_time_to_target_s:.1f}")
     return table.markdown()
 
