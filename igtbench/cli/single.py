@@ -135,6 +135,35 @@ def movements_cmd(
     )
 
 
+# --------------------------------------------------------------------------- scenes
+
+
+@app.command("scenes")
+def scenes_cmd(
+    family: Path = typer.Option(..., "--family", help="Family file (experiments/families/paper.yaml, clinical.yaml)."),
+    out: Path = typer.Option(..., "--out", help="Folder to write the scenario files into."),
+    count: int = typer.Option(10, "--count", help="Number of scenes."),
+    seed: int = typer.Option(0, "--seed", help="Seed (scene i: SeedSequence(seed).spawn(count)[i])."),
+    force: bool = typer.Option(False, "--force", help="Write into a folder that already holds files."),
+) -> None:
+    """Draw scenes from a family around its base scene, each starting outside every margin."""
+    from igtbench.model.families import write_family
+
+    if not 1 <= count <= 10_000:
+        raise ConfigError(f"--count: must be in [1, 10000], got {count}")
+    if not 0 <= seed <= 2**32 - 1:
+        raise ConfigError(f"--seed: must be in [0, 2^32 - 1], got {seed}")
+    if not family.is_file():
+        raise ConfigError(f"--family: {family}: file not found")
+    if out.exists() and (not out.is_dir() or (any(out.iterdir()) and not force)):
+        raise ConfigError(f"--out: {out} is not an empty folder (--force writes into it)")
+    scenes = write_family(out, family, count, seed)
+    d = np.array([s.start_clearance_m for s in scenes])
+    console.print(f"wrote {count} scenes to {out}/ (scenes.csv, family.yaml, manifest.json); start clearance "
+                  f"min {d.min():.3f} m, median {np.median(d):.3f} m; redrawn {sum(s.tries - 1 for s in scenes)} times",
+                  markup=False, soft_wrap=True)
+
+
 # --------------------------------------------------------------------------- simulate
 
 
