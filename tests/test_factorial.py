@@ -139,3 +139,19 @@ def test_the_shipped_factorial_runs_the_failure_policy_on_its_slice_only():
     assert p.cfg.versus() == {"link_current_future_brake": "link_current_future"}
     assert {len(m["segments_rad_s"]) for m in p.movements} == {4}
     assert {m["segment_duration_s"] for m in p.movements} == {4.0}
+
+
+def test_the_calibration_figures_are_data_and_name_the_chosen_movements():
+    """experiments/paper_calibration.csv holds the calibration of the movements; its chosen row
+    is the pipeline's movement settings."""
+    from igtbench.defaults import EXPERIMENTS_DIR
+    from igtbench.model.config import read_config
+
+    table = pd.read_csv(EXPERIMENTS_DIR / "paper_calibration.csv")
+    chosen = table[table.chosen]
+    assert len(chosen) == 1
+    mv = read_config(EXPERIMENTS_DIR / "paper.yaml")["movements"]
+    row = chosen.iloc[0]
+    assert (row.segments, row.segment_duration_s, row.speed_max_rad_s) == (
+        mv["segments"], mv["segment_duration_s"], mv["speed_max_rad_s"])
+    assert (row.new_t_ob_pct, row.baseline_d_ob_m) == (39, 0.116)

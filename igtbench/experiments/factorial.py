@@ -164,6 +164,7 @@ def main_table(tests: pd.DataFrame, runs: pd.DataFrame) -> Table:
     reference, McNemar p after Holm), and for the closest approach and the smoothness and tracking
     metrics the median paired difference with better/worse counts (* where Holm's p < 0.05)."""
     counts = _counts(runs)
+    family_size = int(tests.groupby("endpoint").size().max()) if len(tests) else 0
     shown = ["d_ob_m", UNBREACHED, "t_ob_pct", "f_ps_rad", "f_vs_rad_s2", "f_vt_rad_s", "qp_failure_episodes",
              *(e for e in SAFETY_CONTINUOUS if e in set(tests.endpoint))]  # d_ob: lower = closer
     table = Table([*CELL, "variant vs ref", "collisions", "breaches",
@@ -172,8 +173,8 @@ def main_table(tests: pd.DataFrame, runs: pd.DataFrame) -> Table:
                         "reference with the variant's exact 95 % interval (factorial_rates.md: every rate's), p "
                         "by exact McNemar; differences variant - reference, b/w = movements better / "
                         "worse in the metric's direction, d_ob lower = closer = less conservative, "
-                        "d_ob_unbreached_m on the pairs where neither run breached its margin; Holm over all "
-                        "cells per endpoint; * p < 0.05)")
+                        "d_ob_unbreached_m on the pairs where neither run breached its margin; Holm per endpoint "
+                        f"over its {family_size} cell x variant comparisons; * p < 0.05)")
     by = tests.set_index([*CELL, "variant", "endpoint"])
     for (scene, n, eps, variant), rows in tests.groupby([*CELL, "variant"], sort=False):
         key = (scene, n, eps, variant)

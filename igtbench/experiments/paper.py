@@ -561,7 +561,7 @@ and Predicted Closest Points* (kept in `experiments/paper_reference.yaml`).
 Scene `{challenge['scene']}` (detector at a source-image distance of {challenge['sid_m']:.3f} m). The robot
 starts {run.clearance.describe()} from an obstacle: outside every margin tried (every stage refuses a
 margin d_lb above it). Movements: {mv.segments} joystick steps of {mv.segment_duration_s:g} s, each
-component uniform in +-{mv.speed_max_rad_s:g} rad/s (the calibration is in `experiments/paper.yaml`).
+component uniform in +-{mv.speed_max_rad_s:g} rad/s (the calibration is in `experiments/paper_calibration.csv`).
 Under ideal tracking without avoidance, {100 * challenge['challenge_rate']:.0f} % of the evaluation movements
 hit an obstacle (the challenge rate), and {100 * challenge['near_share']:.0f} % of their samples lie within 2.5 cm
 of one (or in it).

@@ -10,7 +10,7 @@
 scene: {robot: ../configs/robot/carm.yaml, scenario: ../configs/scenario/paper.yaml}
 # Calibration of the movements on that scene, with the paper's Table II parameters, 16 movements
 # (seed 1), the t_ob of the new controller against the paper's 43 % and the baseline's d_ob
-# against its 0.13 m:
+# against its 0.13 m (the same figures in experiments/paper_calibration.csv):
 #   4 x 2.5 s, +-0.25 rad/s (the default): new t_ob 16 %, baseline d_ob 0.118 m
 #   4 x 2.5 s, +-0.50 rad/s:               new t_ob 20 %, baseline d_ob 0.111 m
 #   4 x 4.0 s, +-0.20 rad/s:               new t_ob 33 %, baseline d_ob 0.118 m
