@@ -20,7 +20,7 @@ smoothness metrics score those) and the achieved detector velocity ``J(q_k) (q_{
 
 from __future__ import annotations
 
-from typing import Annotated
+from typing import Annotated, Any
 
 import numpy as np
 from pydantic import Field
@@ -115,8 +115,14 @@ def simulate_with_plant(world: World, controller: Controller, movement: InputSou
         step = controller.step(state.measure(q), xd, u_last, u_last2)
         poses = state.advance(q, step.u, ts, fractions)
         q_next = poses[-1].copy()
-        recorder.add(t, q, xd, _sample(step, q_next, world.distances.min_distances_at(poses), recorder.d_true[-1],
-                                       substeps))
+        sample: Any = _sample(step, q_next, world.distances.min_distances_at(poses), recorder.d_true[-1], substeps)
+        self_pairs = getattr(world, "self_collision", None)  # a robot that can hit itself: its pairs too
+        if self_pairs is not None:
+            d_self = self_pairs.min_distances_at(poses)
+            kept: Any = recorder
+            sample.self_interval_min_m = float(min(d_self.min(), kept.d_self[-1]))
+            sample.self_distance_next_m = float(d_self[-1])
+        recorder.add(t, q, xd, sample)
         achieved.append(world.robot.jacobian(q) @ ((q_next - q) / ts))
         qs.append(q_next.copy())
         q = q_next
