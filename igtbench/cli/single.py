@@ -109,6 +109,7 @@ def movements_cmd(
     scenario: Path | None = ScenarioOpt,
 ) -> None:
     """Generate random step-input movements and report their challenge rate."""
+    from igtbench.experiments.stats import rate_text
     from igtbench.io import check_out_file
     from igtbench.model.world import load_world
     from igtbench.sim.movements import (
@@ -129,7 +130,8 @@ def movements_cmd(
     d = np.array([r.min_distance_m for r in runs])
     console.print(
         f"wrote {count} movements to {out}\nchallenge rate (ideal tracking without avoidance hits an obstacle): "
-        f"{100 * rate:.0f} % ({sum(r.collided for r in runs)}/{count}); samples within 2.5 cm of an obstacle "
+        f"{100 * rate:.0f} % ({rate_text(sum(r.collided for r in runs), count)}, exact 95 % interval); "
+        f"samples within 2.5 cm of an obstacle "
         f"(or in it): {100 * np.mean([r.near_share for r in runs]):.0f} %\nclosest approach: "
         f"min {d.min():.3f} m, median {np.median(d):.3f} m, max {d.max():.3f} m"
     )

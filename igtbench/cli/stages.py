@@ -272,10 +272,13 @@ def tune_cmd(
     setup = tuning.TuneSetup(controller, cfg, mcfg, movement_records(mset.movements),
                              str(robot) if robot else None, str(scenario) if scenario else None)
 
+    from igtbench.experiments.stats import rate_text
+
     def on_call(i: int, row: dict, replayed: bool) -> None:
         tag = "replayed" if replayed else f"{row['wall_time_s']:.0f} s"
         console.print(f"call {i + 1:>3}/{cfg.calls}  N={row['N']:>2}  S={row['S']:.3g}  eps_ub={row['eps_ub']:.3g}  "
-                      f"cost={row['cost']:.4f}  collisions={row['collisions']}  ({tag})", markup=False, soft_wrap=True)
+                      f"cost={row['cost']:.4f}  collisions={rate_text(int(row['collisions']), len(mset))}  ({tag})",
+                      markup=False, soft_wrap=True)
 
     with Runner(jobs, executor, scheduler) as runner:
         frame = tuning.tune(setup, out, resume, runner, on_call, seed=mset.seed, config={
