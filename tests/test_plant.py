@@ -124,3 +124,23 @@ def test_plant_config_is_validated() -> None:
         PlantConfig.model_validate({"lag": 0.1})
     with pytest.raises(ValidationError):
         PlantConfig.model_validate({"actuator_lag_s": -0.1})
+
+
+def test_an_evaluation_on_a_plant_names_it_in_its_spec_and_its_tasks() -> None:
+    """``evaluate --plant``: the plant is part of what determines the numbers (its spec, so a
+    resume with another plant is refused), and every run gets it; without one the spec is what
+    it was before plants existed."""
+    from igtbench.control.registry import load_params
+    from igtbench.experiments.evaluation import EvaluationSpec, evaluation_tasks
+
+    movement = Movement(0, np.zeros((1, 3)), 1.0).to_json()
+    params = {c: load_params(None, c).model_dump() for c in ("baseline", "predictive")}
+    exact = EvaluationSpec(None, None, [movement], params, 0.025)
+    assert "plant" not in exact.to_json() and all(t.plant is None for t in evaluation_tasks(exact))
+    lag = PlantConfig(actuator_lag_s=0.05)
+    spec = EvaluationSpec(None, None, [movement], params, 0.025, plant=lag.model_dump())
+    assert spec.to_json()["plant"]["actuator_lag_s"] == 0.05
+    assert [t.plant for t in evaluation_tasks(spec)] == [lag, lag]
+    import pickle
+
+    assert pickle.loads(pickle.dumps(evaluation_tasks(spec)[0])).plant == lag  # as a worker receives it

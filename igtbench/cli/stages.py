@@ -58,6 +58,8 @@ def evaluate_cmd(
     scheduler: str | None = SchedulerOpt,
     robot: Path | None = RobotOpt,
     scenario: Path | None = ScenarioOpt,
+    plant: Path | None = typer.Option(None, "--plant", help="A plant the controllers do not know (YAML: lag, delay, "
+                                      "encoder noise, obstacle-pose error; docs/tuning.md#plant-mismatch)."),
 ) -> None:
     """Run the controllers (default both of the paper) on the same movements; write metrics, Table III and Fig. 5."""
     import time
@@ -65,12 +67,15 @@ def evaluate_cmd(
     from igtbench.experiments import evaluation as ev
     from igtbench.experiments.metrics import load_metrics_config
     from igtbench.folder import check_out_dir
+    from igtbench.model.config import load_model
     from igtbench.model.world import load_world
     from igtbench.sim.movements import generate_movements, load_movements
+    from igtbench.sim.plant import PlantConfig
 
     check_movement_options(movements, count, seed)
     check_jobs(jobs, executor, scheduler)
     started = time.time()
+    plant_config = None if plant is None else load_model(PlantConfig, plant)
     mcfg = load_metrics_config(metrics_config)
     load_plugin_files(plugins)
     params = controller_params(controllers, params_files,
@@ -84,6 +89,7 @@ def evaluate_cmd(
         robot=str(robot) if robot else None, scenario=str(scenario) if scenario else None,
         movements=ev.movement_records(mset.movements),
         params={c: p.model_dump() for c, p in params.items()}, d_min_m=mcfg.d_min_m,
+        plant=None if plant_config is None else plant_config.model_dump(),
     )
     with progress("evaluate", len(params) * len(mset), 0 if force else ev.finished_runs(out)) as advance:
         def on_done(r: dict) -> None:
@@ -94,7 +100,8 @@ def evaluate_cmd(
                 "metrics": mcfg.model_dump(), "movements_file": str(movements) if movements else None,
                 "count": len(mset), "movement_settings": mset.settings.model_dump()})
     print((out / "table.md").read_text())
-    console.print(f"wrote {out}/ (metrics.csv, paired.csv/md/tex, table.csv/md/tex, prediction_error.csv/md/png, manifest.json) "
+    console.print(f"wrote {out}/ (metrics.csv, paired.csv/md/tex, safety.csv/md, table.csv/md/tex, prediction_error.csv/md/png, "
+                  "manifest.json) "
                   f"in {time.time() - started:.0f} s")
 
 

@@ -63,6 +63,7 @@ class EvaluationSpec:
     movements: list[dict[str, Any]]  # index, segments_rad_s, segment_duration_s
     params: dict[str, dict[str, Any]]  # controller -> ControllerParams dump
     d_min_m: float
+    plant: dict[str, Any] | None = None  # a PlantConfig dump (igtbench.sim.plant); None: the exact plant
 
     def margins(self) -> dict[str, float | None]:
         """Each controller's distance lower bound d_lb (None for one without a margin)."""
@@ -73,7 +74,14 @@ class EvaluationSpec:
         return with_plugins({"robot": self.robot, "scenario": self.scenario,
                              "robot_sha256": config_digest(self.robot or DEFAULT_ROBOT),
                              "scenario_sha256": config_digest(self.scenario or DEFAULT_SCENARIO),
-                             "movements": self.movements, "params": self.params, "d_min_m": self.d_min_m})
+                             "movements": self.movements, "params": self.params, "d_min_m": self.d_min_m}
+                            | ({} if self.plant is None else {"plant": self.plant}))
+
+    def plant_config(self) -> Any:
+        """The plant the runs use (None: the exact one)."""
+        from igtbench.sim.plant import PlantConfig
+
+        return None if self.plant is None else PlantConfig.model_validate(self.plant)
 
 
 def movement_records(movements: Iterable[Movement]) -> list[dict[str, Any]]:
@@ -87,8 +95,9 @@ def evaluation_tasks(spec: EvaluationSpec, skip: Callable[[str, int], bool] = la
     params = {c: entry(c).params_from(spec.params[c], f"evaluation spec: params of {c}") for c in order}
     sources = [source_from_json(m) for m in spec.movements]
     scored = {c: p for c, p in params.items() if entry(c).points is not None}
+    plant = spec.plant_config()
     return [RunTask(c, params[c], src, spec.robot, spec.scenario, spec.d_min_m,
-                    point_models={o: p for o, p in scored.items() if o != c} if c in scored else None)
+                    point_models={o: p for o, p in scored.items() if o != c} if c in scored else None, plant=plant)
             for src in sources for c in order if not skip(c, src.index)]
 
 
@@ -147,7 +156,13 @@ def run_evaluation(
     """The evaluation stage: prepare (or resume) ``out_dir``, run what is missing, write the
     report and the manifest (``config`` adds to the spec in it); return Table III."""
     started = time.time()
-    check_start_outside_margins(load_world(spec.robot, spec.scenario), spec.margins(), "evaluate")
+    world = load_world(spec.robot, spec.scenario)
+    check_start_outside_margins(world, spec.margins(), "evaluate")
+    plant = spec.plant_config()
+    if plant is not None and any(plant.obstacle_offset_m):  # the true obstacles must be clear of the start too
+        from igtbench.sim.plant import offset_world
+
+        offset_world(world, plant.obstacle_offset_m)
     with open_folder(out_dir, spec, force) as folder:
         resumed = folder.finished_runs()
         results = run_tasks(folder, spec, runner, on_done)
