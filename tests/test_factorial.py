@@ -155,3 +155,28 @@ def test_the_calibration_figures_are_data_and_name_the_chosen_movements():
     assert (row.segments, row.segment_duration_s, row.speed_max_rad_s) == (
         mv["segments"], mv["segment_duration_s"], mv["speed_max_rad_s"])
     assert (row.new_t_ob_pct, row.baseline_d_ob_m) == (39, 0.116)
+
+
+def test_plant_and_policy_designs_pair_each_variant_with_its_own_point_model():
+    """experiments/plant_mismatch.yaml and failure_policy.yaml: every mismatched plant or policy
+    is tested against the same point model on the exact plant holding its plan; a config without
+    plants has the spec it had before they existed (a resume of an older run still matches)."""
+    from igtbench.defaults import EXPERIMENTS_DIR
+    from igtbench.experiments.ablation import plan
+
+    assert all("plant" not in v for v in plan(EXPERIMENTS_DIR / "factorial.yaml", count=1, check=False)
+               .spec["config"]["variants"].values())
+    p = plan(EXPERIMENTS_DIR / "plant_mismatch.yaml", count=1)
+    plants = {name: v.plant for name, v in p.cfg.variants.items()}
+    assert plants["hull_current"] is None and plants["link_current_future"] is None
+    assert plants["link_current_future_pose"].obstacle_offset_m == (0.0, 0.0, 0.002)
+    assert p.cfg.eps_ub == [0.0013, 0.005, 0.025]
+    versus = p.cfg.versus()
+    for name in plants:
+        if name.startswith("link_current_future_"):
+            assert versus[name] == "link_current_future"
+        elif name.startswith("hull_current_"):
+            assert name not in versus  # against the reference, hull_current
+    policy = plan(EXPERIMENTS_DIR / "failure_policy.yaml", count=1)
+    assert {v.params.get("on_qp_failure") for v in policy.cfg.variants.values()} == {None, "brake", "recover"}
+    assert policy.cfg.horizons == [8, 16]
