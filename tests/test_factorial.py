@@ -180,3 +180,20 @@ def test_plant_and_policy_designs_pair_each_variant_with_its_own_point_model():
     policy = plan(EXPERIMENTS_DIR / "failure_policy.yaml", count=1)
     assert {v.params.get("on_qp_failure") for v in policy.cfg.variants.values()} == {None, "brake", "recover"}
     assert policy.cfg.horizons == [8, 16]
+
+
+def test_pooled_over_the_cells_of_a_scene(tmp_path: Path):
+    """Scene 'a': the reference collides in 8 of 24 pooled pairs (all at N = 4), the new variant
+    in none: rates 8/24 and 0/24 with their exact intervals, McNemar on 8 discordant pairs."""
+    from igtbench.experiments.factorial import pooled_tests
+
+    pooled = pooled_tests(_runs(), "ref").set_index(["scene", "endpoint"])
+    a = pooled.loc[("a", "collided")]
+    assert (a.cells, a.pairs, a.events, a.events_ref, a.better, a.worse) == (2, 24, 0, 8, 8, 0)
+    assert a.p_value == pytest.approx(2 * 0.5 ** 8) and a.verdict == "better"
+    assert a.ci_high == pytest.approx(1 - 0.025 ** (1 / 24)) and a.ci_low_ref == pytest.approx(beta.ppf(0.025, 8, 17))
+    b = pooled.loc[("b", "breach")]
+    assert (b.events, b.events_ref, b.p_value, b.verdict) == (0, 0, 1.0, "")
+    write_factorial_report(tmp_path, _runs(), "ref")
+    assert "| a | new vs ref | collided | 2 | 0/24 [0.0-14.2 %] | 8/24 [15.6-55.3 %] | 8 / 0 |" in (
+        tmp_path / "factorial_pooled.md").read_text()

@@ -232,10 +232,56 @@ def endpoint_figure(runs: pd.DataFrame, endpoint: str, path: Path) -> None:
     save(fig, path)
 
 
+POOLED_COLUMNS = ["scene", "variant", "reference", "endpoint", "cells", "pairs", "events", "events_ref", "rate",
+                  "ci_low", "ci_high", "rate_ref", "ci_low_ref", "ci_high_ref", "better", "worse", "p_value", "verdict"]
+
+
+def pooled_tests(runs: pd.DataFrame, reference: str, versus: dict[str, str] | None = None) -> pd.DataFrame:
+    """Per scene and variant, collisions and breaches pooled over the cells (N, eps_ub): the
+    rates of the variant and of its reference on the same movements, with exact 95 % intervals,
+    and exact McNemar on the discordant pairs of all those cells (each pair is its own stratum,
+    so pooling them is the paired test stratified by cell). One verdict per scene, variant and
+    endpoint, apart from the per-cell Holm families."""
+    runs = with_endpoints(runs)
+    versus = versus or {}
+    rows: list[dict[str, Any]] = []
+    for scene, frame in runs.groupby("scene", sort=False):
+        for variant in (v for v in dict.fromkeys(frame.variant) if v != reference):
+            against = versus.get(variant, reference)
+            mine, theirs = frame[frame.variant == variant], frame[frame.variant == against]
+            joined = mine.merge(theirs, on=["N", "eps_ub_m", "movement"], suffixes=("", "_ref"))
+            if joined.empty:
+                continue
+            cells = len(joined.groupby(["N", "eps_ub_m"]))
+            for e in BINARY:
+                b = binary_difference(joined[e].to_numpy(), joined[f"{e}_ref"].to_numpy())
+                n, k, k_ref = len(joined), int(joined[e].sum()), int(joined[f"{e}_ref"].sum())
+                lo, hi = clopper_pearson(k, n)
+                lo_ref, hi_ref = clopper_pearson(k_ref, n)
+                rows.append({"scene": scene, "variant": variant, "reference": against, "endpoint": e, "cells": cells,
+                             "pairs": n, "events": k, "events_ref": k_ref, "rate": k / n, "ci_low": lo, "ci_high": hi,
+                             "rate_ref": k_ref / n, "ci_low_ref": lo_ref, "ci_high_ref": hi_ref, "better": b["better"],
+                             "worse": b["worse"], "p_value": b["p_value"], "verdict": verdict(b, b["p_value"])})
+    return pd.DataFrame(rows, columns=POOLED_COLUMNS)
+
+
+def pooled_table(pooled: pd.DataFrame) -> Table:
+    out = Table(["scene", "variant vs ref", "endpoint", "cells", "variant [95 % CI]", "reference [95 % CI]",
+                 "only ref / only variant", "p (McNemar)", "verdict"],
+                title="Pooled over the cells of a scene: each variant's rate and its reference's on the same "
+                      "movements (exact Clopper-Pearson 95 % intervals), exact McNemar on the discordant pairs of "
+                      "all cells (stratified by pair, not Holm-adjusted)")
+    for r in pooled.itertuples(index=False):
+        out.add(r.scene, f"{r.variant} vs {r.reference}", r.endpoint, int(r.cells), rate_text(r.events, r.pairs),
+                rate_text(r.events_ref, r.pairs), f"{int(r.better)} / {int(r.worse)}", number(r.p_value), r.verdict)
+    return out
+
+
 def write_factorial_report(out_dir: Path, runs: pd.DataFrame, reference: str,
                            versus: dict[str, str] | None = None) -> pd.DataFrame:
     """factorial.csv (every comparison), factorial.md/tex (the main table), factorial_rates.csv|md
-    (rates with exact intervals, collision depth) and one figure per endpoint
+    (rates with exact intervals, collision depth), factorial_pooled.csv|md (per scene and variant,
+    collisions and breaches pooled over the cells) and one figure per endpoint
     (factorial_<endpoint>.png)."""
     tests = factorial_tests(runs, reference, versus)
     write_atomic(out_dir / "factorial.csv", tests.to_csv(index=False, float_format="%.6g"))
@@ -245,6 +291,9 @@ def write_factorial_report(out_dir: Path, runs: pd.DataFrame, reference: str,
     rate_frame = rates(runs)
     write_atomic(out_dir / "factorial_rates.csv", rate_frame.to_csv(index=False, float_format="%.6g"))
     write_atomic(out_dir / "factorial_rates.md", rates_table(rate_frame).markdown())
+    pooled = pooled_tests(runs, reference, versus)
+    write_atomic(out_dir / "factorial_pooled.csv", pooled.to_csv(index=False, float_format="%.6g"))
+    write_atomic(out_dir / "factorial_pooled.md", pooled_table(pooled).markdown())
     recorded = with_endpoints(runs)
     for endpoint in FIGURE_ENDPOINTS:
         if endpoint in recorded and not recorded[endpoint].isna().all():  # older checkpoints lack the safety endpoints
