@@ -133,7 +133,18 @@ def _scaled(shape: dict[str, Any], factor: float) -> dict[str, Any]:
     return out
 
 
-def _draw_once(family: SceneFamily, base: ScenarioSpec, rng: np.random.Generator, name: str) -> ScenarioSpec:
+def _base_start(base: ScenarioSpec, robot: Robot) -> list[float] | None:
+    """The base scene's start pose; a scene without one starts at the robot's home pose (zeros
+    for a robot without one)."""
+    given: list[float] | None = base.start_q
+    if given is not None:
+        return list(given)
+    home = getattr(robot, "home_q", None)
+    return [0.0] * robot.n_joints if home is None else [float(v) for v in home]
+
+
+def _draw_once(family: SceneFamily, base: ScenarioSpec, rng: np.random.Generator, name: str,
+               start0: list[float] | None) -> ScenarioSpec:
     obstacles = []
     for o in base.obstacles:
         shape = o.model_dump()
@@ -152,9 +163,9 @@ def _draw_once(family: SceneFamily, base: ScenarioSpec, rng: np.random.Generator
             obstacles.append({"name": f"{boxes.name}_{b}", "box": {"size": [r.draw(rng) for r in boxes.size_m]},
                               "position": [r.draw(rng) for r in boxes.position_m],
                               "rpy": [r.draw(rng) for r in boxes.rpy_rad] if boxes.rpy_rad else [0.0, 0.0, 0.0]})
-    start = list(base.start_q)
-    if family.start_q_rad is not None:
-        start = [q + r.draw(rng) for q, r in zip(start, family.start_q_rad, strict=True)]
+    start = start0
+    if family.start_q_rad is not None and start0 is not None:
+        start = [q + r.draw(rng) for q, r in zip(start0, family.start_q_rad, strict=True)]
     return ScenarioSpec.model_validate({"name": name, "obstacles": obstacles, "start_q": start})
 
 
@@ -164,8 +175,9 @@ def draw_scene(family: SceneFamily, base: ScenarioSpec, robot: Robot, seed: int,
     rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(int(index),)))
     name = f"{family.name}_{index:03d}"
     worst = -np.inf
+    start0 = _base_start(base, robot)
     for tries in range(1, family.max_tries + 1):
-        spec = _draw_once(family, base, rng, name)
+        spec = _draw_once(family, base, rng, name, start0)
         scenario = Scenario.from_spec(spec, name)
         if not robot.within_limits(scenario.start_q):
             continue
