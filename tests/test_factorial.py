@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
+from scipy.stats import beta
 
 from igtbench.experiments.factorial import BREACH_TOL_M, factorial_tests, with_endpoints, write_factorial_report
 from igtbench.experiments.metrics import METRICS
@@ -86,9 +87,39 @@ def test_a_variant_is_tested_against_its_versus():
 def test_report_files(tmp_path: Path):
     write_factorial_report(tmp_path, _runs(), "ref")
     text = (tmp_path / "factorial.md").read_text()
-    assert "| a | 4 | 0.01 | new vs ref | 0 : 8 (p 0.031)* | 0 : 10 (p 7.81e-03)* |" in text
+    # 0 of 12: the exact 95 % interval reaches 1 - 0.025^(1/12) = 26 %.
+    assert "| a | 4 | 0.01 | new vs ref | 0 [0-26 %] : 8 (p 0.031)* | 0 [0-26 %] : 10 (p 7.81e-03)* |" in text
     assert (tmp_path / "factorial_collided.png").stat().st_size > 0
-    assert len(pd.read_csv(tmp_path / "factorial.csv")) == 4 * (2 + len(METRICS) + 2)
+    # Per comparison: 2 binary endpoints, the six metrics, breach depth, QP-failure episodes and
+    # d_ob on the unbreached pairs (the constructed runs have no safety endpoints recorded).
+    assert len(pd.read_csv(tmp_path / "factorial.csv")) == 4 * (2 + len(METRICS) + 2 + 1)
+    rates = pd.read_csv(tmp_path / "factorial_rates.csv").set_index(["scene", "N", "variant"])
+    hit = rates.loc[("a", 4, "ref")]
+    assert (hit.collisions, hit.breaches, hit.movements) == (8, 10, 12)
+    lo, hi = beta.ppf(0.025, 8, 5), beta.ppf(0.975, 9, 4)
+    assert (hit.collision_ci_low, hit.collision_ci_high) == (pytest.approx(lo, rel=1e-5), pytest.approx(hi, rel=1e-5))
+    assert hit.depth_median_m == pytest.approx(0.01) and hit.depth_max_m == pytest.approx(0.01)
+    assert "8/12 [34.9-90.1 %]" in (tmp_path / "factorial_rates.md").read_text()
+
+
+def test_a_deeper_collision_never_scores_closer():
+    """d_ob (the paper's) calls a run that goes deeper into the obstacle "closer, less
+    conservative": here the new variant collides 5 cm deep where the reference stops 1 mm short,
+    and d_ob scores it better in every one of those pairs. d_ob on the unbreached pairs leaves
+    them out, and the collision depth scores them worse."""
+    runs = _runs()
+    deeper = (runs.scene == "b") & (runs.N == 4) & (runs.movement < 6)
+    runs.loc[deeper & (runs.variant == "new"), ["min_distance_m", "d_ob_m", "collided"]] = [-0.05, -0.05, True]
+    runs.loc[deeper & (runs.variant == "ref"), ["min_distance_m", "d_ob_m"]] = [0.011, 0.011]
+    runs["collision_depth_m"] = (-runs.min_distance_m).clip(lower=0.0)
+    for e in ("contact_time_s", "contact_exit_s"):
+        runs[e] = 0.0
+    tests = factorial_tests(runs, "ref").set_index(["scene", "N", "endpoint"])
+    assert tests.loc[("b", 4, "d_ob_m")].better >= 6  # the paper's d_ob rewards the penetration
+    clean = tests.loc[("b", 4, "d_ob_unbreached_m")]
+    assert clean.pairs == 6 and clean.better == 0  # the 6 breached pairs are not scored
+    depth = tests.loc[("b", 4, "collision_depth_m")]
+    assert (depth.worse, depth.better) == (6, 0)
 
 
 def test_the_shipped_factorial_runs_the_failure_policy_on_its_slice_only():
@@ -108,3 +139,61 @@ def test_the_shipped_factorial_runs_the_failure_policy_on_its_slice_only():
     assert p.cfg.versus() == {"link_current_future_brake": "link_current_future"}
     assert {len(m["segments_rad_s"]) for m in p.movements} == {4}
     assert {m["segment_duration_s"] for m in p.movements} == {4.0}
+
+
+def test_the_calibration_figures_are_data_and_name_the_chosen_movements():
+    """experiments/paper_calibration.csv holds the calibration of the movements; its chosen row
+    is the pipeline's movement settings."""
+    from igtbench.defaults import EXPERIMENTS_DIR
+    from igtbench.model.config import read_config
+
+    table = pd.read_csv(EXPERIMENTS_DIR / "paper_calibration.csv")
+    chosen = table[table.chosen]
+    assert len(chosen) == 1
+    mv = read_config(EXPERIMENTS_DIR / "paper.yaml")["movements"]
+    row = chosen.iloc[0]
+    assert (row.segments, row.segment_duration_s, row.speed_max_rad_s) == (
+        mv["segments"], mv["segment_duration_s"], mv["speed_max_rad_s"])
+    assert (row.new_t_ob_pct, row.baseline_d_ob_m) == (39, 0.116)
+
+
+def test_plant_and_policy_designs_pair_each_variant_with_its_own_point_model():
+    """experiments/plant_mismatch.yaml and failure_policy.yaml: every mismatched plant or policy
+    is tested against the same point model on the exact plant holding its plan; a config without
+    plants has the spec it had before they existed (a resume of an older run still matches)."""
+    from igtbench.defaults import EXPERIMENTS_DIR
+    from igtbench.experiments.ablation import plan
+
+    assert all("plant" not in v for v in plan(EXPERIMENTS_DIR / "factorial.yaml", count=1, check=False)
+               .spec["config"]["variants"].values())
+    p = plan(EXPERIMENTS_DIR / "plant_mismatch.yaml", count=1)
+    plants = {name: v.plant for name, v in p.cfg.variants.items()}
+    assert plants["hull_current"] is None and plants["link_current_future"] is None
+    assert plants["link_current_future_pose"].obstacle_offset_m == (0.0, 0.0, 0.002)
+    assert p.cfg.eps_ub == [0.0013, 0.005, 0.025]
+    versus = p.cfg.versus()
+    for name in plants:
+        if name.startswith("link_current_future_"):
+            assert versus[name] == "link_current_future"
+        elif name.startswith("hull_current_"):
+            assert name not in versus  # against the reference, hull_current
+    policy = plan(EXPERIMENTS_DIR / "failure_policy.yaml", count=1)
+    assert {v.params.get("on_qp_failure") for v in policy.cfg.variants.values()} == {None, "brake", "recover"}
+    assert policy.cfg.horizons == [8, 16]
+
+
+def test_pooled_over_the_cells_of_a_scene(tmp_path: Path):
+    """Scene 'a': the reference collides in 8 of 24 pooled pairs (all at N = 4), the new variant
+    in none: rates 8/24 and 0/24 with their exact intervals, McNemar on 8 discordant pairs."""
+    from igtbench.experiments.factorial import pooled_tests
+
+    pooled = pooled_tests(_runs(), "ref").set_index(["scene", "endpoint"])
+    a = pooled.loc[("a", "collided")]
+    assert (a.cells, a.pairs, a.events, a.events_ref, a.better, a.worse) == (2, 24, 0, 8, 8, 0)
+    assert a.p_value == pytest.approx(2 * 0.5 ** 8) and a.verdict == "better"
+    assert a.ci_high == pytest.approx(1 - 0.025 ** (1 / 24)) and a.ci_low_ref == pytest.approx(beta.ppf(0.025, 8, 17))
+    b = pooled.loc[("b", "breach")]
+    assert (b.events, b.events_ref, b.p_value, b.verdict) == (0, 0, 1.0, "")
+    write_factorial_report(tmp_path, _runs(), "ref")
+    assert "| a | new vs ref | collided | 2 | 0/24 [0.0-14.2 %] | 8/24 [15.6-55.3 %] | 8 / 0 |" in (
+        tmp_path / "factorial_pooled.md").read_text()

@@ -214,6 +214,7 @@ def movements_cmd(
     scenario: Path | None = ScenarioOpt,
 ) -> None:
     """Generate random step-input movements and report their challenge rate."""
+    from igtbench.experiments.stats import rate_text
     from igtbench.io import check_out_file
     from igtbench.model.world import load_world
     from igtbench.sim.movements import (
@@ -235,10 +236,40 @@ def movements_cmd(
     d = np.array([r.min_distance_m for r in runs])
     console.print(
         f"wrote {count} movements to {out}\nchallenge rate (ideal tracking without avoidance hits an obstacle): "
-        f"{100 * rate:.0f} % ({sum(r.collided for r in runs)}/{count}); samples within 2.5 cm of an obstacle "
+        f"{100 * rate:.0f} % ({rate_text(sum(r.collided for r in runs), count)}, exact 95 % interval); "
+        f"samples within 2.5 cm of an obstacle "
         f"(or in it): {100 * np.mean([r.near_share for r in runs]):.0f} %\nclosest approach: "
         f"min {d.min():.3f} m, median {np.median(d):.3f} m, max {d.max():.3f} m"
     )
+
+
+# --------------------------------------------------------------------------- scenes
+
+
+@app.command("scenes")
+def scenes_cmd(
+    family: Path = typer.Option(..., "--family", help="Family file (experiments/families/paper.yaml, clinical.yaml)."),
+    out: Path = typer.Option(..., "--out", help="Folder to write the scenario files into."),
+    count: int = typer.Option(10, "--count", help="Number of scenes."),
+    seed: int = typer.Option(0, "--seed", help="Seed (scene i: SeedSequence(seed).spawn(count)[i])."),
+    force: bool = typer.Option(False, "--force", help="Write into a folder that already holds files."),
+) -> None:
+    """Draw scenes from a family around its base scene, each starting outside every margin."""
+    from igtbench.model.families import write_family
+
+    if not 1 <= count <= 10_000:
+        raise ConfigError(f"--count: must be in [1, 10000], got {count}")
+    if not 0 <= seed <= 2**32 - 1:
+        raise ConfigError(f"--seed: must be in [0, 2^32 - 1], got {seed}")
+    if not family.is_file():
+        raise ConfigError(f"--family: {family}: file not found")
+    if out.exists() and (not out.is_dir() or (any(out.iterdir()) and not force)):
+        raise ConfigError(f"--out: {out} is not an empty folder (--force writes into it)")
+    scenes = write_family(out, family, count, seed)
+    d = np.array([s.start_clearance_m for s in scenes])
+    console.print(f"wrote {count} scenes to {out}/ (scenes.csv, family.yaml, manifest.json); start clearance "
+                  f"min {d.min():.3f} m, median {np.median(d):.3f} m; redrawn {sum(s.tries - 1 for s in scenes)} times",
+                  markup=False, soft_wrap=True)
 
 
 # --------------------------------------------------------------------------- simulate

@@ -31,7 +31,7 @@ from igtbench.defaults import EXPERIMENTS_DIR, NEAR_OBSTACLE_M
 from igtbench.experiments.evaluation import EVALUATION, movement_records
 from igtbench.experiments.factorial import write_factorial_report
 from igtbench.experiments.margins import check_start_outside_margins, margin_of
-from igtbench.experiments.metrics import METRICS
+from igtbench.experiments.metrics import METRICS, SAFETY
 from igtbench.experiments.parallel import Runner
 from igtbench.experiments.task import RunRecord, RunTask
 from igtbench.folder import RunFolder, Stage, check_name, check_unique, key_digest
@@ -47,6 +47,7 @@ from igtbench.model.limits import MAX_ABLATION_RUNS, at_most
 from igtbench.model.world import load_world
 from igtbench.report.tables import Table
 from igtbench.sim.movements import MovementSettings, check_axes, generate_movements
+from igtbench.sim.plant import PlantConfig, offset_world
 from igtbench.sim.simulator import source_from_json
 
 DEFAULT_ABLATION = EXPERIMENTS_DIR / "ablation.yaml"
@@ -72,6 +73,7 @@ class Variant(StrictModel):
     params: dict[str, Any] = Field(default_factory=dict)  # ControllerParams keys beyond N, S, eps_ub
     N: list[int] | None = Field(None, min_length=1, description="run only at these of the config's horizons (a slice)")
     versus: str | None = Field(None, description="the variant this one is tested against (default: the reference)")
+    plant: PlantConfig | None = Field(None, description="a plant the controller does not know (default: the exact one)")
 
     def runs_at(self, horizon: int) -> bool:
         return self.N is None or horizon in self.N
@@ -245,6 +247,9 @@ def _scene_paths(cfg: AblationConfig, base: Path, check: bool = True) -> dict[st
                 check_axes(world, cfg.movements.axes)
             except ConfigError as err:
                 raise ConfigError(f"ablate: scene {name}: {err}") from None
+            for v in cfg.variants.values():  # the true obstacles of a pose error must be clear of the start too
+                if v.plant is not None and any(v.plant.obstacle_offset_m):
+                    offset_world(world, v.plant.obstacle_offset_m)
         out[name] = (robot, scenario)
     return out
 
@@ -253,7 +258,11 @@ def _spec(cfg: AblationConfig, base: Path, movements: list[dict[str, Any]], d_mi
     """What determines the numbers: the config (scene paths as it gives them, relative to it), the
     content digests of the scene files, the movements."""
     digests = {name: [config_digest(base / s.robot), config_digest(base / s.scenario)] for name, s in cfg.scenes.items()}
-    return with_plugins({"config": cfg.model_dump(exclude={"quick"}), "scenes_sha256": digests, "movements": movements,
+    config = cfg.model_dump(exclude={"quick"})
+    for v in config["variants"].values():  # a config without plants has the spec it had before they existed
+        if v.get("plant") is None:
+            v.pop("plant", None)
+    return with_plugins({"config": config, "scenes_sha256": digests, "movements": movements,
                          "d_min_m": d_min_m})
 
 
@@ -309,7 +318,8 @@ def run_ablation(
                 tag = {k: key[k] for k in ("scene", "variant", "N", "eps_ub", "movement")} | {
                     "d_lb": params.distance_lower_bound}
                 tasks.append(RunTask(key["controller"], params, source_from_json(movements[key["movement"]]), robot,
-                                     scenario, d_min_m, point_models={}, tag=tag))
+                                     scenario, d_min_m, point_models={}, tag=tag,
+                                     plant=cfg.variants[key["variant"]].plant))
 
         def record(result: RunRecord) -> None:
             rec = result.to_json() | result.tag
@@ -351,6 +361,7 @@ def runs_frame(results: list[dict[str, Any]]) -> pd.DataFrame:
                      **{k: r[k] for k in (*METRICS, "collided", "qp_failures", "qp_fallbacks", "min_distance_m",
                                           "point_switches")},
                      "qp_failure_episodes": r.get("qp_failure_episodes", np.nan),
+                     **{k: r.get(k, np.nan) for k in SAFETY},  # NaN in checkpoints made before they were recorded
                      "pe_half_cm": 100.0 * pe["sum"][half - 1] / pe["n"]})
     return pd.DataFrame(rows)
 

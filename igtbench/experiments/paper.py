@@ -39,6 +39,7 @@ from igtbench.experiments.evaluation import (
 from igtbench.experiments.margins import StartClearance, check_start_outside_margins, start_clearance
 from igtbench.experiments.metrics import METRICS, REGISTRY, load_metrics_config
 from igtbench.experiments.parallel import Runner
+from igtbench.experiments.stats import rate_text
 from igtbench.experiments.study import (
     STUDY,
     load_results,
@@ -304,7 +305,9 @@ def comparison_markdown(table: pd.DataFrame, reference: dict[str, Any], rows: st
         label = entry(c).label
         switches = f"{table.loc[f'{label} mean', 'point_switches']:.1f}" if "point_switches" in table.columns else ""
         out.add(f"{label}, ours", *[f"{sci(table.loc[f'{label} mean', m])} ({sci(table.loc[f'{label} sd', m])})"
-                                    for m in METRICS], int(table.loc[f"{label} mean", "collisions"]), switches)
+                                    for m in METRICS],
+                rate_text(int(table.loc[f"{label} mean", "collisions"]), int(table.loc[f"{label} mean", "movements"])),
+                switches)
         out.add(f"{label}, paper", *[f"{sci(ref[c]['mean'][m])} ({sci(ref[c]['sd'][m])})" if m in ref[c]["mean"] else ""
                                      for m in METRICS], "", "")
     return out.markdown()
@@ -584,7 +587,7 @@ and Predicted Closest Points* (kept in `experiments/paper_reference.yaml`).
 Scene `{challenge['scene']}`{sid_text}. The robot
 starts {run.clearance.describe()} from an obstacle: outside every margin tried (every stage refuses a
 margin d_lb above it). Movements: {mv.segments} joystick steps of {mv.segment_duration_s:g} s, each
-component uniform in +-{mv.speed_max_rad_s:g} rad/s (the calibration is in `experiments/paper.yaml`).
+component uniform in +-{mv.speed_max_rad_s:g} rad/s (the calibration is in `experiments/paper_calibration.csv`).
 Under ideal tracking without avoidance, {100 * challenge['challenge_rate']:.0f} % of the evaluation movements
 hit an obstacle (the challenge rate), and {100 * challenge['near_share']:.0f} % of their samples lie within 2.5 cm
 of one (or in it).

@@ -48,6 +48,7 @@ class Trajectory:
     self_distance_m: np.ndarray | None = None  # (K + 1,) smallest self-pair distance (None: no pairs)
     self_interval_min_m: np.ndarray | None = None  # (K,) its minimum over [t_k, t_k+1]
     task_kind: str = "angular_velocity"  # what xd and xe_dot are (igtbench.model.config.TaskSpec)
+    qp_recovered: np.ndarray | None = None  # (K,) bool: failed, and the recovery QP gave the plan
 
     @property
     def steps(self) -> int:
@@ -81,6 +82,10 @@ class Trajectory:
     @property
     def qp_fallbacks(self) -> int:
         return 0 if self.qp_fallback is None else int(self.qp_fallback.sum())
+
+    @property
+    def qp_recoveries(self) -> int:
+        return 0 if self.qp_recovered is None else int(self.qp_recovered.sum())
 
 
 class InputSource(Protocol):
@@ -185,7 +190,7 @@ class Recorder:
         self.d_self: list[float] | None = None if sc is None else [sc.min_distance(self.qs[0])]
         self.d_self_interval: list[float] = []
         self.rec: dict[str, list] = {k: [] for k in ("t", "u", "xd", "xe", "dint", "pts", "pd", "plan", "pred", "ms",
-                                                      "tim", "ok", "fb")}
+                                                      "tim", "ok", "fb", "rec")}
 
     @property
     def steps(self) -> int:
@@ -208,6 +213,7 @@ class Recorder:
         rec["tim"].append([tm.distances_ms, tm.points_ms, tm.qp_build_ms, tm.qp_solve_ms])
         rec["ok"].append(step.success)
         rec["fb"].append(step.fallback)
+        rec["rec"].append(step.recovered)
         self.qs.append(sample.q_next.copy())
         self.d_true.append(sample.distance_next_m)
         if self.d_self is not None:
@@ -247,6 +253,7 @@ class Recorder:
             self_distance_m=None if self.d_self is None else np.array(self.d_self),
             self_interval_min_m=None if self.d_self is None else np.array(self.d_self_interval),
             task_kind=self.world.robot.task.kind,
+            qp_recovered=np.array(rec["rec"], dtype=bool),
         )
 
 
