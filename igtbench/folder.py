@@ -35,6 +35,7 @@ import json
 import math
 import os
 import re
+import stat
 import sys
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
@@ -212,16 +213,30 @@ def _read_holder(fd: int) -> str:
     return text[0] if text and text[0].isdigit() else "unknown"
 
 
+def _open_lock(path: Path) -> int:
+    """The lock file's descriptor, opened without following a link (a link there could point the
+    truncation at a file outside the folder, or create its dangling target) and only if it is a
+    regular file (a FIFO or a device would block or refuse the lock)."""
+    try:
+        fd = os.open(path, os.O_RDWR | os.O_CREAT | os.O_CLOEXEC | os.O_NOFOLLOW | os.O_NONBLOCK, 0o666)
+    except OSError as exc:
+        if exc.errno == errno.ELOOP:
+            raise ConfigError(f"{path}: the folder's lock is a symbolic link; igtbench writes through no link: "
+                              "remove it") from None
+        raise ConfigError(f"{path}: cannot open the folder's lock ({exc.strerror or exc})") from None
+    if not stat.S_ISREG(os.fstat(fd).st_mode):
+        os.close(fd)
+        raise ConfigError(f"{path}: the folder's lock is not a regular file (a FIFO, device or folder?); remove it")
+    return fd
+
+
 def _acquire(root: Path, option: str) -> str:
     path = root / LOCK_FILE
     key = str(path.resolve())
     if key in _HELD:  # this process holds it already (a POSIX lock is the process's)
         _HELD[key][1] += 1
         return key
-    try:
-        fd = os.open(path, os.O_RDWR | os.O_CREAT | os.O_CLOEXEC, 0o666)
-    except OSError as exc:
-        raise ConfigError(f"{path}: cannot open the folder's lock ({exc.strerror or exc})") from None
+    fd = _open_lock(path)
     try:
         fcntl.lockf(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
     except OSError as exc:
@@ -312,6 +327,10 @@ class RunFolder:
 
     def _check(self, spec: dict[str, Any], keys: Sequence[dict[str, Any]], resume: bool, refuse_finished: bool) -> None:
         """Everything a resume must satisfy, read-only."""
+        for name in (MANIFEST, LOCK_FILE, *([self.stage.spec_file] if self.stage.spec_file else [])):
+            p = self.root / name  # a folder or a FIFO there would stop the run only after its work
+            if os.path.lexists(p) and not (p.is_file() or p.is_symlink()):
+                raise ConfigError(f"{p}: not a regular file (a folder or a FIFO?); remove it, or choose another --out")
         runs = self.root / RUNS
         for f in sorted(runs.glob("*.json")) if runs.is_dir() else []:  # a damaged one stops the run first
             self.load(f, self.stage.run_hint)

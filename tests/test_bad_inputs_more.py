@@ -404,10 +404,10 @@ def test_an_os_error_on_write_names_the_file(tmp_path, monkeypatch, capsys, code
 def test_an_os_error_in_the_call_log_names_it(tmp_path, monkeypatch):
     from igtbench.experiments.tuning import _append_call
 
-    def full(self, *args, **kwargs):
+    def full(*args, **kwargs):
         raise OSError(errno.ENOSPC, "No space left on device")
 
-    monkeypatch.setattr(Path, "open", full)
+    monkeypatch.setattr("igtbench.experiments.tuning.os.fdopen", full)
     with pytest.raises(OSError) as info:
         _append_call(tmp_path / "calls.jsonl", {"call": 0})
     assert info.value.filename == str(tmp_path / "calls.jsonl")

@@ -144,6 +144,15 @@ def load_plugin_files(plugins: list[Path] | None) -> None:
     load_plugins([str(p) for p in plugins or []])
 
 
+def check_plugin_builds(world: Any, params: dict[str, Any]) -> None:
+    """Before any work: every plug-in controller among ``params`` (name -> parameters) builds on
+    ``world`` and takes a finite first step (:func:`igtbench.control.registry.check_plugin_build`)."""
+    from igtbench.control.registry import check_plugin_build
+
+    for name, prm in params.items():
+        check_plugin_build(name, world, prm)
+
+
 def controller_params(controllers: list[str] | None, params: list[str] | None,
                       files: dict[str, Path | None] | None = None) -> dict[str, Any]:
     """The parameters of each controller to run and compare: ``--controller`` names (default the

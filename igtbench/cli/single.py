@@ -14,6 +14,7 @@ from igtbench.cli.common import (
     RobotOpt,
     ScenarioOpt,
     app,
+    check_plugin_builds,
     check_segments,
     console,
     load_plugin_files,
@@ -176,6 +177,7 @@ def simulate_cmd(
     if index not in by_index:
         raise ConfigError(f"--index: {index} is not in {movements} (indices {min(by_index)}..{max(by_index)})")
     world = load_world(robot, scenario)
+    check_plugin_builds(world, {controller: prm})
     if not allow_start_inside_margin:
         check_start_outside_margins(world, {controller: margin_of(prm)}, "simulate")
     check_segments(mset, {controller: prm.ts_s}, str(movements))
@@ -185,8 +187,10 @@ def simulate_cmd(
     except ValueError as err:
         raise ConfigError(f"{params or 'parameters'}: {err}") from None
     from igtbench.control.qp import quiet_stdout
+    from igtbench.experiments.task import failures_named
 
-    with console.status(f"simulating {controller} on movement {index} ..."), quiet_stdout():
+    with console.status(f"simulating {controller} on movement {index} ..."), quiet_stdout(), \
+            failures_named(controller, f"movement {index}"):
         traj = simulate(world, ctrl, by_index[index])
     summ = write_run(traj, out, prm, {"params": prm.model_dump()})
     digests = keep_configs(out, robot or DEFAULT_ROBOT, scenario or DEFAULT_SCENARIO)

@@ -23,6 +23,7 @@ from igtbench.cli.common import (
     app,
     check_jobs,
     check_movement_options,
+    check_plugin_builds,
     check_segments,
     console,
     controller_params,
@@ -75,7 +76,7 @@ def evaluate_cmd(
     load_plugin_files(plugins)
     params = controller_params(controllers, params_files,
                                {"baseline": baseline_params, "predictive": predictive_params})
-    load_world(robot, scenario)  # validate the files before starting workers
+    check_plugin_builds(load_world(robot, scenario), params)  # the files, and a trial of every plug-in, before workers
     mset = (load_movements(movements) if movements
             else generate_movements(60 if count is None else count, EVALUATION_SEED if seed is None else seed))
     check_segments(mset, {c: p.ts_s for c, p in params.items()}, str(movements or "--count/--seed"))
@@ -134,9 +135,10 @@ def study_cmd(
     cfg = with_options(cfg, participants=participants, trials=trials, seed=seed)
     mcfg = load_metrics_config(metrics_config)
     load_plugin_files(plugins)
-    params = {c: p.model_dump() for c, p in controller_params(
-        controllers, params_files, {"baseline": baseline_params, "predictive": predictive_params}).items()}
+    models = controller_params(controllers, params_files, {"baseline": baseline_params, "predictive": predictive_params})
+    params = {c: p.model_dump() for c, p in models.items()}
     world = load_world(robot, scenario)
+    check_plugin_builds(world, models)
     check_out_dir(out, "study", force)
     reference = read_yaml(REFERENCE)["table_iii_vr"]["collisions_pct"]
     with progress("study", len(params) * cfg.participants * cfg.trials, 0 if force else finished_runs(out)) as advance:
@@ -157,24 +159,28 @@ def study_cmd(
 def report_cmd(run_dir: Path = typer.Argument(..., help="Folder written by igtbench evaluate (or teleop --study)."),
                plugins: list[Path] = PluginOpt) -> None:
     """Rebuild Table III and Fig. 5 from metrics.csv and prediction_error.csv (a human study: from its trials)."""
-    from igtbench.experiments.evaluation import report_from_dir
-    from igtbench.folder import folder_kind
+    from igtbench.experiments.evaluation import EVALUATION, report_from_dir
+    from igtbench.folder import RunFolder, folder_kind, stage_of
 
     load_plugin_files(plugins)
-    if (folder_kind(run_dir) or ("",))[0] == "human-study":  # igtbench teleop --study
+    if not run_dir.is_dir():
+        raise ConfigError(f"{run_dir}: not a folder (run igtbench evaluate first)")
+    kind = (folder_kind(run_dir) or ("",))[0]
+    folder = RunFolder(stage_of(run_dir) or EVALUATION, run_dir, option="report")  # no writes under another's lock
+    if kind == "human-study":  # igtbench teleop --study
         from igtbench.teleop.study import report
 
-        report(run_dir)
+        with folder.lock():
+            report(run_dir)
         print((run_dir / "table.md").read_text())
         print((run_dir / "collisions.md").read_text())
         return
-    kind = (folder_kind(run_dir) or ("",))[0]
     if kind == "study":  # igtbench study: an evaluation of operator trials, with its own title
         from igtbench.experiments.study import TITLE
 
-        report_from_dir(run_dir, TITLE)
+        report_from_dir(run_dir, TITLE, lock=folder.lock)
     else:
-        report_from_dir(run_dir)
+        report_from_dir(run_dir, lock=folder.lock)
     print((run_dir / "table.md").read_text())
 
 

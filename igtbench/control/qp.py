@@ -99,6 +99,7 @@ def _solver_options(name: str) -> dict:
 def make_qp(name: str, solver: str, h_sparsity: ca.Sparsity, a_sparsity: ca.Sparsity) -> ca.Function:
     """A QP solver ``solver`` for matrices of the given sparsity (IPOPT through nlpsol)."""
     if solver == "ipopt":
-        return ca.qpsol(name, "nlpsol", {"h": h_sparsity, "a": a_sparsity},
+        # conic's nlpsol plug-in takes the matrices' sparsity (qpsol would want symbolic expressions)
+        return ca.conic(name, "nlpsol", {"h": h_sparsity, "a": a_sparsity},
                         {"nlpsol": "ipopt", "nlpsol_options": _solver_options("ipopt"), "error_on_fail": False})
     return ca.conic(name, solver, {"h": h_sparsity, "a": a_sparsity}, _solver_options(solver))

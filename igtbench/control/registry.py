@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import hashlib
 import importlib.util
+import re
 import sys
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field
@@ -22,6 +23,7 @@ from importlib.metadata import entry_points
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 from pydantic import BaseModel
 
 from igtbench.control.controllers import (
@@ -79,10 +81,45 @@ _PLUGIN_FILES: list[str] = []  # loaded by path, in order (workers load them aga
 _entry_points_loaded = False
 
 
+_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_-]{0,63}")  # as the run folders' names (igtbench.folder.check_name)
+MAX_LABEL_CHARS = 32
+
+
+def _check_entry(entry: Any) -> None:
+    """Everything of an entry that can be checked without a world: an ASCII name of 1-64 letters,
+    digits, '_' or '-' (it names checkpoint files), a one-line label, a pydantic parameter model
+    whose defaults validate, and a callable build."""
+    if not isinstance(entry, ControllerEntry):
+        raise ConfigError(f"expected a ControllerEntry, got {type(entry).__name__}")
+    name = entry.name
+    if not isinstance(name, str) or not _NAME.fullmatch(name) or "__" in name:
+        raise ConfigError(f"controller name {name!r}: use 1-64 ASCII letters, digits, '_' and '-', starting with a "
+                          "letter or digit, without '__'")
+    label = entry.label
+    if not isinstance(label, str) or not label.strip() or not label.isprintable() or len(label) > MAX_LABEL_CHARS:
+        raise ConfigError(f"controller '{name}': label {label!r}: expected 1-{MAX_LABEL_CHARS} printable characters "
+                          "on one line (it names a row of the tables)")
+    if not (isinstance(entry.params_model, type) and issubclass(entry.params_model, BaseModel)):
+        raise ConfigError(f"controller '{name}': params_model must be a pydantic model class, got {entry.params_model!r}")
+    if not callable(entry.build):
+        raise ConfigError(f"controller '{name}': build must be callable")
+    try:
+        entry.params_with({})
+    except Exception as exc:  # noqa: BLE001 (a plug-in's validator may raise anything)
+        raise ConfigError(f"controller '{name}': its defaults are not valid parameters "
+                          f"({_one_line(exc)})") from None
+
+
+def _one_line(exc: BaseException) -> str:
+    """An exception as one line: its type and its message with line breaks folded."""
+    text = " ".join(str(exc).split())
+    return f"{type(exc).__name__}: {text}" if text else type(exc).__name__
+
+
 def register(entry: ControllerEntry, replace: bool = False) -> ControllerEntry:
-    """Add ``entry``; a second entry of the same name is an error unless ``replace``."""
-    if not entry.name.replace("_", "").replace("-", "").isalnum() or "__" in entry.name:
-        raise ConfigError(f"controller name '{entry.name}': use letters, digits, '_' and '-' only")
+    """Add ``entry`` (checked by :func:`_check_entry`); a second entry of the same name is an
+    error unless ``replace``."""
+    _check_entry(entry)
     if entry.name in _ENTRIES and not replace and _ENTRIES[entry.name] is not entry:
         raise ConfigError(f"controller '{entry.name}' is registered twice")
     clash = [e.name for e in _ENTRIES.values() if e.label == entry.label and e.name != entry.name]
@@ -120,9 +157,36 @@ def _load_entry_points() -> None:
             register(entry)
 
 
+_PLUGIN_IMPORTS: dict[str, str] = {}  # module name -> file: what the plug-ins imported from outside the installed packages
+_PLUGIN_ENTRIES: dict[str, str] = {}  # controller name -> the plug-in file that registered it
+
+
+def _installed_roots() -> tuple[Path, ...]:
+    """Where installed code lives (the standard library, site-packages) and this package: a
+    module there is versioned by the manifest's package versions, not by a digest."""
+    import sysconfig
+
+    roots = {Path(sysconfig.get_paths()[k]).resolve() for k in ("stdlib", "platstdlib", "purelib", "platlib")}
+    roots |= {Path(sys.prefix).resolve(), Path(sys.base_prefix).resolve(), Path(__file__).resolve().parents[1]}
+    return tuple(roots)
+
+
+def _record_imports(before: set[str]) -> None:
+    """Remember the modules imported since ``before`` whose files lie outside the installed code."""
+    roots = _installed_roots()
+    for name in sorted(set(sys.modules) - before):
+        file = getattr(sys.modules.get(name), "__file__", None)
+        if not file or name.startswith("igtbench_plugin_"):
+            continue
+        path = Path(file).resolve()
+        if path.is_file() and not any(path.is_relative_to(r) for r in roots):
+            _PLUGIN_IMPORTS[name] = str(path)
+
+
 def load_plugins(paths: Iterable[str | Path]) -> None:
     """Import each plug-in file once (it registers its controllers); a missing or broken file is
-    a one-line :class:`ConfigError`."""
+    a one-line :class:`ConfigError`, whatever it raised at import (``SystemExit`` and
+    ``KeyboardInterrupt`` included: nothing has run yet)."""
     for raw in paths:
         path = Path(raw).resolve()
         if str(path) in _PLUGIN_FILES:
@@ -136,14 +200,22 @@ def load_plugins(paths: Iterable[str | Path]) -> None:
         module = importlib.util.module_from_spec(spec)
         sys.modules[module_name] = module
         _PLUGIN_FILES.append(str(path))
+        before_modules, before_entries = set(sys.modules), set(_ENTRIES)
         try:
             spec.loader.exec_module(module)
-        except ConfigError:
-            raise
-        except Exception as exc:
+        except BaseException as exc:  # noqa: BLE001 (a plug-in may raise anything, SystemExit included)
             _PLUGIN_FILES.remove(str(path))
             del sys.modules[module_name]
-            raise ConfigError(f"--plugin {raw}: {type(exc).__name__}: {exc}") from None
+            for name in set(_ENTRIES) - before_entries:
+                del _ENTRIES[name]
+            if isinstance(exc, ConfigError):
+                raise ConfigError(f"--plugin {raw}: {exc}") from None
+            if isinstance(exc, SystemExit | KeyboardInterrupt):
+                raise ConfigError(f"--plugin {raw}: raised {type(exc).__name__}({exc}) at import; nothing ran") from None
+            raise ConfigError(f"--plugin {raw}: {_one_line(exc)}") from None
+        _record_imports(before_modules)
+        for name in set(_ENTRIES) - before_entries:
+            _PLUGIN_ENTRIES[name] = str(path)
 
 
 def plugin_files() -> tuple[str, ...]:
@@ -151,16 +223,72 @@ def plugin_files() -> tuple[str, ...]:
     return tuple(_PLUGIN_FILES)
 
 
+def _labels(paths: list[str]) -> dict[str, str]:
+    """Each path by its file name, or, where two share a name, by as many of its last parts as
+    tell them apart (``a/p.py``, ``b/p.py``): keys of the spec that do not depend on the working folder."""
+    out: dict[str, str] = {}
+    for p in paths:
+        parts = Path(p).parts
+        for n in range(1, len(parts) + 1):
+            label = "/".join(parts[-n:])
+            if sum(1 for q in paths if "/".join(Path(q).parts[-n:]) == label) == 1:
+                break
+        out[p] = label
+    return out
+
+
+def _sha256(path: str) -> str:
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+
+
 def plugin_digests() -> dict[str, str]:
-    """The sha256 of every loaded plug-in file, by file name: part of a run's spec, so that a
-    resume refuses a plug-in whose code changed (its results would mix two versions)."""
-    return {Path(p).name: hashlib.sha256(Path(p).read_bytes()).hexdigest() for p in _PLUGIN_FILES}
+    """The sha256 of every loaded plug-in file, by file name (by its last path parts where two
+    share a name): part of a run's spec, so that a resume refuses a plug-in whose code changed
+    (its results would mix two versions)."""
+    return {label: _sha256(p) for p, label in _labels(_PLUGIN_FILES).items()}
+
+
+def plugin_import_digests() -> dict[str, str]:
+    """The sha256 of every module the plug-ins imported from outside the installed packages, by
+    module name: an edited helper module is a changed spec too."""
+    return {name: _sha256(file) for name, file in sorted(_PLUGIN_IMPORTS.items())}
 
 
 def with_plugins(spec: dict[str, Any]) -> dict[str, Any]:
-    """``spec`` with the loaded plug-ins' digests (unchanged when none is loaded)."""
+    """``spec`` with the loaded plug-ins' digests and those of the modules they imported
+    (unchanged when no plug-in is loaded)."""
     digests = plugin_digests()
-    return spec | {"plugins_sha256": digests} if digests else spec
+    if not digests:
+        return spec
+    imports = plugin_import_digests()
+    return spec | {"plugins_sha256": digests} | ({"plugin_imports_sha256": imports} if imports else {})
+
+
+def is_plugin(name: str) -> bool:
+    """Whether controller ``name`` came from a ``--plugin`` file."""
+    return name in _PLUGIN_ENTRIES
+
+
+def check_plugin_build(name: str, world: World, params: Any) -> None:
+    """Before any work: a plug-in controller builds on ``world`` with ``params`` and its first
+    step, at the start pose with the stick at rest, returns a finite input of the right shape;
+    else one line naming the controller and its file. (Built-in controllers are not tried.)"""
+    if not is_plugin(name):
+        return
+    where = f"controller '{name}' (--plugin {Path(_PLUGIN_ENTRIES[name]).name})"
+    nj = world.robot.n_joints
+    try:
+        ctrl = entry(name).build(world, params)
+        if not isinstance(ctrl, Controller):
+            raise TypeError(f"build returned a {type(ctrl).__name__}, not a Controller")
+        ctrl.reset()
+        zero = np.zeros(nj)
+        u = np.asarray(ctrl.step(world.scenario.start_q.astype(float), zero, zero, zero).u, dtype=float)
+        ctrl.reset()
+    except Exception as exc:  # noqa: BLE001 (a plug-in may raise anything)
+        raise ConfigError(f"{where}: the trial build and step failed ({_one_line(exc)})") from None
+    if u.shape != (nj,) or not np.isfinite(u).all():
+        raise ConfigError(f"{where}: its first step returned u = {u.tolist()}, not {nj} finite numbers")
 
 
 def names() -> tuple[str, ...]:

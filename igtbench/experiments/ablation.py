@@ -21,7 +21,6 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated, Any
 
-import numpy as np
 import pandas as pd
 from pydantic import Field, ValidationError, field_validator, model_validator
 
@@ -37,6 +36,7 @@ from igtbench.experiments.task import RunRecord, RunTask
 from igtbench.folder import RunFolder, Stage, check_name, check_unique, key_digest
 from igtbench.io import write_atomic
 from igtbench.model.config import (
+    ConfigError,
     StrictModel,
     config_digest,
     load_model,
@@ -44,7 +44,7 @@ from igtbench.model.config import (
 )
 from igtbench.model.limits import MAX_ABLATION_RUNS, at_most
 from igtbench.model.world import load_world
-from igtbench.report.tables import Table
+from igtbench.report.tables import Table, distinct
 from igtbench.sim.movements import MovementSettings, generate_movements
 from igtbench.sim.simulator import source_from_json
 
@@ -57,8 +57,11 @@ def _run_name(key: dict[str, Any]) -> str:
     return f"{key['scene']}__{key['variant']}__{int(key['movement']):04d}__{key_digest(key)[:16]}"
 
 
+# Every endpoint of the factorial is required: a record of an older version without
+# qp_failure_episodes is refused at the start, not met after runs.csv was written.
 ABLATION = Stage("ablation", "ablation.json", ("ablation.json",), precedence=30, run_name=_run_name,
-                 numbers=EVALUATION.numbers, flags=EVALUATION.flags, objects=EVALUATION.objects)
+                 numbers=tuple(dict.fromkeys((*EVALUATION.numbers, "qp_failure_episodes"))), flags=EVALUATION.flags,
+                 objects=EVALUATION.objects)
 
 
 class Scene(StrictModel):
@@ -161,6 +164,9 @@ class AblationConfig(StrictModel):
         if self.variants[self.reference_variant].N is not None:
             raise ValueError(f"variants.{self.reference_variant}.N: the reference runs in every cell; only other variants "
                              "may be restricted to a slice of the horizons")
+        if self.variants[self.reference_variant].versus is not None:
+            raise ValueError(f"variants.{self.reference_variant}.versus: the reference is tested against no variant "
+                             "(every other is tested against it); remove versus there")
         for name, v in self.variants.items():
             if v.versus is not None and (v.versus not in self.variants or v.versus == name):
                 raise ValueError(f"variants.{name}.versus: must name another variant ({', '.join(self.variants)}), "
@@ -268,6 +274,10 @@ def plan(config_path: Path | str | None = None, quick: bool = False, d_min_m: fl
     loads every scene's world and refuses a margin above its start clearance."""
     cfg, base = load_ablation_config(config_path)
     cfg = cfg.sized(quick, count)
+    for name, v in cfg.variants.items():  # a slice of horizons this run lacks would drop the variant silently
+        if not any(v.runs_at(n) for n in cfg.horizons):
+            raise ConfigError(f"{config_path or DEFAULT_ABLATION}: variants.{name}.N: {v.N}: none of them is a horizon of "
+                              f"this run (N: {cfg.horizons}{' with --quick' if quick else ''}); the variant would not run")
     scenes = _scene_paths(cfg, base, check)
     movements = movement_records(generate_movements(cfg.movements.count, cfg.movements.seed,
                                                     cfg.movements.settings()).movements)
@@ -344,7 +354,7 @@ def runs_frame(results: list[dict[str, Any]]) -> pd.DataFrame:
                      "movement": r["movement"], "d_lb_m": r.get("d_lb", r["eps_ub"]),
                      **{k: r[k] for k in (*METRICS, "collided", "qp_failures", "qp_fallbacks", "min_distance_m",
                                           "point_switches")},
-                     "qp_failure_episodes": r.get("qp_failure_episodes", np.nan),
+                     "qp_failure_episodes": r["qp_failure_episodes"],
                      "pe_half_cm": 100.0 * pe["sum"][half - 1] / pe["n"]})
     return pd.DataFrame(rows)
 
@@ -364,24 +374,25 @@ def ablation_table(runs: pd.DataFrame) -> pd.DataFrame:
     return table.reset_index()
 
 
-def _cell(v: Any, col: str) -> str:
+def _cell(v: Any, col: str, margins: dict[float, str]) -> str:
     if col in ("collisions", "qp_failures", "qp_fallbacks", "movements", "N"):
         return str(int(v))
     if isinstance(v, float) and math.isnan(v):
         return ""
     if col == "eps_ub_m":
-        return f"{v:g}"
+        return margins[v]
     return f"{v:.3g}" if v != 0 else "0"
 
 
 def _ablation_table(table: pd.DataFrame) -> Table:
     cols = list(table.columns)
+    margins = distinct(table.eps_ub_m.tolist())
     out = Table(cols, title="Equal-margin ablation: means over the movements (collisions, QP failures and fallbacks: "
                             "counts; min_d_ob_m: the closest approach of any movement; pe_half_cm: Fig. 5 error at "
                             "i = N/2, own plans)",
                 caption="Equal-margin ablation (means over the movements).")
     for _, r in table.iterrows():
-        out.add(*[str(r[c]) if c in ("scene", "variant") else _cell(r[c], c) for c in cols])
+        out.add(*[str(r[c]) if c in ("scene", "variant") else _cell(r[c], c, margins) for c in cols])
     return out
 
 
@@ -411,7 +422,8 @@ def ablation_figure(table: pd.DataFrame, path: Path) -> None:
                 label = variant if table.N.nunique() == 1 else f"{variant}, N = {n}"
                 ax.plot(rows.eps_ub_m, rows[col], styles[v % len(styles)], label=label, ms=4)
             ax.set_xscale("log")
-            ax.set_xticks(sorted(set(table.eps_ub_m)), [f"{v:g}" for v in sorted(set(table.eps_ub_m))], fontsize=7)
+            shown = distinct(table.eps_ub_m.tolist())
+            ax.set_xticks(sorted(shown), [shown[v] for v in sorted(shown)], fontsize=7)
             ax.minorticks_off()
             ax.grid(alpha=0.3)
             if j == 0:

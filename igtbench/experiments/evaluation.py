@@ -11,6 +11,7 @@ from __future__ import annotations
 import io
 import time
 from collections.abc import Callable, Iterable
+from contextlib import AbstractContextManager, nullcontext
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -197,9 +198,11 @@ def build_report(out_dir: Path, metrics: pd.DataFrame, pe: pd.DataFrame, title: 
     return table
 
 
-def report_from_dir(out_dir: Path, title: str = "Table III (simulation)") -> pd.DataFrame:
+def report_from_dir(out_dir: Path, title: str = "Table III (simulation)",
+                    lock: Callable[[], AbstractContextManager[Any]] | None = None) -> pd.DataFrame:
     """``igtbench report``: rebuild tables and figures from metrics.csv and prediction_error.csv
-    (``title``: the tables' title, a study's own)."""
+    (``title``: the tables' title, a study's own); ``lock``, taken once the inputs are checked,
+    is held while the tables are written."""
     for name in ("metrics.csv", "prediction_error.csv"):
         if not (out_dir / name).is_file():
             raise ConfigError(f"{out_dir / name}: file not found (run igtbench evaluate first)")
@@ -235,4 +238,9 @@ def report_from_dir(out_dir: Path, title: str = "Table III (simulation)") -> pd.
     if not metrics["collided"].astype(str).str.lower().isin(["true", "false", "1", "0"]).all():
         raise ConfigError(f"{path}: column collided: expected True or False")
     metrics["collided"] = metrics["collided"].astype(str).str.lower().isin(["true", "1"])
-    return build_report(out_dir, metrics, pe, title)
+    from igtbench.experiments.report_inputs import check_metrics_pairs, check_prediction_error
+
+    check_metrics_pairs(metrics, path)
+    pe = check_prediction_error(pe, out_dir / "prediction_error.csv")
+    with lock() if lock else nullcontext():
+        return build_report(out_dir, metrics, pe, title)

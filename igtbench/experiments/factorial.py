@@ -27,7 +27,7 @@ import pandas as pd
 from igtbench.experiments.metrics import METRICS, REGISTRY
 from igtbench.experiments.stats import binary_difference, holm, paired_difference, verdict
 from igtbench.io import write_atomic
-from igtbench.report.tables import Table, number
+from igtbench.report.tables import Table, distinct, number
 
 log = logging.getLogger(__name__)
 
@@ -101,6 +101,7 @@ def main_table(tests: pd.DataFrame, runs: pd.DataFrame) -> Table:
                         "worse in the metric's direction, d_ob lower = closer = less conservative; Holm over all "
                         "cells per endpoint; * p < 0.05)")
     by = tests.set_index([*CELL, "variant", "endpoint"])
+    margins = distinct(tests.eps_ub_m.tolist())
     for (scene, n, eps, variant), rows in tests.groupby([*CELL, "variant"], sort=False):
         key = (scene, n, eps, variant)
         ref = rows.reference.iloc[0]
@@ -114,7 +115,7 @@ def main_table(tests: pd.DataFrame, runs: pd.DataFrame) -> Table:
             r = by.loc[(*key, e)]
             star = "*" if r.p_holm < 0.05 else ""
             cells.append(f"{number(r.median_diff)} ({int(r.better)}/{int(r.worse)}){star}")
-        table.add(scene, int(n), f"{eps:g}", f"{variant} vs {ref}", *cells)
+        table.add(scene, int(n), margins[eps], f"{variant} vs {ref}", *cells)
     return table
 
 
@@ -142,7 +143,7 @@ def endpoint_figure(runs: pd.DataFrame, endpoint: str, path: Path) -> None:
                 ax.plot(mean.index, mean.to_numpy(float), styles[v % len(styles)], label=variant, ms=4)
             ax.set_xticks(sorted(set(runs.N)))
             ax.grid(alpha=0.3)
-            ax.set_title(f"{scene}, eps_ub = {eps:g} m", fontsize=9)
+            ax.set_title(f"{scene}, eps_ub = {distinct(margins)[eps]} m", fontsize=9)
             if j == 0:
                 ax.set_ylabel(FIGURE_ENDPOINTS[endpoint], fontsize=8)
             if i == len(scenes) - 1:

@@ -11,7 +11,9 @@ trial's outcome and the prediction-error sums.
 
 from __future__ import annotations
 
+import contextlib
 import pickle
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -19,6 +21,7 @@ import numpy as np
 
 from igtbench.control.registry import load_plugins, plugin_files
 from igtbench.defaults import NEAR_OBSTACLE_M
+from igtbench.model.config import ConfigError
 from igtbench.sim.simulator import SourceSpec
 
 
@@ -117,6 +120,30 @@ def _point_model(name: str, params: Any, horizon: int, task: RunTask, world: Any
     return _cached(key, lambda: PointModel.build(points, world, p))
 
 
+@contextlib.contextmanager
+def failures_named(controller: str, run: str) -> Iterator[None]:
+    """A plug-in controller that raises while it is built or run, and any controller whose input
+    turns NaN or infinite (stopped before fcl), end the command in one line naming the controller
+    and the ``run``, not in a traceback."""
+    from igtbench.control.registry import is_plugin
+    from igtbench.model.distance import NonFiniteInput
+
+    try:
+        yield
+    except ConfigError:
+        raise
+    except Exception as exc:
+        if not (is_plugin(controller) or isinstance(exc, NonFiniteInput)):
+            raise
+        what = " (a plug-in)" if is_plugin(controller) else ""
+        detail = " ".join(str(exc).split())
+        raise ConfigError(f"controller '{controller}'{what}, {run}: {type(exc).__name__}: {detail}") from None
+
+
+def _run_name(task: RunTask) -> str:
+    return ", ".join(f"{k} {v}" for k, v in ({"movement": task.source.index} | task.source.identity()).items())
+
+
 def run_task(task: RunTask) -> RunRecord:
     """Simulate one task; return its :class:`RunRecord`."""
     from igtbench.control.qp import quiet_stdout
@@ -125,10 +152,11 @@ def run_task(task: RunTask) -> RunRecord:
 
     load_plugins(task.plugins)
     world = _world(task.robot, task.scenario)
-    ctrl = _controller(task.controller, task.params, task, world)
-    source = task.source.source(world.robot, ctrl.ts_s)
-    with quiet_stdout():  # qpOASES prints every infeasible QP to stdout, whatever its print level
-        traj = simulate(world, ctrl, source)
+    with failures_named(task.controller, _run_name(task)):
+        ctrl = _controller(task.controller, task.params, task, world)
+        source = task.source.source(world.robot, ctrl.ts_s)
+        with quiet_stdout():  # qpOASES prints every infeasible QP to stdout, whatever its print level
+            traj = simulate(world, ctrl, source)
     record = RunRecord(task.controller, source.index, trajectory_metrics(traj, task.d_min_m), tag=task.tag)
     outcome = source.outcome()
     if outcome is not None:

@@ -244,7 +244,9 @@ def _finite(v: Any) -> bool:
 
 
 def _append_call(path: Path, row: dict[str, Any]) -> None:
-    with named_os_errors(path), path.open("a", encoding="utf-8") as fh:
+    with named_os_errors(path):  # appended without following a link (O_NOFOLLOW)
+        fd = os.open(path, os.O_WRONLY | os.O_APPEND | os.O_CREAT | os.O_NOFOLLOW | os.O_CLOEXEC, 0o666)
+    with named_os_errors(path), os.fdopen(fd, "a", encoding="utf-8") as fh:
         fh.write(json.dumps(row) + "\n")
         fh.flush()
         os.fsync(fh.fileno())

@@ -330,17 +330,49 @@ _SafeLoader: type = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
 
 
 class _UniqueKeyLoader(_SafeLoader):
-    """YAML's safe loader, refusing a mapping that repeats a key (YAML keeps the last silently)
-    and, with aliases expanded, more than MAX_YAML_NODES values (an alias bomb); the nesting
-    limit is checked on the events first (:func:`_check_depth`). Numbers are read as YAML 1.2
-    (and JSON) read them: ``1e-3``, ``1.8e5``, ``1E5`` and ``.5`` are floats (YAML 1.1 wants a
-    dot and a signed exponent)."""
+    """YAML's safe loader with YAML 1.2's core schema, refusing a mapping that repeats a key (YAML
+    keeps the last silently) and, with aliases expanded, more than MAX_YAML_NODES values (an alias
+    bomb); the nesting limit is checked on the events first (:func:`_check_depth`).
+
+    Scalars follow the core schema (:func:`_core_schema`), not YAML 1.1's: ``020`` is 20 and
+    ``010`` is 10 (not octal), ``1e-3`` and ``.5`` are floats, and ``1_6``, ``0b10000``, ``1:30``,
+    ``yes`` and dates are strings. Every key is a string (:func:`_unique_mapping`)."""
 
     def get_single_node(self) -> Any:
         node = super().get_single_node()
         if node is not None:
             _count_nodes(node, {}, set())
         return node
+
+
+_CORE_INT = re.compile(r"^(?:[-+]?[0-9]+|0o[0-7]+|0x[0-9a-fA-F]+)$")
+_CORE_FLOAT = re.compile(r"^(?:[-+]?(?:\.[0-9]+|[0-9]+(?:\.[0-9]*)?)(?:[eE][-+]?[0-9]+)?"
+                         r"|[-+]?\.(?:inf|Inf|INF)|\.(?:nan|NaN|NAN))$")
+
+
+def _core_schema(cls: type) -> None:
+    """Give a loader YAML 1.2's core-schema tags for plain scalars (null, bool, int, float; all
+    else a string), in place of YAML 1.1's."""
+    cls.yaml_implicit_resolvers = {}
+    cls.add_implicit_resolver("tag:yaml.org,2002:null", re.compile(r"^(?:~|null|Null|NULL|)$"), ["~", "n", "N", ""])
+    cls.add_implicit_resolver("tag:yaml.org,2002:bool", re.compile(r"^(?:true|True|TRUE|false|False|FALSE)$"),
+                              list("tTfF"))
+    cls.add_implicit_resolver("tag:yaml.org,2002:int", _CORE_INT, list("-+0123456789"))
+    cls.add_implicit_resolver("tag:yaml.org,2002:float", _CORE_FLOAT, list("-+0123456789."))
+
+
+def _core_int(loader: _UniqueKeyLoader, node: yaml.ScalarNode) -> int:
+    """A core-schema integer: decimal (leading zeros are decimal), ``0o`` octal or ``0x`` hex."""
+    text = str(loader.construct_scalar(node))
+    if not _CORE_INT.match(text):
+        raise yaml.constructor.ConstructorError(None, None, f"'{text}' is not a YAML 1.2 integer", node.start_mark)
+    if text.startswith(("0o", "0x")):
+        return int(text[2:], 8 if text[1] == "o" else 16)
+    return int(text, 10)
+
+
+_core_schema(_UniqueKeyLoader)
+_UniqueKeyLoader.add_constructor("tag:yaml.org,2002:int", _core_int)
 
 
 def _check_depth(text: str) -> None:
@@ -384,14 +416,26 @@ def _count_nodes(node: yaml.Node, sizes: dict[int, int], open_: set[int]) -> int
     return n
 
 
+def _key_text(key: Any) -> str:
+    """A mapping key as the string it becomes (JSON's form for a number, a boolean or null)."""
+    return key if isinstance(key, str) else json.dumps(key)
+
+
 def _unique_mapping(loader: _UniqueKeyLoader, node: yaml.MappingNode, deep: bool = False) -> dict:
-    seen: set = set()
-    for key_node, _ in node.value:
-        key = loader.construct_object(key_node, deep=deep)
-        if key in seen:
+    """A mapping whose keys are strings, unique after conversion: ``1`` and ``'1'`` (or ``true``
+    and ``'true'``) are one key given twice, and a list or mapping is no key at all."""
+    out: dict[str, Any] = {}
+    loader.flatten_mapping(node)
+    for key_node, value_node in node.value:
+        if not isinstance(key_node, yaml.ScalarNode):
+            kind = "list" if isinstance(key_node, yaml.SequenceNode) else "mapping"
+            raise yaml.constructor.ConstructorError(None, None, f"a {kind} used as a key (keys are names)",
+                                                    key_node.start_mark)
+        key = _key_text(loader.construct_object(key_node, deep=deep))
+        if key in out:
             raise yaml.constructor.ConstructorError(None, None, f"duplicate key '{key}'", key_node.start_mark)
-        seen.add(key)
-    return loader.construct_mapping(node, deep=deep)
+        out[key] = loader.construct_object(value_node, deep=deep)
+    return out
 
 
 class _Dumper(yaml.SafeDumper):
@@ -400,11 +444,9 @@ class _Dumper(yaml.SafeDumper):
 
 
 _UniqueKeyLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _unique_mapping)
-# After YAML 1.1's int and float forms (so 16 stays an int): YAML 1.2's core-schema floats.
-for _cls in (_UniqueKeyLoader, _Dumper):
-    _cls.add_implicit_resolver(
-        "tag:yaml.org,2002:float", re.compile(r"^[-+]?(?:\.[0-9]+|[0-9]+(?:\.[0-9]*)?)(?:[eE][-+]?[0-9]+)?$"),
-        list("-+0123456789."))
+# The dumper quotes what either schema reads as a number: YAML 1.1's forms, then YAML 1.2's.
+_Dumper.add_implicit_resolver("tag:yaml.org,2002:int", _CORE_INT, list("-+0123456789"))
+_Dumper.add_implicit_resolver("tag:yaml.org,2002:float", _CORE_FLOAT, list("-+0123456789."))
 
 
 def dump_yaml(data: Any) -> str:
@@ -436,7 +478,8 @@ def read_yaml(path: Path | str) -> Any:
         mark = getattr(exc, "problem_mark", None)
         where = f" (line {mark.line + 1})" if mark is not None else ""
         problem = getattr(exc, "problem", None)
-        detail = f": {problem}" if problem and "duplicate key" in problem else ""
+        detail = f": {problem}" if problem and ("duplicate key" in problem or "as a key" in problem
+                                               or "YAML 1.2" in problem) else ""
         raise ConfigError(f"{p}: not valid YAML{where}{detail}") from None
 
 

@@ -40,6 +40,20 @@ from igtbench.model.robot import Robot
 from igtbench.model.scenario import Scenario
 
 
+class NonFiniteInput(ValueError):
+    """A NaN or infinite pose or point on its way to fcl (which can crash on one, SIGSEGV)."""
+
+
+def finite(values: np.ndarray, what: str) -> np.ndarray:
+    """``values`` if every entry is finite, else :class:`NonFiniteInput`: no NaN or inf reaches
+    fcl, whoever computed it (a plug-in's step, a damaged trajectory file)."""
+    if not np.isfinite(values).all():
+        bad = np.asarray(values).reshape(-1, np.asarray(values).shape[-1] if np.ndim(values) else 1)
+        row = bad[~np.isfinite(bad).all(axis=1)][0]
+        raise NonFiniteInput(f"a non-finite {what} ({', '.join(f'{v:g}' for v in row)}) cannot be measured")
+    return values
+
+
 @dataclass(frozen=True)
 class HullDistances:
     """Per robot hull: signed distance to its nearest obstacle, witness points and normal."""
@@ -234,7 +248,7 @@ class DistanceModel:
     def _place(self, qs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Take the link poses at ``qs`` ((K, n_joints)) for the bodies of K slots; return them
         (K, n_links, 4, 4) and the bounds (K * n_hulls, n_obstacles) of every body."""
-        poses = self.robot.link_poses(qs)
+        poses = self.robot.link_poses(finite(qs, "configuration"))
         flat = poses.reshape(-1, 4, 4)
         self._rot, self._trans = rot, trans = flat[:, :3, :3], flat[:, :3, 3]
         self._body_links = links = self._slot_links(len(qs))
@@ -472,6 +486,7 @@ class DistanceModel:
 
     def _points_nearest(self, pts: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Per point: signed distance to the nearest obstacle, the obstacle's witness point, which obstacle."""
+        finite(pts, "point")
         bounds = ball_bounds(pts, POINT_RADIUS_M, self._aabb_lo, self._aabb_hi)  # a point's ball is its box
         _, which, dist, _, p_obs = self._nearest(
             self._pairs_of("point", len(pts)), bounds, lambda a, m: self._fcl_points(pts[a], m),
@@ -486,7 +501,7 @@ class DistanceModel:
 
     def point_distance(self, p_world: np.ndarray, obstacle: int | None = None) -> PairDistance:
         """Signed distance from a point to the nearest obstacle (or to ``obstacle``)."""
-        p = np.asarray(p_world, dtype=float).reshape(3)
+        p = finite(np.asarray(p_world, dtype=float).reshape(3), "point")
         if obstacle is None:
             dist, p_obs, which = self._points_nearest(p[None])
             m = int(which[0])

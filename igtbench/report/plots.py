@@ -37,6 +37,7 @@ def save(fig, path: Path | str) -> None:
     try:
         with named_os_errors(path):  # a full disk names the figure
             path.parent.mkdir(parents=True, exist_ok=True)
+            tmp.unlink(missing_ok=True)  # a link left there is removed, not written through
             fig.savefig(tmp, dpi=130, bbox_inches="tight")
             tmp.replace(path)
     finally:

@@ -66,6 +66,7 @@ def write_run(traj: Trajectory, out_dir: Path, params: Any, extra: dict[str, Any
     write_atomic(out_dir / "trajectory.csv", trajectory_frame(traj).to_csv(index=False, float_format="%.9g"))
     tmp = out_dir / ".trajectory.tmp.npz"
     with named_os_errors(out_dir / "trajectory.npz"):
+        tmp.unlink(missing_ok=True)  # a link left there is removed, not written through
         np.savez_compressed(
             tmp, q=traj.q, u=traj.u, plans=traj.plans, points_world=traj.points_world,
             point_distances_m=traj.point_distances_m,

@@ -23,6 +23,17 @@ def number(v: float | int | None) -> str:
     return f"{v:.2g}" if 1e-2 <= abs(v) < 1e3 else f"{v:.2e}"
 
 
+def distinct(values: Sequence[float]) -> dict[float, str]:
+    """Each value in the fewest significant digits (at least 3, ``g`` style) that keep distinct
+    values distinct: margins of 0.01 and 0.0100000001 print as 0.01 and 0.0100000001."""
+    unique = sorted(set(values))
+    for digits in range(3, 18):
+        shown = {v: f"{v:.{digits}g}" for v in unique}
+        if len(set(shown.values())) == len(unique):
+            return shown
+    return {v: repr(v) for v in unique}
+
+
 def sci(v: float) -> str:
     """Scientific notation with two significant digits where it reads better (Table II)."""
     if v == 0.0:

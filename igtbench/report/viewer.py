@@ -58,12 +58,56 @@ def _n_current(world: World, controller: str, n_points: int) -> int:
     return len(world.robot.link_names) if controller == "predictive" else n_points
 
 
+def _json_object(path: Path, needs: tuple[str, ...]) -> dict:
+    """A run's JSON file as an object holding ``needs``; a damaged one is one line naming it."""
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except (json.JSONDecodeError, UnicodeDecodeError):
+        raise ConfigError(f"{path}: damaged (not JSON); rerun the command that wrote the folder") from None
+    except OSError as exc:
+        raise ConfigError(f"{path}: cannot read ({exc.strerror or exc})") from None
+    if not isinstance(data, dict):
+        raise ConfigError(f"{path}: damaged (a JSON {type(data).__name__}, not an object)")
+    missing = [k for k in needs if k not in data]
+    if missing:
+        raise ConfigError(f"{path}: damaged (no {', '.join(missing)})")
+    return data
+
+
+def _trajectory_arrays(path: Path, n_joints: int) -> tuple[np.ndarray, np.ndarray]:
+    """``q`` ((K, n_joints), finite) and ``points_world`` ((K - 1, M, 3)) of a ``trajectory.npz``;
+    a file that is not one (text, truncated, arrays missing or of the wrong shape, NaN poses,
+    which no distance query may see) is one line naming it."""
+    try:
+        with np.load(path, allow_pickle=False) as npz:
+            arrays = {k: np.asarray(npz[k], dtype=float) for k in ("q", "points_world") if k in npz.files}
+    except Exception as exc:  # noqa: BLE001 (numpy and zipfile raise many kinds on a damaged file)
+        raise ConfigError(f"{path}: damaged (not a readable .npz: {type(exc).__name__}); rerun igtbench simulate") from None
+    missing = [k for k in ("q", "points_world") if k not in arrays]
+    if missing:
+        raise ConfigError(f"{path}: damaged (no array {', '.join(missing)})")
+    q, points = arrays["q"], arrays["points_world"]
+    if q.ndim != 2 or q.shape[1] != n_joints or len(q) < 2:
+        raise ConfigError(f"{path}: damaged (q has shape {q.shape}, expected (K >= 2, {n_joints}))")
+    if points.ndim != 3 or points.shape[0] != len(q) - 1 or points.shape[2] != 3:
+        raise ConfigError(f"{path}: damaged (points_world has shape {points.shape}, expected ({len(q) - 1}, M, 3))")
+    if not np.isfinite(q).all():
+        raise ConfigError(f"{path}: damaged (q holds NaN or infinite values)")
+    return q[:-1], points
+
+
 def _from_simulate_dir(run_dir: Path) -> Replay:
-    manifest = json.loads((run_dir / "manifest.json").read_text())["config"]
+    path = run_dir / "manifest.json"
+    manifest = _json_object(path, ("config",))["config"]
+    if not isinstance(manifest, dict) or not isinstance(manifest.get("controller"), str) \
+            or not isinstance(manifest.get("params"), dict):
+        raise ConfigError(f"{path}: damaged (config needs a controller and its params)")
     world = _world_of(run_dir, *(None if manifest.get(k) in (None, "default") else manifest[k] for k in ("robot", "scenario")))
-    with np.load(run_dir / "trajectory.npz") as npz:
-        q, points = npz["q"][:-1], npz["points_world"]
-    ts = float(manifest["params"].get("ts_s", SAMPLE_TIME_S))
+    q, points = _trajectory_arrays(run_dir / "trajectory.npz", world.robot.n_joints)
+    ts = manifest["params"].get("ts_s", SAMPLE_TIME_S)
+    if not isinstance(ts, (int, float)) or not 0.0 < ts < 10.0:
+        raise ConfigError(f"{path}: damaged (params.ts_s is {ts!r})")
+    ts = float(ts)
     t = np.arange(len(q)) * ts
     dist = np.array([world.distances.min_distance(qk) for qk in q])
     ctrl = manifest["controller"]
@@ -86,7 +130,11 @@ def _from_evaluation_dir(run_dir: Path, movement: int | None, controller: str) -
     from igtbench.control.registry import entry
     from igtbench.sim.simulator import simulate, source_from_json
 
-    spec = json.loads((run_dir / "evaluation.json").read_text())
+    path = run_dir / "evaluation.json"
+    spec = _json_object(path, ("params", "movements"))
+    if not isinstance(spec["params"], dict) or not isinstance(spec["movements"], list) or not spec["movements"] \
+            or not all(isinstance(r, dict) and isinstance(r.get("index"), int) for r in spec["movements"]):
+        raise ConfigError(f"{path}: damaged (params must be an object, movements a list of movements with an index)")
     if controller not in spec["params"]:
         raise ConfigError(f"--controller: '{controller}' is not in {run_dir} (has {', '.join(spec['params'])})")
     records = {int(r["index"]): r for r in spec["movements"]}
@@ -97,7 +145,11 @@ def _from_evaluation_dir(run_dir: Path, movement: int | None, controller: str) -
     ctrl_entry = entry(controller)
     params = ctrl_entry.params_from(spec["params"][controller], f"{run_dir / 'evaluation.json'}: params of {controller}")
     ctrl = ctrl_entry.build(world, params)
-    traj = simulate(world, ctrl, source_from_json(records[index]).source(world.robot, params.ts_s))
+    try:
+        source = source_from_json(records[index]).source(world.robot, params.ts_s)
+    except (KeyError, TypeError, ValueError) as exc:
+        raise ConfigError(f"{path}: damaged (movement {index}: {type(exc).__name__}: {exc})") from None
+    traj = simulate(world, ctrl, source)
     what = "trial" if records[index].get("kind") == "operator" else "movement"
     return Replay(world, controller, f"{controller}, {what} {index}", traj.t_s, traj.q[:-1], traj.points_world,
                   ctrl.n_current_points, traj.distance_m[:-1])
