@@ -80,6 +80,16 @@ def key_digest(key: dict[str, Any]) -> str:
     return hashlib.sha256(text.encode("utf-8")).hexdigest()
 
 
+CONTENT = "run_sha256"  # the key field that holds the digest of what a run ran
+
+
+def content_key(key: dict[str, Any], **content: Any) -> dict[str, Any]:
+    """``key`` with the digest of what its run ran (the movement, the scene's files, the
+    parameters): a checkpoint copied from another folder whose key values match (controller and
+    movement index) but whose run was another is refused on resume. File names leave it out."""
+    return key | {CONTENT: key_digest(json.loads(json.dumps(content, default=str)))}
+
+
 def controller_run_name(key: dict[str, Any]) -> str:
     """``<controller>_<movement:04d>``: one-to-one for safe controller names and whole indices."""
     return f"{check_name(key['controller'], 'controller')}_{int(key['movement']):04d}"
@@ -293,6 +303,7 @@ class RunFolder:
 
     def run_path(self, key: dict[str, Any]) -> Path:
         """The checkpoint file of ``key``."""
+        key = {k: v for k, v in key.items() if k != CONTENT}
         name = self.stage.run_name(key) if self.stage.run_name else key_digest(key)[:24]
         if not _FILE_NAME.fullmatch(name) or ".." in name:
             raise ConfigError(f"{self.option}: '{name}' cannot name a checkpoint file")
@@ -437,7 +448,12 @@ class RunFolder:
         if not isinstance(record, dict):
             raise ConfigError(f"{path}: not a run record (a JSON {_type_name(record)}, not an object); {hint}")
         wrong = [k for k, v in key.items() if json.dumps(record.get(k)) != json.dumps(v)]
-        if wrong:
+        if wrong == [CONTENT]:
+            shown = ", ".join(f"{k} {json.dumps(v)}" for k, v in key.items() if k != CONTENT)
+            raise ConfigError(f"{path}: holds a run of {shown} on other content (another movement, scene or "
+                              f"parameters, or written by an older version); {hint}")
+        if wrong:  # the key's values first: the content differs with them
+            wrong = [k for k in wrong if k != CONTENT]
             found = ", ".join(f"{k} {json.dumps(record[k]) if k in record else '(none)'}" for k in wrong)
             wanted = ", ".join(f"{k} {json.dumps(key[k])}" for k in wrong)
             raise ConfigError(f"{path}: holds the run of {found}, not of {wanted}; {hint}")
@@ -468,7 +484,8 @@ class RunFolder:
         """Checkpoint ``record`` under ``key`` (atomically); a record that a resume would refuse
         (a NaN metric, say) is a one-line error instead, and is not written."""
         path = self.run_path(key)
-        write_json(path, self.check_record(path, key, _plain(record), hint="the run was not checkpointed"))
+        write_json(path, self.check_record(path, key, _plain(record | {k: v for k, v in key.items() if k == CONTENT}),
+                                           hint="the run was not checkpointed"))
 
     # ------------------------------------------------------------------ kept files, manifest
 

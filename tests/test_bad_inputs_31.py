@@ -522,3 +522,53 @@ def test_bad_input_is_one_line_and_writes_nothing(tmp_path, monkeypatch, capsys,
 def test_the_corpus_ids_are_unique():
     ids = [c[0] for c in CASES]
     assert len(ids) == len(set(ids))
+
+
+# --------------------------------------------------------------------------- resume by content
+
+def _evaluation_spec(seed: int):
+    from igtbench.experiments.evaluation import EvaluationSpec, movement_records
+    from igtbench.sim.movements import generate_movements
+
+    return EvaluationSpec(None, None, movement_records(generate_movements(1, seed).movements),
+                          {"baseline": {"N": 16}, "predictive": {"N": 16}}, 0.025)
+
+
+def _record(key: dict) -> dict:
+    from igtbench.experiments.evaluation import EVALUATION
+
+    return key | {name: 0.0 for name in EVALUATION.numbers} | {"collided": False, "pe": {}}
+
+
+def test_a_checkpoint_of_another_movement_set_is_refused_on_resume(tmp_path):
+    """Movement 0 of another set has the same key (controller, index): the digest of its content
+    tells them apart."""
+    from igtbench.experiments.evaluation import EVALUATION, run_keys
+    from igtbench.folder import RunFolder
+
+    a, b = _evaluation_spec(2), _evaluation_spec(3)
+    with RunFolder(EVALUATION, tmp_path / "a").open(a.to_json(), run_keys(a)) as folder:
+        key = run_keys(a)[0]
+        folder.write(key, _record({k: v for k, v in key.items() if k != "run_sha256"}))
+    with RunFolder(EVALUATION, tmp_path / "b").open(b.to_json(), run_keys(b)):
+        pass
+    name = "baseline_0000.json"
+    shutil.copy(tmp_path / "a" / "runs" / name, tmp_path / "b" / "runs" / name)
+    with pytest.raises(ConfigError, match=f"{name}: holds a run of controller \"baseline\", movement 0 on other content"):
+        RunFolder(EVALUATION, tmp_path / "b").open(b.to_json(), run_keys(b))
+    # its own folder resumes it
+    with RunFolder(EVALUATION, tmp_path / "a").open(a.to_json(), run_keys(a)) as folder:
+        assert folder.read(run_keys(a)[0])["movement"] == 0
+
+
+def test_a_checkpoint_without_its_content_digest_is_refused(tmp_path):
+    from igtbench.experiments.evaluation import EVALUATION, run_keys
+    from igtbench.folder import RunFolder
+
+    a = _evaluation_spec(2)
+    with RunFolder(EVALUATION, tmp_path / "a").open(a.to_json(), run_keys(a)):
+        pass
+    key = {k: v for k, v in run_keys(a)[0].items() if k != "run_sha256"}
+    (tmp_path / "a" / "runs" / "baseline_0000.json").write_text(json.dumps(_record(key)))
+    with pytest.raises(ConfigError, match="other content"):
+        RunFolder(EVALUATION, tmp_path / "a").open(a.to_json(), run_keys(a))

@@ -33,7 +33,7 @@ from igtbench.experiments.margins import check_start_outside_margins, margin_of
 from igtbench.experiments.metrics import METRICS
 from igtbench.experiments.parallel import Runner
 from igtbench.experiments.task import RunRecord, RunTask
-from igtbench.folder import RunFolder, Stage, check_name, check_unique, key_digest
+from igtbench.folder import CONTENT, RunFolder, Stage, check_name, check_unique, content_key, key_digest
 from igtbench.io import write_atomic
 from igtbench.model.config import (
     ConfigError,
@@ -281,10 +281,14 @@ def plan(config_path: Path | str | None = None, quick: bool = False, d_min_m: fl
     scenes = _scene_paths(cfg, base, check)
     movements = movement_records(generate_movements(cfg.movements.count, cfg.movements.seed,
                                                     cfg.movements.settings()).movements)
-    keys = [{"scene": scene, "variant": vname, "controller": cfg.variants[vname].controller, "N": n, "eps_ub": eps,
-             "movement": m["index"]}
+    spec = _spec(cfg, base, movements, d_min_m)
+    keys = [content_key({"scene": scene, "variant": vname, "controller": cfg.variants[vname].controller, "N": n,
+                         "eps_ub": eps, "movement": m["index"]},
+                        movement=m, params=cfg.params_of(cfg.variants[vname], eps, n).model_dump(),
+                        scene=spec["scenes_sha256"][scene], plugins=spec.get("plugins_sha256"),
+                        imports=spec.get("plugin_imports_sha256"), d_min_m=d_min_m)
             for scene in scenes for vname, n, eps in cfg.cells() for m in movements]
-    return AblationPlan(cfg, scenes, _spec(cfg, base, movements, d_min_m), movements, keys)
+    return AblationPlan(cfg, scenes, spec, movements, keys)
 
 
 def run_ablation(
@@ -315,9 +319,12 @@ def run_ablation(
                 tasks.append(RunTask(key["controller"], params, source_from_json(movements[key["movement"]]), robot,
                                      scenario, d_min_m, point_models={}, tag=tag))
 
+        by_run = {key_digest({k: v for k, v in key.items() if k != CONTENT}): key for key in p.keys}
+
         def record(result: RunRecord) -> None:
             rec = result.to_json() | result.tag
-            folder.write({k: v for k, v in result.tag.items() if k != "d_lb"} | {"controller": result.controller}, rec)
+            key = {k: v for k, v in result.tag.items() if k != "d_lb"} | {"controller": result.controller}
+            folder.write(by_run[key_digest(key)], rec)
             if on_done:
                 on_done(rec)
 

@@ -40,7 +40,7 @@ from igtbench.experiments.stats import (
     table_markdown,
 )
 from igtbench.experiments.task import RunRecord, RunTask
-from igtbench.folder import RunFolder, Stage, controller_run_name
+from igtbench.folder import RunFolder, Stage, content_key, controller_run_name
 from igtbench.io import write_atomic
 from igtbench.model.config import (
     DEFAULT_ROBOT,
@@ -101,9 +101,11 @@ EVALUATION = Stage("evaluation", "evaluation.json", ("evaluation.json", "metrics
 
 
 def run_keys(spec: EvaluationSpec) -> list[dict[str, Any]]:
-    """One key per (controller, movement) of the spec, in run order."""
-    return [{"controller": c, "movement": int(m["index"])} for m in spec.movements
-            for c in controller_order(set(spec.params))]
+    """One key per (controller, movement) of the spec, in run order, with the digest of the run's
+    content (its movement, parameters, scene files and plug-ins; :func:`igtbench.folder.content_key`)."""
+    scene = {k: v for k, v in spec.to_json().items() if k not in ("movements", "params")}
+    return [content_key({"controller": c, "movement": int(m["index"])}, movement=m, params=spec.params[c], scene=scene)
+            for m in spec.movements for c in controller_order(set(spec.params))]
 
 
 def open_folder(out_dir: Path, spec: EvaluationSpec, force: bool, stage: Stage = EVALUATION,
@@ -122,11 +124,12 @@ def run_tasks(
 ) -> list[dict[str, Any]]:
     """Run every unfinished (controller, movement); checkpoint each; return all results."""
     keys = run_keys(spec)
+    by_run = {(k["controller"], k["movement"]): k for k in keys}
     todo = evaluation_tasks(spec, skip=lambda c, i: folder.done({"controller": c, "movement": i}))
 
     def record(result: RunRecord) -> None:
         rec = result.to_json()
-        folder.write({"controller": result.controller, "movement": result.movement}, rec)
+        folder.write(by_run[(result.controller, result.movement)], rec)
         if on_done:
             on_done(rec)
 
