@@ -572,3 +572,90 @@ def test_a_checkpoint_without_its_content_digest_is_refused(tmp_path):
     (tmp_path / "a" / "runs" / "baseline_0000.json").write_text(json.dumps(_record(key)))
     with pytest.raises(ConfigError, match="other content"):
         RunFolder(EVALUATION, tmp_path / "a").open(a.to_json(), run_keys(a))
+
+
+# --------------------------------------------------------------------------- teleop: checks before serving
+
+TELEOP_STUDY = ["teleop", "--study", "{tmp}/st.yaml", "--participant", "p1", "--port", "0", "--out", "{tmp}/out"]
+
+
+def _teleop_cases() -> list[tuple]:
+    from test_bad_inputs import STUDY
+
+    return [
+        ("teleop-study-ignores-controller", {"st.yaml": STUDY}, [*TELEOP_STUDY, "--controller", "baseline"],
+         ("--controller: not used with --study",)),
+        ("teleop-participant-with-a-newline", {"st.yaml": STUDY},
+         ["teleop", "--study", "{tmp}/st.yaml", "--participant", "a\nb", "--port", "0", "--out", "{tmp}/out"],
+         ("--participant: 'a\\nb' must be",)),
+        ("teleop-free-drive-start-inside-margin", {"p.yaml": {"eps_ub": 0.2}},
+         ["teleop", "--port", "0", "--controller", "baseline", "--params", "{tmp}/p.yaml"],
+         ("teleop: baseline has the margin d_lb = 0.2 m", "inside its margin")),
+        ("teleop-study-start-inside-margin", {"st.yaml": STUDY, "p.yaml": {"eps_ub": 0.2}},
+         [*TELEOP_STUDY, "--predictive-params", "{tmp}/p.yaml"], ("teleop: predictive has the margin d_lb = 0.2 m",)),
+        ("teleop-speed-max-one-range", {}, ["teleop", "--port", "0", "--speed-max", "50"],
+         ("--speed-max: must be in (0, 0.3",)),
+    ]
+
+
+TELEOP_CASES = _teleop_cases()
+
+
+@pytest.mark.parametrize("files, argv, fragments", [c[1:] for c in TELEOP_CASES], ids=[c[0] for c in TELEOP_CASES])
+def test_teleop_refuses_before_serving(tmp_path, monkeypatch, capsys, files, argv, fragments):
+    assert_refused_in_one_line(tmp_path, monkeypatch, capsys, files, argv, fragments)
+    assert not (tmp_path / "out").exists()
+
+
+def test_the_speed_range_is_quoted_once(tmp_path, monkeypatch, capsys):
+    code, _, err = run_main(["teleop", "--port", "0", "--speed-max", "50"], monkeypatch, capsys)
+    assert code == 2 and err.count("must be in") == 1 and "10]" not in err, err
+
+
+def test_a_free_drive_folder_held_by_another_command_is_refused(tmp_path, monkeypatch, capsys):
+    out = tmp_path / "drive"
+    holder = subprocess.Popen([sys.executable, "-c", HOLDER, str(out)], stdout=subprocess.PIPE, text=True, env=ENV)
+    try:
+        assert holder.stdout.readline().strip() == "locked"
+        before = sorted(p.name for p in out.iterdir())
+        code, _, err = run_main(["teleop", "--port", "0", "--controller", "baseline", "--out", str(out)], monkeypatch,
+                                capsys)
+        lines = [ln for ln in err.splitlines() if ln.strip()]
+        assert code == 2 and len(lines) == 1 and f"PID {holder.pid}" in lines[0], err
+        assert sorted(p.name for p in out.iterdir()) == before
+    finally:
+        holder.kill()
+        holder.wait()
+
+
+def test_the_host_warning_follows_a_successful_listen_only(tmp_path, monkeypatch, capsys):
+    import socket
+
+    with socket.socket() as busy:
+        busy.bind(("0.0.0.0", 0))
+        busy.listen()
+        port = busy.getsockname()[1]
+        code, _, err = run_main(["teleop", "--controller", "baseline", "--host", "0.0.0.0", "--port", str(port)],
+                                monkeypatch, capsys)
+    lines = [ln for ln in err.splitlines() if ln.strip()]
+    assert code == 2 and len(lines) == 1 and lines[0].startswith(f"error: --port: {port} is already in use"), err
+
+
+def test_ctrl_c_on_free_driving_prints_no_resume_hint(tmp_path):
+    import signal
+
+    from helpers import default_sigint, signal_until_it_ends
+
+    proc = subprocess.Popen([sys.executable, "-m", "igtbench.cli", "teleop", "--port", "0", "--controller", "baseline",
+                             "--out", str(tmp_path / "drive")], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True, env=ENV, preexec_fn=default_sigint)
+    try:
+        for line in proc.stdout:
+            if "open http" in line:
+                break
+        signal_until_it_ends(proc, signal.SIGINT)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    err = proc.stderr.read()
+    assert proc.returncode == 0 and "rerun the same command" not in err and "Traceback" not in err, err

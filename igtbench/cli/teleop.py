@@ -19,7 +19,8 @@ from igtbench.cli.common import (
 
 @app.command("teleop")
 def teleop_cmd(
-    controller: str = typer.Option("predictive", "--controller", help="baseline, predictive or a plug-in's (free driving)."),
+    controller: str | None = typer.Option(None, "--controller", help=(
+        "baseline, predictive (default) or a plug-in's (free driving; the study runs both of the paper).")),
     robot: Path | None = RobotOpt,
     scenario: Path | None = ScenarioOpt,
     params: Path | None = typer.Option(None, "--params", help="Parameter YAML (default: the paper's Table II)."),

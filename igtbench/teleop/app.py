@@ -37,9 +37,14 @@ def speed_bound_rad_s(robot, q: np.ndarray) -> float:
     return float(np.min(robot.limits.v_max / need))
 
 
+MAX_SPEED_RAD_S = 10.0  # MAX_STICK_RAD_S: no robot's bound lifts --speed-max above it
+
+
 def check_speed(speed_max_rad_s: float, bound_rad_s: float) -> None:
-    if not 0.0 < speed_max_rad_s <= bound_rad_s * (1 + 1e-9):
-        raise ConfigError(f"--speed-max: must be in (0, {bound_rad_s:.4g}] rad/s (what the joint velocity limits "
+    """``--speed-max`` within what the joints deliver (and at most MAX_SPEED_RAD_S): one range."""
+    bound = min(bound_rad_s, MAX_SPEED_RAD_S)
+    if not 0.0 < speed_max_rad_s <= bound * (1 + 1e-9):
+        raise ConfigError(f"--speed-max: must be in (0, {bound:.4g}] rad/s (what the joint velocity limits "
                           f"deliver in every stick direction at the start pose), got {speed_max_rad_s:g}")
 
 
@@ -58,7 +63,7 @@ def check_network(host: str, port: int) -> None:
         raise ConfigError(f"--host: '{host}' is not a host name or address")
 
 
-def run_teleop(controller: str, robot: Path | None, scenario: Path | None, params: Path | None, host: str, port: int,
+def run_teleop(controller: str | None, robot: Path | None, scenario: Path | None, params: Path | None, host: str, port: int,
                out: Path | None, study: Path | None, participant: str | None, baseline_params: Path | None,
                predictive_params: Path | None, speed_max_rad_s: float) -> None:
     """Everything the command does; bad input is a :class:`ConfigError` before the server starts."""
@@ -71,10 +76,12 @@ def run_teleop(controller: str, robot: Path | None, scenario: Path | None, param
                     baseline_params, predictive_params, speed_max_rad_s, console.say)
 
 
-def _run_teleop(console: SolverConsole, controller: str, robot: Path | None, scenario: Path | None,
+def _run_teleop(console: SolverConsole, controller: str | None, robot: Path | None, scenario: Path | None,
                 params: Path | None, host: str, port: int, out: Path | None, study: Path | None,
                 participant: str | None, baseline_params: Path | None, predictive_params: Path | None,
                 speed_max_rad_s: float, say) -> None:
+    from igtbench.experiments.margins import check_start_outside_margins, margin_of
+    from igtbench.folder import RunFolder
     from igtbench.teleop.drive import FreeDrive
     from igtbench.teleop.server import TeleopServer
     from igtbench.teleop.session import Session
@@ -82,10 +89,12 @@ def _run_teleop(console: SolverConsole, controller: str, robot: Path | None, sce
     if study is not None and params is not None:
         raise ConfigError("--params: not used with --study (the study runs both controllers of the paper; give "
                           "--baseline-params and --predictive-params)")
+    if study is not None and controller is not None:
+        raise ConfigError("--controller: not used with --study (the study runs both controllers of the paper, "
+                          "shown as A and B)")
     check_network(host, port)
-    if not 0.0 < speed_max_rad_s <= 10.0:  # before any file is read; the robot's bound below
-        raise ConfigError(f"--speed-max: must be in (0, 10] rad/s, got {speed_max_rad_s:g}")
     mcfg = load_metrics_config()
+    held: RunFolder | None = None
     if study is not None:
         from igtbench.sim.operators import load_study_config
         from igtbench.teleop.study import HumanStudy, check_participant_id
@@ -94,10 +103,12 @@ def _run_teleop(console: SolverConsole, controller: str, robot: Path | None, sce
             raise ConfigError("--study: needs --participant ID and --out DIR (the study folder)")
         check_participant_id(participant)
         cfg = load_study_config(study)
-        prm = {"baseline": live_params(load_params(baseline_params, "baseline")).model_dump(),
-               "predictive": live_params(load_params(predictive_params, "predictive")).model_dump()}
+        models = {"baseline": live_params(load_params(baseline_params, "baseline")),
+                  "predictive": live_params(load_params(predictive_params, "predictive"))}
+        prm = {c: m.model_dump() for c, m in models.items()}
         world = load_world(robot, scenario)
         check_speed(speed_max_rad_s, speed_bound_rad_s(world.robot, world.scenario.start_q))
+        check_start_outside_margins(world, {c: margin_of(m) for c, m in models.items()}, "teleop")
         check_out_dir(out, "human-study")
         mode: HumanStudy | FreeDrive = HumanStudy(out, world, cfg, prm, mcfg.d_min_m, participant, speed_max_rad_s,
                                                   robot, scenario)
@@ -107,26 +118,33 @@ def _run_teleop(console: SolverConsole, controller: str, robot: Path | None, sce
         given = [o for o, v in (("--baseline-params", baseline_params), ("--predictive-params", predictive_params)) if v]
         if given:
             raise ConfigError(f"{given[0]}: only with --study; free driving takes --controller and --params")
+        controller = controller or "predictive"
         check_names([controller], "--controller")
         prm1 = live_params(load_params(params, controller))
         world = load_world(robot, scenario)
         check_speed(speed_max_rad_s, speed_bound_rad_s(world.robot, world.scenario.start_q))
+        check_start_outside_margins(world, {controller: margin_of(prm1)}, "teleop")
         if out is not None:
+            from igtbench.teleop.drive import TELEOP
+
             check_out_dir(out, "teleop")
+            held = RunFolder(TELEOP, out).lock()  # one server per folder, and none in a folder another command holds
         try:
             ctrl = make_controller(controller, world, prm1)
         except ValueError as err:
+            if held is not None:
+                held.close()
             raise ConfigError(f"{params or 'parameters'}: {err}") from None
         mode = FreeDrive(Session(world, ctrl, speed_max_rad_s, guard_m=mcfg.d_min_m), prm1, out, robot, scenario)
     # Beyond loopback the page and the websocket need a token, printed here and carried by the
     # page's address (a page of another site cannot know it).
     token = None if host in LOOPBACK else secrets.token_urlsafe(18)
     server = TeleopServer(world, mode, mcfg.d_min_m, token=token, console=console)
-    if token is not None:
-        print(f"warning: --host {host}: the page is reachable from other machines; whoever has the address "
-              "with its token can drive", file=sys.stderr)
 
     def ready(h: str, p: int) -> None:
+        if token is not None:  # once listening: a refused --host or --port is its one line alone
+            print(f"warning: --host {host}: the page is reachable from other machines; whoever has the address "
+                  "with its token can drive", file=sys.stderr)
         if token is None:
             shown = f"[{h}]" if ":" in h else h
             say(f"igtbench teleop: open http://{shown}:{p}/ (Ctrl-C to stop)")
@@ -143,6 +161,13 @@ def _run_teleop(console: SolverConsole, controller: str, robot: Path | None, sce
             asyncio.run(server.run(host, port, ready))
         finally:
             server.drain_saving()  # the saves queued before the end are finished first
+    except KeyboardInterrupt:
+        if study is not None:
+            raise  # the study's trial is kept as incomplete: rerunning resumes it (the resume hint)
+        mode.abandon("interrupted")
+        kept = f"; the drives are in {out}" if out is not None else ""
+        say(f"igtbench teleop: stopped{kept}")
+        return
     except socket.gaierror:
         raise ConfigError(f"--host: cannot resolve '{host}'") from None
     except OSError as exc:
@@ -154,3 +179,5 @@ def _run_teleop(console: SolverConsole, controller: str, robot: Path | None, sce
     finally:
         # Ctrl-C, SIGTERM or an error: the open trial (or drive) is kept, marked incomplete.
         mode.abandon("interrupted")
+        if held is not None:
+            held.close()

@@ -135,7 +135,7 @@ def study_spec(cfg: StudyConfig, params: dict[str, dict[str, Any]], d_min_m: flo
 
 def check_participant_id(pid: str) -> str:
     if not ID_PATTERN.fullmatch(pid):
-        raise ConfigError(f"--participant: '{pid}' must be 1-32 letters, digits, '-' or '_'")
+        raise ConfigError(f"--participant: {pid!r} must be 1-32 letters, digits, '-' or '_'")  # repr: on one line
     return pid
 
 
