@@ -659,3 +659,44 @@ def test_ctrl_c_on_free_driving_prints_no_resume_hint(tmp_path):
             proc.kill()
     err = proc.stderr.read()
     assert proc.returncode == 0 and "rerun the same command" not in err and "Traceback" not in err, err
+
+
+# --------------------------------------------------------------------------- the target search
+
+def _targets_one_at_a_time(world, cfg) -> list[np.ndarray]:
+    """The search pose by pose, as it was before the batched one (the reference)."""
+    from scipy.spatial.transform import Rotation
+
+    from igtbench.sim.operators import detector_rotation
+
+    t, robot, dm = cfg.targets, world.robot, world.distances
+    centre, half = (robot.limits.q_max + robot.limits.q_min) / 2, (robot.limits.q_max - robot.limits.q_min) / 2 * t.limit_fraction
+    start = world.scenario.start_q.astype(float)
+    start_rot = detector_rotation(robot, start)
+    rng = np.random.default_rng(np.random.SeedSequence([cfg.seed, 1]))
+    found = []
+    for _ in range(t.max_draws):
+        q = rng.uniform(centre - half, centre + half)
+        if np.linalg.norm(Rotation.from_matrix(detector_rotation(robot, q) @ start_rot.T).as_rotvec()) < t.min_angle_rad:
+            continue
+        if t.clearance_low_m <= dm.min_distance(q) <= t.clearance_high_m and min(
+                dm.min_distance(p) for p in start + np.linspace(0.0, 1.0, 41)[:, None] * (q - start)) > 0.0:
+            found.append(q)
+            if len(found) == t.count:
+                break
+    return found
+
+
+@pytest.mark.parametrize("band", [(0.03, 0.07), (0.1, 0.101), (0.001, 0.002)])
+def test_the_batched_target_search_draws_the_same_targets(band):
+    """A 1 mm band searched for 18 s pose by pose; batched, the same targets in a fraction."""
+    from igtbench.model.world import load_world
+    from igtbench.sim.operators import choose_targets, load_study_config
+
+    cfg = load_study_config()
+    cfg = cfg.model_copy(update={"targets": cfg.targets.model_copy(update={"clearance_low_m": band[0],
+                                                                           "clearance_high_m": band[1]})})
+    world = load_world()
+    got, want = choose_targets(world, cfg), _targets_one_at_a_time(world, cfg)
+    assert len(got) == len(want) == cfg.targets.count
+    assert all(np.array_equal(a, b) for a, b in zip(got, want, strict=True))

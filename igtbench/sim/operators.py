@@ -170,27 +170,35 @@ def choose_targets(world: World, cfg: StudyConfig) -> list[np.ndarray]:
     rng = np.random.default_rng(np.random.SeedSequence([cfg.seed, 1]))
     targets: list[np.ndarray] = []
     seen = [np.inf, -np.inf]  # the clearances of the poses drawn, for the error
-    for draw in range(t.max_draws):
+    steps = np.linspace(0.0, 1.0, 41)[:, None]
+    draw = 0
+    while draw < t.max_draws:
+        # Batches of draws (the same stream as one draw at a time) and batched distance queries:
+        # a narrow band's long search costs a fraction of the pose-by-pose one.
+        n = min(TARGET_BATCH, t.max_draws - draw, *([TARGET_PROBE_DRAWS - draw] if draw < TARGET_PROBE_DRAWS else []))
+        qs = rng.uniform(centre - half, centre + half, size=(n, len(centre)))
+        draw += n
+        rots = robot.link_poses(qs)[:, robot.ee_link, :3, :3]
+        angle = np.linalg.norm(Rotation.from_matrix(rots @ start_rot.T).as_rotvec(), axis=1)
+        qs = qs[angle >= t.min_angle_rad]
+        if len(qs):
+            d = dm.min_distances_at(qs)
+            seen = [min(seen[0], float(d.min())), max(seen[1], float(d.max()))]
+            for q in qs[(t.clearance_low_m <= d) & (d <= t.clearance_high_m)]:
+                if dm.min_distances_at(start + steps * (q - start)).min() > 0.0:  # reachable along the direct path
+                    targets.append(q)
+                    if len(targets) == t.count:
+                        return targets
         if draw == TARGET_PROBE_DRAWS and not targets:  # an unachievable band fails fast
             raise ConfigError(f"targets: none of the first TARGET_PROBE_DRAWS = {TARGET_PROBE_DRAWS} poses drawn is "
                               f"{t.clearance_low_m:g} to {t.clearance_high_m:g} m from an obstacle (they were "
                               f"{seen[0]:.3f} to {seen[1]:.3f} m); widen clearance_low_m .. clearance_high_m")
-        q = rng.uniform(centre - half, centre + half)
-        angle = np.linalg.norm(Rotation.from_matrix(detector_rotation(robot, q) @ start_rot.T).as_rotvec())
-        if angle < t.min_angle_rad:
-            continue
-        d = dm.min_distance(q)
-        seen = [min(seen[0], d), max(seen[1], d)]
-        if not t.clearance_low_m <= d <= t.clearance_high_m:
-            continue
-        path = start + np.linspace(0.0, 1.0, 41)[:, None] * (q - start)
-        if min(dm.min_distance(p) for p in path) > 0.0:  # reachable along the direct path
-            targets.append(q)
-            if len(targets) == t.count:
-                return targets
     drawn = f"; the poses drawn were {seen[0]:.3f} to {seen[1]:.3f} m from obstacles" if seen[0] <= seen[1] else ""
     raise ConfigError(f"targets: found only {len(targets)} of {t.count} target poses in {t.max_draws} draws{drawn}; "
                       "widen clearance_low_m .. clearance_high_m")
+
+
+TARGET_BATCH = 256  # poses drawn and measured per batched query of :func:`choose_targets`
 
 
 def closest_point_on_body(world: World, q: np.ndarray) -> tuple[int, np.ndarray, float]:
