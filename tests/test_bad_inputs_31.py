@@ -700,3 +700,100 @@ def test_the_batched_target_search_draws_the_same_targets(band):
     got, want = choose_targets(world, cfg), _targets_one_at_a_time(world, cfg)
     assert len(got) == len(want) == cfg.targets.count
     assert all(np.array_equal(a, b) for a, b in zip(got, want, strict=True))
+
+
+# --------------------------------------------------------------------------- teleop: hand-over, frames, hello
+
+class _Page:
+    """A connection stand-in: the server only sends to it."""
+
+    async def send(self, data) -> None:
+        pass
+
+
+def _drive_server(world):
+    from igtbench.control.registry import load_params, make_controller
+    from igtbench.teleop.drive import FreeDrive
+    from igtbench.teleop.server import TeleopServer
+    from igtbench.teleop.session import Session
+
+    registry.load_plugins([REPO / "examples" / "velocity_scaling.py"])
+    ctrl = make_controller("velocity_scaling", world, load_params(None, "velocity_scaling"))
+    return TeleopServer(world, FreeDrive(Session(world, ctrl, 0.25), ctrl.params))
+
+
+def test_a_watcher_holding_a_key_drives_only_after_releasing_it():
+    """The hand-over: the watching tab's held key moved the robot 0.3 rad, 0.15 s after the
+    driver left, with no new key press."""
+    import asyncio
+
+    from igtbench.model.world import load_world
+    from igtbench.teleop import protocol
+
+    server = _drive_server(load_world())
+    session = server.mode.session
+    driver, watcher = _Page(), _Page()
+
+    async def scenario() -> None:
+        server.connections[:] = [driver, watcher]
+        for seq in range(5):
+            await server._apply(protocol.Stick((0.0, 1.0, 0.0), seq))
+            await server.tick()
+        assert any(s.any() for s in session.sticks)  # the first driver drives at once
+        server.connections.remove(driver)
+        server._driver_left()
+        for seq in range(10):  # the watcher, now the driver, still holds its key
+            await server._apply(protocol.Stick((0.0, 1.0, 0.0), 100 + seq))
+            await server.tick()
+        assert session.sticks and not any(s.any() for s in session.sticks)
+        await server._apply(protocol.Stick((0.0, 0.0, 0.0), 200))  # released ...
+        await server.tick()
+        await server._apply(protocol.Stick((0.0, 1.0, 0.0), 201))  # ... and pressed again: it drives
+        await server.tick()
+        assert session.sticks[-1].tolist() == [0.0, 1.0, 0.0]
+
+    asyncio.run(scenario())
+
+
+def test_the_frame_limit_counts_bytes_not_characters():
+    from igtbench.teleop import protocol
+
+    text = json.dumps({"type": "reset", "pad": "\u00e9" * 600}, ensure_ascii=False)  # 600 characters, 1200 bytes
+    assert len(text) < protocol.MAX_MESSAGE_BYTES < len(text.encode())
+    with pytest.raises(protocol.InvalidMessage, match=f"{len(text.encode())} bytes"):
+        protocol.check(text)
+
+
+def test_the_first_connection_imports_no_matplotlib():
+    """The first page froze the server 1.2-3.2 s: matplotlib was imported on the event loop."""
+    code = ("import sys, json; from igtbench.model.world import load_world; sys.path.insert(0, 'tests');"
+            "import test_bad_inputs_31 as t; s = t._drive_server(load_world()); "
+            "assert json.loads(s.hello_json('driver'))['hulls']; print('matplotlib' in sys.modules)")
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=REPO, env=ENV, timeout=120)
+    assert res.returncode == 0 and res.stdout.strip() == "False", res.stderr
+
+
+def test_pinned_at_its_margin_reads_at_rest():
+    from igtbench.teleop.session import MOVING_RAD_S, Session
+
+    class Creeping:
+        """Holds the robot with inputs as small as the baseline's against its margin."""
+
+        name, ts_s, point_links, n_current_points, qp_failures = "creep", 0.1, np.zeros(0, int), 0, 0
+        params = None
+
+        def reset(self) -> None:
+            pass
+
+        def step(self, q, xd, u_last, u_last2):
+            from igtbench.control.controllers import ControlStep
+            from igtbench.control.problem import PointSet
+
+            u = np.array([0.0, 1.5e-3, 0.0])
+            return ControlStep(u, u[None], PointSet(np.zeros((0, 3)), np.zeros(0), np.zeros((0, 3))), None, True, "")
+
+    from igtbench.model.world import load_world
+
+    s = Session(load_world(), Creeping(), 0.25, brake=False)
+    s.step(np.array([0.0, 1.0, 0.0]))
+    assert 1.5e-3 < MOVING_RAD_S and not s.state().moving

@@ -12,9 +12,8 @@ import numpy as np  # noqa: E402
 from mpl_toolkits.mplot3d.art3d import Poly3DCollection  # noqa: E402
 
 from igtbench.model.world import World  # noqa: E402
+from igtbench.report.colours import LINK_COLOURS  # noqa: E402
 from igtbench.sim.simulator import Trajectory  # noqa: E402
-
-LINK_COLOURS = ["#4c72b0", "#dd8452", "#55a868", "#8172b3", "#c44e52", "#937860", "#da8bc3"]
 
 
 def _add_hull(ax, vertices: np.ndarray, triangles: np.ndarray, colour: str, alpha: float) -> None:

@@ -176,7 +176,7 @@ def _frames(n: int, max_frames: int) -> np.ndarray:
 def replay_data(replay: Replay, max_frames: int = MAX_FRAMES) -> dict:
     """What the page draws: the static scene (hulls in link coordinates, obstacles) and, per shown
     sample, the link poses (3 x 4, row-major), the tracked points, the true closest pair, t and d."""
-    from igtbench.report.plots import LINK_COLOURS
+    from igtbench.report.colours import LINK_COLOURS
 
     world, robot = replay.world, replay.world.robot
     shown = _frames(len(replay.q), max_frames)

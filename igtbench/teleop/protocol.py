@@ -106,8 +106,9 @@ def validate(data: object) -> Message:
 def check(raw: str | bytes) -> Message:
     """The message in a websocket frame; :class:`InvalidMessage` (saying why) if it is not a valid one."""
     try:
-        if len(raw) > MAX_MESSAGE_BYTES:
-            raise InvalidMessage(f"{len(raw)} bytes, more than {MAX_MESSAGE_BYTES}")
+        size = len(raw.encode("utf-8", "surrogatepass")) if isinstance(raw, str) else len(raw)  # bytes, not characters
+        if size > MAX_MESSAGE_BYTES:
+            raise InvalidMessage(f"{size} bytes, more than {MAX_MESSAGE_BYTES}")
         # NaN and Infinity are not JSON; Python's parser accepts them unless told otherwise.
         data = json.loads(raw, parse_constant=_refuse_constant)
         return validate(data)

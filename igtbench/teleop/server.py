@@ -50,6 +50,7 @@ from websockets.server import ServerProtocol
 
 from igtbench.defaults import NEAR_OBSTACLE_M
 from igtbench.model.world import World
+from igtbench.report.colours import LINK_COLOURS
 from igtbench.teleop import protocol
 from igtbench.teleop.drive import FreeDrive
 from igtbench.teleop.study import HumanStudy
@@ -245,6 +246,10 @@ class Driver:
     received: float = 0.0  # monotonic time of the last stick message
     changed: float = 0.0  # ... of the last message that changed the stick
     pending: int = 0  # stick messages since the last tick (all but the latest are dropped)
+    # A driver who took over from the previous one drives only once its stick has been at zero:
+    # a key a watching tab held at the hand-over moves nothing (the robot moves only on a
+    # command given after the driver took control).
+    armed: bool = True
 
 
 @dataclass
@@ -280,6 +285,8 @@ class TeleopServer:
         if isinstance(mode, FreeDrive) and mode.out_dir is not None:
             mode.writer = self._write_elsewhere
         self.stopping = False
+        self._scene: str | None = None
+        self._scene_json()  # before the loop starts
 
     @property
     def ignored(self) -> int:
@@ -320,34 +327,41 @@ class TeleopServer:
     def _role(self, ws: ServerConnection) -> str:
         return "driver" if self.connections and self.connections[0] is ws else "watcher"
 
-    def hello(self, role: str) -> dict[str, Any]:
-        """The static scene, once per connection: hulls in link coordinates, obstacles in world ones."""
-        from igtbench.report.plots import LINK_COLOURS
+    def _scene_json(self) -> str:
+        """The static scene as JSON text, made once (the first connection used to wait for it,
+        and every later one for its hulls' conversion)."""
+        if self._scene is None:
+            robot, scen = self.world.robot, self.world.scenario
+            lim = robot.limits
+            self._scene = json.dumps({
+                "joints": robot.joint_names, "q_min": lim.q_min.tolist(), "q_max": lim.q_max.tolist(),
+                "hulls": [{"link": h.link_index, "vertices": h.mesh.vertices.round(5).tolist(),
+                           "faces": h.mesh.triangles.tolist(), "colour": LINK_COLOURS[h.link_index % len(LINK_COLOURS)]}
+                          for h in robot.hulls],
+                "ee_link": robot.ee_link,
+                "obstacles": [{"name": n, "vertices": m.vertices.round(5).tolist(), "faces": m.triangles.tolist()}
+                              for n, m in zip(scen.obstacle_names, scen.meshes, strict=False)]})
+        return self._scene
 
-        robot, scen = self.world.robot, self.world.scenario
+    def hello_json(self, role: str) -> str:
+        """The hello message, once per connection: the static scene (hulls in link coordinates,
+        obstacles in world ones, :meth:`_scene_json`) and this connection's role and mode."""
         study = isinstance(self.mode, HumanStudy)
-        lim = robot.limits
-        return {
+        head = json.dumps({
             "type": "hello", "role": role, "mode": "study" if study else "drive",
             "controller": None if study else self.session.controller.name,
             "ts_s": self.session.ts_s, "speed_max_rad_s": self.session.speed_max_rad_s, "d_min_m": self.d_min_m,
             "dead_man_s": DEAD_MAN_S,
-            "joints": robot.joint_names, "q_min": lim.q_min.tolist(), "q_max": lim.q_max.tolist(),
-            "hulls": [{"link": h.link_index, "vertices": h.mesh.vertices.round(5).tolist(),
-                       "faces": h.mesh.triangles.tolist(), "colour": LINK_COLOURS[h.link_index % len(LINK_COLOURS)]}
-                      for h in robot.hulls],
-            "ee_link": robot.ee_link,
-            "obstacles": [{"name": n, "vertices": m.vertices.round(5).tolist(), "faces": m.triangles.tolist()}
-                          for n, m in zip(scen.obstacle_names, scen.meshes, strict=False)],
             "study": self.mode.describe() if isinstance(self.mode, HumanStudy) else None,
-        }
+        })
+        return head[:-1] + ", " + self._scene_json()[1:]
 
     async def _handler(self, ws: ServerConnection) -> None:
         self.connections.append(ws)
         role = self._role(ws)
         log.info("page connected as %s", role)
         try:
-            await ws.send(json.dumps(self.hello(role)))
+            await ws.send(self.hello_json(role))
             await ws.send(json.dumps(self.state()))
             async for raw in ws:
                 message = self._parse(raw)
@@ -378,8 +392,9 @@ class TeleopServer:
             return None
 
     def _driver_left(self) -> None:
-        """The driving tab is gone: stop the robot, keep what it did, hand over to a watcher."""
-        self.driver = Driver()
+        """The driving tab is gone: stop the robot, keep what it did, hand over to a watcher,
+        which drives once its stick has been at zero (:attr:`Driver.armed`)."""
+        self.driver = Driver(armed=not self.connections)
         reason = "interrupted" if self.stopping else "page closed"
         save = self.mode.abandon(reason, deferred=True)  # a running trial is kept as incomplete, a drive is recorded
         if save is not None:
@@ -391,6 +406,12 @@ class TeleopServer:
         now = time.monotonic()
         if isinstance(message, protocol.Stick):
             stick = np.array(message.axes)
+            if not self.driver.armed:
+                if stick.any():
+                    self.warn.warning("not-armed", "ignored a stick held through the hand-over: release it first")
+                    stick = np.zeros(3)
+                else:
+                    self.driver.armed = True
             if not np.array_equal(stick, self.driver.stick):
                 self.driver.changed = now
             self.driver.stick, self.driver.seq, self.driver.received = stick, message.seq, now

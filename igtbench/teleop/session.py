@@ -22,6 +22,11 @@ from igtbench.model.world import World
 from igtbench.sim.simulator import Recorder, Trajectory, advance
 from igtbench.teleop.brake import brake_plan, check_stopping_path
 
+# Slower than this on every joint is "at rest" on the page (0.3 deg/s): the baseline pushed
+# against its 12 cm margin from the clinical start (stick +-y or +-z) keeps inputs of 3e-6 to
+# 1.5e-3 rad/s, which read as "moving"; the slowest braking sample is 0.01 rad/s.
+MOVING_RAD_S = 5e-3
+
 
 @dataclass(frozen=True)
 class LiveState:
@@ -138,7 +143,8 @@ class Session:
         return LiveState(self.t_s, self.q.copy(), float(self.recorder.d_true[-1]), self.collided, self._last_ms,
                          self.world.robot.link_poses(self.q), self._last_points, self.controller.n_current_points,
                          (pair.point_a, pair.point_b), np.zeros(3) if stick is None else stick,
-                         bool(self.braked and self.braked[-1]), bool(np.any(self.u_last)), self.solver_counts())
+                         bool(self.braked and self.braked[-1]), bool(np.any(np.abs(self.u_last) > MOVING_RAD_S)),
+                         self.solver_counts())
 
     def trajectory(self, index: int) -> Trajectory | None:
         """The run since the last reset (None before its first sample)."""

@@ -43,7 +43,10 @@ function sendStick(changed) {
   lastSent = performance.now();
 }
 
+let mustRelease = false;  // took over while holding a key: nothing is sent until the stick is at zero
+
 function setRole(r) {
+  if (r === "driver" && role !== "driver" && keyStick().some((v) => v !== 0)) mustRelease = true;
   role = r;
   $("role").textContent = r === "driver" ? "You are driving." : "Watching: another tab drives (read-only).";
   $("role").className = r === "driver" ? "" : "muted";
@@ -72,12 +75,14 @@ function padStick() {
 
 function updateStick() {
   const pad = padStick();
-  const next = pad || keyStick();
+  let next = pad || keyStick();
   source = pad ? "gamepad" : "keyboard";
+  if (mustRelease && next.every((v) => v === 0)) mustRelease = false;
+  if (mustRelease) next = [0, 0, 0];  // the server too ignores a stick held through the hand-over
   const changed = next.some((v, i) => v !== stick[i]);
   stick = next.map((v) => Math.round(v * 1000) / 1000);
   if (changed || performance.now() - lastSent >= HEARTBEAT_MS) sendStick(changed);
-  $("stick").textContent = stick.map((v) => v.toFixed(2)).join(" ");
+  if (role === "driver") $("stick").textContent = mustRelease ? "release the keys to drive" : stick.map((v) => v.toFixed(2)).join(" ");
   $("input").textContent = source;
 }
 
@@ -162,8 +167,11 @@ function showHonestStatus(msg) {
   // What the controller and the server really did in this run: braking, QP fallbacks and
   // failures, the solvers' console lines, dropped and invalid messages.
   const q = msg.solver || {}, srv = msg.server || {}, con = srv.solver_messages || {};
-  $("motion").textContent = msg.braking ? (msg.moving ? "braking" : "at rest") : (msg.moving ? "moving" : "at rest");
-  $("motion").className = msg.braking && msg.moving ? "warn" : "";
+  // Only a running loop moves the robot: a trial at its end or a paused drive is at rest.
+  const moving = msg.moving && msg.status.phase === "running";
+  $("motion").textContent = msg.braking ? (moving ? "braking" : "at rest") : (moving ? "moving" : "at rest");
+  $("motion").className = msg.braking && moving ? "warn" : "";
+  if (role !== "driver" && msg.stick) $("stick").textContent = msg.stick.map((v) => v.toFixed(2)).join(" ") + " (the driver's)";
   const fb = q.fallbacks || 0, fail = q.failures || 0;
   $("qp").textContent = `${fb} fallback${fb === 1 ? "" : "s"}, ${fail} failed` + (q.last_failure ? " (braking)" : q.last_fallback ? " (now)" : "");
   $("qp").className = fail > 0 ? "bad" : fb > 0 ? "warn" : "";

@@ -84,7 +84,7 @@ export function createView(THREE, canvas, scene) {
   const pairMaterial = onTop(new THREE.MeshBasicMaterial({ color: COLOURS.pair }));
   const pairRod = new THREE.Mesh(new THREE.CylinderGeometry(1, 1, 1, 12), pairMaterial);
   const pairEnds = [0, 1].map(() => new THREE.Mesh(dot, pairMaterial));
-  for (const m of [pairRod, ...pairEnds]) { m.renderOrder = 11; groups.overlay.add(m); }
+  for (const m of [pairRod, ...pairEnds]) { m.renderOrder = 11; m.frustumCulled = false; groups.overlay.add(m); }
 
   const cam = { az: -2.2, el: 0.45, dist: 4.0, target: [0, 0, 0] };
   let last = null;
@@ -181,7 +181,9 @@ export function createView(THREE, canvas, scene) {
       len > 1e-9 ? b.clone().sub(a).normalize() : new THREE.Vector3(0, 1, 0));
     pairEnds[0].position.copy(a);
     pairEnds[1].position.copy(b);
-    for (const e of pairEnds) e.scale.setScalar(4 * px);
+    // Larger than the tracked points (4.5 px) and drawn after them: a pair a few mm apart stays
+    // a visible red mark, never a 1-2 px dot under the future points.
+    for (const e of pairEnds) e.scale.setScalar(6 * px);
   }
 
   function render() {
