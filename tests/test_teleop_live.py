@@ -47,18 +47,28 @@ def bound(clinical_world: World) -> float:
 
 def check_limits(plan: np.ndarray, u_last: np.ndarray, u_last2: np.ndarray, world: World, ts: float = TS,
                  jerk_from_start: bool = True) -> None:
-    """Each joint keeps its sign, never speeds up, stays within a_max and ends at rest; the jerk
-    limit holds after the first step, and at it too with ``jerk_from_start``."""
+    """Each joint keeps its sign, stays within a_max and v_max and ends at rest; it speeds up
+    only while it sheds a positive acceleration at the jerk limit; the jerk limit holds from the
+    switch from driving on with ``jerk_from_start``, else after the first two braking samples."""
     lim = world.robot.limits
     u = np.vstack([u_last2, u_last, plan])
     a = np.diff(u, axis=0) / ts
     jerk = np.diff(a, axis=0) / ts
     for j in range(u.shape[1]):
-        seq = u[1:, j]
-        assert np.all(seq * np.sign(u_last[j]) >= -1e-12), "a joint reversed"
-        assert np.all(np.diff(np.abs(seq)) <= 1e-12), "a joint sped up"
+        sgn = np.sign(u_last[j]) or np.sign(a[0, j])
+        seq = u[1:, j] * sgn
+        assert np.all(seq >= -1e-12), "a joint reversed"
+        faster = np.flatnonzero(np.diff(seq) > 1e-12)
+        # speeding up: the acceleration was positive and falls by j_max Ts (or to a_max)
+        assert np.all(a[faster, j] * sgn > 0), "a joint sped up without being still accelerating"
+        assert np.all(a[faster + 1, j] * sgn <= np.maximum(a[faster, j] * sgn - lim.j_max[j] * ts, 0) + 1e-9 + (
+            lim.a_max[j] if not jerk_from_start else 0.0)), "a joint kept accelerating"
+    assert np.all(np.abs(plan) <= lim.v_max + 1e-12)
     assert np.all(np.abs(a[1:]) <= lim.a_max + 1e-9)
-    assert np.all(np.abs(jerk[1 if jerk_from_start else 2:]) <= lim.j_max + 1e-6)
+    # jerk[0] is the switch from the last input to braking; a state from which no stop within the
+    # limits exists (too fast to shed its acceleration below v_max, or braking so hard it would
+    # pass zero) lands at v_max or at rest at once, outside the jerk limit for two samples.
+    assert np.all(np.abs(jerk[0 if jerk_from_start else 2:]) <= lim.j_max + 1e-6)
     assert not plan[-1].any()
 
 
@@ -78,11 +88,13 @@ def test_braking_from_full_speed_is_the_fastest_stop_within_the_limits(clinical_
 
 
 @pytest.mark.parametrize("seed", range(6))
-def test_braking_from_any_state_never_reverses_nor_speeds_up(clinical_world: World, seed: int) -> None:
-    """From any speed and acceleration: no reversal, no speed-up, the limits after the first
-    step; from a state that can stop within the jerk limit (not speeding up, not already
-    braking too hard to land on zero), every limit from the first step on."""
-    from igtbench.teleop.brake import stops_without_reversing
+def test_braking_from_any_state_never_reverses_and_keeps_the_limits(clinical_world: World, seed: int) -> None:
+    """From any speed and acceleration: no reversal, speed gained only while an acceleration is
+    shed at the jerk limit, the limits after the first step; from a state from which a stop
+    within the limits exists (speeding up included: not too fast to shed it below v_max, not
+    braking so hard that it would pass zero), every limit from the first step on, the switch's
+    jerk included."""
+    from igtbench.teleop.brake import stop_within_limits_exists
 
     rng = np.random.default_rng(seed)
     lim = clinical_world.robot.limits
@@ -90,11 +102,39 @@ def test_braking_from_any_state_never_reverses_nor_speeds_up(clinical_world: Wor
         u_last = rng.uniform(-lim.v_max, lim.v_max)
         u_last2 = u_last - TS * rng.uniform(-lim.a_max, lim.a_max)
         plan = brake_plan(u_last, u_last2, lim, TS)
-        a = (u_last - u_last2) / TS * np.sign(u_last)
-        clean = all(a[j] <= 0 and stops_without_reversing(abs(u_last[j]), a[j], lim.j_max[j] * TS, lim.a_max[j], TS)
+        a = (u_last - u_last2) / TS
+        clean = all(stop_within_limits_exists(u_last[j], a[j], lim.j_max[j] * TS, lim.a_max[j], lim.v_max[j], TS)
                     for j in range(3))
         check_limits(plan, u_last, u_last2, clinical_world, jerk_from_start=clean)
         assert len(plan) <= 12
+
+
+def test_every_joint_state_stops_within_the_documented_time_angle_and_jerk(clinical_world: World) -> None:
+    """Sweep 1 of benchmarks/teleop_braking.py on a coarser grid: from every joint state from
+    which a stop within the limits exists (accelerating, at speed, decelerating), at rest within
+    0.9 s and 0.170 rad, jerk and acceleration within their limits from the first sample on.
+    The worst: released at 0.2125 rad/s while accelerating at a_max (0.9 s), at 0.26 rad/s (0.17 rad)."""
+    from igtbench.teleop.brake import stop_within_limits_exists
+
+    lim = clinical_world.robot.limits
+    v, am, da = float(lim.v_max[0]), float(lim.a_max[0]), float(lim.j_max[0]) * TS
+    worst_t = worst_angle = 0.0
+    for u in np.linspace(0.0, v, 31):
+        for a in np.linspace(-am, am, 26):
+            if not stop_within_limits_exists(u, a, da, am, v, TS):
+                continue
+            u_last, u_last2 = np.array([u, 0.0, 0.0]), np.array([u - TS * a, 0.0, 0.0])
+            plan = brake_plan(u_last, u_last2, lim, TS)
+            check_limits(plan, u_last, u_last2, clinical_world, jerk_from_start=True)
+            worst_t, worst_angle = max(worst_t, time_to_rest(plan, TS)), max(worst_angle, TS * plan[:, 0].sum())
+    assert worst_t <= 0.9 + 1e-9 and worst_angle <= 0.170 + 1e-9
+    # Known answer: released at 0.2 rad/s while accelerating at a_max, the acceleration is shed at
+    # j_max Ts = 0.2 rad/s^2 per sample (0.3, 0.1, -0.1, ...): speeds 0.23, 0.24, 0.23, 0.20,
+    # 0.15, 0.10, 0.05, 0.015, then rest (0.8 s; the worst state, 0.2125 rad/s, takes 0.9 s).
+    plan = brake_plan(np.array([0.2, 0, 0]), np.array([0.15, 0, 0]), lim, TS)
+    assert plan[:, 0] == pytest.approx([0.23, 0.24, 0.23, 0.2, 0.15, 0.1, 0.05, 0.015, 0.0], abs=1e-9)
+    assert time_to_rest(plan, TS) == pytest.approx(0.8)
+    assert time_to_rest(brake_plan(np.array([0.2125, 0, 0]), np.array([0.1625, 0, 0]), lim, TS), TS) == pytest.approx(0.9)
 
 
 def run_and_release(session: Session, stick, seconds: float = 3.0, rest_s: float = 2.0):
@@ -122,6 +162,28 @@ def test_release_brakes_the_robot_to_rest_and_not_toward_the_patient(clinical_wo
     assert np.array_equal(s.q, s.recorder.qs[-2])  # at rest at the end
     assert d_min >= min(d_release, live_predictive.params.distance_lower_bound) - 1e-6
     assert s.state().braking and not s.state().moving
+
+
+@pytest.mark.parametrize("stick, within_m", [((1, 1, 0), 0.025), ((1, 1, 0), 0.015), ((1, 1, 0), 0.01),
+                                             ((1, -1, 0), 0.02), ((1, 1, 1), 0.015), ((0, 1, 0), 0.025)])
+def test_a_stop_near_contact_keeps_the_documented_bound(table_world: World, stick, within_m: float) -> None:
+    """Released within d_min of the table (the worst releases of benchmarks/teleop_braking.py,
+    sweep 3): a stop cannot keep a robot moving toward the table from coming closer, and it
+    comes at most 4 mm closer than at release and keeps at least 3/4 of that distance (worst
+    measured 3.55 mm, from 2.30 to 1.95 cm, and 77 %, from 1.00 to 0.77 cm)."""
+    ctrl = make_controller("predictive", table_world, live_params(load_params(None, "predictive")))
+    s = Session(table_world, ctrl, speed_bound_rad_s(table_world.robot, table_world.scenario.start_q))
+    for _ in range(150):
+        s.step(np.asarray(stick, float))
+        if s.recorder.d_true[-1] < within_m:
+            break
+    k, d_release = s.steps, s.recorder.d_true[-1]
+    assert d_release < within_m
+    for _ in range(20):
+        s.step(np.zeros(3))
+    d_brake = min(min(s.recorder.d_true[k:]), min(s.recorder.rec["dint"][k:]))
+    assert d_brake >= d_release - 0.004 and d_brake >= 0.75 * d_release, (d_release, d_brake)
+    assert not np.any(s.u_last)  # at rest
 
 
 def test_a_stopping_path_into_an_obstacle_is_refused(clinical_world: World) -> None:
@@ -213,7 +275,7 @@ def test_a_silent_driver_is_braked_to_rest_by_the_dead_man(clinical_world, live_
         silent = [s for s in states if s["stick"] == [0.0, 0.0, 0.0]]
         assert silent and all(s["braking"] for s in silent)
         rest = next(i for i, s in enumerate(silent) if not s["moving"])
-        assert rest * TS <= 0.7 + 1e-9  # at rest within the braking time from full speed
+        assert rest * TS <= 0.9 + 1e-9  # at rest within the documented braking time (0.9 s from any state)
         assert all(not s["moving"] for s in silent[rest:])
         assert states[0]["stick"] == [0.0, 0.0, 1.0]  # the last stick held until the dead-man's 0.5 s
     finally:

@@ -1,14 +1,22 @@
 """The braking override of the live loop: the fastest stop the joint limits allow.
 
 When the stick is released (all axes zero) or the driver falls silent (the dead-man), the robot
-is brought to rest as fast as its acceleration and jerk limits allow, per joint. The override
-only ever takes speed away: every joint keeps the sign of its velocity and its speed never
-grows, so the robot only travels the remainder of the path it is already on and nothing is ever
-added toward an obstacle. Before a braking step is applied, the whole stopping path (to rest,
-with the sampled intervals in between) is checked against the true geometry
-(:func:`check_stopping_path`); a path that would come closer than allowed is used only if the
-controller's own step (whose constraints steer away), followed by the fastest stop, would come
-closer still; otherwise the controller keeps the robot for that sample.
+is brought to rest as fast as its acceleration and jerk limits allow, per joint, within every
+limit from the first braking sample on: every joint keeps the sign of its velocity (it never
+reverses), and a joint still speeding up at the release sheds its acceleration at the jerk limit,
+so its speed grows for those few samples (never beyond v_max) before it falls; the robot only
+travels on along the path it is already on. (Cutting that acceleration to zero at once, as a
+first version did, broke the jerk limit by up to 2.5 times at the switch.) From every state from
+which such a stop exists (:func:`stop_within_limits_exists`), the shipped joints' limits bring it
+to rest within 0.9 s and 0.170 rad (``benchmarks/teleop_braking.py``, sweep 1). The one
+exception: a joint the controller was already braking so hard that no jerk-limited stop avoids
+passing zero is landed at rest at once (never reversed), outside the jerk limit for that sample
+(and the next, at rest); a joint too fast to shed its acceleration below v_max is held at v_max. Before a braking
+step is applied, the whole stopping path (to rest, with the sampled intervals in between) is
+checked against the true geometry (:func:`check_stopping_path`); a path that would come closer
+than allowed is used only if the controller's own step (whose constraints steer away), followed
+by the fastest stop, would come closer still; otherwise the controller keeps the robot for that
+sample.
 
 Discrete model, the one of the MPC's constraints (input u held over a sample of Ts):
 acceleration ``a_k = (u_k - u_{k-1}) / Ts`` with ``|a_k| <= a_max`` and jerk
@@ -48,11 +56,29 @@ def stops_without_reversing(u: float, a: float, da: float, a_max: float, ts: flo
     return False
 
 
-def brake_joint(u: float, u_prev: float, a_max: float, j_max: float, ts: float) -> float:
+def stop_within_limits_exists(u: float, a: float, da: float, a_max: float, v_max: float, ts: float) -> bool:
+    """From speed u and acceleration a (signed alike or not), can the joint stop within every
+    limit (acceleration, jerk, speed) and without reversing? A joint still speeding up sheds its
+    acceleration at the jerk limit first; it must stay within ``v_max`` on the way."""
+    if u == 0.0:  # landed at rest: staying there is within the jerk limit only after a gentle landing
+        return abs(a) <= da + _TOL
+    if u < 0.0:
+        u, a = -u, -a
+    peak, ramp = u, a
+    while ramp > 0.0:
+        ramp = min(ramp - da, a_max)
+        if ramp > 0.0:
+            peak += ts * ramp
+    return peak <= v_max + _TOL and stops_without_reversing(u, a, da, a_max, ts)
+
+
+def brake_joint(u: float, u_prev: float, a_max: float, j_max: float, ts: float, v_max: float = np.inf) -> float:
     """The next input of one joint: the strongest deceleration within the acceleration and jerk
-    limits from which it still comes to rest without reversing."""
+    limits from which it still comes to rest without reversing. A joint still speeding up sheds
+    its acceleration at the jerk limit (its speed grows for those samples, never beyond
+    ``v_max``); only a joint braking so hard that it would pass zero lands at rest at once."""
     if u == 0.0:
-        return 0.0  # at rest: stay there
+        return 0.0  # at rest (or landed there): stay there
     sgn = 1.0 if u > 0.0 else -1.0
     a = (u - u_prev) / ts
     u, a = sgn * u, sgn * a  # work with u >= 0; braking means a < 0
@@ -71,9 +97,9 @@ def brake_joint(u: float, u_prev: float, a_max: float, j_max: float, ts: float) 
             else:
                 low = mid
         lo = high
-    # Never more speed: a joint that was still speeding up stops doing so at once (here, and
-    # only here, the rule that braking adds nothing comes before the jerk limit).
-    return sgn * min(max(u + ts * lo, 0.0), u)
+    # Jerk-limited from the first sample: a joint still speeding up ramps its acceleration down
+    # (cutting it to zero at once broke the jerk limit by up to 2.5 times at the switch).
+    return sgn * min(max(u + ts * lo, 0.0), v_max)
 
 
 def brake_plan(u_last: np.ndarray, u_last2: np.ndarray, limits: JointLimits, ts: float, max_steps: int = 200) -> np.ndarray:
@@ -82,7 +108,8 @@ def brake_plan(u_last: np.ndarray, u_last2: np.ndarray, limits: JointLimits, ts:
     prev, cur = np.asarray(u_last2, float).copy(), np.asarray(u_last, float).copy()
     rows = []
     for _ in range(max_steps):
-        nxt = np.array([brake_joint(cur[j], prev[j], limits.a_max[j], limits.j_max[j], ts) for j in range(len(cur))])
+        nxt = np.array([brake_joint(cur[j], prev[j], limits.a_max[j], limits.j_max[j], ts, limits.v_max[j])
+                        for j in range(len(cur))])
         rows.append(nxt)
         prev, cur = cur, nxt
         if not nxt.any() and not prev.any():

@@ -279,11 +279,11 @@ class TeleopServer:
         self._saving: asyncio.Future | None = None
         self._sending: dict[ServerConnection, asyncio.Future] = {}
         self._saver = ThreadPoolExecutor(max_workers=1, thread_name_prefix="igtbench-save")
-        # A drive's files (its plots above all) are written in a process of their own: in a
-        # thread, the plotting held the interpreter long enough to delay the loop's ticks.
+        # A drive's or a study trial's files (their plots above all) are written in a process of
+        # their own: in a thread, the plotting held the interpreter long enough to delay the ticks.
         self._writer: ProcessPoolExecutor | None = None
-        if isinstance(mode, FreeDrive) and mode.out_dir is not None:
-            mode.writer = self._write_elsewhere
+        if isinstance(mode, HumanStudy) or mode.out_dir is not None:
+            mode.writer = self._write_elsewhere  # a drive's or a trial's folder, plots and all
         self.stopping = False
         self._scene: str | None = None
         self._scene_json()  # before the loop starts

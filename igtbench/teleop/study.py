@@ -32,6 +32,7 @@ import re
 import time
 import weakref
 from collections.abc import Callable
+from concurrent.futures import Future
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -177,6 +178,9 @@ class HumanStudy:
         self._point_models: dict[str, PointModel] = {}
         self.phase = "ready"
         self.result: dict[str, Any] | None = None
+        # Runs a trial folder's write (function, arguments): directly, or in the server's writing
+        # process (its plots held the loop 234-280 ms when written in the saving thread).
+        self.writer: Callable[..., Any] = lambda fn, *args: fn(*args)
         self._begin(self.current)
 
     # ------------------------------------------------------------------ folder
@@ -333,10 +337,14 @@ class HumanStudy:
 
     def _save_trial(self, folder: Path, p: PlannedTrial, status: str, traj: Trajectory, stick: np.ndarray,
                     brake: np.ndarray) -> None:
-        write_live_run(folder, traj, stick, ControllerParams.model_validate(self.params[p.controller]),
-                       self.sessions[p.controller].speed_max_rad_s, self._robot_file, self._scenario_file,
-                       {"participant": self.participant, "participant_id": self.participant_id, "trial": p.trial,
-                        "label": p.label, "status": status}, seed=self.cfg.seed, brake=brake)
+        """The trial's folder, through :attr:`writer`; returns once it is written (the record that
+        names it comes after it)."""
+        done = self.writer(write_live_run, folder, traj, stick, ControllerParams.model_validate(self.params[p.controller]),
+                           self.sessions[p.controller].speed_max_rad_s, self._robot_file, self._scenario_file,
+                           {"participant": self.participant, "participant_id": self.participant_id, "trial": p.trial,
+                            "label": p.label, "status": status}, self.cfg.seed, brake)
+        if isinstance(done, Future):
+            done.result()  # waits in the saving thread, not on the loop (a failure is raised here)
 
     def write_report(self) -> None:
         """Table III (VR rows), the collision table and Fig. 5 once both controllers have trials."""
