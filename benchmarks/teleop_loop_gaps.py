@@ -15,6 +15,7 @@ from __future__ import annotations
 import asyncio
 import json
 import platform
+import subprocess
 import sys
 import tempfile
 import threading
@@ -31,12 +32,32 @@ from igtbench.sim.operators import load_study_config
 from igtbench.teleop.app import live_params
 from igtbench.teleop.console import SolverConsole
 from igtbench.teleop.drive import FreeDrive
-from igtbench.teleop.server import TeleopServer
+from igtbench.teleop.server import MAX_CONNECTIONS_PER_S, TeleopServer
 from igtbench.teleop.session import Session
 from igtbench.teleop.study import HumanStudy
 
 REPO = Path(__file__).resolve().parents[1]
 TRIALS = 4
+FLOOD_CLIENTS, FLOOD_S = 8, 3.0  # client threads (in a process of their own) opening connections back to back
+# The flood's clients: each opens a connection, reads its hello and closes it, again and again.
+FLOOD = """
+import sys, threading, time
+from websockets.sync.client import connect
+url, seconds, n = sys.argv[1], float(sys.argv[2]), int(sys.argv[3])
+stop, opened = time.monotonic() + seconds, [0]
+def run():
+    while time.monotonic() < stop:
+        try:
+            with connect(url) as ws:
+                ws.recv(timeout=10)
+        except Exception:
+            pass  # refused (503): counted as an attempt all the same
+        opened[0] += 1
+threads = [threading.Thread(target=run) for _ in range(n)]
+[t.start() for t in threads]
+[t.join() for t in threads]
+print(opened[0])
+"""
 
 
 class Served:
@@ -109,24 +130,12 @@ def free_drive(world) -> dict[str, float]:
                 driver.close()  # the hand-over: the watcher drives
                 states(watcher, 1.5)
                 out["hand-over"] = served.gap(t1, time.monotonic())
-        stop = time.monotonic() + 3.0
-        opened = 0
-
-        def flood() -> None:
-            nonlocal opened
-            while time.monotonic() < stop:
-                with connect(served.url) as ws:
-                    ws.recv(timeout=10)
-                opened += 1
-                time.sleep(1 / 110)
-
         t2 = time.monotonic()
-        threads = [threading.Thread(target=flood) for _ in range(2)]
-        for th in threads:
-            th.start()
-        for th in threads:
-            th.join()
-        out[f"flood ({opened / 3.0:.0f} connections/s for 3 s)"] = served.gap(t2, time.monotonic())
+        flood = subprocess.run([sys.executable, "-c", FLOOD, served.url, str(FLOOD_S), str(FLOOD_CLIENTS)],
+                               capture_output=True, text=True, timeout=120)
+        opened = int(flood.stdout.split()[-1])
+        out[f"flood ({opened / FLOOD_S:.0f} connection attempts/s for {FLOOD_S:g} s, at most "
+            f"{MAX_CONNECTIONS_PER_S} admitted per second)"] = served.gap(t2, time.monotonic())
     finally:
         served.stop()
     return out

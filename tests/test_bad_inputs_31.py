@@ -797,3 +797,19 @@ def test_pinned_at_its_margin_reads_at_rest():
     s = Session(load_world(), Creeping(), 0.25, brake=False)
     s.step(np.array([0.0, 1.0, 0.0]))
     assert 1.5e-3 < MOVING_RAD_S and not s.state().moving
+
+
+def test_a_flood_of_connections_is_refused_beyond_the_rate():
+    """About 110 connections per second delayed the ticks by up to 0.29 s: beyond
+    MAX_CONNECTIONS_PER_S handshakes in a second, the rest get 503 (a fraction of the cost)."""
+    from igtbench.model.world import load_world
+    from igtbench.teleop.server import MAX_CONNECTIONS_PER_S
+
+    class Handshake:
+        def respond(self, status, text):
+            return status
+
+    server = _drive_server(load_world())
+    verdicts = [server._admit(Handshake()) for _ in range(MAX_CONNECTIONS_PER_S + 5)]
+    assert verdicts[:MAX_CONNECTIONS_PER_S] == [None] * MAX_CONNECTIONS_PER_S
+    assert verdicts[MAX_CONNECTIONS_PER_S:] == [503] * 5 and server.counters.refused == 5

@@ -164,6 +164,30 @@ def test_release_brakes_the_robot_to_rest_and_not_toward_the_patient(clinical_wo
     assert s.state().braking and not s.state().moving
 
 
+def test_closed_loop_releases_keep_the_jerk_limit_and_the_documented_bounds(clinical_world: World, live_predictive,
+                                                                             bound: float) -> None:
+    """Released while still accelerating (after 3 and 8 samples) and at speed (after 20): the
+    jerk, the switch included, within j_max wherever the release state admits a stop within the
+    limits, at rest within 0.9 s and 0.170 rad (sweep 2 of benchmarks/teleop_braking.py, on a
+    few of its releases)."""
+    from igtbench.teleop.brake import stop_within_limits_exists
+
+    lim = clinical_world.robot.limits
+    s = Session(clinical_world, live_predictive, bound)
+    for stick, k in itertools.product([(1, 0, 0), (0, 0, 1), (1, 1, -1)], [3, 8, 20]):
+        s.reset()
+        t_rest, angle, _, _, k_release = run_and_release(s, stick, seconds=k * TS, rest_s=1.2)
+        u = np.vstack([np.zeros((2, 3)), np.array(s.recorder.rec["u"])])
+        a = np.diff(u, axis=0) / TS
+        jerk = np.diff(a, axis=0)[k_release:] / TS  # from the switch on
+        clean = all(stop_within_limits_exists(u[k_release + 1, j], a[k_release, j], lim.j_max[j] * TS, lim.a_max[j],
+                                              lim.v_max[j], TS) for j in range(3))
+        assert t_rest <= 0.9 + 1e-9 and angle <= 0.170 + 1e-9, (stick, k, t_rest, angle)
+        if clean:
+            assert np.abs(jerk).max() <= lim.j_max.max() + 1e-6, (stick, k)
+        assert np.all(np.abs(a[k_release + 1:]) <= lim.a_max + 1e-9)
+
+
 @pytest.mark.parametrize("stick, within_m", [((1, 1, 0), 0.025), ((1, 1, 0), 0.015), ((1, 1, 0), 0.01),
                                              ((1, -1, 0), 0.02), ((1, 1, 1), 0.015), ((0, 1, 0), 0.025)])
 def test_a_stop_near_contact_keeps_the_documented_bound(table_world: World, stick, within_m: float) -> None:

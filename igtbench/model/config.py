@@ -350,7 +350,7 @@ _CORE_FLOAT = re.compile(r"^(?:[-+]?(?:\.[0-9]+|[0-9]+(?:\.[0-9]*)?)(?:[eE][-+]?
                          r"|[-+]?\.(?:inf|Inf|INF)|\.(?:nan|NaN|NAN))$")
 
 
-def _core_schema(cls: type) -> None:
+def _core_schema(cls: Any) -> None:
     """Give a loader YAML 1.2's core-schema tags for plain scalars (null, bool, int, float; all
     else a string), in place of YAML 1.1's."""
     cls.yaml_implicit_resolvers = {}

@@ -26,6 +26,7 @@ while the loop keeps ticking: the robot can be driven right after a Reset.
 from __future__ import annotations
 
 import asyncio
+import collections
 import hmac
 import ipaddress
 import json
@@ -58,6 +59,7 @@ from igtbench.teleop.study import HumanStudy
 log = logging.getLogger(__name__)
 
 DEAD_MAN_S = 0.5
+MAX_CONNECTIONS_PER_S = 20  # websocket handshakes admitted per second (a page opens one)
 LOOPBACK_NAMES = ("127.0.0.1", "localhost", "[::1]")
 ROUTES = {"/": ("index.html", "text/html; charset=utf-8"), "/app.js": ("app.js", "text/javascript; charset=utf-8"),
           "/scene.js": ("scene.js", "text/javascript; charset=utf-8"),
@@ -278,6 +280,7 @@ class TeleopServer:
         self._tick = 0
         self._saving: asyncio.Future | None = None
         self._sending: dict[ServerConnection, asyncio.Future] = {}
+        self._admitted: collections.deque[float] = collections.deque()  # handshake times of the last second
         self._saver = ThreadPoolExecutor(max_workers=1, thread_name_prefix="igtbench-save")
         # A drive's or a study trial's files (their plots above all) are written in a process of
         # their own: in a thread, the plotting held the interpreter long enough to delay the ticks.
@@ -308,7 +311,7 @@ class TeleopServer:
                 return connection.respond(status, "Bad request\n" if status == 400 else "Forbidden\n")
             path = urlsplit(request.path).path
             if path == "/ws":
-                return None
+                return self._admit(connection)
             if request.headers.get_all("Upgrade") or path not in ROUTES:
                 return connection.respond(404, "Not found\n")
             name, ctype = ROUTES[path]
@@ -321,6 +324,21 @@ class TeleopServer:
             self.counters.refused += 1
             self.warn.warning("refused", f"refused a malformed request ({type(exc).__name__})")
             return connection.respond(400, "Bad request\n")
+
+    def _admit(self, connection: ServerConnection) -> Response | None:
+        """A websocket handshake is admitted unless more than :data:`MAX_CONNECTIONS_PER_S` were
+        in the last second (then 503, at a fraction of a session's cost: a flood of about 110
+        connections per second delayed the ticks by up to 0.29 s)."""
+        now = time.monotonic()
+        recent = self._admitted
+        while recent and now - recent[0] > 1.0:
+            recent.popleft()
+        if len(recent) >= MAX_CONNECTIONS_PER_S:
+            self.counters.refused += 1
+            self.warn.warning("flood", f"refused a websocket connection: more than {MAX_CONNECTIONS_PER_S} in a second")
+            return connection.respond(503, "Too many connections\n")
+        recent.append(now)
+        return None
 
     # ------------------------------------------------------------------ websocket
 
