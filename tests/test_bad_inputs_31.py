@@ -813,3 +813,14 @@ def test_a_flood_of_connections_is_refused_beyond_the_rate():
     verdicts = [server._admit(Handshake()) for _ in range(MAX_CONNECTIONS_PER_S + 5)]
     assert verdicts[:MAX_CONNECTIONS_PER_S] == [None] * MAX_CONNECTIONS_PER_S
     assert verdicts[MAX_CONNECTIONS_PER_S:] == [503] * 5 and server.counters.refused == 5
+
+
+@pytest.mark.slow
+def test_simulate_with_the_ipopt_solver_writes_its_run(tmp_path, monkeypatch, capsys):
+    """``simulate --solver ipopt`` (listed by --help) raised casadi's RuntimeError."""
+    write_inputs(tmp_path, {"m.yaml": MOVEMENTS})
+    code, _, err = run_main(["simulate", "--controller", "predictive", "--solver", "ipopt", "--movements",
+                             str(tmp_path / "m.yaml"), "--out", str(tmp_path / "out")], monkeypatch, capsys)
+    assert code == 0, err
+    summary = json.loads((tmp_path / "out" / "summary.json").read_text())
+    assert summary["qp_failures"] == 0 and (tmp_path / "out" / "trajectory.npz").is_file()
