@@ -824,3 +824,12 @@ def test_simulate_with_the_ipopt_solver_writes_its_run(tmp_path, monkeypatch, ca
     assert code == 0, err
     summary = json.loads((tmp_path / "out" / "summary.json").read_text())
     assert summary["qp_failures"] == 0 and (tmp_path / "out" / "trajectory.npz").is_file()
+
+
+def test_teleop_tries_a_plugin_before_serving(tmp_path, monkeypatch, capsys):
+    write_inputs(tmp_path, {"p.py": plugin(build="broken_build")})
+    code, _, err = run_main(["teleop", "--port", "0", "--plugin", str(tmp_path / "p.py"), "--controller", "still",
+                             "--out", str(tmp_path / "drive")], monkeypatch, capsys)
+    lines = [ln for ln in err.splitlines() if ln.strip()]
+    assert code == 2 and len(lines) == 1 and "trial build" in lines[0], err
+    assert not (tmp_path / "drive").exists()

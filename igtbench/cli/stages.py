@@ -269,10 +269,12 @@ def tune_cmd(
     if resume and not (out / "tune.json").exists():
         log.warning(f"--resume: {out} holds no tune to resume; starting a new one")
     mcfg = load_metrics_config(metrics_config)
-    load_world(robot, scenario)
+    world = load_world(robot, scenario)
     mset = (load_movements(movements) if movements
             else generate_movements(30 if count is None else count, TUNING_SEED if seed is None else seed))
-    ts = tuning.params_for([cfg.search.N.low, cfg.search.S.low, cfg.search.eps_ub.low], cfg.fixed, controller).ts_s
+    low = tuning.params_for([cfg.search.N.low, cfg.search.S.low, cfg.search.eps_ub.low], cfg.fixed, controller)
+    check_plugin_builds(world, {controller: low})  # a plug-in MPC, tried at the search's lower bounds
+    ts = low.ts_s
     check_segments(mset, {controller: ts}, str(movements or "--count/--seed"))
     check_out_dir(out, "tune")
     setup = tuning.TuneSetup(controller, cfg, mcfg, movement_records(mset.movements),

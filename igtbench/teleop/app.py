@@ -13,7 +13,7 @@ from typing import Any
 import numpy as np
 
 from igtbench.control.controllers import ControllerParams
-from igtbench.control.registry import check_names, load_params, make_controller
+from igtbench.control.registry import check_names, check_plugin_build, load_params, make_controller
 from igtbench.experiments.metrics import load_metrics_config
 from igtbench.folder import check_out_dir
 from igtbench.model.config import ConfigError
@@ -124,6 +124,7 @@ def _run_teleop(console: SolverConsole, controller: str | None, robot: Path | No
         world = load_world(robot, scenario)
         check_speed(speed_max_rad_s, speed_bound_rad_s(world.robot, world.scenario.start_q))
         check_start_outside_margins(world, {controller: margin_of(prm1)}, "teleop")
+        check_plugin_build(controller, world, prm1)  # a plug-in's trial build and step, before serving
         if out is not None:
             from igtbench.teleop.drive import TELEOP
 
