@@ -833,3 +833,22 @@ def test_teleop_tries_a_plugin_before_serving(tmp_path, monkeypatch, capsys):
     lines = [ln for ln in err.splitlines() if ln.strip()]
     assert code == 2 and len(lines) == 1 and "trial build" in lines[0], err
     assert not (tmp_path / "drive").exists()
+
+
+def test_a_study_folder_held_by_another_command_is_refused(tmp_path, monkeypatch, capsys):
+    from test_bad_inputs import STUDY
+
+    write_inputs(tmp_path, {"st.yaml": STUDY})
+    out = tmp_path / "study"
+    holder = subprocess.Popen([sys.executable, "-c", HOLDER, str(out)], stdout=subprocess.PIPE, text=True, env=ENV)
+    try:
+        assert holder.stdout.readline().strip() == "locked"
+        before = sorted(p.name for p in out.iterdir())
+        code, _, err = run_main(["teleop", "--study", str(tmp_path / "st.yaml"), "--participant", "p1", "--port", "0",
+                                 "--out", str(out)], monkeypatch, capsys)
+        lines = [ln for ln in err.splitlines() if ln.strip()]
+        assert code == 2 and len(lines) == 1 and f"PID {holder.pid}" in lines[0], err
+        assert sorted(p.name for p in out.iterdir()) == before
+    finally:
+        holder.kill()
+        holder.wait()
