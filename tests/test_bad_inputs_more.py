@@ -280,11 +280,13 @@ def densest_files(tmp: Path) -> dict[str, Path]:
 
 
 def test_the_largest_accepted_files_parse_in_under_2_s(tmp_path):
+    """The parse's own CPU time (not the wall clock, which other work on a shared machine
+    stretches: 2.06 and 2.11 s at a load average of 5 on 2 cores, 0.6 s alone)."""
     for name, path in densest_files(tmp_path).items():
-        started = time.perf_counter()
+        started = time.process_time()
         read_yaml(path)
-        elapsed = time.perf_counter() - started
-        assert elapsed < 2.0, f"{name}: {elapsed:.2f} s"
+        elapsed = time.process_time() - started
+        assert elapsed < 2.0, f"{name}: {elapsed:.2f} s of CPU"
 
 
 def test_the_largest_movement_file_written_reads_back(tmp_path):
