@@ -35,6 +35,7 @@ import json
 import math
 import os
 import re
+import stat
 import sys
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
@@ -77,6 +78,16 @@ def key_digest(key: dict[str, Any]) -> str:
     """sha256 of the key's full values (floats to every digit, as JSON writes them)."""
     text = json.dumps(key, sort_keys=True, separators=(",", ":"), allow_nan=False)
     return hashlib.sha256(text.encode("utf-8")).hexdigest()
+
+
+CONTENT = "run_sha256"  # the key field that holds the digest of what a run ran
+
+
+def content_key(key: dict[str, Any], **content: Any) -> dict[str, Any]:
+    """``key`` with the digest of what its run ran (the movement, the scene's files, the
+    parameters): a checkpoint copied from another folder whose key values match (controller and
+    movement index) but whose run was another is refused on resume. File names leave it out."""
+    return key | {CONTENT: key_digest(json.loads(json.dumps(content, default=str)))}
 
 
 def controller_run_name(key: dict[str, Any]) -> str:
@@ -212,16 +223,30 @@ def _read_holder(fd: int) -> str:
     return text[0] if text and text[0].isdigit() else "unknown"
 
 
+def _open_lock(path: Path) -> int:
+    """The lock file's descriptor, opened without following a link (a link there could point the
+    truncation at a file outside the folder, or create its dangling target) and only if it is a
+    regular file (a FIFO or a device would block or refuse the lock)."""
+    try:
+        fd = os.open(path, os.O_RDWR | os.O_CREAT | os.O_CLOEXEC | os.O_NOFOLLOW | os.O_NONBLOCK, 0o666)
+    except OSError as exc:
+        if exc.errno == errno.ELOOP:
+            raise ConfigError(f"{path}: the folder's lock is a symbolic link; igtbench writes through no link: "
+                              "remove it") from None
+        raise ConfigError(f"{path}: cannot open the folder's lock ({exc.strerror or exc})") from None
+    if not stat.S_ISREG(os.fstat(fd).st_mode):
+        os.close(fd)
+        raise ConfigError(f"{path}: the folder's lock is not a regular file (a FIFO, device or folder?); remove it")
+    return fd
+
+
 def _acquire(root: Path, option: str) -> str:
     path = root / LOCK_FILE
     key = str(path.resolve())
     if key in _HELD:  # this process holds it already (a POSIX lock is the process's)
         _HELD[key][1] += 1
         return key
-    try:
-        fd = os.open(path, os.O_RDWR | os.O_CREAT | os.O_CLOEXEC, 0o666)
-    except OSError as exc:
-        raise ConfigError(f"{path}: cannot open the folder's lock ({exc.strerror or exc})") from None
+    fd = _open_lock(path)
     try:
         fcntl.lockf(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
     except OSError as exc:
@@ -278,6 +303,7 @@ class RunFolder:
 
     def run_path(self, key: dict[str, Any]) -> Path:
         """The checkpoint file of ``key``."""
+        key = {k: v for k, v in key.items() if k != CONTENT}
         name = self.stage.run_name(key) if self.stage.run_name else key_digest(key)[:24]
         if not _FILE_NAME.fullmatch(name) or ".." in name:
             raise ConfigError(f"{self.option}: '{name}' cannot name a checkpoint file")
@@ -312,6 +338,10 @@ class RunFolder:
 
     def _check(self, spec: dict[str, Any], keys: Sequence[dict[str, Any]], resume: bool, refuse_finished: bool) -> None:
         """Everything a resume must satisfy, read-only."""
+        for name in (MANIFEST, LOCK_FILE, *([self.stage.spec_file] if self.stage.spec_file else [])):
+            p = self.root / name  # a folder or a FIFO there would stop the run only after its work
+            if os.path.lexists(p) and not (p.is_file() or p.is_symlink()):
+                raise ConfigError(f"{p}: not a regular file (a folder or a FIFO?); remove it, or choose another --out")
         runs = self.root / RUNS
         for f in sorted(runs.glob("*.json")) if runs.is_dir() else []:  # a damaged one stops the run first
             self.load(f, self.stage.run_hint)
@@ -418,7 +448,12 @@ class RunFolder:
         if not isinstance(record, dict):
             raise ConfigError(f"{path}: not a run record (a JSON {_type_name(record)}, not an object); {hint}")
         wrong = [k for k, v in key.items() if json.dumps(record.get(k)) != json.dumps(v)]
-        if wrong:
+        if wrong == [CONTENT]:
+            shown = ", ".join(f"{k} {json.dumps(v)}" for k, v in key.items() if k != CONTENT)
+            raise ConfigError(f"{path}: holds a run of {shown} on other content (another movement, scene or "
+                              f"parameters, or written by an older version); {hint}")
+        if wrong:  # the key's values first: the content differs with them
+            wrong = [k for k in wrong if k != CONTENT]
             found = ", ".join(f"{k} {json.dumps(record[k]) if k in record else '(none)'}" for k in wrong)
             wanted = ", ".join(f"{k} {json.dumps(key[k])}" for k in wrong)
             raise ConfigError(f"{path}: holds the run of {found}, not of {wanted}; {hint}")
@@ -449,7 +484,8 @@ class RunFolder:
         """Checkpoint ``record`` under ``key`` (atomically); a record that a resume would refuse
         (a NaN metric, say) is a one-line error instead, and is not written."""
         path = self.run_path(key)
-        write_json(path, self.check_record(path, key, _plain(record), hint="the run was not checkpointed"))
+        write_json(path, self.check_record(path, key, _plain(record | {k: v for k, v in key.items() if k == CONTENT}),
+                                           hint="the run was not checkpointed"))
 
     # ------------------------------------------------------------------ kept files, manifest
 

@@ -280,11 +280,13 @@ def densest_files(tmp: Path) -> dict[str, Path]:
 
 
 def test_the_largest_accepted_files_parse_in_under_2_s(tmp_path):
+    """The parse's own CPU time (not the wall clock, which other work on a shared machine
+    stretches: 2.06 and 2.11 s at a load average of 5 on 2 cores, 0.6 s alone)."""
     for name, path in densest_files(tmp_path).items():
-        started = time.perf_counter()
+        started = time.process_time()
         read_yaml(path)
-        elapsed = time.perf_counter() - started
-        assert elapsed < 2.0, f"{name}: {elapsed:.2f} s"
+        elapsed = time.process_time() - started
+        assert elapsed < 2.0, f"{name}: {elapsed:.2f} s of CPU"
 
 
 def test_the_largest_movement_file_written_reads_back(tmp_path):
@@ -404,10 +406,10 @@ def test_an_os_error_on_write_names_the_file(tmp_path, monkeypatch, capsys, code
 def test_an_os_error_in_the_call_log_names_it(tmp_path, monkeypatch):
     from igtbench.experiments.tuning import _append_call
 
-    def full(self, *args, **kwargs):
+    def full(*args, **kwargs):
         raise OSError(errno.ENOSPC, "No space left on device")
 
-    monkeypatch.setattr(Path, "open", full)
+    monkeypatch.setattr("igtbench.experiments.tuning.os.fdopen", full)
     with pytest.raises(OSError) as info:
         _append_call(tmp_path / "calls.jsonl", {"call": 0})
     assert info.value.filename == str(tmp_path / "calls.jsonl")

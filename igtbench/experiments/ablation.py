@@ -21,7 +21,6 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated, Any
 
-import numpy as np
 import pandas as pd
 from pydantic import Field, ValidationError, field_validator, model_validator
 
@@ -34,7 +33,7 @@ from igtbench.experiments.margins import check_start_outside_margins, margin_of
 from igtbench.experiments.metrics import METRICS, SAFETY
 from igtbench.experiments.parallel import Runner
 from igtbench.experiments.task import RunRecord, RunTask
-from igtbench.folder import RunFolder, Stage, check_name, check_unique, key_digest
+from igtbench.folder import CONTENT, RunFolder, Stage, check_name, check_unique, content_key, key_digest
 from igtbench.io import write_atomic
 from igtbench.model.config import (
     ConfigError,
@@ -45,7 +44,7 @@ from igtbench.model.config import (
 )
 from igtbench.model.limits import MAX_ABLATION_RUNS, at_most
 from igtbench.model.world import load_world
-from igtbench.report.tables import Table
+from igtbench.report.tables import Table, distinct
 from igtbench.sim.movements import MovementSettings, check_axes, generate_movements
 from igtbench.sim.plant import PlantConfig, offset_world
 from igtbench.sim.simulator import source_from_json
@@ -59,8 +58,11 @@ def _run_name(key: dict[str, Any]) -> str:
     return f"{key['scene']}__{key['variant']}__{int(key['movement']):04d}__{key_digest(key)[:16]}"
 
 
+# Every endpoint of the factorial is required: a record of an older version without
+# qp_failure_episodes is refused at the start, not met after runs.csv was written.
 ABLATION = Stage("ablation", "ablation.json", ("ablation.json",), precedence=30, run_name=_run_name,
-                 numbers=EVALUATION.numbers, flags=EVALUATION.flags, objects=EVALUATION.objects)
+                 numbers=tuple(dict.fromkeys((*EVALUATION.numbers, "qp_failure_episodes"))), flags=EVALUATION.flags,
+                 objects=EVALUATION.objects)
 
 
 class Scene(StrictModel):
@@ -164,6 +166,9 @@ class AblationConfig(StrictModel):
         if self.variants[self.reference_variant].N is not None:
             raise ValueError(f"variants.{self.reference_variant}.N: the reference runs in every cell; only other variants "
                              "may be restricted to a slice of the horizons")
+        if self.variants[self.reference_variant].versus is not None:
+            raise ValueError(f"variants.{self.reference_variant}.versus: the reference is tested against no variant "
+                             "(every other is tested against it); remove versus there")
         for name, v in self.variants.items():
             if v.versus is not None and (v.versus not in self.variants or v.versus == name):
                 raise ValueError(f"variants.{name}.versus: must name another variant ({', '.join(self.variants)}), "
@@ -283,13 +288,21 @@ def plan(config_path: Path | str | None = None, quick: bool = False, d_min_m: fl
     loads every scene's world and refuses a margin above its start clearance."""
     cfg, base = load_ablation_config(config_path)
     cfg = cfg.sized(quick, count)
+    for name, v in cfg.variants.items():  # a slice of horizons this run lacks would drop the variant silently
+        if not any(v.runs_at(n) for n in cfg.horizons):
+            raise ConfigError(f"{config_path or DEFAULT_ABLATION}: variants.{name}.N: {v.N}: none of them is a horizon of "
+                              f"this run (N: {cfg.horizons}{' with --quick' if quick else ''}); the variant would not run")
     scenes = _scene_paths(cfg, base, check)
     movements = movement_records(generate_movements(cfg.movements.count, cfg.movements.seed,
                                                     cfg.movements.settings()).movements)
-    keys = [{"scene": scene, "variant": vname, "controller": cfg.variants[vname].controller, "N": n, "eps_ub": eps,
-             "movement": m["index"]}
+    spec = _spec(cfg, base, movements, d_min_m)
+    keys = [content_key({"scene": scene, "variant": vname, "controller": cfg.variants[vname].controller, "N": n,
+                         "eps_ub": eps, "movement": m["index"]},
+                        movement=m, params=cfg.params_of(cfg.variants[vname], eps, n).model_dump(),
+                        scene=spec["scenes_sha256"][scene], plugins=spec.get("plugins_sha256"),
+                        imports=spec.get("plugin_imports_sha256"), d_min_m=d_min_m)
             for scene in scenes for vname, n, eps in cfg.cells() for m in movements]
-    return AblationPlan(cfg, scenes, _spec(cfg, base, movements, d_min_m), movements, keys)
+    return AblationPlan(cfg, scenes, spec, movements, keys)
 
 
 def run_ablation(
@@ -321,9 +334,12 @@ def run_ablation(
                                      scenario, d_min_m, point_models={}, tag=tag,
                                      plant=cfg.variants[key["variant"]].plant))
 
+        by_run = {key_digest({k: v for k, v in key.items() if k != CONTENT}): key for key in p.keys}
+
         def record(result: RunRecord) -> None:
             rec = result.to_json() | result.tag
-            folder.write({k: v for k, v in result.tag.items() if k != "d_lb"} | {"controller": result.controller}, rec)
+            key = {k: v for k, v in result.tag.items() if k != "d_lb"} | {"controller": result.controller}
+            folder.write(by_run[key_digest(key)], rec)
             if on_done:
                 on_done(rec)
 
@@ -360,8 +376,8 @@ def runs_frame(results: list[dict[str, Any]]) -> pd.DataFrame:
                      "movement": r["movement"], "d_lb_m": r.get("d_lb", r["eps_ub"]),
                      **{k: r[k] for k in (*METRICS, "collided", "qp_failures", "qp_fallbacks", "min_distance_m",
                                           "point_switches")},
-                     "qp_failure_episodes": r.get("qp_failure_episodes", np.nan),
-                     **{k: r.get(k, np.nan) for k in SAFETY},  # NaN in checkpoints made before they were recorded
+                     "qp_failure_episodes": r["qp_failure_episodes"],
+                     **{k: r[k] for k in SAFETY},
                      "pe_half_cm": 100.0 * pe["sum"][half - 1] / pe["n"]})
     return pd.DataFrame(rows)
 
@@ -381,24 +397,25 @@ def ablation_table(runs: pd.DataFrame) -> pd.DataFrame:
     return table.reset_index()
 
 
-def _cell(v: Any, col: str) -> str:
+def _cell(v: Any, col: str, margins: dict[float, str]) -> str:
     if col in ("collisions", "qp_failures", "qp_fallbacks", "movements", "N"):
         return str(int(v))
     if isinstance(v, float) and math.isnan(v):
         return ""
     if col == "eps_ub_m":
-        return f"{v:g}"
+        return margins[v]
     return f"{v:.3g}" if v != 0 else "0"
 
 
 def _ablation_table(table: pd.DataFrame) -> Table:
     cols = list(table.columns)
+    margins = distinct(table.eps_ub_m.tolist())
     out = Table(cols, title="Equal-margin ablation: means over the movements (collisions, QP failures and fallbacks: "
                             "counts; min_d_ob_m: the closest approach of any movement; pe_half_cm: Fig. 5 error at "
                             "i = N/2, own plans)",
                 caption="Equal-margin ablation (means over the movements).")
     for _, r in table.iterrows():
-        out.add(*[str(r[c]) if c in ("scene", "variant") else _cell(r[c], c) for c in cols])
+        out.add(*[str(r[c]) if c in ("scene", "variant") else _cell(r[c], c, margins) for c in cols])
     return out
 
 
@@ -428,7 +445,8 @@ def ablation_figure(table: pd.DataFrame, path: Path) -> None:
                 label = variant if table.N.nunique() == 1 else f"{variant}, N = {n}"
                 ax.plot(rows.eps_ub_m, rows[col], styles[v % len(styles)], label=label, ms=4)
             ax.set_xscale("log")
-            ax.set_xticks(sorted(set(table.eps_ub_m)), [f"{v:g}" for v in sorted(set(table.eps_ub_m))], fontsize=7)
+            shown = distinct(table.eps_ub_m.tolist())
+            ax.set_xticks(sorted(shown), [shown[v] for v in sorted(shown)], fontsize=7)
             ax.minorticks_off()
             ax.grid(alpha=0.3)
             if j == 0:

@@ -11,6 +11,7 @@ from __future__ import annotations
 import io
 import time
 from collections.abc import Callable, Iterable
+from contextlib import AbstractContextManager, nullcontext
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -41,7 +42,7 @@ from igtbench.experiments.stats import (
     table_markdown,
 )
 from igtbench.experiments.task import RunRecord, RunTask
-from igtbench.folder import RunFolder, Stage, controller_run_name
+from igtbench.folder import RunFolder, Stage, content_key, controller_run_name
 from igtbench.io import write_atomic
 from igtbench.model.config import (
     DEFAULT_ROBOT,
@@ -111,9 +112,11 @@ EVALUATION = Stage("evaluation", "evaluation.json", ("evaluation.json", "metrics
 
 
 def run_keys(spec: EvaluationSpec) -> list[dict[str, Any]]:
-    """One key per (controller, movement) of the spec, in run order."""
-    return [{"controller": c, "movement": int(m["index"])} for m in spec.movements
-            for c in controller_order(set(spec.params))]
+    """One key per (controller, movement) of the spec, in run order, with the digest of the run's
+    content (its movement, parameters, scene files and plug-ins; :func:`igtbench.folder.content_key`)."""
+    scene = {k: v for k, v in spec.to_json().items() if k not in ("movements", "params")}
+    return [content_key({"controller": c, "movement": int(m["index"])}, movement=m, params=spec.params[c], scene=scene)
+            for m in spec.movements for c in controller_order(set(spec.params))]
 
 
 def open_folder(out_dir: Path, spec: EvaluationSpec, force: bool, stage: Stage = EVALUATION,
@@ -132,11 +135,12 @@ def run_tasks(
 ) -> list[dict[str, Any]]:
     """Run every unfinished (controller, movement); checkpoint each; return all results."""
     keys = run_keys(spec)
+    by_run = {(k["controller"], k["movement"]): k for k in keys}
     todo = evaluation_tasks(spec, skip=lambda c, i: folder.done({"controller": c, "movement": i}))
 
     def record(result: RunRecord) -> None:
         rec = result.to_json()
-        folder.write({"controller": result.controller, "movement": result.movement}, rec)
+        folder.write(by_run[(result.controller, result.movement)], rec)
         if on_done:
             on_done(rec)
 
@@ -227,9 +231,11 @@ def build_report(out_dir: Path, metrics: pd.DataFrame, pe: pd.DataFrame, title: 
     return table
 
 
-def report_from_dir(out_dir: Path, title: str = "Table III (simulation)") -> pd.DataFrame:
+def report_from_dir(out_dir: Path, title: str = "Table III (simulation)",
+                    lock: Callable[[], AbstractContextManager[Any]] | None = None) -> pd.DataFrame:
     """``igtbench report``: rebuild tables and figures from metrics.csv and prediction_error.csv
-    (``title``: the tables' title, a study's own)."""
+    (``title``: the tables' title, a study's own); ``lock``, taken once the inputs are checked,
+    is held while the tables are written."""
     for name in ("metrics.csv", "prediction_error.csv"):
         if not (out_dir / name).is_file():
             raise ConfigError(f"{out_dir / name}: file not found (run igtbench evaluate first)")
@@ -265,4 +271,9 @@ def report_from_dir(out_dir: Path, title: str = "Table III (simulation)") -> pd.
     if not metrics["collided"].astype(str).str.lower().isin(["true", "false", "1", "0"]).all():
         raise ConfigError(f"{path}: column collided: expected True or False")
     metrics["collided"] = metrics["collided"].astype(str).str.lower().isin(["true", "1"])
-    return build_report(out_dir, metrics, pe, title)
+    from igtbench.experiments.report_inputs import check_metrics_pairs, check_prediction_error
+
+    check_metrics_pairs(metrics, path)
+    pe = check_prediction_error(pe, out_dir / "prediction_error.csv")
+    with lock() if lock else nullcontext():
+        return build_report(out_dir, metrics, pe, title)

@@ -26,6 +26,7 @@ while the loop keeps ticking: the robot can be driven right after a Reset.
 from __future__ import annotations
 
 import asyncio
+import collections
 import hmac
 import ipaddress
 import json
@@ -58,6 +59,7 @@ from igtbench.teleop.study import HumanStudy
 log = logging.getLogger(__name__)
 
 DEAD_MAN_S = 0.5
+MAX_CONNECTIONS_PER_S = 20  # websocket handshakes admitted per second (a page opens one)
 LOOPBACK_NAMES = ("127.0.0.1", "localhost", "[::1]")
 ROUTES = {"/": ("index.html", "text/html; charset=utf-8"), "/app.js": ("app.js", "text/javascript; charset=utf-8"),
           "/scene.js": ("scene.js", "text/javascript; charset=utf-8"),
@@ -246,6 +248,10 @@ class Driver:
     received: float = 0.0  # monotonic time of the last stick message
     changed: float = 0.0  # ... of the last message that changed the stick
     pending: int = 0  # stick messages since the last tick (all but the latest are dropped)
+    # A driver who took over from the previous one drives only once its stick has been at zero:
+    # a key a watching tab held at the hand-over moves nothing (the robot moves only on a
+    # command given after the driver took control).
+    armed: bool = True
 
 
 @dataclass
@@ -274,13 +280,16 @@ class TeleopServer:
         self._tick = 0
         self._saving: asyncio.Future | None = None
         self._sending: dict[ServerConnection, asyncio.Future] = {}
+        self._admitted: collections.deque[float] = collections.deque()  # handshake times of the last second
         self._saver = ThreadPoolExecutor(max_workers=1, thread_name_prefix="igtbench-save")
-        # A drive's files (its plots above all) are written in a process of their own: in a
-        # thread, the plotting held the interpreter long enough to delay the loop's ticks.
+        # A drive's or a study trial's files (their plots above all) are written in a process of
+        # their own: in a thread, the plotting held the interpreter long enough to delay the ticks.
         self._writer: ProcessPoolExecutor | None = None
-        if isinstance(mode, FreeDrive) and mode.out_dir is not None:
-            mode.writer = self._write_elsewhere
+        if isinstance(mode, HumanStudy) or mode.out_dir is not None:
+            mode.writer = self._write_elsewhere  # a drive's or a trial's folder, plots and all
         self.stopping = False
+        self._scene: str | None = None
+        self._scene_json()  # before the loop starts
 
     @property
     def ignored(self) -> int:
@@ -302,7 +311,7 @@ class TeleopServer:
                 return connection.respond(status, "Bad request\n" if status == 400 else "Forbidden\n")
             path = urlsplit(request.path).path
             if path == "/ws":
-                return None
+                return self._admit(connection)
             if request.headers.get_all("Upgrade") or path not in ROUTES:
                 return connection.respond(404, "Not found\n")
             name, ctype = ROUTES[path]
@@ -316,33 +325,58 @@ class TeleopServer:
             self.warn.warning("refused", f"refused a malformed request ({type(exc).__name__})")
             return connection.respond(400, "Bad request\n")
 
+    def _admit(self, connection: ServerConnection) -> Response | None:
+        """A websocket handshake is admitted unless more than :data:`MAX_CONNECTIONS_PER_S` were
+        in the last second (then 503, at a fraction of a session's cost: a flood of about 110
+        connections per second delayed the ticks by up to 0.29 s)."""
+        now = time.monotonic()
+        recent = self._admitted
+        while recent and now - recent[0] > 1.0:
+            recent.popleft()
+        if len(recent) >= MAX_CONNECTIONS_PER_S:
+            self.counters.refused += 1
+            self.warn.warning("flood", f"refused a websocket connection: more than {MAX_CONNECTIONS_PER_S} in a second")
+            return connection.respond(503, "Too many connections\n")
+        recent.append(now)
+        return None
+
     # ------------------------------------------------------------------ websocket
 
     def _role(self, ws: ServerConnection) -> str:
         return "driver" if self.connections and self.connections[0] is ws else "watcher"
 
-    def hello(self, role: str) -> dict[str, Any]:
-        """The static scene, once per connection: hulls in link coordinates, obstacles in world ones."""
-        robot = self.world.robot
+    def _scene_json(self) -> str:
+        """The static scene as JSON text, made once (the first connection used to wait for it,
+        and every later one for its hulls' conversion): joints, limits, the task's axes, the
+        hulls in link coordinates and the obstacles in world ones (:func:`static_scene`)."""
+        if self._scene is None:
+            robot = self.world.robot
+            lim = robot.limits
+            self._scene = json.dumps({
+                "joints": robot.joint_names, "q_min": lim.q_min.tolist(), "q_max": lim.q_max.tolist(),
+                "task": {"kind": robot.task.kind, "axes": robot.task.axis_names[:3]},
+                **static_scene(self.world)})
+        return self._scene
+
+    def hello_json(self, role: str) -> str:
+        """The hello message, once per connection: the static scene (hulls in link coordinates,
+        obstacles in world ones, :meth:`_scene_json`) and this connection's role and mode."""
         study = isinstance(self.mode, HumanStudy)
-        lim = robot.limits
-        return {
+        head = json.dumps({
             "type": "hello", "role": role, "mode": "study" if study else "drive",
             "controller": None if study else self.session.controller.name,
             "ts_s": self.session.ts_s, "speed_max_rad_s": self.session.speed_max_rad_s, "d_min_m": self.d_min_m,
             "dead_man_s": DEAD_MAN_S,
-            "joints": robot.joint_names, "q_min": lim.q_min.tolist(), "q_max": lim.q_max.tolist(),
-            "task": {"kind": robot.task.kind, "axes": robot.task.axis_names[:3]},
-            **static_scene(self.world),
             "study": self.mode.describe() if isinstance(self.mode, HumanStudy) else None,
-        }
+        })
+        return head[:-1] + ", " + self._scene_json()[1:]
 
     async def _handler(self, ws: ServerConnection) -> None:
         self.connections.append(ws)
         role = self._role(ws)
         log.info("page connected as %s", role)
         try:
-            await ws.send(json.dumps(self.hello(role)))
+            await ws.send(self.hello_json(role))
             await ws.send(json.dumps(self.state()))
             async for raw in ws:
                 message = self._parse(raw)
@@ -373,8 +407,9 @@ class TeleopServer:
             return None
 
     def _driver_left(self) -> None:
-        """The driving tab is gone: stop the robot, keep what it did, hand over to a watcher."""
-        self.driver = Driver()
+        """The driving tab is gone: stop the robot, keep what it did, hand over to a watcher,
+        which drives once its stick has been at zero (:attr:`Driver.armed`)."""
+        self.driver = Driver(armed=not self.connections)
         reason = "interrupted" if self.stopping else "page closed"
         save = self.mode.abandon(reason, deferred=True)  # a running trial is kept as incomplete, a drive is recorded
         if save is not None:
@@ -386,6 +421,12 @@ class TeleopServer:
         now = time.monotonic()
         if isinstance(message, protocol.Stick):
             stick = np.array(message.axes)
+            if not self.driver.armed:
+                if stick.any():
+                    self.warn.warning("not-armed", "ignored a stick held through the hand-over: release it first")
+                    stick = np.zeros(3)
+                else:
+                    self.driver.armed = True
             if not np.array_equal(stick, self.driver.stick):
                 self.driver.changed = now
             self.driver.stick, self.driver.seq, self.driver.received = stick, message.seq, now
