@@ -143,6 +143,8 @@ class ShapeSpec(StrictModel):
     hull: HullSpec | None = None
     position: Vec3 = (0.0, 0.0, 0.0)
     rpy: Vec3 = (0.0, 0.0, 0.0)
+    colour: str | None = Field(None, pattern=r"^#[0-9a-fA-F]{6}$",
+                               description="an obstacle's colour in pictures (#rrggbb); default: one per obstacle by index")
 
     @model_validator(mode="after")
     def _one_primitive(self) -> ShapeSpec:

@@ -23,6 +23,7 @@ class Scenario:
     meshes: list[HullMesh]
     start_q: np.ndarray  # empty when the file gives none: the robot's home pose (build_world puts it in)
     source: str = "<memory>"
+    colours: tuple[str | None, ...] = ()  # per obstacle, its file's colour (None: the pictures' default)
 
     @classmethod
     def from_spec(cls, spec: ScenarioSpec, source: str = "<memory>") -> Scenario:
@@ -38,6 +39,7 @@ class Scenario:
             meshes=meshes,
             start_q=np.asarray(spec.start_q if spec.start_q is not None else [], dtype=float),
             source=source,
+            colours=tuple(o.colour for o in spec.obstacles),
         )
 
     @classmethod

@@ -19,3 +19,9 @@ def link_colour(index: int) -> str:
 
 def obstacle_colour(index: int) -> str:
     return OBSTACLE_GREYS[index % len(OBSTACLE_GREYS)]
+
+
+def scene_obstacle_colour(colours: tuple[str | None, ...], index: int) -> str:
+    """Obstacle ``index``'s colour: its scene file's, else one by index."""
+    given = colours[index] if index < len(colours) else None
+    return given or obstacle_colour(index)

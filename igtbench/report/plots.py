@@ -12,7 +12,7 @@ import numpy as np  # noqa: E402
 from mpl_toolkits.mplot3d.art3d import Poly3DCollection  # noqa: E402
 
 from igtbench.model.world import World  # noqa: E402
-from igtbench.report.colours import BASE_COLOUR, link_colour, obstacle_colour  # noqa: E402
+from igtbench.report.colours import BASE_COLOUR, link_colour, scene_obstacle_colour  # noqa: E402
 from igtbench.sim.simulator import Trajectory  # noqa: E402
 
 
@@ -45,7 +45,7 @@ def _draw_scene(ax, world: World, q: np.ndarray, alpha: float) -> None:
     for hull in world.robot.base_hulls:
         _add_hull(ax, hull.mesh.vertices, hull.mesh.triangles, BASE_COLOUR, 0.5)
     for i, mesh in enumerate(world.scenario.meshes):
-        _add_hull(ax, mesh.vertices, mesh.triangles, obstacle_colour(i), 0.35)
+        _add_hull(ax, mesh.vertices, mesh.triangles, scene_obstacle_colour(world.scenario.colours, i), 0.35)
 
 
 def save(fig, path: Path | str) -> None:
@@ -82,7 +82,7 @@ def robot_figure(world: World, q: np.ndarray):
     if robot.base_hulls:
         ax.plot([], [], color=BASE_COLOUR, lw=6, label="static base")
     for i, name in enumerate(scen.obstacle_names):
-        ax.plot([], [], color=obstacle_colour(i), lw=6, label=name)
+        ax.plot([], [], color=scene_obstacle_colour(scen.colours, i), lw=6, label=name)
     i_min = int(np.argmin(hd.distance_m))
     ax.set_title(
         f"{robot.name} in '{scen.name}' at q = {np.round(q, 3).tolist()} rad\n"

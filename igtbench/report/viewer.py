@@ -28,7 +28,7 @@ from igtbench.defaults import SAMPLE_TIME_S
 from igtbench.io import kept_configs, write_atomic
 from igtbench.model.config import ConfigError
 from igtbench.model.world import World, load_world
-from igtbench.report.colours import BASE_COLOUR, link_colour, obstacle_colour
+from igtbench.report.colours import BASE_COLOUR, link_colour, scene_obstacle_colour
 
 CURRENT_COLOUR, FUTURE_COLOUR, PAIR_COLOUR = "#111111", "#ff8c00", "#d62728"
 MAX_FRAMES = 200
@@ -184,7 +184,8 @@ def static_scene(world: World) -> dict:
     coordinates with a colour per link, the obstacles and the static base in world coordinates
     with a colour each (by index, not by name), and the task link."""
     robot, scen = world.robot, world.scenario
-    fixed = [(n, m, obstacle_colour(i)) for i, (n, m) in enumerate(zip(scen.obstacle_names, scen.meshes, strict=True))]
+    fixed = [(n, m, scene_obstacle_colour(scen.colours, i))
+             for i, (n, m) in enumerate(zip(scen.obstacle_names, scen.meshes, strict=True))]
     fixed += [(f"static base {h.name}", h.mesh, BASE_COLOUR) for h in robot.base_hulls]
     return {
         "hulls": [{"link": h.link_index, "name": h.name, "vertices": h.mesh.vertices.round(5).tolist(),
