@@ -196,7 +196,8 @@ def test_extends_replaces_top_level_keys(tmp_path):
 # --------------------------------------------------------------------------- scenario file errors
 
 SCENARIO_ERRORS = [
-    ("unknown_key", lambda s: s["obstacles"][0].update(colour="white"), ["obstacles.0.colour: Extra inputs"]),
+    ("unknown_key", lambda s: s["obstacles"][0].update(color="#ffffff"), ["obstacles.0.color: Extra inputs"]),
+    ("colour_not_hex", lambda s: s["obstacles"][0].update(colour="white"), ["obstacles.0.colour: String should match"]),
     ("wrong_type_start_q", lambda s: s.update(start_q="zero"), ["start_q: Input should be a valid array"]),
     ("wrong_type_start_value", lambda s: s.update(start_q=[0.0, "up", 0.0]), ["start_q.1: Input should be a valid number"]),
     ("wrong_type_position", lambda s: s["obstacles"][1].update(position=[0.0, 0.0]), ["obstacles.1.position"]),
