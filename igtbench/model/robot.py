@@ -89,7 +89,8 @@ class Robot:
         self.sid_m: float | None = sid.value_m if sid is not None else None
         spec_index = {link.name: i for i, link in enumerate(spec.links)}
 
-        def link_hulls(links: list, what: str) -> list[RobotHull]:
+        def link_hulls(links: list) -> list[RobotHull]:
+            """Each link's hulls as given at q = 0 (``link_index``: the position in ``links``)."""
             out: list[RobotHull] = []
             for li, link in enumerate(links):
                 shift = sid.offset_m if sid is not None and sid.link == link.name else np.zeros(3)
@@ -101,10 +102,10 @@ class Robot:
                     out.append(RobotHull(f"{link.name}/{shape.name}", li, mesh))
             return out
 
-        self.hulls = link_hulls(moving, "links")
+        self.hulls = link_hulls(moving)
         self.hull_links = np.array([h.link_index for h in self.hulls], dtype=int)
         # The static base's hulls, in world coordinates (link_index: into base_link_names).
-        self.base_hulls = link_hulls(base, "base")
+        self.base_hulls = link_hulls(base)
 
     @classmethod
     def from_file(cls, path: Path | str | None = None) -> Robot:
