@@ -11,7 +11,6 @@ from __future__ import annotations
 import errno
 import json
 import logging
-import time
 from pathlib import Path
 
 import pytest
@@ -279,14 +278,26 @@ def densest_files(tmp: Path) -> dict[str, Path]:
     return paths
 
 
-def test_the_largest_accepted_files_parse_in_under_2_s(tmp_path):
-    """The parse's own CPU time (not the wall clock, which other work on a shared machine
-    stretches: 2.06 and 2.11 s at a load average of 5 on 2 cores, 0.6 s alone)."""
+def _expanded(node: yaml.Node, memo: dict[int, int]) -> int:
+    """Values under ``node`` with every alias expanded (an oracle independent of the loader's)."""
+    if id(node) not in memo:
+        children = (node.value if isinstance(node, yaml.SequenceNode)
+                    else [c for kv in node.value for c in kv] if isinstance(node, yaml.MappingNode) else [])
+        memo[id(node)] = 1 + sum(_expanded(c, memo) for c in children)
+    return memo[id(node)]
+
+
+def test_the_largest_accepted_files_are_read_with_bounded_work(tmp_path):
+    """The densest files under the limits are accepted, and the work of reading them is bounded
+    by the limits: at most one parser event per byte, at most MAX_YAML_NODES values with the
+    aliases expanded. (Bounded by work, not by seconds: a loaded machine stretches any clock;
+    the parse's time is measured in docs/reliability.md.)"""
     for name, path in densest_files(tmp_path).items():
-        started = time.process_time()
         read_yaml(path)
-        elapsed = time.process_time() - started
-        assert elapsed < 2.0, f"{name}: {elapsed:.2f} s of CPU"
+        text = path.read_text()
+        events = sum(1 for _ in yaml.parse(text, Loader=yaml.SafeLoader))
+        assert events <= limits.MAX_CONFIG_BYTES, name
+        assert _expanded(yaml.compose(text, Loader=yaml.SafeLoader), {}) <= limits.MAX_YAML_NODES, name
 
 
 def test_the_largest_movement_file_written_reads_back(tmp_path):
