@@ -612,20 +612,24 @@ def test_the_speed_range_is_quoted_once(tmp_path, monkeypatch, capsys):
     assert code == 2 and err.count("must be in") == 1 and "10]" not in err, err
 
 
-def test_a_free_drive_folder_held_by_another_command_is_refused(tmp_path, monkeypatch, capsys):
-    out = tmp_path / "drive"
+def refused_while_held(out: Path, argv: list[str], monkeypatch, capsys) -> None:
+    """``argv`` on ``out`` while another process holds its lock: one line naming that process's
+    PID, exit 2, nothing written."""
     holder = subprocess.Popen([sys.executable, "-c", HOLDER, str(out)], stdout=subprocess.PIPE, text=True, env=ENV)
     try:
         assert holder.stdout.readline().strip() == "locked"
         before = sorted(p.name for p in out.iterdir())
-        code, _, err = run_main(["teleop", "--port", "0", "--controller", "baseline", "--out", str(out)], monkeypatch,
-                                capsys)
+        code, _, err = run_main([*argv, "--out", str(out)], monkeypatch, capsys)
         lines = [ln for ln in err.splitlines() if ln.strip()]
         assert code == 2 and len(lines) == 1 and f"PID {holder.pid}" in lines[0], err
         assert sorted(p.name for p in out.iterdir()) == before
     finally:
         holder.kill()
         holder.wait()
+
+
+def test_a_free_drive_folder_held_by_another_command_is_refused(tmp_path, monkeypatch, capsys):
+    refused_while_held(tmp_path / "drive", ["teleop", "--port", "0", "--controller", "baseline"], monkeypatch, capsys)
 
 
 def test_the_host_warning_follows_a_successful_listen_only(tmp_path, monkeypatch, capsys):
@@ -839,16 +843,5 @@ def test_a_study_folder_held_by_another_command_is_refused(tmp_path, monkeypatch
     from test_bad_inputs import STUDY
 
     write_inputs(tmp_path, {"st.yaml": STUDY})
-    out = tmp_path / "study"
-    holder = subprocess.Popen([sys.executable, "-c", HOLDER, str(out)], stdout=subprocess.PIPE, text=True, env=ENV)
-    try:
-        assert holder.stdout.readline().strip() == "locked"
-        before = sorted(p.name for p in out.iterdir())
-        code, _, err = run_main(["teleop", "--study", str(tmp_path / "st.yaml"), "--participant", "p1", "--port", "0",
-                                 "--out", str(out)], monkeypatch, capsys)
-        lines = [ln for ln in err.splitlines() if ln.strip()]
-        assert code == 2 and len(lines) == 1 and f"PID {holder.pid}" in lines[0], err
-        assert sorted(p.name for p in out.iterdir()) == before
-    finally:
-        holder.kill()
-        holder.wait()
+    refused_while_held(tmp_path / "study", ["teleop", "--study", str(tmp_path / "st.yaml"), "--participant", "p1",
+                                            "--port", "0"], monkeypatch, capsys)
