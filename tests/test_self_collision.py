@@ -145,3 +145,48 @@ def test_the_pruned_minimum_equals_every_pair_visited():
     rng = np.random.default_rng(5)
     for q in rng.uniform([-3, -2], [3, 2], size=(50, 2)):
         assert sc.min_distance(q) == sc.pair_distances(q).distance_m.min()
+
+
+def _pair_selection(future_steps: list[int]):
+    from igtbench.control.self_pairs import PairSelection
+
+    world = world_of(folding_arm(True))
+    return world, PairSelection(world.self_collision, future_steps, ts_s=0.1)
+
+
+def test_without_motion_the_future_pairs_are_the_current_ones():
+    _, sel = _pair_selection([2, 4])
+    assert sel.pair_links.tolist() == [[1, 0]] * 3  # forearm (link 1) and column (link 0), now and at n_i = 2, 4
+    pairs = sel.select(np.array([0.0, 0.1]), np.zeros((4, 2)))
+    for k in (1, 2):
+        assert pairs.distances_m[k] == pytest.approx(pairs.distances_m[0], abs=1e-12)
+        assert pairs.points_a[k] == pytest.approx(pairs.points_a[0], abs=1e-12)
+        assert pairs.points_b[k] == pytest.approx(pairs.points_b[0], abs=1e-12)
+
+
+def test_a_future_pair_is_the_pair_at_the_predicted_pose_carried_back():
+    world, sel = _pair_selection([3])
+    q, plan = np.array([0.2, 0.05]), np.tile([0.1, 0.2], (4, 1))
+    q_f = q + 0.1 * 3 * np.array([0.1, 0.2])  # x_{3|k}: three samples of the plan
+    pairs = sel.select(q, plan)
+    at_f = world.self_collision.pair_distances(q_f)
+    robot = world.robot
+    # Carried back on its own link: the forearm's point moved by H(q) H(q_f)^-1, the column's likewise.
+    for side, point_f, link in ((pairs.points_a, at_f.point_a, 1), (pairs.points_b, at_f.point_b, 0)):
+        back = robot.link_pose(q_f, link) @ np.linalg.inv(robot.link_pose(q, link)) @ np.append(side[1], 1.0)
+        assert back[:3] == pytest.approx(point_f[0], abs=1e-12)
+    # The row's distance predicts d_f once the plan has moved the points to where they were found.
+    assert pairs.normals[1] == pytest.approx(at_f.normal[0], abs=1e-12)
+    shift = (at_f.point_a[0] - pairs.points_a[1]) - (at_f.point_b[0] - pairs.points_b[1])
+    moved = pairs.distances_m[1] + at_f.normal[0] @ shift
+    assert moved == pytest.approx(at_f.distance_m[0], abs=1e-12)
+
+
+def test_the_predictive_controller_constrains_future_pairs_and_avoids_the_self_collision():
+    world = world_of(folding_arm(True))
+    params = load_params(None, "predictive", N=8, eps_ub=0.02)
+    controller = make_controller("predictive", world, params)
+    assert controller.core.problem.n_pairs == 2  # the pair now and at n_i = N / 2
+    traj = simulate(world, controller, MOVEMENT)
+    assert not traj.collided and traj.qp_failures == 0
+    assert traj.self_min_distance_m is not None and 0.0 < traj.self_min_distance_m < 0.05

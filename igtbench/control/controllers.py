@@ -18,7 +18,8 @@ import numpy as np
 from igtbench.control.mpc import MPCCore
 from igtbench.control.params import ControllerParams, StepTimings
 from igtbench.control.points import make_point_selection
-from igtbench.control.problem import PairSet, PointSet
+from igtbench.control.problem import PointSet
+from igtbench.control.self_pairs import PairSelection
 from igtbench.model.world import World
 
 __all__ = ["Controller", "ControllerParams", "ControlStep", "MPCController", "BaselineController",
@@ -104,11 +105,11 @@ class MPCController:
         self.point_links = self.points.point_links
         self.n_current_points = self.points.n_current_points
         # Self pairs the MPC constrains (the robot file's self_collision.constrain); the static
-        # base's side of a pair is link -1.
+        # base's side of a pair is link -1. With future points, the pairs' future witness points too.
         sc, spec = world.self_collision, world.robot.spec.self_collision
-        self.self_pairs = sc if sc is not None and spec is not None and spec.constrain else None
-        pair_links = None if self.self_pairs is None else np.array(
-            [[a if a < len(world.robot.link_names) else -1 for a in pair] for pair in self.self_pairs.pairs], dtype=int)
+        self.self_pairs = (PairSelection(sc, self.points.future_steps, params.ts_s)
+                           if sc is not None and spec is not None and spec.constrain else None)
+        pair_links = None if self.self_pairs is None else self.self_pairs.pair_links
         self.core = MPCCore(world.robot, self.point_links, params, pair_links=pair_links)
         self._reset_state()
 
@@ -179,8 +180,7 @@ class MPCController:
         pairs = None
         if self.self_pairs is not None:  # a distance query too: timed with the obstacles'
             t0 = time.perf_counter()
-            d = self.self_pairs.pair_distances(q)
-            pairs = PairSet(d.point_a, d.point_b, d.distance_m, d.normal)
+            pairs = self.self_pairs.select(q, shifted)
             timings.distances_ms += 1e3 * (time.perf_counter() - t0)
         result = self.core.solve(q, xd, shifted, u_last, u_last2, points, pairs)
         timings.qp_build_ms, timings.qp_solve_ms = result.build_ms, result.solve_ms
