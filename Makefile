@@ -50,7 +50,7 @@ panda-robot: $(STAMP)
 	$(BIN)/python -m pip install --quiet -e ".[robots]"
 	$(BIN)/igtbench robot import $(ERD)/urdf/panda.urdf --package-dir $(ERD)/../../.. --srdf $(ERD)/srdf/panda.srdf \
 	  --freeze panda_finger_joint1=0.02 --home 0,-0.785398,0,-2.35619,0,1.5707,0.785398 --tool-link panda_hand_tcp \
-	  --posture-weight 0.01 --out configs/robot/panda.yaml \
+	  --posture-weight 0.01 --tracking-weight 5 --out configs/robot/panda.yaml \
 	  --note "The Franka Emika Panda, from example-robot-data 6.0.0's panda_description (upstream: frankaemika/franka_ros," \
 	  --note "franka_description), Apache License 2.0: panda.LICENSE beside this file. Regenerate with make panda-robot." \
 	  --note "The gripper is held open at 0.02 m (its fingers merged into panda_link7); home is the SRDF's ready pose."
@@ -87,7 +87,7 @@ endif
 
 # The paired factorial of the point models (experiments/factorial.yaml, 17,600 runs: a cluster's
 # job; QUICK=1 runs its small sizes into results/factorial-quick/). Resumes an interrupted run.
-# ROBOT=panda: the same design on the Franka Panda (experiments/factorial_panda.yaml, 1,600 runs)
+# ROBOT=panda: the same design on the Franka Panda (experiments/factorial_panda.yaml, 4,000 runs)
 # into results/panda/.
 ifeq ($(ROBOT),panda)
 FACTORIAL_CONFIG := experiments/factorial_panda.yaml

@@ -197,3 +197,20 @@ def test_pooled_over_the_cells_of_a_scene(tmp_path: Path):
     write_factorial_report(tmp_path, _runs(), "ref")
     assert "| a | new vs ref | collided | 2 | 0/24 [0.0-14.2 %] | 8/24 [15.6-55.3 %] | 8 / 0 |" in (
         tmp_path / "factorial_pooled.md").read_text()
+
+
+def test_the_panda_calibration_names_the_factorials_movements():
+    """experiments/panda_calibration.csv: its chosen row is the Panda factorial's movement
+    settings, and the chosen setting keeps the predictive controller near an obstacle about as
+    often as the C-arm's (39 %) with switching closest points."""
+    from igtbench.defaults import EXPERIMENTS_DIR
+    from igtbench.model.config import read_config
+
+    table = pd.read_csv(EXPERIMENTS_DIR / "panda_calibration.csv")
+    chosen = table[table.chosen]
+    assert len(chosen) == 1
+    row = chosen.iloc[0]
+    mv = read_config(EXPERIMENTS_DIR / "factorial_panda.yaml")["movements"]
+    assert (row.segments, row.segment_duration_s, row.speed_max_m_s) == (
+        mv["segments"], mv["segment_duration_s"], mv["speed_max_rad_s"])
+    assert 30 <= row.new_t_ob_pct <= 50 and row.switches_per_movement >= 1

@@ -190,3 +190,20 @@ def test_the_predictive_controller_constrains_future_pairs_and_avoids_the_self_c
     traj = simulate(world, controller, MOVEMENT)
     assert not traj.collided and traj.qp_failures == 0
     assert traj.self_min_distance_m is not None and 0.0 < traj.self_min_distance_m < 0.05
+
+
+def test_the_task_tracking_weight_scales_q():
+    """``task.tracking_weight`` multiplies the controller's Q: Q = 5 on a robot of weight 1 and
+    Q = 1 on the same robot of weight 5 take the same steps."""
+    heavy = folding_arm(False)
+    heavy["task"] = {"tracking_weight": 5.0}
+    runs = []
+    for robot, q in ((folding_arm(False), 5.0), (heavy, 1.0)):
+        world = world_of(robot)
+        controller = make_controller("predictive", world, load_params(None, "predictive", N=6, Q=q))
+        runs.append(simulate(world, controller, Movement(0, np.array([[0.0, 0.2, 0.0]]), 1.0)).u)
+    assert np.array_equal(runs[0], runs[1])
+    world = world_of(folding_arm(False))  # and the weight is felt: Q = 1 tracks slower than Q = 5
+    slow = simulate(world, make_controller("predictive", world, load_params(None, "predictive", N=6, Q=1.0)),
+                    Movement(0, np.array([[0.0, 0.2, 0.0]]), 1.0)).u
+    assert np.abs(slow).sum() < np.abs(runs[0]).sum()

@@ -68,6 +68,8 @@ def robot_import(
     tool_link: str | None = typer.Option(None, "--tool-link", help="URDF link whose origin is the tool point."),
     tool_point: str = typer.Option("0,0,0", "--tool-point", help="Tool point X,Y,Z in the tool link's frame [m]."),
     posture_weight: float = typer.Option(0.0, "--posture-weight", help="Cost on q - home per step (redundant arms)."),
+    tracking_weight: float = typer.Option(1.0, "--tracking-weight", help=(
+        "Multiplies the controllers' Q: the task's units against the C-arm's rad/s (docs/robots.md).")),
     self_collision: str = typer.Option("constrain", "--self-collision", help=(
         "constrain: self pairs counted as collisions and kept apart by the MPC; check: counted only; off.")),
     note: list[str] = typer.Option([], "--note", help="A comment line for the file's header (repeatable): licence, origin."),
@@ -89,8 +91,9 @@ def robot_import(
         if value not in allowed:
             raise ConfigError(f"{name}: expected one of {', '.join(allowed)}, got '{value}'")
     for name, number, lo, hi in (("--threshold", threshold, 0.0, 1.0), ("--max-hulls", max_hulls, 1, 64),
-                                 ("--max-vertices", max_vertices, 8, 10_000), ("--posture-weight", posture_weight, 0.0, 1e6)):
-        if not lo <= number <= hi or (name == "--threshold" and number == 0.0):
+                                 ("--max-vertices", max_vertices, 8, 10_000), ("--posture-weight", posture_weight, 0.0, 1e6),
+                                 ("--tracking-weight", tracking_weight, 0.0, 1e6)):
+        if not lo <= number <= hi or (name in ("--threshold", "--tracking-weight") and number == 0.0):
             raise ConfigError(f"{name}: {number:g} is outside [{lo:g}, {hi:g}]")
     point = _floats(tool_point, "--tool-point")
     if point is None or len(point) != 3:
@@ -99,7 +102,7 @@ def robot_import(
         package_dirs=package_dir, geometry=geometry, decompose=decompose, coacd_threshold=threshold,
         max_hulls_per_link=max_hulls, max_vertices=max_vertices, limits_file=limits, home=_floats(home, "--home"),
         freeze=_freeze(freeze), srdf=srdf, task=task, tool_link=tool_link, tool_point=point,
-        posture_weight=posture_weight, self_collision=self_collision)
+        posture_weight=posture_weight, tracking_weight=tracking_weight, self_collision=self_collision)
     started = time.time()
     with console.status(f"importing {urdf.name} ..."):
         result = import_urdf(urdf, opts)
@@ -187,7 +190,8 @@ def robot_check(robot: Path | None = RobotOpt, scenario: Path | None = ScenarioO
         f"end effector: {r.link_names[r.ee_link]}; {len(r.link_names)} links, {len(r.hulls)} hulls{base}, "
         f"{len(s.meshes)} obstacles\ntask: {task.kind} of '{r.link_names[r.task_link]}' ({r.task_dim} axes"
         + (f", tool point {np.round(r.task_point, 4).tolist()}" if task.kind != "angular_velocity" else "")
-        + (f", posture weight {task.posture_weight:g}" if task.posture_weight else "") + ")"
+        + (f", posture weight {task.posture_weight:g}" if task.posture_weight else "")
+        + (f", tracking weight {task.tracking_weight:g}" if task.tracking_weight != 1.0 else "") + ")"
         f"\nminimum distance at the start pose: {hd.distance_m[i]:.4f} m "
         f"({r.hulls[i].name} to {s.obstacle_names[hd.obstacle_index[i]]})", markup=False,
     )

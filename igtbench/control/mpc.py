@@ -99,8 +99,9 @@ def _build_linearisation(robot: Robot, prob: MPCProblem) -> Linearisation:
 
     qs, points = prob.predict_sym(Ubar, q0, P0)
     # Tracking residuals and their Gauss-Newton linearisation.
+    w_track = p.Q * robot.task.tracking_weight  # the task's units against the paper's (TaskSpec)
     res = ca.vertcat(*[
-        np.sqrt(p.Q) * (ca.mtimes(robot.jacobian_sym(qs[i]), Ubar[nu * i: nu * (i + 1)]) - xd)
+        np.sqrt(w_track) * (ca.mtimes(robot.jacobian_sym(qs[i]), Ubar[nu * i: nu * (i + 1)]) - xd)
         for i in range(N)
     ])
     w_posture = robot.task.posture_weight

@@ -245,12 +245,18 @@ class TaskSpec(StrictModel):
     velocity of a ``point`` fixed on it (link coordinates = world coordinates at q = 0), or the
     twist of that point (linear then angular, 6 axes). ``posture_weight`` > 0 adds the cost
     ``posture_weight * ||q_i - home_q||^2`` at every predicted step: a redundant arm's null space
-    is then held by its home pose, not by the input-rate penalty alone."""
+    is then held by its home pose, not by the input-rate penalty alone.
+
+    ``tracking_weight`` multiplies the controller's Q: it states the task's units against the
+    paper's (the detector's rad/s, whose Jacobian is about the identity), so that one set of
+    controller parameters tracks as fast on every robot. A tool point's m/s, about 0.45 m from
+    the joints, weighs about 1 / 0.45^2 = 5 (docs/robots.md, "calibration")."""
 
     kind: Literal["angular_velocity", "linear_velocity", "twist"] = "angular_velocity"
     link: str | None = Field(None, description="default: the end effector")
     point: Vec3 = (0.0, 0.0, 0.0)
     posture_weight: float = Field(0.0, ge=0.0, le=1e6)
+    tracking_weight: float = Field(1.0, gt=0.0, le=1e6, description="multiplies the controller's Q")
 
     @property
     def dim(self) -> int:

@@ -57,6 +57,7 @@ class ImportOptions:
     tool_link: str | None = None
     tool_point: Sequence[float] = (0.0, 0.0, 0.0)
     posture_weight: float = 0.0
+    tracking_weight: float = 1.0
     self_collision: str = "constrain"  # constrain (checked and an MPC row per pair) | check (counted only) | off
 
     def as_record(self) -> dict[str, Any]:
@@ -68,7 +69,8 @@ class ImportOptions:
             "home": None if self.home is None else [float(v) for v in self.home],
             "freeze": dict(self.freeze), "srdf": None if self.srdf is None else Path(self.srdf).name,
             "task": self.task, "tool_link": self.tool_link, "tool_point": [float(v) for v in self.tool_point],
-            "posture_weight": self.posture_weight, "self_collision": self.self_collision,
+            "posture_weight": self.posture_weight, "tracking_weight": self.tracking_weight,
+            "self_collision": self.self_collision,
         }
 
 
@@ -443,7 +445,7 @@ def import_urdf(urdf_path: Path | str, opts: ImportOptions | None = None) -> Imp
         "name": re.sub(r"[^A-Za-z0-9_.-]", "_", robot.name or urdf_path.stem),
         "end_effector": end_effector,
         "task": {"kind": opts.task, "link": end_effector, "point": _fmt(tool_world),
-                 "posture_weight": float(opts.posture_weight)},
+                 "posture_weight": float(opts.posture_weight), "tracking_weight": float(opts.tracking_weight)},
         "home_q": [float(v) for v in np.round(home, 12)],
         "joints": joint_data,
         "links": link_data,

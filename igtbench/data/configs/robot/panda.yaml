@@ -9,6 +9,7 @@ task:
   link: panda_link7
   point: [0.088, 0.0, 0.8226]
   posture_weight: 0.01
+  tracking_weight: 5.0
 home_q: [0.0, -0.785398, 0.0, -2.35619, 0.0, 1.5707, 0.785398]
 joints:
 - name: panda_joint1
@@ -1417,4 +1418,5 @@ provenance:
     tool_link: panda_hand_tcp
     tool_point: [0.0, 0.0, 0.0]
     posture_weight: 0.01
+    tracking_weight: 5.0
     self_collision: constrain
