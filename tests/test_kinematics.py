@@ -265,3 +265,63 @@ def test_batched_link_poses_equal_single_ones(robot):
     assert batched.shape == (7, len(robot.link_names), 4, 4)
     for q, poses in zip(qs, batched, strict=False):
         np.testing.assert_array_equal(poses, robot.link_poses(q))
+
+
+# --------------------------------------------------------------------------- held joints
+
+
+def _carm_spec() -> dict:
+    from igtbench.model.config import DEFAULT_ROBOT, read_config
+
+    return read_config(DEFAULT_ROBOT)
+
+
+def _robot(data: dict) -> Robot:
+    from igtbench.model.config import RobotSpec, parse_model
+
+    return Robot(parse_model(RobotSpec, data, "robot"))
+
+
+def test_the_source_image_distance_is_a_held_prismatic_joint():
+    """The C-arm's SID written as a fourth, prismatic joint held at value - nominal (the
+    detector after it) is the same robot as the file's source_image_distance block."""
+    data = _carm_spec()
+    sid = data.pop("source_image_distance")
+    data["joints"].append({"name": "sid", "type": "prismatic", "axis": sid["axis"],
+                           "position_limits_rad": [sid["range_m"][0] - sid["nominal_m"], 0.0],
+                           "velocity_limit_rad_s": 0.05, "acceleration_limit_rad_s2": 0.1, "jerk_limit_rad_s3": 1.0,
+                           "held": sid["value_m"] - sid["nominal_m"]})
+    for link in data["links"]:
+        if link["name"] == sid["link"]:
+            link["after_joint"] = 4
+    held, block = _robot(data), Robot.from_file()
+    assert held.n_joints == 3 and held.held_joint_names == ["sid"] and held.link_names == block.link_names
+    for q in random_qs(block, 20, seed=5):
+        for h in range(len(block.hulls)):
+            assert np.abs(held.hull_world_vertices(q, h) - block.hull_world_vertices(q, h)).max() < 1e-12
+        assert np.abs(held.jacobian(q) - block.jacobian(q)).max() < 1e-12
+
+
+def test_a_held_revolute_joint_is_the_chain_evaluated_at_its_value():
+    """Holding the C-arm's roll at 0.3 rad: every hull and the task Jacobian at (q1, q3) equal the
+    full chain's at (q1, 0.3, q3) (its roll column dropped)."""
+    data = _carm_spec()
+    data["joints"][1]["held"] = 0.3
+    held, full = _robot(data), Robot.from_file()
+    assert held.n_joints == 2 and held.joint_names == ["q1_larm", "q3_angulation"]
+    assert held.limits.q_max.tolist() == [full.limits.q_max[0], full.limits.q_max[2]]
+    for q in random_qs(held, 20, seed=6):
+        q_full = np.array([q[0], 0.3, q[1]])
+        for h in range(len(full.hulls)):
+            assert np.abs(held.hull_world_vertices(q, h) - full.hull_world_vertices(q_full, h)).max() < 1e-12
+        assert np.abs(held.jacobian(q) - full.jacobian(q_full)[:, [0, 2]]).max() < 1e-12
+        assert np.abs(np.asarray(held.casadi_functions()["J"](q)) - held.jacobian(q)).max() < 1e-12
+
+
+def test_a_held_value_outside_the_limits_is_refused():
+    from igtbench.model.config import ConfigError
+
+    data = _carm_spec()
+    data["joints"][1]["held"] = 2.5
+    with pytest.raises(ConfigError, match=r"held: 2.5 is outside position_limits_rad \[-2, 2\]"):
+        _robot(data)

@@ -163,7 +163,11 @@ class JointSpec(StrictModel):
     """A joint: its axis and a point on it, both in world coordinates at q = 0.
 
     ``type: revolute`` turns about the axis (q in rad); ``type: prismatic`` slides along it (q
-    in m; the ``_rad`` limits below are then metres, metres per second and so on)."""
+    in m; the ``_rad`` limits below are then metres, metres per second and so on).
+
+    ``held: VALUE`` holds the joint at VALUE (inside its position limits): it stays in the chain
+    but is no input of the controllers, e.g. a C-arm's source-image distance, a prismatic joint
+    set before the procedure. ``home_q`` and ``start_q`` then list only the joints that move."""
 
     name: str
     type: Literal["revolute", "prismatic"] = "revolute"
@@ -173,6 +177,7 @@ class JointSpec(StrictModel):
     velocity_limit_rad_s: Annotated[float, Field(gt=0.0, le=10.0)]
     acceleration_limit_rad_s2: Annotated[float, Field(gt=0.0, le=100.0)]
     jerk_limit_rad_s3: Annotated[float, Field(gt=0.0, le=1000.0)]
+    held: Annotated[float, Field(ge=-10.0, le=10.0)] | None = None
 
     @field_validator("axis")
     @classmethod
@@ -187,6 +192,13 @@ class JointSpec(StrictModel):
         if not lim[0] < lim[1]:
             raise ValueError("position_limits_rad must be [lower, upper] with lower < upper")
         return lim
+
+    @model_validator(mode="after")
+    def _held_within_limits(self) -> JointSpec:
+        lo, hi = self.position_limits_rad
+        if self.held is not None and not lo <= self.held <= hi:
+            raise ValueError(f"held: {self.held:g} is outside position_limits_rad [{lo:g}, {hi:g}]")
+        return self
 
 
 class LinkSpec(StrictModel):
@@ -294,6 +306,11 @@ class RobotSpec(StrictModel):
     self_collision: SelfCollisionSpec | None = None
     provenance: dict[str, Any] | None = Field(None, description="where the file came from (robot import writes it)")
 
+    @property
+    def moving_joints(self) -> list[JointSpec]:
+        """The joints the controllers drive (every joint not ``held``)."""
+        return [j for j in self.joints if j.held is None]
+
     @model_validator(mode="after")
     def _consistent(self) -> RobotSpec:
         names = [link.name for link in self.links]
@@ -323,10 +340,13 @@ class RobotSpec(StrictModel):
             raise ValueError(f"end_effector '{self.end_effector}' is part of the static base (after_joint 0)")
         if self.task.link is not None and self.task.link not in moving:
             raise ValueError(f"task.link '{self.task.link}' is not one of the moving links {moving}")
+        moving_joints = self.moving_joints
+        if not moving_joints:
+            raise ValueError("joints: every joint is held; nothing moves")
         if self.home_q is not None:
-            if len(self.home_q) != len(self.joints):
-                raise ValueError(f"home_q: expected {len(self.joints)} joint values, got {len(self.home_q)}")
-            for j, v in zip(self.joints, self.home_q, strict=True):
+            if len(self.home_q) != len(moving_joints):
+                raise ValueError(f"home_q: expected {len(moving_joints)} values of the joints that move, got {len(self.home_q)}")
+            for j, v in zip(moving_joints, self.home_q, strict=True):
                 lo, hi = j.position_limits_rad
                 if not lo <= v <= hi:
                     raise ValueError(f"home_q: {j.name} = {v:g} is outside its limits [{lo:g}, {hi:g}]")

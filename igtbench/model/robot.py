@@ -32,6 +32,52 @@ def _skew(a: np.ndarray) -> np.ndarray:
 
 
 @dataclass(frozen=True)
+class HeldFolding:
+    """A chain with its held joints folded away (:func:`fold_held_joints`): the moving joints'
+    axes and origins, each link's ``after_joint`` among them, and the fixed transform the held
+    joints upstream of each link apply to its geometry (all at q = 0, world coordinates)."""
+
+    axes: np.ndarray  # (n, 3) unit axes of the moving joints
+    origins: np.ndarray  # (n, 3)
+    after_joint: list[int]  # per spec link
+    link_transforms: list[np.ndarray]  # per spec link, (4, 4)
+
+
+def _held_transform(axis: np.ndarray, origin: np.ndarray, kind: str, value: float) -> np.ndarray:
+    """A joint's motion at ``value`` (world coordinates at q = 0): a rotation about its axis
+    through ``origin``, or a slide along it."""
+    tf = np.eye(4)
+    if kind == "prismatic":
+        tf[:3, 3] = value * axis
+        return tf
+    k = _skew(axis)
+    tf[:3, :3] = np.eye(3) + np.sin(value) * k + (1.0 - np.cos(value)) * (k @ k)
+    tf[:3, 3] = origin - tf[:3, :3] @ origin
+    return tf
+
+
+def fold_held_joints(spec: RobotSpec) -> HeldFolding:
+    """The chain without its held joints. Holding joint h at v turns every later joint's screw
+    into its image under h's motion T_h (``T_h exp(xi q) T_h^-1 = exp(Ad_T_h xi q)``) and moves
+    the geometry of the links after h by T_h, so each link's pose is unchanged at every q."""
+    axes = [np.asarray(j.axis, dtype=float) / np.linalg.norm(j.axis) for j in spec.joints]
+    origins = [np.asarray(j.origin, dtype=float) for j in spec.joints]
+    link_tf = [np.eye(4) for _ in spec.links]
+    for h, joint in enumerate(spec.joints):
+        if joint.held is None:
+            continue
+        tf = _held_transform(axes[h], origins[h], joint.type, joint.held)
+        for i in range(h + 1, len(spec.joints)):
+            axes[i], origins[i] = tf[:3, :3] @ axes[i], tf[:3, :3] @ origins[i] + tf[:3, 3]
+        for li, link in enumerate(spec.links):
+            if link.after_joint > h:  # moved by joint h (after_joint counts from 1)
+                link_tf[li] = tf @ link_tf[li]
+    moving = [i for i, j in enumerate(spec.joints) if j.held is None]
+    return HeldFolding(np.array([axes[i] for i in moving]), np.array([origins[i] for i in moving]),
+                       [sum(1 for i in moving if i < link.after_joint) for link in spec.links], link_tf)
+
+
+@dataclass(frozen=True)
 class RobotHull:
     """One convex hull of the robot, fixed in the frame of link ``link_index``."""
 
@@ -55,48 +101,65 @@ class Robot:
     def __init__(self, spec: RobotSpec) -> None:
         self.spec = spec
         self.name = spec.name
-        self.joint_names = [j.name for j in spec.joints]
-        self.n_joints = len(spec.joints)
-        self.prismatic = np.array([j.type == "prismatic" for j in spec.joints], dtype=bool)
+        joints = spec.moving_joints  # a held joint is folded into the geometry (fold_held_joints)
+        self.held_joint_names = [j.name for j in spec.joints if j.held is not None]
+        self.joint_names = [j.name for j in joints]
+        self.n_joints = len(joints)
+        self.prismatic = np.array([j.type == "prismatic" for j in joints], dtype=bool)
         self.any_prismatic = bool(self.prismatic.any())
         self._revolute_f = (~self.prismatic).astype(float)
-        axes = np.array([j.axis for j in spec.joints], dtype=float)
-        self.axes = axes / np.linalg.norm(axes, axis=1, keepdims=True)
-        self.origins = np.array([j.origin for j in spec.joints], dtype=float)
+        folding = fold_held_joints(spec) if self.held_joint_names else None
+        if folding is None:
+            axes = np.array([j.axis for j in joints], dtype=float)
+            self.axes = axes / np.linalg.norm(axes, axis=1, keepdims=True)
+            self.origins = np.array([j.origin for j in joints], dtype=float)
+            after = [link.after_joint for link in spec.links]
+        else:
+            self.axes, self.origins, after = folding.axes, folding.origins, folding.after_joint
         self._k = np.array([_skew(a) for a in self.axes])
         self._k2 = np.array([k @ k for k in self._k])
         self._eye3, self._eye4 = np.eye(3), np.eye(4)
         self._local_template = np.tile(np.eye(4), (self.n_joints, 1, 1))
         self.limits = JointLimits(
-            q_min=np.array([j.position_limits_rad[0] for j in spec.joints]),
-            q_max=np.array([j.position_limits_rad[1] for j in spec.joints]),
-            v_max=np.array([j.velocity_limit_rad_s for j in spec.joints]),
-            a_max=np.array([j.acceleration_limit_rad_s2 for j in spec.joints]),
-            j_max=np.array([j.jerk_limit_rad_s3 for j in spec.joints]),
+            q_min=np.array([j.position_limits_rad[0] for j in joints]),
+            q_max=np.array([j.position_limits_rad[1] for j in joints]),
+            v_max=np.array([j.velocity_limit_rad_s for j in joints]),
+            a_max=np.array([j.acceleration_limit_rad_s2 for j in joints]),
+            j_max=np.array([j.jerk_limit_rad_s3 for j in joints]),
         )
-        moving = [link for link in spec.links if link.after_joint > 0]
-        base = [link for link in spec.links if link.after_joint == 0]
+        spec_index = {link.name: i for i, link in enumerate(spec.links)}
+        moving = [link for link, a in zip(spec.links, after, strict=True) if a > 0]
+        base = [link for link, a in zip(spec.links, after, strict=True) if a == 0]
         self.link_names = [link.name for link in moving]
-        self.link_frames = np.array([link.after_joint for link in moving], dtype=int)
+        self.link_frames = np.array([after[spec_index[link.name]] for link in moving], dtype=int)
+        if spec.end_effector not in self.link_names:
+            raise ConfigError(f"end_effector '{spec.end_effector}' is moved by held joints only: it never moves")
         self.base_link_names = [link.name for link in base]
         self.ee_link = self.link_names.index(spec.end_effector)
         self.task = spec.task
         self.task_dim = spec.task.dim
         self.task_link = self.link_names.index(spec.task_link)
         self.task_point = np.asarray(spec.task.point, dtype=float)
+        if folding is not None:  # the tool point rides on its link's held joints
+            tf = folding.link_transforms[spec_index[spec.task_link]]
+            self.task_point = tf[:3, :3] @ self.task_point + tf[:3, 3]
         self.home_q: np.ndarray | None = None if spec.home_q is None else np.asarray(spec.home_q, dtype=float)
         sid = spec.source_image_distance
         self.sid_m: float | None = sid.value_m if sid is not None else None
-        spec_index = {link.name: i for i, link in enumerate(spec.links)}
 
         def link_hulls(links: list) -> list[RobotHull]:
-            """Each link's hulls as given at q = 0 (``link_index``: the position in ``links``)."""
+            """Each link's hulls as given at q = 0 (``link_index``: the position in ``links``),
+            moved by the held joints upstream of it."""
             out: list[RobotHull] = []
             for li, link in enumerate(links):
                 shift = sid.offset_m if sid is not None and sid.link == link.name else np.zeros(3)
+                tf = None if folding is None else folding.link_transforms[spec_index[link.name]]
                 for shape in link.hulls:
                     try:
-                        mesh = convex_hull(shape_vertices(shape) + shift)
+                        vertices = shape_vertices(shape) + shift
+                        if tf is not None:
+                            vertices = vertices @ tf[:3, :3].T + tf[:3, 3]
+                        mesh = convex_hull(vertices)
                     except ValueError as exc:
                         raise ConfigError(f"links.{spec_index[link.name]}.hulls: '{shape.name}': {exc}") from None
                     out.append(RobotHull(f"{link.name}/{shape.name}", li, mesh))

@@ -1,11 +1,11 @@
 # The paper's pipeline on the Franka Panda (igtbench reproduce --pipeline experiments/paper_panda.yaml):
-# the stages of experiments/paper.yaml, on the arm's shelf scene (configs/scenario/panda_shelf.yaml)
-# with its tool-velocity movements (calibrated in experiments/factorial_panda.yaml), the study of a
+# the stages of experiments/paper.yaml, on the arm's cabinet scene (configs/scenario/panda_cabinet.yaml)
+# with its tool-velocity movements (calibrated in experiments/panda_calibration.csv), the study of a
 # tool-position task (configs/study_panda.yaml) and the arm's factorial. The controllers every
 # stage runs are named here; any registered tunable controllers may replace them.
 controllers: [baseline, predictive]
-scene: {robot: ../configs/robot/panda.yaml, scenario: ../configs/scenario/panda_shelf.yaml}
-movements: {segments: 4, segment_duration_s: 4.0, speed_max_rad_s: 0.1, axes: 3}
+scene: {robot: ../configs/robot/panda.yaml, scenario: ../configs/scenario/panda_cabinet.yaml}
+movements: {segments: 4, segment_duration_s: 5.0, speed_max_rad_s: 0.1, axes: 3}
 tuning:
   count: 10
   seed: 1
