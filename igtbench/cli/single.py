@@ -184,6 +184,10 @@ def robot_check(robot: Path | None = RobotOpt, scenario: Path | None = ScenarioO
         console.print(f"source-image distance: {sid.value_m:.3f} m (range {sid.range_m[0]:.3f}-{sid.range_m[1]:.3f} m; "
                       f"'{sid.link}' hulls moved {sid.value_m - sid.nominal_m:+.3f} m from their nominal {sid.nominal_m:.3f} m)",
                       markup=False)
+    held = [(j.name, j.type, j.held) for j in r.spec.joints if j.held is not None]
+    if held:
+        console.print("held joints (no input): " + ", ".join(
+            f"{name} at {value:g} {'m' if kind == 'prismatic' else 'rad'}" for name, kind, value in held), markup=False)
     task = r.task
     base = f"; static base {', '.join(r.base_link_names)} ({len(r.base_hulls)} hulls)" if r.base_link_names else ""
     console.print(
