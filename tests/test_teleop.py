@@ -89,6 +89,42 @@ def test_the_stick_is_clipped_to_the_speed_limit(clinical_world: World, predicti
     assert np.array_equal(s.desired(np.array([3.0, -7.0, 0.5])), [SPEED, -SPEED, 0.5 * SPEED])
 
 
+def test_a_twist_is_driven_on_all_six_axes(tmp_path: Path) -> None:
+    """A robot whose task is a twist: six stick axes give x_d on all six (three leave the
+    angular part at zero), and the live run's stick.csv has a column per axis."""
+    import yaml
+
+    from igtbench.model.robot import Robot
+    from igtbench.model.scenario import Scenario
+    from igtbench.model.world import build_world
+    from igtbench.teleop.record import write_live_run
+
+    robot = {"name": "arm", "end_effector": "beam", "task": {"kind": "twist", "point": [0.4, 0, 0.5]},
+             "joints": [{"name": f"j{i}", "axis": axis, "origin": [0, 0, 0.5], "position_limits_rad": [-2, 2],
+                         "velocity_limit_rad_s": 0.5, "acceleration_limit_rad_s2": 2.0, "jerk_limit_rad_s3": 20.0}
+                        for i, axis in enumerate([[0, 0, 1], [0, 1, 0], [1, 0, 0]])],
+             "links": [{"name": "beam", "after_joint": 3, "hulls": [
+                 {"name": "b", "box": {"size": [0.4, 0.05, 0.05]}, "position": [0.2, 0, 0.5]}]}]}
+    scene = {"name": "far", "start_q": [0, 0, 0], "obstacles": [
+        {"name": "wall", "box": {"size": [0.1, 1, 1]}, "position": [-2, 0, 0.5]}]}
+    (tmp_path / "r.yaml").write_text(yaml.safe_dump(robot))
+    (tmp_path / "s.yaml").write_text(yaml.safe_dump(scene))
+    world = build_world(Robot.from_file(tmp_path / "r.yaml"), Scenario.from_file(tmp_path / "s.yaml"))
+    controller = make_controller("predictive", world, load_params(None, "predictive", N=4))
+    s = Session(world, controller, SPEED)
+    assert s.stick_axes == 6
+    assert np.array_equal(s.desired(np.array([0.0, 0.0, 0.0, 1.0, -0.5, 0.0])), [0, 0, 0, SPEED, -0.5 * SPEED, 0])
+    assert np.array_equal(s.desired(np.array([1.0, 0.0, 0.0])), [SPEED, 0, 0, 0, 0, 0])
+    for _ in range(3):
+        s.step(np.array([0.0, 0.0, 0.0, 0.0, 0.0, 1.0]))
+    trace = s.stick_trace()
+    assert trace.shape == (3, 6) and np.all(trace[:, 5] == 1.0)
+    write_live_run(tmp_path / "run", s.trajectory(0), trace, controller.params, SPEED, tmp_path / "r.yaml",
+                   tmp_path / "s.yaml", {})
+    columns = pd.read_csv(tmp_path / "run" / "stick.csv").columns.tolist()
+    assert columns == ["t_s", "stick_x", "stick_y", "stick_z", "stick_wx", "stick_wy", "stick_wz", "brake"]
+
+
 # --------------------------------------------------------------------------- protocol
 
 
@@ -100,6 +136,7 @@ def test_the_stick_is_clipped_to_the_speed_limit(clinical_world: World, predicti
     '{"type": "stick", "axes": [0, 0, 0], "seq": -1}', '{"type": "stick", "axes": [0, 0, 0], "seq": 1.5}',
     '{"type": "stick", "axes": [0, 0, 0], "seq": 1, "file": "/etc/passwd"}', '{"type": "pause", "paused": "yes"}',
     '{"type": "reset", "path": "x"}', '{"type": ["stick"]}', "[" * 5000, '{"type": "stick", "axes": [0, 0, 0]}',
+    '{"type": "stick", "axes": [0, 0, 0, 0], "seq": 1}', '{"type": "stick", "axes": [0, 0, 0, 0, 0, 2], "seq": 1}',
 ])
 def test_bad_messages_are_ignored_and_logged(raw: str, caplog) -> None:
     with caplog.at_level("WARNING"):
@@ -109,6 +146,8 @@ def test_bad_messages_are_ignored_and_logged(raw: str, caplog) -> None:
 
 def test_good_messages_parse() -> None:
     assert protocol.parse('{"type": "stick", "axes": [1, -0.5, 0], "seq": 7}') == protocol.Stick((1.0, -0.5, 0.0), 7)
+    assert protocol.parse('{"type": "stick", "axes": [0, 0, 0, 0.5, 0, -1], "seq": 2}') == protocol.Stick(
+        (0.0, 0.0, 0.0, 0.5, 0.0, -1.0), 2)  # a twist's six axes
     assert protocol.parse('{"type": "pause", "paused": true}') == protocol.Pause(True)
     assert protocol.parse(b'{"type": "next"}') == protocol.Next()
 

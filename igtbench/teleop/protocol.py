@@ -12,8 +12,10 @@ any invalid one, and the connection is kept; a frame of more than :data:`MAX_FRA
 
 Messages (JSON objects):
   {"type": "stick", "axes": [x, y, z], "seq": n}   command, each axis in [-1, 1] (fraction of the
-                                                   speed limit); seq: the page's counter, echoed
-                                                   back in the state that first applied it
+                                                   speed limit); six axes (linear, then angular)
+                                                   for a robot whose task is a twist; seq: the
+                                                   page's counter, echoed back in the state that
+                                                   first applied it
   {"type": "reset"}                                free driving: back to the start pose
   {"type": "pause", "paused": true|false}          free driving: hold the simulation
   {"type": "start"}                                study: start the shown trial
@@ -36,7 +38,7 @@ MAX_SEQ = 2 ** 53  # the largest integer a page's number counts exactly
 
 @dataclass(frozen=True)
 class Stick:
-    axes: tuple[float, float, float]
+    axes: tuple[float, ...]  # 3, or 6 for a twist
     seq: int
 
 
@@ -88,13 +90,13 @@ def validate(data: object) -> Message:
         raise InvalidMessage(f"{kind}: expected fields {sorted(_FIELDS[kind])}, got {sorted(map(str, fields))[:8]}")
     if kind == "stick":
         axes = data["axes"]
-        if not isinstance(axes, list) or len(axes) != 3:
-            raise InvalidMessage("stick: axes must be a list of 3 numbers")
-        x, y, z = (_number(a, -1.0, 1.0, f"stick: axes[{i}]") for i, a in enumerate(axes))
+        if not isinstance(axes, list) or len(axes) not in (3, 6):
+            raise InvalidMessage("stick: axes must be a list of 3 or 6 numbers")
+        values = tuple(_number(a, -1.0, 1.0, f"stick: axes[{i}]") for i, a in enumerate(axes))
         seq = data["seq"]
         if isinstance(seq, bool) or not isinstance(seq, int) or not 0 <= seq <= MAX_SEQ:
             raise InvalidMessage("stick: seq must be an integer >= 0")
-        return Stick((x, y, z), seq)
+        return Stick(values, seq)
     if kind == "pause":
         if not isinstance(data["paused"], bool):
             raise InvalidMessage("pause: paused must be true or false")

@@ -2,8 +2,8 @@
 
 trajectory.csv/npz, summary.json and the plots (:func:`igtbench.report.runs.write_run`), the kept robot
 and scenario files, ``manifest.json`` (whose config has what ``igtbench view`` needs: controller,
-params, index) and ``stick.csv`` (t_s, the stick's three axes, fractions of the speed limit, and ``brake``: 1 where
-the braking override drove the sample).
+params, index) and ``stick.csv`` (t_s, the stick's axes, three or a twist's six, fractions of the
+speed limit, and ``brake``: 1 where the braking override drove the sample).
 """
 
 from __future__ import annotations
@@ -19,16 +19,18 @@ from igtbench.model.config import ConfigError
 from igtbench.report.runs import write_run
 from igtbench.sim.simulator import Trajectory
 
+STICK_AXES = ("x", "y", "z", "wx", "wy", "wz")  # stick.csv's columns: stick_x .. (a twist's angular part: stick_wx ..)
+
 
 def write_live_run(folder: Path, traj: Trajectory, stick: np.ndarray, params: Any, speed_max_rad_s: float,
                    robot: Path, scenario: Path, config: dict[str, Any], seed: int | None = None,
                    brake: np.ndarray | None = None) -> None:
-    """Write a live run (``stick``: (K, 3) its stick trace; ``brake``: (K,) the samples the
-    braking override drove) to ``folder``."""
+    """Write a live run (``stick``: (K, 3) its stick trace, (K, 6) for a twist; ``brake``: (K,)
+    the samples the braking override drove) to ``folder``."""
     write_run(traj, folder, params, {"source": "teleop", **config})
     brake = np.zeros(len(traj.t_s), dtype=bool) if brake is None else np.asarray(brake, dtype=bool)
     write_atomic(folder / "stick.csv", pd.DataFrame(
-        {"t_s": traj.t_s, "stick_x": stick[:, 0], "stick_y": stick[:, 1], "stick_z": stick[:, 2],
+        {"t_s": traj.t_s, **{f"stick_{axis}": stick[:, i] for i, axis in enumerate(STICK_AXES[:stick.shape[1]])},
          "brake": brake.astype(int)}
     ).to_csv(index=False, float_format="%.6g"))
     digests = keep_configs(folder, robot, scenario)

@@ -354,7 +354,7 @@ class TeleopServer:
             lim = robot.limits
             self._scene = json.dumps({
                 "joints": robot.joint_names, "q_min": lim.q_min.tolist(), "q_max": lim.q_max.tolist(),
-                "task": {"kind": robot.task.kind, "axes": robot.task.axis_names[:3]},
+                "task": {"kind": robot.task.kind, "axes": robot.task.axis_names},
                 **static_scene(self.world)})
         return self._scene
 

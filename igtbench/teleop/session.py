@@ -97,17 +97,27 @@ class Session:
     def t_s(self) -> float:
         return self.steps * self.ts_s
 
+    @property
+    def stick_axes(self) -> int:
+        """The stick's axes: the task's (3, or 6 for a twist: linear, then angular)."""
+        return self.world.robot.task_dim
+
+    def fit_stick(self, stick: np.ndarray) -> np.ndarray:
+        """A command clipped to [-1, 1] on the task's axes: a three-axis command leaves a twist's
+        angular part at zero, a six-axis one on a three-axis task keeps its first three."""
+        out = np.zeros(self.stick_axes)
+        given = np.clip(np.asarray(stick, dtype=float).reshape(-1), -1.0, 1.0)[:self.stick_axes]
+        out[:len(given)] = given
+        return out
+
     def desired(self, stick: np.ndarray) -> np.ndarray:
-        """x_d_dot of a stick command: each component clipped to [-1, 1] times the speed limit, on
-        the task's first three axes (the C-arm's detector rotation, an arm's tool velocity; a
-        twist's angular part stays zero: a stick has three axes)."""
-        xd = np.zeros(self.world.robot.task_dim)
-        xd[:3] = self.speed_max_rad_s * np.clip(np.asarray(stick, dtype=float), -1.0, 1.0)
-        return xd
+        """x_d_dot of a stick command: each component times the speed limit, on the task's axes
+        (the C-arm's detector rotation, an arm's tool velocity or twist)."""
+        return self.speed_max_rad_s * self.fit_stick(stick)
 
     def step(self, stick: np.ndarray) -> LiveState:
         """One sample under ``stick``; returns the state after it."""
-        stick = np.clip(np.asarray(stick, dtype=float), -1.0, 1.0)
+        stick = self.fit_stick(stick)
         xd = self.desired(stick)
         braking = self.brake and not stick.any()
         braker = _Braking(self) if braking else None
@@ -146,7 +156,7 @@ class Session:
         pair = self.world.distances.nearest_pair(self.q)
         return LiveState(self.t_s, self.q.copy(), float(self.recorder.d_true[-1]), self.collided, self._last_ms,
                          self.world.robot.link_poses(self.q), self._last_points, self.controller.n_current_points,
-                         (pair.point_a, pair.point_b), np.zeros(3) if stick is None else stick,
+                         (pair.point_a, pair.point_b), np.zeros(self.stick_axes) if stick is None else stick,
                          bool(self.braked and self.braked[-1]), bool(np.any(np.abs(self.u_last) > MOVING_RAD_S)),
                          self.solver_counts())
 
@@ -155,8 +165,8 @@ class Session:
         return self.recorder.trajectory(index) if self.steps else None
 
     def stick_trace(self) -> np.ndarray:
-        """(K, 3) the stick command of every sample, fractions of the speed limit."""
-        return np.array(self.sticks).reshape(-1, 3)
+        """(K, axes) the stick command of every sample, fractions of the speed limit."""
+        return np.array(self.sticks).reshape(-1, self.stick_axes)
 
     def brake_trace(self) -> np.ndarray:
         """(K,) bool: the braking override drove that sample."""

@@ -5,12 +5,15 @@ import { createView } from "/scene.js";
 
 const DEAD_ZONE = 0.15;
 const HEARTBEAT_MS = 100;
+// [stick axis, direction]; the axes 3-5 (I/K, J/L, U/O) turn a twist's tool, ignored otherwise.
 const KEYS = { ArrowUp: [0, 1], ArrowDown: [0, -1], ArrowLeft: [1, 1], ArrowRight: [1, -1],
-               KeyA: [2, 1], KeyD: [2, -1], PageUp: [2, 1], PageDown: [2, -1] };
+               KeyA: [2, 1], KeyD: [2, -1], PageUp: [2, 1], PageDown: [2, -1],
+               KeyI: [3, 1], KeyK: [3, -1], KeyJ: [4, 1], KeyL: [4, -1], KeyU: [5, 1], KeyO: [5, -1] };
 const $ = (id) => document.getElementById(id);
 
 let ws = null, hello = null, state = null, role = "watcher";
 let seq = 0, stick = [0, 0, 0], lastSent = 0, source = "keyboard";
+let stickAxes = 3;  // the task's axes: 6 for a twist (hello)
 const held = new Set();
 let pendingChange = null;  // {seq, t}: a changed stick waiting for the state that applied it
 // Latency samples (ms) of changed commands: round trip to the state that applied them, the time
@@ -56,8 +59,11 @@ function setRole(r) {
 // ------------------------------------------------------------------ input
 
 function keyStick() {
-  const s = [0, 0, 0];
-  for (const code of held) { const k = KEYS[code]; if (k) s[k[0]] = Math.max(-1, Math.min(1, s[k[0]] + k[1])); }
+  const s = new Array(stickAxes).fill(0);
+  for (const code of held) {
+    const k = KEYS[code];
+    if (k && k[0] < stickAxes) s[k[0]] = Math.max(-1, Math.min(1, s[k[0]] + k[1]));
+  }
   return s;
 }
 
@@ -66,8 +72,15 @@ function padStick() {
   for (const p of pads) {
     if (!p || p.axes.length < 2) continue;
     const dz = (v) => (Math.abs(v) < DEAD_ZONE ? 0 : Math.sign(v) * (Math.abs(v) - DEAD_ZONE) / (1 - DEAD_ZONE));
-    const z = p.axes.length >= 4 ? p.axes[2] : 0;
-    const s = [dz(-p.axes[1]), dz(-p.axes[0]), dz(-z)];
+    let s;
+    if (stickAxes === 6) {  // a twist: left stick and d-pad up/down move the tool, right stick and d-pad left/right turn it
+      const b = (i) => (p.buttons[i] && p.buttons[i].pressed ? 1 : 0);
+      const r = p.axes.length >= 4 ? [p.axes[3], p.axes[2]] : [0, 0];
+      s = [dz(-p.axes[1]), dz(-p.axes[0]), b(12) - b(13), dz(-r[0]), dz(-r[1]), b(14) - b(15)];
+    } else {
+      const z = p.axes.length >= 4 ? p.axes[2] : 0;
+      s = [dz(-p.axes[1]), dz(-p.axes[0]), dz(-z)];
+    }
     if (s.some((v) => v !== 0)) return s;
   }
   return null;
@@ -78,7 +91,7 @@ function updateStick() {
   let next = pad || keyStick();
   source = pad ? "gamepad" : "keyboard";
   if (mustRelease && next.every((v) => v === 0)) mustRelease = false;
-  if (mustRelease) next = [0, 0, 0];  // the server too ignores a stick held through the hand-over
+  if (mustRelease) next = new Array(stickAxes).fill(0);  // the server too ignores a stick held through the hand-over
   const changed = next.some((v, i) => v !== stick[i]);
   stick = next.map((v) => Math.round(v * 1000) / 1000);
   if (changed || performance.now() - lastSent >= HEARTBEAT_MS) sendStick(changed);
@@ -120,6 +133,9 @@ function onHello(msg) {
   if (msg.task && msg.task.kind !== "angular_velocity") {  // an arm: the keys move its tool point
     document.querySelectorAll(".task-axis").forEach((el, i) => { el.textContent = `move the tool along ${"xyz"[i]}`; });
   }
+  stickAxes = msg.task && msg.task.kind === "twist" ? 6 : 3;
+  stick = new Array(stickAxes).fill(0);
+  $("twist-keys").classList.toggle("hidden", stickAxes !== 6);
   $("controller").textContent = msg.mode === "study" ? "-" : msg.controller;
   const tb = $("joints").querySelector("tbody");
   tb.innerHTML = "";
