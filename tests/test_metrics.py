@@ -392,3 +392,21 @@ def test_clearance_and_depth_never_reward_penetration():
     # Intervals 2 and 3 touch the sample inside (TS each); the touching run (depth 0) is not inside.
     np.testing.assert_allclose(contact, [0.0, 2 * TS, 2 * TS, 2 * TS])
     assert trajectory_metrics(make_traj(distance_m=DIST))["clearance_m"] == pytest.approx(0.01)
+
+
+def test_tracking_and_pose_smoothness_are_shown_in_the_tasks_units():
+    """f_ps and f_vt keep the C-arm's names, but a tool point's are metres and a twist's mixed:
+    headers and labels follow the robot's task."""
+    import pandas as pd
+
+    from igtbench.experiments.factorial import endpoint_label
+    from igtbench.experiments.metrics import metric_unit
+    from igtbench.experiments.stats import table_markdown
+
+    assert [metric_unit("f_vt_rad_s", k) for k in ("angular_velocity", "linear_velocity", "twist", None)] == [
+        "rad/s", "m/s", "m/s, rad/s", "task units"]
+    assert metric_unit("f_ps_rad", "linear_velocity") == "m" and metric_unit("d_ob_m", "twist") == "m"
+    assert endpoint_label("f_vt_rad_s", "linear_velocity") == "f_vt [m/s]"
+    table = pd.DataFrame({"f_vt_rad_s": [0.1], "f_vs_rad_s2": [1.0]}, index=["baseline mean"])
+    assert "f_vt [m/s]" in table_markdown(table, task_kind="linear_velocity")
+    assert "f_vt [rad/s]" in table_markdown(table) and "f_vs [rad/s^2]" in table_markdown(table, task_kind="twist")

@@ -40,6 +40,7 @@ from igtbench.model.config import (
     StrictModel,
     config_digest,
     load_model,
+    load_robot_spec,
     validation_message,
 )
 from igtbench.model.limits import MAX_ABLATION_RUNS, at_most
@@ -281,6 +282,12 @@ class AblationPlan:
     movements: list[dict[str, Any]]
     keys: list[dict[str, Any]]
 
+    @property
+    def task_kind(self) -> str | None:
+        """The task of every scene's robot (None: robots of several kinds)."""
+        kinds = {load_robot_spec(robot).task.kind for robot, _ in self.scenes.values()}
+        return kinds.pop() if len(kinds) == 1 else None
+
 
 def plan(config_path: Path | str | None = None, quick: bool = False, d_min_m: float = NEAR_OBSTACLE_M,
          check: bool = True, count: int | None = None) -> AblationPlan:
@@ -346,7 +353,7 @@ def run_ablation(
         runner = runner or Runner()
         runner.run(tasks, record)
         runs = runs_frame(folder.records(p.keys))
-        table = write_ablation_report(out_dir, runs, cfg.reference_variant, cfg.versus())
+        table = write_ablation_report(out_dir, runs, cfg.reference_variant, cfg.versus(), p.task_kind)
         folder.write_manifest({"ablation": spec | {"movements": None}, "quick": quick}, seed=cfg.movements.seed,
                               wall_time_s=time.time() - started, **runner.describe(), runs=len(p.keys),
                               resumed_runs=len(p.keys) - len(tasks))
@@ -461,12 +468,13 @@ def ablation_figure(table: pd.DataFrame, path: Path) -> None:
 
 
 def write_ablation_report(out_dir: Path, runs: pd.DataFrame, reference: str,
-                          versus: dict[str, str] | None = None) -> pd.DataFrame:
+                          versus: dict[str, str] | None = None, task_kind: str | None = "angular_velocity") -> pd.DataFrame:
     """runs.csv, the means (ablation.*), and the paired factorial against ``reference`` (or each
-    variant's ``versus``) (factorial.*)."""
+    variant's ``versus``) (factorial.*); ``task_kind``: the scenes' robots' task (None: several),
+    whose units f_ps and f_vt are shown in."""
     write_atomic(out_dir / "runs.csv", runs.to_csv(index=False, float_format="%.9g"))
     if runs.variant.nunique() > 1:
-        write_factorial_report(out_dir, runs, reference, versus)
+        write_factorial_report(out_dir, runs, reference, versus, task_kind)
     table = ablation_table(runs)
     write_atomic(out_dir / "ablation.csv", table.to_csv(index=False, float_format="%.9g"))
     write_atomic(out_dir / "ablation.md", ablation_markdown(table))
@@ -487,4 +495,4 @@ def rebuild_report(out_dir: Path, config_path: Path | str | None = None, quick: 
     """The outputs again from the checked checkpoints of a finished ablation."""
     p = plan(config_path, quick, d_min_m, check=False, count=count)
     runs = runs_frame(RunFolder(ABLATION, out_dir).records(p.keys))
-    return write_ablation_report(out_dir, runs, p.cfg.reference_variant, p.cfg.versus())
+    return write_ablation_report(out_dir, runs, p.cfg.reference_variant, p.cfg.versus(), p.task_kind)

@@ -170,7 +170,8 @@ def run_evaluation(
     with open_folder(out_dir, spec, force) as folder:
         resumed = folder.finished_runs()
         results = run_tasks(folder, spec, runner, on_done)
-        table = build_report(out_dir, metrics_frame(results, spec.margins()), prediction_error_frame(results))
+        table = build_report(out_dir, metrics_frame(results, spec.margins()), prediction_error_frame(results),
+                             task_kind=world.robot.task.kind)
         folder.write_manifest(
             {"evaluation": {k: v for k, v in spec.to_json().items() if k != "movements"}} | (config or {}),
             seed=seed, wall_time_s=time.time() - started, resumed_runs=resumed, **runner.describe())
@@ -199,7 +200,8 @@ def metrics_frame(results: list[dict[str, Any]], margins: dict[str, float | None
     return frame.sort_values(["controller", "movement"]).reset_index(drop=True)
 
 
-def build_report(out_dir: Path, metrics: pd.DataFrame, pe: pd.DataFrame, title: str = "Table III (simulation)") -> pd.DataFrame:
+def build_report(out_dir: Path, metrics: pd.DataFrame, pe: pd.DataFrame, title: str = "Table III (simulation)",
+                 task_kind: str = "angular_velocity") -> pd.DataFrame:
     """Write metrics.csv, paired.{csv,md,tex} (the paired tests, primary), safety.{csv,md} (collision
     and breach rates with exact intervals, the collision depth), table.{csv,md,tex} (the paper's
     Table III with its one-tailed Welch tests, for comparison), prediction_error.{csv,png};
@@ -219,11 +221,11 @@ def build_report(out_dir: Path, metrics: pd.DataFrame, pe: pd.DataFrame, title: 
     write_atomic(out_dir / "safety.md", safety_markdown(safety, title))
     paired = paired_tests(metrics)
     write_atomic(out_dir / "paired.csv", paired.to_csv(index=False, float_format="%.6g"))
-    write_atomic(out_dir / "paired.md", paired_markdown(paired, f"{title}: paired comparisons (primary)"))
-    write_atomic(out_dir / "paired.tex", paired_latex(paired, f"{title}: paired comparisons (primary)"))
+    write_atomic(out_dir / "paired.md", paired_markdown(paired, f"{title}: paired comparisons (primary)", task_kind))
+    write_atomic(out_dir / "paired.tex", paired_latex(paired, f"{title}: paired comparisons (primary)", task_kind))
     write_atomic(out_dir / "table.csv", table.to_csv(float_format="%.6g"))
-    write_atomic(out_dir / "table.md", table_markdown(table, title))
-    write_atomic(out_dir / "table.tex", table_latex(table))
+    write_atomic(out_dir / "table.md", table_markdown(table, title, task_kind))
+    write_atomic(out_dir / "table.tex", table_latex(table, task_kind=task_kind))
     summary = prediction_error_summary(pe)
     write_atomic(out_dir / "prediction_error_summary.csv", summary.to_csv(index=False, float_format="%.9g"))
     write_atomic(out_dir / "prediction_error.md", prediction_error_markdown(summary))
@@ -276,4 +278,14 @@ def report_from_dir(out_dir: Path, title: str = "Table III (simulation)",
     check_metrics_pairs(metrics, path)
     pe = check_prediction_error(pe, out_dir / "prediction_error.csv")
     with lock() if lock else nullcontext():
-        return build_report(out_dir, metrics, pe, title)
+        return build_report(out_dir, metrics, pe, title, kept_task_kind(out_dir))
+
+
+def kept_task_kind(out_dir: Path) -> str:
+    """The task of the robot kept in a results folder (the C-arm's without one): the units its
+    tables show f_ps and f_vt in."""
+    from igtbench.io import KEPT_ROBOT
+    from igtbench.model.config import load_robot_spec
+
+    kept = out_dir / KEPT_ROBOT
+    return load_robot_spec(kept).task.kind if kept.is_file() else "angular_velocity"

@@ -33,7 +33,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from igtbench.experiments.metrics import METRICS, REGISTRY
+from igtbench.experiments.metrics import METRICS, REGISTRY, metric_unit
 from igtbench.experiments.stats import (
     BREACH_TOL_M,
     binary_difference,
@@ -159,7 +159,7 @@ def rates_table(table: pd.DataFrame) -> Table:
     return out
 
 
-def main_table(tests: pd.DataFrame, runs: pd.DataFrame) -> Table:
+def main_table(tests: pd.DataFrame, runs: pd.DataFrame, task_kind: str | None = "angular_velocity") -> Table:
     """The factorial's main table: per cell and variant, collisions and breaches (variant :
     reference, McNemar p after Holm), and for the closest approach and the smoothness and tracking
     metrics the median paired difference with better/worse counts (* where Holm's p < 0.05)."""
@@ -168,7 +168,7 @@ def main_table(tests: pd.DataFrame, runs: pd.DataFrame) -> Table:
     shown = ["d_ob_m", UNBREACHED, "t_ob_pct", "f_ps_rad", "f_vs_rad_s2", "f_vt_rad_s", "qp_failure_episodes",
              *(e for e in SAFETY_CONTINUOUS if e in set(tests.endpoint))]  # d_ob: lower = closer
     table = Table([*CELL, "variant vs ref", "collisions", "breaches",
-                   *[f"{e} median diff (b/w)" for e in shown]],
+                   *[f"{e} median diff (b/w)" + (f" [{metric_unit(e, task_kind)}]" if e in REGISTRY else "") for e in shown]],
                   title="Paired factorial: each variant against the reference in its cell (counts variant : "
                         "reference with the variant's exact 95 % interval (factorial_rates.md: every rate's), p "
                         "by exact McNemar; differences variant - reference, b/w = movements better / "
@@ -205,7 +205,14 @@ FIGURE_ENDPOINTS = {"collided": "collision rate", "breach": "margin-breach rate"
                     "point_switches": "point switches [steps]"}
 
 
-def endpoint_figure(runs: pd.DataFrame, endpoint: str, path: Path) -> None:
+def endpoint_label(endpoint: str, task_kind: str | None = "angular_velocity") -> str:
+    """An endpoint's axis label, a metric's in the units of the robots' task (None: several kinds)."""
+    if endpoint in REGISTRY:
+        return f"{REGISTRY[endpoint].symbol} [{metric_unit(endpoint, task_kind)}]"
+    return FIGURE_ENDPOINTS[endpoint]
+
+
+def endpoint_figure(runs: pd.DataFrame, endpoint: str, path: Path, task_kind: str | None = "angular_velocity") -> None:
     """One endpoint's mean over N, a line per variant, a panel per (scene, eps_ub)."""
     from igtbench.report.plots import plt, save
 
@@ -225,11 +232,11 @@ def endpoint_figure(runs: pd.DataFrame, endpoint: str, path: Path) -> None:
             ax.grid(alpha=0.3)
             ax.set_title(f"{scene}, eps_ub = {distinct(margins)[eps]} m", fontsize=9)
             if j == 0:
-                ax.set_ylabel(FIGURE_ENDPOINTS[endpoint], fontsize=8)
+                ax.set_ylabel(endpoint_label(endpoint, task_kind), fontsize=8)
             if i == len(scenes) - 1:
                 ax.set_xlabel("horizon N")
     axes[0][0].legend(fontsize=7)
-    fig.suptitle(f"Paired factorial: {FIGURE_ENDPOINTS[endpoint]} over N")
+    fig.suptitle(f"Paired factorial: {endpoint_label(endpoint, task_kind)} over N")
     save(fig, path)
 
 
@@ -279,14 +286,14 @@ def pooled_table(pooled: pd.DataFrame) -> Table:
 
 
 def write_factorial_report(out_dir: Path, runs: pd.DataFrame, reference: str,
-                           versus: dict[str, str] | None = None) -> pd.DataFrame:
+                           versus: dict[str, str] | None = None, task_kind: str | None = "angular_velocity") -> pd.DataFrame:
     """factorial.csv (every comparison), factorial.md/tex (the main table), factorial_rates.csv|md
     (rates with exact intervals, collision depth), factorial_pooled.csv|md (per scene and variant,
     collisions and breaches pooled over the cells) and one figure per endpoint
     (factorial_<endpoint>.png)."""
     tests = factorial_tests(runs, reference, versus)
     write_atomic(out_dir / "factorial.csv", tests.to_csv(index=False, float_format="%.6g"))
-    table = main_table(tests, runs)
+    table = main_table(tests, runs, task_kind)
     write_atomic(out_dir / "factorial.md", table.markdown())
     write_atomic(out_dir / "factorial.tex", table.latex())
     rate_frame = rates(runs)
@@ -298,5 +305,5 @@ def write_factorial_report(out_dir: Path, runs: pd.DataFrame, reference: str,
     recorded = with_endpoints(runs)
     for endpoint in FIGURE_ENDPOINTS:
         if endpoint in recorded and not recorded[endpoint].isna().all():  # older checkpoints lack the safety endpoints
-            endpoint_figure(runs, endpoint, out_dir / f"factorial_{endpoint}.png")
+            endpoint_figure(runs, endpoint, out_dir / f"factorial_{endpoint}.png", task_kind)
     return tests

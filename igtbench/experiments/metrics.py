@@ -102,6 +102,23 @@ REGISTRY: dict[str, Metric] = {m.name: m for m in (
            "computation time: mean wall time of one controller step"),
 )}
 METRICS = tuple(REGISTRY)
+
+# f_ps and f_vt are measured in the task's own units (their names keep the C-arm's, whose task is
+# the detector's angular velocity): a tool point's metres, a twist's metres and radians.
+TASK_UNITS: dict[str, dict[str, str]] = {
+    "angular_velocity": {},
+    "linear_velocity": {"f_ps_rad": "m", "f_vt_rad_s": "m/s"},
+    "twist": {"f_ps_rad": "m, rad", "f_vt_rad_s": "m/s, rad/s"},
+}
+
+
+def metric_unit(name: str, task_kind: str | None = "angular_velocity") -> str:
+    """The unit ``name`` is shown in for a robot whose task is ``task_kind`` (None: robots of
+    several kinds, shown as the task's units)."""
+    metric = REGISTRY[name]
+    if task_kind is None:
+        return "task units" if name in TASK_UNITS["linear_velocity"] else metric.unit
+    return TASK_UNITS[task_kind].get(name, metric.unit)
 EXTRA = ("collided", "qp_failures", "qp_fallbacks", "min_distance_m", "point_switches")
 SAFETY = ("clearance_m", "collision_depth_m", "contact_time_s", "contact_exit_s", "ended_in_contact", "qp_recoveries")
 HIGHER_IS_BETTER = {m.name for m in REGISTRY.values() if m.higher_is_better}

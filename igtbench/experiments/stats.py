@@ -16,7 +16,7 @@ import numpy as np
 import pandas as pd
 from scipy import stats
 
-from igtbench.experiments.metrics import HIGHER_IS_BETTER, METRICS, REGISTRY
+from igtbench.experiments.metrics import HIGHER_IS_BETTER, METRICS, REGISTRY, metric_unit
 from igtbench.report.tables import Table, latex_text, number
 
 ALPHA = 0.05
@@ -124,22 +124,25 @@ def _cells(table: pd.DataFrame) -> list[list[str]]:
     return rows
 
 
-def _header(col: str, latex: bool) -> str:
+def _header(col: str, latex: bool, task_kind: str = "angular_velocity") -> str:
+    """A column's header with its unit (``task_kind``: the robot's task, whose units f_ps and f_vt take)."""
     metric = REGISTRY.get(col)
     if metric is None:
         return latex_text(col) if latex else col
+    unit = metric_unit(col, task_kind)
     if latex:
-        return f"${metric.symbol.replace('_', '_{')}}}$ [{metric.latex}]"
-    return f"{metric.symbol} [{metric.unit}]"
+        return f"${metric.symbol.replace('_', '_{')}}}$ [{metric.latex if unit == metric.unit else latex_text(unit)}]"
+    return f"{metric.symbol} [{unit}]"
 
 
-def table_markdown(table: pd.DataFrame, title: str = "Table III (simulation)") -> str:
-    return Table(["", *[_header(c, False) for c in table.columns]], _cells(table), title=title).markdown()
+def table_markdown(table: pd.DataFrame, title: str = "Table III (simulation)", task_kind: str = "angular_velocity") -> str:
+    return Table(["", *[_header(c, False, task_kind) for c in table.columns]], _cells(table), title=title).markdown()
 
 
-def table_latex(table: pd.DataFrame, caption: str = "Mean performance metric values (standard deviation in brackets).") -> str:
+def table_latex(table: pd.DataFrame, caption: str = "Mean performance metric values (standard deviation in brackets).",
+                task_kind: str = "angular_velocity") -> str:
     return Table(["", *table.columns], _cells(table), caption=caption,
-                 latex_header=["", *[_header(c, True) for c in table.columns]]).latex()
+                 latex_header=["", *[_header(c, True, task_kind) for c in table.columns]]).latex()
 
 
 # --------------------------------------------------------------------------- rates
@@ -366,15 +369,14 @@ def safety_markdown(summary: pd.DataFrame, title: str = "Safety") -> str:
     return table.markdown()
 
 
-def _paired_table(paired: pd.DataFrame, title: str) -> Table:
+def _paired_table(paired: pd.DataFrame, title: str, task_kind: str = "angular_velocity") -> Table:
     table = Table(["controller vs reference", "metric", "pairs", "better / worse / tied", "mean diff [95 % CI]",
                    "median diff", "rank-biserial", "p (Wilcoxon / McNemar)", "p (Holm)", "verdict"], title=title,
                   caption="Paired comparisons: Wilcoxon signed-rank, two-sided, Holm-adjusted over the six metrics; "
                           "collisions and breaches by exact McNemar; the safety rows (d_ob on the pairs where "
                           "neither run breached, collision depth, contact times) Holm-adjusted among themselves.")
     for _, r in paired.iterrows():
-        metric = REGISTRY.get(str(r.metric))
-        unit = f" [{metric.unit}]" if metric else ""
+        unit = f" [{metric_unit(str(r.metric), task_kind)}]" if str(r.metric) in REGISTRY else ""
         ci = "" if math.isnan(r.ci_low) else f" [{number(r.ci_low)}, {number(r.ci_high)}]"
         table.add(f"{_label(str(r.controller))} vs {_label(str(r.reference))}", f"{r.metric}{unit}", int(r.pairs),
                   f"{int(r.better)} / {int(r.worse)} / {int(r.tied)}", f"{number(r.mean_diff)}{ci}",
@@ -383,9 +385,11 @@ def _paired_table(paired: pd.DataFrame, title: str) -> Table:
     return table
 
 
-def paired_markdown(paired: pd.DataFrame, title: str = "Paired comparisons (primary)") -> str:
-    return _paired_table(paired, title).markdown()
+def paired_markdown(paired: pd.DataFrame, title: str = "Paired comparisons (primary)",
+                    task_kind: str = "angular_velocity") -> str:
+    return _paired_table(paired, title, task_kind).markdown()
 
 
-def paired_latex(paired: pd.DataFrame, title: str = "Paired comparisons (primary)") -> str:
-    return _paired_table(paired, title).latex()
+def paired_latex(paired: pd.DataFrame, title: str = "Paired comparisons (primary)",
+                 task_kind: str = "angular_velocity") -> str:
+    return _paired_table(paired, title, task_kind).latex()
