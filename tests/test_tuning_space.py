@@ -40,3 +40,18 @@ def test_search_margins_are_the_upper_bound_and_the_initial_points():
     margins = search_margins(load_tuning_config(), "baseline")
     assert max(margins.values()) == pytest.approx(0.15)  # configs/tuning.yaml's eps_ub high
     assert pytest.approx(0.12) in margins.values()  # the paper's baseline value, an initial point
+
+
+def test_the_search_bound_is_fitted_to_the_start_clearance():
+    """Above the start clearance the eps_ub bound drops to 0.95 of it, or to the largest initial
+    point where that lies between (the paper's baseline, 0.12 m, in a scene 0.121 m clear); an
+    initial point at or above the clearance leaves it to the start-margin check."""
+    from igtbench.experiments.tuning import fit_to_clearance
+
+    cfg = load_tuning_config()  # eps_ub in [.., 0.15]; initial points 0.12 (baseline) and 5.2 mm (predictive)
+    assert fit_to_clearance(cfg, 0.2) == (cfg, None)
+    fitted, note = fit_to_clearance(cfg, 0.1211)
+    assert fitted.search.eps_ub.high == 0.12 and "searching up to 0.12 m" in note
+    fitted, _ = fit_to_clearance(cfg, 0.1211, ["predictive"])
+    assert fitted.search.eps_ub.high == pytest.approx(0.95 * 0.1211)
+    assert fit_to_clearance(cfg, 0.11) == (cfg, None)  # the baseline's initial point would start inside its margin

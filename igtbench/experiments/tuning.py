@@ -277,16 +277,18 @@ def fit_to_clearance(cfg: TuningConfig, clearance_m: float,
                      controllers: list[str] | None = None) -> tuple[TuningConfig, str | None]:
     """The search with its upper eps_ub bound lowered to ``CLEARANCE_SHARE`` of the scene's start
     clearance where it lies above the clearance (the shipped bound, 0.15 m, is the C-arm scenes'; an arm's scene
-    may start closer), and a line saying so; unchanged otherwise, and unchanged when an initial
-    point of the ``controllers`` tuned (default: all) lies above the lowered bound (the
-    start-margin check then names it)."""
+    may start closer), or to the largest initial point of the ``controllers`` tuned (default: all)
+    where that lies between the two, and a line saying so. Unchanged otherwise, and unchanged
+    when an initial point lies at or above the clearance (the start-margin check then names it)."""
     bounds = cfg.search.eps_ub
     cap = CLEARANCE_SHARE * clearance_m
     if bounds.high <= clearance_m or bounds.low > cap:
         return cfg, None
     tuned = cfg.initial_points if controllers is None else {c: cfg.initial_points.get(c, []) for c in controllers}
-    if any(p[2] > cap for pts in tuned.values() for p in pts):
-        return cfg, None  # an initial point above it: left to the start-margin check, which refuses in one line
+    highest = max((p[2] for pts in tuned.values() for p in pts), default=0.0)
+    if highest >= clearance_m:
+        return cfg, None  # an initial point inside the start's margin: the start-margin check refuses it in one line
+    cap = max(cap, highest)
     search = cfg.search.model_copy(update={"eps_ub": bounds.model_copy(update={"high": cap})})
     return cfg.model_copy(update={"search": search}), (
         f"eps_ub's search bound {bounds.high:g} m lies above the scene's start clearance {clearance_m:.4g} m: "
