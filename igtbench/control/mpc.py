@@ -28,9 +28,11 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
+from igtbench.control.dense_qp import ScreenedDenseQP
 from igtbench.control.jit import compiled, jit_requested
 from igtbench.control.problem import MPCParams, MPCProblem, PairSet, PointPrediction, PointSet
 from igtbench.control.qp import bind_buffers, make_qp, quiet_stdout
+from igtbench.control.solvers import solver_entry
 from igtbench.model.robot import Robot
 
 
@@ -201,6 +203,12 @@ class MPCCore:
         self._symbols = lin.symbols
         self._qp_data_fn: ca.Function | None = None
         self._build_assembly()
+        entry = solver_entry(self.params.solver)
+        # A dense solver is cold-started and keeps no state between steps: one per core, and its
+        # count of guard re-solves spans the core's runs.
+        self.dense: ScreenedDenseQP | None = (
+            ScreenedDenseQP(entry, self.n_u, self.params.N, self.n_con, self.h_sparsity, self.a_sparsity)
+            if entry.kind == "dense" else None)
         self.reset()
         if self.params.formulation == "nlp":
             Ubar, params_in, res, _E, dist, G = self._symbols
@@ -246,11 +254,15 @@ class MPCCore:
         """Fresh solver instances and multipliers: a run must not depend on the runs before it
         (qpOASES hot-starts from the last problem it solved). The main solver first solves the
         QP of all-zero inputs, then hot-starts from it, as the step always has."""
-        with quiet_stdout():  # qpOASES prints its licence banner on first use
-            solver = make_qp(f"mpc_qp_fused_{self.params.solver}", self.params.solver, self.h_sparsity,
-                             self.a_sparsity)
-            self._solver = self._bind_solver(solver, self._qp_in)
-            self._solve_zero_qp()
+        if self.dense is None:
+            with quiet_stdout():  # qpOASES prints its licence banner on first use
+                solver = make_qp(f"mpc_qp_fused_{self.params.solver}", self.params.solver, self.h_sparsity,
+                                 self.a_sparsity)
+                self._solver: tuple | None = self._bind_solver(solver, self._qp_in)
+                self._solve_zero_qp()
+        else:
+            self._solver = None
+            self._set_run_inputs()
         self._reference_qp: ca.Function | None = None  # the reference path's solver, made on its first use in a run
         self._fallback: tuple | None = None  # built on the first failure of a run
         self._recovery: tuple | None = None  # on_qp_failure: recover; built on its first use in a run
@@ -306,9 +318,16 @@ class MPCCore:
         ubx[:] = 1.0
         x0[:] = lam_x0[:] = lam_a0[:] = 0.0
         assemble()
+        assert self._solver is not None
         self._solver[1]()
-        asm_in[9][:] = self.params.distance_lower_bound
-        ubx[:] = self.problem.ubx
+        self._set_run_inputs()
+
+    def _set_run_inputs(self) -> None:
+        """The inputs that stay fixed over a run: d_lb and the bounds on z; no start, no multipliers."""
+        self._asm[2][9][:] = self.params.distance_lower_bound
+        self._qp_in[6][:] = self.problem.ubx
+        for arr in self._qp_in[7:10]:
+            arr[:] = 0.0
 
     @staticmethod
     def _bind_solver(solver: ca.Function, inputs: list[np.ndarray]) -> tuple:
@@ -357,18 +376,24 @@ class MPCCore:
             if self.recorder is not None:
                 self.recorder.append(qp_args)
             self._last_reference_qp = qp_args
-            qp = self._fresh_reference_qp() if self._reference_qp is None else self._reference_qp
-            sol = qp(**qp_args)
-            stats = qp.stats()
+            if self.dense is not None:
+                out = self.dense.solve(*(np.asarray(ca.DM(qp_args[k])) for k in ("h", "g", "a")),
+                                       *(np.asarray(qp_args[k], dtype=float).ravel() for k in ("lba", "uba", "lbx", "ubx")))
+                success, status, x = out.success, out.status, out.z
+            else:
+                qp = self._fresh_reference_qp() if self._reference_qp is None else self._reference_qp
+                sol = qp(**qp_args)
+                stats = qp.stats()
+                success = bool(stats.get("success", False))
+                status = str(stats.get("return_status", "unknown"))
+                x = np.asarray(sol["x"]).ravel()
+                self._lam_x = np.asarray(sol["lam_x"]).ravel()
+                self._lam_a = np.asarray(sol["lam_a"]).ravel()
             build_s += t1 - t0
             solve_s += time.perf_counter() - t1
-            success = bool(stats.get("success", False))
-            status = str(stats.get("return_status", "unknown"))
             if not success:
                 break
-            z0 = np.asarray(sol["x"]).ravel()
-            self._lam_x = np.asarray(sol["lam_x"]).ravel()
-            self._lam_a = np.asarray(sol["lam_a"]).ravel()
+            z0 = x
             ubar = z0[: self.n_u * N]
         if not success:
             self._lam_x[:] = 0.0
@@ -394,7 +419,6 @@ class MPCCore:
         for buf, value in zip(asm_in[10:], pair_args, strict=True):
             buf[:] = value
         b_x0, b_lx, b_la = self._qp_in[7:10]
-        _, solve, _, (o_x, _cost, o_la, o_lx) = self._solver
         b_ub[:] = ubar
         b_q[:] = q
         b_xd[:] = xd
@@ -411,8 +435,10 @@ class MPCCore:
         z = b_x0.copy()
         for _ in range(self.params.sqp_iterations):
             assemble()
-            solve()
-            success, status = self._solver_status()
+            if self.dense is not None:
+                z, success, status = self._solve_dense()
+            else:
+                success, status = self._solve_main()
             if not success:
                 fallback_z = self._solve_fallback()
                 if fallback_z is not None:  # solved; the main solver restarts cold next step
@@ -420,9 +446,12 @@ class MPCCore:
                     b_lx[:] = 0.0
                     b_la[:] = 0.0
                 break
-            z = o_x.copy()
-            b_lx[:] = o_lx
-            b_la[:] = o_la
+            if self.dense is None:
+                assert self._solver is not None
+                _, _, _, (o_x, _cost, o_la, o_lx) = self._solver
+                z = o_x.copy()
+                b_lx[:] = o_lx
+                b_la[:] = o_la
             b_ub[:] = z[:nU]
             b_x0[:] = z
         if not success:
@@ -430,6 +459,18 @@ class MPCCore:
             b_la[:] = 0.0
         return QPResult(z[:nU].reshape(N, self.n_u), z[nU:], success, status, 0.0, 1e3 * (time.perf_counter() - t0),
                         fallback)
+
+    def _solve_main(self) -> tuple[bool, str]:
+        """The CasADi main solver on the assembled buffers (hot-started for qpOASES)."""
+        assert self._solver is not None
+        self._solver[1]()
+        return self._solver_status()
+
+    def _solve_dense(self) -> tuple[np.ndarray, bool, str]:
+        """The dense solver on the screened QP of the assembled buffers (cold, guarded)."""
+        assert self.dense is not None
+        out = self.dense.solve_nonzeros(*self._qp_in[:7])
+        return out.z, out.success, out.status
 
     def _solve_fallback(self) -> np.ndarray | None:
         """The QP of the last assembly (same buffers) with the fallback solver, from a cold
@@ -513,8 +554,9 @@ class MPCCore:
         """Success and status of the main solver's last solve. qpOASES reports failure in the
         return code, which costs nothing to read; the statistics dict costs ~10-40 us, so it is
         only read on failure, or for the solvers whose return code is 0 even when they fail."""
+        assert self._solver is not None
         buf = self._solver[0]
-        if self.params.solver == "qpoases" and buf.ret() == 0:
+        if solver_entry(self.params.solver).return_code and buf.ret() == 0:
             return True, "ok"
         stats = buf.stats()
         return bool(stats.get("success", False)), str(stats.get("return_status", "unknown"))

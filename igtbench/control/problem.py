@@ -28,11 +28,10 @@ import casadi as ca
 import numpy as np
 from pydantic import Field, model_validator
 
+from igtbench.control.solvers import fallback_solvers, solver_entry
 from igtbench.defaults import SAMPLE_TIME_S
 from igtbench.model.config import StrictModel
 from igtbench.model.robot import Robot
-
-QP_SOLVERS = ("qpoases", "osqp", "daqp", "qrqp", "ipopt")
 
 Sym = TypeVar("Sym", ca.SX, ca.MX)
 
@@ -60,10 +59,9 @@ class MPCParams(StrictModel):
 
     @model_validator(mode="after")
     def _check(self) -> MPCParams:
-        if self.solver not in QP_SOLVERS:
-            raise ValueError(f"solver must be one of {', '.join(QP_SOLVERS)}, got '{self.solver}'")
-        if self.fallback_solver is not None and self.fallback_solver not in QP_SOLVERS[:-1]:
-            raise ValueError(f"fallback_solver must be one of {', '.join(QP_SOLVERS[:-1])} or null, "
+        solver_entry(self.solver)
+        if self.fallback_solver is not None and self.fallback_solver not in fallback_solvers():
+            raise ValueError(f"fallback_solver must be one of {', '.join(fallback_solvers())} or null, "
                              f"got '{self.fallback_solver}'")
         if self.d_lb is not None and self.d_lb < self.eps_ub:
             raise ValueError(f"d_lb ({self.d_lb}) must be >= eps_ub ({self.eps_ub})")

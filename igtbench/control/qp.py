@@ -1,8 +1,5 @@
-"""The QP solvers through CasADi: creation with quiet options, and buffers bound once.
-
-qpOASES (bundled with CasADi) is the main solver; daqp, osqp and qrqp serve as fallbacks or
-alternatives, IPOPT as a reference through ``qpsol``'s nlpsol plugin.
-"""
+"""The QP solvers through CasADi: creation with the registry's options
+(:mod:`igtbench.control.solvers`), quiet output, and buffers bound once."""
 
 from __future__ import annotations
 
@@ -15,6 +12,8 @@ from typing import Any
 
 import casadi as ca
 import numpy as np
+
+from igtbench.control.solvers import solver_entry
 
 
 @contextlib.contextmanager
@@ -84,22 +83,10 @@ def bind_buffers(f: ca.Function, inputs: dict[int, np.ndarray] | None = None
     return buf, evaluate, ins, outputs
 
 
-def _solver_options(name: str) -> dict:
-    if name == "qpoases":
-        return {"printLevel": "none", "error_on_fail": False}
-    if name == "osqp":
-        return {"osqp": {"verbose": False, "eps_abs": 1e-7, "eps_rel": 1e-7, "max_iter": 20000}, "error_on_fail": False}
-    if name == "ipopt":
-        return {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes", "error_on_fail": False}
-    if name == "qrqp":
-        return {"print_iter": False, "print_header": False, "error_on_fail": False}
-    return {"error_on_fail": False}
-
-
 def make_qp(name: str, solver: str, h_sparsity: ca.Sparsity, a_sparsity: ca.Sparsity) -> ca.Function:
-    """A QP solver ``solver`` for matrices of the given sparsity (IPOPT through nlpsol)."""
-    if solver == "ipopt":
-        # conic's nlpsol plug-in takes the matrices' sparsity (qpsol would want symbolic expressions)
-        return ca.conic(name, "nlpsol", {"h": h_sparsity, "a": a_sparsity},
-                        {"nlpsol": "ipopt", "nlpsol_options": _solver_options("ipopt"), "error_on_fail": False})
-    return ca.conic(name, solver, {"h": h_sparsity, "a": a_sparsity}, _solver_options(solver))
+    """A CasADi QP solver ``solver`` (a ``casadi`` entry of :data:`QP_SOLVER_REGISTRY`) for
+    matrices of the given sparsity."""
+    entry = solver_entry(solver)
+    if entry.kind != "casadi":
+        raise ValueError(f"{solver} is not a CasADi solver (igtbench.control.dense_qp solves with it)")
+    return ca.conic(name, entry.plugin, {"h": h_sparsity, "a": a_sparsity}, entry.options)

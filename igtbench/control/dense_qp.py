@@ -1,0 +1,133 @@
+"""A dense dual active-set solve of the screened QP, cold-started, with a guard on the dropped rows.
+
+The step's QP is small and dense (64 variables, a few hundred rows at N = 16), and most rows can
+never bind (:mod:`igtbench.control.screen`). A dual active-set method starts from the
+unconstrained minimiser and adds only the rows it needs, so on the screened QP it takes a few
+iterations from a cold start, without the previous step's multipliers that qpOASES's hot start
+carries. After each solve the guard checks the dropped rows at the solution; if any is violated
+(which the screen's proof rules out, up to its margin) the full QP is solved and the event
+counted (:attr:`ScreenedDenseQP.guard_resolves`).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+from igtbench.control.screen import RowScreen, Screened
+from igtbench.control.solvers import QPSolverEntry
+
+# (H, g, A, lba, uba, lbx, ubx, keep_lower, keep_upper, options) -> z, success, status
+Backend = Callable[..., tuple[np.ndarray, bool, str]]
+
+
+def _quadprog(H: np.ndarray, g: np.ndarray, A: np.ndarray, lba: np.ndarray, uba: np.ndarray, lbx: np.ndarray,
+              ubx: np.ndarray, keep_lo: np.ndarray, keep_hi: np.ndarray, options: dict[str, Any]
+              ) -> tuple[np.ndarray, bool, str]:
+    """Goldfarb-Idnani (quadprog): every kept row and bound as a one-sided row ``C^T z >= b``."""
+    import quadprog
+
+    lo_f, hi_f = np.isfinite(lba), np.isfinite(uba)
+    n = len(g)
+    eye = np.eye(n)
+    C = np.vstack([A[lo_f], -A[hi_f], eye[keep_lo & np.isfinite(lbx)], -eye[keep_hi & np.isfinite(ubx)]])
+    b = np.concatenate([lba[lo_f], -uba[hi_f], lbx[keep_lo & np.isfinite(lbx)], -ubx[keep_hi & np.isfinite(ubx)]])
+    try:
+        z = quadprog.solve_qp(H, -g, C.T, b, 0, **options)[0]
+    except ValueError as err:
+        return np.full(n, np.nan), False, str(err)
+    return np.asarray(z, dtype=float), True, "ok"
+
+
+def _daqp(H: np.ndarray, g: np.ndarray, A: np.ndarray, lba: np.ndarray, uba: np.ndarray, lbx: np.ndarray,
+          ubx: np.ndarray, keep_lo: np.ndarray, keep_hi: np.ndarray, options: dict[str, Any]
+          ) -> tuple[np.ndarray, bool, str]:
+    """daqp through its own API: the bounds on z as its simple bounds (all kept: they cost it
+    next to nothing), the kept rows as its general rows."""
+    import daqp
+
+    upper, lower = np.concatenate([ubx, uba]), np.concatenate([lbx, lba])
+    z, _, flag, _ = daqp.solve(H, g, np.ascontiguousarray(A), upper, lower, np.zeros(len(upper), dtype=np.int32),
+                               **options)
+    return np.asarray(z, dtype=float), flag == 1, "ok" if flag == 1 else f"exit flag {flag}"
+
+
+BACKENDS: dict[str, Backend] = {"quadprog": _quadprog, "daqp": _daqp}
+
+
+@dataclass(frozen=True)
+class DenseSolve:
+    """One solve: the solution, success, the solver's status, the rows kept, and whether the
+    guard re-solved the full QP."""
+
+    z: np.ndarray
+    success: bool
+    status: str
+    kept_rows: int
+    guard_resolved: bool
+
+
+class ScreenedDenseQP:
+    """The dense solver ``entry`` for one QP structure (``n_u`` joints, horizon ``N``, ``n_con``
+    rows); :meth:`solve_nonzeros` takes the fused step's buffers (the matrices' nonzeros in the
+    given sparsity), :meth:`solve` dense matrices."""
+
+    def __init__(self, entry: QPSolverEntry, n_u: int, N: int, n_con: int,
+                 h_sparsity: ca.Sparsity | None = None, a_sparsity: ca.Sparsity | None = None) -> None:
+        if entry.kind != "dense":
+            raise ValueError(f"{entry.name} is not a dense solver")
+        self.entry = entry
+        self._backend = BACKENDS[entry.plugin]
+        self.screen = RowScreen(n_u, N, n_con)
+        n_var = self.screen.n_var
+        self._H = np.zeros((n_var, n_var))
+        self._A = np.zeros((n_con, n_var))
+        self._h_idx = _flat_index(h_sparsity) if h_sparsity is not None else None
+        self._a_idx = _flat_index(a_sparsity) if a_sparsity is not None else None
+        self.guard_resolves = 0  # solves whose screened solution violated a dropped row
+        self.last: Screened | None = None
+
+    def solve_nonzeros(self, h: np.ndarray, g: np.ndarray, a: np.ndarray, lba: np.ndarray, uba: np.ndarray,
+                       lbx: np.ndarray, ubx: np.ndarray) -> DenseSolve:
+        """The QP whose H and A are given as nonzeros in the sparsity given at construction."""
+        if self._h_idx is None or self._a_idx is None:
+            raise ValueError("solve_nonzeros needs the matrices' sparsity")
+        self._H.flat[self._h_idx] = h
+        self._A.flat[self._a_idx] = a
+        return self.solve(self._H, g, self._A, lba, uba, lbx, ubx)
+
+    def solve(self, H: np.ndarray, g: np.ndarray, A: np.ndarray, lba: np.ndarray, uba: np.ndarray,
+              lbx: np.ndarray, ubx: np.ndarray) -> DenseSolve:
+        """min 1/2 z'Hz + g'z s.t. lba <= Az <= uba, lbx <= z <= ubx: screened, solved cold, guarded."""
+        s = self.screen.screen(A, lba, uba, lbx, ubx)
+        self.last = s
+        rows = s.rows
+        z, ok, status = self._backend(H, g, A[rows], lba[rows], uba[rows], lbx, ubx, s.lower_bounds,
+                                      s.upper_bounds, self.entry.options)
+        if not ok:
+            return DenseSolve(z, False, status, s.n_kept, False)
+        if self._dropped_violated(A, lba, uba, lbx, ubx, s, z):
+            self.guard_resolves += 1
+            every = np.ones(len(g), dtype=bool)
+            z, ok, status = self._backend(H, g, A, lba, uba, lbx, ubx, every, every, self.entry.options)
+            return DenseSolve(z, ok, status, len(lba), True)
+        return DenseSolve(z, True, status, s.n_kept, False)
+
+    @staticmethod
+    def _dropped_violated(A: np.ndarray, lba: np.ndarray, uba: np.ndarray, lbx: np.ndarray, ubx: np.ndarray,
+                          s: Screened, z: np.ndarray) -> bool:
+        """A dropped row or bound that ``z`` violates (the screen's proof says none can be)."""
+        az = A @ z
+        if np.any(((az < lba) | (az > uba)) > s.rows):  # violated and dropped
+            return True
+        return bool(np.any((z < lbx) > s.lower_bounds) or np.any((z > ubx) > s.upper_bounds))
+
+
+def _flat_index(sp: ca.Sparsity) -> np.ndarray:
+    """The flat (row-major) index in a dense matrix of each nonzero of ``sp``, in CasADi's order."""
+    rows, cols = (np.asarray(v, dtype=np.intp) for v in sp.get_triplet())
+    return rows * sp.size2() + cols
