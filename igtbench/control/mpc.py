@@ -377,8 +377,9 @@ class MPCCore:
                 self.recorder.append(qp_args)
             self._last_reference_qp = qp_args
             if self.dense is not None:
-                out = self.dense.solve(*(np.asarray(ca.DM(qp_args[k])) for k in ("h", "g", "a")),
-                                       *(np.asarray(qp_args[k], dtype=float).ravel() for k in ("lba", "uba", "lbx", "ubx")))
+                H, A = (np.asarray(ca.DM(qp_args[k])) for k in ("h", "a"))
+                out = self.dense.solve(H, np.asarray(ca.DM(qp_args["g"])).ravel(), A,
+                                       *(np.asarray(ca.DM(qp_args[k])).ravel() for k in ("lba", "uba", "lbx", "ubx")))
                 success, status, x = out.success, out.status, out.z
             else:
                 qp = self._fresh_reference_qp() if self._reference_qp is None else self._reference_qp
