@@ -15,6 +15,7 @@ import pytest
 import yaml
 from test_any_robot import TWO_JOINT_SCENE, TWO_JOINTS
 
+from igtbench.control import screen_kernels
 from igtbench.control.dense_qp import ScreenedDenseQP
 from igtbench.control.qp import make_qp, quiet_stdout
 from igtbench.control.registry import load_params, make_controller
@@ -121,6 +122,29 @@ def test_dense_solve_of_the_screened_qp_is_the_full_qps_solution(clinical_qps, n
         worst = max(worst, float(np.abs(out.z - z).max()))
     assert worst <= SAME
     assert dense.guard_resolves == 0
+
+
+@pytest.mark.skipif(not screen_kernels.enabled(), reason="numba not installed (or IGTBENCH_NUMBA=0)")
+@pytest.mark.parametrize("name", ["baseline", "predictive"])
+def test_compiled_kernels_and_numpy_forms_agree(clinical_qps, name, monkeypatch) -> None:
+    """The compiled screen, guard and quadprog rows against their numpy forms: the same rows kept,
+    the same box to rounding, and the same solutions bit for bit."""
+    qps, core = clinical_qps[name]
+    got: dict[str, list] = {}
+    for flag in ("1", "0"):
+        monkeypatch.setenv("IGTBENCH_NUMBA", flag)
+        assert screen_kernels.enabled() == (flag == "1")
+        dense = ScreenedDenseQP(solver_entry("quadprog"), core.n_u, core.params.N, core.n_con)
+        got[flag] = []
+        for args in qps:
+            out = dense.solve(*_dense(args))
+            assert dense.last is not None
+            got[flag].append((out.z, dense.last))
+    for (z1, s1), (z0, s0) in zip(got["1"], got["0"], strict=True):
+        assert np.array_equal(s1.rows, s0.rows)
+        assert np.array_equal(s1.lower_bounds, s0.lower_bounds) and np.array_equal(s1.upper_bounds, s0.upper_bounds)
+        assert np.allclose(s1.lo, s0.lo, rtol=0, atol=1e-12) and np.allclose(s1.hi, s0.hi, rtol=0, atol=1e-12)
+        assert np.array_equal(z1, z0)
 
 
 def test_the_guard_resolves_when_a_dropped_row_binds(clinical_qps, monkeypatch) -> None:

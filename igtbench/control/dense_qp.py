@@ -17,7 +17,9 @@ from typing import Any
 
 import casadi as ca
 import numpy as np
+from scipy.linalg import lapack
 
+from igtbench.control import screen_kernels
 from igtbench.control.screen import RowScreen, Screened
 from igtbench.control.solvers import QPSolverEntry
 
@@ -28,16 +30,30 @@ Backend = Callable[..., tuple[np.ndarray, bool, str]]
 def _quadprog(H: np.ndarray, g: np.ndarray, A: np.ndarray, lba: np.ndarray, uba: np.ndarray, lbx: np.ndarray,
               ubx: np.ndarray, keep_lo: np.ndarray, keep_hi: np.ndarray, options: dict[str, Any]
               ) -> tuple[np.ndarray, bool, str]:
-    """Goldfarb-Idnani (quadprog): every kept row and bound as a one-sided row ``C^T z >= b``."""
+    """Goldfarb-Idnani (quadprog): every kept row and bound as a one-sided row ``C^T z >= b``, the
+    Hessian given by its inverse Cholesky factor."""
     import quadprog
 
-    lo_f, hi_f = np.isfinite(lba), np.isfinite(uba)
     n = len(g)
-    eye = np.eye(n)
-    C = np.vstack([A[lo_f], -A[hi_f], eye[keep_lo & np.isfinite(lbx)], -eye[keep_hi & np.isfinite(ubx)]])
-    b = np.concatenate([lba[lo_f], -uba[hi_f], lbx[keep_lo & np.isfinite(lbx)], -ubx[keep_hi & np.isfinite(ubx)]])
+    if screen_kernels.enabled():
+        C = np.empty((2 * (len(lba) + n), n))
+        b = np.empty(len(C))
+        m = screen_kernels.one_sided(np.ascontiguousarray(A), lba, uba, lbx, ubx, np.ones(len(lba), dtype=np.bool_),
+                                     keep_lo, keep_hi, C, b)
+        C, b = C[:m], b[:m]
+    else:
+        lo_f, hi_f = np.isfinite(lba), np.isfinite(uba)
+        eye = np.eye(n)
+        C = np.vstack([A[lo_f], -A[hi_f], eye[keep_lo & np.isfinite(lbx)], -eye[keep_hi & np.isfinite(ubx)]])
+        b = np.concatenate([lba[lo_f], -uba[hi_f], lbx[keep_lo & np.isfinite(lbx)], -ubx[keep_hi & np.isfinite(ubx)]])
+    # quadprog factors H itself with unblocked loops, most of its time at N = 32; LAPACK's
+    # Cholesky and triangular inverse give it R^-1 (H = R^T R) in a fraction of that.
+    L, info = lapack.dpotrf(H, lower=1, clean=1)
+    if info != 0:
+        return np.full(n, np.nan), False, f"the Hessian is not positive definite (dpotrf info {info})"
+    L_inv, info = lapack.dtrtri(L, lower=1)
     try:
-        z = quadprog.solve_qp(H, -g, C.T, b, 0, **options)[0]
+        z = quadprog.solve_qp(L_inv.T, -g, C.T, b, 0, True, **options)[0]
     except ValueError as err:
         return np.full(n, np.nan), False, str(err)
     return np.asarray(z, dtype=float), True, "ok"
@@ -121,6 +137,9 @@ class ScreenedDenseQP:
     def _dropped_violated(A: np.ndarray, lba: np.ndarray, uba: np.ndarray, lbx: np.ndarray, ubx: np.ndarray,
                           s: Screened, z: np.ndarray) -> bool:
         """A dropped row or bound that ``z`` violates (the screen's proof says none can be)."""
+        if screen_kernels.enabled():
+            return bool(screen_kernels.violated(np.ascontiguousarray(A), lba, uba, lbx, ubx, s.rows, s.lower_bounds,
+                                                s.upper_bounds, z))
         az = A @ z
         if np.any(((az < lba) | (az > uba)) > s.rows):  # violated and dropped
             return True

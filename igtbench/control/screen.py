@@ -24,6 +24,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from igtbench.control import screen_kernels
+
 SCREEN_MARGIN = 1e-9  # a dropped row's activity stays this far inside its bounds (absolute, in the row's units)
 
 
@@ -91,6 +93,8 @@ class RowScreen:
     def screen(self, A: np.ndarray, lba: np.ndarray, uba: np.ndarray, lbx: np.ndarray, ubx: np.ndarray) -> Screened:
         """The rows of the dense constraint matrix ``A`` (n_con, n_var) that some feasible z could
         make active, and the bounds on z to keep. An empty box (an infeasible QP) keeps all."""
+        if screen_kernels.enabled():
+            return self._screen_compiled(A, lba, uba, lbx, ubx)
         lo, hi, keep_lo, keep_hi = self.box(lba, uba, lbx, ubx)
         if not np.all(lo <= hi):
             every = np.ones(self.n_var, dtype=bool)
@@ -99,4 +103,16 @@ class RowScreen:
         radius = np.abs(A) @ (0.5 * (hi - lo)) + self.margin
         rows = (centre - radius < lba) | (centre + radius > uba)
         rows |= self.always
+        return Screened(rows, keep_lo, keep_hi, lo, hi)
+
+    def _screen_compiled(self, A: np.ndarray, lba: np.ndarray, uba: np.ndarray, lbx: np.ndarray,
+                         ubx: np.ndarray) -> Screened:
+        """:meth:`screen` by the compiled kernel (:mod:`igtbench.control.screen_kernels`)."""
+        rows = np.empty(self.n_con, dtype=np.bool_)
+        keep_lo, keep_hi = np.empty(self.n_var, dtype=np.bool_), np.empty(self.n_var, dtype=np.bool_)
+        lo, hi = np.empty(self.n_var), np.empty(self.n_var)
+        if not screen_kernels.screen(np.ascontiguousarray(A), lba, uba, lbx, ubx, self.n_u, self.N, self.margin,
+                                     rows, keep_lo, keep_hi, lo, hi):
+            every = np.ones(self.n_var, dtype=bool)
+            return Screened(np.ones(self.n_con, dtype=bool), every, every, lo, hi)
         return Screened(rows, keep_lo, keep_hi, lo, hi)

@@ -1,0 +1,136 @@
+"""The bench's before-and-after of the screened dense solve: qpOASES on the full QP (before)
+against a dense dual active-set solve of the screened QP (after), in one run.
+
+Per controller and horizon N, on the same movements, interleaved so that the machine's noise
+hits both alike:
+
+- the QP's rows before and after the exact screen (:mod:`igtbench.control.screen`), and how many
+  rows are active at the solution, on QPs recorded in closed loop;
+- the solve per solver on those QPs: qpOASES hot-started through bound buffers as in the run
+  (the full QP), the dense solvers cold on the screened QP, the screen's own work and the guard
+  included; the largest difference from qpOASES's solution and the guard's re-solves;
+- the median control step with each solver and the largest joint difference of the closed loops.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+from igtbench.control.controllers import MPCController
+from igtbench.control.dense_qp import ScreenedDenseQP
+from igtbench.control.registry import load_params, make_controller
+from igtbench.control.solvers import QP_SOLVER_REGISTRY, solver_entry
+from igtbench.model.world import World
+from igtbench.report.bench_qp import record_qps, timed_solves
+from igtbench.report.tables import Table
+from igtbench.sim.movements import Movement
+from igtbench.sim.simulator import Trajectory, simulate
+
+BEFORE = "qpoases"
+AFTER = "quadprog"  # the dense solver the step comparison runs (chosen by this bench: docs/performance.md)
+DENSE = tuple(e.name for e in QP_SOLVER_REGISTRY.values() if e.kind == "dense")
+ACTIVE_TOL = 1e-8  # a row within this of a bound at qpOASES's solution counts as active
+
+
+def _mpc(world: World, name: str, **overrides: Any) -> MPCController:
+    ctrl = make_controller(name, world, load_params(None, name, **overrides))
+    assert isinstance(ctrl, MPCController), f"{name} is not an MPC"
+    return ctrl
+
+
+def _dense_args(qp: dict[str, Any], n_var: int) -> tuple[np.ndarray, ...]:
+    """A recorded QP as the dense solvers take it (numpy arrays, the bounds on z in full)."""
+    H, A = (np.asarray(ca.DM(qp[k])) for k in ("h", "a"))
+    g, lba, uba = (np.asarray(ca.DM(qp[k])).ravel() for k in ("g", "lba", "uba"))
+    lbx, ubx = (np.broadcast_to(np.asarray(ca.DM(qp[k])).ravel(), n_var).copy() for k in ("lbx", "ubx"))
+    return H, g, A, lba, uba, lbx, ubx
+
+
+def qp_comparison(ctrl: MPCController, qps: list[dict[str, Any]]) -> dict[str, Any]:
+    """Rows before and after the screen, active rows, and the solve per solver on ``qps``."""
+    core = ctrl.core
+    times, _, reference, _ = timed_solves(core.fresh_qp_solver("screen_reference"), qps)
+    dense_in = [_dense_args(qp, core.n_var) for qp in qps]
+    active = []
+    for args, z in zip(dense_in, reference, strict=True):
+        _, _, A, lba, uba, _, _ = args
+        az = A @ z
+        active.append(int(np.sum(np.minimum(az - lba, uba - az) < ACTIVE_TOL)))
+    out: dict[str, Any] = {"qps": len(qps), "vars": core.n_var, "rows": core.n_con,
+                           "active_median": float(np.median(active)), "active_max": int(max(active)),
+                           "solvers": {BEFORE: {"median_ms": float(np.median(times)), "max_abs_diff": 0.0}}}
+    kept: list[int] = []
+    for name in DENSE:
+        dense = ScreenedDenseQP(solver_entry(name), core.n_u, core.params.N, core.n_con)
+        t, diff, failed = [], 0.0, 0
+        for args, z in zip(dense_in, reference, strict=True):
+            t0 = time.perf_counter()
+            res = dense.solve(*args)
+            t.append(1e3 * (time.perf_counter() - t0))
+            failed += not res.success
+            diff = max(diff, float(np.abs(res.z - z).max())) if res.success else diff
+            if name == DENSE[0]:
+                kept.append(res.kept_rows)
+        out["solvers"][name] = {"median_ms": float(np.median(t)), "max_abs_diff": diff, "failed": failed,
+                                "guard_resolves": dense.guard_resolves}
+    out["kept_median"], out["kept_max"] = float(np.median(kept)), int(max(kept))
+    return out
+
+
+def _interleaved(world: World, ctrls: tuple[MPCController, MPCController], movements: list[Movement]
+                 ) -> tuple[list[Trajectory], list[Trajectory]]:
+    runs: tuple[list[Trajectory], list[Trajectory]] = ([], [])
+    for k, movement in enumerate(movements):
+        for i in ((0, 1) if k % 2 == 0 else (1, 0)):
+            runs[i].append(simulate(world, ctrls[i], movement))
+    return runs
+
+
+def screen_bench(world: World, movements: list[Movement], horizons: tuple[int, ...], qp_movement: Movement,
+                 say: Callable[[str], None] = print, **overrides: Any) -> dict[str, Any]:
+    """Before (qpOASES, full QP) against after (:data:`AFTER`, screened) per controller and N,
+    on ``movements`` (steps) and the QPs of ``qp_movement``; ``overrides``: MPC parameters."""
+    out: dict[str, Any] = {}
+    for n in horizons:
+        for name in ("baseline", "predictive"):
+            say(f"  {name}, N = {n}: {BEFORE} against {AFTER} ...")
+            before = _mpc(world, name, N=n, solver=BEFORE, **overrides)
+            after = _mpc(world, name, N=n, solver=AFTER, **overrides)
+            b, a = _interleaved(world, (before, after), movements)
+            sb, sa = (float(np.median(np.concatenate([t.step_ms for t in r]))) for r in (b, a))
+            dq = max(float(np.abs(x.q - y.q).max()) for x, y in zip(b, a, strict=True))
+            row: dict[str, Any] = {"step_before_ms": sb, "step_after_ms": sa, "ratio": sa / sb, "max_abs_dq_rad": dq,
+                   "guard_resolves": after.core.dense.guard_resolves if after.core.dense else 0,
+                   "fallbacks_before": int(sum(t.qp_fallbacks for t in b)),
+                   "fallbacks_after": int(sum(t.qp_fallbacks for t in a))}
+            row["qp"] = qp_comparison(before, record_qps(world, before, qp_movement))
+            out.setdefault(name, {})[n] = row
+    return out
+
+
+def screen_tables(res: dict[str, Any]) -> tuple[Table, Table]:
+    """The QP table (rows, solve per solver) and the step table (before, after, ratio)."""
+    qp = Table(["controller", "N", "vars / rows", "active median / max", "kept by the screen median / max",
+                f"{BEFORE} hot, full [ms]", *[f"{s} cold, screened [ms] (ratio)" for s in DENSE],
+                "max abs diff to qpOASES", "guard re-solves"])
+    step = Table(["controller", "N", f"step, {BEFORE} [ms]", f"step, {AFTER} [ms]", "after / before",
+                  "max abs dq [rad]", "guard re-solves", "fallbacks before / after"])
+    for name, by_n in res.items():
+        for n, r in sorted(by_n.items(), key=lambda kv: int(kv[0])):
+            q = r["qp"]
+            s = q["solvers"]
+            ref = s[BEFORE]["median_ms"]
+            qp.add(name, str(n), f"{q['vars']} / {q['rows']}", f"{q['active_median']:g} / {q['active_max']}",
+                   f"{q['kept_median']:g} / {q['kept_max']}", f"{ref:.3f}",
+                   *[f"{s[d]['median_ms']:.3f} ({s[d]['median_ms'] / ref:.2f})" for d in DENSE],
+                   ", ".join(f"{d} {s[d]['max_abs_diff']:.1e}" for d in DENSE),
+                   ", ".join(f"{d} {s[d]['guard_resolves']}" for d in DENSE))
+            step.add(name, str(n), f"{r['step_before_ms']:.3f}", f"{r['step_after_ms']:.3f}", f"{r['ratio']:.2f}",
+                     f"{r['max_abs_dq_rad']:.1e}", str(r["guard_resolves"]),
+                     f"{r['fallbacks_before']} / {r['fallbacks_after']}")
+    return qp, step
