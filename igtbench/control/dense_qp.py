@@ -23,12 +23,12 @@ from igtbench.control import screen_kernels
 from igtbench.control.screen import RowScreen, Screened
 from igtbench.control.solvers import QPSolverEntry
 
-# (H, g, A, lba, uba, lbx, ubx, keep_lower, keep_upper, options) -> z, success, status
+# (H, g, A, lba, uba, lbx, ubx, rows, keep_lower, keep_upper, options) -> z, success, status
 Backend = Callable[..., tuple[np.ndarray, bool, str]]
 
 
 def _quadprog(H: np.ndarray, g: np.ndarray, A: np.ndarray, lba: np.ndarray, uba: np.ndarray, lbx: np.ndarray,
-              ubx: np.ndarray, keep_lo: np.ndarray, keep_hi: np.ndarray, options: dict[str, Any]
+              ubx: np.ndarray, rows: np.ndarray, keep_lo: np.ndarray, keep_hi: np.ndarray, options: dict[str, Any]
               ) -> tuple[np.ndarray, bool, str]:
     """Goldfarb-Idnani (quadprog): every kept row and bound as a one-sided row ``C^T z >= b``, the
     Hessian given by its inverse Cholesky factor."""
@@ -38,11 +38,10 @@ def _quadprog(H: np.ndarray, g: np.ndarray, A: np.ndarray, lba: np.ndarray, uba:
     if screen_kernels.enabled():
         C = np.empty((2 * (len(lba) + n), n))
         b = np.empty(len(C))
-        m = screen_kernels.one_sided(np.ascontiguousarray(A), lba, uba, lbx, ubx, np.ones(len(lba), dtype=np.bool_),
-                                     keep_lo, keep_hi, C, b)
+        m = screen_kernels.one_sided(np.ascontiguousarray(A), lba, uba, lbx, ubx, rows, keep_lo, keep_hi, C, b)
         C, b = C[:m], b[:m]
     else:
-        lo_f, hi_f = np.isfinite(lba), np.isfinite(uba)
+        lo_f, hi_f = rows & np.isfinite(lba), rows & np.isfinite(uba)
         eye = np.eye(n)
         C = np.vstack([A[lo_f], -A[hi_f], eye[keep_lo & np.isfinite(lbx)], -eye[keep_hi & np.isfinite(ubx)]])
         b = np.concatenate([lba[lo_f], -uba[hi_f], lbx[keep_lo & np.isfinite(lbx)], -ubx[keep_hi & np.isfinite(ubx)]])
@@ -60,14 +59,14 @@ def _quadprog(H: np.ndarray, g: np.ndarray, A: np.ndarray, lba: np.ndarray, uba:
 
 
 def _daqp(H: np.ndarray, g: np.ndarray, A: np.ndarray, lba: np.ndarray, uba: np.ndarray, lbx: np.ndarray,
-          ubx: np.ndarray, keep_lo: np.ndarray, keep_hi: np.ndarray, options: dict[str, Any]
+          ubx: np.ndarray, rows: np.ndarray, keep_lo: np.ndarray, keep_hi: np.ndarray, options: dict[str, Any]
           ) -> tuple[np.ndarray, bool, str]:
     """daqp through its own API: the bounds on z as its simple bounds (all kept: they cost it
     next to nothing), the kept rows as its general rows."""
     import daqp
 
-    upper, lower = np.concatenate([ubx, uba]), np.concatenate([lbx, lba])
-    z, _, flag, _ = daqp.solve(H, g, np.ascontiguousarray(A), upper, lower, np.zeros(len(upper), dtype=np.int32),
+    upper, lower = np.concatenate([ubx, uba[rows]]), np.concatenate([lbx, lba[rows]])
+    z, _, flag, _ = daqp.solve(H, g, A[rows], upper, lower, np.zeros(len(upper), dtype=np.int32),
                                **options)
     return np.asarray(z, dtype=float), flag == 1, "ok" if flag == 1 else f"exit flag {flag}"
 
@@ -112,8 +111,12 @@ class ScreenedDenseQP:
         """The QP whose H and A are given as nonzeros in the sparsity given at construction."""
         if self._h_idx is None or self._a_idx is None:
             raise ValueError("solve_nonzeros needs the matrices' sparsity")
-        self._H.flat[self._h_idx] = h
-        self._A.flat[self._a_idx] = a
+        if screen_kernels.enabled():
+            screen_kernels.scatter(self._H.reshape(-1), self._h_idx, h)
+            screen_kernels.scatter(self._A.reshape(-1), self._a_idx, a)
+        else:
+            self._H.reshape(-1)[self._h_idx] = h  # a view: the dense matrices are written in place
+            self._A.reshape(-1)[self._a_idx] = a
         return self.solve(self._H, g, self._A, lba, uba, lbx, ubx)
 
     def solve(self, H: np.ndarray, g: np.ndarray, A: np.ndarray, lba: np.ndarray, uba: np.ndarray,
@@ -121,15 +124,15 @@ class ScreenedDenseQP:
         """min 1/2 z'Hz + g'z s.t. lba <= Az <= uba, lbx <= z <= ubx: screened, solved cold, guarded."""
         s = self.screen.screen(A, lba, uba, lbx, ubx)
         self.last = s
-        rows = s.rows
-        z, ok, status = self._backend(H, g, A[rows], lba[rows], uba[rows], lbx, ubx, s.lower_bounds,
-                                      s.upper_bounds, self.entry.options)
+        z, ok, status = self._backend(H, g, A, lba, uba, lbx, ubx, s.rows, s.lower_bounds, s.upper_bounds,
+                                      self.entry.options)
         if not ok:
             return DenseSolve(z, False, status, s.n_kept, False)
         if self._dropped_violated(A, lba, uba, lbx, ubx, s, z):
             self.guard_resolves += 1
             every = np.ones(len(g), dtype=bool)
-            z, ok, status = self._backend(H, g, A, lba, uba, lbx, ubx, every, every, self.entry.options)
+            z, ok, status = self._backend(H, g, A, lba, uba, lbx, ubx, np.ones(len(lba), dtype=bool), every, every,
+                                          self.entry.options)
             return DenseSolve(z, ok, status, len(lba), True)
         return DenseSolve(z, True, status, s.n_kept, False)
 

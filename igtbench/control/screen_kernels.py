@@ -1,4 +1,5 @@
-"""Compiled kernels (numba) of the row screen, the guard and quadprog's constraint matrix.
+"""Compiled kernels (numba) of the row screen, the guard, quadprog's constraint matrix and the
+dense matrices' scatter from the assembly's nonzeros.
 
 The numpy forms (:mod:`igtbench.control.screen`, :mod:`igtbench.control.dense_qp`) spend most
 of their time in the overhead of some 40 small array operations a step; these loops do the same
@@ -125,6 +126,13 @@ def _one_sided(A: np.ndarray, lba: np.ndarray, uba: np.ndarray, lbx: np.ndarray,
     return m
 
 
+def _scatter(dst: np.ndarray, index: np.ndarray, values: np.ndarray) -> None:
+    """``dst[index] = values`` (a flat view of a dense matrix, the nonzeros of a sparse one)."""
+    for i in range(len(index)):
+        dst[index[i]] = values[i]
+
+
 screen = _compile(_screen)
+scatter = _compile(_scatter)
 violated = _compile(_violated)
 one_sided = _compile(_one_sided)

@@ -7,8 +7,9 @@ hits both alike:
 - the QP's rows before and after the exact screen (:mod:`igtbench.control.screen`), and how many
   rows are active at the solution, on QPs recorded in closed loop;
 - the solve per solver on those QPs: qpOASES hot-started through bound buffers as in the run
-  (the full QP), the dense solvers cold on the screened QP, the screen's own work and the guard
-  included; the largest difference from qpOASES's solution and the guard's re-solves;
+  (the full QP, with the fused step's matrix sparsity), the dense solvers cold on the screened
+  QP, the screen's own work and the guard included; the largest difference from qpOASES's
+  solution and the guard's re-solves;
 - the median control step with each solver and the largest joint difference of the closed loops.
 """
 
@@ -23,6 +24,7 @@ import numpy as np
 
 from igtbench.control.controllers import MPCController
 from igtbench.control.dense_qp import ScreenedDenseQP
+from igtbench.control.qp import make_qp, quiet_stdout
 from igtbench.control.registry import load_params, make_controller
 from igtbench.control.solvers import QP_SOLVER_REGISTRY, solver_entry
 from igtbench.model.world import World
@@ -54,7 +56,9 @@ def _dense_args(qp: dict[str, Any], n_var: int) -> tuple[np.ndarray, ...]:
 def qp_comparison(ctrl: MPCController, qps: list[dict[str, Any]]) -> dict[str, Any]:
     """Rows before and after the screen, active rows, and the solve per solver on ``qps``."""
     core = ctrl.core
-    times, _, reference, _ = timed_solves(core.fresh_qp_solver("screen_reference"), qps)
+    with quiet_stdout():  # qpOASES with the fused step's sparsity, as the step calls it
+        qp = make_qp("screen_reference", BEFORE, core.h_sparsity, core.a_sparsity)
+    times, _, reference, _ = timed_solves(qp, qps)
     dense_in = [_dense_args(qp, core.n_var) for qp in qps]
     active = []
     for args, z in zip(dense_in, reference, strict=True):
