@@ -39,6 +39,15 @@ def test_bench_quick_fast_path_equals_reference(tmp_path: Path, monkeypatch, cap
         if "daqp" in solvers:
             assert solvers["daqp"]["solved"] == solvers["qpoases"]["solved"] == solvers["qpoases"]["qps"]
             assert solvers["daqp"]["max_abs_diff_to_qpoases"] <= 1e-4
+    for name, by_n in res["screen"].items():
+        r = by_n["8"]
+        # The screened dense solve follows qpOASES: the same closed loop to rounding, the same
+        # solutions on the recorded QPs, no guard re-solve, fewer rows.
+        assert r["max_abs_dq_rad"] <= 1e-9 and r["guard_resolves"] == 0, name
+        assert r["qp"]["kept_max"] < r["qp"]["rows"], name
+        for solver in ("quadprog", "daqp_direct"):
+            assert r["qp"]["solvers"][solver]["max_abs_diff"] <= 1e-9 and r["qp"]["solvers"][solver]["failed"] == 0
     text = (out / "bench.md").read_text()
-    for heading in ("Where the step goes", "Breakdown", "against the horizon N", "number of robot hulls", "QP solvers"):
+    for heading in ("Where the step goes", "Breakdown", "against the horizon N", "number of robot hulls", "QP solvers",
+                    "Before (qpoases"):
         assert heading in text

@@ -12,7 +12,9 @@ are meaningful even on a noisy, shared machine; medians and percentiles, never s
   plus the same distance queries alone, on the same movements as the step;
 - scaling: median step for N in {8, 16, 32} and for C-arcs cut into more hulls, both paths;
 - QP solvers: daqp, HPIPM and FATROP against qpOASES on the QPs recorded at each N, and HPIPM on
-  an OCP of the lifted problem's size (:mod:`igtbench.report.bench_qp`).
+  an OCP of the lifted problem's size (:mod:`igtbench.report.bench_qp`);
+- screen: qpOASES on the full QP against the dense solve of the screened QP, rows, solves and
+  steps side by side (:mod:`igtbench.report.bench_screen`).
 """
 
 from __future__ import annotations
@@ -50,6 +52,7 @@ from igtbench.report.bench_qp import (
     record_qps,
     timed_solves,
 )
+from igtbench.report.bench_screen import AFTER, BEFORE, screen_bench, screen_tables
 from igtbench.report.tables import Table
 from igtbench.sim.movements import Movement, MovementSettings, generate_movements
 from igtbench.sim.simulator import Trajectory, simulate
@@ -269,6 +272,8 @@ def run_bench(where: BenchScene, quick: bool = False, say: Callable[[str], None]
                                                                      repeats=3 if quick else LIFTED_REPEATS)
     out["scaling_N"], out["scaling_N_interpreted"], out["qp_solvers"] = scale_n, scale_n_plain, qp_solvers
     out["qp_solver_tolerance"] = TOLERANCE
+    say(f"before and after the screened dense solve ({BEFORE} against {AFTER}) ...")
+    out["screen"] = screen_bench(world, short, (8,) if quick else (8, 16, 32), short[0], say=say)
     say("scaling with the number of hulls ...")
     spec = load_robot_spec(where.robot)
     scenario = Scenario.from_file(where.scenario)
@@ -359,6 +364,12 @@ def bench_markdown(res: dict[str, Any]) -> str:
         "compare); solve times in ms:\n\n"
         + _solver_table(res).markdown(),
     ]
+    if "screen" in res:
+        qp, step = screen_tables(res["screen"])
+        parts += [f"Before ({BEFORE}: the full QP, hot-started) against after ({AFTER}: the exactly screened QP, cold, "
+                  "the screen and its guard included), on the QPs of the scaling movement (solve times in ms):\n\n"
+                  + qp.markdown(),
+                  "The control step on the same movement, both solvers interleaved (medians, ms):\n\n" + step.markdown()]
     return "\n".join(parts)
 
 
