@@ -7,6 +7,7 @@ solvers' solutions of the screened QP must be the full QP's.
 
 from __future__ import annotations
 
+import dataclasses
 from typing import Any
 
 import casadi as ca
@@ -107,11 +108,14 @@ def test_the_screen_holds_with_self_pair_rows(arm_qps) -> None:
     _check_screen(qps, core)
 
 
-@pytest.mark.parametrize("solver", DENSE)
+VARIANTS = [solver_entry(s) for s in DENSE] + [dataclasses.replace(solver_entry("quadprog"), options={"lapack_factor": True})]
+
+
+@pytest.mark.parametrize("entry", VARIANTS, ids=lambda e: f"{e.name}{e.options}")
 @pytest.mark.parametrize("name", ["baseline", "predictive"])
-def test_dense_solve_of_the_screened_qp_is_the_full_qps_solution(clinical_qps, name, solver) -> None:
+def test_dense_solve_of_the_screened_qp_is_the_full_qps_solution(clinical_qps, name, entry) -> None:
     qps, core = clinical_qps[name]
-    dense = ScreenedDenseQP(solver_entry(solver), core.n_u, core.params.N, core.n_con)
+    dense = ScreenedDenseQP(entry, core.n_u, core.params.N, core.n_con)
     worst = 0.0
     for args, z in zip(qps, _reference(qps, core.n_var, core.n_con), strict=True):
         H, *rest = _dense(args)

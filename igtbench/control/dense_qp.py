@@ -30,8 +30,8 @@ Backend = Callable[..., tuple[np.ndarray, bool, str]]
 def _quadprog(H: np.ndarray, g: np.ndarray, A: np.ndarray, lba: np.ndarray, uba: np.ndarray, lbx: np.ndarray,
               ubx: np.ndarray, rows: np.ndarray, keep_lo: np.ndarray, keep_hi: np.ndarray, options: dict[str, Any]
               ) -> tuple[np.ndarray, bool, str]:
-    """Goldfarb-Idnani (quadprog): every kept row and bound as a one-sided row ``C^T z >= b``, the
-    Hessian given by its inverse Cholesky factor."""
+    """Goldfarb-Idnani (quadprog): every kept row and bound as a one-sided row ``C^T z >= b``;
+    option ``lapack_factor``: the Hessian given by its inverse Cholesky factor from LAPACK."""
     import quadprog
 
     n = len(g)
@@ -45,14 +45,16 @@ def _quadprog(H: np.ndarray, g: np.ndarray, A: np.ndarray, lba: np.ndarray, uba:
         eye = np.eye(n)
         C = np.vstack([A[lo_f], -A[hi_f], eye[keep_lo & np.isfinite(lbx)], -eye[keep_hi & np.isfinite(ubx)]])
         b = np.concatenate([lba[lo_f], -uba[hi_f], lbx[keep_lo & np.isfinite(lbx)], -ubx[keep_hi & np.isfinite(ubx)]])
-    # quadprog factors H itself with unblocked loops, most of its time at N = 32; LAPACK's
-    # Cholesky and triangular inverse give it R^-1 (H = R^T R) in a fraction of that.
-    L, info = lapack.dpotrf(H, lower=1, clean=1)
-    if info != 0:
-        return np.full(n, np.nan), False, f"the Hessian is not positive definite (dpotrf info {info})"
-    L_inv, info = lapack.dtrtri(L, lower=1)
     try:
-        z = quadprog.solve_qp(L_inv.T, -g, C.T, b, 0, True, **options)[0]
+        if options.get("lapack_factor", False):
+            # quadprog factors H itself with unblocked loops, most of its time at N = 32; LAPACK's
+            # Cholesky and triangular inverse give it R^-1 (H = R^T R) in a fraction of that.
+            L, info = lapack.dpotrf(H, lower=1, clean=1)
+            if info != 0:
+                return np.full(n, np.nan), False, f"the Hessian is not positive definite (dpotrf info {info})"
+            z = quadprog.solve_qp(lapack.dtrtri(L, lower=1)[0].T, -g, C.T, b, 0, True)[0]
+        else:
+            z = quadprog.solve_qp(H, -g, C.T, b, 0)[0]
     except ValueError as err:
         return np.full(n, np.nan), False, str(err)
     return np.asarray(z, dtype=float), True, "ok"
