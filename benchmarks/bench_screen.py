@@ -39,6 +39,17 @@ def scenes(count: int, seed: int) -> dict[str, tuple[Any, list, dict[str, Any]]]
                       {"S": cfg.S, "eps_ub": 0.025})}
 
 
+def cpu_model() -> str:
+    """The CPU's model name (Linux), else the machine type."""
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.machine()
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--count", type=int, default=2)
@@ -50,7 +61,7 @@ def main() -> None:
     horizons = tuple(int(v) for v in args.horizons.split(","))
     parts = [f"# Before ({BEFORE}, full QP, hot start) against after ({AFTER}, screened QP, cold start)\n",
              f"One run of `benchmarks/bench_screen.py --count {args.count} --horizons {args.horizons} --robots "
-             f"{args.robots}` on {platform.processor() or platform.machine()} ({args.count} movements, seed "
+             f"{args.robots}` on {cpu_model()}, 2 cores shared with other work ({args.count} movements, seed "
              f"{args.seed}); medians, ms; both solvers on the same movements, interleaved.\n"]
     for robot, (world, movements, overrides) in scenes(args.count, args.seed).items():
         if robot not in args.robots.split(","):

@@ -10,13 +10,16 @@ hits both alike:
   (the full QP, with the fused step's matrix sparsity), the dense solvers cold on the screened
   QP, the screen's own work and the guard included; the largest difference from qpOASES's
   solution and the guard's re-solves;
+- the same dense solve with the screen's numpy forms instead of its compiled kernels;
 - the median control step with each solver and the largest joint difference of the closed loops.
 """
 
 from __future__ import annotations
 
+import contextlib
+import os
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from typing import Any
 
 import casadi as ca
@@ -83,7 +86,30 @@ def qp_comparison(ctrl: MPCController, qps: list[dict[str, Any]]) -> dict[str, A
         out["solvers"][name] = {"median_ms": float(np.median(t)), "max_abs_diff": diff, "failed": failed,
                                 "guard_resolves": dense.guard_resolves}
     out["kept_median"], out["kept_max"] = float(np.median(kept)), int(max(kept))
+    # The compiled kernels against their numpy forms (the fallback without numba), same QPs.
+    with numpy_forms():
+        dense = ScreenedDenseQP(solver_entry(AFTER), core.n_u, core.params.N, core.n_con)
+        t = []
+        for args in dense_in:
+            t0 = time.perf_counter()
+            dense.solve(*args)
+            t.append(1e3 * (time.perf_counter() - t0))
+    out["after_numpy_forms_median_ms"] = float(np.median(t))
     return out
+
+
+@contextlib.contextmanager
+def numpy_forms() -> Iterator[None]:
+    """The screen's numpy forms instead of its compiled kernels, for the block."""
+    saved = os.environ.get("IGTBENCH_NUMBA")
+    os.environ["IGTBENCH_NUMBA"] = "0"
+    try:
+        yield
+    finally:
+        if saved is None:
+            del os.environ["IGTBENCH_NUMBA"]
+        else:
+            os.environ["IGTBENCH_NUMBA"] = saved
 
 
 def _interleaved(world: World, ctrls: tuple[MPCController, MPCController], movements: list[Movement]
@@ -121,6 +147,7 @@ def screen_tables(res: dict[str, Any]) -> tuple[Table, Table]:
     """The QP table (rows, solve per solver) and the step table (before, after, ratio)."""
     qp = Table(["controller", "N", "vars / rows", "active median / max", "kept by the screen median / max",
                 f"{BEFORE} hot, full [ms]", *[f"{s} cold, screened [ms] (ratio)" for s in DENSE],
+                f"{AFTER}, numpy forms [ms] (ratio)",
                 "max abs diff to qpOASES", "guard re-solves"])
     step = Table(["controller", "N", f"step, {BEFORE} [ms]", f"step, {AFTER} [ms]", "after / before",
                   "max abs dq [rad]", "guard re-solves", "fallbacks before / after"])
@@ -132,6 +159,7 @@ def screen_tables(res: dict[str, Any]) -> tuple[Table, Table]:
             qp.add(name, str(n), f"{q['vars']} / {q['rows']}", f"{q['active_median']:g} / {q['active_max']}",
                    f"{q['kept_median']:g} / {q['kept_max']}", f"{ref:.3f}",
                    *[f"{s[d]['median_ms']:.3f} ({s[d]['median_ms'] / ref:.2f})" for d in DENSE],
+                   f"{q['after_numpy_forms_median_ms']:.3f} ({q['after_numpy_forms_median_ms'] / ref:.2f})",
                    ", ".join(f"{d} {s[d]['max_abs_diff']:.1e}" for d in DENSE),
                    ", ".join(f"{d} {s[d]['guard_resolves']}" for d in DENSE))
             step.add(name, str(n), f"{r['step_before_ms']:.3f}", f"{r['step_after_ms']:.3f}", f"{r['ratio']:.2f}",
