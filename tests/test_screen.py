@@ -203,3 +203,13 @@ def test_registry_names_the_solvers_and_their_roles() -> None:
         load_params(None, "baseline", fallback_solver="quadprog")
     with pytest.raises(ValueError, match="not a CasADi solver"):
         make_qp("x", "quadprog", ca.Sparsity.dense(2, 2), ca.Sparsity.dense(1, 2))
+
+
+def test_the_screen_refuses_rows_it_was_not_derived_for(clinical_qps) -> None:
+    _, core = clinical_qps["predictive"]
+    screen = RowScreen(core.n_u, core.params.N, core.n_con)
+    screen.check_rows(core.problem.A_const)
+    changed = core.problem.A_const.copy()
+    changed[core.n_u * core.params.N, 0] = 2.0  # an acceleration row that is no first difference
+    with pytest.raises(ValueError, match="first and second differences"):
+        screen.check_rows(changed)

@@ -209,6 +209,8 @@ class MPCCore:
         self.dense: ScreenedDenseQP | None = (
             ScreenedDenseQP(entry, self.n_u, self.params.N, self.n_con, self.h_sparsity, self.a_sparsity)
             if entry.kind == "dense" else None)
+        if self.dense is not None:
+            self.dense.screen.check_rows(self.problem.A_const)
         self.reset()
         if self.params.formulation == "nlp":
             Ubar, params_in, res, _E, dist, G = self._symbols

@@ -59,6 +59,18 @@ class RowScreen:
         self.always[nU:3 * nU] = True
         self._sign = np.array([1.0, -1.0])[:, None]
 
+    def check_rows(self, A_const: np.ndarray) -> None:
+        """Raise unless the acceleration and jerk rows of ``A_const`` (the problem's constant rows)
+        are the first and second differences of the inputs that :meth:`box` derives from."""
+        N, nu, nU = self.N, self.n_u, self.n_u * self.N
+        eye = np.eye(nu)
+        diff1 = np.kron(np.eye(N) - np.eye(N, k=-1), eye)
+        diff2 = np.kron(np.eye(N) - 2.0 * np.eye(N, k=-1) + np.eye(N, k=-2), eye)
+        expected = np.hstack([np.vstack([diff1, diff2]), np.zeros((2 * nU, N))])
+        if A_const.shape[1] != self.n_var or not np.array_equal(A_const[nU:3 * nU], expected):
+            raise ValueError("the screen's derivation needs the acceleration and jerk rows as the inputs' first and "
+                             "second differences (igtbench.control.problem)")
+
     def box(self, lba: np.ndarray, uba: np.ndarray, lbx: np.ndarray, ubx: np.ndarray
             ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """The box on z implied by the bounds and the acceleration and jerk rows (lo, hi), and
