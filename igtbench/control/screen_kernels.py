@@ -7,31 +7,40 @@ work in one pass each. They are the same bounds in another summation order: both
 (every dropped row is proven inactive with the same margin), and the tests check that both give
 the same rows and the same solutions on recorded QPs.
 
-Used where numba imports, unless ``IGTBENCH_NUMBA=0``; the first call in a process compiles
-(cached on disk where the package folder is writable).
+Used where numba is installed, unless ``IGTBENCH_NUMBA=0``. numba is imported, and the kernels
+compiled, on the first use in a process (cached on disk where the package folder is writable), so
+a process that never solves densely does not pay for it.
 """
 
 from __future__ import annotations
 
+import importlib.util
 import os
+from functools import cache
+from types import SimpleNamespace
 from typing import Any
 
 import numpy as np
 
-njit: Any
-try:
-    from numba import njit
-except ImportError:  # numba is a dependency; the numpy forms serve where it cannot be installed
-    njit = None
+# numba is a dependency; the numpy forms serve where it cannot be installed.
+_HAVE_NUMBA = importlib.util.find_spec("numba") is not None
 
 
 def enabled() -> bool:
-    """The kernels are used: numba imports and ``IGTBENCH_NUMBA`` is not ``0``."""
-    return njit is not None and os.environ.get("IGTBENCH_NUMBA", "1") != "0"
+    """The kernels are used: numba is installed and ``IGTBENCH_NUMBA`` is not ``0``."""
+    return _HAVE_NUMBA and os.environ.get("IGTBENCH_NUMBA", "1") != "0"
 
 
-def _compile(fn: Any) -> Any:
-    return njit(cache=True, nogil=True)(fn) if njit is not None else fn
+@cache
+def _compiled() -> SimpleNamespace:
+    """The kernels, compiled on first use."""
+    from numba import njit
+
+    def jit(fn: Any) -> Any:
+        return njit(cache=True, nogil=True)(fn)
+
+    return SimpleNamespace(screen=jit(_screen), violated=jit(_violated), one_sided=jit(_one_sided),
+                           scatter=jit(_scatter))
 
 
 def _screen(A: np.ndarray, lba: np.ndarray, uba: np.ndarray, lbx: np.ndarray, ubx: np.ndarray, nu: int, N: int,
@@ -132,7 +141,21 @@ def _scatter(dst: np.ndarray, index: np.ndarray, values: np.ndarray) -> None:
         dst[index[i]] = values[i]
 
 
-screen = _compile(_screen)
-scatter = _compile(_scatter)
-violated = _compile(_violated)
-one_sided = _compile(_one_sided)
+def screen(*args: Any) -> bool:
+    """:func:`_screen`, compiled."""
+    return bool(_compiled().screen(*args))
+
+
+def violated(*args: Any) -> bool:
+    """:func:`_violated`, compiled."""
+    return bool(_compiled().violated(*args))
+
+
+def one_sided(*args: Any) -> int:
+    """:func:`_one_sided`, compiled."""
+    return int(_compiled().one_sided(*args))
+
+
+def scatter(*args: Any) -> None:
+    """:func:`_scatter`, compiled."""
+    _compiled().scatter(*args)
