@@ -86,6 +86,31 @@ def check_scheduler(address: str) -> None:
         raise ConfigError(f"--scheduler: cannot connect to '{address}' ({exc.strerror or exc})") from None
 
 
+FamilyOpt = typer.Option(None, "--family", help="A scene family YAML (experiments/families/): run on --scenes scenes "
+                         "drawn from it with --scene-seed (igtbench scenes draws the same ones).")
+
+
+def check_family_options(family: Path | None, scenes: int, scene_seed: int, robot: Path | None,
+                         scenario: Path | None) -> Any:
+    """The scene set of --family, --scenes and --scene-seed (None without --family); the family
+    names its robot and base scene, so --robot and --scenario are refused beside it."""
+    from igtbench.experiments.scene_sets import SceneSet
+    from igtbench.model.limits import MAX_SEED
+
+    if family is None:
+        return None
+    for name, value in (("--robot", robot), ("--scenario", scenario)):
+        if value is not None:
+            raise ConfigError(f"{name}: not used with --family (the family names its robot and base scene)")
+    if not family.is_file():
+        raise ConfigError(f"--family: {family}: file not found")
+    if not 1 <= scenes <= 1000:
+        raise ConfigError(f"--scenes: must be in [1, 1000], got {scenes}")
+    if not 0 <= scene_seed <= MAX_SEED:
+        raise ConfigError(f"--scene-seed: must be in [0, {MAX_SEED}], got {scene_seed}")
+    return SceneSet(str(family), scenes, scene_seed)
+
+
 def check_movement_options(movements: Path | None, count: int | None, seed: int | None) -> None:
     """--count and --seed generate a set; with --movements (a set from a file) they would be ignored."""
     given = [name for name, value in (("--count", count), ("--seed", seed)) if value is not None]

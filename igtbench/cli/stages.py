@@ -12,6 +12,7 @@ from igtbench.cli.common import (
     BaselineParamsOpt,
     ControllerListOpt,
     ExecutorOpt,
+    FamilyOpt,
     JobsOpt,
     MetricsConfigOpt,
     ParamsOpt,
@@ -21,6 +22,7 @@ from igtbench.cli.common import (
     ScenarioOpt,
     SchedulerOpt,
     app,
+    check_family_options,
     check_jobs,
     check_movement_options,
     check_plugin_builds,
@@ -233,6 +235,7 @@ def ablate_cmd(
 # --------------------------------------------------------------------------- tune
 
 TUNING_SEED = 1
+TUNING_SCENE_SEED = 101  # the tuning scenes' draw; an out-of-sample evaluation draws with another
 
 
 @app.command("tune")
@@ -253,8 +256,17 @@ def tune_cmd(
     robot: Path | None = RobotOpt,
     scenario: Path | None = ScenarioOpt,
     plugins: list[Path] = PluginOpt,
+    objective: str = typer.Option("paper", "--objective", help="paper: the mean Table I cost (Table II); safe: that "
+                                  "cost subject to an upper confidence bound on the collision-or-breach rate over "
+                                  "the tuning scenes of --family (docs/tuning.md#safety-aware-tuning)."),
+    family: Path | None = FamilyOpt,
+    scenes: int = typer.Option(8, "--scenes", help="Tuning scenes drawn from --family (every movement on each)."),
+    scene_seed: int = typer.Option(TUNING_SCENE_SEED, "--scene-seed", help="Seed of the tuning scenes' draw."),
+    max_rate: float = typer.Option(0.10, "--max-rate", help="safe: the most the collision-or-breach rate's upper "
+                                   "bound may be."),
+    level: float = typer.Option(0.95, "--level", help="safe: the one-sided confidence level of that bound."),
 ) -> None:
-    """Tune N, S and eps_ub of one controller by Bayesian optimisation (Table II)."""
+    """Tune N, S and eps_ub of one controller by Bayesian optimisation (Table II; --objective safe: under a safety bound)."""
     from igtbench.control.registry import check_names
     from igtbench.experiments import tuning
     from igtbench.experiments.evaluation import movement_records
@@ -266,6 +278,12 @@ def tune_cmd(
     load_plugin_files(plugins)
     check_names([controller], "--controller")
     tuning.check_tunable(controller)
+    if objective not in tuning.OBJECTIVES:
+        raise ConfigError(f"--objective: must be one of {', '.join(tuning.OBJECTIVES)}, got '{objective}'")
+    if objective == "safe" and family is None:
+        raise ConfigError("--objective safe: needs --family FILE (its bound is taken over scenes of a family)")
+    safe = tuning.SafeObjective(max_rate, level) if objective == "safe" else None
+    scene_set = check_family_options(family, scenes, scene_seed, robot, scenario)
     check_movement_options(movements, count, seed)
     check_jobs(jobs, executor, scheduler)
     cfg = tuning.load_tuning_config(config)
@@ -279,11 +297,15 @@ def tune_cmd(
     if resume and not (out / "tune.json").exists():
         log.warning(f"--resume: {out} holds no tune to resume; starting a new one")
     mcfg = load_metrics_config(metrics_config)
-    world = load_world(robot, scenario)
-    if config is None:  # the shipped search follows the scene's start clearance
+    scene_files = None if scene_set is None else scene_set.files()
+    if scene_set is not None:
+        robot = Path(scene_set.robot())
+    worlds = [load_world(robot, Path(f)) for f in scene_files] if scene_files else [load_world(robot, scenario)]
+    world = worlds[0]
+    if config is None:  # the shipped search follows the scenes' start clearance
         from igtbench.experiments.margins import start_clearance
 
-        cfg, note = tuning.fit_to_clearance(cfg, start_clearance(world).distance_m, [controller])
+        cfg, note = tuning.fit_to_clearance(cfg, min(start_clearance(w).distance_m for w in worlds), [controller])
         if note:
             log.warning(note)
     mset = (load_movements(movements) if movements
@@ -296,14 +318,26 @@ def tune_cmd(
     check_segments(mset, {controller: ts}, str(movements or "--count/--seed"))
     check_out_dir(out, "tune")
     setup = tuning.TuneSetup(controller, cfg, mcfg, movement_records(mset.movements),
-                             str(robot) if robot else None, str(scenario) if scenario else None)
+                             str(robot) if robot else None, str(scenario) if scenario else None, scenes=scene_files,
+                             safe=safe, scene_sets=None if scene_set is None else [scene_set.describe()])
+    n_runs = len(mset) * (len(scene_files) if scene_files else 1)
+    if safe is not None:
+        most = safe.most_events(n_runs)
+        console.print(f"safe objective: {n_runs} runs per call ({len(scene_files or [])} scenes x {len(mset)} movements); "
+                      f"the bound {max_rate:g} at {level:g} is met with at most {most} collision-or-breach run(s)",
+                      markup=False)
+        if most < 0:
+            raise ConfigError(f"--max-rate {max_rate:g}: even 0 events in {n_runs} runs bound the rate above it at "
+                              f"{level:g}; use more --scenes or --count")
 
     from igtbench.experiments.stats import rate_text
 
     def on_call(i: int, row: dict, replayed: bool) -> None:
         tag = "replayed" if replayed else f"{row['wall_time_s']:.0f} s"
         console.print(f"call {i + 1:>3}/{cfg.calls}  N={row['N']:>2}  S={row['S']:.3g}  eps_ub={row['eps_ub']:.3g}  "
-                      f"cost={row['cost']:.4f}  collisions={rate_text(int(row['collisions']), len(mset))}  ({tag})",
+                      f"cost={row['cost']:.4f}  collisions={rate_text(int(row['collisions']), n_runs)}"
+                      + (f"  events={rate_text(int(row['events']), n_runs)} {'met' if row['feasible'] else 'missed'}"
+                         if "events" in row else "") + f"  ({tag})",
                       markup=False, soft_wrap=True)
 
     with Runner(jobs, executor, scheduler) as runner:
@@ -311,6 +345,8 @@ def tune_cmd(
             "movements_file": str(movements) if movements else None, "count": len(mset),
             "movement_settings": mset.settings.model_dump()})
     summary = tuning.tuning_summary(frame, cfg, controller)
+    if summary.get("best_feasible") is False:
+        log.warning(f"no call met the safety bound: best.yaml holds the least infeasible call of {len(frame)}")
     console.print(f"best: N={summary['best']['N']}, S={summary['best']['S']:.3g}, eps_ub={summary['best']['eps_ub']:.3g} "
                   f"(cost {summary['best_cost']:.4f}, call {summary['best_call']}) -> {out}/best.yaml", markup=False)
 

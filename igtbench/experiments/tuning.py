@@ -6,6 +6,11 @@ optimiser with the same random state, asking again before each tell so the optim
 stream is exactly where an uninterrupted tune would have it; the replayed asks are checked
 against the record. Only computation time (t_c) is not reproducible between runs; give it weight
 0 in the metrics config for a tune whose every number repeats.
+
+Two objectives: ``paper`` (Table II) is the mean Table I cost over the tuning movements on one
+scene; ``safe`` (:class:`SafeObjective`) is the same cost over the movements on every scene of a
+tuning set, subject to an exact upper confidence bound on the rate of runs that collided or
+breached their margin.
 """
 
 from __future__ import annotations
@@ -164,6 +169,49 @@ def params_for(x: list[float | int], fixed: dict[str, Any], controller: str = "b
     return entry(controller).params_with(values)
 
 
+OBJECTIVES = ("paper", "safe")
+SAFE_COLUMNS = ("runs", "events", "event_ucb", "feasible", "table_i_cost")
+
+
+@dataclass(frozen=True)
+class SafeObjective:
+    """The Table I cost subject to ``ucb <= max_rate``, where ucb is the exact (Clopper-Pearson)
+    one-sided upper confidence bound at ``level`` on the rate of runs that collided or breached
+    their margin (minimum distance below d_lb by more than the breach tolerance). A call that
+    misses it costs ``penalty + 100 (ucb - max_rate) + its Table I cost``: above every feasible
+    call whose cost is below ``penalty`` (a feasible call at or above it ends the tune), and
+    graded, so the optimiser is led back to the feasible region."""
+
+    max_rate: float = 0.10
+    level: float = 0.95
+    penalty: float = 100.0
+
+    def __post_init__(self) -> None:
+        if not 0.0 < self.max_rate < 1.0:
+            raise ConfigError(f"--max-rate: must lie in (0, 1), got {self.max_rate:g}")
+        if not 0.5 <= self.level < 1.0:
+            raise ConfigError(f"--level: must lie in [0.5, 1), got {self.level:g}")
+
+    def upper(self, events: int, runs: int) -> float:
+        """The one-sided upper bound at ``level`` on the event rate."""
+        from igtbench.experiments.stats import clopper_pearson
+
+        return clopper_pearson(events, runs, 2.0 * self.level - 1.0)[1]
+
+    def most_events(self, runs: int) -> int:
+        """The most events in ``runs`` that still meet the bound (-1: none does)."""
+        return max((k for k in range(runs + 1) if self.upper(k, runs) <= self.max_rate), default=-1)
+
+    def cost(self, table_i: float, events: int, runs: int) -> tuple[float, float, bool]:
+        """(the call's cost, the bound, whether it is met)."""
+        ucb = self.upper(events, runs)
+        feasible = ucb <= self.max_rate
+        if feasible and table_i >= self.penalty:
+            raise ConfigError(f"safe objective: a feasible call costs {table_i:.4g}, at or above the penalty "
+                              f"{self.penalty:g} of an infeasible one; raise the penalty")
+        return (table_i if feasible else self.penalty + 100.0 * (ucb - self.max_rate) + table_i), ucb, feasible
+
+
 @dataclass
 class TuneSetup:
     controller: str
@@ -172,26 +220,54 @@ class TuneSetup:
     movements: list[dict[str, Any]]
     robot: str | None = None
     scenario: str | None = None
+    scenes: list[str] | None = None  # the tuning scenes' scenario files (every movement on each); None: ``scenario``
+    safe: SafeObjective | None = None  # None: the paper's objective
+    scene_sets: list[dict[str, Any]] | None = None  # how the scenes were drawn (for the manifest)
 
     def __post_init__(self) -> None:
         check_tunable(self.controller)
+        if self.scenes is not None and not self.scenes:
+            raise ConfigError("tune: the list of tuning scenes is empty")
+
+    @property
+    def objective(self) -> str:
+        return "paper" if self.safe is None else "safe"
+
+    def scenario_files(self) -> list[str | None]:
+        return list(self.scenes) if self.scenes is not None else [self.scenario]
 
     def identity(self) -> dict[str, Any]:
         """What must match for a resume to be valid (more calls may be asked for)."""
-        return json.loads(json.dumps(with_plugins({
+        ident: dict[str, Any] = {
             "controller": self.controller, "config": self.config.model_dump(exclude={"calls"}),
             "metrics": self.metrics.model_dump(),
             "movements": self.movements, "robot": self.robot, "scenario": self.scenario,
             "robot_sha256": config_digest(self.robot or DEFAULT_ROBOT),
             "scenario_sha256": config_digest(self.scenario or DEFAULT_SCENARIO),
-        })))
+        }
+        if self.safe is not None or self.scenes is not None:  # a paper tune keeps the identity it always had
+            ident |= {"objective": self.objective,
+                      "safe": None if self.safe is None else vars(self.safe),
+                      "scenes_sha256": [config_digest(f or DEFAULT_SCENARIO) for f in self.scenario_files()]}
+        return json.loads(json.dumps(with_plugins(ident)))
+
+    def stage_inputs(self, movement_seed: int | None) -> dict[str, Any]:
+        """The scenes (by content) and the movement seed this tune used (the manifest's stage_inputs)."""
+        from igtbench.experiments.scene_sets import StageInputs
+
+        files = [f or str(DEFAULT_SCENARIO) for f in self.scenario_files()]
+        return StageInputs.of_files(f"tune {self.controller} ({self.objective} objective)", files, movement_seed,
+                                    self.scene_sets).to_json()
 
 
 def evaluate_params(setup: TuneSetup, x: list[Any], runner: Runner) -> dict[str, Any]:
-    """One objective call: all tuning movements with parameters x; mean metrics and cost."""
+    """One objective call: all tuning movements (on every tuning scene) with parameters x; mean
+    metrics and cost (the safe objective's: with the runs, events, their bound and whether it is met)."""
+    from igtbench.experiments.stats import BREACH_TOL_M
+
     params = params_for(x, setup.config.fixed, setup.controller)
-    tasks = [RunTask(setup.controller, params, source_from_json(m), setup.robot, setup.scenario, setup.metrics.d_min_m)
-             for m in setup.movements]
+    tasks = [RunTask(setup.controller, params, source_from_json(m), setup.robot, scene, setup.metrics.d_min_m)
+             for scene in setup.scenario_files() for m in setup.movements]
     t0 = time.time()
     results = [r.metrics for r in runner.run(tasks)]
     costs = [weighted_cost(r, setup.metrics) for r in results]
@@ -203,6 +279,12 @@ def evaluate_params(setup: TuneSetup, x: list[Any], runner: Runner) -> dict[str,
     row["qp_fallbacks"] = int(sum(int(r["qp_fallbacks"]) for r in results))
     row["min_distance_m"] = float(min(r["min_distance_m"] for r in results))
     row["cost"] = float(np.mean(costs))
+    if setup.safe is not None:
+        d_lb = margin_of(params) or 0.0
+        events = int(sum(bool(r["collided"]) or r["min_distance_m"] < d_lb - BREACH_TOL_M for r in results))
+        cost, ucb, feasible = setup.safe.cost(row["cost"], events, len(results))
+        row |= {"runs": len(results), "events": events, "event_ucb": ucb, "feasible": feasible,
+                "table_i_cost": row["cost"], "cost": cost}
     row["wall_time_s"] = time.time() - t0
     return row
 
@@ -314,8 +396,9 @@ def tune(
     """The tuning stage: run (or finish) the tune in ``out_dir``; write history.csv, best.yaml,
     convergence.png and the manifest (``seed`` of the movements, ``config`` adds to it)."""
     started = time.time()
-    check_start_outside_margins(load_world(setup.robot, setup.scenario), search_margins(setup.config, setup.controller),
-                                "tune")
+    for scene in setup.scenario_files():
+        check_start_outside_margins(load_world(setup.robot, scene), search_margins(setup.config, setup.controller),
+                                    "tune" if setup.scenes is None else f"tune: scene {Path(str(scene)).stem}")
     folder, done = prepare_tune_dir(out_dir, setup, resume)
     with folder:
         return _run_calls(folder, setup, done, runner or Runner(), on_call, started, seed, config)
@@ -355,15 +438,20 @@ def _run_calls(folder: RunFolder, setup: TuneSetup, done: list[dict[str, Any]], 
     objective_figure(opt, out_dir / "objective.png", setup.controller)
     folder.write_manifest(
         {"controller": setup.controller, "tuning": cfg.model_dump(), "metrics": setup.metrics.model_dump(),
-         "robot": setup.robot, "scenario": setup.scenario} | (config or {}),
+         "robot": setup.robot, "scenario": setup.scenario, "objective": setup.objective,
+         "safe": None if setup.safe is None else vars(setup.safe), "stage_inputs": setup.stage_inputs(seed)}
+        | (config or {}),
         seed=seed, wall_time_s=time.time() - started, **runner.describe(),
         summary=tuning_summary(frame, cfg, setup.controller))
     return frame
 
 
 def history_frame(rows: list[dict[str, Any]]) -> pd.DataFrame:
-    cols = ["call", *PARAM_NAMES, *METRICS, "collisions", "qp_failures", "qp_fallbacks", "min_distance_m", "cost",
-            "wall_time_s"]
+    """history.csv: one row per call (a safe tune's also with its runs, events, bound, feasibility
+    and Table I cost)."""
+    safe = [c for c in SAFE_COLUMNS if rows and c in rows[0]]
+    cols = ["call", *PARAM_NAMES, *METRICS, "collisions", "qp_failures", "qp_fallbacks", "min_distance_m", *safe,
+            "cost", "wall_time_s"]
     frame = pd.DataFrame(rows).reindex(columns=cols)
     frame["best_cost"] = frame["cost"].cummin()
     return frame
@@ -446,7 +534,11 @@ def tuning_summary(frame: pd.DataFrame, cfg: TuningConfig, controller: str) -> d
     init_best = float(frame.cost[:n_init].min())
     gp_best = float(frame.cost[n_init:].min()) if len(frame) > n_init else math.nan
     at_bound = [n for n in PARAM_NAMES if not getattr(cfg.search, n).fixed and _at_bound(float(best[n]), getattr(cfg.search, n))]
-    return {"best_call": int(best.call), "best_cost": float(best.cost),
+    safe = {} if "feasible" not in frame else {
+        "feasible_calls": int(frame.feasible.astype(bool).sum()), "best_feasible": bool(best.feasible),
+        "best_events": int(best.events), "best_runs": int(best.runs), "best_event_ucb": float(best.event_ucb),
+        "best_table_i_cost": float(best.table_i_cost)}
+    return safe | {"best_call": int(best.call), "best_cost": float(best.cost),
             "best": {n: (int(best[n]) if n == "N" else float(best[n])) for n in PARAM_NAMES}, "at_bound": at_bound,
             "calls": int(len(frame)), "best_initial_cost": init_best, "best_gp_cost": gp_best,
             "gp_improved_on_initial_points": bool(gp_best < init_best)}
