@@ -103,6 +103,7 @@ _STAGES: dict[str, Stage] = {}
 STAGE_MODULES = (
     "igtbench.experiments.paper", "igtbench.experiments.tuning", "igtbench.experiments.ablation",
     "igtbench.teleop.study", "igtbench.teleop.drive", "igtbench.experiments.study", "igtbench.experiments.evaluation",
+    "igtbench.experiments.family_evaluation",
     "igtbench.report.runs", "igtbench.report.bench",
 )
 

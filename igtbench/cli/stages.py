@@ -33,14 +33,23 @@ from igtbench.cli.common import (
     progress,
     with_options,
 )
+from typing import TYPE_CHECKING
+
 from igtbench.experiments.parallel import Runner
 from igtbench.model.config import ConfigError
 from igtbench.model.limits import MAX_MOVEMENTS
+
+if TYPE_CHECKING:
+    from igtbench.experiments.metrics import MetricsConfig
+    from igtbench.experiments.scene_sets import SceneSet
+    from igtbench.sim.movements import MovementSet
+    from igtbench.sim.plant import PlantConfig
 
 log = logging.getLogger("igtbench")
 # --------------------------------------------------------------------------- evaluate
 
 EVALUATION_SEED = 2  # the tuning set uses seed 1; the evaluation set must differ
+EVALUATION_SCENE_SEED = 202  # --family: the scenes' draw (tune's default is 101)
 
 
 @app.command("evaluate")
@@ -63,8 +72,12 @@ def evaluate_cmd(
     scenario: Path | None = ScenarioOpt,
     plant: Path | None = typer.Option(None, "--plant", help="A plant the controllers do not know (YAML: lag, delay, "
                                       "encoder noise, obstacle-pose error; docs/tuning.md#plant-mismatch)."),
+    family: Path | None = FamilyOpt,
+    scenes: int = typer.Option(10, "--scenes", help="With --family: scenes drawn (every movement on each)."),
+    scene_seed: int = typer.Option(EVALUATION_SCENE_SEED, "--scene-seed", help="With --family: seed of the scenes' draw."),
 ) -> None:
-    """Run the controllers (default both of the paper) on the same movements; write metrics, Table III and Fig. 5."""
+    """Run the controllers (default both of the paper) on the same movements; write metrics, Table III and Fig. 5
+    (--family: on every scene drawn from a family, out of sample; docs/metrics.md#out-of-sample-evaluation)."""
     import time
 
     from igtbench.experiments import evaluation as ev
@@ -75,14 +88,17 @@ def evaluate_cmd(
     from igtbench.sim.movements import check_axes, generate_movements, load_movements, settings_for
     from igtbench.sim.plant import PlantConfig
 
+    scene_set = check_family_options(family, scenes, scene_seed, robot, scenario)
     check_movement_options(movements, count, seed)
     check_jobs(jobs, executor, scheduler)
     started = time.time()
     plant_config = None if plant is None else load_model(PlantConfig, plant)
     mcfg = load_metrics_config(metrics_config)
     load_plugin_files(plugins)
-    params = controller_params(controllers, params_files,
-                               {"baseline": baseline_params, "predictive": predictive_params})
+    files = {"baseline": baseline_params, "predictive": predictive_params}
+    params = controller_params(controllers, params_files, files)
+    if scene_set is not None:
+        robot, scenario = Path(scene_set.robot()), Path(scene_set.base())
     world = load_world(robot, scenario)
     check_plugin_builds(world, params)  # the files, and a trial of every plug-in, before workers
     mset = (load_movements(movements) if movements
@@ -90,7 +106,11 @@ def evaluate_cmd(
                                     settings_for(world)))
     check_axes(world, mset.settings.axes)
     check_segments(mset, {c: p.ts_s for c, p in params.items()}, str(movements or "--count/--seed"))
-    check_out_dir(out, "evaluation", force)
+    check_out_dir(out, "evaluation" if scene_set is None else "family-evaluation", force)
+    if scene_set is not None:
+        _evaluate_family(out, scene_set, mset, params, files, params_files, mcfg, plant_config, jobs, executor,
+                         scheduler, force, movements, started)
+        return
     spec = ev.EvaluationSpec(
         robot=str(robot) if robot else None, scenario=str(scenario) if scenario else None,
         movements=ev.movement_records(mset.movements),
@@ -109,6 +129,38 @@ def evaluate_cmd(
     console.print(f"wrote {out}/ (metrics.csv, paired.csv/md/tex, safety.csv/md, table.csv/md/tex, prediction_error.csv/md/png, "
                   "manifest.json) "
                   f"in {time.time() - started:.0f} s")
+
+
+def _evaluate_family(out: Path, scene_set: SceneSet, mset: MovementSet, params: dict, files: dict,
+                     params_files: list[str], mcfg: MetricsConfig, plant_config: PlantConfig | None, jobs: int,
+                     executor: str, scheduler: str | None, force: bool, movements: Path | None, started: float) -> None:
+    """evaluate --family: every movement on every scene, pooled; refused where a tune of the
+    evaluated parameters used one of the scenes or the movement seed."""
+    import time
+
+    from igtbench.experiments import evaluation as ev
+    from igtbench.experiments.family_evaluation import run_family_evaluation
+    from igtbench.experiments.scene_sets import tuned_inputs
+
+    given = {c: f for c, f in files.items() if f is not None}
+    given |= {item.partition("=")[0]: Path(item.partition("=")[2]) for item in params_files}
+    tuned = {c: t for c, f in given.items() if (t := tuned_inputs(f)) is not None}
+    spec = ev.EvaluationSpec(robot=None, scenario=None, movements=ev.movement_records(mset.movements),
+                             params={c: p.model_dump() for c, p in params.items()}, d_min_m=mcfg.d_min_m,
+                             plant=None if plant_config is None else plant_config.model_dump())
+    n_scenes = scene_set.count
+    with progress("evaluate", len(params) * len(mset) * n_scenes, 0) as advance:
+        def on_done(r: dict) -> None:
+            advance(f"{r['controller']} #{r['movement']}: d_ob {r['d_ob_m']:.3f} m")
+
+        with Runner(jobs, executor, scheduler) as runner:
+            run_family_evaluation(out, spec, scene_set, runner, mset.seed, tuned, force, on_done=on_done,
+                                  config={"metrics": mcfg.model_dump(), "count": len(mset),
+                                          "movements_file": str(movements) if movements else None,
+                                          "movement_settings": mset.settings.model_dump()})
+    print((out / "safety.md").read_text())
+    console.print(f"wrote {out}/ (metrics.csv, safety.csv/md, depth.csv/md, scenes.csv/md, paired.csv/md, "
+                  f"scenes/<scene>/, manifest.json) in {time.time() - started:.0f} s", markup=False)
 
 
 @app.command("study")

@@ -61,6 +61,13 @@ class SceneSet:
 
         return str(Path(self.family).parent / load_model(SceneFamily, self.family).robot)
 
+    def base(self) -> str:
+        """The family's base scenario file."""
+        from igtbench.model.config import load_model
+        from igtbench.model.families import SceneFamily
+
+        return str(Path(self.family).parent / load_model(SceneFamily, self.family).base)
+
     def files(self) -> list[str]:
         """The scene files 0 .. count - 1 (drawn and written the first time they are asked for)."""
         from igtbench.io import write_atomic

@@ -251,8 +251,11 @@ def verdict(row: dict[str, Any], p: float, alpha: float = ALPHA) -> str:
     return "better" if lean > 0 else "worse"
 
 
-def paired_tests(metrics: pd.DataFrame, reference: str = REFERENCE, alpha: float = ALPHA) -> pd.DataFrame:
-    """Every controller against ``reference`` on the same movements (paired by ``movement``).
+def paired_tests(metrics: pd.DataFrame, reference: str = REFERENCE, alpha: float = ALPHA,
+                 on: tuple[str, ...] = ("movement",)) -> pd.DataFrame:
+    """Every controller against ``reference`` on the same movements (paired by ``on``: the
+    movement; on a scene family the scene and the movement, so each pair lies within one scene
+    and the exact McNemar test on the pooled discordant pairs is the test stratified by pair).
 
     Per metric (:func:`paired_difference`), with the Wilcoxon p-values Holm-adjusted over the six
     metrics; the verdict is "better" or "worse" where the adjusted p is below ``alpha``.
@@ -264,7 +267,7 @@ def paired_tests(metrics: pd.DataFrame, reference: str = REFERENCE, alpha: float
     ref = metrics[metrics.controller == reference]
     rows: list[dict[str, Any]] = []
     for c in (c for c in order if c != reference):
-        joined = metrics[metrics.controller == c].merge(ref, on="movement", how="inner", suffixes=("", "_ref"))
+        joined = metrics[metrics.controller == c].merge(ref, on=list(on), how="inner", suffixes=("", "_ref"))
         family = [{"controller": c, "reference": reference, "metric": m,
                    **paired_difference(joined[m].to_numpy(), joined[f"{m}_ref"].to_numpy(), REGISTRY[m].higher_is_better)}
                   for m in METRICS]
