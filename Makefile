@@ -105,5 +105,32 @@ PAPER_DIR ?= results/paper$(QUICK_SUFFIX)
 reproduce-paper: $(STAMP)
 	$(BIN)/igtbench reproduce --out $(PAPER_DIR) $(QUICK_FLAG) $(RUNNER_FLAGS)
 
+# Safety-aware tuning against the paper's objective, and both tuned pairs out of sample
+# (results/safety/, its README): four tunes with N = 16 (experiments/safety/tuning.yaml), the paper
+# objective on the paper scene's 10 movements (seed 1), the safe one on SAFE_SCENES scenes of the
+# paper family (scene seed 101) x SAFE_COUNT movements (seed 1); then both pairs on EVAL_SCENES
+# held-out scenes (scene seed 202) x EVAL_COUNT movements (seed 2). evaluate refuses a held-out
+# scene or movement seed that a tune of the evaluated parameters used.
+SAFETY_DIR ?= results/safety
+SAFE_SCENES ?= 8
+SAFE_COUNT ?= 10
+EVAL_SCENES ?= 15
+EVAL_COUNT ?= 16
+SAFETY_TUNE = $(BIN)/igtbench tune --config experiments/safety/tuning.yaml --metrics-config experiments/safety/metrics.yaml $(RUNNER_FLAGS)
+SAFETY_FAMILY = experiments/families/paper.yaml
+.PHONY: safety
+safety: $(STAMP)
+	for c in baseline predictive; do \
+	  $(SAFETY_TUNE) --controller $$c --out $(SAFETY_DIR)/tune_$${c}_paper --count 10 --seed 1 --resume && \
+	  $(SAFETY_TUNE) --controller $$c --out $(SAFETY_DIR)/tune_$${c}_safe --objective safe --family $(SAFETY_FAMILY) \
+	    --scenes $(SAFE_SCENES) --scene-seed 101 --count $(SAFE_COUNT) --seed 1 --resume || exit 1; \
+	done
+	for o in paper safe; do \
+	  $(BIN)/igtbench evaluate --family $(SAFETY_FAMILY) --scenes $(EVAL_SCENES) --scene-seed 202 --count $(EVAL_COUNT) \
+	    --seed 2 --baseline-params $(SAFETY_DIR)/tune_baseline_$$o/best.yaml \
+	    --predictive-params $(SAFETY_DIR)/tune_predictive_$$o/best.yaml --out $(SAFETY_DIR)/oos_$$o $(RUNNER_FLAGS) || exit 1; \
+	done
+	$(BIN)/python experiments/safety/report.py $(SAFETY_DIR)
+
 clean:
 	rm -rf $(VENV) build *.egg-info
