@@ -364,6 +364,8 @@ def _setup(out_dir: Path, pipeline_path: Path | None, quick: bool, runner: Runne
     factorial_config = base / pipe.factorial.config if pipe.factorial.config else DEFAULT_FACTORIAL
     if pipe.tuning.seed == pipe.evaluation.seed:
         raise ConfigError(f"{source}: tuning and evaluation seeds must differ")
+    if pipe.factorial.run:
+        check_stage_seeds(source, pipe, factorial_config)
     robot, scenario = scene_files(pipe, source)
     world = load_world(robot, scenario)
     mcfg = load_metrics_config()
@@ -388,6 +390,24 @@ def _setup(out_dir: Path, pipeline_path: Path | None, quick: bool, runner: Runne
     return PipelineRun(out_dir, pipe, quick, runner, say, read_yaml(REFERENCE), cfg, mcfg, tune_mcfg, robot, scenario,
                        world, clearance, tune_set, generate_movements(pipe.evaluation.count, pipe.evaluation.seed,
                                                                       pipe.movements), scfg, factorial_config)
+
+
+def stage_seeds(pipe: Pipeline, factorial_config: Path) -> dict[str, int | None]:
+    """The movement seed of each stage (the study's: of its population and targets)."""
+    from igtbench.experiments.ablation import load_ablation_config
+
+    return {"tuning": pipe.tuning.seed, "evaluation": pipe.evaluation.seed, "study": pipe.study.seed,
+            "factorial": load_ablation_config(factorial_config)[0].movements.seed if pipe.factorial.run else None}
+
+
+def check_stage_seeds(source: Path, pipe: Pipeline, factorial_config: Path) -> None:
+    """The factorial's movements are drawn apart from Table III's and the tuning's: a seed of its
+    own (the same seed would make its movements the first of the evaluation's)."""
+    seeds = stage_seeds(pipe, factorial_config)
+    for stage in ("tuning", "evaluation"):
+        if seeds["factorial"] == seeds[stage]:
+            raise ConfigError(f"{source}: the factorial's movement seed ({factorial_config.name}: movements.seed "
+                              f"{seeds['factorial']}) is also the {stage} seed; give it a seed of its own")
 
 
 def _tune_stage(t: TuneRun) -> Callable[[PipelineRun], None]:
@@ -517,7 +537,8 @@ def _write_outputs(run: PipelineRun, wall: float) -> dict[str, Any]:
     challenge = scene_challenge(run.world, run.eval_set)
     summary = {"quick": run.quick, "pipeline": pipe.model_dump(), "tuning": run.summaries, "best": run.best,
                "evaluated_setting": evaluated_setting(pipe), "start_clearance_m": run.clearance.distance_m,
-               "challenge": challenge, "wall_time_s": wall, "stage_wall_time_s": stage_wall_times(out_dir)}
+               "challenge": challenge, "wall_time_s": wall, "stage_wall_time_s": stage_wall_times(out_dir),
+               "stage_seeds": stage_seeds(pipe, run.factorial_config)}
     write_json(out_dir / "manifest.json", manifest({"pipeline": pipe.model_dump(), "tuning": run.cfg.model_dump(),
                                                     "metrics": run.mcfg.model_dump(),
                                                     "tuning_metrics": run.tune_mcfg.model_dump()},

@@ -142,14 +142,16 @@ def tuned_inputs(params_file: Path | str) -> StageInputs | None:
     folder's manifest; None for a parameter file that is not a tune's."""
     folder = Path(params_file).resolve().parent
     manifest_file = folder / "manifest.json"
-    if not (folder / "tune.json").is_file() or not manifest_file.is_file():
+    if Path(params_file).name != "best.yaml" or not manifest_file.is_file():
         return None
     try:
         data = json.loads(manifest_file.read_text(encoding="utf-8"))
     except (ValueError, UnicodeDecodeError):
         raise ConfigError(f"{manifest_file}: not a JSON manifest") from None
-    inputs = data.get("config", {}).get("stage_inputs") if isinstance(data, dict) else None
-    if inputs is None:
+    config = data.get("config") if isinstance(data, dict) else None
+    if not isinstance(config, dict) or "tuning" not in config:
+        return None  # not a tune's folder
+    if config.get("stage_inputs") is None:
         raise ConfigError(f"{manifest_file}: the tune records no stage_inputs (tuned before they were recorded); "
                           "tune again, or copy best.yaml out of the tune folder to evaluate it without the check")
-    return StageInputs.from_json(inputs, str(manifest_file))
+    return StageInputs.from_json(config["stage_inputs"], str(manifest_file))

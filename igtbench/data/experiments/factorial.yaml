@@ -9,13 +9,15 @@
 # Scenes: the paper's (the table alone, close under the detector) and the clinical one (a
 # patient on the table). Both start 0.150 m or more from every obstacle, above every margin
 # here, so no run starts inside its margin (the stage refuses one that would).
-# Movements: the paper scene's calibrated settings (experiments/paper.yaml), the same in every cell.
+# Movements: the paper scene's calibrated settings (experiments/paper.yaml), the same in every cell,
+# with a seed of their own (4): drawn apart from Table III's (seed 2) and the tuning's (seed 1),
+# which make reproduce-paper checks.
 # Size: 200 paired movements per cell = 2 scenes x (4 N x 2 eps_ub x 5 point models + 2 eps_ub x
 # 2 failure-policy variants at N = 16) x 200 = 17,600 runs (about 2.8 million simulated steps): a
 # cluster's job (docs/performance.md: igtbench ablate ... --executor dask --scheduler HOST:8786).
 # make reproduce-paper runs it on fewer movements (experiments/paper.yaml, factorial.count);
 # --quick runs 2 movements at N = 4 and 16, eps_ub = 0.025.
-movements: {count: 200, seed: 2, segments: 4, segment_duration_s: 4.0, speed_max_rad_s: 0.3}
+movements: {count: 200, seed: 4, segments: 4, segment_duration_s: 4.0, speed_max_rad_s: 0.3}
 N: [4, 8, 16, 30]
 S: 1.8e+5
 eps_ub: [0.005, 0.025]
