@@ -17,7 +17,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Annotated, Any
 
@@ -66,8 +66,24 @@ ABLATION = Stage("ablation", "ablation.json", ("ablation.json",), precedence=30,
 
 
 class Scene(StrictModel):
-    robot: str
-    scenario: str
+    """A scene: a robot and a scenario file, or ``count`` scenes of a family drawn with ``seed``
+    (:mod:`igtbench.experiments.scene_sets`; runs of the drawn scenes are pooled under the
+    scene's name, each pair within one drawn scene)."""
+
+    robot: str | None = None
+    scenario: str | None = None
+    family: str | None = None
+    count: Annotated[int, Field(ge=1, le=1000)] | None = None
+    seed: Annotated[int, Field(ge=0), at_most("MAX_SEED")] | None = None
+
+    @model_validator(mode="after")
+    def _one_kind(self) -> Scene:
+        files, drawn = (self.robot, self.scenario), (self.family, self.count, self.seed)
+        if self.family is None and (None in files or any(v is not None for v in drawn[1:])):
+            raise ValueError("a scene is robot and scenario files, or family, count and seed")
+        if self.family is not None and (any(v is not None for v in files) or None in drawn):
+            raise ValueError("a family scene gives family, count and seed (the family names its robot and scenario)")
+        return self
 
 
 class Variant(StrictModel):
@@ -212,7 +228,9 @@ class AblationConfig(StrictModel):
                 for eps in self.eps_ub]
 
     def n_runs(self) -> int:
-        return len(self.scenes) * len(self.cells()) * self.movements.count
+        """Runs of the design (a family scene counts its drawn scenes)."""
+        scenes = sum(1 if s.family is None else int(s.count or 0) for s in self.scenes.values())
+        return scenes * len(self.cells()) * self.movements.count
 
     def params_of(self, variant: Variant, eps_ub: float, horizon: int) -> ControllerParams:
         """The variant's controller's defaults, its params, then the cell's N, S and eps_ub."""
@@ -237,12 +255,31 @@ def load_ablation_config(path: Path | str | None = None) -> tuple[AblationConfig
     return load_model(AblationConfig, p), p.resolve().parent
 
 
-def _scene_paths(cfg: AblationConfig, base: Path, check: bool = True) -> dict[str, tuple[str, str]]:
-    """Scene name -> (robot, scenario) as absolute paths; with ``check``, each world is loaded
-    once to check it."""
-    out = {}
+def expanded_scenes(cfg: AblationConfig, base: Path) -> dict[str, tuple[str, str, str]]:
+    """Run scene name -> (robot, scenario, the scene it is pooled under), absolute paths: a file
+    scene is itself; a family scene ``name`` is its drawn scenes ``name-000``, ``name-001``, ..."""
+    from igtbench.experiments.scene_sets import SceneSet
+
+    out: dict[str, tuple[str, str, str]] = {}
     for name, scene in cfg.scenes.items():
-        robot, scenario = (str((base / f).resolve()) for f in (scene.robot, scene.scenario))
+        if scene.family is None:
+            robot, scenario = (str((base / str(f)).resolve()) for f in (scene.robot, scene.scenario))
+            out[name] = (robot, scenario, name)
+            continue
+        family = (base / scene.family).resolve()
+        if not family.is_file():
+            raise ConfigError(f"scenes.{name}.family: {family}: file not found")
+        drawn = SceneSet(str(family), int(scene.count or 0), int(scene.seed or 0))
+        for i, f in enumerate(drawn.files()):
+            out[f"{name}-{i:03d}"] = (str(Path(drawn.robot()).resolve()), f, name)
+    return out
+
+
+def _scene_paths(cfg: AblationConfig, base: Path, check: bool = True) -> dict[str, tuple[str, str]]:
+    """Run scene name -> (robot, scenario) as absolute paths (:func:`expanded_scenes`); with
+    ``check``, each world is loaded once to check it."""
+    out = {}
+    for name, (robot, scenario, _) in expanded_scenes(cfg, base).items():
         if check:
             margins = {f"variant {v} at eps_ub = {eps:g}, N = {n}": margin_of(cfg.params_of(cfg.variants[v], eps, n))
                        for v, n, eps in cfg.cells()}
@@ -262,7 +299,8 @@ def _scene_paths(cfg: AblationConfig, base: Path, check: bool = True) -> dict[st
 def _spec(cfg: AblationConfig, base: Path, movements: list[dict[str, Any]], d_min_m: float) -> dict[str, Any]:
     """What determines the numbers: the config (scene paths as it gives them, relative to it), the
     content digests of the scene files, the movements."""
-    digests = {name: [config_digest(base / s.robot), config_digest(base / s.scenario)] for name, s in cfg.scenes.items()}
+    digests = {name: [config_digest(robot), config_digest(scenario)]
+               for name, (robot, scenario, _) in expanded_scenes(cfg, base).items()}
     config = cfg.model_dump(exclude={"quick"})
     for v in config["variants"].values():  # a config without plants has the spec it had before they existed
         if v.get("plant") is None:
@@ -280,6 +318,7 @@ class AblationPlan:
     spec: dict[str, Any]
     movements: list[dict[str, Any]]
     keys: list[dict[str, Any]]
+    pooled: dict[str, str] = field(default_factory=dict)  # a drawn scene -> the family scene it is pooled under
 
 
 def plan(config_path: Path | str | None = None, quick: bool = False, d_min_m: float = NEAR_OBSTACLE_M,
@@ -293,6 +332,7 @@ def plan(config_path: Path | str | None = None, quick: bool = False, d_min_m: fl
             raise ConfigError(f"{config_path or DEFAULT_ABLATION}: variants.{name}.N: {v.N}: none of them is a horizon of "
                               f"this run (N: {cfg.horizons}{' with --quick' if quick else ''}); the variant would not run")
     scenes = _scene_paths(cfg, base, check)
+    pooled = {name: under for name, (_, _, under) in expanded_scenes(cfg, base).items() if under != name}
     movements = movement_records(generate_movements(cfg.movements.count, cfg.movements.seed,
                                                     cfg.movements.settings()).movements)
     spec = _spec(cfg, base, movements, d_min_m)
@@ -302,7 +342,7 @@ def plan(config_path: Path | str | None = None, quick: bool = False, d_min_m: fl
                         scene=spec["scenes_sha256"][scene], plugins=spec.get("plugins_sha256"),
                         imports=spec.get("plugin_imports_sha256"), d_min_m=d_min_m)
             for scene in scenes for vname, n, eps in cfg.cells() for m in movements]
-    return AblationPlan(cfg, scenes, spec, movements, keys)
+    return AblationPlan(cfg, scenes, spec, movements, keys, pooled)
 
 
 def run_ablation(
@@ -329,7 +369,8 @@ def run_ablation(
                 robot, scenario = p.scenes[key["scene"]]
                 params = cfg.params_of(cfg.variants[key["variant"]], key["eps_ub"], key["N"])
                 tag = {k: key[k] for k in ("scene", "variant", "N", "eps_ub", "movement")} | {
-                    "d_lb": params.distance_lower_bound}
+                    "d_lb": params.distance_lower_bound} | (
+                    {"pooled": p.pooled[key["scene"]]} if key["scene"] in p.pooled else {})
                 tasks.append(RunTask(key["controller"], params, source_from_json(movements[key["movement"]]), robot,
                                      scenario, d_min_m, point_models={}, tag=tag,
                                      plant=cfg.variants[key["variant"]].plant))
@@ -338,7 +379,7 @@ def run_ablation(
 
         def record(result: RunRecord) -> None:
             rec = result.to_json() | result.tag
-            key = {k: v for k, v in result.tag.items() if k != "d_lb"} | {"controller": result.controller}
+            key = {k: v for k, v in result.tag.items() if k not in ("d_lb", "pooled")} | {"controller": result.controller}
             folder.write(by_run[key_digest(key)], rec)
             if on_done:
                 on_done(rec)
@@ -367,19 +408,24 @@ def n_runs(config_path: Path | str | None = None, quick: bool = False, count: in
 
 
 def runs_frame(results: list[dict[str, Any]]) -> pd.DataFrame:
-    """One row per run: scene, variant, eps_ub, movement, the metrics, the Fig. 5 error at i = N/2."""
+    """One row per run: scene (a family's drawn scenes: the family scene's name), the drawn scene
+    (``draw``; a file scene: its name), variant, eps_ub, movement, the metrics, the Fig. 5 error
+    at i = N/2."""
     rows = []
     for r in results:
         pe = r["pe"][r["controller"]]
         half = len(pe["sum"]) // 2
-        rows.append({"scene": r["scene"], "variant": r["variant"], "N": r["N"], "eps_ub_m": r["eps_ub"],
+        rows.append({"scene": r.get("pooled", r["scene"]), "draw": r["scene"], "variant": r["variant"], "N": r["N"], "eps_ub_m": r["eps_ub"],
                      "movement": r["movement"], "d_lb_m": r.get("d_lb", r["eps_ub"]),
                      **{k: r[k] for k in (*METRICS, "collided", "qp_failures", "qp_fallbacks", "min_distance_m",
                                           "point_switches")},
                      "qp_failure_episodes": r["qp_failure_episodes"],
                      **{k: r[k] for k in SAFETY},
                      "pe_half_cm": 100.0 * pe["sum"][half - 1] / pe["n"]})
-    return pd.DataFrame(rows)
+    frame = pd.DataFrame(rows)
+    if not any("pooled" in r for r in results):  # no family scene: the drawn scene is the scene
+        frame = frame.drop(columns="draw", errors="ignore")
+    return frame
 
 
 def ablation_table(runs: pd.DataFrame) -> pd.DataFrame:

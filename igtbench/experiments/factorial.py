@@ -86,7 +86,7 @@ def factorial_tests(runs: pd.DataFrame, reference: str, versus: dict[str, str] |
                 log.warning("factorial: cell %s has no run of the variant '%s' that '%s' is tested against: not tested",
                             dict(zip(CELL, cell, strict=True)), against, variant)
                 continue
-            joined = frame[frame.variant == variant].merge(ref, on="movement", suffixes=("", "_ref"))
+            joined = frame[frame.variant == variant].merge(ref, on=pair_keys(frame), suffixes=("", "_ref"))
             head = dict(zip(CELL, cell, strict=True)) | {"variant": variant, "reference": against}
             for e in BINARY:
                 rows.append(head | {"endpoint": e} | binary_difference(joined[e].to_numpy(), joined[f"{e}_ref"].to_numpy()))
@@ -237,6 +237,12 @@ POOLED_COLUMNS = ["scene", "variant", "reference", "endpoint", "cells", "pairs",
                   "ci_low", "ci_high", "rate_ref", "ci_low_ref", "ci_high_ref", "better", "worse", "p_value", "verdict"]
 
 
+def pair_keys(runs: pd.DataFrame) -> list[str]:
+    """What pairs two variants' runs in a cell: the movement, within its drawn scene where the
+    runs record one (a family scene pools several)."""
+    return ["draw", "movement"] if "draw" in runs else ["movement"]
+
+
 def pooled_tests(runs: pd.DataFrame, reference: str, versus: dict[str, str] | None = None) -> pd.DataFrame:
     """Per scene and variant, collisions and breaches pooled over the cells (N, eps_ub): the
     rates of the variant and of its reference on the same movements, with exact 95 % intervals,
@@ -250,7 +256,7 @@ def pooled_tests(runs: pd.DataFrame, reference: str, versus: dict[str, str] | No
         for variant in (v for v in dict.fromkeys(frame.variant) if v != reference):
             against = versus.get(variant, reference)
             mine, theirs = frame[frame.variant == variant], frame[frame.variant == against]
-            joined = mine.merge(theirs, on=["N", "eps_ub_m", "movement"], suffixes=("", "_ref"))
+            joined = mine.merge(theirs, on=["N", "eps_ub_m", *pair_keys(frame)], suffixes=("", "_ref"))
             if joined.empty:
                 continue
             cells = len(joined.groupby(["N", "eps_ub_m"]))
