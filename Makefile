@@ -130,7 +130,7 @@ safety: $(STAMP)
 	    --seed 2 --baseline-params $(SAFETY_DIR)/tune_baseline_$$o/best.yaml \
 	    --predictive-params $(SAFETY_DIR)/tune_predictive_$$o/best.yaml --out $(SAFETY_DIR)/oos_$$o $(RUNNER_FLAGS) || exit 1; \
 	done
-	$(BIN)/python experiments/safety/report.py $(SAFETY_DIR)
+	$(BIN)/python -m igtbench.experiments.safety_report $(SAFETY_DIR)
 
 clean:
 	rm -rf $(VENV) build *.egg-info

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import logging
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import typer
 
@@ -33,8 +34,6 @@ from igtbench.cli.common import (
     progress,
     with_options,
 )
-from typing import TYPE_CHECKING
-
 from igtbench.experiments.parallel import Runner
 from igtbench.model.config import ConfigError
 from igtbench.model.limits import MAX_MOVEMENTS

@@ -415,7 +415,8 @@ def runs_frame(results: list[dict[str, Any]]) -> pd.DataFrame:
     for r in results:
         pe = r["pe"][r["controller"]]
         half = len(pe["sum"]) // 2
-        rows.append({"scene": r.get("pooled", r["scene"]), "draw": r["scene"], "variant": r["variant"], "N": r["N"], "eps_ub_m": r["eps_ub"],
+        rows.append({"scene": r.get("pooled", r["scene"]), "draw": r["scene"], "variant": r["variant"], "N": r["N"],
+                     "eps_ub_m": r["eps_ub"],
                      "movement": r["movement"], "d_lb_m": r.get("d_lb", r["eps_ub"]),
                      **{k: r[k] for k in (*METRICS, "collided", "qp_failures", "qp_fallbacks", "min_distance_m",
                                           "point_switches")},

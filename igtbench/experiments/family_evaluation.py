@@ -126,7 +126,7 @@ def scenes_frame(metrics: pd.DataFrame, reference: str) -> pd.DataFrame:
             row: dict[str, Any] = {"scene": scene, "controller": c, "movements": len(h),
                                    "collisions": int(h.collided.sum()), "breaches": int(h.breach.sum())}
             if c != reference:
-                j = h.join(ref, rsuffix="_ref", how="inner")
+                j = h.merge(ref, left_index=True, right_index=True, suffixes=("", "_ref"))
                 for e in ("collided", "breach"):
                     row[f"{e}_only_reference"] = int((j[f"{e}_ref"] & ~j[e]).sum())
                     row[f"{e}_only_controller"] = int((j[e] & ~j[f"{e}_ref"]).sum())
