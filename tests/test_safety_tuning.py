@@ -222,3 +222,14 @@ def test_bad_safety_options_end_in_one_line(tmp_path, monkeypatch, capsys, args,
     err = capsys.readouterr().err.strip().splitlines()
     assert exc.value.code == 2 and len(err) == 1 and fragment in err[0] and "Traceback" not in err[0]
     assert not (tmp_path / "out").exists()
+
+
+def test_the_shipped_family_factorial_pools_ten_drawn_scenes_per_family():
+    from collections import Counter
+
+    from igtbench.experiments.ablation import plan
+
+    p = plan(EXPERIMENTS_DIR / "factorial_families.yaml", count=1)
+    assert len(p.keys) == 20 * (4 * 2 * 5 + 2 * 2)
+    assert Counter(p.pooled.values()) == {"paper_family": 10, "clinical_family": 10}
+    assert p.cfg.movements.seed == 4
