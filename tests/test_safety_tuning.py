@@ -233,3 +233,47 @@ def test_the_shipped_family_factorial_pools_ten_drawn_scenes_per_family():
     assert len(p.keys) == 20 * (4 * 2 * 5 + 2 * 2)
     assert Counter(p.pooled.values()) == {"paper_family": 10, "clinical_family": 10}
     assert p.cfg.movements.seed == 4
+
+
+@pytest.mark.slow
+def test_a_family_evaluation_end_to_end_and_its_report_rebuilt(tmp_path, monkeypatch, capsys):
+    """2 scenes x 2 movements: every run in its scene's folder, the pooled tables from them, the
+    same tables again from igtbench report; the same command refused on a tune's movement seed."""
+    from igtbench.cli import main
+
+    def run(*args: str) -> int:
+        monkeypatch.setattr(sys, "argv", ["igtbench", *args])
+        try:
+            main()
+        except SystemExit as exc:
+            return int(exc.code or 0)
+        return 0
+
+    out = tmp_path / "oos"
+    (tmp_path / "b.yaml").write_text("N: 16\nS: 100\neps_ub: 0.0163\n")
+    assert run("evaluate", "--family", str(FAMILY), "--scenes", "2", "--count", "2", "--jobs", "1",
+               "--out", str(tmp_path / "inside")) == 2  # the paper's 0.12 m baseline margin: refused, nothing written
+    assert not (tmp_path / "inside").exists()
+    assert run("evaluate", "--family", str(FAMILY), "--scenes", "2", "--count", "2", "--jobs", "1",
+               "--baseline-params", str(tmp_path / "b.yaml"), "--out", str(out)) == 0
+    metrics = pd.read_csv(out / "metrics.csv")
+    assert len(metrics) == 2 * 2 * 2 and set(metrics.scene) == {"paper_000", "paper_001"}
+    assert sorted(p.name for p in (out / "scenes").iterdir()) == ["paper_000", "paper_001"]
+    inputs = json.loads((out / "manifest.json").read_text())["config"]["stage_inputs"]
+    assert inputs["movement_seed"] == 2 and inputs["scene_sets"][0]["seed"] == 202
+    first = {n: (out / n).read_text() for n in ("safety.md", "paired.csv", "scenes.md", "depth.md")}
+    for n in first:
+        (out / n).unlink()
+    assert run("report", str(out)) == 0
+    assert {n: (out / n).read_text() for n in first} == first
+    tune = tmp_path / "tune"
+    tune.mkdir()
+    (tune / "best.yaml").write_text("N: 16\nS: 1.8e+5\neps_ub: 0.0052\n")
+    tuned = StageInputs("tune predictive (safe objective)", {"other": "0" * 64}, 2)
+    (tune / "manifest.json").write_text(json.dumps({"config": {"tuning": {}, "stage_inputs": tuned.to_json()}}))
+    capsys.readouterr()
+    assert run("evaluate", "--family", str(FAMILY), "--scenes", "2", "--count", "2", "--predictive-params",
+               str(tune / "best.yaml"), "--baseline-params", str(tmp_path / "b.yaml"),
+               "--out", str(tmp_path / "refused")) == 2
+    assert "movement seed 2 is also the tuning movements' seed" in capsys.readouterr().err
+    assert not (tmp_path / "refused").exists()

@@ -238,6 +238,13 @@ def report_cmd(run_dir: Path = typer.Argument(..., help="Folder written by igtbe
         print((run_dir / "table.md").read_text())
         print((run_dir / "collisions.md").read_text())
         return
+    if kind == "family-evaluation":  # igtbench evaluate --family: each scene's tables, then the pooled ones
+        from igtbench.experiments.family_evaluation import report_family
+
+        with folder.lock():
+            report_family(run_dir)
+        print((run_dir / "safety.md").read_text())
+        return
     if kind == "study":  # igtbench study: an evaluation of operator trials, with its own title
         from igtbench.experiments.study import TITLE
 

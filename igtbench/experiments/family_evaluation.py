@@ -20,6 +20,7 @@ import numpy as np
 import pandas as pd
 
 from igtbench.experiments.evaluation import EVALUATION, EvaluationSpec, run_evaluation
+from igtbench.experiments.margins import check_start_outside_margins
 from igtbench.experiments.parallel import Runner
 from igtbench.experiments.scene_sets import SceneSet, StageInputs, check_disjoint
 from igtbench.experiments.stats import (
@@ -33,6 +34,7 @@ from igtbench.experiments.stats import (
 )
 from igtbench.folder import RunFolder, Stage
 from igtbench.io import write_atomic
+from igtbench.model.world import load_world
 from igtbench.report.tables import Table
 
 FAMILY_EVALUATION = Stage("family-evaluation", "family_evaluation.json", ("family_evaluation.json",), precedence=55)
@@ -62,10 +64,12 @@ def run_family_evaluation(
     top = {"scene_set": scene_set.describe(), "evaluation": {k: v for k, v in spec.to_json().items()
                                                             if k not in ("scenario", "scenario_sha256")}}
     # Checked on the drawn scenes before anything is written; the folder then keeps its own copies.
-    inputs = StageInputs.of_files("out-of-sample evaluation", replace(scene_set, root=None).files(), seed,
-                                  [scene_set.describe()])
+    drawn = replace(scene_set, root=None).files()
+    inputs = StageInputs.of_files("out-of-sample evaluation", drawn, seed, [scene_set.describe()])
     for controller, stage in (tuned or {}).items():
         check_disjoint(inputs, stage, f"the parameters of {controller}")
+    for f in drawn:
+        check_start_outside_margins(load_world(scene_set.robot(), f), spec.margins(), f"evaluate: scene {Path(f).stem}")
     with RunFolder(FAMILY_EVALUATION, out_dir).open(top, force=force, refuse_finished=False) as folder:
         files = replace(scene_set, root=out_dir / "scene_files").files()
         frames = []
@@ -172,3 +176,27 @@ def write_pooled_report(out_dir: Path, metrics: pd.DataFrame, scene_set: SceneSe
         write_atomic(out_dir / "paired.csv", paired.to_csv(index=False, float_format="%.6g"))
         write_atomic(out_dir / "paired.md", paired_markdown(paired, f"{title}: paired by scene and movement"))
     return safety
+
+
+def report_family(out_dir: Path) -> pd.DataFrame:
+    """``igtbench report`` on a family evaluation: the pooled tables again, from the scenes'
+    metrics.csv files (each rebuilt from its runs' CSV as an evaluation is)."""
+    import json
+
+    from igtbench.experiments.evaluation import report_from_dir
+    from igtbench.model.config import ConfigError
+
+    try:
+        drawn = json.loads((out_dir / "manifest.json").read_text(encoding="utf-8"))["config"]["scene_set"]
+        scene_set = SceneSet(str(drawn["family"]), int(drawn["count"]), int(drawn["seed"]))
+    except (OSError, ValueError, KeyError, TypeError):
+        raise ConfigError(f"{out_dir}/manifest.json: missing or damaged (run igtbench evaluate --family first)") from None
+    frames = []
+    for sub in sorted(p for p in (out_dir / "scenes").iterdir() if p.is_dir()):
+        report_from_dir(sub)
+        frame = pd.read_csv(sub / "metrics.csv")
+        frame.insert(0, "scene", sub.name)
+        frames.append(frame)
+    if not frames:
+        raise ConfigError(f"{out_dir}/scenes: holds no scene's evaluation")
+    return write_pooled_report(out_dir, pd.concat(frames, ignore_index=True), scene_set)
