@@ -121,7 +121,8 @@ SAFETY_FAMILY = experiments/families/paper.yaml
 .PHONY: safety
 safety: $(STAMP)
 	for c in baseline predictive; do \
-	  $(SAFETY_TUNE) --controller $$c --out $(SAFETY_DIR)/tune_$${c}_paper --count 10 --seed 1 --resume && \
+	  $(SAFETY_TUNE) --controller $$c --out $(SAFETY_DIR)/tune_$${c}_paper --scenario configs/scenario/paper.yaml \
+	    --count 10 --seed 1 --resume && \
 	  $(SAFETY_TUNE) --controller $$c --out $(SAFETY_DIR)/tune_$${c}_safe --objective safe --family $(SAFETY_FAMILY) \
 	    --scenes $(SAFE_SCENES) --scene-seed 101 --count $(SAFE_COUNT) --seed 1 --resume || exit 1; \
 	done

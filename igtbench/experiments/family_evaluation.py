@@ -180,10 +180,9 @@ def write_pooled_report(out_dir: Path, metrics: pd.DataFrame, scene_set: SceneSe
 
 def report_family(out_dir: Path) -> pd.DataFrame:
     """``igtbench report`` on a family evaluation: the pooled tables again, from the scenes'
-    metrics.csv files (each rebuilt from its runs' CSV as an evaluation is)."""
+    metrics.csv files (``igtbench report DIR/scenes/<scene>`` rebuilds one scene's own tables)."""
     import json
 
-    from igtbench.experiments.evaluation import report_from_dir
     from igtbench.model.config import ConfigError
 
     try:
@@ -192,8 +191,8 @@ def report_family(out_dir: Path) -> pd.DataFrame:
     except (OSError, ValueError, KeyError, TypeError):
         raise ConfigError(f"{out_dir}/manifest.json: missing or damaged (run igtbench evaluate --family first)") from None
     frames = []
-    for sub in sorted(p for p in (out_dir / "scenes").iterdir() if p.is_dir()):
-        report_from_dir(sub)
+    scenes = out_dir / "scenes"
+    for sub in sorted(p for p in scenes.iterdir() if (p / "metrics.csv").is_file()) if scenes.is_dir() else []:
         frame = pd.read_csv(sub / "metrics.csv")
         frame.insert(0, "scene", sub.name)
         frames.append(frame)
