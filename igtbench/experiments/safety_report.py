@@ -85,10 +85,8 @@ def out_of_sample(root: Path) -> Table:
 def paired_rows(root: Path) -> Table:
     """Exact McNemar on the same (scene, movement) runs: within each pair (predictive vs
     baseline), and across the objectives (safety-tuned vs paper-tuned, per controller)."""
-    table = Table(["comparison", "endpoint", "pairs", "only the second / only the first", "p (McNemar)"],
-                  title="Paired on the same held-out runs (scene, movement): exact McNemar on the discordant pairs",
-                  caption="'first vs second': the counts are the runs in which only the second had the event "
-                          "and in which only the first had it.")
+    table = Table(["A vs B", "endpoint", "pairs", "only B had it / only A had it", "p (McNemar)"],
+                  title="Paired on the same held-out runs (scene, movement): exact McNemar on the discordant pairs")
     frames = {o: _metrics(root, o) for o in OBJECTIVES}
     keys = ["scene", "movement"]
     comparisons = [(f"{o}: predictive vs baseline", frames[o][frames[o].controller == "predictive"],
