@@ -277,3 +277,34 @@ def test_a_family_evaluation_end_to_end_and_its_report_rebuilt(tmp_path, monkeyp
                "--out", str(tmp_path / "refused")) == 2
     assert "movement seed 2 is also the tuning movements' seed" in capsys.readouterr().err
     assert not (tmp_path / "refused").exists()
+
+
+def test_the_safety_report_tables_the_tunes_the_pairs_and_the_stages(tmp_path):
+    """On constructed folders: Table II's safe rows with their events and bound, the rates with
+    intervals, the cross-objective McNemar on the same (scene, movement) runs."""
+    from igtbench.experiments.safety_report import write_report
+
+    inputs = {"stage": "s", "scenes": {"paper": "a"}, "movement_seed": 1, "scene_sets": []}
+    for c in ("baseline", "predictive"):
+        for o in ("paper", "safe"):
+            d = tmp_path / f"tune_{c}_{o}"
+            d.mkdir()
+            row = {"call": 0, "N": 16, "S": 100.0, "eps_ub": 0.004, "collisions": 0, "cost": 0.2}
+            if o == "safe":
+                row |= {"runs": 80, "events": 3, "event_ucb": 0.094, "feasible": True, "table_i_cost": 0.2}
+            pd.DataFrame([row]).to_csv(d / "history.csv", index=False)
+            (d / "manifest.json").write_text(json.dumps({"config": {"count": 10, "stage_inputs": inputs}}))
+    for o, hits in (("paper", 2), ("safe", 1)):
+        d = tmp_path / f"oos_{o}"
+        d.mkdir()
+        frame = pooled_frame()
+        frame["collided"] = [c == "baseline" and m < hits and s == "s0"
+                             for s, c, m in zip(frame.scene, frame.controller, frame.movement, strict=True)]
+        frame["clearance_m"] = 0.01
+        frame.to_csv(d / "metrics.csv", index=False)
+        (d / "manifest.json").write_text(json.dumps({"config": {"stage_inputs": inputs}}))
+    text = write_report(tmp_path)
+    assert "| baseline | safe | 16 | 100 | 0.004 | 0.2000 | 80 | 3/80 [0.8-10.6 %] | 9.4 % | 1 of 1 |" in text
+    assert "| paper | baseline | 0.005 | 2/8 [3.2-65.1 %] |" in text
+    assert "| baseline: safety-tuned vs paper-tuned | collision | 8 | 1 / 0 | 1 |" in text
+    assert (tmp_path / "results.md").read_text().strip() == text.strip()
