@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import logging
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import typer
 
@@ -12,6 +13,7 @@ from igtbench.cli.common import (
     BaselineParamsOpt,
     ControllerListOpt,
     ExecutorOpt,
+    FamilyOpt,
     JobsOpt,
     MetricsConfigOpt,
     ParamsOpt,
@@ -21,6 +23,7 @@ from igtbench.cli.common import (
     ScenarioOpt,
     SchedulerOpt,
     app,
+    check_family_options,
     check_jobs,
     check_movement_options,
     check_plugin_builds,
@@ -35,10 +38,17 @@ from igtbench.experiments.parallel import Runner
 from igtbench.model.config import ConfigError
 from igtbench.model.limits import MAX_MOVEMENTS
 
+if TYPE_CHECKING:
+    from igtbench.experiments.metrics import MetricsConfig
+    from igtbench.experiments.scene_sets import SceneSet
+    from igtbench.sim.movements import MovementSet
+    from igtbench.sim.plant import PlantConfig
+
 log = logging.getLogger("igtbench")
 # --------------------------------------------------------------------------- evaluate
 
 EVALUATION_SEED = 2  # the tuning set uses seed 1; the evaluation set must differ
+EVALUATION_SCENE_SEED = 202  # --family: the scenes' draw (tune's default is 101)
 
 
 @app.command("evaluate")
@@ -61,8 +71,12 @@ def evaluate_cmd(
     scenario: Path | None = ScenarioOpt,
     plant: Path | None = typer.Option(None, "--plant", help="A plant the controllers do not know (YAML: lag, delay, "
                                       "encoder noise, obstacle-pose error; docs/tuning.md#plant-mismatch)."),
+    family: Path | None = FamilyOpt,
+    scenes: int = typer.Option(10, "--scenes", help="With --family: scenes drawn (every movement on each)."),
+    scene_seed: int = typer.Option(EVALUATION_SCENE_SEED, "--scene-seed", help="With --family: seed of the scenes' draw."),
 ) -> None:
-    """Run the controllers (default both of the paper) on the same movements; write metrics, Table III and Fig. 5."""
+    """Run the controllers (default both of the paper) on the same movements; write metrics, Table III and Fig. 5
+    (--family: on every scene drawn from a family, out of sample; docs/metrics.md#out-of-sample-evaluation)."""
     import time
 
     from igtbench.experiments import evaluation as ev
@@ -73,14 +87,17 @@ def evaluate_cmd(
     from igtbench.sim.movements import check_axes, generate_movements, load_movements, settings_for
     from igtbench.sim.plant import PlantConfig
 
+    scene_set = check_family_options(family, scenes, scene_seed, robot, scenario)
     check_movement_options(movements, count, seed)
     check_jobs(jobs, executor, scheduler)
     started = time.time()
     plant_config = None if plant is None else load_model(PlantConfig, plant)
     mcfg = load_metrics_config(metrics_config)
     load_plugin_files(plugins)
-    params = controller_params(controllers, params_files,
-                               {"baseline": baseline_params, "predictive": predictive_params})
+    files = {"baseline": baseline_params, "predictive": predictive_params}
+    params = controller_params(controllers, params_files, files)
+    if scene_set is not None:
+        robot, scenario = Path(scene_set.robot()), Path(scene_set.base())
     world = load_world(robot, scenario)
     check_plugin_builds(world, params)  # the files, and a trial of every plug-in, before workers
     mset = (load_movements(movements) if movements
@@ -88,7 +105,11 @@ def evaluate_cmd(
                                     settings_for(world)))
     check_axes(world, mset.settings.axes)
     check_segments(mset, {c: p.ts_s for c, p in params.items()}, str(movements or "--count/--seed"))
-    check_out_dir(out, "evaluation", force)
+    check_out_dir(out, "evaluation" if scene_set is None else "family-evaluation", force)
+    if scene_set is not None:
+        _evaluate_family(out, scene_set, mset, params, files, params_files, mcfg, plant_config, jobs, executor,
+                         scheduler, force, movements, started)
+        return
     spec = ev.EvaluationSpec(
         robot=str(robot) if robot else None, scenario=str(scenario) if scenario else None,
         movements=ev.movement_records(mset.movements),
@@ -107,6 +128,38 @@ def evaluate_cmd(
     console.print(f"wrote {out}/ (metrics.csv, paired.csv/md/tex, safety.csv/md, table.csv/md/tex, prediction_error.csv/md/png, "
                   "manifest.json) "
                   f"in {time.time() - started:.0f} s")
+
+
+def _evaluate_family(out: Path, scene_set: SceneSet, mset: MovementSet, params: dict, files: dict,
+                     params_files: list[str], mcfg: MetricsConfig, plant_config: PlantConfig | None, jobs: int,
+                     executor: str, scheduler: str | None, force: bool, movements: Path | None, started: float) -> None:
+    """evaluate --family: every movement on every scene, pooled; refused where a tune of the
+    evaluated parameters used one of the scenes or the movement seed."""
+    import time
+
+    from igtbench.experiments import evaluation as ev
+    from igtbench.experiments.family_evaluation import run_family_evaluation
+    from igtbench.experiments.scene_sets import tuned_inputs
+
+    given = {c: f for c, f in files.items() if f is not None}
+    given |= {item.partition("=")[0]: Path(item.partition("=")[2]) for item in params_files}
+    tuned = {c: t for c, f in given.items() if (t := tuned_inputs(f)) is not None}
+    spec = ev.EvaluationSpec(robot=None, scenario=None, movements=ev.movement_records(mset.movements),
+                             params={c: p.model_dump() for c, p in params.items()}, d_min_m=mcfg.d_min_m,
+                             plant=None if plant_config is None else plant_config.model_dump())
+    n_scenes = scene_set.count
+    with progress("evaluate", len(params) * len(mset) * n_scenes, 0) as advance:
+        def on_done(r: dict) -> None:
+            advance(f"{r['controller']} #{r['movement']}: d_ob {r['d_ob_m']:.3f} m")
+
+        with Runner(jobs, executor, scheduler) as runner:
+            run_family_evaluation(out, spec, scene_set, runner, mset.seed, tuned, force, on_done=on_done,
+                                  config={"metrics": mcfg.model_dump(), "count": len(mset),
+                                          "movements_file": str(movements) if movements else None,
+                                          "movement_settings": mset.settings.model_dump()})
+    print((out / "safety.md").read_text())
+    console.print(f"wrote {out}/ (metrics.csv, safety.csv/md, depth.csv/md, scenes.csv/md, paired.csv/md, "
+                  f"scenes/<scene>/, manifest.json) in {time.time() - started:.0f} s", markup=False)
 
 
 @app.command("study")
@@ -185,6 +238,13 @@ def report_cmd(run_dir: Path = typer.Argument(..., help="Folder written by igtbe
         print((run_dir / "table.md").read_text())
         print((run_dir / "collisions.md").read_text())
         return
+    if kind == "family-evaluation":  # igtbench evaluate --family: each scene's tables, then the pooled ones
+        from igtbench.experiments.family_evaluation import report_family
+
+        with folder.lock():
+            report_family(run_dir)
+        print((run_dir / "safety.md").read_text())
+        return
     if kind == "study":  # igtbench study: an evaluation of operator trials, with its own title
         from igtbench.experiments.study import TITLE
 
@@ -233,6 +293,7 @@ def ablate_cmd(
 # --------------------------------------------------------------------------- tune
 
 TUNING_SEED = 1
+TUNING_SCENE_SEED = 101  # the tuning scenes' draw; an out-of-sample evaluation draws with another
 
 
 @app.command("tune")
@@ -253,8 +314,17 @@ def tune_cmd(
     robot: Path | None = RobotOpt,
     scenario: Path | None = ScenarioOpt,
     plugins: list[Path] = PluginOpt,
+    objective: str = typer.Option("paper", "--objective", help="paper: the mean Table I cost (Table II); safe: that "
+                                  "cost subject to an upper confidence bound on the collision-or-breach rate over "
+                                  "the tuning scenes of --family (docs/tuning.md#safety-aware-tuning)."),
+    family: Path | None = FamilyOpt,
+    scenes: int = typer.Option(8, "--scenes", help="Tuning scenes drawn from --family (every movement on each)."),
+    scene_seed: int = typer.Option(TUNING_SCENE_SEED, "--scene-seed", help="Seed of the tuning scenes' draw."),
+    max_rate: float = typer.Option(0.10, "--max-rate", help="safe: the most the collision-or-breach rate's upper "
+                                   "bound may be."),
+    level: float = typer.Option(0.95, "--level", help="safe: the one-sided confidence level of that bound."),
 ) -> None:
-    """Tune N, S and eps_ub of one controller by Bayesian optimisation (Table II)."""
+    """Tune N, S and eps_ub of one controller by Bayesian optimisation (Table II; --objective safe: under a safety bound)."""
     from igtbench.control.registry import check_names
     from igtbench.experiments import tuning
     from igtbench.experiments.evaluation import movement_records
@@ -266,6 +336,12 @@ def tune_cmd(
     load_plugin_files(plugins)
     check_names([controller], "--controller")
     tuning.check_tunable(controller)
+    if objective not in tuning.OBJECTIVES:
+        raise ConfigError(f"--objective: must be one of {', '.join(tuning.OBJECTIVES)}, got '{objective}'")
+    if objective == "safe" and family is None:
+        raise ConfigError("--objective safe: needs --family FILE (its bound is taken over scenes of a family)")
+    safe = tuning.SafeObjective(max_rate, level) if objective == "safe" else None
+    scene_set = check_family_options(family, scenes, scene_seed, robot, scenario)
     check_movement_options(movements, count, seed)
     check_jobs(jobs, executor, scheduler)
     cfg = tuning.load_tuning_config(config)
@@ -279,11 +355,15 @@ def tune_cmd(
     if resume and not (out / "tune.json").exists():
         log.warning(f"--resume: {out} holds no tune to resume; starting a new one")
     mcfg = load_metrics_config(metrics_config)
-    world = load_world(robot, scenario)
-    if config is None:  # the shipped search follows the scene's start clearance
+    scene_files = None if scene_set is None else scene_set.files()
+    if scene_set is not None:
+        robot = Path(scene_set.robot())
+    worlds = [load_world(robot, Path(f)) for f in scene_files] if scene_files else [load_world(robot, scenario)]
+    world = worlds[0]
+    if config is None:  # the shipped search follows the scenes' start clearance
         from igtbench.experiments.margins import start_clearance
 
-        cfg, note = tuning.fit_to_clearance(cfg, start_clearance(world).distance_m, [controller])
+        cfg, note = tuning.fit_to_clearance(cfg, min(start_clearance(w).distance_m for w in worlds), [controller])
         if note:
             log.warning(note)
     mset = (load_movements(movements) if movements
@@ -296,14 +376,26 @@ def tune_cmd(
     check_segments(mset, {controller: ts}, str(movements or "--count/--seed"))
     check_out_dir(out, "tune")
     setup = tuning.TuneSetup(controller, cfg, mcfg, movement_records(mset.movements),
-                             str(robot) if robot else None, str(scenario) if scenario else None)
+                             str(robot) if robot else None, str(scenario) if scenario else None, scenes=scene_files,
+                             safe=safe, scene_sets=None if scene_set is None else [scene_set.describe()])
+    n_runs = len(mset) * (len(scene_files) if scene_files else 1)
+    if safe is not None:
+        most = safe.most_events(n_runs)
+        console.print(f"safe objective: {n_runs} runs per call ({len(scene_files or [])} scenes x {len(mset)} movements); "
+                      f"the bound {max_rate:g} at {level:g} is met with at most {most} collision-or-breach run(s)",
+                      markup=False)
+        if most < 0:
+            raise ConfigError(f"--max-rate {max_rate:g}: even 0 events in {n_runs} runs bound the rate above it at "
+                              f"{level:g}; use more --scenes or --count")
 
     from igtbench.experiments.stats import rate_text
 
     def on_call(i: int, row: dict, replayed: bool) -> None:
         tag = "replayed" if replayed else f"{row['wall_time_s']:.0f} s"
         console.print(f"call {i + 1:>3}/{cfg.calls}  N={row['N']:>2}  S={row['S']:.3g}  eps_ub={row['eps_ub']:.3g}  "
-                      f"cost={row['cost']:.4f}  collisions={rate_text(int(row['collisions']), len(mset))}  ({tag})",
+                      f"cost={row['cost']:.4f}  collisions={rate_text(int(row['collisions']), n_runs)}"
+                      + (f"  events={rate_text(int(row['events']), n_runs)} {'met' if row['feasible'] else 'missed'}"
+                         if "events" in row else "") + f"  ({tag})",
                       markup=False, soft_wrap=True)
 
     with Runner(jobs, executor, scheduler) as runner:
@@ -311,6 +403,8 @@ def tune_cmd(
             "movements_file": str(movements) if movements else None, "count": len(mset),
             "movement_settings": mset.settings.model_dump()})
     summary = tuning.tuning_summary(frame, cfg, controller)
+    if summary.get("best_feasible") is False:
+        log.warning(f"no call met the safety bound: best.yaml holds the least infeasible call of {len(frame)}")
     console.print(f"best: N={summary['best']['N']}, S={summary['best']['S']:.3g}, eps_ub={summary['best']['eps_ub']:.3g} "
                   f"(cost {summary['best_cost']:.4f}, call {summary['best_call']}) -> {out}/best.yaml", markup=False)
 
