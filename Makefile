@@ -87,7 +87,7 @@ endif
 
 # The paired factorial of the point models (experiments/factorial.yaml, 17,600 runs: a cluster's
 # job; QUICK=1 runs its small sizes into results/factorial-quick/). Resumes an interrupted run.
-# ROBOT=panda: the same design on the Franka Panda (experiments/factorial_panda.yaml, 4,000 runs)
+# ROBOT=panda: the same design on the Franka Panda (experiments/factorial_panda.yaml, 1,600 runs)
 # into results/panda/.
 ifeq ($(ROBOT),panda)
 FACTORIAL_CONFIG := experiments/factorial_panda.yaml
