@@ -4,8 +4,9 @@ solve), and the Panda / C-arm ratio, measured side by side in one run.
 
 Run: .venv/bin/python benchmarks/bench_robots.py [--count 2] [--seed 11] [--out results/bench/robots.md]
 Each robot runs on its factorial scene and movements (the C-arm: the paper scene; the Panda: its
-cabinet, self pairs constrained, with their future points for the predictive controller), both controllers with the factorial's S and eps_ub = 0.025; the
-robots alternate movement by movement so that the machine's noise hits both alike.
+cabinet, self pairs constrained, with their future points for the predictive controller), both
+controllers with the factorial's S and eps_ub = 0.025; the robots alternate movement by movement
+so that the machine's noise hits both alike.
 """
 
 from __future__ import annotations
