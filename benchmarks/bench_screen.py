@@ -13,14 +13,13 @@ the first movement's first 50 steps.
 from __future__ import annotations
 
 import argparse
-import platform
 from pathlib import Path
 from typing import Any
 
 from igtbench.defaults import EXPERIMENTS_DIR
 from igtbench.experiments.ablation import load_ablation_config
 from igtbench.experiments.paper import bench_scene
-from igtbench.io import write_atomic
+from igtbench.io import cpu_model, write_atomic
 from igtbench.model.world import load_world
 from igtbench.report.bench import _truncate
 from igtbench.report.bench_screen import AFTER, BEFORE, screen_bench, screen_tables
@@ -38,16 +37,6 @@ def scenes(count: int, seed: int) -> dict[str, tuple[Any, list, dict[str, Any]]]
             "Panda": (panda, generate_movements(count, seed, cfg.movements.settings()).movements,
                       {"S": cfg.S, "eps_ub": 0.025})}
 
-
-def cpu_model() -> str:
-    """The CPU's model name (Linux), else the machine type."""
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.machine()
 
 
 def main() -> None:

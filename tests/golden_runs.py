@@ -17,6 +17,8 @@ from pathlib import Path
 
 import numpy as np
 
+from igtbench.io import cpu_model
+
 GOLDEN_FILE = Path(__file__).parent / "golden" / "trajectories.npz"
 CONTROLLERS = ("baseline", "predictive")
 MOVEMENTS = 2
@@ -29,18 +31,9 @@ def environment() -> dict[str, str]:
     env = {name: metadata.version(name) for name in ("numpy", "scipy", "casadi", "python-fcl")}
     env["python"] = platform.python_version()
     env["machine"] = platform.machine()
-    env["cpu"] = _cpu_model()
+    env["cpu"] = cpu_model()
     return env
 
-
-def _cpu_model() -> str:
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or "unknown"
 
 
 def compute(current_points: dict[str, int] | None = None) -> dict[str, np.ndarray]:

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from igtbench.control.points import to_world
 from igtbench.control.problem import PairSet
 from igtbench.model.self_collision import SelfCollision
 
@@ -38,25 +39,22 @@ class PairSelection:
 
     def select(self, q: np.ndarray, plan_shifted: np.ndarray) -> PairSet:
         """The pairs at ``q``, then at every x_{n_i|k} along ``plan_shifted`` carried back to ``q``."""
-        now = self.self_collision.pair_distances(q)
+        sc = self.self_collision
         if not self.future_steps:
+            now = sc.pair_distances(q)
             return PairSet(now.point_a, now.point_b, now.distance_m, now.normal)
         q_plan = q + self.ts_s * np.cumsum(plan_shifted, axis=0)  # x_{i|k}, i = 1..N
-        frames_now = self.self_collision.robot.joint_frames(q)
+        configs = np.vstack([q[None], q_plan[np.asarray(self.future_steps) - 1]])
+        frames = sc.robot.joint_frames(configs)  # each pose's frames once, for the query and the carry
+        now = sc.pair_distances(q, frames[0])
         parts = [(now.point_a, now.point_b, now.distance_m, now.normal)]
-        for n_i in self.future_steps:
-            q_f = q_plan[n_i - 1]
-            fut = self.self_collision.pair_distances(q_f)
+        for q_f, frames_f in zip(configs[1:], frames[1:], strict=True):
+            fut = sc.pair_distances(q_f, frames_f)
             # ``carry`` is the rigid motion of each witness point's frame from x_{n_i|k} to x(k).
-            carry = frames_now @ np.linalg.inv(self.self_collision.robot.joint_frames(q_f))
-            pa = _moved(carry[self._pair_frames[:, 0]], fut.point_a)
-            pb = _moved(carry[self._pair_frames[:, 1]], fut.point_b)
+            carry = frames[0] @ np.linalg.inv(frames_f)
+            pa = to_world(carry[self._pair_frames[:, 0]], fut.point_a)
+            pb = to_world(carry[self._pair_frames[:, 1]], fut.point_b)
             d = fut.distance_m + np.einsum("ij,ij->i", fut.normal, (pa - fut.point_a) - (pb - fut.point_b))
             parts.append((pa, pb, d, fut.normal))
         pa, pb, d, nrm = (np.concatenate(x) for x in zip(*parts, strict=True))
         return PairSet(pa, pb, d, nrm)
-
-
-def _moved(transforms: np.ndarray, points: np.ndarray) -> np.ndarray:
-    """Each point (n, 3) moved by its homogeneous transform (n, 4, 4)."""
-    return (transforms[:, :3, :3] @ points[:, :, None])[:, :, 0] + transforms[:, :3, 3]

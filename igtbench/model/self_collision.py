@@ -79,17 +79,18 @@ class SelfCollision:
     def pair_names(self) -> list[tuple[str, str]]:
         return [(self.body_names[a], self.body_names[b]) for a, b in self.pairs]
 
-    def _place(self, q: np.ndarray) -> None:
-        frames = self.robot.joint_frames(q)
+    def _place(self, q: np.ndarray, frames: np.ndarray | None = None) -> None:
+        """Put every hull at ``q`` (``frames``: its joint frames, when the caller has them)."""
+        frames = self.robot.joint_frames(q) if frames is None else frames
         for bodies, f in zip(self._hulls, self.body_frames, strict=True):
             rot, trans = frames[f][:3, :3], frames[f][:3, 3]
             tf = fcl.Transform(rot, trans)
             for body in bodies:
                 body.place(tf, rot, trans)
 
-    def pair_distances(self, q: np.ndarray) -> SelfPairDistances:
-        """Each checked pair's nearest hull pair at ``q``."""
-        self._place(np.asarray(q, dtype=float))
+    def pair_distances(self, q: np.ndarray, frames: np.ndarray | None = None) -> SelfPairDistances:
+        """Each checked pair's nearest hull pair at ``q`` (``frames``: its joint frames, if known)."""
+        self._place(np.asarray(q, dtype=float), frames)
         n = len(self.pairs)
         dist, pa, pb, nrm = np.empty(n), np.empty((n, 3)), np.empty((n, 3)), np.empty((n, 3))
         for k, (a, b) in enumerate(self.pairs):
