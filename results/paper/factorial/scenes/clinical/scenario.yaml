@@ -1,4 +1,4 @@
-# resolved copy of configs/scenario/clinical.yaml (sha256 7935e98841a204a0d3cf9dcd1d5e2db9311d68dcf19ea26168ae9df20933ea0a), kept with the run
+# resolved copy of configs/scenario/clinical.yaml (sha256 9fd599ff7dc690112afe6f9a19eb5ebd2577cdedd7ef0c8bd118cdceae7a5fce), kept with the run
 name: clinical
 obstacles:
 - name: table_top
@@ -7,6 +7,7 @@ obstacles:
     - 2.8
     - 0.5
     - 0.06
+  colour: '#9a9a9a'
   position:
   - -0.7
   - 0.0
@@ -17,6 +18,7 @@ obstacles:
     - 0.5
     - 0.36
     - 0.78
+  colour: '#9a9a9a'
   position:
   - -1.05
   - 0.0
@@ -27,6 +29,7 @@ obstacles:
     radius_y: 0.2
     length: 0.7
     sides: 16
+  colour: '#d6b296'
   position:
   - 0.0
   - 0.0
@@ -41,6 +44,7 @@ obstacles:
     radius_y: 0.08
     length: 0.22
     sides: 16
+  colour: '#d6b296'
   position:
   - 0.51
   - 0.0
@@ -55,6 +59,7 @@ obstacles:
     radius_y: 0.18
     length: 0.8
     sides: 16
+  colour: '#d6b296'
   position:
   - -0.75
   - 0.0
