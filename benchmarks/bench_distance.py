@@ -34,8 +34,8 @@ import fcl
 import numpy as np
 
 from igtbench.control.registry import BUILT_IN, load_params, make_controller
-from igtbench.model.config import TABLE_ROBOT, TABLE_SCENARIO
 from igtbench.model.distance import DistanceModel
+from igtbench.model.specs import TABLE_ROBOT, TABLE_SCENARIO
 from igtbench.model.world import World, load_world
 from igtbench.sim.movements import generate_movements
 from igtbench.sim.simulator import simulate

@@ -33,8 +33,7 @@ from pathlib import Path
 import numpy as np
 
 from igtbench.control.registry import load_params, make_controller
-from igtbench.defaults import NEAR_OBSTACLE_M
-from igtbench.model.config import CONFIG_DIR
+from igtbench.defaults import CONFIG_DIR, NEAR_OBSTACLE_M
 from igtbench.model.world import load_world
 from igtbench.teleop.app import live_params, speed_bound_rad_s
 from igtbench.teleop.brake import brake_plan, stop_within_limits_exists, time_to_rest

@@ -26,7 +26,7 @@ import yaml
 from websockets.sync.client import connect
 
 from igtbench.control.registry import load_params, make_controller
-from igtbench.model.config import CONFIG_DIR
+from igtbench.defaults import CONFIG_DIR
 from igtbench.model.world import load_world
 from igtbench.sim.operators import load_study_config
 from igtbench.teleop.app import live_params

@@ -19,11 +19,11 @@ import time
 import numpy as np
 from pydantic import Field, model_validator
 
+from igtbench.config import StrictModel
 from igtbench.control.controllers import ControlStep, StepTimings
 from igtbench.control.problem import PointSet
 from igtbench.control.registry import ControllerEntry, register
 from igtbench.defaults import SAMPLE_TIME_S
-from igtbench.model.config import StrictModel
 from igtbench.model.world import World
 
 

@@ -42,8 +42,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from igtbench.config import ConfigError
 from igtbench.io import check_writable, jsonable, keep_configs, manifest, write_json
-from igtbench.model.config import ConfigError
 
 LOCK_FILE = ".igtbench.lock"
 RUNS = "runs"

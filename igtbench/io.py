@@ -16,8 +16,8 @@ from typing import Any
 
 import numpy as np
 
+from igtbench.config import ConfigError
 from igtbench.defaults import REPO_ROOT
-from igtbench.model.config import ConfigError
 
 PACKAGES = ("igtbench", "casadi", "python-fcl", "numpy", "scipy", "pandas", "scikit-optimize", "pydantic", "typer")
 
@@ -161,8 +161,8 @@ KEPT_ROBOT, KEPT_SCENARIO = "robot.yaml", "scenario.yaml"
 def keep_configs(folder: Path, robot: Path | str, scenario: Path | str) -> dict[str, str]:
     """Copy the resolved robot and scenario files (``extends`` followed) into a run folder, so the
     folder can be replayed and rerun after the configs have moved on; return their sha256 (of the
-    resolved content, as :func:`igtbench.model.config.config_digest`)."""
-    from igtbench.model.config import config_digest, dump_yaml, read_config
+    resolved content, as :func:`igtbench.config.config_digest`)."""
+    from igtbench.config import config_digest, dump_yaml, read_config
 
     folder.mkdir(parents=True, exist_ok=True)
     digests = {}
@@ -187,7 +187,7 @@ def portable_path(path: Path | str) -> str:
 def _shown(path: Path) -> str:
     """A config path as results show it: relative to the repository for the shipped configs (no
     machine's absolute paths in committed results), else as given."""
-    from igtbench.model.config import CONFIG_DIR
+    from igtbench.defaults import CONFIG_DIR
 
     try:
         return str(path.resolve().relative_to(CONFIG_DIR.parent))

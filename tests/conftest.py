@@ -15,9 +15,9 @@ from helpers import plugin_evaluate_command
 
 from igtbench.control.controllers import MPCController
 from igtbench.control.registry import load_params, make_controller
-from igtbench.model.config import TABLE_ROBOT, TABLE_SCENARIO, ScenarioSpec
 from igtbench.model.robot import Robot
 from igtbench.model.scenario import Scenario
+from igtbench.model.specs import TABLE_ROBOT, TABLE_SCENARIO, ScenarioSpec
 from igtbench.model.world import World, build_world, load_world
 
 # The test files of many seconds, slowest first (measured with --durations on two workers). They

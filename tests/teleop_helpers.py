@@ -14,7 +14,7 @@ from pathlib import Path
 import yaml
 from helpers import default_sigint
 
-from igtbench.model.config import CONFIG_DIR
+from igtbench.defaults import CONFIG_DIR
 
 URL = re.compile(r"http://127\.0\.0\.1:(\d+)/")
 

@@ -14,7 +14,7 @@ import pandas as pd
 import pytest
 import yaml
 
-from igtbench.model.config import CONFIG_DIR
+from igtbench.defaults import CONFIG_DIR
 
 pytestmark = pytest.mark.slow
 

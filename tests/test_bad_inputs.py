@@ -18,7 +18,7 @@ import yaml
 
 from igtbench.cli import main
 from igtbench.defaults import CONFIG_DIR, EXPERIMENTS_DIR
-from igtbench.model.config import DEFAULT_ROBOT, DEFAULT_SCENARIO
+from igtbench.model.specs import DEFAULT_ROBOT, DEFAULT_SCENARIO
 
 ROBOT = yaml.safe_load(DEFAULT_ROBOT.read_text(encoding="utf-8"))
 SCENARIO = yaml.safe_load(DEFAULT_SCENARIO.read_text(encoding="utf-8"))

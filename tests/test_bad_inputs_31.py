@@ -31,8 +31,8 @@ from test_bad_inputs import (
     write_inputs,
 )
 
+from igtbench.config import ConfigError, read_yaml
 from igtbench.control import registry
-from igtbench.model.config import ConfigError, read_yaml
 
 REPO = Path(__file__).resolve().parents[1]
 ENV = {**os.environ, "MPLBACKEND": "Agg", "COLUMNS": "200"}
@@ -68,7 +68,7 @@ def plugin(name: str = "still", label: str = "Still", params: str = "Params", bu
         from igtbench.control.controllers import ControlStep
         from igtbench.control.problem import PointSet
         from igtbench.control.registry import ControllerEntry, register
-        from igtbench.model.config import StrictModel
+        from igtbench.config import StrictModel
         {top}
 
         class Params(StrictModel):
@@ -352,7 +352,7 @@ def test_scalars_follow_the_yaml_1_2_core_schema(tmp_path, text, value):
 
 
 def test_what_is_written_quotes_core_schema_numbers():
-    from igtbench.model.config import dump_yaml
+    from igtbench.config import dump_yaml
 
     for text in ("0o20", "0x10", "020", "1e5", ".5"):
         assert read_yaml_text(dump_yaml({"x": text})) == {"x": text}

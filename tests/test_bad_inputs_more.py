@@ -37,8 +37,8 @@ from test_bad_inputs import (
     tuning_case,
 )
 
-from igtbench.model import limits
-from igtbench.model.config import ConfigError, read_yaml
+from igtbench import limits
+from igtbench.config import ConfigError, read_yaml
 
 
 def compact(data) -> str:
@@ -488,7 +488,7 @@ def test_a_reachable_scheduler_passes_the_check():
 
 
 def test_the_limits_are_named_constants():
-    """Every limit an error names is a constant of igtbench/model/limits.py."""
+    """Every limit an error names is a constant of igtbench/limits.py."""
     named = {name for name in dir(limits) if name.isupper()}
     for case in CASES:
         for fragment in case[3]:
@@ -498,8 +498,8 @@ def test_the_limits_are_named_constants():
 
 def test_what_is_written_reads_back(tmp_path):
     """A kept config copy quotes the strings that YAML 1.2 would read as numbers."""
+    from igtbench.config import read_config
     from igtbench.io import keep_configs
-    from igtbench.model.config import read_config
 
     robot = edited(ROBOT, set_in("name", "1e5"))
     (tmp_path / "r.yaml").write_text('name: "1e5"\n' + yaml.safe_dump({k: v for k, v in robot.items() if k != "name"}))

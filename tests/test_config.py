@@ -13,12 +13,12 @@ import pytest
 import yaml
 from pydantic import ValidationError
 
-from igtbench.model.config import (
+from igtbench.config import ConfigError
+from igtbench.model.specs import (
     DEFAULT_ROBOT,
     DEFAULT_SCENARIO,
     TABLE_ROBOT,
     TABLE_SCENARIO,
-    ConfigError,
     RobotSpec,
     ScenarioSpec,
     load_robot_spec,

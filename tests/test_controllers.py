@@ -15,8 +15,8 @@ from igtbench.control.controllers import MPCController, PredictiveController, St
 from igtbench.control.mpc import QPResult
 from igtbench.control.registry import load_params, make_controller
 from igtbench.control.shrink import smooth_future_points as real_smooth_future_points
-from igtbench.model.config import ScenarioSpec, load_scenario_spec
 from igtbench.model.scenario import Scenario
+from igtbench.model.specs import ScenarioSpec, load_scenario_spec
 from igtbench.model.world import World, build_world
 from igtbench.sim.movements import Movement, generate_movements, ideal_tracking_run
 from igtbench.sim.simulator import Trajectory, simulate

@@ -18,11 +18,11 @@ from scipy.optimize import linprog
 from scipy.spatial import ConvexHull
 
 from igtbench import PairDistance, distance_between
-from igtbench.model.config import TABLE_ROBOT, TABLE_SCENARIO, ScenarioSpec
 from igtbench.model.distance import DistanceModel
 from igtbench.model.geometry import rpy_matrix
 from igtbench.model.robot import Robot
 from igtbench.model.scenario import Scenario
+from igtbench.model.specs import TABLE_ROBOT, TABLE_SCENARIO, ScenarioSpec
 from igtbench.model.world import load_world
 
 TOL = 1e-6  # required agreement with the oracle (m)

@@ -14,13 +14,13 @@ import fcl
 import numpy as np
 import pytest
 
-from igtbench.model.config import TABLE_ROBOT, TABLE_SCENARIO, load_scenario_spec
 from igtbench.model.distance import DistanceModel, HullDistances
 from igtbench.model.pair_bounds import PRUNINGS, ball_bounds
 from igtbench.model.pair_distance import POINT_RADIUS_M, Body, fcl_request, normal_between, robust_query
 from igtbench.model.query_stats import QueryStats
 from igtbench.model.robot import Robot
 from igtbench.model.scenario import Scenario
+from igtbench.model.specs import TABLE_ROBOT, TABLE_SCENARIO, load_scenario_spec
 
 EXACT = 1e-12
 SHIFTS_M = (0.0, 1e-12, 1e-9, 1e-6)  # copies of the table top, shifted up by these

@@ -144,8 +144,8 @@ def test_the_shipped_factorial_runs_the_failure_policy_on_its_slice_only():
 def test_the_calibration_figures_are_data_and_name_the_chosen_movements():
     """experiments/paper_calibration.csv holds the calibration of the movements; its chosen row
     is the pipeline's movement settings."""
+    from igtbench.config import read_config
     from igtbench.defaults import EXPERIMENTS_DIR
-    from igtbench.model.config import read_config
 
     table = pd.read_csv(EXPERIMENTS_DIR / "paper_calibration.csv")
     chosen = table[table.chosen]
@@ -203,8 +203,8 @@ def test_the_panda_calibration_names_the_factorials_movements():
     """experiments/panda_calibration.csv: its chosen row is the Panda factorial's movement
     settings, and the chosen setting keeps the predictive controller near an obstacle about as
     often as the C-arm's (39 %) with switching closest points."""
+    from igtbench.config import read_config
     from igtbench.defaults import EXPERIMENTS_DIR
-    from igtbench.model.config import read_config
 
     table = pd.read_csv(EXPERIMENTS_DIR / "panda_calibration.csv")
     chosen = table[table.chosen]

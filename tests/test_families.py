@@ -10,9 +10,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from igtbench.defaults import EXPERIMENTS_DIR
-from igtbench.model.config import CONFIG_DIR, ConfigError, load_scenario_spec
+from igtbench.config import ConfigError
+from igtbench.defaults import CONFIG_DIR, EXPERIMENTS_DIR
 from igtbench.model.families import draw_family, load_family, write_family
+from igtbench.model.specs import load_scenario_spec
 from igtbench.model.world import load_world
 
 FAMILIES = EXPERIMENTS_DIR / "families"

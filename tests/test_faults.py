@@ -16,7 +16,7 @@ import yaml
 from helpers import default_sigint, signal_until_it_ends
 
 from igtbench.cli import INTERRUPTED
-from igtbench.model.config import DEFAULT_ROBOT
+from igtbench.model.specs import DEFAULT_ROBOT
 
 TIMEOUT_S = 180
 ENV = {**os.environ, "MPLBACKEND": "Agg", "COLUMNS": "200"}

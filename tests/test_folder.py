@@ -18,6 +18,8 @@ import pytest
 import yaml
 from test_bad_inputs import run_main as run_cli
 
+from igtbench.config import ConfigError
+from igtbench.defaults import CONFIG_DIR
 from igtbench.experiments.ablation import ABLATION, _run_name
 from igtbench.experiments.evaluation import EVALUATION
 from igtbench.folder import (
@@ -30,7 +32,6 @@ from igtbench.folder import (
     key_digest,
     spec_changes,
 )
-from igtbench.model.config import CONFIG_DIR, ConfigError
 
 REPO = CONFIG_DIR.parent
 ENV = {**os.environ, "MPLBACKEND": "Agg", "COLUMNS": "200"}

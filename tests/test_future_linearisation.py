@@ -12,8 +12,8 @@ import pytest
 
 from igtbench.control.points import to_link, to_world
 from igtbench.control.registry import load_params, make_controller
-from igtbench.model.config import ScenarioSpec, load_scenario_spec
 from igtbench.model.scenario import Scenario
+from igtbench.model.specs import ScenarioSpec, load_scenario_spec
 from igtbench.model.world import build_world
 from igtbench.sim.movements import Movement
 

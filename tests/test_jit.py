@@ -15,10 +15,10 @@ import casadi as ca
 import numpy as np
 import pytest
 
+from igtbench.config import ConfigError
 from igtbench.control import jit
 from igtbench.control.controllers import MPCController
 from igtbench.control.registry import load_params, make_controller
-from igtbench.model.config import ConfigError
 from igtbench.model.world import World
 from igtbench.sim.movements import generate_movements
 from igtbench.sim.simulator import simulate

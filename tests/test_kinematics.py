@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 from scipy.spatial import ConvexHull
 
-from igtbench.model.config import TABLE_ROBOT, TABLE_SCENARIO
 from igtbench.model.robot import Robot
+from igtbench.model.specs import TABLE_ROBOT, TABLE_SCENARIO
 from igtbench.model.world import load_world
 
 HALF_PI = 0.5 * np.pi
@@ -271,13 +271,15 @@ def test_batched_link_poses_equal_single_ones(robot):
 
 
 def _carm_spec() -> dict:
-    from igtbench.model.config import DEFAULT_ROBOT, read_config
+    from igtbench.config import read_config
+    from igtbench.model.specs import DEFAULT_ROBOT
 
     return read_config(DEFAULT_ROBOT)
 
 
 def _robot(data: dict) -> Robot:
-    from igtbench.model.config import RobotSpec, parse_model
+    from igtbench.config import parse_model
+    from igtbench.model.specs import RobotSpec
 
     return Robot(parse_model(RobotSpec, data, "robot"))
 
@@ -319,7 +321,7 @@ def test_a_held_revolute_joint_is_the_chain_evaluated_at_its_value():
 
 
 def test_a_held_value_outside_the_limits_is_refused():
-    from igtbench.model.config import ConfigError
+    from igtbench.config import ConfigError
 
     data = _carm_spec()
     data["joints"][1]["held"] = 2.5

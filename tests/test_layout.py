@@ -9,9 +9,10 @@ from pathlib import Path
 import igtbench
 
 PACKAGE = Path(igtbench.__file__).parent
-# Bottom to top. Top-level modules other than the CLI (defaults, io, _exports) are shared by all.
+# Bottom to top. Top-level modules other than the CLI (defaults, limits, config, io, _exports) are shared by all.
 LAYERS = ["model", "control", "sim", "report", "experiments", "teleop", "cli"]
-SHARED = {"igtbench", "igtbench.defaults", "igtbench.io", "igtbench.folder", "igtbench._exports"}
+SHARED = {"igtbench", "igtbench.defaults", "igtbench.limits", "igtbench.config", "igtbench.io", "igtbench.folder",
+          "igtbench._exports"}
 
 
 def _module_name(path: Path) -> str:
@@ -74,12 +75,12 @@ def test_layers_import_only_downward() -> None:
     assert not wrong, "; ".join(sorted(wrong))
 
 
-def test_shared_modules_import_only_the_model_config() -> None:
-    """The shared modules import only the model's config and each other (the run-folder protocol
-    writes through io)."""
+def test_shared_modules_import_no_layer() -> None:
+    """The shared modules import only each other (the run-folder protocol writes through io, every
+    reader validates through config): they sit below every layer."""
     graph = import_graph()
     for module in SHARED - {"igtbench"}:
-        assert graph[module] <= {"igtbench.model.config", "igtbench.defaults", "igtbench.io"}, (module, graph[module])
+        assert graph[module] <= SHARED - {"igtbench", "igtbench.folder"}, (module, graph[module])
 
 
 def test_graph_sees_function_level_imports() -> None:

@@ -10,9 +10,9 @@ import pytest
 import yaml
 from test_bad_inputs import MOVEMENTS, run_main
 
+from igtbench.config import ConfigError
 from igtbench.defaults import CONFIG_DIR
 from igtbench.experiments.margins import check_start_outside_margins, margin_of, start_clearance
-from igtbench.model.config import ConfigError
 from igtbench.model.world import load_world
 
 

@@ -7,6 +7,7 @@ import math
 import numpy as np
 import pytest
 
+from igtbench.config import ConfigError
 from igtbench.experiments.metrics import (
     EXTRA,
     METRICS,
@@ -17,7 +18,6 @@ from igtbench.experiments.metrics import (
     trajectory_metrics,
     weighted_cost,
 )
-from igtbench.model.config import ConfigError
 from igtbench.sim.simulator import Trajectory
 
 K = 7  # samples: q and distance_m have K + 1 rows, everything else K

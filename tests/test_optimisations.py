@@ -159,8 +159,8 @@ def test_robots_of_one_spec_share_the_linearisation() -> None:
     from igtbench.control.mpc import linearisation
     from igtbench.control.params import MPCParams
     from igtbench.control.problem import MPCProblem
-    from igtbench.model.config import TABLE_ROBOT
     from igtbench.model.robot import Robot
+    from igtbench.model.specs import TABLE_ROBOT
 
     a, b = Robot.from_file(TABLE_ROBOT), Robot.from_file(TABLE_ROBOT)
     joints = [j.model_copy(update={"origin": tuple(o + 0.01 for o in j.origin)}) if i == 1 else j

@@ -11,7 +11,7 @@ from pydantic import ValidationError
 
 from igtbench.control.controllers import ControlStep
 from igtbench.control.problem import PointSet
-from igtbench.model.config import CONFIG_DIR
+from igtbench.defaults import CONFIG_DIR
 from igtbench.model.world import World, load_world
 from igtbench.sim.movements import Movement
 from igtbench.sim.plant import Plant, PlantConfig, offset_world, simulate_with_plant

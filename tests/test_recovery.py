@@ -18,10 +18,10 @@ from igtbench.control.mpc import relaxed_slack_coefficients
 from igtbench.control.params import ControllerParams
 from igtbench.control.registry import load_params, make_controller
 from igtbench.experiments.metrics import contact_episodes, trajectory_metrics
-from igtbench.model.config import ScenarioSpec
 from igtbench.model.distance import DistanceModel
 from igtbench.model.robot import Robot
 from igtbench.model.scenario import Scenario
+from igtbench.model.specs import ScenarioSpec
 from igtbench.model.world import World
 from igtbench.sim.movements import Movement
 from igtbench.sim.simulator import simulate

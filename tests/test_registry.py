@@ -18,6 +18,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from igtbench.config import ConfigError
 from igtbench.control import registry
 from igtbench.control.controllers import Controller, StepTimings, shift_plan
 from igtbench.control.params import POINT_SELECTIONS
@@ -26,7 +27,7 @@ from igtbench.control.registry import ControllerEntry, entry, load_params, make_
 from igtbench.experiments.prediction import replayed_predictions
 from igtbench.experiments.stats import table_iii
 from igtbench.experiments.task import RunTask, run_task
-from igtbench.model.config import TABLE_ROBOT, TABLE_SCENARIO, ConfigError
+from igtbench.model.specs import TABLE_ROBOT, TABLE_SCENARIO
 from igtbench.model.world import World
 from igtbench.sim.movements import generate_movements
 from igtbench.sim.simulator import simulate

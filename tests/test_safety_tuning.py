@@ -12,10 +12,10 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from igtbench.config import ConfigError
 from igtbench.defaults import EXPERIMENTS_DIR
 from igtbench.experiments.scene_sets import SceneSet, StageInputs, check_disjoint, tuned_inputs
 from igtbench.experiments.tuning import SafeObjective
-from igtbench.model.config import ConfigError
 
 FAMILY = EXPERIMENTS_DIR / "families" / "paper.yaml"
 

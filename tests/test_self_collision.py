@@ -6,11 +6,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from igtbench.config import ConfigError, parse_model
 from igtbench.control.registry import load_params, make_controller
-from igtbench.model.config import ConfigError, RobotSpec, ScenarioSpec, parse_model
 from igtbench.model.robot import Robot
 from igtbench.model.scenario import Scenario
 from igtbench.model.self_collision import SelfCollision
+from igtbench.model.specs import RobotSpec, ScenarioSpec
 from igtbench.model.world import build_world
 from igtbench.sim.movements import Movement
 from igtbench.sim.simulator import simulate

@@ -16,8 +16,8 @@ from igtbench.experiments.metrics import (
     trajectory_metrics,
     velocity_smoothness,
 )
-from igtbench.model.config import ScenarioSpec
 from igtbench.model.scenario import Scenario
+from igtbench.model.specs import ScenarioSpec
 from igtbench.model.world import build_world
 from igtbench.sim.movements import generate_movements
 from igtbench.sim.simulator import Trajectory, simulate

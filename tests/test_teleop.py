@@ -16,9 +16,9 @@ import pytest
 from teleop_helpers import Running, recv_state, short_study
 from websockets.sync.client import connect
 
+from igtbench.config import ConfigError
 from igtbench.control.registry import load_params, make_controller
 from igtbench.experiments.metrics import EXTRA, METRICS
-from igtbench.model.config import ConfigError
 from igtbench.model.world import World
 from igtbench.sim.operators import load_study_config
 from igtbench.sim.simulator import simulate

@@ -228,7 +228,7 @@ def test_a_stopping_path_into_an_obstacle_is_refused(clinical_world: World) -> N
 
 
 def test_speed_max_is_bounded_by_the_joint_velocity_limits(clinical_world: World, bound: float) -> None:
-    from igtbench.model.config import ConfigError
+    from igtbench.config import ConfigError
 
     # At the start pose each stick axis drives one joint (J is a permutation): the bound is v_max.
     assert bound == pytest.approx(float(clinical_world.robot.limits.v_max.min()))

@@ -21,8 +21,8 @@ import pytest
 import yaml
 
 from igtbench.control.controllers import ControllerParams
+from igtbench.defaults import CONFIG_DIR
 from igtbench.experiments.metrics import METRICS
-from igtbench.model.config import CONFIG_DIR
 
 pytestmark = pytest.mark.slow  # end to end: the command line in subprocesses
 

@@ -15,8 +15,10 @@ import trimesh
 import yourdfpy
 from scipy.spatial import Delaunay
 
-from igtbench.model.config import CONFIG_DIR, ConfigError, RobotSpec, parse_model, read_yaml
+from igtbench.config import ConfigError, parse_model, read_yaml
+from igtbench.defaults import CONFIG_DIR
 from igtbench.model.robot import Robot
+from igtbench.model.specs import RobotSpec
 from igtbench.model.urdf import ImportOptions, import_urdf, kdop_cover
 
 CHAIN_URDF = """<?xml version="1.0"?>

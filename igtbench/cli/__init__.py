@@ -11,7 +11,7 @@ import typer
 
 from igtbench.cli import single, stages, teleop  # noqa: F401  (registers the commands)
 from igtbench.cli.common import app
-from igtbench.model.config import ConfigError
+from igtbench.config import ConfigError
 
 INTERRUPTED = "interrupted: finished runs are saved; rerun the same command to resume"
 

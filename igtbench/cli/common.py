@@ -11,7 +11,7 @@ import numpy as np
 import typer
 from rich.console import Console
 
-from igtbench.model.config import ConfigError, validated
+from igtbench.config import ConfigError, validated
 
 app = typer.Typer(add_completion=False, no_args_is_help=True,
                   help="MPC collision avoidance with predicted closest points (C-arm benchmark).")
@@ -95,7 +95,7 @@ def check_family_options(family: Path | None, scenes: int, scene_seed: int, robo
     """The scene set of --family, --scenes and --scene-seed (None without --family); the family
     names its robot and base scene, so --robot and --scenario are refused beside it."""
     from igtbench.experiments.scene_sets import SceneSet
-    from igtbench.model.limits import MAX_SEED
+    from igtbench.limits import MAX_SEED
 
     if family is None:
         return None

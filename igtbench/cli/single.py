@@ -22,7 +22,7 @@ from igtbench.cli.common import (
     parse_q,
     robot_app,
 )
-from igtbench.model.config import ConfigError, validated
+from igtbench.config import ConfigError, validated
 
 # --------------------------------------------------------------------------- robot
 
@@ -77,9 +77,9 @@ def robot_import(
     """Write a robot file from a URDF: the chain, its hulls, its limits (docs/robots.md)."""
     import time
 
+    from igtbench.config import dump_yaml
     from igtbench.io import check_out_file, write_atomic
-    from igtbench.model.config import dump_yaml
-    from igtbench.model.limits import MAX_CONFIG_BYTES
+    from igtbench.limits import MAX_CONFIG_BYTES
     from igtbench.model.robot import Robot
     from igtbench.model.urdf import ImportOptions, import_urdf
 
@@ -308,7 +308,7 @@ def simulate_cmd(
     from igtbench.experiments.margins import check_start_outside_margins, margin_of
     from igtbench.folder import check_out_dir
     from igtbench.io import keep_configs, manifest, write_json
-    from igtbench.model.config import DEFAULT_ROBOT, DEFAULT_SCENARIO
+    from igtbench.model.specs import DEFAULT_ROBOT, DEFAULT_SCENARIO
     from igtbench.model.world import load_world
     from igtbench.report.runs import write_run
     from igtbench.sim.movements import check_axes, load_movements

@@ -34,9 +34,9 @@ from igtbench.cli.common import (
     progress,
     with_options,
 )
+from igtbench.config import ConfigError
 from igtbench.experiments.parallel import Runner
-from igtbench.model.config import ConfigError
-from igtbench.model.limits import MAX_MOVEMENTS
+from igtbench.limits import MAX_MOVEMENTS
 
 if TYPE_CHECKING:
     from igtbench.experiments.metrics import MetricsConfig
@@ -79,10 +79,10 @@ def evaluate_cmd(
     (--family: on every scene drawn from a family, out of sample; docs/metrics.md#out-of-sample-evaluation)."""
     import time
 
+    from igtbench.config import load_model
     from igtbench.experiments import evaluation as ev
     from igtbench.experiments.metrics import load_metrics_config
     from igtbench.folder import check_out_dir
-    from igtbench.model.config import load_model
     from igtbench.model.world import load_world
     from igtbench.sim.movements import check_axes, generate_movements, load_movements, settings_for
     from igtbench.sim.plant import PlantConfig
@@ -184,12 +184,12 @@ def study_cmd(
 ) -> None:
     """Virtual-operator study: simulated participants drive the controllers to targets (Table III, VR rows);
     each participant's order of the controllers is rotated (counterbalanced)."""
+    from igtbench.config import read_yaml
     from igtbench.experiments.evaluation import finished_runs
     from igtbench.experiments.metrics import load_metrics_config
     from igtbench.experiments.paper import REFERENCE
     from igtbench.experiments.study import run_study
     from igtbench.folder import check_out_dir
-    from igtbench.model.config import read_yaml
     from igtbench.model.world import load_world
     from igtbench.sim.operators import load_study_config
 

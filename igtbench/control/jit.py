@@ -34,7 +34,7 @@ from pathlib import Path
 
 import casadi as ca
 
-from igtbench.model.config import ConfigError
+from igtbench.config import ConfigError
 
 log = logging.getLogger(__name__)
 

@@ -13,7 +13,7 @@ from pydantic import AliasChoices, Field, field_validator, model_validator
 
 from igtbench.control.problem import MPCParams
 from igtbench.defaults import POINT_SMOOTHING_M
-from igtbench.model.limits import MAX_D_MIN_M
+from igtbench.limits import MAX_D_MIN_M
 
 PointSelectionName = Literal["hull_current", "link_current", "link_current_future", "hull_current_future"]
 POINT_SELECTIONS: tuple[PointSelectionName, ...] = (

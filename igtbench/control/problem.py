@@ -28,9 +28,9 @@ import casadi as ca
 import numpy as np
 from pydantic import Field, model_validator
 
+from igtbench.config import StrictModel
 from igtbench.control.solvers import fallback_solvers, solver_entry
 from igtbench.defaults import SAMPLE_TIME_S
-from igtbench.model.config import StrictModel
 from igtbench.model.robot import Robot
 
 Sym = TypeVar("Sym", ca.SX, ca.MX)

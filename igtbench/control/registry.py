@@ -26,6 +26,7 @@ from typing import Any
 import numpy as np
 from pydantic import BaseModel
 
+from igtbench.config import ConfigError, load_model, validated
 from igtbench.control.controllers import (
     BaselineController,
     Controller,
@@ -33,7 +34,6 @@ from igtbench.control.controllers import (
     PredictiveController,
 )
 from igtbench.control.params import PointSelectionName
-from igtbench.model.config import ConfigError, load_model, validated
 from igtbench.model.world import World
 
 ENTRY_POINT_GROUP = "igtbench.controllers"

@@ -24,6 +24,7 @@ from typing import Annotated, Any
 import pandas as pd
 from pydantic import Field, ValidationError, field_validator, model_validator
 
+from igtbench.config import ConfigError, StrictModel, config_digest, load_model, validation_message
 from igtbench.control.controllers import ControllerParams
 from igtbench.control.registry import entry, names, with_plugins
 from igtbench.defaults import EXPERIMENTS_DIR, NEAR_OBSTACLE_M
@@ -35,15 +36,8 @@ from igtbench.experiments.parallel import Runner
 from igtbench.experiments.task import RunRecord, RunTask
 from igtbench.folder import CONTENT, RunFolder, Stage, check_name, check_unique, content_key, key_digest
 from igtbench.io import write_atomic
-from igtbench.model.config import (
-    ConfigError,
-    StrictModel,
-    config_digest,
-    load_model,
-    load_robot_spec,
-    validation_message,
-)
-from igtbench.model.limits import MAX_ABLATION_RUNS, at_most
+from igtbench.limits import MAX_ABLATION_RUNS, at_most
+from igtbench.model.specs import load_robot_spec
 from igtbench.model.world import load_world
 from igtbench.report.tables import Table, distinct
 from igtbench.sim.movements import MovementSettings, check_axes, generate_movements

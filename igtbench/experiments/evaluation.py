@@ -19,6 +19,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from igtbench.config import ConfigError, config_digest
 from igtbench.control.registry import entry, names, with_plugins
 from igtbench.experiments.margins import check_start_outside_margins, margin_of
 from igtbench.experiments.metrics import EXTRA, METRICS, SAFETY
@@ -44,12 +45,7 @@ from igtbench.experiments.stats import (
 from igtbench.experiments.task import RunRecord, RunTask
 from igtbench.folder import RunFolder, Stage, content_key, controller_run_name
 from igtbench.io import write_atomic
-from igtbench.model.config import (
-    DEFAULT_ROBOT,
-    DEFAULT_SCENARIO,
-    ConfigError,
-    config_digest,
-)
+from igtbench.model.specs import DEFAULT_ROBOT, DEFAULT_SCENARIO
 from igtbench.model.world import load_world
 from igtbench.sim.movements import Movement
 from igtbench.sim.simulator import source_from_json
@@ -285,7 +281,7 @@ def kept_task_kind(out_dir: Path) -> str:
     """The task of the robot kept in a results folder (the C-arm's without one): the units its
     tables show f_ps and f_vt in."""
     from igtbench.io import KEPT_ROBOT
-    from igtbench.model.config import load_robot_spec
+    from igtbench.model.specs import load_robot_spec
 
     kept = out_dir / KEPT_ROBOT
     return load_robot_spec(kept).task.kind if kept.is_file() else "angular_velocity"

@@ -183,7 +183,7 @@ def report_family(out_dir: Path) -> pd.DataFrame:
     metrics.csv files (``igtbench report DIR/scenes/<scene>`` rebuilds one scene's own tables)."""
     import json
 
-    from igtbench.model.config import ConfigError
+    from igtbench.config import ConfigError
 
     try:
         drawn = json.loads((out_dir / "manifest.json").read_text(encoding="utf-8"))["config"]["scene_set"]

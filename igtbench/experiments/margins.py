@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from igtbench.model.config import ConfigError
+from igtbench.config import ConfigError
 from igtbench.model.world import World
 
 

@@ -55,9 +55,9 @@ from typing import Annotated, Any
 import numpy as np
 from pydantic import Field, model_validator
 
-from igtbench.defaults import NEAR_OBSTACLE_M
-from igtbench.model.config import CONFIG_DIR, StrictModel, load_model
-from igtbench.model.limits import at_most
+from igtbench.config import StrictModel, load_model
+from igtbench.defaults import CONFIG_DIR, NEAR_OBSTACLE_M
+from igtbench.limits import at_most
 from igtbench.sim.simulator import Trajectory
 
 POINT_SWITCH_JUMP_M = 0.05  # a closest point that moves this far on its body between two steps ...

@@ -17,6 +17,7 @@ from typing import Annotated, Any
 import pandas as pd
 from pydantic import Field, field_validator, model_validator
 
+from igtbench.config import ConfigError, StrictModel, load_model, parse_model, read_yaml
 from igtbench.control.controllers import ControllerParams
 from igtbench.control.registry import BUILT_IN, entry
 from igtbench.defaults import EXPERIMENTS_DIR
@@ -59,14 +60,7 @@ from igtbench.experiments.tuning import (
 )
 from igtbench.folder import RunFolder, Stage
 from igtbench.io import manifest, portable_path, write_atomic, write_json
-from igtbench.model.config import (
-    ConfigError,
-    StrictModel,
-    load_model,
-    parse_model,
-    read_yaml,
-)
-from igtbench.model.limits import at_most
+from igtbench.limits import at_most
 from igtbench.model.world import World, load_world
 from igtbench.report.bench import BenchScene, table_scene
 from igtbench.report.tables import Table, sci

@@ -21,8 +21,8 @@ from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from igtbench.config import ConfigError
 from igtbench.experiments.task import RunRecord, RunTask, run_task
-from igtbench.model.config import ConfigError
 
 if TYPE_CHECKING:  # the distributed extra, imported when the Dask executor is chosen
     from dask.distributed import Client, LocalCluster

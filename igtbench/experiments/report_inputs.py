@@ -10,9 +10,9 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from igtbench.config import ConfigError
 from igtbench.experiments.prediction import PE_COLUMNS
 from igtbench.experiments.stats import REFERENCE
-from igtbench.model.config import ConfigError
 
 # The columns Fig. 5 cannot do without (older folders lack the absolute and near sums: NaN there).
 PE_REQUIRED = ("controller", "movement", "i", "n", "sum_error_m", "sum_sq_error_m2")

@@ -15,9 +15,9 @@ from typing import Any
 
 import pandas as pd
 
+from igtbench.config import ConfigError
 from igtbench.experiments.stats import BREACH_TOL_M, binary_difference, rate_text
 from igtbench.io import write_atomic
-from igtbench.model.config import ConfigError
 from igtbench.report.tables import Table, number
 
 CONTROLLERS = ("baseline", "predictive")

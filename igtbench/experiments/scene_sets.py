@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from igtbench.model.config import ConfigError, config_digest, dump_yaml
+from igtbench.config import ConfigError, config_digest, dump_yaml
 
 SCENE_ROOT_NAME = "igtbench-scenes"  # under the system's temporary folder
 
@@ -35,7 +35,7 @@ def family_digest(path: Path | str) -> str:
 
 def scene_digest(path: Path | str) -> str:
     """sha256 of one scene's content (its obstacles and start pose; the name and comments left out)."""
-    from igtbench.model.config import read_config
+    from igtbench.config import read_config
 
     data = dict(read_config(path))
     data.pop("name", None)
@@ -56,14 +56,14 @@ class SceneSet:
         return base / f"{family_digest(self.family)[:16]}-seed{self.seed}"
 
     def robot(self) -> str:
-        from igtbench.model.config import load_model
+        from igtbench.config import load_model
         from igtbench.model.families import SceneFamily
 
         return str(Path(self.family).parent / load_model(SceneFamily, self.family).robot)
 
     def base(self) -> str:
         """The family's base scenario file."""
-        from igtbench.model.config import load_model
+        from igtbench.config import load_model
         from igtbench.model.families import SceneFamily
 
         return str(Path(self.family).parent / load_model(SceneFamily, self.family).base)

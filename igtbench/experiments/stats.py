@@ -56,8 +56,8 @@ def test_rows(controller: str, reference: str, n_compared: int) -> tuple[str, st
 
 
 def _label(name: str) -> str:
+    from igtbench.config import ConfigError
     from igtbench.control.registry import entry
-    from igtbench.model.config import ConfigError
 
     try:
         return entry(name).label

@@ -19,9 +19,9 @@ from typing import Any
 
 import numpy as np
 
+from igtbench.config import ConfigError
 from igtbench.control.registry import load_plugins, plugin_files
 from igtbench.defaults import NEAR_OBSTACLE_M
-from igtbench.model.config import ConfigError
 from igtbench.sim.simulator import SourceSpec
 
 

@@ -29,25 +29,18 @@ import pandas as pd
 import yaml
 from pydantic import Field, ValidationError, model_validator
 
+from igtbench.config import ConfigError, StrictModel, config_digest, load_model, validation_message
 from igtbench.control.controllers import ControllerParams
 from igtbench.control.registry import entry, names, with_plugins
+from igtbench.defaults import CONFIG_DIR
 from igtbench.experiments.margins import check_start_outside_margins, margin_of
 from igtbench.experiments.metrics import METRICS, MetricsConfig, weighted_cost
 from igtbench.experiments.parallel import Runner
 from igtbench.experiments.task import RunTask
 from igtbench.folder import RunFolder, Stage
 from igtbench.io import named_os_errors, write_atomic
-from igtbench.model.config import (
-    CONFIG_DIR,
-    DEFAULT_ROBOT,
-    DEFAULT_SCENARIO,
-    ConfigError,
-    StrictModel,
-    config_digest,
-    load_model,
-    validation_message,
-)
-from igtbench.model.limits import at_most
+from igtbench.limits import at_most
+from igtbench.model.specs import DEFAULT_ROBOT, DEFAULT_SCENARIO
 from igtbench.model.world import load_world
 from igtbench.sim.simulator import source_from_json
 

@@ -1,8 +1,8 @@
 """The model: what the robot and its surroundings are, and how far apart.
 
-- ``config``: the YAML schemas and the strict loader (``load_model``, ``ConfigError``).
+- ``specs``: the robot and scenario file schemas (the strict loader is :mod:`igtbench.config`).
 - ``geometry``: shape primitives and convex hulls.
-- ``robot``: the C-arm's kinematics, symbolic and numeric (``Robot``).
+- ``robot``: a serial robot's kinematics, symbolic and numeric (``Robot``).
 - ``scenario``: the obstacles and the start pose (``Scenario``).
 - ``pair_distance``: the certified signed distance of one hull pair (``distance_between``).
 - ``distance``: the whole robot against the scene, batched (``DistanceModel``).
@@ -12,7 +12,7 @@
 from igtbench._exports import lazy_exports
 
 _OFFERS = {
-    "ConfigError": "config", "load_model": "config", "RobotSpec": "config", "ScenarioSpec": "config",
+    "RobotSpec": "specs", "ScenarioSpec": "specs",
     "Robot": "robot", "Scenario": "scenario",
     "DistanceModel": "distance", "PairDistance": "pair_distance", "distance_between": "pair_distance",
     "World": "world", "build_world": "world", "load_world": "world",

@@ -18,9 +18,10 @@ from typing import Annotated, Any
 import numpy as np
 from pydantic import Field, model_validator
 
-from igtbench.model.config import ConfigError, ScenarioSpec, StrictModel, load_model, load_scenario_spec
+from igtbench.config import ConfigError, StrictModel, load_model
 from igtbench.model.robot import Robot
 from igtbench.model.scenario import Scenario
+from igtbench.model.specs import ScenarioSpec, load_scenario_spec
 from igtbench.model.world import build_world
 
 Bound = Annotated[float, Field(ge=-10.0, le=10.0)]
@@ -206,8 +207,8 @@ def write_family(out_dir: Path, family_path: Path | str, count: int, seed: int) 
     """Scenes 0 .. count - 1 as scenario files ``<name>_<i>.yaml`` in ``out_dir``, with
     ``scenes.csv`` (per scene: tries, start clearance, nearest pair, obstacles) and the family as
     read (``family.yaml``)."""
+    from igtbench.config import dump_yaml, read_config
     from igtbench.io import manifest, write_atomic, write_json
-    from igtbench.model.config import dump_yaml, read_config
 
     family, scenes = draw_family(family_path, count, seed)
     out_dir.mkdir(parents=True, exist_ok=True)

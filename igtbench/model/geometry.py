@@ -7,7 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial import ConvexHull, QhullError
 
-from igtbench.model.config import ArcSegmentSpec, BoxSpec, CylinderSpec, ShapeSpec
+from igtbench.model.specs import ArcSegmentSpec, BoxSpec, CylinderSpec, ShapeSpec
 
 
 def rpy_matrix(rpy: tuple[float, float, float] | np.ndarray) -> np.ndarray:

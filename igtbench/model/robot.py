@@ -20,8 +20,9 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from igtbench.model.config import DEFAULT_ROBOT, ConfigError, RobotSpec, load_robot_spec
+from igtbench.config import ConfigError
 from igtbench.model.geometry import HullMesh, convex_hull, shape_vertices
+from igtbench.model.specs import DEFAULT_ROBOT, RobotSpec, load_robot_spec
 
 # world_axes_sym's last answer: (robot, the SX q it was asked for, (axes, origins)).
 _AXES_MEMO: tuple[Robot, ca.SX, tuple[tuple[ca.SX, ...], tuple[ca.SX, ...]]] | None = None

@@ -7,13 +7,9 @@ from pathlib import Path
 
 import numpy as np
 
-from igtbench.model.config import (
-    DEFAULT_SCENARIO,
-    ConfigError,
-    ScenarioSpec,
-    load_scenario_spec,
-)
+from igtbench.config import ConfigError
 from igtbench.model.geometry import HullMesh, convex_hull, shape_vertices
+from igtbench.model.specs import DEFAULT_SCENARIO, ScenarioSpec, load_scenario_spec
 
 
 @dataclass(frozen=True)

@@ -1,6 +1,6 @@
 """The robot against itself: which link pairs can collide, and their signed distances.
 
-The pairs come from the robot file's ``self_collision`` (:class:`~igtbench.model.config.SelfCollisionSpec`):
+The pairs come from the robot file's ``self_collision`` (:class:`~igtbench.model.specs.SelfCollisionSpec`):
 with ``pairs: auto``, every pair of bodies (moving links and the static base) that neither moves
 rigidly together (the same ``after_joint``) nor is adjacent (after consecutive joints), minus the
 ``allow`` list and minus pairs already within ``CONTACT_AT_HOME_M`` at the home pose: the rule of
@@ -17,9 +17,9 @@ from dataclasses import dataclass
 import fcl
 import numpy as np
 
-from igtbench.model.config import SelfCollisionSpec
 from igtbench.model.pair_distance import Body, fcl_request, normal_between, robust_query
 from igtbench.model.robot import Robot
+from igtbench.model.specs import SelfCollisionSpec
 
 CONTACT_AT_HOME_M = 1e-3  # a pair this close at the home pose touches by design (a joint's housing)
 PRUNE_MARGIN_M = 1e-9  # a hull pair is skipped only when its balls' gap exceeds the best answer by more

@@ -1,6 +1,6 @@
 """A robot file from a URDF: the serial chain of its moving joints, its links as convex hulls.
 
-The robot file's convention (:mod:`igtbench.model.config`) is the chain at q = 0 in world
+The robot file's convention (:mod:`igtbench.model.specs`) is the chain at q = 0 in world
 coordinates: each joint's axis and a point on it, each link's hulls. Forward kinematics of the
 URDF at q = 0 gives both. Fixed joints (and joints held with ``freeze``) merge a link into its
 parent; the root link and every link above the first moving joint become the static base
@@ -25,7 +25,8 @@ import numpy as np
 from scipy.spatial import ConvexHull, HalfspaceIntersection, QhullError
 from scipy.spatial.transform import Rotation
 
-from igtbench.model.config import ConfigError, RobotSpec, parse_model, read_yaml
+from igtbench.config import ConfigError, parse_model, read_yaml
+from igtbench.model.specs import RobotSpec
 
 # URDF gives no acceleration or jerk limits; without a limits file these multiples of a joint's
 # velocity limit are used (named in the warning the import prints and written into the file).

@@ -5,11 +5,12 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 from pathlib import Path
 
-from igtbench.model.config import DEFAULT_ROBOT, DEFAULT_SCENARIO, ConfigError
+from igtbench.config import ConfigError
 from igtbench.model.distance import DistanceModel
 from igtbench.model.robot import Robot
 from igtbench.model.scenario import Scenario
 from igtbench.model.self_collision import SelfCollision
+from igtbench.model.specs import DEFAULT_ROBOT, DEFAULT_SCENARIO
 
 
 @dataclass

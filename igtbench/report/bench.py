@@ -34,14 +34,9 @@ from igtbench.control.registry import BUILT_IN, load_params, make_controller
 from igtbench.defaults import SAMPLE_TIME_S
 from igtbench.folder import Stage
 from igtbench.io import write_atomic, write_json
-from igtbench.model.config import (
-    TABLE_ROBOT,
-    TABLE_SCENARIO,
-    RobotSpec,
-    load_robot_spec,
-)
 from igtbench.model.robot import Robot
 from igtbench.model.scenario import Scenario
+from igtbench.model.specs import TABLE_ROBOT, TABLE_SCENARIO, RobotSpec, load_robot_spec
 from igtbench.model.world import World, build_world, load_world
 from igtbench.report.bench_qp import (
     LIFTED,

@@ -24,9 +24,9 @@ from pathlib import Path
 
 import numpy as np
 
+from igtbench.config import ConfigError
 from igtbench.defaults import SAMPLE_TIME_S
 from igtbench.io import kept_configs, write_atomic
-from igtbench.model.config import ConfigError
 from igtbench.model.world import World, load_world
 from igtbench.report.colours import BASE_COLOUR, link_colour, scene_obstacle_colour
 

@@ -20,10 +20,10 @@ import numpy as np
 import yaml
 from pydantic import Field, model_validator
 
+from igtbench.config import ConfigError, StrictModel, parse_model, read_yaml
 from igtbench.defaults import NEAR_OBSTACLE_M, SAMPLE_TIME_S
 from igtbench.io import write_atomic
-from igtbench.model.config import ConfigError, StrictModel, parse_model, read_yaml
-from igtbench.model.limits import (
+from igtbench.limits import (
     MAX_CONFIG_BYTES,
     MAX_MOVEMENT_DURATION_S,
     MAX_MOVEMENTS,

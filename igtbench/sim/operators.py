@@ -23,8 +23,9 @@ import numpy as np
 from pydantic import Field, model_validator
 from scipy.spatial.transform import Rotation
 
-from igtbench.model.config import CONFIG_DIR, ConfigError, StrictModel, load_model
-from igtbench.model.limits import MAX_GAIN_PER_S, MAX_REACTION_DELAY_S, MAX_STICK_RAD_S, TARGET_PROBE_DRAWS, at_most
+from igtbench.config import ConfigError, StrictModel, load_model
+from igtbench.defaults import CONFIG_DIR
+from igtbench.limits import MAX_GAIN_PER_S, MAX_REACTION_DELAY_S, MAX_STICK_RAD_S, TARGET_PROBE_DRAWS, at_most
 from igtbench.model.robot import Robot
 from igtbench.model.world import World
 

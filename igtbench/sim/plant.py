@@ -25,8 +25,8 @@ from typing import Annotated, Any
 import numpy as np
 from pydantic import Field
 
+from igtbench.config import StrictModel
 from igtbench.control.controllers import Controller
-from igtbench.model.config import StrictModel
 from igtbench.model.geometry import convex_hull
 from igtbench.model.scenario import Scenario
 from igtbench.model.world import World, build_world

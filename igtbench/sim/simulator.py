@@ -14,8 +14,8 @@ from typing import Any, Protocol
 
 import numpy as np
 
+from igtbench.config import ConfigError
 from igtbench.control.controllers import Controller, ControlStep
-from igtbench.model.config import ConfigError
 from igtbench.model.robot import Robot
 from igtbench.model.world import World
 
@@ -47,7 +47,7 @@ class Trajectory:
     qp_fallback: np.ndarray | None = None  # (K,) bool: solved by the fallback solver
     self_distance_m: np.ndarray | None = None  # (K + 1,) smallest self-pair distance (None: no pairs)
     self_interval_min_m: np.ndarray | None = None  # (K,) its minimum over [t_k, t_k+1]
-    task_kind: str = "angular_velocity"  # what xd and xe_dot are (igtbench.model.config.TaskSpec)
+    task_kind: str = "angular_velocity"  # what xd and xe_dot are (igtbench.model.specs.TaskSpec)
     qp_recovered: np.ndarray | None = None  # (K,) bool: failed, and the recovery QP gave the plan
 
     @property

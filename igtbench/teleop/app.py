@@ -12,11 +12,11 @@ from typing import Any
 
 import numpy as np
 
+from igtbench.config import ConfigError
 from igtbench.control.controllers import ControllerParams
 from igtbench.control.registry import check_names, check_plugin_build, load_params, make_controller
 from igtbench.experiments.metrics import load_metrics_config
 from igtbench.folder import check_out_dir
-from igtbench.model.config import ConfigError
 from igtbench.model.world import load_world
 from igtbench.sim.movements import MovementSettings
 from igtbench.teleop.console import SolverConsole

@@ -18,7 +18,7 @@ import numpy as np
 from igtbench.control.controllers import ControllerParams
 from igtbench.folder import Stage
 from igtbench.io import write_json
-from igtbench.model.config import DEFAULT_ROBOT, DEFAULT_SCENARIO
+from igtbench.model.specs import DEFAULT_ROBOT, DEFAULT_SCENARIO
 from igtbench.sim.simulator import Trajectory
 from igtbench.teleop.record import drive_folders, write_live_run
 from igtbench.teleop.session import Session

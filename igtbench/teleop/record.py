@@ -14,8 +14,8 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from igtbench.config import ConfigError
 from igtbench.io import keep_configs, manifest, write_atomic, write_json
-from igtbench.model.config import ConfigError
 from igtbench.report.runs import write_run
 from igtbench.sim.simulator import Trajectory
 

@@ -40,6 +40,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from igtbench.config import ConfigError, config_digest
 from igtbench.control.controllers import ControllerParams
 from igtbench.control.points import PointModel
 from igtbench.control.registry import BUILT_IN, entry, make_controller
@@ -56,13 +57,8 @@ from igtbench.experiments.study import (
 )
 from igtbench.folder import RunFolder, Stage, controller_run_name
 from igtbench.io import write_atomic, write_json
-from igtbench.model.config import (
-    DEFAULT_ROBOT,
-    DEFAULT_SCENARIO,
-    ConfigError,
-    config_digest,
-)
 from igtbench.model.robot import Robot
+from igtbench.model.specs import DEFAULT_ROBOT, DEFAULT_SCENARIO
 from igtbench.model.world import World, build_world
 from igtbench.sim.operators import (
     OperatorTrial,
