@@ -16,6 +16,9 @@ from igtbench.experiments.paper import BENCH_SCENES, bench_scene
 from igtbench.model.world import load_world
 from igtbench.sim.movements import generate_movements
 from igtbench.sim.simulator import simulate
+from igtbench.threads import one_blas_thread
+
+one_blas_thread()  # as the CLI and its workers run
 
 PARTS = ("distances", "Alg. 1-3", "QP build", "QP solve")
 

@@ -39,6 +39,9 @@ from igtbench.model.specs import TABLE_ROBOT, TABLE_SCENARIO
 from igtbench.model.world import World, load_world
 from igtbench.sim.movements import generate_movements
 from igtbench.sim.simulator import simulate
+from igtbench.threads import one_blas_thread
+
+one_blas_thread()  # as the CLI and its workers run
 
 SCENES = {"table-only": (TABLE_ROBOT, TABLE_SCENARIO), "clinical": (None, None)}
 BEFORE, AFTER = "ball", "box"  # the pruning before and after

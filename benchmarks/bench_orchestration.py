@@ -74,6 +74,9 @@ from igtbench.control.registry import load_params, make_controller
 from igtbench.model.world import load_world
 from igtbench.sim.movements import MovementSettings, generate_movements
 from igtbench.sim.simulator import simulate
+from igtbench.threads import one_blas_thread
+
+one_blas_thread()  # as the CLI and its workers run
 world = load_world(ROBOT, SCENARIO)
 moves = generate_movements(2, 11, MovementSettings(**MOVEMENTS)).movements
 out = {}

@@ -23,6 +23,9 @@ from igtbench.io import write_atomic
 from igtbench.model.world import load_world
 from igtbench.sim.movements import generate_movements
 from igtbench.sim.simulator import simulate
+from igtbench.threads import one_blas_thread
+
+one_blas_thread()  # as the CLI and its workers run
 
 ROBOTS = {"C-arm": EXPERIMENTS_DIR / "factorial.yaml", "Panda": EXPERIMENTS_DIR / "factorial_panda.yaml"}
 PARTS = ("distances", "Alg. 1-3", "QP build", "QP solve")

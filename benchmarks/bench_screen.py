@@ -24,6 +24,9 @@ from igtbench.model.world import load_world
 from igtbench.report.bench import _truncate
 from igtbench.report.bench_screen import AFTER, BEFORE, screen_bench, screen_tables
 from igtbench.sim.movements import generate_movements
+from igtbench.threads import one_blas_thread
+
+one_blas_thread()  # as the CLI and its workers run
 
 
 def scenes(count: int, seed: int) -> dict[str, tuple[Any, list, dict[str, Any]]]:

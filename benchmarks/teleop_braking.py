@@ -39,6 +39,9 @@ from igtbench.teleop.app import live_params, speed_bound_rad_s
 from igtbench.teleop.brake import brake_plan, stop_within_limits_exists, time_to_rest
 from igtbench.teleop.console import SolverConsole
 from igtbench.teleop.session import Session
+from igtbench.threads import one_blas_thread
+
+one_blas_thread()  # as the CLI and its workers run
 
 REPO = Path(__file__).resolve().parents[1]
 REST_S = 2.0

@@ -29,6 +29,10 @@ from helpers import signal_until_it_ends  # noqa: E402
 from igtbench_browser import chromium_driver  # noqa: E402
 from teleop_helpers import start_teleop  # noqa: E402
 
+from igtbench.threads import one_blas_thread  # noqa: E402
+
+one_blas_thread()  # as the CLI and its workers run
+
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])

@@ -43,6 +43,9 @@ FLOOD_CLIENTS, FLOOD_S = 8, 3.0  # client threads (in a process of their own) op
 FLOOD = """
 import sys, threading, time
 from websockets.sync.client import connect
+from igtbench.threads import one_blas_thread
+
+one_blas_thread()  # as the CLI and its workers run
 url, seconds, n = sys.argv[1], float(sys.argv[2]), int(sys.argv[3])
 stop, opened = time.monotonic() + seconds, [0]
 def run():

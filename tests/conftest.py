@@ -19,6 +19,9 @@ from igtbench.model.robot import Robot
 from igtbench.model.scenario import Scenario
 from igtbench.model.specs import TABLE_ROBOT, TABLE_SCENARIO, ScenarioSpec
 from igtbench.model.world import World, build_world, load_world
+from igtbench.threads import one_blas_thread
+
+one_blas_thread()  # as the CLI and its workers run (igtbench.threads)
 
 # The test files of many seconds, slowest first (measured with --durations on two workers). They
 # are collected first: pytest-xdist's --dist loadfile hands out whole files in collection order,

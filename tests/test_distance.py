@@ -605,7 +605,7 @@ def test_hull_distances_equal_pairwise_queries_at_start(world):
         np.testing.assert_allclose(hd.obstacle_point[h], pairs[best].point_b, atol=1e-12)
         np.testing.assert_allclose(hd.normal[h], pairs[best].normal, atol=1e-12)
     assert dm.min_distance(q) == hd.min_distance_m
-    per_link = dm.link_min_distances(q)
+    per_link = dm.link_distances(q)[0].distance_m
     for li in range(len(robot.link_names)):
         assert per_link[li] == hd.distance_m[robot.hull_links == li].min()
         assert robot.hull_links[hd.link_argmin(robot.hull_links, len(robot.link_names))[li]] == li

@@ -12,6 +12,7 @@ PACKAGE = Path(igtbench.__file__).parent
 # Bottom to top. Top-level modules other than the CLI (defaults, limits, config, io, _exports) are shared by all.
 LAYERS = ["model", "control", "sim", "report", "experiments", "teleop", "cli"]
 SHARED = {"igtbench", "igtbench.defaults", "igtbench.limits", "igtbench.config", "igtbench.io", "igtbench.folder",
+          "igtbench.threads",
           "igtbench._exports"}
 
 

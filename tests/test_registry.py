@@ -21,8 +21,8 @@ import pytest
 from igtbench.config import ConfigError
 from igtbench.control import registry
 from igtbench.control.controllers import Controller, StepTimings, shift_plan
-from igtbench.control.params import POINT_SELECTIONS
-from igtbench.control.points import PointModel, make_point_selection
+from igtbench.control.params import HULL_CURRENT, LINK_CURRENT_FUTURE, POINT_SELECTIONS, PointSelection
+from igtbench.control.points import PointModel, PointSelector
 from igtbench.control.registry import ControllerEntry, entry, load_params, make_controller
 from igtbench.experiments.prediction import replayed_predictions
 from igtbench.experiments.stats import table_iii
@@ -42,7 +42,7 @@ def test_built_in_entries_carry_the_paper_table_ii():
     assert dict(entry("baseline").defaults) == {"N": 16, "S": 1.1e5, "eps_ub": 0.12}
     assert dict(entry("predictive").defaults) == {"N": 16, "S": 1.8e5, "eps_ub": 5.2e-3}
     assert (entry("baseline").label, entry("predictive").label) == ("Base", "New")
-    assert entry("baseline").points == "hull_current" and entry("predictive").points == "link_current_future"
+    assert entry("baseline").points == HULL_CURRENT and entry("predictive").points == LINK_CURRENT_FUTURE
 
 
 def test_unknown_controller_is_one_line():
@@ -53,16 +53,16 @@ def test_unknown_controller_is_one_line():
 
 
 @pytest.mark.parametrize("name", POINT_SELECTIONS)
-def test_point_selection_against_the_distance_model(table_world: World, name: str):
+def test_point_selection_against_the_distance_model(table_world: World, name: PointSelection):
     """Current points are the per-hull (or per-link) closest points; with a standing plan the
     future points lie where the current ones are (x_{n_i|k} = x(k)), with the same distances."""
     params = load_params(None, "predictive")
-    sel = make_point_selection(name, table_world, params)
+    sel = PointSelector(table_world, params, name)
     robot, dist = table_world.robot, table_world.distances
-    per_hull = name.startswith("hull")
+    per_hull = name.per == "hull"
     ref = dist.hull_distances(Q) if per_hull else dist.link_distances(Q)[0]
     n = len(robot.hulls) if per_hull else len(robot.link_names)
-    future = name.endswith("future")
+    future = name.future
     assert sel.n_current_points == n
     assert len(sel.point_links) == n * (1 + len(params.resolved_future_steps()) * future)
     np.testing.assert_array_equal(sel.point_links[:n], robot.hull_links if per_hull else np.arange(n))
@@ -78,8 +78,8 @@ def test_point_selection_against_the_distance_model(table_world: World, name: st
 
 def test_link_points_are_the_nearest_hull_of_each_link(table_world: World):
     params = load_params(None, "baseline")
-    hull = make_point_selection("hull_current", table_world, params).select(Q, np.zeros((16, 3)), StepTimings())
-    link = make_point_selection("link_current", table_world, params).select(Q, np.zeros((16, 3)), StepTimings())
+    hull = PointSelector(table_world, params, "hull_current").select(Q, np.zeros((16, 3)), StepTimings())
+    link = PointSelector(table_world, params, "link_current").select(Q, np.zeros((16, 3)), StepTimings())
     links = table_world.robot.hull_links
     for li in range(len(table_world.robot.link_names)):
         assert link.distances_m[li] == pytest.approx(hull.distances_m[links == li].min(), abs=1e-12)
@@ -87,7 +87,7 @@ def test_link_points_are_the_nearest_hull_of_each_link(table_world: World):
 
 def test_params_points_override_the_controller_default(table_world: World):
     ctrl = make_controller("baseline", table_world, load_params(None, "baseline", points="hull_current_future"))
-    assert ctrl.points.name == "hull_current_future" and ctrl.future_steps == [8]
+    assert ctrl.point_selection == PointSelection("hull", future=True) and ctrl.future_steps == [8]
     assert isinstance(ctrl, Controller)
 
 
@@ -107,7 +107,7 @@ def test_batched_selection_along_a_run_equals_step_by_step(table_world: World, t
     """Fig. 5's replay selects a whole run's points with batched queries (select_along): the same
     points, distances and normals as selecting step by step, Alg. 3's state carried alike."""
     traj = simulate(table_world, table_controllers["predictive"], generate_movements(1, 5).movements[0])
-    sel = make_point_selection(selection, table_world, table_controllers["predictive"].params)
+    sel = PointSelector(table_world, table_controllers["predictive"].params, selection)
     K = traj.steps
     shifted = np.array([shift_plan(traj.plans[k - 1]) if k else np.zeros_like(traj.plans[0]) for k in range(K)])
     batched = sel.select_along(traj.q[:K], shifted)

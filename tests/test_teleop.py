@@ -4,8 +4,6 @@ recording, and the server over a websocket."""
 from __future__ import annotations
 
 import json
-import subprocess
-import sys
 import threading
 import time
 from pathlib import Path
@@ -281,22 +279,6 @@ def test_a_page_of_another_site_is_refused(clinical_world, predictive) -> None:
                 pass
     finally:
         running.stop()
-
-
-def test_solver_output_is_silenced_in_every_thread_while_print_still_works() -> None:
-    # The live server's fix for a stall: qpOASES writes to file descriptor 1 from the loop and
-    # from saving threads; nobody reads those lines, and a full pipe blocked the server.
-    script = (
-        "import os, threading\n"
-        "from igtbench.control.qp import solver_output_silenced\n"
-        "with solver_output_silenced():\n"
-        "    os.write(1, b'C-level main\\n')\n"
-        "    t = threading.Thread(target=lambda: os.write(1, b'C-level thread\\n')); t.start(); t.join()\n"
-        "    print('python print', flush=True)\n"
-        "os.write(1, b'after\\n')\n"
-    )
-    out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=60).stdout
-    assert out.splitlines() == ["python print", "after"]
 
 
 @pytest.mark.slow  # two studies with their controllers built and saved: about 10 s

@@ -7,11 +7,15 @@ from __future__ import annotations
 import logging
 import sys
 
-import typer
+from igtbench.threads import one_blas_thread
 
-from igtbench.cli import single, stages, teleop  # noqa: F401  (registers the commands)
-from igtbench.cli.common import app
-from igtbench.config import ConfigError
+one_blas_thread()  # before the commands' imports load numpy's BLAS (igtbench.threads says why)
+
+import typer  # noqa: E402
+
+from igtbench.cli import single, stages, teleop  # noqa: E402, F401  (registers the commands)
+from igtbench.cli.common import app  # noqa: E402
+from igtbench.config import ConfigError  # noqa: E402
 
 INTERRUPTED = "interrupted: finished runs are saved; rerun the same command to resume"
 

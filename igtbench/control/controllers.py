@@ -11,13 +11,13 @@ from __future__ import annotations
 import logging
 import time
 from dataclasses import dataclass, field
-from typing import Any, Protocol, runtime_checkable
+from typing import Any, ClassVar, Protocol, runtime_checkable
 
 import numpy as np
 
 from igtbench.control.mpc import MPCCore
-from igtbench.control.params import ControllerParams, StepTimings
-from igtbench.control.points import make_point_selection
+from igtbench.control.params import HULL_CURRENT, LINK_CURRENT_FUTURE, ControllerParams, PointSelection, StepTimings
+from igtbench.control.points import PointSelector
 from igtbench.control.problem import PointSet
 from igtbench.control.self_pairs import PairSelection
 from igtbench.model.world import World
@@ -96,12 +96,12 @@ class MPCController:
     (:mod:`igtbench.control.points`): the same core, warm start and failure handling for every
     strategy. Satisfies :class:`Controller`."""
 
-    def __init__(self, world: World, params: ControllerParams, points: str, name: str = "mpc") -> None:
+    def __init__(self, world: World, params: ControllerParams, points: PointSelection | str, name: str = "mpc") -> None:
         """``points``: the point selection (``params.points`` overrides it)."""
         self.world = world
         self.name = name
         self.params = params
-        self.points = make_point_selection(params.points or points, world, params)
+        self.points = PointSelector(world, params, params.points or points)
         self.point_links = self.points.point_links
         self.n_current_points = self.points.n_current_points
         # Self pairs the MPC constrains (the robot file's self_collision.constrain); the static
@@ -116,6 +116,11 @@ class MPCController:
     @property
     def ts_s(self) -> float:
         return self.params.ts_s
+
+    @property
+    def point_selection(self) -> PointSelection:
+        """The selection this controller runs (what its run records and Fig. 5 replays)."""
+        return self.points.selection
 
     @property
     def future_steps(self) -> list[int]:
@@ -220,8 +225,10 @@ class BaselineController(MPCController):
     """The paper's baseline: one current closest point per convex hull, fixed on its link over
     the horizon."""
 
+    default_points: ClassVar[PointSelection] = HULL_CURRENT
+
     def __init__(self, world: World, params: ControllerParams) -> None:
-        super().__init__(world, params, "hull_current", "baseline")
+        super().__init__(world, params, self.default_points, "baseline")
 
 
 class PredictiveController(MPCController):
@@ -234,5 +241,7 @@ class PredictiveController(MPCController):
     the linearisation at x(k) predicts contacts that are not there.
     """
 
+    default_points: ClassVar[PointSelection] = LINK_CURRENT_FUTURE
+
     def __init__(self, world: World, params: ControllerParams) -> None:
-        super().__init__(world, params, "link_current_future", "predictive")
+        super().__init__(world, params, self.default_points, "predictive")

@@ -1,4 +1,4 @@
-"""The parameters of an MPC controller and its point selection, and a step's timings.
+"""The parameters of an MPC controller, its point selection (:class:`PointSelection`), and a step's timings.
 
 Apart from :mod:`igtbench.control.controllers`, so that the point-selection strategies
 (:mod:`igtbench.control.points`) and the controllers can both use them without an import cycle.
@@ -7,24 +7,68 @@ Apart from :mod:`igtbench.control.controllers`, so that the point-selection stra
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Literal
+from typing import Annotated, Any, Literal
 
-from pydantic import AliasChoices, Field, field_validator, model_validator
+from pydantic import AliasChoices, Field, PlainSerializer, PlainValidator, WithJsonSchema, field_validator, model_validator
 
 from igtbench.control.problem import MPCParams
 from igtbench.defaults import POINT_SMOOTHING_M
 from igtbench.limits import MAX_D_MIN_M
 
-PointSelectionName = Literal["hull_current", "link_current", "link_current_future", "hull_current_future"]
-POINT_SELECTIONS: tuple[PointSelectionName, ...] = (
-    "hull_current", "link_current", "link_current_future", "hull_current_future")
+
+@dataclass(frozen=True)
+class PointSelection:
+    """Which closest points an MPC's distance rows hold: one per convex **hull** or per **link**,
+    at x(k) only or also at the predicted steps n_i (``future``). Named ``{per}_current`` or
+    ``{per}_current_future`` in files, records and tables; this value is the only place the
+    names are made and read."""
+
+    per: Literal["hull", "link"]
+    future: bool
+
+    @property
+    def name(self) -> str:
+        return f"{self.per}_current{'_future' if self.future else ''}"
+
+    def __str__(self) -> str:
+        return self.name
+
+    @classmethod
+    def parse(cls, value: PointSelection | str) -> PointSelection:
+        """The selection ``value`` names (or is); an unknown name is a ValueError listing the known."""
+        if isinstance(value, PointSelection):
+            return value
+        for selection in POINT_SELECTIONS:
+            if selection.name == value:
+                return selection
+        raise ValueError(f"unknown point selection {value!r} (choose {', '.join(POINT_SELECTION_NAMES)})")
+
+
+HULL_CURRENT = PointSelection("hull", future=False)  # the paper's baseline
+LINK_CURRENT_FUTURE = PointSelection("link", future=True)  # the paper's new controller
+# Every selection, in the ablation's order: the paper's two, then one axis each.
+POINT_SELECTIONS = (HULL_CURRENT, PointSelection("link", future=False), LINK_CURRENT_FUTURE,
+                    PointSelection("hull", future=True))
+POINT_SELECTION_NAMES = tuple(s.name for s in POINT_SELECTIONS)
+
+
+def _parse_points(value: Any) -> PointSelection:
+    if not isinstance(value, (str, PointSelection)):
+        raise ValueError(f"expected a point selection name ({', '.join(POINT_SELECTION_NAMES)})")
+    return PointSelection.parse(value)
+
+
+# A selection in a config file or spec: its name on disk, the value in memory.
+PointSelectionField = Annotated[PointSelection, PlainValidator(_parse_points),
+                                PlainSerializer(lambda s: s.name, return_type=str),
+                                WithJsonSchema({"enum": list(POINT_SELECTION_NAMES)})]
 
 
 class ControllerParams(MPCParams):
     """MPC parameters plus the point selection's settings (the future-point ones are ignored by
     strategies without future points)."""
 
-    points: PointSelectionName | None = Field(
+    points: PointSelectionField | None = Field(
         None, description="point selection; default the controller's own (baseline: hull_current, "
                           "predictive: link_current_future)")
 

@@ -20,11 +20,10 @@ from __future__ import annotations
 import logging
 import time
 from dataclasses import dataclass
-from typing import Literal
 
 import numpy as np
 
-from igtbench.control.params import POINT_SELECTIONS, ControllerParams, PointSelectionName, StepTimings
+from igtbench.control.params import ControllerParams, PointSelection, StepTimings
 from igtbench.control.problem import MPCProblem, PointPrediction, PointSet
 from igtbench.control.shrink import ShrinkError, shrink_closest_point, smooth_future_points
 from igtbench.model.distance import HullDistances
@@ -35,22 +34,23 @@ log = logging.getLogger(__name__)
 REPLAY_BATCH_CONFIGS = 128  # configurations per batched query of select_along (each answer is as alone)
 
 
-
-class PointSelection:
-    """Closest points per hull or per link, at x(k) and optionally at predicted steps n_i.
+class PointSelector:
+    """Finds the closest points of a :class:`PointSelection` (per hull or per link, at x(k) and
+    optionally at predicted steps n_i) step by step.
 
     ``point_links`` gives the link of every tracked point: the first ``n_current_points`` are
     current closest points, the rest future ones (n_i-major). ``select`` keeps Alg. 3's state from
     step to step; ``reset`` forgets it.
     """
 
-    def __init__(self, world: World, params: ControllerParams, per: Literal["hull", "link"], future: bool) -> None:
-        self.world, self.params, self.per = world, params, per
-        self.name: PointSelectionName = f"{per}_current{'_future' if future else ''}"  # type: ignore[assignment]
-        self.future_steps = params.resolved_future_steps() if future else []
+    def __init__(self, world: World, params: ControllerParams, selection: PointSelection | str) -> None:
+        self.world, self.params = world, params
+        self.selection = PointSelection.parse(selection)
+        self.per = self.selection.per
+        self.future_steps = params.resolved_future_steps() if self.selection.future else []
         robot = world.robot
         # The link of each body whose closest point is tracked.
-        self.body_links = robot.hull_links.copy() if per == "hull" else np.arange(len(robot.link_names))
+        self.body_links = robot.hull_links.copy() if self.per == "hull" else np.arange(len(robot.link_names))
         n = len(self.body_links)
         self.n_current_points = n
         self.point_links = np.concatenate([self.body_links] * (1 + len(self.future_steps)))
@@ -194,25 +194,17 @@ class PointSelection:
                         np.vstack([now.normal, n_lin]))
 
 
-def make_point_selection(name: str, world: World, params: ControllerParams) -> PointSelection:
-    """The strategy called ``name`` (one of :data:`POINT_SELECTIONS`)."""
-    if name not in POINT_SELECTIONS:
-        raise ValueError(f"unknown point selection '{name}' (choose {', '.join(POINT_SELECTIONS)})")
-    per, _, rest = name.partition("_")
-    return PointSelection(world, params, per, future=rest.endswith("future"))  # type: ignore[arg-type]
-
-
 @dataclass
 class PointModel:
     """A point selection with its linear distance model: what Fig. 5 scores, without an MPC."""
 
-    selection: PointSelection
+    selector: PointSelector
     prediction: PointPrediction
 
     @classmethod
-    def build(cls, name: str, world: World, params: ControllerParams) -> PointModel:
-        selection = make_point_selection(name, world, params)
-        return cls(selection, PointPrediction(MPCProblem(world.robot, selection.point_links, params)))
+    def build(cls, selection: PointSelection | str, world: World, params: ControllerParams) -> PointModel:
+        selector = PointSelector(world, params, selection)
+        return cls(selector, PointPrediction(MPCProblem(world.robot, selector.point_links, params)))
 
     @property
     def horizon(self) -> int:

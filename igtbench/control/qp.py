@@ -34,32 +34,6 @@ def quiet_stdout() -> Iterator[None]:
         os.close(devnull)
 
 
-@contextlib.contextmanager
-def solver_output_silenced() -> Iterator[None]:
-    """For a long-running process with threads (the live server): C-level writes to stdout vanish
-    for the whole block, in every thread, while Python's ``print`` and ``sys.stdout`` still reach
-    the real stdout through a duplicate of it. :func:`quiet_stdout` swaps file descriptor 1 around
-    each call, which is neither thread-safe nor needed then."""
-    sys.stdout.flush()
-    libc = ctypes.CDLL(None)
-    libc.fflush(None)
-    saved_fd = os.dup(1)
-    saved_stdout = sys.stdout
-    devnull = os.open(os.devnull, os.O_WRONLY)
-    sys.stdout = os.fdopen(os.dup(saved_fd), "w", buffering=1, encoding=saved_stdout.encoding or "utf-8")
-    os.dup2(devnull, 1)
-    try:
-        yield
-    finally:
-        libc.fflush(None)
-        sys.stdout.flush()
-        sys.stdout.close()
-        sys.stdout = saved_stdout
-        os.dup2(saved_fd, 1)
-        os.close(saved_fd)
-        os.close(devnull)
-
-
 def bind_buffers(f: ca.Function, inputs: dict[int, np.ndarray] | None = None
                  ) -> tuple[Any, Callable[[], None], list[np.ndarray], list[np.ndarray]]:
     """``f`` through CasADi's buffer interface, on numpy arrays bound once: write the inputs in

@@ -33,7 +33,7 @@ from igtbench.control.controllers import (
     ControllerParams,
     PredictiveController,
 )
-from igtbench.control.params import PointSelectionName
+from igtbench.control.params import PointSelection
 from igtbench.model.world import World
 
 ENTRY_POINT_GROUP = "igtbench.controllers"
@@ -48,8 +48,27 @@ class ControllerEntry:
     build: Callable[[World, Any], Controller]
     params_model: type[BaseModel] = ControllerParams
     defaults: Mapping[str, Any] = field(default_factory=dict)  # its default parameters
-    points: PointSelectionName | None = None  # an MPC's point selection (Fig. 5 replays it); None: no point model
+    # An MPC's point selection (Fig. 5 replays it; a plug-in may give its name); None: its build
+    # class's ``default_points``, or no point model.
+    points: PointSelection | None = None
     description: str = ""
+
+    def __post_init__(self) -> None:
+        own = getattr(self.build, "default_points", None)
+        given = self.points
+        try:
+            chosen = PointSelection.parse(given) if given is not None else own
+        except ValueError as exc:
+            raise ConfigError(f"controller '{self.name}': {exc}") from None
+        if own is not None and chosen != own:
+            raise ConfigError(f"controller '{self.name}': points '{chosen}' differ from its class's '{own}' "
+                              "(Fig. 5 would replay another point model than the one it runs)")
+        object.__setattr__(self, "points", chosen)
+
+    def point_selection(self, params: Any) -> PointSelection | None:
+        """The selection a run with ``params`` uses: the parameters' ``points``, else the entry's."""
+        chosen: PointSelection | None = getattr(params, "points", None) or self.points
+        return chosen
 
     @property
     def tunable(self) -> bool:
@@ -131,11 +150,10 @@ def register(entry: ControllerEntry, replace: bool = False) -> ControllerEntry:
 
 
 register(ControllerEntry(
-    "baseline", "Base", BaselineController, defaults={"N": 16, "S": 1.1e5, "eps_ub": 0.12}, points="hull_current",
+    "baseline", "Base", BaselineController, defaults={"N": 16, "S": 1.1e5, "eps_ub": 0.12},
     description="the paper's baseline: one current closest point per convex hull"))
 register(ControllerEntry(
     "predictive", "New", PredictiveController, defaults={"N": 16, "S": 1.8e5, "eps_ub": 5.2e-3},
-    points="link_current_future",
     description="the paper's new controller (Alg. 1-3): per link, the current and the predicted future closest point"))
 BUILT_IN = ("baseline", "predictive")  # the paper's two, in its order
 

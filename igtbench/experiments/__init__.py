@@ -1,15 +1,15 @@
 """The experiments: what a run scores, and the stages that run many.
 
 - ``metrics``: the six weighted metrics of Table I and the extra counts.
-- ``stats``: the one-tailed t-tests of Table III.
+- ``stats``: the one-tailed t-tests of Table III; ``factorial``: the paired factorial's tests.
 - ``prediction``: the distance-prediction error of Fig. 5.
 - ``task``: what one run is, for any worker (``RunTask``, ``run_task``).
 - ``parallel``: the long-lived pool of workers (``Runner``).
-- ``folder``: the run-folder protocol every stage shares (``Stage``, ``RunFolder``): spec
-  identity, keyed and checked checkpoints, kept configs, manifest, one writer per folder.
-- ``evaluation``, ``tuning``, ``study``, ``ablation``: the stages, each declaring its ``Stage``
-  and writing its folder through a ``RunFolder`` (``run_evaluation``, ``tune``, ``run_study``,
-  ``run_ablation``).
+- ``margins``: no run starts inside its own margin.
+- ``scene_sets``: the scenes and movement seeds each stage uses, kept apart.
+- ``evaluation``, ``family_evaluation``, ``tuning``, ``study``, ``ablation``: the stages, each
+  declaring its ``Stage`` and writing its folder through a :class:`igtbench.folder.RunFolder`.
+- ``report_inputs``, ``safety_report``: what a folder's report reads, and the safety tables.
 - ``paper``: the whole pipeline of the paper (``reproduce``).
 """
 

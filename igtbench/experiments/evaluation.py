@@ -91,7 +91,7 @@ def evaluation_tasks(spec: EvaluationSpec, skip: Callable[[str, int], bool] = la
     order = controller_order(set(spec.params))
     params = {c: entry(c).params_from(spec.params[c], f"evaluation spec: params of {c}") for c in order}
     sources = [source_from_json(m) for m in spec.movements]
-    scored = {c: p for c, p in params.items() if entry(c).points is not None}
+    scored = {c: p for c, p in params.items() if entry(c).point_selection(p) is not None}
     plant = spec.plant_config()
     return [RunTask(c, params[c], src, spec.robot, spec.scenario, spec.d_min_m,
                     point_models={o: p for o, p in scored.items() if o != c} if c in scored else None, plant=plant)

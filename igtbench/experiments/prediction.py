@@ -66,7 +66,7 @@ def replayed_predictions(model: PointModel, traj: Trajectory) -> np.ndarray:
     previous = np.concatenate([np.zeros((1, N, nu)), traj.plans[:K - 1]])
     shifted = np.stack([shift_plan(p) for p in previous])
     out = np.empty((K, N))
-    for k, points in enumerate(model.selection.select_along(traj.q[:K], shifted)):
+    for k, points in enumerate(model.selector.select_along(traj.q[:K], shifted)):
         predicted, _ = model.prediction(traj.q[k], traj.plans[k], points)
         out[k] = predicted.min(axis=1)
     return out
@@ -115,9 +115,10 @@ def run_error_sums(world: World, traj: Trajectory, models: dict[str, PointModel]
     true = true_plan_distances(world, traj)
     if traj.predicted_min_distance_m is None:
         raise ValueError(f"{own} has no distance model to score")
-    out = {own: error_sums(traj.predicted_min_distance_m - true, true, own_margin_m)}
+    out = {own: error_sums(traj.predicted_min_distance_m - true, true, own_margin_m) | {"selection": traj.point_selection}}
     for name, model in models.items():
-        out[name] = error_sums(replayed_predictions(model, traj) - true, true, model.prediction.problem.params.eps_ub)
+        out[name] = error_sums(replayed_predictions(model, traj) - true, true, model.prediction.problem.params.eps_ub) \
+            | {"selection": model.selector.selection.name}
     return out
 
 
@@ -126,7 +127,8 @@ _SUMS = (("sum", "sum_error_m", "sum_error_near_m"), ("sumsq", "sum_sq_error_m2"
          ("sumabs", "sum_abs_error_m", "sum_abs_error_near_m"), ("optimistic", "optimistic", "optimistic_near"))
 PE_COLUMNS = ["controller", "points", "movement", "i", "n", "sum_error_m", "sum_sq_error_m2", "sum_abs_error_m",
               "optimistic", "margin_m", "n_near", "sum_error_near_m", "sum_sq_error_near_m2", "sum_abs_error_near_m",
-              "optimistic_near"]
+              "optimistic_near", "selection"]
+TEXT_COLUMNS = ("controller", "points", "selection")  # points: the controller whose model; selection: which model it ran
 
 
 def prediction_error_frame(results: list[dict[str, Any]]) -> pd.DataFrame:
@@ -139,7 +141,8 @@ def prediction_error_frame(results: list[dict[str, Any]]) -> pd.DataFrame:
             for i in range(len(sums["sum"])):
                 row: dict[str, Any] = {"controller": r["controller"], "points": points, "movement": r["movement"],
                                        "i": i + 1, "n": sums["n"], "margin_m": sums.get("margin_m", np.nan),
-                                       "n_near": near["n"][i] if near else np.nan}
+                                       "n_near": near["n"][i] if near else np.nan,
+                                       "selection": sums.get("selection")}
                 for key, col, near_col in _SUMS:
                     row[col] = sums[key][i] if key in sums else np.nan
                     row[near_col] = near[key][i] if near else np.nan
@@ -155,8 +158,10 @@ def prediction_error_summary(pe: pd.DataFrame) -> pd.DataFrame:
     if "points" not in pe.columns:  # a folder written before the same-plans scoring
         pe = pe.assign(points=pe.controller)
     pe = pe.reindex(columns=PE_COLUMNS)  # a folder written before the absolute and near sums: NaN
-    sums = [c for c in PE_COLUMNS[4:] if c != "margin_m"]
-    g = pe.groupby(["controller", "points", "i"])[sums].sum(min_count=1).reset_index()
+    sums = [c for c in PE_COLUMNS[4:] if c not in ("margin_m", *TEXT_COLUMNS)]
+    keys = ["controller", "points", "i"]
+    g = pe.groupby(keys)[sums].sum(min_count=1).reset_index()
+    g = g.merge(pe.groupby(keys)["selection"].first().reset_index(), on=keys)
     g["mean_error_m"] = g.sum_error_m / g.n
     var = (g.sum_sq_error_m2 - g.n * g.mean_error_m ** 2) / np.maximum(g.n - 1, 1)
     g["sd_error_m"] = np.sqrt(np.maximum(var, 0.0))
@@ -168,8 +173,8 @@ def prediction_error_summary(pe: pd.DataFrame) -> pd.DataFrame:
     g["mae_near_m"] = g.sum_abs_error_near_m / near
     g["rmse_near_m"] = np.sqrt(g.sum_sq_error_near_m2 / near)
     g["optimistic_rate_near"] = g.optimistic_near / near
-    return g[["controller", "points", "i", "n", "mean_error_m", "sd_error_m", "mae_m", "rmse_m", "optimistic_rate",
-              "n_near", "mean_error_near_m", "mae_near_m", "rmse_near_m", "optimistic_rate_near"]]
+    return g[["controller", "points", "selection", "i", "n", "mean_error_m", "sd_error_m", "mae_m", "rmse_m",
+              "optimistic_rate", "n_near", "mean_error_near_m", "mae_near_m", "rmse_near_m", "optimistic_rate_near"]]
 
 
 def _cm(v: float, signed: bool = False) -> str:
@@ -191,9 +196,10 @@ def prediction_error_markdown(summary: pd.DataFrame) -> str:
     for (plans, points), s in summary.groupby(["controller", "points"], sort=False):
         n = int(s.i.max())
         own = " (own)" if plans == points else ""
+        model = f"{points}: {s.selection.iloc[0]}" if isinstance(s.selection.iloc[0], str) else points
         for i in (n // 2, n):
             r = s[s.i == i].iloc[0]
-            table.add(plans, f"{points}{own}", i, f"{_cm(r.mean_error_m, True)} ({_cm(r.sd_error_m)})", _cm(r.mae_m),
+            table.add(plans, f"{model}{own}", i, f"{_cm(r.mean_error_m, True)} ({_cm(r.sd_error_m)})", _cm(r.mae_m),
                       _cm(r.rmse_m), _pct(r.optimistic_rate), "" if np.isnan(r.n_near) else int(r.n_near),
                       _cm(r.mean_error_near_m, True), _cm(r.mae_near_m), _pct(r.optimistic_rate_near))
     return table.markdown()
@@ -217,9 +223,10 @@ def prediction_error_figure(summary: pd.DataFrame, path, ts_s: float = SAMPLE_TI
             if s.empty:
                 continue
             colour = _colour(points, order)
-            ax.plot(s.i, s.mean_error_m, color=colour, label=f"{points} points, mean")
+            model = f"{points} ({s.selection.iloc[0]})" if isinstance(s.selection.iloc[0], str) else points
+            ax.plot(s.i, s.mean_error_m, color=colour, label=f"{model} points, mean")
             ax.fill_between(s.i, s.mean_error_m - s.sd_error_m, s.mean_error_m + s.sd_error_m, color=colour,
-                            alpha=0.2, label=f"{points} points, sd")
+                            alpha=0.2, label=f"{model} points, sd")
         ax.axhline(0.0, color="k", lw=0.5)
         ax.set_xlabel(f"prediction step i (x {ts_s} s)")
         ax.set_title(title, fontsize=10)

@@ -11,7 +11,7 @@ import numpy as np
 import pandas as pd
 
 from igtbench.config import ConfigError
-from igtbench.experiments.prediction import PE_COLUMNS
+from igtbench.experiments.prediction import PE_COLUMNS, TEXT_COLUMNS
 from igtbench.experiments.stats import REFERENCE
 
 # The columns Fig. 5 cannot do without (older folders lack the absolute and near sums: NaN there).
@@ -41,7 +41,7 @@ def check_prediction_error(pe: pd.DataFrame, path: Path) -> pd.DataFrame:
     missing = [c for c in PE_REQUIRED if c not in pe.columns]
     if missing:
         raise ConfigError(f"{path}: missing columns {', '.join(missing)}")
-    for col in [c for c in PE_COLUMNS if c in pe.columns and c not in ("controller", "points")]:
+    for col in [c for c in PE_COLUMNS if c in pe.columns and c not in TEXT_COLUMNS]:
         values = pd.to_numeric(pe[col], errors="coerce")
         bad = ~np.isfinite(values.astype(float)) if col in PE_REQUIRED else np.isinf(values.astype(float))
         bad |= values.isna() & pe[col].notna()  # text that is no number

@@ -113,7 +113,7 @@ def _point_model(name: str, params: Any, horizon: int, task: RunTask, world: Any
     from igtbench.control.registry import entry
     from igtbench.experiments.prediction import point_model_params
 
-    points = params.points or entry(name).points
+    points = entry(name).point_selection(params)
     if points is None:
         raise ValueError(f"controller '{name}' has no point model to replay")
     p = point_model_params(params, horizon)
@@ -159,11 +159,13 @@ def _run_name(task: RunTask) -> str:
 
 
 def run_task(task: RunTask) -> RunRecord:
-    """Simulate one task; return its :class:`RunRecord`."""
+    """Simulate one task (in a process whose BLAS has one thread); return its :class:`RunRecord`."""
     from igtbench.control.qp import quiet_stdout
     from igtbench.experiments.metrics import trajectory_metrics
     from igtbench.sim.simulator import simulate
+    from igtbench.threads import one_blas_thread
 
+    one_blas_thread()
     load_plugins(task.plugins)
     world = _world(task.robot, task.scenario)
     with failures_named(task.controller, _run_name(task)):

@@ -480,10 +480,6 @@ class DistanceModel:
         centre = self._centres(np.array([hull]))[0]
         return PairDistance(float(d), pa, pb, normal_between(pa, pb, d, centre - self._obstacle_centres[which]))
 
-    def link_min_distances(self, q: np.ndarray) -> np.ndarray:
-        """Minimum signed distance of each link (shape (n_links,))."""
-        return self.link_distances(q)[0].distance_m
-
     def _points_nearest(self, pts: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Per point: signed distance to the nearest obstacle, the obstacle's witness point, which obstacle."""
         finite(pts, "point")

@@ -81,6 +81,7 @@ def write_run(traj: Trajectory, out_dir: Path, params: Any, extra: dict[str, Any
         np.savez_compressed(
             tmp, q=traj.q, u=traj.u, plans=traj.plans, points_world=traj.points_world,
             point_distances_m=traj.point_distances_m, n_current_points=traj.n_current_points,
+            point_selection=np.array(traj.point_selection or ""),
             predicted_min_distance_m=traj.predicted_min_distance_m if traj.predicted_min_distance_m is not None
             else np.full((traj.steps, 0), np.nan),
         )

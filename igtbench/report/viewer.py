@@ -55,12 +55,6 @@ def _world_of(run_dir: Path, robot: str | None, scenario: str | None) -> World:
     return load_world(kept_robot or robot, kept_scenario or scenario)
 
 
-def _n_current(world: World, controller: str, n_points: int) -> int:
-    """A folder written before runs recorded their count of current points: the built-in
-    controllers' (the predictive controller's current points are one per link)."""
-    return len(world.robot.link_names) if controller == "predictive" else n_points
-
-
 def _json_object(path: Path, needs: tuple[str, ...]) -> dict:
     """A run's JSON file as an object holding ``needs``; a damaged one is one line naming it."""
     try:
@@ -108,7 +102,9 @@ def _from_simulate_dir(run_dir: Path) -> Replay:
     world = _world_of(run_dir, *(None if manifest.get(k) in (None, "default") else manifest[k] for k in ("robot", "scenario")))
     q, points = _trajectory_arrays(run_dir / "trajectory.npz", world.robot.n_joints)
     with np.load(run_dir / "trajectory.npz") as npz:
+        # A run that did not record which of its points are current (an older folder): all drawn as current.
         recorded = int(npz["n_current_points"]) if "n_current_points" in npz.files else None
+        selection = str(npz["point_selection"]) if "point_selection" in npz.files else ""
     ts = manifest["params"].get("ts_s", SAMPLE_TIME_S)
     if not isinstance(ts, (int, float)) or not 0.0 < ts < 10.0:
         raise ConfigError(f"{path}: damaged (params.ts_s is {ts!r})")
@@ -116,8 +112,9 @@ def _from_simulate_dir(run_dir: Path) -> Replay:
     t = np.arange(len(q)) * ts
     dist = np.array([world.distances.min_distance(qk) for qk in q])
     ctrl = manifest["controller"]
-    n_current = recorded if recorded is not None else _n_current(world, ctrl, points.shape[1])
-    return Replay(world, ctrl, _run_title(run_dir, manifest), t, q, points, n_current, dist)
+    n_current = recorded if recorded is not None else points.shape[1]
+    title = _run_title(run_dir, manifest) + (f" ({selection} points)" if selection else "")
+    return Replay(world, ctrl, title, t, q, points, n_current, dist)
 
 
 def _run_title(run_dir: Path, manifest: dict) -> str:
@@ -157,8 +154,9 @@ def _from_evaluation_dir(run_dir: Path, movement: int | None, controller: str) -
         raise ConfigError(f"{path}: damaged (movement {index}: {type(exc).__name__}: {exc})") from None
     traj = simulate(world, ctrl, source)
     what = "trial" if records[index].get("kind") == "operator" else "movement"
-    return Replay(world, controller, f"{controller}, {what} {index}", traj.t_s, traj.q[:-1], traj.points_world,
-                  ctrl.n_current_points, traj.distance_m[:-1])
+    points = f" ({traj.point_selection} points)" if traj.point_selection else ""
+    return Replay(world, controller, f"{controller}, {what} {index}{points}", traj.t_s, traj.q[:-1], traj.points_world,
+                  traj.n_current_points, traj.distance_m[:-1])
 
 
 def load_replay(run_dir: Path, movement: int | None = None, controller: str = "predictive") -> Replay:

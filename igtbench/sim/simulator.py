@@ -49,6 +49,7 @@ class Trajectory:
     self_interval_min_m: np.ndarray | None = None  # (K,) its minimum over [t_k, t_k+1]
     task_kind: str = "angular_velocity"  # what xd and xe_dot are (igtbench.model.specs.TaskSpec)
     qp_recovered: np.ndarray | None = None  # (K,) bool: failed, and the recovery QP gave the plan
+    point_selection: str | None = None  # the point selection the controller ran (None: no point model)
 
     @property
     def steps(self) -> int:
@@ -253,6 +254,7 @@ class Recorder:
             self_distance_m=None if self.d_self is None else np.array(self.d_self),
             self_interval_min_m=None if self.d_self is None else np.array(self.d_self_interval),
             task_kind=self.world.robot.task.kind,
+            point_selection=_selection_name(controller),
             qp_recovered=np.array(rec["rec"], dtype=bool),
         )
 
@@ -299,3 +301,9 @@ def simulate(world: World, controller: Controller, movement: InputSource, subste
                 sample.self_distance_next_m = float(d_self[i][-1])
             recorder.add(t, q, xd, sample)
     return recorder.trajectory(movement.index)
+
+
+def _selection_name(controller: Any) -> str | None:
+    """The name of the point selection a controller runs (an MPC's ``point_selection``), if any."""
+    selection = getattr(controller, "point_selection", None)
+    return None if selection is None else str(selection)

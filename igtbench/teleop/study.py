@@ -330,8 +330,10 @@ class HumanStudy:
             key = f"{other}|{n}"
             if key not in self._point_models:
                 params = point_model_params(ControllerParams.model_validate(self.params[other]), n)
-                self._point_models[key] = PointModel.build(params.points or str(entry(other).points),
-                                                           self._replay_world, params)
+                selection = entry(other).point_selection(params)
+                if selection is None:
+                    continue
+                self._point_models[key] = PointModel.build(selection, self._replay_world, params)
             models[other] = self._point_models[key]
         return models
 
