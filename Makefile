@@ -6,7 +6,7 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
 PHONY_ROBOTS := panda-robot
-.PHONY: $(PHONY_ROBOTS) venv test test-fast lint browser golden bench teleop-latency evaluate factorial reproduce-paper clean
+.PHONY: $(PHONY_ROBOTS) venv test test-fast lint docs browser golden bench teleop-latency evaluate factorial reproduce-paper clean
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -31,6 +31,19 @@ test-fast: $(STAMP)
 lint: $(STAMP)
 	$(BIN)/ruff check igtbench tests benchmarks examples
 	$(BIN)/mypy
+
+# The HTML documentation -> build/docs/html/index.html: the pages of docs/ and the API reference
+# generated from the docstrings (Sphinx, MyST and autodoc: the optional extra "docs"; docs/conf.py
+# lists the modules). Any warning fails the build: a broken link or anchor between the pages, a
+# docstring that is not valid reST, a listed module or object that moved.
+DOCS_STAMP := $(VENV)/.docs-installed
+$(DOCS_STAMP): $(STAMP)
+	$(BIN)/python -m pip install --quiet -e ".[docs]"
+	touch $(DOCS_STAMP)
+
+docs: $(DOCS_STAMP)
+	$(BIN)/python -m sphinx -W --keep-going -q -b html docs build/docs/html
+	@echo "wrote build/docs/html/index.html"
 
 # Debian's Chromium and ChromeDriver for the browser tests of igtbench teleop (as root; without
 # them those tests skip, unless IGTBENCH_REQUIRE_BROWSER=1, which CI sets).
@@ -134,4 +147,4 @@ safety: $(STAMP)
 	$(BIN)/python -m igtbench.experiments.safety_report $(SAFETY_DIR)
 
 clean:
-	rm -rf $(VENV) build *.egg-info
+	rm -rf $(VENV) build *.egg-info docs/api
