@@ -68,6 +68,9 @@ API_MODULES: dict[str, tuple[str, tuple[str, ...]]] = {
 }
 
 
+_TYPE_ALIASES = {"PointSelectionName"}  # typing aliases, callable but data
+
+
 def _check_api_modules() -> None:
     missing = []
     for module, (_, objects) in API_MODULES.items():
@@ -95,10 +98,18 @@ def _write_api_pages() -> None:
         ".. toctree::", "   :maxdepth: 1", "",
         *[f"   {module}" for module in API_MODULES], "",
         *[f"- :mod:`{module}`: {summary}" for module, (summary, _) in API_MODULES.items()], ""])}
-    for module, (summary, _) in API_MODULES.items():
+    for module, (summary, objects) in API_MODULES.items():
         title = f"``{module}``"
-        pages[module] = "\n".join([title, "=" * len(title), "", f"{summary[0].upper()}{summary[1:]}.", "",
-                                   f".. automodule:: {module}", ""])
+        mod = importlib.import_module(module)
+        # Module-level data (a registry dict, a Literal) has no docstring that autodoc would find:
+        # shown by name, without its value.
+        data = [n for n in objects if not callable(getattr(mod, n)) or n in _TYPE_ALIASES]
+        lines = [title, "=" * len(title), "", f"{summary[0].upper()}{summary[1:]}.", "", f".. automodule:: {module}"]
+        if data:
+            lines.append(f"   :exclude-members: {', '.join(data)}")
+        for name in data:
+            lines += ["", f".. autodata:: {module}.{name}", "   :no-value:"]
+        pages[module] = "\n".join([*lines, ""])
     for name, text in pages.items():
         path = out / f"{name}.rst"
         if not path.exists() or path.read_text() != text:
@@ -121,9 +132,10 @@ exclude_patterns = ["_build"]
 # Markdown: GitHub's heading anchors (the pages link to #sections as GitHub renders them).
 myst_heading_anchors = 3
 
-autodoc_default_options = {"members": True, "show-inheritance": True}
+# Each object on the page of the module that defines it (a module's __all__ may re-export others').
+autodoc_default_options = {"members": True, "undoc-members": True, "show-inheritance": True, "ignore-module-all": True}
 autodoc_member_order = "bysource"
-autodoc_typehints = "signature"
+autodoc_typehints = "description"
 autodoc_preserve_defaults = True
 
 
@@ -140,6 +152,9 @@ def _indent(line: str) -> int:
 
 
 def _read_as_written(app: Any, what: str, name: str, obj: Any, options: Any, lines: list[str]) -> None:
+    if what == "data" and getattr(obj, "__doc__", None) == getattr(type(obj), "__doc__", None):
+        lines.clear()  # a dict's or an alias's class docstring, not the module's word on it
+        return
     literal: set[int] = set()  # the lines of the tables made literal blocks
     i = 0
     while i < len(lines) - 1:
@@ -191,7 +206,27 @@ class RepositoryLinks(SphinxPostTransform):
             node.replace_self(link)
 
 
+def _check_api_objects(app: Any, env: Any) -> None:
+    """Every object named in API_MODULES was documented (an undocumented one would be left out)."""
+    from sphinx.util import logging
+
+    known = env.get_domain("py").objects
+    missing = [f"{m}.{n}" for m, (_, objects) in API_MODULES.items() for n in objects if f"{m}.{n}" not in known]
+    if missing:
+        logging.getLogger(__name__).warning("docs/conf.py API_MODULES: not on the API pages: %s", ", ".join(missing))
+
+
+_PYDANTIC_PLUMBING = {"model_config", "model_fields", "model_computed_fields"}
+
+
+def _skip_plumbing(app: Any, what: str, name: str, obj: Any, skip: bool, options: Any) -> bool | None:
+    """Pydantic's class-level configuration repeats on every model: left out."""
+    return True if name in _PYDANTIC_PLUMBING else None
+
+
 def setup(app: Any) -> None:
+    app.connect("autodoc-skip-member", _skip_plumbing)
+    app.connect("env-check-consistency", _check_api_objects)
     app.connect("autodoc-process-docstring", _read_as_written)
     app.add_post_transform(RepositoryLinks)
 
