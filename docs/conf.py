@@ -19,6 +19,7 @@ from pathlib import Path
 from typing import Any
 
 from docutils import nodes
+from sphinx.errors import ConfigError
 from sphinx.transforms.post_transforms import SphinxPostTransform
 
 DOCS = Path(__file__).resolve().parent
@@ -81,8 +82,10 @@ def _check_api_modules() -> None:
             continue
         missing += [f"{module}.{name}" for name in objects if not hasattr(mod, name)]
     if missing:
-        raise RuntimeError("docs/conf.py API_MODULES names what the package does not hold: " + "; ".join(missing)
-                           + ". Update the list to where the code moved.")
+        message = ("docs/conf.py API_MODULES names what the package does not hold: " + "; ".join(missing)
+                   + ". Update the list to where the code moved.")
+        print(f"error: {message}", file=sys.stderr)  # first, above Sphinx's report
+        raise ConfigError(message)
 
 
 def _write_api_pages() -> None:
