@@ -12,6 +12,7 @@ left it stops the build with one message naming them (update the list here).
 from __future__ import annotations
 
 import importlib
+import inspect
 import os
 import re
 import sys
@@ -69,9 +70,6 @@ API_MODULES: dict[str, tuple[str, tuple[str, ...]]] = {
 }
 
 
-_TYPE_ALIASES = {"PointSelectionName"}  # typing aliases, callable but data
-
-
 def _check_api_modules() -> None:
     missing = []
     for module, (_, objects) in API_MODULES.items():
@@ -106,7 +104,7 @@ def _write_api_pages() -> None:
         mod = importlib.import_module(module)
         # Module-level data (a registry dict, a Literal) has no docstring that autodoc would find:
         # shown by name, without its value.
-        data = [n for n in objects if not callable(getattr(mod, n)) or n in _TYPE_ALIASES]
+        data = [n for n in objects if not (inspect.isclass(getattr(mod, n)) or inspect.isroutine(getattr(mod, n)))]
         lines = [title, "=" * len(title), "", f"{summary[0].upper()}{summary[1:]}.", "", f".. automodule:: {module}"]
         if data:
             lines.append(f"   :exclude-members: {', '.join(data)}")
