@@ -32,7 +32,8 @@ from igtbench.sim.operators import load_study_config
 from igtbench.teleop.app import live_params
 from igtbench.teleop.console import SolverConsole
 from igtbench.teleop.drive import FreeDrive
-from igtbench.teleop.server import MAX_CONNECTIONS_PER_S, TeleopServer
+from igtbench.teleop.gate import MAX_CONNECTIONS_PER_S
+from igtbench.teleop.server import TeleopServer
 from igtbench.teleop.session import Session
 from igtbench.teleop.study import HumanStudy
 

@@ -807,7 +807,7 @@ def test_a_flood_of_connections_is_refused_beyond_the_rate():
     """About 110 connections per second delayed the ticks by up to 0.29 s: beyond
     MAX_CONNECTIONS_PER_S handshakes in a second, the rest get 503 (a fraction of the cost)."""
     from igtbench.model.world import load_world
-    from igtbench.teleop.server import MAX_CONNECTIONS_PER_S
+    from igtbench.teleop.gate import MAX_CONNECTIONS_PER_S
 
     class Handshake:
         def respond(self, status, text):

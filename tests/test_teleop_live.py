@@ -25,7 +25,8 @@ from igtbench.teleop.app import check_speed, live_params, speed_bound_rad_s
 from igtbench.teleop.brake import brake_plan, check_stopping_path, time_to_rest
 from igtbench.teleop.console import SolverConsole, kind_of
 from igtbench.teleop.drive import FreeDrive
-from igtbench.teleop.server import Gate, RateLimitedLog, TeleopServer
+from igtbench.teleop.gate import Gate
+from igtbench.teleop.server import RateLimitedLog, TeleopServer
 from igtbench.teleop.session import Session
 from igtbench.teleop.study import HumanStudy
 

@@ -6,12 +6,8 @@ among them; nothing else, so the client never names a file) and upgrades ``/ws``
 websocket connection drives; later ones watch (read-only) and the oldest watcher takes over when
 the driver leaves.
 
-Every request passes :class:`Gate` first: exactly one ``Host`` header naming this server
-(127.0.0.1, localhost, [::1] or the ``--host`` value, with the server's own port; a page from
-any other name, such as a DNS-rebinding attacker's, is refused with 403), at most one of each
-handshake header (else 400, without a traceback; so is a request that does not parse as HTTP),
-an ``Origin`` of this server for the websocket, and, when the server listens beyond loopback,
-the token printed at start-up (``?token=``) for the page and the websocket.
+Every request passes the gate first (:mod:`igtbench.teleop.gate`: the Host, Origin and token
+checks, a 400 for what does not parse as HTTP, and the handshake flood limit).
 
 The loop ticks every Ts on a monotonic-clock schedule (no drift; after a stall it skips ahead
 instead of bursting), applies the driver's latest stick (zero if it has been silent for more
@@ -26,9 +22,6 @@ while the loop keeps ticking: the robot can be driven right after a Reset.
 from __future__ import annotations
 
 import asyncio
-import collections
-import hmac
-import ipaddress
 import json
 import logging
 import multiprocessing
@@ -39,34 +32,29 @@ from concurrent.futures import Future, ProcessPoolExecutor, ThreadPoolExecutor
 from dataclasses import dataclass, field
 from importlib import resources
 from typing import Any
-from urllib.parse import parse_qs, urlsplit
+from urllib.parse import urlsplit
 
 import numpy as np
 from websockets.asyncio.server import ServerConnection, serve
 from websockets.datastructures import Headers
-from websockets.exceptions import ConnectionClosed, InvalidMessage
+from websockets.exceptions import ConnectionClosed
 from websockets.http11 import Request, Response
-from websockets.protocol import CONNECTING
-from websockets.server import ServerProtocol
 
 from igtbench.defaults import NEAR_OBSTACLE_M
 from igtbench.model.world import World
 from igtbench.report.viewer import static_scene
 from igtbench.teleop import protocol
 from igtbench.teleop.drive import FreeDrive
+from igtbench.teleop.gate import MAX_CONNECTIONS_PER_S, Gate, HandshakeLimit, StrictConnection
 from igtbench.teleop.study import HumanStudy
 
 log = logging.getLogger(__name__)
 
 DEAD_MAN_S = 0.5
-MAX_CONNECTIONS_PER_S = 20  # websocket handshakes admitted per second (a page opens one)
-LOOPBACK_NAMES = ("127.0.0.1", "localhost", "[::1]")
 ROUTES = {"/": ("index.html", "text/html; charset=utf-8"), "/app.js": ("app.js", "text/javascript; charset=utf-8"),
           "/scene.js": ("scene.js", "text/javascript; charset=utf-8"),
           "/three.module.min.js": ("three.module.min.js", "text/javascript; charset=utf-8"),
           "/style.css": ("style.css", "text/css; charset=utf-8")}
-TOKEN_ROUTES = ("/", "/ws")  # what needs the token when one is required (the code files do not)
-SINGLE_HEADERS = ("Host", "Origin", "Upgrade", "Connection", "Sec-WebSocket-Key", "Sec-WebSocket-Version")
 CSP = "default-src 'self'; connect-src 'self'; img-src 'self' data:; base-uri 'none'; form-action 'none'"
 LOG_WINDOW_S = 1.0
 
@@ -117,116 +105,6 @@ class RateLimitedLog:
             if now - window.start >= self.window_s:
                 self._summary(key)
                 del self._windows[key]
-
-
-def _split_host(value: str) -> tuple[str, int | None] | None:
-    """``name[:port]`` or ``[v6][:port]`` of a Host header, lower case; None if malformed."""
-    value = value.strip().lower()
-    if not value or any(c.isspace() or c in "/\\@?#" for c in value):
-        return None
-    if value.startswith("["):
-        close = value.find("]")
-        if close < 0:
-            return None
-        name, rest = value[:close + 1], value[close + 1:]
-        if rest and not rest.startswith(":"):
-            return None
-        port = rest[1:] if rest else None
-    else:
-        name, _, port = value.partition(":")
-        port = port if ":" in value else None
-        if ":" in (port or ""):
-            return None
-    if port is not None:
-        if not port.isdigit() or not 0 < int(port) < 65536:
-            return None
-        return name, int(port)
-    return name, None
-
-
-def _is_ip_literal(name: str) -> bool:
-    try:
-        ipaddress.ip_address(name.strip("[]"))
-    except ValueError:
-        return False
-    return True
-
-
-@dataclass
-class Gate:
-    """Who may load the page and open the websocket (see the module's docstring)."""
-
-    host: str  # the --host value
-    port: int = 0  # the bound port (set once listening)
-    token: str | None = None  # required when listening beyond loopback
-
-    def names(self) -> set[str]:
-        own = f"[{self.host}]" if ":" in self.host and not self.host.startswith("[") else self.host
-        return {*LOOPBACK_NAMES, own.lower()}
-
-    def host_ok(self, value: str) -> bool:
-        split = _split_host(value)
-        if split is None:
-            return False
-        name, port = split
-        if (port if port is not None else 80) != self.port:
-            return False
-        # With a token, any numeric address of this machine is fine: a rebinding attack needs a
-        # name, and the token is checked as well.
-        return name in self.names() or (self.token is not None and _is_ip_literal(name))
-
-    def check(self, request: Request) -> tuple[int, str] | None:
-        """None if ``request`` may proceed, else the status and the reason (one line)."""
-        for name in SINGLE_HEADERS:
-            values = request.headers.get_all(name)
-            if len(values) > 1:
-                return 400, f"duplicate {name} header"
-        hosts = request.headers.get_all("Host")
-        if not hosts:
-            return 400, "no Host header"
-        if _split_host(hosts[0]) is None:
-            return 400, f"malformed Host header {hosts[0][:80]!r}"
-        if not self.host_ok(hosts[0]):
-            return 403, f"foreign Host {hosts[0][:80]!r}"
-        split = urlsplit(request.path)
-        if split.path == "/ws":
-            origin = request.headers.get_all("Origin")
-            if origin and origin[0] != f"http://{hosts[0].strip()}":
-                return 403, f"foreign Origin {origin[0][:80]!r}"
-        if self.token is not None and split.path in TOKEN_ROUTES:
-            given = parse_qs(split.query).get("token", [""])[0]
-            if not hmac.compare_digest(given.encode(), self.token.encode()):
-                return 403, "missing or wrong token"
-        return None
-
-
-class _StrictProtocol(ServerProtocol):
-    """websockets' server protocol, except that a request it cannot parse as HTTP (a malformed
-    request or header line) gets a 400 instead of a closed connection without an answer."""
-
-    def parse(self):
-        if self.state is CONNECTING:
-            try:
-                request = yield from Request.parse(self.reader.read_line)
-            except Exception as exc:  # noqa: BLE001 - whatever the bytes were: 400, one line
-                self.handshake_exc = InvalidMessage("did not receive a valid HTTP request")
-                self.handshake_exc.__cause__ = exc
-                status = getattr(exc, "status", None)
-                self.send_response(self.reject(status if isinstance(status, int) and status >= 400 else 400,
-                                               "Bad request\n"))
-                yield
-            self.events.append(request)
-        yield from super(ServerProtocol, self).parse()
-
-
-class _StrictConnection(ServerConnection):
-    """A connection whose protocol answers unparseable requests with 400 (:class:`_StrictProtocol`)."""
-
-    def __init__(self, protocol: ServerProtocol, *args: Any, **kwargs: Any) -> None:
-        protocol.__class__ = _StrictProtocol
-        protocol.parser = protocol.parse()  # nothing was received yet: start the strict parser
-        next(protocol.parser)
-        super().__init__(protocol, *args, **kwargs)
 
 
 def _writer_init() -> None:
@@ -280,7 +158,7 @@ class TeleopServer:
         self._tick = 0
         self._saving: asyncio.Future | None = None
         self._sending: dict[ServerConnection, asyncio.Future] = {}
-        self._admitted: collections.deque[float] = collections.deque()  # handshake times of the last second
+        self._handshakes = HandshakeLimit()
         self._saver = ThreadPoolExecutor(max_workers=1, thread_name_prefix="igtbench-save")
         # A drive's or a study trial's files (their plots above all) are written in a process of
         # their own: in a thread, the plotting held the interpreter long enough to delay the ticks.
@@ -327,17 +205,11 @@ class TeleopServer:
 
     def _admit(self, connection: ServerConnection) -> Response | None:
         """A websocket handshake is admitted unless more than :data:`MAX_CONNECTIONS_PER_S` were
-        in the last second (then 503, at a fraction of a session's cost: a flood of about 110
-        connections per second delayed the ticks by up to 0.29 s)."""
-        now = time.monotonic()
-        recent = self._admitted
-        while recent and now - recent[0] > 1.0:
-            recent.popleft()
-        if len(recent) >= MAX_CONNECTIONS_PER_S:
+        in the last second (then 503)."""
+        if not self._handshakes.admit(time.monotonic()):
             self.counters.refused += 1
             self.warn.warning("flood", f"refused a websocket connection: more than {MAX_CONNECTIONS_PER_S} in a second")
             return connection.respond(503, "Too many connections\n")
-        recent.append(now)
         return None
 
     # ------------------------------------------------------------------ websocket
@@ -538,7 +410,7 @@ class TeleopServer:
     async def run(self, host: str, port: int, on_ready: Callable[[str, int], None] | None = None) -> None:
         """Serve until cancelled (Ctrl-C)."""
         self.gate.host = host
-        async with serve(self._handler, host, port, process_request=self._http, create_connection=_StrictConnection,
+        async with serve(self._handler, host, port, process_request=self._http, create_connection=StrictConnection,
                          max_size=protocol.MAX_FRAME_BYTES, ping_interval=5, ping_timeout=10) as server:
             bound = next(iter(server.sockets)).getsockname()[1]
             self.gate.port = bound
