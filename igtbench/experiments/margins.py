@@ -11,11 +11,11 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 
 from igtbench.config import ConfigError
+from igtbench.control.margins import margins_of
 from igtbench.model.world import World
 
 
@@ -39,9 +39,10 @@ def start_clearance(world: World, q: np.ndarray | None = None) -> StartClearance
                           world.scenario.obstacle_names[int(hd.obstacle_index[h])])
 
 
-def margin_of(params: Any) -> float | None:
+def margin_of(params: object) -> float | None:
     """A controller's distance lower bound d_lb, or None for one without a margin (a plug-in)."""
-    return float(params.distance_lower_bound) if hasattr(params, "distance_lower_bound") else None
+    margins = margins_of(params)
+    return None if margins is None else margins.d_lb_m
 
 
 def check_start_outside_margins(world: World, margins: Mapping[str, float | None], where: str) -> StartClearance:

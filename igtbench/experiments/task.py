@@ -181,9 +181,11 @@ def run_task(task: RunTask) -> RunRecord:
     if outcome is not None:
         record.outcome = task.source.identity() | outcome
     if task.point_models is not None and traj.predicted_min_distance_m is not None:
+        from igtbench.control.margins import margins_of
         from igtbench.experiments.prediction import run_error_sums
 
         horizon = traj.plans.shape[1]
         models = {name: _point_model(name, params, horizon, task, world) for name, params in task.point_models.items()}
-        record.pe = run_error_sums(world, traj, models, float(getattr(ctrl.params, "eps_ub", np.nan)), task.controller)
+        own = margins_of(ctrl.params)
+        record.pe = run_error_sums(world, traj, models, np.nan if own is None else own.eps_ub_m, task.controller)
     return record

@@ -8,6 +8,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from igtbench.control.margins import margins_of
 from igtbench.folder import Stage
 from igtbench.io import named_os_errors, write_atomic, write_json
 from igtbench.sim.simulator import Trajectory
@@ -66,12 +67,12 @@ def summary(traj: Trajectory) -> dict[str, Any]:
     }
 
 
-def write_run(traj: Trajectory, out_dir: Path, params: Any, extra: dict[str, Any]) -> dict[str, Any]:
+def write_run(traj: Trajectory, out_dir: Path, params: object, extra: dict[str, Any]) -> dict[str, Any]:
     """Write the trajectory CSV, the arrays (npz), summary.json and the PNG plots of one run
     (``params``: the controller's; the distance plot marks its margin if it has one)."""
     from igtbench.report.plots import trajectory_figures
 
-    d_lb_m, eps_ub_m = getattr(params, "distance_lower_bound", None), getattr(params, "eps_ub", None)
+    margins = margins_of(params)
 
     out_dir.mkdir(parents=True, exist_ok=True)
     write_atomic(out_dir / "trajectory.csv", trajectory_frame(traj).to_csv(index=False, float_format="%.9g"))
@@ -87,5 +88,6 @@ def write_run(traj: Trajectory, out_dir: Path, params: Any, extra: dict[str, Any
         tmp.replace(out_dir / "trajectory.npz")
     summ = summary(traj) | extra
     write_json(out_dir / "summary.json", summ)
-    trajectory_figures(traj, d_lb_m, eps_ub_m, out_dir)
+    trajectory_figures(traj, None if margins is None else margins.d_lb_m, None if margins is None else margins.eps_ub_m,
+                       out_dir)
     return summ

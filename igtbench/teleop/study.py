@@ -42,6 +42,7 @@ import pandas as pd
 
 from igtbench.config import ConfigError, config_digest
 from igtbench.control.controllers import ControllerParams
+from igtbench.control.margins import margins_of
 from igtbench.control.points import PointModel
 from igtbench.control.registry import BUILT_IN, entry, make_controller
 from igtbench.experiments.metrics import trajectory_metrics
@@ -261,11 +262,12 @@ class HumanStudy:
         assert traj is not None  # a trial ends on a sample
         stick, brake = self.session.stick_trace(), self.session.brake_trace()
         outcome = self.trial.outcome()
+        own = margins_of(self.session.controller.params)
         record = {"controller": p.controller, "movement": p.index, **trajectory_metrics(traj, self.d_min_m),
                   "participant": self.participant, "trial": p.trial, **outcome,
                   "participant_id": self.participant_id, "label": p.label,
                   "pe": run_error_sums(self._replay_world, traj, self._models_for(p.controller, traj),
-                                       float(self.params[p.controller]["eps_ub"]), p.controller)}
+                                       np.nan if own is None else own.eps_ub_m, p.controller)}
         self._save_trial(self.out_dir / "trials" / p.key, p, "finished", traj, stick, brake)
         self._register()
         write_json(self.out_dir / "runs" / f"{p.key}.json", record)
