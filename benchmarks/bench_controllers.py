@@ -12,7 +12,7 @@ import argparse
 import numpy as np
 
 from igtbench.control.registry import load_params, make_controller
-from igtbench.experiments.paper import BENCH_SCENES, bench_scene
+from igtbench.experiments.bench_scenes import BENCH_SCENES, bench_scene
 from igtbench.model.world import load_world
 from igtbench.sim.movements import generate_movements
 from igtbench.sim.simulator import simulate

@@ -18,7 +18,7 @@ from typing import Any
 
 from igtbench.defaults import EXPERIMENTS_DIR
 from igtbench.experiments.ablation import load_ablation_config
-from igtbench.experiments.paper import bench_scene
+from igtbench.experiments.bench_scenes import bench_scene
 from igtbench.io import cpu_model, write_atomic
 from igtbench.model.world import load_world
 from igtbench.report.bench import _truncate

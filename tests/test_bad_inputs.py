@@ -205,6 +205,11 @@ CASES = [
     pipeline_case("same-seeds", set_in("evaluation.seed", 1), "seeds must differ"),
     pipeline_case("no-tune-left", lambda d: d["tuning"].update(fixed_N=None, free_N=False), "no tune left to run"),
     pipeline_case("bo-seed-twice", set_in("tuning.bo_seeds", [0, 1, 0]), "bo_seeds", "lists a seed twice"),
+    pipeline_case("factorial-run-key", set_in("factorial.run", False), "factorial.run", "stages list"),
+    pipeline_case("evaluation-untuned", set_in("stages", ["evaluation", "factorial"]), "stages", "add tuning"),
+    pipeline_case("stages-out-of-order", set_in("stages", ["tuning", "study", "evaluation"]), "stages", "in the order"),
+    pipeline_case("unknown-pipeline-stage", set_in("stages", ["tuning", "analysis"]), "stages.1", "tuning", "factorial"),
+    pipeline_case("missing-reference", set_in("reference", "nowhere.yaml"), "nowhere.yaml"),
     # a scene whose start lies 0.10 m from the raised table, inside the search's upper margin 0.15 m
     pipeline_case("scene-starts-inside-the-search-margin",
                   lambda d: d.update(scene={"robot": str(DEFAULT_ROBOT), "scenario": "close.yaml"}),

@@ -138,3 +138,19 @@ def test_outputs_without_checkpoints_are_recomputed_alike(two_runs) -> None:
     assert (a / "table_ii.csv").read_text() == (b / "table_ii.csv").read_text()
     pd.testing.assert_frame_equal(without_tc(pd.read_csv(a / "study/trials.csv")),
                                   without_tc(pd.read_csv(b / "study/trials.csv")))
+
+
+def test_a_pipeline_runs_the_controllers_and_stages_its_file_names(tmp_path: Path) -> None:
+    """One controller, the tuning stage only: Table II of its tune, a README without Table III."""
+    pipe = tmp_path / "tune_only.yaml"
+    pipe.write_text(yaml.safe_dump({"controllers": ["predictive"], "stages": ["tuning"],
+                                    "tuning": {**TINY["tuning"], "count": 1, "calls": 2, "n_initial_points": 2,
+                                               "free_N": False},
+                                    "evaluation": TINY["evaluation"]}))
+    proc = cli("reproduce", "--pipeline", str(pipe), "--jobs", "1", "--out", str(tmp_path / "out"), cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    out = tmp_path / "out"
+    assert sorted(p.name for p in out.iterdir() if p.is_dir()) == ["tune_predictive_N16_bo0"]
+    assert list(pd.read_csv(out / "table_ii.csv").controller) == ["predictive"]
+    readme = (out / "README.md").read_text()
+    assert "## Table II\n" in readme and "## Table III" not in readme and "## Fig. 5" not in readme

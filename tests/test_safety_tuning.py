@@ -124,7 +124,7 @@ def test_a_tunes_inputs_are_read_from_its_manifest(tmp_path):
 def test_the_pipeline_draws_the_factorials_movements_apart_from_table_iii(tmp_path):
     import yaml
 
-    from igtbench.experiments.paper import check_stage_seeds, load_pipeline, stage_seeds
+    from igtbench.experiments.pipeline_config import check_stage_seeds, load_pipeline, stage_seeds
 
     pipe = load_pipeline(EXPERIMENTS_DIR / "paper.yaml", False)
     seeds = stage_seeds(pipe, EXPERIMENTS_DIR / "factorial.yaml")

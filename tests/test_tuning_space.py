@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import pytest
 
-from igtbench.experiments.paper import TuneRun, TuningSize
+from igtbench.experiments.pipeline_config import TuneRun, TuningSize
 from igtbench.experiments.tuning import _full, _searched, _space, load_tuning_config, search_margins
 
 

@@ -404,7 +404,7 @@ def bench_cmd(
                                            "per task axis (default: the movements' default)."),
 ) -> None:
     """Time the control step: breakdown, IPOPT NLP reference, bare floor, scaling."""
-    from igtbench.experiments.paper import bench_scene
+    from igtbench.experiments.bench_scenes import bench_scene
     from igtbench.folder import check_out_dir
     from igtbench.report.bench import BenchScene, bench_markdown, run_bench, write_bench
 

@@ -184,10 +184,10 @@ def study_cmd(
 ) -> None:
     """Virtual-operator study: simulated participants drive the controllers to targets (Table III, VR rows);
     each participant's order of the controllers is rotated (counterbalanced)."""
-    from igtbench.config import read_yaml
+    from igtbench.config import load_model
     from igtbench.experiments.evaluation import finished_runs
     from igtbench.experiments.metrics import load_metrics_config
-    from igtbench.experiments.paper import REFERENCE
+    from igtbench.experiments.pipeline_config import DEFAULT_REFERENCE, Reference
     from igtbench.experiments.study import run_study
     from igtbench.folder import check_out_dir
     from igtbench.model.world import load_world
@@ -203,7 +203,7 @@ def study_cmd(
     world = load_world(robot, scenario)
     check_plugin_builds(world, models)
     check_out_dir(out, "study", force)
-    reference = read_yaml(REFERENCE)["table_iii_vr"]["collisions_pct"]
+    reference = load_model(Reference, DEFAULT_REFERENCE).table_iii_vr.collisions_pct
     with progress("study", len(params) * cfg.participants * cfg.trials, 0 if force else finished_runs(out)) as advance:
         def on_done(r: dict) -> None:
             advance(f"{r['controller']} P{r['participant']} T{r['trial']}: "
@@ -403,10 +403,11 @@ def tune_cmd(
             "movements_file": str(movements) if movements else None, "count": len(mset),
             "movement_settings": mset.settings.model_dump()})
     summary = tuning.tuning_summary(frame, cfg, controller)
-    if summary.get("best_feasible") is False:
+    if summary.safe is not None and not summary.safe.best_feasible:
         log.warning(f"no call met the safety bound: best.yaml holds the least infeasible call of {len(frame)}")
-    console.print(f"best: N={summary['best']['N']}, S={summary['best']['S']:.3g}, eps_ub={summary['best']['eps_ub']:.3g} "
-                  f"(cost {summary['best_cost']:.4f}, call {summary['best_call']}) -> {out}/best.yaml", markup=False)
+    best = summary.best
+    console.print(f"best: N={best.N}, S={best.S:.3g}, eps_ub={best.eps_ub:.3g} "
+                  f"(cost {summary.best_cost:.4f}, call {summary.best_call}) -> {out}/best.yaml", markup=False)
 
 
 # --------------------------------------------------------------------------- reproduce
@@ -422,7 +423,8 @@ def reproduce_cmd(
     scheduler: str | None = SchedulerOpt,
 ) -> None:
     """The paper's pipeline: tune both controllers, evaluate them, write Tables II/III and Fig. 5."""
-    from igtbench.experiments.paper import load_pipeline, reproduce
+    from igtbench.experiments.paper import reproduce
+    from igtbench.experiments.pipeline_config import load_pipeline
     from igtbench.folder import check_out_dir
 
     check_jobs(jobs, executor, scheduler)
@@ -431,4 +433,4 @@ def reproduce_cmd(
     with Runner(jobs, executor, scheduler) as runner:
         summary = reproduce(out, pipeline, quick, runner, say=lambda m: console.print(m, markup=False, soft_wrap=True))
     print((out / "README.md").read_text())
-    console.print(f"done in {summary['wall_time_s'] / 60:.1f} min -> {out}/", markup=False)
+    console.print(f"done in {summary.wall_time_s / 60:.1f} min -> {out}/", markup=False)

@@ -10,7 +10,11 @@
 - ``evaluation``, ``tuning``, ``study``, ``ablation``: the stages, each declaring its ``Stage``
   and writing its folder through a ``RunFolder`` (``run_evaluation``, ``tune``, ``run_study``,
   ``run_ablation``).
-- ``paper``: the whole pipeline of the paper (``reproduce``).
+- ``pipeline_config``, ``pipeline_state``, ``paper``, ``paper_report``: a pipeline (the paper's:
+  ``experiments/paper.yaml``): its file's schema, the typed records of a run, the stages in order
+  (``reproduce``), and its folder's Table II, manifest and README.
+- ``tune_summary``: a tune's summary as a record, and Table II.
+- ``bench_scenes``: the named scenes of ``igtbench bench``.
 """
 
 from igtbench._exports import lazy_exports

@@ -37,6 +37,7 @@ from igtbench.experiments.margins import check_start_outside_margins, margin_of
 from igtbench.experiments.metrics import METRICS, MetricsConfig, weighted_cost
 from igtbench.experiments.parallel import Runner
 from igtbench.experiments.task import RunTask
+from igtbench.experiments.tune_summary import SafeOutcome, TunedParams, TuneSummary
 from igtbench.folder import RunFolder, Stage
 from igtbench.io import named_os_errors, write_atomic
 from igtbench.limits import at_most
@@ -437,7 +438,7 @@ def _run_calls(folder: RunFolder, setup: TuneSetup, done: list[dict[str, Any]], 
          "safe": None if setup.safe is None else vars(setup.safe), "stage_inputs": setup.stage_inputs(seed)}
         | (config or {}),
         seed=seed, wall_time_s=time.time() - started, **runner.describe(),
-        summary=tuning_summary(frame, cfg, setup.controller))
+        summary=tuning_summary(frame, cfg, setup.controller).to_json())
     return frame
 
 
@@ -522,18 +523,18 @@ def _at_bound(value: float, bounds: Bounds) -> bool:
     return min(abs(math.log(value / bounds.low)), abs(math.log(bounds.high / value))) <= 0.01 * span
 
 
-def tuning_summary(frame: pd.DataFrame, cfg: TuningConfig, controller: str) -> dict[str, Any]:
+def tuning_summary(frame: pd.DataFrame, cfg: TuningConfig, controller: str) -> TuneSummary:
     """Best call, and whether the GP's proposals beat the initial points."""
     best = frame.loc[frame.cost.idxmin()]
     n_init = max(cfg.n_initial_points, len(cfg.initial_points.get(controller, [])))
     init_best = float(frame.cost[:n_init].min())
     gp_best = float(frame.cost[n_init:].min()) if len(frame) > n_init else math.nan
     at_bound = [n for n in PARAM_NAMES if not getattr(cfg.search, n).fixed and _at_bound(float(best[n]), getattr(cfg.search, n))]
-    safe = {} if "feasible" not in frame else {
-        "feasible_calls": int(frame.feasible.astype(bool).sum()), "best_feasible": bool(best.feasible),
-        "best_events": int(best.events), "best_runs": int(best.runs), "best_event_ucb": float(best.event_ucb),
-        "best_table_i_cost": float(best.table_i_cost)}
-    return safe | {"best_call": int(best.call), "best_cost": float(best.cost),
-            "best": {n: (int(best[n]) if n == "N" else float(best[n])) for n in PARAM_NAMES}, "at_bound": at_bound,
-            "calls": int(len(frame)), "best_initial_cost": init_best, "best_gp_cost": gp_best,
-            "gp_improved_on_initial_points": bool(gp_best < init_best)}
+    safe = None if "feasible" not in frame else SafeOutcome(
+        feasible_calls=int(frame.feasible.astype(bool).sum()), best_feasible=bool(best.feasible),
+        best_events=int(best.events), best_runs=int(best.runs), best_event_ucb=float(best.event_ucb),
+        best_table_i_cost=float(best.table_i_cost))
+    return TuneSummary(best_call=int(best.call), best_cost=float(best.cost),
+                       best=TunedParams(N=int(best.N), S=float(best.S), eps_ub=float(best.eps_ub)),
+                       at_bound=tuple(at_bound), calls=int(len(frame)), best_initial_cost=init_best,
+                       best_gp_cost=gp_best, gp_improved_on_initial_points=bool(gp_best < init_best), safe=safe)

@@ -8,6 +8,10 @@
 # table close under the detector, parallel to its face, 0.155 m below it at the start (outside
 # every margin tried; every stage refuses a margin above the start clearance).
 scene: {robot: ../configs/robot/carm.yaml, scenario: ../configs/scenario/paper.yaml}
+# The controllers every stage runs (any registered tunable ones), and the stages, in their order
+# (the evaluation and the study run the tuned parameters).
+controllers: [baseline, predictive]
+stages: [tuning, evaluation, study, factorial]
 # Calibration of the movements on that scene, with the paper's Table II parameters, 16 movements
 # (seed 1), the t_ob of the new controller against the paper's 43 % and the baseline's d_ob
 # against its 0.13 m (the same figures in experiments/paper_calibration.csv):
@@ -44,7 +48,6 @@ study:               # virtual-operator study (Table III VR rows), configs/study
   trials: 6
   seed: 3
 factorial:           # the paired factorial of the point models (its quick sizes under QUICK=1)
-  run: true
   config: factorial.yaml   # relative to this file
   count: 24                # paired movements per cell here (the config's 200 is a cluster's job)
 quick:

@@ -4,6 +4,7 @@
 # tool-position task (configs/study_panda.yaml) and the arm's factorial. The controllers every
 # stage runs are named here; any registered tunable controllers may replace them.
 controllers: [baseline, predictive]
+stages: [tuning, evaluation, study, factorial]
 scene: {robot: ../configs/robot/panda.yaml, scenario: ../configs/scenario/panda_cabinet.yaml}
 movements: {segments: 4, segment_duration_s: 5.0, speed_max_rad_s: 0.1, axes: 3}
 tuning:
@@ -24,7 +25,6 @@ study:
   seed: 3
   config: ../configs/study_panda.yaml
 factorial:
-  run: true
   config: factorial_panda.yaml
   count: 24
 quick:
