@@ -18,6 +18,7 @@ import yaml
 
 from igtbench.cli import main
 from igtbench.defaults import CONFIG_DIR, EXPERIMENTS_DIR
+from igtbench.experiments.metrics import METRICS as METRIC_NAMES
 from igtbench.model.specs import DEFAULT_ROBOT, DEFAULT_SCENARIO
 
 ROBOT = yaml.safe_load(DEFAULT_ROBOT.read_text(encoding="utf-8"))
@@ -124,7 +125,8 @@ def duplicate_key_text(base: dict, key: str, first, second) -> str:
 
 HEADER = ("controller,movement,d_ob_m,t_ob_pct,f_ps_rad,f_vs_rad_s2,f_vt_rad_s,t_c_ms,collided,qp_failures,qp_fallbacks,"
           "min_distance_m,point_switches")
-CALL = json.dumps({"call": 0, "N": 16, "S": 1.1e5, "eps_ub": 0.12, "cost": 1.0})
+CALL = json.dumps({"call": 0, "N": 16, "S": 1.1e5, "eps_ub": 0.12, **dict.fromkeys(METRIC_NAMES, 0.0), "collisions": 0,
+                   "qp_failures": 0, "qp_fallbacks": 0, "min_distance_m": 0.1, "cost": 1.0, "wall_time_s": 1.0})
 
 CASES = [
     # ---- robot files
@@ -294,6 +296,9 @@ CASES = [
     ("checkpoint-calls-nan-cost", {"out/tune.json": "{}", "out/calls.jsonl": CALL.replace('"cost": 1.0', '"cost": NaN') + "\n"
                                    + CALL.replace('"call": 0', '"call": 1') + "\n"},
      ["tune", "--controller", "baseline", "--resume", "--out", "{tmp}/out"], ("calls.jsonl: line 1", "cost is NaN")),
+    ("checkpoint-calls-incomplete",
+     {"out/tune.json": "{}", "out/calls.jsonl": json.dumps({"call": 0, "N": 16, "S": 1.1e5, "eps_ub": 0.12, "cost": 1.0}) + "\n"},
+     ["tune", "--controller", "baseline", "--resume", "--out", "{tmp}/out"], ("calls.jsonl: line 1", "not a complete call")),
     ("checkpoint-calls-out-of-order", {"out/tune.json": "{}", "out/calls.jsonl": CALL.replace('"call": 0', '"call": 1') + "\n"},
      ["tune", "--controller", "baseline", "--resume", "--out", "{tmp}/out"], ("calls.jsonl: line 1", "expected 0")),
     # ---- report inputs

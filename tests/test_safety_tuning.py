@@ -83,13 +83,14 @@ def test_a_safe_call_runs_every_movement_on_every_scene_and_counts_collisions_an
     eps = 0.01
     outcomes = [(False, 0.02), (True, -0.01), (False, eps - 2e-4), (False, eps - 5e-5), (False, eps), (False, 0.05)]
     runner = FakeRunner(outcomes)
-    row = evaluate_params(setup, [16, 1e5, eps], runner)  # type: ignore[arg-type]
+    call = evaluate_params(setup, [16, 1e5, eps], runner, 0)  # type: ignore[arg-type]
     assert [t.scenario for t in runner.tasks] == [scenes[0]] * 3 + [scenes[1]] * 3
-    assert (row["runs"], row["events"], row["collisions"]) == (6, 2, 1)
-    assert row["event_ucb"] == pytest.approx(SafeObjective(max_rate=0.5).upper(2, 6))
-    assert row["feasible"] == (row["event_ucb"] <= 0.5) and row["table_i_cost"] >= 0.0
+    assert call.safe is not None and (call.safe.runs, call.safe.events, call.collisions) == (6, 2, 1)
+    assert call.safe.event_ucb == pytest.approx(SafeObjective(max_rate=0.5).upper(2, 6))
+    assert call.safe.feasible == (call.safe.event_ucb <= 0.5) and call.safe.table_i_cost >= 0.0
+    assert "events" in call.to_json()
     paper = TuneSetup("predictive", load_tuning_config(), load_metrics_config(), movements)
-    assert "events" not in evaluate_params(paper, [16, 1e5, eps], FakeRunner(outcomes[:3]))  # type: ignore[arg-type]
+    assert "events" not in evaluate_params(paper, [16, 1e5, eps], FakeRunner(outcomes[:3]), 0).to_json()  # type: ignore[arg-type]
     assert "objective" not in paper.identity() and setup.identity()["objective"] == "safe"
 
 

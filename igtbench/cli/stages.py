@@ -390,12 +390,13 @@ def tune_cmd(
 
     from igtbench.experiments.stats import rate_text
 
-    def on_call(i: int, row: dict, replayed: bool) -> None:
-        tag = "replayed" if replayed else f"{row['wall_time_s']:.0f} s"
-        console.print(f"call {i + 1:>3}/{cfg.calls}  N={row['N']:>2}  S={row['S']:.3g}  eps_ub={row['eps_ub']:.3g}  "
-                      f"cost={row['cost']:.4f}  collisions={rate_text(int(row['collisions']), n_runs)}"
-                      + (f"  events={rate_text(int(row['events']), n_runs)} {'met' if row['feasible'] else 'missed'}"
-                         if "events" in row else "") + f"  ({tag})",
+    def on_call(i: int, call: tuning.TuneCall, replayed: bool) -> None:
+        tag = "replayed" if replayed else f"{call.wall_time_s:.0f} s"
+        safe = call.safe
+        console.print(f"call {i + 1:>3}/{cfg.calls}  N={call.N:>2}  S={call.S:.3g}  eps_ub={call.eps_ub:.3g}  "
+                      f"cost={call.cost:.4f}  collisions={rate_text(call.collisions, n_runs)}"
+                      + (f"  events={rate_text(safe.events, n_runs)} {'met' if safe.feasible else 'missed'}"
+                         if safe is not None else "") + f"  ({tag})",
                       markup=False, soft_wrap=True)
 
     with Runner(jobs, executor, scheduler) as runner:

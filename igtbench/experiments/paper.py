@@ -98,7 +98,7 @@ def _tune(t: TuneRun, run: PipelineInputs, state: PipelineState) -> PipelineStat
     run.say(f"tuning {t.controller} ({t.setting}, optimiser seed {t.bo_seed}): {cfg.calls} calls on "
             f"{len(run.tune_set)} movements -> {tdir}")
     tune(setup, tdir, resume=(tdir / str(TUNE.spec_file)).exists(), runner=run.runner, seed=run.tune_set.seed,
-         on_call=lambda i, r, rep: run.say(f"  call {i + 1}/{cfg.calls}: cost {r['cost']:.4f}" + (" (replayed)" if rep else "")))
+         on_call=lambda i, c, rep: run.say(f"  call {i + 1}/{cfg.calls}: cost {c.cost:.4f}" + (" (replayed)" if rep else "")))
     record = TuneRecord(t.controller, t.setting, t.bo_seed, read_tune_summary(tdir))
     return replace(state, tunes={**state.tunes, t.folder: record})
 

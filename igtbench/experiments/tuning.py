@@ -19,7 +19,7 @@ import json
 import math
 import os
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated, Any, Literal
@@ -168,6 +168,59 @@ SAFE_COLUMNS = ("runs", "events", "event_ucb", "feasible", "table_i_cost")
 
 
 @dataclass(frozen=True)
+class SafeCall:
+    """A safe-objective call: its runs, events (collision or breach), their bound, whether the
+    bound is met, and its Table I cost (its ``cost`` is the penalised one)."""
+
+    runs: int
+    events: int
+    event_ucb: float
+    feasible: bool
+    table_i_cost: float
+
+
+@dataclass(frozen=True)
+class TuneCall:
+    """One objective call: N, S and eps_ub, each metric's mean over the runs, the counts and the
+    cost. A line of ``calls.jsonl`` (:meth:`to_json`, :meth:`from_json`) and a row of history.csv."""
+
+    call: int
+    N: int
+    S: float
+    eps_ub: float
+    means: Mapping[str, float]  # metric of Table I -> its mean over the call's runs
+    collisions: int
+    qp_failures: int
+    qp_fallbacks: int
+    min_distance_m: float
+    cost: float
+    wall_time_s: float
+    safe: SafeCall | None = None  # None: the paper's objective
+
+    @property
+    def x(self) -> list[float | int]:
+        return [self.N, self.S, self.eps_ub]
+
+    def to_json(self) -> dict[str, Any]:
+        """The line of calls.jsonl (a safe call's outcome after its cost)."""
+        line: dict[str, Any] = {"call": self.call, "N": self.N, "S": self.S, "eps_ub": self.eps_ub, **self.means,
+                                "collisions": self.collisions, "qp_failures": self.qp_failures,
+                                "qp_fallbacks": self.qp_fallbacks, "min_distance_m": self.min_distance_m, "cost": self.cost}
+        return line | ({} if self.safe is None else vars(self.safe)) | {"wall_time_s": self.wall_time_s}
+
+    @classmethod
+    def from_json(cls, line: Mapping[str, Any]) -> TuneCall:
+        """The call of a line of calls.jsonl; KeyError, TypeError or ValueError if it is none."""
+        safe = None if "events" not in line else SafeCall(
+            int(line["runs"]), int(line["events"]), float(line["event_ucb"]), bool(line["feasible"]),
+            float(line["table_i_cost"]))
+        return cls(int(line["call"]), int(line["N"]), float(line["S"]), float(line["eps_ub"]),
+                   {m: float(line[m]) for m in METRICS if m in line}, int(line["collisions"]), int(line["qp_failures"]),
+                   int(line["qp_fallbacks"]), float(line["min_distance_m"]), float(line["cost"]),
+                   float(line["wall_time_s"]), safe)
+
+
+@dataclass(frozen=True)
 class SafeObjective:
     """The Table I cost subject to ``ucb <= max_rate``, where ucb is the exact (Clopper-Pearson)
     one-sided upper confidence bound at ``level`` on the rate of runs that collided or breached
@@ -254,9 +307,10 @@ class TuneSetup:
                                     self.scene_sets).to_json()
 
 
-def evaluate_params(setup: TuneSetup, x: list[Any], runner: Runner) -> dict[str, Any]:
-    """One objective call: all tuning movements (on every tuning scene) with parameters x; mean
-    metrics and cost (the safe objective's: with the runs, events, their bound and whether it is met)."""
+def evaluate_params(setup: TuneSetup, x: list[Any], runner: Runner, call: int) -> TuneCall:
+    """Objective call number ``call``: all tuning movements (on every tuning scene) with parameters
+    x; mean metrics and cost (the safe objective's: with the runs, events, their bound and whether
+    it is met)."""
     from igtbench.experiments.stats import BREACH_TOL_M
 
     params = params_for(x, setup.config.fixed, setup.controller)
@@ -265,25 +319,20 @@ def evaluate_params(setup: TuneSetup, x: list[Any], runner: Runner) -> dict[str,
     t0 = time.time()
     results = [r.metrics for r in runner.run(tasks)]
     costs = [weighted_cost(r, setup.metrics) for r in results]
-    row: dict[str, Any] = dict(zip(PARAM_NAMES, _plain(x), strict=True))
-    for m in METRICS:
-        row[m] = float(np.mean([r[m] for r in results]))
-    row["collisions"] = int(sum(bool(r["collided"]) for r in results))
-    row["qp_failures"] = int(sum(int(r["qp_failures"]) for r in results))
-    row["qp_fallbacks"] = int(sum(int(r["qp_fallbacks"]) for r in results))
-    row["min_distance_m"] = float(min(r["min_distance_m"] for r in results))
-    row["cost"] = float(np.mean(costs))
+    n, s, eps_ub = _plain(x)
+    cost, safe = float(np.mean(costs)), None
     if setup.safe is not None:
         d_lb = margin_of(params) or 0.0
         events = int(sum(bool(r["collided"]) or r["min_distance_m"] < d_lb - BREACH_TOL_M for r in results))
-        cost, ucb, feasible = setup.safe.cost(row["cost"], events, len(results))
-        row |= {"runs": len(results), "events": events, "event_ucb": ucb, "feasible": feasible,
-                "table_i_cost": row["cost"], "cost": cost}
-    row["wall_time_s"] = time.time() - t0
-    return row
+        table_i, (cost, ucb, feasible) = cost, setup.safe.cost(cost, events, len(results))
+        safe = SafeCall(len(results), events, ucb, feasible, table_i)
+    return TuneCall(call, int(n), float(s), float(eps_ub), {m: float(np.mean([r[m] for r in results])) for m in METRICS},
+                    int(sum(bool(r["collided"]) for r in results)), int(sum(int(r["qp_failures"]) for r in results)),
+                    int(sum(int(r["qp_fallbacks"]) for r in results)), float(min(r["min_distance_m"] for r in results)),
+                    cost, time.time() - t0, safe)
 
 
-def _read_calls(path: Path) -> list[dict[str, Any]]:
+def _read_calls(path: Path) -> list[TuneCall]:
     """The finished calls. Only the last line may be cut (a kill while it was written: that call
     is redone); a damaged line before it is refused, as dropping it would drop every later call."""
     if not path.exists():
@@ -292,7 +341,7 @@ def _read_calls(path: Path) -> list[dict[str, Any]]:
         lines = path.read_text(encoding="utf-8").splitlines()
     except UnicodeDecodeError:
         raise ConfigError(f"{path}: damaged (not UTF-8 text); delete the tune folder to start again") from None
-    rows: list[dict[str, Any]] = []
+    rows: list[TuneCall] = []
     for n, line in enumerate(lines, start=1):
         if not line.strip():
             continue
@@ -311,7 +360,11 @@ def _read_calls(path: Path) -> list[dict[str, Any]]:
                 f"{bad[0]} is {json.dumps(row[bad[0]])}, not a finite number"
             raise ConfigError(f"{path}: line {n} is not the record of call {len(rows)} ({what}); repair or delete "
                               "that line and the ones after it, or delete the tune folder to start again")
-        rows.append(row)
+        try:
+            rows.append(TuneCall.from_json(row))
+        except (KeyError, TypeError, ValueError) as exc:
+            raise ConfigError(f"{path}: line {n} is not a complete call record ({type(exc).__name__}: {exc}); "
+                              "delete the tune folder to start again") from None
     return rows
 
 
@@ -328,7 +381,7 @@ def _append_call(path: Path, row: dict[str, Any]) -> None:
         os.fsync(fh.fileno())
 
 
-def prepare_tune_dir(out_dir: Path, setup: TuneSetup, resume: bool) -> tuple[RunFolder, list[dict[str, Any]]]:
+def prepare_tune_dir(out_dir: Path, setup: TuneSetup, resume: bool) -> tuple[RunFolder, list[TuneCall]]:
     """Create DIR or check it for a resume, and lock it; return it and the calls already finished."""
     calls_file = out_dir / "calls.jsonl"
     _read_calls(calls_file)  # a damaged log is refused before anything is written
@@ -342,7 +395,7 @@ def prepare_tune_dir(out_dir: Path, setup: TuneSetup, resume: bool) -> tuple[Run
         folder.close()
         raise
     # Rewrite the call log without a trailing partial line (empty for a new tune).
-    write_atomic(calls_file, "".join(json.dumps(r) + "\n" for r in done) if resuming else "")
+    write_atomic(calls_file, "".join(json.dumps(c.to_json()) + "\n" for c in done) if resuming else "")
     return folder, (done if resuming else [])
 
 
@@ -385,7 +438,7 @@ def tune(
     out_dir: Path,
     resume: bool = False,
     runner: Runner | None = None,
-    on_call: Callable[[int, dict[str, Any], bool], None] | None = None,
+    on_call: Callable[[int, TuneCall, bool], None] | None = None,
     seed: int | None = None,
     config: dict[str, Any] | None = None,
 ) -> pd.DataFrame:
@@ -400,8 +453,8 @@ def tune(
         return _run_calls(folder, setup, done, runner or Runner(), on_call, started, seed, config)
 
 
-def _run_calls(folder: RunFolder, setup: TuneSetup, done: list[dict[str, Any]], runner: Runner,
-               on_call: Callable[[int, dict[str, Any], bool], None] | None, started: float, seed: int | None,
+def _run_calls(folder: RunFolder, setup: TuneSetup, done: list[TuneCall], runner: Runner,
+               on_call: Callable[[int, TuneCall, bool], None] | None, started: float, seed: int | None,
                config: dict[str, Any] | None) -> pd.DataFrame:
     """Replay the finished calls, run the others, write the outputs and the manifest."""
     from skopt import Optimizer
@@ -412,25 +465,24 @@ def _run_calls(folder: RunFolder, setup: TuneSetup, done: list[dict[str, Any]], 
     opt = Optimizer(_space(cfg), base_estimator="GP", n_initial_points=cfg.n_initial_points,
                     acq_func=cfg.acq_func, random_state=cfg.random_state)
     initial = cfg.initial_points.get(setup.controller, [])
-    rows: list[dict[str, Any]] = []
+    calls: list[TuneCall] = []
     for i in range(cfg.calls):
         x = _plain(list(initial[i]) if i < len(initial) else _full(cfg, opt.ask()))
         if i < len(done):
-            rec = done[i]
-            if not np.allclose([rec[n] for n in PARAM_NAMES], x, rtol=1e-9, atol=0.0):
+            call = done[i]
+            if not np.allclose(call.x, x, rtol=1e-9, atol=0.0):
                 raise ConfigError(f"{out_dir}: call {i} of the record does not match the optimiser's replay")
-            row = rec
             replayed = True
         else:
-            row = {"call": i, **evaluate_params(setup, x, runner)}
-            _append_call(out_dir / "calls.jsonl", row)
+            call = evaluate_params(setup, x, runner, i)
+            _append_call(out_dir / "calls.jsonl", call.to_json())
             replayed = False
-        opt.tell(_searched(cfg, x), float(row["cost"]))
-        rows.append(row)
-        write_outputs(out_dir, rows, setup)
+        opt.tell(_searched(cfg, x), call.cost)
+        calls.append(call)
+        write_outputs(out_dir, calls, setup)
         if on_call:
-            on_call(i, row, replayed)
-    frame = pd.DataFrame(rows)
+            on_call(i, call, replayed)
+    frame = pd.DataFrame([c.to_json() for c in calls])
     objective_figure(opt, out_dir / "objective.png", setup.controller)
     folder.write_manifest(
         {"controller": setup.controller, "tuning": cfg.model_dump(), "metrics": setup.metrics.model_dump(),
@@ -442,26 +494,27 @@ def _run_calls(folder: RunFolder, setup: TuneSetup, done: list[dict[str, Any]], 
     return frame
 
 
-def history_frame(rows: list[dict[str, Any]]) -> pd.DataFrame:
+def history_frame(calls: list[TuneCall]) -> pd.DataFrame:
     """history.csv: one row per call (a safe tune's also with its runs, events, bound, feasibility
     and Table I cost)."""
-    safe = [c for c in SAFE_COLUMNS if rows and c in rows[0]]
+    safe = list(SAFE_COLUMNS) if calls and calls[0].safe is not None else []
     cols = ["call", *PARAM_NAMES, *METRICS, "collisions", "qp_failures", "qp_fallbacks", "min_distance_m", *safe,
             "cost", "wall_time_s"]
-    frame = pd.DataFrame(rows).reindex(columns=cols)
+    frame = pd.DataFrame([c.to_json() for c in calls]).reindex(columns=cols)
     frame["best_cost"] = frame["cost"].cummin()
     return frame
 
 
-def best_params(rows: list[dict[str, Any]], fixed: dict[str, Any]) -> dict[str, Any]:
-    best = min(rows, key=lambda r: r["cost"])
-    return dict(fixed) | {"N": int(best["N"]), "S": float(best["S"]), "eps_ub": float(best["eps_ub"])}
+def best_params(calls: list[TuneCall], fixed: dict[str, Any]) -> dict[str, Any]:
+    """best.yaml: the fixed parameters and the cheapest call's N, S, eps_ub."""
+    best = min(calls, key=lambda c: c.cost)
+    return dict(fixed) | {"N": best.N, "S": best.S, "eps_ub": best.eps_ub}
 
 
-def write_outputs(out_dir: Path, rows: list[dict[str, Any]], setup: TuneSetup) -> None:
-    frame = history_frame(rows)
+def write_outputs(out_dir: Path, calls: list[TuneCall], setup: TuneSetup) -> None:
+    frame = history_frame(calls)
     write_atomic(out_dir / "history.csv", frame.to_csv(index=False, float_format="%.9g"))
-    best = best_params(rows, setup.config.fixed)
+    best = best_params(calls, setup.config.fixed)
     header = (f"# {setup.controller} parameters tuned by igtbench tune "
               f"(call {int(frame.cost.idxmin())}, cost {frame.cost.min():.6g})\n")
     write_atomic(out_dir / "best.yaml", header + yaml.safe_dump(best, sort_keys=False))
