@@ -423,7 +423,7 @@ def reproduce_cmd(
     executor: str = ExecutorOpt,
     scheduler: str | None = SchedulerOpt,
 ) -> None:
-    """The paper's pipeline: tune both controllers, evaluate them, write Tables II/III and Fig. 5."""
+    """A pipeline (default the paper's): tune its controllers, evaluate them, run the study and factorial, as its stages say."""
     from igtbench.experiments.paper import reproduce
     from igtbench.experiments.pipeline_config import load_pipeline
     from igtbench.folder import check_out_dir
