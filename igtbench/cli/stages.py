@@ -184,10 +184,10 @@ def study_cmd(
 ) -> None:
     """Virtual-operator study: simulated participants drive the controllers to targets (Table III, VR rows);
     each participant's order of the controllers is rotated (counterbalanced)."""
-    from igtbench.config import read_yaml
+    from igtbench.config import load_model
     from igtbench.experiments.evaluation import finished_runs
     from igtbench.experiments.metrics import load_metrics_config
-    from igtbench.experiments.paper import REFERENCE
+    from igtbench.experiments.pipeline_config import DEFAULT_REFERENCE, Reference
     from igtbench.experiments.study import run_study
     from igtbench.folder import check_out_dir
     from igtbench.model.world import load_world
@@ -203,7 +203,7 @@ def study_cmd(
     world = load_world(robot, scenario)
     check_plugin_builds(world, models)
     check_out_dir(out, "study", force)
-    reference = read_yaml(REFERENCE)["table_iii_vr"]["collisions_pct"]
+    reference = load_model(Reference, DEFAULT_REFERENCE).table_iii_vr.collisions_pct
     with progress("study", len(params) * cfg.participants * cfg.trials, 0 if force else finished_runs(out)) as advance:
         def on_done(r: dict) -> None:
             advance(f"{r['controller']} P{r['participant']} T{r['trial']}: "
@@ -390,12 +390,13 @@ def tune_cmd(
 
     from igtbench.experiments.stats import rate_text
 
-    def on_call(i: int, row: dict, replayed: bool) -> None:
-        tag = "replayed" if replayed else f"{row['wall_time_s']:.0f} s"
-        console.print(f"call {i + 1:>3}/{cfg.calls}  N={row['N']:>2}  S={row['S']:.3g}  eps_ub={row['eps_ub']:.3g}  "
-                      f"cost={row['cost']:.4f}  collisions={rate_text(int(row['collisions']), n_runs)}"
-                      + (f"  events={rate_text(int(row['events']), n_runs)} {'met' if row['feasible'] else 'missed'}"
-                         if "events" in row else "") + f"  ({tag})",
+    def on_call(i: int, call: tuning.TuneCall, replayed: bool) -> None:
+        tag = "replayed" if replayed else f"{call.wall_time_s:.0f} s"
+        safe = call.safe
+        console.print(f"call {i + 1:>3}/{cfg.calls}  N={call.N:>2}  S={call.S:.3g}  eps_ub={call.eps_ub:.3g}  "
+                      f"cost={call.cost:.4f}  collisions={rate_text(call.collisions, n_runs)}"
+                      + (f"  events={rate_text(safe.events, n_runs)} {'met' if safe.feasible else 'missed'}"
+                         if safe is not None else "") + f"  ({tag})",
                       markup=False, soft_wrap=True)
 
     with Runner(jobs, executor, scheduler) as runner:
@@ -403,10 +404,11 @@ def tune_cmd(
             "movements_file": str(movements) if movements else None, "count": len(mset),
             "movement_settings": mset.settings.model_dump()})
     summary = tuning.tuning_summary(frame, cfg, controller)
-    if summary.get("best_feasible") is False:
+    if summary.safe is not None and not summary.safe.best_feasible:
         log.warning(f"no call met the safety bound: best.yaml holds the least infeasible call of {len(frame)}")
-    console.print(f"best: N={summary['best']['N']}, S={summary['best']['S']:.3g}, eps_ub={summary['best']['eps_ub']:.3g} "
-                  f"(cost {summary['best_cost']:.4f}, call {summary['best_call']}) -> {out}/best.yaml", markup=False)
+    best = summary.best
+    console.print(f"best: N={best.N}, S={best.S:.3g}, eps_ub={best.eps_ub:.3g} "
+                  f"(cost {summary.best_cost:.4f}, call {summary.best_call}) -> {out}/best.yaml", markup=False)
 
 
 # --------------------------------------------------------------------------- reproduce
@@ -421,8 +423,9 @@ def reproduce_cmd(
     executor: str = ExecutorOpt,
     scheduler: str | None = SchedulerOpt,
 ) -> None:
-    """The paper's pipeline: tune both controllers, evaluate them, write Tables II/III and Fig. 5."""
-    from igtbench.experiments.paper import load_pipeline, reproduce
+    """A pipeline (default the paper's): tune its controllers, evaluate them, run the study and factorial, as its stages say."""
+    from igtbench.experiments.paper import reproduce
+    from igtbench.experiments.pipeline_config import load_pipeline
     from igtbench.folder import check_out_dir
 
     check_jobs(jobs, executor, scheduler)
@@ -431,4 +434,4 @@ def reproduce_cmd(
     with Runner(jobs, executor, scheduler) as runner:
         summary = reproduce(out, pipeline, quick, runner, say=lambda m: console.print(m, markup=False, soft_wrap=True))
     print((out / "README.md").read_text())
-    console.print(f"done in {summary['wall_time_s'] / 60:.1f} min -> {out}/", markup=False)
+    console.print(f"done in {summary.wall_time_s / 60:.1f} min -> {out}/", markup=False)
