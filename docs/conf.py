@@ -35,11 +35,11 @@ API_MODULES: dict[str, tuple[str, tuple[str, ...]]] = {
         "the Controller protocol every controller implements, its step result, the MPC controllers",
         ("Controller", "ControlStep", "MPCController")),
     "igtbench.control.params": (
-        "an MPC's parameters (ControllerParams) and its point-selection names",
-        ("ControllerParams", "PointSelectionName", "StepTimings")),
+        "an MPC's parameters (ControllerParams) and its point selection (PointSelection)",
+        ("ControllerParams", "PointSelection", "POINT_SELECTIONS", "StepTimings")),
     "igtbench.control.points": (
-        "the point-selection strategies and the point model Fig. 5 replays",
-        ("PointSelection", "PointModel")),
+        "finding a point selection's closest points step by step, and the point model Fig. 5 replays",
+        ("PointSelector", "PointModel")),
     "igtbench.control.solvers": (
         "the QP solver registry",
         ("QPSolverEntry", "QP_SOLVER_REGISTRY", "solver_entry")),
