@@ -5,13 +5,19 @@ from __future__ import annotations
 import contextlib
 from collections.abc import Callable, Iterator
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any, TypeVar
 
 import numpy as np
 import typer
+from pydantic import BaseModel
 from rich.console import Console
 
 from igtbench.config import ConfigError, validated
+
+if TYPE_CHECKING:
+    from igtbench.sim.movements import MovementSet
+
+ModelT = TypeVar("ModelT", bound=BaseModel)
 
 app = typer.Typer(add_completion=False, no_args_is_help=True,
                   help="MPC collision avoidance with predicted closest points (C-arm benchmark).")
@@ -136,7 +142,7 @@ def progress(label: str, total: int, completed: int = 0) -> Iterator[Callable[[s
         yield lambda text: bar.update(task, advance=1, last=text)
 
 
-def check_segments(mset, sample_times_s: dict[str, float], source: str) -> None:
+def check_segments(mset: MovementSet, sample_times_s: dict[str, float], source: str) -> None:
     """Every step input must last at least one sample of every controller (name -> its ts_s)."""
     for name, ts in sample_times_s.items():
         if mset.settings.segment_duration_s < ts:
@@ -154,7 +160,7 @@ def options_of(given: dict) -> dict[str, str]:
     return {field: OPTION_NAMES.get(field, "--" + field.replace("_", "-")) for field in given}
 
 
-def with_options(cfg, **options):
+def with_options(cfg: ModelT, **options: object) -> ModelT:
     """``cfg`` (a config model) with the given command-line values (None: not given), validated."""
     given = {k: v for k, v in options.items() if v is not None}
     if not given:

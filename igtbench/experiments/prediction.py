@@ -16,6 +16,7 @@ distance model evaluated on this run's plans. Rows of ``prediction_error.csv``: 
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -205,7 +206,7 @@ def prediction_error_markdown(summary: pd.DataFrame) -> str:
     return table.markdown()
 
 
-def prediction_error_figure(summary: pd.DataFrame, path, ts_s: float = SAMPLE_TIME_S) -> None:
+def prediction_error_figure(summary: pd.DataFrame, path: Path | str, ts_s: float = SAMPLE_TIME_S) -> None:
     """Left: each controller on its own plans (the paper's Fig. 5). Then, per controller's plans,
     both point models on those same plans."""
     from igtbench.experiments.stats import controller_order

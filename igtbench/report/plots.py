@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+from matplotlib.figure import Figure  # noqa: E402
 from mpl_toolkits.mplot3d.art3d import Poly3DCollection  # noqa: E402
 
 from igtbench.model.world import World  # noqa: E402
@@ -27,18 +29,18 @@ def scene_bounds(world: World, q: np.ndarray, margin: float = 0.15) -> tuple[np.
     return 0.5 * (lo + hi), 0.5 * float((hi - lo).max()) * (1.0 + margin)
 
 
-def _frame(ax, world: World, q: np.ndarray, zoom: float = 1.0) -> None:
+def _frame(ax: Any, world: World, q: np.ndarray, zoom: float = 1.0) -> None:
     centre, half = scene_bounds(world, q)
     for setter, c in zip((ax.set_xlim, ax.set_ylim, ax.set_zlim), centre, strict=True):
         setter(c - half, c + half)
     ax.set_box_aspect((1.0, 1.0, 1.0), zoom=zoom)
 
 
-def _add_hull(ax, vertices: np.ndarray, triangles: np.ndarray, colour: str, alpha: float) -> None:
+def _add_hull(ax: Any, vertices: np.ndarray, triangles: np.ndarray, colour: str, alpha: float) -> None:
     ax.add_collection3d(Poly3DCollection(vertices[triangles], facecolor=colour, edgecolor="k", linewidths=0.15, alpha=alpha))
 
 
-def _draw_scene(ax, world: World, q: np.ndarray, alpha: float) -> None:
+def _draw_scene(ax: Any, world: World, q: np.ndarray, alpha: float) -> None:
     """The robot's hulls at ``q`` coloured by link, and the obstacles in grey."""
     for hull, v in zip(world.robot.hulls, world.robot.all_hull_world_vertices(q), strict=False):
         _add_hull(ax, v, hull.mesh.triangles, link_colour(hull.link_index), alpha)
@@ -48,7 +50,7 @@ def _draw_scene(ax, world: World, q: np.ndarray, alpha: float) -> None:
         _add_hull(ax, mesh.vertices, mesh.triangles, scene_obstacle_colour(world.scenario.colours, i), 0.35)
 
 
-def save(fig, path: Path | str) -> None:
+def save(fig: Figure, path: Path | str) -> None:
     from igtbench.io import named_os_errors
 
     path = Path(path)
@@ -63,7 +65,7 @@ def save(fig, path: Path | str) -> None:
         plt.close(fig)
 
 
-def robot_figure(world: World, q: np.ndarray):
+def robot_figure(world: World, q: np.ndarray) -> Figure:
     """Hulls coloured by link, the obstacles in grey, and each link's closest point pair."""
     robot, scen = world.robot, world.scenario
     hd = world.distances.hull_distances(q)
@@ -99,7 +101,7 @@ def robot_figure(world: World, q: np.ndarray):
     return fig
 
 
-def replay_axes(ax, world: World, q: np.ndarray, points: np.ndarray, n_current: int, title: str) -> None:
+def replay_axes(ax: Any, world: World, q: np.ndarray, points: np.ndarray, n_current: int, title: str) -> None:
     """One replay frame on a 3-D axes: hulls by link, obstacles, tracked points, true closest pair."""
     _draw_scene(ax, world, q, 0.5)
     ax.scatter(*points[:n_current].T, color="#111111", s=16, depthshade=False)

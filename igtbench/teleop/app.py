@@ -7,6 +7,7 @@ import errno
 import secrets
 import socket
 import sys
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -17,6 +18,7 @@ from igtbench.control.controllers import ControllerParams
 from igtbench.control.registry import check_names, check_plugin_build, load_params, make_controller
 from igtbench.experiments.metrics import load_metrics_config
 from igtbench.folder import check_out_dir
+from igtbench.model.robot import Robot
 from igtbench.model.world import load_world
 from igtbench.sim.movements import MovementSettings
 from igtbench.teleop.console import SolverConsole
@@ -25,7 +27,7 @@ LOOPBACK = ("127.0.0.1", "localhost", "::1")
 DEFAULT_SPEED_MAX_RAD_S = MovementSettings().speed_max_rad_s  # the movements' speed limit
 
 
-def speed_bound_rad_s(robot, q: np.ndarray) -> float:
+def speed_bound_rad_s(robot: Robot, q: np.ndarray) -> float:
     """The largest ``--speed-max`` the joints can deliver at pose ``q``: full stick in every
     direction of the cube (each axis at +-speed) needs joint velocities ``J(q)^-1 x_d_dot``
     within the velocity limits; the worst direction of each joint is the sum of its row's
@@ -79,7 +81,7 @@ def run_teleop(controller: str | None, robot: Path | None, scenario: Path | None
 def _run_teleop(console: SolverConsole, controller: str | None, robot: Path | None, scenario: Path | None,
                 params: Path | None, host: str, port: int, out: Path | None, study: Path | None,
                 participant: str | None, baseline_params: Path | None, predictive_params: Path | None,
-                speed_max_rad_s: float, say) -> None:
+                speed_max_rad_s: float, say: Callable[[str], None]) -> None:
     from igtbench.experiments.margins import check_start_outside_margins, margin_of
     from igtbench.folder import RunFolder
     from igtbench.teleop.drive import FreeDrive

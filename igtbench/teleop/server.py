@@ -46,6 +46,7 @@ from igtbench.report.viewer import static_scene
 from igtbench.teleop import protocol
 from igtbench.teleop.drive import FreeDrive
 from igtbench.teleop.gate import MAX_CONNECTIONS_PER_S, Gate, HandshakeLimit, StrictConnection
+from igtbench.teleop.session import Session
 from igtbench.teleop.study import HumanStudy
 
 log = logging.getLogger(__name__)
@@ -174,7 +175,7 @@ class TeleopServer:
         return self.counters.ignored
 
     @property
-    def session(self):
+    def session(self) -> Session:
         return self.mode.session
 
     # ------------------------------------------------------------------ http
@@ -319,7 +320,7 @@ class TeleopServer:
             if self.mode.phase == "done":
                 self._background(self.mode.write_report)
 
-    def _background(self, fn: Callable[..., Any], *args: Any):
+    def _background(self, fn: Callable[..., Any], *args: Any) -> Future[Any]:
         """Run slow file writing in the saving thread (one at a time, in order); the loop keeps
         ticking and the robot keeps being driven. Returns the thread's future (not the loop's:
         a save still running when the loop ends finishes all the same, see :meth:`drain_saving`)."""
