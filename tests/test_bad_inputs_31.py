@@ -43,11 +43,10 @@ def clean_registry(monkeypatch):
     """Each case loads its plug-ins into a registry left as it was found (and writes no bytecode
     next to them, which the nothing-written check would see)."""
     monkeypatch.setattr(sys, "dont_write_bytecode", True)
-    saved = (dict(registry._ENTRIES), list(registry._PLUGIN_FILES), dict(registry._PLUGIN_IMPORTS),
+    saved = (registry.CONTROLLERS.state(), list(registry._PLUGIN_FILES), dict(registry._PLUGIN_IMPORTS),
              dict(registry._PLUGIN_ENTRIES), list(sys.path), set(sys.modules))
     yield
-    registry._ENTRIES.clear()
-    registry._ENTRIES.update(saved[0])
+    registry.CONTROLLERS.restore(saved[0])
     registry._PLUGIN_FILES[:] = saved[1]
     registry._PLUGIN_IMPORTS.clear()
     registry._PLUGIN_IMPORTS.update(saved[2])

@@ -9,10 +9,11 @@ from pathlib import Path
 import igtbench
 
 PACKAGE = Path(igtbench.__file__).parent
-# Bottom to top. Top-level modules other than the CLI (defaults, limits, config, io, _exports) are shared by all.
+# Bottom to top. Top-level modules other than the CLI (defaults, limits, config, io, folder, registry,
+# _exports) are shared by all.
 LAYERS = ["model", "control", "sim", "report", "experiments", "teleop", "cli"]
 SHARED = {"igtbench", "igtbench.defaults", "igtbench.limits", "igtbench.config", "igtbench.io", "igtbench.folder",
-          "igtbench._exports"}
+          "igtbench._exports", "igtbench.registry"}
 
 
 def _module_name(path: Path) -> str:

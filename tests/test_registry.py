@@ -128,7 +128,7 @@ def plugin():
     registry.load_plugins([PLUGIN])
     yield entry("velocity_scaling")
     registry._PLUGIN_FILES.remove(str(PLUGIN.resolve()))
-    registry._ENTRIES.pop("velocity_scaling", None)
+    registry.CONTROLLERS.unregister("velocity_scaling")
 
 
 def test_plugin_controller_runs_and_keeps_clear_of_a_wall(wall_world: World, plugin: ControllerEntry):
@@ -181,14 +181,15 @@ def test_entry_point_group_is_read(monkeypatch):
         def load(self):
             return extra
 
-    monkeypatch.setattr(registry, "_entry_points_loaded", False)
-    monkeypatch.setattr(registry, "entry_points", lambda group: [FakeEntryPoint()] if group == registry.ENTRY_POINT_GROUP else [])
-    monkeypatch.setitem(registry._ENTRIES, "baseline", registry._ENTRIES["baseline"])  # restored after the test
+    import igtbench.registry as generic
+
+    monkeypatch.setattr(registry.CONTROLLERS, "_loaded", False)
+    monkeypatch.setattr(generic, "entry_points", lambda group: [FakeEntryPoint()] if group == registry.ENTRY_POINT_GROUP else [])
     try:
         assert "ep_baseline" in registry.names()
         assert entry("ep_baseline").params().N == 8
     finally:
-        registry._ENTRIES.pop("ep_baseline", None)
+        registry.CONTROLLERS.unregister("ep_baseline")
 
 
 def test_table_iii_compares_every_controller_with_the_reference(plugin):
@@ -255,7 +256,7 @@ def test_a_run_is_scored_under_its_registry_name(table_world: World):
         assert record.pe["pred_lin_test"] != record.pe["predictive"]
         assert lin.params_with({"N": 8}).future_linearisation == "predicted"  # what the ablation's params_of uses
     finally:
-        registry._ENTRIES.pop("pred_lin_test", None)
+        registry.CONTROLLERS.unregister("pred_lin_test")
 
 
 def test_specs_carry_the_plugin_digests(plugin: ControllerEntry):

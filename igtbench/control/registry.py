@@ -6,8 +6,10 @@ Table II for the two MPCs), and, for an MPC, its point selection (which Fig. 5 r
 controller registered here appears in ``evaluate``, ``tune``, ``study``, ``ablate``, ``report``,
 ``teleop`` and every table without other edits.
 
-Plug-ins: a Python file that calls :func:`register` (``--plugin FILE.py`` on every command that
-takes a controller), or an installed package that names a :class:`ControllerEntry` (or a
+The entries live in :data:`CONTROLLERS`, a :class:`igtbench.registry.Registry` like those of the
+metrics, the QP solvers and the stages. Plug-ins: a Python file that calls :func:`register`
+(``--plugin FILE.py`` on every command that takes a controller; the file may register metrics,
+solvers and stages too), or an installed package that names a :class:`ControllerEntry` (or a
 function returning one, or a list of them) in the entry-point group ``igtbench.controllers``.
 """
 
@@ -19,7 +21,6 @@ import re
 import sys
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field
-from importlib.metadata import entry_points
 from pathlib import Path
 from typing import Any
 
@@ -35,6 +36,7 @@ from igtbench.control.controllers import (
 )
 from igtbench.control.params import PointSelectionName
 from igtbench.model.world import World
+from igtbench.registry import Registry, added_since, snapshot
 
 ENTRY_POINT_GROUP = "igtbench.controllers"
 
@@ -76,21 +78,17 @@ class ControllerEntry:
         return self.params_model.model_validate(dict(self.defaults) | dict(values))
 
 
-_ENTRIES: dict[str, ControllerEntry] = {}
 _PLUGIN_FILES: list[str] = []  # loaded by path, in order (workers load them again)
-_entry_points_loaded = False
 
 
 _NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_-]{0,63}")  # as the run folders' names (igtbench.folder.check_name)
 MAX_LABEL_CHARS = 32
 
 
-def _check_entry(entry: Any) -> None:
+def _check_entry(entry: ControllerEntry) -> None:
     """Everything of an entry that can be checked without a world: an ASCII name of 1-64 letters,
-    digits, '_' or '-' (it names checkpoint files), a one-line label, a pydantic parameter model
-    whose defaults validate, and a callable build."""
-    if not isinstance(entry, ControllerEntry):
-        raise ConfigError(f"expected a ControllerEntry, got {type(entry).__name__}")
+    digits, '_' or '-' (it names checkpoint files), a one-line label that no other controller
+    has, a pydantic parameter model whose defaults validate, and a callable build."""
     name = entry.name
     if not isinstance(name, str) or not _NAME.fullmatch(name) or "__" in name:
         raise ConfigError(f"controller name {name!r}: use 1-64 ASCII letters, digits, '_' and '-', starting with a "
@@ -99,6 +97,10 @@ def _check_entry(entry: Any) -> None:
     if not isinstance(label, str) or not label.strip() or not label.isprintable() or len(label) > MAX_LABEL_CHARS:
         raise ConfigError(f"controller '{name}': label {label!r}: expected 1-{MAX_LABEL_CHARS} printable characters "
                           "on one line (it names a row of the tables)")
+    clash = [e.name for e in CONTROLLERS.state().values() if e.label == label and e.name != name]
+    if clash:
+        raise ConfigError(f"controller '{name}': its label '{label}' is the label of '{clash[0]}' "
+                          "(labels name the rows of the tables)")
     if not (isinstance(entry.params_model, type) and issubclass(entry.params_model, BaseModel)):
         raise ConfigError(f"controller '{name}': params_model must be a pydantic model class, got {entry.params_model!r}")
     if not callable(entry.build):
@@ -116,18 +118,14 @@ def _one_line(exc: BaseException) -> str:
     return f"{type(exc).__name__}: {text}" if text else type(exc).__name__
 
 
+CONTROLLERS: Registry[ControllerEntry] = Registry("controller", ControllerEntry, lambda e: e.name,
+                                                  group=ENTRY_POINT_GROUP, check=_check_entry)
+
+
 def register(entry: ControllerEntry, replace: bool = False) -> ControllerEntry:
     """Add ``entry`` (checked by :func:`_check_entry`); a second entry of the same name is an
     error unless ``replace``."""
-    _check_entry(entry)
-    if entry.name in _ENTRIES and not replace and _ENTRIES[entry.name] is not entry:
-        raise ConfigError(f"controller '{entry.name}' is registered twice")
-    clash = [e.name for e in _ENTRIES.values() if e.label == entry.label and e.name != entry.name]
-    if clash:
-        raise ConfigError(f"controller '{entry.name}': its label '{entry.label}' is the label of '{clash[0]}' "
-                          "(labels name the rows of the tables)")
-    _ENTRIES[entry.name] = entry
-    return entry
+    return CONTROLLERS.register(entry, replace)
 
 
 register(ControllerEntry(
@@ -138,23 +136,6 @@ register(ControllerEntry(
     points="link_current_future",
     description="the paper's new controller (Alg. 1-3): per link, the current and the predicted future closest point"))
 BUILT_IN = ("baseline", "predictive")  # the paper's two, in its order
-
-
-def _load_entry_points() -> None:
-    global _entry_points_loaded
-    if _entry_points_loaded:
-        return
-    _entry_points_loaded = True
-    for ep in entry_points(group=ENTRY_POINT_GROUP):
-        try:
-            obj = ep.load()
-        except Exception as exc:  # a broken third-party package must not hide the others
-            raise ConfigError(f"entry point {ep.name} ({ep.value}) of {ENTRY_POINT_GROUP}: {exc}") from None
-        obj = obj() if callable(obj) and not isinstance(obj, ControllerEntry) else obj
-        for entry in obj if isinstance(obj, list | tuple) else [obj]:
-            if not isinstance(entry, ControllerEntry):
-                raise ConfigError(f"entry point {ep.name} of {ENTRY_POINT_GROUP}: expected a ControllerEntry")
-            register(entry)
 
 
 _PLUGIN_IMPORTS: dict[str, str] = {}  # module name -> file: what the plug-ins imported from outside the installed packages
@@ -200,22 +181,23 @@ def load_plugins(paths: Iterable[str | Path]) -> None:
         module = importlib.util.module_from_spec(spec)
         sys.modules[module_name] = module
         _PLUGIN_FILES.append(str(path))
-        before_modules, before_entries = set(sys.modules), set(_ENTRIES)
+        before_modules, before_entries = set(sys.modules), snapshot()
         try:
             spec.loader.exec_module(module)
         except BaseException as exc:  # noqa: BLE001 (a plug-in may raise anything, SystemExit included)
             _PLUGIN_FILES.remove(str(path))
             del sys.modules[module_name]
-            for name in set(_ENTRIES) - before_entries:
-                del _ENTRIES[name]
+            for reg, name in added_since(before_entries):
+                reg.unregister(name)
             if isinstance(exc, ConfigError):
                 raise ConfigError(f"--plugin {raw}: {exc}") from None
             if isinstance(exc, SystemExit | KeyboardInterrupt):
                 raise ConfigError(f"--plugin {raw}: raised {type(exc).__name__}({exc}) at import; nothing ran") from None
             raise ConfigError(f"--plugin {raw}: {_one_line(exc)}") from None
         _record_imports(before_modules)
-        for name in set(_ENTRIES) - before_entries:
-            _PLUGIN_ENTRIES[name] = str(path)
+        for reg, name in added_since(before_entries):
+            if reg is CONTROLLERS:
+                _PLUGIN_ENTRIES[name] = str(path)
 
 
 def plugin_files() -> tuple[str, ...]:
@@ -293,16 +275,12 @@ def check_plugin_build(name: str, world: World, params: Any) -> None:
 
 def names() -> tuple[str, ...]:
     """Every registered controller: the paper's two first, then the others in registration order."""
-    _load_entry_points()
-    return tuple(_ENTRIES)
+    return CONTROLLERS.names()
 
 
 def entry(name: str) -> ControllerEntry:
     """The entry of ``name``; an unknown name is a one-line :class:`ConfigError` listing the known."""
-    _load_entry_points()
-    if name not in _ENTRIES:
-        raise ConfigError(f"unknown controller '{name}' (choose {', '.join(_ENTRIES)}; a plug-in: --plugin FILE.py)")
-    return _ENTRIES[name]
+    return CONTROLLERS.get(name)
 
 
 def check_names(given: Iterable[str], option: str) -> list[str]:
