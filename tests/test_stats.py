@@ -10,7 +10,7 @@ import pandas as pd
 import pytest
 from scipy import stats as sps
 
-from igtbench.experiments.metrics import HIGHER_IS_BETTER, METRICS
+from igtbench.experiments.metrics import METRICS, higher_is_better
 from igtbench.experiments.stats import (
     clopper_pearson,
     one_tailed_test,
@@ -20,6 +20,7 @@ from igtbench.experiments.stats import (
     table_markdown,
 )
 
+HIGHER_IS_BETTER = higher_is_better()
 LOWER = [m for m in METRICS if m not in HIGHER_IS_BETTER]
 ROWS = ["t-test", "p-value", "Base mean", "Base sd", "New mean", "New sd"]
 

@@ -31,7 +31,7 @@ from igtbench.defaults import EXPERIMENTS_DIR, NEAR_OBSTACLE_M
 from igtbench.experiments.evaluation import EVALUATION, movement_records
 from igtbench.experiments.factorial import write_factorial_report
 from igtbench.experiments.margins import check_start_outside_margins, margin_of
-from igtbench.experiments.metrics import METRICS, SAFETY
+from igtbench.experiments.metrics import REGISTRY, SAFETY, metric_names
 from igtbench.experiments.parallel import Runner
 from igtbench.experiments.task import RunRecord, RunTask
 from igtbench.folder import CONTENT, RunFolder, Stage, check_name, check_unique, content_key, key_digest
@@ -419,7 +419,7 @@ def runs_frame(results: list[dict[str, Any]]) -> pd.DataFrame:
         rows.append({"scene": r.get("pooled", r["scene"]), "draw": r["scene"], "variant": r["variant"], "N": r["N"],
                      "eps_ub_m": r["eps_ub"],
                      "movement": r["movement"], "d_lb_m": r.get("d_lb", r["eps_ub"]),
-                     **{k: r[k] for k in (*METRICS, "collided", "qp_failures", "qp_fallbacks", "min_distance_m",
+                     **{k: r[k] for k in (*metric_names(), "collided", "qp_failures", "qp_fallbacks", "min_distance_m",
                                           "point_switches")},
                      "qp_failure_episodes": r["qp_failure_episodes"],
                      **{k: r[k] for k in SAFETY},
@@ -434,9 +434,9 @@ def ablation_table(runs: pd.DataFrame) -> pd.DataFrame:
     """Means per (scene, variant, eps_ub); collisions and QP failures are counts, min_d_ob_m the
     closest approach of any movement."""
     g = runs.groupby(["scene", "variant", "N", "eps_ub_m"], sort=False)
-    # Every metric but the computation time, which varies from run to run (the bench measures it):
-    # the same config gives the same table to the digit.
-    table = g[[*(m for m in METRICS if m != "t_c_ms"), "point_switches", "pe_half_cm"]].mean()
+    # Every repeatable metric (not the computation time, which the bench measures): the same
+    # config gives the same table to the digit.
+    table = g[[*(m.name for m in REGISTRY if m.repeatable), "point_switches", "pe_half_cm"]].mean()
     table.insert(0, "collisions", g["collided"].sum().astype(int))
     table.insert(2, "min_d_ob_m", g["min_distance_m"].min())
     table["qp_failures"] = g["qp_failures"].sum().astype(int)

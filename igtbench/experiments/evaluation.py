@@ -22,7 +22,7 @@ import pandas as pd
 from igtbench.config import ConfigError, config_digest
 from igtbench.control.registry import entry, names, with_plugins
 from igtbench.experiments.margins import check_start_outside_margins, margin_of
-from igtbench.experiments.metrics import EXTRA, METRICS, SAFETY
+from igtbench.experiments.metrics import EXTRA, METRICS, SAFETY, metric_names
 from igtbench.experiments.parallel import Runner
 from igtbench.experiments.prediction import (
     prediction_error_figure,
@@ -186,7 +186,7 @@ def metrics_frame(results: list[dict[str, Any]], margins: dict[str, float | None
     """metrics.csv: one row per run; the safety endpoints where every run recorded them, and each
     controller's margin d_lb (``margins``; blank for one without) for the breach endpoints."""
     safety = [k for k in SAFETY if results and all(k in r for r in results)]
-    cols = ["controller", "movement", *METRICS, *EXTRA, *safety]
+    cols = ["controller", "movement", *metric_names(), *EXTRA, *safety]
     frame = pd.DataFrame([{k: r[k] for k in cols} for r in results], columns=cols)
     frame["collided"] = frame["collided"].astype(bool)
     if "ended_in_contact" in frame:
@@ -243,7 +243,7 @@ def report_from_dir(out_dir: Path, title: str = "Table III (simulation)",
     except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as exc:
         raise ConfigError(f"{out_dir}: cannot read metrics.csv / prediction_error.csv ({exc})") from None
     path = out_dir / "metrics.csv"
-    missing = [c for c in ("controller", "movement", *METRICS, *EXTRA) if c not in metrics.columns]
+    missing = [c for c in ("controller", "movement", *metric_names(), *EXTRA) if c not in metrics.columns]
     if missing:
         raise ConfigError(f"{path}: missing columns {', '.join(missing)}")
     present = set(metrics.controller.astype(str))
@@ -254,7 +254,7 @@ def report_from_dir(out_dir: Path, title: str = "Table III (simulation)",
     if REFERENCE not in present or len(present) < 2:
         raise ConfigError(f"{path}: Table III compares every controller with the {REFERENCE}: "
                           f"needs its rows and another's (found {', '.join(sorted(present)) or 'none'})")
-    for col in ("movement", *METRICS, "qp_failures", "qp_fallbacks", "min_distance_m", "point_switches"):
+    for col in ("movement", *metric_names(), "qp_failures", "qp_fallbacks", "min_distance_m", "point_switches"):
         values = pd.to_numeric(metrics[col], errors="coerce")
         bad = values.isna() | ~np.isfinite(values.astype(float))
         if bad.any():

@@ -33,7 +33,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from igtbench.experiments.metrics import METRICS, REGISTRY, metric_unit
+from igtbench.experiments.metrics import REGISTRY, metric_unit
 from igtbench.experiments.stats import (
     BREACH_TOL_M,
     binary_difference,
@@ -50,11 +50,16 @@ log = logging.getLogger(__name__)
 
 CELL = ["scene", "N", "eps_ub_m"]
 BINARY = ("collided", "breach")
-# Continuous endpoints and whether higher is better.
-# The closest approach is d_ob, in the paper's direction (lower: less conservative); its
-# between-samples twin min_distance_m is not tested again with the opposite sign.
-CONTINUOUS: dict[str, bool] = {**{m: REGISTRY[m].higher_is_better for m in METRICS},
-                               "breach_depth_m": False, "qp_failure_episodes": False}
+
+
+def continuous_endpoints() -> dict[str, bool]:
+    """The continuous endpoints and whether higher is better: every registered metric, the breach
+    depth and the QP-failure episodes. The closest approach is d_ob, in the paper's direction
+    (lower: less conservative); its between-samples twin min_distance_m is not tested again with
+    the opposite sign."""
+    return {**{m.name: m.higher_is_better for m in REGISTRY}, "breach_depth_m": False, "qp_failure_episodes": False}
+
+
 # The safety endpoints, tested where the runs have them (checkpoints made before they were
 # recorded have not); lower is better for each.
 SAFETY_CONTINUOUS: dict[str, bool] = {"collision_depth_m": False, "contact_time_s": False, "contact_exit_s": False}
@@ -90,7 +95,7 @@ def factorial_tests(runs: pd.DataFrame, reference: str, versus: dict[str, str] |
             head = dict(zip(CELL, cell, strict=True)) | {"variant": variant, "reference": against}
             for e in BINARY:
                 rows.append(head | {"endpoint": e} | binary_difference(joined[e].to_numpy(), joined[f"{e}_ref"].to_numpy()))
-            for e, higher in CONTINUOUS.items():
+            for e, higher in continuous_endpoints().items():
                 rows.append(head | {"endpoint": e}
                             | paired_difference(joined[e].to_numpy(), joined[f"{e}_ref"].to_numpy(), higher))
             clean = joined[~joined.breach & ~joined.breach_ref]
@@ -165,7 +170,8 @@ def main_table(tests: pd.DataFrame, runs: pd.DataFrame, task_kind: str | None = 
     metrics the median paired difference with better/worse counts (* where Holm's p < 0.05)."""
     counts = _counts(runs)
     family_size = int(tests.groupby("endpoint").size().max()) if len(tests) else 0
-    shown = ["d_ob_m", UNBREACHED, "t_ob_pct", "f_ps_rad", "f_vs_rad_s2", "f_vt_rad_s", "qp_failure_episodes",
+    repeatable = [m.name for m in REGISTRY if m.repeatable and m.name != "d_ob_m"]
+    shown = ["d_ob_m", UNBREACHED, *repeatable, "qp_failure_episodes",
              *(e for e in SAFETY_CONTINUOUS if e in set(tests.endpoint))]  # d_ob: lower = closer
     table = Table([*CELL, "variant vs ref", "collisions", "breaches",
                    *[f"{e} median diff (b/w)" + (f" [{metric_unit(e, task_kind)}]" if e in REGISTRY else "") for e in shown]],
@@ -198,18 +204,19 @@ def main_table(tests: pd.DataFrame, runs: pd.DataFrame, task_kind: str | None = 
     return table
 
 
-FIGURE_ENDPOINTS = {"collided": "collision rate", "breach": "margin-breach rate", "breach_depth_m": "breach depth [m]",
-                    "collision_depth_m": "collision depth [m]", "contact_exit_s": "time to leave contact [s]",
-                    "qp_failure_episodes": "QP-failure episodes", "min_distance_m": "closest approach [m]",
-                    **{m: f"{REGISTRY[m].symbol} [{REGISTRY[m].unit}]" for m in METRICS},
-                    "point_switches": "point switches [steps]"}
+def figure_endpoints() -> dict[str, str]:
+    """The endpoints drawn per cell and their axis labels (every registered metric among them)."""
+    return {"collided": "collision rate", "breach": "margin-breach rate", "breach_depth_m": "breach depth [m]",
+            "collision_depth_m": "collision depth [m]", "contact_exit_s": "time to leave contact [s]",
+            "qp_failure_episodes": "QP-failure episodes", "min_distance_m": "closest approach [m]",
+            **{m.name: f"{m.symbol} [{m.unit}]" for m in REGISTRY}, "point_switches": "point switches [steps]"}
 
 
 def endpoint_label(endpoint: str, task_kind: str | None = "angular_velocity") -> str:
     """An endpoint's axis label, a metric's in the units of the robots' task (None: several kinds)."""
     if endpoint in REGISTRY:
         return f"{REGISTRY[endpoint].symbol} [{metric_unit(endpoint, task_kind)}]"
-    return FIGURE_ENDPOINTS[endpoint]
+    return figure_endpoints()[endpoint]
 
 
 def endpoint_figure(runs: pd.DataFrame, endpoint: str, path: Path, task_kind: str | None = "angular_velocity") -> None:
@@ -309,7 +316,7 @@ def write_factorial_report(out_dir: Path, runs: pd.DataFrame, reference: str,
     write_atomic(out_dir / "factorial_pooled.csv", pooled.to_csv(index=False, float_format="%.6g"))
     write_atomic(out_dir / "factorial_pooled.md", pooled_table(pooled).markdown())
     recorded = with_endpoints(runs)
-    for endpoint in FIGURE_ENDPOINTS:
+    for endpoint in figure_endpoints():
         if endpoint in recorded and not recorded[endpoint].isna().all():  # older checkpoints lack the safety endpoints
             endpoint_figure(runs, endpoint, out_dir / f"factorial_{endpoint}.png", task_kind)
     return tests

@@ -1,4 +1,5 @@
-"""The six metrics of Table I as pure functions of a recorded trajectory, and the weighted cost.
+"""The metrics: Table I's six as pure functions of a recorded trajectory, the registry that
+plug-ins extend (:func:`register_metric`), and the weighted cost.
 
 Definitions (the papers give only names and units; fixed here, per movement, over samples k):
   d_ob_m      closest approach: min_k of the true minimum distance                  (lower better)
@@ -47,17 +48,20 @@ monotonically, within its acceleration limits or not, and grow with chattering a
 
 from __future__ import annotations
 
-from collections.abc import Callable
-from dataclasses import dataclass
+import math
+import re
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Annotated, Any
 
 import numpy as np
 from pydantic import Field, model_validator
 
-from igtbench.config import StrictModel, load_model
+from igtbench.config import ConfigError, StrictModel, load_model
 from igtbench.defaults import CONFIG_DIR, NEAR_OBSTACLE_M
 from igtbench.limits import at_most
+from igtbench.registry import Registry
 from igtbench.sim.simulator import Trajectory
 
 POINT_SWITCH_JUMP_M = 0.05  # a closest point that moves this far on its body between two steps ...
@@ -67,9 +71,14 @@ DEFAULT_METRICS_CONFIG = CONFIG_DIR / "metrics.yaml"
 
 @dataclass(frozen=True)
 class Metric:
-    """One metric of Table I: how it is computed from a run, how it is shown and how it enters
+    """One metric of the tables: how it is computed from a run, how it is shown and how it enters
     the tuning cost (``weight * value / scale``; a percentage that is better higher enters as
-    ``weight * (1 - value / 100)``)."""
+    ``weight * (1 - value / 100)``).
+
+    ``compute(trajectory, **settings)`` receives exactly the settings named in ``parameters``
+    (name -> default; :func:`trajectory_metrics` passes the value a run was given, e.g. the
+    metrics config's ``d_min_m``). ``repeatable`` is False for a metric that differs between two
+    runs of the same inputs (a wall time): tables meant to repeat to the digit leave it out."""
 
     name: str  # its column, with its unit: d_ob_m
     symbol: str  # d_ob
@@ -77,31 +86,75 @@ class Metric:
     higher_is_better: bool
     weight: float  # default weight in the tuning cost (configs/metrics.yaml may set another)
     scale: float | None  # default scale that makes it dimensionless; None for a percentage better higher
-    compute: Callable[[Trajectory, float], float]  # (run, d_min_m) -> value
+    compute: Callable[..., float]  # (run, **its parameters) -> value
     description: str
     latex_unit: str = ""
+    parameters: Mapping[str, float] = field(default_factory=dict)  # the settings it needs, with their defaults
+    repeatable: bool = True
 
     @property
     def latex(self) -> str:
         return self.latex_unit or self.unit
 
+    def value(self, traj: Trajectory, settings: Mapping[str, float]) -> float:
+        """The metric of ``traj``, with its parameters from ``settings`` where given."""
+        return self.compute(traj, **{k: settings.get(k, default) for k, default in self.parameters.items()})
 
-# The one place a metric is defined: every table, the tuning cost and its history take it from here.
-REGISTRY: dict[str, Metric] = {m.name: m for m in (
-    Metric("d_ob_m", "d_ob", "m", False, 0.2, 0.1, lambda t, d: obstacle_proximity(t.distance_m),
+
+EXTRA = ("collided", "qp_failures", "qp_fallbacks", "min_distance_m", "point_switches")
+SAFETY = ("clearance_m", "collision_depth_m", "contact_time_s", "contact_exit_s", "ended_in_contact", "qp_recoveries")
+_METRIC_NAME = re.compile(r"[a-z][a-z0-9_]{0,63}")
+_RESERVED = {*EXTRA, *SAFETY, "qp_failure_episodes", "controller", "movement", "participant", "trial", "call"}
+
+
+def _check_metric(m: Metric) -> None:
+    """A metric's name is a fresh column name, its cost terms finite and its compute callable."""
+    if not isinstance(m.name, str) or not _METRIC_NAME.fullmatch(m.name) or m.name in _RESERVED:
+        raise ConfigError(f"metric name {m.name!r}: use 1-64 lower-case letters, digits and '_', starting with a "
+                          f"letter, and none of the run's other columns ({', '.join(sorted(_RESERVED))})")
+    if not callable(m.compute):
+        raise ConfigError(f"metric '{m.name}': compute must be callable")
+    if not (math.isfinite(m.weight) and m.weight >= 0.0):
+        raise ConfigError(f"metric '{m.name}': weight must be a finite number >= 0, got {m.weight!r}")
+    if m.scale is not None and not (math.isfinite(m.scale) and m.scale > 0.0):
+        raise ConfigError(f"metric '{m.name}': scale must be a positive number or None, got {m.scale!r}")
+    if m.scale is None and not m.higher_is_better:
+        raise ConfigError(f"metric '{m.name}': only a percentage better higher goes without a scale")
+
+
+# The one place metrics are kept: every table, the tuning cost and its history take them from here.
+REGISTRY: Registry[Metric] = Registry("metric", Metric, lambda m: m.name, group="igtbench.metrics",
+                                      check=_check_metric)
+
+
+def register_metric(metric: Metric, replace: bool = False) -> Metric:
+    """Add ``metric`` to every table, the t-tests and the tuning cost (a plug-in file or an
+    entry point of the group ``igtbench.metrics`` may call it)."""
+    return REGISTRY.register(metric, replace)
+
+
+def metric_names() -> tuple[str, ...]:
+    """Every registered metric: Table I's six in their order, then the others as registered."""
+    return REGISTRY.names()
+
+
+_D_MIN = {"d_min_m": NEAR_OBSTACLE_M}
+for _metric in (
+    Metric("d_ob_m", "d_ob", "m", False, 0.2, 0.1, lambda t: obstacle_proximity(t.distance_m),
            "obstacle proximity: closest approach, min over the samples of the true minimum distance"),
-    Metric("t_ob_pct", "t_ob", "%", True, 0.1, None, lambda t, d: time_near_obstacles(t.distance_m, d),
-           "time near obstacles: share of samples within d_min of one", r"\%"),
-    Metric("f_ps_rad", "f_ps", "rad", False, 0.2, 0.05, lambda t, d: pose_smoothness(t.xe_dot, t.xd, t.ts_s),
+    Metric("t_ob_pct", "t_ob", "%", True, 0.1, None, lambda t, d_min_m: time_near_obstacles(t.distance_m, d_min_m),
+           "time near obstacles: share of samples within d_min of one", r"\%", parameters=_D_MIN),
+    Metric("f_ps_rad", "f_ps", "rad", False, 0.2, 0.05, lambda t: pose_smoothness(t.xe_dot, t.xd, t.ts_s),
            "pose smoothness: the angle the detector is driven back against the command"),
-    Metric("f_vs_rad_s2", "f_vs", "rad/s^2", False, 0.25, 0.01, lambda t, d: velocity_smoothness(t.u, t.ts_s),
+    Metric("f_vs_rad_s2", "f_vs", "rad/s^2", False, 0.25, 0.01, lambda t: velocity_smoothness(t.u, t.ts_s),
            "velocity smoothness: mean size of the joint-acceleration reversals", r"rad/s$^2$"),
-    Metric("f_vt_rad_s", "f_vt", "rad/s", False, 0.2, 0.5, lambda t, d: velocity_tracking(t.xe_dot, t.xd),
+    Metric("f_vt_rad_s", "f_vt", "rad/s", False, 0.2, 0.5, lambda t: velocity_tracking(t.xe_dot, t.xd),
            "velocity tracking: mean error of the detector's angular velocity against the command"),
-    Metric("t_c_ms", "t_c", "ms", False, 0.05, 10.0, lambda t, d: computation_time(t.step_ms),
-           "computation time: mean wall time of one controller step"),
-)}
-METRICS = tuple(REGISTRY)
+    Metric("t_c_ms", "t_c", "ms", False, 0.05, 10.0, lambda t: computation_time(t.step_ms),
+           "computation time: mean wall time of one controller step", repeatable=False),
+):
+    register_metric(_metric)
+METRICS = metric_names()  # Table I's six, in its order (the paper's tables compare these)
 
 # f_ps and f_vt are measured in the task's own units (their names keep the C-arm's, whose task is
 # the detector's angular velocity): a tool point's metres, a twist's metres and radians.
@@ -119,9 +172,11 @@ def metric_unit(name: str, task_kind: str | None = "angular_velocity") -> str:
     if task_kind is None:
         return "task units" if name in TASK_UNITS["linear_velocity"] else metric.unit
     return TASK_UNITS[task_kind].get(name, metric.unit)
-EXTRA = ("collided", "qp_failures", "qp_fallbacks", "min_distance_m", "point_switches")
-SAFETY = ("clearance_m", "collision_depth_m", "contact_time_s", "contact_exit_s", "ended_in_contact", "qp_recoveries")
-HIGHER_IS_BETTER = {m.name for m in REGISTRY.values() if m.higher_is_better}
+
+
+def higher_is_better() -> set[str]:
+    """The registered metrics that are better higher."""
+    return {m.name for m in REGISTRY if m.higher_is_better}
 
 
 class MetricsConfig(StrictModel):
@@ -135,10 +190,10 @@ class MetricsConfig(StrictModel):
 
     @model_validator(mode="after")
     def _complete(self) -> MetricsConfig:
-        unknown = sorted(set(self.weights) - set(REGISTRY))
+        unknown = sorted(set(self.weights) - set(metric_names()))
         if unknown:
-            raise ValueError(f"weights: unknown metric(s) {', '.join(unknown)} (the metrics are {', '.join(METRICS)})")
-        scaled = {n for n, m in REGISTRY.items() if m.scale is not None}
+            raise ValueError(f"weights: unknown metric(s) {', '.join(unknown)} (the metrics are {', '.join(metric_names())})")
+        scaled = {m.name for m in REGISTRY if m.scale is not None}
         unknown = sorted(set(self.scales) - scaled)
         if unknown:
             raise ValueError(f"scales: {', '.join(unknown)} take no scale (scaled metrics: {', '.join(sorted(scaled))})")
@@ -157,8 +212,8 @@ class MetricsConfig(StrictModel):
         weights, scales = data.get("weights") or {}, data.get("scales") or {}
         if not isinstance(weights, dict) or not isinstance(scales, dict):
             return data  # the field validation names the wrong type
-        return data | {"weights": {n: m.weight for n, m in REGISTRY.items()} | weights,
-                       "scales": {n: m.scale for n, m in REGISTRY.items() if m.scale is not None} | scales}
+        return data | {"weights": {m.name: m.weight for m in REGISTRY} | weights,
+                       "scales": {m.name: m.scale for m in REGISTRY if m.scale is not None} | scales}
 
 
 def load_metrics_config(path: Path | str | None = None) -> MetricsConfig:
@@ -258,12 +313,15 @@ def contact_endpoints(traj: Trajectory) -> dict[str, float | bool]:
             "ended_in_contact": bool(traj.distance_m[-1] < 0.0)}
 
 
-def trajectory_metrics(traj: Trajectory, d_min_m: float = NEAR_OBSTACLE_M) -> dict[str, float | int | bool]:
-    """The six metrics plus collided, qp_failures, min_distance_m and point_switches of one run
-    (the columns of metrics.csv), qp_failure_episodes (for the ablation's endpoints) and the
-    safety endpoints (:data:`SAFETY`)."""
+def trajectory_metrics(traj: Trajectory, d_min_m: float = NEAR_OBSTACLE_M,
+                       **settings: float) -> dict[str, float | int | bool]:
+    """Every registered metric plus collided, qp_failures, min_distance_m and point_switches of
+    one run (the columns of metrics.csv), qp_failure_episodes (for the ablation's endpoints) and
+    the safety endpoints (:data:`SAFETY`). Each metric takes the settings it declares
+    (``d_min_m`` and any other in ``settings``; else its default)."""
+    given = {"d_min_m": d_min_m, **settings}
     return {
-        **{name: metric.compute(traj, d_min_m) for name, metric in REGISTRY.items()},
+        **{metric.name: metric.value(traj, given) for metric in REGISTRY},
         "collided": traj.collided,
         "qp_failures": traj.qp_failures,
         "qp_fallbacks": traj.qp_fallbacks,
@@ -280,10 +338,11 @@ def trajectory_metrics(traj: Trajectory, d_min_m: float = NEAR_OBSTACLE_M) -> di
 def weighted_cost(metrics: dict[str, float], config: MetricsConfig) -> float:
     """Table I's dimensionless weighted cost of one run (lower is better)."""
     cost = 0.0
-    for name, metric in REGISTRY.items():
+    for metric in REGISTRY:
+        name = metric.name
         if metric.scale is None:
             term = 1.0 - metrics[name] / 100.0
         else:
-            term = metrics[name] / config.scales[name]
-        cost += config.weights[name] * term
+            term = metrics[name] / config.scales.get(name, metric.scale)
+        cost += config.weights.get(name, metric.weight) * term
     return cost + (config.collision_penalty if metrics["collided"] else 0.0)

@@ -16,7 +16,7 @@ import numpy as np
 import pandas as pd
 from scipy import stats
 
-from igtbench.experiments.metrics import HIGHER_IS_BETTER, METRICS, REGISTRY, metric_unit
+from igtbench.experiments.metrics import REGISTRY, higher_is_better, metric_names, metric_unit
 from igtbench.report.tables import Table, latex_text, number
 
 ALPHA = 0.05
@@ -32,9 +32,9 @@ def one_tailed_test(new: np.ndarray, base: np.ndarray, metric: str) -> float:
     if np.ptp(new) == 0.0 and np.ptp(base) == 0.0:
         # Constant samples: the test is undefined; the difference is certain or absent.
         diff = new[0] - base[0]
-        better = diff > 0 if metric in HIGHER_IS_BETTER else diff < 0
+        better = diff > 0 if metric in higher_is_better() else diff < 0
         return 0.0 if better else 1.0
-    alternative = "greater" if metric in HIGHER_IS_BETTER else "less"
+    alternative = "greater" if metric in higher_is_better() else "less"
     return float(stats.ttest_ind(new, base, equal_var=False, alternative=alternative).pvalue)
 
 
@@ -73,19 +73,20 @@ def table_iii(metrics: pd.DataFrame, alpha: float = ALPHA, reference: str = REFE
         raise ValueError(f"the reference controller '{reference}' has no rows (controllers: {', '.join(order)})")
     others = [c for c in order if c != reference]
     frames = {c: metrics[metrics.controller == c] for c in order}
+    names = metric_names()
     rows: dict[str, dict[str, float]] = {}
     for c in others:
         t_row, p_row = test_rows(c, reference, len(others))
         rows[t_row], rows[p_row] = {}, {}
-        for m in METRICS:
+        for m in names:
             p = one_tailed_test(frames[c][m].to_numpy(), frames[reference][m].to_numpy(), m)
             rows[p_row][m] = p
             rows[t_row][m] = float(p < alpha) if not math.isnan(p) else math.nan
     for c in order:
         frame = frames[c]
-        rows[f"{_label(c)} mean"] = {m: float(frame[m].mean()) for m in METRICS}
-        rows[f"{_label(c)} sd"] = {m: _sd(frame[m]) for m in METRICS}
-    table = pd.DataFrame(rows).T[list(METRICS)]
+        rows[f"{_label(c)} mean"] = {m: float(frame[m].mean()) for m in names}
+        rows[f"{_label(c)} sd"] = {m: _sd(frame[m]) for m in names}
+    table = pd.DataFrame(rows).T[list(names)]
     n_tests = 2 * len(others)
     blank = [math.nan] * n_tests
 
@@ -126,7 +127,7 @@ def _cells(table: pd.DataFrame) -> list[list[str]]:
 
 def _header(col: str, latex: bool, task_kind: str = "angular_velocity") -> str:
     """A column's header with its unit (``task_kind``: the robot's task, whose units f_ps and f_vt take)."""
-    metric = REGISTRY.get(col)
+    metric = REGISTRY.find(col)
     if metric is None:
         return latex_text(col) if latex else col
     unit = metric_unit(col, task_kind)
@@ -273,7 +274,7 @@ def paired_tests(metrics: pd.DataFrame, reference: str = REFERENCE, alpha: float
         joined = metrics[metrics.controller == c].merge(ref, on=list(on), how="inner", suffixes=("", "_ref"))
         family = [{"controller": c, "reference": reference, "metric": m,
                    **paired_difference(joined[m].to_numpy(), joined[f"{m}_ref"].to_numpy(), REGISTRY[m].higher_is_better)}
-                  for m in METRICS]
+                  for m in metric_names()]
         for row, p_adj in zip(family, holm([row["p_value"] for row in family]), strict=True):
             row["p_holm"], row["verdict"] = p_adj, verdict(row, p_adj, alpha)
         rows += family

@@ -34,7 +34,7 @@ from igtbench.experiments.evaluation import (
     run_tasks,
 )
 from igtbench.experiments.margins import check_start_outside_margins
-from igtbench.experiments.metrics import EXTRA, METRICS
+from igtbench.experiments.metrics import EXTRA, metric_names
 from igtbench.experiments.parallel import Runner
 from igtbench.experiments.prediction import prediction_error_frame
 from igtbench.experiments.stats import controller_order, rate_text
@@ -86,7 +86,7 @@ def first_controller(participant: int, controllers: list[str] | None = None) -> 
 
 
 def trials_frame(results: list[dict[str, Any]]) -> pd.DataFrame:
-    cols = ["participant", "trial", "controller", "order", *METRICS, *EXTRA, "reached", "time_to_target_s",
+    cols = ["participant", "trial", "controller", "order", *metric_names(), *EXTRA, "reached", "time_to_target_s",
             "final_error_rad"]
     controllers = controller_order({str(r["controller"]) for r in results})
     rows = []

@@ -34,7 +34,7 @@ from igtbench.control.controllers import ControllerParams
 from igtbench.control.registry import entry, names, with_plugins
 from igtbench.defaults import CONFIG_DIR
 from igtbench.experiments.margins import check_start_outside_margins, margin_of
-from igtbench.experiments.metrics import METRICS, MetricsConfig, weighted_cost
+from igtbench.experiments.metrics import MetricsConfig, metric_names, weighted_cost
 from igtbench.experiments.parallel import Runner
 from igtbench.experiments.task import RunTask
 from igtbench.folder import RunFolder, Stage
@@ -265,7 +265,7 @@ def evaluate_params(setup: TuneSetup, x: list[Any], runner: Runner) -> dict[str,
     results = [r.metrics for r in runner.run(tasks)]
     costs = [weighted_cost(r, setup.metrics) for r in results]
     row: dict[str, Any] = dict(zip(PARAM_NAMES, _plain(x), strict=True))
-    for m in METRICS:
+    for m in metric_names():
         row[m] = float(np.mean([r[m] for r in results]))
     row["collisions"] = int(sum(bool(r["collided"]) for r in results))
     row["qp_failures"] = int(sum(int(r["qp_failures"]) for r in results))
@@ -445,7 +445,7 @@ def history_frame(rows: list[dict[str, Any]]) -> pd.DataFrame:
     """history.csv: one row per call (a safe tune's also with its runs, events, bound, feasibility
     and Table I cost)."""
     safe = [c for c in SAFE_COLUMNS if rows and c in rows[0]]
-    cols = ["call", *PARAM_NAMES, *METRICS, "collisions", "qp_failures", "qp_fallbacks", "min_distance_m", *safe,
+    cols = ["call", *PARAM_NAMES, *metric_names(), "collisions", "qp_failures", "qp_fallbacks", "min_distance_m", *safe,
             "cost", "wall_time_s"]
     frame = pd.DataFrame(rows).reindex(columns=cols)
     frame["best_cost"] = frame["cost"].cummin()
