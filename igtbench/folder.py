@@ -30,7 +30,6 @@ from __future__ import annotations
 import errno
 import fcntl
 import hashlib
-import importlib
 import json
 import math
 import os
@@ -44,6 +43,7 @@ from typing import Any
 
 from igtbench.config import ConfigError
 from igtbench.io import check_writable, jsonable, keep_configs, manifest, write_json
+from igtbench.registry import Registry
 
 LOCK_FILE = ".igtbench.lock"
 RUNS = "runs"
@@ -97,17 +97,6 @@ def controller_run_name(key: dict[str, Any]) -> str:
 
 # --------------------------------------------------------------------------- stages
 
-_STAGES: dict[str, Stage] = {}
-
-# The modules that declare a stage (imported when a folder's kind is asked for).
-STAGE_MODULES = (
-    "igtbench.experiments.paper", "igtbench.experiments.tuning", "igtbench.experiments.ablation",
-    "igtbench.teleop.study", "igtbench.teleop.drive", "igtbench.experiments.study", "igtbench.experiments.evaluation",
-    "igtbench.experiments.family_evaluation",
-    "igtbench.report.runs", "igtbench.report.bench",
-)
-
-
 @dataclass(frozen=True)
 class Stage:
     """What a stage's folders hold.
@@ -117,7 +106,9 @@ class Stage:
     one stage may also hold the files of a stage with a higher number (a study writes an
     evaluation's metrics.csv), so it is looked for first. ``run_name`` names a checkpoint from
     its key (default: the key's digest); ``numbers``, ``flags`` and ``objects`` are the fields
-    every checkpoint must hold as finite numbers, booleans and JSON objects."""
+    every checkpoint must hold as finite numbers, booleans and JSON objects.
+
+    Declaring a stage registers it in :data:`STAGES`."""
 
     kind: str
     spec_file: str | None
@@ -133,24 +124,28 @@ class Stage:
     objects: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
-        _STAGES[self.kind] = self
+        STAGES.register(self)
 
     @property
     def name(self) -> str:
         return self.noun or self.kind.replace("-", " ")
 
 
+# Every stage, by kind. The modules that declare them sit above this one: the command line adds
+# a loader that imports the built-in ones (igtbench.cli), a package adds its own through the
+# entry-point group igtbench.stages.
+STAGES: Registry[Stage] = Registry("stage", Stage, lambda s: s.kind, group="igtbench.stages")
+
+
 def stages() -> list[Stage]:
-    """Every declared stage, in detection order."""
-    for module in STAGE_MODULES:
-        importlib.import_module(module)
-    return sorted(_STAGES.values(), key=lambda s: s.precedence)
+    """Every registered stage, in detection order."""
+    return sorted(STAGES.values(), key=lambda s: s.precedence)
 
 
 def stage_of(folder: Path) -> Stage | None:
     """The stage whose folder ``folder`` is (by its markers), None for a folder that holds no run."""
     found = folder_kind(folder)
-    return _STAGES[found[0]] if found else None
+    return STAGES.get(found[0]) if found else None
 
 
 def folder_kind(folder: Path) -> tuple[str, str] | None:
