@@ -1,5 +1,5 @@
 """Before against after, in one run: qpOASES on the full QP against quadprog on the screened QP
-(igtbench.report.bench_screen), on the C-arm's paper scene and on the Panda, at N = 8, 16, 32.
+(igtbench.experiments.bench_screen), on the C-arm's paper scene and on the Panda, at N = 8, 16, 32.
 
 Run: nice .venv/bin/python benchmarks/bench_screen.py [--count 2] [--horizons 8,16,32]
      [--robots C-arm,Panda] [--out results/bench/screen.md]
@@ -18,11 +18,11 @@ from typing import Any
 
 from igtbench.defaults import EXPERIMENTS_DIR
 from igtbench.experiments.ablation import load_ablation_config
+from igtbench.experiments.bench import _truncate
+from igtbench.experiments.bench_screen import AFTER, BEFORE, screen_bench, screen_tables
 from igtbench.experiments.paper import bench_scene
 from igtbench.io import cpu_model, write_atomic
 from igtbench.model.world import load_world
-from igtbench.report.bench import _truncate
-from igtbench.report.bench_screen import AFTER, BEFORE, screen_bench, screen_tables
 from igtbench.sim.movements import generate_movements
 
 

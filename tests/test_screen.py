@@ -22,8 +22,8 @@ from igtbench.control.qp import make_qp, quiet_stdout
 from igtbench.control.registry import load_params, make_controller
 from igtbench.control.screen import SCREEN_MARGIN, RowScreen, Screened
 from igtbench.control.solvers import QP_SOLVER_REGISTRY, fallback_solvers, solver_entry
+from igtbench.experiments.bench_qp import record_qps
 from igtbench.model.world import World, load_world
-from igtbench.report.bench_qp import record_qps
 from igtbench.sim.movements import Movement, generate_movements
 from igtbench.sim.simulator import simulate
 
@@ -194,7 +194,7 @@ def test_closed_loop_with_a_dense_solver_follows_qpoases(solver) -> None:
 
 
 def test_registry_names_the_solvers_and_their_roles() -> None:
-    assert {"qpoases", "daqp", "quadprog", "daqp_direct"} <= set(QP_SOLVER_REGISTRY)
+    assert {"qpoases", "daqp", "quadprog", "daqp_direct"} <= set(QP_SOLVER_REGISTRY.names())
     assert "ipopt" not in fallback_solvers() and "quadprog" not in fallback_solvers()
     assert all(QP_SOLVER_REGISTRY[n].kind == "casadi" for n in fallback_solvers())
     with pytest.raises(ValueError, match="solver must be one of"):

@@ -404,9 +404,9 @@ def bench_cmd(
                                            "per task axis (default: the movements' default)."),
 ) -> None:
     """Time the control step: breakdown, IPOPT NLP reference, bare floor, scaling."""
+    from igtbench.experiments.bench import BenchScene, bench_markdown, run_bench, write_bench
     from igtbench.experiments.paper import bench_scene
     from igtbench.folder import check_out_dir
-    from igtbench.report.bench import BenchScene, bench_markdown, run_bench, write_bench
 
     check_out_dir(out, "bench")
     if robot is not None or scenario is not None:

@@ -29,7 +29,7 @@ import numpy as np
 from pydantic import Field, model_validator
 
 from igtbench.config import StrictModel
-from igtbench.control.solvers import fallback_solvers, solver_entry
+from igtbench.control.solvers import fallback_solvers, step_solvers
 from igtbench.defaults import SAMPLE_TIME_S
 from igtbench.model.robot import Robot
 
@@ -59,7 +59,8 @@ class MPCParams(StrictModel):
 
     @model_validator(mode="after")
     def _check(self) -> MPCParams:
-        solver_entry(self.solver)
+        if self.solver not in step_solvers():
+            raise ValueError(f"solver must be one of {', '.join(step_solvers())}, got '{self.solver}'")
         if self.fallback_solver is not None and self.fallback_solver not in fallback_solvers():
             raise ValueError(f"fallback_solver must be one of {', '.join(fallback_solvers())} or null, "
                              f"got '{self.fallback_solver}'")

@@ -84,9 +84,10 @@ def bind_buffers(f: ca.Function, inputs: dict[int, np.ndarray] | None = None
 
 
 def make_qp(name: str, solver: str, h_sparsity: ca.Sparsity, a_sparsity: ca.Sparsity) -> ca.Function:
-    """A CasADi QP solver ``solver`` (a ``casadi`` entry of :data:`QP_SOLVER_REGISTRY`) for
-    matrices of the given sparsity."""
+    """A CasADi QP solver ``solver`` (a ``casadi`` or ``ocp`` entry of :data:`QP_SOLVER_REGISTRY`,
+    with the entry's options) for matrices of the given sparsity."""
     entry = solver_entry(solver)
-    if entry.kind != "casadi":
+    if entry.kind == "dense":
         raise ValueError(f"{solver} is not a CasADi solver (igtbench.control.dense_qp solves with it)")
-    return ca.conic(name, entry.plugin, {"h": h_sparsity, "a": a_sparsity}, entry.options)
+    return ca.conic(name, entry.plugin, {"h": h_sparsity, "a": a_sparsity},
+                    entry.conic_options(h_sparsity.size1(), a_sparsity.size1()))

@@ -12,9 +12,9 @@ are meaningful even on a noisy, shared machine; medians and percentiles, never s
   plus the same distance queries alone, on the same movements as the step;
 - scaling: median step for N in {8, 16, 32} and for C-arcs cut into more hulls, both paths;
 - QP solvers: daqp, HPIPM and FATROP against qpOASES on the QPs recorded at each N, and HPIPM on
-  an OCP of the lifted problem's size (:mod:`igtbench.report.bench_qp`);
+  an OCP of the lifted problem's size (:mod:`igtbench.experiments.bench_qp`);
 - screen: qpOASES on the full QP against the dense solve of the screened QP, rows, solves and
-  steps side by side (:mod:`igtbench.report.bench_screen`).
+  steps side by side (:mod:`igtbench.experiments.bench_screen`).
 """
 
 from __future__ import annotations
@@ -32,13 +32,7 @@ from igtbench.control import jit
 from igtbench.control.controllers import MPCController
 from igtbench.control.registry import BUILT_IN, load_params, make_controller
 from igtbench.defaults import SAMPLE_TIME_S
-from igtbench.folder import Stage
-from igtbench.io import write_atomic, write_json
-from igtbench.model.robot import Robot
-from igtbench.model.scenario import Scenario
-from igtbench.model.specs import TABLE_ROBOT, TABLE_SCENARIO, RobotSpec, load_robot_spec
-from igtbench.model.world import World, build_world, load_world
-from igtbench.report.bench_qp import (
+from igtbench.experiments.bench_qp import (
     LIFTED,
     LIFTED_REPEATS,
     TOLERANCE,
@@ -47,7 +41,13 @@ from igtbench.report.bench_qp import (
     record_qps,
     timed_solves,
 )
-from igtbench.report.bench_screen import AFTER, BEFORE, screen_bench, screen_tables
+from igtbench.experiments.bench_screen import AFTER, BEFORE, screen_bench, screen_tables
+from igtbench.folder import Stage
+from igtbench.io import write_atomic, write_json
+from igtbench.model.robot import Robot
+from igtbench.model.scenario import Scenario
+from igtbench.model.specs import TABLE_ROBOT, TABLE_SCENARIO, RobotSpec, load_robot_spec
+from igtbench.model.world import World, build_world, load_world
 from igtbench.report.tables import Table
 from igtbench.sim.movements import Movement, MovementSettings, generate_movements
 from igtbench.sim.simulator import Trajectory, simulate

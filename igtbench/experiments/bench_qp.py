@@ -16,9 +16,11 @@ structure detection refuses it). So HPIPM and FATROP are measured:
   random (a fixed seed), so it times the Riccati recursion at the right sizes without building
   the lifted MPC, a different QP whose numbers would differ in the last bits.
 
-Every solver is called through CasADi's buffer interface (no conversion in the timed call), on
-the recorded QPs in the run's order: qpOASES hot-starts from each QP's predecessor as in the run,
-daqp runs as CasADi calls it, the interior-point solvers start cold.
+The compared solvers are the registry's entries with ``compare``
+(:mod:`igtbench.control.solvers`), against the step's default solver, qpOASES. Every solver is
+called through CasADi's buffer interface (no conversion in the timed call), on the recorded QPs
+in the run's order: a solver that takes multipliers (qpOASES) hot-starts from each QP's
+predecessor as in the run, daqp runs as CasADi calls it, the interior-point solvers start cold.
 """
 
 from __future__ import annotations
@@ -30,37 +32,30 @@ import casadi as ca
 import numpy as np
 
 from igtbench.control.controllers import MPCController
-from igtbench.control.qp import bind_buffers, quiet_stdout
+from igtbench.control.qp import bind_buffers, make_qp, quiet_stdout
+from igtbench.control.solvers import QP_SOLVER_REGISTRY, solver_entry
 from igtbench.model.world import World
 from igtbench.sim.movements import Movement
 from igtbench.sim.simulator import simulate
 
-SOLVERS = ("qpoases", "daqp", "hpipm", "fatrop")
+REFERENCE = "qpoases"  # the step's default solver: the others are compared with its solutions
 LIFTED = "hpipm, lifted OCP"  # the row of lifted_ocp_estimate in a comparison
 TOLERANCE = 1e-6  # max abs difference of a solution from qpOASES's that counts as the same
-FATROP_QPS = 5  # FATROP takes tens of ms per QP on the single-stage problem: a few suffice
 LIFTED_REPEATS = 10
 
 
 def available_solvers() -> list[str]:
-    """The compared solvers this CasADi build ships."""
-    return [s for s in SOLVERS if ca.has_conic(s)]
+    """The compared solvers (the registry's entries with ``compare``, the reference first) that
+    this CasADi build ships."""
+    names = [e.name for e in QP_SOLVER_REGISTRY if e.compare and e.name != REFERENCE]
+    return [s for s in (REFERENCE, *names) if ca.has_conic(solver_entry(s).plugin)]
 
 
 def single_stage_solver(solver: str, n_var: int, n_con: int) -> ca.Function:
-    """``solver`` for the condensed QP as one OCP stage (dense matrices, as the floor's qpOASES)."""
-    h, a = ca.Sparsity.dense(n_var, n_var), ca.Sparsity.dense(n_con, n_var)
-    opts: dict[str, Any] = {"error_on_fail": False}
-    if solver == "qpoases":
-        opts["printLevel"] = "none"
-    elif solver in ("hpipm", "fatrop"):
-        opts.update({"N": 1, "nx": [0, 0], "nu": [n_var, 0], "ng": [n_con, 0]})
-        if solver == "hpipm":
-            opts["hpipm"] = {"mode": "robust", "iter_max": 100}
-        else:
-            opts.update({"structure_detection": "manual", "fatrop": {"print_level": 0, "tol": 1e-9}})
+    """``solver`` for the condensed QP (dense matrices, as the floor's qpOASES; an ``ocp`` solver
+    takes it as one stage), with the registry's options."""
     with quiet_stdout():
-        return ca.conic(f"compare_{solver}", solver, {"h": h, "a": a}, opts)
+        return make_qp(f"compare_{solver}", solver, ca.Sparsity.dense(n_var, n_var), ca.Sparsity.dense(n_con, n_var))
 
 
 def record_qps(world: World, ctrl: MPCController, movement: Movement) -> list[dict[str, Any]]:
@@ -111,15 +106,16 @@ def compare_on(qps: list[dict[str, Any]], n_var: int, n_con: int) -> dict[str, d
     out: dict[str, dict[str, Any]] = {}
     reference: list[np.ndarray] = []
     for name in available_solvers():
-        subset = qps[:FATROP_QPS] if name == "fatrop" else qps
-        skip = () if name == "qpoases" else ("lam_x0", "lam_a0")  # the others get no multipliers
-        cold = name in ("hpipm", "fatrop")
-        times, solved, solutions, _ = timed_solves(single_stage_solver(name, n_var, n_con), subset, skip, cold)
-        if name == "qpoases":
+        entry = solver_entry(name)
+        subset = qps[:entry.compare_qps] if entry.compare_qps else qps
+        skip = () if entry.warm_start else ("lam_x0", "lam_a0")  # the others get no multipliers
+        times, solved, solutions, _ = timed_solves(single_stage_solver(name, n_var, n_con), subset, skip,
+                                                   entry.fresh_buffer)
+        if name == REFERENCE:
             reference = solutions
         diff = max((float(np.abs(x - r).max()) for x, r in zip(solutions, reference, strict=False)), default=0.0)
         out[name] = {"median_ms": float(np.median(times)), "qps": len(subset), "solved": solved,
-                     "max_abs_diff_to_qpoases": 0.0 if name == "qpoases" else diff}
+                     "max_abs_diff_to_qpoases": 0.0 if name == REFERENCE else diff}
     return out
 
 

@@ -30,8 +30,8 @@ from igtbench.control.dense_qp import ScreenedDenseQP
 from igtbench.control.qp import make_qp, quiet_stdout
 from igtbench.control.registry import load_params, make_controller
 from igtbench.control.solvers import QP_SOLVER_REGISTRY, solver_entry
+from igtbench.experiments.bench_qp import record_qps, timed_solves
 from igtbench.model.world import World
-from igtbench.report.bench_qp import record_qps, timed_solves
 from igtbench.report.tables import Table
 from igtbench.sim.movements import Movement
 from igtbench.sim.simulator import Trajectory, simulate

@@ -29,6 +29,7 @@ from igtbench.experiments.ablation import (
     rebuild_report,
     run_ablation,
 )
+from igtbench.experiments.bench import BenchScene, table_scene
 from igtbench.experiments.evaluation import (
     EVALUATION,
     EvaluationSpec,
@@ -62,7 +63,6 @@ from igtbench.folder import RunFolder, Stage
 from igtbench.io import manifest, portable_path, write_atomic, write_json
 from igtbench.limits import at_most
 from igtbench.model.world import World, load_world
-from igtbench.report.bench import BenchScene, table_scene
 from igtbench.report.tables import Table, sci
 from igtbench.sim.movements import MovementSettings, generate_movements
 from igtbench.sim.operators import StudyConfig, choose_targets, load_study_config
