@@ -131,9 +131,9 @@ class Stage:
         return self.noun or self.kind.replace("-", " ")
 
 
-# Every stage, by kind. The modules that declare them sit above this one: the command line adds
-# a loader that imports the built-in ones (igtbench.cli), a package adds its own through the
-# entry-point group igtbench.stages.
+# Every stage, by kind. The modules that declare them sit above this one: the command line adds a
+# loader that imports the built-in ones, a package adds its own through the entry-point group
+# igtbench.stages.
 STAGES: Registry[Stage] = Registry("stage", Stage, lambda s: s.kind, group="igtbench.stages")
 
 
