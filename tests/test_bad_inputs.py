@@ -18,6 +18,8 @@ import yaml
 
 from igtbench.cli import main
 from igtbench.defaults import CONFIG_DIR, EXPERIMENTS_DIR
+from igtbench.experiments.metrics import EXTRA
+from igtbench.experiments.metrics import METRICS as METRIC_NAMES
 from igtbench.model.specs import DEFAULT_ROBOT, DEFAULT_SCENARIO
 
 ROBOT = yaml.safe_load(DEFAULT_ROBOT.read_text(encoding="utf-8"))
@@ -122,8 +124,15 @@ def duplicate_key_text(base: dict, key: str, first, second) -> str:
     return f"{key}: {json.dumps(first)}\n{key}: {json.dumps(second)}\n" + text
 
 
-HEADER = ("controller,movement,d_ob_m,t_ob_pct,f_ps_rad,f_vs_rad_s2,f_vt_rad_s,t_c_ms,collided,qp_failures,qp_fallbacks,"
-          "min_distance_m,point_switches")
+HEADER = ",".join(["controller", "movement", *METRIC_NAMES, *EXTRA])
+
+
+def metrics_row(controller: str, d_ob: str = "0.1") -> str:
+    """A row of metrics.csv: ``d_ob``, t_c 1 ms, the other metrics 0; no collision, d 0.1 m."""
+    values = {m: "0" for m in METRIC_NAMES} | {"d_ob_m": d_ob, "t_c_ms": "1"}
+    return ",".join([controller, "0", *values.values(), "False", "0", "0", "0.1", "0"])
+
+
 CALL = json.dumps({"call": 0, "N": 16, "S": 1.1e5, "eps_ub": 0.12, "cost": 1.0})
 
 CASES = [
@@ -292,16 +301,15 @@ CASES = [
     ("checkpoint-calls-out-of-order", {"out/tune.json": "{}", "out/calls.jsonl": CALL.replace('"call": 0', '"call": 1') + "\n"},
      ["tune", "--controller", "baseline", "--resume", "--out", "{tmp}/out"], ("calls.jsonl: line 1", "expected 0")),
     # ---- report inputs
-    ("report-not-a-number", {"ev/metrics.csv": HEADER + "\nbaseline,0,abc,0,0,0,0,1,False,0,0,0.1,0"
-                                                        "\npredictive,0,0.1,0,0,0,0,1,False,0,0,0.1,0\n",
+    ("report-not-a-number", {"ev/metrics.csv": "\n".join([HEADER, metrics_row("baseline", "abc"),
+                                                          metrics_row("predictive"), ""]),
                              "ev/prediction_error.csv": "controller\n"},
      ["report", "{tmp}/ev"], ("column d_ob_m", "'abc' is not a finite number")),
-    ("report-duplicate-row", {"ev/metrics.csv": HEADER + "\nbaseline,0,0.1,0,0,0,0,1,False,0,0,0.1,0"
-                                                 "\npredictive,0,0.1,0,0,0,0,1,False,0,0,0.1,0"
-                                                 "\nbaseline,0,0.1,0,0,0,0,1,False,0,0,0.1,0\n",
+    ("report-duplicate-row", {"ev/metrics.csv": "\n".join([HEADER, metrics_row("baseline"), metrics_row("predictive"),
+                                                           metrics_row("baseline"), ""]),
                               "ev/prediction_error.csv": "controller\n"},
      ["report", "{tmp}/ev"], ("row 4: baseline movement 0 is listed twice",)),
-    ("report-misspelt-controller", {"ev/metrics.csv": HEADER + "\nbasline,0,0.1,0,0,0,0,1,False,0,0,0.1,0\n",
+    ("report-misspelt-controller", {"ev/metrics.csv": "\n".join([HEADER, metrics_row("basline"), ""]),
                                     "ev/prediction_error.csv": "controller\n"},
      ["report", "{tmp}/ev"], ("unknown controller(s) basline",)),
     ("report-header-only", {"ev/metrics.csv": "controller,movement\n", "ev/prediction_error.csv": "controller\n"},

@@ -252,7 +252,8 @@ def test_failure_episodes_count_runs_of_failed_steps():
 
 SHIPPED_WEIGHTS = {"d_ob_m": 0.2, "t_ob_pct": 0.1, "f_ps_rad": 0.2, "f_vs_rad_s2": 0.25, "f_vt_rad_s": 0.2, "t_c_ms": 0.05}
 SHIPPED_SCALES = {"d_ob_m": 0.1, "f_ps_rad": 0.05, "f_vs_rad_s2": 0.01, "f_vt_rad_s": 0.5, "t_c_ms": 10.0}
-RUN = {"d_ob_m": 0.05, "t_ob_pct": 40.0, "f_ps_rad": 0.01, "f_vs_rad_s2": 0.1, "f_vt_rad_s": 0.25, "t_c_ms": 5.0,
+RUN = {**dict.fromkeys(METRICS, 0.0), "d_ob_m": 0.05, "t_ob_pct": 40.0, "f_ps_rad": 0.01, "f_vs_rad_s2": 0.1,
+       "f_vt_rad_s": 0.25, "t_c_ms": 5.0,
        "collided": False, "qp_failures": 0, "min_distance_m": 0.05, "point_switches": 0}
 
 
@@ -260,11 +261,12 @@ RUN = {"d_ob_m": 0.05, "t_ob_pct": 40.0, "f_ps_rad": 0.01, "f_vs_rad_s2": 0.1, "
 def shipped():
     cfg = load_metrics_config()
     # The hand computations below use these numbers (configs/metrics.yaml, Table I).
-    assert cfg.weights == SHIPPED_WEIGHTS
-    assert cfg.scales == SHIPPED_SCALES
+    assert {k: cfg.weights[k] for k in SHIPPED_WEIGHTS} == SHIPPED_WEIGHTS
+    assert {k: cfg.scales[k] for k in SHIPPED_SCALES} == SHIPPED_SCALES
     assert cfg.collision_penalty == 10.0
     assert cfg.d_min_m == 0.025
-    return cfg
+    # A metric beyond Table I's six weighs nothing in them.
+    return cfg.model_copy(update={"weights": {k: w if k in SHIPPED_WEIGHTS else 0.0 for k, w in cfg.weights.items()}})
 
 
 def test_weighted_cost_by_hand(shipped):
@@ -301,8 +303,8 @@ def test_weighted_cost_custom_config():
         weights={name: 1.0 for name in METRICS},
         scales={"d_ob_m": 1.0, "f_ps_rad": 2.0, "f_vs_rad_s2": 4.0, "f_vt_rad_s": 0.5, "t_c_ms": 10.0},
     )
-    run = {"d_ob_m": 0.5, "t_ob_pct": 50.0, "f_ps_rad": 1.0, "f_vs_rad_s2": 2.0, "f_vt_rad_s": 1.0, "t_c_ms": 20.0,
-           "collided": True}
+    run = {**dict.fromkeys(METRICS, 0.0), "d_ob_m": 0.5, "t_ob_pct": 50.0, "f_ps_rad": 1.0, "f_vs_rad_s2": 2.0,
+           "f_vt_rad_s": 1.0, "t_c_ms": 20.0, "collided": True}
     assert weighted_cost(run, cfg) == pytest.approx(0.5 + 0.5 + 0.5 + 0.5 + 2.0 + 2.0 + 3.0, rel=1e-12)
 
 

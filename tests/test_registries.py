@@ -138,11 +138,12 @@ def seventh():
 
 
 def test_table_i_keeps_its_six_metrics_in_order():
-    assert METRICS == ("d_ob_m", "t_ob_pct", "f_ps_rad", "f_vs_rad_s2", "f_vt_rad_s", "t_c_ms")
-    assert [(m.weight, m.scale) for m in REGISTRY] == [(0.2, 0.1), (0.1, None), (0.2, 0.05), (0.25, 0.01),
-                                                       (0.2, 0.5), (0.05, 10.0)]
-    assert [m.name for m in REGISTRY if m.parameters] == ["t_ob_pct"]  # only t_ob needs d_min
-    assert [m.name for m in REGISTRY if not m.repeatable] == ["t_c_ms"]
+    table_i = REGISTRY.values()[:6]
+    assert tuple(m.name for m in table_i) == ("d_ob_m", "t_ob_pct", "f_ps_rad", "f_vs_rad_s2", "f_vt_rad_s", "t_c_ms")
+    assert [(m.weight, m.scale) for m in table_i] == [(0.2, 0.1), (0.1, None), (0.2, 0.05), (0.25, 0.01), (0.2, 0.5),
+                                                      (0.05, 10.0)]
+    assert [m.name for m in table_i if m.parameters] == ["t_ob_pct"]  # only t_ob needs d_min
+    assert [m.name for m in table_i if not m.repeatable] == ["t_c_ms"]
 
 
 def test_each_metric_gets_the_parameters_it_declares(seventh: Metric):

@@ -24,6 +24,7 @@ from igtbench.control.controllers import Controller, StepTimings, shift_plan
 from igtbench.control.params import POINT_SELECTIONS
 from igtbench.control.points import PointModel, make_point_selection
 from igtbench.control.registry import ControllerEntry, entry, load_params, make_controller
+from igtbench.experiments.metrics import METRICS
 from igtbench.experiments.prediction import replayed_predictions
 from igtbench.experiments.stats import table_iii
 from igtbench.experiments.task import RunTask, run_task
@@ -198,9 +199,8 @@ def test_table_iii_compares_every_controller_with_the_reference(plugin):
     rows = []
     for c, shift in (("baseline", 0.0), ("predictive", -0.05), ("velocity_scaling", 0.05)):
         for m in range(8):
-            rows.append({"controller": c, "movement": m, "d_ob_m": 0.1 + shift + 0.01 * rng.standard_normal(),
-                         "t_ob_pct": 10.0, "f_ps_rad": 0.1, "f_vs_rad_s2": 0.01, "f_vt_rad_s": 0.1, "t_c_ms": 1.0,
-                         "collided": False, "point_switches": 0})
+            rows.append({"controller": c, "movement": m, **dict.fromkeys(METRICS, 1.0),
+                         "d_ob_m": 0.1 + shift + 0.01 * rng.standard_normal(), "collided": False, "point_switches": 0})
     table = table_iii(pd.DataFrame(rows))
     assert list(table.index[:4]) == ["t-test New vs Base", "p-value New vs Base", "t-test Scale vs Base",
                                      "p-value Scale vs Base"]

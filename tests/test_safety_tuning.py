@@ -14,6 +14,7 @@ import pytest
 
 from igtbench.config import ConfigError
 from igtbench.defaults import EXPERIMENTS_DIR
+from igtbench.experiments.metrics import METRICS
 from igtbench.experiments.scene_sets import SceneSet, StageInputs, check_disjoint, tuned_inputs
 from igtbench.experiments.tuning import SafeObjective
 
@@ -57,7 +58,6 @@ class FakeRunner:
         self.tasks = []
 
     def run(self, tasks, on_done=None):
-        from igtbench.experiments.metrics import METRICS
         from igtbench.experiments.task import RunRecord
 
         self.tasks = list(tasks)
@@ -170,8 +170,7 @@ def pooled_frame() -> pd.DataFrame:
                 rows.append({"scene": scene, "controller": c, "movement": m, "collided": collided,
                              "min_distance_m": d, "d_lb_m": 0.005, "collision_depth_m": max(0.0, -d),
                              "contact_time_s": 0.1 if collided else 0.0, "contact_exit_s": 0.0,
-                             **{k: float(rng.uniform()) for k in ("d_ob_m", "t_ob_pct", "f_ps_rad", "f_vs_rad_s2",
-                                                                   "f_vt_rad_s", "t_c_ms")}})
+                             **{k: float(rng.uniform()) for k in METRICS}})
     return pd.DataFrame(rows)
 
 

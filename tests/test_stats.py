@@ -109,6 +109,8 @@ DESIGN = {
     "f_vt_rad_s": ((0.12, 0.02, 0.20, 0.02), 0),  # new worse
     "t_c_ms": ((5.0, 1.0, 12.0, 2.0), 0),  # new slower
 }
+# Any other metric: the new controller clearly worse in the metric's direction.
+DESIGN |= {m: ((1.0, 0.1, 0.0 if m in HIGHER_IS_BETTER else 2.0, 0.1), 0) for m in METRICS if m not in DESIGN}
 
 
 @pytest.fixture(scope="module")
@@ -303,8 +305,8 @@ def test_paired_constant_shift_is_better_in_every_pair():
     assert r.mean_diff == pytest.approx(-0.01) and r.ci_low == pytest.approx(-0.01) and r.ci_high == pytest.approx(-0.01)
     assert r.rank_biserial == pytest.approx(1.0)
     assert r.p_value == pytest.approx(2 / 2 ** 10)
-    # Holm over the six: the other five are tied everywhere (p = 1), so d_ob's p is multiplied by 6.
-    assert r.p_holm == pytest.approx(6 * 2 / 2 ** 10) and r.verdict == "better"
+    # Holm over the metrics: the others are tied everywhere (p = 1), so d_ob's p is multiplied by their number.
+    assert r.p_holm == pytest.approx(len(METRICS) * 2 / 2 ** 10) and r.verdict == "better"
     tied = paired.loc["f_vt_rad_s"]
     assert (tied.tied, tied.p_value, tied.verdict) == (10, 1.0, "")
 

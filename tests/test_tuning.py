@@ -22,14 +22,14 @@ import yaml
 
 from igtbench.control.controllers import ControllerParams
 from igtbench.defaults import CONFIG_DIR
-from igtbench.experiments.metrics import METRICS
+from igtbench.experiments.metrics import METRICS, REGISTRY
 
 pytestmark = pytest.mark.slow  # end to end: the command line in subprocesses
 
 TIMEOUT_S = 240
 CALLS = 4
 # Everything in history.csv that must repeat: all but the wall time and the computation time.
-REPEATABLE = ["call", "N", "S", "eps_ub", *[m for m in METRICS if m != "t_c_ms"], "collisions", "qp_failures",
+REPEATABLE = ["call", "N", "S", "eps_ub", *[m for m in METRICS if REGISTRY[m].repeatable], "collisions", "qp_failures",
               "min_distance_m", "cost", "best_cost"]
 
 
