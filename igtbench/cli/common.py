@@ -25,7 +25,8 @@ ScenarioOpt = typer.Option(None, "--scenario", help=(
     " is the table-only scene)."))
 BaselineParamsOpt = typer.Option(None, "--baseline-params", help="Baseline parameters YAML (default: paper).")
 PredictiveParamsOpt = typer.Option(None, "--predictive-params", help="Predictive parameters YAML (default: paper).")
-PluginOpt = typer.Option([], "--plugin", help="A Python file that registers controllers (repeatable).")
+PluginOpt = typer.Option([], "--plugin", help=(
+    "A Python file that registers controllers, metrics, QP solvers or stages (repeatable; docs/extending.md)."))
 ControllerListOpt = typer.Option(None, "--controller", help="A controller to run (repeatable; default baseline and predictive).")
 ParamsOpt = typer.Option([], "--params", help="NAME=FILE.yaml: that controller's parameters (repeatable; default its own).")
 MetricsConfigOpt = typer.Option(None, "--metrics-config", help="Metrics config (default configs/metrics.yaml).")
@@ -163,7 +164,7 @@ def with_options(cfg, **options):
 
 
 def load_plugin_files(plugins: list[Path] | None) -> None:
-    """Register the controllers of every ``--plugin`` file (one-line errors)."""
+    """Import every ``--plugin`` file, which registers what it offers (one-line errors)."""
     from igtbench.control.registry import load_plugins
 
     load_plugins([str(p) for p in plugins or []])
