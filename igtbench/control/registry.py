@@ -165,9 +165,10 @@ def _record_imports(before: set[str]) -> None:
 
 
 def load_plugins(paths: Iterable[str | Path]) -> None:
-    """Import each plug-in file once (it registers its controllers); a missing or broken file is
-    a one-line :class:`ConfigError`, whatever it raised at import (``SystemExit`` and
-    ``KeyboardInterrupt`` included: nothing has run yet)."""
+    """Import each plug-in file once (it registers its controllers, and any metrics, QP solvers or
+    stages it offers); a missing or broken file is a one-line :class:`ConfigError`, whatever it
+    raised at import (``SystemExit`` and ``KeyboardInterrupt`` included: nothing has run yet),
+    and what it registered before it failed is taken back."""
     for raw in paths:
         path = Path(raw).resolve()
         if str(path) in _PLUGIN_FILES:

@@ -154,7 +154,7 @@ for _metric in (
            "computation time: mean wall time of one controller step", repeatable=False),
 ):
     register_metric(_metric)
-METRICS = metric_names()  # the built-in metrics, Table I's six in its order (plug-ins: metric_names())
+METRICS = tuple(REGISTRY.state())  # the built-in metrics, Table I's six in its order (with plug-ins: metric_names())
 
 # f_ps and f_vt are measured in the task's own units (their names keep the C-arm's, whose task is
 # the detector's angular velocity): a tool point's metres, a twist's metres and radians.
