@@ -11,8 +11,9 @@ are meaningful even on a noisy, shared machine; medians and percentiles, never s
 - floor: the QP solve alone on the recorded QP matrices (a solver of the same kind and sparsity),
   plus the same distance queries alone, on the same movements as the step;
 - scaling: median step for N in {8, 16, 32} and for C-arcs cut into more hulls, both paths;
-- QP solvers: daqp, HPIPM and FATROP against qpOASES on the QPs recorded at each N, and HPIPM on
-  an OCP of the lifted problem's size (:mod:`igtbench.experiments.bench_qp`);
+- QP solvers: the solver registry's compared entries (daqp, HPIPM, FATROP) against qpOASES on the
+  QPs recorded at each N, and HPIPM on an OCP of the lifted problem's size
+  (:mod:`igtbench.experiments.bench_qp`);
 - screen: qpOASES on the full QP against the dense solve of the screened QP, rows, solves and
   steps side by side (:mod:`igtbench.experiments.bench_screen`).
 """
