@@ -24,7 +24,7 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any, Protocol
+from typing import Any, Protocol, runtime_checkable
 
 import casadi as ca
 import numpy as np
@@ -265,6 +265,7 @@ class StepData:
                 self.points.normals.reshape(-1), self.points.distances_m, d_lb, *self.pairs)
 
 
+@runtime_checkable
 class SolverPath(Protocol):
     """One way of solving a step's MPC problem: what :class:`MPCCore` calls."""
 
