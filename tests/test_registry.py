@@ -24,6 +24,7 @@ from igtbench.control.controllers import Controller, StepTimings, shift_plan
 from igtbench.control.params import HULL_CURRENT, LINK_CURRENT_FUTURE, POINT_SELECTIONS, PointSelection
 from igtbench.control.points import PointModel, PointSelector
 from igtbench.control.registry import ControllerEntry, entry, load_params, make_controller
+from igtbench.experiments.metrics import METRICS
 from igtbench.experiments.prediction import replayed_predictions
 from igtbench.experiments.stats import table_iii
 from igtbench.experiments.task import RunTask, run_task
@@ -128,7 +129,7 @@ def plugin():
     registry.load_plugins([PLUGIN])
     yield entry("velocity_scaling")
     registry._PLUGIN_FILES.remove(str(PLUGIN.resolve()))
-    registry._ENTRIES.pop("velocity_scaling", None)
+    registry.CONTROLLERS.unregister("velocity_scaling")
 
 
 def test_plugin_controller_runs_and_keeps_clear_of_a_wall(wall_world: World, plugin: ControllerEntry):
@@ -181,14 +182,15 @@ def test_entry_point_group_is_read(monkeypatch):
         def load(self):
             return extra
 
-    monkeypatch.setattr(registry, "_entry_points_loaded", False)
-    monkeypatch.setattr(registry, "entry_points", lambda group: [FakeEntryPoint()] if group == registry.ENTRY_POINT_GROUP else [])
-    monkeypatch.setitem(registry._ENTRIES, "baseline", registry._ENTRIES["baseline"])  # restored after the test
+    import igtbench.registry as generic
+
+    monkeypatch.setattr(registry.CONTROLLERS, "_loaded", False)
+    monkeypatch.setattr(generic, "entry_points", lambda group: [FakeEntryPoint()] if group == registry.ENTRY_POINT_GROUP else [])
     try:
         assert "ep_baseline" in registry.names()
         assert entry("ep_baseline").params().N == 8
     finally:
-        registry._ENTRIES.pop("ep_baseline", None)
+        registry.CONTROLLERS.unregister("ep_baseline")
 
 
 def test_table_iii_compares_every_controller_with_the_reference(plugin):
@@ -197,9 +199,8 @@ def test_table_iii_compares_every_controller_with_the_reference(plugin):
     rows = []
     for c, shift in (("baseline", 0.0), ("predictive", -0.05), ("velocity_scaling", 0.05)):
         for m in range(8):
-            rows.append({"controller": c, "movement": m, "d_ob_m": 0.1 + shift + 0.01 * rng.standard_normal(),
-                         "t_ob_pct": 10.0, "f_ps_rad": 0.1, "f_vs_rad_s2": 0.01, "f_vt_rad_s": 0.1, "t_c_ms": 1.0,
-                         "collided": False, "point_switches": 0})
+            rows.append({"controller": c, "movement": m, **dict.fromkeys(METRICS, 1.0),
+                         "d_ob_m": 0.1 + shift + 0.01 * rng.standard_normal(), "collided": False, "point_switches": 0})
     table = table_iii(pd.DataFrame(rows))
     assert list(table.index[:4]) == ["t-test New vs Base", "p-value New vs Base", "t-test Scale vs Base",
                                      "p-value Scale vs Base"]
@@ -255,7 +256,7 @@ def test_a_run_is_scored_under_its_registry_name(table_world: World):
         assert record.pe["pred_lin_test"] != record.pe["predictive"]
         assert lin.params_with({"N": 8}).future_linearisation == "predicted"  # what the ablation's params_of uses
     finally:
-        registry._ENTRIES.pop("pred_lin_test", None)
+        registry.CONTROLLERS.unregister("pred_lin_test")
 
 
 def test_specs_carry_the_plugin_digests(plugin: ControllerEntry):

@@ -8,8 +8,8 @@ table-only scene with the default movements, to compare with benchmarks of earli
 from __future__ import annotations
 
 from igtbench.config import ConfigError
+from igtbench.experiments.bench import BenchScene, table_scene
 from igtbench.experiments.pipeline_config import load_pipeline, scene_files
-from igtbench.report.bench import BenchScene, table_scene
 
 BENCH_SCENES = ("paper", "table")
 

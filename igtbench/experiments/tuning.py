@@ -34,7 +34,7 @@ from igtbench.control.controllers import ControllerParams
 from igtbench.control.registry import entry, names, with_plugins
 from igtbench.defaults import CONFIG_DIR
 from igtbench.experiments.margins import check_start_outside_margins, margin_of
-from igtbench.experiments.metrics import METRICS, MetricsConfig, weighted_cost
+from igtbench.experiments.metrics import MetricsConfig, metric_names, weighted_cost
 from igtbench.experiments.parallel import Runner
 from igtbench.experiments.task import RunTask
 from igtbench.experiments.tune_summary import SafeOutcome, TunedParams, TuneSummary
@@ -215,7 +215,7 @@ class TuneCall:
             int(line["runs"]), int(line["events"]), float(line["event_ucb"]), bool(line["feasible"]),
             float(line["table_i_cost"]))
         return cls(int(line["call"]), int(line["N"]), float(line["S"]), float(line["eps_ub"]),
-                   {m: float(line[m]) for m in METRICS if m in line}, int(line["collisions"]), int(line["qp_failures"]),
+                   {m: float(line[m]) for m in metric_names() if m in line}, int(line["collisions"]), int(line["qp_failures"]),
                    int(line["qp_fallbacks"]), float(line["min_distance_m"]), float(line["cost"]),
                    float(line["wall_time_s"]), safe)
 
@@ -326,7 +326,7 @@ def evaluate_params(setup: TuneSetup, x: list[Any], runner: Runner, call: int) -
         events = int(sum(bool(r["collided"]) or r["min_distance_m"] < d_lb - BREACH_TOL_M for r in results))
         table_i, (cost, ucb, feasible) = cost, setup.safe.cost(cost, events, len(results))
         safe = SafeCall(len(results), events, ucb, feasible, table_i)
-    return TuneCall(call, int(n), float(s), float(eps_ub), {m: float(np.mean([r[m] for r in results])) for m in METRICS},
+    return TuneCall(call, int(n), float(s), float(eps_ub), {m: float(np.mean([r[m] for r in results])) for m in metric_names()},
                     int(sum(bool(r["collided"]) for r in results)), int(sum(int(r["qp_failures"]) for r in results)),
                     int(sum(int(r["qp_fallbacks"]) for r in results)), float(min(r["min_distance_m"] for r in results)),
                     cost, time.time() - t0, safe)
@@ -498,7 +498,7 @@ def history_frame(calls: list[TuneCall]) -> pd.DataFrame:
     """history.csv: one row per call (a safe tune's also with its runs, events, bound, feasibility
     and Table I cost)."""
     safe = list(SAFE_COLUMNS) if calls and calls[0].safe is not None else []
-    cols = ["call", *PARAM_NAMES, *METRICS, "collisions", "qp_failures", "qp_fallbacks", "min_distance_m", *safe,
+    cols = ["call", *PARAM_NAMES, *metric_names(), "collisions", "qp_failures", "qp_fallbacks", "min_distance_m", *safe,
             "cost", "wall_time_s"]
     frame = pd.DataFrame([c.to_json() for c in calls]).reindex(columns=cols)
     frame["best_cost"] = frame["cost"].cummin()
