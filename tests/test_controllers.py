@@ -53,7 +53,7 @@ def limit_ratios(traj: Trajectory, world: World) -> dict[str, np.ndarray]:
 
 
 class SmoothingSpy:
-    """Stands in for ``igtbench.control.controllers.smooth_future_points``; records, per link (row),
+    """Stands in for ``igtbench.control.shrink.smooth_future_points``; records, per link (row),
     which branch of Alg. 3 fired and the point it gave."""
 
     def __init__(self) -> None:

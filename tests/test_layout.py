@@ -10,7 +10,8 @@ import igtbench
 
 PACKAGE = Path(igtbench.__file__).parent
 # Bottom to top. Top-level modules other than the CLI (defaults, limits, config, io, folder, registry,
-# _exports) are shared by all.
+# threads, _exports) are shared by all; builtin_stages, which the package loads on the first look-up
+# of a folder's kind, imports the stage modules from above.
 LAYERS = ["model", "control", "sim", "report", "experiments", "teleop", "cli"]
 SHARED = {"igtbench", "igtbench.defaults", "igtbench.limits", "igtbench.config", "igtbench.io", "igtbench.folder",
           "igtbench.threads", "igtbench._exports", "igtbench.registry"}

@@ -286,14 +286,25 @@ def _declared_kinds() -> set[str]:
 
 
 def test_every_stage_the_cli_offers_is_registered():
-    import igtbench.cli  # noqa: F401  (its loader declares the built-in stages)
-
     offered, declared = _offered_kinds(), _declared_kinds()
     assert offered >= {"evaluation", "family-evaluation", "study", "ablation", "tune", "reproduce", "simulate", "bench",
                        "human-study", "teleop"}, offered
     registered = {s.kind for s in stages()}
     assert offered <= registered, offered - registered
     assert declared <= registered, declared - registered
+
+
+def test_a_program_without_the_cli_sees_every_stage():
+    """A program that uses the library, not the command line, recognises every kind of folder."""
+    import subprocess
+    import sys
+
+    script = ("import sys; from igtbench.folder import stages; kinds = sorted(s.kind for s in stages()); "
+              "print('cli' if 'igtbench.cli' in sys.modules else 'no-cli', *kinds)")
+    out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=120, check=True).stdout
+    first, *kinds = out.split()
+    assert first == "no-cli"
+    assert set(kinds) >= _offered_kinds() | _declared_kinds()
 
 
 def test_folder_imports_nothing_above_it():

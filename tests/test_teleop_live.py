@@ -22,20 +22,13 @@ from igtbench.model.world import World
 from igtbench.sim.operators import load_study_config
 from igtbench.teleop import protocol
 from igtbench.teleop.app import check_speed, live_params, speed_bound_rad_s
-from igtbench.teleop.brake import brake_plan, check_stopping_path
+from igtbench.teleop.brake import brake_plan, check_stopping_path, time_to_rest
 from igtbench.teleop.console import SolverConsole, kind_of
 from igtbench.teleop.drive import FreeDrive
 from igtbench.teleop.gate import Gate
 from igtbench.teleop.server import RateLimitedLog, TeleopServer
 from igtbench.teleop.session import Session
 from igtbench.teleop.study import HumanStudy
-
-
-def time_to_rest(plan: np.ndarray, ts: float) -> float:
-    """Seconds until the plan is at rest for good (after its last non-zero row)."""
-    moving = np.flatnonzero(np.abs(plan).max(axis=1) > 0.0)
-    return 0.0 if not len(moving) else float((moving[-1] + 1) * ts)
-
 
 TS = 0.1
 

@@ -16,29 +16,8 @@ import typer  # noqa: E402
 from igtbench.cli import single, stages, teleop  # noqa: E402, F401  (registers the commands)
 from igtbench.cli.common import app  # noqa: E402
 from igtbench.config import ConfigError  # noqa: E402
-from igtbench.folder import STAGES  # noqa: E402
 
 INTERRUPTED = "interrupted: finished runs are saved; rerun the same command to resume"
-
-
-def declare_stages() -> None:
-    """Import the modules that declare the built-in stages (each registers its ``Stage``), so that
-    a folder of any kind is recognised; run on the first look-up of a folder's kind."""
-    from igtbench.experiments import (  # noqa: F401
-        ablation,
-        bench,
-        evaluation,
-        family_evaluation,
-        paper,
-        study,
-        tuning,
-    )
-    from igtbench.report import runs  # noqa: F401
-    from igtbench.teleop import drive  # noqa: F401
-    from igtbench.teleop import study as human_study  # noqa: F401
-
-
-STAGES.add_loader(declare_stages)
 
 
 def _terminate(signum: int, frame: object) -> None:

@@ -33,7 +33,7 @@ from igtbench.control import jit
 from igtbench.control.controllers import MPCController
 from igtbench.control.params import StepTimings
 from igtbench.control.problem import PointSet
-from igtbench.control.registry import BUILT_IN, load_params, make_controller
+from igtbench.control.registry import BUILT_IN
 from igtbench.defaults import SAMPLE_TIME_S
 from igtbench.experiments.bench_qp import (
     LIFTED,
@@ -44,7 +44,7 @@ from igtbench.experiments.bench_qp import (
     record_qps,
     timed_solves,
 )
-from igtbench.experiments.bench_screen import AFTER, BEFORE, screen_bench, screen_tables
+from igtbench.experiments.bench_screen import AFTER, BEFORE, mpc, screen_bench, screen_tables
 from igtbench.folder import Stage
 from igtbench.io import write_atomic, write_json
 from igtbench.model.robot import Robot
@@ -92,15 +92,8 @@ def carc_variant(spec: RobotSpec, segments: int) -> RobotSpec:
     return RobotSpec.model_validate(data)
 
 
-def _mpc(world: World, name: str, **overrides: Any) -> MPCController:
-    """The MPC controller ``name`` (the bench times an MPC's parts)."""
-    ctrl = make_controller(name, world, load_params(None, name, **overrides))
-    assert isinstance(ctrl, MPCController), f"{name} is not an MPC"
-    return ctrl
-
-
 def _runs(world: World, name: str, movements: list[Movement], **overrides: Any) -> tuple[list[Trajectory], Any]:
-    ctrl = _mpc(world, name, **overrides)
+    ctrl = mpc(world, name, **overrides)
     return [simulate(world, ctrl, m) for m in movements], ctrl
 
 
@@ -109,9 +102,9 @@ def _pair(world: World, name: str, with_compiled: bool = True, **overrides: Any)
     ``with_compiled``: off by default, as a first compile takes seconds to minutes) and
     without."""
     with jit.forced(with_compiled):
-        compiled = _mpc(world, name, **overrides)
+        compiled = mpc(world, name, **overrides)
     with jit.forced(False):
-        interpreted = _mpc(world, name, **overrides)
+        interpreted = mpc(world, name, **overrides)
     return compiled, interpreted
 
 

@@ -38,14 +38,19 @@ from igtbench.sim.simulator import Trajectory, simulate
 
 BEFORE = "qpoases"
 AFTER = "quadprog"  # the dense solver the step comparison runs (chosen by this bench: docs/performance.md)
-DENSE = tuple(e.name for e in QP_SOLVER_REGISTRY.values() if e.kind == "dense")
 ACTIVE_TOL = 1e-8  # a row within this of a bound at qpOASES's solution counts as active
 
 
-def _mpc(world: World, name: str, **overrides: Any) -> MPCController:
+def mpc(world: World, name: str, **overrides: Any) -> MPCController:
+    """The MPC controller ``name`` with parameter ``overrides`` (the benches time an MPC's parts)."""
     ctrl = make_controller(name, world, load_params(None, name, **overrides))
     assert isinstance(ctrl, MPCController), f"{name} is not an MPC"
     return ctrl
+
+
+def dense_solvers() -> tuple[str, ...]:
+    """The registered dense solvers, read when the bench runs (a plug-in's among them)."""
+    return tuple(e.name for e in QP_SOLVER_REGISTRY.values() if e.kind == "dense")
 
 
 def _dense_args(qp: dict[str, Any], n_var: int) -> tuple[np.ndarray, ...]:
@@ -72,7 +77,7 @@ def qp_comparison(ctrl: MPCController, qps: list[dict[str, Any]]) -> dict[str, A
                            "active_median": float(np.median(active)), "active_max": int(max(active)),
                            "solvers": {BEFORE: {"median_ms": float(np.median(times)), "max_abs_diff": 0.0}}}
     kept: list[int] = []
-    for name in DENSE:
+    for name in dense_solvers():
         dense = ScreenedDenseQP(solver_entry(name), core.n_u, core.params.N, core.n_con)
         t, diff, failed = [], 0.0, 0
         for args, z in zip(dense_in, reference, strict=True):
@@ -81,7 +86,7 @@ def qp_comparison(ctrl: MPCController, qps: list[dict[str, Any]]) -> dict[str, A
             t.append(1e3 * (time.perf_counter() - t0))
             failed += not res.success
             diff = max(diff, float(np.abs(res.z - z).max())) if res.success else diff
-            if name == DENSE[0]:
+            if name == dense_solvers()[0]:
                 kept.append(res.kept_rows)
         out["solvers"][name] = {"median_ms": float(np.median(t)), "max_abs_diff": diff, "failed": failed,
                                 "guard_resolves": dense.guard_resolves}
@@ -129,8 +134,8 @@ def screen_bench(world: World, movements: list[Movement], horizons: tuple[int, .
     for n in horizons:
         for name in ("baseline", "predictive"):
             say(f"  {name}, N = {n}: {BEFORE} against {AFTER} ...")
-            before = _mpc(world, name, N=n, solver=BEFORE, **overrides)
-            after = _mpc(world, name, N=n, solver=AFTER, **overrides)
+            before = mpc(world, name, N=n, solver=BEFORE, **overrides)
+            after = mpc(world, name, N=n, solver=AFTER, **overrides)
             b, a = _interleaved(world, (before, after), movements)
             sb, sa = (float(np.median(np.concatenate([t.step_ms for t in r]))) for r in (b, a))
             dq = max(float(np.abs(x.q - y.q).max()) for x, y in zip(b, a, strict=True))
@@ -145,8 +150,9 @@ def screen_bench(world: World, movements: list[Movement], horizons: tuple[int, .
 
 def screen_tables(res: dict[str, Any]) -> tuple[Table, Table]:
     """The QP table (rows, solve per solver) and the step table (before, after, ratio)."""
+    dense = dense_solvers()
     qp = Table(["controller", "N", "vars / rows", "active median / max", "kept by the screen median / max",
-                f"{BEFORE} hot, full [ms]", *[f"{s} cold, screened [ms] (ratio)" for s in DENSE],
+                f"{BEFORE} hot, full [ms]", *[f"{s} cold, screened [ms] (ratio)" for s in dense],
                 f"{AFTER}, numpy forms [ms] (ratio)",
                 "max abs diff to qpOASES", "guard re-solves"])
     step = Table(["controller", "N", f"step, {BEFORE} [ms]", f"step, {AFTER} [ms]", "after / before",
@@ -158,10 +164,10 @@ def screen_tables(res: dict[str, Any]) -> tuple[Table, Table]:
             ref = s[BEFORE]["median_ms"]
             qp.add(name, str(n), f"{q['vars']} / {q['rows']}", f"{q['active_median']:g} / {q['active_max']}",
                    f"{q['kept_median']:g} / {q['kept_max']}", f"{ref:.3f}",
-                   *[f"{s[d]['median_ms']:.3f} ({s[d]['median_ms'] / ref:.2f})" for d in DENSE],
+                   *[f"{s[d]['median_ms']:.3f} ({s[d]['median_ms'] / ref:.2f})" for d in dense],
                    f"{q['after_numpy_forms_median_ms']:.3f} ({q['after_numpy_forms_median_ms'] / ref:.2f})",
-                   ", ".join(f"{d} {s[d]['max_abs_diff']:.1e}" for d in DENSE),
-                   ", ".join(f"{d} {s[d]['guard_resolves']}" for d in DENSE))
+                   ", ".join(f"{d} {s[d]['max_abs_diff']:.1e}" for d in dense),
+                   ", ".join(f"{d} {s[d]['guard_resolves']}" for d in dense))
             step.add(name, str(n), f"{r['step_before_ms']:.3f}", f"{r['step_after_ms']:.3f}", f"{r['ratio']:.2f}",
                      f"{r['max_abs_dq_rad']:.1e}", str(r["guard_resolves"]),
                      f"{r['fallbacks_before']} / {r['fallbacks_after']}")

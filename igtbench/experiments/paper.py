@@ -170,7 +170,7 @@ def _factorial_stage(run: PipelineInputs, state: PipelineState) -> PipelineState
     return replace(state, factorial_md=(fdir / "factorial.md").read_text() if (fdir / "factorial.md").exists() else "")
 
 
-# Each stage finishes (or resumes, or only rebuilds) its subfolder; they run in the order of STAGES.
+# Each stage finishes (or resumes, or only rebuilds) its subfolder; they run in the order of PIPELINE_STAGES.
 STAGE_FUNCTIONS: dict[StageName, Callable[[PipelineInputs, PipelineState], PipelineState]] = {
     "tuning": _tuning_stage, "evaluation": _evaluation_stage, "study": _study_stage, "factorial": _factorial_stage}
 

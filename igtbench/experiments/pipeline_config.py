@@ -31,7 +31,7 @@ Seed = Annotated[int, Field(ge=0), at_most("MAX_SEED")]
 Calls = Annotated[int, Field(ge=1), at_most("MAX_TUNING_CALLS")]
 
 StageName = Literal["tuning", "evaluation", "study", "factorial"]
-STAGES: tuple[StageName, ...] = ("tuning", "evaluation", "study", "factorial")  # the order they run in
+PIPELINE_STAGES: tuple[StageName, ...] = ("tuning", "evaluation", "study", "factorial")  # the order they run in
 
 
 class TuningSize(StrictModel):
@@ -142,8 +142,8 @@ class QuickSizes(StrictModel):
 class Pipeline(StrictModel):
     # The controllers every stage runs (registered ones with N, S and eps_ub: they are tuned).
     controllers: list[str] = Field(default_factory=lambda: list(BUILT_IN), min_length=1)
-    # The stages that run, in the order of STAGES; the evaluation and the study run the tuned parameters.
-    stages: list[StageName] = Field(default_factory=lambda: list(STAGES), min_length=1)
+    # The stages that run, in the order of PIPELINE_STAGES; the evaluation and the study run the tuned parameters.
+    stages: list[StageName] = Field(default_factory=lambda: list(PIPELINE_STAGES), min_length=1)
     scene: SceneFiles | None = None  # every stage's scene but the factorial's (default: the clinical one)
     # The published values printed beside ours, relative to this file (default: the paper's,
     # experiments/paper_reference.yaml); a controller it does not list is shown without them.
@@ -174,8 +174,8 @@ class Pipeline(StrictModel):
     def _ordered(cls, stages: list[StageName]) -> list[StageName]:
         if len(set(stages)) != len(stages):
             raise ValueError(f"{stages} names a stage twice")
-        if stages != sorted(stages, key=STAGES.index):
-            raise ValueError(f"{stages}: list the stages in the order they run ({', '.join(STAGES)})")
+        if stages != sorted(stages, key=PIPELINE_STAGES.index):
+            raise ValueError(f"{stages}: list the stages in the order they run ({', '.join(PIPELINE_STAGES)})")
         needs = [s for s in stages if s in ("evaluation", "study")]
         if needs and "tuning" not in stages:
             raise ValueError(f"{', '.join(needs)} run(s) the tuned parameters: add tuning")

@@ -2,7 +2,7 @@
 
 - ``movements``: the joystick step-input movement sets, and their challenge rate.
 - ``operators``: the simulated joystick operators of the virtual-operator study.
-- ``simulator``: the time loop and its record (``simulate``, ``Trajectory``, ``input_source``).
+- ``simulator``: the time loop and its record (``simulate``, ``Trajectory``).
 """
 
 from igtbench._exports import lazy_exports
@@ -11,7 +11,7 @@ _OFFERS = {
     "Movement": "movements", "MovementSet": "movements", "generate_movements": "movements",
     "load_movements": "movements", "save_movements": "movements", "challenge_rate": "movements",
     "StudyConfig": "operators", "OperatorTrial": "operators", "load_study_config": "operators",
-    "Trajectory": "simulator", "InputSource": "simulator", "input_source": "simulator", "simulate": "simulator",
+    "Trajectory": "simulator", "InputSource": "simulator", "simulate": "simulator",
 }
 __all__ = sorted(_OFFERS)
 __getattr__, __dir__ = lazy_exports(__name__, _OFFERS)

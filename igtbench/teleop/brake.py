@@ -135,3 +135,10 @@ def check_stopping_path(world: World, q: np.ndarray, plan: np.ndarray, ts: float
     Returns the verdict and the path's smallest true distance."""
     d_path = float(world.distances.min_distances_at(stopping_path(q, plan, ts, substeps)).min())
     return d_path >= min(d_now_m, d_lb_m) - 1e-6, d_path
+
+
+def time_to_rest(plan: np.ndarray, ts: float) -> float:
+    """Seconds until the plan is at rest for good (the index of its first zero row after which
+    every row is zero, times Ts)."""
+    moving = np.flatnonzero(np.abs(plan).max(axis=1) > 0.0)
+    return 0.0 if not len(moving) else float((moving[-1] + 1) * ts)
