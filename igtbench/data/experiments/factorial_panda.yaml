@@ -11,10 +11,10 @@
 # predictive controller spends 37 % of the time within 25 mm of an obstacle (median 42 %) and its
 # closest points switch 6.2 times per movement (26 of 32 movements at least once), against the
 # C-arm's 39 % (experiments/panda_calibration.csv, docs/robots.md).
-# Size: the paper's two point models x 2 N x 2 eps_ub x 200 movements = 1,600 runs. The C-arm's
-# factorial also crosses the granularity (link_current, hull_current_future) and the linearisation
-# at the predicted configuration (link_future_at_predicted); on the arm those three add 2,400 runs
-# and are not part of this file's results yet (docs/robots.md).
+# Size: 5 point models x 2 N x 2 eps_ub x 200 movements = 4,000 runs: the paper's two, and as in
+# the C-arm's factorial each axis apart (link_current: the new controller's granularity without its
+# future point; hull_current_future: the baseline's granularity with it) and the future point
+# linearised at its predicted configuration (link_future_at_predicted).
 movements: {count: 200, seed: 12, segments: 4, segment_duration_s: 5.0, speed_max_rad_s: 0.1, axes: 3}
 N: [8, 16]
 S: 1.8e+5
@@ -25,4 +25,7 @@ reference: hull_current
 variants:
   hull_current: {controller: baseline}                                  # the paper's baseline
   link_current_future: {controller: predictive}                         # the paper's new controller
+  link_current: {controller: baseline, params: {points: link_current}}  # its granularity, no future point
+  hull_current_future: {controller: baseline, params: {points: hull_current_future}}
+  link_future_at_predicted: {controller: predictive, params: {future_linearisation: predicted}}
 quick: {count: 2, eps_ub: [0.025], N: [8]}
