@@ -23,11 +23,12 @@ from igtbench.control.registry import load_params, make_controller
 from igtbench.control.screen import SCREEN_MARGIN, RowScreen, Screened
 from igtbench.control.solvers import QP_SOLVER_REGISTRY, fallback_solvers, solver_entry
 from igtbench.experiments.bench_qp import record_qps
+from igtbench.experiments.bench_screen import dense_solvers
 from igtbench.model.world import World, load_world
 from igtbench.sim.movements import Movement, generate_movements
 from igtbench.sim.simulator import simulate
 
-DENSE = [e.name for e in QP_SOLVER_REGISTRY.values() if e.kind == "dense"]
+DENSE = list(dense_solvers())
 SAME = 1e-9  # the dense solvers against qpOASES on one QP (they agree to about 1e-14 here)
 
 

@@ -1,5 +1,5 @@
 """A controller's distance margins as a record, for the readers outside the controller (the run
-plots, the Fig. 5 scores, the start-clearance checks): one typed read instead of attribute probes."""
+plots, the Fig. 5 scores, the start-clearance checks), read in one place."""
 
 from __future__ import annotations
 
