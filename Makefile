@@ -98,15 +98,21 @@ QUICK_SUFFIX := -quick
 QUICK_FLAG := --quick
 endif
 
-# The paired factorial of the point models (experiments/factorial.yaml, 17,600 runs: a cluster's
-# job; QUICK=1 runs its small sizes into results/factorial-quick/). Resumes an interrupted run.
-# ROBOT=panda: the same design on the Franka Panda (experiments/factorial_panda.yaml, 1,600 runs)
-# into results/panda/.
+# The paired factorial out of sample (experiments/factorial_families.yaml: the five point models
+# and the QP-failure policy on 20 scenes drawn from both families, 7,200 runs, about an hour on
+# 2 cores) into results/factorial/; QUICK=1 runs its small sizes into results/factorial-quick/.
+# Resumes an interrupted run. SCENES=fixed: the design on the paper and clinical scenes
+# themselves (experiments/factorial.yaml, 17,600 runs: a cluster's job) into
+# results/factorial-fixed/. ROBOT=panda: the Franka Panda in its cabinet
+# (experiments/factorial_panda.yaml, 4,000 runs) into results/panda/.
 ifeq ($(ROBOT),panda)
 FACTORIAL_CONFIG := experiments/factorial_panda.yaml
 FACTORIAL_DIR ?= results/panda$(QUICK_SUFFIX)
-else
+else ifeq ($(SCENES),fixed)
 FACTORIAL_CONFIG := experiments/factorial.yaml
+FACTORIAL_DIR ?= results/factorial-fixed$(QUICK_SUFFIX)
+else
+FACTORIAL_CONFIG := experiments/factorial_families.yaml
 FACTORIAL_DIR ?= results/factorial$(QUICK_SUFFIX)
 endif
 factorial: $(STAMP)

@@ -123,7 +123,7 @@ def test_a_deeper_collision_never_scores_closer():
 
 
 def test_the_shipped_factorial_runs_the_failure_policy_on_its_slice_only():
-    """experiments/factorial.yaml: every point model in every cell, the brake variants at N = 16
+    """experiments/factorial.yaml: every point model in every cell, the hold_plan variants at N = 16
     only, the same movements everywhere (the paper scene's calibrated ones), no margin above a
     scene's start clearance (the plan refuses one)."""
     from collections import Counter
@@ -133,10 +133,10 @@ def test_the_shipped_factorial_runs_the_failure_policy_on_its_slice_only():
 
     p = plan(EXPERIMENTS_DIR / "factorial.yaml", count=2)
     per_variant = Counter((k["variant"], k["N"]) for k in p.keys)
-    assert {n for v, n in per_variant if v.endswith("_brake")} == {16}
+    assert {n for v, n in per_variant if v.endswith("_hold")} == {16}
     assert {n for v, n in per_variant if v == "hull_current"} == {4, 8, 16, 30}
     assert len(p.keys) == 2 * 2 * (4 * 2 * 5 + 2 * 2) and set(per_variant.values()) == {2 * 2 * 2}
-    assert p.cfg.versus() == {"link_current_future_brake": "link_current_future"}
+    assert p.cfg.versus() == {"link_current_future_hold": "link_current_future"}
     assert {len(m["segments_rad_s"]) for m in p.movements} == {4}
     assert {m["segment_duration_s"] for m in p.movements} == {4.0}
 
@@ -178,7 +178,7 @@ def test_plant_and_policy_designs_pair_each_variant_with_its_own_point_model():
         elif name.startswith("hull_current_"):
             assert name not in versus  # against the reference, hull_current
     policy = plan(EXPERIMENTS_DIR / "failure_policy.yaml", count=1)
-    assert {v.params.get("on_qp_failure") for v in policy.cfg.variants.values()} == {None, "brake", "recover"}
+    assert {v.params.get("on_qp_failure") for v in policy.cfg.variants.values()} == {"hold_plan", "brake", "recover"}
     assert policy.cfg.horizons == [8, 16]
 
 

@@ -225,12 +225,16 @@ def test_bad_safety_options_end_in_one_line(tmp_path, monkeypatch, capsys, args,
 
 
 def test_the_shipped_family_factorial_pools_ten_drawn_scenes_per_family():
+    """20 drawn scenes x 9 variants x N {8, 16} x 2 margins; every variant names its policy, so
+    the design does not move with the default."""
     from collections import Counter
 
     from igtbench.experiments.ablation import plan
 
     p = plan(EXPERIMENTS_DIR / "factorial_families.yaml", count=1)
-    assert len(p.keys) == 20 * (4 * 2 * 5 + 2 * 2)
+    assert len(p.keys) == 20 * 9 * 2 * 2
+    assert {v.params.get("on_qp_failure") for v in p.cfg.variants.values()} == {"hold_plan", "brake", "recover"}
+    assert all("on_qp_failure" in v.params for v in p.cfg.variants.values())
     assert Counter(p.pooled.values()) == {"paper_family": 10, "clinical_family": 10}
     assert p.cfg.movements.seed == 4
 
@@ -303,8 +307,21 @@ def test_the_safety_report_tables_the_tunes_the_pairs_and_the_stages(tmp_path):
         frame["clearance_m"] = 0.01
         frame.to_csv(d / "metrics.csv", index=False)
         (d / "manifest.json").write_text(json.dumps({"config": {"stage_inputs": inputs}}))
+    assert "other families" not in write_report(tmp_path)
+    other = tmp_path / "oos_paper_stress"  # the paper pair held out on another family
+    other.mkdir()
+    frame = pooled_frame()
+    frame["collided"] = [c == "baseline" and m < 3 for c, m in zip(frame.controller, frame.movement, strict=True)]
+    frame["clearance_m"] = 0.01
+    frame.to_csv(other / "metrics.csv", index=False)
+    policy = {"evaluation": {"params": {c: {"on_qp_failure": "recover"} for c in ("baseline", "predictive")}}}
+    (other / "manifest.json").write_text(json.dumps({"config": {"stage_inputs": inputs} | policy}))
     text = write_report(tmp_path)
     assert "| baseline | safe | 16 | 100 | 0.004 | 0.2000 | 80 | 3/80 [0.8-10.6 %] | 9.4 % | 1 of 1 |" in text
     assert "| paper | baseline | 0.005 | 2/8 [3.2-65.1 %] |" in text
     assert "| baseline: safety-tuned vs paper-tuned | collision | 8 | 1 / 0 | 1 |" in text
+    n_other = int((frame.controller == "baseline").sum())
+    hits = int(frame.collided.sum())
+    assert f"| oos_paper_stress | paper | stress | baseline | 0.005 | recover | {hits}/{n_other} " in text
+    assert f"| {hits} : 0, p " in text  # McNemar of the pair on the same runs
     assert (tmp_path / "results.md").read_text().strip() == text.strip()

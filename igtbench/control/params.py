@@ -84,10 +84,11 @@ class ControllerParams(MPCParams):
                     "or at its predicted configuration x_{n_i|k}",
     )
     on_qp_failure: Literal["hold_plan", "brake", "recover"] = Field(
-        "hold_plan",
-        description="a step whose QP failed: apply the previous plan (brake once it is used up), brake at once, "
-                    "or recover: solve it again with each violated distance row relaxed to 'no closer than "
-                    "braking leaves it', which pushes back out (brake if that fails too)",
+        "recover",
+        description="a step whose QP failed: recover (the default): solve it again with each violated "
+                    "distance row relaxed to 'no closer than braking leaves it', which pushes back out "
+                    "(brake if that fails too); brake at once; or hold_plan: apply the previous plan "
+                    "(brake once it is used up). Left unset with formulation: nlp, it is brake",
     )
 
     @field_validator("future_steps")
@@ -96,6 +97,15 @@ class ControllerParams(MPCParams):
         if steps is not None and (not steps or min(steps) < 1):
             raise ValueError("future_steps must be a non-empty list of steps >= 1")
         return steps
+
+    @model_validator(mode="before")
+    @classmethod
+    def _policy_default(cls, data: object) -> object:
+        """Unset, the policy is recover; the NLP formulation cannot recover, and brakes, the next
+        safest by depth (docs/controllers.md, a failed QP)."""
+        if isinstance(data, dict) and "on_qp_failure" not in data and data.get("formulation") == "nlp":
+            return {**data, "on_qp_failure": "brake"}
+        return data
 
     @model_validator(mode="after")
     def _within_horizon(self) -> ControllerParams:

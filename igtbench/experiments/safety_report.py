@@ -1,6 +1,7 @@
 """The tables of ``make safety`` (results/safety/): Table II for both objectives, both tuned pairs
 out of sample, the paper-tuned against the safety-tuned controller on the same held-out runs,
-and the scenes and seeds of every stage.
+a tuned pair held out on other families (``oos_<objective>_<family>/``), and the scenes and
+seeds of every stage.
 
 Run as ``python -m igtbench.experiments.safety_report DIR`` on a folder holding
 ``tune_<controller>_<objective>/`` and ``oos_<objective>/``.
@@ -60,7 +61,11 @@ def table_ii(root: Path) -> Table:
 
 
 def _metrics(root: Path, objective: str) -> pd.DataFrame:
-    frame = pd.read_csv(root / f"oos_{objective}" / "metrics.csv")
+    return _held_out_runs(root / f"oos_{objective}")
+
+
+def _held_out_runs(folder: Path) -> pd.DataFrame:
+    frame = pd.read_csv(folder / "metrics.csv")
     frame["collided"] = frame.collided.astype(str).str.lower().isin(["true", "1"])
     frame["breach"] = frame.collided | (frame.min_distance_m < frame.d_lb_m - BREACH_TOL_M)
     return frame
@@ -79,6 +84,37 @@ def out_of_sample(root: Path) -> Table:
             depth = f"{1e3 * hit.collision_depth_m.median():.1f} / {1e3 * hit.collision_depth_m.max():.1f}" if len(hit) else "-"
             table.add(o, c, f"{g.d_lb_m.iloc[0]:.3g}", rate_text(int(g.collided.sum()), len(g)),
                       rate_text(int(g.breach.sum()), len(g)), depth, f"{1e3 * g.clearance_m.mean():.1f}")
+    return table
+
+
+def other_families(root: Path) -> Table | None:
+    """Each ``oos_<objective>_<family>/`` folder: a tuned pair held out on another family's scenes,
+    per controller, with the exact McNemar test of the pair on the same runs (None without one)."""
+    folders = sorted(f for f in root.glob("oos_*_*") if (f / "metrics.csv").is_file())
+    if not folders:
+        return None
+    table = Table(["folder", "pair tuned with", "family", "controller", "eps_ub [m]", "QP-failure policy",
+                   "collisions [95 % CI]",
+                   "collision or breach [95 % CI]", "depth median / max [mm]",
+                   "McNemar, predictive vs baseline: collisions; collision or breach"],
+                  title="Out of sample on other families: a tuned pair on another family's held-out scenes")
+    for folder in folders:
+        objective, family = folder.name.removeprefix("oos_").split("_", 1)
+        m = _held_out_runs(folder)
+        params = _manifest(folder)["config"]["evaluation"]["params"]
+        pair = m[m.controller == "predictive"].merge(m[m.controller == "baseline"], on=["scene", "movement"],
+                                                     suffixes=("", "_ref"))
+        tests = []
+        for e in ("collided", "breach"):
+            b = binary_difference(pair[e].to_numpy(bool), pair[f"{e}_ref"].to_numpy(bool))
+            tests.append(f"{int(b['better'])} : {int(b['worse'])}, p {number(b['p_value'])}")
+        for c in CONTROLLERS:
+            g = m[m.controller == c]
+            hit = g[g.collided]
+            depth = f"{1e3 * hit.collision_depth_m.median():.1f} / {1e3 * hit.collision_depth_m.max():.1f}" if len(hit) else "-"
+            table.add(folder.name, objective, family, c, f"{g.d_lb_m.iloc[0]:.3g}", params[c]["on_qp_failure"],
+                      rate_text(int(g.collided.sum()), len(g)), rate_text(int(g.breach.sum()), len(g)), depth,
+                      "; ".join(tests) if c == "predictive" else "")
     return table
 
 
@@ -107,6 +143,7 @@ def stages(root: Path) -> Table:
     table = Table(["stage", "folder", "scenes", "scene draw (family, seed, count)", "movement seed"],
                   title="Scenes and seeds per stage (disjoint: evaluate refuses a tune's scene or movement seed)")
     folders = [f"tune_{c}_{o}" for c in CONTROLLERS for o in OBJECTIVES] + [f"oos_{o}" for o in OBJECTIVES]
+    folders += sorted(f.name for f in root.glob("oos_*_*") if (f / "manifest.json").is_file())
     for name in folders:
         inputs = _manifest(root / name)["config"]["stage_inputs"]
         draws = "; ".join(f"{Path(s['family']).name}, {s['seed']}, {s['count']}" for s in inputs["scene_sets"]) or "-"
@@ -117,8 +154,9 @@ def stages(root: Path) -> Table:
 
 
 def write_report(root: Path) -> str:
-    """results.md in ``root``: the four tables; returns its text."""
-    text = "\n\n".join(t.markdown() for t in (table_ii(root), out_of_sample(root), paired_rows(root), stages(root)))
+    """results.md in ``root``: its tables; returns its text."""
+    tables = [table_ii(root), out_of_sample(root), paired_rows(root), other_families(root), stages(root)]
+    text = "\n\n".join(t.markdown() for t in tables if t is not None)
     write_atomic(root / "results.md", text + "\n")
     return text
 

@@ -31,8 +31,9 @@ variants:
   link_current_future: {controller: predictive}                         # the paper's new controller
   hull_current_future: {controller: baseline, params: {points: hull_current_future}}
   link_future_at_predicted: {controller: predictive, params: {future_linearisation: predicted}}
-  # The QP-failure policy, on the N = 16 slice: brake at the limits at once instead of holding
-  # the previous plan (every baseline collision seen so far followed a run of failed QPs).
-  hull_current_brake: {controller: baseline, params: {on_qp_failure: brake}, N: [16]}  # against hull_current
-  link_current_future_brake: {controller: predictive, params: {on_qp_failure: brake}, N: [16], versus: link_current_future}
+  # The QP-failure policy, on the N = 16 slice: the point models above run the default policy,
+  # recover; these two hold the previous plan instead (every baseline collision seen so far
+  # followed a run of failed QPs). experiments/factorial_families.yaml crosses all three.
+  hull_current_hold: {controller: baseline, params: {on_qp_failure: hold_plan}, N: [16]}  # against hull_current
+  link_current_future_hold: {controller: predictive, params: {on_qp_failure: hold_plan}, N: [16], versus: link_current_future}
 quick: {count: 2, eps_ub: [0.025], N: [4, 16]}
