@@ -1,6 +1,6 @@
 """The ``igtbench`` command line. Only this package wires the parts together: ``common`` holds
-the app and the shared options, ``single``, ``stages`` and ``teleop`` the commands, this module the entry
-point and its error handling."""
+the app and the option helpers, ``options`` the shared options, ``single``, ``stages`` and
+``teleop`` the commands, this module the entry point and its error handling."""
 
 from __future__ import annotations
 

@@ -1,4 +1,5 @@
-"""What every command shares: the Typer app, the common options, and the option helpers."""
+"""What every command shares: the Typer app, its console, and the helpers that check options
+(the options themselves: :mod:`igtbench.cli.options`)."""
 
 from __future__ import annotations
 
@@ -24,21 +25,6 @@ app = typer.Typer(add_completion=False, no_args_is_help=True,
 robot_app = typer.Typer(no_args_is_help=True, help="Inspect the robot model and scenario.")
 app.add_typer(robot_app, name="robot")
 console = Console()
-
-RobotOpt = typer.Option(None, "--robot", help="Robot YAML (default configs/robot/carm.yaml).")
-ScenarioOpt = typer.Option(None, "--scenario", help=(
-    "Scenario YAML (default configs/scenario/clinical.yaml; configs/scenario/table.yaml with configs/robot/carm_sid_max.yaml"
-    " is the table-only scene)."))
-BaselineParamsOpt = typer.Option(None, "--baseline-params", help="Baseline parameters YAML (default: paper).")
-PredictiveParamsOpt = typer.Option(None, "--predictive-params", help="Predictive parameters YAML (default: paper).")
-PluginOpt = typer.Option([], "--plugin", help=(
-    "A Python file that registers controllers, metrics, QP solvers or stages (repeatable; docs/extending.md)."))
-ControllerListOpt = typer.Option(None, "--controller", help="A controller to run (repeatable; default baseline and predictive).")
-ParamsOpt = typer.Option([], "--params", help="NAME=FILE.yaml: that controller's parameters (repeatable; default its own).")
-MetricsConfigOpt = typer.Option(None, "--metrics-config", help="Metrics config (default configs/metrics.yaml).")
-JobsOpt = typer.Option(0, "--jobs", help="Worker processes (0: one per core).")
-ExecutorOpt = typer.Option("local", "--executor", help="local (processes) or dask.")
-SchedulerOpt = typer.Option(None, "--scheduler", help="Dask scheduler address (default: a local cluster).")
 
 
 def parse_q(text: str | None, n: int, default: np.ndarray) -> np.ndarray:
@@ -91,10 +77,6 @@ def check_scheduler(address: str) -> None:
             pass
     except OSError as exc:
         raise ConfigError(f"--scheduler: cannot connect to '{address}' ({exc.strerror or exc})") from None
-
-
-FamilyOpt = typer.Option(None, "--family", help="A scene family YAML (experiments/families/): run on --scenes scenes "
-                         "drawn from it with --scene-seed (igtbench scenes draws the same ones).")
 
 
 def check_family_options(family: Path | None, scenes: int, scene_seed: int, robot: Path | None,

@@ -9,10 +9,8 @@ import numpy as np
 import typer
 from rich.table import Table
 
+from igtbench.cli import options as opt
 from igtbench.cli.common import (
-    PluginOpt,
-    RobotOpt,
-    ScenarioOpt,
     app,
     check_plugin_builds,
     check_segments,
@@ -126,8 +124,8 @@ def robot_import(
 @robot_app.command("show")
 def robot_show(
     out: Path = typer.Option(..., "--out", help="PNG file to write."),
-    robot: Path | None = RobotOpt,
-    scenario: Path | None = ScenarioOpt,
+    robot: Path | None = opt.Robot,
+    scenario: Path | None = opt.Scenario,
     q: str | None = typer.Option(None, "--q", help="Configuration Q1,Q2,Q3 in rad (default: start pose)."),
 ) -> None:
     """Draw the hulls coloured by link, the obstacles, and each link's closest points."""
@@ -145,7 +143,7 @@ def robot_show(
 
 
 @robot_app.command("check")
-def robot_check(robot: Path | None = RobotOpt, scenario: Path | None = ScenarioOpt) -> None:
+def robot_check(robot: Path | None = opt.Robot, scenario: Path | None = opt.Scenario) -> None:
     """Print links, hulls, vertices, limits and the minimum distance at the start pose."""
     from igtbench.model.world import load_world
 
@@ -219,8 +217,8 @@ def movements_cmd(
     speed_max: float = typer.Option(0.25, "--speed-max", help="Components uniform in [-v, v] rad/s."),
     segment_s: float = typer.Option(2.5, "--segment-s", help="Duration of one step input [s]."),
     segments: int = typer.Option(4, "--segments", help="Step inputs per movement."),
-    robot: Path | None = RobotOpt,
-    scenario: Path | None = ScenarioOpt,
+    robot: Path | None = opt.Robot,
+    scenario: Path | None = opt.Scenario,
 ) -> None:
     """Generate random step-input movements and report their challenge rate."""
     from igtbench.experiments.stats import rate_text
@@ -286,19 +284,19 @@ def scenes_cmd(
 
 @app.command("simulate")
 def simulate_cmd(
-    controller: str = typer.Option(..., "--controller", help="baseline, predictive or a plug-in's controller."),
+    controller: str = opt.Controller,
     movements: Path = typer.Option(..., "--movements", help="Movement set YAML (igtbench movements)."),
     index: int = typer.Option(0, "--index", help="Movement index in the set."),
-    out: Path = typer.Option(..., "--out", help="Output folder."),
-    params: Path | None = typer.Option(None, "--params", help="Parameter YAML (default: the paper's Table II)."),
+    out: Path = opt.Out,
+    params: Path | None = opt.ParamsFile,
     n: int | None = typer.Option(None, "--N", help="Horizon N (overrides --params)."),
     s: float | None = typer.Option(None, "--S", help="Slack weight S (overrides --params)."),
     eps_ub: float | None = typer.Option(None, "--eps-ub", help="Slack bound eps_ub [m] (overrides --params)."),
     solver: str | None = typer.Option(None, "--solver", help="qpoases (default), osqp, daqp, qrqp, ipopt."),
-    robot: Path | None = RobotOpt,
-    scenario: Path | None = ScenarioOpt,
-    force: bool = typer.Option(False, "--force", help="Overwrite the run in a non-empty --out folder."),
-    plugins: list[Path] = PluginOpt,
+    robot: Path | None = opt.Robot,
+    scenario: Path | None = opt.Scenario,
+    force: bool = opt.Force,
+    plugins: list[Path] = opt.Plugins,
     allow_start_inside_margin: bool = typer.Option(
         False, "--allow-start-inside-margin",
         help="Run even if the start pose is closer to an obstacle than the controller's margin d_lb."),
@@ -361,7 +359,7 @@ def view_cmd(
     controller: str = typer.Option("predictive", "--controller", help="Controller of an evaluate/study folder."),
     gif: bool = typer.Option(False, "--gif", help="Also write a short GIF next to the HTML file (same name, .gif)."),
     max_frames: int = typer.Option(200, "--max-frames", help="Samples shown in the HTML animation at most."),
-    plugins: list[Path] = PluginOpt,
+    plugins: list[Path] = opt.Plugins,
 ) -> None:
     """Replay a run in 3-D: hulls, table, current and predicted closest points, distance; play / pause / scrub."""
     load_plugin_files(plugins)
@@ -398,8 +396,8 @@ def bench_cmd(
         "paper: the scene and movements of experiments/paper.yaml; table: the table-only scene with the default "
         "movements (the scene of earlier versions' benchmarks); panda: the Franka Panda's scene and movements "
         "(experiments/panda.yaml). --robot and --scenario replace it.")),
-    robot: Path | None = RobotOpt,
-    scenario: Path | None = ScenarioOpt,
+    robot: Path | None = opt.Robot,
+    scenario: Path | None = opt.Scenario,
     speed_max: float | None = typer.Option(None, "--speed-max", help="With --robot/--scenario: the movements' speed "
                                            "per task axis (default: the movements' default)."),
 ) -> None:

@@ -9,19 +9,8 @@ from typing import TYPE_CHECKING
 
 import typer
 
+from igtbench.cli import options as opt
 from igtbench.cli.common import (
-    BaselineParamsOpt,
-    ControllerListOpt,
-    ExecutorOpt,
-    FamilyOpt,
-    JobsOpt,
-    MetricsConfigOpt,
-    ParamsOpt,
-    PluginOpt,
-    PredictiveParamsOpt,
-    RobotOpt,
-    ScenarioOpt,
-    SchedulerOpt,
     app,
     check_family_options,
     check_jobs,
@@ -53,25 +42,25 @@ EVALUATION_SCENE_SEED = 202  # --family: the scenes' draw (tune's default is 101
 
 @app.command("evaluate")
 def evaluate_cmd(
-    out: Path = typer.Option(..., "--out", help="Output folder."),
-    movements: Path | None = typer.Option(None, "--movements", help="Movement set YAML (else --count/--seed)."),
+    out: Path = opt.Out,
+    movements: Path | None = opt.MovementsFile,
     count: int | None = typer.Option(None, "--count", help="Number of generated movements (default 60)."),
     seed: int | None = typer.Option(None, "--seed", help=f"Seed of the generated movements (default {EVALUATION_SEED})."),
-    controllers: list[str] | None = ControllerListOpt,
-    params_files: list[str] = ParamsOpt,
-    baseline_params: Path | None = BaselineParamsOpt,
-    predictive_params: Path | None = PredictiveParamsOpt,
-    plugins: list[Path] = PluginOpt,
-    metrics_config: Path | None = MetricsConfigOpt,
-    jobs: int = JobsOpt,
-    force: bool = typer.Option(False, "--force", help="Overwrite a finished evaluation in --out."),
-    executor: str = ExecutorOpt,
-    scheduler: str | None = SchedulerOpt,
-    robot: Path | None = RobotOpt,
-    scenario: Path | None = ScenarioOpt,
+    controllers: list[str] | None = opt.Controllers,
+    params_files: list[str] = opt.ParamsFiles,
+    baseline_params: Path | None = opt.BaselineParams,
+    predictive_params: Path | None = opt.PredictiveParams,
+    plugins: list[Path] = opt.Plugins,
+    metrics_config: Path | None = opt.MetricsConfig,
+    jobs: int = opt.Jobs,
+    force: bool = opt.Force,
+    executor: str = opt.Executor,
+    scheduler: str | None = opt.Scheduler,
+    robot: Path | None = opt.Robot,
+    scenario: Path | None = opt.Scenario,
     plant: Path | None = typer.Option(None, "--plant", help="A plant the controllers do not know (YAML: lag, delay, "
                                       "encoder noise, obstacle-pose error; docs/tuning.md#plant-mismatch)."),
-    family: Path | None = FamilyOpt,
+    family: Path | None = opt.Family,
     scenes: int = typer.Option(10, "--scenes", help="With --family: scenes drawn (every movement on each)."),
     scene_seed: int = typer.Option(EVALUATION_SCENE_SEED, "--scene-seed", help="With --family: seed of the scenes' draw."),
 ) -> None:
@@ -164,23 +153,23 @@ def _evaluate_family(out: Path, scene_set: SceneSet, mset: MovementSet, params: 
 
 @app.command("study")
 def study_cmd(
-    out: Path = typer.Option(..., "--out", help="Output folder."),
+    out: Path = opt.Out,
     participants: int | None = typer.Option(None, "--participants", help="Simulated participants (default: config's, 21)."),
     trials: int | None = typer.Option(None, "--trials", help="Trials per participant and controller (default: config's, 6)."),
     seed: int | None = typer.Option(None, "--seed", help="Seed of the population and targets (default: config's)."),
-    config: Path | None = typer.Option(None, "--config", help="Study config (default configs/study.yaml)."),
-    controllers: list[str] | None = ControllerListOpt,
-    params_files: list[str] = ParamsOpt,
-    baseline_params: Path | None = BaselineParamsOpt,
-    predictive_params: Path | None = PredictiveParamsOpt,
-    plugins: list[Path] = PluginOpt,
-    metrics_config: Path | None = MetricsConfigOpt,
-    jobs: int = JobsOpt,
-    force: bool = typer.Option(False, "--force", help="Overwrite a finished study in --out."),
-    executor: str = ExecutorOpt,
-    scheduler: str | None = SchedulerOpt,
-    robot: Path | None = RobotOpt,
-    scenario: Path | None = ScenarioOpt,
+    config: Path | None = opt.config_option("Study", "configs/study.yaml"),
+    controllers: list[str] | None = opt.Controllers,
+    params_files: list[str] = opt.ParamsFiles,
+    baseline_params: Path | None = opt.BaselineParams,
+    predictive_params: Path | None = opt.PredictiveParams,
+    plugins: list[Path] = opt.Plugins,
+    metrics_config: Path | None = opt.MetricsConfig,
+    jobs: int = opt.Jobs,
+    force: bool = opt.Force,
+    executor: str = opt.Executor,
+    scheduler: str | None = opt.Scheduler,
+    robot: Path | None = opt.Robot,
+    scenario: Path | None = opt.Scenario,
 ) -> None:
     """Virtual-operator study: simulated participants drive the controllers to targets (Table III, VR rows);
     each participant's order of the controllers is rotated (counterbalanced)."""
@@ -220,7 +209,7 @@ def study_cmd(
 
 @app.command("report")
 def report_cmd(run_dir: Path = typer.Argument(..., help="Folder written by igtbench evaluate (or teleop --study)."),
-               plugins: list[Path] = PluginOpt) -> None:
+               plugins: list[Path] = opt.Plugins) -> None:
     """Rebuild Table III and Fig. 5 from metrics.csv and prediction_error.csv (a human study: from its trials)."""
     from igtbench.experiments.evaluation import EVALUATION, report_from_dir
     from igtbench.folder import RunFolder, folder_kind, stage_of
@@ -256,16 +245,16 @@ def report_cmd(run_dir: Path = typer.Argument(..., help="Folder written by igtbe
 
 @app.command("ablate")
 def ablate_cmd(
-    out: Path = typer.Option(..., "--out", help="Output folder."),
-    config: Path | None = typer.Option(None, "--config", help="Ablation config (default experiments/ablation.yaml)."),
-    quick: bool = typer.Option(False, "--quick", help="The config's small 'quick' sizes (a smoke run)."),
+    out: Path = opt.Out,
+    config: Path | None = opt.config_option("Ablation", "experiments/ablation.yaml"),
+    quick: bool = opt.Quick,
     count: int | None = typer.Option(None, "--count", help="Paired movements per cell (default: the config's)."),
-    plugins: list[Path] = PluginOpt,
-    metrics_config: Path | None = MetricsConfigOpt,
-    jobs: int = JobsOpt,
-    force: bool = typer.Option(False, "--force", help="Overwrite a finished ablation in --out."),
-    executor: str = ExecutorOpt,
-    scheduler: str | None = SchedulerOpt,
+    plugins: list[Path] = opt.Plugins,
+    metrics_config: Path | None = opt.MetricsConfig,
+    jobs: int = opt.Jobs,
+    force: bool = opt.Force,
+    executor: str = opt.Executor,
+    scheduler: str | None = opt.Scheduler,
 ) -> None:
     """Equal-margin ablation: every controller variant at the same N and S over eps_ub, per scene."""
     from igtbench.experiments.ablation import check_scenes, n_runs, run_ablation
@@ -298,26 +287,26 @@ TUNING_SCENE_SEED = 101  # the tuning scenes' draw; an out-of-sample evaluation 
 
 @app.command("tune")
 def tune_cmd(
-    controller: str = typer.Option(..., "--controller", help="The controller to tune (baseline, predictive or a plug-in's)."),
-    out: Path = typer.Option(..., "--out", help="Output folder."),
-    movements: Path | None = typer.Option(None, "--movements", help="Tuning movements YAML (else --count/--seed)."),
+    controller: str = opt.Controller,
+    out: Path = opt.Out,
+    movements: Path | None = opt.MovementsFile,
     count: int | None = typer.Option(None, "--count", help="Number of generated tuning movements (default 30)."),
     seed: int | None = typer.Option(None, "--seed", help=f"Seed of the generated tuning movements (default {TUNING_SEED})."),
     calls: int | None = typer.Option(None, "--calls", help="Objective evaluations (default: the config's, 40)."),
     n_initial: int | None = typer.Option(None, "--initial-points", help="Random initial points (default: config's)."),
-    config: Path | None = typer.Option(None, "--config", help="Tuning config (default configs/tuning.yaml)."),
-    metrics_config: Path | None = MetricsConfigOpt,
-    jobs: int = JobsOpt,
-    executor: str = ExecutorOpt,
-    scheduler: str | None = SchedulerOpt,
+    config: Path | None = opt.config_option("Tuning", "configs/tuning.yaml"),
+    metrics_config: Path | None = opt.MetricsConfig,
+    jobs: int = opt.Jobs,
+    executor: str = opt.Executor,
+    scheduler: str | None = opt.Scheduler,
     resume: bool = typer.Option(False, "--resume", help="Continue an interrupted tune in --out."),
-    robot: Path | None = RobotOpt,
-    scenario: Path | None = ScenarioOpt,
-    plugins: list[Path] = PluginOpt,
+    robot: Path | None = opt.Robot,
+    scenario: Path | None = opt.Scenario,
+    plugins: list[Path] = opt.Plugins,
     objective: str = typer.Option("paper", "--objective", help="paper: the mean Table I cost (Table II); safe: that "
                                   "cost subject to an upper confidence bound on the collision-or-breach rate over "
                                   "the tuning scenes of --family (docs/tuning.md#safety-aware-tuning)."),
-    family: Path | None = FamilyOpt,
+    family: Path | None = opt.Family,
     scenes: int = typer.Option(8, "--scenes", help="Tuning scenes drawn from --family (every movement on each)."),
     scene_seed: int = typer.Option(TUNING_SCENE_SEED, "--scene-seed", help="Seed of the tuning scenes' draw."),
     max_rate: float = typer.Option(0.10, "--max-rate", help="safe: the most the collision-or-breach rate's upper "
@@ -418,10 +407,10 @@ def tune_cmd(
 def reproduce_cmd(
     out: Path = typer.Option(Path("results/paper"), "--out", help="Output folder."),
     pipeline: Path | None = typer.Option(None, "--pipeline", help="Pipeline YAML (default experiments/paper.yaml)."),
-    quick: bool = typer.Option(False, "--quick", help="Run the pipeline's small 'quick' sizes."),
-    jobs: int = JobsOpt,
-    executor: str = ExecutorOpt,
-    scheduler: str | None = SchedulerOpt,
+    quick: bool = opt.Quick,
+    jobs: int = opt.Jobs,
+    executor: str = opt.Executor,
+    scheduler: str | None = opt.Scheduler,
 ) -> None:
     """A pipeline (default the paper's): tune its controllers, evaluate them, run the study and factorial, as its stages say."""
     from igtbench.experiments.paper import reproduce

@@ -6,12 +6,8 @@ from pathlib import Path
 
 import typer
 
+from igtbench.cli import options as opt
 from igtbench.cli.common import (
-    BaselineParamsOpt,
-    PluginOpt,
-    PredictiveParamsOpt,
-    RobotOpt,
-    ScenarioOpt,
     app,
     load_plugin_files,
 )
@@ -21,18 +17,18 @@ from igtbench.cli.common import (
 def teleop_cmd(
     controller: str | None = typer.Option(None, "--controller", help=(
         "baseline, predictive (default) or a plug-in's (free driving; the study runs both of the paper).")),
-    robot: Path | None = RobotOpt,
-    scenario: Path | None = ScenarioOpt,
-    params: Path | None = typer.Option(None, "--params", help="Parameter YAML (default: the paper's Table II)."),
+    robot: Path | None = opt.Robot,
+    scenario: Path | None = opt.Scenario,
+    params: Path | None = opt.ParamsFile,
     port: int = typer.Option(8000, "--port", help="TCP port (0: any free one)."),
     host: str = typer.Option("127.0.0.1", "--host", help="Address to listen on (default: this machine only)."),
     out: Path | None = typer.Option(None, "--out", help="Folder to record drives in (study: the study folder)."),
     study: Path | None = typer.Option(None, "--study", help="Study config (e.g. configs/study.yaml): run the user study."),
     participant: str | None = typer.Option(None, "--participant", help="Participant ID (study mode)."),
-    baseline_params: Path | None = BaselineParamsOpt,
-    predictive_params: Path | None = PredictiveParamsOpt,
+    baseline_params: Path | None = opt.BaselineParams,
+    predictive_params: Path | None = opt.PredictiveParams,
     speed_max: float = typer.Option(0.25, "--speed-max", help="Full stick = this detector angular velocity per axis [rad/s]."),
-    plugins: list[Path] = PluginOpt,
+    plugins: list[Path] = opt.Plugins,
 ) -> None:
     """Drive the C-arm yourself in the browser with the real controller (live, at Ts); or run the user study with a person."""
     from igtbench.teleop.app import run_teleop
