@@ -74,23 +74,26 @@ def check_unique(values: Iterable[Any], what: str) -> None:
         seen.add(text)
 
 
-def key_digest(key: dict[str, Any]) -> str:
+CONTENT = "run_sha256"  # the key field that holds the digest of what a run ran
+
+KeyValue = str | int | float  # one value of a run's key: a name, an index, a cell's parameter
+RunKey = dict[str, KeyValue]  # what names one run: controller, movement, ..., and its CONTENT digest
+
+
+def key_digest(key: RunKey) -> str:
     """sha256 of the key's full values (floats to every digit, as JSON writes them)."""
     text = json.dumps(key, sort_keys=True, separators=(",", ":"), allow_nan=False)
     return hashlib.sha256(text.encode("utf-8")).hexdigest()
 
 
-CONTENT = "run_sha256"  # the key field that holds the digest of what a run ran
-
-
-def content_key(key: dict[str, Any], **content: Any) -> dict[str, Any]:
+def content_key(key: RunKey, **content: Any) -> RunKey:
     """``key`` with the digest of what its run ran (the movement, the scene's files, the
     parameters): a checkpoint copied from another folder whose key values match (controller and
     movement index) but whose run was another is refused on resume. File names leave it out."""
     return key | {CONTENT: key_digest(json.loads(json.dumps(content, default=str)))}
 
 
-def controller_run_name(key: dict[str, Any]) -> str:
+def controller_run_name(key: RunKey) -> str:
     """``<controller>_<movement:04d>``: one-to-one for safe controller names and whole indices."""
     return f"{check_name(key['controller'], 'controller')}_{int(key['movement']):04d}"
 
@@ -118,7 +121,7 @@ class Stage:
     rerun_hint: str = "rerun the same command with the same files, or choose another --out, or pass --force"
     spec_hint: str = "delete it or pass --force"
     run_hint: str = "delete it to redo that run, or pass --force"
-    run_name: Callable[[dict[str, Any]], str] | None = None
+    run_name: Callable[[RunKey], str] | None = None
     numbers: tuple[str, ...] = ()
     flags: tuple[str, ...] = ()
     objects: tuple[str, ...] = ()
@@ -297,7 +300,7 @@ class RunFolder:
     def spec_path(self) -> Path | None:
         return self.root / self.stage.spec_file if self.stage.spec_file else None
 
-    def run_path(self, key: dict[str, Any]) -> Path:
+    def run_path(self, key: RunKey) -> Path:
         """The checkpoint file of ``key``."""
         key = {k: v for k, v in key.items() if k != CONTENT}
         name = self.stage.run_name(key) if self.stage.run_name else key_digest(key)[:24]
@@ -325,14 +328,14 @@ class RunFolder:
                               f"{self.stage.spec_hint}")
         return spec
 
-    def finished(self, spec: dict[str, Any], keys: Sequence[dict[str, Any]] = ()) -> bool:
+    def finished(self, spec: dict[str, Any], keys: Sequence[RunKey] = ()) -> bool:
         """Did the stage finish here with exactly ``spec``, every checkpoint of ``keys`` present?
         (The committed results hold no checkpoints, so a fresh clone recomputes every stage.)"""
         if not self.has_manifest or self.stored_spec() != _plain(spec):
             return False
         return all(self.run_path(k).is_file() for k in keys)
 
-    def _check(self, spec: dict[str, Any], keys: Sequence[dict[str, Any]], resume: bool, refuse_finished: bool) -> None:
+    def _check(self, spec: dict[str, Any], keys: Sequence[RunKey], resume: bool, refuse_finished: bool) -> None:
         """Everything a resume must satisfy, read-only."""
         for name in (MANIFEST, LOCK_FILE, *([self.stage.spec_file] if self.stage.spec_file else [])):
             p = self.root / name  # a folder or a FIFO there would stop the run only after its work
@@ -361,7 +364,7 @@ class RunFolder:
     def open(
         self,
         spec: dict[str, Any],
-        keys: Sequence[dict[str, Any]] = (),
+        keys: Sequence[RunKey] = (),
         *,
         force: bool = False,
         resume: bool = True,
@@ -436,7 +439,7 @@ class RunFolder:
         except OSError as exc:
             raise ConfigError(f"{path}: cannot read ({exc.strerror or exc})") from None
 
-    def check_record(self, path: Path, key: dict[str, Any], record: Any, hint: str | None = None) -> dict[str, Any]:
+    def check_record(self, path: Path, key: RunKey, record: Any, hint: str | None = None) -> dict[str, Any]:
         """``record`` is a run record of ``key``: a JSON object holding the key's values and the
         stage's fields; else a one-line error naming ``path`` and the way out (``hint``, default
         the stage's)."""
@@ -465,18 +468,18 @@ class RunFolder:
                 raise ConfigError(f"{path}: {name} is not a JSON object; {hint}")
         return record
 
-    def read(self, key: dict[str, Any]) -> dict[str, Any]:
+    def read(self, key: RunKey) -> dict[str, Any]:
         """The checked record of ``key``."""
         path = self.run_path(key)
         return self.check_record(path, key, self.load(path, self.stage.run_hint))
 
-    def records(self, keys: Iterable[dict[str, Any]]) -> list[dict[str, Any]]:
+    def records(self, keys: Iterable[RunKey]) -> list[dict[str, Any]]:
         return [self.read(k) for k in keys]
 
-    def done(self, key: dict[str, Any]) -> bool:
+    def done(self, key: RunKey) -> bool:
         return self.run_path(key).exists()
 
-    def write(self, key: dict[str, Any], record: dict[str, Any]) -> None:
+    def write(self, key: RunKey, record: dict[str, Any]) -> None:
         """Checkpoint ``record`` under ``key`` (atomically); a record that a resume would refuse
         (a NaN metric, say) is a one-line error instead, and is not written."""
         path = self.run_path(key)

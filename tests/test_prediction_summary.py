@@ -16,10 +16,11 @@ from igtbench.experiments.prediction import (
     prediction_error_markdown,
     prediction_error_summary,
 )
+from igtbench.experiments.records import RunRow
 
 
 def _summary(errors: np.ndarray, true: np.ndarray, margin: float) -> pd.DataFrame:
-    record = {"controller": "predictive", "movement": 0, "pe": {"predictive": error_sums(errors, true, margin)}}
+    record = RunRow("predictive", 0, pe={"predictive": error_sums(errors, true, margin)})
     return prediction_error_summary(prediction_error_frame([record])).set_index("i")
 
 
@@ -60,7 +61,7 @@ def test_sums_add_over_movements():
     rng = np.random.default_rng(0)
     errors, true = 0.01 * rng.standard_normal((20, 4)), rng.uniform(0.0, 2 * NEAR_M, (20, 4))
     whole = _summary(errors, true, 0.01)
-    records = [{"controller": "baseline", "movement": k, "pe": {"baseline": error_sums(errors[sl], true[sl], 0.01)}}
+    records = [RunRow("baseline", k, pe={"baseline": error_sums(errors[sl], true[sl], 0.01)})
                for k, sl in enumerate((slice(0, 7), slice(7, 20)))]
     pooled = prediction_error_summary(prediction_error_frame(records)).set_index("i")
     for col in ("mean_error_m", "sd_error_m", "mae_m", "rmse_m", "optimistic_rate", "mae_near_m", "optimistic_rate_near"):

@@ -29,6 +29,7 @@ from igtbench.limits import MAX_MOVEMENTS
 
 if TYPE_CHECKING:
     from igtbench.experiments.metrics import MetricsConfig
+    from igtbench.experiments.records import RunRow
     from igtbench.experiments.scene_sets import SceneSet
     from igtbench.sim.movements import MovementSet
     from igtbench.sim.plant import PlantConfig
@@ -106,7 +107,7 @@ def evaluate_cmd(
         plant=None if plant_config is None else plant_config.model_dump(),
     )
     with progress("evaluate", len(params) * len(mset), 0 if force else ev.finished_runs(out)) as advance:
-        def on_done(r: dict) -> None:
+        def on_done(r: RunRow) -> None:
             advance(f"{r['controller']} #{r['movement']}: d_ob {r['d_ob_m']:.3f} m")
 
         with Runner(jobs, executor, scheduler) as runner:
@@ -138,7 +139,7 @@ def _evaluate_family(out: Path, scene_set: SceneSet, mset: MovementSet, params: 
                              plant=None if plant_config is None else plant_config.model_dump())
     n_scenes = scene_set.count
     with progress("evaluate", len(params) * len(mset) * n_scenes, 0) as advance:
-        def on_done(r: dict) -> None:
+        def on_done(r: RunRow) -> None:
             advance(f"{r['controller']} #{r['movement']}: d_ob {r['d_ob_m']:.3f} m")
 
         with Runner(jobs, executor, scheduler) as runner:
@@ -194,7 +195,7 @@ def study_cmd(
     check_out_dir(out, "study", force)
     reference = load_model(Reference, DEFAULT_REFERENCE).table_iii_vr.collisions_pct
     with progress("study", len(params) * cfg.participants * cfg.trials, 0 if force else finished_runs(out)) as advance:
-        def on_done(r: dict) -> None:
+        def on_done(r: RunRow) -> None:
             advance(f"{r['controller']} P{r['participant']} T{r['trial']}: "
                     f"{'collided' if r['collided'] else 'clear'}, {'reached' if r['reached'] else 'not reached'}")
 
@@ -270,7 +271,7 @@ def ablate_cmd(
     check_scenes(config)
     check_out_dir(out, "ablation", force)
     with progress("ablate", n_runs(config, quick, count), 0 if force else finished_runs(out)) as advance:
-        def on_done(r: dict) -> None:
+        def on_done(r: RunRow) -> None:
             advance(f"{r['scene']} {r['variant']} eps_ub {r['eps_ub']:g} #{r['movement']}")
 
         with Runner(jobs, executor, scheduler) as runner:

@@ -19,7 +19,7 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Annotated, Any
+from typing import TYPE_CHECKING, Annotated, Any, cast
 
 import pandas as pd
 from pydantic import Field, ValidationError, field_validator, model_validator
@@ -33,8 +33,9 @@ from igtbench.experiments.factorial import write_factorial_report
 from igtbench.experiments.margins import check_start_outside_margins, margin_of
 from igtbench.experiments.metrics import REGISTRY, SAFETY, metric_names
 from igtbench.experiments.parallel import Runner
+from igtbench.experiments.records import Column, RunRow
 from igtbench.experiments.task import RunRecord, RunTask
-from igtbench.folder import CONTENT, RunFolder, Stage, check_name, check_unique, content_key, key_digest
+from igtbench.folder import CONTENT, RunFolder, RunKey, Stage, check_name, check_unique, content_key, key_digest
 from igtbench.io import write_atomic
 from igtbench.limits import MAX_ABLATION_RUNS, at_most
 from igtbench.model.specs import load_robot_spec
@@ -44,11 +45,14 @@ from igtbench.sim.movements import MovementSettings, check_axes, generate_moveme
 from igtbench.sim.plant import PlantConfig, offset_world
 from igtbench.sim.simulator import source_from_json
 
+if TYPE_CHECKING:
+    from igtbench.sim.simulator import SourceJSON
+
 DEFAULT_ABLATION = EXPERIMENTS_DIR / "ablation.yaml"
 COMMON = ("N", "S", "eps_ub")  # set once for every variant
 
 
-def _run_name(key: dict[str, Any]) -> str:
+def _run_name(key: RunKey) -> str:
     """Readable, and unique by the digest of the key's full values (eps_ub to every digit)."""
     return f"{key['scene']}__{key['variant']}__{int(key['movement']):04d}__{key_digest(key)[:16]}"
 
@@ -291,7 +295,7 @@ def _scene_paths(cfg: AblationConfig, base: Path, check: bool = True) -> dict[st
     return out
 
 
-def _spec(cfg: AblationConfig, base: Path, movements: list[dict[str, Any]], d_min_m: float) -> dict[str, Any]:
+def _spec(cfg: AblationConfig, base: Path, movements: list[SourceJSON], d_min_m: float) -> dict[str, Any]:
     """What determines the numbers: the config (scene paths as it gives them, relative to it), the
     content digests of the scene files, the movements."""
     digests = {name: [config_digest(robot), config_digest(scenario)]
@@ -305,14 +309,31 @@ def _spec(cfg: AblationConfig, base: Path, movements: list[dict[str, Any]], d_mi
 
 
 @dataclass(frozen=True)
+class AblationRun:
+    """One run of the design: a variant's controller on a scene at one cell's N and eps_ub, on one movement."""
+
+    scene: str
+    variant: str
+    controller: str
+    N: int
+    eps_ub: float
+    movement: int
+
+    def key(self) -> RunKey:
+        return {"scene": self.scene, "variant": self.variant, "controller": self.controller, "N": self.N,
+                "eps_ub": self.eps_ub, "movement": self.movement}
+
+
+@dataclass(frozen=True)
 class AblationPlan:
-    """What an ablation runs: its spec, and one key (with its task's inputs) per run."""
+    """What an ablation runs: its spec, and one run with its key per run."""
 
     cfg: AblationConfig
     scenes: dict[str, tuple[str, str]]
     spec: dict[str, Any]
-    movements: list[dict[str, Any]]
-    keys: list[dict[str, Any]]
+    movements: list[SourceJSON]
+    runs: list[AblationRun]
+    keys: list[RunKey]  # of ``runs``, with the digest of each one's content
     pooled: dict[str, str] = field(default_factory=dict)  # a drawn scene -> the family scene it is pooled under
 
     @property
@@ -337,13 +358,15 @@ def plan(config_path: Path | str | None = None, quick: bool = False, d_min_m: fl
     movements = movement_records(generate_movements(cfg.movements.count, cfg.movements.seed,
                                                     cfg.movements.settings()).movements)
     spec = _spec(cfg, base, movements, d_min_m)
-    keys = [content_key({"scene": scene, "variant": vname, "controller": cfg.variants[vname].controller, "N": n,
-                         "eps_ub": eps, "movement": m["index"]},
-                        movement=m, params=cfg.params_of(cfg.variants[vname], eps, n).model_dump(),
-                        scene=spec["scenes_sha256"][scene], plugins=spec.get("plugins_sha256"),
-                        imports=spec.get("plugin_imports_sha256"), d_min_m=d_min_m)
+    by_index = {m["index"]: m for m in movements}
+    runs = [AblationRun(scene, vname, cfg.variants[vname].controller, n, eps, m["index"])
             for scene in scenes for vname, n, eps in cfg.cells() for m in movements]
-    return AblationPlan(cfg, scenes, spec, movements, keys, pooled)
+    keys = [content_key(r.key(), movement=by_index[r.movement],
+                        params=cfg.params_of(cfg.variants[r.variant], r.eps_ub, r.N).model_dump(),
+                        scene=spec["scenes_sha256"][r.scene], plugins=spec.get("plugins_sha256"),
+                        imports=spec.get("plugin_imports_sha256"), d_min_m=d_min_m)
+            for r in runs]
+    return AblationPlan(cfg, scenes, spec, movements, runs, keys, pooled)
 
 
 def run_ablation(
@@ -353,7 +376,7 @@ def run_ablation(
     d_min_m: float = NEAR_OBSTACLE_M,
     runner: Runner | None = None,
     force: bool = False,
-    on_done: Callable[[dict[str, Any]], None] | None = None,
+    on_done: Callable[[RunRow], None] | None = None,
     count: int | None = None,
 ) -> pd.DataFrame:
     """Run (or finish) the ablation into ``out_dir``; write every output and the manifest."""
@@ -365,29 +388,30 @@ def run_ablation(
         for name, (robot, scenario) in p.scenes.items():  # each scene's files, resolved, kept with the run
             folder.keep(robot, scenario, under=f"scenes/{name}")
         tasks = []
-        for key in p.keys:
+        for run, key in zip(p.runs, p.keys, strict=True):
             if not folder.done(key):
-                robot, scenario = p.scenes[key["scene"]]
-                params = cfg.params_of(cfg.variants[key["variant"]], key["eps_ub"], key["N"])
-                tag = {k: key[k] for k in ("scene", "variant", "N", "eps_ub", "movement")} | {
-                    "d_lb": params.distance_lower_bound} | (
-                    {"pooled": p.pooled[key["scene"]]} if key["scene"] in p.pooled else {})
-                tasks.append(RunTask(key["controller"], params, source_from_json(movements[key["movement"]]), robot,
-                                     scenario, d_min_m, point_models={}, tag=tag,
-                                     plant=cfg.variants[key["variant"]].plant))
+                robot, scenario = p.scenes[run.scene]
+                params = cfg.params_of(cfg.variants[run.variant], run.eps_ub, run.N)
+                tag: dict[str, Column] = {"scene": run.scene, "variant": run.variant, "N": run.N, "eps_ub": run.eps_ub,
+                                          "movement": run.movement, "d_lb": params.distance_lower_bound}
+                if run.scene in p.pooled:
+                    tag["pooled"] = p.pooled[run.scene]
+                tasks.append(RunTask(run.controller, params, source_from_json(movements[run.movement]), robot,
+                                     scenario, d_min_m, point_models={}, tag=tag, plant=cfg.variants[run.variant].plant))
 
         by_run = {key_digest({k: v for k, v in key.items() if k != CONTENT}): key for key in p.keys}
 
         def record(result: RunRecord) -> None:
-            rec = result.to_json() | result.tag
-            key = {k: v for k, v in result.tag.items() if k not in ("d_lb", "pooled")} | {"controller": result.controller}
-            folder.write(by_run[key_digest(key)], rec)
+            row = result.row()
+            cell = {k: v for k, v in result.tag.items() if k not in ("d_lb", "pooled")}  # the key's values (above)
+            key = cast(RunKey, cell | {"controller": result.controller})
+            folder.write(by_run[key_digest(key)], row.to_json() | result.tag)
             if on_done:
-                on_done(rec)
+                on_done(row.with_columns(result.tag))
 
         runner = runner or Runner()
         runner.run(tasks, record)
-        runs = runs_frame(folder.records(p.keys))
+        runs = runs_frame([RunRow.from_json(r) for r in folder.records(p.keys)])
         table = write_ablation_report(out_dir, runs, cfg.reference_variant, cfg.versus(), p.task_kind)
         folder.write_manifest({"ablation": spec | {"movements": None}, "quick": quick}, seed=cfg.movements.seed,
                               wall_time_s=time.time() - started, **runner.describe(), runs=len(p.keys),
@@ -408,13 +432,13 @@ def n_runs(config_path: Path | str | None = None, quick: bool = False, count: in
 # --------------------------------------------------------------------------- outputs
 
 
-def runs_frame(results: list[dict[str, Any]]) -> pd.DataFrame:
+def runs_frame(results: list[RunRow]) -> pd.DataFrame:
     """One row per run: scene (a family's drawn scenes: the family scene's name), the drawn scene
     (``draw``; a file scene: its name), variant, eps_ub, movement, the metrics, the Fig. 5 error
     at i = N/2."""
     rows = []
     for r in results:
-        pe = r["pe"][r["controller"]]
+        pe = r.pe[r.controller]
         half = len(pe["sum"]) // 2
         rows.append({"scene": r.get("pooled", r["scene"]), "draw": r["scene"], "variant": r["variant"], "N": r["N"],
                      "eps_ub_m": r["eps_ub"],
@@ -535,5 +559,5 @@ def rebuild_report(out_dir: Path, config_path: Path | str | None = None, quick: 
                    d_min_m: float = NEAR_OBSTACLE_M, count: int | None = None) -> pd.DataFrame:
     """The outputs again from the checked checkpoints of a finished ablation."""
     p = plan(config_path, quick, d_min_m, check=False, count=count)
-    runs = runs_frame(RunFolder(ABLATION, out_dir).records(p.keys))
+    runs = runs_frame([RunRow.from_json(r) for r in RunFolder(ABLATION, out_dir).records(p.keys)])
     return write_ablation_report(out_dir, runs, p.cfg.reference_variant, p.cfg.versus(), p.task_kind)

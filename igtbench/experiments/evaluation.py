@@ -10,11 +10,11 @@ from __future__ import annotations
 
 import io
 import time
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Sequence
 from contextlib import AbstractContextManager, nullcontext
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pandas as pd
@@ -30,6 +30,7 @@ from igtbench.experiments.prediction import (
     prediction_error_markdown,
     prediction_error_summary,
 )
+from igtbench.experiments.records import RunRow
 from igtbench.experiments.stats import (
     REFERENCE,
     controller_order,
@@ -43,12 +44,15 @@ from igtbench.experiments.stats import (
     table_markdown,
 )
 from igtbench.experiments.task import RunRecord, RunTask
-from igtbench.folder import RunFolder, Stage, content_key, controller_run_name
+from igtbench.folder import RunFolder, RunKey, Stage, content_key, controller_run_name
 from igtbench.io import write_atomic
 from igtbench.model.specs import DEFAULT_ROBOT, DEFAULT_SCENARIO
 from igtbench.model.world import load_world
 from igtbench.sim.movements import Movement
 from igtbench.sim.simulator import source_from_json
+
+if TYPE_CHECKING:
+    from igtbench.sim.simulator import SourceJSON
 
 
 @dataclass(frozen=True)
@@ -57,7 +61,7 @@ class EvaluationSpec:
 
     robot: str | None
     scenario: str | None
-    movements: list[dict[str, Any]]  # index, segments_rad_s, segment_duration_s
+    movements: Sequence[SourceJSON]  # the movements, or a study's operator trials
     params: dict[str, dict[str, Any]]  # controller -> ControllerParams dump
     d_min_m: float
     plant: dict[str, Any] | None = None  # a PlantConfig dump (igtbench.sim.plant); None: the exact plant
@@ -81,7 +85,7 @@ class EvaluationSpec:
         return None if self.plant is None else PlantConfig.model_validate(self.plant)
 
 
-def movement_records(movements: Iterable[Movement]) -> list[dict[str, Any]]:
+def movement_records(movements: Iterable[Movement]) -> list[SourceJSON]:
     return [m.to_json() for m in movements]
 
 
@@ -107,7 +111,7 @@ EVALUATION = Stage("evaluation", "evaluation.json", ("evaluation.json", "metrics
                    run_name=controller_run_name, numbers=RECORD_NUMBERS, flags=("collided",), objects=("pe",))
 
 
-def run_keys(spec: EvaluationSpec) -> list[dict[str, Any]]:
+def run_keys(spec: EvaluationSpec) -> list[RunKey]:
     """One key per (controller, movement) of the spec, in run order, with the digest of the run's
     content (its movement, parameters, scene files and plug-ins; :func:`igtbench.folder.content_key`)."""
     scene = {k: v for k, v in spec.to_json().items() if k not in ("movements", "params")}
@@ -127,21 +131,21 @@ def run_tasks(
     folder: RunFolder,
     spec: EvaluationSpec,
     runner: Runner,
-    on_done: Callable[[dict[str, Any]], None] | None = None,
-) -> list[dict[str, Any]]:
+    on_done: Callable[[RunRow], None] | None = None,
+) -> list[RunRow]:
     """Run every unfinished (controller, movement); checkpoint each; return all results."""
     keys = run_keys(spec)
     by_run = {(k["controller"], k["movement"]): k for k in keys}
     todo = evaluation_tasks(spec, skip=lambda c, i: folder.done({"controller": c, "movement": i}))
 
     def record(result: RunRecord) -> None:
-        rec = result.to_json()
-        folder.write(by_run[(result.controller, result.movement)], rec)
+        row = result.row()
+        folder.write(by_run[(result.controller, result.movement)], row.to_json())
         if on_done:
-            on_done(rec)
+            on_done(row)
 
     runner.run(todo, record)
-    return folder.records(keys)
+    return [RunRow.from_json(r) for r in folder.records(keys)]
 
 
 def run_evaluation(
@@ -151,7 +155,7 @@ def run_evaluation(
     seed: int | None,
     force: bool = False,
     config: dict[str, Any] | None = None,
-    on_done: Callable[[dict[str, Any]], None] | None = None,
+    on_done: Callable[[RunRow], None] | None = None,
 ) -> pd.DataFrame:
     """The evaluation stage: prepare (or resume) ``out_dir``, run what is missing, write the
     report and the manifest (``config`` adds to the spec in it); return Table III."""
@@ -182,7 +186,7 @@ def finished_runs(out_dir: Path) -> int:
 # --------------------------------------------------------------------------- outputs
 
 
-def metrics_frame(results: list[dict[str, Any]], margins: dict[str, float | None] | None = None) -> pd.DataFrame:
+def metrics_frame(results: list[RunRow], margins: dict[str, float | None] | None = None) -> pd.DataFrame:
     """metrics.csv: one row per run; the safety endpoints where every run recorded them, and each
     controller's margin d_lb (``margins``; blank for one without) for the breach endpoints."""
     safety = [k for k in SAFETY if results and all(k in r for r in results)]

@@ -22,6 +22,7 @@ import pandas as pd
 from igtbench.experiments.evaluation import EVALUATION, EvaluationSpec, run_evaluation
 from igtbench.experiments.margins import check_start_outside_margins
 from igtbench.experiments.parallel import Runner
+from igtbench.experiments.records import Column, RunRow
 from igtbench.experiments.scene_sets import SceneSet, StageInputs, check_disjoint
 from igtbench.experiments.stats import (
     breached,
@@ -54,7 +55,7 @@ def run_family_evaluation(
     tuned: dict[str, StageInputs] | None = None,
     force: bool = False,
     config: dict[str, Any] | None = None,
-    on_done: Callable[[dict[str, Any]], None] | None = None,
+    on_done: Callable[[RunRow], None] | None = None,
 ) -> pd.DataFrame:
     """Evaluate ``spec``'s controllers on every scene of ``scene_set`` (``spec.scenario`` is
     replaced by each scene; ``seed``: the movements'); refuse first if a scene or the movement
@@ -100,7 +101,7 @@ def depth_frame(metrics: pd.DataFrame) -> pd.DataFrame:
     for c in controller_order(set(metrics.controller.astype(str))):
         g = metrics[(metrics.controller == c) & metrics.collided]
         depth = g.collision_depth_m.to_numpy(float) if "collision_depth_m" in g else (-g.min_distance_m).clip(0.0).to_numpy()
-        row: dict[str, Any] = {"controller": c, "runs": int((metrics.controller == c).sum()), "collisions": len(depth)}
+        row: dict[str, Column] = {"controller": c, "runs": int((metrics.controller == c).sum()), "collisions": len(depth)}
         for q in DEPTH_QUANTILES:
             row[f"depth_p{int(100 * q)}_m"] = float(np.quantile(depth, q)) if len(depth) else np.nan
         row["depth_max_m"] = float(depth.max()) if len(depth) else np.nan
@@ -127,8 +128,8 @@ def scenes_frame(metrics: pd.DataFrame, reference: str) -> pd.DataFrame:
         ref = g[g.controller == reference].set_index("movement")
         for c in controller_order(set(g.controller.astype(str))):
             h = g[g.controller == c].set_index("movement")
-            row: dict[str, Any] = {"scene": scene, "controller": c, "movements": len(h),
-                                   "collisions": int(h.collided.sum()), "breaches": int(h.breach.sum())}
+            row: dict[str, Column] = {"scene": scene, "controller": c, "movements": len(h),
+                                      "collisions": int(h.collided.sum()), "breaches": int(h.breach.sum())}
             if c != reference:
                 j = h.merge(ref, left_index=True, right_index=True, suffixes=("", "_ref"))
                 for e in ("collided", "breach"):

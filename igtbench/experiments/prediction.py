@@ -17,7 +17,6 @@ distance model evaluated on this run's plans. Rows of ``prediction_error.csv``: 
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -25,6 +24,7 @@ import pandas as pd
 from igtbench.control.controllers import ControllerParams, shift_plan
 from igtbench.control.points import PointModel
 from igtbench.defaults import SAMPLE_TIME_S
+from igtbench.experiments.records import ErrorSums, RunRow
 from igtbench.model.world import World
 from igtbench.report.tables import Table
 from igtbench.sim.simulator import Trajectory
@@ -85,7 +85,7 @@ def point_model_params(params: ControllerParams, horizon: int) -> ControllerPara
 NEAR_M = 0.05  # Fig. 5 is also summarised over the steps whose true distance is below this
 
 
-def error_sums(errors: np.ndarray, true_m: np.ndarray, margin_m: float) -> dict[str, Any]:
+def error_sums(errors: np.ndarray, true_m: np.ndarray, margin_m: float) -> ErrorSums:
     """Per horizon step i, over a run's K steps: the sums that the summaries need (n, sum, sum
     of squares, sum of absolute values, count of optimistic errors above ``margin_m``), over all
     steps and over the steps whose true distance is below :data:`NEAR_M` (the "near" sums)."""
@@ -95,7 +95,7 @@ def error_sums(errors: np.ndarray, true_m: np.ndarray, margin_m: float) -> dict[
     known = bool(np.isfinite(margin_m))
     optimistic = errors > margin_m
 
-    def counts(mask: np.ndarray) -> list[Any]:
+    def counts(mask: np.ndarray) -> list[int | None]:
         return mask.sum(axis=0).tolist() if known else [None] * errors.shape[1]
 
     return {"n": int(errors.shape[0]), "sum": errors.sum(axis=0).tolist(), "sumsq": (errors ** 2).sum(axis=0).tolist(),
@@ -108,7 +108,7 @@ def error_sums(errors: np.ndarray, true_m: np.ndarray, margin_m: float) -> dict[
 
 
 def run_error_sums(world: World, traj: Trajectory, models: dict[str, PointModel], own_margin_m: float,
-                   own: str) -> dict[str, Any]:
+                   own: str) -> dict[str, ErrorSums]:
     """A run's Fig. 5 sums: its own point model on its plans (under ``own``, the run's controller
     name in the registry; its margin ``own_margin_m``), and each of ``models`` (name -> a point
     model built with :func:`point_model_params`) replayed on the same plans (with its own
@@ -116,38 +116,43 @@ def run_error_sums(world: World, traj: Trajectory, models: dict[str, PointModel]
     true = true_plan_distances(world, traj)
     if traj.predicted_min_distance_m is None:
         raise ValueError(f"{own} has no distance model to score")
-    out = {own: error_sums(traj.predicted_min_distance_m - true, true, own_margin_m) | {"selection": traj.point_selection}}
+    out = {own: error_sums(traj.predicted_min_distance_m - true, true, own_margin_m)}
+    out[own]["selection"] = traj.point_selection
     for name, model in models.items():
-        out[name] = error_sums(replayed_predictions(model, traj) - true, true, model.prediction.problem.params.eps_ub) \
-            | {"selection": model.selector.selection.name}
+        out[name] = error_sums(replayed_predictions(model, traj) - true, true, model.prediction.problem.params.eps_ub)
+        out[name]["selection"] = model.selector.selection.name
     return out
 
 
-# The record's sums and their columns, over all steps and over the near ones.
-_SUMS = (("sum", "sum_error_m", "sum_error_near_m"), ("sumsq", "sum_sq_error_m2", "sum_sq_error_near_m2"),
-         ("sumabs", "sum_abs_error_m", "sum_abs_error_near_m"), ("optimistic", "optimistic", "optimistic_near"))
 PE_COLUMNS = ["controller", "points", "movement", "i", "n", "sum_error_m", "sum_sq_error_m2", "sum_abs_error_m",
               "optimistic", "margin_m", "n_near", "sum_error_near_m", "sum_sq_error_near_m2", "sum_abs_error_near_m",
               "optimistic_near", "selection"]
 TEXT_COLUMNS = ("controller", "points", "selection")  # points: the controller whose model; selection: which model it ran
 
 
-def prediction_error_frame(results: list[dict[str, Any]]) -> pd.DataFrame:
+def _at(values: list[float] | list[int | None] | None, i: int) -> float | int | None:
+    """Step i of a sum; NaN for a sum the record predates."""
+    return np.nan if values is None else values[i]
+
+
+def prediction_error_frame(results: list[RunRow]) -> pd.DataFrame:
     """Per (controller whose plans, point model, movement, horizon step i): the sums of
     :func:`error_sums` (columns :data:`PE_COLUMNS`; NaN where a record predates a sum)."""
     rows = []
     for r in results:
-        for points, sums in (r.get("pe") or {}).items():
-            near = sums.get("near", {})
+        for points, sums in r.pe.items():
+            near = sums.get("near")
             for i in range(len(sums["sum"])):
-                row: dict[str, Any] = {"controller": r["controller"], "points": points, "movement": r["movement"],
-                                       "i": i + 1, "n": sums["n"], "margin_m": sums.get("margin_m", np.nan),
-                                       "n_near": near["n"][i] if near else np.nan,
-                                       "selection": sums.get("selection")}
-                for key, col, near_col in _SUMS:
-                    row[col] = sums[key][i] if key in sums else np.nan
-                    row[near_col] = near[key][i] if near else np.nan
-                rows.append(row)
+                rows.append({"controller": r.controller, "points": points, "movement": r.movement, "i": i + 1,
+                             "n": sums["n"], "sum_error_m": sums["sum"][i], "sum_sq_error_m2": _at(sums.get("sumsq"), i),
+                             "sum_abs_error_m": _at(sums.get("sumabs"), i), "optimistic": _at(sums.get("optimistic"), i),
+                             "margin_m": sums.get("margin_m", np.nan),
+                             "n_near": near["n"][i] if near else np.nan,
+                             "sum_error_near_m": near["sum"][i] if near else np.nan,
+                             "sum_sq_error_near_m2": near["sumsq"][i] if near else np.nan,
+                             "sum_abs_error_near_m": near["sumabs"][i] if near else np.nan,
+                             "optimistic_near": near["optimistic"][i] if near else np.nan,
+                             "selection": sums.get("selection")})
     frame = pd.DataFrame(rows, columns=PE_COLUMNS)
     return frame.sort_values(["controller", "points", "movement", "i"]).reset_index(drop=True)
 

@@ -16,7 +16,7 @@ import json
 import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, TypedDict
 
 from igtbench.config import ConfigError, config_digest, dump_yaml
 
@@ -89,10 +89,28 @@ class SceneSet:
             out.append(str(path))
         return out
 
-    def describe(self) -> dict[str, Any]:
+    def describe(self) -> SceneSetJSON:
         """The set as a manifest records it (the family as given, its digest, the seed, the count)."""
         return {"family": str(self.family), "family_sha256": family_digest(self.family), "seed": self.seed,
                 "count": self.count}
+
+
+class SceneSetJSON(TypedDict):
+    """A :class:`SceneSet` as a manifest records it."""
+
+    family: str
+    family_sha256: str
+    seed: int
+    count: int
+
+
+class StageInputsJSON(TypedDict):
+    """:class:`StageInputs` as a manifest records it."""
+
+    stage: str
+    scenes: dict[str, str]
+    movement_seed: int | None
+    scene_sets: list[SceneSetJSON]
 
 
 @dataclass(frozen=True)
@@ -103,9 +121,9 @@ class StageInputs:
     stage: str
     scenes: dict[str, str]
     movement_seed: int | None
-    scene_sets: list[dict[str, Any]] = field(default_factory=list)
+    scene_sets: list[SceneSetJSON] = field(default_factory=list)
 
-    def to_json(self) -> dict[str, Any]:
+    def to_json(self) -> StageInputsJSON:
         return {"stage": self.stage, "scenes": dict(self.scenes), "movement_seed": self.movement_seed,
                 "scene_sets": list(self.scene_sets)}
 
@@ -120,7 +138,7 @@ class StageInputs:
 
     @classmethod
     def of_files(cls, stage: str, scenario_files: list[str], movement_seed: int | None,
-                 scene_sets: list[dict[str, Any]] | None = None) -> StageInputs:
+                 scene_sets: list[SceneSetJSON] | None = None) -> StageInputs:
         return cls(stage, {Path(f).stem: scene_digest(f) for f in scenario_files}, movement_seed, scene_sets or [])
 
 

@@ -19,7 +19,7 @@ import math
 import time
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 import pandas as pd
@@ -37,13 +37,15 @@ from igtbench.experiments.margins import check_start_outside_margins
 from igtbench.experiments.metrics import EXTRA, metric_names
 from igtbench.experiments.parallel import Runner
 from igtbench.experiments.prediction import prediction_error_frame
+from igtbench.experiments.records import RunRow
 from igtbench.experiments.stats import controller_order, rate_text
-from igtbench.folder import RunFolder, Stage, stage_of
+from igtbench.folder import RunFolder, RunKey, Stage, stage_of
 from igtbench.io import write_atomic
 from igtbench.model.world import World
 from igtbench.report.tables import Table
 from igtbench.sim.operators import (
     StudyConfig,
+    TrialJSON,
     choose_targets,
     choose_vias,
     draw_operators,
@@ -85,13 +87,13 @@ def first_controller(participant: int, controllers: list[str] | None = None) -> 
     return presentation_order(participant, controllers or list(BUILT_IN))[0]
 
 
-def trials_frame(results: list[dict[str, Any]]) -> pd.DataFrame:
+def trials_frame(results: list[RunRow]) -> pd.DataFrame:
     cols = ["participant", "trial", "controller", "order", *metric_names(), *EXTRA, "reached", "time_to_target_s",
             "final_error_rad"]
-    controllers = controller_order({str(r["controller"]) for r in results})
+    controllers = controller_order({r.controller for r in results})
     rows = []
     for r in results:
-        order = 1 + presentation_order(int(r["participant"]), controllers).index(r["controller"])
+        order = 1 + presentation_order(r.integer("participant"), controllers).index(r.controller)
         rows.append({**{k: r[k] for k in cols if k in r}, "order": order})
     return pd.DataFrame(rows, columns=cols).sort_values(["participant", "trial", "controller"]).reset_index(drop=True)
 
@@ -119,7 +121,7 @@ def collision_markdown(summary: pd.DataFrame, reference: dict[str, float] | None
     return table.markdown()
 
 
-def write_study_report(out_dir: Path, results: list[dict[str, Any]], reference: dict[str, float] | None = None,
+def write_study_report(out_dir: Path, results: list[RunRow], reference: dict[str, float] | None = None,
                        title: str = TITLE) -> pd.DataFrame:
     """All outputs from the per-run results; returns Table III (VR rows)."""
     table = build_report(out_dir, metrics_frame(results), prediction_error_frame(results), title=title)
@@ -139,7 +141,7 @@ def run_study(
     d_min_m: float,
     runner: Runner,
     force: bool = False,
-    on_done: Callable[[dict[str, Any]], None] | None = None,
+    on_done: Callable[[RunRow], None] | None = None,
     reference: dict[str, float] | None = None,
     config: dict[str, Any] | None = None,
     robot: str | None = None,
@@ -151,8 +153,9 @@ def run_study(
     spec = study_spec(world, cfg, params, d_min_m, robot, scenario)
     check_start_outside_margins(world, spec.margins(), "study")
     ops = draw_operators(cfg)
-    targets = [np.asarray(r["target_q"]) for r in spec.movements[:cfg.trials]]
-    vias = [r.get("via_q") for r in spec.movements[:cfg.trials]]
+    trials = cast(list[TrialJSON], spec.movements[:cfg.trials])
+    targets = [np.asarray(r["target_q"]) for r in trials]
+    vias = [r.get("via_q") for r in trials]
 
     def own_files() -> None:
         controllers = controller_order(set(params))
@@ -172,7 +175,7 @@ def run_study(
     return table
 
 
-def load_results(out_dir: Path) -> list[dict[str, Any]]:
+def load_results(out_dir: Path) -> list[RunRow]:
     """Every checkpointed trial of a study folder (simulated or with people: its stage names the
     way out of a bad record), in file order, each checked against the key (controller, index) its
     file name stands for."""
@@ -181,6 +184,6 @@ def load_results(out_dir: Path) -> list[dict[str, Any]]:
     out = []
     for p in sorted((out_dir / "runs").glob("*.json")):
         controller, _, index = p.stem.rpartition("_")
-        key = {"controller": controller, "movement": int(index) if index.isdigit() else index}
-        out.append(folder.check_record(p, key, folder.load(p, stage.run_hint)))
+        key: RunKey = {"controller": controller, "movement": int(index) if index.isdigit() else index}
+        out.append(RunRow.from_json(folder.check_record(p, key, folder.load(p, stage.run_hint))))
     return out

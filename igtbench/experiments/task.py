@@ -6,7 +6,8 @@ process, local or on a cluster, can run it; it pickles with the plug-in files it
 worker loads before it reads the parameters. A worker keeps its worlds and its last few
 controllers between tasks, because building a controller's symbolic functions costs far more
 than a run. :func:`run_task` returns a :class:`RunRecord`: the run's metrics, the operator
-trial's outcome and the prediction-error sums.
+trial's outcome and the prediction-error sums; its :meth:`RunRecord.row` is what the run's
+checkpoint holds.
 """
 
 from __future__ import annotations
@@ -15,14 +16,18 @@ import contextlib
 import pickle
 from collections.abc import Iterator
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from igtbench.config import ConfigError
 from igtbench.control.registry import load_plugins, plugin_files
 from igtbench.defaults import NEAR_OBSTACLE_M
-from igtbench.sim.simulator import SourceSpec
+from igtbench.experiments.records import Column, ErrorSums, RunRow
+from igtbench.sim.simulator import SourceSpec, TrialOutcome
+
+if TYPE_CHECKING:
+    from pydantic import BaseModel
 
 
 @dataclass(frozen=True)
@@ -35,8 +40,8 @@ class RunTask:
     d_min_m: float = NEAR_OBSTACLE_M  # of the metric t_ob
     # Fig. 5: None skips the prediction error; otherwise the run's own point model is scored on its
     # plans, and so is every point model named here (controller name -> its parameters).
-    point_models: dict[str, Any] | None = None
-    tag: dict[str, Any] = field(default_factory=dict)  # caller's bookkeeping, returned as is
+    point_models: dict[str, BaseModel] | None = None
+    tag: dict[str, Column] = field(default_factory=dict)  # caller's bookkeeping, returned as is
     plugins: tuple[str, ...] = field(default_factory=plugin_files)  # plug-in files to load first
     plant: Any = None  # a PlantConfig the controller does not know (igtbench.sim.plant); None: the exact plant
 
@@ -61,17 +66,21 @@ class RunRecord:
 
     controller: str
     movement: int
-    metrics: dict[str, Any]
-    outcome: dict[str, Any] | None = None  # operator trials: participant, trial, reached, time_to_target_s, ...
-    pe: dict[str, Any] | None = None  # Fig. 5: point model -> its error sums (prediction.error_sums)
-    tag: dict[str, Any] = field(default_factory=dict)
+    metrics: dict[str, float | int | bool]
+    outcome: TrialOutcome | None = None  # operator trials: reached, time_to_target_s, final_error_rad
+    pe: dict[str, ErrorSums] | None = None  # Fig. 5: point model -> its error sums (prediction.error_sums)
+    tag: dict[str, Column] = field(default_factory=dict)
+    identity: dict[str, int] = field(default_factory=dict)  # operator trials: participant, trial
 
-    def to_json(self) -> dict[str, Any]:
-        """The checkpoint's content: one flat object (metrics.csv's row, plus ``pe``)."""
-        out: dict[str, Any] = {"controller": self.controller, "movement": self.movement, **self.metrics,
-                               **(self.outcome or {})}
-        out["pe"] = self.pe if self.pe is not None else {}  # {}: no point model scored (none asked, or none to score)
-        return out
+    def row(self) -> RunRow:
+        """The checkpoint's row: the metrics, then a trial's identity and outcome; ``pe`` empty
+        where no point model was scored (none asked, or none to score)."""
+        columns: dict[str, Column] = {**self.metrics}
+        if self.outcome is not None:
+            columns |= self.identity
+            columns |= {"reached": self.outcome["reached"], "time_to_target_s": self.outcome["time_to_target_s"],
+                        "final_error_rad": self.outcome["final_error_rad"]}
+        return RunRow(self.controller, self.movement, columns, self.pe or {})
 
 
 _CACHE: dict[str, Any] = {}
@@ -181,7 +190,7 @@ def run_task(task: RunTask) -> RunRecord:
     record = RunRecord(task.controller, source.index, trajectory_metrics(traj, task.d_min_m), tag=task.tag)
     outcome = source.outcome()
     if outcome is not None:
-        record.outcome = task.source.identity() | outcome
+        record.outcome, record.identity = outcome, task.source.identity()
     if task.point_models is not None and traj.predicted_min_distance_m is not None:
         from igtbench.control.margins import margins_of
         from igtbench.experiments.prediction import run_error_sums

@@ -22,7 +22,7 @@ import time
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Annotated, Any, Literal
+from typing import TYPE_CHECKING, Annotated, Any, Literal
 
 import numpy as np
 import pandas as pd
@@ -44,6 +44,10 @@ from igtbench.limits import at_most
 from igtbench.model.specs import DEFAULT_ROBOT, DEFAULT_SCENARIO
 from igtbench.model.world import load_world
 from igtbench.sim.simulator import source_from_json
+
+if TYPE_CHECKING:
+    from igtbench.experiments.scene_sets import SceneSetJSON, StageInputsJSON
+    from igtbench.sim.simulator import SourceJSON
 
 DEFAULT_TUNING_CONFIG = CONFIG_DIR / "tuning.yaml"
 PARAM_NAMES = ("N", "S", "eps_ub")
@@ -179,6 +183,9 @@ class SafeCall:
     table_i_cost: float
 
 
+CallLine = dict[str, float | int | bool]  # a line of calls.jsonl: call, N, S, eps_ub, the means, counts, cost
+
+
 @dataclass(frozen=True)
 class TuneCall:
     """One objective call: N, S and eps_ub, each metric's mean over the runs, the counts and the
@@ -201,15 +208,15 @@ class TuneCall:
     def x(self) -> list[float | int]:
         return [self.N, self.S, self.eps_ub]
 
-    def to_json(self) -> dict[str, Any]:
+    def to_json(self) -> CallLine:
         """The line of calls.jsonl (a safe call's outcome after its cost)."""
-        line: dict[str, Any] = {"call": self.call, "N": self.N, "S": self.S, "eps_ub": self.eps_ub, **self.means,
+        line: CallLine = {"call": self.call, "N": self.N, "S": self.S, "eps_ub": self.eps_ub, **self.means,
                                 "collisions": self.collisions, "qp_failures": self.qp_failures,
                                 "qp_fallbacks": self.qp_fallbacks, "min_distance_m": self.min_distance_m, "cost": self.cost}
         return line | ({} if self.safe is None else vars(self.safe)) | {"wall_time_s": self.wall_time_s}
 
     @classmethod
-    def from_json(cls, line: Mapping[str, Any]) -> TuneCall:
+    def from_json(cls, line: CallLine) -> TuneCall:
         """The call of a line of calls.jsonl; KeyError, TypeError or ValueError if it is none."""
         safe = None if "events" not in line else SafeCall(
             int(line["runs"]), int(line["events"]), float(line["event_ucb"]), bool(line["feasible"]),
@@ -264,12 +271,12 @@ class TuneSetup:
     controller: str
     config: TuningConfig
     metrics: MetricsConfig
-    movements: list[dict[str, Any]]
+    movements: list[SourceJSON]
     robot: str | None = None
     scenario: str | None = None
     scenes: list[str] | None = None  # the tuning scenes' scenario files (every movement on each); None: ``scenario``
     safe: SafeObjective | None = None  # None: the paper's objective
-    scene_sets: list[dict[str, Any]] | None = None  # how the scenes were drawn (for the manifest)
+    scene_sets: list[SceneSetJSON] | None = None  # how the scenes were drawn (for the manifest)
 
     def __post_init__(self) -> None:
         check_tunable(self.controller)
@@ -298,7 +305,7 @@ class TuneSetup:
                       "scenes_sha256": [config_digest(f or DEFAULT_SCENARIO) for f in self.scenario_files()]}
         return json.loads(json.dumps(with_plugins(ident)))
 
-    def stage_inputs(self, movement_seed: int | None) -> dict[str, Any]:
+    def stage_inputs(self, movement_seed: int | None) -> StageInputsJSON:
         """The scenes (by content) and the movement seed this tune used (the manifest's stage_inputs)."""
         from igtbench.experiments.scene_sets import StageInputs
 
@@ -372,7 +379,7 @@ def _finite(v: Any) -> bool:
     return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
 
 
-def _append_call(path: Path, row: dict[str, Any]) -> None:
+def _append_call(path: Path, row: CallLine) -> None:
     with named_os_errors(path):  # appended without following a link (O_NOFOLLOW)
         fd = os.open(path, os.O_WRONLY | os.O_APPEND | os.O_CREAT | os.O_NOFOLLOW | os.O_CLOEXEC, 0o666)
     with named_os_errors(path), os.fdopen(fd, "a", encoding="utf-8") as fh:

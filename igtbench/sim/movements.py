@@ -14,7 +14,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Annotated, Any
+from typing import Annotated, TypedDict
 
 import numpy as np
 import yaml
@@ -32,6 +32,14 @@ from igtbench.limits import (
     MAX_SET_DURATION_S,
 )
 from igtbench.model.world import World
+
+
+class MovementJSON(TypedDict):
+    """A movement as a spec stores it."""
+
+    index: int
+    segments_rad_s: list[list[float]]  # one step input per row, a speed per task axis
+    segment_duration_s: float
 
 TS_S = SAMPLE_TIME_S  # the default controller sample time [s]
 
@@ -84,16 +92,16 @@ class Movement:
         """The input source of this movement: itself (open loop)."""
         return self
 
-    def identity(self) -> dict[str, Any]:
+    def identity(self) -> dict[str, int]:
         """What names this movement in a record beyond its index: nothing."""
         return {}
 
-    def to_json(self) -> dict[str, Any]:
+    def to_json(self) -> MovementJSON:
         return {"index": self.index, "segments_rad_s": self.segments_rad_s.tolist(),
                 "segment_duration_s": self.segment_duration_s}
 
     @classmethod
-    def from_json(cls, rec: dict[str, Any]) -> Movement:
+    def from_json(cls, rec: MovementJSON) -> Movement:
         return cls(int(rec["index"]), np.asarray(rec["segments_rad_s"], float), float(rec["segment_duration_s"]))
 
 

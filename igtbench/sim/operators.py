@@ -17,7 +17,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Annotated, Any
+from typing import TYPE_CHECKING, Annotated, Any, Literal, NotRequired, TypedDict
 
 import numpy as np
 from pydantic import Field, model_validator
@@ -28,6 +28,9 @@ from igtbench.defaults import CONFIG_DIR
 from igtbench.limits import MAX_GAIN_PER_S, MAX_REACTION_DELAY_S, MAX_STICK_RAD_S, TARGET_PROBE_DRAWS, at_most
 from igtbench.model.robot import Robot
 from igtbench.model.world import World
+
+if TYPE_CHECKING:
+    from igtbench.sim.simulator import TrialOutcome
 
 DEFAULT_STUDY_CONFIG = CONFIG_DIR / "study.yaml"
 
@@ -124,6 +127,16 @@ def load_study_config(path: Path | str | None = None) -> StudyConfig:
     return load_model(StudyConfig, path or DEFAULT_STUDY_CONFIG)
 
 
+class OperatorJSON(TypedDict):
+    """An :class:`Operator` as a spec stores it (and operators.csv lists it)."""
+
+    participant: int
+    gain_per_s: float
+    delay_s: float
+    noise_rad_s: float
+    saturation_rad_s: float
+
+
 @dataclass(frozen=True)
 class Operator:
     """One participant's hand on the joystick."""
@@ -134,7 +147,7 @@ class Operator:
     noise_rad_s: float
     saturation_rad_s: float
 
-    def to_json(self) -> dict[str, Any]:
+    def to_json(self) -> OperatorJSON:
         return {"participant": self.participant, "gain_per_s": self.gain_per_s, "delay_s": self.delay_s,
                 "noise_rad_s": self.noise_rad_s, "saturation_rad_s": self.saturation_rad_s}
 
@@ -357,12 +370,26 @@ class OperatorTrial:
         recent = self._inside[-(self.hold_steps + 1):]
         return len(recent) == self.hold_steps + 1 and all(recent)
 
-    def outcome(self) -> dict[str, Any]:
+    def outcome(self) -> TrialOutcome:
         """reached, time to target (first sample of the final hold), final error."""
         reached = self.finished(len(self.errors_rad))
         t_reach = (len(self.errors_rad) - 1 - self.hold_steps) * self.ts_s if reached else float("nan")
         return {"reached": bool(reached), "time_to_target_s": float(t_reach),
                 "final_error_rad": float(self.errors_rad[-1]) if self.errors_rad else float("nan")}
+
+
+class TrialJSON(TypedDict):
+    """A :class:`TrialSpec` as a study's spec stores it."""
+
+    kind: Literal["operator"]
+    index: int
+    participant: int
+    trial: int
+    operator: OperatorJSON
+    target_q: list[float]
+    noise_seed: list[int]
+    study: dict[str, Any]  # the StudyConfig's dump, validated again when read
+    via_q: NotRequired[list[float]]
 
 
 @dataclass(frozen=True)
@@ -383,18 +410,20 @@ class TrialSpec:
         return OperatorTrial(self.index, self.operator, np.asarray(self.target_q, float), list(self.noise_seed),
                              robot, self.study, ts_s, None if self.via_q is None else np.asarray(self.via_q, float))
 
-    def identity(self) -> dict[str, Any]:
+    def identity(self) -> dict[str, int]:
         """What names this trial in a record: participant and trial (target) number."""
         return {"participant": self.participant, "trial": self.trial}
 
-    def to_json(self) -> dict[str, Any]:
-        return {"kind": "operator", "index": self.index, "participant": self.participant, "trial": self.trial,
+    def to_json(self) -> TrialJSON:
+        spec: TrialJSON = {"kind": "operator", "index": self.index, "participant": self.participant, "trial": self.trial,
                 "operator": self.operator.to_json(), "target_q": list(self.target_q),
-                "noise_seed": list(self.noise_seed), "study": self.study.model_dump()} | (
-                    {} if self.via_q is None else {"via_q": list(self.via_q)})
+                "noise_seed": list(self.noise_seed), "study": self.study.model_dump()}
+        if self.via_q is not None:
+            spec["via_q"] = list(self.via_q)
+        return spec
 
     @classmethod
-    def from_json(cls, rec: dict[str, Any]) -> TrialSpec:
+    def from_json(cls, rec: TrialJSON) -> TrialSpec:
         return cls(int(rec["index"]), int(rec["participant"]), int(rec["trial"]), Operator(**rec["operator"]),
                    tuple(float(v) for v in rec["target_q"]), tuple(int(v) for v in rec["noise_seed"]),
                    StudyConfig.model_validate(rec["study"]),
@@ -402,7 +431,7 @@ class TrialSpec:
 
 
 def trial_record(participant: Operator, trial: int, target_q: np.ndarray, cfg: StudyConfig,
-                 via_q: np.ndarray | None = None) -> dict[str, Any]:
+                 via_q: np.ndarray | None = None) -> TrialJSON:
     """The JSON of one trial's :class:`TrialSpec` (as stored in a study's spec)."""
     return TrialSpec(participant.participant * cfg.trials + trial, participant.participant, trial, participant,
                      tuple(float(v) for v in target_q), (cfg.seed, 2, participant.participant, trial), cfg,

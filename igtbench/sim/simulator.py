@@ -10,7 +10,7 @@ checked at the same poses, and a self-collision counts as a collision.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, Protocol
+from typing import TYPE_CHECKING, Any, Protocol, TypedDict, cast
 
 import numpy as np
 
@@ -18,6 +18,20 @@ from igtbench.config import ConfigError
 from igtbench.control.controllers import Controller, ControlStep
 from igtbench.model.robot import Robot
 from igtbench.model.world import World
+
+if TYPE_CHECKING:
+    from igtbench.sim.movements import MovementJSON
+    from igtbench.sim.operators import TrialJSON
+
+    SourceJSON = MovementJSON | TrialJSON  # a source as a spec stores it
+
+
+class TrialOutcome(TypedDict):
+    """What a closed-loop trial achieved (a row of trials.csv)."""
+
+    reached: bool
+    time_to_target_s: float  # NaN: not reached
+    final_error_rad: float
 
 
 @dataclass
@@ -105,7 +119,7 @@ class InputSource(Protocol):
     def finished(self, k: int) -> bool:
         """Stop after sample k?"""
 
-    def outcome(self) -> dict[str, Any] | None:
+    def outcome(self) -> TrialOutcome | None:
         """After the run: what a closed-loop trial achieved (None for an open-loop movement)."""
 
 
@@ -119,21 +133,21 @@ class SourceSpec(Protocol):
     def source(self, robot: Robot, ts_s: float) -> InputSource:
         """The input source to simulate (fresh per run: an operator trial keeps state)."""
 
-    def identity(self) -> dict[str, Any]:
+    def identity(self) -> dict[str, int]:
         """Fields that name the run in its record beyond the index (an operator trial's participant and trial)."""
 
-    def to_json(self) -> dict[str, Any]: ...
+    def to_json(self) -> SourceJSON: ...
 
 
-def source_from_json(rec: dict[str, Any]) -> SourceSpec:
+def source_from_json(rec: SourceJSON) -> SourceSpec:
     """The spec a stored record describes (the one place that reads a spec's JSON ``kind``)."""
     if rec.get("kind") == "operator":
         from igtbench.sim.operators import TrialSpec
 
-        return TrialSpec.from_json(rec)
+        return TrialSpec.from_json(cast("TrialJSON", rec))
     from igtbench.sim.movements import Movement
 
-    return Movement.from_json(rec)
+    return Movement.from_json(cast("MovementJSON", rec))
 
 
 @dataclass
