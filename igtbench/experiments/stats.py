@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from typing import Any
+from typing import TypedDict
 
 import numpy as np
 import pandas as pd
@@ -209,11 +209,37 @@ def _mcnemar(controller: np.ndarray, reference: np.ndarray) -> tuple[float, int,
     return p, only_ref, only_ctrl
 
 
+class PairedDifference(TypedDict):
+    """One endpoint compared on paired runs (:func:`paired_difference`, :func:`binary_difference`)."""
+
+    pairs: int
+    better: int  # pairs in which the controller did better (a binary endpoint: only the reference had the event)
+    worse: int
+    tied: int
+    mean_diff: float  # controller - reference
+    ci_low: float
+    ci_high: float
+    median_diff: float
+    rank_biserial: float  # NaN for a binary endpoint
+    p_value: float
+
+
+class PairedRow(PairedDifference):
+    """A row of paired.csv: the comparison of one controller with the reference on one metric,
+    its Holm-adjusted p-value (NaN outside a Holm family) and the verdict."""
+
+    controller: str
+    reference: str
+    metric: str
+    p_holm: float  # NaN until the row's family is complete
+    verdict: str
+
+
 PAIRED_COLUMNS = ["controller", "reference", "metric", "pairs", "better", "worse", "tied", "mean_diff", "ci_low",
                   "ci_high", "median_diff", "rank_biserial", "p_value", "p_holm", "verdict"]
 
 
-def paired_difference(controller: np.ndarray, reference: np.ndarray, higher_is_better: bool) -> dict[str, Any]:
+def paired_difference(controller: np.ndarray, reference: np.ndarray, higher_is_better: bool) -> PairedDifference:
     """One continuous endpoint on paired runs: pairs, better / worse / tied counts (in the
     endpoint's direction; equal to rounding, :data:`TIE_REL`, counts as tied), the mean
     difference (controller - reference) with its 95 % t-interval, the median difference, the
@@ -234,7 +260,7 @@ def paired_difference(controller: np.ndarray, reference: np.ndarray, higher_is_b
             "median_diff": float(np.median(diff)) if n else math.nan, "rank_biserial": r, "p_value": p}
 
 
-def binary_difference(controller: np.ndarray, reference: np.ndarray) -> dict[str, Any]:
+def binary_difference(controller: np.ndarray, reference: np.ndarray) -> PairedDifference:
     """One binary endpoint (True = the event: a collision, a breach) on paired runs: exact McNemar
     on the discordant pairs; better = only the reference had the event."""
     hit, hit_ref = np.asarray(controller, bool), np.asarray(reference, bool)
@@ -245,7 +271,7 @@ def binary_difference(controller: np.ndarray, reference: np.ndarray) -> dict[str
             "ci_high": math.nan, "median_diff": math.nan, "rank_biserial": math.nan, "p_value": p}
 
 
-def verdict(row: dict[str, Any], p: float, alpha: float = ALPHA) -> str:
+def verdict(row: PairedDifference, p: float, alpha: float = ALPHA) -> str:
     """"better" or "worse" where ``p`` (adjusted) is below ``alpha``: by the sign of the
     rank-biserial correlation (a binary endpoint: of the discordant pairs); else ""."""
     if math.isnan(p) or p >= alpha:
@@ -269,12 +295,14 @@ def paired_tests(metrics: pd.DataFrame, reference: str = REFERENCE, alpha: float
     if reference not in order:
         raise ValueError(f"the reference controller '{reference}' has no rows (controllers: {', '.join(order)})")
     ref = metrics[metrics.controller == reference]
-    rows: list[dict[str, Any]] = []
+    rows: list[PairedRow] = []
     for c in (c for c in order if c != reference):
         joined = metrics[metrics.controller == c].merge(ref, on=list(on), how="inner", suffixes=("", "_ref"))
-        family = [{"controller": c, "reference": reference, "metric": m,
-                   **paired_difference(joined[m].to_numpy(), joined[f"{m}_ref"].to_numpy(), REGISTRY[m].higher_is_better)}
-                  for m in metric_names()]
+        family: list[PairedRow] = [
+            {"controller": c, "reference": reference, "metric": m,
+             **paired_difference(joined[m].to_numpy(), joined[f"{m}_ref"].to_numpy(), REGISTRY[m].higher_is_better),
+             "p_holm": math.nan, "verdict": ""}
+            for m in metric_names()]
         for row, p_adj in zip(family, holm([row["p_value"] for row in family]), strict=True):
             row["p_holm"], row["verdict"] = p_adj, verdict(row, p_adj, alpha)
         rows += family
@@ -300,24 +328,26 @@ def breached(frame: pd.DataFrame, suffix: str = "") -> np.ndarray:
     return d_min < np.where(np.isnan(d_lb), 0.0, d_lb) - BREACH_TOL_M
 
 
-def safety_tests(joined: pd.DataFrame, controller: str, reference: str, alpha: float = ALPHA) -> list[dict[str, Any]]:
+def safety_tests(joined: pd.DataFrame, controller: str, reference: str, alpha: float = ALPHA) -> list[PairedRow]:
     """Rows of a paired comparison (``joined``: the controller's runs, the reference's with the
     suffix ``_ref``) that never reward penetration: margin breaches by exact McNemar (where both
     have a margin), d_ob on the pairs in which neither run breached (:data:`UNBREACHED`) and, where
     recorded, the collision depth and the contact times (Wilcoxon), Holm over those."""
     if "collision_depth_m" not in joined:  # runs recorded before the safety endpoints: none
         return []
-    head: dict[str, Any] = {"controller": controller, "reference": reference}
-    rows: list[dict[str, Any]] = []
+    rows: list[PairedRow] = []
     hit, hit_ref = breached(joined), breached(joined, "_ref")
     if "d_lb_m" in joined and joined[["d_lb_m", "d_lb_m_ref"]].notna().all(axis=None):
         b = binary_difference(hit, hit_ref)
-        rows.append(head | {"metric": "breach", **b, "p_holm": math.nan, "verdict": verdict(b, b["p_value"], alpha)})
+        rows.append({"controller": controller, "reference": reference, "metric": "breach", **b, "p_holm": math.nan,
+                     "verdict": verdict(b, b["p_value"], alpha)})
     clean = joined[~hit & ~hit_ref]
     closeness = paired_difference(clean.d_ob_m.to_numpy(), clean.d_ob_m_ref.to_numpy(), False)
-    family: list[dict[str, Any]] = [head | {"metric": UNBREACHED, **closeness}]
-    family += [head | {"metric": e, **paired_difference(joined[e].to_numpy(float), joined[f"{e}_ref"].to_numpy(float),
-                                                        False)}
+    family: list[PairedRow] = [{"controller": controller, "reference": reference, "metric": UNBREACHED, **closeness,
+                                "p_holm": math.nan, "verdict": ""}]
+    family += [{"controller": controller, "reference": reference, "metric": e,
+                **paired_difference(joined[e].to_numpy(float), joined[f"{e}_ref"].to_numpy(float), False),
+                "p_holm": math.nan, "verdict": ""}
                for e in SAFETY_ENDPOINTS if not joined[[e, f"{e}_ref"]].isna().any(axis=None)]
     for row, p_adj in zip(family, holm([r["p_value"] for r in family]), strict=True):
         row["p_holm"], row["verdict"] = p_adj, verdict(row, p_adj, alpha)
