@@ -28,7 +28,7 @@ from __future__ import annotations
 import logging
 import math
 from pathlib import Path
-from typing import Any
+from typing import TypedDict
 
 import numpy as np
 import pandas as pd
@@ -36,6 +36,7 @@ import pandas as pd
 from igtbench.experiments.metrics import REGISTRY, metric_unit
 from igtbench.experiments.stats import (
     BREACH_TOL_M,
+    PairedDifference,
     binary_difference,
     clopper_pearson,
     holm,
@@ -64,6 +65,41 @@ def continuous_endpoints() -> dict[str, bool]:
 # recorded have not); lower is better for each.
 SAFETY_CONTINUOUS: dict[str, bool] = {"collision_depth_m": False, "contact_time_s": False, "contact_exit_s": False}
 UNBREACHED = "d_ob_unbreached_m"  # d_ob on the pairs in which neither run breached its margin
+class CellTest(PairedDifference):
+    """A row of the factorial's tests before the Holm adjustment: one endpoint of a variant
+    against its reference in one cell (:data:`CELL`)."""
+
+    scene: str
+    N: int
+    eps_ub_m: float
+    variant: str
+    reference: str
+    endpoint: str
+
+
+class PooledTest(TypedDict):
+    """A row of pooled.csv (:func:`pooled_tests`)."""
+
+    scene: str
+    variant: str
+    reference: str
+    endpoint: str
+    cells: int
+    pairs: int
+    events: int
+    events_ref: int
+    rate: float
+    ci_low: float
+    ci_high: float
+    rate_ref: float
+    ci_low_ref: float
+    ci_high_ref: float
+    better: int
+    worse: int
+    p_value: float
+    verdict: str
+
+
 COLUMNS = [*CELL, "variant", "reference", "endpoint", "pairs", "better", "worse", "tied", "mean_diff", "ci_low",
            "ci_high", "median_diff", "rank_biserial", "p_value", "p_holm", "verdict"]
 
@@ -76,13 +112,21 @@ def with_endpoints(runs: pd.DataFrame) -> pd.DataFrame:
     return out
 
 
+def _cell_test(cell: tuple[str, int, float], variant: str, reference: str, endpoint: str,
+               diff: PairedDifference) -> CellTest:
+    """The test row of one endpoint's comparison ``diff`` in ``cell`` (scene, N, eps_ub)."""
+    scene, n, eps_ub = cell
+    return {"scene": scene, "N": n, "eps_ub_m": eps_ub, "variant": variant, "reference": reference, "endpoint": endpoint,
+            **diff}
+
+
 def factorial_tests(runs: pd.DataFrame, reference: str, versus: dict[str, str] | None = None) -> pd.DataFrame:
     """One row per (cell, variant other than ``reference``, endpoint): the paired comparison
     with ``reference`` (or the variant's own in ``versus``) in the same cell, Holm-adjusted per
     endpoint over all cells and variants."""
     runs = with_endpoints(runs)
     versus = versus or {}
-    rows: list[dict[str, Any]] = []
+    rows: list[CellTest] = []
     for cell, frame in runs.groupby(CELL, sort=False):
         for variant in (v for v in dict.fromkeys(frame.variant) if v != reference):
             against = versus.get(variant, reference)
@@ -92,19 +136,15 @@ def factorial_tests(runs: pd.DataFrame, reference: str, versus: dict[str, str] |
                             dict(zip(CELL, cell, strict=True)), against, variant)
                 continue
             joined = frame[frame.variant == variant].merge(ref, on=pair_keys(frame), suffixes=("", "_ref"))
-            head = dict(zip(CELL, cell, strict=True)) | {"variant": variant, "reference": against}
-            for e in BINARY:
-                rows.append(head | {"endpoint": e} | binary_difference(joined[e].to_numpy(), joined[f"{e}_ref"].to_numpy()))
-            for e, higher in continuous_endpoints().items():
-                rows.append(head | {"endpoint": e}
-                            | paired_difference(joined[e].to_numpy(), joined[f"{e}_ref"].to_numpy(), higher))
             clean = joined[~joined.breach & ~joined.breach_ref]
-            rows.append(head | {"endpoint": UNBREACHED}
-                        | paired_difference(clean.d_ob_m.to_numpy(), clean.d_ob_m_ref.to_numpy(), False))
-            for e, higher in SAFETY_CONTINUOUS.items():
-                if e in joined and not joined[[e, f"{e}_ref"]].isna().any(axis=None):
-                    rows.append(head | {"endpoint": e}
-                                | paired_difference(joined[e].to_numpy(), joined[f"{e}_ref"].to_numpy(), higher))
+            diffs = [(e, binary_difference(joined[e].to_numpy(), joined[f"{e}_ref"].to_numpy())) for e in BINARY]
+            diffs += [(e, paired_difference(joined[e].to_numpy(), joined[f"{e}_ref"].to_numpy(), higher))
+                      for e, higher in continuous_endpoints().items()]
+            diffs.append((UNBREACHED, paired_difference(clean.d_ob_m.to_numpy(), clean.d_ob_m_ref.to_numpy(), False)))
+            diffs += [(e, paired_difference(joined[e].to_numpy(), joined[f"{e}_ref"].to_numpy(), higher))
+                      for e, higher in SAFETY_CONTINUOUS.items()
+                      if e in joined and not joined[[e, f"{e}_ref"]].isna().any(axis=None)]
+            rows += [_cell_test(cell, variant, against, e, d) for e, d in diffs]
     out = pd.DataFrame(rows, columns=[c for c in COLUMNS if c not in ("p_holm", "verdict")])
     out["p_holm"] = math.nan
     for _, idx in out.groupby("endpoint", sort=False).groups.items():
@@ -265,7 +305,7 @@ def pooled_tests(runs: pd.DataFrame, reference: str, versus: dict[str, str] | No
     endpoint, apart from the per-cell Holm families."""
     runs = with_endpoints(runs)
     versus = versus or {}
-    rows: list[dict[str, Any]] = []
+    rows: list[PooledTest] = []
     for scene, frame in runs.groupby("scene", sort=False):
         for variant in (v for v in dict.fromkeys(frame.variant) if v != reference):
             against = versus.get(variant, reference)
