@@ -32,7 +32,7 @@ import numpy as np
 from igtbench.control.dense_qp import ScreenedDenseQP
 from igtbench.control.jit import compiled, jit_requested
 from igtbench.control.problem import MPCParams, MPCProblem, PairSet, PointPrediction, PointSet
-from igtbench.control.qp import bind_buffers, make_qp, quiet_stdout
+from igtbench.control.qp import QPArgs, bind_buffers, make_qp, quiet_stdout
 from igtbench.control.solvers import solver_entry
 from igtbench.model.robot import Robot
 
@@ -459,7 +459,7 @@ class ReferencePath:
         core = self.core
         self._qp: ca.Function | None = None  # this run's solver, made on its first use in a run
         self._recovery: ca.Function | None = None
-        self._last_qp: dict[str, Any] | None = None
+        self._last_qp: QPArgs | None = None
         self._lam_x = np.zeros(core.n_var)
         self._lam_a = np.zeros(core.n_con)
 
@@ -497,8 +497,8 @@ class ReferencePath:
             t0 = time.perf_counter()
             H, g, A, lba, uba = self._qp_data(ubar, *args)
             t1 = time.perf_counter()
-            qp_args = dict(h=H, g=g, a=A, lba=lba, uba=uba, lbx=core.problem.lbx, ubx=ubx, x0=z0,
-                           lam_x0=self._lam_x, lam_a0=self._lam_a)
+            qp_args: QPArgs = dict(h=H, g=g, a=A, lba=lba, uba=uba, lbx=core.problem.lbx, ubx=ubx, x0=z0,
+                                   lam_x0=self._lam_x, lam_a0=self._lam_a)
             if core.recorder is not None:
                 core.recorder.append(qp_args)
             self._last_qp = qp_args
@@ -617,7 +617,7 @@ class MPCCore:
         self.robot = robot
         self.params = params
         self.fast = fast
-        self.recorder: list[dict] | None = None  # reference path: keep each QP (benchmark floor)
+        self.recorder: list[QPArgs] | None = None  # reference path: keep each QP (benchmark floor)
         self.problem = MPCProblem(robot, point_links, params, pair_links)
         self.point_links = self.problem.point_links
         self.n_points = self.problem.n_points

@@ -15,6 +15,10 @@ import numpy as np
 
 from igtbench.control.solvers import solver_entry
 
+# A conic QP's inputs by name, as a solver is called with them (h, g, a, lba, uba, lbx, ubx, x0,
+# lam_x0, lam_a0): matrices and vectors, or a number for a constant bound.
+QPArgs = dict[str, ca.DM | np.ndarray | float]
+
 
 @contextlib.contextmanager
 def quiet_stdout() -> Iterator[None]:

@@ -24,7 +24,7 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, NotRequired, TypedDict
 
 import casadi as ca
 import numpy as np
@@ -39,12 +39,13 @@ from igtbench.experiments.bench_qp import (
     LIFTED,
     LIFTED_REPEATS,
     TOLERANCE,
+    SolverComparison,
     compare_on,
     lifted_ocp_estimate,
     record_qps,
     timed_solves,
 )
-from igtbench.experiments.bench_screen import AFTER, BEFORE, mpc, screen_bench, screen_tables
+from igtbench.experiments.bench_screen import AFTER, BEFORE, ScreenResult, mpc, screen_bench, screen_tables
 from igtbench.folder import Stage
 from igtbench.io import write_atomic, write_json
 from igtbench.model.robot import Robot
@@ -60,7 +61,74 @@ CONTROLLERS = BUILT_IN  # the paper's two MPCs (the bench times MPC internals)
 BENCH = Stage("bench", None, ("bench.json",), precedence=80)
 
 
-def _stats(ms: np.ndarray) -> dict[str, float]:
+class TimeStats(TypedDict):
+    """Times of one kind (a control step, a solve), over every sample, in ms."""
+
+    median_ms: float
+    p95_ms: float
+    p99_ms: float
+    n: int
+
+
+class FloorTimes(TypedDict):
+    """The floor of a step: the recorded QPs' bare solves, the distance queries alone, both."""
+
+    qp_solve_only: TimeStats
+    distance_queries_only: TimeStats
+    floor: TimeStats
+
+
+class ControllerBench(FloorTimes):
+    """One controller at N = 16: its step on each path, where the step goes, and its ratios."""
+
+    compiled: bool
+    step: TimeStats
+    step_interpreted: TimeStats
+    reference_step: TimeStats
+    breakdown_median_ms: dict[str, float]  # reference path: distances, alg_1_3, qp_build, qp_solve
+    fast_breakdown_median_ms: dict[str, float]  # fast path: distances, alg_1_3, fused_qp
+    fast_breakdown_interpreted_median_ms: dict[str, float]
+    fast_vs_reference_max_abs_dq_rad: float
+    compiled_vs_interpreted_max_abs_dq_rad: float
+    qp_fallback_steps: int
+    qp_rows: int
+    ipopt_step: TimeStats
+    ratio_step_to_ipopt: float
+    ratio_step_to_floor: float
+    ratio_interpreted_step_to_floor: float
+
+
+class JitInfo(TypedDict):
+    compiler: str | None
+    flags: str
+    compiled: bool
+
+
+Scaling = dict[str, dict[int, float]]  # controller -> size -> median step [ms]
+
+
+class BenchResult(TypedDict):
+    """bench.json (:func:`run_bench`); a file of an older version may lack the scene's
+    description and the screen."""
+
+    quick: bool
+    movements: int
+    seed: int
+    scene: str
+    scene_description: NotRequired[str]
+    controllers: dict[str, ControllerBench]
+    scaling_N: Scaling
+    scaling_N_interpreted: Scaling
+    qp_solvers: dict[str, dict[int, dict[str, SolverComparison]]]  # controller -> N -> solver -> its solves
+    qp_solver_tolerance: float
+    screen: NotRequired[ScreenResult]
+    scaling_hulls: Scaling
+    scaling_hulls_interpreted: Scaling
+    jit: JitInfo
+    versions: dict[str, str]
+
+
+def _stats(ms: np.ndarray) -> TimeStats:
     ms = np.asarray(ms, float)
     return {"median_ms": float(np.median(ms)), "p95_ms": float(np.percentile(ms, 95)),
             "p99_ms": float(np.percentile(ms, 99)), "n": int(ms.size)}
@@ -127,7 +195,7 @@ def _max_dq(a: list[Trajectory], b: list[Trajectory]) -> float:
     return max(float(np.abs(x.q - y.q).max()) for x, y in zip(a, b, strict=True))
 
 
-def _floor(world: World, ctrl: MPCController, movements: list[Movement]) -> dict[str, Any]:
+def _floor(world: World, ctrl: MPCController, movements: list[Movement]) -> FloorTimes:
     """Replay the runs' QPs through a fresh solver, and their distance queries, alone (on
     ``ctrl``'s reference path; its fast path is restored afterwards)."""
     ctrl.core.fast = False
@@ -194,7 +262,7 @@ def table_scene() -> BenchScene:
 
 
 def run_bench(where: BenchScene, quick: bool = False, say: Callable[[str], None] = print,
-              with_compiled: bool = False) -> dict[str, Any]:
+              with_compiled: bool = False) -> BenchResult:
     """The benchmark on the scene ``where``; ``quick`` (a smoke run of every part: the
     fast tier of the tests runs it) times one movement cut to 40 steps, the NLP on 10 and the
     scaling on 20 steps at fewer sizes. ``with_compiled`` times the compiled linearisation beside
@@ -205,8 +273,7 @@ def run_bench(where: BenchScene, quick: bool = False, say: Callable[[str], None]
     movements = generate_movements(count, 11, where.movements).movements
     if quick:
         movements = [_truncate(movements[0], 40)]
-    out: dict[str, Any] = {"quick": quick, "movements": count, "seed": 11, "scene": where.name,
-                           "scene_description": where.description, "controllers": {}}
+    benched: dict[str, ControllerBench] = {}
     controllers: dict[str, tuple[MPCController, MPCController]] = {}  # N = 16, default robot: reused below
     for name in CONTROLLERS:
         say(f"{name}: compiled and interpreted fast path, reference path, IPOPT NLP, floor ...")
@@ -224,7 +291,7 @@ def run_bench(where: BenchScene, quick: bool = False, say: Callable[[str], None]
         fast_parts = np.median(np.vstack([t.timings_ms for t in fast]), axis=0)
         plain_parts = np.median(np.vstack([t.timings_ms for t in plain]), axis=0)
         ipopt_step = np.concatenate([t.step_ms for t in nlp])
-        out["controllers"][name] = {
+        benched[name] = {
             "compiled": ctrl.core.compiled,
             "step": _stats(step),
             "step_interpreted": _stats(plain_step),
@@ -246,9 +313,9 @@ def run_bench(where: BenchScene, quick: bool = False, say: Callable[[str], None]
             "ratio_interpreted_step_to_floor": float(np.median(plain_step) / floor["floor"]["median_ms"]),
         }
     say("scaling with N, and the QP solvers on the same QPs ...")
-    scale_n: dict[str, dict[int, float]] = {c: {} for c in CONTROLLERS}
-    scale_n_plain: dict[str, dict[int, float]] = {c: {} for c in CONTROLLERS}
-    qp_solvers: dict[str, dict[int, Any]] = {c: {} for c in CONTROLLERS}
+    scale_n: Scaling = {c: {} for c in CONTROLLERS}
+    scale_n_plain: Scaling = {c: {} for c in CONTROLLERS}
+    qp_solvers: dict[str, dict[int, dict[str, SolverComparison]]] = {c: {} for c in CONTROLLERS}
     short = [_truncate(movements[0], 20 if quick else 50)]
     for n in (8, 16) if quick else (8, 16, 32):
         for name in CONTROLLERS:
@@ -261,15 +328,13 @@ def run_bench(where: BenchScene, quick: bool = False, say: Callable[[str], None]
                 qp_solvers[name][n] = compare_on(qps[:5] if quick else qps, core.n_var, core.n_con)
                 qp_solvers[name][n][LIFTED] = lifted_ocp_estimate(n, core.n_points, core.n_u,
                                                                      repeats=3 if quick else LIFTED_REPEATS)
-    out["scaling_N"], out["scaling_N_interpreted"], out["qp_solvers"] = scale_n, scale_n_plain, qp_solvers
-    out["qp_solver_tolerance"] = TOLERANCE
     say(f"before and after the screened dense solve ({BEFORE} against {AFTER}) ...")
-    out["screen"] = screen_bench(world, short, (8,) if quick else (8, 16, 32), short[0], say=say)
+    screen = screen_bench(world, short, (8,) if quick else (8, 16, 32), short[0], say=say)
     say("scaling with the number of hulls ...")
     spec = load_robot_spec(where.robot)
     scenario = Scenario.from_file(where.scenario)
-    scale_h: dict[str, dict[int, float]] = {c: {} for c in CONTROLLERS}
-    scale_h_plain: dict[str, dict[int, float]] = {c: {} for c in CONTROLLERS}
+    scale_h: Scaling = {c: {} for c in CONTROLLERS}
+    scale_h_plain: Scaling = {c: {} for c in CONTROLLERS}
     for segments in (10, 20) if quick else (10, 20, 40):
         w = build_world(Robot(carc_variant(spec, segments)), scenario)
         same_robot = len(w.robot.hulls) == len(world.robot.hulls)  # the default C-arc: reuse its controllers
@@ -277,24 +342,26 @@ def run_bench(where: BenchScene, quick: bool = False, say: Callable[[str], None]
             pair = controllers[name] if same_robot else _pair(w, name, with_compiled)
             fast, plain = _side_by_side(world if same_robot else w, pair, short)
             scale_h[name][len(w.robot.hulls)], scale_h_plain[name][len(w.robot.hulls)] = _median_step(fast), _median_step(plain)
-    out["scaling_hulls"], out["scaling_hulls_interpreted"] = scale_h, scale_h_plain
-    out["jit"] = {"compiler": Path(cc).name if (cc := jit.find_compiler()) else None, "flags": " ".join(jit.CFLAGS),
-                  "compiled": all(pair[0].core.compiled for pair in controllers.values())}
-    out["versions"] = {"casadi": ca.CasadiMeta.version()}
-    return out
+    return {"quick": quick, "movements": count, "seed": 11, "scene": where.name, "scene_description": where.description,
+            "controllers": benched, "scaling_N": scale_n, "scaling_N_interpreted": scale_n_plain, "qp_solvers": qp_solvers,
+            "qp_solver_tolerance": TOLERANCE, "screen": screen, "scaling_hulls": scale_h,
+            "scaling_hulls_interpreted": scale_h_plain,
+            "jit": {"compiler": Path(cc).name if (cc := jit.find_compiler()) else None, "flags": " ".join(jit.CFLAGS),
+                    "compiled": all(pair[0].core.compiled for pair in controllers.values())},
+            "versions": {"casadi": ca.CasadiMeta.version()}}
 
 
-def _scaling_table(res: dict[str, Any], key: str, label: Callable[[int], str]) -> Table:
+def _scaling_table(sizes_of: Scaling, interpreted: Scaling, label: Callable[[int], str]) -> Table:
     """Median step per controller and size, compiled and interpreted rows side by side."""
-    sizes = sorted(next(iter(res[key].values())), key=int)
+    sizes = sorted(next(iter(sizes_of.values())), key=int)
     table = Table(["controller", "path", *[label(int(n)) for n in sizes]])
-    for name, d in res[key].items():
+    for name, d in sizes_of.items():
         table.add(name, "compiled", *[f"{d[n]:.3f}" for n in sizes])
-        table.add(name, "interpreted", *[f"{res[key + '_interpreted'][name][n]:.3f}" for n in sizes])
+        table.add(name, "interpreted", *[f"{interpreted[name][n]:.3f}" for n in sizes])
     return table
 
 
-def _solver_table(res: dict[str, Any]) -> Table:
+def _solver_table(res: BenchResult) -> Table:
     """The other solvers against qpOASES per controller and N: median solve and the largest
     difference of the solutions (none for the lifted OCP, whose data are not the MPC's)."""
     table = Table(["controller", "N", "solver", "QPs", "solved", "median solve", "max abs diff to qpOASES",
@@ -312,7 +379,7 @@ def _solver_table(res: dict[str, Any]) -> Table:
     return table
 
 
-def bench_markdown(res: dict[str, Any]) -> str:
+def bench_markdown(res: BenchResult) -> str:
     ctrls = res["controllers"]
     step = Table(["controller", "step median", "interpreted", "p95", "p99", "IPOPT NLP step",
                   "floor (QP solve + queries)", "step / IPOPT", "step / floor", "interpreted / floor"])
@@ -345,9 +412,10 @@ def bench_markdown(res: dict[str, Any]) -> str:
         "run side by side on the same movements.\n\n" + step.markdown(),
         "Where the step goes (medians per step, ms; the rest is bookkeeping between the parts):\n\n" + fast.markdown(),
         "Breakdown (reference path, medians per step, ms):\n\n" + ref.markdown(),
-        "Median step [ms] against the horizon N:\n\n" + _scaling_table(res, "scaling_N", lambda n: f"N = {n}").markdown(),
+        "Median step [ms] against the horizon N:\n\n"
+        + _scaling_table(res["scaling_N"], res["scaling_N_interpreted"], lambda n: f"N = {n}").markdown(),
         "Median step [ms] against the number of robot hulls (C-arc cut finer), N = 16:\n\n"
-        + _scaling_table(res, "scaling_hulls", lambda h: f"{h} hulls").markdown(),
+        + _scaling_table(res["scaling_hulls"], res["scaling_hulls_interpreted"], lambda h: f"{h} hulls").markdown(),
         "QP solvers on the same recorded QPs, through bound buffers (the condensed QP as one stage for HPIPM and "
         "FATROP, which cannot split it into stages; qpOASES hot-started as in the run, daqp as CasADi calls it, the "
         "interior-point solvers cold), and HPIPM's Riccati recursion on an OCP of the lifted problem's size (joint "
@@ -364,6 +432,6 @@ def bench_markdown(res: dict[str, Any]) -> str:
     return "\n".join(parts)
 
 
-def write_bench(res: dict[str, Any], out_dir: Path) -> None:
+def write_bench(res: BenchResult, out_dir: Path) -> None:
     write_json(out_dir / "bench.json", res)
     write_atomic(out_dir / "bench.md", bench_markdown(res))

@@ -26,13 +26,13 @@ predecessor as in the run, daqp runs as CasADi calls it, the interior-point solv
 from __future__ import annotations
 
 import time
-from typing import Any
+from typing import Any, NotRequired, TypedDict
 
 import casadi as ca
 import numpy as np
 
 from igtbench.control.controllers import MPCController
-from igtbench.control.qp import bind_buffers, make_qp, quiet_stdout
+from igtbench.control.qp import QPArgs, bind_buffers, make_qp, quiet_stdout
 from igtbench.control.solvers import QP_SOLVER_REGISTRY, solver_entry
 from igtbench.model.world import World
 from igtbench.sim.movements import Movement
@@ -42,6 +42,18 @@ REFERENCE = "qpoases"  # the step's default solver: the others are compared with
 LIFTED = "hpipm, lifted OCP"  # the row of lifted_ocp_estimate in a comparison
 TOLERANCE = 1e-6  # max abs difference of a solution from qpOASES's that counts as the same
 LIFTED_REPEATS = 10
+
+
+class SolverComparison(TypedDict):
+    """One solver on the recorded QPs (:func:`compare_on`), or HPIPM on the lifted OCP
+    (:func:`lifted_ocp_estimate`, with its state size and iterations; no difference: other data)."""
+
+    median_ms: float
+    qps: int
+    solved: int
+    max_abs_diff_to_qpoases: float | None
+    nx: NotRequired[int]
+    iterations: NotRequired[int]
 
 
 def available_solvers() -> list[str]:
@@ -58,7 +70,7 @@ def single_stage_solver(solver: str, n_var: int, n_con: int) -> ca.Function:
         return make_qp(f"compare_{solver}", solver, ca.Sparsity.dense(n_var, n_var), ca.Sparsity.dense(n_con, n_var))
 
 
-def record_qps(world: World, ctrl: MPCController, movement: Movement) -> list[dict[str, Any]]:
+def record_qps(world: World, ctrl: MPCController, movement: Movement) -> list[QPArgs]:
     """The QPs of one run of ``ctrl`` on its reference path (its fast path is restored after)."""
     ctrl.core.fast, ctrl.core.recorder = False, []
     try:
@@ -68,7 +80,7 @@ def record_qps(world: World, ctrl: MPCController, movement: Movement) -> list[di
         ctrl.core.fast, ctrl.core.recorder = True, None
 
 
-def fill_inputs(qp: ca.Function, ins: list[np.ndarray], args: dict[str, Any], skip: tuple[str, ...] = ()) -> None:
+def fill_inputs(qp: ca.Function, ins: list[np.ndarray], args: QPArgs, skip: tuple[str, ...] = ()) -> None:
     """Write a recorded QP ``args`` (by input name; a missing or skipped input is 0) into the
     bound input arrays ``ins`` of ``qp``, in its inputs' sparsity."""
     for i in range(qp.n_in()):
@@ -78,7 +90,7 @@ def fill_inputs(qp: ca.Function, ins: list[np.ndarray], args: dict[str, Any], sk
         ins[i][:] = np.asarray(ca.project(dm, qp.sparsity_in(i)).nonzeros())
 
 
-def timed_solves(qp: ca.Function, qps: list[dict[str, Any]], skip: tuple[str, ...] = (), cold: bool = False
+def timed_solves(qp: ca.Function, qps: list[QPArgs], skip: tuple[str, ...] = (), cold: bool = False
                  ) -> tuple[list[float], int, list[np.ndarray], dict[str, Any]]:
     """Solve ``qps`` in turn on ``qp`` through bound buffers (``cold``: on a fresh buffer each):
     the solve times (ms), how many it solved, the solutions and the last solve's statistics."""
@@ -100,10 +112,10 @@ def timed_solves(qp: ca.Function, qps: list[dict[str, Any]], skip: tuple[str, ..
     return times, solved, solutions, stats
 
 
-def compare_on(qps: list[dict[str, Any]], n_var: int, n_con: int) -> dict[str, dict[str, Any]]:
+def compare_on(qps: list[QPArgs], n_var: int, n_con: int) -> dict[str, SolverComparison]:
     """Per solver: median solve time (ms), QPs solved, and the largest difference of its
     solutions from qpOASES's on the same QPs."""
-    out: dict[str, dict[str, Any]] = {}
+    out: dict[str, SolverComparison] = {}
     reference: list[np.ndarray] = []
     for name in available_solvers():
         entry = solver_entry(name)
@@ -120,7 +132,7 @@ def compare_on(qps: list[dict[str, Any]], n_var: int, n_con: int) -> dict[str, d
 
 
 def lifted_ocp_estimate(n_steps: int, n_points: int, n_u: int, repeats: int = LIFTED_REPEATS,
-                        seed: int = 0) -> dict[str, Any]:
+                        seed: int = 0) -> SolverComparison:
     """HPIPM on an OCP of the lifted MPC's dimensions (module doc): median solve (ms), solves
     that succeeded, the state size and the iterations of the last solve. Random data of a fixed
     seed: near-identity dynamics, positive definite stage costs, one-sided rows that a part of the
@@ -154,7 +166,7 @@ def lifted_ocp_estimate(n_steps: int, n_points: int, n_u: int, repeats: int = LI
         qp = ca.conic("lifted_hpipm", "hpipm", {"h": h.sparsity(), "a": a.sparsity()},
                       {"N": n_steps, "nx": nxs, "nu": nus, "ng": ngs, "error_on_fail": False,
                        "hpipm": {"mode": "speed"}})
-    args = {"h": h, "g": rng.standard_normal(n_var), "a": a, "lba": lba, "uba": uba, "lbx": lbx, "ubx": ubx}
+    args: QPArgs = {"h": h, "g": rng.standard_normal(n_var), "a": a, "lba": lba, "uba": uba, "lbx": lbx, "ubx": ubx}
     times, solved, _, stats = timed_solves(qp, [args] * repeats, cold=True)
     return {"median_ms": float(np.median(times)), "qps": repeats, "solved": solved, "nx": nx,
             "iterations": int(stats.get("iter_count", -1)), "max_abs_diff_to_qpoases": None}

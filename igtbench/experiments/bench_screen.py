@@ -20,14 +20,14 @@ import contextlib
 import os
 import time
 from collections.abc import Callable, Iterator
-from typing import Any
+from typing import Any, NotRequired, TypedDict
 
 import casadi as ca
 import numpy as np
 
 from igtbench.control.controllers import MPCController
 from igtbench.control.dense_qp import ScreenedDenseQP
-from igtbench.control.qp import make_qp, quiet_stdout
+from igtbench.control.qp import QPArgs, make_qp, quiet_stdout
 from igtbench.control.registry import load_params, make_controller
 from igtbench.control.solvers import QP_SOLVER_REGISTRY, solver_entry
 from igtbench.experiments.bench_qp import record_qps, timed_solves
@@ -53,7 +53,7 @@ def dense_solvers() -> tuple[str, ...]:
     return tuple(e.name for e in QP_SOLVER_REGISTRY.values() if e.kind == "dense")
 
 
-def _dense_args(qp: dict[str, Any], n_var: int) -> tuple[np.ndarray, ...]:
+def _dense_args(qp: QPArgs, n_var: int) -> tuple[np.ndarray, ...]:
     """A recorded QP as the dense solvers take it (numpy arrays, the bounds on z in full)."""
     H, A = (np.asarray(ca.DM(qp[k])) for k in ("h", "a"))
     g, lba, uba = (np.asarray(ca.DM(qp[k])).ravel() for k in ("g", "lba", "uba"))
@@ -61,7 +61,47 @@ def _dense_args(qp: dict[str, Any], n_var: int) -> tuple[np.ndarray, ...]:
     return H, g, A, lba, uba, lbx, ubx
 
 
-def qp_comparison(ctrl: MPCController, qps: list[dict[str, Any]]) -> dict[str, Any]:
+class ScreenedSolve(TypedDict):
+    """One solver on the recorded QPs: median solve, the largest difference from the full QP's
+    solution, and for a screened dense solver its failures and guard re-solves."""
+
+    median_ms: float
+    max_abs_diff: float
+    failed: NotRequired[int]
+    guard_resolves: NotRequired[int]
+
+
+class ScreenedQPs(TypedDict):
+    """The recorded QPs of one controller and N before and after the screen (:func:`qp_comparison`)."""
+
+    qps: int
+    vars: int
+    rows: int
+    active_median: float
+    active_max: int
+    solvers: dict[str, ScreenedSolve]
+    kept_median: float  # rows the screen kept
+    kept_max: int
+    after_numpy_forms_median_ms: float
+
+
+class ScreenedSteps(TypedDict):
+    """One controller and N before and after the screen: the control step, and its QPs."""
+
+    step_before_ms: float
+    step_after_ms: float
+    ratio: float
+    max_abs_dq_rad: float
+    guard_resolves: int
+    fallbacks_before: int
+    fallbacks_after: int
+    qp: ScreenedQPs
+
+
+ScreenResult = dict[str, dict[int, ScreenedSteps]]  # controller -> N -> before and after
+
+
+def qp_comparison(ctrl: MPCController, qps: list[QPArgs]) -> ScreenedQPs:
     """Rows before and after the screen, active rows, and the solve per solver on ``qps``."""
     core = ctrl.core
     with quiet_stdout():  # qpOASES with the fused step's sparsity, as the step calls it
@@ -73,9 +113,7 @@ def qp_comparison(ctrl: MPCController, qps: list[dict[str, Any]]) -> dict[str, A
         _, _, A, lba, uba, _, _ = args
         az = A @ z
         active.append(int(np.sum(np.minimum(az - lba, uba - az) < ACTIVE_TOL)))
-    out: dict[str, Any] = {"qps": len(qps), "vars": core.n_var, "rows": core.n_con,
-                           "active_median": float(np.median(active)), "active_max": int(max(active)),
-                           "solvers": {BEFORE: {"median_ms": float(np.median(times)), "max_abs_diff": 0.0}}}
+    solvers: dict[str, ScreenedSolve] = {BEFORE: {"median_ms": float(np.median(times)), "max_abs_diff": 0.0}}
     kept: list[int] = []
     for name in dense_solvers():
         dense = ScreenedDenseQP(solver_entry(name), core.n_u, core.params.N, core.n_con)
@@ -88,9 +126,8 @@ def qp_comparison(ctrl: MPCController, qps: list[dict[str, Any]]) -> dict[str, A
             diff = max(diff, float(np.abs(res.z - z).max())) if res.success else diff
             if name == dense_solvers()[0]:
                 kept.append(res.kept_rows)
-        out["solvers"][name] = {"median_ms": float(np.median(t)), "max_abs_diff": diff, "failed": failed,
-                                "guard_resolves": dense.guard_resolves}
-    out["kept_median"], out["kept_max"] = float(np.median(kept)), int(max(kept))
+        solvers[name] = {"median_ms": float(np.median(t)), "max_abs_diff": diff, "failed": failed,
+                         "guard_resolves": dense.guard_resolves}
     # The compiled kernels against their numpy forms (the fallback without numba), same QPs.
     with numpy_forms():
         dense = ScreenedDenseQP(solver_entry(AFTER), core.n_u, core.params.N, core.n_con)
@@ -99,8 +136,9 @@ def qp_comparison(ctrl: MPCController, qps: list[dict[str, Any]]) -> dict[str, A
             t0 = time.perf_counter()
             dense.solve(*args)
             t.append(1e3 * (time.perf_counter() - t0))
-    out["after_numpy_forms_median_ms"] = float(np.median(t))
-    return out
+    return {"qps": len(qps), "vars": core.n_var, "rows": core.n_con, "active_median": float(np.median(active)),
+            "active_max": int(max(active)), "solvers": solvers, "kept_median": float(np.median(kept)),
+            "kept_max": int(max(kept)), "after_numpy_forms_median_ms": float(np.median(t))}
 
 
 @contextlib.contextmanager
@@ -127,10 +165,10 @@ def _interleaved(world: World, ctrls: tuple[MPCController, MPCController], movem
 
 
 def screen_bench(world: World, movements: list[Movement], horizons: tuple[int, ...], qp_movement: Movement,
-                 say: Callable[[str], None] = print, **overrides: Any) -> dict[str, Any]:
+                 say: Callable[[str], None] = print, **overrides: Any) -> ScreenResult:
     """Before (qpOASES, full QP) against after (:data:`AFTER`, screened) per controller and N,
     on ``movements`` (steps) and the QPs of ``qp_movement``; ``overrides``: MPC parameters."""
-    out: dict[str, Any] = {}
+    out: ScreenResult = {}
     for n in horizons:
         for name in ("baseline", "predictive"):
             say(f"  {name}, N = {n}: {BEFORE} against {AFTER} ...")
@@ -139,16 +177,15 @@ def screen_bench(world: World, movements: list[Movement], horizons: tuple[int, .
             b, a = _interleaved(world, (before, after), movements)
             sb, sa = (float(np.median(np.concatenate([t.step_ms for t in r]))) for r in (b, a))
             dq = max(float(np.abs(x.q - y.q).max()) for x, y in zip(b, a, strict=True))
-            row: dict[str, Any] = {"step_before_ms": sb, "step_after_ms": sa, "ratio": sa / sb, "max_abs_dq_rad": dq,
-                   "guard_resolves": after.core.dense.guard_resolves if after.core.dense else 0,
-                   "fallbacks_before": int(sum(t.qp_fallbacks for t in b)),
-                   "fallbacks_after": int(sum(t.qp_fallbacks for t in a))}
-            row["qp"] = qp_comparison(before, record_qps(world, before, qp_movement))
-            out.setdefault(name, {})[n] = row
+            out.setdefault(name, {})[n] = {
+                "step_before_ms": sb, "step_after_ms": sa, "ratio": sa / sb, "max_abs_dq_rad": dq,
+                "guard_resolves": after.core.dense.guard_resolves if after.core.dense else 0,
+                "fallbacks_before": int(sum(t.qp_fallbacks for t in b)), "fallbacks_after": int(sum(t.qp_fallbacks for t in a)),
+                "qp": qp_comparison(before, record_qps(world, before, qp_movement))}
     return out
 
 
-def screen_tables(res: dict[str, Any]) -> tuple[Table, Table]:
+def screen_tables(res: ScreenResult) -> tuple[Table, Table]:
     """The QP table (rows, solve per solver) and the step table (before, after, ratio)."""
     dense = dense_solvers()
     qp = Table(["controller", "N", "vars / rows", "active median / max", "kept by the screen median / max",
