@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any
+from typing import Any, TypedDict
 
 import numpy as np
 
@@ -25,6 +25,13 @@ from igtbench.teleop.session import Session
 
 MARKER = "teleop.json"
 TELEOP = Stage("teleop", None, (MARKER,), precedence=45)  # igtbench teleop --out
+
+
+class DriveStatus(TypedDict):
+    """What the page shows of a free drive."""
+
+    phase: str
+    elapsed_s: float
 
 
 class FreeDrive:
@@ -91,5 +98,5 @@ class FreeDrive:
         self.write(taken)
         return None
 
-    def status(self) -> dict[str, Any]:
+    def status(self) -> DriveStatus:
         return {"phase": self.phase, "elapsed_s": self.session.t_s}

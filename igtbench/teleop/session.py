@@ -12,7 +12,7 @@ as the offline commands. Every sample since the last :meth:`Session.reset` is ke
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
-from typing import Any
+from typing import TypedDict
 
 import numpy as np
 
@@ -26,6 +26,24 @@ from igtbench.teleop.brake import brake_plan, check_stopping_path
 # against its 12 cm margin from the clinical start (stick +-y or +-z) keeps inputs of 3e-6 to
 # 1.5e-3 rad/s, which read as "moving"; the slowest braking sample is 0.01 rad/s.
 MOVING_RAD_S = 5e-3
+
+
+class LiveStateJSON(TypedDict):
+    """A :class:`LiveState` as the page draws it (poses as 3 x 4 rows, rounded)."""
+
+    t: float
+    q: list[float]
+    distance_m: float
+    collided: bool
+    step_ms: float
+    braking: bool
+    moving: bool
+    solver: dict[str, int]
+    poses: list[list[float]]
+    points: list[list[float]]
+    n_current: int
+    pair: list[list[float]]
+    stick: list[float]
 
 
 @dataclass(frozen=True)
@@ -46,7 +64,7 @@ class LiveState:
     moving: bool = False  # some joint had a non-zero input in the last sample
     solver: dict[str, int] | None = None  # this run's QP counts (see Session.solver_counts)
 
-    def to_json(self) -> dict[str, Any]:
+    def to_json(self) -> LiveStateJSON:
         return {"t": round(self.t_s, 6), "q": self.q.tolist(), "distance_m": self.distance_m,
                 "collided": self.collided, "step_ms": self.step_ms, "braking": self.braking, "moving": self.moving,
                 "solver": self.solver or {},

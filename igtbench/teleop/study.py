@@ -35,7 +35,7 @@ from collections.abc import Callable
 from concurrent.futures import Future
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, TypedDict
 
 import numpy as np
 import pandas as pd
@@ -47,6 +47,7 @@ from igtbench.control.points import PointModel
 from igtbench.control.registry import BUILT_IN, entry, make_controller
 from igtbench.experiments.metrics import trajectory_metrics
 from igtbench.experiments.prediction import point_model_params, run_error_sums
+from igtbench.experiments.task import RunRecord
 from igtbench.experiments.study import (
     STUDY,
     first_controller,
@@ -136,6 +137,41 @@ def study_spec(cfg: StudyConfig, params: dict[str, dict[str, Any]], d_min_m: flo
             "scenario_sha256": config_digest(scenario or DEFAULT_SCENARIO)}
 
 
+class TrialResult(TypedDict):
+    """What the page shows of the trial that just ended."""
+
+    reached: bool
+    time_to_target_s: float | None  # None: not reached
+    duration_s: float
+    collided: bool
+    min_distance_m: float
+    final_error_deg: float
+
+
+class StudyFacts(TypedDict):
+    """The study's fixed facts for the page."""
+
+    participant_id: str
+    trials: int
+    tolerance_deg: float
+    hold_s: float
+    max_duration_s: float
+    resumed_at: int
+
+
+class StudyStatus(TypedDict):
+    """Where the participant's session is, for the page (no controller names)."""
+
+    phase: str
+    number: int
+    label: str
+    trial: int
+    error_deg: float
+    within: bool
+    elapsed_s: float
+    result: TrialResult | None
+
+
 def check_participant_id(pid: str) -> str:
     if not ID_PATTERN.fullmatch(pid):
         raise ConfigError(f"--participant: {pid!r} must be 1-32 letters, digits, '-' or '_'")  # repr: on one line
@@ -179,7 +215,7 @@ class HumanStudy:
         self._replay_world = build_world(world.robot, world.scenario)
         self._point_models: dict[str, PointModel] = {}
         self.phase = "ready"
-        self.result: dict[str, Any] | None = None
+        self.result: TrialResult | None = None
         # Runs a trial folder's write (function, arguments): directly, or in the server's writing
         # process (its plots held the loop 234-280 ms when written in the saving thread).
         self.writer: Callable[..., Any] = lambda fn, *args: fn(*args)
@@ -256,27 +292,27 @@ class HumanStudy:
             return True
         return False
 
-    def finish(self) -> dict[str, Any]:
+    def finish(self) -> TrialResult:
         """Record the trial that just ended (runs/, trials/, trials.csv); returns what the page shows."""
         p, traj = self.current, self.session.trajectory(self.current.index)
         assert traj is not None  # a trial ends on a sample
         stick, brake = self.session.stick_trace(), self.session.brake_trace()
         outcome = self.trial.outcome()
         own = margins_of(self.session.controller.params)
-        record = {"controller": p.controller, "movement": p.index, **trajectory_metrics(traj, self.d_min_m),
-                  "participant": self.participant, "trial": p.trial, **outcome,
-                  "participant_id": self.participant_id, "label": p.label,
-                  "pe": run_error_sums(self._replay_world, traj, self._models_for(p.controller, traj),
-                                       np.nan if own is None else own.eps_ub_m, p.controller)}
+        pe = run_error_sums(self._replay_world, traj, self._models_for(p.controller, traj),
+                            np.nan if own is None else own.eps_ub_m, p.controller)
+        record = RunRecord(p.controller, p.index, trajectory_metrics(traj, self.d_min_m), outcome, pe,
+                           identity={"participant": self.participant, "trial": p.trial}).row().with_columns(
+                               {"participant_id": self.participant_id, "label": p.label})
         self._save_trial(self.out_dir / "trials" / p.key, p, "finished", traj, stick, brake)
         self._register()
-        write_json(self.out_dir / "runs" / f"{p.key}.json", record)
+        write_json(self.out_dir / "runs" / f"{p.key}.json", record.to_json())
         results = load_results(self.out_dir)
         write_atomic(self.out_dir / "trials.csv", trials_frame(results).to_csv(index=False, float_format="%.9g"))
         self.result = {"reached": outcome["reached"],
                        "time_to_target_s": outcome["time_to_target_s"] if outcome["reached"] else None,
                        "duration_s": traj.steps * traj.ts_s, "collided": bool(record["collided"]),
-                       "min_distance_m": record["min_distance_m"],
+                       "min_distance_m": traj.min_distance_m,
                        "final_error_deg": float(np.degrees(outcome["final_error_rad"]))}
         return self.result
 
@@ -356,13 +392,13 @@ class HumanStudy:
 
     # ------------------------------------------------------------------ page
 
-    def describe(self) -> dict[str, Any]:
+    def describe(self) -> StudyFacts:
         """The study's fixed facts for the page (no controller names)."""
         return {"participant_id": self.participant_id, "trials": len(self.plan),
                 "tolerance_deg": float(np.degrees(self.cfg.tolerance_rad)), "hold_s": self.cfg.hold_s,
                 "max_duration_s": self.cfg.max_duration_s, "resumed_at": self.resumed_at}
 
-    def status(self) -> dict[str, Any]:
+    def status(self) -> StudyStatus:
         p = self.current
         err = self.trial.error_rad(self.session.q)
         return {"phase": self.phase, "number": p.number, "label": p.label, "trial": p.trial,
@@ -381,7 +417,7 @@ def report(out_dir: Path, quiet: bool = False) -> pd.DataFrame | None:
     trials (incomplete ones excluded); None (or, unless ``quiet``, a one-line error) while a
     controller has no finished trial yet."""
     results = load_results(out_dir)
-    missing = [c for c in BUILT_IN if not any(r["controller"] == c for r in results)]
+    missing = [c for c in BUILT_IN if not any(r.controller == c for r in results)]
     if missing:
         if quiet:
             return None
