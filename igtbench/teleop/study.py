@@ -47,7 +47,6 @@ from igtbench.control.points import PointModel
 from igtbench.control.registry import BUILT_IN, entry, make_controller
 from igtbench.experiments.metrics import trajectory_metrics
 from igtbench.experiments.prediction import point_model_params, run_error_sums
-from igtbench.experiments.task import RunRecord
 from igtbench.experiments.study import (
     STUDY,
     first_controller,
@@ -57,6 +56,7 @@ from igtbench.experiments.study import (
     trials_frame,
     write_study_report,
 )
+from igtbench.experiments.task import RunRecord
 from igtbench.folder import RunFolder, Stage, controller_run_name
 from igtbench.io import write_atomic, write_json
 from igtbench.model.robot import Robot
