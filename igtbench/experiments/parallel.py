@@ -19,7 +19,7 @@ import time
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, TypedDict
 
 from igtbench.config import ConfigError
 from igtbench.experiments.task import RunRecord, RunTask, run_task
@@ -86,6 +86,13 @@ def loopback_cluster(workers: int, logs: Path, cwd: Path, env: Mapping[str, str]
             f.close()
 
 
+class RunnerInfo(TypedDict):
+    """How the runs ran, as manifests record it."""
+
+    jobs: int
+    executor: str
+
+
 class Runner:
     """Runs tasks in ``jobs`` worker processes (``executor`` local) or on a Dask cluster (a local
     one, or ``scheduler``'s). Workers start at the first parallel call and stop at :meth:`close`
@@ -107,7 +114,7 @@ class Runner:
     def __exit__(self, *exc: object) -> None:
         self.close()
 
-    def describe(self) -> dict[str, Any]:
+    def describe(self) -> RunnerInfo:
         """For manifests."""
         return {"jobs": self.jobs, "executor": self.executor}
 

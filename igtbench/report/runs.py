@@ -25,7 +25,7 @@ def task_columns(kind: str) -> list[str]:
 
 def trajectory_frame(traj: Trajectory) -> pd.DataFrame:
     """One row per sample k: time, q, u, x_d_dot, x_e_dot, distances, timings, QP status."""
-    cols: dict[str, Any] = {"t_s": traj.t_s}
+    cols: dict[str, np.ndarray] = {"t_s": traj.t_s}
     nj = traj.u.shape[1]
     for j in range(nj):
         cols[f"q{j + 1}_rad"] = traj.q[:-1, j]
