@@ -22,7 +22,7 @@ import sys
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, TypedDict
 
 import numpy as np
 from pydantic import BaseModel
@@ -255,14 +255,24 @@ def plugin_import_digests() -> dict[str, str]:
     return {name: _sha256(file) for name, file in sorted(_PLUGIN_IMPORTS.items())}
 
 
-def with_plugins(spec: dict[str, Any]) -> dict[str, Any]:
-    """``spec`` with the loaded plug-ins' digests and those of the modules they imported
-    (unchanged when no plug-in is loaded)."""
+class PluginDigests(TypedDict, total=False):
+    """What a stage's spec holds of the loaded plug-ins: their digests, and those of the modules
+    they imported (a spec without plug-ins holds neither)."""
+
+    plugins_sha256: dict[str, str]
+    plugin_imports_sha256: dict[str, str]
+
+
+def add_plugin_digests(spec: PluginDigests) -> None:
+    """Add the loaded plug-ins' digests to ``spec``, after its other keys (nothing when no
+    plug-in is loaded)."""
     digests = plugin_digests()
     if not digests:
-        return spec
+        return
+    spec["plugins_sha256"] = digests
     imports = plugin_import_digests()
-    return spec | {"plugins_sha256": digests} | ({"plugin_imports_sha256": imports} if imports else {})
+    if imports:
+        spec["plugin_imports_sha256"] = imports
 
 
 def is_plugin(name: str) -> bool:

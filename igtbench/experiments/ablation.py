@@ -26,7 +26,7 @@ from pydantic import Field, ValidationError, field_validator, model_validator
 
 from igtbench.config import ConfigError, StrictModel, config_digest, load_model, validation_message
 from igtbench.control.controllers import ControllerParams
-from igtbench.control.registry import entry, names, with_plugins
+from igtbench.control.registry import PluginDigests, add_plugin_digests, entry, names
 from igtbench.defaults import EXPERIMENTS_DIR, NEAR_OBSTACLE_M
 from igtbench.experiments.evaluation import EVALUATION, movement_records
 from igtbench.experiments.factorial import write_factorial_report
@@ -295,7 +295,16 @@ def _scene_paths(cfg: AblationConfig, base: Path, check: bool = True) -> dict[st
     return out
 
 
-def _spec(cfg: AblationConfig, base: Path, movements: list[SourceJSON], d_min_m: float) -> dict[str, Any]:
+class AblationSpec(PluginDigests):
+    """What determines an ablation's numbers (DIR/ablation.json)."""
+
+    config: dict[str, Any]  # the config's dump, scene paths as it gives them
+    scenes_sha256: dict[str, list[str]]  # run scene -> the digests of its robot and scenario files
+    movements: list[SourceJSON]
+    d_min_m: float
+
+
+def _spec(cfg: AblationConfig, base: Path, movements: list[SourceJSON], d_min_m: float) -> AblationSpec:
     """What determines the numbers: the config (scene paths as it gives them, relative to it), the
     content digests of the scene files, the movements."""
     digests = {name: [config_digest(robot), config_digest(scenario)]
@@ -304,8 +313,9 @@ def _spec(cfg: AblationConfig, base: Path, movements: list[SourceJSON], d_min_m:
     for v in config["variants"].values():  # a config without plants has the spec it had before they existed
         if v.get("plant") is None:
             v.pop("plant", None)
-    return with_plugins({"config": config, "scenes_sha256": digests, "movements": movements,
-                         "d_min_m": d_min_m})
+    spec: AblationSpec = {"config": config, "scenes_sha256": digests, "movements": movements, "d_min_m": d_min_m}
+    add_plugin_digests(spec)
+    return spec
 
 
 @dataclass(frozen=True)
@@ -330,7 +340,7 @@ class AblationPlan:
 
     cfg: AblationConfig
     scenes: dict[str, tuple[str, str]]
-    spec: dict[str, Any]
+    spec: AblationSpec
     movements: list[SourceJSON]
     runs: list[AblationRun]
     keys: list[RunKey]  # of ``runs``, with the digest of each one's content

@@ -14,13 +14,13 @@ from collections.abc import Callable, Iterable, Sequence
 from contextlib import AbstractContextManager, nullcontext
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, NotRequired
 
 import numpy as np
 import pandas as pd
 
 from igtbench.config import ConfigError, config_digest
-from igtbench.control.registry import entry, names, with_plugins
+from igtbench.control.registry import PluginDigests, add_plugin_digests, entry, names
 from igtbench.experiments.margins import check_start_outside_margins, margin_of
 from igtbench.experiments.metrics import EXTRA, METRICS, SAFETY, metric_names
 from igtbench.experiments.parallel import Runner
@@ -55,6 +55,20 @@ if TYPE_CHECKING:
     from igtbench.sim.simulator import SourceJSON
 
 
+class EvaluationSpecJSON(PluginDigests):
+    """An :class:`EvaluationSpec` as DIR/evaluation.json holds it: the scene's files by path and
+    by content."""
+
+    robot: str | None
+    scenario: str | None
+    robot_sha256: str
+    scenario_sha256: str
+    movements: Sequence[SourceJSON]
+    params: dict[str, dict[str, Any]]
+    d_min_m: float
+    plant: NotRequired[dict[str, Any]]
+
+
 @dataclass(frozen=True)
 class EvaluationSpec:
     """Everything that determines an evaluation's numbers (stored in DIR/evaluation.json)."""
@@ -70,13 +84,16 @@ class EvaluationSpec:
         """Each controller's distance lower bound d_lb (None for one without a margin)."""
         return {c: margin_of(entry(c).params_from(p, f"evaluation spec: params of {c}")) for c, p in self.params.items()}
 
-    def to_json(self) -> dict[str, Any]:
+    def to_json(self) -> EvaluationSpecJSON:
         """The spec, with the content digests of the robot and scenario files (by content, not path)."""
-        return with_plugins({"robot": self.robot, "scenario": self.scenario,
-                             "robot_sha256": config_digest(self.robot or DEFAULT_ROBOT),
-                             "scenario_sha256": config_digest(self.scenario or DEFAULT_SCENARIO),
-                             "movements": self.movements, "params": self.params, "d_min_m": self.d_min_m}
-                            | ({} if self.plant is None else {"plant": self.plant}))
+        spec: EvaluationSpecJSON = {"robot": self.robot, "scenario": self.scenario,
+                                    "robot_sha256": config_digest(self.robot or DEFAULT_ROBOT),
+                                    "scenario_sha256": config_digest(self.scenario or DEFAULT_SCENARIO),
+                                    "movements": self.movements, "params": self.params, "d_min_m": self.d_min_m}
+        if self.plant is not None:
+            spec["plant"] = self.plant
+        add_plugin_digests(spec)
+        return spec
 
     def plant_config(self) -> Any:
         """The plant the runs use (None: the exact one)."""

@@ -22,7 +22,7 @@ import time
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Annotated, Any, Literal
+from typing import TYPE_CHECKING, Annotated, Any, Literal, NotRequired
 
 import numpy as np
 import pandas as pd
@@ -31,7 +31,7 @@ from pydantic import Field, ValidationError, model_validator
 
 from igtbench.config import ConfigError, StrictModel, config_digest, load_model, validation_message
 from igtbench.control.controllers import ControllerParams
-from igtbench.control.registry import entry, names, with_plugins
+from igtbench.control.registry import PluginDigests, add_plugin_digests, entry, names
 from igtbench.defaults import CONFIG_DIR
 from igtbench.experiments.margins import check_start_outside_margins, margin_of
 from igtbench.experiments.metrics import MetricsConfig, metric_names, weighted_cost
@@ -266,6 +266,24 @@ class SafeObjective:
         return (table_i if feasible else self.penalty + 100.0 * (ucb - self.max_rate) + table_i), ucb, feasible
 
 
+class TuneSpec(PluginDigests):
+    """What must match for a tune's resume to be valid (DIR's spec; more calls may be asked for).
+    A tune of the paper's objective on one scene keeps the spec it always had: no objective,
+    safe or scenes."""
+
+    controller: str
+    config: dict[str, Any]  # the TuningConfig's dump, without its calls
+    metrics: dict[str, Any]  # the MetricsConfig's dump
+    movements: list[SourceJSON]
+    robot: str | None
+    scenario: str | None
+    robot_sha256: str
+    scenario_sha256: str
+    objective: NotRequired[str]
+    safe: NotRequired[dict[str, float] | None]
+    scenes_sha256: NotRequired[list[str]]
+
+
 @dataclass
 class TuneSetup:
     controller: str
@@ -290,9 +308,9 @@ class TuneSetup:
     def scenario_files(self) -> list[str | None]:
         return list(self.scenes) if self.scenes is not None else [self.scenario]
 
-    def identity(self) -> dict[str, Any]:
+    def identity(self) -> TuneSpec:
         """What must match for a resume to be valid (more calls may be asked for)."""
-        ident: dict[str, Any] = {
+        ident: TuneSpec = {
             "controller": self.controller, "config": self.config.model_dump(exclude={"calls"}),
             "metrics": self.metrics.model_dump(),
             "movements": self.movements, "robot": self.robot, "scenario": self.scenario,
@@ -300,10 +318,11 @@ class TuneSetup:
             "scenario_sha256": config_digest(self.scenario or DEFAULT_SCENARIO),
         }
         if self.safe is not None or self.scenes is not None:  # a paper tune keeps the identity it always had
-            ident |= {"objective": self.objective,
-                      "safe": None if self.safe is None else vars(self.safe),
-                      "scenes_sha256": [config_digest(f or DEFAULT_SCENARIO) for f in self.scenario_files()]}
-        return json.loads(json.dumps(with_plugins(ident)))
+            ident["objective"] = self.objective
+            ident["safe"] = None if self.safe is None else vars(self.safe)
+            ident["scenes_sha256"] = [config_digest(f or DEFAULT_SCENARIO) for f in self.scenario_files()]
+        add_plugin_digests(ident)
+        return json.loads(json.dumps(ident))
 
     def stage_inputs(self, movement_seed: int | None) -> StageInputsJSON:
         """The scenes (by content) and the movement seed this tune used (the manifest's stage_inputs)."""

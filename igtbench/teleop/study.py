@@ -127,8 +127,22 @@ class PlannedTrial:
         return f"{self.controller}_{self.index:04d}"
 
 
+class HumanStudySpec(TypedDict):
+    """What must not change between the participants of one folder (its human_study.json)."""
+
+    kind: str  # "human"
+    study: dict[str, Any]  # the StudyConfig's dump
+    params: dict[str, dict[str, Any]]  # controller -> its parameters' dump
+    d_min_m: float
+    speed_max_rad_s: float
+    robot: str | None
+    scenario: str | None
+    robot_sha256: str
+    scenario_sha256: str
+
+
 def study_spec(cfg: StudyConfig, params: dict[str, dict[str, Any]], d_min_m: float, speed_max_rad_s: float,
-               robot: Path | None, scenario: Path | None) -> dict[str, Any]:
+               robot: Path | None, scenario: Path | None) -> HumanStudySpec:
     """What must not change between the participants of one folder."""
     return {"kind": "human", "study": cfg.model_dump(), "params": params, "d_min_m": d_min_m,
             "speed_max_rad_s": speed_max_rad_s, "robot": str(robot) if robot else None,
@@ -223,7 +237,7 @@ class HumanStudy:
 
     # ------------------------------------------------------------------ folder
 
-    def _prepare(self, spec: dict[str, Any]) -> None:
+    def _prepare(self, spec: HumanStudySpec) -> None:
         """Create the folder or check that it holds this study, and hold its lock while this
         participant's session lasts."""
         folder = RunFolder(HUMAN_STUDY, self.out_dir)
