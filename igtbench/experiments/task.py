@@ -24,10 +24,12 @@ from igtbench.config import ConfigError
 from igtbench.control.registry import load_plugins, plugin_files
 from igtbench.defaults import NEAR_OBSTACLE_M
 from igtbench.experiments.records import Column, ErrorSums, RunRow
-from igtbench.sim.simulator import SourceSpec, TrialOutcome
+from igtbench.sim.simulator import SourceSpec
 
 if TYPE_CHECKING:
     from pydantic import BaseModel
+
+    from igtbench.sim.operators import TrialOutcome
 
 
 @dataclass(frozen=True)

@@ -17,7 +17,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Annotated, Any, Literal, NotRequired, TypedDict
+from typing import Annotated, Any, Literal, NotRequired, TypedDict
 
 import numpy as np
 from pydantic import Field, model_validator
@@ -28,9 +28,6 @@ from igtbench.defaults import CONFIG_DIR
 from igtbench.limits import MAX_GAIN_PER_S, MAX_REACTION_DELAY_S, MAX_STICK_RAD_S, TARGET_PROBE_DRAWS, at_most
 from igtbench.model.robot import Robot
 from igtbench.model.world import World
-
-if TYPE_CHECKING:
-    from igtbench.sim.simulator import TrialOutcome
 
 DEFAULT_STUDY_CONFIG = CONFIG_DIR / "study.yaml"
 
@@ -125,6 +122,14 @@ class StudyConfig(StrictModel):
 
 def load_study_config(path: Path | str | None = None) -> StudyConfig:
     return load_model(StudyConfig, path or DEFAULT_STUDY_CONFIG)
+
+
+class TrialOutcome(TypedDict):
+    """What a closed-loop trial achieved (a row of trials.csv)."""
+
+    reached: bool
+    time_to_target_s: float  # NaN: not reached
+    final_error_rad: float
 
 
 class OperatorJSON(TypedDict):

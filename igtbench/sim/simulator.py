@@ -10,7 +10,7 @@ checked at the same poses, and a self-collision counts as a collision.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any, Protocol, TypedDict, cast
+from typing import TYPE_CHECKING, Any, Protocol, cast
 
 import numpy as np
 
@@ -21,17 +21,9 @@ from igtbench.model.world import World
 
 if TYPE_CHECKING:
     from igtbench.sim.movements import MovementJSON
-    from igtbench.sim.operators import TrialJSON
+    from igtbench.sim.operators import TrialJSON, TrialOutcome
 
     SourceJSON = MovementJSON | TrialJSON  # a source as a spec stores it
-
-
-class TrialOutcome(TypedDict):
-    """What a closed-loop trial achieved (a row of trials.csv)."""
-
-    reached: bool
-    time_to_target_s: float  # NaN: not reached
-    final_error_rad: float
 
 
 @dataclass
