@@ -175,12 +175,14 @@ def test_a_module_the_plugin_imports_is_in_the_digest(tmp_path):
     top = f"import sys; sys.path.insert(0, {str(tmp_path)!r}); import still_helper_31"
     (tmp_path / "p.py").write_text(plugin(top=top))
     registry.load_plugins([tmp_path / "p.py"])
-    spec = registry.with_plugins({"a": 1})
+    spec, edited = {"a": 1}, {"a": 1}
+    registry.add_plugin_digests(spec)
     assert set(spec["plugin_imports_sha256"]) == {"still_helper_31"}
     (tmp_path / "still_helper_31.py").write_text("SPEED = 1.0\n")
     from igtbench.folder import spec_changes
 
-    changes = spec_changes(spec, registry.with_plugins({"a": 1}))
+    registry.add_plugin_digests(edited)
+    changes = spec_changes(spec, edited)
     assert len(changes) == 1 and changes[0].startswith("plugin_imports_sha256.still_helper_31: "), changes
 
 

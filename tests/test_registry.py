@@ -260,8 +260,10 @@ def test_a_run_is_scored_under_its_registry_name(table_world: World):
 
 
 def test_specs_carry_the_plugin_digests(plugin: ControllerEntry):
-    from igtbench.control.registry import plugin_digests, with_plugins
+    from igtbench.control.registry import add_plugin_digests, plugin_digests
 
     digests = plugin_digests()
     assert digests["velocity_scaling.py"] == __import__("hashlib").sha256(PLUGIN.read_bytes()).hexdigest()
-    assert with_plugins({"a": 1}) == {"a": 1, "plugins_sha256": digests}
+    spec = {"a": 1}
+    add_plugin_digests(spec)
+    assert spec == {"a": 1, "plugins_sha256": digests}
