@@ -16,6 +16,7 @@ from rich.console import Console
 from igtbench.config import ConfigError, validated
 
 if TYPE_CHECKING:
+    from igtbench.model.world import World
     from igtbench.sim.movements import MovementSet
 
 ModelT = TypeVar("ModelT", bound=BaseModel)
@@ -158,7 +159,7 @@ def load_plugin_files(plugins: list[Path] | None) -> None:
     load_plugins([str(p) for p in plugins or []])
 
 
-def check_plugin_builds(world: Any, params: dict[str, Any]) -> None:
+def check_plugin_builds(world: World, params: dict[str, BaseModel]) -> None:
     """Before any work: every plug-in controller among ``params`` (name -> parameters) builds on
     ``world`` and takes a finite first step (:func:`igtbench.control.registry.check_plugin_build`)."""
     from igtbench.control.registry import check_plugin_build

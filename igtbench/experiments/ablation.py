@@ -240,12 +240,8 @@ class AblationConfig(StrictModel):
         if not quick:
             return self if count is None else self.model_copy(
                 update={"movements": self.movements.model_copy(update={"count": count})})
-        update: dict[str, Any] = {"movements": self.movements.model_copy(update={"count": count or self.quick.count})}
-        if self.quick.eps_ub:
-            update["eps_ub"] = self.quick.eps_ub
-        if self.quick.N:
-            update["N"] = self.quick.N
-        return self.model_copy(update=update)
+        return self.model_copy(update={"movements": self.movements.model_copy(update={"count": count or self.quick.count}),
+                                       "eps_ub": self.quick.eps_ub or self.eps_ub, "N": self.quick.N or self.N})
 
 
 def load_ablation_config(path: Path | str | None = None) -> tuple[AblationConfig, Path]:

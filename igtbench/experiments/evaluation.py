@@ -45,7 +45,7 @@ from igtbench.experiments.stats import (
 )
 from igtbench.experiments.task import RunRecord, RunTask
 from igtbench.folder import RunFolder, RunKey, Stage, content_key, controller_run_name
-from igtbench.io import write_atomic
+from igtbench.io import CommandSettings, write_atomic
 from igtbench.model.specs import DEFAULT_ROBOT, DEFAULT_SCENARIO
 from igtbench.model.world import load_world
 from igtbench.sim.movements import Movement
@@ -171,7 +171,7 @@ def run_evaluation(
     runner: Runner,
     seed: int | None,
     force: bool = False,
-    config: dict[str, Any] | None = None,
+    config: CommandSettings | None = None,
     on_done: Callable[[RunRow], None] | None = None,
 ) -> pd.DataFrame:
     """The evaluation stage: prepare (or resume) ``out_dir``, run what is missing, write the

@@ -14,7 +14,6 @@ import time
 from collections.abc import Callable
 from dataclasses import replace
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -34,7 +33,7 @@ from igtbench.experiments.stats import (
     safety_summary,
 )
 from igtbench.folder import RunFolder, Stage
-from igtbench.io import write_atomic
+from igtbench.io import CommandSettings, write_atomic
 from igtbench.model.world import load_world
 from igtbench.report.tables import Table
 
@@ -54,7 +53,7 @@ def run_family_evaluation(
     seed: int | None,
     tuned: dict[str, StageInputs] | None = None,
     force: bool = False,
-    config: dict[str, Any] | None = None,
+    config: CommandSettings | None = None,
     on_done: Callable[[RunRow], None] | None = None,
 ) -> pd.DataFrame:
     """Evaluate ``spec``'s controllers on every scene of ``scene_set`` (``spec.scenario`` is

@@ -40,7 +40,7 @@ from igtbench.experiments.prediction import prediction_error_frame
 from igtbench.experiments.records import RunRow
 from igtbench.experiments.stats import controller_order, rate_text
 from igtbench.folder import RunFolder, RunKey, Stage, stage_of
-from igtbench.io import write_atomic
+from igtbench.io import CommandSettings, write_atomic
 from igtbench.model.world import World
 from igtbench.report.tables import Table
 from igtbench.sim.operators import (
@@ -143,7 +143,7 @@ def run_study(
     force: bool = False,
     on_done: Callable[[RunRow], None] | None = None,
     reference: dict[str, float] | None = None,
-    config: dict[str, Any] | None = None,
+    config: CommandSettings | None = None,
     robot: str | None = None,
     scenario: str | None = None,
 ) -> pd.DataFrame:

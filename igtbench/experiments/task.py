@@ -14,9 +14,9 @@ from __future__ import annotations
 
 import contextlib
 import pickle
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, TypeVar, cast
 
 import numpy as np
 
@@ -29,6 +29,9 @@ from igtbench.sim.simulator import SourceSpec
 if TYPE_CHECKING:
     from pydantic import BaseModel
 
+    from igtbench.control.controllers import Controller
+    from igtbench.control.points import PointModel
+    from igtbench.model.world import World
     from igtbench.sim.operators import TrialOutcome
 
 
@@ -85,41 +88,44 @@ class RunRecord:
         return RunRow(self.controller, self.movement, columns, self.pe or {})
 
 
-_CACHE: dict[str, Any] = {}
+_WORLDS: dict[str, World] = {}  # robot, scenario (and a plant's obstacle offset) -> the world, kept
+_BUILT: dict[str, Controller | PointModel] = {}  # controllers and point models, least recently used first
+Built = TypeVar("Built", "Controller", "PointModel")
 
 
-def _world(robot: str | None, scenario: str | None) -> Any:
+def _world(robot: str | None, scenario: str | None) -> World:
     from igtbench.model.world import load_world
 
-    key = f"world|{robot}|{scenario}"
-    if key not in _CACHE:
-        _CACHE[key] = load_world(robot, scenario)
-    return _CACHE[key]
+    key = f"{robot}|{scenario}"
+    if key not in _WORLDS:
+        _WORLDS[key] = load_world(robot, scenario)
+    return _WORLDS[key]
 
 
 CACHE_SIZE = 12  # controllers and point models kept per worker (an evaluation of k MPCs uses k * k)
 
 
-def _cached(key: str, build: Any) -> Any:
-    """The built object of ``key``, least recently used first out: a tune visits many parameter
-    sets, an evaluation the same few for every movement."""
-    if key in _CACHE:
-        _CACHE[key] = _CACHE.pop(key)  # now the most recently used
-        return _CACHE[key]
-    for old in [k for k in _CACHE if not k.startswith("world|")][:-(CACHE_SIZE - 1)]:
-        del _CACHE[old]
-    _CACHE[key] = build()
-    return _CACHE[key]
+def _cached(key: str, build: Callable[[], Built]) -> Built:
+    """The built object of ``key`` (a controller's or a point model's), least recently used first
+    out: a tune visits many parameter sets, an evaluation the same few for every movement."""
+    if key in _BUILT:
+        _BUILT[key] = _BUILT.pop(key)  # now the most recently used
+        return cast(Built, _BUILT[key])  # the key names the kind
+    for old in list(_BUILT)[:-(CACHE_SIZE - 1)]:
+        del _BUILT[old]
+    built = build()
+    _BUILT[key] = built
+    return built
 
 
-def _controller(name: str, params: Any, task: RunTask, world: Any) -> Any:
+def _controller(name: str, params: Any, task: RunTask, world: World) -> Controller:
     from igtbench.control.registry import make_controller
 
     key = f"ctrl|{task.robot}|{task.scenario}|{name}|{params.model_dump_json()}"
     return _cached(key, lambda: make_controller(name, world, params))
 
 
-def _point_model(name: str, params: Any, horizon: int, task: RunTask, world: Any) -> Any:
+def _point_model(name: str, params: Any, horizon: int, task: RunTask, world: World) -> PointModel:
     from igtbench.control.points import PointModel
     from igtbench.control.registry import entry
     from igtbench.experiments.prediction import point_model_params
@@ -132,17 +138,17 @@ def _point_model(name: str, params: Any, horizon: int, task: RunTask, world: Any
     return _cached(key, lambda: PointModel.build(points, world, p))
 
 
-def _true_world(task: RunTask, world: Any) -> Any:
+def _true_world(task: RunTask, world: World) -> World:
     """The world the plant lives in: the controller's, or its obstacles moved by the plant's pose error."""
     offset = tuple(task.plant.obstacle_offset_m)
     if not any(offset):
         return world
     from igtbench.sim.plant import offset_world
 
-    key = f"world|{task.robot}|{task.scenario}|offset {offset}"
-    if key not in _CACHE:
-        _CACHE[key] = offset_world(world, offset)
-    return _CACHE[key]
+    key = f"{task.robot}|{task.scenario}|offset {offset}"
+    if key not in _WORLDS:
+        _WORLDS[key] = offset_world(world, offset)
+    return _WORLDS[key]
 
 
 @contextlib.contextmanager

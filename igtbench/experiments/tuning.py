@@ -39,7 +39,7 @@ from igtbench.experiments.parallel import Runner
 from igtbench.experiments.task import RunTask
 from igtbench.experiments.tune_summary import SafeOutcome, TunedParams, TuneSummary
 from igtbench.folder import RunFolder, Stage
-from igtbench.io import named_os_errors, write_atomic
+from igtbench.io import CommandSettings, named_os_errors, write_atomic
 from igtbench.limits import at_most
 from igtbench.model.specs import DEFAULT_ROBOT, DEFAULT_SCENARIO
 from igtbench.model.world import load_world
@@ -466,7 +466,7 @@ def tune(
     runner: Runner | None = None,
     on_call: Callable[[int, TuneCall, bool], None] | None = None,
     seed: int | None = None,
-    config: dict[str, Any] | None = None,
+    config: CommandSettings | None = None,
 ) -> pd.DataFrame:
     """The tuning stage: run (or finish) the tune in ``out_dir``; write history.csv, best.yaml,
     convergence.png and the manifest (``seed`` of the movements, ``config`` adds to it)."""
@@ -481,7 +481,7 @@ def tune(
 
 def _run_calls(folder: RunFolder, setup: TuneSetup, done: list[TuneCall], runner: Runner,
                on_call: Callable[[int, TuneCall, bool], None] | None, started: float, seed: int | None,
-               config: dict[str, Any] | None) -> pd.DataFrame:
+               config: CommandSettings | None) -> pd.DataFrame:
     """Replay the finished calls, run the others, write the outputs and the manifest."""
     from skopt import Optimizer
 

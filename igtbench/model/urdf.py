@@ -19,7 +19,7 @@ import re
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, TypedDict
 
 import numpy as np
 from scipy.spatial import ConvexHull, HalfspaceIntersection, QhullError
@@ -38,6 +38,36 @@ MAX_JERK = 1000.0
 SPHERE_SUBDIVISIONS = 1  # a sphere's cover: an icosphere of 42 vertices, scaled to contain it
 CYLINDER_SIDES = 16
 KDOP_DIRECTIONS = np.array([d for d in np.ndindex(3, 3, 3) if d != (1, 1, 1)], dtype=float) - 1.0  # the 26 of a 26-DOP
+
+
+class ImportRecord(TypedDict):
+    """:class:`ImportOptions` as the robot file's provenance records them (files by name)."""
+
+    package_dirs: list[str]
+    geometry: str
+    decompose: str
+    coacd_threshold: float
+    max_hulls_per_link: int
+    max_vertices: int
+    limits_file: str | None
+    home: list[float] | None
+    freeze: dict[str, float]
+    srdf: str | None
+    task: str
+    tool_link: str | None
+    tool_point: list[float]
+    posture_weight: float
+    tracking_weight: float
+    self_collision: str
+
+
+class Provenance(TypedDict):
+    """Where an imported robot file came from: the URDF, the versions that read it, the options."""
+
+    urdf: str
+    urdf_sha256: str
+    versions: dict[str, str]
+    options: ImportRecord
 
 
 @dataclass
@@ -61,7 +91,7 @@ class ImportOptions:
     tracking_weight: float = 1.0
     self_collision: str = "constrain"  # constrain (checked and an MPC row per pair) | check (counted only) | off
 
-    def as_record(self) -> dict[str, Any]:
+    def as_record(self) -> ImportRecord:
         return {
             "package_dirs": [Path(p).name for p in self.package_dirs], "geometry": self.geometry,
             "decompose": self.decompose, "coacd_threshold": self.coacd_threshold,
@@ -468,7 +498,7 @@ def import_urdf(urdf_path: Path | str, opts: ImportOptions | None = None) -> Imp
     return ImportResult(data, spec, warnings, {lk["name"]: len(lk["hulls"]) for lk in link_data})
 
 
-def _provenance(urdf_path: Path, opts: ImportOptions) -> dict[str, Any]:
+def _provenance(urdf_path: Path, opts: ImportOptions) -> Provenance:
     from importlib import metadata
 
     versions = {}
