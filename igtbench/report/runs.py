@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any
+from typing import Any, TypedDict
 
 import numpy as np
 import pandas as pd
@@ -51,14 +51,36 @@ def trajectory_frame(traj: Trajectory) -> pd.DataFrame:
     return pd.DataFrame(cols)
 
 
-def summary(traj: Trajectory) -> dict[str, Any]:
+class SelfCollisionSummary(TypedDict, total=False):
+    """A run's self-collision outcome (a robot without self-collision pairs has none)."""
+
+    self_collided: bool
+    self_min_distance_m: float
+
+
+class RunSummary(SelfCollisionSummary):
+    """summary.json's account of one run (the writer adds its own fields)."""
+
+    controller: str
+    movement: int
+    collided: bool
+    min_distance_m: float
+    qp_failures: int
+    qp_fallbacks: int
+    steps: int
+    mean_step_ms: float
+    median_step_ms: float
+
+
+def summary(traj: Trajectory) -> RunSummary:
+    own: SelfCollisionSummary = {} if traj.self_min_distance_m is None else {
+        "self_collided": traj.self_collided, "self_min_distance_m": traj.self_min_distance_m}
     return {
         "controller": traj.controller,
         "movement": traj.movement,
         "collided": traj.collided,
         "min_distance_m": traj.min_distance_m,
-        **({} if traj.self_min_distance_m is None else {"self_collided": traj.self_collided,
-                                                        "self_min_distance_m": traj.self_min_distance_m}),
+        **own,
         "qp_failures": traj.qp_failures,
         "qp_fallbacks": traj.qp_fallbacks,
         "steps": traj.steps,
@@ -67,9 +89,10 @@ def summary(traj: Trajectory) -> dict[str, Any]:
     }
 
 
-def write_run(traj: Trajectory, out_dir: Path, params: object, extra: dict[str, Any]) -> dict[str, Any]:
-    """Write the trajectory CSV, the arrays (npz), summary.json and the PNG plots of one run
-    (``params``: the controller's; the distance plot marks its margin if it has one)."""
+def write_run(traj: Trajectory, out_dir: Path, params: object, extra: dict[str, Any]) -> RunSummary:
+    """Write the trajectory CSV, the arrays (npz), summary.json (the run's summary and the
+    ``extra`` fields) and the PNG plots of one run (``params``: the controller's; the distance
+    plot marks its margin if it has one); return the summary."""
     from igtbench.report.plots import trajectory_figures
 
     margins = margins_of(params)
@@ -87,8 +110,8 @@ def write_run(traj: Trajectory, out_dir: Path, params: object, extra: dict[str, 
             else np.full((traj.steps, 0), np.nan),
         )
         tmp.replace(out_dir / "trajectory.npz")
-    summ = summary(traj) | extra
-    write_json(out_dir / "summary.json", summ)
+    summ = summary(traj)
+    write_json(out_dir / "summary.json", {**summ, **extra})
     trajectory_figures(traj, None if margins is None else margins.d_lb_m, None if margins is None else margins.eps_ub_m,
                        out_dir)
     return summ

@@ -9,7 +9,7 @@ speed limit, and ``brake``: 1 where the braking override drove the sample).
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any
+from typing import Any, TypedDict
 
 import numpy as np
 import pandas as pd
@@ -22,8 +22,18 @@ from igtbench.sim.simulator import Trajectory
 STICK_AXES = ("x", "y", "z", "wx", "wy", "wz")  # stick.csv's columns: stick_x .. (a twist's angular part: stick_wx ..)
 
 
+class TrialLabels(TypedDict, total=False):
+    """What names a live run of a human study (a free drive has none)."""
+
+    participant: int
+    participant_id: str
+    trial: int
+    label: str  # A or B: the controller as the participant knows it
+    status: str  # finished, or incomplete and why
+
+
 def write_live_run(folder: Path, traj: Trajectory, stick: np.ndarray, params: Any, speed_max_rad_s: float,
-                   robot: Path, scenario: Path, config: dict[str, Any], seed: int | None = None,
+                   robot: Path, scenario: Path, config: TrialLabels, seed: int | None = None,
                    brake: np.ndarray | None = None) -> None:
     """Write a live run (``stick``: (K, 3) its stick trace, (K, 6) for a twist; ``brake``: (K,)
     the samples the braking override drove) to ``folder``."""

@@ -31,7 +31,7 @@ from collections.abc import Callable
 from concurrent.futures import Future, ProcessPoolExecutor, ThreadPoolExecutor
 from dataclasses import dataclass, field
 from importlib import resources
-from typing import Any
+from typing import Any, TypedDict
 from urllib.parse import urlsplit
 
 import numpy as np
@@ -62,6 +62,13 @@ LOG_WINDOW_S = 1.0
 
 def _static(name: str) -> bytes:
     return resources.files("igtbench.teleop").joinpath("static", name).read_bytes()
+
+
+class RoleMessage(TypedDict):
+    """Tells a page its role: the driver's, or a watcher's."""
+
+    type: str  # "role"
+    role: str
 
 
 @dataclass
@@ -343,7 +350,7 @@ class TeleopServer:
         finally:
             self._busy = False
 
-    async def _send(self, ws: ServerConnection, data: dict[str, Any] | str) -> None:
+    async def _send(self, ws: ServerConnection, data: RoleMessage | str) -> None:
         try:
             await ws.send(data if isinstance(data, str) else json.dumps(data))
         except ConnectionClosed:
