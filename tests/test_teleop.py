@@ -166,7 +166,7 @@ def study_cfg(tmp_path_factory):
 
 
 def make_study(out: Path, world: World, cfg, pid: str) -> HumanStudy:
-    params = {c: load_params(None, c).model_dump() for c in ("baseline", "predictive")}
+    params = {c: load_params(None, c) for c in ("baseline", "predictive")}
     return HumanStudy(out, world, cfg, params, 0.025, pid, SPEED)
 
 

@@ -554,7 +554,7 @@ def test_a_trial_ending_never_stops_the_states(tmp_path, clinical_world) -> None
     trials (as the reset and tab-close tests, so that another process's load on a shared machine
     does not decide it), is at most 2 Ts."""
     cfg = load_study_config(short_study(tmp_path, trials=1, max_duration_s=1.0))
-    params = {c: live_params(load_params(None, c)).model_dump() for c in ("baseline", "predictive")}
+    params = {c: live_params(load_params(None, c)) for c in ("baseline", "predictive")}
     folders = iter(tmp_path / f"st{k}" for k in range(2))
 
     def trial_end_gap() -> float:
@@ -603,7 +603,7 @@ def test_a_participant_is_registered_only_at_their_first_finished_trial(tmp_path
     import pandas as pd
 
     cfg = load_study_config(short_study(tmp_path, trials=1, max_duration_s=0.5))
-    params = {c: load_params(None, c).model_dump() for c in ("baseline", "predictive")}
+    params = {c: load_params(None, c) for c in ("baseline", "predictive")}
     out = tmp_path / "st"
     first = HumanStudy(out, clinical_world, cfg, params, 0.025, "P01", 0.25)
     assert first.participant == 0 and not (out / "participants.csv").exists()

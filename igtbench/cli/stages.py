@@ -188,10 +188,9 @@ def study_cmd(
     cfg = with_options(cfg, participants=participants, trials=trials, seed=seed)
     mcfg = load_metrics_config(metrics_config)
     load_plugin_files(plugins)
-    models = controller_params(controllers, params_files, {"baseline": baseline_params, "predictive": predictive_params})
-    params = {c: p.model_dump() for c, p in models.items()}
+    params = controller_params(controllers, params_files, {"baseline": baseline_params, "predictive": predictive_params})
     world = load_world(robot, scenario)
-    check_plugin_builds(world, models)
+    check_plugin_builds(world, params)
     check_out_dir(out, "study", force)
     reference = load_model(Reference, DEFAULT_REFERENCE).table_iii_vr.collisions_pct
     with progress("study", len(params) * cfg.participants * cfg.trials, 0 if force else finished_runs(out)) as advance:

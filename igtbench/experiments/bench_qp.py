@@ -26,7 +26,7 @@ predecessor as in the run, daqp runs as CasADi calls it, the interior-point solv
 from __future__ import annotations
 
 import time
-from typing import Any, NotRequired, TypedDict
+from typing import NotRequired, TypedDict
 
 import casadi as ca
 import numpy as np
@@ -91,9 +91,10 @@ def fill_inputs(qp: ca.Function, ins: list[np.ndarray], args: QPArgs, skip: tupl
 
 
 def timed_solves(qp: ca.Function, qps: list[QPArgs], skip: tuple[str, ...] = (), cold: bool = False
-                 ) -> tuple[list[float], int, list[np.ndarray], dict[str, Any]]:
+                 ) -> tuple[list[float], int, list[np.ndarray], int]:
     """Solve ``qps`` in turn on ``qp`` through bound buffers (``cold``: on a fresh buffer each):
-    the solve times (ms), how many it solved, the solutions and the last solve's statistics."""
+    the solve times (ms), how many it solved, the solutions and the last solve's iterations (-1:
+    a solver that counts none)."""
     times: list[float] = []
     solutions: list[np.ndarray] = []
     solved, stats = 0, {}
@@ -109,7 +110,7 @@ def timed_solves(qp: ca.Function, qps: list[QPArgs], skip: tuple[str, ...] = (),
             stats = buf.stats()
             solved += bool(stats.get("success", False))
             solutions.append(outs[0].copy())
-    return times, solved, solutions, stats
+    return times, solved, solutions, int(stats.get("iter_count", -1))
 
 
 def compare_on(qps: list[QPArgs], n_var: int, n_con: int) -> dict[str, SolverComparison]:
@@ -167,6 +168,6 @@ def lifted_ocp_estimate(n_steps: int, n_points: int, n_u: int, repeats: int = LI
                       {"N": n_steps, "nx": nxs, "nu": nus, "ng": ngs, "error_on_fail": False,
                        "hpipm": {"mode": "speed"}})
     args: QPArgs = {"h": h, "g": rng.standard_normal(n_var), "a": a, "lba": lba, "uba": uba, "lbx": lbx, "ubx": ubx}
-    times, solved, _, stats = timed_solves(qp, [args] * repeats, cold=True)
+    times, solved, _, iterations = timed_solves(qp, [args] * repeats, cold=True)
     return {"median_ms": float(np.median(times)), "qps": repeats, "solved": solved, "nx": nx,
-            "iterations": int(stats.get("iter_count", -1)), "max_abs_diff_to_qpoases": None}
+            "iterations": iterations, "max_abs_diff_to_qpoases": None}

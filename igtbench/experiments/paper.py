@@ -142,14 +142,14 @@ def _study_stage(run: PipelineInputs, state: PipelineState) -> PipelineState:
     sdir, cfg = run.out_dir / "study", run.study
     assert cfg is not None  # read by _setup whenever the study runs
     collisions_ref = run.reference.table_iii_vr.collisions_pct
-    spec = study_spec(run.world, cfg, state.params_json(), run.metrics.d_min_m, run.robot, run.scenario)
+    spec = study_spec(run.world, cfg, state.params, run.metrics.d_min_m, run.robot, run.scenario)
     folder = RunFolder(STUDY, sdir)
     if folder.finished(spec.to_json(), run_keys(spec)):
         table = write_study_report(sdir, load_results(sdir), collisions_ref)
     else:
         run.say(f"virtual-operator study: {cfg.participants} participants x {cfg.trials} trials "
                 f"x {len(state.params)} controllers -> {sdir}")
-        table = run_study(sdir, run.world, cfg, state.params_json(), run.metrics.d_min_m, run.runner,
+        table = run_study(sdir, run.world, cfg, state.params, run.metrics.d_min_m, run.runner,
                           force=folder.has_manifest, reference=collisions_ref, robot=run.robot, scenario=run.scenario)
     _copy(sdir, run.out_dir, ("table.csv", "table.md", "table.tex"), "table", "table_iii_vr")
     _copy(sdir, run.out_dir, ("paired.csv", "paired.md", "paired.tex"), "paired", "table_iii_vr_paired")

@@ -17,12 +17,13 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any, cast
 
 import numpy as np
 import pandas as pd
+from pydantic import BaseModel
 
 from igtbench.control.registry import BUILT_IN
 from igtbench.experiments.evaluation import (
@@ -65,7 +66,7 @@ def joint_columns(q: Any, prefix: str = "") -> dict[str, float]:
     return {f"{prefix}q{j + 1}_rad": float(v) for j, v in enumerate(q)}
 
 
-def study_spec(world: World, cfg: StudyConfig, params: dict[str, dict[str, Any]], d_min_m: float,
+def study_spec(world: World, cfg: StudyConfig, params: Mapping[str, BaseModel], d_min_m: float,
                robot: str | None = None, scenario: str | None = None) -> EvaluationSpec:
     """The study's trials as an evaluation spec; ``robot`` and ``scenario`` are the files of
     ``world`` (None: the default ones)."""
@@ -73,7 +74,7 @@ def study_spec(world: World, cfg: StudyConfig, params: dict[str, dict[str, Any]]
     vias = choose_vias(world, cfg, targets) if cfg.targets.turn else [None] * len(targets)
     records = [trial_record(op, j, targets[j % len(targets)], cfg, vias[j % len(targets)])
                for op in draw_operators(cfg) for j in range(cfg.trials)]
-    return EvaluationSpec(robot, scenario, records, params, d_min_m)
+    return EvaluationSpec(robot, scenario, records, {c: p.model_dump() for c, p in params.items()}, d_min_m)
 
 
 def presentation_order(participant: int, controllers: list[str]) -> list[str]:
@@ -137,7 +138,7 @@ def run_study(
     out_dir: Path,
     world: World,
     cfg: StudyConfig,
-    params: dict[str, dict[str, Any]],
+    params: Mapping[str, BaseModel],
     d_min_m: float,
     runner: Runner,
     force: bool = False,
@@ -170,7 +171,7 @@ def run_study(
     with open_folder(out_dir, spec, force, STUDY, before_spec=own_files) as folder:
         results = run_tasks(folder, spec, runner, on_done)
         table = write_study_report(out_dir, results, reference)
-        folder.write_manifest((config or {}) | {"study": cfg.model_dump(), "params": params, "d_min_m": d_min_m},
+        folder.write_manifest((config or {}) | {"study": cfg.model_dump(), "params": spec.params, "d_min_m": d_min_m},
                               seed=cfg.seed, wall_time_s=time.time() - started, **runner.describe())
     return table
 

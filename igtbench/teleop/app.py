@@ -107,12 +107,11 @@ def _run_teleop(console: SolverConsole, controller: str | None, robot: Path | No
         cfg = load_study_config(study)
         models = {"baseline": live_params(load_params(baseline_params, "baseline")),
                   "predictive": live_params(load_params(predictive_params, "predictive"))}
-        prm = {c: m.model_dump() for c, m in models.items()}
         world = load_world(robot, scenario)
         check_speed(speed_max_rad_s, speed_bound_rad_s(world.robot, world.scenario.start_q))
         check_start_outside_margins(world, {c: margin_of(m) for c, m in models.items()}, "teleop")
         check_out_dir(out, "human-study")
-        mode: HumanStudy | FreeDrive = HumanStudy(out, world, cfg, prm, mcfg.d_min_m, participant, speed_max_rad_s,
+        mode: HumanStudy | FreeDrive = HumanStudy(out, world, cfg, models, mcfg.d_min_m, participant, speed_max_rad_s,
                                                   robot, scenario)
     else:
         if participant is not None:

@@ -31,7 +31,7 @@ from __future__ import annotations
 import re
 import time
 import weakref
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from concurrent.futures import Future
 from dataclasses import dataclass
 from pathlib import Path
@@ -141,10 +141,11 @@ class HumanStudySpec(TypedDict):
     scenario_sha256: str
 
 
-def study_spec(cfg: StudyConfig, params: dict[str, dict[str, Any]], d_min_m: float, speed_max_rad_s: float,
+def study_spec(cfg: StudyConfig, params: Mapping[str, ControllerParams], d_min_m: float, speed_max_rad_s: float,
                robot: Path | None, scenario: Path | None) -> HumanStudySpec:
     """What must not change between the participants of one folder."""
-    return {"kind": "human", "study": cfg.model_dump(), "params": params, "d_min_m": d_min_m,
+    return {"kind": "human", "study": cfg.model_dump(), "params": {c: p.model_dump() for c, p in params.items()},
+            "d_min_m": d_min_m,
             "speed_max_rad_s": speed_max_rad_s, "robot": str(robot) if robot else None,
             "scenario": str(scenario) if scenario else None,
             "robot_sha256": config_digest(robot or DEFAULT_ROBOT),
@@ -199,7 +200,7 @@ class HumanStudy:
     shown, waiting for Next), ``done`` (every trial finished).
     """
 
-    def __init__(self, out_dir: Path, world: World, cfg: StudyConfig, params: dict[str, dict[str, Any]],
+    def __init__(self, out_dir: Path, world: World, cfg: StudyConfig, params: Mapping[str, ControllerParams],
                  d_min_m: float, participant_id: str, speed_max_rad_s: float,
                  robot: Path | None = None, scenario: Path | None = None) -> None:
         self.out_dir, self.world, self.cfg, self.d_min_m = out_dir, world, cfg, d_min_m
@@ -220,7 +221,7 @@ class HumanStudy:
                               f"{out_dir}; choose another participant ID")
         self.current = todo[0]
         self.resumed_at = self.current.number
-        ctrls = {c: make_controller(c, world, ControllerParams.model_validate(params[c])) for c in BUILT_IN}
+        ctrls = {c: make_controller(c, world, params[c]) for c in BUILT_IN}
         self.sessions = {c: Session(world, ctrl, speed_max_rad_s, guard_m=d_min_m) for c, ctrl in ctrls.items()}
         # A finished trial is saved in a worker thread (its Fig. 5 replay included) while the loop
         # keeps serving the page, which queries the world's distances every tick: the saving gets
@@ -381,7 +382,7 @@ class HumanStudy:
                 continue
             key = f"{other}|{n}"
             if key not in self._point_models:
-                params = point_model_params(ControllerParams.model_validate(self.params[other]), n)
+                params = point_model_params(self.params[other], n)
                 selection = entry(other).point_selection(params)
                 if selection is None:
                     continue
@@ -393,7 +394,7 @@ class HumanStudy:
                     brake: np.ndarray) -> None:
         """The trial's folder, through :attr:`writer`; returns once it is written (the record that
         names it comes after it)."""
-        done = self.writer(write_live_run, folder, traj, stick, ControllerParams.model_validate(self.params[p.controller]),
+        done = self.writer(write_live_run, folder, traj, stick, self.params[p.controller],
                            self.sessions[p.controller].speed_max_rad_s, self._robot_file, self._scenario_file,
                            {"participant": self.participant, "participant_id": self.participant_id, "trial": p.trial,
                             "label": p.label, "status": status}, self.cfg.seed, brake)
