@@ -18,6 +18,7 @@ import pandas as pd
 from pydantic import Field, ValidationError
 
 from igtbench.config import ConfigError, StrictModel, validation_message
+from igtbench.experiments.records import Column
 from igtbench.report.tables import Table, sci
 
 
@@ -112,7 +113,7 @@ def table_ii(tunes: list[TuneRecord], reference: Mapping[str, TunedParams]) -> p
         ss = [t.summary for t in group]
         best = min(ss, key=lambda x: x.best_cost)
         ref = reference.get(c)
-        row: dict[str, object] = {"controller": c, "tuned_with": setting, "bo_seeds": len(ss),
+        row: dict[str, Column] = {"controller": c, "tuned_with": setting, "bo_seeds": len(ss),
                                   "best_bo_seed": group[ss.index(best)].bo_seed, "N": best.best.N,
                                   "S": best.best.S, "eps_ub_m": best.best.eps_ub, "cost": best.best_cost}
         for name, key in (("N", "N"), ("S", "S"), ("eps_ub_m", "eps_ub")):
