@@ -408,12 +408,11 @@ def run_ablation(
         by_run = {key_digest({k: v for k, v in key.items() if k != CONTENT}): key for key in p.keys}
 
         def record(result: RunRecord) -> None:
-            row = result.row()
+            rec = result.row().to_json() | result.tag  # the run's row and its cell
             cell = {k: v for k, v in result.tag.items() if k not in ("d_lb", "pooled")}  # the key's values (above)
-            key = cast(RunKey, cell | {"controller": result.controller})
-            folder.write(by_run[key_digest(key)], row.to_json() | result.tag)
+            folder.write(by_run[key_digest(cast(RunKey, cell | {"controller": result.controller}))], rec)
             if on_done:
-                on_done(row.with_columns(result.tag))
+                on_done(RunRow.from_json(rec))
 
         runner = runner or Runner()
         runner.run(tasks, record)

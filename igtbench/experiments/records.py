@@ -74,7 +74,7 @@ class RunRow:
         return value
 
     def with_columns(self, extra: Mapping[str, Column]) -> RunRow:
-        """The row with ``extra`` columns added (an ablation's cell, a human trial's labels)."""
+        """The row with ``extra`` columns added (a human trial's labels)."""
         return RunRow(self.controller, self.movement, {**self.columns, **extra}, self.pe)
 
     def to_json(self) -> dict[str, Column | Mapping[str, ErrorSums]]:
