@@ -145,8 +145,7 @@ def study_spec(cfg: StudyConfig, params: Mapping[str, ControllerParams], d_min_m
                robot: Path | None, scenario: Path | None) -> HumanStudySpec:
     """What must not change between the participants of one folder."""
     return {"kind": "human", "study": cfg.model_dump(), "params": {c: p.model_dump() for c, p in params.items()},
-            "d_min_m": d_min_m,
-            "speed_max_rad_s": speed_max_rad_s, "robot": str(robot) if robot else None,
+            "d_min_m": d_min_m, "speed_max_rad_s": speed_max_rad_s, "robot": str(robot) if robot else None,
             "scenario": str(scenario) if scenario else None,
             "robot_sha256": config_digest(robot or DEFAULT_ROBOT),
             "scenario_sha256": config_digest(scenario or DEFAULT_SCENARIO)}
