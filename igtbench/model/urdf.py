@@ -105,9 +105,65 @@ class ImportOptions:
         }
 
 
+class JointEntry(TypedDict):
+    """One joint of the robot file."""
+
+    name: str
+    type: str  # revolute | prismatic
+    axis: list[float]
+    origin: list[float]
+    position_limits_rad: list[float]
+    velocity_limit_rad_s: float
+    acceleration_limit_rad_s2: float
+    jerk_limit_rad_s3: float
+
+
+class HullEntry(TypedDict):
+    name: str
+    hull: dict[str, list[list[float]]]  # {"vertices": ...}
+
+
+class LinkEntry(TypedDict):
+    """One body of the robot file: its hulls, after the joint that moves it (0: the base)."""
+
+    name: str
+    after_joint: int
+    hulls: list[HullEntry]
+
+
+class TaskEntry(TypedDict):
+    kind: str
+    link: str
+    point: list[float]
+    posture_weight: float
+    tracking_weight: float
+
+
+class SelfCollisionEntry(TypedDict):
+    pairs: str  # "auto": every pair of bodies not adjacent
+    allow: list[list[str]]  # pairs never checked (the SRDF's disabled ones)
+    constrain: bool
+
+
+class SelfCollisionPart(TypedDict, total=False):
+    self_collision: SelfCollisionEntry  # none with --self-collision off
+
+
+class RobotFile(SelfCollisionPart):
+    """The robot file an import writes (validated as a RobotSpec before it is)."""
+
+    name: str
+    end_effector: str
+    task: TaskEntry
+    home_q: list[float]
+    joints: list[JointEntry]
+    links: list[LinkEntry]
+    provenance: Provenance
+
+
 @dataclass
 class ImportResult:
-    data: dict[str, Any]  # the robot file's content
+    data: RobotFile  # the robot file's content
     spec: RobotSpec
     warnings: list[str]
     hulls_per_link: dict[str, int]
@@ -389,7 +445,7 @@ def import_urdf(urdf_path: Path | str, opts: ImportOptions | None = None) -> Imp
         body_name[k] = j.child
     limits = _read_limits(opts.limits_file, chain)
     warnings: list[str] = []
-    joint_data: list[dict[str, Any]] = []
+    joint_data: list[JointEntry] = []
     defaulted: list[str] = []
     for j in chain_joints:
         where = f"{src}: joint '{j.name}'"
@@ -431,7 +487,7 @@ def import_urdf(urdf_path: Path | str, opts: ImportOptions | None = None) -> Imp
     def body_of(link: str) -> int:
         return len(path_of[link])
 
-    hulls: dict[int, list[dict[str, Any]]] = {k: [] for k in body_name}
+    hulls: dict[int, list[HullEntry]] = {k: [] for k in body_name}
     for name in order:
         lk = links[name]
         elements = lk.collisions if opts.geometry == "collision" else lk.visuals
@@ -449,7 +505,7 @@ def import_urdf(urdf_path: Path | str, opts: ImportOptions | None = None) -> Imp
         if len(hs) > opts.max_hulls_per_link:
             raise ConfigError(f"{src}: link '{body_name[k]}' has {len(hs)} hulls, more than --max-hulls "
                               f"{opts.max_hulls_per_link}")
-    link_data = [{"name": body_name[k], "after_joint": k, "hulls": hs} for k, hs in hulls.items() if hs]
+    link_data: list[LinkEntry] = [{"name": body_name[k], "after_joint": k, "hulls": hs} for k, hs in hulls.items() if hs]
     moving_links = [lk["name"] for lk in link_data if lk["after_joint"] > 0]
     if not moving_links:
         raise ConfigError(f"{src}: no moving link has {opts.geometry} geometry")
@@ -472,15 +528,7 @@ def import_urdf(urdf_path: Path | str, opts: ImportOptions | None = None) -> Imp
             raise ConfigError(f"--home: {', '.join(bad)} outside the joint limits")
     else:
         home = 0.5 * (lows + highs)
-    data: dict[str, Any] = {
-        "name": re.sub(r"[^A-Za-z0-9_.-]", "_", robot.name or urdf_path.stem),
-        "end_effector": end_effector,
-        "task": {"kind": opts.task, "link": end_effector, "point": _fmt(tool_world),
-                 "posture_weight": float(opts.posture_weight), "tracking_weight": float(opts.tracking_weight)},
-        "home_q": [float(v) for v in np.round(home, 12)],
-        "joints": joint_data,
-        "links": link_data,
-    }
+    own: SelfCollisionPart = {}
     if opts.self_collision != "off":
         allow: list[list[str]] = []
         if opts.srdf is not None:
@@ -491,9 +539,19 @@ def import_urdf(urdf_path: Path | str, opts: ImportOptions | None = None) -> Imp
                 if ba != bb and [ba, bb] not in allow and [bb, ba] not in allow:
                     allow.append([ba, bb])
         present = {lk["name"] for lk in link_data}
-        data["self_collision"] = {"pairs": "auto", "allow": [p for p in allow if set(p) <= present],
-                                  "constrain": opts.self_collision == "constrain"}
-    data["provenance"] = _provenance(urdf_path, opts)
+        own["self_collision"] = {"pairs": "auto", "allow": [p for p in allow if set(p) <= present],
+                                 "constrain": opts.self_collision == "constrain"}
+    data: RobotFile = {
+        "name": re.sub(r"[^A-Za-z0-9_.-]", "_", robot.name or urdf_path.stem),
+        "end_effector": end_effector,
+        "task": {"kind": opts.task, "link": end_effector, "point": _fmt(tool_world),
+                 "posture_weight": float(opts.posture_weight), "tracking_weight": float(opts.tracking_weight)},
+        "home_q": [float(v) for v in np.round(home, 12)],
+        "joints": joint_data,
+        "links": link_data,
+        **own,
+        "provenance": _provenance(urdf_path, opts),
+    }
     spec = parse_model(RobotSpec, data, f"{src} (imported)")
     return ImportResult(data, spec, warnings, {lk["name"]: len(lk["hulls"]) for lk in link_data})
 
