@@ -39,7 +39,7 @@ import sys
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, TypeVar
+from typing import Any
 
 from igtbench.config import ConfigError
 from igtbench.io import check_writable, jsonable, keep_configs, manifest, write_json
@@ -76,7 +76,6 @@ def check_unique(values: Iterable[Any], what: str) -> None:
 
 CONTENT = "run_sha256"  # the key field that holds the digest of what a run ran
 
-SpecT = TypeVar("SpecT", bound=Mapping[str, object])  # a stage's spec: a JSON object of the stage's own type
 KeyValue = str | int | float  # one value of a run's key: a name, an index, a cell's parameter
 RunKey = dict[str, KeyValue]  # what names one run: controller, movement, ..., and its CONTENT digest
 
@@ -329,14 +328,14 @@ class RunFolder:
                               f"{self.stage.spec_hint}")
         return spec
 
-    def finished(self, spec: SpecT, keys: Sequence[RunKey] = ()) -> bool:
+    def finished(self, spec: Mapping[str, object], keys: Sequence[RunKey] = ()) -> bool:
         """Did the stage finish here with exactly ``spec``, every checkpoint of ``keys`` present?
         (The committed results hold no checkpoints, so a fresh clone recomputes every stage.)"""
         if not self.has_manifest or self.stored_spec() != _plain(spec):
             return False
         return all(self.run_path(k).is_file() for k in keys)
 
-    def _check(self, spec: SpecT, keys: Sequence[RunKey], resume: bool, refuse_finished: bool) -> None:
+    def _check(self, spec: Mapping[str, object], keys: Sequence[RunKey], resume: bool, refuse_finished: bool) -> None:
         """Everything a resume must satisfy, read-only."""
         for name in (MANIFEST, LOCK_FILE, *([self.stage.spec_file] if self.stage.spec_file else [])):
             p = self.root / name  # a folder or a FIFO there would stop the run only after its work
@@ -364,7 +363,7 @@ class RunFolder:
 
     def open(
         self,
-        spec: SpecT,
+        spec: Mapping[str, object],
         keys: Sequence[RunKey] = (),
         *,
         force: bool = False,

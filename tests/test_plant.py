@@ -138,7 +138,7 @@ def test_an_evaluation_on_a_plant_names_it_in_its_spec_and_its_tasks() -> None:
     exact = EvaluationSpec(None, None, [movement], params, 0.025)
     assert "plant" not in exact.to_json() and all(t.plant is None for t in evaluation_tasks(exact))
     lag = PlantConfig(actuator_lag_s=0.05)
-    spec = EvaluationSpec(None, None, [movement], params, 0.025, plant=lag.model_dump())
+    spec = EvaluationSpec(None, None, [movement], params, 0.025, plant=lag)
     assert spec.to_json()["plant"]["actuator_lag_s"] == 0.05
     assert [t.plant for t in evaluation_tasks(spec)] == [lag, lag]
     import pickle

@@ -104,7 +104,7 @@ def evaluate_cmd(
         robot=str(robot) if robot else None, scenario=str(scenario) if scenario else None,
         movements=ev.movement_records(mset.movements),
         params={c: p.model_dump() for c, p in params.items()}, d_min_m=mcfg.d_min_m,
-        plant=None if plant_config is None else plant_config.model_dump(),
+        plant=plant_config,
     )
     with progress("evaluate", len(params) * len(mset), 0 if force else ev.finished_runs(out)) as advance:
         def on_done(r: RunRow) -> None:
@@ -136,7 +136,7 @@ def _evaluate_family(out: Path, scene_set: SceneSet, mset: MovementSet, params: 
     tuned = {c: t for c, f in given.items() if (t := tuned_inputs(f)) is not None}
     spec = ev.EvaluationSpec(robot=None, scenario=None, movements=ev.movement_records(mset.movements),
                              params={c: p.model_dump() for c, p in params.items()}, d_min_m=mcfg.d_min_m,
-                             plant=None if plant_config is None else plant_config.model_dump())
+                             plant=plant_config)
     n_scenes = scene_set.count
     with progress("evaluate", len(params) * len(mset) * n_scenes, 0) as advance:
         def on_done(r: RunRow) -> None:

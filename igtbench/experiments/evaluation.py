@@ -52,6 +52,7 @@ from igtbench.sim.movements import Movement
 from igtbench.sim.simulator import source_from_json
 
 if TYPE_CHECKING:
+    from igtbench.sim.plant import PlantConfig
     from igtbench.sim.simulator import SourceJSON
 
 
@@ -78,7 +79,7 @@ class EvaluationSpec:
     movements: Sequence[SourceJSON]  # the movements, or a study's operator trials
     params: dict[str, dict[str, Any]]  # controller -> ControllerParams dump
     d_min_m: float
-    plant: dict[str, Any] | None = None  # a PlantConfig dump (igtbench.sim.plant); None: the exact plant
+    plant: PlantConfig | None = None  # a plant the controllers do not know; None: the exact plant
 
     def margins(self) -> dict[str, float | None]:
         """Each controller's distance lower bound d_lb (None for one without a margin)."""
@@ -91,15 +92,9 @@ class EvaluationSpec:
                                     "scenario_sha256": config_digest(self.scenario or DEFAULT_SCENARIO),
                                     "movements": self.movements, "params": self.params, "d_min_m": self.d_min_m}
         if self.plant is not None:
-            spec["plant"] = self.plant
+            spec["plant"] = self.plant.model_dump()
         add_plugin_digests(spec)
         return spec
-
-    def plant_config(self) -> Any:
-        """The plant the runs use (None: the exact one)."""
-        from igtbench.sim.plant import PlantConfig
-
-        return None if self.plant is None else PlantConfig.model_validate(self.plant)
 
 
 def movement_records(movements: Iterable[Movement]) -> list[SourceJSON]:
@@ -113,7 +108,7 @@ def evaluation_tasks(spec: EvaluationSpec, skip: Callable[[str, int], bool] = la
     params = {c: entry(c).params_from(spec.params[c], f"evaluation spec: params of {c}") for c in order}
     sources = [source_from_json(m) for m in spec.movements]
     scored = {c: p for c, p in params.items() if entry(c).point_selection(p) is not None}
-    plant = spec.plant_config()
+    plant = spec.plant
     return [RunTask(c, params[c], src, spec.robot, spec.scenario, spec.d_min_m,
                     point_models={o: p for o, p in scored.items() if o != c} if c in scored else None, plant=plant)
             for src in sources for c in order if not skip(c, src.index)]
@@ -179,7 +174,7 @@ def run_evaluation(
     started = time.time()
     world = load_world(spec.robot, spec.scenario)
     check_start_outside_margins(world, spec.margins(), "evaluate")
-    plant = spec.plant_config()
+    plant = spec.plant
     if plant is not None and any(plant.obstacle_offset_m):  # the true obstacles must be clear of the start too
         from igtbench.sim.plant import offset_world
 

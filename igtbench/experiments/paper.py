@@ -123,8 +123,8 @@ def _copy(src: Path, dst: Path, names: tuple[str, ...], stem: str, new_stem: str
 
 def _evaluation_stage(run: PipelineInputs, state: PipelineState) -> PipelineState:
     edir = run.out_dir / "evaluation"
-    spec = EvaluationSpec(run.robot, run.scenario, movement_records(run.eval_set.movements), state.params_json(),
-                          run.metrics.d_min_m)
+    spec = EvaluationSpec(run.robot, run.scenario, movement_records(run.eval_set.movements),
+                          {c: p.model_dump() for c, p in state.params.items()}, run.metrics.d_min_m)
     folder = RunFolder(EVALUATION, edir)
     if folder.finished(spec.to_json(), run_keys(spec)):
         table = build_report(edir, pd.read_csv(edir / "metrics.csv"), pd.read_csv(edir / "prediction_error.csv"))

@@ -64,10 +64,6 @@ class PipelineState:
     study_table: pd.DataFrame | None = None  # Table III (VR rows)
     factorial_md: str = ""
 
-    def params_json(self) -> dict[str, dict[str, Any]]:
-        """The evaluated parameters as the evaluation and study specs keep them."""
-        return {c: p.model_dump() for c, p in self.params.items()}
-
 
 @dataclass(frozen=True)
 class SceneChallenge:
