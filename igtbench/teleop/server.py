@@ -44,10 +44,10 @@ from igtbench.defaults import NEAR_OBSTACLE_M
 from igtbench.model.world import World
 from igtbench.report.viewer import static_scene
 from igtbench.teleop import protocol
-from igtbench.teleop.drive import FreeDrive
+from igtbench.teleop.drive import DriveStatus, FreeDrive
 from igtbench.teleop.gate import MAX_CONNECTIONS_PER_S, Gate, HandshakeLimit, StrictConnection
-from igtbench.teleop.session import Session
-from igtbench.teleop.study import HumanStudy
+from igtbench.teleop.session import LiveStateJSON, Session
+from igtbench.teleop.study import HumanStudy, StudyStatus
 
 log = logging.getLogger(__name__)
 
@@ -62,6 +62,41 @@ LOG_WINDOW_S = 1.0
 
 def _static(name: str) -> bytes:
     return resources.files("igtbench.teleop").joinpath("static", name).read_bytes()
+
+
+class ServerCounts(TypedDict):
+    """What the server refused or dropped, and the solvers' messages by kind, for the page."""
+
+    ignored: int
+    dropped: int
+    skipped_states: int
+    refused: int
+    solver_messages: dict[str, int]
+
+
+class TickTimes(TypedDict, total=False):
+    """A tick's state also acknowledges the last stick message and times the tick (a state sent
+    on a new connection has none of it)."""
+
+    ack: int  # the stick message applied
+    clock_s: float
+    wait_ms: float | None  # since the stick changed (None: it has not)
+    server_ms: float
+
+
+class TargetPart(TypedDict, total=False):
+    target: list[list[list[float]]]  # a human study's target pose: the detector's hulls
+
+
+class StateMessage(LiveStateJSON, TickTimes, TargetPart):
+    """The state every page draws, after each tick."""
+
+    type: str  # "state"
+    tick: int
+    status: StudyStatus | DriveStatus
+    busy: bool
+    watchers: int
+    server: ServerCounts
 
 
 class RoleMessage(TypedDict):
@@ -377,17 +412,18 @@ class TeleopServer:
         fresh = self.connections and now - self.driver.received <= DEAD_MAN_S
         return self.driver.stick if fresh else np.zeros(3)
 
-    def state(self, extra: dict[str, Any] | None = None) -> dict[str, Any]:
+    def state(self, stick: np.ndarray | None = None, times: TickTimes | None = None) -> StateMessage:
+        """The state for the pages: the session's (with the tick's ``stick``), the mode's status,
+        the server's counts, the tick's ``times``, and a human study's target."""
         c = self.counters
-        out = {"type": "state", "tick": self._tick, **self.session.state().to_json(), "status": self.mode.status(),
-               "busy": self._busy, "watchers": max(0, len(self.connections) - 1),
-               "server": {"ignored": c.ignored, "dropped": c.dropped, "skipped_states": c.skipped_states,
-                          "refused": c.refused,
-                          "solver_messages": self.console.counts() if self.console is not None else {}},
-               **(extra or {})}
-        if isinstance(self.mode, HumanStudy):
-            out["target"] = self.mode.target_vertices()
-        return out
+        timing: TickTimes = times or {}
+        target: TargetPart = {"target": self.mode.target_vertices()} if isinstance(self.mode, HumanStudy) else {}
+        return {"type": "state", "tick": self._tick, **self.session.state(stick).to_json(), "status": self.mode.status(),
+                "busy": self._busy, "watchers": max(0, len(self.connections) - 1),
+                "server": {"ignored": c.ignored, "dropped": c.dropped, "skipped_states": c.skipped_states,
+                           "refused": c.refused,
+                           "solver_messages": self.console.counts() if self.console is not None else {}},
+                **timing, **target}
 
     async def tick(self) -> None:
         """One sample: the driver's stick through the mode, then the state to every page."""
@@ -401,9 +437,8 @@ class TeleopServer:
         ended = False
         if self.mode.phase == "running" and self.connections:  # no page, no driving
             ended = self.mode.step(stick)
-        data = self.state({"ack": seq, "stick": stick.tolist(), "clock_s": t0,
-                           "wait_ms": 1e3 * max(0.0, t0 - changed) if changed else None,
-                           "server_ms": 1e3 * (time.monotonic() - t0)})
+        data = self.state(stick, {"ack": seq, "clock_s": t0, "wait_ms": 1e3 * max(0.0, t0 - changed) if changed else None,
+                                  "server_ms": 1e3 * (time.monotonic() - t0)})
         message = json.dumps(data, allow_nan=False)  # the page's JSON has no NaN
         for ws in list(self.connections):
             pending = self._sending.get(ws)
