@@ -10,17 +10,17 @@ from __future__ import annotations
 
 import io
 import time
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Sequence
 from contextlib import AbstractContextManager, nullcontext
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any, NotRequired
 
 import numpy as np
 import pandas as pd
 
 from igtbench.config import ConfigError, config_digest
-from igtbench.control.registry import entry, names, with_plugins
+from igtbench.control.registry import PluginDigests, add_plugin_digests, entry, names
 from igtbench.experiments.margins import check_start_outside_margins, margin_of
 from igtbench.experiments.metrics import EXTRA, METRICS, SAFETY, metric_names
 from igtbench.experiments.parallel import Runner
@@ -30,6 +30,7 @@ from igtbench.experiments.prediction import (
     prediction_error_markdown,
     prediction_error_summary,
 )
+from igtbench.experiments.records import RunRow
 from igtbench.experiments.stats import (
     REFERENCE,
     controller_order,
@@ -43,12 +44,30 @@ from igtbench.experiments.stats import (
     table_markdown,
 )
 from igtbench.experiments.task import RunRecord, RunTask
-from igtbench.folder import RunFolder, Stage, content_key, controller_run_name
-from igtbench.io import write_atomic
+from igtbench.folder import RunFolder, RunKey, Stage, content_key, controller_run_name
+from igtbench.io import CommandSettings, write_atomic
 from igtbench.model.specs import DEFAULT_ROBOT, DEFAULT_SCENARIO
 from igtbench.model.world import load_world
 from igtbench.sim.movements import Movement
 from igtbench.sim.simulator import source_from_json
+
+if TYPE_CHECKING:
+    from igtbench.sim.plant import PlantConfig
+    from igtbench.sim.simulator import SourceJSON
+
+
+class EvaluationSpecJSON(PluginDigests):
+    """An :class:`EvaluationSpec` as DIR/evaluation.json holds it: the scene's files by path and
+    by content."""
+
+    robot: str | None
+    scenario: str | None
+    robot_sha256: str
+    scenario_sha256: str
+    movements: Sequence[SourceJSON]
+    params: dict[str, dict[str, Any]]
+    d_min_m: float
+    plant: NotRequired[dict[str, Any]]
 
 
 @dataclass(frozen=True)
@@ -57,31 +76,28 @@ class EvaluationSpec:
 
     robot: str | None
     scenario: str | None
-    movements: list[dict[str, Any]]  # index, segments_rad_s, segment_duration_s
+    movements: Sequence[SourceJSON]  # the movements, or a study's operator trials
     params: dict[str, dict[str, Any]]  # controller -> ControllerParams dump
     d_min_m: float
-    plant: dict[str, Any] | None = None  # a PlantConfig dump (igtbench.sim.plant); None: the exact plant
+    plant: PlantConfig | None = None  # a plant the controllers do not know; None: the exact plant
 
     def margins(self) -> dict[str, float | None]:
         """Each controller's distance lower bound d_lb (None for one without a margin)."""
         return {c: margin_of(entry(c).params_from(p, f"evaluation spec: params of {c}")) for c, p in self.params.items()}
 
-    def to_json(self) -> dict[str, Any]:
+    def to_json(self) -> EvaluationSpecJSON:
         """The spec, with the content digests of the robot and scenario files (by content, not path)."""
-        return with_plugins({"robot": self.robot, "scenario": self.scenario,
-                             "robot_sha256": config_digest(self.robot or DEFAULT_ROBOT),
-                             "scenario_sha256": config_digest(self.scenario or DEFAULT_SCENARIO),
-                             "movements": self.movements, "params": self.params, "d_min_m": self.d_min_m}
-                            | ({} if self.plant is None else {"plant": self.plant}))
-
-    def plant_config(self) -> Any:
-        """The plant the runs use (None: the exact one)."""
-        from igtbench.sim.plant import PlantConfig
-
-        return None if self.plant is None else PlantConfig.model_validate(self.plant)
+        spec: EvaluationSpecJSON = {"robot": self.robot, "scenario": self.scenario,
+                                    "robot_sha256": config_digest(self.robot or DEFAULT_ROBOT),
+                                    "scenario_sha256": config_digest(self.scenario or DEFAULT_SCENARIO),
+                                    "movements": self.movements, "params": self.params, "d_min_m": self.d_min_m}
+        if self.plant is not None:
+            spec["plant"] = self.plant.model_dump()
+        add_plugin_digests(spec)
+        return spec
 
 
-def movement_records(movements: Iterable[Movement]) -> list[dict[str, Any]]:
+def movement_records(movements: Iterable[Movement]) -> list[SourceJSON]:
     return [m.to_json() for m in movements]
 
 
@@ -92,7 +108,7 @@ def evaluation_tasks(spec: EvaluationSpec, skip: Callable[[str, int], bool] = la
     params = {c: entry(c).params_from(spec.params[c], f"evaluation spec: params of {c}") for c in order}
     sources = [source_from_json(m) for m in spec.movements]
     scored = {c: p for c, p in params.items() if entry(c).point_selection(p) is not None}
-    plant = spec.plant_config()
+    plant = spec.plant
     return [RunTask(c, params[c], src, spec.robot, spec.scenario, spec.d_min_m,
                     point_models={o: p for o, p in scored.items() if o != c} if c in scored else None, plant=plant)
             for src in sources for c in order if not skip(c, src.index)]
@@ -107,7 +123,7 @@ EVALUATION = Stage("evaluation", "evaluation.json", ("evaluation.json", "metrics
                    run_name=controller_run_name, numbers=RECORD_NUMBERS, flags=("collided",), objects=("pe",))
 
 
-def run_keys(spec: EvaluationSpec) -> list[dict[str, Any]]:
+def run_keys(spec: EvaluationSpec) -> list[RunKey]:
     """One key per (controller, movement) of the spec, in run order, with the digest of the run's
     content (its movement, parameters, scene files and plug-ins; :func:`igtbench.folder.content_key`)."""
     scene = {k: v for k, v in spec.to_json().items() if k not in ("movements", "params")}
@@ -127,21 +143,21 @@ def run_tasks(
     folder: RunFolder,
     spec: EvaluationSpec,
     runner: Runner,
-    on_done: Callable[[dict[str, Any]], None] | None = None,
-) -> list[dict[str, Any]]:
+    on_done: Callable[[RunRow], None] | None = None,
+) -> list[RunRow]:
     """Run every unfinished (controller, movement); checkpoint each; return all results."""
     keys = run_keys(spec)
     by_run = {(k["controller"], k["movement"]): k for k in keys}
     todo = evaluation_tasks(spec, skip=lambda c, i: folder.done({"controller": c, "movement": i}))
 
     def record(result: RunRecord) -> None:
-        rec = result.to_json()
-        folder.write(by_run[(result.controller, result.movement)], rec)
+        row = result.row()
+        folder.write(by_run[(result.controller, result.movement)], row.to_json())
         if on_done:
-            on_done(rec)
+            on_done(row)
 
     runner.run(todo, record)
-    return folder.records(keys)
+    return [RunRow.from_json(r) for r in folder.records(keys)]
 
 
 def run_evaluation(
@@ -150,15 +166,15 @@ def run_evaluation(
     runner: Runner,
     seed: int | None,
     force: bool = False,
-    config: dict[str, Any] | None = None,
-    on_done: Callable[[dict[str, Any]], None] | None = None,
+    config: CommandSettings | None = None,
+    on_done: Callable[[RunRow], None] | None = None,
 ) -> pd.DataFrame:
     """The evaluation stage: prepare (or resume) ``out_dir``, run what is missing, write the
     report and the manifest (``config`` adds to the spec in it); return Table III."""
     started = time.time()
     world = load_world(spec.robot, spec.scenario)
     check_start_outside_margins(world, spec.margins(), "evaluate")
-    plant = spec.plant_config()
+    plant = spec.plant
     if plant is not None and any(plant.obstacle_offset_m):  # the true obstacles must be clear of the start too
         from igtbench.sim.plant import offset_world
 
@@ -182,7 +198,7 @@ def finished_runs(out_dir: Path) -> int:
 # --------------------------------------------------------------------------- outputs
 
 
-def metrics_frame(results: list[dict[str, Any]], margins: dict[str, float | None] | None = None) -> pd.DataFrame:
+def metrics_frame(results: list[RunRow], margins: dict[str, float | None] | None = None) -> pd.DataFrame:
     """metrics.csv: one row per run; the safety endpoints where every run recorded them, and each
     controller's margin d_lb (``margins``; blank for one without) for the breach endpoints."""
     safety = [k for k in SAFETY if results and all(k in r for r in results)]

@@ -6,23 +6,33 @@ process, local or on a cluster, can run it; it pickles with the plug-in files it
 worker loads before it reads the parameters. A worker keeps its worlds and its last few
 controllers between tasks, because building a controller's symbolic functions costs far more
 than a run. :func:`run_task` returns a :class:`RunRecord`: the run's metrics, the operator
-trial's outcome and the prediction-error sums.
+trial's outcome and the prediction-error sums; its :meth:`RunRecord.row` is what the run's
+checkpoint holds.
 """
 
 from __future__ import annotations
 
 import contextlib
 import pickle
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any, TypeVar, cast
 
 import numpy as np
 
 from igtbench.config import ConfigError
 from igtbench.control.registry import load_plugins, plugin_files
 from igtbench.defaults import NEAR_OBSTACLE_M
+from igtbench.experiments.records import Column, ErrorSums, RunRow
 from igtbench.sim.simulator import SourceSpec
+
+if TYPE_CHECKING:
+    from pydantic import BaseModel
+
+    from igtbench.control.controllers import Controller
+    from igtbench.control.points import PointModel
+    from igtbench.model.world import World
+    from igtbench.sim.operators import TrialOutcome
 
 
 @dataclass(frozen=True)
@@ -35,8 +45,8 @@ class RunTask:
     d_min_m: float = NEAR_OBSTACLE_M  # of the metric t_ob
     # Fig. 5: None skips the prediction error; otherwise the run's own point model is scored on its
     # plans, and so is every point model named here (controller name -> its parameters).
-    point_models: dict[str, Any] | None = None
-    tag: dict[str, Any] = field(default_factory=dict)  # caller's bookkeeping, returned as is
+    point_models: dict[str, BaseModel] | None = None
+    tag: dict[str, Column] = field(default_factory=dict)  # caller's bookkeeping, returned as is
     plugins: tuple[str, ...] = field(default_factory=plugin_files)  # plug-in files to load first
     plant: Any = None  # a PlantConfig the controller does not know (igtbench.sim.plant); None: the exact plant
 
@@ -61,54 +71,61 @@ class RunRecord:
 
     controller: str
     movement: int
-    metrics: dict[str, Any]
-    outcome: dict[str, Any] | None = None  # operator trials: participant, trial, reached, time_to_target_s, ...
-    pe: dict[str, Any] | None = None  # Fig. 5: point model -> its error sums (prediction.error_sums)
-    tag: dict[str, Any] = field(default_factory=dict)
+    metrics: dict[str, float | int | bool]
+    outcome: TrialOutcome | None = None  # operator trials: reached, time_to_target_s, final_error_rad
+    pe: dict[str, ErrorSums] | None = None  # Fig. 5: point model -> its error sums (prediction.error_sums)
+    tag: dict[str, Column] = field(default_factory=dict)
+    identity: dict[str, int] = field(default_factory=dict)  # operator trials: participant, trial
 
-    def to_json(self) -> dict[str, Any]:
-        """The checkpoint's content: one flat object (metrics.csv's row, plus ``pe``)."""
-        out: dict[str, Any] = {"controller": self.controller, "movement": self.movement, **self.metrics,
-                               **(self.outcome or {})}
-        out["pe"] = self.pe if self.pe is not None else {}  # {}: no point model scored (none asked, or none to score)
-        return out
+    def row(self) -> RunRow:
+        """The checkpoint's row: the metrics, then a trial's identity and outcome; ``pe`` empty
+        where no point model was scored (none asked, or none to score)."""
+        columns: dict[str, Column] = {**self.metrics}
+        if self.outcome is not None:
+            columns |= self.identity
+            columns |= {"reached": self.outcome["reached"], "time_to_target_s": self.outcome["time_to_target_s"],
+                        "final_error_rad": self.outcome["final_error_rad"]}
+        return RunRow(self.controller, self.movement, columns, self.pe or {})
 
 
-_CACHE: dict[str, Any] = {}
+_WORLDS: dict[str, World] = {}  # robot, scenario (and a plant's obstacle offset) -> the world, kept
+_BUILT: dict[str, Controller | PointModel] = {}  # controllers and point models, least recently used first
+Built = TypeVar("Built", "Controller", "PointModel")
 
 
-def _world(robot: str | None, scenario: str | None) -> Any:
+def _world(robot: str | None, scenario: str | None) -> World:
     from igtbench.model.world import load_world
 
-    key = f"world|{robot}|{scenario}"
-    if key not in _CACHE:
-        _CACHE[key] = load_world(robot, scenario)
-    return _CACHE[key]
+    key = f"{robot}|{scenario}"
+    if key not in _WORLDS:
+        _WORLDS[key] = load_world(robot, scenario)
+    return _WORLDS[key]
 
 
 CACHE_SIZE = 12  # controllers and point models kept per worker (an evaluation of k MPCs uses k * k)
 
 
-def _cached(key: str, build: Any) -> Any:
-    """The built object of ``key``, least recently used first out: a tune visits many parameter
-    sets, an evaluation the same few for every movement."""
-    if key in _CACHE:
-        _CACHE[key] = _CACHE.pop(key)  # now the most recently used
-        return _CACHE[key]
-    for old in [k for k in _CACHE if not k.startswith("world|")][:-(CACHE_SIZE - 1)]:
-        del _CACHE[old]
-    _CACHE[key] = build()
-    return _CACHE[key]
+def _cached(key: str, build: Callable[[], Built]) -> Built:
+    """The built object of ``key`` (a controller's or a point model's), least recently used first
+    out: a tune visits many parameter sets, an evaluation the same few for every movement."""
+    if key in _BUILT:
+        _BUILT[key] = _BUILT.pop(key)  # now the most recently used
+        return cast(Built, _BUILT[key])  # the key names the kind
+    for old in list(_BUILT)[:-(CACHE_SIZE - 1)]:
+        del _BUILT[old]
+    built = build()
+    _BUILT[key] = built
+    return built
 
 
-def _controller(name: str, params: Any, task: RunTask, world: Any) -> Any:
+def _controller(name: str, params: Any, task: RunTask, world: World) -> Controller:
     from igtbench.control.registry import make_controller
 
     key = f"ctrl|{task.robot}|{task.scenario}|{name}|{params.model_dump_json()}"
     return _cached(key, lambda: make_controller(name, world, params))
 
 
-def _point_model(name: str, params: Any, horizon: int, task: RunTask, world: Any) -> Any:
+def _point_model(name: str, params: Any, horizon: int, task: RunTask, world: World) -> PointModel:
     from igtbench.control.points import PointModel
     from igtbench.control.registry import entry
     from igtbench.experiments.prediction import point_model_params
@@ -121,17 +138,17 @@ def _point_model(name: str, params: Any, horizon: int, task: RunTask, world: Any
     return _cached(key, lambda: PointModel.build(points, world, p))
 
 
-def _true_world(task: RunTask, world: Any) -> Any:
+def _true_world(task: RunTask, world: World) -> World:
     """The world the plant lives in: the controller's, or its obstacles moved by the plant's pose error."""
     offset = tuple(task.plant.obstacle_offset_m)
     if not any(offset):
         return world
     from igtbench.sim.plant import offset_world
 
-    key = f"world|{task.robot}|{task.scenario}|offset {offset}"
-    if key not in _CACHE:
-        _CACHE[key] = offset_world(world, offset)
-    return _CACHE[key]
+    key = f"{task.robot}|{task.scenario}|offset {offset}"
+    if key not in _WORLDS:
+        _WORLDS[key] = offset_world(world, offset)
+    return _WORLDS[key]
 
 
 @contextlib.contextmanager
@@ -181,7 +198,7 @@ def run_task(task: RunTask) -> RunRecord:
     record = RunRecord(task.controller, source.index, trajectory_metrics(traj, task.d_min_m), tag=task.tag)
     outcome = source.outcome()
     if outcome is not None:
-        record.outcome = task.source.identity() | outcome
+        record.outcome, record.identity = outcome, task.source.identity()
     if task.point_models is not None and traj.predicted_min_distance_m is not None:
         from igtbench.control.margins import margins_of
         from igtbench.experiments.prediction import run_error_sums

@@ -22,7 +22,7 @@ import time
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Annotated, Any, Literal
+from typing import TYPE_CHECKING, Annotated, Any, Literal, NotRequired
 
 import numpy as np
 import pandas as pd
@@ -31,7 +31,7 @@ from pydantic import Field, ValidationError, model_validator
 
 from igtbench.config import ConfigError, StrictModel, config_digest, load_model, validation_message
 from igtbench.control.controllers import ControllerParams
-from igtbench.control.registry import entry, names, with_plugins
+from igtbench.control.registry import PluginDigests, add_plugin_digests, entry, names
 from igtbench.defaults import CONFIG_DIR
 from igtbench.experiments.margins import check_start_outside_margins, margin_of
 from igtbench.experiments.metrics import MetricsConfig, metric_names, weighted_cost
@@ -39,11 +39,15 @@ from igtbench.experiments.parallel import Runner
 from igtbench.experiments.task import RunTask
 from igtbench.experiments.tune_summary import SafeOutcome, TunedParams, TuneSummary
 from igtbench.folder import RunFolder, Stage
-from igtbench.io import named_os_errors, write_atomic
+from igtbench.io import CommandSettings, named_os_errors, write_atomic
 from igtbench.limits import at_most
 from igtbench.model.specs import DEFAULT_ROBOT, DEFAULT_SCENARIO
 from igtbench.model.world import load_world
 from igtbench.sim.simulator import source_from_json
+
+if TYPE_CHECKING:
+    from igtbench.experiments.scene_sets import SceneSetJSON, StageInputsJSON
+    from igtbench.sim.simulator import SourceJSON
 
 DEFAULT_TUNING_CONFIG = CONFIG_DIR / "tuning.yaml"
 PARAM_NAMES = ("N", "S", "eps_ub")
@@ -179,6 +183,9 @@ class SafeCall:
     table_i_cost: float
 
 
+CallLine = dict[str, float | int | bool]  # a line of calls.jsonl: call, N, S, eps_ub, the means, counts, cost
+
+
 @dataclass(frozen=True)
 class TuneCall:
     """One objective call: N, S and eps_ub, each metric's mean over the runs, the counts and the
@@ -201,15 +208,15 @@ class TuneCall:
     def x(self) -> list[float | int]:
         return [self.N, self.S, self.eps_ub]
 
-    def to_json(self) -> dict[str, Any]:
+    def to_json(self) -> CallLine:
         """The line of calls.jsonl (a safe call's outcome after its cost)."""
-        line: dict[str, Any] = {"call": self.call, "N": self.N, "S": self.S, "eps_ub": self.eps_ub, **self.means,
+        line: CallLine = {"call": self.call, "N": self.N, "S": self.S, "eps_ub": self.eps_ub, **self.means,
                                 "collisions": self.collisions, "qp_failures": self.qp_failures,
                                 "qp_fallbacks": self.qp_fallbacks, "min_distance_m": self.min_distance_m, "cost": self.cost}
         return line | ({} if self.safe is None else vars(self.safe)) | {"wall_time_s": self.wall_time_s}
 
     @classmethod
-    def from_json(cls, line: Mapping[str, Any]) -> TuneCall:
+    def from_json(cls, line: CallLine) -> TuneCall:
         """The call of a line of calls.jsonl; KeyError, TypeError or ValueError if it is none."""
         safe = None if "events" not in line else SafeCall(
             int(line["runs"]), int(line["events"]), float(line["event_ucb"]), bool(line["feasible"]),
@@ -259,17 +266,35 @@ class SafeObjective:
         return (table_i if feasible else self.penalty + 100.0 * (ucb - self.max_rate) + table_i), ucb, feasible
 
 
+class TuneSpec(PluginDigests):
+    """What must match for a tune's resume to be valid (DIR's spec; more calls may be asked for).
+    A tune of the paper's objective on one scene keeps the spec it always had: no objective,
+    safe or scenes."""
+
+    controller: str
+    config: dict[str, Any]  # the TuningConfig's dump, without its calls
+    metrics: dict[str, Any]  # the MetricsConfig's dump
+    movements: list[SourceJSON]
+    robot: str | None
+    scenario: str | None
+    robot_sha256: str
+    scenario_sha256: str
+    objective: NotRequired[str]
+    safe: NotRequired[dict[str, float] | None]
+    scenes_sha256: NotRequired[list[str]]
+
+
 @dataclass
 class TuneSetup:
     controller: str
     config: TuningConfig
     metrics: MetricsConfig
-    movements: list[dict[str, Any]]
+    movements: list[SourceJSON]
     robot: str | None = None
     scenario: str | None = None
     scenes: list[str] | None = None  # the tuning scenes' scenario files (every movement on each); None: ``scenario``
     safe: SafeObjective | None = None  # None: the paper's objective
-    scene_sets: list[dict[str, Any]] | None = None  # how the scenes were drawn (for the manifest)
+    scene_sets: list[SceneSetJSON] | None = None  # how the scenes were drawn (for the manifest)
 
     def __post_init__(self) -> None:
         check_tunable(self.controller)
@@ -283,9 +308,9 @@ class TuneSetup:
     def scenario_files(self) -> list[str | None]:
         return list(self.scenes) if self.scenes is not None else [self.scenario]
 
-    def identity(self) -> dict[str, Any]:
+    def identity(self) -> TuneSpec:
         """What must match for a resume to be valid (more calls may be asked for)."""
-        ident: dict[str, Any] = {
+        ident: TuneSpec = {
             "controller": self.controller, "config": self.config.model_dump(exclude={"calls"}),
             "metrics": self.metrics.model_dump(),
             "movements": self.movements, "robot": self.robot, "scenario": self.scenario,
@@ -293,12 +318,13 @@ class TuneSetup:
             "scenario_sha256": config_digest(self.scenario or DEFAULT_SCENARIO),
         }
         if self.safe is not None or self.scenes is not None:  # a paper tune keeps the identity it always had
-            ident |= {"objective": self.objective,
-                      "safe": None if self.safe is None else vars(self.safe),
-                      "scenes_sha256": [config_digest(f or DEFAULT_SCENARIO) for f in self.scenario_files()]}
-        return json.loads(json.dumps(with_plugins(ident)))
+            ident["objective"] = self.objective
+            ident["safe"] = None if self.safe is None else vars(self.safe)
+            ident["scenes_sha256"] = [config_digest(f or DEFAULT_SCENARIO) for f in self.scenario_files()]
+        add_plugin_digests(ident)
+        return json.loads(json.dumps(ident))
 
-    def stage_inputs(self, movement_seed: int | None) -> dict[str, Any]:
+    def stage_inputs(self, movement_seed: int | None) -> StageInputsJSON:
         """The scenes (by content) and the movement seed this tune used (the manifest's stage_inputs)."""
         from igtbench.experiments.scene_sets import StageInputs
 
@@ -372,7 +398,7 @@ def _finite(v: Any) -> bool:
     return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
 
 
-def _append_call(path: Path, row: dict[str, Any]) -> None:
+def _append_call(path: Path, row: CallLine) -> None:
     with named_os_errors(path):  # appended without following a link (O_NOFOLLOW)
         fd = os.open(path, os.O_WRONLY | os.O_APPEND | os.O_CREAT | os.O_NOFOLLOW | os.O_CLOEXEC, 0o666)
     with named_os_errors(path), os.fdopen(fd, "a", encoding="utf-8") as fh:
@@ -440,7 +466,7 @@ def tune(
     runner: Runner | None = None,
     on_call: Callable[[int, TuneCall, bool], None] | None = None,
     seed: int | None = None,
-    config: dict[str, Any] | None = None,
+    config: CommandSettings | None = None,
 ) -> pd.DataFrame:
     """The tuning stage: run (or finish) the tune in ``out_dir``; write history.csv, best.yaml,
     convergence.png and the manifest (``seed`` of the movements, ``config`` adds to it)."""
@@ -455,7 +481,7 @@ def tune(
 
 def _run_calls(folder: RunFolder, setup: TuneSetup, done: list[TuneCall], runner: Runner,
                on_call: Callable[[int, TuneCall, bool], None] | None, started: float, seed: int | None,
-               config: dict[str, Any] | None) -> pd.DataFrame:
+               config: CommandSettings | None) -> pd.DataFrame:
     """Replay the finished calls, run the others, write the outputs and the manifest."""
     from skopt import Optimizer
 

@@ -19,7 +19,7 @@ import re
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, TypedDict
 
 import numpy as np
 from scipy.spatial import ConvexHull, HalfspaceIntersection, QhullError
@@ -38,6 +38,36 @@ MAX_JERK = 1000.0
 SPHERE_SUBDIVISIONS = 1  # a sphere's cover: an icosphere of 42 vertices, scaled to contain it
 CYLINDER_SIDES = 16
 KDOP_DIRECTIONS = np.array([d for d in np.ndindex(3, 3, 3) if d != (1, 1, 1)], dtype=float) - 1.0  # the 26 of a 26-DOP
+
+
+class ImportRecord(TypedDict):
+    """:class:`ImportOptions` as the robot file's provenance records them (files by name)."""
+
+    package_dirs: list[str]
+    geometry: str
+    decompose: str
+    coacd_threshold: float
+    max_hulls_per_link: int
+    max_vertices: int
+    limits_file: str | None
+    home: list[float] | None
+    freeze: dict[str, float]
+    srdf: str | None
+    task: str
+    tool_link: str | None
+    tool_point: list[float]
+    posture_weight: float
+    tracking_weight: float
+    self_collision: str
+
+
+class Provenance(TypedDict):
+    """Where an imported robot file came from: the URDF, the versions that read it, the options."""
+
+    urdf: str
+    urdf_sha256: str
+    versions: dict[str, str]
+    options: ImportRecord
 
 
 @dataclass
@@ -61,7 +91,7 @@ class ImportOptions:
     tracking_weight: float = 1.0
     self_collision: str = "constrain"  # constrain (checked and an MPC row per pair) | check (counted only) | off
 
-    def as_record(self) -> dict[str, Any]:
+    def as_record(self) -> ImportRecord:
         return {
             "package_dirs": [Path(p).name for p in self.package_dirs], "geometry": self.geometry,
             "decompose": self.decompose, "coacd_threshold": self.coacd_threshold,
@@ -75,9 +105,65 @@ class ImportOptions:
         }
 
 
+class JointEntry(TypedDict):
+    """One joint of the robot file."""
+
+    name: str
+    type: str  # revolute | prismatic
+    axis: list[float]
+    origin: list[float]
+    position_limits_rad: list[float]
+    velocity_limit_rad_s: float
+    acceleration_limit_rad_s2: float
+    jerk_limit_rad_s3: float
+
+
+class HullEntry(TypedDict):
+    name: str
+    hull: dict[str, list[list[float]]]  # {"vertices": ...}
+
+
+class LinkEntry(TypedDict):
+    """One body of the robot file: its hulls, after the joint that moves it (0: the base)."""
+
+    name: str
+    after_joint: int
+    hulls: list[HullEntry]
+
+
+class TaskEntry(TypedDict):
+    kind: str
+    link: str
+    point: list[float]
+    posture_weight: float
+    tracking_weight: float
+
+
+class SelfCollisionEntry(TypedDict):
+    pairs: str  # "auto": every pair of bodies not adjacent
+    allow: list[list[str]]  # pairs never checked (the SRDF's disabled ones)
+    constrain: bool
+
+
+class SelfCollisionPart(TypedDict, total=False):
+    self_collision: SelfCollisionEntry  # none with --self-collision off
+
+
+class RobotFile(SelfCollisionPart):
+    """The robot file an import writes (validated as a RobotSpec before it is)."""
+
+    name: str
+    end_effector: str
+    task: TaskEntry
+    home_q: list[float]
+    joints: list[JointEntry]
+    links: list[LinkEntry]
+    provenance: Provenance
+
+
 @dataclass
 class ImportResult:
-    data: dict[str, Any]  # the robot file's content
+    data: RobotFile  # the robot file's content
     spec: RobotSpec
     warnings: list[str]
     hulls_per_link: dict[str, int]
@@ -359,7 +445,7 @@ def import_urdf(urdf_path: Path | str, opts: ImportOptions | None = None) -> Imp
         body_name[k] = j.child
     limits = _read_limits(opts.limits_file, chain)
     warnings: list[str] = []
-    joint_data: list[dict[str, Any]] = []
+    joint_data: list[JointEntry] = []
     defaulted: list[str] = []
     for j in chain_joints:
         where = f"{src}: joint '{j.name}'"
@@ -401,7 +487,7 @@ def import_urdf(urdf_path: Path | str, opts: ImportOptions | None = None) -> Imp
     def body_of(link: str) -> int:
         return len(path_of[link])
 
-    hulls: dict[int, list[dict[str, Any]]] = {k: [] for k in body_name}
+    hulls: dict[int, list[HullEntry]] = {k: [] for k in body_name}
     for name in order:
         lk = links[name]
         elements = lk.collisions if opts.geometry == "collision" else lk.visuals
@@ -419,7 +505,7 @@ def import_urdf(urdf_path: Path | str, opts: ImportOptions | None = None) -> Imp
         if len(hs) > opts.max_hulls_per_link:
             raise ConfigError(f"{src}: link '{body_name[k]}' has {len(hs)} hulls, more than --max-hulls "
                               f"{opts.max_hulls_per_link}")
-    link_data = [{"name": body_name[k], "after_joint": k, "hulls": hs} for k, hs in hulls.items() if hs]
+    link_data: list[LinkEntry] = [{"name": body_name[k], "after_joint": k, "hulls": hs} for k, hs in hulls.items() if hs]
     moving_links = [lk["name"] for lk in link_data if lk["after_joint"] > 0]
     if not moving_links:
         raise ConfigError(f"{src}: no moving link has {opts.geometry} geometry")
@@ -442,15 +528,7 @@ def import_urdf(urdf_path: Path | str, opts: ImportOptions | None = None) -> Imp
             raise ConfigError(f"--home: {', '.join(bad)} outside the joint limits")
     else:
         home = 0.5 * (lows + highs)
-    data: dict[str, Any] = {
-        "name": re.sub(r"[^A-Za-z0-9_.-]", "_", robot.name or urdf_path.stem),
-        "end_effector": end_effector,
-        "task": {"kind": opts.task, "link": end_effector, "point": _fmt(tool_world),
-                 "posture_weight": float(opts.posture_weight), "tracking_weight": float(opts.tracking_weight)},
-        "home_q": [float(v) for v in np.round(home, 12)],
-        "joints": joint_data,
-        "links": link_data,
-    }
+    own: SelfCollisionPart = {}
     if opts.self_collision != "off":
         allow: list[list[str]] = []
         if opts.srdf is not None:
@@ -461,14 +539,24 @@ def import_urdf(urdf_path: Path | str, opts: ImportOptions | None = None) -> Imp
                 if ba != bb and [ba, bb] not in allow and [bb, ba] not in allow:
                     allow.append([ba, bb])
         present = {lk["name"] for lk in link_data}
-        data["self_collision"] = {"pairs": "auto", "allow": [p for p in allow if set(p) <= present],
-                                  "constrain": opts.self_collision == "constrain"}
-    data["provenance"] = _provenance(urdf_path, opts)
+        own["self_collision"] = {"pairs": "auto", "allow": [p for p in allow if set(p) <= present],
+                                 "constrain": opts.self_collision == "constrain"}
+    data: RobotFile = {
+        "name": re.sub(r"[^A-Za-z0-9_.-]", "_", robot.name or urdf_path.stem),
+        "end_effector": end_effector,
+        "task": {"kind": opts.task, "link": end_effector, "point": _fmt(tool_world),
+                 "posture_weight": float(opts.posture_weight), "tracking_weight": float(opts.tracking_weight)},
+        "home_q": [float(v) for v in np.round(home, 12)],
+        "joints": joint_data,
+        "links": link_data,
+        **own,
+        "provenance": _provenance(urdf_path, opts),
+    }
     spec = parse_model(RobotSpec, data, f"{src} (imported)")
     return ImportResult(data, spec, warnings, {lk["name"]: len(lk["hulls"]) for lk in link_data})
 
 
-def _provenance(urdf_path: Path, opts: ImportOptions) -> dict[str, Any]:
+def _provenance(urdf_path: Path, opts: ImportOptions) -> Provenance:
     from importlib import metadata
 
     versions = {}

@@ -31,11 +31,11 @@ from __future__ import annotations
 import re
 import time
 import weakref
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from concurrent.futures import Future
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, TypedDict
 
 import numpy as np
 import pandas as pd
@@ -56,6 +56,7 @@ from igtbench.experiments.study import (
     trials_frame,
     write_study_report,
 )
+from igtbench.experiments.task import RunRecord
 from igtbench.folder import RunFolder, Stage, controller_run_name
 from igtbench.io import write_atomic, write_json
 from igtbench.model.robot import Robot
@@ -126,14 +127,63 @@ class PlannedTrial:
         return f"{self.controller}_{self.index:04d}"
 
 
-def study_spec(cfg: StudyConfig, params: dict[str, dict[str, Any]], d_min_m: float, speed_max_rad_s: float,
-               robot: Path | None, scenario: Path | None) -> dict[str, Any]:
+class HumanStudySpec(TypedDict):
+    """What must not change between the participants of one folder (its human_study.json)."""
+
+    kind: str  # "human"
+    study: dict[str, Any]  # the StudyConfig's dump
+    params: dict[str, dict[str, Any]]  # controller -> its parameters' dump
+    d_min_m: float
+    speed_max_rad_s: float
+    robot: str | None
+    scenario: str | None
+    robot_sha256: str
+    scenario_sha256: str
+
+
+def study_spec(cfg: StudyConfig, params: Mapping[str, ControllerParams], d_min_m: float, speed_max_rad_s: float,
+               robot: Path | None, scenario: Path | None) -> HumanStudySpec:
     """What must not change between the participants of one folder."""
-    return {"kind": "human", "study": cfg.model_dump(), "params": params, "d_min_m": d_min_m,
-            "speed_max_rad_s": speed_max_rad_s, "robot": str(robot) if robot else None,
+    return {"kind": "human", "study": cfg.model_dump(), "params": {c: p.model_dump() for c, p in params.items()},
+            "d_min_m": d_min_m, "speed_max_rad_s": speed_max_rad_s, "robot": str(robot) if robot else None,
             "scenario": str(scenario) if scenario else None,
             "robot_sha256": config_digest(robot or DEFAULT_ROBOT),
             "scenario_sha256": config_digest(scenario or DEFAULT_SCENARIO)}
+
+
+class TrialResult(TypedDict):
+    """What the page shows of the trial that just ended."""
+
+    reached: bool
+    time_to_target_s: float | None  # None: not reached
+    duration_s: float
+    collided: bool
+    min_distance_m: float
+    final_error_deg: float
+
+
+class StudyFacts(TypedDict):
+    """The study's fixed facts for the page."""
+
+    participant_id: str
+    trials: int
+    tolerance_deg: float
+    hold_s: float
+    max_duration_s: float
+    resumed_at: int
+
+
+class StudyStatus(TypedDict):
+    """Where the participant's session is, for the page (no controller names)."""
+
+    phase: str
+    number: int
+    label: str
+    trial: int
+    error_deg: float
+    within: bool
+    elapsed_s: float
+    result: TrialResult | None
 
 
 def check_participant_id(pid: str) -> str:
@@ -149,7 +199,7 @@ class HumanStudy:
     shown, waiting for Next), ``done`` (every trial finished).
     """
 
-    def __init__(self, out_dir: Path, world: World, cfg: StudyConfig, params: dict[str, dict[str, Any]],
+    def __init__(self, out_dir: Path, world: World, cfg: StudyConfig, params: Mapping[str, ControllerParams],
                  d_min_m: float, participant_id: str, speed_max_rad_s: float,
                  robot: Path | None = None, scenario: Path | None = None) -> None:
         self.out_dir, self.world, self.cfg, self.d_min_m = out_dir, world, cfg, d_min_m
@@ -170,7 +220,7 @@ class HumanStudy:
                               f"{out_dir}; choose another participant ID")
         self.current = todo[0]
         self.resumed_at = self.current.number
-        ctrls = {c: make_controller(c, world, ControllerParams.model_validate(params[c])) for c in BUILT_IN}
+        ctrls = {c: make_controller(c, world, params[c]) for c in BUILT_IN}
         self.sessions = {c: Session(world, ctrl, speed_max_rad_s, guard_m=d_min_m) for c, ctrl in ctrls.items()}
         # A finished trial is saved in a worker thread (its Fig. 5 replay included) while the loop
         # keeps serving the page, which queries the world's distances every tick: the saving gets
@@ -179,7 +229,7 @@ class HumanStudy:
         self._replay_world = build_world(world.robot, world.scenario)
         self._point_models: dict[str, PointModel] = {}
         self.phase = "ready"
-        self.result: dict[str, Any] | None = None
+        self.result: TrialResult | None = None
         # Runs a trial folder's write (function, arguments): directly, or in the server's writing
         # process (its plots held the loop 234-280 ms when written in the saving thread).
         self.writer: Callable[..., Any] = lambda fn, *args: fn(*args)
@@ -187,7 +237,7 @@ class HumanStudy:
 
     # ------------------------------------------------------------------ folder
 
-    def _prepare(self, spec: dict[str, Any]) -> None:
+    def _prepare(self, spec: HumanStudySpec) -> None:
         """Create the folder or check that it holds this study, and hold its lock while this
         participant's session lasts."""
         folder = RunFolder(HUMAN_STUDY, self.out_dir)
@@ -256,27 +306,27 @@ class HumanStudy:
             return True
         return False
 
-    def finish(self) -> dict[str, Any]:
+    def finish(self) -> TrialResult:
         """Record the trial that just ended (runs/, trials/, trials.csv); returns what the page shows."""
         p, traj = self.current, self.session.trajectory(self.current.index)
         assert traj is not None  # a trial ends on a sample
         stick, brake = self.session.stick_trace(), self.session.brake_trace()
         outcome = self.trial.outcome()
         own = margins_of(self.session.controller.params)
-        record = {"controller": p.controller, "movement": p.index, **trajectory_metrics(traj, self.d_min_m),
-                  "participant": self.participant, "trial": p.trial, **outcome,
-                  "participant_id": self.participant_id, "label": p.label,
-                  "pe": run_error_sums(self._replay_world, traj, self._models_for(p.controller, traj),
-                                       np.nan if own is None else own.eps_ub_m, p.controller)}
+        pe = run_error_sums(self._replay_world, traj, self._models_for(p.controller, traj),
+                            np.nan if own is None else own.eps_ub_m, p.controller)
+        record = RunRecord(p.controller, p.index, trajectory_metrics(traj, self.d_min_m), outcome, pe,
+                           identity={"participant": self.participant, "trial": p.trial}).row().with_columns(
+                               {"participant_id": self.participant_id, "label": p.label})
         self._save_trial(self.out_dir / "trials" / p.key, p, "finished", traj, stick, brake)
         self._register()
-        write_json(self.out_dir / "runs" / f"{p.key}.json", record)
+        write_json(self.out_dir / "runs" / f"{p.key}.json", record.to_json())
         results = load_results(self.out_dir)
         write_atomic(self.out_dir / "trials.csv", trials_frame(results).to_csv(index=False, float_format="%.9g"))
         self.result = {"reached": outcome["reached"],
                        "time_to_target_s": outcome["time_to_target_s"] if outcome["reached"] else None,
                        "duration_s": traj.steps * traj.ts_s, "collided": bool(record["collided"]),
-                       "min_distance_m": record["min_distance_m"],
+                       "min_distance_m": traj.min_distance_m,
                        "final_error_deg": float(np.degrees(outcome["final_error_rad"]))}
         return self.result
 
@@ -331,7 +381,7 @@ class HumanStudy:
                 continue
             key = f"{other}|{n}"
             if key not in self._point_models:
-                params = point_model_params(ControllerParams.model_validate(self.params[other]), n)
+                params = point_model_params(self.params[other], n)
                 selection = entry(other).point_selection(params)
                 if selection is None:
                     continue
@@ -343,7 +393,7 @@ class HumanStudy:
                     brake: np.ndarray) -> None:
         """The trial's folder, through :attr:`writer`; returns once it is written (the record that
         names it comes after it)."""
-        done = self.writer(write_live_run, folder, traj, stick, ControllerParams.model_validate(self.params[p.controller]),
+        done = self.writer(write_live_run, folder, traj, stick, self.params[p.controller],
                            self.sessions[p.controller].speed_max_rad_s, self._robot_file, self._scenario_file,
                            {"participant": self.participant, "participant_id": self.participant_id, "trial": p.trial,
                             "label": p.label, "status": status}, self.cfg.seed, brake)
@@ -356,13 +406,13 @@ class HumanStudy:
 
     # ------------------------------------------------------------------ page
 
-    def describe(self) -> dict[str, Any]:
+    def describe(self) -> StudyFacts:
         """The study's fixed facts for the page (no controller names)."""
         return {"participant_id": self.participant_id, "trials": len(self.plan),
                 "tolerance_deg": float(np.degrees(self.cfg.tolerance_rad)), "hold_s": self.cfg.hold_s,
                 "max_duration_s": self.cfg.max_duration_s, "resumed_at": self.resumed_at}
 
-    def status(self) -> dict[str, Any]:
+    def status(self) -> StudyStatus:
         p = self.current
         err = self.trial.error_rad(self.session.q)
         return {"phase": self.phase, "number": p.number, "label": p.label, "trial": p.trial,
@@ -381,7 +431,7 @@ def report(out_dir: Path, quiet: bool = False) -> pd.DataFrame | None:
     trials (incomplete ones excluded); None (or, unless ``quiet``, a one-line error) while a
     controller has no finished trial yet."""
     results = load_results(out_dir)
-    missing = [c for c in BUILT_IN if not any(r["controller"] == c for r in results)]
+    missing = [c for c in BUILT_IN if not any(r.controller == c for r in results)]
     if missing:
         if quiet:
             return None
