@@ -16,8 +16,11 @@ from dataclasses import dataclass
 import fcl
 import numpy as np
 
+from igtbench.model import distance_kernels
+from igtbench.model.distance_pass import CompiledPass
 from igtbench.model.geometry import HullMesh
 from igtbench.model.pair_bounds import (
+    PRUNE_MARGIN_M,
     PRUNINGS,
     LinkBoxes,
     Pruning,
@@ -134,7 +137,6 @@ class _Pairs:
 
 
 _INF = np.array([np.inf])
-PRUNE_MARGIN_M = 1e-9  # a pair is skipped only when its bound exceeds the best answer by more (rounding)
 QueryFn = Callable[[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray, np.ndarray]]
 
 
@@ -154,7 +156,9 @@ class DistanceModel:
     The robot has one set of fcl objects; each GJK call first moves the one it asks about to
     its pose (``setTransform`` is a copy), and the fcl transforms are set (on a pool made once)
     only for the links asked about, so a batch of K configurations costs its GJK calls and a few
-    array operations.
+    array operations. The work around the GJK calls runs in compiled kernels where
+    :func:`~igtbench.model.distance_kernels.enabled` (:mod:`igtbench.model.distance_pass`), with
+    the same numbers; the numpy forms here serve otherwise.
     Attach a :class:`~igtbench.model.query_stats.QueryStats` as ``stats`` to count the calls.
     """
 
@@ -201,6 +205,7 @@ class DistanceModel:
         # rotation and translation costs less than making one (benchmarks/bench_distance.py),
         # and fcl receives the same numbers.
         self._transform_pool: list[fcl.Transform] = []
+        self._compiled_pass: CompiledPass | None = None  # made on the first compiled query
 
     @property
     def n_hulls(self) -> int:
@@ -210,6 +215,15 @@ class DistanceModel:
         """Start counting GJK calls (a fresh counter, attached as ``stats``) and return the counter."""
         self.stats = QueryStats()
         return self.stats
+
+    def _compiled(self) -> CompiledPass | None:
+        """The compiled pass, when the kernels serve (checked at every query, so that
+        ``IGTBENCH_NUMBA`` can switch them off within a process)."""
+        if not distance_kernels.enabled():
+            return None
+        if self._compiled_pass is None:
+            self._compiled_pass = CompiledPass(self)
+        return self._compiled_pass
 
     def _slot_links(self, n_slots: int) -> np.ndarray:
         """The link-pose row of every body of ``n_slots`` configurations (slot-major), built once."""
@@ -245,17 +259,24 @@ class DistanceModel:
         full = ball_bounds(self._centres(bodies), self._hull_radii[bodies % self.n_hulls], self._aabb_lo, self._aabb_hi)
         return full[np.arange(len(m)), m]
 
-    def _place(self, qs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Take the link poses at ``qs`` ((K, n_joints)) for the bodies of K slots; return them
-        (K, n_links, 4, 4) and the bounds (K * n_hulls, n_obstacles) of every body."""
-        poses = self.robot.link_poses(finite(qs, "configuration"))
-        flat = poses.reshape(-1, 4, 4)
-        self._rot, self._trans = rot, trans = flat[:, :3, :3], flat[:, :3, 3]
-        self._body_links = links = self._slot_links(len(qs))
+    def _set_poses(self, flat: np.ndarray, n_slots: int) -> None:
+        """Take the link poses ``flat`` ((n_slots * n_links, 4, 4)) for the bodies of the slots."""
+        self._rot, self._trans = flat[:, :3, :3], flat[:, :3, 3]
+        self._body_links = self._slot_links(n_slots)
         self._transforms = [None] * len(flat)
         pool = self._transform_pool
         if len(pool) < len(flat):
             pool.extend(fcl.Transform() for _ in range(len(flat) - len(pool)))
+
+    def _place(self, qs: np.ndarray, compiled: CompiledPass | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """Take the link poses at ``qs`` ((K, n_joints)) for the bodies of K slots; return them
+        (K, n_links, 4, 4) and the bounds (K * n_hulls, n_obstacles) of every body."""
+        finite(qs, "configuration")
+        if compiled is not None:
+            return compiled.place(qs)
+        poses = self.robot.link_poses(qs)
+        self._set_poses(poses.reshape(-1, 4, 4), len(qs))
+        rot, trans, links = self._rot, self._trans, self._body_links
         if self.pruning == "ball":
             radii = np.tile(self._hull_radii, len(qs))
             return poses, ball_bounds(self._centres(np.arange(len(links))), radii, self._aabb_lo, self._aabb_hi)
@@ -332,15 +353,20 @@ class DistanceModel:
     def _certify_hulls(self, bodies: np.ndarray, obstacles: np.ndarray, d: np.ndarray, pa: np.ndarray,
                        pb: np.ndarray) -> None:
         """Replace, in place, every answer that fails its certificate by the robust one."""
-        links = self._body_links[bodies]  # world vertices of the visited bodies only
-        world = _world_vertices_t(self._hull_vertices_t[bodies % self.n_hulls], self._rot[links], self._trans[links])
+        links = self._body_links[bodies]
+        compiled = self._compiled()
+        if compiled is not None:
+            redo = compiled.redo_hulls(bodies, obstacles, d, pa, pb)
+        else:  # world vertices of the visited bodies only
+            world = _world_vertices_t(self._hull_vertices_t[bodies % self.n_hulls], self._rot[links], self._trans[links])
+            redo = self._to_redo(d, pa, pb, world, obstacles).tolist()
 
         def redo_one(i: int) -> None:
             body, li = self._bodies[bodies[i] % self.n_hulls], links[i]
             body.place(fcl.Transform(self._rot[li], self._trans[li]), self._rot[li], self._trans[li])
             d[i], pa[i], pb[i] = robust_query(body, self._obstacles[obstacles[i]], self.fcl_request)
 
-        self._robust(self._to_redo(d, pa, pb, world, obstacles).tolist(), redo_one)
+        self._robust(redo, redo_one)
 
     def _certify_points(self, points: np.ndarray, obstacles: np.ndarray, d: np.ndarray, pa: np.ndarray,
                         pb: np.ndarray) -> None:
@@ -348,13 +374,19 @@ class DistanceModel:
             self._point.place(fcl.Transform(self._eye, points[i]), self._eye, points[i])
             d[i], pa[i], pb[i] = robust_query(self._point, self._obstacles[obstacles[i]], self.fcl_request)
 
-        self._robust(self._to_redo(d, pa, pb, points[:, :, None], obstacles).tolist(), redo_one)
+        compiled = self._compiled()
+        redo = (compiled.redo_points(points, obstacles, d, pa, pb) if compiled is not None
+                else self._to_redo(d, pa, pb, points[:, :, None], obstacles).tolist())
+        self._robust(redo, redo_one)
 
     def _nearest(self, pairs: _Pairs, bounds: np.ndarray, run: QueryFn, certify: Callable[..., None],
                  tie_key: Callable[[np.ndarray, np.ndarray], np.ndarray] | None) -> tuple[np.ndarray, ...]:
         """Per group of ``pairs``: the nearest pair's (a, obstacle), certified signed distance and
         witness points, by the two passes of the class doc. ``bounds`` is (n_a, n_obstacles);
         ``tie_key`` gives the tie rule's key of pairs (None: the bounds are that key)."""
+        compiled = self._compiled()
+        if compiled is not None:
+            return compiled.nearest(pairs, bounds, run, certify, tie_key)
         n_obs = pairs.n_obstacles
         flat = np.concatenate((bounds.ravel(), _INF))
         bound = flat[pairs.candidates]
@@ -373,9 +405,17 @@ class DistanceModel:
         certify(a, m, d, pa, pb)
         if len(d) == n_groups:
             return a, m, d, pa, pb
-        # Each group's nearest visited pair, the first in bound order on ties.
-        grid = np.full(bound.shape, np.inf)
-        slot = np.zeros(bound.shape, dtype=np.intp)
+        return self._pick(more, a, m, d, pa, pb, tie_key, n_obs)
+
+    def _pick(self, more: np.ndarray, a: np.ndarray, m: np.ndarray, d: np.ndarray, pa: np.ndarray, pb: np.ndarray,
+              tie_key: Callable[[np.ndarray, np.ndarray], np.ndarray] | None, n_obs: int) -> tuple[np.ndarray, ...]:
+        """Each group's nearest visited pair, the first in bound order on ties (then the tie
+        rule): ``more`` (G, width - 1) marks the second pass's pairs, whose answers follow the
+        first pass's G in ``d``."""
+        n_groups = len(more)
+        shape = (n_groups, more.shape[1] + 1)
+        grid = np.full(shape, np.inf)
+        slot = np.zeros(shape, dtype=np.intp)
         grid[:, 0], slot[:, 0] = d[:n_groups], np.arange(n_groups)
         grid[:, 1:][more], slot[:, 1:][more] = d[n_groups:], np.arange(n_groups, len(d))
         col = grid.argmin(axis=1)
@@ -407,6 +447,13 @@ class DistanceModel:
                  fallback: Callable[[np.ndarray], np.ndarray]) -> np.ndarray:
         """Unit normals (obstacle toward robot); ``fallback(rows)`` gives the centre-to-centre
         directions of the touching rows (only asked for when there are any)."""
+        compiled = self._compiled()
+        if compiled is not None:
+            normal, touching_rows = compiled.normals(p_rob, p_obs, dist)
+            if touching_rows is not None:
+                for i, direction in zip(touching_rows.tolist(), fallback(touching_rows), strict=True):
+                    normal[i] = normal_between(p_rob[i], p_obs[i], dist[i], direction)
+            return normal
         diff = p_rob - p_obs
         ok = (np.abs(dist) > EPS_NORMAL) & (np.sqrt((diff * diff).sum(axis=1)) > EPS_NORMAL)
         if ok.all():
@@ -423,7 +470,7 @@ class DistanceModel:
     def _hull_results(self, pairs: _Pairs, qs: np.ndarray, with_hull: bool) -> list[tuple[HullDistances, np.ndarray]]:
         """Per configuration ``qs[k]``: the nearest pair of every group of ``pairs`` (groups of
         slot k are rows k * G / K ..), and the link poses."""
-        poses, bounds = self._place(qs)
+        poses, bounds = self._place(qs, self._compiled())
         bodies, which, dist, p_rob, p_obs = self._nearest(pairs, bounds, self._fcl_hulls, self._certify_hulls,
                                                           self._tie_key())
         normal = self._normals(p_rob, p_obs, dist,
@@ -467,14 +514,14 @@ class DistanceModel:
         """:meth:`min_distance` at several configurations ``qs`` ((K, n_joints)) in one query,
         each exactly as alone (shape (K,))."""
         qs = np.asarray(qs, dtype=float).reshape(-1, self.robot.n_joints)
-        _, bounds = self._place(qs)
+        _, bounds = self._place(qs, self._compiled())
         return self._nearest(self._pairs_of("whole", len(qs)), bounds, self._fcl_hulls, self._certify_hulls,
                              self._tie_key())[2]
 
     def nearest_pair(self, q: np.ndarray) -> PairDistance:
         """The whole robot's closest pair at ``q``: signed distance, robot and obstacle witness
         points, normal."""
-        _, bounds = self._place(np.asarray(q, dtype=float)[None])
+        _, bounds = self._place(np.asarray(q, dtype=float)[None], self._compiled())
         (hull,), (which,), (d,), (pa,), (pb,) = self._nearest(self._pairs_of("whole", 1), bounds, self._fcl_hulls,
                                                               self._certify_hulls, self._tie_key())
         centre = self._centres(np.array([hull]))[0]
@@ -483,7 +530,9 @@ class DistanceModel:
     def _points_nearest(self, pts: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Per point: signed distance to the nearest obstacle, the obstacle's witness point, which obstacle."""
         finite(pts, "point")
-        bounds = ball_bounds(pts, POINT_RADIUS_M, self._aabb_lo, self._aabb_hi)  # a point's ball is its box
+        compiled = self._compiled()
+        bounds = (compiled.point_bounds(pts, POINT_RADIUS_M) if compiled is not None  # a point's ball is its box
+                  else ball_bounds(pts, POINT_RADIUS_M, self._aabb_lo, self._aabb_hi))
         _, which, dist, _, p_obs = self._nearest(
             self._pairs_of("point", len(pts)), bounds, lambda a, m: self._fcl_points(pts[a], m),
             lambda a, m, d, pa, pb: self._certify_points(pts[a], m, d, pa, pb), None)

@@ -19,6 +19,7 @@ from typing import Literal
 
 import numpy as np
 
+PRUNE_MARGIN_M = 1e-9  # a pair is skipped only when its bound exceeds the best answer by more (rounding)
 Pruning = Literal["ball", "box"]
 PRUNINGS: tuple[Pruning, ...] = ("ball", "box")
 
