@@ -19,13 +19,17 @@ from __future__ import annotations
 
 import logging
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
+from functools import cache
+from typing import NamedTuple
 
 import numpy as np
 
 from igtbench.control.params import ControllerParams, PointSelection, StepTimings
 from igtbench.control.problem import MPCProblem, PointPrediction, PointSet
 from igtbench.control.shrink import ShrinkError, shrink_closest_point, smooth_future_points
+from igtbench.model import distance_kernels
 from igtbench.model.distance import HullDistances
 from igtbench.model.world import World
 
@@ -161,22 +165,23 @@ class PointSelector:
         state): the current closest points, the future points at x(k) (``p_hat``) and where their
         distance is linearised (``p_lin``: ``p_hat``, or the point at x_{n_i|k})."""
         n = self.n_current_points
+        link_of, world_of, smooth = _frame_forms()[:3]
         (now, poses_now), *futures = found
-        current_link = to_link(poses_now, now.robot_point)
+        current_link = link_of(poses_now, now.robot_point)
         p_hat = np.empty((len(futures) * n, 3))
         at_future = self.params.future_linearisation == "predicted"
         p_lin = np.empty_like(p_hat) if at_future else p_hat
         for fi, (n_i, (fut, poses_f)) in enumerate(zip(self.future_steps, futures, strict=True)):
-            r_found = to_link(poses_f, fut.robot_point)  # Alg. 1 line 4
+            r_found = link_of(poses_f, fut.robot_point)  # Alg. 1 line 4
             for b in np.flatnonzero(fut.distance_m < 0.0).tolist():
                 r_found[b] = self._shrunk_point(b, self._hull_of(b, fut), int(fut.obstacle_index[b]),
                                                 poses_f[b], r_found[b])
-            r_hat = smooth_future_points(r_found, current_link, self._prev_current, self._prev_future.get(n_i),
-                                         self.params.point_smoothing_m)
+            r_hat = smooth(r_found, current_link, self._prev_current, self._prev_future.get(n_i),
+                           self.params.point_smoothing_m)
             self._prev_future[n_i] = r_hat
-            p_hat[fi * n:(fi + 1) * n] = to_world(poses_now, r_hat)  # Alg. 1: p = H(x(k)) r
+            p_hat[fi * n:(fi + 1) * n] = world_of(poses_now, r_hat)  # Alg. 1: p = H(x(k)) r
             if at_future:
-                p_lin[fi * n:(fi + 1) * n] = to_world(poses_f, r_hat)  # the point at x_{n_i|k}
+                p_lin[fi * n:(fi + 1) * n] = world_of(poses_f, r_hat)  # the point at x_{n_i|k}
         self._prev_current = current_link
         return now, p_hat, p_lin
 
@@ -189,7 +194,7 @@ class PointSelector:
             # The distance of a point to a convex obstacle is convex in the point, so its tangent
             # plane at the predicted position p_f, d(p) >= d_f + n_f^T (p - p_f), is a lower bound
             # everywhere. The MPC moves the point from p_hat, so shift the offset there.
-            d_hat = d_lin + np.einsum("ij,ij->i", n_lin, p_hat - p_lin)
+            d_hat = _frame_forms().plus_dot_rows(d_lin, n_lin, p_hat, p_lin)
         return PointSet(np.vstack([now.robot_point, p_hat]), np.concatenate([now.distance_m, d_hat]),
                         np.vstack([now.normal, n_lin]))
 
@@ -219,3 +224,57 @@ def to_link(poses: np.ndarray, points_world: np.ndarray) -> np.ndarray:
 def to_world(poses: np.ndarray, points_link: np.ndarray) -> np.ndarray:
     """Points (n, 3) in link coordinates to world coordinates."""
     return (poses[:, :3, :3] @ points_link[:, :, None])[:, :, 0] + poses[:, :3, 3]
+
+
+def _plus_dot_rows(d: np.ndarray, n: np.ndarray, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """``d + einsum("ij,ij->i", n, x - y)``: distances moved along their normals."""
+    return d + np.einsum("ij,ij->i", n, x - y)
+
+
+class _FrameForms(NamedTuple):
+    """Alg. 1-3's arithmetic: :func:`to_link`, :func:`to_world`, the smoothing and the distance
+    shift, in numpy or compiled (the same numbers, :mod:`igtbench.model.distance_kernels`)."""
+
+    to_link: Callable[[np.ndarray, np.ndarray], np.ndarray]
+    to_world: Callable[[np.ndarray, np.ndarray], np.ndarray]
+    smooth: Callable[..., np.ndarray]
+    plus_dot_rows: Callable[[np.ndarray, np.ndarray, np.ndarray, np.ndarray], np.ndarray]
+
+
+_NUMPY_FORMS = _FrameForms(to_link, to_world, smooth_future_points, _plus_dot_rows)
+
+
+def _frame_forms() -> _FrameForms:
+    """The compiled forms where the kernels serve, else the numpy ones."""
+    return _compiled_forms() if distance_kernels.enabled() else _NUMPY_FORMS
+
+
+@cache
+def _compiled_forms() -> _FrameForms:
+    k = distance_kernels.compiled()
+    c = np.ascontiguousarray
+
+    def link(poses: np.ndarray, points: np.ndarray) -> np.ndarray:
+        out = np.empty((len(points), 3))
+        k.to_link(c(poses), c(points), out)
+        return out
+
+    def world(poses: np.ndarray, points: np.ndarray) -> np.ndarray:
+        out = np.empty((len(points), 3))
+        k.to_world(c(poses), c(points), out)
+        return out
+
+    def smooth(found: np.ndarray, current: np.ndarray, prev_current: np.ndarray | None,
+               prev_future: np.ndarray | None, threshold_m: float) -> np.ndarray:
+        if prev_current is None or prev_future is None:
+            return found
+        out = np.empty_like(found)
+        k.smooth(c(found), c(current), c(prev_current), c(prev_future), threshold_m, out)
+        return out
+
+    def plus_dot_rows(d: np.ndarray, n: np.ndarray, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        out = np.array(d, dtype=float)
+        k.dot_rows(c(n), c(x), c(y), out)
+        return out
+
+    return _FrameForms(link, world, smooth, plus_dot_rows)

@@ -206,6 +206,7 @@ class DistanceModel:
         # and fcl receives the same numbers.
         self._transform_pool: list[fcl.Transform] = []
         self._compiled_pass: CompiledPass | None = None  # made on the first compiled query
+        self._pass: CompiledPass | None = None  # the current query's (see _begin)
 
     @property
     def n_hulls(self) -> int:
@@ -216,14 +217,15 @@ class DistanceModel:
         self.stats = QueryStats()
         return self.stats
 
-    def _compiled(self) -> CompiledPass | None:
-        """The compiled pass, when the kernels serve (checked at every query, so that
-        ``IGTBENCH_NUMBA`` can switch them off within a process)."""
+    def _begin(self) -> None:
+        """Start a query: it runs the compiled pass if the kernels serve (checked at every query,
+        so that ``IGTBENCH_NUMBA`` can switch them off within a process), else the numpy forms."""
         if not distance_kernels.enabled():
-            return None
+            self._pass = None
+            return
         if self._compiled_pass is None:
             self._compiled_pass = CompiledPass(self)
-        return self._compiled_pass
+        self._pass = self._compiled_pass
 
     def _slot_links(self, n_slots: int) -> np.ndarray:
         """The link-pose row of every body of ``n_slots`` configurations (slot-major), built once."""
@@ -268,12 +270,12 @@ class DistanceModel:
         if len(pool) < len(flat):
             pool.extend(fcl.Transform() for _ in range(len(flat) - len(pool)))
 
-    def _place(self, qs: np.ndarray, compiled: CompiledPass | None = None) -> tuple[np.ndarray, np.ndarray]:
+    def _place(self, qs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Take the link poses at ``qs`` ((K, n_joints)) for the bodies of K slots; return them
         (K, n_links, 4, 4) and the bounds (K * n_hulls, n_obstacles) of every body."""
         finite(qs, "configuration")
-        if compiled is not None:
-            return compiled.place(qs)
+        if self._pass is not None:
+            return self._pass.place(qs)
         poses = self.robot.link_poses(qs)
         self._set_poses(poses.reshape(-1, 4, 4), len(qs))
         rot, trans, links = self._rot, self._trans, self._body_links
@@ -354,7 +356,7 @@ class DistanceModel:
                        pb: np.ndarray) -> None:
         """Replace, in place, every answer that fails its certificate by the robust one."""
         links = self._body_links[bodies]
-        compiled = self._compiled()
+        compiled = self._pass
         if compiled is not None:
             redo = compiled.redo_hulls(bodies, obstacles, d, pa, pb)
         else:  # world vertices of the visited bodies only
@@ -374,7 +376,7 @@ class DistanceModel:
             self._point.place(fcl.Transform(self._eye, points[i]), self._eye, points[i])
             d[i], pa[i], pb[i] = robust_query(self._point, self._obstacles[obstacles[i]], self.fcl_request)
 
-        compiled = self._compiled()
+        compiled = self._pass
         redo = (compiled.redo_points(points, obstacles, d, pa, pb) if compiled is not None
                 else self._to_redo(d, pa, pb, points[:, :, None], obstacles).tolist())
         self._robust(redo, redo_one)
@@ -384,7 +386,7 @@ class DistanceModel:
         """Per group of ``pairs``: the nearest pair's (a, obstacle), certified signed distance and
         witness points, by the two passes of the class doc. ``bounds`` is (n_a, n_obstacles);
         ``tie_key`` gives the tie rule's key of pairs (None: the bounds are that key)."""
-        compiled = self._compiled()
+        compiled = self._pass
         if compiled is not None:
             return compiled.nearest(pairs, bounds, run, certify, tie_key)
         n_obs = pairs.n_obstacles
@@ -447,7 +449,7 @@ class DistanceModel:
                  fallback: Callable[[np.ndarray], np.ndarray]) -> np.ndarray:
         """Unit normals (obstacle toward robot); ``fallback(rows)`` gives the centre-to-centre
         directions of the touching rows (only asked for when there are any)."""
-        compiled = self._compiled()
+        compiled = self._pass
         if compiled is not None:
             normal, touching_rows = compiled.normals(p_rob, p_obs, dist)
             if touching_rows is not None:
@@ -470,7 +472,8 @@ class DistanceModel:
     def _hull_results(self, pairs: _Pairs, qs: np.ndarray, with_hull: bool) -> list[tuple[HullDistances, np.ndarray]]:
         """Per configuration ``qs[k]``: the nearest pair of every group of ``pairs`` (groups of
         slot k are rows k * G / K ..), and the link poses."""
-        poses, bounds = self._place(qs, self._compiled())
+        self._begin()
+        poses, bounds = self._place(qs)
         bodies, which, dist, p_rob, p_obs = self._nearest(pairs, bounds, self._fcl_hulls, self._certify_hulls,
                                                           self._tie_key())
         normal = self._normals(p_rob, p_obs, dist,
@@ -514,14 +517,16 @@ class DistanceModel:
         """:meth:`min_distance` at several configurations ``qs`` ((K, n_joints)) in one query,
         each exactly as alone (shape (K,))."""
         qs = np.asarray(qs, dtype=float).reshape(-1, self.robot.n_joints)
-        _, bounds = self._place(qs, self._compiled())
+        self._begin()
+        _, bounds = self._place(qs)
         return self._nearest(self._pairs_of("whole", len(qs)), bounds, self._fcl_hulls, self._certify_hulls,
                              self._tie_key())[2]
 
     def nearest_pair(self, q: np.ndarray) -> PairDistance:
         """The whole robot's closest pair at ``q``: signed distance, robot and obstacle witness
         points, normal."""
-        _, bounds = self._place(np.asarray(q, dtype=float)[None], self._compiled())
+        self._begin()
+        _, bounds = self._place(np.asarray(q, dtype=float)[None])
         (hull,), (which,), (d,), (pa,), (pb,) = self._nearest(self._pairs_of("whole", 1), bounds, self._fcl_hulls,
                                                               self._certify_hulls, self._tie_key())
         centre = self._centres(np.array([hull]))[0]
@@ -530,7 +535,8 @@ class DistanceModel:
     def _points_nearest(self, pts: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Per point: signed distance to the nearest obstacle, the obstacle's witness point, which obstacle."""
         finite(pts, "point")
-        compiled = self._compiled()
+        self._begin()
+        compiled = self._pass
         bounds = (compiled.point_bounds(pts, POINT_RADIUS_M) if compiled is not None  # a point's ball is its box
                   else ball_bounds(pts, POINT_RADIUS_M, self._aabb_lo, self._aabb_hi))
         _, which, dist, _, p_obs = self._nearest(
@@ -553,6 +559,7 @@ class DistanceModel:
         else:
             m = int(obstacle)
             pts, obs = p[None], np.array([m])
+            self._begin()
             d_raw, pa, p_obs = self._fcl_points(pts, obs)
             self._certify_points(pts, obs, d_raw, pa, p_obs)
             dist = d_raw + POINT_RADIUS_M
