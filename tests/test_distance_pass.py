@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 from igtbench.config import parse_model
-from igtbench.control.points import _compiled_forms, _NUMPY_FORMS
+from igtbench.control.points import _NUMPY_FORMS, _compiled_forms
 from igtbench.control.registry import load_params, make_controller
 from igtbench.defaults import EXPERIMENTS_DIR
 from igtbench.experiments.ablation import load_ablation_config
@@ -153,7 +153,7 @@ def test_every_query_equals_the_numpy_forms(world: World, pruning: str, monkeypa
             qs = start + 0.05 * (qs - start)
         pts = world.robot.link_poses(start)[:, :3, 3] + 0.1 * rng.standard_normal((len(world.robot.link_names), 3))
 
-        def queries() -> tuple[Any, ...]:
+        def queries(qs: np.ndarray = qs, pts: np.ndarray = pts) -> tuple[Any, ...]:
             stats = model.count_queries()
             answers = (model.link_distances_at(qs), model.hull_distances_at(qs), model.min_distances_at(qs),
                        model.nearest_pair(qs[0]), model.point_distances(pts), model.point_distance(pts[0]),

@@ -110,7 +110,7 @@ def _answers(dist: list[float], points: list[np.ndarray]) -> tuple[np.ndarray, n
     if not dist:
         return np.empty(0), np.empty((0, 3)), np.empty((0, 3))
     pts = np.array(points).reshape(-1, 2, 3)
-    return np.array(dist), pts[:, 0], pts[:, 1]
+    return np.array(dist), np.ascontiguousarray(pts[:, 0]), np.ascontiguousarray(pts[:, 1])
 
 
 @dataclass(frozen=True)
@@ -410,7 +410,8 @@ class DistanceModel:
         return self._pick(more, a, m, d, pa, pb, tie_key, n_obs)
 
     def _pick(self, more: np.ndarray, a: np.ndarray, m: np.ndarray, d: np.ndarray, pa: np.ndarray, pb: np.ndarray,
-              tie_key: Callable[[np.ndarray, np.ndarray], np.ndarray] | None, n_obs: int) -> tuple[np.ndarray, ...]:
+              tie_key: Callable[[np.ndarray, np.ndarray], np.ndarray] | None, n_obs: int
+              ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Each group's nearest visited pair, the first in bound order on ties (then the tie
         rule): ``more`` (G, width - 1) marks the second pass's pairs, whose answers follow the
         first pass's G in ``d``."""

@@ -22,7 +22,6 @@ import logging
 import os
 from functools import cache
 from types import SimpleNamespace
-from typing import Any
 
 import numpy as np
 
@@ -38,301 +37,40 @@ def enabled() -> bool:
 
 
 @cache
-def _fma_intrinsic() -> Any:
-    """LLVM's fused multiply-add as a numba intrinsic (exact on every CPU: software where the
-    hardware has none)."""
-    from llvmlite import ir
-    from numba import types
-    from numba.extending import intrinsic
-
-    @intrinsic
-    def fma(typingctx: Any, a: Any, b: Any, c: Any) -> Any:
-        sig = types.float64(types.float64, types.float64, types.float64)
-
-        def codegen(context: Any, builder: Any, signature: Any, args: Any) -> Any:
-            d = ir.DoubleType()
-            fn = builder.module.declare_intrinsic("llvm.fma", [d], ir.FunctionType(d, [d, d, d]))
-            return builder.call(fn, args)
-
-        return sig, codegen
-
-    return fma
-
-
-@cache
 def compiled() -> SimpleNamespace:
-    """The kernels, compiled on first use."""
-    from numba import njit
+    """The kernels (:mod:`igtbench.model.distance_jit`), imported and warmed up on first use."""
+    from igtbench.model import distance_jit as j
 
-    fma = _fma_intrinsic()
-    opts = {"cache": True, "nogil": True}
+    kernels = SimpleNamespace(link_poses=j.link_poses, body_bounds=j.body_bounds, point_bounds=j.point_bounds,
+                              first_pass=j.first_pass, second_pass=j.second_pass, to_redo=j.to_redo, select=j.select,
+                              normals=j.normals, to_link=j.to_link, to_world=j.to_world, smooth=j.smooth,
+                              dot_rows=j.dot_rows, mv=j.mv, mm4=j.mm4)
+    _warm_up(kernels)
+    return kernels
 
-    @njit(**opts)
-    def mv(r: np.ndarray, x: np.ndarray, out: np.ndarray) -> None:
-        """``out = r @ x`` for one 3 x 3 matrix (numpy's matrix-vector product's order)."""
-        for a in range(3):
-            out[a] = fma(r[a, 2], x[2], fma(r[a, 0], x[0], r[a, 1] * x[1]))
 
-    @njit(**opts)
-    def mtv(r: np.ndarray, x: np.ndarray, out: np.ndarray) -> None:
-        """``out = r.T @ x`` (numpy's product of a transposed view: plain, left to right)."""
-        for a in range(3):
-            out[a] = (r[0, a] * x[0] + r[1, a] * x[1]) + r[2, a] * x[2]
-
-    @njit(**opts)
-    def mm4(x: np.ndarray, y: np.ndarray, out: np.ndarray) -> None:
-        """``out = x @ y`` for 4 x 4 matrices (numpy's matrix product's order)."""
-        for i in range(4):
-            for j in range(4):
-                s = x[i, 0] * y[0, j]
-                s = fma(x[i, 1], y[1, j], s)
-                s = fma(x[i, 2], y[2, j], s)
-                out[i, j] = fma(x[i, 3], y[3, j], s)
-
-    @njit(**opts)
-    def link_poses(sin_q: np.ndarray, omc_q: np.ndarray, q: np.ndarray, k: np.ndarray, k2: np.ndarray,
-                   origins: np.ndarray, axes: np.ndarray, prismatic_f: np.ndarray, revolute_f: np.ndarray,
-                   any_prismatic: bool, link_frames: np.ndarray, poses: np.ndarray) -> None:
-        """:meth:`Robot.link_poses` at the (K, n) configurations ``q`` (``sin_q``, ``omc_q``:
-        numpy's sin q and 1 - cos q) into ``poses`` (K, n_links, 4, 4)."""
-        n = q.shape[1]
-        chain = np.zeros((n + 1, 4, 4))
-        local = np.zeros((4, 4))
-        rt = np.empty(3)
-        for c in range(q.shape[0]):
-            chain[0] = 0.0
-            for a in range(4):
-                chain[0, a, a] = 1.0
-            for j in range(n):
-                s, om = sin_q[c, j], omc_q[c, j]
-                if any_prismatic:
-                    s, om = s * revolute_f[j], om * revolute_f[j]
-                for a in range(3):
-                    for b in range(3):
-                        local[a, b] = ((1.0 if a == b else 0.0) + s * k[j, a, b]) + om * k2[j, a, b]
-                mv(local, origins[j], rt)
-                for a in range(3):
-                    t = origins[j, a] - rt[a]
-                    if any_prismatic:
-                        t = t + (prismatic_f[j] * q[c, j]) * axes[j, a]
-                    local[a, 3] = t
-                local[3, 0] = local[3, 1] = local[3, 2] = 0.0
-                local[3, 3] = 1.0
-                mm4(chain[j], local, chain[j + 1])
-            for li in range(len(link_frames)):
-                poses[c, li] = chain[link_frames[li]]
-
-    @njit(**opts)
-    def signed(g0: float, g1: float, g2: float) -> float:
-        """:func:`igtbench.model.pair_bounds._signed_from_gaps` of one pair."""
-        p0, p1, p2 = max(g0, 0.0), max(g1, 0.0), max(g2, 0.0)
-        outside = np.sqrt((p0 * p0 + p1 * p1) + p2 * p2)
-        return outside + min(max(max(g0, g1), g2), 0.0)
-
-    @njit(**opts)
-    def body_bounds(poses: np.ndarray, body_links: np.ndarray, n_hulls: int, centres: np.ndarray,
-                    halves: np.ndarray, radii: np.ndarray, box: bool, lo: np.ndarray, hi: np.ndarray,
-                    out: np.ndarray) -> None:
-        """Every body's bound against every obstacle into ``out`` (n_bodies, M), its link's pose
-        ``poses[body_links[b]]`` ((n, 4, 4)): the box pruning's
-        (:meth:`LinkBoxes.bounds`; ``centres``, ``halves``, ``radii`` of the link boxes) or the ball
-        pruning's (``halves`` unused; ``centres``, ``radii``: the vertex means' balls)."""
-        c = np.empty(3)
-        h = np.empty(3)
-        ra = np.empty((3, 3))
-        for b in range(len(body_links)):
-            li, hull = body_links[b], b % n_hulls
-            r = poses[li]
-            mv(r, centres[hull], c)
-            for a in range(3):
-                c[a] += r[a, 3]
-            if box:
-                for a in range(3):
-                    for e in range(3):
-                        ra[a, e] = abs(r[a, e])
-                mv(ra, halves[hull], h)
-            for m in range(lo.shape[0]):
-                g0 = max(lo[m, 0] - c[0], c[0] - hi[m, 0])
-                g1 = max(lo[m, 1] - c[1], c[1] - hi[m, 1])
-                g2 = max(lo[m, 2] - c[2], c[2] - hi[m, 2])
-                ball = signed(g0, g1, g2) - radii[hull]
-                if box:
-                    out[b, m] = max(signed(g0 - h[0], g1 - h[1], g2 - h[2]), ball)
-                else:
-                    out[b, m] = ball
-
-    @njit(**opts)
-    def point_bounds(pts: np.ndarray, radius: float, lo: np.ndarray, hi: np.ndarray, out: np.ndarray) -> None:
-        """:func:`ball_bounds` of points (balls of ``radius``) against the obstacle boxes."""
-        for p in range(pts.shape[0]):
-            for m in range(lo.shape[0]):
-                g0 = max(lo[m, 0] - pts[p, 0], pts[p, 0] - hi[m, 0])
-                g1 = max(lo[m, 1] - pts[p, 1], pts[p, 1] - hi[m, 1])
-                g2 = max(lo[m, 2] - pts[p, 2], pts[p, 2] - hi[m, 2])
-                out[p, m] = signed(g0, g1, g2) - radius
-
-    @njit(**opts)
-    def first_pass(bounds: np.ndarray, candidates: np.ndarray, cand: np.ndarray, bound: np.ndarray,
-                   first_a: np.ndarray, first_m: np.ndarray) -> None:
-        """Each group's candidates in the order of their bounds (stable, as numpy's argsort) into
-        ``cand`` and ``bound`` (G, width); the first one's pair (a, obstacle) per group."""
-        n_obs = bounds.shape[1]
-        flat = bounds.ravel()
-        pad = flat.size
-        for g in range(candidates.shape[0]):
-            for j in range(candidates.shape[1]):  # insertion sort: stable
-                idx = candidates[g, j]
-                v = flat[idx] if idx < pad else np.inf
-                i = j
-                while i > 0 and bound[g, i - 1] > v:
-                    bound[g, i] = bound[g, i - 1]
-                    cand[g, i] = cand[g, i - 1]
-                    i -= 1
-                bound[g, i] = v
-                cand[g, i] = idx
-            first_a[g], first_m[g] = cand[g, 0] // n_obs, cand[g, 0] % n_obs
-
-    @njit(**opts)
-    def second_pass(cand: np.ndarray, bound: np.ndarray, d: np.ndarray, margin: float, n_obs: int,
-                    more: np.ndarray, a: np.ndarray, m: np.ndarray) -> int:
-        """The pairs whose bound is below their group's first answer (plus ``margin``), row by row,
-        into ``a`` and ``m``; ``more`` (G, width - 1) marks them; their number."""
-        k = 0
-        for g in range(cand.shape[0]):
-            limit = d[g] + margin
-            for j in range(1, cand.shape[1]):
-                hit = bound[g, j] < limit
-                more[g, j - 1] = hit
-                if hit:
-                    a[k], m[k] = cand[g, j] // n_obs, cand[g, j] % n_obs
-                    k += 1
-        return k
-
-    @njit(**opts)
-    def to_redo(d: np.ndarray, pa: np.ndarray, pb: np.ndarray, own_t: np.ndarray, own_index: np.ndarray,
-                poses: np.ndarray, own_links: np.ndarray, obstacle_neg_t: np.ndarray,
-                obstacles: np.ndarray, tol: float, redo: np.ndarray) -> int:
-        """:meth:`DistanceModel._to_redo` into ``redo``: the positive answers whose slab certificate
-        fails, then the touching ones; their number. ``own_t`` (n, 3, V): the bodies' vertices
-        (``own_index`` picks one per answer), carried to the world by ``poses[own_links]``
-        ((n, 4, 4); a point: the identity, ``own_links`` < 0)."""
-        k = 0
-        nv = np.empty(3)
-        w = np.empty(3)
-        for i in range(len(d)):
-            if not d[i] > tol:
-                continue
-            for a in range(3):
-                nv[a] = (pa[i, a] - pb[i, a]) / d[i]
-            own = own_t[own_index[i]]
-            li = own_links[i]
-            low = np.inf
-            for v in range(own.shape[1]):
-                if li >= 0:
-                    r = poses[li]
-                    for a in range(3):
-                        w[a] = fma(r[a, 2], own[2, v], fma(r[a, 1], own[1, v], r[a, 0] * own[0, v])) + r[a, 3]
-                else:
-                    for a in range(3):
-                        w[a] = own[a, v]
-                low = min(low, (nv[0] * w[0] + nv[1] * w[1]) + nv[2] * w[2])
-            obs = obstacle_neg_t[obstacles[i]]
-            low_o = np.inf
-            for v in range(obs.shape[1]):
-                low_o = min(low_o, (nv[0] * obs[0, v] + nv[1] * obs[1, v]) + nv[2] * obs[2, v])
-            if low + low_o < d[i] - tol:
-                redo[k] = i
-                k += 1
-        for i in range(len(d)):
-            if not d[i] > tol and d[i] > -tol:
-                redo[k] = i
-                k += 1
-        return k
-
-    @njit(**opts)
-    def select(d: np.ndarray, more: np.ndarray, sel: np.ndarray) -> bool:
-        """Each group's nearest visited pair, the first in bound order, into ``sel`` (indices of
-        ``d``: the first pass's G answers, then the second pass's row by row); True if a group
-        has an exact tie (the caller then applies the tie rule)."""
-        n_groups = more.shape[0]
-        k = n_groups
-        ties = False
-        for g in range(n_groups):
-            best, at, equal = d[g], g, 1
-            for j in range(more.shape[1]):
-                if more[g, j]:
-                    if d[k] < best:
-                        best, at, equal = d[k], k, 1
-                    elif d[k] == best:
-                        equal += 1
-                    k += 1
-            sel[g] = at
-            ties = ties or equal > 1
-        return ties
-
-    @njit(**opts)
-    def normals(p_rob: np.ndarray, p_obs: np.ndarray, dist: np.ndarray, eps: float, out: np.ndarray,
-                ok: np.ndarray) -> bool:
-        """:meth:`DistanceModel._normals` into ``out`` for the rows ``ok`` marks; False if some row
-        needs the centre-to-centre fallback."""
-        all_ok = True
-        for i in range(len(dist)):
-            d0, d1, d2 = p_rob[i, 0] - p_obs[i, 0], p_rob[i, 1] - p_obs[i, 1], p_rob[i, 2] - p_obs[i, 2]
-            good = abs(dist[i]) > eps and np.sqrt((d0 * d0 + d1 * d1) + d2 * d2) > eps
-            ok[i] = good
-            if not good:
-                all_ok = False
-                continue
-            n0, n1, n2 = d0 / dist[i], d1 / dist[i], d2 / dist[i]
-            norm = np.sqrt((n0 * n0 + n1 * n1) + n2 * n2)
-            out[i, 0], out[i, 1], out[i, 2] = n0 / norm, n1 / norm, n2 / norm
-        return all_ok
-
-    @njit(**opts)
-    def to_link(poses: np.ndarray, points: np.ndarray, out: np.ndarray) -> None:
-        """:func:`igtbench.control.points.to_link` into ``out``."""
-        v = np.empty(3)
-        for i in range(points.shape[0]):
-            for a in range(3):
-                v[a] = points[i, a] - poses[i, a, 3]
-            mtv(poses[i], v, out[i])
-
-    @njit(**opts)
-    def to_world(poses: np.ndarray, points: np.ndarray, out: np.ndarray) -> None:
-        """:func:`igtbench.control.points.to_world` into ``out``."""
-        for i in range(points.shape[0]):
-            mv(poses[i], points[i], out[i])
-            for a in range(3):
-                out[i, a] += poses[i, a, 3]
-
-    @njit(**opts)
-    def row_dist(x: np.ndarray, y: np.ndarray, i: int) -> float:
-        d0, d1, d2 = x[i, 0] - y[i, 0], x[i, 1] - y[i, 1], x[i, 2] - y[i, 2]
-        return np.sqrt((d0 * d0 + d1 * d1) + d2 * d2)
-
-    @njit(**opts)
-    def smooth(found: np.ndarray, current: np.ndarray, prev_current: np.ndarray, prev_future: np.ndarray,
-               threshold: float, out: np.ndarray) -> None:
-        """:func:`igtbench.control.shrink.smooth_future_points` (with previous points) into ``out``."""
-        for i in range(found.shape[0]):
-            src = found
-            if row_dist(found, current, i) < threshold:
-                src = prev_future if row_dist(found, prev_future, i) > row_dist(current, prev_current, i) \
-                    else prev_current
-            for a in range(3):
-                out[i, a] = src[i, a]
-
-    @njit(**opts)
-    def dot_rows(n: np.ndarray, x: np.ndarray, y: np.ndarray, out: np.ndarray) -> None:
-        """``out += einsum("ij,ij->i", n, x - y)`` (numpy's einsum's order)."""
-        for i in range(n.shape[0]):
-            e0, e1, e2 = x[i, 0] - y[i, 0], x[i, 1] - y[i, 1], x[i, 2] - y[i, 2]
-            out[i] = out[i] + ((n[i, 0] * e0 + n[i, 2] * e2) + n[i, 1] * e1)
-
-    return SimpleNamespace(link_poses=link_poses, body_bounds=body_bounds, point_bounds=point_bounds,
-                           first_pass=first_pass, second_pass=second_pass, to_redo=to_redo, select=select,
-                           normals=normals, to_link=to_link, to_world=to_world, smooth=smooth, dot_rows=dot_rows,
-                           mv=mv, mm4=mm4)
+def _warm_up(k: SimpleNamespace) -> None:
+    """Call every kernel once on tiny inputs of the types the queries pass (C-contiguous float64,
+    intp and bool arrays), so that compiling, or loading the compiled code from the disk cache,
+    happens here (a world's first query) and not inside a timed control step."""
+    f, i = np.zeros, (lambda *shape: np.zeros(shape, dtype=np.intp))
+    eye = np.tile(np.eye(4), (2, 1, 1))
+    k.link_poses(f((1, 1)), f((1, 1)), f((1, 1)), f((1, 3, 3)), f((1, 3, 3)), f((1, 3)), f((1, 3)), f(1), f(1), True,
+                 np.ones(1, dtype=np.intp), f((1, 1, 4, 4)))
+    for box in (True, False):
+        k.body_bounds(eye, i(1), 1, f((1, 3)), f((1, 3)), f(1), box, f((1, 3)), f((1, 3)), f((1, 1)))
+    k.point_bounds(f((1, 3)), 0.0, f((1, 3)), f((1, 3)), f((1, 1)))
+    k.first_pass(f((1, 2)), i(1, 2), i(1, 2), f((1, 2)), i(1), i(1))
+    k.second_pass(i(1, 2), f((1, 2)), f(1), 0.0, 2, np.zeros((1, 1), dtype=np.bool_), i(1), i(1))
+    k.to_redo(np.ones(1), f((1, 3)), f((1, 3)), f((1, 3, 1)), i(1), eye, i(1), f((1, 3, 1)), i(1), 0.0, i(1))
+    k.select(f(2), np.ones((1, 1), dtype=np.bool_), i(1))
+    k.normals(f((1, 3)), f((1, 3)), f(1), 0.0, f((1, 3)), np.zeros(1, dtype=np.bool_))
+    k.to_link(eye, f((2, 3)), f((2, 3)))
+    k.to_world(eye, f((2, 3)), f((2, 3)))
+    k.smooth(f((1, 3)), f((1, 3)), f((1, 3)), f((1, 3)), 0.0, f((1, 3)))
+    k.dot_rows(f((1, 3)), f((1, 3)), f((1, 3)), f(1))
+    k.mm4(eye[0], eye[1], f((4, 4)))
+    k.mv(eye[0], f(3), f(3))
 
 
 @cache

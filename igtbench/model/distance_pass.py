@@ -51,6 +51,7 @@ class CompiledPass:
         """:meth:`DistanceModel._place`: the link poses (K, n_links, 4, 4) and every body's bound."""
         m = self.model
         poses = np.empty((len(qs), self.n_links, 4, 4))
+        qs = np.ascontiguousarray(qs)
         self.k.link_poses(np.sin(qs), 1.0 - np.cos(qs), qs, *self._robot_args, poses)
         flat = self.poses = poses.reshape(-1, 4, 4)
         m._set_poses(flat, len(qs))
@@ -62,7 +63,7 @@ class CompiledPass:
         """:func:`~igtbench.model.pair_bounds.ball_bounds` of points against the obstacles."""
         m = self.model
         out = np.empty((len(pts), len(m._obstacles)))
-        self.k.point_bounds(pts, radius, m._aabb_lo, m._aabb_hi, out)
+        self.k.point_bounds(np.ascontiguousarray(pts), radius, m._aabb_lo, m._aabb_hi, out)
         return out
 
     def nearest(self, pairs: _Pairs, bounds: np.ndarray, run: QueryFn, certify: Callable[..., None],
@@ -113,8 +114,9 @@ class CompiledPass:
     def normals(self, p_rob: np.ndarray, p_obs: np.ndarray, dist: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
         """The unit normals of the rows whose witness points are apart, and the rows (None: none)
         that need the centre-to-centre fallback."""
-        out = np.empty_like(p_rob)
+        out = np.empty((len(dist), 3))
         ok = np.empty(len(dist), dtype=np.bool_)
-        if self.k.normals(p_rob, p_obs, dist, EPS_NORMAL, out, ok):
+        c = np.ascontiguousarray
+        if self.k.normals(c(p_rob), c(p_obs), c(dist), EPS_NORMAL, out, ok):
             return out, None
         return out, np.flatnonzero(~ok)
