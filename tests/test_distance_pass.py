@@ -211,3 +211,17 @@ def test_closed_loop_equals_the_numpy_forms(world: World, name: str, monkeypatch
 
     compiled, numpy_forms = both(monkeypatch, run)
     assert_same(compiled, numpy_forms)
+
+
+def test_self_pairs_equal_the_numpy_forms(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The Panda's self pairs: the same nearest hull pairs, witness points and normals, and the
+    same smallest distance, near home and at random poses."""
+    world = panda_world()
+    sc = world.self_collision
+    assert sc is not None
+    home = world.scenario.start_q
+    for trial, q in enumerate(configs(world.robot, 16, seed=21)):
+        q = q if trial % 2 else home + 0.2 * (q - home)
+        compiled, numpy_forms = both(monkeypatch, lambda q=q: (sc.pair_distances(q), sc.min_distance(q)))
+        assert_same(compiled, numpy_forms)
+        assert compiled[1] == compiled[0].distance_m.min()

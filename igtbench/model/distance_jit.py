@@ -309,3 +309,42 @@ def dot_rows(n: np.ndarray, x: np.ndarray, y: np.ndarray, out: np.ndarray) -> No
     for i in range(n.shape[0]):
         e0, e1, e2 = x[i, 0] - y[i, 0], x[i, 1] - y[i, 1], x[i, 2] - y[i, 2]
         out[i] = out[i] + ((n[i, 0] * e0 + n[i, 2] * e2) + n[i, 1] * e1)
+
+
+@_jit
+def self_gaps(frames: np.ndarray, frame_a: np.ndarray, frame_b: np.ndarray, centre_a: np.ndarray,
+              centre_b: np.ndarray, radius_a: np.ndarray, radius_b: np.ndarray, starts: np.ndarray,
+              gaps: np.ndarray, order: np.ndarray) -> None:
+    """The balls' gap of every hull pair of the self pairs at the joint frames ``frames``
+    (:meth:`SelfCollision.pair_distances`' order of operations) into ``gaps``, and each block
+    ``starts[p] .. starts[p + 1]`` of rows in the order of its gaps (stable) into ``order``."""
+    wa, wb = np.empty(3), np.empty(3)
+    for r in range(len(gaps)):
+        fa, fb = frames[frame_a[r]], frames[frame_b[r]]
+        mv(fa, centre_a[r], wa)
+        mv(fb, centre_b[r], wb)
+        x0 = ((wa[0] + fa[0, 3]) - wb[0]) - fb[0, 3]
+        x1 = ((wa[1] + fa[1, 3]) - wb[1]) - fb[1, 3]
+        x2 = ((wa[2] + fa[2, 3]) - wb[2]) - fb[2, 3]
+        gaps[r] = (np.sqrt((x0 * x0 + x1 * x1) + x2 * x2) - radius_a[r]) - radius_b[r]
+    for p in range(len(starts) - 1):
+        lo = starts[p]
+        for j in range(lo, starts[p + 1]):  # insertion sort: stable
+            v = gaps[j]
+            i = j
+            while i > lo and gaps[order[i - 1]] > v:
+                order[i] = order[i - 1]
+                i -= 1
+            order[i] = j
+
+
+@_jit
+def support_min(vertices: np.ndarray, rot: np.ndarray, trans: np.ndarray, n: np.ndarray) -> float:
+    """:meth:`Body.support_min`: min over the body's vertices of ``n . x`` in the world."""
+    w0 = (rot[0, 0] * n[0] + rot[1, 0] * n[1]) + rot[2, 0] * n[2]
+    w1 = (rot[0, 1] * n[0] + rot[1, 1] * n[1]) + rot[2, 1] * n[2]
+    w2 = (rot[0, 2] * n[0] + rot[1, 2] * n[1]) + rot[2, 2] * n[2]
+    low = np.inf
+    for v in range(vertices.shape[0]):
+        low = min(low, fma(vertices[v, 2], w2, fma(vertices[v, 0], w0, vertices[v, 1] * w1)))
+    return low + ((n[0] * trans[0] + n[1] * trans[1]) + n[2] * trans[2])

@@ -1,6 +1,6 @@
 """Compiled kernels (numba) of a distance query's work around the GJK calls: the link poses, the
 pair bounds, both pruning passes, the certificates, the choice of each group's nearest pair, the
-normals, and the link-frame bookkeeping of Alg. 1-3.
+normals, the link-frame bookkeeping of Alg. 1-3, and the self pairs' ball gaps and certificates.
 
 Each kernel performs the operations of its numpy form (:mod:`igtbench.model.distance`,
 :mod:`igtbench.model.robot`, :mod:`igtbench.control.points`) in the same order, so both give the
@@ -44,7 +44,8 @@ def compiled() -> SimpleNamespace:
     kernels = SimpleNamespace(link_poses=j.link_poses, body_bounds=j.body_bounds, point_bounds=j.point_bounds,
                               first_pass=j.first_pass, second_pass=j.second_pass, to_redo=j.to_redo, select=j.select,
                               normals=j.normals, to_link=j.to_link, to_world=j.to_world, smooth=j.smooth,
-                              dot_rows=j.dot_rows, mv=j.mv, mm4=j.mm4)
+                              dot_rows=j.dot_rows, self_gaps=j.self_gaps, support_min=j.support_min,
+                              mv=j.mv, mm4=j.mm4)
     _warm_up(kernels)
     return kernels
 
@@ -69,6 +70,9 @@ def _warm_up(k: SimpleNamespace) -> None:
     k.to_world(eye, f((2, 3)), f((2, 3)))
     k.smooth(f((1, 3)), f((1, 3)), f((1, 3)), f((1, 3)), 0.0, f((1, 3)))
     k.dot_rows(f((1, 3)), f((1, 3)), f((1, 3)), f(1))
+    k.self_gaps(eye, i(1), i(1), f((1, 3)), f((1, 3)), f(1), f(1), np.array([0, 1], dtype=np.intp), f(1), i(1))
+    for rot, trans in ((eye[0, :3, :3], eye[0, :3, 3]), (f((3, 3)), f(3))):  # a pose's views, and arrays
+        k.support_min(f((1, 3)), rot, trans, f(3))
     k.mm4(eye[0], eye[1], f((4, 4)))
     k.mv(eye[0], f(3), f(3))
 
@@ -95,6 +99,10 @@ def _products_match() -> bool:
     acc = np.zeros(64)
     k.dot_rows(v, x[:, 0, :3], x[:, 1, :3], acc)
     same = same and bool(np.array_equal(acc, 0.0 + np.einsum("ij,ij->i", v, x[:, 0, :3] - x[:, 1, :3])))
+    verts = rng.standard_normal((64, 9, 3))
+    for i in range(len(x)):  # a body's support (Body.support_min), at a pose's views
+        rot, t = x[i, :3, :3], x[i, :3, 3]
+        same = same and k.support_min(verts[i], rot, t, v[i]) == float((verts[i] @ (rot.T @ v[i])).min() + v[i] @ t)
     if not same:
         log.info("the compiled distance pass does not reproduce numpy's products on this machine; "
                  "using the numpy forms")

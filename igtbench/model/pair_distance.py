@@ -20,6 +20,7 @@ from dataclasses import dataclass
 import fcl
 import numpy as np
 
+from igtbench.model import distance_kernels
 from igtbench.model.geometry import HullMesh, convex_hull
 
 EPS_NORMAL = 1e-9
@@ -117,7 +118,11 @@ class Body:
 def _certified(d: float, pa: np.ndarray, pb: np.ndarray, a: Body, b: Body) -> bool:
     """Is a positive answer exact? The slab normal to p_a - p_b must separate a and b by d."""
     n = (pa - pb) / d
-    gap = a.support_min(n) + b.support_min(-n)
+    if distance_kernels.enabled():  # the same sums, compiled (igtbench.model.distance_kernels)
+        support = distance_kernels.compiled().support_min
+        gap = support(a.mesh.vertices, a.rot, a.trans, n) + support(b.mesh.vertices, b.rot, b.trans, -n)
+    else:
+        gap = a.support_min(n) + b.support_min(-n)
     return gap >= d - CERT_TOL_M
 
 

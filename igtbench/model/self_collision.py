@@ -17,12 +17,37 @@ from dataclasses import dataclass
 import fcl
 import numpy as np
 
-from igtbench.model.pair_distance import Body, fcl_request, normal_between, robust_query
+from igtbench.model import distance_kernels
+from igtbench.model.pair_distance import EPS_NORMAL, Body, fcl_request, normal_between, robust_query
 from igtbench.model.robot import Robot
 from igtbench.model.specs import SelfCollisionSpec
 
 CONTACT_AT_HOME_M = 1e-3  # a pair this close at the home pose touches by design (a joint's housing)
 PRUNE_MARGIN_M = 1e-9  # a hull pair is skipped only when its balls' gap exceeds the best answer by more
+
+
+def _normal(p_a: np.ndarray, p_b: np.ndarray, d: float, a: Body, b: Body) -> np.ndarray:
+    """:func:`normal_between` of two placed hulls' witness points, its fallback (the direction
+    between the hulls' centres) computed only where it is used: at contact."""
+    if abs(d) > EPS_NORMAL and np.linalg.norm(p_a - p_b) > EPS_NORMAL:
+        return normal_between(p_a, p_b, d, p_a - p_b)
+    return normal_between(p_a, p_b, d, a.rot @ a.mesh.centre + a.trans - (b.rot @ b.mesh.centre + b.trans))
+
+
+@dataclass(frozen=True)
+class _GapRows:
+    """Every hull pair of the checked pairs (block p: pair p's, from ``starts[p]``): the hulls'
+    indices in their bodies, their bodies' joint frames, and their balls (centres in the frames)."""
+
+    i: np.ndarray
+    j: np.ndarray
+    frame_a: np.ndarray
+    frame_b: np.ndarray
+    centre_a: np.ndarray
+    centre_b: np.ndarray
+    radius_a: np.ndarray
+    radius_b: np.ndarray
+    starts: np.ndarray
 
 
 @dataclass(frozen=True)
@@ -55,8 +80,10 @@ class SelfCollision:
         self._balls = [[(b.mesh.vertices.mean(axis=0), float(np.linalg.norm(b.mesh.vertices - b.mesh.vertices.mean(axis=0),
                                                                               axis=1).max())) for b in bodies]
                        for bodies in self._hulls]
+        self._rows: _GapRows | None = None
         spec = robot.spec.self_collision
         self.pairs: list[tuple[int, int]] = [] if spec is None else self._pairs(spec)
+        self._rows = None  # the pairs measured while choosing them are not these
 
     def _pairs(self, spec: SelfCollisionSpec) -> list[tuple[int, int]]:
         index = {n: i for i, n in enumerate(self.body_names)}
@@ -89,29 +116,66 @@ class SelfCollision:
                 body.place(tf, rot, trans)
 
     def pair_distances(self, q: np.ndarray, frames: np.ndarray | None = None) -> SelfPairDistances:
-        """Each checked pair's nearest hull pair at ``q`` (``frames``: its joint frames, if known)."""
-        self._place(np.asarray(q, dtype=float), frames)
+        """Each checked pair's nearest hull pair at ``q`` (``frames``: its joint frames, if known):
+        its hull pairs in the order of their balls' gap, until a gap exceeds the best answer; on
+        exact ties the first in that order."""
+        q = np.asarray(q, dtype=float)
+        frames = self.robot.joint_frames(q) if frames is None else frames
+        self._place(q, frames)
         n = len(self.pairs)
-        dist, pa, pb, nrm = np.empty(n), np.empty((n, 3)), np.empty((n, 3)), np.empty((n, 3))
-        for k, (a, b) in enumerate(self.pairs):
-            # Hull pairs in the order of their balls' gap; stop once a gap exceeds the best answer.
-            gaps = []
-            for i, (ha, (ca, ra)) in enumerate(zip(self._hulls[a], self._balls[a], strict=True)):
-                for j, (hb, (cb, rb)) in enumerate(zip(self._hulls[b], self._balls[b], strict=True)):
-                    gap = float(np.linalg.norm(ha.rot @ ca + ha.trans - hb.rot @ cb - hb.trans)) - ra - rb
-                    gaps.append((gap, i, j))
-            gaps.sort()
-            best = (np.inf, np.zeros(3), np.zeros(3), np.zeros(3))
-            for gap, i, j in gaps:
-                if gap > best[0] + PRUNE_MARGIN_M:
+        dist, pa, pb, nrm = np.empty(n), np.empty((n, 3)), np.empty((n, 3)), np.zeros((n, 3))
+        for k, (a, b, visits) in enumerate(self._visit_orders(frames)):
+            best, ij = np.inf, (0, 0)
+            p1 = p2 = np.zeros(3)
+            for gap, i, j in visits:
+                if gap > best + PRUNE_MARGIN_M:
                     break
-                ha, hb = self._hulls[a][i], self._hulls[b][j]
-                d, p1, p2 = robust_query(ha, hb, self._request)
-                if d < best[0]:
-                    centre = ha.rot @ ha.mesh.centre + ha.trans - (hb.rot @ hb.mesh.centre + hb.trans)
-                    best = (d, p1, p2, normal_between(p1, p2, d, centre))
-            dist[k], pa[k], pb[k], nrm[k] = best
+                d, pi, pj = robust_query(self._hulls[a][i], self._hulls[b][j], self._request)
+                if d < best:
+                    best, p1, p2, ij = d, pi, pj, (i, j)
+            dist[k], pa[k], pb[k] = best, p1, p2
+            if best < np.inf:
+                ha, hb = self._hulls[a][ij[0]], self._hulls[b][ij[1]]
+                nrm[k] = _normal(p1, p2, best, ha, hb)
         return SelfPairDistances(dist, pa, pb, nrm)
+
+    def _visit_orders(self, frames: np.ndarray) -> list[tuple[int, int, list[tuple[float, int, int]]]]:
+        """Per checked pair (a, b): its hull pairs (gap, i, j) in the order of their balls' gap,
+        from the placed hulls (numpy) or from ``frames`` (the compiled kernel: the same sums)."""
+        if not distance_kernels.enabled():
+            out = []
+            for a, b in self.pairs:
+                gaps = []
+                for i, (ha, (ca, ra)) in enumerate(zip(self._hulls[a], self._balls[a], strict=True)):
+                    for j, (hb, (cb, rb)) in enumerate(zip(self._hulls[b], self._balls[b], strict=True)):
+                        gap = float(np.linalg.norm(ha.rot @ ca + ha.trans - hb.rot @ cb - hb.trans)) - ra - rb
+                        gaps.append((gap, i, j))
+                gaps.sort()
+                out.append((a, b, gaps))
+            return out
+        rows = self._gap_rows()
+        gaps, order = np.empty(len(rows.i)), np.empty(len(rows.i), dtype=np.intp)
+        distance_kernels.compiled().self_gaps(np.ascontiguousarray(frames), rows.frame_a, rows.frame_b, rows.centre_a,
+                                              rows.centre_b, rows.radius_a, rows.radius_b, rows.starts, gaps, order)
+        g, o, i, j, starts = gaps.tolist(), order.tolist(), rows.i.tolist(), rows.j.tolist(), rows.starts.tolist()
+        return [(a, b, [(g[r], i[r], j[r]) for r in o[starts[k]:starts[k + 1]]])
+                for k, (a, b) in enumerate(self.pairs)]
+
+    def _gap_rows(self) -> _GapRows:
+        """The hull pairs of the checked pairs laid out for the gap kernel, built once."""
+        if self._rows is None:
+            rows = [(a, i, b, j) for a, b in self.pairs for i in range(len(self._hulls[a]))
+                    for j in range(len(self._hulls[b]))]
+            starts = np.cumsum([0] + [len(self._hulls[a]) * len(self._hulls[b]) for a, b in self.pairs])
+            balls = self._balls
+            self._rows = _GapRows(
+                np.array([r[1] for r in rows], dtype=np.intp), np.array([r[3] for r in rows], dtype=np.intp),
+                self.body_frames[[r[0] for r in rows]].astype(np.intp), self.body_frames[[r[2] for r in rows]].astype(np.intp),
+                np.array([balls[a][i][0] for a, i, _, _ in rows]).reshape(-1, 3),
+                np.array([balls[b][j][0] for _, _, b, j in rows]).reshape(-1, 3),
+                np.array([balls[a][i][1] for a, i, _, _ in rows]), np.array([balls[b][j][1] for _, _, b, j in rows]),
+                starts.astype(np.intp))
+        return self._rows
 
     def _hull_pairs(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Every hull pair of every checked link pair: (body a, hull a, body b, hull b) rows, and
@@ -128,22 +192,32 @@ class SelfCollision:
     def min_distance(self, q: np.ndarray) -> float:
         """The smallest self distance at ``q`` (inf without pairs): the hull pairs of all link
         pairs in the order of their balls' gap, until a gap exceeds the best answer (the same
-        answer as :meth:`pair_distances`' minimum)."""
+        answer as :meth:`pair_distances`' minimum: a pair left out has a gap, and so a distance,
+        above the best answer, whatever the order of the gaps' sums)."""
         if not self.pairs:
             return float("inf")
         q = np.asarray(q, dtype=float)
-        self._place(q)
         frames = self.robot.joint_frames(q)
+        self._place(q, frames)
         idx, centres, radii = self._hull_pairs()
-        fa, fb = frames[self.body_frames[idx[:, 0]]], frames[self.body_frames[idx[:, 2]]]
-        wa = np.einsum("kab,kb->ka", fa[:, :3, :3], centres[0]) + fa[:, :3, 3]
-        wb = np.einsum("kab,kb->ka", fb[:, :3, :3], centres[1]) + fb[:, :3, 3]
-        gaps = np.linalg.norm(wa - wb, axis=1) - radii
+        if distance_kernels.enabled():  # the balls' gaps of pair_distances, in one order
+            rows = self._gap_rows()
+            gaps, order = np.empty(len(idx)), np.empty(len(idx), dtype=np.intp)
+            distance_kernels.compiled().self_gaps(np.ascontiguousarray(frames), rows.frame_a, rows.frame_b, rows.centre_a,
+                                                  rows.centre_b, rows.radius_a, rows.radius_b,
+                                                  np.array([0, len(idx)], dtype=np.intp), gaps, order)
+        else:
+            fa, fb = frames[self.body_frames[idx[:, 0]]], frames[self.body_frames[idx[:, 2]]]
+            wa = np.einsum("kab,kb->ka", fa[:, :3, :3], centres[0]) + fa[:, :3, 3]
+            wb = np.einsum("kab,kb->ka", fb[:, :3, :3], centres[1]) + fb[:, :3, 3]
+            gaps = np.linalg.norm(wa - wb, axis=1) - radii
+            order = np.argsort(gaps, kind="stable")
         best = np.inf
-        for r in np.argsort(gaps, kind="stable"):
-            if gaps[r] > best + PRUNE_MARGIN_M:
+        g, rows_of = gaps.tolist(), idx.tolist()
+        for r in order.tolist():
+            if g[r] > best + PRUNE_MARGIN_M:
                 break
-            a, i, b, j = idx[r]
+            a, i, b, j = rows_of[r]
             best = min(best, robust_query(self._hulls[a][i], self._hulls[b][j], self._request)[0])
         return float(best)
 
