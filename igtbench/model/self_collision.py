@@ -154,10 +154,10 @@ class SelfCollision:
                 out.append((a, b, gaps))
             return out
         rows = self._gap_rows()
-        gaps, order = np.empty(len(rows.i)), np.empty(len(rows.i), dtype=np.intp)
+        row_gaps, order = np.empty(len(rows.i)), np.empty(len(rows.i), dtype=np.intp)
         distance_kernels.compiled().self_gaps(np.ascontiguousarray(frames), rows.frame_a, rows.frame_b, rows.centre_a,
-                                              rows.centre_b, rows.radius_a, rows.radius_b, rows.starts, gaps, order)
-        g, o, i, j, starts = gaps.tolist(), order.tolist(), rows.i.tolist(), rows.j.tolist(), rows.starts.tolist()
+                                              rows.centre_b, rows.radius_a, rows.radius_b, rows.starts, row_gaps, order)
+        g, o, i, j, starts = row_gaps.tolist(), order.tolist(), rows.i.tolist(), rows.j.tolist(), rows.starts.tolist()
         return [(a, b, [(g[r], i[r], j[r]) for r in o[starts[k]:starts[k + 1]]])
                 for k, (a, b) in enumerate(self.pairs)]
 
