@@ -251,6 +251,7 @@ def _frame_forms() -> _FrameForms:
 
 @cache
 def _compiled_forms() -> _FrameForms:
+    """The kernels as :data:`_NUMPY_FORMS`' functions take and return arrays (made once)."""
     k = distance_kernels.compiled()
     c = np.ascontiguousarray
 
