@@ -196,6 +196,9 @@ def test_alg1_forms_equal_numpy() -> None:
                                   _NUMPY_FORMS.smooth(found, current, prev_c, prev_f, threshold))
         d, n = rng.standard_normal(len(pts)), rng.standard_normal(pts.shape)
         assert np.array_equal(compiled.plus_dot_rows(d, n, pts, found), _NUMPY_FORMS.plus_dot_rows(d, n, pts, found))
+        plan, steps = 0.3 * rng.standard_normal((16, 3)), np.array([8, 3, 16], dtype=np.intp)
+        assert np.array_equal(compiled.plan_configs(pts[0], plan, 0.1, steps),
+                              _NUMPY_FORMS.plan_configs(pts[0], plan, 0.1, steps))
 
 
 @pytest.mark.parametrize("name", ["baseline", "predictive"])

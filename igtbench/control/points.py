@@ -58,6 +58,7 @@ class PointSelector:
         n = len(self.body_links)
         self.n_current_points = n
         self.point_links = np.concatenate([self.body_links] * (1 + len(self.future_steps)))
+        self._future_steps = np.asarray(self.future_steps, dtype=np.intp)
         self.reset()
 
     def reset(self) -> None:
@@ -101,8 +102,7 @@ class PointSelector:
         """The configurations of one step's queries: x(k), then every x_{n_i|k} along the plan."""
         if not self.future_steps:
             return np.asarray(q, dtype=float)[None]
-        q_plan = q + self.params.ts_s * np.cumsum(plan_shifted, axis=0)  # x_{i|k}, i = 1..N (Alg. 1 line 3)
-        return np.vstack([q[None], q_plan[np.asarray(self.future_steps) - 1]])
+        return _frame_forms().plan_configs(q, plan_shifted, self.params.ts_s, self._future_steps)
 
     # ------------------------------------------------------------------ current points only
 
@@ -226,22 +226,29 @@ def to_world(poses: np.ndarray, points_link: np.ndarray) -> np.ndarray:
     return (poses[:, :3, :3] @ points_link[:, :, None])[:, :, 0] + poses[:, :3, 3]
 
 
+def _plan_configs(q: np.ndarray, plan_shifted: np.ndarray, ts_s: float, steps: np.ndarray) -> np.ndarray:
+    """x(k), then x_{n_i|k} for every n_i in ``steps``: the plan rolled forward (Alg. 1 line 3)."""
+    q_plan = q + ts_s * np.cumsum(plan_shifted, axis=0)  # x_{i|k}, i = 1..N
+    return np.vstack([q[None], q_plan[steps - 1]])
+
+
 def _plus_dot_rows(d: np.ndarray, n: np.ndarray, x: np.ndarray, y: np.ndarray) -> np.ndarray:
     """``d + einsum("ij,ij->i", n, x - y)``: distances moved along their normals."""
     return d + np.einsum("ij,ij->i", n, x - y)
 
 
 class _FrameForms(NamedTuple):
-    """Alg. 1-3's arithmetic: :func:`to_link`, :func:`to_world`, the smoothing and the distance
-    shift, in numpy or compiled (the same numbers, :mod:`igtbench.model.distance_kernels`)."""
+    """Alg. 1-3's arithmetic: :func:`to_link`, :func:`to_world`, the smoothing, the distance
+    shift and the plan rolled forward, in numpy or compiled (the same numbers, :mod:`igtbench.model.distance_kernels`)."""
 
     to_link: Callable[[np.ndarray, np.ndarray], np.ndarray]
     to_world: Callable[[np.ndarray, np.ndarray], np.ndarray]
     smooth: Callable[..., np.ndarray]
     plus_dot_rows: Callable[[np.ndarray, np.ndarray, np.ndarray, np.ndarray], np.ndarray]
+    plan_configs: Callable[[np.ndarray, np.ndarray, float, np.ndarray], np.ndarray]
 
 
-_NUMPY_FORMS = _FrameForms(to_link, to_world, smooth_future_points, _plus_dot_rows)
+_NUMPY_FORMS = _FrameForms(to_link, to_world, smooth_future_points, _plus_dot_rows, _plan_configs)
 
 
 def _frame_forms() -> _FrameForms:
@@ -278,4 +285,9 @@ def _compiled_forms() -> _FrameForms:
         k.dot_rows(c(n), c(x), c(y), out)
         return out
 
-    return _FrameForms(link, world, smooth, plus_dot_rows)
+    def plan_configs(q: np.ndarray, plan_shifted: np.ndarray, ts_s: float, steps: np.ndarray) -> np.ndarray:
+        out = np.empty((1 + len(steps), len(q)))
+        k.plan_configs(c(q, dtype=float), c(plan_shifted, dtype=float), ts_s, steps, out)
+        return out
+
+    return _FrameForms(link, world, smooth, plus_dot_rows, plan_configs)

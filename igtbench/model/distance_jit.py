@@ -348,3 +348,21 @@ def support_min(vertices: np.ndarray, rot: np.ndarray, trans: np.ndarray, n: np.
     for v in range(vertices.shape[0]):
         low = min(low, fma(vertices[v, 2], w2, fma(vertices[v, 0], w0, vertices[v, 1] * w1)))
     return low + ((n[0] * trans[0] + n[1] * trans[1]) + n[2] * trans[2])
+
+
+@_jit
+def plan_configs(q: np.ndarray, plan: np.ndarray, ts: float, steps: np.ndarray, out: np.ndarray) -> None:
+    """x(k), then x_{n_i|k} = x(k) + ts * (the plan's running sum to step n_i) for every n_i in
+    ``steps``, into the rows of ``out`` (numpy's cumsum: one running sum per joint)."""
+    cum = np.empty_like(plan)
+    for j in range(plan.shape[1]):
+        s = plan[0, j]
+        cum[0, j] = s
+        for i in range(1, plan.shape[0]):
+            s = s + plan[i, j]
+            cum[i, j] = s
+    for j in range(len(q)):
+        out[0, j] = q[j]
+    for f in range(len(steps)):
+        for j in range(len(q)):
+            out[1 + f, j] = q[j] + ts * cum[steps[f] - 1, j]

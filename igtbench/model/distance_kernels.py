@@ -44,7 +44,7 @@ def compiled() -> SimpleNamespace:
     kernels = SimpleNamespace(link_poses=j.link_poses, body_bounds=j.body_bounds, point_bounds=j.point_bounds,
                               first_pass=j.first_pass, second_pass=j.second_pass, to_redo=j.to_redo, select=j.select,
                               normals=j.normals, to_link=j.to_link, to_world=j.to_world, smooth=j.smooth,
-                              dot_rows=j.dot_rows, self_gaps=j.self_gaps, support_min=j.support_min,
+                              dot_rows=j.dot_rows, plan_configs=j.plan_configs, self_gaps=j.self_gaps, support_min=j.support_min,
                               mv=j.mv, mm4=j.mm4)
     _warm_up(kernels)
     return kernels
@@ -70,6 +70,7 @@ def _warm_up(k: SimpleNamespace) -> None:
     k.to_world(eye, f((2, 3)), f((2, 3)))
     k.smooth(f((1, 3)), f((1, 3)), f((1, 3)), f((1, 3)), 0.0, f((1, 3)))
     k.dot_rows(f((1, 3)), f((1, 3)), f((1, 3)), f(1))
+    k.plan_configs(f(1), f((2, 1)), 0.1, np.ones(1, dtype=np.intp), f((2, 1)))
     k.self_gaps(eye, i(1), i(1), f((1, 3)), f((1, 3)), f(1), f(1), np.array([0, 1], dtype=np.intp), f(1), i(1))
     for rot, trans in ((eye[0, :3, :3], eye[0, :3, 3]), (f((3, 3)), f(3))):  # a pose's views, and arrays
         k.support_min(f((1, 3)), rot, trans, f(3))
