@@ -110,14 +110,19 @@ def test_the_products_match_numpy_here() -> None:
     assert distance_kernels._products_match()
 
 
-def test_link_poses_equal_numpy_bit_for_bit(world: World) -> None:
-    robot, model = world.robot, world.distances
+@pytest.mark.parametrize("pruning", ["box", "ball"])
+def test_link_poses_and_bounds_equal_numpy_bit_for_bit(world: World, pruning: str) -> None:
+    robot = world.robot
+    model = DistanceModel(robot, world.scenario, pruning)  # type: ignore[arg-type]
     for k in (1, 2, 5):
         qs = configs(robot, k, seed=k)
         model._begin()
         assert model._pass is not None
-        poses, _ = model._pass.place(qs)
-        assert np.array_equal(poses, robot.link_poses(qs))
+        poses, bounds = model._pass.place(qs)
+        model._pass = None  # the numpy forms
+        poses_np, bounds_np = model._place(qs)
+        assert np.array_equal(poses, robot.link_poses(qs)) and np.array_equal(poses, poses_np)
+        assert np.array_equal(bounds, bounds_np)
 
 
 def test_prismatic_link_poses_by_hand() -> None:

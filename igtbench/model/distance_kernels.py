@@ -3,13 +3,14 @@ pair bounds, both pruning passes, the certificates, the choice of each group's n
 normals, the link-frame bookkeeping of Alg. 1-3, and the self pairs' ball gaps and certificates.
 
 Each kernel performs the operations of its numpy form (:mod:`igtbench.model.distance`,
-:mod:`igtbench.model.robot`, :mod:`igtbench.control.points`) in the same order, so both give the
-same numbers bit for bit: the link poses reach fcl, and a last-bit difference there can move a
-witness point across a parallel contact. numpy's small matrix products go through OpenBLAS,
-whose kernels fuse multiply-adds in an order of their own; the kernels here use the same fused
-operations (``_fma``) in that order, and :func:`enabled` checks once per process, on fixed random
-data, that each of them reproduces numpy's product bit for bit; where one does not (another BLAS
-kernel, another CPU), the numpy forms serve.
+:mod:`igtbench.model.robot`, :mod:`igtbench.model.self_collision`, :mod:`igtbench.control.points`)
+in the same order, so both give the same numbers bit for bit: the link poses reach fcl, and a
+last-bit difference there can move a witness point across a parallel contact. numpy's small
+matrix products go through OpenBLAS, whose kernels fuse multiply-adds in an order of their own;
+the kernels (:mod:`igtbench.model.distance_jit`) use the same fused operations in that order, and
+:func:`enabled` checks once per process, on fixed random data, that each of them reproduces
+numpy's product bit for bit; where one does not (another BLAS kernel, another CPU), the numpy
+forms serve.
 
 Used where numba is installed, unless ``IGTBENCH_NUMBA=0``. numba is imported and the kernels
 compiled on their first use in a process (cached on disk where the package folder is writable).
@@ -97,9 +98,9 @@ def _products_match() -> bool:
     out = np.empty((64, 3))
     k.to_link(x, v, out)
     same = same and bool(np.array_equal(out, (x[:, :3, :3].transpose(0, 2, 1) @ (v - x[:, :3, 3])[:, :, None])[:, :, 0]))
-    acc = np.zeros(64)
-    k.dot_rows(v, x[:, 0, :3], x[:, 1, :3], acc)
-    same = same and bool(np.array_equal(acc, 0.0 + np.einsum("ij,ij->i", v, x[:, 0, :3] - x[:, 1, :3])))
+    acc, p, r = np.zeros(64), np.ascontiguousarray(x[:, 0, :3]), np.ascontiguousarray(x[:, 1, :3])
+    k.dot_rows(v, p, r, acc)
+    same = same and bool(np.array_equal(acc, 0.0 + np.einsum("ij,ij->i", v, p - r)))
     verts = rng.standard_normal((64, 9, 3))
     for i in range(len(x)):  # a body's support (Body.support_min), at a pose's views
         rot, t = x[i, :3, :3], x[i, :3, 3]
