@@ -105,6 +105,8 @@ def _products_match() -> bool:
     for i in range(len(x)):  # a body's support (Body.support_min), at a pose's views
         rot, t = x[i, :3, :3], x[i, :3, 3]
         same = same and k.support_min(verts[i], rot, t, v[i]) == float((verts[i] @ (rot.T @ v[i])).min() + v[i] @ t)
+    for u in v.tolist():  # a vector's norm (the self pairs' gaps): a plain sum of squares
+        same = same and float(np.linalg.norm(u)) == float(np.sqrt((u[0] * u[0] + u[1] * u[1]) + u[2] * u[2]))
     if not same:
         log.info("the compiled distance pass does not reproduce numpy's products on this machine; "
                  "using the numpy forms")
