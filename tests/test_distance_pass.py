@@ -128,8 +128,8 @@ def test_link_poses_and_bounds_equal_numpy_bit_for_bit(world: World, pruning: st
 def test_prismatic_link_poses_by_hand() -> None:
     """The slider's carriage is the column's pose moved by the slide along the yawed x axis; the
     hand pitches about the yawed y axis through the slid joint origin."""
-    robot = slider_world().robot
-    model = slider_world().distances
+    world = slider_world()
+    robot, model = world.robot, world.distances
     yaw, slide, pitch = 0.4, 0.2, -0.3
     model._begin()
     assert model._pass is not None
