@@ -84,8 +84,12 @@ def _products_match() -> bool:
     """Do the kernels' small products reproduce numpy's bit for bit here (module doc)? Checked
     once per process on fixed random data: each product order differs from any other on a good
     share of such entries."""
+    try:
+        k = compiled()
+    except Exception as exc:  # numba installed but unable to compile here (no LLVM target, a version clash)
+        log.info("the distance kernels cannot be compiled here (%s); using the numpy forms", exc)
+        return False
     rng = np.random.default_rng(20261224)
-    k = compiled()
     x, y = rng.standard_normal((64, 4, 4)), rng.standard_normal((64, 4, 4))
     v = rng.standard_normal((64, 3))
     mm, mv = np.empty((4, 4)), np.empty(3)
