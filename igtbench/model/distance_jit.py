@@ -339,6 +339,20 @@ def self_gaps(frames: np.ndarray, frame_a: np.ndarray, frame_b: np.ndarray, cent
 
 
 @_jit
+def slab_gap(vertices_a: np.ndarray, rot_a: np.ndarray, trans_a: np.ndarray, vertices_b: np.ndarray,
+             rot_b: np.ndarray, trans_b: np.ndarray, pa: np.ndarray, pb: np.ndarray, d: float) -> float:
+    """The width of the slab between bodies a and b normal to ``n = (pa - pb) / d``:
+    :func:`support_min` of a along n plus that of b along -n (``_certified``'s sums)."""
+    n = np.empty(3)
+    for a in range(3):
+        n[a] = (pa[a] - pb[a]) / d
+    low_a = support_min(vertices_a, rot_a, trans_a, n)
+    for a in range(3):
+        n[a] = -n[a]
+    return low_a + support_min(vertices_b, rot_b, trans_b, n)
+
+
+@_jit
 def support_min(vertices: np.ndarray, rot: np.ndarray, trans: np.ndarray, n: np.ndarray) -> float:
     """:meth:`Body.support_min`: min over the body's vertices of ``n . x`` in the world."""
     w0 = (rot[0, 0] * n[0] + rot[1, 0] * n[1]) + rot[2, 0] * n[2]

@@ -45,7 +45,7 @@ def compiled() -> SimpleNamespace:
     kernels = SimpleNamespace(link_poses=j.link_poses, body_bounds=j.body_bounds, point_bounds=j.point_bounds,
                               first_pass=j.first_pass, second_pass=j.second_pass, to_redo=j.to_redo, select=j.select,
                               normals=j.normals, to_link=j.to_link, to_world=j.to_world, smooth=j.smooth,
-                              dot_rows=j.dot_rows, plan_configs=j.plan_configs, self_gaps=j.self_gaps, support_min=j.support_min,
+                              dot_rows=j.dot_rows, plan_configs=j.plan_configs, self_gaps=j.self_gaps, slab_gap=j.slab_gap,
                               mv=j.mv, mm4=j.mm4)
     _warm_up(kernels)
     return kernels
@@ -73,8 +73,9 @@ def _warm_up(k: SimpleNamespace) -> None:
     k.dot_rows(f((1, 3)), f((1, 3)), f((1, 3)), f(1))
     k.plan_configs(f(1), f((2, 1)), 0.1, np.ones(1, dtype=np.intp), f((2, 1)))
     k.self_gaps(eye, i(1), i(1), f((1, 3)), f((1, 3)), f(1), f(1), np.array([0, 1], dtype=np.intp), f(1), i(1))
-    for rot, trans in ((eye[0, :3, :3], eye[0, :3, 3]), (f((3, 3)), f(3))):  # a pose's views, and arrays
-        k.support_min(f((1, 3)), rot, trans, f(3))
+    view, whole = (eye[0, :3, :3], eye[0, :3, 3]), (f((3, 3)), f(3))  # a pose's views, and arrays
+    for a, b in ((view, whole), (view, view), (whole, whole)):  # hull and obstacle, self pair, point or shrunk
+        k.slab_gap(f((1, 3)), *a, f((1, 3)), *b, f(3), np.ones(3), 1.0)
     k.mm4(eye[0], eye[1], f((4, 4)))
     k.mv(eye[0], f(3), f(3))
 
@@ -108,7 +109,9 @@ def _products_match() -> bool:
     verts = rng.standard_normal((64, 9, 3))
     for i in range(len(x)):  # a body's support (Body.support_min), at a pose's views
         rot, t = x[i, :3, :3], x[i, :3, 3]
-        same = same and k.support_min(verts[i], rot, t, v[i]) == float((verts[i] @ (rot.T @ v[i])).min() + v[i] @ t)
+        n = (v[i] - x[i, 3, :3]) / 0.7
+        slab = float((verts[i] @ (rot.T @ n)).min() + n @ t) + float((verts[i] @ (rot.T @ -n)).min() + -n @ t)
+        same = same and k.slab_gap(verts[i], rot, t, verts[i], rot, t, v[i], x[i, 3, :3].copy(), 0.7) == slab
     for u in v.tolist():  # a vector's norm (the self pairs' gaps): a plain sum of squares
         same = same and float(np.linalg.norm(u)) == float(np.sqrt((u[0] * u[0] + u[1] * u[1]) + u[2] * u[2]))
     if not same:

@@ -117,11 +117,11 @@ class Body:
 
 def _certified(d: float, pa: np.ndarray, pb: np.ndarray, a: Body, b: Body) -> bool:
     """Is a positive answer exact? The slab normal to p_a - p_b must separate a and b by d."""
-    n = (pa - pb) / d
     if distance_kernels.enabled():  # the same sums, compiled (igtbench.model.distance_kernels)
-        support = distance_kernels.compiled().support_min
-        gap = support(a.mesh.vertices, a.rot, a.trans, n) + support(b.mesh.vertices, b.rot, b.trans, -n)
+        gap = distance_kernels.compiled().slab_gap(a.mesh.vertices, a.rot, a.trans, b.mesh.vertices, b.rot, b.trans,
+                                                   pa, pb, d)
     else:
+        n = (pa - pb) / d
         gap = a.support_min(n) + b.support_min(-n)
     return gap >= d - CERT_TOL_M
 
