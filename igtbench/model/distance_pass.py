@@ -51,8 +51,9 @@ class CompiledPass:
         """:meth:`DistanceModel._place`: the link poses (K, n_links, 4, 4) and every body's bound."""
         m = self.model
         poses = np.empty((len(qs), self.n_links, 4, 4))
+        c = np.ascontiguousarray
         sin_q, omc_q = np.sin(qs), 1.0 - np.cos(qs)  # of the array numpy's form takes them of
-        self.k.link_poses(sin_q, omc_q, np.ascontiguousarray(qs), *self._robot_args, poses)
+        self.k.link_poses(c(sin_q), c(omc_q), c(qs), *self._robot_args, poses)
         flat = self.poses = poses.reshape(-1, 4, 4)
         m._set_poses(flat, len(qs))
         bounds = np.empty((len(m._body_links), len(m._obstacles)))
