@@ -18,6 +18,7 @@ import pytest
 from igtbench.config import parse_model
 from igtbench.control.points import _NUMPY_FORMS, _compiled_forms
 from igtbench.control.registry import load_params, make_controller
+from igtbench.control.shrink import smooth_future_points
 from igtbench.defaults import EXPERIMENTS_DIR
 from igtbench.experiments.ablation import load_ablation_config
 from igtbench.model import distance_kernels
@@ -186,7 +187,7 @@ def test_hull_answers_equal_fcl_pair_by_pair(world: World) -> None:
             assert abs(hd.distance_m[h] - best) < 1e-12
 
 
-def test_alg1_forms_equal_numpy() -> None:
+def test_alg1_forms_equal_numpy(monkeypatch: pytest.MonkeyPatch) -> None:
     rng = np.random.default_rng(7)
     compiled = _compiled_forms()
     robot = Robot.from_file()
@@ -197,8 +198,9 @@ def test_alg1_forms_equal_numpy() -> None:
             assert np.array_equal(getattr(compiled, name)(poses, pts), getattr(_NUMPY_FORMS, name)(poses, pts))
         found, current, prev_c, prev_f = (pts + 0.01 * rng.standard_normal(pts.shape) for _ in range(4))
         for threshold in (0.0, 0.015, 1.0):
-            assert np.array_equal(compiled.smooth(found, current, prev_c, prev_f, threshold),
-                                  _NUMPY_FORMS.smooth(found, current, prev_c, prev_f, threshold))
+            args = (found, current, prev_c, prev_f, threshold)
+            smoothed = both(monkeypatch, lambda args=args: smooth_future_points(*args))
+            assert np.array_equal(*smoothed)
         d, n = rng.standard_normal(len(pts)), rng.standard_normal(pts.shape)
         assert np.array_equal(compiled.plus_dot_rows(d, n, pts, found), _NUMPY_FORMS.plus_dot_rows(d, n, pts, found))
         plan, steps = 0.3 * rng.standard_normal((16, 3)), np.array([8, 3, 16], dtype=np.intp)

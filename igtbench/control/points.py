@@ -165,7 +165,7 @@ class PointSelector:
         state): the current closest points, the future points at x(k) (``p_hat``) and where their
         distance is linearised (``p_lin``: ``p_hat``, or the point at x_{n_i|k})."""
         n = self.n_current_points
-        link_of, world_of, smooth = _frame_forms()[:3]
+        link_of, world_of = _frame_forms()[:2]
         (now, poses_now), *futures = found
         current_link = link_of(poses_now, now.robot_point)
         p_hat = np.empty((len(futures) * n, 3))
@@ -176,8 +176,8 @@ class PointSelector:
             for b in np.flatnonzero(fut.distance_m < 0.0).tolist():
                 r_found[b] = self._shrunk_point(b, self._hull_of(b, fut), int(fut.obstacle_index[b]),
                                                 poses_f[b], r_found[b])
-            r_hat = smooth(r_found, current_link, self._prev_current, self._prev_future.get(n_i),
-                           self.params.point_smoothing_m)
+            r_hat = smooth_future_points(r_found, current_link, self._prev_current, self._prev_future.get(n_i),
+                                         self.params.point_smoothing_m)
             self._prev_future[n_i] = r_hat
             p_hat[fi * n:(fi + 1) * n] = world_of(poses_now, r_hat)  # Alg. 1: p = H(x(k)) r
             if at_future:
@@ -238,17 +238,17 @@ def _plus_dot_rows(d: np.ndarray, n: np.ndarray, x: np.ndarray, y: np.ndarray) -
 
 
 class _FrameForms(NamedTuple):
-    """Alg. 1-3's arithmetic: :func:`to_link`, :func:`to_world`, the smoothing, the distance
-    shift and the plan rolled forward, in numpy or compiled (the same numbers, :mod:`igtbench.model.distance_kernels`)."""
+    """Alg. 1's arithmetic: :func:`to_link`, :func:`to_world`, the distance shift and the plan
+    rolled forward, in numpy or compiled (the same numbers, :mod:`igtbench.model.distance_kernels`;
+    the smoothing, Alg. 3, chooses its form itself)."""
 
     to_link: Callable[[np.ndarray, np.ndarray], np.ndarray]
     to_world: Callable[[np.ndarray, np.ndarray], np.ndarray]
-    smooth: Callable[..., np.ndarray]
     plus_dot_rows: Callable[[np.ndarray, np.ndarray, np.ndarray, np.ndarray], np.ndarray]
     plan_configs: Callable[[np.ndarray, np.ndarray, float, np.ndarray], np.ndarray]
 
 
-_NUMPY_FORMS = _FrameForms(to_link, to_world, smooth_future_points, _plus_dot_rows, _plan_configs)
+_NUMPY_FORMS = _FrameForms(to_link, to_world, _plus_dot_rows, _plan_configs)
 
 
 def _frame_forms() -> _FrameForms:
@@ -272,14 +272,6 @@ def _compiled_forms() -> _FrameForms:
         k.to_world(c(poses), c(points), out)
         return out
 
-    def smooth(found: np.ndarray, current: np.ndarray, prev_current: np.ndarray | None,
-               prev_future: np.ndarray | None, threshold_m: float) -> np.ndarray:
-        if prev_current is None or prev_future is None:
-            return found
-        out = np.empty_like(found)
-        k.smooth(c(found), c(current), c(prev_current), c(prev_future), threshold_m, out)
-        return out
-
     def plus_dot_rows(d: np.ndarray, n: np.ndarray, x: np.ndarray, y: np.ndarray) -> np.ndarray:
         out = np.array(d, dtype=float)
         k.dot_rows(c(n), c(x), c(y), out)
@@ -290,4 +282,4 @@ def _compiled_forms() -> _FrameForms:
         k.plan_configs(c(q, dtype=float), c(plan_shifted, dtype=float), ts_s, steps, out)
         return out
 
-    return _FrameForms(link, world, smooth, plus_dot_rows, plan_configs)
+    return _FrameForms(link, world, plus_dot_rows, plan_configs)

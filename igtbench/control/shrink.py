@@ -6,6 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from igtbench.model import distance_kernels
 from igtbench.model.geometry import HullMesh
 from igtbench.model.pair_distance import distance_between
 
@@ -73,6 +74,13 @@ def smooth_future_points(
     """
     if previous_current_points is None or previous_future_points is None:
         return future_points
+    if distance_kernels.enabled():  # the same choices, compiled (igtbench.model.distance_kernels)
+        out = np.empty((len(future_points), 3))
+        c = np.ascontiguousarray
+        distance_kernels.compiled().smooth(c(future_points, dtype=float), c(current_points, dtype=float),
+                                           c(previous_current_points, dtype=float),
+                                           c(previous_future_points, dtype=float), float(threshold_m), out)
+        return out
     near = _row_norms(future_points - current_points) < threshold_m
     if not near.any():
         return future_points
