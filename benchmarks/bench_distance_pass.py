@@ -17,6 +17,8 @@ from __future__ import annotations
 
 import argparse
 import os
+import subprocess
+import sys
 import time
 from pathlib import Path
 from typing import Any
@@ -37,6 +39,7 @@ MODES = ("compiled", "numpy")
 
 
 def run(world: Any, ctrl: Any, movement: Any, mode: str) -> Trajectory:
+    """One closed loop with the kernels (``compiled``) or with their numpy forms."""
     if mode == "numpy":
         with numpy_forms():
             return simulate(world, ctrl, movement)
@@ -64,9 +67,6 @@ def measure(world: Any, movements: list, name: str, n: int, overrides: dict[str,
 
 def first_call_s() -> float:
     """Importing numba and loading (or compiling) the kernels in a fresh interpreter, seconds."""
-    import subprocess
-    import sys
-
     code = ("import time; t = time.perf_counter(); from igtbench.model import distance_kernels as k; "
             "k.compiled(); k.enabled(); print(time.perf_counter() - t)")
     return float(subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout)
