@@ -17,7 +17,7 @@ import fcl
 import numpy as np
 
 from igtbench.model import distance_kernels
-from igtbench.model.distance_pass import CompiledPass
+from igtbench.model.distance_pass import CompiledPass, QueryFn
 from igtbench.model.geometry import HullMesh
 from igtbench.model.pair_bounds import (
     PRUNE_MARGIN_M,
@@ -137,7 +137,6 @@ class _Pairs:
 
 
 _INF = np.array([np.inf])
-QueryFn = Callable[[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray, np.ndarray]]
 
 
 class DistanceModel:
@@ -211,6 +210,10 @@ class DistanceModel:
     @property
     def n_hulls(self) -> int:
         return len(self.robot.hulls)
+
+    @property
+    def n_obstacles(self) -> int:
+        return len(self._obstacles)
 
     def count_queries(self) -> QueryStats:
         """Start counting GJK calls (a fresh counter, attached as ``stats``) and return the counter."""

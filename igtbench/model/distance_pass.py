@@ -13,25 +13,67 @@ says whether they serve.
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import TYPE_CHECKING
+from typing import Protocol
 
 import numpy as np
 
 from igtbench.model import distance_kernels
-from igtbench.model.pair_bounds import PRUNE_MARGIN_M
+from igtbench.model.pair_bounds import PRUNE_MARGIN_M, LinkBoxes
 from igtbench.model.pair_distance import CERT_TOL_M, EPS_NORMAL
-
-if TYPE_CHECKING:
-    from igtbench.model.distance import DistanceModel, QueryFn, _Pairs
+from igtbench.model.robot import Robot
 
 PairAnswers = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]  # a, obstacle, d, p_a, p_b
+QueryFn = Callable[[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray, np.ndarray]]
+TieKey = Callable[[np.ndarray, np.ndarray], np.ndarray]
+
+
+class Groups(Protocol):
+    """A query's candidate pairs in groups (``DistanceModel``'s ``_Pairs``)."""
+
+    @property
+    def candidates(self) -> np.ndarray: ...
+    @property
+    def n_obstacles(self) -> int: ...
+
+
+class Model(Protocol):
+    """What the pass reads of its :class:`~igtbench.model.distance.DistanceModel`: the data the
+    kernels take, the placed poses' bookkeeping and the tie rule."""
+
+    @property
+    def robot(self) -> Robot: ...
+    @property
+    def pruning(self) -> str: ...
+    @property
+    def _link_boxes(self) -> LinkBoxes: ...
+    @property
+    def _hull_centres_link(self) -> np.ndarray: ...
+    @property
+    def _hull_radii(self) -> np.ndarray: ...
+    @property
+    def _hull_vertices_t(self) -> np.ndarray: ...
+    @property
+    def _obstacle_vertices_neg_t(self) -> np.ndarray: ...
+    @property
+    def _aabb_lo(self) -> np.ndarray: ...
+    @property
+    def _aabb_hi(self) -> np.ndarray: ...
+    @property
+    def _body_links(self) -> np.ndarray: ...
+    @property
+    def n_obstacles(self) -> int: ...
+
+    def _set_poses(self, flat: np.ndarray, n_slots: int) -> None: ...
+
+    def _pick(self, more: np.ndarray, a: np.ndarray, m: np.ndarray, d: np.ndarray, pa: np.ndarray, pb: np.ndarray,
+              tie_key: TieKey | None, n_obs: int) -> PairAnswers: ...
 
 
 class CompiledPass:
     """The compiled steps of one :class:`DistanceModel`'s queries, with the model's data laid out
     for the kernels once."""
 
-    def __init__(self, model: DistanceModel) -> None:
+    def __init__(self, model: Model) -> None:
         robot = model.robot
         self.model = model
         self.k = distance_kernels.compiled()
@@ -56,19 +98,19 @@ class CompiledPass:
         self.k.link_poses(c(sin_q), c(omc_q), c(qs), *self._robot_args, poses)
         flat = self.poses = poses.reshape(-1, 4, 4)
         m._set_poses(flat, len(qs))
-        bounds = np.empty((len(m._body_links), len(m._obstacles)))
+        bounds = np.empty((len(m._body_links), m.n_obstacles))
         self.k.body_bounds(flat, m._body_links, self.n_hulls, *self._bound_args, m._aabb_lo, m._aabb_hi, bounds)
         return poses, bounds
 
     def point_bounds(self, pts: np.ndarray, radius: float) -> np.ndarray:
         """:func:`~igtbench.model.pair_bounds.ball_bounds` of points against the obstacles."""
         m = self.model
-        out = np.empty((len(pts), len(m._obstacles)))
+        out = np.empty((len(pts), m.n_obstacles))
         self.k.point_bounds(np.ascontiguousarray(pts), radius, m._aabb_lo, m._aabb_hi, out)
         return out
 
-    def nearest(self, pairs: _Pairs, bounds: np.ndarray, run: QueryFn, certify: Callable[..., None],
-                tie_key: Callable[[np.ndarray, np.ndarray], np.ndarray] | None) -> PairAnswers:
+    def nearest(self, pairs: Groups, bounds: np.ndarray, run: QueryFn, certify: Callable[..., None],
+                tie_key: TieKey | None) -> PairAnswers:
         """:meth:`DistanceModel._nearest` with its bookkeeping compiled."""
         k, n_obs = self.k, pairs.n_obstacles
         n_groups, width = pairs.candidates.shape
