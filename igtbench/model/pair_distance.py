@@ -20,6 +20,7 @@ from dataclasses import dataclass
 import fcl
 import numpy as np
 
+from igtbench.model import distance_kernels
 from igtbench.model.geometry import HullMesh, convex_hull
 
 EPS_NORMAL = 1e-9
@@ -116,8 +117,12 @@ class Body:
 
 def _certified(d: float, pa: np.ndarray, pb: np.ndarray, a: Body, b: Body) -> bool:
     """Is a positive answer exact? The slab normal to p_a - p_b must separate a and b by d."""
-    n = (pa - pb) / d
-    gap = a.support_min(n) + b.support_min(-n)
+    if distance_kernels.enabled():  # the same sums, compiled (igtbench.model.distance_kernels)
+        gap = distance_kernels.compiled().slab_gap(a.mesh.vertices, a.rot, a.trans, b.mesh.vertices, b.rot, b.trans,
+                                                   pa, pb, d)
+    else:
+        n = (pa - pb) / d
+        gap = a.support_min(n) + b.support_min(-n)
     return gap >= d - CERT_TOL_M
 
 
