@@ -420,10 +420,18 @@ def _failing_solve(controller: MPCController, fail_steps: set[int]):
     return solve
 
 
+@pytest.fixture(scope="module")
+def holding_controllers(table_world: World) -> dict[str, MPCController]:
+    """Both controllers with the paper's parameters that hold the previous plan on a failed QP
+    (``on_qp_failure: hold_plan``; the default is recover)."""
+    return {name: make_controller(name, table_world, load_params(None, name, on_qp_failure="hold_plan"))
+            for name in ("baseline", "predictive")}
+
+
 def test_qp_failure_applies_previous_plan(
-    table_world: World, table_controllers: dict[str, MPCController], monkeypatch: pytest.MonkeyPatch
+    table_world: World, holding_controllers: dict[str, MPCController], monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    for name, controller in table_controllers.items():
+    for name, controller in holding_controllers.items():
         fail = {12, 13, 14, 40}
         monkeypatch.setattr(controller.core, "solve", _failing_solve(controller, fail))
         movement = generate_movements(1, 3).movements[0]
@@ -447,9 +455,9 @@ def test_qp_failure_applies_previous_plan(
 
 
 def test_qp_failing_longer_than_horizon_brakes_to_rest(
-    table_world: World, table_controllers: dict[str, MPCController], monkeypatch: pytest.MonkeyPatch
+    table_world: World, holding_controllers: dict[str, MPCController], monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    controller = table_controllers["predictive"]
+    controller = holding_controllers["predictive"]
     N = controller.params.N
     first_fail = 20
     movement = Movement(0, np.array([[0.25, 0.1, -0.2]]), 6.0)
