@@ -1,4 +1,4 @@
-# baseline parameters tuned by igtbench tune (call 19, cost 0.225426)
+# baseline parameters tuned by igtbench tune (call 19, cost 0.225624)
 N: 16
 S: 100.0
-eps_ub: 0.016319284037025754
+eps_ub: 0.016392866142074948

@@ -1,4 +1,4 @@
-# baseline parameters tuned by igtbench tune (call 18, cost 0.249534)
+# baseline parameters tuned by igtbench tune (call 19, cost 0.241239)
 N: 16
 S: 100.0
-eps_ub: 0.019261341542959182
+eps_ub: 0.01741338159868382

@@ -1,4 +1,4 @@
-# baseline parameters tuned by igtbench tune (call 19, cost 0.335327)
+# baseline parameters tuned by igtbench tune (call 18, cost 0.327145)
 N: 30
-S: 382.48804364639915
-eps_ub: 0.0345047343730947
+S: 100.0
+eps_ub: 0.03343359942838606

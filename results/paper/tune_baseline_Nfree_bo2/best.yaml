@@ -1,4 +1,4 @@
-# baseline parameters tuned by igtbench tune (call 15, cost 0.222611)
-N: 26
+# baseline parameters tuned by igtbench tune (call 16, cost 0.231684)
+N: 23
 S: 100.0
-eps_ub: 0.006568297944903707
+eps_ub: 0.012072507849930712

@@ -1,4 +1,4 @@
-# predictive parameters tuned by igtbench tune (call 8, cost 0.165948)
-N: 14
-S: 100.0
-eps_ub: 0.001
+# predictive parameters tuned by igtbench tune (call 18, cost 0.157775)
+N: 8
+S: 4399644.322467424
+eps_ub: 0.0045375064511587165

@@ -1,4 +1,4 @@
-# predictive parameters tuned by igtbench tune (call 18, cost 0.168236)
+# predictive parameters tuned by igtbench tune (call 19, cost 0.165948)
 N: 14
-S: 10000000.0
+S: 100.0
 eps_ub: 0.001
