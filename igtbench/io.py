@@ -195,12 +195,20 @@ def portable_path(path: Path | str) -> str:
 
 
 def _shown(path: Path) -> str:
-    """A config path as results show it: relative to the repository for the shipped configs (no
-    machine's absolute paths in committed results), else as given."""
+    """A config path as results show it: relative to the repository for the shipped configs, as
+    ``$TMPDIR/...`` for files drawn into the temporary folder (no machine's absolute paths in
+    committed results), else as given."""
+    import tempfile
+
     from igtbench.defaults import CONFIG_DIR
 
+    resolved = path.resolve()
     try:
-        return str(path.resolve().relative_to(CONFIG_DIR.parent))
+        return str(resolved.relative_to(CONFIG_DIR.parent))
+    except ValueError:
+        pass
+    try:
+        return f"$TMPDIR/{resolved.relative_to(Path(tempfile.gettempdir()).resolve())}"
     except ValueError:
         return str(path)
 

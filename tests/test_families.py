@@ -68,3 +68,20 @@ def test_scenes_command_refuses_bad_input_in_one_line(tmp_path: Path) -> None:
     res = subprocess.run([sys.executable, "-m", "igtbench.cli", "scenes", "--family", str(FAMILIES / "paper.yaml"),
                           "--count", "0", "--out", str(tmp_path / "s")], capture_output=True, text=True, timeout=120)
     assert res.returncode == 2 and res.stderr.strip().splitlines() == ["error: --count: must be in [1, 10000], got 0"]
+
+
+def test_a_kept_copy_of_a_drawn_scene_names_no_machine_path(tmp_path: Path) -> None:
+    """A scene drawn into the temporary folder is named ``$TMPDIR/...`` in a run folder's kept
+    copy, a shipped config relative to the repository: committed results hold no absolute path."""
+    import tempfile
+
+    from igtbench.io import keep_configs
+
+    drawn = Path(tempfile.mkdtemp(prefix="igtbench-test-")) / "scene.yaml"
+    drawn.write_text((CONFIG_DIR / "scenario" / "paper.yaml").read_text())
+    keep_configs(tmp_path, CONFIG_DIR / "robot" / "carm.yaml", drawn)
+    robot_header = (tmp_path / "robot.yaml").read_text().splitlines()[0]
+    scenario_header = (tmp_path / "scenario.yaml").read_text().splitlines()[0]
+    assert robot_header.startswith("# resolved copy of configs/robot/carm.yaml ")
+    assert scenario_header.startswith(f"# resolved copy of $TMPDIR/{drawn.parent.name}/scene.yaml ")
+    assert tempfile.gettempdir() not in scenario_header

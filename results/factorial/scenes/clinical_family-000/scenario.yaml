@@ -1,4 +1,4 @@
-# resolved copy of /tmp/igtbench-scenes/306ca1c036f58406-seed304/clinical_000.yaml (sha256 941ba96bdd5a30c432cac9d3542e6a74bb8b44da6260427098d44546fabf65f1), kept with the run
+# resolved copy of $TMPDIR/igtbench-scenes/306ca1c036f58406-seed304/clinical_000.yaml (sha256 941ba96bdd5a30c432cac9d3542e6a74bb8b44da6260427098d44546fabf65f1), kept with the run
 name: clinical_000
 obstacles:
 - name: table_top

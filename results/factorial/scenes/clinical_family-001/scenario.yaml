@@ -1,4 +1,4 @@
-# resolved copy of /tmp/igtbench-scenes/306ca1c036f58406-seed304/clinical_001.yaml (sha256 54d8389fd93ed73f78bbebcb3050c98fc057793977baef1595030f63f42fe8b5), kept with the run
+# resolved copy of $TMPDIR/igtbench-scenes/306ca1c036f58406-seed304/clinical_001.yaml (sha256 54d8389fd93ed73f78bbebcb3050c98fc057793977baef1595030f63f42fe8b5), kept with the run
 name: clinical_001
 obstacles:
 - name: table_top

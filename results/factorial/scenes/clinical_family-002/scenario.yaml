@@ -1,4 +1,4 @@
-# resolved copy of /tmp/igtbench-scenes/306ca1c036f58406-seed304/clinical_002.yaml (sha256 c895a8a8d6b9f7b449669ea6ac24b8c38445f0bbe362aa7fc62ca9d78a1fa214), kept with the run
+# resolved copy of $TMPDIR/igtbench-scenes/306ca1c036f58406-seed304/clinical_002.yaml (sha256 c895a8a8d6b9f7b449669ea6ac24b8c38445f0bbe362aa7fc62ca9d78a1fa214), kept with the run
 name: clinical_002
 obstacles:
 - name: table_top

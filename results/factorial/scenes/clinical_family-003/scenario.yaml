@@ -1,4 +1,4 @@
-# resolved copy of /tmp/igtbench-scenes/306ca1c036f58406-seed304/clinical_003.yaml (sha256 92d74121ff38fdddaef73685d96956b2a03871f34b144a7af3df1880cbeb972e), kept with the run
+# resolved copy of $TMPDIR/igtbench-scenes/306ca1c036f58406-seed304/clinical_003.yaml (sha256 92d74121ff38fdddaef73685d96956b2a03871f34b144a7af3df1880cbeb972e), kept with the run
 name: clinical_003
 obstacles:
 - name: table_top

@@ -1,4 +1,4 @@
-# resolved copy of /tmp/igtbench-scenes/306ca1c036f58406-seed304/clinical_004.yaml (sha256 3e2d7f78a0c15793ebaa212868d36fa0e9b79ddfc8de1594eeecc55eee2bc5d9), kept with the run
+# resolved copy of $TMPDIR/igtbench-scenes/306ca1c036f58406-seed304/clinical_004.yaml (sha256 3e2d7f78a0c15793ebaa212868d36fa0e9b79ddfc8de1594eeecc55eee2bc5d9), kept with the run
 name: clinical_004
 obstacles:
 - name: table_top

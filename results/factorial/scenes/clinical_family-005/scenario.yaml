@@ -1,4 +1,4 @@
-# resolved copy of /tmp/igtbench-scenes/306ca1c036f58406-seed304/clinical_005.yaml (sha256 1bb49f1d2db193488361d485823a81c34b0a79868bcbe093252810f3bf5ae60c), kept with the run
+# resolved copy of $TMPDIR/igtbench-scenes/306ca1c036f58406-seed304/clinical_005.yaml (sha256 1bb49f1d2db193488361d485823a81c34b0a79868bcbe093252810f3bf5ae60c), kept with the run
 name: clinical_005
 obstacles:
 - name: table_top

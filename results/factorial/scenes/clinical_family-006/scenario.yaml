@@ -1,4 +1,4 @@
-# resolved copy of /tmp/igtbench-scenes/306ca1c036f58406-seed304/clinical_006.yaml (sha256 906e0f08a241e1d0745a004882657414cf60ca32184413b1d333ea902a1f9133), kept with the run
+# resolved copy of $TMPDIR/igtbench-scenes/306ca1c036f58406-seed304/clinical_006.yaml (sha256 906e0f08a241e1d0745a004882657414cf60ca32184413b1d333ea902a1f9133), kept with the run
 name: clinical_006
 obstacles:
 - name: table_top

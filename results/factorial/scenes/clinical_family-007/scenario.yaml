@@ -1,4 +1,4 @@
-# resolved copy of /tmp/igtbench-scenes/306ca1c036f58406-seed304/clinical_007.yaml (sha256 359fd9812096a8a1e9b671f5819a29a568fbbc42b86ae22d26a3dd9569b7b3b5), kept with the run
+# resolved copy of $TMPDIR/igtbench-scenes/306ca1c036f58406-seed304/clinical_007.yaml (sha256 359fd9812096a8a1e9b671f5819a29a568fbbc42b86ae22d26a3dd9569b7b3b5), kept with the run
 name: clinical_007
 obstacles:
 - name: table_top

@@ -1,4 +1,4 @@
-# resolved copy of /tmp/igtbench-scenes/306ca1c036f58406-seed304/clinical_008.yaml (sha256 ca2b7e231138014b7ad9e1864ab79b10e7ba1beba4ed64b5f5ac2e690a072d9c), kept with the run
+# resolved copy of $TMPDIR/igtbench-scenes/306ca1c036f58406-seed304/clinical_008.yaml (sha256 ca2b7e231138014b7ad9e1864ab79b10e7ba1beba4ed64b5f5ac2e690a072d9c), kept with the run
 name: clinical_008
 obstacles:
 - name: table_top

@@ -1,4 +1,4 @@
-# resolved copy of /tmp/igtbench-scenes/306ca1c036f58406-seed304/clinical_009.yaml (sha256 32b003cbc9ab3721f666f4fa8364e950bb61964e5920e5d805c1e1f78a9918f3), kept with the run
+# resolved copy of $TMPDIR/igtbench-scenes/306ca1c036f58406-seed304/clinical_009.yaml (sha256 32b003cbc9ab3721f666f4fa8364e950bb61964e5920e5d805c1e1f78a9918f3), kept with the run
 name: clinical_009
 obstacles:
 - name: table_top

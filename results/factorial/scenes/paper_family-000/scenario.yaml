@@ -1,4 +1,4 @@
-# resolved copy of /tmp/igtbench-scenes/04df92cc2580f266-seed303/paper_000.yaml (sha256 ba7eeadb964f56b148d5011475277a80a10ee40167306695faca7ecebeaebb8f), kept with the run
+# resolved copy of $TMPDIR/igtbench-scenes/04df92cc2580f266-seed303/paper_000.yaml (sha256 ba7eeadb964f56b148d5011475277a80a10ee40167306695faca7ecebeaebb8f), kept with the run
 name: paper_000
 obstacles:
 - name: table_top

@@ -1,4 +1,4 @@
-# resolved copy of /tmp/igtbench-scenes/04df92cc2580f266-seed303/paper_001.yaml (sha256 1500e64adffc38529ec7ede9059c21e466a522c98bb087aaa630d8e0c8b8b350), kept with the run
+# resolved copy of $TMPDIR/igtbench-scenes/04df92cc2580f266-seed303/paper_001.yaml (sha256 1500e64adffc38529ec7ede9059c21e466a522c98bb087aaa630d8e0c8b8b350), kept with the run
 name: paper_001
 obstacles:
 - name: table_top

@@ -1,4 +1,4 @@
-# resolved copy of /tmp/igtbench-scenes/04df92cc2580f266-seed303/paper_002.yaml (sha256 8d131df3e02023c24a27ebb47c2c8b0aaa2bdc94b78a88364db007d75a6c2ef6), kept with the run
+# resolved copy of $TMPDIR/igtbench-scenes/04df92cc2580f266-seed303/paper_002.yaml (sha256 8d131df3e02023c24a27ebb47c2c8b0aaa2bdc94b78a88364db007d75a6c2ef6), kept with the run
 name: paper_002
 obstacles:
 - name: table_top

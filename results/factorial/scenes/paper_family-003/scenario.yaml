@@ -1,4 +1,4 @@
-# resolved copy of /tmp/igtbench-scenes/04df92cc2580f266-seed303/paper_003.yaml (sha256 a83ab2d2936b4c1e134f58d7c27d29b888007cd86662cb811b968bf1ed7b427e), kept with the run
+# resolved copy of $TMPDIR/igtbench-scenes/04df92cc2580f266-seed303/paper_003.yaml (sha256 a83ab2d2936b4c1e134f58d7c27d29b888007cd86662cb811b968bf1ed7b427e), kept with the run
 name: paper_003
 obstacles:
 - name: table_top

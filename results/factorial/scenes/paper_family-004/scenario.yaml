@@ -1,4 +1,4 @@
-# resolved copy of /tmp/igtbench-scenes/04df92cc2580f266-seed303/paper_004.yaml (sha256 25156e114ea6c5370d02b091a540d479fedf731872bd0b4283bf30649709625f), kept with the run
+# resolved copy of $TMPDIR/igtbench-scenes/04df92cc2580f266-seed303/paper_004.yaml (sha256 25156e114ea6c5370d02b091a540d479fedf731872bd0b4283bf30649709625f), kept with the run
 name: paper_004
 obstacles:
 - name: table_top

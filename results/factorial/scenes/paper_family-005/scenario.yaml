@@ -1,4 +1,4 @@
-# resolved copy of /tmp/igtbench-scenes/04df92cc2580f266-seed303/paper_005.yaml (sha256 771638b068b2125c1f19e24e1cfb8873817ac2c30c7c466be2bc63d1a58c2f6a), kept with the run
+# resolved copy of $TMPDIR/igtbench-scenes/04df92cc2580f266-seed303/paper_005.yaml (sha256 771638b068b2125c1f19e24e1cfb8873817ac2c30c7c466be2bc63d1a58c2f6a), kept with the run
 name: paper_005
 obstacles:
 - name: table_top

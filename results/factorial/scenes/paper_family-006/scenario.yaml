@@ -1,4 +1,4 @@
-# resolved copy of /tmp/igtbench-scenes/04df92cc2580f266-seed303/paper_006.yaml (sha256 26463e290c25a109c9685992a437062855986466b01fb368cd1203f0b11db6ce), kept with the run
+# resolved copy of $TMPDIR/igtbench-scenes/04df92cc2580f266-seed303/paper_006.yaml (sha256 26463e290c25a109c9685992a437062855986466b01fb368cd1203f0b11db6ce), kept with the run
 name: paper_006
 obstacles:
 - name: table_top

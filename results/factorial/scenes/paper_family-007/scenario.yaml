@@ -1,4 +1,4 @@
-# resolved copy of /tmp/igtbench-scenes/04df92cc2580f266-seed303/paper_007.yaml (sha256 0401661ddf16c57f1c2ff0830d2d05b79822f610dd9c600ba2cfc51910bc42b6), kept with the run
+# resolved copy of $TMPDIR/igtbench-scenes/04df92cc2580f266-seed303/paper_007.yaml (sha256 0401661ddf16c57f1c2ff0830d2d05b79822f610dd9c600ba2cfc51910bc42b6), kept with the run
 name: paper_007
 obstacles:
 - name: table_top

@@ -1,4 +1,4 @@
-# resolved copy of /tmp/igtbench-scenes/04df92cc2580f266-seed303/paper_008.yaml (sha256 cacea2baea5a652feab80e9ceced02f669c1da9df49c335568044d06664cdb85), kept with the run
+# resolved copy of $TMPDIR/igtbench-scenes/04df92cc2580f266-seed303/paper_008.yaml (sha256 cacea2baea5a652feab80e9ceced02f669c1da9df49c335568044d06664cdb85), kept with the run
 name: paper_008
 obstacles:
 - name: table_top

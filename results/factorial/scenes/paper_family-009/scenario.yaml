@@ -1,4 +1,4 @@
-# resolved copy of /tmp/igtbench-scenes/04df92cc2580f266-seed303/paper_009.yaml (sha256 c7ec2b38f50f738bb5a2292125f15abb06c4dd0712734579bc22901b0b98a506), kept with the run
+# resolved copy of $TMPDIR/igtbench-scenes/04df92cc2580f266-seed303/paper_009.yaml (sha256 c7ec2b38f50f738bb5a2292125f15abb06c4dd0712734579bc22901b0b98a506), kept with the run
 name: paper_009
 obstacles:
 - name: table_top
