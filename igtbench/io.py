@@ -198,8 +198,6 @@ def _shown(path: Path) -> str:
     """A config path as results show it: relative to the repository for the shipped configs, as
     ``$TMPDIR/...`` for files drawn into the temporary folder (no machine's absolute paths in
     committed results), else as given."""
-    import tempfile
-
     from igtbench.defaults import CONFIG_DIR
 
     resolved = path.resolve()
