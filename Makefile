@@ -6,7 +6,7 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
 PHONY_ROBOTS := panda-robot
-.PHONY: $(PHONY_ROBOTS) venv test test-fast lint docs browser golden bench teleop-latency evaluate factorial reproduce-paper clean
+.PHONY: $(PHONY_ROBOTS) venv test test-fast lint docs browser tcc golden bench teleop-latency evaluate factorial reproduce-paper clean
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -51,6 +51,13 @@ browser:
 	@if command -v chromium >/dev/null && command -v chromedriver >/dev/null; then echo "chromium and chromedriver found"; \
 	else apt-get update && apt-get install -y --no-install-recommends chromium chromium-driver; fi
 
+# tcc, the Tiny C Compiler (Debian's package): compiles the step's linearisation in a tenth of a
+# second, so the default IGTBENCH_JIT=auto runs it compiled from the first run
+# (igtbench/control/jit.py); without it the step is interpreted until gcc's background build lands.
+tcc:
+	@if command -v tcc >/dev/null; then echo "tcc found"; \
+	else apt-get update && apt-get install -y --no-install-recommends tcc; fi
+
 # Rewrites the golden regression file (tests/golden/): only in a commit that changes numbers on
 # purpose, saying why.
 golden: $(STAMP)
@@ -69,7 +76,7 @@ panda-robot: $(STAMP)
 	  --note "The gripper is held open at 0.02 m (its fingers merged into panda_link7); home is the SRDF's ready pose."
 
 bench: $(STAMP)
-	$(BIN)/igtbench bench --out results/bench $(if $(COMPILED),--compiled,)
+	$(BIN)/igtbench bench --out results/bench $(if $(COMPILED),--compiled $(COMPILED),)
 	$(BIN)/python benchmarks/bench_distance.py
 
 # Live step latency of igtbench teleop in headless Chromium (a minute of scripted driving) and

@@ -7,6 +7,7 @@ them (tests that change a controller build their own).
 
 from __future__ import annotations
 
+import os
 import subprocess
 from pathlib import Path
 
@@ -22,6 +23,11 @@ from igtbench.model.world import World, build_world, load_world
 from igtbench.threads import one_blas_thread
 
 one_blas_thread()  # as the CLI and its workers run (igtbench.threads)
+# The suite runs the default's first tier, tcc's builds where tcc is found (cached on disk, a
+# tenth of a second each), without its background gcc compiles: the suite builds hundreds of
+# problem structures and would compile most of them for nothing. tests/test_jit.py covers gcc and
+# the background upgrade; a subprocess the tests start inherits the setting.
+os.environ.setdefault("IGTBENCH_JIT", "tcc")
 
 # The test files of many seconds, slowest first (measured with --durations on two workers). They
 # are collected first: pytest-xdist's --dist loadfile hands out whole files in collection order,

@@ -389,9 +389,10 @@ def view_cmd(
 def bench_cmd(
     out: Path = typer.Option(Path("results/bench"), "--out", help="Output folder (bench.json, bench.md)."),
     quick: bool = typer.Option(False, "--quick", help="Fewer movements and steps."),
-    compiled: bool = typer.Option(False, "--compiled", help=(
-        "Also time the compiled linearisation (IGTBENCH_JIT) beside the interpreted one; a first run compiles "
-        "every size, minutes at N = 32.")),
+    compiled: str = typer.Option("tcc", "--compiled", help=(
+        "The compiled column's build of the linearisation (IGTBENCH_JIT), timed beside the interpreted one: tcc "
+        "(the default's first build, a fraction of a second), gcc (the optimised one; a first run compiles every "
+        "size, minutes at N = 32) or off.")),
     scene: str = typer.Option("paper", "--scene", help=(
         "paper: the scene and movements of experiments/paper.yaml; table: the table-only scene with the default "
         "movements (the scene of earlier versions' benchmarks); panda: the Franka Panda's scene and movements "
@@ -420,7 +421,9 @@ def bench_cmd(
         if speed_max is not None:
             raise ConfigError("--speed-max: only with --robot or --scenario (a named scene has its own movements)")
         where = bench_scene(scene)
-    res = run_bench(where, quick, say=lambda m: console.print(m, markup=False), with_compiled=compiled)
+    if compiled not in ("tcc", "gcc", "off"):
+        raise ConfigError(f"--compiled: must be tcc, gcc or off, got '{compiled}'")
+    res = run_bench(where, quick, say=lambda m: console.print(m, markup=False), with_compiled=compiled)  # type: ignore[arg-type]
     write_bench(res, out)
     print(bench_markdown(res))
     console.print(f"wrote {out}/bench.json and bench.md", markup=False)

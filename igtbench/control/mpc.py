@@ -9,8 +9,9 @@ one problem definition:
   output buffers are the QP solver's input buffers, so no matrix crosses into Python; a fallback
   solver takes a QP the main one fails on. The assembly is built once per controller; a run's
   reset only makes a fresh solver and solves the QP it hot-starts from (about 3 ms, where
-  rebuilding the whole step takes about 10 ms a run). With ``IGTBENCH_JIT=1`` the linearisation
-  is compiled C (:mod:`igtbench.control.jit`; same numbers, bit for bit);
+  rebuilding the whole step takes about 10 ms a run). The linearisation is compiled C where a
+  compiler is found (:mod:`igtbench.control.jit`: tcc's build at once, gcc's taken up between
+  runs once its background compile lands; the same numbers, bit for bit);
 - :class:`ReferencePath` (``fast=False``): the QP expanded symbolically, returned to Python, then
   solved (it times build and solve apart, and can record every QP);
 - :class:`NLPPath` (``formulation: nlp``): the nonlinear MPC solved by IPOPT.
@@ -30,7 +31,7 @@ import casadi as ca
 import numpy as np
 
 from igtbench.control.dense_qp import ScreenedDenseQP
-from igtbench.control.jit import compiled, jit_requested
+from igtbench.control.jit import JitFunction, compiled, jit_mode
 from igtbench.control.problem import MPCParams, MPCProblem, PairSet, PointPrediction, PointSet
 from igtbench.control.qp import QPArgs, bind_buffers, make_qp, quiet_stdout
 from igtbench.control.solvers import solver_entry
@@ -44,11 +45,19 @@ class Linearisation:
     shared by every MPC of that structure, so that a tune, which asks for a new S and eps_ub at
     every call, does not rebuild it (the largest part of an MPC's set-up)."""
 
-    function: ca.Function  # Ubar, q0, xd, uref, ulast, ulast2, P0, nrm, d0, dlb -> res, E, dist, G
-    compiled: bool  # ``function`` is compiled C (igtbench.control.jit), not interpreted
+    jit: JitFunction  # Ubar, q0, xd, uref, ulast, ulast2, P0, nrm, d0, dlb -> res, E, dist, G (igtbench.control.jit)
     prediction: PointPrediction
     param_shapes: list[tuple[int, int]]
     symbols: tuple[ca.SX, list[ca.SX], ca.SX, ca.SX, ca.SX, ca.SX]  # Ubar, params_in, res, E, dist, G (reference, NLP)
+
+    @property
+    def function(self) -> ca.Function:
+        """Its fastest build available now (interpreted, tcc's or gcc's; the same numbers)."""
+        return self.jit.function
+
+    @property
+    def compiled(self) -> bool:
+        return self.jit.compiled
 
 
 _LINEARISATIONS: dict[tuple, Linearisation] = {}
@@ -58,7 +67,7 @@ LINEARISATION_CACHE_SIZE = 8  # structures kept per process (a tune with N free 
 def _structure_key(robot: Robot, point_links: np.ndarray, params: MPCParams) -> tuple:
     # The robot by its spec, which alone makes a Robot: two scenes of one robot file share.
     return (robot.spec.model_dump_json(), tuple(int(v) for v in point_links), params.N, params.ts_s, params.Q,
-            jit_requested())
+            jit_mode())
 
 
 def _key_of(problem: MPCProblem) -> tuple:
@@ -125,8 +134,8 @@ def _build_linearisation(robot: Robot, prob: MPCProblem) -> Linearisation:
         dist_pairs, G_pairs = prob.pair_distances_sym(Ubar, q0, S0, snrm, sd0, adjoint=not robot.any_prismatic)
         # Both paths take the pairs' adjoint Jacobian (tests check it against generic AD).
         dist, G, G_adj = ca.vertcat(dist, dist_pairs), ca.vertcat(G, G_pairs), ca.vertcat(G_adj, G_pairs)
-    function, is_compiled = compiled(ca.Function("linearise", [Ubar, *params_in], [res, E, dist, G_adj], {"cse": True}))
-    return Linearisation(function, is_compiled, PointPrediction(prob), [x.sparsity().shape for x in params_in],
+    function = compiled(ca.Function("linearise", [Ubar, *params_in], [res, E, dist, G_adj], {"cse": True}))
+    return Linearisation(function, PointPrediction(prob), [x.sparsity().shape for x in params_in],
                          (Ubar, params_in, res, E, dist, G))
 
 
@@ -295,7 +304,8 @@ class FusedPath:
         ub = ca.MX.sym("Ubar", core.n_u * core.params.N)
         pars = [ca.MX.sym(f"p{i}", *shape) for i, shape in enumerate(core.linearisation.param_shapes)]
         q0, xd, uref, ulast, ulast2, P0, nrm, d0, dlb = pars[:len(STEP_INPUTS)]
-        r, Em, dm, Gm = core.linearisation.function(ub, *pars)
+        self.linearise = core.linearisation.function  # the build this path's assembly calls
+        r, Em, dm, Gm = self.linearise(ub, *pars)
         H, g = prob.cost(r, Em, ub, uref)
         A = prob.constraint_matrix(Gm)
         lba, uba = prob.constraint_bounds(q0, ulast, ulast2, dlb, dm, Gm, ub)
@@ -625,7 +635,6 @@ class MPCCore:
         self.n_var = self.problem.n_var
         self.n_con = self.problem.n_con
         self.linearisation = linearisation(self.robot, self.problem)
-        self.compiled = self.linearisation.compiled
         self.prediction = self.linearisation.prediction
         self.fused = FusedPath(self)
         self.h_sparsity, self.a_sparsity = self.fused.h_sparsity, self.fused.a_sparsity
@@ -648,9 +657,18 @@ class MPCCore:
             return self.nlp
         return self.fused if self.fast else self.reference
 
+    @property
+    def compiled(self) -> bool:
+        """Whether the step's linearisation runs compiled (:mod:`igtbench.control.jit`)."""
+        return self.linearisation.compiled
+
     def reset(self) -> None:
         """Fresh solver instances and multipliers: a run must not depend on the runs before it
-        (qpOASES hot-starts from the last problem it solved)."""
+        (qpOASES hot-starts from the last problem it solved). Between runs the fused path takes
+        up a faster build of the linearisation once one is there (the same numbers, bit for bit)."""
+        self.linearisation.jit.upgrade()
+        if self.fused.linearise is not self.linearisation.function:
+            self.fused = FusedPath(self)
         self.fused.reset()
         self.reference.reset()
 

@@ -277,11 +277,18 @@ class PointPrediction:
             d0[m] + ca.dot(nrm[3 * m: 3 * m + 3], points[m][i] - points[m][0])
             for i in range(1, N + 1) for m in range(M)
         ]) if M else ca.SX(0, 1)
-        self._function, self.compiled = compiled(ca.Function("predict", [U, q0, P0, nrm, d0], [dist, ca.horzcat(*qs)]))
-        self._buffers = bind_buffers(self._function)
+        self._jit = compiled(ca.Function("predict", [U, q0, P0, nrm, d0], [dist, ca.horzcat(*qs)]))
+        self._buffers = bind_buffers(self._jit.function)
+
+    @property
+    def compiled(self) -> bool:
+        return self._jit.compiled
 
     def __call__(self, q: np.ndarray, plan: np.ndarray, points: PointSet) -> tuple[np.ndarray, np.ndarray]:
         """Predicted distances of every point at steps i = 1..N ((N, M)), and q_0..q_N ((N + 1, n_u))."""
+        if self._jit.upgrade():  # gcc's build landed: the same numbers, faster
+            from igtbench.control.qp import bind_buffers
+            self._buffers = bind_buffers(self._jit.function)
         _, evaluate, (b_u, b_q, b_P, b_n, b_d), (o_d, o_q) = self._buffers
         b_u[:] = plan.reshape(-1)
         b_q[:] = q

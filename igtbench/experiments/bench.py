@@ -165,10 +165,11 @@ def _runs(world: World, name: str, movements: list[Movement], **overrides: Any) 
     return [simulate(world, ctrl, m) for m in movements], ctrl
 
 
-def _pair(world: World, name: str, with_compiled: bool = True, **overrides: Any) -> tuple[MPCController, MPCController]:
-    """The controller ``name`` with compiled functions (where a compiler is found, and if
-    ``with_compiled``: off by default, as a first compile takes seconds to minutes) and
-    without."""
+def _pair(world: World, name: str, with_compiled: jit.JitMode = "tcc",
+          **overrides: Any) -> tuple[MPCController, MPCController]:
+    """The controller ``name`` with its functions built by ``with_compiled`` (where that compiler is
+    found; gcc's first build takes seconds to minutes per size) and interpreted. Never ``auto``: a
+    build that lands halfway would mix two builds in one column."""
     with jit.forced(with_compiled):
         compiled = mpc(world, name, **overrides)
     with jit.forced(False):
@@ -262,11 +263,11 @@ def table_scene() -> BenchScene:
 
 
 def run_bench(where: BenchScene, quick: bool = False, say: Callable[[str], None] = print,
-              with_compiled: bool = False) -> BenchResult:
+              with_compiled: jit.JitMode = "tcc") -> BenchResult:
     """The benchmark on the scene ``where``; ``quick`` (a smoke run of every part: the
     fast tier of the tests runs it) times one movement cut to 40 steps, the NLP on 10 and the
-    scaling on 20 steps at fewer sizes. ``with_compiled`` times the compiled linearisation beside
-    the interpreted one (otherwise both columns are the interpreted path, the default one)."""
+    scaling on 20 steps at fewer sizes. ``with_compiled`` (tcc, gcc or off) builds the
+    compiled column's functions (off: both columns are the interpreted path)."""
     count = 1 if quick else 3
     steps_nlp = 10 if quick else 40
     world = load_world(where.robot, where.scenario)
@@ -346,9 +347,15 @@ def run_bench(where: BenchScene, quick: bool = False, say: Callable[[str], None]
             "controllers": benched, "scaling_N": scale_n, "scaling_N_interpreted": scale_n_plain, "qp_solvers": qp_solvers,
             "qp_solver_tolerance": TOLERANCE, "screen": screen, "scaling_hulls": scale_h,
             "scaling_hulls_interpreted": scale_h_plain,
-            "jit": {"compiler": Path(cc).name if (cc := jit.find_compiler()) else None, "flags": " ".join(jit.CFLAGS),
+            "jit": {"compiler": _compiler_of(with_compiled),
+                    "flags": " ".join(jit.TCC_FLAGS if with_compiled == "tcc" else jit.CFLAGS),
                     "compiled": all(pair[0].core.compiled for pair in controllers.values())},
             "versions": {"casadi": ca.CasadiMeta.version()}}
+
+
+def _compiler_of(mode: jit.JitMode) -> str | None:
+    found = {"tcc": jit.find_tcc, "gcc": jit.find_compiler}.get(mode, lambda: None)()
+    return Path(found).name if found else None
 
 
 def _scaling_table(sizes_of: Scaling, interpreted: Scaling, label: Callable[[int], str]) -> Table:
@@ -403,12 +410,12 @@ def bench_markdown(res: BenchResult) -> str:
                 f"{r['fast_vs_reference_max_abs_dq_rad']:.1e}", f"{r['compiled_vs_interpreted_max_abs_dq_rad']:.1e}")
     j = res["jit"]
     compiled_note = (f"compiled with {j['compiler']} {j['flags']}" if j["compiled"]
-                     else "not asked for (igtbench bench --compiled) or no compiler: both columns are the interpreted path")
+                     else "off (igtbench bench --compiled off) or no compiler: both columns are the interpreted path")
     parts = [
         "# igtbench bench\n\n"
         f"Both controllers at N = 16 on {res['movements']} movement(s) (seed {res['seed']}), paper parameters, "
         f"{res.get('scene_description', 'the table-only scene')}; all figures from one run on this machine, in ms. "
-        f"\"compiled\": the linearisation as C ({compiled_note}); \"interpreted\": CasADi's virtual machine (the default), "
+        f"\"compiled\": the linearisation as C ({compiled_note}); \"interpreted\": CasADi's virtual machine, "
         "run side by side on the same movements.\n\n" + step.markdown(),
         "Where the step goes (medians per step, ms; the rest is bookkeeping between the parts):\n\n" + fast.markdown(),
         "Breakdown (reference path, medians per step, ms):\n\n" + ref.markdown(),
