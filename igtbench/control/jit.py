@@ -271,11 +271,12 @@ class _Build:
                       'trap \'rm -rf "$build"; rm -f "$slot"\' EXIT; trap "exit 1" HUP INT TERM; '
                       'if "$cc" "$@" "$src" -o "$out" -lm 2> "$build/log"; then mv -f "$out" "$lib"; '
                       'else cp "$build/log" "$failed"; fi')
+            nice = shutil.which("nice")  # the command, not preexec_fn: a worker may run threads
             self._process = subprocess.Popen(
-                ["sh", "-c", script, "sh", self.compiler, str(c_file), str(tmp / self.library.name),
-                 str(self.library), str(self.failed), str(tmp), str(slot), *self.flags],
-                stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-                preexec_fn=lambda: os.nice(BACKGROUND_NICE))  # noqa: PLW1509 (no threads touch it)
+                [*([nice, "-n", str(BACKGROUND_NICE)] if nice else []), "sh", "-c", script, "sh", self.compiler,
+                 str(c_file), str(tmp / self.library.name), str(self.library), str(self.failed), str(tmp), str(slot),
+                 *self.flags],
+                stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
         except BaseException:
             slot.unlink(missing_ok=True)
             raise
