@@ -193,7 +193,8 @@ def test_one_background_compile_at_a_time_and_a_dead_holder_is_cleared(cache: Pa
     _need("gcc")
     cache.mkdir(parents=True)
     slot = cache / jit.SLOT_NAME
-    slot.write_text(str(os.getpid()))  # a live compile holds the slot
+    slot.write_text(str(os.getpid()))  # a live compile holds the slot, however long it has taken
+    os.utime(slot, (time.time() - 10 * jit.COMPILE_TIMEOUT_S,) * 2)
     with jit.forced("auto"):
         f = jit.compiled(_tiny())
         assert f._background is not None and not f._background.running()

@@ -302,12 +302,13 @@ def _take_slot(slot: Path) -> bool:
 
 
 def _slot_is_stale(slot: Path) -> bool:
+    """Whether the slot's compile is gone: its process has ended (a live one is never stale, however
+    long a nice-19 compile takes on a busy machine), or the file never got a process (older than a
+    minute and empty)."""
     try:
         text, age = slot.read_text().strip(), time.time() - slot.stat().st_mtime
     except OSError:
         return False  # gone already: the next attempt takes it
-    if age > COMPILE_TIMEOUT_S:
-        return True
     try:
         os.kill(int(text), 0)
     except ValueError:
