@@ -6,7 +6,7 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
 PHONY_ROBOTS := panda-robot
-.PHONY: $(PHONY_ROBOTS) venv test test-fast lint docs browser tcc golden bench teleop-latency evaluate factorial reproduce-paper clean
+.PHONY: $(PHONY_ROBOTS) venv test test-fast lint docs browser tcc golden bench teleop-latency evaluate factorial plant-mismatch reproduce-paper clean
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -124,6 +124,21 @@ FACTORIAL_DIR ?= results/factorial$(QUICK_SUFFIX)
 endif
 factorial: $(STAMP)
 	$(BIN)/igtbench ablate --config $(FACTORIAL_CONFIG) --out $(FACTORIAL_DIR) $(QUICK_FLAG) $(RUNNER_FLAGS)
+
+# Plant mismatch as a factor (lag, delay, encoder noise, a 2 mm pose error x the point model x the
+# margin) on the paper scene (experiments/plant_mismatch.yaml, 6,000 runs, about two hours on 2
+# cores) into results/plant-mismatch/; SCENES=families: lag and pose error on 10 clinical and 10
+# stress scenes (experiments/plant_mismatch_families.yaml, 2,400 runs) into
+# results/plant-mismatch-families/. QUICK=1: small sizes, into a -quick folder. Resumes.
+ifeq ($(SCENES),families)
+PLANT_CONFIG := experiments/plant_mismatch_families.yaml
+PLANT_DIR ?= results/plant-mismatch-families$(QUICK_SUFFIX)
+else
+PLANT_CONFIG := experiments/plant_mismatch.yaml
+PLANT_DIR ?= results/plant-mismatch$(QUICK_SUFFIX)
+endif
+plant-mismatch: $(STAMP)
+	$(BIN)/igtbench ablate --config $(PLANT_CONFIG) --out $(PLANT_DIR) $(QUICK_FLAG) $(RUNNER_FLAGS)
 
 # The paper's pipeline (experiments/paper.yaml): tune both controllers, evaluate, Tables II/III,
 # Fig. 5 -> results/paper/. QUICK=1 runs it small (a smoke run) into results/paper-quick/.

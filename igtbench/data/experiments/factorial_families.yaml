@@ -1,5 +1,5 @@
 # The paired factorial out of sample, with the QP-failure policy as a factor
-# (igtbench ablate --config experiments/factorial_families.yaml; make factorial-families):
+# (igtbench ablate --config experiments/factorial_families.yaml; make factorial):
 # the five point models, and the QP-failure policy crossed with the paper's two, on scenes drawn
 # from both scene families instead of the fixed paper scene. Each family is 10 drawn scenes
 # (seeds 303 and 304, drawn apart from the safety runs' tuning scenes, 101, and their held-out

@@ -1,5 +1,5 @@
 # Plant mismatch on drawn scenes (igtbench ablate --config experiments/plant_mismatch_families.yaml;
-# make plant-mismatch-families): experiments/plant_mismatch.yaml ran the plant factor on the one
+# make plant-mismatch SCENES=families): experiments/plant_mismatch.yaml ran the plant factor on the one
 # paper scene; here it is crossed with both out-of-sample families that reach obstacles the paper
 # scene lacks (drapes and boxes under the detector's path). Each family is 10 drawn scenes, drawn
 # apart from every other stage's scenes (seeds 305 and 306; the safety runs tune on 101 and hold
