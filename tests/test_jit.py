@@ -70,6 +70,7 @@ def cache(monkeypatch, tmp_path: Path) -> Path:
     folder = tmp_path / "cache"
     monkeypatch.setenv(jit.ENV_CACHE, str(folder))
     monkeypatch.setattr(jit, "POLL_INTERVAL_S", 0.0)
+    monkeypatch.setattr(jit, "BACKGROUND_NICE", 0)  # a nice-19 compile may starve beside a busy suite
     monkeypatch.setattr(jit, "_noted", set())
     return folder
 
