@@ -246,6 +246,21 @@ def _unit(v: np.ndarray) -> np.ndarray:
     return v / np.linalg.norm(v, axis=1, keepdims=True)
 
 
+def test_auto_leaves_a_large_function_to_gcc(monkeypatch, cache: Path) -> None:
+    """tcc's straight-line code of a large function runs slower than the virtual machine: in the
+    default mode it stays interpreted until gcc's build lands; an explicit tcc builds it anyway."""
+    _need("tcc")
+    _need("gcc")
+    monkeypatch.setattr(jit, "TCC_MAX_SOURCE_BYTES", 0)
+    with jit.forced("auto"):
+        f = jit.compiled(_tiny())
+        assert f.tier == "interpreted" and f.function is f.interpreted
+        _wait_for_background(f)
+        assert f.upgrade() and f.tier == "gcc"
+    with jit.forced("tcc"):
+        assert jit.compiled(_tiny()).tier == "tcc"
+
+
 def test_cache_dir_follows_the_environment(monkeypatch, tmp_path: Path) -> None:
     monkeypatch.setenv(jit.ENV_CACHE, str(tmp_path / "mine"))
     assert jit.cache_dir() == tmp_path / "mine"

@@ -13,6 +13,10 @@ results faster. Two compilers, because their costs differ by two orders of magni
   interpreted function) serves, and is taken up by :meth:`JitFunction.upgrade` between runs once
   it is there. A process that ends first leaves the compile running; the next process loads it.
 
+In the default mode tcc builds only functions below :data:`TCC_MAX_SOURCE_BYTES` of C: its
+straight-line code of the largest ones (the Panda's, the C-arm's baseline at N = 32) runs slower
+than the virtual machine; those stay interpreted until gcc's build lands.
+
 Each library is named by a hash of the C source, the compiler and its flags and the CasADi
 version, so a function is compiled once per machine and then loaded (``ca.external``) in
 milliseconds, by every process. It is written under a temporary name and renamed into place, so
@@ -64,6 +68,10 @@ TCC_FLAGS = ("-shared", "-fPIC")
 COMPILE_TIMEOUT_S = 1800.0
 BACKGROUND_NICE = 19  # the background compile takes what the runs leave over
 POLL_INTERVAL_S = 1.0  # how often upgrade() looks for a background build on disk
+# auto builds with tcc only below this much C: tcc's straight-line code of larger functions runs
+# slower than CasADi's virtual machine (the C-arm's baseline at N = 32, 14.5 MB: 1.23x; the Panda's
+# at N = 16, 14-16 MB: about 1.5x), that of smaller ones faster (6.5 MB: 0.47x; 0.5-3.7 MB: 0.57-0.90x).
+TCC_MAX_SOURCE_BYTES = 8_000_000
 SLOT_NAME = ".compiling"  # one background compile per cache folder (gcc needs about 1 GB at N = 16)
 
 _forced: JitMode | None = None  # set by forced(); overrides the environment
@@ -160,7 +168,7 @@ class JitFunction:
         tcc = find_tcc()
         if tcc is None:
             _note("no tcc found: interpreted" + ("" if mode == "tcc" else " until gcc's build is ready"))
-        else:
+        elif mode == "tcc" or len(source) < TCC_MAX_SOURCE_BYTES:
             self._load(_Build(f.name(), source, tcc, TCC_FLAGS), "tcc", wait=True)
         if mode == "auto":
             if optimised is None:
@@ -174,6 +182,7 @@ class JitFunction:
         return self.tier != "interpreted"
 
     def _load(self, build: _Build, tier: Tier, wait: bool) -> bool:
+        """Take up ``build`` (compiling it first if ``wait``)."""
         try:
             if wait:
                 build.compile_now()
