@@ -51,9 +51,9 @@ browser:
 	@if command -v chromium >/dev/null && command -v chromedriver >/dev/null; then echo "chromium and chromedriver found"; \
 	else apt-get update && apt-get install -y --no-install-recommends chromium chromium-driver; fi
 
-# tcc, the Tiny C Compiler (Debian's package): compiles the step's linearisation in a tenth of a
-# second, so the default IGTBENCH_JIT=auto runs it compiled from the first run
-# (igtbench/control/jit.py); without it the step is interpreted until gcc's background build lands.
+# tcc, the Tiny C Compiler (Debian's package): compiles the step's linearisation in a fraction of
+# a second, so the default IGTBENCH_JIT=auto runs it compiled from the first run (below 8 MB of C;
+# igtbench/control/jit.py); without it the step is interpreted until gcc's background build lands.
 tcc:
 	@if command -v tcc >/dev/null; then echo "tcc found"; \
 	else apt-get update && apt-get install -y --no-install-recommends tcc; fi
