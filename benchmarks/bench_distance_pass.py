@@ -15,16 +15,14 @@ the two trajectories must agree bit for bit (the last column).
 
 from __future__ import annotations
 
-import argparse
 import os
 import subprocess
 import sys
 import time
-from pathlib import Path
 from typing import Any
 
 import numpy as np
-from bench_screen import scenes  # the benchmarks folder is on the path of its scripts
+from bench_screen import robot_bench_arguments, scenes  # the benchmarks folder is on the path of its scripts
 
 from igtbench.control.qp import quiet_stdout
 from igtbench.experiments.bench_screen import mpc, numpy_forms
@@ -73,13 +71,7 @@ def first_call_s() -> float:
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__)
-    ap.add_argument("--count", type=int, default=2)
-    ap.add_argument("--seed", type=int, default=11)
-    ap.add_argument("--horizons", default="8,16,32")
-    ap.add_argument("--robots", default="C-arm,Panda")
-    ap.add_argument("--out", type=Path, default=None)
-    args = ap.parse_args()
+    args = robot_bench_arguments(__doc__)
     if not distance_kernels.enabled():
         raise SystemExit("the kernels do not serve here (numba missing, IGTBENCH_NUMBA=0, or other products)")
     t0 = time.perf_counter()

@@ -41,15 +41,20 @@ def scenes(count: int, seed: int) -> dict[str, tuple[Any, list, dict[str, Any]]]
                       {"S": cfg.S, "eps_ub": 0.025})}
 
 
-
-def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__)
+def robot_bench_arguments(description: str | None) -> argparse.Namespace:
+    """The options of the benchmarks that run both robots at several horizons (this one and
+    bench_distance_pass.py)."""
+    ap = argparse.ArgumentParser(description=description)
     ap.add_argument("--count", type=int, default=2)
     ap.add_argument("--seed", type=int, default=11)
     ap.add_argument("--horizons", default="8,16,32")
     ap.add_argument("--robots", default="C-arm,Panda")
     ap.add_argument("--out", type=Path, default=None)
-    args = ap.parse_args()
+    return ap.parse_args()
+
+
+def main() -> None:
+    args = robot_bench_arguments(__doc__)
     horizons = tuple(int(v) for v in args.horizons.split(","))
     parts = [f"# Before ({BEFORE}, full QP, hot start) against after ({AFTER}, screened QP, cold start)\n",
              f"One run of `benchmarks/bench_screen.py --count {args.count} --horizons {args.horizons} --robots "
