@@ -88,11 +88,6 @@ def jit_mode() -> JitMode:
     return _MODES[value]
 
 
-def jit_requested() -> bool:
-    """Whether any compiled function is wanted (the mode is not ``off``)."""
-    return jit_mode() != "off"
-
-
 @contextlib.contextmanager
 def forced(mode: JitMode | bool) -> Iterator[None]:
     """Build with ``mode`` inside the block, whatever the environment says (True: ``gcc``, False:
