@@ -5,8 +5,8 @@ Run: nice .venv/bin/python benchmarks/bench_screen.py [--count 2] [--horizons 8,
      [--robots C-arm,Panda] [--out results/bench/screen.md]
 
 The C-arm runs the paper scene and movements with the paper's parameters (as igtbench bench);
-the Panda its factorial scene (the shelf, self pairs constrained) and movements with the
-factorial's S and eps_ub = 0.025 (as benchmarks/bench_robots.py). The QP table uses the QPs of
+the Panda its factorial scene (the cabinet, self pairs constrained) and movements with the
+factorial's S and eps_ub = 0.025 (``igtbench bench --scene panda``). The QP table uses the QPs of
 the first movement's first 50 steps.
 """
 
@@ -16,10 +16,8 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-from igtbench.defaults import EXPERIMENTS_DIR
-from igtbench.experiments.ablation import load_ablation_config
 from igtbench.experiments.bench import _truncate
-from igtbench.experiments.bench_scenes import bench_scene
+from igtbench.experiments.bench_scenes import bench_scene, panda_scene
 from igtbench.experiments.bench_screen import AFTER, BEFORE, screen_bench, screen_tables
 from igtbench.io import cpu_model, write_atomic
 from igtbench.model.world import load_world
@@ -30,15 +28,12 @@ one_blas_thread()  # as the CLI and its workers run
 
 
 def scenes(count: int, seed: int) -> dict[str, tuple[Any, list, dict[str, Any]]]:
-    """Per robot: the world, its movements and the MPC parameter overrides."""
-    paper = bench_scene("paper")
-    carm = load_world(paper.robot, paper.scenario)
-    cfg, base = load_ablation_config(EXPERIMENTS_DIR / "factorial_panda.yaml")
-    scene = next(iter(cfg.scenes.values()))
-    panda = load_world(base / scene.robot, base / scene.scenario)
-    return {"C-arm": (carm, generate_movements(count, seed, paper.movements).movements, {}),
-            "Panda": (panda, generate_movements(count, seed, cfg.movements.settings()).movements,
-                      {"S": cfg.S, "eps_ub": 0.025})}
+    """Per robot: the world, its movements and the MPC parameter overrides (the bench's scenes)."""
+    out = {}
+    for label, where in (("C-arm", bench_scene("paper")), ("Panda", panda_scene())):
+        out[label] = (load_world(where.robot, where.scenario),
+                      generate_movements(count, seed, where.movements).movements, where.params)
+    return out
 
 
 def robot_bench_arguments(description: str | None) -> argparse.Namespace:

@@ -47,7 +47,18 @@ def test_bench_quick_fast_path_equals_reference(tmp_path: Path, monkeypatch, cap
         assert r["qp"]["kept_max"] < r["qp"]["rows"], name
         for solver in ("quadprog", "daqp_direct"):
             assert r["qp"]["solvers"][solver]["max_abs_diff"] <= 1e-9 and r["qp"]["solvers"][solver]["failed"] == 0
+    by_config = res["paths"]["paper"]["baseline"]["8"]
+    assert list(by_config) == ["fallbacks", "default", "dense"]
+    for name, by_n in res["paths"]["paper"].items():
+        r = by_n["8"]
+        # Every fast path of the default gives its fallback's numbers bit for bit; the dense solve
+        # follows qpOASES to rounding.
+        assert r["default"]["max_abs_dq_rad"] == 0.0 and r["fallbacks"]["max_abs_dq_rad"] == 0.0, name
+        assert r["dense"]["max_abs_dq_rad"] <= 1e-9, name
+    for config, e in res["evaluation_wall"].items():
+        # A run's wall time contains its control steps: never below their sum.
+        assert e["runs"] == 2 and e["steps"] == 80 and e["ratio"] >= 1.0, config
     text = (out / "bench.md").read_text()
     for heading in ("Where the step goes", "Breakdown", "against the horizon N", "number of robot hulls", "QP solvers",
-                    "Before (qpoases"):
+                    "Before (qpoases", "Before against after", "wall time per simulated step"):
         assert heading in text

@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, NotRequired, TypedDict
 
@@ -35,6 +34,14 @@ from igtbench.control.params import StepTimings
 from igtbench.control.problem import PointSet
 from igtbench.control.registry import BUILT_IN
 from igtbench.defaults import SAMPLE_TIME_S
+from igtbench.experiments.bench_paths import (
+    EvaluationWall,
+    PathsResult,
+    configurations,
+    evaluation_wall,
+    path_steps,
+    paths_tables,
+)
 from igtbench.experiments.bench_qp import (
     LIFTED,
     LIFTED_REPEATS,
@@ -45,15 +52,16 @@ from igtbench.experiments.bench_qp import (
     record_qps,
     timed_solves,
 )
+from igtbench.experiments.bench_scenes import BenchScene, panda_scene
 from igtbench.experiments.bench_screen import AFTER, BEFORE, ScreenResult, mpc, screen_bench, screen_tables
 from igtbench.folder import Stage
 from igtbench.io import write_atomic, write_json
 from igtbench.model.robot import Robot
 from igtbench.model.scenario import Scenario
-from igtbench.model.specs import TABLE_ROBOT, TABLE_SCENARIO, RobotSpec, load_robot_spec
+from igtbench.model.specs import RobotSpec, load_robot_spec
 from igtbench.model.world import World, build_world, load_world
 from igtbench.report.tables import Table
-from igtbench.sim.movements import Movement, MovementSettings, generate_movements
+from igtbench.sim.movements import Movement, generate_movements
 from igtbench.sim.simulator import Trajectory, simulate
 
 CONTROLLERS = BUILT_IN  # the paper's two MPCs (the bench times MPC internals)
@@ -122,6 +130,8 @@ class BenchResult(TypedDict):
     qp_solvers: dict[str, dict[int, dict[str, SolverComparison]]]  # controller -> N -> solver -> its solves
     qp_solver_tolerance: float
     screen: NotRequired[ScreenResult]
+    paths: NotRequired[PathsResult]  # scene -> controller -> N -> configuration (bench_paths)
+    evaluation_wall: NotRequired[dict[str, EvaluationWall]]
     scaling_hulls: Scaling
     scaling_hulls_interpreted: Scaling
     jit: JitInfo
@@ -138,6 +148,15 @@ def _truncate(m: Movement, steps: int, ts: float = SAMPLE_TIME_S) -> Movement:
     """The first ``steps`` samples of a movement (as a movement of one or more segments)."""
     n_seg = max(1, int(np.ceil(steps * ts / m.segment_duration_s)))
     return Movement(m.index, m.segments_rad_s[:n_seg], m.segment_duration_s)
+
+
+def has_carc(spec: RobotSpec) -> bool:
+    """Whether the robot has a C-arc of arc hulls (which :func:`carc_variant` cuts finer)."""
+    return any(link.name == "carc" and any(h.arc_segment is not None for h in link.hulls) for link in spec.links)
+
+
+def _file(path: str | Path | None) -> str | None:
+    return None if path is None else str(path)
 
 
 def carc_variant(spec: RobotSpec, segments: int) -> RobotSpec:
@@ -244,24 +263,6 @@ def _floor(world: World, ctrl: MPCController, movements: list[Movement]) -> Floo
             "floor": _stats(total)}
 
 
-@dataclass(frozen=True)
-class BenchScene:
-    """Where the benchmark runs: robot and scenario files (None: the defaults) and the movements."""
-
-    name: str
-    description: str
-    robot: str | Path | None
-    scenario: str | Path | None
-    movements: MovementSettings
-
-
-def table_scene() -> BenchScene:
-    """The table-only scene with the default movements: its start and obstacles are the same in
-    every version, to compare with benchmarks of earlier versions."""
-    return BenchScene("table", "the table-only scene, default movements", TABLE_ROBOT, TABLE_SCENARIO,
-                      MovementSettings())
-
-
 def run_bench(where: BenchScene, quick: bool = False, say: Callable[[str], None] = print,
               with_compiled: jit.JitMode = "tcc") -> BenchResult:
     """The benchmark on the scene ``where``; ``quick`` (a smoke run of every part: the
@@ -278,13 +279,13 @@ def run_bench(where: BenchScene, quick: bool = False, say: Callable[[str], None]
     controllers: dict[str, tuple[MPCController, MPCController]] = {}  # N = 16, default robot: reused below
     for name in CONTROLLERS:
         say(f"{name}: compiled and interpreted fast path, reference path, IPOPT NLP, floor ...")
-        pair = _pair(world, name, with_compiled)
+        pair = _pair(world, name, with_compiled, **where.params)
         ctrl = pair[0]
         controllers[name] = pair
         fast, plain = _side_by_side(world, pair, movements)
         ctrl.core.fast = False  # the same controller on its reference path (a fresh build costs seconds)
         ref = [simulate(world, ctrl, m) for m in movements]
-        nlp, _ = _runs(world, name, [_truncate(movements[0], steps_nlp)], formulation="nlp")
+        nlp, _ = _runs(world, name, [_truncate(movements[0], steps_nlp)], formulation="nlp", **where.params)
         floor = _floor(world, ctrl, movements)
         step = np.concatenate([t.step_ms for t in fast])
         plain_step = np.concatenate([t.step_ms for t in plain])
@@ -320,7 +321,8 @@ def run_bench(where: BenchScene, quick: bool = False, say: Callable[[str], None]
     short = [_truncate(movements[0], 20 if quick else 50)]
     for n in (8, 16) if quick else (8, 16, 32):
         for name in CONTROLLERS:
-            pair = controllers[name] if n == controllers[name][0].params.N else _pair(world, name, with_compiled, N=n)
+            pair = controllers[name] if n == controllers[name][0].params.N else _pair(world, name, with_compiled, N=n,
+                                                                                   **where.params)
             fast, plain = _side_by_side(world, pair, short)
             scale_n[name][n], scale_n_plain[name][n] = _median_step(fast), _median_step(plain)
             if not quick or n == 8:
@@ -330,22 +332,34 @@ def run_bench(where: BenchScene, quick: bool = False, say: Callable[[str], None]
                 qp_solvers[name][n][LIFTED] = lifted_ocp_estimate(n, core.n_points, core.n_u,
                                                                      repeats=3 if quick else LIFTED_REPEATS)
     say(f"before and after the screened dense solve ({BEFORE} against {AFTER}) ...")
-    screen = screen_bench(world, short, (8,) if quick else (8, 16, 32), short[0], say=say)
-    say("scaling with the number of hulls ...")
+    screen = screen_bench(world, short, (8,) if quick else (8, 16, 32), short[0], say=say, **where.params)
+    say("before and after: every fast path off, the default's, the dense solve ...")
+    configs = configurations(with_compiled)
+    paths: PathsResult = {where.name: path_steps(world, short, (8,) if quick else (8, 16, 32), configs, say,
+                                                 **where.params)}
+    if not quick and where.name != "panda":  # the 7-joint arm beside the bench's robot, at N = 16
+        panda = panda_scene()
+        panda_movement = _truncate(generate_movements(1, 11, panda.movements).movements[0], 50)
+        paths[panda.name] = path_steps(load_world(panda.robot, panda.scenario), [panda_movement], (16,), configs,
+                                       say, **panda.params)
+    evaluation = evaluation_wall(_file(where.robot), _file(where.scenario), movements, configs, say, **where.params)
     spec = load_robot_spec(where.robot)
     scenario = Scenario.from_file(where.scenario)
     scale_h: Scaling = {c: {} for c in CONTROLLERS}
     scale_h_plain: Scaling = {c: {} for c in CONTROLLERS}
-    for segments in (10, 20) if quick else (10, 20, 40):
+    if has_carc(spec):
+        say("scaling with the number of hulls ...")
+    for segments in () if not has_carc(spec) else (10, 20) if quick else (10, 20, 40):
         w = build_world(Robot(carc_variant(spec, segments)), scenario)
         same_robot = len(w.robot.hulls) == len(world.robot.hulls)  # the default C-arc: reuse its controllers
         for name in CONTROLLERS:
-            pair = controllers[name] if same_robot else _pair(w, name, with_compiled)
+            pair = controllers[name] if same_robot else _pair(w, name, with_compiled, **where.params)
             fast, plain = _side_by_side(world if same_robot else w, pair, short)
             scale_h[name][len(w.robot.hulls)], scale_h_plain[name][len(w.robot.hulls)] = _median_step(fast), _median_step(plain)
     return {"quick": quick, "movements": count, "seed": 11, "scene": where.name, "scene_description": where.description,
             "controllers": benched, "scaling_N": scale_n, "scaling_N_interpreted": scale_n_plain, "qp_solvers": qp_solvers,
-            "qp_solver_tolerance": TOLERANCE, "screen": screen, "scaling_hulls": scale_h,
+            "qp_solver_tolerance": TOLERANCE, "screen": screen, "paths": paths, "evaluation_wall": evaluation,
+            "scaling_hulls": scale_h,
             "scaling_hulls_interpreted": scale_h_plain,
             "jit": {"compiler": _compiler_of(with_compiled),
                     "flags": " ".join(jit.TCC_FLAGS if with_compiled == "tcc" else jit.CFLAGS),
@@ -436,6 +450,18 @@ def bench_markdown(res: BenchResult) -> str:
                   "the screen and its guard included), on the QPs of the scaling movement (solve times in ms):\n\n"
                   + qp.markdown(),
                   "The control step on the same movement, both solvers interleaved (medians, ms):\n\n" + step.markdown()]
+    if "paths" in res:
+        step_table, eval_table = paths_tables(res["paths"], res.get("evaluation_wall", {}))
+        parts += ["Before against after: every configuration of the step's paths on the same movements, in turn "
+                  "(fallbacks: the linearisation interpreted, the distance pass's and the screen's numpy forms, "
+                  "qpOASES on the full QP; default: the linearisation compiled as in the first table, the compiled "
+                  "distance pass, qpOASES; dense: the default with quadprog on the screened QP, opt-in); medians "
+                  "per step, ms, on the scaling movement (the Panda: its own, 50 steps); the joint difference "
+                  "from the fallbacks' closed loop:\n\n" + step_table.markdown(),
+                  "An evaluation's runs per configuration (both controllers on the bench's movements, Fig. 5's "
+                  "scoring of the other's point model and the metrics, as `igtbench evaluate` makes them, timed "
+                  "run by run after one untimed run per controller): wall time per simulated step against the "
+                  "mean control step t_c:\n\n" + eval_table.markdown()]
     return "\n".join(parts)
 
 

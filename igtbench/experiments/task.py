@@ -119,13 +119,16 @@ def _cached(key: str, build: Callable[[], Built]) -> Built:
 
 
 def _controller(name: str, params: Any, task: RunTask, world: World) -> Controller:
+    from igtbench.control.jit import jit_mode
     from igtbench.control.registry import make_controller
 
-    key = f"ctrl|{task.robot}|{task.scenario}|{name}|{params.model_dump_json()}"
+    # The build mode too: a process that switches it (the bench) must not run another mode's build.
+    key = f"ctrl|{jit_mode()}|{task.robot}|{task.scenario}|{name}|{params.model_dump_json()}"
     return _cached(key, lambda: make_controller(name, world, params))
 
 
 def _point_model(name: str, params: Any, horizon: int, task: RunTask, world: World) -> PointModel:
+    from igtbench.control.jit import jit_mode
     from igtbench.control.points import PointModel
     from igtbench.control.registry import entry
     from igtbench.experiments.prediction import point_model_params
@@ -134,7 +137,7 @@ def _point_model(name: str, params: Any, horizon: int, task: RunTask, world: Wor
     if points is None:
         raise ValueError(f"controller '{name}' has no point model to replay")
     p = point_model_params(params, horizon)
-    key = f"points|{task.robot}|{task.scenario}|{points}|{p.model_dump_json()}"
+    key = f"points|{jit_mode()}|{task.robot}|{task.scenario}|{points}|{p.model_dump_json()}"
     return _cached(key, lambda: PointModel.build(points, world, p))
 
 
