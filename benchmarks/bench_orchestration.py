@@ -197,6 +197,11 @@ def main() -> None:
     samples: dict[str, list[dict[str, float]]] = {"before": [], "after": []}
     order: list[str] = []
     dask_rows: list[tuple[str, dict[str, float]]] = []
+    # The revisions as they are now: HEAD may move while the run goes on.
+    short = {label: subprocess.run(["git", "-C", str(ROOT), "rev-parse", "--short", rev], capture_output=True,
+                                   text=True, check=True).stdout.strip() for label, rev in revs.items()}
+    revs = {label: subprocess.run(["git", "-C", str(ROOT), "rev-parse", rev], capture_output=True, text=True,
+                                  check=True).stdout.strip() for label, rev in revs.items()}
     with tempfile.TemporaryDirectory(prefix="igtbench-orch-") as tmp:
         trees = {"before": Path(tmp) / "before", "after": Path(tmp) / "after"}
         for label, tree in trees.items():
@@ -220,8 +225,6 @@ def main() -> None:
         finally:
             for tree in trees.values():
                 subprocess.run(["git", "-C", str(ROOT), "worktree", "remove", "--force", str(tree)], check=False)
-    short = {label: subprocess.run(["git", "-C", str(ROOT), "rev-parse", "--short", rev], capture_output=True,
-                                   text=True).stdout.strip() for label, rev in revs.items()}
     lines = [f"# Orchestration: {short['before']} (before) against {short['after']} (after)", "",
              f"`benchmarks/bench_orchestration.py --before {short['before']} --measures {','.join(which)} "
              f"--scene {args.scene}` on "
