@@ -335,12 +335,12 @@ def run_bench(where: BenchScene, quick: bool = False, say: Callable[[str], None]
     screen = screen_bench(world, short, (8,) if quick else (8, 16, 32), short[0], say=say, **where.params)
     say("before and after: every fast path off, the default's, the dense solve ...")
     configs = configurations(with_compiled)
-    paths: PathsResult = {where.name: path_steps(world, short, (8,) if quick else (8, 16, 32), configs, say,
-                                                 **where.params)}
+    paths: PathsResult = {where.name: path_steps(world, short if quick else movements, (8,) if quick else (8, 16, 32),
+                                                 configs, say, **where.params)}
     if not quick and where.name != "panda":  # the 7-joint arm beside the bench's robot, at N = 16
         panda = panda_scene()
-        panda_movement = _truncate(generate_movements(1, 11, panda.movements).movements[0], 50)
-        paths[panda.name] = path_steps(load_world(panda.robot, panda.scenario), [panda_movement], (16,), configs,
+        paths[panda.name] = path_steps(load_world(panda.robot, panda.scenario),
+                                       generate_movements(1, 11, panda.movements).movements, (16,), configs,
                                        say, **panda.params)
     evaluation = evaluation_wall(_file(where.robot), _file(where.scenario), movements, configs, say, **where.params)
     spec = load_robot_spec(where.robot)
@@ -456,12 +456,12 @@ def bench_markdown(res: BenchResult) -> str:
                   "(fallbacks: the linearisation interpreted, the distance pass's and the screen's numpy forms, "
                   "qpOASES on the full QP; default: the linearisation compiled as in the first table, the compiled "
                   "distance pass, qpOASES; dense: the default with quadprog on the screened QP, opt-in); medians "
-                  "per step, ms, on the scaling movement (the Panda: its own, 50 steps); the joint difference "
+                  "per step, ms, on the bench's movements (the Panda: one of its own); the joint difference "
                   "from the fallbacks' closed loop:\n\n" + step_table.markdown(),
                   "An evaluation's runs per configuration (both controllers on the bench's movements, Fig. 5's "
                   "scoring of the other's point model and the metrics, as `igtbench evaluate` makes them, timed "
                   "run by run after one untimed run per controller): wall time per simulated step against the "
-                  "mean control step t_c:\n\n" + eval_table.markdown()]
+                  "mean control step t_c, medians over the runs:\n\n" + eval_table.markdown()]
     return "\n".join(parts)
 
 

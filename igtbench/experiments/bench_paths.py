@@ -75,7 +75,8 @@ class PathSteps(TypedDict):
 
 
 class EvaluationWall(TypedDict):
-    """One configuration's evaluation runs: wall per simulated step against the mean control step."""
+    """One configuration's evaluation runs: wall per simulated step against the mean control step
+    (medians over the runs, so that a burst of the machine's other work in one run does not count)."""
 
     runs: int
     steps: int
@@ -132,7 +133,8 @@ def evaluation_wall(robot: str | None, scenario: str | None, movements: list[Mov
     """Each configuration's evaluation runs (both controllers on every movement, each scoring the
     other's point model, as ``igtbench evaluate``), timed run by run in this process after one
     untimed run per controller (the worker's controllers and point models built, as an evaluation's
-    first runs build them); the configurations take each movement in turn."""
+    first runs build them); the configurations take each movement in turn. Per run: its wall time
+    per step, its t_c (the mean step) and their ratio; medians over the runs."""
     params = {c.name: {n: load_params(None, n, solver=c.solver, **overrides) for n in CONTROLLERS} for c in configs}
 
     def task(c: PathConfig, name: str, movement: Movement) -> RunTask:
@@ -144,25 +146,23 @@ def evaluation_wall(robot: str | None, scenario: str | None, movements: list[Mov
         with c.applied():
             for name in CONTROLLERS:
                 run_task(task(c, name, movements[0]))
-    wall = {c.name: 0.0 for c in configs}
-    step_ms = {c.name: 0.0 for c in configs}
-    steps = {c.name: 0 for c in configs}
-    runs = {c.name: 0 for c in configs}
+    per_run: dict[str, list[tuple[float, float, int]]] = {c.name: [] for c in configs}  # wall [s], t_c [ms], steps
     for k, movement in enumerate(movements):
         for c in _rotated(configs, k):
             with c.applied():
                 for name in CONTROLLERS:
                     t = task(c, name, movement)
-                    n_steps = movement.n_steps(t.params.ts_s)
                     t0 = time.perf_counter()
                     rec = run_task(t)
-                    wall[c.name] += time.perf_counter() - t0
-                    step_ms[c.name] += float(rec.metrics["t_c_ms"]) * n_steps
-                    steps[c.name] += n_steps
-                    runs[c.name] += 1
-    return {c.name: {"runs": runs[c.name], "steps": steps[c.name],
-                     "wall_per_step_ms": 1e3 * wall[c.name] / steps[c.name], "t_c_ms": step_ms[c.name] / steps[c.name],
-                     "ratio": 1e3 * wall[c.name] / step_ms[c.name]} for c in configs}
+                    per_run[c.name].append((time.perf_counter() - t0, float(rec.metrics["t_c_ms"]),
+                                            movement.n_steps(t.params.ts_s)))
+    out: dict[str, EvaluationWall] = {}
+    for c in configs:
+        wall_s, t_c, steps = (np.array(v) for v in zip(*per_run[c.name], strict=True))
+        per_step = 1e3 * wall_s / steps
+        out[c.name] = {"runs": len(steps), "steps": int(steps.sum()), "wall_per_step_ms": float(np.median(per_step)),
+                       "t_c_ms": float(np.median(t_c)), "ratio": float(np.median(per_step / t_c))}
+    return out
 
 
 def paths_tables(steps: PathsResult, evaluation: dict[str, EvaluationWall]) -> tuple[Table, Table]:
