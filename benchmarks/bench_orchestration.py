@@ -208,11 +208,14 @@ def main() -> None:
             subprocess.run(["git", "-C", str(ROOT), "worktree", "add", "--detach", str(tree), revs[label]],
                            check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
         try:
-            # One untimed evaluation per tree first: a fresh worktree compiles its numba kernels
-            # into its own __pycache__ (seconds) on its first run, which would land in a timed one.
+            # One untimed evaluation (and pipeline) per tree first: a fresh worktree compiles its
+            # numba kernels into its own __pycache__ (seconds) on its first run, which would land
+            # in a timed one.
             for label, tree in trees.items():
                 print(f"warm-up: {label}", flush=True)
                 evaluation(tree, Path(tmp) / f"{label}-warm-up", 1)
+                if "quick" in which:  # the pipeline's stages use kernels an evaluation does not
+                    igtbench(tree, "reproduce", "--out", str(Path(tmp) / f"{label}-warm-up-quick"), "--quick")
             for r in range(args.repeats if side else 0):
                 # ABBA order: whichever runs second in a pair is not always the same tree.
                 for label in (("before", "after") if r % 2 == 0 else ("after", "before")):
