@@ -347,9 +347,10 @@ def run_bench(where: BenchScene, quick: bool = False, say: Callable[[str], None]
     scenario = Scenario.from_file(where.scenario)
     scale_h: Scaling = {c: {} for c in CONTROLLERS}
     scale_h_plain: Scaling = {c: {} for c in CONTROLLERS}
-    if has_carc(spec):
+    hull_cuts = ((10, 20) if quick else (10, 20, 40)) if has_carc(spec) else ()  # C-arc segments
+    if hull_cuts:
         say("scaling with the number of hulls ...")
-    for segments in () if not has_carc(spec) else (10, 20) if quick else (10, 20, 40):
+    for segments in hull_cuts:
         w = build_world(Robot(carc_variant(spec, segments)), scenario)
         same_robot = len(w.robot.hulls) == len(world.robot.hulls)  # the default C-arc: reuse its controllers
         for name in CONTROLLERS:
@@ -435,8 +436,9 @@ def bench_markdown(res: BenchResult) -> str:
         "Breakdown (reference path, medians per step, ms):\n\n" + ref.markdown(),
         "Median step [ms] against the horizon N:\n\n"
         + _scaling_table(res["scaling_N"], res["scaling_N_interpreted"], lambda n: f"N = {n}").markdown(),
-        "Median step [ms] against the number of robot hulls (C-arc cut finer), N = 16:\n\n"
-        + _scaling_table(res["scaling_hulls"], res["scaling_hulls_interpreted"], lambda h: f"{h} hulls").markdown(),
+        *(["Median step [ms] against the number of robot hulls (C-arc cut finer), N = 16:\n\n"
+           + _scaling_table(res["scaling_hulls"], res["scaling_hulls_interpreted"], lambda h: f"{h} hulls").markdown()]
+          if any(res["scaling_hulls"].values()) else []),
         "QP solvers on the same recorded QPs, through bound buffers (the condensed QP as one stage for HPIPM and "
         "FATROP, which cannot split it into stages; qpOASES hot-started as in the run, daqp as CasADi calls it, the "
         "interior-point solvers cold), and HPIPM's Riccati recursion on an OCP of the lifted problem's size (joint "
