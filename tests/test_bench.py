@@ -62,3 +62,16 @@ def test_bench_quick_fast_path_equals_reference(tmp_path: Path, monkeypatch, cap
     for heading in ("Where the step goes", "Breakdown", "against the horizon N", "number of robot hulls", "QP solvers",
                     "Before (qpoases", "Before against after", "wall time per simulated step"):
         assert heading in text
+
+
+def test_the_panda_bench_scene_loads_with_its_parameters_and_no_c_arc() -> None:
+    from igtbench.experiments.bench import has_carc
+    from igtbench.experiments.bench_scenes import PANDA_EPS_UB_M, bench_scene
+    from igtbench.model.specs import load_robot_spec
+    from igtbench.model.world import load_world
+
+    panda, paper = bench_scene("panda"), bench_scene("paper")
+    world = load_world(panda.robot, panda.scenario)
+    assert world.robot.n_joints == 7 and panda.params["eps_ub"] == PANDA_EPS_UB_M
+    assert not has_carc(load_robot_spec(panda.robot)) and has_carc(load_robot_spec(paper.robot))
+    assert paper.params == {}
