@@ -52,6 +52,7 @@ from igtbench.experiments.bench_qp import (
     record_qps,
     timed_solves,
 )
+from igtbench.experiments.bench_runs import max_abs_dq, median_step, side_by_side
 from igtbench.experiments.bench_scenes import BenchScene, panda_scene
 from igtbench.experiments.bench_screen import AFTER, BEFORE, ScreenResult, mpc, screen_bench, screen_tables
 from igtbench.folder import Stage
@@ -196,25 +197,6 @@ def _pair(world: World, name: str, with_compiled: jit.JitMode = "tcc",
     return compiled, interpreted
 
 
-def _side_by_side(world: World, ctrls: tuple[MPCController, MPCController],
-                  movements: list[Movement]) -> tuple[list[Trajectory], list[Trajectory]]:
-    """Both controllers on every movement in turn, the order alternating, so that the machine's
-    noise hits both alike."""
-    runs: tuple[list[Trajectory], list[Trajectory]] = ([], [])
-    for k, movement in enumerate(movements):
-        for i in ((0, 1) if k % 2 == 0 else (1, 0)):
-            runs[i].append(simulate(world, ctrls[i], movement))
-    return runs
-
-
-def _median_step(trajs: list[Trajectory]) -> float:
-    return float(np.median(np.concatenate([t.step_ms for t in trajs])))
-
-
-def _max_dq(a: list[Trajectory], b: list[Trajectory]) -> float:
-    return max(float(np.abs(x.q - y.q).max()) for x, y in zip(a, b, strict=True))
-
-
 def _floor(world: World, ctrl: MPCController, movements: list[Movement]) -> FloorTimes:
     """Replay the runs' QPs through a fresh solver, and their distance queries, alone (on
     ``ctrl``'s reference path; its fast path is restored afterwards)."""
@@ -282,7 +264,7 @@ def run_bench(where: BenchScene, quick: bool = False, say: Callable[[str], None]
         pair = _pair(world, name, with_compiled, **where.params)
         ctrl = pair[0]
         controllers[name] = pair
-        fast, plain = _side_by_side(world, pair, movements)
+        fast, plain = side_by_side(world, pair, movements)
         ctrl.core.fast = False  # the same controller on its reference path (a fresh build costs seconds)
         ref = [simulate(world, ctrl, m) for m in movements]
         nlp, _ = _runs(world, name, [_truncate(movements[0], steps_nlp)], formulation="nlp", **where.params)
@@ -304,8 +286,8 @@ def run_bench(where: BenchScene, quick: bool = False, say: Callable[[str], None]
                                          "fused_qp": float(fast_parts[3])},
             "fast_breakdown_interpreted_median_ms": {"distances": float(plain_parts[0]),
                                                      "alg_1_3": float(plain_parts[1]), "fused_qp": float(plain_parts[3])},
-            "fast_vs_reference_max_abs_dq_rad": _max_dq(fast, ref),
-            "compiled_vs_interpreted_max_abs_dq_rad": _max_dq(fast, plain),
+            "fast_vs_reference_max_abs_dq_rad": max_abs_dq(fast, ref),
+            "compiled_vs_interpreted_max_abs_dq_rad": max_abs_dq(fast, plain),
             "qp_fallback_steps": int(sum(t.qp_fallbacks for t in fast)),
             "qp_rows": int(ctrl.core.n_con),
             "ipopt_step": _stats(ipopt_step),
@@ -323,8 +305,8 @@ def run_bench(where: BenchScene, quick: bool = False, say: Callable[[str], None]
         for name in CONTROLLERS:
             pair = controllers[name] if n == controllers[name][0].params.N else _pair(world, name, with_compiled, N=n,
                                                                                    **where.params)
-            fast, plain = _side_by_side(world, pair, short)
-            scale_n[name][n], scale_n_plain[name][n] = _median_step(fast), _median_step(plain)
+            fast, plain = side_by_side(world, pair, short)
+            scale_n[name][n], scale_n_plain[name][n] = median_step(fast), median_step(plain)
             if not quick or n == 8:
                 core = pair[0].core
                 qps = record_qps(world, pair[0], short[0])
@@ -355,8 +337,8 @@ def run_bench(where: BenchScene, quick: bool = False, say: Callable[[str], None]
         same_robot = len(w.robot.hulls) == len(world.robot.hulls)  # the default C-arc: reuse its controllers
         for name in CONTROLLERS:
             pair = controllers[name] if same_robot else _pair(w, name, with_compiled, **where.params)
-            fast, plain = _side_by_side(world if same_robot else w, pair, short)
-            scale_h[name][len(w.robot.hulls)], scale_h_plain[name][len(w.robot.hulls)] = _median_step(fast), _median_step(plain)
+            fast, plain = side_by_side(world if same_robot else w, pair, short)
+            scale_h[name][len(w.robot.hulls)], scale_h_plain[name][len(w.robot.hulls)] = median_step(fast), median_step(plain)
     return {"quick": quick, "movements": count, "seed": 11, "scene": where.name, "scene_description": where.description,
             "controllers": benched, "scaling_N": scale_n, "scaling_N_interpreted": scale_n_plain, "qp_solvers": qp_solvers,
             "qp_solver_tolerance": TOLERANCE, "screen": screen, "paths": paths, "evaluation_wall": evaluation,

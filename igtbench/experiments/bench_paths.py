@@ -30,12 +30,13 @@ import numpy as np
 from igtbench.control import jit
 from igtbench.control.controllers import MPCController
 from igtbench.control.registry import BUILT_IN, load_params
+from igtbench.experiments.bench_runs import in_turn, max_abs_dq, median_step, side_by_side
 from igtbench.experiments.bench_screen import mpc, numpy_forms
 from igtbench.experiments.task import RunTask, run_task
 from igtbench.model.world import World
 from igtbench.report.tables import Table
 from igtbench.sim.movements import Movement
-from igtbench.sim.simulator import Trajectory, simulate
+from igtbench.sim.simulator import Trajectory
 
 CONTROLLERS = BUILT_IN
 
@@ -88,14 +89,8 @@ class EvaluationWall(TypedDict):
 PathsResult = dict[str, dict[str, dict[int, dict[str, PathSteps]]]]  # scene -> controller -> N -> config
 
 
-def _rotated(configs: tuple[PathConfig, ...], k: int) -> list[PathConfig]:
-    shift = k % len(configs)
-    return [*configs[shift:], *configs[:shift]]
-
-
-def _median(trajs: list[Trajectory], part: int | None = None) -> float:
-    if part is None:
-        return float(np.median(np.concatenate([t.step_ms for t in trajs])))
+def _median_part(trajs: list[Trajectory], part: int) -> float:
+    """The median over every step of ``trajs`` of one part of its timings (:class:`StepTimings`' order) [ms]."""
     return float(np.median(np.vstack([t.timings_ms for t in trajs])[:, part]))
 
 
@@ -111,17 +106,13 @@ def path_steps(world: World, movements: list[Movement], horizons: tuple[int, ...
             for c in configs:
                 with c.applied():
                     ctrls[c.name] = mpc(world, name, N=n, solver=c.solver, **overrides)
-            runs: dict[str, list[Trajectory]] = {c.name: [] for c in configs}
-            for k, movement in enumerate(movements):
-                for c in _rotated(configs, k):
-                    with c.applied():
-                        runs[c.name].append(simulate(world, ctrls[c.name], movement))
+            trajs = side_by_side(world, [ctrls[c.name] for c in configs], movements, [c.applied for c in configs])
+            runs = {c.name: r for c, r in zip(configs, trajs, strict=True)}
             first = runs[configs[0].name]
             out.setdefault(name, {})[n] = {
-                c.name: {"step_ms": _median(runs[c.name]), "distances_ms": _median(runs[c.name], 0),
-                         "alg_1_3_ms": _median(runs[c.name], 1), "qp_ms": _median(runs[c.name], 3),
-                         "max_abs_dq_rad": max(float(np.abs(a.q - b.q).max())
-                                               for a, b in zip(runs[c.name], first, strict=True)),
+                c.name: {"step_ms": median_step(runs[c.name]), "distances_ms": _median_part(runs[c.name], 0),
+                         "alg_1_3_ms": _median_part(runs[c.name], 1), "qp_ms": _median_part(runs[c.name], 3),
+                         "max_abs_dq_rad": max_abs_dq(runs[c.name], first),
                          "qp_fallbacks": int(sum(t.qp_fallbacks for t in runs[c.name]))}
                 for c in configs}
     return out
@@ -148,7 +139,7 @@ def evaluation_wall(robot: str | None, scenario: str | None, movements: list[Mov
                 run_task(task(c, name, movements[0]))
     per_run: dict[str, list[tuple[float, float, int]]] = {c.name: [] for c in configs}  # wall [s], t_c [ms], steps
     for k, movement in enumerate(movements):
-        for c in _rotated(configs, k):
+        for c in in_turn(configs, k):
             with c.applied():
                 for name in CONTROLLERS:
                     t = task(c, name, movement)

@@ -31,10 +31,10 @@ from igtbench.control.qp import QPArgs, make_qp, quiet_stdout
 from igtbench.control.registry import load_params, make_controller
 from igtbench.control.solvers import QP_SOLVER_REGISTRY, solver_entry
 from igtbench.experiments.bench_qp import record_qps, timed_solves
+from igtbench.experiments.bench_runs import max_abs_dq, median_step, side_by_side
 from igtbench.model.world import World
 from igtbench.report.tables import Table
 from igtbench.sim.movements import Movement
-from igtbench.sim.simulator import Trajectory, simulate
 
 BEFORE = "qpoases"
 AFTER = "quadprog"  # the dense solver the step comparison runs (chosen by this bench: docs/performance.md)
@@ -155,15 +155,6 @@ def numpy_forms() -> Iterator[None]:
             os.environ["IGTBENCH_NUMBA"] = saved
 
 
-def _interleaved(world: World, ctrls: tuple[MPCController, MPCController], movements: list[Movement]
-                 ) -> tuple[list[Trajectory], list[Trajectory]]:
-    runs: tuple[list[Trajectory], list[Trajectory]] = ([], [])
-    for k, movement in enumerate(movements):
-        for i in ((0, 1) if k % 2 == 0 else (1, 0)):
-            runs[i].append(simulate(world, ctrls[i], movement))
-    return runs
-
-
 def screen_bench(world: World, movements: list[Movement], horizons: tuple[int, ...], qp_movement: Movement,
                  say: Callable[[str], None] = print, **overrides: Any) -> ScreenResult:
     """Before (qpOASES, full QP) against after (:data:`AFTER`, screened) per controller and N,
@@ -174,9 +165,9 @@ def screen_bench(world: World, movements: list[Movement], horizons: tuple[int, .
             say(f"  {name}, N = {n}: {BEFORE} against {AFTER} ...")
             before = mpc(world, name, N=n, solver=BEFORE, **overrides)
             after = mpc(world, name, N=n, solver=AFTER, **overrides)
-            b, a = _interleaved(world, (before, after), movements)
-            sb, sa = (float(np.median(np.concatenate([t.step_ms for t in r]))) for r in (b, a))
-            dq = max(float(np.abs(x.q - y.q).max()) for x, y in zip(b, a, strict=True))
+            b, a = side_by_side(world, (before, after), movements)
+            sb, sa = median_step(b), median_step(a)
+            dq = max_abs_dq(b, a)
             out.setdefault(name, {})[n] = {
                 "step_before_ms": sb, "step_after_ms": sa, "ratio": sa / sb, "max_abs_dq_rad": dq,
                 "guard_resolves": after.core.dense.guard_resolves if after.core.dense else 0,
