@@ -50,6 +50,10 @@ def main() -> None:
         print(f"error: {err}", file=sys.stderr)
         sys.exit(2)
     except (KeyboardInterrupt, typer.Abort):
+        # The finished runs are saved: a repeated Ctrl-C or SIGTERM during the exit (threads
+        # joined, the interpreter shut down) must not turn exit status 130 into a death by signal.
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+        signal.signal(signal.SIGTERM, signal.SIG_IGN)
         print(INTERRUPTED, file=sys.stderr)
         sys.exit(130)
     except typer.Exit as exc:
